@@ -1,0 +1,81 @@
+//! Compiles every `shaders/*.comp` to SPIR-V 1.3 with glslangValidator and embeds the modules.
+//!
+//! SPIR-V 1.3 (`--target-env vulkan1.1`) on purpose: naga's SPIR-V reader, which reflects the
+//! bindings, rejects the `OpCopyLogical` glslang emits for struct copies from SPIR-V 1.4 on.
+
+use std::env;
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn main() {
+    let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    let shader_dir = root.join("shaders");
+    println!("cargo:rerun-if-changed={}", shader_dir.display());
+    let include_dir = shader_dir.join("include");
+    if include_dir.is_dir() {
+        println!("cargo:rerun-if-changed={}", include_dir.display());
+        for entry in read_sorted(&include_dir) {
+            println!("cargo:rerun-if-changed={}", entry.display());
+        }
+    }
+
+    let glslang = env::var("GLSLANG_VALIDATOR").unwrap_or_else(|_| "glslangValidator".into());
+    let mut table = String::from("/// Compiled compute shaders: (name, SPIR-V bytes).\npub static SHADERS: &[(&str, &[u8])] = &[\n");
+    let mut failures = Vec::new();
+    for src in read_sorted(&shader_dir) {
+        if src.extension().and_then(|e| e.to_str()) != Some("comp") {
+            continue;
+        }
+        println!("cargo:rerun-if-changed={}", src.display());
+        let name = src.file_stem().and_then(|s| s.to_str()).expect("shader names are UTF-8").to_owned();
+        let spv = out.join(format!("{name}.spv"));
+        let result = Command::new(&glslang)
+            .arg("--target-env")
+            .arg("vulkan1.1")
+            .arg("-I".to_owned() + &include_dir.display().to_string())
+            .arg("-o")
+            .arg(&spv)
+            .arg(&src)
+            .output();
+        match result {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                panic!(
+                    "`{glslang}` not found: beamseg compiles its shaders with glslang. \
+                     Install the Debian package `glslang-tools` (apt-get install glslang-tools), \
+                     or point GLSLANG_VALIDATOR at the binary."
+                );
+            }
+            Err(e) => panic!("could not run `{glslang}` on {}: {e}", src.display()),
+            Ok(o) if !o.status.success() => {
+                failures.push(format!(
+                    "{}:\n{}{}",
+                    src.display(),
+                    String::from_utf8_lossy(&o.stdout),
+                    String::from_utf8_lossy(&o.stderr)
+                ));
+            }
+            Ok(_) => {
+                writeln!(table, "    ({name:?}, include_bytes!({:?})),", spv.display().to_string())
+                    .expect("writing to a String cannot fail");
+            }
+        }
+    }
+    if !failures.is_empty() {
+        panic!("shader compilation failed:\n{}", failures.join("\n"));
+    }
+    table.push_str("];\n");
+    fs::write(out.join("shaders.rs"), table).expect("OUT_DIR is writable");
+}
+
+fn read_sorted(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file())
+        .collect();
+    v.sort();
+    v
+}

@@ -1,0 +1,104 @@
+//! Ray / convex-face intersection, twin of `shaders/include/intersect.glsl`.
+//!
+//! Watertight in the manner of Woop, Benthin and Wald (2013), generalised from triangles to convex
+//! polygons: the vertices are moved into a ray-aligned frame where the ray is the z axis, and the
+//! polygon contains the ray iff the 2D edge functions `e(P, Q) = Qx*Py - Qy*Px` all have one sign.
+//! A shared edge is evaluated from the same two vertices by both faces, in opposite order, and
+//! floating-point subtraction of the same two products is exactly antisymmetric, so a ray through
+//! the edge gets `e = 0` on one face exactly when it does on the other: it can never slip between.
+//! Zero counts as inside, so a ray through an edge or vertex hits (at least) one of its faces.
+
+use glam::DVec3;
+
+/// A ray `origin + t * dir`, `t > 0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    /// Start point.
+    pub origin: DVec3,
+    /// Direction (need not be unit length; `t` is measured in its units).
+    pub dir: DVec3,
+}
+
+/// Result of a successful intersection test.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Ray parameter of the hit point.
+    pub t: f64,
+    /// Whether the ray arrived at the front side (`dir · normal < 0`).
+    pub front: bool,
+}
+
+/// Intersects `ray` with the convex polygon `vertices` lying in the plane with unit `normal`.
+///
+/// Returns `None` for rays parallel to the plane (including rays inside it), for hits at `t <= 0`,
+/// and, when `one_sided`, for rays arriving from behind.
+pub fn intersect_face(ray: &Ray, vertices: &[DVec3], normal: DVec3, one_sided: bool) -> Option<Hit> {
+    let d = ray.dir;
+    let denom = normal.dot(d);
+    if denom == 0.0 || (one_sided && denom > 0.0) {
+        return None;
+    }
+    let kz = d.abs().max_position();
+    let kx = (kz + 1) % 3;
+    let ky = (kx + 1) % 3;
+    let sx = d[kx] / d[kz];
+    let sy = d[ky] / d[kz];
+    let project = |v: DVec3| {
+        let a = v - ray.origin;
+        (a[kx] - sx * a[kz], a[ky] - sy * a[kz])
+    };
+    let mut has_pos = false;
+    let mut has_neg = false;
+    let mut p = project(vertices[vertices.len() - 1]);
+    for &v in vertices {
+        let q = project(v);
+        let e = q.0 * p.1 - q.1 * p.0;
+        has_pos |= e > 0.0;
+        has_neg |= e < 0.0;
+        if has_pos && has_neg {
+            return None;
+        }
+        p = q;
+    }
+    let t = (normal.dot(vertices[0]) - normal.dot(ray.origin)) / denom;
+    (t > 0.0).then_some(Hit { t, front: denom < 0.0 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> (Vec<DVec3>, DVec3) {
+        let v = vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        ];
+        (v, DVec3::Z)
+    }
+
+    #[test]
+    fn hits_inside_edge_and_vertex_misses_outside() {
+        let (v, n) = square();
+        let down = DVec3::new(0.0, 0.0, -1.0);
+        for (x, y, want) in [(0.5, 0.5, true), (1.0, 0.5, true), (1.0, 1.0, true), (1.0001, 0.5, false)] {
+            let ray = Ray { origin: DVec3::new(x, y, 2.0), dir: down };
+            let hit = intersect_face(&ray, &v, n, true);
+            assert_eq!(hit.is_some(), want, "ray at ({x}, {y}): {hit:?}");
+            if let Some(h) = hit {
+                assert!((h.t - 2.0).abs() < 1e-15 && h.front);
+            }
+        }
+    }
+
+    #[test]
+    fn one_sided_culls_back_and_parallel_misses() {
+        let (v, n) = square();
+        let up = Ray { origin: DVec3::new(0.5, 0.5, -1.0), dir: DVec3::Z };
+        assert!(intersect_face(&up, &v, n, true).is_none());
+        assert_eq!(intersect_face(&up, &v, n, false).map(|h| h.front), Some(false));
+        let parallel = Ray { origin: DVec3::new(-1.0, 0.5, 0.0), dir: DVec3::X };
+        assert!(intersect_face(&parallel, &v, n, false).is_none());
+    }
+}

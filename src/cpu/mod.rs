@@ -1,0 +1,11 @@
+//! CPU twins of the compute shaders: the same algorithms in plain Rust (`f64` unless the shader's
+//! exact `f32` arithmetic is the point), so that each GPU stage can be tested against an
+//! implementation that is simple enough to be obviously right.
+
+pub mod intersect;
+pub mod path;
+pub mod trace_reference;
+
+pub use intersect::{intersect_face, Hit, Ray};
+pub use path::{path_hash, BACKGROUND};
+pub use trace_reference::{trace_image, trace_ray, CpuImage, TraceResult};

@@ -1,0 +1,146 @@
+//! Per-pixel reference ray tracer on the CPU, twin of `shaders/trace_reference.comp`.
+//!
+//! Brute force over all faces in `f64`: slow, but simple enough to be obviously right, which is
+//! its job. Shading follows DESIGN §1: ambient plus Lambert per point light (with a shadow test
+//! only for lights with `shadows`), plus `ks * tint * I(reflected)` for mirrors, iterated up to
+//! `max_level` with the throughput carried along instead of recursion.
+
+use super::intersect::{intersect_face, Ray};
+use super::path::BACKGROUND;
+use crate::scene::{pixel_ndc, FaceId, Scene, View};
+use glam::{DVec2, DVec3};
+
+/// Shadow-ray parameter margin at both ends of the segment to the light, relative to its length.
+const SHADOW_EPS: f64 = 1e-6;
+
+/// Colour and path of one traced pixel ray.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TraceResult {
+    /// Linear RGB radiance.
+    pub color: DVec3,
+    /// Faces hit in order (mirrors, then the terminal face or [`BACKGROUND`]).
+    pub path: Vec<FaceId>,
+    /// Shadow rays traced.
+    pub shadow_rays: u32,
+}
+
+/// Nearest front-facing hit along `ray`, ignoring face `exclude`.
+pub fn nearest_hit(scene: &Scene, ray: &Ray, exclude: Option<FaceId>) -> Option<(FaceId, f64)> {
+    let mut best: Option<(FaceId, f64)> = None;
+    for (i, f) in scene.faces.iter().enumerate() {
+        if Some(i as FaceId) == exclude {
+            continue;
+        }
+        if let Some(h) = intersect_face(ray, &f.vertices, f.plane.normal, true) {
+            if best.is_none_or(|(_, t)| h.t < t) {
+                best = Some((i as FaceId, h.t));
+            }
+        }
+    }
+    best
+}
+
+/// Whether any face other than `from` blocks the segment from `p` to `light`.
+pub fn occluded(scene: &Scene, p: DVec3, light: DVec3, from: FaceId) -> bool {
+    let ray = Ray { origin: p, dir: light - p };
+    scene.faces.iter().enumerate().any(|(i, f)| {
+        i as FaceId != from
+            && intersect_face(&ray, &f.vertices, f.plane.normal, false)
+                .is_some_and(|h| h.t > SHADOW_EPS && h.t < 1.0 - SHADOW_EPS)
+    })
+}
+
+/// Schlick's approximation of the Fresnel reflectance with normal-incidence reflectance `f0`.
+pub fn schlick(f0: f64, cos_theta: f64) -> f64 {
+    f0 + (1.0 - f0) * (1.0 - cos_theta.clamp(0.0, 1.0)).powi(5)
+}
+
+/// Traces one primary ray from the eye with direction `dir` down to `max_level`.
+pub fn trace_ray(scene: &Scene, eye: DVec3, dir: DVec3, max_level: u32) -> TraceResult {
+    let mut ray = Ray { origin: eye, dir: dir.normalize() };
+    let mut throughput = DVec3::ONE;
+    let mut out = TraceResult { color: DVec3::ZERO, path: Vec::new(), shadow_rays: 0 };
+    let mut exclude = None;
+    for level in 1..=max_level {
+        let Some((f, t)) = nearest_hit(scene, &ray, exclude) else {
+            out.color += throughput * scene.settings.background;
+            out.path.push(BACKGROUND);
+            break;
+        };
+        out.path.push(f);
+        let face = &scene.faces[f as usize];
+        let m = &scene.materials[face.material];
+        let n = face.plane.normal;
+        let p = ray.origin + ray.dir * t;
+        let mut local = scene.settings.ambient * m.color;
+        if m.kd > 0.0 {
+            for light in &scene.lights {
+                let l = light.position - p;
+                let dist2 = l.length_squared();
+                let cos = n.dot(l) / dist2.sqrt();
+                if cos <= 0.0 {
+                    continue;
+                }
+                if light.shadows {
+                    out.shadow_rays += 1;
+                    if occluded(scene, p, light.position, f) {
+                        continue;
+                    }
+                }
+                local += m.color * light.intensity * (m.kd * cos / dist2);
+            }
+        }
+        out.color += throughput * local;
+        if !m.is_mirror() || level == max_level {
+            break;
+        }
+        let k = if m.fresnel { schlick(m.ks, -n.dot(ray.dir)) } else { m.ks };
+        throughput *= m.tint * k;
+        ray = Ray { origin: p, dir: face.plane.reflect_dir(ray.dir) };
+        exclude = Some(f);
+    }
+    out
+}
+
+/// A linear-radiance image with per-pixel paths, row-major from the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CpuImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// One result per pixel.
+    pub pixels: Vec<TraceResult>,
+}
+
+/// Traces every pixel centre of a `width` x `height` image, on all available cores.
+pub fn trace_image(scene: &Scene, width: u32, height: u32, max_level: u32) -> CpuImage {
+    let view = scene.camera.view(width as f64 / height as f64);
+    let rows: Vec<u32> = (0..height).collect();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = rows.len().div_ceil(threads).max(1);
+    let pixels = std::thread::scope(|s| {
+        let handles: Vec<_> = rows
+            .chunks(chunk)
+            .map(|js| {
+                let view = &view;
+                s.spawn(move || {
+                    let mut out = Vec::with_capacity(js.len() * width as usize);
+                    for &j in js {
+                        for i in 0..width {
+                            out.push(trace_pixel(scene, view, pixel_ndc(i, j, width, height), max_level));
+                        }
+                    }
+                    out
+                })
+            })
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().expect("tracer thread panicked")).collect()
+    });
+    CpuImage { width, height, pixels }
+}
+
+/// Traces the primary ray through NDC point `ndc`.
+pub fn trace_pixel(scene: &Scene, view: &View, ndc: DVec2, max_level: u32) -> TraceResult {
+    trace_ray(scene, view.eye, view.ray_dir(ndc), max_level)
+}

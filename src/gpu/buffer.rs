@@ -1,0 +1,121 @@
+//! Host-visible storage/uniform buffers, persistently mapped.
+
+use super::context::DeviceShared;
+use super::error::{GpuError, VkContext};
+use ash::vk;
+use std::sync::Arc;
+
+/// A buffer with its own memory allocation, mapped for the CPU for its whole life.
+pub struct Buffer {
+    device: Arc<DeviceShared>,
+    pub(crate) raw: vk::Buffer,
+    memory: vk::DeviceMemory,
+    ptr: *mut u8,
+    size: u64,
+    name: String,
+}
+
+impl Buffer {
+    pub(crate) fn new(device: Arc<DeviceShared>, name: &str, size: u64) -> Result<Self, GpuError> {
+        // Vulkan forbids zero-sized buffers; an empty table still needs something to bind.
+        let alloc_size = size.max(16);
+        let limit = device.max_buffer_size;
+        if alloc_size > limit {
+            return Err(GpuError::BufferTooLarge { name: name.to_owned(), size: alloc_size, limit });
+        }
+        let info = vk::BufferCreateInfo::default()
+            .size(alloc_size)
+            .usage(
+                vk::BufferUsageFlags::STORAGE_BUFFER
+                    | vk::BufferUsageFlags::UNIFORM_BUFFER
+                    | vk::BufferUsageFlags::TRANSFER_SRC
+                    | vk::BufferUsageFlags::TRANSFER_DST,
+            )
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let d = &device.device;
+        // SAFETY: valid device and create info; every object is destroyed on the error paths.
+        unsafe {
+            let raw = d.create_buffer(&info, None).vk("vkCreateBuffer")?;
+            let req = d.get_buffer_memory_requirements(raw);
+            let Some(type_index) = device.host_memory_type(req.memory_type_bits) else {
+                d.destroy_buffer(raw, None);
+                return Err(GpuError::NoMemoryType(alloc_size));
+            };
+            let alloc = vk::MemoryAllocateInfo::default().allocation_size(req.size).memory_type_index(type_index);
+            let memory = match d.allocate_memory(&alloc, None) {
+                Ok(m) => m,
+                Err(result) => {
+                    d.destroy_buffer(raw, None);
+                    return Err(GpuError::Vulkan { call: "vkAllocateMemory", result });
+                }
+            };
+            let mapped = d
+                .bind_buffer_memory(raw, memory, 0)
+                .and_then(|_| d.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty()));
+            let ptr = match mapped {
+                Ok(p) => p as *mut u8,
+                Err(result) => {
+                    d.destroy_buffer(raw, None);
+                    d.free_memory(memory, None);
+                    return Err(GpuError::Vulkan { call: "vkBindBufferMemory/vkMapMemory", result });
+                }
+            };
+            device.set_name(raw, name);
+            Ok(Self { device, raw, memory, ptr, size, name: name.to_owned() })
+        }
+    }
+
+    /// Size in bytes as requested.
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+
+    /// Size actually bound (at least 16 bytes).
+    pub(crate) fn bound_size(&self) -> u64 {
+        self.size.max(16)
+    }
+
+    /// Debug name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Copies `data` to the start of the buffer.
+    ///
+    /// # Panics
+    /// If `data` is larger than the buffer (a programming error, not an input error).
+    pub fn write<T: bytemuck::Pod>(&self, data: &[T]) {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        assert!(bytes.len() as u64 <= self.size, "write of {} bytes into buffer {:?} of {}", bytes.len(), self.name, self.size);
+        // SAFETY: the mapping covers `size` bytes and no GPU work runs while the CPU writes
+        // (every submission is waited for).
+        unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), self.ptr, bytes.len()) };
+    }
+
+    /// Fills the buffer with zero bytes.
+    pub fn clear(&self) {
+        // SAFETY: as in `write`.
+        unsafe { std::ptr::write_bytes(self.ptr, 0, self.size as usize) };
+    }
+
+    /// Reads the whole buffer as elements of `T` (trailing bytes that do not fill a `T` are ignored).
+    pub fn read<T: bytemuck::Pod>(&self) -> Vec<T> {
+        let n = self.size as usize / std::mem::size_of::<T>();
+        let mut out = vec![T::zeroed(); n];
+        let dst: &mut [u8] = bytemuck::cast_slice_mut(&mut out);
+        // SAFETY: as in `write`; `dst` has at most `size` bytes.
+        unsafe { std::ptr::copy_nonoverlapping(self.ptr, dst.as_mut_ptr(), dst.len()) };
+        out
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: all submissions are waited for before `run` returns, so the GPU no longer uses it.
+        unsafe {
+            self.device.device.unmap_memory(self.memory);
+            self.device.device.destroy_buffer(self.raw, None);
+            self.device.device.free_memory(self.memory, None);
+        }
+    }
+}

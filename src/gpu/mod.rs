@@ -1,0 +1,43 @@
+//! The only module that touches Vulkan (`ash`).
+//!
+//! Design choices:
+//! - Compute only, one queue, one submission per batch of passes, waited on with a fence: the
+//!   renderer is windowless and synchronous, so there is nothing to overlap.
+//! - Every buffer is host-visible and coherent (device-local too where the device offers it):
+//!   uploads and readbacks are plain memcpy, and on lavapipe all memory is host memory anyway.
+//! - Descriptor set layouts and push-constant ranges come from the SPIR-V via naga reflection
+//!   ([`shader::ShaderInfo`]), never from hand-written lists.
+//! - Objects hold an `Arc` of the device, so drop order is enforced by ownership: every buffer and
+//!   pipeline is destroyed before the device, the device before the instance.
+//! - Validation (`BEAMSEG_VALIDATION=1`, always on in tests) routes every layer message through
+//!   `log` and collects warnings and errors so tests can fail on them.
+
+mod buffer;
+mod context;
+mod error;
+mod instance;
+mod pipeline;
+pub mod shader;
+
+pub use buffer::Buffer;
+pub use context::{DeviceInfo, Gpu, GpuOptions, Pass, PassTiming};
+pub use error::GpuError;
+pub use pipeline::{ComputePipeline, SpecValue};
+pub use shader::{shader_spirv, BindingInfo, BindingKind, ShaderInfo, SHADERS};
+
+/// Runs a single compute shader once on the given buffers and returns the GPU time in
+/// milliseconds: the shader test harness, for comparing shader functions with their CPU twins.
+///
+/// `buffers` are bound in binding order (set 0); `threads` is divided by the reflected workgroup
+/// size, rounding up, so shaders must bound-check their invocation ids.
+pub fn run_shader(
+    gpu: &Gpu,
+    shader: &str,
+    buffers: &[&Buffer],
+    push: &[u8],
+    threads: [u32; 3],
+) -> Result<f64, GpuError> {
+    let pipeline = gpu.pipeline(shader, &[])?;
+    let timings = gpu.run(&[Pass { name: shader, pipeline: &pipeline, buffers, push, threads }])?;
+    Ok(timings[0].ms)
+}

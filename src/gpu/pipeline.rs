@@ -1,0 +1,162 @@
+//! Compute pipelines whose layouts come from naga's reflection of the SPIR-V.
+
+use super::context::DeviceShared;
+use super::error::{GpuError, VkContext};
+use super::shader::{BindingKind, ShaderInfo};
+use ash::vk;
+use std::sync::Arc;
+
+/// A value for a specialisation constant, by constant id.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SpecValue {
+    /// A `bool` constant (32-bit in SPIR-V).
+    Bool(bool),
+    /// A `uint` constant.
+    U32(u32),
+}
+
+impl SpecValue {
+    fn bits(self) -> u32 {
+        match self {
+            SpecValue::Bool(b) => u32::from(b),
+            SpecValue::U32(v) => v,
+        }
+    }
+}
+
+/// A compute pipeline with its descriptor set layout and pipeline layout.
+pub struct ComputePipeline {
+    device: Arc<DeviceShared>,
+    /// The reflected interface of its shader.
+    pub info: ShaderInfo,
+    pub(crate) set_layout: vk::DescriptorSetLayout,
+    pub(crate) layout: vk::PipelineLayout,
+    pub(crate) raw: vk::Pipeline,
+}
+
+impl ComputePipeline {
+    pub(crate) fn new(
+        device: Arc<DeviceShared>,
+        name: &str,
+        spirv: &[u8],
+        spec: &[(u32, SpecValue)],
+    ) -> Result<Self, GpuError> {
+        let info = ShaderInfo::reflect(name, spirv)?;
+        if let Some(b) = info.bindings.iter().find(|b| b.set != 0) {
+            return Err(GpuError::Reflection {
+                shader: name.to_owned(),
+                message: format!("binding {:?} is in set {}; beamseg uses set 0 only", b.name, b.set),
+            });
+        }
+        for (id, _) in spec {
+            if !info.spec_constants.iter().any(|(i, _)| i == id) {
+                return Err(GpuError::Reflection {
+                    shader: name.to_owned(),
+                    message: format!("no specialisation constant with id {id}"),
+                });
+            }
+        }
+        let layout_bindings: Vec<_> = info
+            .bindings
+            .iter()
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.binding)
+                    .descriptor_type(descriptor_type(b.kind))
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| GpuError::Reflection {
+            shader: name.to_owned(),
+            message: format!("not SPIR-V words: {e}"),
+        })?;
+        let push_ranges = [vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            .offset(0)
+            .size(info.push_constant_size)];
+        let push_ranges: &[vk::PushConstantRange] =
+            if info.push_constant_size > 0 { &push_ranges } else { &[] };
+        let entries: Vec<_> = spec
+            .iter()
+            .enumerate()
+            .map(|(i, (id, _))| vk::SpecializationMapEntry { constant_id: *id, offset: 4 * i as u32, size: 4 })
+            .collect();
+        let data: Vec<u32> = spec.iter().map(|(_, v)| v.bits()).collect();
+        let spec_info = vk::SpecializationInfo::default().map_entries(&entries).data(bytemuck::cast_slice(&data));
+        let d = &device.device;
+        // SAFETY: create infos reference locals that outlive the calls; partial objects are
+        // destroyed on error paths.
+        unsafe {
+            let set_layout = d
+                .create_descriptor_set_layout(
+                    &vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings),
+                    None,
+                )
+                .vk("vkCreateDescriptorSetLayout")?;
+            let set_layouts = [set_layout];
+            let layout = match d.create_pipeline_layout(
+                &vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(push_ranges),
+                None,
+            ) {
+                Ok(l) => l,
+                Err(result) => {
+                    d.destroy_descriptor_set_layout(set_layout, None);
+                    return Err(GpuError::Vulkan { call: "vkCreatePipelineLayout", result });
+                }
+            };
+            let module = match d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None) {
+                Ok(m) => m,
+                Err(result) => {
+                    d.destroy_pipeline_layout(layout, None);
+                    d.destroy_descriptor_set_layout(set_layout, None);
+                    return Err(GpuError::Vulkan { call: "vkCreateShaderModule", result });
+                }
+            };
+            let mut stage = vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::COMPUTE)
+                .module(module)
+                .name(c"main");
+            if !spec.is_empty() {
+                stage = stage.specialization_info(&spec_info);
+            }
+            let create = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
+            let result = d.create_compute_pipelines(vk::PipelineCache::null(), &create, None);
+            d.destroy_shader_module(module, None);
+            let raw = match result {
+                Ok(p) => p[0],
+                Err((_, result)) => {
+                    d.destroy_pipeline_layout(layout, None);
+                    d.destroy_descriptor_set_layout(set_layout, None);
+                    return Err(GpuError::Vulkan { call: "vkCreateComputePipelines", result });
+                }
+            };
+            device.set_name(raw, name);
+            Ok(Self { device, info, set_layout, layout, raw })
+        }
+    }
+
+    /// Number of workgroups needed to cover `threads` invocations in each dimension.
+    pub fn groups_for(&self, threads: [u32; 3]) -> [u32; 3] {
+        let wg = self.info.workgroup_size;
+        [0, 1, 2].map(|i| threads[i].div_ceil(wg[i].max(1)))
+    }
+}
+
+pub(crate) fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
+    match kind {
+        BindingKind::Uniform => vk::DescriptorType::UNIFORM_BUFFER,
+        BindingKind::Storage { .. } => vk::DescriptorType::STORAGE_BUFFER,
+    }
+}
+
+impl Drop for ComputePipeline {
+    fn drop(&mut self) {
+        // SAFETY: submissions are always waited for, so the pipeline is idle.
+        unsafe {
+            self.device.device.destroy_pipeline(self.raw, None);
+            self.device.device.destroy_pipeline_layout(self.layout, None);
+            self.device.device.destroy_descriptor_set_layout(self.set_layout, None);
+        }
+    }
+}

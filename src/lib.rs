@@ -1,0 +1,8 @@
+//! beamseg: recursive region segmentation for beam tracing (Koyama, Okada, Uchikawa), rendered
+//! windowless with Vulkan compute shaders. See `DESIGN.md` §3 for the data flow:
+//! scene → segmentation (CPU) → GPU upload → compute passes → image and statistics; and
+//! scene → BVH → reference tracer, against which every faster mode is measured.
+
+pub mod cpu;
+pub mod scene;
+pub mod gpu;

@@ -1,0 +1,408 @@
+//! Scene file loading: TOML → validated [`Scene`] with planar convex faces.
+//!
+//! Three passes over the text: a spanned syntax tree (syntax errors, NaN/Inf literals, and naming
+//! the element behind any later serde error), serde into [`raw`] structs that keep spans, and
+//! validation that builds the scene and points at the offending value on failure.
+
+mod locate;
+mod objects;
+mod polygon;
+mod raw;
+
+use super::error::write_located;
+use super::*;
+use glam::DVec3;
+use raw::{RawMaterial, RawScene, Str, V3};
+use std::collections::HashMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// Reads and parses the scene file at `path`; relative OBJ paths are resolved against its directory.
+pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        SceneError::new(path, SceneErrorKind::Io, format!("cannot read scene file `{}`: {e}", path.display()))
+    })?;
+    parse_scene(&text, path)
+}
+
+/// Parses scene text; `file` names it in messages and anchors relative OBJ paths.
+pub fn parse_scene(text: &str, file: &Path) -> Result<Scene, SceneError> {
+    let doc = toml::de::DeTable::parse(text).map_err(|e| {
+        SceneError::new(file, SceneErrorKind::Syntax, e.message().trim().to_string()).at_span(text, e.span())
+    })?;
+    // serde hands NaN and Inf over like any other number, so they are caught on the syntax tree.
+    if let Some(nf) = locate::first_non_finite(&doc) {
+        let mut err = SceneError::new(
+            file,
+            SceneErrorKind::InvalidNumber,
+            format!("`{}` = {} is not a finite number", locate::path_string(&nf.path), nf.text),
+        )
+        .at_offset(text, nf.span.start);
+        err.element = locate::element_of(&doc, &nf.path);
+        return Err(err);
+    }
+    let raw: RawScene = toml::from_str(text).map_err(|e| {
+        let message = e.message().trim().to_string();
+        let kind = if message.starts_with("unknown field") {
+            SceneErrorKind::UnknownKey
+        } else if message.starts_with("missing field") {
+            SceneErrorKind::MissingKey
+        } else {
+            SceneErrorKind::InvalidValue
+        };
+        let mut err = SceneError::new(file, kind, message).at_span(text, e.span());
+        err.element = e.span().and_then(|s| locate::element_of(&doc, &locate::path_at(&doc, s.start)));
+        err
+    })?;
+    Builder::new(text, file).build(&raw)
+}
+
+/// What the object builders need to name materials and report errors.
+struct Ctx<'a> {
+    /// The scene file, for messages.
+    file: &'a Path,
+    /// Its text, for turning spans into line:column.
+    text: &'a str,
+    /// Directory that relative OBJ paths start from.
+    dir: PathBuf,
+    /// Material name → index into the scene's materials.
+    materials: HashMap<String, usize>,
+}
+
+impl Ctx<'_> {
+    /// An error about `element` located at `span`.
+    fn err(&self, kind: SceneErrorKind, element: &str, span: Option<Range<usize>>, msg: impl Into<String>) -> SceneError {
+        SceneError::new(self.file, kind, msg).with_element(element).at_span(self.text, span)
+    }
+
+    /// A warning line in the same `FILE:LINE:COL: ELEMENT: message` form as errors.
+    fn warning(&self, element: &str, span: Option<Range<usize>>, msg: &str) -> String {
+        let (line, column) = match span {
+            Some(s) => {
+                let (l, c) = super::error::line_column(self.text, s.start);
+                (Some(l), Some(c))
+            }
+            None => (None, None),
+        };
+        let mut out = String::new();
+        // Writing into a String cannot fail.
+        let _ = write_located(&mut out, self.file, line, column, Some(element), msg);
+        out
+    }
+
+    /// Index of the material called `name`, or an UnknownMaterial error at its span.
+    fn material(&self, name: &Str, element: &str) -> Result<usize, SceneError> {
+        self.materials.get(name.get_ref()).copied().ok_or_else(|| {
+            let mut known: Vec<&str> = self.materials.keys().map(String::as_str).collect();
+            known.sort_unstable();
+            let defined = if known.is_empty() { "none".to_string() } else { known.join(", ") };
+            self.err(
+                SceneErrorKind::UnknownMaterial,
+                element,
+                Some(name.span()),
+                format!("unknown material `{}` (defined: {defined})", name.get_ref()),
+            )
+        })
+    }
+}
+
+/// Validates the raw scene and assembles the [`Scene`].
+struct Builder<'a> {
+    /// Shared context.
+    ctx: Ctx<'a>,
+}
+
+impl<'a> Builder<'a> {
+    /// A builder for `text` read from `file`.
+    fn new(text: &'a str, file: &'a Path) -> Self {
+        let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+        Builder { ctx: Ctx { file, text, dir, materials: HashMap::new() } }
+    }
+
+    /// Runs every check and builds the scene.
+    fn build(mut self, raw: &RawScene) -> Result<Scene, SceneError> {
+        let camera = self.camera(raw)?;
+        let settings = self.settings(raw)?;
+        let lights = raw
+            .light
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let element = locate::light_element(i);
+                Ok(Light {
+                    position: DVec3::from(*l.position.get_ref()),
+                    intensity: self.at_least(&l.intensity, 0.0, &element, "intensity")?,
+                    shadows: l.shadows,
+                })
+            })
+            .collect::<Result<Vec<_>, SceneError>>()?;
+        let materials = self.materials(raw)?;
+        self.ctx.materials = materials.iter().enumerate().map(|(i, m)| (m.name.clone(), i)).collect();
+
+        let mut faces = Vec::new();
+        let mut objects = Vec::with_capacity(raw.object.len());
+        let mut warnings = Vec::new();
+        for (oi, obj) in raw.object.iter().enumerate() {
+            let kind = obj.kind.get_ref().clone();
+            let name = obj.name.as_ref().map_or_else(|| format!("{kind}#{oi}"), |n| n.get_ref().clone());
+            let element = locate::object_element(Some(&name), None, oi);
+            let mesh = objects::build(&self.ctx, obj, &element)?;
+            objects::check_winding(&self.ctx, &mesh, &element, obj.kind.span())?;
+            let first_face = faces.len();
+            for f in &mesh.faces {
+                let face_el = format!("{element} face {}", f.label);
+                let span = f.span.clone().unwrap_or_else(|| obj.kind.span());
+                let pts: Vec<DVec3> = f.idx.iter().map(|&i| mesh.vertices[i]).collect();
+                match polygon::clean_face(&pts) {
+                    Ok(c) => faces.extend(c.pieces.into_iter().map(|vertices| Face {
+                        plane: Plane { normal: c.normal, d: c.normal.dot(vertices[0]) },
+                        vertices,
+                        material: f.material,
+                        object: oi,
+                    })),
+                    Err(polygon::FaceIssue::Degenerate(why)) => {
+                        warnings.push(self.ctx.warning(&face_el, Some(span), &format!("dropped degenerate face: {why}")));
+                    }
+                    Err(polygon::FaceIssue::NonPlanar { deviation, tolerance }) => {
+                        return Err(self.ctx.err(
+                            SceneErrorKind::NonPlanarFace,
+                            &face_el,
+                            Some(span),
+                            format!(
+                                "face is not planar: a vertex lies {deviation:.3e} from the face's plane \
+                                 (tolerance {tolerance:.3e} = {} x face diameter)",
+                                polygon::PLANAR_REL
+                            ),
+                        ));
+                    }
+                    Err(polygon::FaceIssue::SelfIntersecting(why)) => {
+                        return Err(self.ctx.err(
+                            SceneErrorKind::SelfIntersectingFace,
+                            &face_el,
+                            Some(span),
+                            format!("face boundary is not a simple polygon: {why}"),
+                        ));
+                    }
+                    Err(polygon::FaceIssue::NonFinite) => {
+                        return Err(self.ctx.err(
+                            SceneErrorKind::InvalidNumber,
+                            &face_el,
+                            Some(span),
+                            "the transform makes a vertex coordinate overflow",
+                        ));
+                    }
+                }
+            }
+            objects.push(ObjectInfo { name, kind, first_face, face_count: faces.len() - first_face });
+        }
+        if faces.is_empty() {
+            return Err(SceneError::new(
+                self.ctx.file,
+                SceneErrorKind::EmptyScene,
+                format!(
+                    "the scene has no faces ({} object{}, {} degenerate face{} dropped)",
+                    objects.len(),
+                    if objects.len() == 1 { "" } else { "s" },
+                    warnings.len(),
+                    if warnings.len() == 1 { "" } else { "s" },
+                ),
+            ));
+        }
+        Ok(Scene { camera, settings, lights, materials, faces, objects, warnings })
+    }
+
+    /// `[camera]`, with a frame that [`Camera::view`] can build without NaN.
+    fn camera(&self, raw: &RawScene) -> Result<Camera, SceneError> {
+        let c = raw.camera.get_ref();
+        let fov = *c.fov.get_ref();
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(self.ctx.err(
+                SceneErrorKind::OutOfRange,
+                "camera.fov",
+                Some(c.fov.span()),
+                format!("`fov` = {fov} must be in (0, 180) degrees"),
+            ));
+        }
+        let eye = DVec3::from(*c.eye.get_ref());
+        let look_at = DVec3::from(*c.look_at.get_ref());
+        let dir = look_at - eye;
+        let scale = eye.abs().max_element().max(look_at.abs().max_element());
+        if dir.length() <= 1e-12 * scale || dir.length() == 0.0 {
+            return Err(self.ctx.err(
+                SceneErrorKind::DegenerateCamera,
+                "camera.look_at",
+                Some(c.look_at.span()),
+                format!("`look_at` {look_at} equals `eye` {eye}: no view direction"),
+            ));
+        }
+        let (up, up_span) = match &c.up {
+            Some(u) => (DVec3::from(*u.get_ref()), Some(u.span())),
+            None => (DVec3::Y, Some(raw.camera.span())),
+        };
+        if up.length() == 0.0 {
+            return Err(self.ctx.err(
+                SceneErrorKind::DegenerateCamera,
+                "camera.up",
+                up_span,
+                "`up` has zero length",
+            ));
+        }
+        let sin = dir.normalize().cross(up.normalize()).length();
+        if !(sin > 1e-9) {
+            return Err(self.ctx.err(
+                SceneErrorKind::DegenerateCamera,
+                "camera.up",
+                up_span,
+                format!("`up` {up} is parallel to the view direction {}", dir.normalize()),
+            ));
+        }
+        Ok(Camera { eye, look_at, up, fov_y_deg: fov })
+    }
+
+    /// `[render]` with its defaults.
+    fn settings(&self, raw: &RawScene) -> Result<Settings, SceneError> {
+        let mut s = Settings { max_level: 3, ambient: DVec3::splat(0.1), background: DVec3::ZERO };
+        let Some(r) = &raw.render else {
+            return Ok(s);
+        };
+        let r = r.get_ref();
+        if let Some(ml) = &r.max_level {
+            let v = *ml.get_ref();
+            if !(1..=64).contains(&v) {
+                return Err(self.ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    "render.max_level",
+                    Some(ml.span()),
+                    format!("`max_level` = {v} must be in 1..=64"),
+                ));
+            }
+            s.max_level = v as u32;
+        }
+        if let Some(a) = &r.ambient {
+            s.ambient = self.at_least(a, 0.0, "render.ambient", "ambient")?;
+        }
+        if let Some(b) = &r.background {
+            s.background = self.at_least(b, 0.0, "render.background", "background")?;
+        }
+        Ok(s)
+    }
+
+    /// Materials in file order (the TOML map itself is sorted by name).
+    fn materials(&self, raw: &RawScene) -> Result<Vec<Material>, SceneError> {
+        let mut entries: Vec<(&Str, &RawMaterial)> = raw.material.iter().collect();
+        entries.sort_by_key(|(k, _)| k.span().start);
+        entries.into_iter().map(|(name, m)| self.material(name.get_ref(), m)).collect()
+    }
+
+    /// One material, with the defaults of its type.
+    fn material(&self, name: &str, m: &RawMaterial) -> Result<Material, SceneError> {
+        let element = locate::material_element(name);
+        let el = element.as_str();
+        let mirror = match m.kind.get_ref().as_str() {
+            "diffuse" => false,
+            "mirror" => true,
+            other => {
+                return Err(self.ctx.err(
+                    SceneErrorKind::InvalidValue,
+                    el,
+                    Some(m.kind.span()),
+                    format!("unknown material type `{other}`, expected `diffuse` or `mirror`"),
+                ))
+            }
+        };
+        if !mirror {
+            let only_mirror: [(&str, Option<Range<usize>>); 3] = [
+                ("ks", m.ks.as_ref().map(Spanned::span)),
+                ("tint", m.tint.as_ref().map(Spanned::span)),
+                ("fresnel", m.fresnel.as_ref().map(Spanned::span)),
+            ];
+            if let Some((key, span)) = only_mirror.into_iter().find(|(_, s)| s.is_some()) {
+                return Err(self.ctx.err(
+                    SceneErrorKind::UnknownKey,
+                    el,
+                    span,
+                    format!("`{key}` is only allowed on mirror materials (a diffuse material has ks = 0)"),
+                ));
+            }
+        }
+        let ks = match &m.ks {
+            Some(ks) => {
+                let v = *ks.get_ref();
+                if !(v > 0.0 && v <= 1.0) {
+                    return Err(self.ctx.err(
+                        SceneErrorKind::OutOfRange,
+                        el,
+                        Some(ks.span()),
+                        format!("`ks` = {v} must be in (0, 1] for a mirror"),
+                    ));
+                }
+                v
+            }
+            None if mirror => {
+                return Err(self.ctx.err(
+                    SceneErrorKind::MissingKey,
+                    el,
+                    Some(m.kind.span()),
+                    "a mirror material needs `ks` in (0, 1]",
+                ))
+            }
+            None => 0.0,
+        };
+        let color = match &m.color {
+            Some(c) => self.unit3(c, el, "color")?,
+            None if mirror => DVec3::ZERO,
+            None => DVec3::splat(0.8),
+        };
+        let kd = match &m.kd {
+            Some(kd) => {
+                let v = *kd.get_ref();
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(self.ctx.err(
+                        SceneErrorKind::OutOfRange,
+                        el,
+                        Some(kd.span()),
+                        format!("`kd` = {v} must be in [0, 1]"),
+                    ));
+                }
+                v
+            }
+            None if mirror => 0.0,
+            None => 1.0,
+        };
+        let tint = match &m.tint {
+            Some(t) => self.unit3(t, el, "tint")?,
+            None => DVec3::ONE,
+        };
+        let fresnel = m.fresnel.as_ref().is_some_and(|f| *f.get_ref());
+        Ok(Material { name: name.to_string(), color, kd, ks, tint, fresnel })
+    }
+
+    /// A vector whose components must all be at least `lo`.
+    fn at_least(&self, v: &V3, lo: f64, element: &str, key: &str) -> Result<DVec3, SceneError> {
+        let d = DVec3::from(*v.get_ref());
+        if d.min_element() < lo {
+            return Err(self.ctx.err(
+                SceneErrorKind::OutOfRange,
+                element,
+                Some(v.span()),
+                format!("`{key}` {d} must be >= {lo} in every component"),
+            ));
+        }
+        Ok(d)
+    }
+
+    /// A colour-like vector with components in [0, 1].
+    fn unit3(&self, v: &V3, element: &str, key: &str) -> Result<DVec3, SceneError> {
+        let d = DVec3::from(*v.get_ref());
+        if d.min_element() < 0.0 || d.max_element() > 1.0 {
+            return Err(self.ctx.err(
+                SceneErrorKind::OutOfRange,
+                element,
+                Some(v.span()),
+                format!("`{key}` {d} must be in [0, 1] in every component"),
+            ));
+        }
+        Ok(d)
+    }
+}

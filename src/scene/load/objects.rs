@@ -1,0 +1,563 @@
+//! Object kinds → indexed polygon meshes in world space, plus the orientation check of closed solids.
+
+use super::raw::{RawObject, RawScale, V3};
+use super::Ctx;
+use crate::scene::{SceneError, SceneErrorKind};
+use glam::{DMat3, DVec3};
+use std::collections::HashMap;
+use std::ops::Range;
+use toml::Spanned;
+
+/// One polygon of an object before clean-up: indices into [`Mesh::vertices`].
+#[derive(Debug, Clone)]
+pub(super) struct MeshFace {
+    /// Vertex indices, counter-clockwise seen from the front.
+    pub idx: Vec<usize>,
+    /// Material index.
+    pub material: usize,
+    /// How messages name this face within its object (`3`, `+y`, `top`).
+    pub label: String,
+    /// Where in the TOML the face comes from, if anywhere more precise than the object.
+    pub span: Option<Range<usize>>,
+}
+
+/// Whether an object's faces must bound a solid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Closure {
+    /// A generated solid (box, thick plate, prism): must be closed and outward.
+    Solid,
+    /// User geometry (polyhedron, mesh): checked only if every edge has exactly two faces.
+    IfClosed,
+    /// Single faces (quad, thin plate): never checked.
+    Open,
+}
+
+/// An object's polygons in world space.
+#[derive(Debug)]
+pub(super) struct Mesh {
+    /// Vertex positions (world space once [`transform`] has run).
+    pub vertices: Vec<DVec3>,
+    /// Polygons.
+    pub faces: Vec<MeshFace>,
+    /// Which orientation check applies.
+    pub closure: Closure,
+}
+
+/// Keys each object kind allows beyond type, name, material and the transform.
+const KIND_KEYS: &[(&str, &[&str])] = &[
+    ("box", &["min", "max", "face_materials"]),
+    ("quad", &["vertices"]),
+    ("plate", &["size", "thickness", "side_material"]),
+    ("prism", &["base", "height", "side_material", "cap_material"]),
+    ("polyhedron", &["vertices", "faces"]),
+    ("mesh", &["file"]),
+];
+
+/// Box face labels in the order [`box_faces`] produces them.
+const BOX_LABELS: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+
+/// Builds object `index` in local coordinates, then applies its transform.
+pub(super) fn build(ctx: &Ctx<'_>, obj: &RawObject, element: &str) -> Result<Mesh, SceneError> {
+    let kind = obj.kind.get_ref().as_str();
+    let unknown_kind = || {
+        let kinds: Vec<&str> = KIND_KEYS.iter().map(|(k, _)| *k).collect();
+        ctx.err(
+            SceneErrorKind::InvalidValue,
+            element,
+            Some(obj.kind.span()),
+            format!("unknown object type `{kind}`, expected one of {}", kinds.join(", ")),
+        )
+    };
+    let Some((_, allowed)) = KIND_KEYS.iter().find(|(k, _)| *k == kind) else {
+        return Err(unknown_kind());
+    };
+    for (key, span) in obj.present_keys() {
+        if !allowed.contains(&key) {
+            return Err(ctx.err(
+                SceneErrorKind::UnknownKey,
+                element,
+                Some(span),
+                format!("key `{key}` is not allowed for a {kind} object (allowed: {})", allowed.join(", ")),
+            ));
+        }
+    }
+    let material = ctx.material(&obj.material, element)?;
+    let mut mesh = match kind {
+        "box" => {
+            let min = require(ctx, &obj.min, "min", kind, element, obj)?;
+            let max = require(ctx, &obj.max, "max", kind, element, obj)?;
+            let (lo, hi) = (DVec3::from(*min.get_ref()), DVec3::from(*max.get_ref()));
+            if !(lo.cmplt(hi).all()) {
+                return Err(ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    element,
+                    Some(max.span()),
+                    format!("box `max` {hi} must exceed `min` {lo} in every coordinate"),
+                ));
+            }
+            let mut mats = [material; 6];
+            if let Some(fm) = &obj.face_materials {
+                for (key, name) in fm.get_ref() {
+                    let Some(k) = BOX_LABELS.iter().position(|l| l == key.get_ref()) else {
+                        return Err(ctx.err(
+                            SceneErrorKind::UnknownKey,
+                            element,
+                            Some(key.span()),
+                            format!(
+                                "unknown box face `{}` in `face_materials`, expected one of {}",
+                                key.get_ref(),
+                                BOX_LABELS.join(" ")
+                            ),
+                        ));
+                    };
+                    mats[k] = ctx.material(name, element)?;
+                }
+            }
+            box_mesh(lo, hi, mats)
+        }
+        "quad" => {
+            let verts = require(ctx, &obj.vertices, "vertices", kind, element, obj)?;
+            if verts.get_ref().len() < 3 {
+                return Err(ctx.err(
+                    SceneErrorKind::BadIndex,
+                    element,
+                    Some(verts.span()),
+                    format!("a quad needs at least 3 vertices, {} given", verts.get_ref().len()),
+                ));
+            }
+            let vertices: Vec<DVec3> = verts.get_ref().iter().map(|v| DVec3::from(*v.get_ref())).collect();
+            let idx = (0..vertices.len()).collect();
+            Mesh {
+                vertices,
+                faces: vec![MeshFace { idx, material, label: "0".into(), span: Some(verts.span()) }],
+                closure: Closure::Open,
+            }
+        }
+        "plate" => {
+            let size = require(ctx, &obj.size, "size", kind, element, obj)?;
+            let [w, d] = *size.get_ref();
+            if !(w > 0.0 && d > 0.0) {
+                return Err(ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    element,
+                    Some(size.span()),
+                    format!("plate `size` [{w}, {d}] must be positive"),
+                ));
+            }
+            let (hw, hd) = (0.5 * w, 0.5 * d);
+            match &obj.thickness {
+                Some(t) => {
+                    let t_val = *t.get_ref();
+                    if !(t_val > 0.0) {
+                        return Err(ctx.err(
+                            SceneErrorKind::OutOfRange,
+                            element,
+                            Some(t.span()),
+                            format!("plate `thickness` = {t_val} must be > 0"),
+                        ));
+                    }
+                    let side = match &obj.side_material {
+                        Some(s) => ctx.material(s, element)?,
+                        None => material,
+                    };
+                    let mut mats = [side; 6];
+                    mats[2] = material;
+                    box_mesh(DVec3::new(-hw, -t_val, -hd), DVec3::new(hw, 0.0, hd), mats)
+                }
+                None => {
+                    if let Some(s) = &obj.side_material {
+                        return Err(ctx.err(
+                            SceneErrorKind::UnknownKey,
+                            element,
+                            Some(s.span()),
+                            "`side_material` needs `thickness`: a plate without thickness has one face",
+                        ));
+                    }
+                    let vertices = vec![
+                        DVec3::new(-hw, 0.0, -hd),
+                        DVec3::new(-hw, 0.0, hd),
+                        DVec3::new(hw, 0.0, hd),
+                        DVec3::new(hw, 0.0, -hd),
+                    ];
+                    Mesh {
+                        vertices,
+                        faces: vec![MeshFace { idx: vec![0, 1, 2, 3], material, label: "+y".into(), span: None }],
+                        closure: Closure::Open,
+                    }
+                }
+            }
+        }
+        "prism" => prism(ctx, obj, kind, element, material)?,
+        "polyhedron" => polyhedron(ctx, obj, kind, element, material)?,
+        "mesh" => obj_mesh(ctx, obj, kind, element, material)?,
+        _ => return Err(unknown_kind()),
+    };
+    transform(ctx, obj, element, &mut mesh)?;
+    Ok(mesh)
+}
+
+/// The value of a required key, or a MissingKey error pointing at the object's `type`.
+fn require<'a, T>(
+    ctx: &Ctx<'_>,
+    v: &'a Option<T>,
+    key: &str,
+    kind: &str,
+    element: &str,
+    obj: &RawObject,
+) -> Result<&'a T, SceneError> {
+    v.as_ref().ok_or_else(|| {
+        ctx.err(
+            SceneErrorKind::MissingKey,
+            element,
+            Some(obj.kind.span()),
+            format!("a {kind} object needs `{key}`"),
+        )
+    })
+}
+
+/// An axis-aligned box; `mats` in [`BOX_LABELS`] order. Outward counter-clockwise by construction.
+fn box_mesh(lo: DVec3, hi: DVec3, mats: [usize; 6]) -> Mesh {
+    // Vertex i has x from bit 0, y from bit 1, z from bit 2 (0 = lo, 1 = hi).
+    let vertices = (0..8)
+        .map(|i| {
+            DVec3::new(
+                if i & 1 != 0 { hi.x } else { lo.x },
+                if i & 2 != 0 { hi.y } else { lo.y },
+                if i & 4 != 0 { hi.z } else { lo.z },
+            )
+        })
+        .collect();
+    let quads: [[usize; 4]; 6] = [
+        [1, 3, 7, 5], // +x
+        [0, 4, 6, 2], // -x
+        [2, 6, 7, 3], // +y
+        [0, 1, 5, 4], // -y
+        [4, 5, 7, 6], // +z
+        [0, 2, 3, 1], // -z
+    ];
+    let faces = quads
+        .iter()
+        .zip(BOX_LABELS)
+        .zip(mats)
+        .map(|((q, label), material)| MeshFace { idx: q.to_vec(), material, label: label.into(), span: None })
+        .collect();
+    Mesh { vertices, faces, closure: Closure::Solid }
+}
+
+/// An extruded polygon from y = 0 to y = height; caps are split into convex pieces later.
+fn prism(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material: usize) -> Result<Mesh, SceneError> {
+    let base = require(ctx, &obj.base, "base", kind, element, obj)?;
+    let height = require(ctx, &obj.height, "height", kind, element, obj)?;
+    let h = *height.get_ref();
+    if !(h > 0.0) {
+        return Err(ctx.err(
+            SceneErrorKind::OutOfRange,
+            element,
+            Some(height.span()),
+            format!("prism `height` = {h} must be > 0"),
+        ));
+    }
+    // Repeated points would only make zero-area side walls.
+    let mut pts: Vec<[f64; 2]> = Vec::new();
+    for p in base.get_ref() {
+        if pts.last() != Some(p.get_ref()) {
+            pts.push(*p.get_ref());
+        }
+    }
+    while pts.len() > 1 && pts.first() == pts.last() {
+        pts.pop();
+    }
+    if pts.len() < 3 {
+        return Err(ctx.err(
+            SceneErrorKind::BadIndex,
+            element,
+            Some(base.span()),
+            format!("a prism `base` needs at least 3 distinct points, {} given", pts.len()),
+        ));
+    }
+    // y component of the Newell normal of the top cap (x, h, z): positive means counter-clockwise
+    // seen from +y, which the construction below needs.
+    let n = pts.len();
+    let ny: f64 = (0..n)
+        .map(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            a[1] * b[0] - a[0] * b[1]
+        })
+        .sum();
+    if ny == 0.0 {
+        return Err(ctx.err(
+            SceneErrorKind::InvalidValue,
+            element,
+            Some(base.span()),
+            "prism `base` polygon has zero area",
+        ));
+    }
+    if ny < 0.0 {
+        pts.reverse();
+    }
+    let side = match &obj.side_material {
+        Some(s) => ctx.material(s, element)?,
+        None => material,
+    };
+    let cap = match &obj.cap_material {
+        Some(s) => ctx.material(s, element)?,
+        None => material,
+    };
+    let mut vertices: Vec<DVec3> = pts.iter().map(|p| DVec3::new(p[0], 0.0, p[1])).collect();
+    vertices.extend(pts.iter().map(|p| DVec3::new(p[0], h, p[1])));
+    let mut faces = vec![
+        MeshFace { idx: (n..2 * n).collect(), material: cap, label: "top".into(), span: Some(base.span()) },
+        MeshFace { idx: (0..n).rev().collect(), material: cap, label: "bottom".into(), span: Some(base.span()) },
+    ];
+    for i in 0..n {
+        let j = (i + 1) % n;
+        // Bottom edge i → j runs counter-clockwise seen from above, so (b_i, b_j, t_j, t_i)
+        // has the outward normal edge × up.
+        faces.push(MeshFace {
+            idx: vec![i, j, n + j, n + i],
+            material: side,
+            label: format!("side {i}"),
+            span: Some(base.span()),
+        });
+    }
+    Ok(Mesh { vertices, faces, closure: Closure::Solid })
+}
+
+/// Inline vertices and index faces.
+fn polyhedron(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material: usize) -> Result<Mesh, SceneError> {
+    let verts = require(ctx, &obj.vertices, "vertices", kind, element, obj)?;
+    let faces = require(ctx, &obj.faces, "faces", kind, element, obj)?;
+    let vertices: Vec<DVec3> = verts.get_ref().iter().map(|v| DVec3::from(*v.get_ref())).collect();
+    let nv = vertices.len();
+    let mut out = Vec::with_capacity(faces.get_ref().len());
+    for (fi, face) in faces.get_ref().iter().enumerate() {
+        let face_el = format!("{element} face {fi}");
+        if face.get_ref().len() < 3 {
+            return Err(ctx.err(
+                SceneErrorKind::BadIndex,
+                &face_el,
+                Some(face.span()),
+                format!("a face needs at least 3 vertex indices, {} given", face.get_ref().len()),
+            ));
+        }
+        let mut idx = Vec::with_capacity(face.get_ref().len());
+        for i in face.get_ref() {
+            let v = *i.get_ref();
+            if v < 0 || v as u64 >= nv as u64 {
+                return Err(ctx.err(
+                    SceneErrorKind::BadIndex,
+                    &face_el,
+                    Some(i.span()),
+                    format!("vertex index {v} is out of range (the object has {nv} vertices, indices 0..{nv})"),
+                ));
+            }
+            idx.push(v as usize);
+        }
+        out.push(MeshFace { idx, material, label: fi.to_string(), span: Some(face.span()) });
+    }
+    Ok(Mesh { vertices, faces: out, closure: Closure::IfClosed })
+}
+
+/// A Wavefront OBJ file, polygons kept as polygons.
+fn obj_mesh(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material: usize) -> Result<Mesh, SceneError> {
+    let file = require(ctx, &obj.file, "file", kind, element, obj)?;
+    let path = ctx.dir.join(file.get_ref());
+    let obj_err = |msg: String| ctx.err(SceneErrorKind::ObjFile, element, Some(file.span()), msg);
+    let bytes = std::fs::read(&path)
+        .map_err(|e| obj_err(format!("cannot read OBJ file `{}`: {e}", path.display())))?;
+    let options = tobj::LoadOptions {
+        single_index: false,
+        triangulate: false,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    // Materials come from the scene file, so the OBJ's own material libraries are not read.
+    let (models, _) = tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| {
+        Err(tobj::LoadError::GenericFailure)
+    })
+    .map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
+    let mut vertices = Vec::new();
+    let mut faces = Vec::new();
+    for model in &models {
+        let m = &model.mesh;
+        let base = vertices.len();
+        vertices.extend(m.positions.chunks_exact(3).map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)));
+        let nv = m.positions.len() / 3;
+        let arities: Vec<usize> = if m.face_arities.is_empty() {
+            vec![3; m.indices.len() / 3]
+        } else {
+            m.face_arities.iter().map(|&a| a as usize).collect()
+        };
+        let mut at = 0;
+        for arity in arities {
+            let Some(ids) = m.indices.get(at..at + arity) else {
+                return Err(obj_err(format!("OBJ file `{}` has a truncated face list", path.display())));
+            };
+            at += arity;
+            let fi = faces.len();
+            if arity < 3 {
+                return Err(ctx.err(
+                    SceneErrorKind::BadIndex,
+                    &format!("{element} face {fi}"),
+                    Some(file.span()),
+                    format!("OBJ file `{}`: face with {arity} vertices", path.display()),
+                ));
+            }
+            if let Some(bad) = ids.iter().find(|&&i| i as usize >= nv) {
+                return Err(ctx.err(
+                    SceneErrorKind::BadIndex,
+                    &format!("{element} face {fi}"),
+                    Some(file.span()),
+                    format!("OBJ file `{}`: vertex index {bad} out of range ({nv} vertices)", path.display()),
+                ));
+            }
+            faces.push(MeshFace {
+                idx: ids.iter().map(|&i| base + i as usize).collect(),
+                material,
+                label: fi.to_string(),
+                span: None,
+            });
+        }
+    }
+    Ok(Mesh { vertices, faces, closure: Closure::IfClosed })
+}
+
+/// The per-axis scale factors; zero would flatten the object, so it is rejected.
+fn scale_of(ctx: &Ctx<'_>, s: &Spanned<RawScale>, element: &str) -> Result<DVec3, SceneError> {
+    let v = match *s.get_ref() {
+        RawScale::Uniform(k) => DVec3::splat(k),
+        RawScale::Axes(a) => DVec3::from(a),
+    };
+    if v.x == 0.0 || v.y == 0.0 || v.z == 0.0 {
+        return Err(ctx.err(
+            SceneErrorKind::OutOfRange,
+            element,
+            Some(s.span()),
+            format!("`scale` {v} must be nonzero in every component"),
+        ));
+    }
+    Ok(v)
+}
+
+/// Applies scale, then rotation (about x, then y, then z), then translation, and keeps faces
+/// counter-clockwise when the scale mirrors the object.
+fn transform(ctx: &Ctx<'_>, obj: &RawObject, element: &str, mesh: &mut Mesh) -> Result<(), SceneError> {
+    let scale = match &obj.scale {
+        Some(s) => scale_of(ctx, s, element)?,
+        None => DVec3::ONE,
+    };
+    let deg = |v: &Option<V3>| v.as_ref().map_or(DVec3::ZERO, |v| DVec3::from(*v.get_ref()));
+    let r = deg(&obj.rotate);
+    let rot = DMat3::from_rotation_z(r.z.to_radians())
+        * DMat3::from_rotation_y(r.y.to_radians())
+        * DMat3::from_rotation_x(r.x.to_radians());
+    let t = deg(&obj.translate);
+    let identity = scale == DVec3::ONE && r == DVec3::ZERO && t == DVec3::ZERO;
+    if !identity {
+        for v in &mut mesh.vertices {
+            *v = rot * (*v * scale) + t;
+        }
+    }
+    if scale.x * scale.y * scale.z < 0.0 {
+        for f in &mut mesh.faces {
+            f.idx.reverse();
+        }
+    }
+    Ok(())
+}
+
+/// For closed solids: every edge traversed once in each direction and positive volume.
+pub(super) fn check_winding(ctx: &Ctx<'_>, mesh: &Mesh, element: &str, span: Range<usize>) -> Result<(), SceneError> {
+    if mesh.closure == Closure::Open {
+        return Ok(());
+    }
+    // Weld by exact position, so that meshes listing one corner twice still count as closed.
+    let mut canon: HashMap<[u64; 3], usize> = HashMap::new();
+    let weld: Vec<usize> = mesh
+        .vertices
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            // + 0.0 folds -0.0 into 0.0 so both weld together.
+            let key = [(v.x + 0.0).to_bits(), (v.y + 0.0).to_bits(), (v.z + 0.0).to_bits()];
+            *canon.entry(key).or_insert(i)
+        })
+        .collect();
+    let loops: Vec<Vec<usize>> = mesh
+        .faces
+        .iter()
+        .map(|f| {
+            let mut l: Vec<usize> = Vec::with_capacity(f.idx.len());
+            for &i in &f.idx {
+                let w = weld[i];
+                if l.last() != Some(&w) {
+                    l.push(w);
+                }
+            }
+            while l.len() > 1 && l.first() == l.last() {
+                l.pop();
+            }
+            l
+        })
+        .collect();
+    // Directed edge → faces using it.
+    let mut directed: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
+    for (fi, l) in loops.iter().enumerate() {
+        if l.len() < 2 {
+            continue;
+        }
+        for k in 0..l.len() {
+            directed.entry((l[k], l[(k + 1) % l.len()])).or_default().push(fi);
+        }
+    }
+    let uses = |a: usize, b: usize| directed.get(&(a, b)).map_or(0, Vec::len);
+    let closed = directed.keys().all(|&(a, b)| uses(a, b) + uses(b, a) == 2);
+    if !closed {
+        if mesh.closure == Closure::Solid {
+            return Err(ctx.err(
+                SceneErrorKind::WindingInconsistent,
+                element,
+                Some(span),
+                "generated solid is not closed",
+            ));
+        }
+        return Ok(());
+    }
+    let mut bad: Vec<(&(usize, usize), &Vec<usize>)> = directed.iter().filter(|(_, f)| f.len() > 1).collect();
+    bad.sort();
+    if let Some(((a, b), fs)) = bad.first() {
+        let label = |fi: usize| mesh.faces[fi].label.clone();
+        return Err(ctx.err(
+            SceneErrorKind::WindingInconsistent,
+            element,
+            Some(mesh.faces[fs[1]].span.clone().unwrap_or(span)),
+            format!(
+                "faces {} and {} both run from vertex {a} to vertex {b}: the faces of a closed solid must all be \
+                 counter-clockwise seen from outside",
+                label(fs[0]),
+                label(fs[1])
+            ),
+        ));
+    }
+    let c = mesh.vertices.iter().copied().sum::<DVec3>() / mesh.vertices.len().max(1) as f64;
+    let mut volume = 0.0;
+    for l in &loops {
+        for k in 1..l.len().saturating_sub(1) {
+            let (p, q, r) = (mesh.vertices[l[0]] - c, mesh.vertices[l[k]] - c, mesh.vertices[l[k + 1]] - c);
+            volume += p.dot(q.cross(r)) / 6.0;
+        }
+    }
+    if !(volume > 0.0) {
+        return Err(ctx.err(
+            SceneErrorKind::WindingInconsistent,
+            element,
+            Some(span),
+            format!(
+                "the closed solid's faces point inward (signed volume {volume:.6}): they must be \
+                 counter-clockwise seen from outside"
+            ),
+        ));
+    }
+    Ok(())
+}

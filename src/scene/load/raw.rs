@@ -1,0 +1,135 @@
+//! The scene file as written: serde structs that mirror the TOML, with spans kept on every value
+//! that a later check may have to point at. Objects and materials are flat structs (not tagged
+//! enums) because serde's tagged enums buffer their content and lose the spans.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use toml::Spanned;
+
+/// Three numbers with their span.
+pub(super) type V3 = Spanned<[f64; 3]>;
+/// A string with its span.
+pub(super) type Str = Spanned<String>;
+
+/// The whole file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScene {
+    pub camera: Spanned<RawCamera>,
+    #[serde(default)]
+    pub render: Option<Spanned<RawRender>>,
+    #[serde(default)]
+    pub light: Vec<RawLight>,
+    #[serde(default)]
+    pub material: BTreeMap<Str, RawMaterial>,
+    #[serde(default)]
+    pub object: Vec<RawObject>,
+}
+
+/// `[camera]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCamera {
+    pub eye: V3,
+    pub look_at: V3,
+    pub up: Option<V3>,
+    pub fov: Spanned<f64>,
+}
+
+/// `[render]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRender {
+    // Signed so that a negative level is reported as out of range, not as a type error.
+    pub max_level: Option<Spanned<i64>>,
+    pub ambient: Option<V3>,
+    pub background: Option<V3>,
+}
+
+/// One `[[light]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLight {
+    pub position: V3,
+    pub intensity: V3,
+    #[serde(default)]
+    pub shadows: bool,
+}
+
+/// One `[material.NAME]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawMaterial {
+    #[serde(rename = "type")]
+    pub kind: Str,
+    pub color: Option<V3>,
+    pub kd: Option<Spanned<f64>>,
+    pub ks: Option<Spanned<f64>>,
+    pub tint: Option<V3>,
+    pub fresnel: Option<Spanned<bool>>,
+}
+
+/// `scale = 1.5` or `scale = [sx, sy, sz]`.
+#[derive(Debug, Deserialize, Clone, Copy)]
+#[serde(untagged, expecting = "a number or an array of three numbers")]
+pub(super) enum RawScale {
+    Uniform(f64),
+    Axes([f64; 3]),
+}
+
+/// One `[[object]]`: the union of every kind's keys; which are allowed is checked per kind.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawObject {
+    #[serde(rename = "type")]
+    pub kind: Str,
+    pub name: Option<Str>,
+    pub material: Str,
+    pub translate: Option<V3>,
+    pub rotate: Option<V3>,
+    pub scale: Option<Spanned<RawScale>>,
+    // box
+    pub min: Option<V3>,
+    pub max: Option<V3>,
+    pub face_materials: Option<Spanned<BTreeMap<Str, Str>>>,
+    // quad, polyhedron
+    pub vertices: Option<Spanned<Vec<V3>>>,
+    // polyhedron; signed so that a negative index is a bad index, not a type error
+    pub faces: Option<Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>>,
+    // plate
+    pub size: Option<Spanned<[f64; 2]>>,
+    pub thickness: Option<Spanned<f64>>,
+    // plate, prism
+    pub side_material: Option<Str>,
+    // prism
+    pub cap_material: Option<Str>,
+    pub base: Option<Spanned<Vec<Spanned<[f64; 2]>>>>,
+    pub height: Option<Spanned<f64>>,
+    // mesh
+    pub file: Option<Str>,
+}
+
+impl RawObject {
+    /// The kind-specific keys that are present, with the span of each value.
+    pub fn present_keys(&self) -> Vec<(&'static str, std::ops::Range<usize>)> {
+        let mut keys = Vec::new();
+        let mut add = |name: &'static str, span: Option<std::ops::Range<usize>>| {
+            if let Some(s) = span {
+                keys.push((name, s));
+            }
+        };
+        add("min", self.min.as_ref().map(|v| v.span()));
+        add("max", self.max.as_ref().map(|v| v.span()));
+        add("face_materials", self.face_materials.as_ref().map(|v| v.span()));
+        add("vertices", self.vertices.as_ref().map(|v| v.span()));
+        add("faces", self.faces.as_ref().map(|v| v.span()));
+        add("size", self.size.as_ref().map(|v| v.span()));
+        add("thickness", self.thickness.as_ref().map(|v| v.span()));
+        add("side_material", self.side_material.as_ref().map(|v| v.span()));
+        add("cap_material", self.cap_material.as_ref().map(|v| v.span()));
+        add("base", self.base.as_ref().map(|v| v.span()));
+        add("height", self.height.as_ref().map(|v| v.span()));
+        add("file", self.file.as_ref().map(|v| v.span()));
+        keys
+    }
+}

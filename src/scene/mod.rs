@@ -1,0 +1,262 @@
+//! The scene: camera, render settings, lights, materials and the flat list of convex faces that
+//! every other stage (BSP, BVH, tracers, segmentation) works on.
+//!
+//! All CPU geometry is `f64`; the GPU receives `f32` copies. Faces are planar convex polygons,
+//! counter-clockwise seen from their front (the side their normal points to). Faces are one-sided:
+//! a ray or beam arriving from behind a face does not see it (back faces are culled), which is what
+//! the segmentation's back-face test needs. Shadow rays are blocked by faces from either side.
+
+mod error;
+mod load;
+
+pub use error::{SceneError, SceneErrorKind};
+pub use load::{load_scene, parse_scene};
+
+use glam::{DVec2, DVec3};
+
+/// Index of a face in [`Scene::faces`]; the id the path hashes are built from.
+pub type FaceId = u32;
+
+/// Pinhole camera: looks from `eye` towards `look_at`; `fov_y_deg` is the full vertical angle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position in world space.
+    pub eye: DVec3,
+    /// A point the camera looks at.
+    pub look_at: DVec3,
+    /// Approximate up direction (made orthogonal to the view direction).
+    pub up: DVec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov_y_deg: f64,
+}
+
+/// Orthonormal camera frame plus the screen scale, for a given aspect ratio (width / height).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// Eye position.
+    pub eye: DVec3,
+    /// Unit right vector (camera +x).
+    pub right: DVec3,
+    /// Unit up vector (camera +y).
+    pub up: DVec3,
+    /// Unit view direction (camera -z).
+    pub forward: DVec3,
+    /// Half-extent of the screen plane z = -1 along x: `tan(fov/2) * aspect`.
+    pub half_w: f64,
+    /// Half-extent of the screen plane z = -1 along y: `tan(fov/2)`.
+    pub half_h: f64,
+}
+
+impl Camera {
+    /// The camera frame for an image of the given aspect ratio (width / height).
+    pub fn view(&self, aspect: f64) -> View {
+        let forward = (self.look_at - self.eye).normalize();
+        let right = forward.cross(self.up).normalize();
+        let up = right.cross(forward);
+        let half_h = (self.fov_y_deg.to_radians() * 0.5).tan();
+        View { eye: self.eye, right, up, forward, half_w: half_h * aspect, half_h }
+    }
+}
+
+impl View {
+    /// Camera-space coordinates of a world point (x right, y up, looking down -z).
+    pub fn to_camera(&self, p: DVec3) -> DVec3 {
+        let q = p - self.eye;
+        DVec3::new(q.dot(self.right), q.dot(self.up), -q.dot(self.forward))
+    }
+
+    /// Normalised screen coordinates of a camera-space point in front of the eye (z < 0).
+    pub fn camera_to_ndc(&self, c: DVec3) -> DVec2 {
+        DVec2::new(c.x / (-c.z * self.half_w), c.y / (-c.z * self.half_h))
+    }
+
+    /// Unnormalised direction of the primary ray through NDC point `ndc`.
+    pub fn ray_dir(&self, ndc: DVec2) -> DVec3 {
+        self.right * (ndc.x * self.half_w) + self.up * (ndc.y * self.half_h) + self.forward
+    }
+}
+
+/// NDC of the centre of pixel (i, j) in a `w` x `h` image (DESIGN §2).
+pub fn pixel_ndc(i: u32, j: u32, w: u32, h: u32) -> DVec2 {
+    DVec2::new(
+        (i as f64 + 0.5) / w as f64 * 2.0 - 1.0,
+        1.0 - (j as f64 + 0.5) / h as f64 * 2.0,
+    )
+}
+
+/// Global render settings from the scene's `[render]` table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Deepest ray-tree level to simulate (1 = primary rays only).
+    pub max_level: u32,
+    /// Ambient light intensity (linear RGB), multiplied by each face's base colour.
+    pub ambient: DVec3,
+    /// Colour of rays that hit nothing (linear RGB).
+    pub background: DVec3,
+}
+
+/// A point light.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    /// World position.
+    pub position: DVec3,
+    /// Linear RGB intensity; irradiance falls off with the inverse square of the distance.
+    pub intensity: DVec3,
+    /// Whether this light casts shadows (only then are shadow rays traced for it).
+    pub shadows: bool,
+}
+
+/// A surface material: a diffuse part and an optional mirror part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Name from the scene file.
+    pub name: String,
+    /// Base colour (linear RGB), used by the ambient and Lambert terms.
+    pub color: DVec3,
+    /// Lambert coefficient in [0, 1].
+    pub kd: f64,
+    /// Mirror reflection coefficient in [0, 1] (at normal incidence when `fresnel` is set).
+    pub ks: f64,
+    /// Colour filter applied to reflected light.
+    pub tint: DVec3,
+    /// Use Schlick's Fresnel approximation with F0 = `ks` for the reflection coefficient.
+    pub fresnel: bool,
+}
+
+impl Material {
+    /// A material reflects (and so spawns reflection levels) when its `ks` is positive.
+    pub fn is_mirror(&self) -> bool {
+        self.ks > 0.0
+    }
+}
+
+/// A plane `normal · x = d` with a unit normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plane {
+    /// Unit normal, pointing to the front side.
+    pub normal: DVec3,
+    /// Offset: `normal · x = d` on the plane.
+    pub d: f64,
+}
+
+impl Plane {
+    /// Signed distance of `p` from the plane (positive on the front side).
+    pub fn distance(&self, p: DVec3) -> f64 {
+        self.normal.dot(p) - self.d
+    }
+
+    /// Mirror image of `p` through the plane.
+    pub fn reflect_point(&self, p: DVec3) -> DVec3 {
+        p - self.normal * (2.0 * self.distance(p))
+    }
+
+    /// Mirror image of direction `v` through the plane.
+    pub fn reflect_dir(&self, v: DVec3) -> DVec3 {
+        v - self.normal * (2.0 * self.normal.dot(v))
+    }
+}
+
+/// A planar convex polygon with at least three vertices, counter-clockwise seen from the front.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Face {
+    /// Vertices in counter-clockwise order seen from the front.
+    pub vertices: Vec<DVec3>,
+    /// The supporting plane; its normal points to the front.
+    pub plane: Plane,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+    /// Index into [`Scene::objects`].
+    pub object: usize,
+}
+
+impl Face {
+    /// Axis-aligned bounding box (min, max).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for v in &self.vertices {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+        (lo, hi)
+    }
+
+    /// Area of the polygon.
+    pub fn area(&self) -> f64 {
+        let v0 = self.vertices[0];
+        let mut s = DVec3::ZERO;
+        for w in self.vertices[1..].windows(2) {
+            s += (w[0] - v0).cross(w[1] - v0);
+        }
+        0.5 * s.length()
+    }
+
+    /// Mean of the vertices (inside the face, since it is convex).
+    pub fn centroid(&self) -> DVec3 {
+        self.vertices.iter().copied().sum::<DVec3>() / self.vertices.len() as f64
+    }
+}
+
+/// One object of the scene file, for messages and statistics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectInfo {
+    /// Name given in the file, or `kind#index`.
+    pub name: String,
+    /// Object kind: box, quad, plate, prism, polyhedron or mesh.
+    pub kind: String,
+    /// Faces of this object are `faces[first_face .. first_face + face_count]`.
+    pub first_face: usize,
+    /// Number of (convex, split) faces this object produced.
+    pub face_count: usize,
+}
+
+/// A loaded, validated scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The camera.
+    pub camera: Camera,
+    /// Render settings.
+    pub settings: Settings,
+    /// Point lights.
+    pub lights: Vec<Light>,
+    /// Materials, referenced by index from faces.
+    pub materials: Vec<Material>,
+    /// All faces, convex and planar.
+    pub faces: Vec<Face>,
+    /// Objects in file order.
+    pub objects: Vec<ObjectInfo>,
+    /// Non-fatal findings of the loader (e.g. dropped zero-area faces).
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    /// Material of face `f`.
+    pub fn material_of(&self, f: FaceId) -> &Material {
+        &self.materials[self.faces[f as usize].material]
+    }
+
+    /// Axis-aligned bounding box of all faces (min, max).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        for f in &self.faces {
+            let (a, b) = f.bounds();
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        (lo, hi)
+    }
+
+    /// Length of the bounding-box diagonal, including the eye: the scene's size for relative tolerances.
+    pub fn extent(&self) -> f64 {
+        let (lo, hi) = self.bounds();
+        let lo = lo.min(self.camera.eye);
+        let hi = hi.max(self.camera.eye);
+        (hi - lo).length().max(f64::MIN_POSITIVE)
+    }
+
+    /// Number of faces whose material is a mirror.
+    pub fn mirror_count(&self) -> usize {
+        self.faces.iter().filter(|f| self.materials[f.material].is_mirror()).count()
+    }
+}

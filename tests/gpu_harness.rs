@@ -1,0 +1,183 @@
+//! The shader test harness and the interface checks every shader must pass.
+
+mod gpu_common;
+
+use beamseg::cpu::intersect::{intersect_face, Ray};
+use beamseg::gpu::{run_shader, ShaderInfo, SHADERS};
+use glam::{DVec3, Vec3};
+use gpu_common::with_gpu;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Every embedded shader parses and validates with naga, and has a compute entry point.
+#[test]
+fn every_shader_validates_with_naga() {
+    assert!(!SHADERS.is_empty(), "no shaders were embedded");
+    for (name, spirv) in SHADERS {
+        let info = ShaderInfo::reflect(name, spirv).unwrap_or_else(|e| panic!("{e}"));
+        assert!(info.workgroup_size.iter().all(|&n| n > 0), "{name}: workgroup size {:?}", info.workgroup_size);
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct TestRay {
+    origin: [f32; 4],
+    dir: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct TestPush {
+    plane: [f32; 4],
+    vertex_count: u32,
+    ray_count: u32,
+    _pad: [u32; 2],
+}
+
+/// The harness structs match what naga reflects from `test_intersect.comp`.
+#[test]
+fn test_intersect_layouts_match_naga() {
+    let info = ShaderInfo::reflect("test_intersect", beamseg::gpu::shader_spirv("test_intersect").unwrap()).unwrap();
+    let ray = info.struct_layout("TestRay").expect("TestRay in shader");
+    assert_eq!(ray.size as usize, std::mem::size_of::<TestRay>());
+    assert_eq!(ray.members[1].offset as usize, std::mem::offset_of!(TestRay, dir));
+    // The push block's size is rounded up to its 16-byte alignment (the vec4), hence the padding.
+    assert_eq!(info.push_constant_size as usize, std::mem::size_of::<TestPush>());
+}
+
+/// A random convex polygon: points on an ellipse at sorted random angles, placed in 3D.
+fn random_face(rng: &mut ChaCha8Rng) -> (Vec<Vec3>, Vec3) {
+    let n = rng.random_range(3..=8);
+    let mut angles: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..std::f64::consts::TAU)).collect();
+    angles.sort_by(f64::total_cmp);
+    angles.dedup_by(|a, b| (*a - *b).abs() < 0.05);
+    while angles.len() < 3 {
+        angles = vec![0.0, 2.0, 4.0];
+    }
+    let (rx, ry) = (rng.random_range(0.2..3.0), rng.random_range(0.2..3.0));
+    let normal = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+        .normalize_or(DVec3::Z);
+    let u = normal.any_orthonormal_vector();
+    let v = normal.cross(u);
+    let centre = DVec3::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+    let verts = angles
+        .iter()
+        .map(|a| (centre + u * (rx * a.cos()) + v * (ry * a.sin())).as_vec3())
+        .collect();
+    (verts, normal.as_vec3())
+}
+
+/// Distance from `p` (in the face plane) to the polygon's boundary.
+fn boundary_distance(p: DVec3, verts: &[DVec3]) -> f64 {
+    (0..verts.len())
+        .map(|i| {
+            let (a, b) = (verts[i], verts[(i + 1) % verts.len()]);
+            let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+            (a + (b - a) * t - p).length()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// GPU `intersect_face` (f32) agrees with the CPU twin (f64 on the same f32 inputs) on 12,000 seeded
+/// rays: hits inside, misses outside, rays aimed exactly at edges and vertices, rays parallel to the
+/// face and rays from behind. Hit/miss must be identical except for rays whose hit point lies within
+/// the band 1e-5 x face size of the boundary, or whose direction is within 1e-5 rad of the plane;
+/// distances must agree to 1e-4 relative.
+#[test]
+fn gpu_intersection_matches_cpu_twin() {
+    const FACES: usize = 200;
+    const RAYS_PER_FACE: usize = 60;
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
+    with_gpu(|gpu| {
+        let (mut total, mut banded, mut banded_interior, mut edge_aims, mut parallel) = (0, 0, 0, 0, 0);
+        for face_index in 0..FACES {
+            let (verts, normal) = random_face(&mut rng);
+            let plane_w = normal.dot(verts[0]);
+            let verts64: Vec<DVec3> = verts.iter().map(|v| v.as_dvec3()).collect();
+            let size = (0..verts64.len()).map(|i| (verts64[i] - verts64[0]).length()).fold(0.0, f64::max);
+            let mut rays = Vec::with_capacity(RAYS_PER_FACE);
+            for k in 0..RAYS_PER_FACE {
+                let (w1, w2) = (rng.random_range(0.0f32..1.0), rng.random_range(0.0f32..1.0));
+                let weights: Vec<f32> = verts.iter().map(|_| rng.random_range(0.05f32..1.0)).collect();
+                let inside = verts.iter().zip(&weights).map(|(v, w)| *v * *w).sum::<Vec3>() / weights.iter().sum::<f32>();
+                let corner = verts[(k / 6) % verts.len()];
+                let next = verts[(k / 6 + 1) % verts.len()];
+                let target = match k % 6 {
+                    // Strictly inside: a convex combination with positive weights.
+                    0 | 1 => inside,
+                    // Strictly outside: a vertex pushed away from an interior point.
+                    2 => corner + (corner - inside) * (0.01 + w2),
+                    // Exactly on an edge, or exactly a vertex.
+                    3 => corner.lerp(next, w1),
+                    _ => corner,
+                };
+                if k % 6 >= 3 {
+                    edge_aims += 1;
+                }
+                let side = if k % 7 == 0 { -1.0 } else { 1.0 };
+                let origin = target + (normal * side + Vec3::new(w1 - 0.5, w2 - 0.5, 0.3) * 0.5) * rng.random_range(0.5f32..20.0);
+                let mut dir = target - origin;
+                if k % 13 == 0 {
+                    dir -= normal * normal.dot(dir);
+                    parallel += 1;
+                }
+                let one_sided = k % 2 == 0;
+                rays.push(TestRay {
+                    origin: [origin.x, origin.y, origin.z, if one_sided { 1.0 } else { 0.0 }],
+                    dir: [dir.x, dir.y, dir.z, 0.0],
+                });
+            }
+            let vbuf: Vec<[f32; 4]> = verts.iter().map(|v| [v.x, v.y, v.z, 1.0]).collect();
+            let vertices = gpu.upload("vertices", &vbuf).unwrap();
+            let ray_buf = gpu.upload("rays", &rays).unwrap();
+            let results = gpu.buffer("results", 4 * rays.len() as u64).unwrap();
+            let push = TestPush {
+                plane: [normal.x, normal.y, normal.z, plane_w],
+                vertex_count: verts.len() as u32,
+                ray_count: rays.len() as u32,
+                _pad: [0; 2],
+            };
+            let push_bytes = bytemuck::bytes_of(&push);
+            run_shader(gpu, "test_intersect", &[&vertices, &ray_buf, &results], push_bytes, [rays.len() as u32, 1, 1])
+                .unwrap();
+            let gpu_t: Vec<f32> = results.read();
+            for (i, r) in rays.iter().enumerate() {
+                let ray = Ray {
+                    origin: Vec3::from_slice(&r.origin[..3]).as_dvec3(),
+                    dir: Vec3::from_slice(&r.dir[..3]).as_dvec3(),
+                };
+                let cpu = intersect_face(&ray, &verts64, normal.as_dvec3(), r.origin[3] != 0.0);
+                let g = gpu_t[i];
+                total += 1;
+                let plane_t = (f64::from(plane_w) - normal.as_dvec3().dot(ray.origin)) / normal.as_dvec3().dot(ray.dir);
+                let grazing = normal.as_dvec3().dot(ray.dir.normalize()).abs() < 1e-5;
+                let near_edge = plane_t.is_finite()
+                    && boundary_distance(ray.origin + ray.dir * plane_t, &verts64) < 1e-5 * size;
+                match cpu {
+                    Some(h) if g > 0.0 => {
+                        let rel = (f64::from(g) - h.t).abs() / h.t;
+                        assert!(rel < 1e-4 || grazing, "face {face_index} ray {i}: t gpu {g} cpu {} (rel {rel:e})", h.t);
+                    }
+                    None if g < 0.0 => {}
+                    _ if near_edge || grazing => {
+                        banded += 1;
+                        if i % 6 < 3 && i % 13 != 0 {
+                            banded_interior += 1;
+                        }
+                    }
+                    _ => panic!(
+                        "face {face_index} ray {i} ({:?}): gpu t = {g}, cpu {cpu:?}, boundary distance {:e} of size {size}",
+                        r,
+                        boundary_distance(ray.origin + ray.dir * plane_t, &verts64)
+                    ),
+                }
+            }
+        }
+        assert_eq!(total, FACES * RAYS_PER_FACE);
+        assert!(edge_aims >= 4000 && parallel >= 800, "edge/vertex aims {edge_aims}, parallel {parallel}");
+        // The band is for rays aimed exactly at the boundary; random rays must almost never need it.
+        assert!(banded_interior * 200 < total, "{banded_interior} of {total} random (not edge-aimed) rays disagreed in the band");
+        eprintln!("{total} rays, {edge_aims} aimed at edges/vertices, {parallel} parallel, {banded} banded disagreements ({banded_interior} not edge-aimed)");
+    });
+}
