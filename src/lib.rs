@@ -6,3 +6,5 @@
 pub mod cpu;
 pub mod scene;
 pub mod gpu;
+pub mod bvh;
+pub mod render;

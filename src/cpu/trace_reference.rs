@@ -10,8 +10,9 @@ use super::path::BACKGROUND;
 use crate::scene::{pixel_ndc, FaceId, Scene, View};
 use glam::{DVec2, DVec3};
 
-/// Shadow-ray parameter margin at both ends of the segment to the light, relative to its length.
-const SHADOW_EPS: f64 = 1e-6;
+/// Shadow-ray parameter margin at both ends of the segment to the light, relative to its length:
+/// large enough for the GPU's f32 hits on faces that touch the shaded point, shared with it.
+pub const SHADOW_EPS: f64 = 1e-4;
 
 /// Colour and path of one traced pixel ray.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,0 +1,76 @@
+// Scene tables shared by every tracing shader, bindings 0..6 of set 0. The Rust twins of these
+// structs are in src/render/layout.rs; a test checks them against naga's reflection of this file.
+#ifndef SCENE_GLSL
+#define SCENE_GLSL
+
+// Per-render constants. std140 and std430 agree because every member is a 16-byte vector.
+struct Frame {
+    vec4 eye;         // xyz: eye position
+    vec4 right;       // xyz: camera right scaled by the screen half-width tan(fov/2)*aspect
+    vec4 up;          // xyz: camera up scaled by the screen half-height tan(fov/2)
+    vec4 forward;     // xyz: unit view direction
+    vec4 ambient;     // rgb: ambient intensity
+    vec4 background;  // rgb: colour of rays that hit nothing
+    uvec4 size;       // width, height, max_level, light_count
+    vec4 inv_size;    // 1/width, 1/height (f32, rounded on the CPU), shadow epsilon, unused
+};
+
+// A convex face: plane (xyz normal, w offset: n·x = w) and its vertex range; flags: FACE_*.
+struct Face {
+    vec4 plane;
+    uint first_vertex;
+    uint vertex_count;
+    uint material;
+    uint flags;
+};
+
+const uint FACE_MIRROR = 1u;
+const uint FACE_FRESNEL = 2u;
+
+struct Material {
+    vec4 color_kd;    // rgb: base colour, a: kd
+    vec4 tint_ks;     // rgb: reflection tint, a: ks
+};
+
+struct Light {
+    vec3 position;
+    uint shadows;
+    vec4 intensity;   // rgb
+};
+
+// Inner node: count == 0, left child = this + 1, right child = right_or_first.
+// Leaf: faces face_order[right_or_first .. right_or_first + count].
+struct BvhNode {
+    vec3 lo;
+    uint right_or_first;
+    vec3 hi;
+    uint count;
+};
+
+layout(std140, set = 0, binding = 0) uniform FrameBlock { Frame frame; };
+layout(std430, set = 0, binding = 1) readonly buffer Faces { Face faces[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Vertices { vec4 vertices[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Materials { Material materials[]; };
+layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
+layout(std430, set = 0, binding = 5) readonly buffer BvhNodes { BvhNode nodes[]; };
+layout(std430, set = 0, binding = 6) readonly buffer FaceOrder { uint face_order[]; };
+
+// Effects the scene calls for, as specialisation constants so disabled work is compiled out.
+layout(constant_id = 0) const bool EFFECT_LAMBERT = true;
+layout(constant_id = 1) const bool EFFECT_SHADOWS = true;
+layout(constant_id = 2) const bool EFFECT_REFLECTION = true;
+layout(constant_id = 3) const bool EFFECT_FRESNEL = true;
+
+// NDC of the centre of pixel (i, j): integer arithmetic, then one multiply by the CPU-rounded
+// reciprocal, so the CPU (geometry::pixel_centre_f32) gets bit-identical coordinates.
+vec2 pixel_ndc(uvec2 px) {
+    precise float x = float(int(2u * px.x + 1u) - int(frame.size.x)) * frame.inv_size.x;
+    precise float y = float(int(frame.size.y) - int(2u * px.y + 1u)) * frame.inv_size.y;
+    return vec2(x, y);
+}
+
+vec3 primary_dir(vec2 ndc) {
+    return normalize(frame.forward.xyz + frame.right.xyz * ndc.x + frame.up.xyz * ndc.y);
+}
+
+#endif

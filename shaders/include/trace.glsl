@@ -1,0 +1,196 @@
+// BVH traversal, shadow tests and the iterative shading loop shared by the reference tracer and
+// the representative rays, so both run the very same code. Twin: src/cpu/trace_reference.rs.
+#ifndef TRACE_GLSL
+#define TRACE_GLSL
+
+#include "scene.glsl"
+#include "intersect.glsl"
+#include "path.glsl"
+
+const uint NO_FACE = 0xffffffffu;
+const int STACK_SIZE = 64;
+
+bool box_hit(BvhNode n, vec3 o, vec3 inv_d, float t_max) {
+    vec3 t0 = (n.lo - o) * inv_d;
+    vec3 t1 = (n.hi - o) * inv_d;
+    vec3 tn = min(t0, t1);
+    vec3 tf = max(t0, t1);
+    float t_near = max(max(tn.x, tn.y), max(tn.z, 0.0));
+    float t_far = min(min(tf.x, tf.y), tf.z);
+    return t_near <= t_far && t_near <= t_max;
+}
+
+// Reciprocal direction with zero components replaced by a tiny value of the same sign, so that
+// the slab test never computes 0 * inf.
+vec3 safe_inverse(vec3 d) {
+    const float tiny = 1e-30;
+    vec3 s = mix(d, sign(d + vec3(tiny * 0.5)) * tiny, lessThan(abs(d), vec3(tiny)));
+    return 1.0 / s;
+}
+
+// Nearest front-facing face along (o, d), ignoring `exclude`; NO_FACE on a miss.
+uint nearest_hit(vec3 o, vec3 d, uint exclude, out float t_hit) {
+    vec3 inv_d = safe_inverse(d);
+    float best_t = 3.0e38;
+    uint best = NO_FACE;
+    uint stack[STACK_SIZE];
+    int sp = 0;
+    uint node = 0u;
+    while (true) {
+        BvhNode n = nodes[node];
+        if (box_hit(n, o, inv_d, best_t)) {
+            if (n.count == 0u) {
+                if (sp < STACK_SIZE) {
+                    stack[sp++] = n.right_or_first;
+                }
+                node = node + 1u;
+                continue;
+            }
+            for (uint k = 0u; k < n.count; ++k) {
+                uint f = face_order[n.right_or_first + k];
+                if (f == exclude) {
+                    continue;
+                }
+                Face face = faces[f];
+                float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, true);
+                if (t > 0.0 && t < best_t) {
+                    best_t = t;
+                    best = f;
+                }
+            }
+        }
+        if (sp == 0) {
+            break;
+        }
+        node = stack[--sp];
+    }
+    t_hit = best_t;
+    return best;
+}
+
+// Whether any face but `from` blocks the segment p -> p + l (two-sided: solids block both ways).
+bool occluded(vec3 p, vec3 l, uint from) {
+    vec3 inv_d = safe_inverse(l);
+    float eps = frame.inv_size.z;
+    uint stack[STACK_SIZE];
+    int sp = 0;
+    uint node = 0u;
+    while (true) {
+        BvhNode n = nodes[node];
+        if (box_hit(n, p, inv_d, 1.0)) {
+            if (n.count == 0u) {
+                if (sp < STACK_SIZE) {
+                    stack[sp++] = n.right_or_first;
+                }
+                node = node + 1u;
+                continue;
+            }
+            for (uint k = 0u; k < n.count; ++k) {
+                uint f = face_order[n.right_or_first + k];
+                if (f == from) {
+                    continue;
+                }
+                Face face = faces[f];
+                float t = intersect_face(p, l, face.first_vertex, face.vertex_count, face.plane, false);
+                if (t > eps && t < 1.0 - eps) {
+                    return true;
+                }
+            }
+        }
+        if (sp == 0) {
+            break;
+        }
+        node = stack[--sp];
+    }
+    return false;
+}
+
+// Ambient plus Lambert from every light (shadow-tested where the light asks) at point p of face f.
+vec3 shade_local(uint f, vec3 p, inout uint shadow_rays) {
+    Face face = faces[f];
+    Material m = materials[face.material];
+    vec3 base = m.color_kd.rgb;
+    vec3 c = frame.ambient.rgb * base;
+    if (EFFECT_LAMBERT && m.color_kd.a > 0.0) {
+        vec3 n = face.plane.xyz;
+        for (uint i = 0u; i < frame.size.w; ++i) {
+            Light light = lights[i];
+            vec3 l = light.position - p;
+            float dist2 = dot(l, l);
+            float cosine = dot(n, l) * inversesqrt(dist2);
+            if (cosine <= 0.0) {
+                continue;
+            }
+            if (EFFECT_SHADOWS && light.shadows != 0u) {
+                shadow_rays += 1u;
+                if (occluded(p, l, f)) {
+                    continue;
+                }
+            }
+            c += base * light.intensity.rgb * (m.color_kd.a * cosine / dist2);
+        }
+    }
+    return c;
+}
+
+// Reflection weight of face f for a ray arriving along d: ks * tint, with Schlick's Fresnel
+// (F0 = ks) where the material asks for it.
+vec3 reflection_weight(uint f, vec3 d) {
+    Face face = faces[f];
+    Material m = materials[face.material];
+    float k = m.tint_ks.a;
+    if (EFFECT_FRESNEL && (face.flags & FACE_FRESNEL) != 0u) {
+        float c = clamp(-dot(face.plane.xyz, d), 0.0, 1.0);
+        float x = 1.0 - c;
+        k = k + (1.0 - k) * (x * x) * (x * x) * x;
+    }
+    return m.tint_ks.rgb * k;
+}
+
+struct PathResult {
+    vec3 color;
+    uint hash;
+    uint reflection_rays;
+    uint shadow_rays;
+};
+
+// Traces a ray from o along unit d down to max_level: ambient + Lambert at every hit, plus the
+// reflected ray's radiance weighted by reflection_weight at mirrors (a loop carrying the weight).
+PathResult trace_path(vec3 o, vec3 d, uint max_level) {
+    PathResult r;
+    r.color = vec3(0.0);
+    r.hash = PATH_HASH_START;
+    r.reflection_rays = 0u;
+    r.shadow_rays = 0u;
+    vec3 weight = vec3(1.0);
+    uint exclude = NO_FACE;
+    for (uint level = 1u; level <= max_level; ++level) {
+        float t;
+        uint f = nearest_hit(o, d, exclude, t);
+        if (f == NO_FACE) {
+            r.color += weight * frame.background.rgb;
+            r.hash = path_hash_push(r.hash, BACKGROUND);
+            break;
+        }
+        r.hash = path_hash_push(r.hash, f);
+        vec3 p = o + d * t;
+        r.color += weight * shade_local(f, p, r.shadow_rays);
+        Face face = faces[f];
+        // Spec constants are tested on their own: naga cannot read OpSpecConstantOp (e.g. a `!`).
+        bool reflects = false;
+        if (EFFECT_REFLECTION) {
+            reflects = (face.flags & FACE_MIRROR) != 0u && level < max_level;
+        }
+        if (!reflects) {
+            break;
+        }
+        weight *= reflection_weight(f, d);
+        d = reflect(d, face.plane.xyz);
+        o = p;
+        exclude = f;
+        r.reflection_rays += 1u;
+    }
+    return r;
+}
+
+#endif

@@ -1,0 +1,180 @@
+//! Bounding-volume hierarchy over the scene's faces: binned SAH build on the CPU, flattened to
+//! the array layout the GPU traversal (`shaders/include/trace.glsl`) walks.
+
+use crate::scene::Scene;
+use glam::{DVec3, Vec3};
+
+/// Number of SAH bins per axis.
+const BINS: usize = 16;
+/// Leaves hold at most this many faces.
+const MAX_LEAF: usize = 4;
+
+/// A flattened BVH node. Inner nodes: `count == 0`, the left child is the next node and the right
+/// child is at `right_or_first`. Leaves: faces `order[right_or_first .. right_or_first + count]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BvhNode {
+    /// Box minimum.
+    pub lo: Vec3,
+    /// Box maximum.
+    pub hi: Vec3,
+    /// Right child (inner node) or first face slot (leaf).
+    pub right_or_first: u32,
+    /// Face count (leaf) or 0 (inner node).
+    pub count: u32,
+}
+
+/// The hierarchy plus the face order its leaves index into.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bvh {
+    /// Nodes in depth-first order; node 0 is the root.
+    pub nodes: Vec<BvhNode>,
+    /// Face ids in leaf order.
+    pub order: Vec<u32>,
+    /// Depth of the deepest leaf (root = 1).
+    pub depth: u32,
+}
+
+struct Item {
+    lo: DVec3,
+    hi: DVec3,
+    centre: DVec3,
+    face: u32,
+}
+
+impl Bvh {
+    /// Builds the hierarchy over all faces of `scene`.
+    pub fn build(scene: &Scene) -> Self {
+        let mut items: Vec<Item> = scene
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let (lo, hi) = f.bounds();
+                Item { lo, hi, centre: (lo + hi) * 0.5, face: i as u32 }
+            })
+            .collect();
+        let mut bvh = Bvh { nodes: Vec::new(), order: Vec::new(), depth: 0 };
+        if !items.is_empty() {
+            let n = items.len();
+            bvh.build_node(&mut items[..n], 1);
+        }
+        bvh
+    }
+
+    fn build_node(&mut self, items: &mut [Item], depth: u32) {
+        self.depth = self.depth.max(depth);
+        let (lo, hi) = bounds(items);
+        let index = self.nodes.len();
+        // Boxes are rounded outwards to f32 so the GPU never misses a face its box should contain.
+        self.nodes.push(BvhNode { lo: round_down(lo), hi: round_up(hi), right_or_first: 0, count: 0 });
+        let split = if items.len() <= MAX_LEAF { None } else { sah_split(items) };
+        match split {
+            None => {
+                self.nodes[index].right_or_first = self.order.len() as u32;
+                self.nodes[index].count = items.len() as u32;
+                self.order.extend(items.iter().map(|i| i.face));
+            }
+            Some(mid) => {
+                let (left, right) = items.split_at_mut(mid);
+                self.build_node(left, depth + 1);
+                self.nodes[index].right_or_first = self.nodes.len() as u32;
+                self.build_node(right, depth + 1);
+            }
+        }
+    }
+}
+
+fn bounds(items: &[Item]) -> (DVec3, DVec3) {
+    items.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), i| {
+        (lo.min(i.lo), hi.max(i.hi))
+    })
+}
+
+fn half_area(lo: DVec3, hi: DVec3) -> f64 {
+    let d = (hi - lo).max(DVec3::ZERO);
+    d.x * d.y + d.y * d.z + d.z * d.x
+}
+
+/// Partitions `items` along the best binned-SAH plane; `None` when a leaf is cheaper.
+fn sah_split(items: &mut [Item]) -> Option<usize> {
+    let (clo, chi) = items.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), i| {
+        (lo.min(i.centre), hi.max(i.centre))
+    });
+    let extent = chi - clo;
+    let mut best: Option<(f64, usize, usize)> = None;
+    for axis in 0..3 {
+        if extent[axis] <= 0.0 {
+            continue;
+        }
+        let bin_of = |c: DVec3| (((c[axis] - clo[axis]) / extent[axis] * BINS as f64) as usize).min(BINS - 1);
+        let mut counts = [0usize; BINS];
+        let mut boxes = [(DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)); BINS];
+        for it in items.iter() {
+            let b = bin_of(it.centre);
+            counts[b] += 1;
+            boxes[b] = (boxes[b].0.min(it.lo), boxes[b].1.max(it.hi));
+        }
+        for cut in 1..BINS {
+            let merge = |r: std::ops::Range<usize>| {
+                r.fold((0usize, DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(n, lo, hi), b| {
+                    (n + counts[b], lo.min(boxes[b].0), hi.max(boxes[b].1))
+                })
+            };
+            let (nl, llo, lhi) = merge(0..cut);
+            let (nr, rlo, rhi) = merge(cut..BINS);
+            if nl == 0 || nr == 0 {
+                continue;
+            }
+            let cost = nl as f64 * half_area(llo, lhi) + nr as f64 * half_area(rlo, rhi);
+            if best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, axis, cut));
+            }
+        }
+    }
+    let (cost, axis, cut) = best?;
+    let (lo, hi) = bounds(items);
+    // Leaf cost in the same units (intersection cost 1, traversal cost 1 relative to a face test).
+    if items.len() <= 2 * MAX_LEAF && cost >= items.len() as f64 * half_area(lo, hi) {
+        return None;
+    }
+    let mut mid = 0;
+    for i in 0..items.len() {
+        let b = (((items[i].centre[axis] - clo[axis]) / extent[axis] * BINS as f64) as usize).min(BINS - 1);
+        if b < cut {
+            items.swap(i, mid);
+            mid += 1;
+        }
+    }
+    (mid > 0 && mid < items.len()).then_some(mid)
+}
+
+fn round_down(v: DVec3) -> Vec3 {
+    Vec3::new(next_down(v.x), next_down(v.y), next_down(v.z))
+}
+
+fn round_up(v: DVec3) -> Vec3 {
+    -round_down(-v)
+}
+
+/// The largest f32 not above `x`.
+fn next_down(x: f64) -> f32 {
+    let f = x as f32;
+    if f64::from(f) <= x {
+        f
+    } else {
+        f.next_down()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f32_rounding_is_conservative() {
+        for x in [0.1, -0.1, 1e-30, 3.0e38, 1.0 / 3.0] {
+            assert!(f64::from(next_down(x)) <= x);
+            assert!(f64::from(round_up(DVec3::splat(x)).x) >= x);
+        }
+    }
+}

@@ -1,0 +1,174 @@
+//! CPU twins of the GPU structs in `shaders/include/scene.glsl` (`#[repr(C)]`, std430) and the
+//! packing of a [`Scene`] into them. `tests/gpu_layout.rs` checks sizes and offsets against naga.
+
+use crate::bvh::Bvh;
+use crate::scene::{Scene, View};
+use bytemuck::{Pod, Zeroable};
+
+/// Shadow-ray margin (fraction of the segment to the light), the same as the CPU twin's.
+pub const SHADOW_EPS: f32 = crate::cpu::trace_reference::SHADOW_EPS as f32;
+
+/// Face flag: the material reflects.
+pub const FACE_MIRROR: u32 = 1;
+/// Face flag: the reflection uses Schlick's Fresnel.
+pub const FACE_FRESNEL: u32 = 2;
+
+/// Per-render constants (`Frame` in scene.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuFrame {
+    /// Eye position.
+    pub eye: [f32; 4],
+    /// Camera right times the screen half-width.
+    pub right: [f32; 4],
+    /// Camera up times the screen half-height.
+    pub up: [f32; 4],
+    /// Unit view direction.
+    pub forward: [f32; 4],
+    /// Ambient intensity.
+    pub ambient: [f32; 4],
+    /// Background colour.
+    pub background: [f32; 4],
+    /// Width, height, max_level, light count.
+    pub size: [u32; 4],
+    /// 1/width, 1/height, shadow epsilon, unused.
+    pub inv_size: [f32; 4],
+}
+
+/// A convex face (`Face` in scene.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuFace {
+    /// Unit normal and offset: `n · x = w`.
+    pub plane: [f32; 4],
+    /// First vertex in the vertex table.
+    pub first_vertex: u32,
+    /// Number of vertices.
+    pub vertex_count: u32,
+    /// Material index.
+    pub material: u32,
+    /// `FACE_MIRROR | FACE_FRESNEL`.
+    pub flags: u32,
+}
+
+/// A material (`Material` in scene.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuMaterial {
+    /// Base colour and kd.
+    pub color_kd: [f32; 4],
+    /// Reflection tint and ks.
+    pub tint_ks: [f32; 4],
+}
+
+/// A point light (`Light` in scene.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLight {
+    /// Position.
+    pub position: [f32; 3],
+    /// 1 when the light casts shadows.
+    pub shadows: u32,
+    /// Intensity (rgb).
+    pub intensity: [f32; 4],
+}
+
+/// A BVH node (`BvhNode` in scene.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuBvhNode {
+    /// Box minimum.
+    pub lo: [f32; 3],
+    /// Right child or first face slot.
+    pub right_or_first: u32,
+    /// Box maximum.
+    pub hi: [f32; 3],
+    /// Face count (0 for inner nodes).
+    pub count: u32,
+}
+
+/// All scene tables, ready to upload (bindings 1..=6 of every tracing shader).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneTables {
+    /// Faces.
+    pub faces: Vec<GpuFace>,
+    /// Vertices (w = 1).
+    pub vertices: Vec<[f32; 4]>,
+    /// Materials.
+    pub materials: Vec<GpuMaterial>,
+    /// Lights.
+    pub lights: Vec<GpuLight>,
+    /// BVH nodes.
+    pub nodes: Vec<GpuBvhNode>,
+    /// Face ids in BVH leaf order.
+    pub face_order: Vec<u32>,
+}
+
+fn v4(v: glam::DVec3, w: f32) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, w]
+}
+
+impl SceneTables {
+    /// Packs the scene and its BVH.
+    pub fn new(scene: &Scene, bvh: &Bvh) -> Self {
+        let mut vertices = Vec::new();
+        let faces = scene
+            .faces
+            .iter()
+            .map(|f| {
+                let first = vertices.len() as u32;
+                vertices.extend(f.vertices.iter().map(|v| v4(*v, 1.0)));
+                let m = &scene.materials[f.material];
+                let flags = if m.is_mirror() { FACE_MIRROR } else { 0 } | if m.fresnel { FACE_FRESNEL } else { 0 };
+                GpuFace {
+                    plane: v4(f.plane.normal, f.plane.d as f32),
+                    first_vertex: first,
+                    vertex_count: f.vertices.len() as u32,
+                    material: f.material as u32,
+                    flags,
+                }
+            })
+            .collect();
+        let materials = scene
+            .materials
+            .iter()
+            .map(|m| GpuMaterial { color_kd: v4(m.color, m.kd as f32), tint_ks: v4(m.tint, m.ks as f32) })
+            .collect();
+        let lights = scene
+            .lights
+            .iter()
+            .map(|l| GpuLight {
+                position: l.position.as_vec3().to_array(),
+                shadows: u32::from(l.shadows),
+                intensity: v4(l.intensity, 0.0),
+            })
+            .collect();
+        let nodes = bvh
+            .nodes
+            .iter()
+            .map(|n| GpuBvhNode {
+                lo: n.lo.to_array(),
+                right_or_first: n.right_or_first,
+                hi: n.hi.to_array(),
+                count: n.count,
+            })
+            .collect();
+        Self { faces, vertices, materials, lights, nodes, face_order: bvh.order.clone() }
+    }
+}
+
+impl GpuFrame {
+    /// Frame constants for a `width` x `height` render of `scene` down to `max_level`.
+    pub fn new(scene: &Scene, view: &View, width: u32, height: u32, max_level: u32) -> Self {
+        Self {
+            eye: v4(view.eye, 0.0),
+            right: v4(view.right * view.half_w, 0.0),
+            up: v4(view.up * view.half_h, 0.0),
+            forward: v4(view.forward, 0.0),
+            ambient: v4(scene.settings.ambient, 0.0),
+            background: v4(scene.settings.background, 0.0),
+            size: [width, height, max_level, scene.lights.len() as u32],
+            inv_size: [1.0 / width as f32, 1.0 / height as f32, SHADOW_EPS, 0.0],
+        }
+    }
+}

@@ -1,0 +1,120 @@
+//! The render passes of every mode, on top of the `gpu` module's safe API, and what they output.
+
+pub mod image;
+pub mod layout;
+pub mod reference;
+
+use crate::bvh::Bvh;
+use crate::gpu::{Buffer, Gpu, GpuError};
+use std::path::PathBuf;
+use crate::scene::Scene;
+use layout::SceneTables;
+
+/// The scene tables uploaded once and bound at bindings 1..=6 of every tracing shader.
+pub struct GpuScene {
+    /// Faces.
+    pub faces: Buffer,
+    /// Vertices.
+    pub vertices: Buffer,
+    /// Materials.
+    pub materials: Buffer,
+    /// Lights.
+    pub lights: Buffer,
+    /// BVH nodes.
+    pub nodes: Buffer,
+    /// Face ids in BVH leaf order.
+    pub face_order: Buffer,
+    /// Depth of the BVH (the GPU traversal stack must hold it).
+    pub bvh_depth: u32,
+}
+
+/// Deepest BVH the GPU traversal stack (`STACK_SIZE` in trace.glsl) can walk without loss.
+pub const MAX_BVH_DEPTH: u32 = 64;
+
+impl GpuScene {
+    /// Builds the BVH and uploads every table.
+    pub fn upload(gpu: &Gpu, scene: &Scene) -> Result<Self, RenderError> {
+        let bvh = Bvh::build(scene);
+        if bvh.depth > MAX_BVH_DEPTH {
+            return Err(RenderError::BvhTooDeep(bvh.depth));
+        }
+        let t = SceneTables::new(scene, &bvh);
+        Ok(Self {
+            faces: gpu.upload("faces", &t.faces)?,
+            vertices: gpu.upload("vertices", &t.vertices)?,
+            materials: gpu.upload("materials", &t.materials)?,
+            lights: gpu.upload("lights", &t.lights)?,
+            nodes: gpu.upload("bvh nodes", &t.nodes)?,
+            face_order: gpu.upload("face order", &t.face_order)?,
+            bvh_depth: bvh.depth,
+        })
+    }
+
+    /// The six scene buffers in binding order 1..=6.
+    pub fn bindings(&self) -> [&Buffer; 6] {
+        [&self.faces, &self.vertices, &self.materials, &self.lights, &self.nodes, &self.face_order]
+    }
+}
+
+/// Ray counts of a render.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct RayCounts {
+    /// Primary rays (one per pixel or per representative sample).
+    pub primary: u64,
+    /// Reflected rays.
+    pub reflection: u64,
+    /// Shadow rays.
+    pub shadow: u64,
+}
+
+/// Why a render could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// The GPU layer failed.
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// The scene's BVH is deeper than the GPU traversal stack.
+    #[error("the scene's BVH is {0} levels deep; the GPU traversal supports at most {MAX_BVH_DEPTH}")]
+    BvhTooDeep(u32),
+    /// The image size is zero or needs more memory than the device allows.
+    #[error("image size {width}x{height}: {reason}")]
+    BadSize {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// An output file could not be written.
+    #[error("cannot write {path}: {message}")]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// Checks that a `width` x `height` image with `bytes_per_pixel` bytes in its largest per-pixel
+/// buffer fits the device, before anything is allocated.
+pub fn check_size(gpu: &Gpu, width: u32, height: u32, bytes_per_pixel: u64) -> Result<(), RenderError> {
+    let bad = |reason: String| RenderError::BadSize { width, height, reason };
+    if width == 0 || height == 0 {
+        return Err(bad("width and height must be at least 1".into()));
+    }
+    let limit = u64::from(gpu.info().max_storage_buffer_range).min(gpu.info().max_memory_allocation_size);
+    let need = u64::from(width) * u64::from(height) * bytes_per_pixel;
+    if need > limit {
+        return Err(bad(format!(
+            "needs a {} MiB buffer, more than the device's {} MiB limit per buffer",
+            need >> 20,
+            limit >> 20
+        )));
+    }
+    let groups = gpu.info().max_compute_work_group_count;
+    if width.div_ceil(8) > groups[0] || height.div_ceil(8) > groups[1] {
+        return Err(bad(format!("exceeds the device's dispatch limit of {groups:?} workgroups of 8x8")));
+    }
+    Ok(())
+}

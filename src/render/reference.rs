@@ -1,0 +1,61 @@
+//! `reference` mode: the per-pixel compute ray tracer (`shaders/trace_reference.comp`).
+
+use super::layout::GpuFrame;
+use super::{check_size, GpuScene, RayCounts, RenderError};
+use crate::gpu::{Gpu, Pass, PassTiming, SpecValue};
+use crate::scene::Scene;
+
+/// A rendered image with its per-pixel path hashes and what it cost.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rendered {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear RGBA per pixel, row-major from the top.
+    pub colors: Vec<[f32; 4]>,
+    /// Path hash per pixel (see `cpu::path`).
+    pub path_ids: Vec<u32>,
+    /// Rays traced.
+    pub rays: RayCounts,
+    /// GPU time per pass.
+    pub passes: Vec<PassTiming>,
+}
+
+/// Renders `scene` with one ray per pixel centre down to `max_level`.
+pub fn render_reference(
+    gpu: &Gpu,
+    gscene: &GpuScene,
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    max_level: u32,
+    spec: &[(u32, SpecValue)],
+) -> Result<Rendered, RenderError> {
+    check_size(gpu, width, height, 16)?;
+    let view = scene.camera.view(width as f64 / height as f64);
+    let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, max_level)])?;
+    let pixels = u64::from(width) * u64::from(height);
+    let colors = gpu.buffer("colors", 16 * pixels)?;
+    let path_ids = gpu.buffer("path ids", 4 * pixels)?;
+    let counters = gpu.buffer("counters", 16)?;
+    let pipeline = gpu.pipeline("trace_reference", spec)?;
+    let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
+    let buffers = [&frame, b1, b2, b3, b4, b5, b6, &colors, &path_ids, &counters];
+    let passes = gpu.run(&[Pass {
+        name: "trace_reference",
+        pipeline: &pipeline,
+        buffers: &buffers,
+        push: &[],
+        threads: [width, height, 1],
+    }])?;
+    let c: Vec<u32> = counters.read();
+    Ok(Rendered {
+        width,
+        height,
+        colors: colors.read(),
+        path_ids: path_ids.read(),
+        rays: RayCounts { primary: pixels, reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
+        passes,
+    })
+}

@@ -1,0 +1,80 @@
+//! Every CPU struct sent to the GPU has exactly the size and member offsets that naga reflects
+//! from the shaders that read it (std430 / std140), so nothing is kept in sync by comment.
+
+use beamseg::gpu::{shader_spirv, ShaderInfo};
+use beamseg::render::layout::{GpuBvhNode, GpuFace, GpuFrame, GpuLight, GpuMaterial};
+use std::mem::{offset_of, size_of};
+
+/// Checks one Rust struct against the GLSL struct `glsl` in `shader`: same size, and each listed
+/// member (GLSL name, Rust offset) at the same offset, with every GLSL member listed.
+fn check(shader: &str, glsl: &str, size: usize, members: &[(&str, usize)]) {
+    let info = ShaderInfo::reflect(shader, shader_spirv(shader).unwrap()).unwrap();
+    let layout = info.struct_layout(glsl).unwrap_or_else(|| panic!("{shader} has no struct {glsl}"));
+    assert_eq!(layout.size as usize, size, "{glsl}: GLSL size {} vs Rust size {size}", layout.size);
+    let glsl_names: Vec<&str> = layout.members.iter().map(|m| m.name.as_str()).collect();
+    let rust_names: Vec<&str> = members.iter().map(|m| m.0).collect();
+    assert_eq!(glsl_names, rust_names, "{glsl}: member lists differ");
+    for (m, (name, offset)) in layout.members.iter().zip(members) {
+        assert_eq!(m.offset as usize, *offset, "{glsl}.{name}: GLSL offset {} vs Rust offset {offset}", m.offset);
+    }
+}
+
+#[test]
+fn scene_tables_match_the_tracer_shaders() {
+    for shader in ["trace_reference"] {
+        check(
+            shader,
+            "Frame",
+            size_of::<GpuFrame>(),
+            &[
+                ("eye", offset_of!(GpuFrame, eye)),
+                ("right", offset_of!(GpuFrame, right)),
+                ("up", offset_of!(GpuFrame, up)),
+                ("forward", offset_of!(GpuFrame, forward)),
+                ("ambient", offset_of!(GpuFrame, ambient)),
+                ("background", offset_of!(GpuFrame, background)),
+                ("size", offset_of!(GpuFrame, size)),
+                ("inv_size", offset_of!(GpuFrame, inv_size)),
+            ],
+        );
+        check(
+            shader,
+            "Face",
+            size_of::<GpuFace>(),
+            &[
+                ("plane", offset_of!(GpuFace, plane)),
+                ("first_vertex", offset_of!(GpuFace, first_vertex)),
+                ("vertex_count", offset_of!(GpuFace, vertex_count)),
+                ("material", offset_of!(GpuFace, material)),
+                ("flags", offset_of!(GpuFace, flags)),
+            ],
+        );
+        check(
+            shader,
+            "Material",
+            size_of::<GpuMaterial>(),
+            &[("color_kd", offset_of!(GpuMaterial, color_kd)), ("tint_ks", offset_of!(GpuMaterial, tint_ks))],
+        );
+        check(
+            shader,
+            "Light",
+            size_of::<GpuLight>(),
+            &[
+                ("position", offset_of!(GpuLight, position)),
+                ("shadows", offset_of!(GpuLight, shadows)),
+                ("intensity", offset_of!(GpuLight, intensity)),
+            ],
+        );
+        check(
+            shader,
+            "BvhNode",
+            size_of::<GpuBvhNode>(),
+            &[
+                ("lo", offset_of!(GpuBvhNode, lo)),
+                ("right_or_first", offset_of!(GpuBvhNode, right_or_first)),
+                ("hi", offset_of!(GpuBvhNode, hi)),
+                ("count", offset_of!(GpuBvhNode, count)),
+            ],
+        );
+    }
+}
