@@ -5,6 +5,9 @@ use super::error::{GpuError, VkContext};
 use ash::vk;
 use std::sync::Arc;
 
+/// Smallest allocation: larger than any element of a shader's runtime array.
+pub const MIN_BUFFER_SIZE: u64 = 256;
+
 /// A buffer with its own memory allocation, mapped for the CPU for its whole life.
 pub struct Buffer {
     device: Arc<DeviceShared>,
@@ -17,8 +20,9 @@ pub struct Buffer {
 
 impl Buffer {
     pub(crate) fn new(device: Arc<DeviceShared>, name: &str, size: u64) -> Result<Self, GpuError> {
-        // Vulkan forbids zero-sized buffers; an empty table still needs something to bind.
-        let alloc_size = size.max(16);
+        // Vulkan forbids zero-sized buffers, and an empty table must still cover one element of
+        // the shader's runtime array to be bindable.
+        let alloc_size = size.max(MIN_BUFFER_SIZE);
         let limit = device.max_buffer_size;
         if alloc_size > limit {
             return Err(GpuError::BufferTooLarge { name: name.to_owned(), size: alloc_size, limit });
@@ -70,9 +74,9 @@ impl Buffer {
         self.size
     }
 
-    /// Size actually bound (at least 16 bytes).
+    /// Size actually bound (at least [`MIN_BUFFER_SIZE`]).
     pub(crate) fn bound_size(&self) -> u64 {
-        self.size.max(16)
+        self.size.max(MIN_BUFFER_SIZE)
     }
 
     /// Debug name.
@@ -95,7 +99,7 @@ impl Buffer {
     /// Fills the buffer with zero bytes.
     pub fn clear(&self) {
         // SAFETY: as in `write`.
-        unsafe { std::ptr::write_bytes(self.ptr, 0, self.size as usize) };
+        unsafe { std::ptr::write_bytes(self.ptr, 0, self.bound_size() as usize) };
     }
 
     /// Reads the whole buffer as elements of `T` (trailing bytes that do not fill a `T` are ignored).

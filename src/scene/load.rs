@@ -51,8 +51,11 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Scene, SceneError> {
         } else {
             SceneErrorKind::InvalidValue
         };
-        let mut err = SceneError::new(file, kind, message).at_span(text, e.span());
-        err.element = e.span().and_then(|s| locate::element_of(&doc, &locate::path_at(&doc, s.start)));
+        // An empty span at offset 0 is how serde blames the document as a whole (a missing
+        // top-level table): there is no line to show and no element to name.
+        let span = e.span().filter(|s| !(s.start == 0 && s.is_empty()));
+        let mut err = SceneError::new(file, kind, message).at_span(text, span.clone());
+        err.element = span.and_then(|s| locate::element_of(&doc, &locate::path_at(&doc, s.start)));
         err
     })?;
     Builder::new(text, file).build(&raw)
@@ -171,7 +174,7 @@ impl<'a> Builder<'a> {
                             Some(span),
                             format!(
                                 "face is not planar: a vertex lies {deviation:.3e} from the face's plane \
-                                 (tolerance {tolerance:.3e} = {} x face diameter)",
+                                 (tolerance {tolerance:.3e} = {:e} x face diameter)",
                                 polygon::PLANAR_REL
                             ),
                         ));
@@ -189,7 +192,7 @@ impl<'a> Builder<'a> {
                             SceneErrorKind::InvalidNumber,
                             &face_el,
                             Some(span),
-                            "the transform makes a vertex coordinate overflow",
+                            "vertex coordinates are too large to compute with (they overflow f64)",
                         ));
                     }
                 }
@@ -227,6 +230,14 @@ impl<'a> Builder<'a> {
         let eye = DVec3::from(*c.eye.get_ref());
         let look_at = DVec3::from(*c.look_at.get_ref());
         let dir = look_at - eye;
+        if !dir.length().is_finite() {
+            return Err(self.ctx.err(
+                SceneErrorKind::DegenerateCamera,
+                "camera.look_at",
+                Some(c.look_at.span()),
+                format!("`look_at` {look_at} is too far from `eye` {eye} to compute a view direction"),
+            ));
+        }
         let scale = eye.abs().max_element().max(look_at.abs().max_element());
         if dir.length() <= 1e-12 * scale || dir.length() == 0.0 {
             return Err(self.ctx.err(
@@ -240,16 +251,16 @@ impl<'a> Builder<'a> {
             Some(u) => (DVec3::from(*u.get_ref()), Some(u.span())),
             None => (DVec3::Y, Some(raw.camera.span())),
         };
-        if up.length() == 0.0 {
+        if up.length() == 0.0 || !up.length().is_finite() {
             return Err(self.ctx.err(
                 SceneErrorKind::DegenerateCamera,
                 "camera.up",
                 up_span,
-                "`up` has zero length",
+                if up.length() == 0.0 { "`up` has zero length" } else { "`up` is too long to normalise" },
             ));
         }
         let sin = dir.normalize().cross(up.normalize()).length();
-        if !(sin > 1e-9) {
+        if sin <= 1e-9 {
             return Err(self.ctx.err(
                 SceneErrorKind::DegenerateCamera,
                 "camera.up",

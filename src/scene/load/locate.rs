@@ -105,7 +105,7 @@ pub(super) fn element_of(doc: &Spanned<DeTable<'_>>, path: &[Seg]) -> Option<Str
         ("material", Some(Seg::Key(name))) => Some(material_element(name)),
         ("object", Some(Seg::Index(i))) => {
             let obj = match top {
-                Some(DeValue::Array(a)) => a.iter().nth(*i).map(|e| e.get_ref()),
+                Some(DeValue::Array(a)) => a.get(*i).map(|e| e.get_ref()),
                 _ => None,
             };
             let name = obj.and_then(|o| get_str(o, "name"));

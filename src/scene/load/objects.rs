@@ -148,7 +148,7 @@ pub(super) fn build(ctx: &Ctx<'_>, obj: &RawObject, element: &str) -> Result<Mes
             match &obj.thickness {
                 Some(t) => {
                     let t_val = *t.get_ref();
-                    if !(t_val > 0.0) {
+                    if t_val <= 0.0 {
                         return Err(ctx.err(
                             SceneErrorKind::OutOfRange,
                             element,
@@ -249,7 +249,7 @@ fn prism(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material: us
     let base = require(ctx, &obj.base, "base", kind, element, obj)?;
     let height = require(ctx, &obj.height, "height", kind, element, obj)?;
     let h = *height.get_ref();
-    if !(h > 0.0) {
+    if h <= 0.0 {
         return Err(ctx.err(
             SceneErrorKind::OutOfRange,
             element,
@@ -348,7 +348,11 @@ fn polyhedron(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, materia
                     SceneErrorKind::BadIndex,
                     &face_el,
                     Some(i.span()),
-                    format!("vertex index {v} is out of range (the object has {nv} vertices, indices 0..{nv})"),
+                    if nv == 0 {
+                        format!("vertex index {v} is out of range: the object has no vertices")
+                    } else {
+                        format!("vertex index {v} is out of range: the object has {nv} vertices (0 to {})", nv - 1)
+                    },
                 ));
             }
             idx.push(v as usize);
@@ -365,6 +369,8 @@ fn obj_mesh(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material:
     let obj_err = |msg: String| ctx.err(SceneErrorKind::ObjFile, element, Some(file.span()), msg);
     let bytes = std::fs::read(&path)
         .map_err(|e| obj_err(format!("cannot read OBJ file `{}`: {e}", path.display())))?;
+    // The struct update keeps this compiling when another crate turns on tobj's optional fields.
+    #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
         single_index: false,
         triangulate: false,
@@ -548,7 +554,7 @@ pub(super) fn check_winding(ctx: &Ctx<'_>, mesh: &Mesh, element: &str, span: Ran
             volume += p.dot(q.cross(r)) / 6.0;
         }
     }
-    if !(volume > 0.0) {
+    if volume <= 0.0 {
         return Err(ctx.err(
             SceneErrorKind::WindingInconsistent,
             element,

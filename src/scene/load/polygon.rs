@@ -5,6 +5,9 @@ use glam::{DVec2, DVec3};
 
 /// Vertices closer than this fraction of the face diameter count as one point.
 const MERGE_REL: f64 = 1e-12;
+/// Vertices closer than this fraction of the diameter to the line through their neighbours are
+/// dropped: such needle corners carry no area and only make downstream predicates fragile.
+const COLLINEAR_REL: f64 = 1e-9;
 /// Faces with area at most this fraction of diameter² are dropped as degenerate.
 const AREA_REL: f64 = 1e-12;
 /// Faces whose vertices stray further than this fraction of the diameter from their plane are rejected.
@@ -45,6 +48,9 @@ pub(super) fn clean_face(points: &[DVec3]) -> Result<Cleaned, FaceIssue> {
         return Err(FaceIssue::NonFinite);
     }
     let diam = diameter(points);
+    if !diam.is_finite() {
+        return Err(FaceIssue::NonFinite);
+    }
     if points.len() < 3 || diam <= 0.0 {
         return Err(FaceIssue::Degenerate(format!(
             "fewer than 3 distinct vertices ({} given)",
@@ -61,7 +67,10 @@ pub(super) fn clean_face(points: &[DVec3]) -> Result<Cleaned, FaceIssue> {
     }
     let newell = newell_normal(&pts);
     let area = 0.5 * newell.length();
-    if !(area > AREA_REL * diam * diam) {
+    if !area.is_finite() {
+        return Err(FaceIssue::NonFinite);
+    }
+    if area <= AREA_REL * diam * diam {
         return Err(FaceIssue::Degenerate(format!(
             "zero area ({area:.3e} <= {:.3e})",
             AREA_REL * diam * diam
@@ -92,13 +101,18 @@ pub(super) fn clean_face(points: &[DVec3]) -> Result<Cleaned, FaceIssue> {
             DVec2::new(q.dot(u), q.dot(v))
         })
         .collect();
-    let keep = drop_collinear(&flat, (0..flat.len()).collect(), merge);
+    let collinear = COLLINEAR_REL * diam;
+    let keep = drop_collinear(&flat, (0..flat.len()).collect(), collinear);
     if keep.len() < 3 {
         return Err(FaceIssue::Degenerate(
             "fewer than 3 vertices that are not collinear".to_string(),
         ));
     }
-    let pieces = convex_pieces(&flat, &keep, merge).map_err(FaceIssue::SelfIntersecting)?;
+    let pieces = convex_pieces(&flat, &keep, collinear).map_err(FaceIssue::SelfIntersecting)?;
+    // Coordinates near the f64 limit can overflow in the products above; never hand on NaN.
+    if !normal.is_finite() || flat.iter().any(|q| !q.is_finite()) {
+        return Err(FaceIssue::NonFinite);
+    }
     Ok(Cleaned {
         normal,
         pieces: pieces
@@ -272,13 +286,21 @@ fn in_triangle(a: DVec2, b: DVec2, c: DVec2, q: DVec2) -> bool {
     (b - a).perp_dot(q - a) >= 0.0 && (c - b).perp_dot(q - b) >= 0.0 && (a - c).perp_dot(q - c) >= 0.0
 }
 
+/// Triangles (as index lists) and the diagonals cut between them.
+type Triangulation = (Vec<Vec<usize>>, Vec<(usize, usize)>);
+
 /// Ear clipping of a simple counter-clockwise polygon: its triangles and the diagonals cut.
-fn ear_clip(p: &[DVec2], idx: &[usize]) -> Result<(Vec<Vec<usize>>, Vec<(usize, usize)>), String> {
+fn ear_clip(p: &[DVec2], idx: &[usize]) -> Result<Triangulation, String> {
     let mut ring = idx.to_vec();
     let mut tris = Vec::with_capacity(ring.len() - 2);
     let mut diagonals = Vec::with_capacity(ring.len() - 3);
     while ring.len() > 3 {
         let m = ring.len();
+        // Only reflex (or flat) vertices can lie inside an ear of a simple polygon.
+        let reflex: Vec<usize> = (0..m)
+            .filter(|&k| turn(p[ring[(k + m - 1) % m]], p[ring[k]], p[ring[(k + 1) % m]]) <= 0.0)
+            .map(|k| ring[k])
+            .collect();
         // Of all ears take the fattest one (largest smallest angle proxy), which keeps slivers,
         // and the rounding trouble they bring, out of the triangulation.
         let mut best: Option<(usize, f64)> = None;
@@ -289,7 +311,7 @@ fn ear_clip(p: &[DVec2], idx: &[usize]) -> Result<(Vec<Vec<usize>>, Vec<(usize, 
             if t <= 0.0 {
                 continue;
             }
-            let blocked = ring.iter().any(|&j| {
+            let blocked = reflex.iter().any(|&j| {
                 j != ia && j != ib && j != ic && in_triangle(a, b, c, p[j])
             });
             if blocked {

@@ -11,6 +11,9 @@ pub(super) type V3 = Spanned<[f64; 3]>;
 /// A string with its span.
 pub(super) type Str = Spanned<String>;
 
+/// Polyhedron faces: lists of signed vertex indices, each list and index with its span.
+pub(super) type IndexFaces = Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>;
+
 /// The whole file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -95,7 +98,7 @@ pub(super) struct RawObject {
     // quad, polyhedron
     pub vertices: Option<Spanned<Vec<V3>>>,
     // polyhedron; signed so that a negative index is a bad index, not a type error
-    pub faces: Option<Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>>,
+    pub faces: Option<IndexFaces>,
     // plate
     pub size: Option<Spanned<[f64; 2]>>,
     pub thickness: Option<Spanned<f64>>,

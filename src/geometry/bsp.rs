@@ -1,0 +1,313 @@
+//! The world BSP: an auto-partition of all scene faces, built once per scene, traversed front to
+//! back from any (virtual) eye (DESIGN §2: one tree serves every level and every mirror).
+//!
+//! Splitting planes are face planes. At each node a few evenly spaced candidate faces are scored
+//! by `5 * splits + |front - back|` and the best is taken; faces coplanar with it (either
+//! orientation, within the tolerance) are stored at the node. Faces spanning the plane are split
+//! into [`Fragment`]s that keep their face id and their edges' support points ([`Poly3`]), so
+//! screen lines of split faces are the lines of the original edges. Building and traversal use
+//! explicit stacks (no recursion depth limit). Each node stores the bounding box of its subtree for
+//! culling during traversal.
+
+use super::clip3d::{self, PlaneSide, Poly3};
+use crate::scene::{FaceId, Plane, Scene};
+use glam::DVec3;
+use std::ops::ControlFlow;
+
+/// A convex piece of one scene face.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fragment {
+    /// The face it is part of.
+    pub face: FaceId,
+    /// Its polygon, with support points of the original edges.
+    pub poly: Poly3,
+}
+
+/// One node of the tree.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BspNode {
+    /// Splitting plane (the plane of the first face stored here).
+    pub plane: Plane,
+    /// Fragments lying in the plane: `fragments[frags.0 .. frags.1]`.
+    pub frags: (u32, u32),
+    /// Subtree in front of the plane.
+    pub front: Option<u32>,
+    /// Subtree behind the plane.
+    pub back: Option<u32>,
+    /// Bounding box (min, max) of every fragment in this subtree.
+    pub bounds: (DVec3, DVec3),
+}
+
+/// Auto-partition BSP of the scene's faces.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WorldBsp {
+    /// Nodes; the root is node 0 when there is any.
+    pub nodes: Vec<BspNode>,
+    /// Fragments, grouped by node.
+    pub fragments: Vec<Fragment>,
+    /// Distance tolerance used for classification (relative to the scene extent).
+    pub tol: f64,
+}
+
+/// Number of candidate splitters scored per node.
+const CANDIDATES: usize = 12;
+
+/// Distance tolerance of the BSP, the segmentation's 3D plane tests, relative to `Scene::extent()`.
+pub const REL_TOL_3D: f64 = 1e-9;
+
+impl WorldBsp {
+    /// Builds the tree of all faces of `scene`.
+    pub fn build(scene: &Scene) -> WorldBsp {
+        let tol = REL_TOL_3D * scene.extent();
+        let items: Vec<Item> = scene
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(i, f)| Item { face: i as FaceId, plane: f.plane, poly: Poly3::new(f.vertices.clone()) })
+            .collect();
+        let mut bsp = WorldBsp { nodes: Vec::new(), fragments: Vec::new(), tol };
+        if items.is_empty() {
+            return bsp;
+        }
+        // Work list: (items, slot to link the new node into).
+        let mut work: Vec<(Vec<Item>, Link)> = vec![(items, Link::Root)];
+        while let Some((items, link)) = work.pop() {
+            let id = bsp.nodes.len() as u32;
+            match link {
+                Link::Root => {}
+                Link::Front(p) => bsp.nodes[p as usize].front = Some(id),
+                Link::Back(p) => bsp.nodes[p as usize].back = Some(id),
+            }
+            let pick = choose_splitter(&items, tol);
+            let plane = items[pick].plane;
+            let mut front = Vec::new();
+            let mut back = Vec::new();
+            let first = bsp.fragments.len() as u32;
+            for it in items {
+                match clip3d::classify_points(&it.poly.verts, &plane, tol).1 {
+                    PlaneSide::Coplanar => bsp.fragments.push(Fragment { face: it.face, poly: it.poly }),
+                    PlaneSide::Front => front.push(it),
+                    PlaneSide::Back => back.push(it),
+                    PlaneSide::Spanning => {
+                        let (f, b) = clip3d::split(&it.poly, &plane, tol);
+                        if let Some(poly) = f {
+                            front.push(Item { face: it.face, plane: it.plane, poly });
+                        }
+                        if let Some(poly) = b {
+                            back.push(Item { face: it.face, plane: it.plane, poly });
+                        }
+                    }
+                }
+            }
+            let last = bsp.fragments.len() as u32;
+            bsp.nodes.push(BspNode {
+                plane,
+                frags: (first, last),
+                front: None,
+                back: None,
+                bounds: (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            });
+            if !back.is_empty() {
+                work.push((back, Link::Back(id)));
+            }
+            if !front.is_empty() {
+                work.push((front, Link::Front(id)));
+            }
+        }
+        // Children always come after their parent: accumulate bounds bottom-up.
+        for i in (0..bsp.nodes.len()).rev() {
+            let n = &bsp.nodes[i];
+            let mut b = n.bounds;
+            for f in &bsp.fragments[n.frags.0 as usize..n.frags.1 as usize] {
+                let (lo, hi) = f.poly.bounds();
+                b = (b.0.min(lo), b.1.max(hi));
+            }
+            for c in [n.front, n.back].into_iter().flatten() {
+                let cb = bsp.nodes[c as usize].bounds;
+                b = (b.0.min(cb.0), b.1.max(cb.1));
+            }
+            bsp.nodes[i].bounds = b;
+        }
+        bsp
+    }
+
+    /// Fragments stored at node `n`.
+    pub fn node_fragments(&self, n: &BspNode) -> &[Fragment] {
+        &self.fragments[n.frags.0 as usize..n.frags.1 as usize]
+    }
+
+    /// Visits fragments front to back as seen from `eye`: a fragment is visited before any fragment
+    /// that could hide it. `v.enter(bounds)` is asked before each subtree and may skip it by
+    /// returning `false`; `v.visit` may stop the walk with `ControlFlow::Break`. Fragments whose
+    /// plane does not face the eye are visited too (the caller culls back faces with its tolerance).
+    pub fn front_to_back(&self, eye: DVec3, v: &mut impl BspVisitor) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        enum Step {
+            Node(u32),
+            Frags(u32),
+        }
+        let mut stack = vec![Step::Node(0)];
+        while let Some(step) = stack.pop() {
+            match step {
+                Step::Node(i) => {
+                    let n = &self.nodes[i as usize];
+                    if !v.enter(&n.bounds) {
+                        continue;
+                    }
+                    let (near, far) =
+                        if n.plane.distance(eye) >= 0.0 { (n.front, n.back) } else { (n.back, n.front) };
+                    if let Some(f) = far {
+                        stack.push(Step::Node(f));
+                    }
+                    stack.push(Step::Frags(i));
+                    if let Some(nr) = near {
+                        stack.push(Step::Node(nr));
+                    }
+                }
+                Step::Frags(i) => {
+                    for f in self.node_fragments(&self.nodes[i as usize]) {
+                        if v.visit(f).is_break() {
+                            return;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// What a front-to-back walk does at each subtree and fragment.
+pub trait BspVisitor {
+    /// Whether to enter a subtree with these bounds (min, max).
+    fn enter(&mut self, bounds: &(DVec3, DVec3)) -> bool;
+    /// Visits one fragment; `Break` ends the walk.
+    fn visit(&mut self, frag: &Fragment) -> ControlFlow<()>;
+}
+
+/// A face (part) waiting to be placed.
+struct Item {
+    face: FaceId,
+    plane: Plane,
+    poly: Poly3,
+}
+
+/// Where a new node hangs.
+enum Link {
+    Root,
+    Front(u32),
+    Back(u32),
+}
+
+/// Index of the best of a few evenly spaced candidate splitters.
+fn choose_splitter(items: &[Item], tol: f64) -> usize {
+    let n = items.len();
+    if n <= 2 {
+        return 0;
+    }
+    let k = CANDIDATES.min(n);
+    let mut best = (usize::MAX, 0usize);
+    for c in 0..k {
+        let idx = c * n / k;
+        let plane = items[idx].plane;
+        let (mut f, mut b, mut s) = (0usize, 0usize, 0usize);
+        for it in items {
+            match clip3d::classify_points(&it.poly.verts, &plane, tol).1 {
+                PlaneSide::Front => f += 1,
+                PlaneSide::Back => b += 1,
+                PlaneSide::Spanning => s += 1,
+                PlaneSide::Coplanar => {}
+            }
+        }
+        let score = 5 * s + f.abs_diff(b);
+        if score < best.0 {
+            best = (score, idx);
+        }
+    }
+    best.1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::segment::testing;
+
+    #[test]
+    fn every_face_is_in_the_tree_with_its_whole_area() {
+        let scene = testing::boxes_scene(7, 6, 2);
+        let bsp = WorldBsp::build(&scene);
+        let mut area = vec![0.0; scene.faces.len()];
+        for fr in &bsp.fragments {
+            let f = crate::scene::Face {
+                vertices: fr.poly.verts.clone(),
+                plane: scene.faces[fr.face as usize].plane,
+                material: 0,
+                object: 0,
+            };
+            area[fr.face as usize] += f.area();
+        }
+        for (i, f) in scene.faces.iter().enumerate() {
+            let want = f.area();
+            assert!((area[i] - want).abs() <= 1e-9 * want, "face {i}: fragments {} vs face {want}", area[i]);
+        }
+    }
+
+    #[test]
+    fn front_to_back_order_never_visits_an_occluder_after_what_it_hides() {
+        // Along rays from the eye, the first fragment hit must be visited before any other hit.
+        let scene = testing::boxes_scene(3, 8, 0);
+        let bsp = WorldBsp::build(&scene);
+        let eye = scene.camera.eye;
+        let mut order = vec![usize::MAX; bsp.fragments.len()];
+        struct Order<'a> {
+            base: &'a [Fragment],
+            order: &'a mut Vec<usize>,
+            k: usize,
+        }
+        impl BspVisitor for Order<'_> {
+            fn enter(&mut self, _: &(DVec3, DVec3)) -> bool {
+                true
+            }
+            fn visit(&mut self, f: &Fragment) -> ControlFlow<()> {
+                let idx = (f as *const Fragment as usize - self.base.as_ptr() as usize) / std::mem::size_of::<Fragment>();
+                self.order[idx] = self.k;
+                self.k += 1;
+                ControlFlow::Continue(())
+            }
+        }
+        let mut o = Order { base: &bsp.fragments, order: &mut order, k: 0 };
+        bsp.front_to_back(eye, &mut o);
+        let k = o.k;
+        assert_eq!(k, bsp.fragments.len(), "every fragment is visited once");
+        let view = scene.camera.view(1.0);
+        let mut checked = 0;
+        for j in 0..40 {
+            for i in 0..40 {
+                let ndc = crate::scene::pixel_ndc(i, j, 40, 40);
+                let ray = crate::cpu::Ray { origin: eye, dir: view.ray_dir(ndc) };
+                let mut hits: Vec<(f64, usize)> = bsp
+                    .fragments
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(fi, f)| {
+                        let n = scene.faces[f.face as usize].plane.normal;
+                        crate::cpu::intersect_face(&ray, &f.poly.verts, n, false).map(|h| (h.t, fi))
+                    })
+                    .collect();
+                hits.sort_by(|a, b| a.0.total_cmp(&b.0));
+                for w in hits.windows(2) {
+                    if w[1].0 - w[0].0 > 1e-9 {
+                        checked += 1;
+                        assert!(
+                            order[w[0].1] < order[w[1].1],
+                            "pixel ({i},{j}): fragment {} at t={} visited after {} at t={}",
+                            w[0].1, w[0].0, w[1].1, w[1].0
+                        );
+                    }
+                }
+            }
+        }
+        assert!(checked > 100, "the test scene must have overlapping faces ({checked})");
+    }
+}

@@ -1,0 +1,233 @@
+//! 2D convex polygons in `f64` (NDC): area, bounding box, centroid, and splitting by a cut line.
+//!
+//! Polygons are counter-clockwise vertex lists. Splitting evaluates the `f32` cut line promoted to
+//! `f64` at each vertex, keeps vertices with value `>= 0` on the `true` side and `<= 0` on the
+//! `false` side (a vertex on the line goes to both), and computes each crossing point once, so the
+//! two halves share it: their areas add up to the parent's up to rounding.
+//! Nothing here divides by a quantity that can be zero: an intersection parameter is
+//! `d_i / (d_i - d_j)` with `d_i`, `d_j` of strictly opposite signs.
+
+use super::line::CutLine;
+use glam::DVec2;
+
+/// Twice the signed area, computed relative to the first vertex (less cancellation far from the
+/// origin); positive for counter-clockwise polygons.
+fn area2(poly: &[DVec2]) -> f64 {
+    if poly.len() < 3 {
+        return 0.0;
+    }
+    let o = poly[0];
+    let mut s = 0.0;
+    for w in poly[1..].windows(2) {
+        s += (w[0] - o).perp_dot(w[1] - o);
+    }
+    s
+}
+
+/// Signed area (positive when counter-clockwise); zero for fewer than three vertices.
+pub fn signed_area(poly: &[DVec2]) -> f64 {
+    0.5 * area2(poly)
+}
+
+/// Area of a counter-clockwise polygon, clamped at zero (a polygon that rounding turned inside out
+/// has no area, never a negative one).
+pub fn area(poly: &[DVec2]) -> f64 {
+    signed_area(poly).max(0.0)
+}
+
+/// Axis-aligned bounding box (min, max); `(+inf, -inf)` for an empty polygon.
+pub fn bbox(poly: &[DVec2]) -> (DVec2, DVec2) {
+    let mut lo = DVec2::splat(f64::INFINITY);
+    let mut hi = DVec2::splat(f64::NEG_INFINITY);
+    for p in poly {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    (lo, hi)
+}
+
+/// Whether two boxes overlap with positive area (touching boxes do not).
+pub fn bbox_overlap(a: &(DVec2, DVec2), b: &(DVec2, DVec2)) -> bool {
+    a.0.x < b.1.x && b.0.x < a.1.x && a.0.y < b.1.y && b.0.y < a.1.y
+}
+
+/// Union of two boxes.
+pub fn bbox_union(a: &(DVec2, DVec2), b: &(DVec2, DVec2)) -> (DVec2, DVec2) {
+    (a.0.min(b.0), a.1.max(b.1))
+}
+
+/// Area centroid; the vertex mean when the area is zero.
+pub fn centroid(poly: &[DVec2]) -> DVec2 {
+    if poly.is_empty() {
+        return DVec2::ZERO;
+    }
+    let o = poly[0];
+    let mut c = DVec2::ZERO;
+    let mut a = 0.0;
+    for w in poly[1..].windows(2) {
+        let (p, q) = (w[0] - o, w[1] - o);
+        let t = p.perp_dot(q);
+        a += t;
+        c += (p + q) * t;
+    }
+    if a > 0.0 {
+        o + c / (3.0 * a)
+    } else {
+        poly.iter().copied().sum::<DVec2>() / poly.len() as f64
+    }
+}
+
+/// The counter-clockwise axis-aligned rectangle `[lo, hi]`.
+pub fn rect(lo: DVec2, hi: DVec2) -> Vec<DVec2> {
+    vec![lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)]
+}
+
+/// Result of splitting a polygon by a line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Split {
+    /// Part where the line value is `>= 0` (the `true` side); may be empty.
+    pub pos: Vec<DVec2>,
+    /// Part where the line value is `<= 0` (the `false` side); may be empty.
+    pub neg: Vec<DVec2>,
+}
+
+impl Split {
+    /// The part on side `s`.
+    pub fn part(&self, s: bool) -> &[DVec2] {
+        if s {
+            &self.pos
+        } else {
+            &self.neg
+        }
+    }
+}
+
+/// Splits a convex polygon by `l` (evaluated in `f64` on the `f32` coefficients). A side that only
+/// touches the line (no vertex strictly on it) comes back empty.
+pub fn split(poly: &[DVec2], l: &CutLine) -> Split {
+    let d: Vec<f64> = poly.iter().map(|p| l.eval_f64(*p)).collect();
+    split_with(poly, &d)
+}
+
+/// [`split`] with the vertex values already computed.
+pub fn split_with(poly: &[DVec2], d: &[f64]) -> Split {
+    let any_pos = d.iter().any(|&v| v > 0.0);
+    let any_neg = d.iter().any(|&v| v < 0.0);
+    if !any_neg {
+        return Split { pos: if any_pos { poly.to_vec() } else { Vec::new() }, neg: Vec::new() };
+    }
+    if !any_pos {
+        return Split { pos: Vec::new(), neg: poly.to_vec() };
+    }
+    let n = poly.len();
+    let mut pos = Vec::with_capacity(n + 1);
+    let mut neg = Vec::with_capacity(n + 1);
+    for i in 0..n {
+        let j = if i + 1 == n { 0 } else { i + 1 };
+        let (p, dp, dq) = (poly[i], d[i], d[j]);
+        if dp >= 0.0 {
+            pos.push(p);
+        }
+        if dp <= 0.0 {
+            neg.push(p);
+        }
+        if (dp > 0.0 && dq < 0.0) || (dp < 0.0 && dq > 0.0) {
+            let t = dp / (dp - dq);
+            let x = p + (poly[j] - p) * t;
+            pos.push(x);
+            neg.push(x);
+        }
+    }
+    dedup_ring(&mut pos);
+    dedup_ring(&mut neg);
+    if pos.len() < 3 {
+        pos.clear();
+    }
+    if neg.len() < 3 {
+        neg.clear();
+    }
+    Split { pos, neg }
+}
+
+/// The part of `poly` on side `keep` of `l` (empty if none).
+pub fn clip(poly: &[DVec2], l: &CutLine, keep: bool) -> Vec<DVec2> {
+    let s = split(poly, l);
+    if keep {
+        s.pos
+    } else {
+        s.neg
+    }
+}
+
+/// Removes exactly repeated consecutive vertices (including last == first).
+fn dedup_ring(v: &mut Vec<DVec2>) {
+    v.dedup();
+    while v.len() > 1 && v.first() == v.last() {
+        v.pop();
+    }
+}
+
+/// Whether the polygon is convex and counter-clockwise, allowing turns of `-tol * scale²` where
+/// `scale` is the bounding-box diagonal (rounding of nearly collinear vertices).
+pub fn is_convex_ccw(poly: &[DVec2], tol: f64) -> bool {
+    let n = poly.len();
+    if n < 3 {
+        return false;
+    }
+    let (lo, hi) = bbox(poly);
+    let s2 = (hi - lo).length_squared();
+    (0..n).all(|i| {
+        let (a, b, c) = (poly[i], poly[(i + 1) % n], poly[(i + 2) % n]);
+        (b - a).perp_dot(c - b) >= -tol * s2
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sq() -> Vec<DVec2> {
+        rect(DVec2::new(-1.0, -1.0), DVec2::new(1.0, 1.0))
+    }
+
+    #[test]
+    fn square_split_through_the_middle_gives_two_halves() {
+        let l = CutLine { a: 1.0, b: 0.0, c: 0.0 };
+        let s = split(&sq(), &l);
+        assert_eq!(area(&s.pos), 2.0);
+        assert_eq!(area(&s.neg), 2.0);
+        assert!(s.pos.iter().all(|p| p.x >= 0.0));
+        assert!(is_convex_ccw(&s.pos, 1e-12) && is_convex_ccw(&s.neg, 1e-12));
+    }
+
+    #[test]
+    fn a_line_through_a_vertex_only_does_not_split() {
+        // x + y + 2 = 0 touches the square at (-1, -1) only.
+        let l = line_of(1.0, 1.0, 2.0);
+        let s = split(&sq(), &l);
+        assert_eq!(area(&s.pos), 4.0);
+        assert!(s.neg.is_empty(), "touching side must be empty: {:?}", s.neg);
+    }
+
+    #[test]
+    fn diagonal_split_shares_vertices_and_areas_add_up() {
+        let l = line_of(1.0, 1.0, 0.0);
+        let s = split(&sq(), &l);
+        assert_eq!(s.pos.len(), 3);
+        assert_eq!(s.neg.len(), 3);
+        assert_eq!(area(&s.pos) + area(&s.neg), 4.0);
+    }
+
+    #[test]
+    fn centroid_and_bbox_of_a_triangle() {
+        let t = vec![DVec2::new(0.0, 0.0), DVec2::new(3.0, 0.0), DVec2::new(0.0, 3.0)];
+        assert!((centroid(&t) - DVec2::new(1.0, 1.0)).length() < 1e-15);
+        assert_eq!(bbox(&t), (DVec2::ZERO, DVec2::new(3.0, 3.0)));
+        assert_eq!(signed_area(&[t[0], t[2], t[1]]), -4.5);
+        assert_eq!(area(&[t[0], t[2], t[1]]), 0.0, "clockwise polygons have no area");
+    }
+
+    fn line_of(a: f32, b: f32, c: f32) -> CutLine {
+        CutLine { a, b, c }
+    }
+}

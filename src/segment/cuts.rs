@@ -1,0 +1,92 @@
+//! The growing 2D BSP of cuts: pieces under construction, the line table, and the one operation
+//! that changes the tiling, [`Cuts::cut`], which replaces a leaf piece by two children.
+//!
+//! Every piece is a leaf of the BSP and records the `(line, side)` pairs on its way from the root,
+//! so coverage is exactly-once by construction: a point goes left or right at every node.
+
+use super::tree::{CutNode, LEAF};
+use crate::geometry::polygon::{area, bbox};
+use crate::geometry::{CutLine, LineTable};
+use glam::DVec2;
+
+/// A piece under construction.
+#[derive(Clone, Debug)]
+pub(crate) struct WorkPiece {
+    /// Counter-clockwise polygon.
+    pub polygon: Vec<DVec2>,
+    /// Its area.
+    pub area: f64,
+    /// Its bounding box.
+    pub bbox: (DVec2, DVec2),
+    /// Cuts from the root.
+    pub constraints: Vec<(u32, bool)>,
+    /// Where the BSP refers to it: `None` = the root, else (node, side).
+    pub slot: Option<(u32, bool)>,
+}
+
+/// Pieces, lines and nodes of the 2D BSP, plus the threshold bookkeeping.
+#[derive(Debug)]
+pub(crate) struct Cuts {
+    /// Distinct lines.
+    pub lines: LineTable,
+    /// All pieces ever made that are still leaves (indices stay valid: a cut piece is reused for
+    /// one child).
+    pub pieces: Vec<WorkPiece>,
+    /// Inner nodes.
+    pub nodes: Vec<CutNode>,
+    /// Root reference (`LEAF | piece` or a node).
+    pub root: u32,
+    /// Absolute area threshold in NDC units.
+    pub threshold: f64,
+    /// Refused splits and their area (NDC units).
+    pub refused: (usize, f64),
+}
+
+impl Cuts {
+    /// One piece: the screen `[-1, 1]²`.
+    pub fn new(threshold: f64) -> Cuts {
+        let polygon = crate::geometry::polygon::rect(DVec2::splat(-1.0), DVec2::splat(1.0));
+        let root = WorkPiece { area: area(&polygon), bbox: bbox(&polygon), polygon, constraints: Vec::new(), slot: None };
+        Cuts { lines: LineTable::new(), pieces: vec![root], nodes: Vec::new(), root: LEAF, threshold, refused: (0, 0.0) }
+    }
+
+    /// Records a refused split of area `a`.
+    pub fn refuse(&mut self, a: f64) {
+        if a > 0.0 {
+            self.refused.0 += 1;
+            self.refused.1 += a;
+        }
+    }
+
+    /// Cuts piece `p` by `line`: `p` keeps the part on side `keep` (polygon `kept`), a new piece gets
+    /// the other part (polygon `other`) and is returned.
+    pub fn cut(&mut self, p: usize, line: CutLine, keep: bool, kept: Vec<DVec2>, other: Vec<DVec2>) -> usize {
+        let li = self.lines.insert(line);
+        let q = self.pieces.len();
+        let node = self.nodes.len() as u32;
+        let mut children = [0u32; 2];
+        children[keep as usize] = LEAF | p as u32;
+        children[!keep as usize] = LEAF | q as u32;
+        self.nodes.push(CutNode { line: li, children });
+        match self.pieces[p].slot {
+            None => self.root = node,
+            Some((n, s)) => self.nodes[n as usize].children[s as usize] = node,
+        }
+        let mut oc = self.pieces[p].constraints.clone();
+        oc.push((li, !keep));
+        let piece = &mut self.pieces[p];
+        piece.constraints.push((li, keep));
+        piece.slot = Some((node, keep));
+        piece.area = area(&kept);
+        piece.bbox = bbox(&kept);
+        piece.polygon = kept;
+        self.pieces.push(WorkPiece {
+            area: area(&other),
+            bbox: bbox(&other),
+            polygon: other,
+            constraints: oc,
+            slot: Some((node, !keep)),
+        });
+        q
+    }
+}

@@ -1,0 +1,92 @@
+//! The recursive region segmentation (DESIGN §1, §4): the screen is cut into convex pieces, each
+//! belonging to one leaf region of the ray tree, on the CPU, once per scene and view.
+//!
+//! * [`beam`]: the (virtual) eye, camera and near plane of one visibility step.
+//! * [`visibility`]: front-to-back clipping of the open set by the faces, through the world BSP.
+//! * [`recursion`]: levels, mirror beams, building the [`RegionTree`].
+//! * [`tree`]: the result types; [`stats`]: counts and timings; [`export`]: SVG and region maps;
+//!   [`tables`]: the leaves packed into GPU-ready tables.
+//!
+//! **Area threshold.** [`SegmentParams::area_threshold`] is a fraction of the screen area (the NDC
+//! square `[-1, 1]²`, area 4). The default, `1e-9`, is about a sixtieth of a pixel at 4K (3840 x
+//! 2160 has one pixel = 1.2e-7 of the screen). A cut that would leave a part below the threshold is
+//! not made: the part goes with the rest of its piece, and a face overlapping a piece by less than
+//! the threshold does not claim it. Nothing is ever dropped, so the pieces always tile the screen;
+//! the refused area is reported in [`SegmentStats::refused_split_area`] (as a fraction of the screen).
+//!
+//! **Exact cuts.** Every cut is a [`CutLine`](crate::geometry::CutLine) in the line table; pieces
+//! record `(line, side)` for each cut from the root; [`side`](crate::geometry::side) is the only
+//! membership test (see `geometry::line` for its `f32` evaluation order and tie rule).
+
+pub mod beam;
+mod cuts;
+pub mod export;
+pub mod recursion;
+pub mod stats;
+pub mod tables;
+pub mod testing;
+pub mod tree;
+pub mod visibility;
+
+pub use stats::SegmentStats;
+pub use tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};
+
+use crate::scene::Scene;
+use serde::Serialize;
+
+/// Area of the screen in NDC units (`[-1, 1]²`).
+pub const SCREEN_AREA: f64 = 4.0;
+
+/// Default [`SegmentParams::area_threshold`]: `1e-9` of the screen.
+pub const DEFAULT_AREA_THRESHOLD: f64 = 1e-9;
+
+/// Smallest threshold used whatever is asked for, so that no zero-area piece can be made.
+pub const MIN_AREA_THRESHOLD: f64 = 1e-15;
+
+/// What to segment for.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SegmentParams {
+    /// Image aspect ratio (width / height), as passed to `Camera::view`.
+    pub aspect: f64,
+    /// Deepest ray-tree level (1 = primary rays only); mirror regions at this level are leaves.
+    pub max_level: u32,
+    /// Smallest piece a cut may leave, as a fraction of the screen area (see the module docs).
+    pub area_threshold: f64,
+}
+
+impl Default for SegmentParams {
+    fn default() -> Self {
+        SegmentParams { aspect: 1.0, max_level: 3, area_threshold: DEFAULT_AREA_THRESHOLD }
+    }
+}
+
+impl SegmentParams {
+    /// Parameters with the default area threshold.
+    pub fn new(aspect: f64, max_level: u32) -> Self {
+        SegmentParams { aspect, max_level, area_threshold: DEFAULT_AREA_THRESHOLD }
+    }
+
+    /// For a scene at its own `max_level`.
+    pub fn for_scene(scene: &Scene, aspect: f64) -> Self {
+        Self::new(aspect, scene.settings.max_level)
+    }
+
+    /// The parameters actually used: a non-positive or non-finite aspect becomes 1, `max_level` at
+    /// least 1, and the threshold clamped to `[MIN_AREA_THRESHOLD, 1]` (the default if not finite).
+    pub fn sanitized(&self) -> SegmentParams {
+        let aspect = if self.aspect.is_finite() && self.aspect > 0.0 { self.aspect } else { 1.0 };
+        let area_threshold = if self.area_threshold.is_finite() {
+            self.area_threshold.clamp(MIN_AREA_THRESHOLD, 1.0)
+        } else {
+            DEFAULT_AREA_THRESHOLD
+        };
+        SegmentParams { aspect, max_level: self.max_level.max(1), area_threshold }
+    }
+}
+
+/// Segments the screen of `scene` (its camera at `params.aspect`) into leaf regions down to
+/// `params.max_level`. Infallible: any scene the loader accepts gives a tree whose pieces tile the
+/// screen, with no NaN.
+pub fn segment(scene: &Scene, params: &SegmentParams) -> RegionTree {
+    recursion::build(scene, params)
+}

@@ -1,0 +1,178 @@
+//! The recursion over levels (paper §1, steps 2 and 3): level 1 is the visibility step of the
+//! primary beam on the whole screen; every mirror region of level `k < max_level` spawns the beam
+//! reflected in its mirror, whose open set is the region's pieces. Levels are processed breadth
+//! first, so regions come out level by level.
+
+use super::beam::Beam;
+use super::cuts::Cuts;
+use super::stats::SegmentStats;
+use super::tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};
+use super::visibility::visible;
+use super::SegmentParams;
+use crate::cpu::BACKGROUND;
+use crate::geometry::bsp::REL_TOL_3D;
+use crate::geometry::polygon::{bbox_union, centroid};
+use crate::geometry::{side, CutLine, WorldBsp};
+use crate::scene::Scene;
+use glam::DVec2;
+use std::time::Instant;
+
+/// One visibility step still to do.
+struct Task {
+    /// The mirror region it looks through (`None` for level 1).
+    parent: Option<usize>,
+    /// Eye, camera and near plane.
+    beam: Beam,
+    /// `T_k` of the regions it will create.
+    unfold: Unfold,
+    /// Its open set.
+    open: Vec<usize>,
+}
+
+/// Builds the region tree; see [`super::segment`].
+pub(crate) fn build(scene: &Scene, params: &SegmentParams) -> RegionTree {
+    let t0 = Instant::now();
+    let params = params.sanitized();
+    let tol = REL_TOL_3D * scene.extent();
+    let bsp = WorldBsp::build(scene);
+    let view = scene.camera.view(params.aspect);
+    let mut cuts = Cuts::new(params.area_threshold * super::SCREEN_AREA);
+    let mut regions: Vec<Region> = Vec::new();
+    // Work-piece indices of each region, as they were when it was made.
+    let mut region_pieces: Vec<Vec<usize>> = Vec::new();
+    let mut stats = SegmentStats { bsp_fragments: bsp.fragments.len(), ..Default::default() };
+
+    let mut tasks = vec![Task { parent: None, beam: Beam::primary(&view, tol), unfold: Unfold::IDENTITY, open: vec![0] }];
+    for level in 1..=params.max_level {
+        if tasks.is_empty() {
+            break;
+        }
+        let tl = Instant::now();
+        let (mut n_regions, mut n_pieces) = (0, 0);
+        let mut next = Vec::new();
+        for task in tasks {
+            let claims = visible(scene, &bsp, &task.beam, &mut cuts, task.open);
+            for claim in claims {
+                let idx = regions.len();
+                let mut path = task.parent.map_or_else(Vec::new, |p| regions[p].path.clone());
+                path.push(claim.face.unwrap_or(BACKGROUND));
+                let (area, bbox) = claim.pieces.iter().fold(
+                    (0.0, (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY))),
+                    |(a, b), &p| (a + cuts.pieces[p].area, bbox_union(&b, &cuts.pieces[p].bbox)),
+                );
+                let (interior, confirmed) = interior_point(&cuts, &claim.pieces);
+                if !confirmed {
+                    stats.unconfirmed_interiors += 1;
+                }
+                if let Some(p) = task.parent {
+                    regions[p].children.push(idx);
+                }
+                n_regions += 1;
+                n_pieces += claim.pieces.len();
+                if let Some(f) = claim.face {
+                    if level < params.max_level && scene.material_of(f).is_mirror() {
+                        let plane = scene.faces[f as usize].plane;
+                        next.push(Task {
+                            parent: Some(idx),
+                            beam: task.beam.reflected(f, &plane),
+                            unfold: task.unfold.compose(&Unfold::reflection(&plane)),
+                            open: claim.pieces.clone(),
+                        });
+                    }
+                }
+                regions.push(Region {
+                    level,
+                    face: claim.face,
+                    path,
+                    unfold: task.unfold,
+                    virtual_eye: task.beam.eye,
+                    pieces: Vec::new(),
+                    area,
+                    bbox,
+                    interior,
+                    children: Vec::new(),
+                    parent: task.parent,
+                });
+                region_pieces.push(claim.pieces);
+            }
+        }
+        stats.regions_per_level.push(n_regions);
+        stats.pieces_per_level.push(n_pieces);
+        stats.ms_per_level.push(tl.elapsed().as_secs_f64() * 1e3);
+        stats.max_level_reached = level;
+        tasks = next;
+    }
+
+    // Leaf pieces, numbered leaf region by leaf region; the BSP's leaf references follow.
+    let mut leaves = Vec::new();
+    let mut pieces = Vec::new();
+    let mut final_of_work = vec![u32::MAX; cuts.pieces.len()];
+    for (r, wp) in region_pieces.iter().enumerate() {
+        if !regions[r].is_leaf() {
+            continue;
+        }
+        leaves.push(r);
+        for &w in wp {
+            final_of_work[w] = pieces.len() as u32;
+            regions[r].pieces.push(pieces.len());
+            let p = &cuts.pieces[w];
+            pieces.push(Piece {
+                region: r,
+                constraints: p.constraints.clone(),
+                polygon: p.polygon.clone(),
+                area: p.area,
+                bbox: p.bbox,
+            });
+        }
+    }
+    let relink = |r: u32| if r & LEAF != 0 { LEAF | final_of_work[(r & !LEAF) as usize] } else { r };
+    let cut_nodes: Vec<CutNode> =
+        cuts.nodes.iter().map(|n| CutNode { line: n.line, children: [relink(n.children[0]), relink(n.children[1])] }).collect();
+    let cut_root = relink(cuts.root);
+
+    stats.leaves = leaves.len();
+    stats.leaf_pieces = pieces.len();
+    stats.refused_splits = cuts.refused.0;
+    stats.refused_split_area = cuts.refused.1 / super::SCREEN_AREA;
+    stats.lines = cuts.lines.len();
+    stats.total_ms = t0.elapsed().as_secs_f64() * 1e3;
+    RegionTree { lines: cuts.lines.lines, regions, pieces, leaves, stats, params, cut_root, cut_nodes }
+}
+
+/// A point of the largest of `pieces` that `side` puts inside it in `f32`, and whether one was
+/// found: the centroid (rounded to `f32`) if it passes, else points between the centroid and the
+/// vertices and their `f32` neighbours; the centroid if none passes (a piece thinner than the
+/// `f32` spacing).
+fn interior_point(cuts: &Cuts, pieces: &[usize]) -> (DVec2, bool) {
+    let Some(&best) = pieces.iter().max_by(|&&a, &&b| cuts.pieces[a].area.total_cmp(&cuts.pieces[b].area)) else {
+        return (DVec2::ZERO, false);
+    };
+    let piece = &cuts.pieces[best];
+    let lines: &[CutLine] = &cuts.lines.lines;
+    let inside = |x: f32, y: f32| piece.constraints.iter().all(|&(l, s)| side(&lines[l as usize], x, y) == s);
+    let c = centroid(&piece.polygon);
+    let mut candidates = vec![c];
+    for t in [0.5, 0.25, 0.75] {
+        candidates.extend(piece.polygon.iter().map(|v| c + (*v - c) * t));
+    }
+    for cand in &candidates {
+        let (x, y) = (cand.x as f32, cand.y as f32);
+        for (dx, dy) in [(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, -1), (1, -1), (-1, 1)] {
+            let xx = step(x, dx);
+            let yy = step(y, dy);
+            if inside(xx, yy) {
+                return (DVec2::new(xx as f64, yy as f64), true);
+            }
+        }
+    }
+    (DVec2::new(c.x as f32 as f64, c.y as f32 as f64), false)
+}
+
+/// `x` moved by one `f32` step in direction `d` (-1, 0, +1).
+fn step(x: f32, d: i32) -> f32 {
+    match d {
+        1 => x.next_up(),
+        -1 => x.next_down(),
+        _ => x,
+    }
+}

@@ -1,0 +1,34 @@
+//! Counts, refused areas and timings of one segmentation.
+
+use serde::Serialize;
+
+/// What a segmentation produced and how long it took.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SegmentStats {
+    /// Regions created at each level (index 0 = level 1); a region is one path, possibly several pieces.
+    pub regions_per_level: Vec<usize>,
+    /// Pieces of the regions of each level, as they were when the level was done.
+    pub pieces_per_level: Vec<usize>,
+    /// Leaf regions.
+    pub leaves: usize,
+    /// Leaf pieces (the tiles of the screen).
+    pub leaf_pieces: usize,
+    /// Deepest level that has a region.
+    pub max_level_reached: u32,
+    /// Total area of the splits (and of the face/piece overlaps) the area threshold refused, as a
+    /// fraction of the screen area: the screen area whose path may be off by that refusal.
+    pub refused_split_area: f64,
+    /// Number of refused splits.
+    pub refused_splits: usize,
+    /// Milliseconds spent on each level.
+    pub ms_per_level: Vec<f64>,
+    /// Milliseconds in total, including building the world BSP and packing the tree.
+    pub total_ms: f64,
+    /// Distinct cut lines.
+    pub lines: usize,
+    /// Fragments in the world BSP (faces after BSP splits).
+    pub bsp_fragments: usize,
+    /// Regions whose interior point could not be confirmed inside its piece by `side` in `f32`
+    /// (pieces thinner than the `f32` spacing); the centroid is used for them.
+    pub unconfirmed_interiors: usize,
+}

@@ -1,0 +1,172 @@
+//! Shared helpers of the segmentation tests: the scenes to run on and the two central checks,
+//! exactly-once coverage and path agreement with the reference tracer.
+
+#![allow(dead_code)]
+
+use beamseg::cpu::trace_reference::trace_pixel;
+use beamseg::geometry::pixel_centre_f32;
+use beamseg::scene::{load_scene, pixel_ndc, FaceId, Scene};
+use beamseg::segment::{testing, RegionTree};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::PathBuf;
+
+/// The shipped scene files (`scenes/*.toml`), sorted by name; panics if one fails to load.
+pub fn shipped_scenes() -> Vec<(String, Scene)> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let dir = if dir.is_dir() { dir } else { PathBuf::from("/work/main/scenes") };
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "toml")).collect())
+        .unwrap_or_default();
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|p| {
+            let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+            let scene = load_scene(&p).unwrap_or_else(|e| panic!("scene {} does not load: {e}", p.display()));
+            (name, scene)
+        })
+        .collect()
+}
+
+/// Shipped scenes plus the programmatic ones of `segment::testing`.
+pub fn all_scenes() -> Vec<(String, Scene)> {
+    let mut v = shipped_scenes();
+    v.push(("prog-cube-mirror".into(), testing::cube_mirror()));
+    v.push(("prog-two-mirrors".into(), testing::two_mirrors()));
+    v.push(("prog-boxes-12".into(), testing::boxes_scene(12, 12, 3)));
+    v
+}
+
+/// Exactly-once coverage: every pixel centre of a `w` x `h` grid and `n_random` uniform points
+/// of the screen lie in exactly one leaf piece by brute force over the constraint lists, and the
+/// BSP walk finds that same piece. Returns a description of the first failure.
+pub fn check_coverage(tree: &RegionTree, w: u32, h: u32, n_random: usize, seed: u64) -> Result<(), String> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let grid = (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| pixel_centre_f32(i, j, w, h));
+    let random: Vec<(f32, f32)> = (0..n_random).map(|_| (rng.random_range(-1.0f32..=1.0), rng.random_range(-1.0f32..=1.0))).collect();
+    for (k, (x, y)) in grid.chain(random.into_iter()).enumerate() {
+        let mut found = None;
+        for p in 0..tree.pieces.len() {
+            // Cheap pre-test by the polygon's box with a generous margin; the decision is the constraints'.
+            let b = &tree.pieces[p].bbox;
+            let m = 1e-4;
+            if (x as f64) < b.0.x - m || (x as f64) > b.1.x + m || (y as f64) < b.0.y - m || (y as f64) > b.1.y + m {
+                continue;
+            }
+            if tree.piece_contains(p, x, y) {
+                if let Some(q) = found {
+                    return Err(format!("point #{k} ({x}, {y}) is in pieces {q} and {p}"));
+                }
+                found = Some(p);
+            }
+        }
+        let Some(p) = found else {
+            // The box pre-test may have skipped it: look again without it before failing.
+            let all = tree.pieces_containing(x, y);
+            if all.len() == 1 && tree.classify(x, y) == all[0] {
+                continue;
+            }
+            return Err(format!("point #{k} ({x}, {y}) is in {} pieces: {all:?}", all.len()));
+        };
+        let c = tree.classify(x, y);
+        if c != p {
+            return Err(format!("point #{k} ({x}, {y}): brute force says piece {p}, the BSP walk says {c}"));
+        }
+    }
+    Ok(())
+}
+
+/// Outcome of comparing the segmentation with the reference tracer on a pixel grid.
+#[derive(Debug, Default)]
+pub struct Agreement {
+    /// Pixels compared.
+    pub pixels: usize,
+    /// Pixels whose leaf path differs from the traced path.
+    pub disagree: usize,
+    /// Disagreeing pixels that are not within one pixel of a region boundary.
+    pub far_from_boundary: Vec<(u32, u32, Vec<FaceId>, Vec<FaceId>)>,
+}
+
+impl Agreement {
+    /// Fraction of agreeing pixels.
+    pub fn rate(&self) -> f64 {
+        1.0 - self.disagree as f64 / self.pixels.max(1) as f64
+    }
+}
+
+/// Paths traced at `max_trace` levels for every pixel of a `w` x `h` image (row-major); a path
+/// at a lower max level is the prefix of this one (the tracer stops at the same hits).
+pub fn traced_paths(scene: &Scene, aspect: f64, w: u32, h: u32, max_trace: u32) -> Vec<Vec<FaceId>> {
+    let view = scene.camera.view(aspect);
+    let rows: Vec<u32> = (0..h).collect();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = rows.len().div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        let hs: Vec<_> = rows
+            .chunks(chunk)
+            .map(|js| {
+                let view = &view;
+                s.spawn(move || {
+                    let mut out = Vec::new();
+                    for &j in js {
+                        for i in 0..w {
+                            out.push(trace_pixel(scene, view, pixel_ndc(i, j, w, h), max_trace).path);
+                        }
+                    }
+                    out
+                })
+            })
+            .collect();
+        hs.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    })
+}
+
+/// Compares leaf paths at pixel centres with `traced` (from [`traced_paths`], truncated to the
+/// tree's max level). A disagreeing pixel is near a boundary if a pixel of its 3x3 neighbourhood
+/// is in another leaf region, or its centre is within 1.5 pixels of one of its piece's lines.
+pub fn check_paths(tree: &RegionTree, traced: &[Vec<FaceId>], w: u32, h: u32) -> Agreement {
+    let level = tree.params.max_level as usize;
+    let leaf: Vec<usize> = (0..h)
+        .flat_map(|j| (0..w).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let (x, y) = pixel_centre_f32(i, j, w, h);
+            tree.leaf_at(x, y)
+        })
+        .collect();
+    let pix = 2.0 / w.min(h) as f32;
+    let mut a = Agreement { pixels: leaf.len(), ..Default::default() };
+    for j in 0..h {
+        for i in 0..w {
+            let k = (j * w + i) as usize;
+            let t = &traced[k];
+            let want = &t[..t.len().min(level)];
+            let got = tree.path(leaf[k]);
+            if got == want {
+                continue;
+            }
+            a.disagree += 1;
+            let mut near = false;
+            for dj in -1i64..=1 {
+                for di in -1i64..=1 {
+                    let (ii, jj) = (i as i64 + di, j as i64 + dj);
+                    if ii >= 0 && jj >= 0 && ii < w as i64 && jj < h as i64 && leaf[(jj * w as i64 + ii) as usize] != leaf[k] {
+                        near = true;
+                    }
+                }
+            }
+            if !near {
+                let (x, y) = pixel_centre_f32(i, j, w, h);
+                let p = tree.classify(x, y);
+                near = tree.pieces[p].constraints.iter().any(|&(l, _)| {
+                    let l = &tree.lines[l as usize];
+                    (l.a * x + l.b * y + l.c).abs() <= 1.5 * pix
+                });
+            }
+            if !near {
+                a.far_from_boundary.push((i, j, got.to_vec(), want.to_vec()));
+            }
+        }
+    }
+    a
+}

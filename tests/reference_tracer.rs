@@ -1,0 +1,274 @@
+//! The GPU reference tracer against its CPU twin, and the physical claims it must honour:
+//! watertight closed meshes, the mirror law, shadows only where asked for.
+
+mod gpu_common;
+
+use beamseg::cpu::path::path_hash;
+use beamseg::cpu::trace_reference::{trace_image, trace_ray};
+use beamseg::gpu::Gpu;
+use beamseg::render::image::linear_to_srgb;
+use beamseg::render::reference::{render_reference, Rendered};
+use beamseg::render::GpuScene;
+use beamseg::scene::{load_scene, parse_scene, Scene};
+use glam::DVec3;
+use gpu_common::with_gpu;
+use std::path::{Path, PathBuf};
+
+fn shipped_scenes() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"))
+        .expect("scenes/ exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    assert!(!v.is_empty(), "no scenes in scenes/");
+    v
+}
+
+fn render(gpu: &Gpu, scene: &Scene, w: u32, h: u32, level: u32) -> Rendered {
+    let gscene = GpuScene::upload(gpu, scene).expect("upload");
+    render_reference(gpu, &gscene, scene, w, h, level, &[]).expect("render")
+}
+
+fn srgb8(v: f64) -> i32 {
+    (linear_to_srgb(v as f32) * 255.0 + 0.5) as i32
+}
+
+/// On every shipped scene at 128x128 and the scene's own max_level, the GPU tracer (f32, BVH)
+/// and the CPU twin (f64, brute force) agree: 8-bit sRGB colours within 2/255 on at least 99.9%
+/// of pixels, path ids equal on at least 99.9%.
+#[test]
+fn gpu_tracer_matches_cpu_twin_on_every_scene() {
+    const W: u32 = 128;
+    const H: u32 = 128;
+    with_gpu(|gpu| {
+        for path in shipped_scenes() {
+            let scene = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+            let level = scene.settings.max_level;
+            let g = render(gpu, &scene, W, H, level);
+            let c = trace_image(&scene, W, H, level);
+            let n = (W * H) as usize;
+            let (mut colour_off, mut path_off, mut worst) = (0, 0, 0);
+            for i in 0..n {
+                let cp = &c.pixels[i];
+                let d = (0..3).map(|k| (srgb8(f64::from(g.colors[i][k])) - srgb8(cp.color[k])).abs()).max().unwrap();
+                assert!(g.colors[i].iter().all(|v| v.is_finite()), "{}: NaN at pixel {i}", path.display());
+                worst = worst.max(d);
+                colour_off += usize::from(d > 2);
+                path_off += usize::from(g.path_ids[i] != path_hash(&cp.path));
+            }
+            eprintln!("{}: colour off {colour_off}/{n} (worst {worst}/255), path off {path_off}/{n}", path.display());
+            assert!(colour_off * 1000 <= n, "{}: {colour_off} of {n} pixels differ by more than 2/255 (worst {worst})", path.display());
+            assert!(path_off * 1000 <= n, "{}: {path_off} of {n} path ids differ", path.display());
+        }
+    });
+}
+
+fn box_scene(extra: &str) -> Scene {
+    let text = format!(
+        r#"
+[camera]
+eye = [3.0, 2.5, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 50.0
+[render]
+max_level = 2
+ambient = [0.2, 0.2, 0.2]
+background = [0.0, 0.0, 0.0]
+[material.white]
+type = "diffuse"
+color = [1.0, 1.0, 1.0]
+kd = 1.0
+[[object]]
+type = "box"
+material = "white"
+min = [-1.0, -1.0, -1.0]
+max = [1.0, 1.0, 1.0]
+rotate = [17.0, 33.0, 5.0]
+{extra}
+"#
+    );
+    parse_scene(&text, Path::new("inline.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct TestRay {
+    origin: [f32; 4],
+    dir: [f32; 4],
+}
+
+/// Closed polyhedron (a rotated box) and a 60-face closed mesh: 4,000 seeded rays each, from
+/// outside, aimed exactly at shared edges and vertices; the GPU's BVH search (the tracer's own
+/// `nearest_hit`) finds a face for every one: none falls through a crack.
+#[test]
+fn rays_at_shared_edges_and_vertices_never_miss() {
+    use beamseg::gpu::run_shader;
+    use beamseg::render::layout::GpuFrame;
+    use rand::{Rng, SeedableRng};
+    let prism = r#"
+[[object]]
+type = "prism"
+material = "white"
+base = [[1.0, 0.0], [0.81, 0.59], [0.31, 0.95], [-0.31, 0.95], [-0.81, 0.59], [-1.0, 0.0], [-0.81, -0.59], [-0.31, -0.95], [0.31, -0.95], [0.81, -0.59]]
+height = 1.3
+translate = [0.0, 3.0, 0.0]
+rotate = [40.0, 10.0, 70.0]
+"#;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    with_gpu(|gpu| {
+        for (name, scene) in [("box", box_scene("")), ("prism", box_scene(prism))] {
+            let mut rays = Vec::new();
+            while rays.len() < 4000 {
+                let f = &scene.faces[rng.random_range(0..scene.faces.len())];
+                let k = rng.random_range(0..f.vertices.len());
+                let (a, b) = (f.vertices[k], f.vertices[(k + 1) % f.vertices.len()]);
+                let target = if rays.len() % 2 == 0 { a } else { a.lerp(b, rng.random_range(0.0..1.0)) };
+                // A ray through a silhouette edge may rightly pass outside once rounded to f32; the
+                // claim is about edges between faces that both face the ray, where a crack would be.
+                let sharing: Vec<DVec3> = scene
+                    .faces
+                    .iter()
+                    .filter(|g| g.plane.distance(target).abs() < 1e-9 && g.vertices.contains(&a))
+                    .map(|g| g.plane.normal)
+                    .collect();
+                let mean = sharing.iter().copied().sum::<DVec3>().normalize();
+                let jitter = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                let dir = -(mean + jitter * 0.4);
+                if sharing.len() < 2 || sharing.iter().any(|n| n.dot(dir.normalize()) > -0.05) {
+                    continue;
+                }
+                let origin = target - dir.normalize_or(DVec3::X) * 20.0;
+                let d = target - origin;
+                rays.push(TestRay {
+                    origin: [origin.x as f32, origin.y as f32, origin.z as f32, 0.0],
+                    dir: [d.x as f32, d.y as f32, d.z as f32, 0.0],
+                });
+            }
+            let gscene = GpuScene::upload(gpu, &scene).unwrap();
+            let frame = gpu.upload("frame", &[GpuFrame::new(&scene, &scene.camera.view(1.0), 1, 1, 1)]).unwrap();
+            let ray_buf = gpu.upload("rays", &rays).unwrap();
+            let hits = gpu.buffer("hits", 4 * rays.len() as u64).unwrap();
+            let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
+            let push = [rays.len() as u32];
+            run_shader(gpu, "test_nearest_hit", &[&frame, b1, b2, b3, b4, b5, b6, &ray_buf, &hits], bytemuck::cast_slice(&push), [rays.len() as u32, 1, 1]).unwrap();
+            let hits: Vec<u32> = hits.read();
+            let misses: Vec<&TestRay> = rays.iter().zip(&hits).filter(|(_, h)| **h == u32::MAX).map(|(r, _)| r).collect();
+            assert!(misses.is_empty(), "{name}: {} of {} edge/vertex rays fell through, e.g. {:?}", misses.len(), rays.len(), &misses[..misses.len().min(3)]);
+        }
+    });
+}
+
+/// A ray hitting a mirror leaves at the angle it arrived: the reflected direction's angle with
+/// the normal equals the incoming one, in the plane of incidence, and it hits what the mirror
+/// law predicts (checked through the path: the floor seen in a tilted mirror).
+#[test]
+fn mirror_law_angle_in_equals_angle_out() {
+    let text = r#"
+[camera]
+eye = [0.0, 1.0, 5.0]
+look_at = [0.0, 1.0, 0.0]
+fov = 40.0
+[render]
+max_level = 2
+[material.mirror]
+type = "mirror"
+ks = 1.0
+[material.target]
+type = "diffuse"
+color = [1.0, 0.0, 0.0]
+[[object]]
+type = "quad"
+name = "mirror"
+material = "mirror"
+vertices = [[-2.0, -1.0, 0.0], [2.0, -1.0, 0.0], [2.0, 3.0, 0.0], [-2.0, 3.0, 0.0]]
+rotate = [0.0, 30.0, 0.0]
+translate = [0.0, 0.0, 0.0]
+[[object]]
+type = "quad"
+name = "target"
+material = "target"
+vertices = [[10.0, -5.0, -10.0], [10.0, -5.0, 10.0], [10.0, 7.0, 10.0], [10.0, 7.0, -10.0]]
+"#;
+    let scene = parse_scene(text, Path::new("mirror-law.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let mirror = &scene.faces[0];
+    let n = mirror.plane.normal;
+    let eye = scene.camera.eye;
+    let d = (mirror.centroid() - eye).normalize();
+    let r = mirror.plane.reflect_dir(d);
+    let cos_in = -d.dot(n);
+    let cos_out = r.dot(n);
+    assert!((cos_in - cos_out).abs() < 1e-12, "angle in {} vs out {}", cos_in.acos(), cos_out.acos());
+    assert!(d.cross(n).dot(r).abs() < 1e-12, "reflected ray leaves the plane of incidence");
+    // The traced path agrees: the ray reflects off the mirror and lands on the target wall at the
+    // point the mirror law predicts.
+    let traced = trace_ray(&scene, eye, d, 2);
+    assert_eq!(traced.path, vec![0, 1], "path {:?}", traced.path);
+    let p = mirror.centroid();
+    let t = (10.0 - p.x) / r.x;
+    let hit = p + r * t;
+    assert!(hit.y > -5.0 && hit.y < 7.0 && hit.z.abs() < 10.0, "predicted hit {hit} not on the target");
+}
+
+/// A light with shadows = true darkens the floor behind a box; with shadows = false the same
+/// pixel is lit. Checked on the GPU at a pixel whose shadow status is known geometrically.
+#[test]
+fn shadows_only_where_asked() {
+    let make = |shadows: bool| {
+        let text = format!(
+            r#"
+[camera]
+eye = [0.0, 6.0, 0.01]
+look_at = [0.0, 0.0, 0.0]
+fov = 60.0
+[render]
+max_level = 1
+ambient = [0.1, 0.1, 0.1]
+[[light]]
+position = [0.0, 10.0, 0.0]
+intensity = [100.0, 100.0, 100.0]
+shadows = {shadows}
+[material.white]
+type = "diffuse"
+color = [1.0, 1.0, 1.0]
+[[object]]
+type = "plate"
+material = "white"
+size = [20.0, 20.0]
+[[object]]
+type = "box"
+material = "white"
+min = [-0.5, 2.0, -0.5]
+max = [0.5, 2.2, 0.5]
+translate = [2.0, 0.0, 0.0]
+"#
+        );
+        parse_scene(&text, Path::new("shadow.toml")).unwrap_or_else(|e| panic!("{e}"))
+    };
+    with_gpu(|gpu| {
+        // Floor point (2.0, 0, 0) lies straight below the box centre and the light is straight
+        // above at x = 0: the segment from (2.0, 0, 0) to the light passes x = 1.6 at y = 2.0..2.2,
+        // inside the box [1.5, 2.5]. The floor point (-2, 0, 0) is unshadowed either way.
+        let lit = make(false);
+        let shadowed = make(true);
+        let w = 65;
+        let a = render(gpu, &lit, w, w, 1);
+        let b = render(gpu, &shadowed, w, w, 1);
+        // Find the pixels nearest to the two floor points by the CPU twin's projection.
+        let view = lit.camera.view(1.0);
+        let pixel_of = |p: DVec3| {
+            let ndc = view.camera_to_ndc(view.to_camera(p));
+            let i = ((ndc.x + 1.0) * 0.5 * f64::from(w)) as usize;
+            let j = ((1.0 - ndc.y) * 0.5 * f64::from(w)) as usize;
+            j * w as usize + i
+        };
+        let under = pixel_of(DVec3::new(2.0, 0.0, 0.0));
+        let free = pixel_of(DVec3::new(-2.0, 0.0, 0.0));
+        assert!(b.colors[under][0] < 0.5 * a.colors[under][0], "shadowed {} vs lit {}", b.colors[under][0], a.colors[under][0]);
+        assert!((b.colors[free][0] - a.colors[free][0]).abs() < 1e-6, "unshadowed pixel changed: {} vs {}", b.colors[free][0], a.colors[free][0]);
+        assert_eq!(a.rays.shadow, 0, "shadows = false must trace no shadow rays");
+        assert!(b.rays.shadow > 0);
+        let cpu = trace_ray(&shadowed, shadowed.camera.eye, DVec3::new(2.0, 0.0, 0.0) - shadowed.camera.eye, 1);
+        assert!((cpu.color.x - 0.1).abs() < 1e-9, "CPU twin: shadowed floor shows only ambient, got {}", cpu.color.x);
+    });
+}

@@ -1,0 +1,106 @@
+//! Clipping properties: splitting a convex piece by a cut line conserves area
+//! (`area(inside) + area(outside) = area(piece)` to 1e-12 relative), never yields a negative or NaN
+//! area, and leaves both parts convex and on their own side; and the leaf pieces of real
+//! segmentations are convex and tile the screen.
+
+mod common;
+
+use beamseg::geometry::polygon::{area, is_convex_ccw, signed_area, split};
+use beamseg::geometry::{line_through, CutLine};
+use beamseg::segment::{segment, testing, SegmentParams};
+use glam::DVec2;
+use proptest::prelude::*;
+
+/// A convex polygon: `n` points on an ellipse with centre `c`, radii `r`, rotation `rot`, at
+/// sorted random angles (counter-clockwise).
+fn ellipse_polygon(c: DVec2, r: DVec2, rot: f64, mut angles: Vec<f64>) -> Vec<DVec2> {
+    angles.sort_by(f64::total_cmp);
+    angles.dedup();
+    let (s, co) = rot.sin_cos();
+    angles
+        .into_iter()
+        .map(|t| {
+            let p = DVec2::new(r.x * t.cos(), r.y * t.sin());
+            c + DVec2::new(co * p.x - s * p.y, s * p.x + co * p.y)
+        })
+        .collect()
+}
+
+fn polygon_strategy() -> impl Strategy<Value = Vec<DVec2>> {
+    (
+        (-1.0f64..1.0, -1.0f64..1.0),
+        (1e-3f64..1.0, 1e-3f64..1.0),
+        0.0f64..std::f64::consts::PI,
+        prop::collection::vec(0.0f64..std::f64::consts::TAU, 3..12),
+    )
+        .prop_map(|((cx, cy), (rx, ry), rot, angles)| ellipse_polygon(DVec2::new(cx, cy), DVec2::new(rx, ry), rot, angles))
+        .prop_filter("polygon must have positive area", |p| p.len() >= 3 && signed_area(p) > 1e-9)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_split_conserves_area_and_keeps_both_parts_convex(
+        poly in polygon_strategy(),
+        t in 0.0f64..1.0,
+        angle in 0.0f64..std::f64::consts::TAU,
+    ) {
+        // A line through a point of the polygon's box, so that most lines cut.
+        let lo = poly.iter().fold(DVec2::splat(f64::INFINITY), |a, p| a.min(*p));
+        let hi = poly.iter().fold(DVec2::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
+        let o = lo + (hi - lo) * t;
+        let d = DVec2::new(angle.cos(), angle.sin());
+        let line: CutLine = line_through(o, o + d).unwrap();
+        let s = split(&poly, &line);
+        let (a, ap, an) = (area(&poly), area(&s.pos), area(&s.neg));
+        prop_assert!(ap >= 0.0 && an >= 0.0 && !ap.is_nan() && !an.is_nan(), "areas {ap} {an}");
+        prop_assert!((ap + an - a).abs() <= 1e-12 * a, "area {a} split into {ap} + {an}: off by {:e} relative", (ap + an - a) / a);
+        for part in [&s.pos, &s.neg] {
+            prop_assert!(part.is_empty() || is_convex_ccw(part, 1e-12), "part {part:?} is not convex");
+            prop_assert!(part.iter().all(|p| p.x.is_finite() && p.y.is_finite()));
+        }
+        let scale = (hi - lo).length();
+        prop_assert!(s.pos.iter().all(|p| line.eval_f64(*p) >= -1e-12 * scale), "true part crosses the line");
+        prop_assert!(s.neg.iter().all(|p| line.eval_f64(*p) <= 1e-12 * scale), "false part crosses the line");
+    }
+
+    #[test]
+    fn repeated_splits_keep_the_total_area(
+        poly in polygon_strategy(),
+        cuts in prop::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..std::f64::consts::TAU), 1..12),
+    ) {
+        let a0 = area(&poly);
+        let mut parts = vec![poly.clone()];
+        for (tx, ty, angle) in cuts {
+            let o = DVec2::new(tx * 2.0 - 1.0, ty * 2.0 - 1.0);
+            let line = line_through(o, o + DVec2::new(angle.cos(), angle.sin())).unwrap();
+            parts = parts.iter().flat_map(|p| {
+                let s = split(p, &line);
+                [s.pos, s.neg].into_iter().filter(|q| !q.is_empty())
+            }).collect();
+        }
+        let total: f64 = parts.iter().map(|p| area(p)).sum();
+        prop_assert!((total - a0).abs() <= 1e-11 * a0, "{} parts: total {total} vs {a0}", parts.len());
+        prop_assert!(parts.iter().all(|p| is_convex_ccw(p, 1e-10)));
+    }
+}
+
+#[test]
+fn leaf_pieces_of_real_segmentations_are_convex_and_tile_the_screen() {
+    let mut scenes = common::all_scenes();
+    scenes.push(("random-77".into(), testing::boxes_scene(77, 7, 3)));
+    for (name, scene) in &scenes {
+        let tree = segment(scene, &SegmentParams::new(1.0, 4));
+        let mut total = 0.0;
+        for (i, p) in tree.pieces.iter().enumerate() {
+            assert!(p.area > 0.0 && p.area.is_finite(), "{name}: piece {i} has area {}", p.area);
+            assert!(is_convex_ccw(&p.polygon, 1e-9), "{name}: piece {i} is not convex: {:?}", p.polygon);
+            assert!((area(&p.polygon) - p.area).abs() <= 1e-12, "{name}: piece {i} area is stale");
+            total += p.area;
+        }
+        assert!((total - 4.0).abs() <= 1e-9, "{name}: leaf pieces cover {total} of the screen's 4");
+        let region_total: f64 = tree.leaves.iter().map(|&r| tree.regions[r].area).sum();
+        assert!((region_total - 4.0).abs() <= 1e-9, "{name}: leaf regions cover {region_total}");
+    }
+}
