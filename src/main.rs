@@ -5,7 +5,7 @@ use beamseg::gpu::{Gpu, GpuOptions};
 use beamseg::render::image::{atomic_write_bytes, write_color_image, write_id_image};
 use beamseg::render::reference::render_reference;
 use beamseg::render::GpuScene;
-use beamseg::scene::{load_scene, Scene};
+use beamseg::scene::{load_scene, Effects, Scene};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -40,6 +40,9 @@ enum Command {
         /// Machine-readable output.
         #[arg(long)]
         json: bool,
+        /// Level to decide the effects for (default: the scene's max_level).
+        #[arg(long)]
+        level: Option<u32>,
     },
     /// Render a scene to an image.
     Render(RenderArgs),
@@ -81,6 +84,26 @@ struct RenderArgs {
     /// Write the per-pixel path ids as a false-colour PNG here.
     #[arg(long)]
     path_ids: Option<PathBuf>,
+    /// Which effects to simulate: those the scene calls for, or all (for comparison).
+    #[arg(long, value_enum, default_value = "auto")]
+    effects: EffectsChoice,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum EffectsChoice {
+    /// Only what the scene calls for (see `beamseg check`).
+    Auto,
+    /// Every effect on at the requested level.
+    All,
+}
+
+impl EffectsChoice {
+    fn effects(self, scene: &Scene, level: u32) -> Effects {
+        match self {
+            EffectsChoice::Auto => Effects::of(scene, level),
+            EffectsChoice::All => Effects::all(level),
+        }
+    }
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -140,12 +163,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Check { scene, json } => check(&scene, json),
+        Command::Check { scene, json, level } => check(&scene, json, level),
         Command::Render(args) => render(&cli.device, args),
     }
 }
 
-fn check(path: &Path, json: bool) -> Result<ExitCode> {
+fn check(path: &Path, json: bool, level: Option<u32>) -> Result<ExitCode> {
     let scene = match load_scene(path) {
         Ok(s) => s,
         Err(e) => {
@@ -158,6 +181,7 @@ fn check(path: &Path, json: bool) -> Result<ExitCode> {
         }
     };
     let (lo, hi) = scene.bounds();
+    let effects = Effects::of(&scene, level_of(&scene, level)?);
     if json {
         let v = json!({
             "ok": true,
@@ -170,6 +194,7 @@ fn check(path: &Path, json: bool) -> Result<ExitCode> {
             "max_level": scene.settings.max_level,
             "bounds": { "min": lo.to_array(), "max": hi.to_array() },
             "warnings": scene.warnings,
+            "effects": effects,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
@@ -187,6 +212,10 @@ fn check(path: &Path, json: bool) -> Result<ExitCode> {
         println!("objects:   {}", scene.objects.len());
         println!("max_level: {}", scene.settings.max_level);
         println!("bounds:    {:?} .. {:?}", lo.to_array(), hi.to_array());
+        println!("effects:   {} (level {} of {})", effects.enabled().join(", "), effects.level, effects.requested_level);
+        for r in &effects.reasons {
+            println!("  - {r}");
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -214,8 +243,9 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     let (width, height) = args.size;
     let gpu = open_gpu(device)?;
     let gscene = GpuScene::upload(&gpu, &scene).context("uploading the scene")?;
+    let effects = args.effects.effects(&scene, level);
     let out = match args.mode {
-        Mode::Reference => render_reference(&gpu, &gscene, &scene, width, height, level, &[])
+        Mode::Reference => render_reference(&gpu, &gscene, &scene, width, height, &effects)
             .with_context(|| format!("rendering {}", args.scene.display()))?,
     };
     write_color_image(&args.out, width, height, &out.colors)?;
@@ -231,6 +261,8 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
             "width": width,
             "height": height,
             "level": level,
+            "level_used": effects.level,
+            "effects": effects.enabled(),
             "device": gpu.info().name,
             "rays": out.rays,
             "passes": out.passes,

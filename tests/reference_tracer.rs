@@ -9,7 +9,7 @@ use beamseg::gpu::Gpu;
 use beamseg::render::image::linear_to_srgb;
 use beamseg::render::reference::{render_reference, Rendered};
 use beamseg::render::GpuScene;
-use beamseg::scene::{load_scene, parse_scene, Scene};
+use beamseg::scene::{load_scene, parse_scene, Effects, Scene};
 use glam::DVec3;
 use gpu_common::with_gpu;
 use std::path::{Path, PathBuf};
@@ -27,7 +27,7 @@ fn shipped_scenes() -> Vec<PathBuf> {
 
 fn render(gpu: &Gpu, scene: &Scene, w: u32, h: u32, level: u32) -> Rendered {
     let gscene = GpuScene::upload(gpu, scene).expect("upload");
-    render_reference(gpu, &gscene, scene, w, h, level, &[]).expect("render")
+    render_reference(gpu, &gscene, scene, w, h, &Effects::all(level)).expect("render")
 }
 
 fn srgb8(v: f64) -> i32 {

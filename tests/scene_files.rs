@@ -64,11 +64,8 @@ fn check_face(f: &Face, what: &str) {
     let n = f.plane.normal;
     assert!(n.is_finite() && f.plane.d.is_finite(), "{what}: non-finite plane");
     assert!((n.length() - 1.0).abs() < 1e-12, "{what}: normal length {}", n.length());
-    let diam = f
-        .vertices
-        .iter()
-        .flat_map(|a| f.vertices.iter().map(move |b| a.distance(*b)))
-        .fold(0.0, f64::max);
+    let diam =
+        f.vertices.iter().flat_map(|a| f.vertices.iter().map(move |b| a.distance(*b))).fold(0.0, f64::max);
     assert!(diam > 0.0, "{what}: zero diameter");
     for v in &f.vertices {
         assert!(v.is_finite(), "{what}: vertex {v}");
@@ -82,7 +79,10 @@ fn check_face(f: &Face, what: &str) {
         let c = f.vertices[(k + 1) % m];
         let turn = (b - a).cross(c - b).dot(n);
         let scale = (b - a).length() * (c - b).length();
-        assert!(turn > 1e-12 * scale, "{what}: vertex {k} is reflex or collinear (turn {turn}, scale {scale})");
+        assert!(
+            turn > 1e-12 * scale,
+            "{what}: vertex {k} is reflex or collinear (turn {turn}, scale {scale})"
+        );
     }
     assert!(f.area() > 0.0, "{what}: zero area");
 }
@@ -153,8 +153,12 @@ fn shipped_scenes_have_their_advertised_content() {
 
     let corner = shipped("corner-reflector.toml");
     assert_eq!(corner.mirror_count(), 3);
-    let normals: Vec<DVec3> =
-        corner.faces.iter().filter(|f| corner.materials[f.material].is_mirror()).map(|f| f.plane.normal).collect();
+    let normals: Vec<DVec3> = corner
+        .faces
+        .iter()
+        .filter(|f| corner.materials[f.material].is_mirror())
+        .map(|f| f.plane.normal)
+        .collect();
     for i in 0..3 {
         for j in i + 1..3 {
             assert!(normals[i].dot(normals[j]).abs() < 1e-12, "corner mirrors are perpendicular");
@@ -196,35 +200,209 @@ struct Bad {
 
 const BAD: &[Bad] = &[
     Bad { file: "syntax.toml", kind: SceneErrorKind::Syntax, located: true, element: None, mentions: "" },
-    Bad { file: "unknown-key.toml", kind: SceneErrorKind::UnknownKey, located: true, element: Some("camera.fvo"), mentions: "fvo" },
-    Bad { file: "nan.toml", kind: SceneErrorKind::InvalidNumber, located: true, element: Some("light #0"), mentions: "nan" },
-    Bad { file: "inf.toml", kind: SceneErrorKind::InvalidNumber, located: true, element: Some("object \"endless\""), mentions: "inf" },
-    Bad { file: "ks-out-of-range.toml", kind: SceneErrorKind::OutOfRange, located: true, element: Some("material \"silver\""), mentions: "ks" },
-    Bad { file: "kd-negative.toml", kind: SceneErrorKind::OutOfRange, located: true, element: Some("material \"red\""), mentions: "kd" },
-    Bad { file: "missing-material.toml", kind: SceneErrorKind::UnknownMaterial, located: true, element: Some("object \"cube\""), mentions: "gold" },
-    Bad { file: "non-planar.toml", kind: SceneErrorKind::NonPlanarFace, located: true, element: Some("object \"warped\" face 0"), mentions: "tolerance" },
-    Bad { file: "empty-scene.toml", kind: SceneErrorKind::EmptyScene, located: false, element: None, mentions: "no faces" },
-    Bad { file: "missing-obj.toml", kind: SceneErrorKind::ObjFile, located: true, element: Some("object \"teapot\""), mentions: "no-such-teapot.obj" },
-    Bad { file: "broken-obj.toml", kind: SceneErrorKind::ObjFile, located: true, element: Some("object \"broken-mesh\""), mentions: "broken.obj" },
-    Bad { file: "bad-fov.toml", kind: SceneErrorKind::OutOfRange, located: true, element: Some("camera.fov"), mentions: "fov" },
-    Bad { file: "zero-up.toml", kind: SceneErrorKind::DegenerateCamera, located: true, element: Some("camera.up"), mentions: "zero length" },
-    Bad { file: "up-parallel.toml", kind: SceneErrorKind::DegenerateCamera, located: true, element: Some("camera.up"), mentions: "parallel" },
-    Bad { file: "eye-at-look-at.toml", kind: SceneErrorKind::DegenerateCamera, located: true, element: Some("camera.look_at"), mentions: "eye" },
-    Bad { file: "max-level-zero.toml", kind: SceneErrorKind::OutOfRange, located: true, element: Some("render.max_level"), mentions: "max_level" },
-    Bad { file: "bad-index.toml", kind: SceneErrorKind::BadIndex, located: true, element: Some("object \"tet\" face 2"), mentions: "index 4" },
-    Bad { file: "two-index-face.toml", kind: SceneErrorKind::BadIndex, located: true, element: Some("object \"stub\" face 1"), mentions: "at least 3" },
-    Bad { file: "winding.toml", kind: SceneErrorKind::WindingInconsistent, located: true, element: Some("object \"bad-cube\""), mentions: "counter-clockwise" },
-    Bad { file: "inside-out.toml", kind: SceneErrorKind::WindingInconsistent, located: true, element: Some("object \"inverted-tet\""), mentions: "inward" },
-    Bad { file: "wrong-type.toml", kind: SceneErrorKind::InvalidValue, located: true, element: Some("camera.fov"), mentions: "string" },
-    Bad { file: "missing-key.toml", kind: SceneErrorKind::MissingKey, located: true, element: Some("camera"), mentions: "eye" },
-    Bad { file: "self-intersecting.toml", kind: SceneErrorKind::SelfIntersectingFace, located: true, element: Some("object \"bow-tie\" face 0"), mentions: "simple" },
-    Bad { file: "key-of-other-kind.toml", kind: SceneErrorKind::UnknownKey, located: true, element: Some("object \"cube\""), mentions: "vertices" },
-    Bad { file: "zero-scale.toml", kind: SceneErrorKind::OutOfRange, located: true, element: Some("object \"flat\""), mentions: "scale" },
-    Bad { file: "diffuse-with-ks.toml", kind: SceneErrorKind::UnknownKey, located: true, element: Some("material \"red\""), mentions: "ks" },
-    Bad { file: "bad-face-label.toml", kind: SceneErrorKind::UnknownKey, located: true, element: Some("object \"cube\""), mentions: "top" },
-    Bad { file: "unknown-object-type.toml", kind: SceneErrorKind::InvalidValue, located: true, element: Some("object \"ball\""), mentions: "sphere" },
-    Bad { file: "inverted-box.toml", kind: SceneErrorKind::OutOfRange, located: true, element: Some("object \"backwards\""), mentions: "min" },
-    Bad { file: "no-camera.toml", kind: SceneErrorKind::MissingKey, located: false, element: None, mentions: "camera" },
+    Bad {
+        file: "unknown-key.toml",
+        kind: SceneErrorKind::UnknownKey,
+        located: true,
+        element: Some("camera.fvo"),
+        mentions: "fvo",
+    },
+    Bad {
+        file: "nan.toml",
+        kind: SceneErrorKind::InvalidNumber,
+        located: true,
+        element: Some("light #0"),
+        mentions: "nan",
+    },
+    Bad {
+        file: "inf.toml",
+        kind: SceneErrorKind::InvalidNumber,
+        located: true,
+        element: Some("object \"endless\""),
+        mentions: "inf",
+    },
+    Bad {
+        file: "ks-out-of-range.toml",
+        kind: SceneErrorKind::OutOfRange,
+        located: true,
+        element: Some("material \"silver\""),
+        mentions: "ks",
+    },
+    Bad {
+        file: "kd-negative.toml",
+        kind: SceneErrorKind::OutOfRange,
+        located: true,
+        element: Some("material \"red\""),
+        mentions: "kd",
+    },
+    Bad {
+        file: "missing-material.toml",
+        kind: SceneErrorKind::UnknownMaterial,
+        located: true,
+        element: Some("object \"cube\""),
+        mentions: "gold",
+    },
+    Bad {
+        file: "non-planar.toml",
+        kind: SceneErrorKind::NonPlanarFace,
+        located: true,
+        element: Some("object \"warped\" face 0"),
+        mentions: "tolerance",
+    },
+    Bad {
+        file: "empty-scene.toml",
+        kind: SceneErrorKind::EmptyScene,
+        located: false,
+        element: None,
+        mentions: "no faces",
+    },
+    Bad {
+        file: "missing-obj.toml",
+        kind: SceneErrorKind::ObjFile,
+        located: true,
+        element: Some("object \"teapot\""),
+        mentions: "no-such-teapot.obj",
+    },
+    Bad {
+        file: "broken-obj.toml",
+        kind: SceneErrorKind::ObjFile,
+        located: true,
+        element: Some("object \"broken-mesh\""),
+        mentions: "broken.obj",
+    },
+    Bad {
+        file: "bad-fov.toml",
+        kind: SceneErrorKind::OutOfRange,
+        located: true,
+        element: Some("camera.fov"),
+        mentions: "fov",
+    },
+    Bad {
+        file: "zero-up.toml",
+        kind: SceneErrorKind::DegenerateCamera,
+        located: true,
+        element: Some("camera.up"),
+        mentions: "zero length",
+    },
+    Bad {
+        file: "up-parallel.toml",
+        kind: SceneErrorKind::DegenerateCamera,
+        located: true,
+        element: Some("camera.up"),
+        mentions: "parallel",
+    },
+    Bad {
+        file: "eye-at-look-at.toml",
+        kind: SceneErrorKind::DegenerateCamera,
+        located: true,
+        element: Some("camera.look_at"),
+        mentions: "eye",
+    },
+    Bad {
+        file: "max-level-zero.toml",
+        kind: SceneErrorKind::OutOfRange,
+        located: true,
+        element: Some("render.max_level"),
+        mentions: "max_level",
+    },
+    Bad {
+        file: "bad-index.toml",
+        kind: SceneErrorKind::BadIndex,
+        located: true,
+        element: Some("object \"tet\" face 2"),
+        mentions: "index 4",
+    },
+    Bad {
+        file: "two-index-face.toml",
+        kind: SceneErrorKind::BadIndex,
+        located: true,
+        element: Some("object \"stub\" face 1"),
+        mentions: "at least 3",
+    },
+    Bad {
+        file: "winding.toml",
+        kind: SceneErrorKind::WindingInconsistent,
+        located: true,
+        element: Some("object \"bad-cube\""),
+        mentions: "counter-clockwise",
+    },
+    Bad {
+        file: "inside-out.toml",
+        kind: SceneErrorKind::WindingInconsistent,
+        located: true,
+        element: Some("object \"inverted-tet\""),
+        mentions: "inward",
+    },
+    Bad {
+        file: "wrong-type.toml",
+        kind: SceneErrorKind::InvalidValue,
+        located: true,
+        element: Some("camera.fov"),
+        mentions: "string",
+    },
+    Bad {
+        file: "missing-key.toml",
+        kind: SceneErrorKind::MissingKey,
+        located: true,
+        element: Some("camera"),
+        mentions: "eye",
+    },
+    Bad {
+        file: "self-intersecting.toml",
+        kind: SceneErrorKind::SelfIntersectingFace,
+        located: true,
+        element: Some("object \"bow-tie\" face 0"),
+        mentions: "simple",
+    },
+    Bad {
+        file: "key-of-other-kind.toml",
+        kind: SceneErrorKind::UnknownKey,
+        located: true,
+        element: Some("object \"cube\""),
+        mentions: "vertices",
+    },
+    Bad {
+        file: "zero-scale.toml",
+        kind: SceneErrorKind::OutOfRange,
+        located: true,
+        element: Some("object \"flat\""),
+        mentions: "scale",
+    },
+    Bad {
+        file: "diffuse-with-ks.toml",
+        kind: SceneErrorKind::UnknownKey,
+        located: true,
+        element: Some("material \"red\""),
+        mentions: "ks",
+    },
+    Bad {
+        file: "bad-face-label.toml",
+        kind: SceneErrorKind::UnknownKey,
+        located: true,
+        element: Some("object \"cube\""),
+        mentions: "top",
+    },
+    Bad {
+        file: "unknown-object-type.toml",
+        kind: SceneErrorKind::InvalidValue,
+        located: true,
+        element: Some("object \"ball\""),
+        mentions: "sphere",
+    },
+    Bad {
+        file: "inverted-box.toml",
+        kind: SceneErrorKind::OutOfRange,
+        located: true,
+        element: Some("object \"backwards\""),
+        mentions: "min",
+    },
+    Bad {
+        file: "no-camera.toml",
+        kind: SceneErrorKind::MissingKey,
+        located: false,
+        element: None,
+        mentions: "camera",
+    },
 ];
 
 #[test]
@@ -290,7 +468,9 @@ fn truncated_and_mangled_scenes_never_panic() {
             let _ = parse_scene(&partial, &path);
         }
         let bytes = text.as_bytes();
-        for (k, swap) in [(b'1', b'-'), (b'.', b'e'), (b'0', b'9'), (b'"', b' '), (b']', b',')].iter().enumerate() {
+        for (k, swap) in
+            [(b'1', b'-'), (b'.', b'e'), (b'0', b'9'), (b'"', b' '), (b']', b',')].iter().enumerate()
+        {
             let mangled: Vec<u8> = bytes
                 .iter()
                 .enumerate()
@@ -407,13 +587,21 @@ fn transform_is_scale_then_rotate_then_translate() {
          scale = 2.0\nrotate = [0.0, 0.0, 90.0]\ntranslate = [10.0, 0.0, 0.0]\n"
     ));
     let f = &s.faces[0];
-    assert!(f.vertices.iter().any(|v| (*v - DVec3::new(10.0, 2.0, 0.0)).length() < 1e-12), "{:?}", f.vertices);
+    assert!(
+        f.vertices.iter().any(|v| (*v - DVec3::new(10.0, 2.0, 0.0)).length() < 1e-12),
+        "{:?}",
+        f.vertices
+    );
     // Rotation order: x first, then y: (0, 1, 0) about x by 90° → (0, 0, 1), then about y by 90° → (1, 0, 0).
     let s = parse_ok(&format!(
         "{PRELUDE}\n[[object]]\ntype = \"quad\"\nmaterial = \"red\"\nvertices = [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n\
          rotate = [90.0, 90.0, 0.0]\n"
     ));
-    assert!(s.faces[0].vertices.iter().any(|v| (*v - DVec3::X).length() < 1e-12), "{:?}", s.faces[0].vertices);
+    assert!(
+        s.faces[0].vertices.iter().any(|v| (*v - DVec3::X).length() < 1e-12),
+        "{:?}",
+        s.faces[0].vertices
+    );
 }
 
 #[test]
@@ -431,7 +619,9 @@ fn generated_solids_are_closed_and_outward() {
     assert!((mirrors[0].plane.normal - DVec3::NEG_X).length() < 1e-12);
 
     // Thin plate: one face, facing +y.
-    let s = parse_ok(&format!("{PRELUDE}\n[[object]]\ntype = \"plate\"\nmaterial = \"red\"\nsize = [2.0, 1.0]\n"));
+    let s = parse_ok(&format!(
+        "{PRELUDE}\n[[object]]\ntype = \"plate\"\nmaterial = \"red\"\nsize = [2.0, 1.0]\n"
+    ));
     assert_eq!(s.faces.len(), 1);
     assert_eq!(s.faces[0].plane.normal, DVec3::Y);
     assert!((s.faces[0].area() - 2.0).abs() < 1e-12);
@@ -493,7 +683,11 @@ fn prism_with_concave_base_in_either_orientation_is_outward() {
             pts.join(", ")
         ));
         assert!(s.faces.len() > 8 + 2, "caps split");
-        assert!((signed_volume(&s.faces) - 1.5 * base_area).abs() < 1e-9, "volume {}", signed_volume(&s.faces));
+        assert!(
+            (signed_volume(&s.faces) - 1.5 * base_area).abs() < 1e-9,
+            "volume {}",
+            signed_volume(&s.faces)
+        );
         for (i, f) in s.faces.iter().enumerate() {
             check_face(f, &format!("prism face {i}"));
             let n = f.plane.normal;
@@ -658,7 +852,8 @@ fn the_example_in_the_format_reference_loads() {
     let doc = std::fs::read_to_string(root().join("docs/scene-format.md")).expect("docs/scene-format.md");
     let start = doc.find("```toml\n").expect("a toml example") + "```toml\n".len();
     let len = doc[start..].find("```").expect("closed example");
-    let s = parse_scene(&doc[start..start + len], &root().join("docs/example.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let s = parse_scene(&doc[start..start + len], &root().join("docs/example.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.faces.len(), 12);
     assert_eq!(s.mirror_count(), 1);
 }
@@ -678,8 +873,10 @@ fn huge_coordinates_give_errors_not_nan() {
     ));
     assert_eq!(err.kind, SceneErrorKind::InvalidNumber, "{err}");
 
-    let text = PRELUDE.replace("eye = [4.0, 3.0, 6.0]", "eye = [1.7e308, 0.0, 0.0]")
+    let text = PRELUDE
+        .replace("eye = [4.0, 3.0, 6.0]", "eye = [1.7e308, 0.0, 0.0]")
         .replace("look_at = [0.0, 0.0, 0.0]", "look_at = [-1.7e308, 0.0, 0.0]");
-    let err = parse_err(&format!("{text}\n[[object]]\ntype = \"plate\"\nmaterial = \"red\"\nsize = [1.0, 1.0]\n"));
+    let err =
+        parse_err(&format!("{text}\n[[object]]\ntype = \"plate\"\nmaterial = \"red\"\nsize = [1.0, 1.0]\n"));
     assert_eq!(err.kind, SceneErrorKind::DegenerateCamera, "{err}");
 }

@@ -5,9 +5,9 @@ pub mod layout;
 pub mod reference;
 
 use crate::bvh::Bvh;
-use crate::gpu::{Buffer, Gpu, GpuError};
+use crate::gpu::{Buffer, Gpu, GpuError, SpecValue};
 use std::path::PathBuf;
-use crate::scene::Scene;
+use crate::scene::{Effects, Scene};
 use layout::SceneTables;
 
 /// The scene tables uploaded once and bound at bindings 1..=6 of every tracing shader.
@@ -117,4 +117,9 @@ pub fn check_size(gpu: &Gpu, width: u32, height: u32, bytes_per_pixel: u64) -> R
         return Err(bad(format!("exceeds the device's dispatch limit of {groups:?} workgroups of 8x8")));
     }
     Ok(())
+}
+
+/// The effects as specialisation constants of the tracing shaders.
+pub fn spec_constants(effects: &Effects) -> Vec<(u32, SpecValue)> {
+    effects.spec_constants().iter().map(|&(id, on)| (id, SpecValue::Bool(on))).collect()
 }

@@ -1,9 +1,9 @@
 //! `reference` mode: the per-pixel compute ray tracer (`shaders/trace_reference.comp`).
 
 use super::layout::GpuFrame;
-use super::{check_size, GpuScene, RayCounts, RenderError};
-use crate::gpu::{Gpu, Pass, PassTiming, SpecValue};
-use crate::scene::Scene;
+use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
+use crate::gpu::{Gpu, Pass, PassTiming};
+use crate::scene::{Effects, Scene};
 
 /// A rendered image with its per-pixel path hashes and what it cost.
 #[derive(Clone, Debug, PartialEq)]
@@ -22,16 +22,16 @@ pub struct Rendered {
     pub passes: Vec<PassTiming>,
 }
 
-/// Renders `scene` with one ray per pixel centre down to `max_level`.
+/// Renders `scene` with one ray per pixel centre, simulating `effects` down to `effects.level`.
 pub fn render_reference(
     gpu: &Gpu,
     gscene: &GpuScene,
     scene: &Scene,
     width: u32,
     height: u32,
-    max_level: u32,
-    spec: &[(u32, SpecValue)],
+    effects: &Effects,
 ) -> Result<Rendered, RenderError> {
+    let max_level = effects.level;
     check_size(gpu, width, height, 16)?;
     let view = scene.camera.view(width as f64 / height as f64);
     let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, max_level)])?;
@@ -39,7 +39,7 @@ pub fn render_reference(
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let path_ids = gpu.buffer("path ids", 4 * pixels)?;
     let counters = gpu.buffer("counters", 16)?;
-    let pipeline = gpu.pipeline("trace_reference", spec)?;
+    let pipeline = gpu.pipeline("trace_reference", &spec_constants(effects))?;
     let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
     let buffers = [&frame, b1, b2, b3, b4, b5, b6, &colors, &path_ids, &counters];
     let passes = gpu.run(&[Pass {

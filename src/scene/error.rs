@@ -99,14 +99,7 @@ impl SceneError {
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write_located(
-            f,
-            &self.file,
-            self.line,
-            self.column,
-            self.element.as_deref(),
-            &self.message,
-        )
+        write_located(f, &self.file, self.line, self.column, self.element.as_deref(), &self.message)
     }
 }
 

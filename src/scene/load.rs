@@ -75,7 +75,13 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     /// An error about `element` located at `span`.
-    fn err(&self, kind: SceneErrorKind, element: &str, span: Option<Range<usize>>, msg: impl Into<String>) -> SceneError {
+    fn err(
+        &self,
+        kind: SceneErrorKind,
+        element: &str,
+        span: Option<Range<usize>>,
+        msg: impl Into<String>,
+    ) -> SceneError {
         SceneError::new(self.file, kind, msg).with_element(element).at_span(self.text, span)
     }
 
@@ -165,7 +171,11 @@ impl<'a> Builder<'a> {
                         object: oi,
                     })),
                     Err(polygon::FaceIssue::Degenerate(why)) => {
-                        warnings.push(self.ctx.warning(&face_el, Some(span), &format!("dropped degenerate face: {why}")));
+                        warnings.push(self.ctx.warning(
+                            &face_el,
+                            Some(span),
+                            &format!("dropped degenerate face: {why}"),
+                        ));
                     }
                     Err(polygon::FaceIssue::NonPlanar { deviation, tolerance }) => {
                         return Err(self.ctx.err(

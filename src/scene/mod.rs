@@ -6,9 +6,11 @@
 //! a ray or beam arriving from behind a face does not see it (back faces are culled), which is what
 //! the segmentation's back-face test needs. Shadow rays are blocked by faces from either side.
 
+mod effects;
 mod error;
 mod load;
 
+pub use effects::Effects;
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{load_scene, parse_scene};
 

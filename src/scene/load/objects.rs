@@ -181,7 +181,12 @@ pub(super) fn build(ctx: &Ctx<'_>, obj: &RawObject, element: &str) -> Result<Mes
                     ];
                     Mesh {
                         vertices,
-                        faces: vec![MeshFace { idx: vec![0, 1, 2, 3], material, label: "+y".into(), span: None }],
+                        faces: vec![MeshFace {
+                            idx: vec![0, 1, 2, 3],
+                            material,
+                            label: "+y".into(),
+                            span: None,
+                        }],
                         closure: Closure::Open,
                     }
                 }
@@ -245,7 +250,13 @@ fn box_mesh(lo: DVec3, hi: DVec3, mats: [usize; 6]) -> Mesh {
 }
 
 /// An extruded polygon from y = 0 to y = height; caps are split into convex pieces later.
-fn prism(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material: usize) -> Result<Mesh, SceneError> {
+fn prism(
+    ctx: &Ctx<'_>,
+    obj: &RawObject,
+    kind: &str,
+    element: &str,
+    material: usize,
+) -> Result<Mesh, SceneError> {
     let base = require(ctx, &obj.base, "base", kind, element, obj)?;
     let height = require(ctx, &obj.height, "height", kind, element, obj)?;
     let h = *height.get_ref();
@@ -307,7 +318,12 @@ fn prism(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material: us
     vertices.extend(pts.iter().map(|p| DVec3::new(p[0], h, p[1])));
     let mut faces = vec![
         MeshFace { idx: (n..2 * n).collect(), material: cap, label: "top".into(), span: Some(base.span()) },
-        MeshFace { idx: (0..n).rev().collect(), material: cap, label: "bottom".into(), span: Some(base.span()) },
+        MeshFace {
+            idx: (0..n).rev().collect(),
+            material: cap,
+            label: "bottom".into(),
+            span: Some(base.span()),
+        },
     ];
     for i in 0..n {
         let j = (i + 1) % n;
@@ -324,7 +340,13 @@ fn prism(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material: us
 }
 
 /// Inline vertices and index faces.
-fn polyhedron(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material: usize) -> Result<Mesh, SceneError> {
+fn polyhedron(
+    ctx: &Ctx<'_>,
+    obj: &RawObject,
+    kind: &str,
+    element: &str,
+    material: usize,
+) -> Result<Mesh, SceneError> {
     let verts = require(ctx, &obj.vertices, "vertices", kind, element, obj)?;
     let faces = require(ctx, &obj.faces, "faces", kind, element, obj)?;
     let vertices: Vec<DVec3> = verts.get_ref().iter().map(|v| DVec3::from(*v.get_ref())).collect();
@@ -351,7 +373,10 @@ fn polyhedron(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, materia
                     if nv == 0 {
                         format!("vertex index {v} is out of range: the object has no vertices")
                     } else {
-                        format!("vertex index {v} is out of range: the object has {nv} vertices (0 to {})", nv - 1)
+                        format!(
+                            "vertex index {v} is out of range: the object has {nv} vertices (0 to {})",
+                            nv - 1
+                        )
                     },
                 ));
             }
@@ -363,7 +388,13 @@ fn polyhedron(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, materia
 }
 
 /// A Wavefront OBJ file, polygons kept as polygons.
-fn obj_mesh(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material: usize) -> Result<Mesh, SceneError> {
+fn obj_mesh(
+    ctx: &Ctx<'_>,
+    obj: &RawObject,
+    kind: &str,
+    element: &str,
+    material: usize,
+) -> Result<Mesh, SceneError> {
     let file = require(ctx, &obj.file, "file", kind, element, obj)?;
     let path = ctx.dir.join(file.get_ref());
     let obj_err = |msg: String| ctx.err(SceneErrorKind::ObjFile, element, Some(file.span()), msg);
@@ -379,16 +410,16 @@ fn obj_mesh(ctx: &Ctx<'_>, obj: &RawObject, kind: &str, element: &str, material:
         ..Default::default()
     };
     // Materials come from the scene file, so the OBJ's own material libraries are not read.
-    let (models, _) = tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| {
-        Err(tobj::LoadError::GenericFailure)
-    })
-    .map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
+    let (models, _) =
+        tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Err(tobj::LoadError::GenericFailure))
+            .map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
     let mut vertices = Vec::new();
     let mut faces = Vec::new();
     for model in &models {
         let m = &model.mesh;
         let base = vertices.len();
-        vertices.extend(m.positions.chunks_exact(3).map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)));
+        vertices
+            .extend(m.positions.chunks_exact(3).map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)));
         let nv = m.positions.len() / 3;
         let arities: Vec<usize> = if m.face_arities.is_empty() {
             vec![3; m.indices.len() / 3]
@@ -474,7 +505,12 @@ fn transform(ctx: &Ctx<'_>, obj: &RawObject, element: &str, mesh: &mut Mesh) -> 
 }
 
 /// For closed solids: every edge traversed once in each direction and positive volume.
-pub(super) fn check_winding(ctx: &Ctx<'_>, mesh: &Mesh, element: &str, span: Range<usize>) -> Result<(), SceneError> {
+pub(super) fn check_winding(
+    ctx: &Ctx<'_>,
+    mesh: &Mesh,
+    element: &str,
+    span: Range<usize>,
+) -> Result<(), SceneError> {
     if mesh.closure == Closure::Open {
         return Ok(());
     }

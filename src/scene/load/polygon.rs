@@ -104,9 +104,7 @@ pub(super) fn clean_face(points: &[DVec3]) -> Result<Cleaned, FaceIssue> {
     let collinear = COLLINEAR_REL * diam;
     let keep = drop_collinear(&flat, (0..flat.len()).collect(), collinear);
     if keep.len() < 3 {
-        return Err(FaceIssue::Degenerate(
-            "fewer than 3 vertices that are not collinear".to_string(),
-        ));
+        return Err(FaceIssue::Degenerate("fewer than 3 vertices that are not collinear".to_string()));
     }
     let pieces = convex_pieces(&flat, &keep, collinear).map_err(FaceIssue::SelfIntersecting)?;
     // Coordinates near the f64 limit can overflow in the products above; never hand on NaN.
@@ -115,10 +113,7 @@ pub(super) fn clean_face(points: &[DVec3]) -> Result<Cleaned, FaceIssue> {
     }
     Ok(Cleaned {
         normal,
-        pieces: pieces
-            .into_iter()
-            .map(|piece| piece.into_iter().map(|i| pts[i]).collect())
-            .collect(),
+        pieces: pieces.into_iter().map(|piece| piece.into_iter().map(|i| pts[i]).collect()).collect(),
     })
 }
 
@@ -184,11 +179,7 @@ fn drop_collinear(p: &[DVec2], mut idx: Vec<usize>, eps: f64) -> Vec<usize> {
             let c = p[idx[(k + 1) % n]];
             let ac = c - a;
             let len = ac.length();
-            let off_line = if len <= eps {
-                a.distance(b)
-            } else {
-                (b - a).perp_dot(ac).abs() / len
-            };
+            let off_line = if len <= eps { a.distance(b) } else { (b - a).perp_dot(ac).abs() / len };
             if off_line <= eps || a.distance(b) <= eps {
                 idx.remove(k);
                 changed = true;
@@ -216,10 +207,7 @@ fn convex_pieces(p: &[DVec2], idx: &[usize], eps: f64) -> Result<Vec<Vec<usize>>
         if (total - std::f64::consts::TAU).abs() < 1e-6 {
             return Ok(vec![idx.to_vec()]);
         }
-        return Err(format!(
-            "boundary winds {:.0} times around its interior",
-            total / std::f64::consts::TAU
-        ));
+        return Err(format!("boundary winds {:.0} times around its interior", total / std::f64::consts::TAU));
     }
     if let Some((i, j)) = first_self_intersection(p, idx) {
         return Err(format!("edges {i} and {j} of the boundary cross or touch"));
@@ -311,9 +299,7 @@ fn ear_clip(p: &[DVec2], idx: &[usize]) -> Result<Triangulation, String> {
             if t <= 0.0 {
                 continue;
             }
-            let blocked = reflex.iter().any(|&j| {
-                j != ia && j != ib && j != ic && in_triangle(a, b, c, p[j])
-            });
+            let blocked = reflex.iter().any(|&j| j != ia && j != ib && j != ic && in_triangle(a, b, c, p[j]));
             if blocked {
                 continue;
             }
@@ -379,14 +365,17 @@ fn merge_convex(p: &[DVec2], mut pieces: Vec<Vec<usize>>, diagonals: &[(usize, u
 mod tests {
     use super::*;
 
+    /// 2D points lifted into the z = 0 plane.
     fn d3(pts: &[[f64; 2]]) -> Vec<DVec3> {
         pts.iter().map(|p| DVec3::new(p[0], p[1], 0.0)).collect()
     }
 
+    /// Area of a planar polygon.
     fn area(piece: &[DVec3]) -> f64 {
         0.5 * newell_normal(piece).length()
     }
 
+    /// Every corner turns left (strictly) around `normal`.
     fn assert_convex_ccw(piece: &[DVec3], normal: DVec3) {
         let n = piece.len();
         assert!(n >= 3);
@@ -399,6 +388,7 @@ mod tests {
         }
     }
 
+    /// Cleans a z = 0 polygon and checks area, convexity and the piece count bound.
     fn check(pts: &[[f64; 2]], expected_area: f64, max_pieces: usize) -> Cleaned {
         let c = clean_face(&d3(pts)).expect("face accepted");
         assert!((c.normal - DVec3::Z).length() < 1e-12);
