@@ -3,8 +3,10 @@
 //! scene → segmentation (CPU) → GPU upload → compute passes → image and statistics; and
 //! scene → BVH → reference tracer, against which every faster mode is measured.
 
-pub mod cpu;
-pub mod scene;
-pub mod gpu;
 pub mod bvh;
+pub mod cpu;
+pub mod geometry;
+pub mod gpu;
 pub mod render;
+pub mod scene;
+pub mod segment;

@@ -2,9 +2,11 @@
 
 use anyhow::{bail, Context, Result};
 use beamseg::gpu::{Gpu, GpuOptions};
-use beamseg::render::image::{atomic_write_bytes, write_color_image, write_id_image};
-use beamseg::render::reference::render_reference;
-use beamseg::render::GpuScene;
+use beamseg::render::image::{atomic_write_bytes, write_color_image, write_id_image, write_rgba8};
+use beamseg::segment::export::{region_map_rgba, write_svg};
+use beamseg::segment::{segment, SegmentParams};
+use beamseg::render::renderer::{Mode, Renderer};
+use beamseg::render::segmented::RasterOptions;
 use beamseg::scene::{load_scene, Effects, Scene};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
@@ -46,18 +48,50 @@ enum Command {
     },
     /// Render a scene to an image.
     Render(RenderArgs),
+    /// Segment the screen into regions (CPU only) and export the region map.
+    Segment(SegmentArgs),
+}
+
+#[derive(clap::Args)]
+struct SegmentArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// Deepest ray-tree level; default: the scene's max_level (capped at the reachable level).
+    #[arg(long)]
+    level: Option<u32>,
+    /// Write segmentation statistics as JSON here.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+    /// Write the region map as SVG (screen coordinates, resolution independent).
+    #[arg(long)]
+    svg: Option<PathBuf>,
+    /// Write the region map as a false-colour PNG of --size.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Size of the PNG (and the aspect ratio of the segmentation), WIDTHxHEIGHT.
+    #[arg(long, default_value = "512x512", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Use every level asked for even where no path can reach it (for comparison).
+    #[arg(long, value_enum, default_value = "auto")]
+    effects: EffectsChoice,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Mode {
+enum ModeArg {
     /// Per-pixel compute ray tracer: the ground truth.
     Reference,
+    /// One representative ray per leaf region, flat colours (the paper's method).
+    Flat,
+    /// The region ID buffer in false colours with boundaries.
+    Regions,
 }
 
-impl Mode {
-    fn name(self) -> &'static str {
+impl ModeArg {
+    fn mode(self) -> Mode {
         match self {
-            Mode::Reference => "reference",
+            ModeArg::Reference => Mode::Reference,
+            ModeArg::Flat => Mode::Flat,
+            ModeArg::Regions => Mode::Regions,
         }
     }
 }
@@ -68,13 +102,17 @@ struct RenderArgs {
     scene: PathBuf,
     /// Render mode.
     #[arg(long, value_enum, default_value = "reference")]
-    mode: Mode,
-    /// Image size WIDTHxHEIGHT.
-    #[arg(long, default_value = "512x512", value_parser = parse_size)]
-    size: (u32, u32),
+    mode: ModeArg,
+    /// Image size WIDTHxHEIGHT, or several separated by commas: one segmentation serves them all,
+    /// and each size gets its own file (NAME-WxH.png).
+    #[arg(long, default_value = "512x512", value_parser = parse_size, value_delimiter = ',')]
+    size: Vec<(u32, u32)>,
     /// Output image: .png (8-bit sRGB) or .exr (linear float).
     #[arg(long, default_value = "out.png")]
     out: PathBuf,
+    /// Count the span pass's writes per pixel and fail unless every pixel is written exactly once.
+    #[arg(long)]
+    check_coverage: bool,
     /// Deepest ray-tree level (1 = primary rays only); default: the scene's max_level.
     #[arg(long)]
     level: Option<u32>,
@@ -165,6 +203,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Check { scene, json, level } => check(&scene, json, level),
         Command::Render(args) => render(&cli.device, args),
+        Command::Segment(args) => segment_command(args),
     }
 }
 
@@ -236,50 +275,126 @@ fn level_of(scene: &Scene, level: Option<u32>) -> Result<u32> {
     Ok(level)
 }
 
+/// `out` for one of several sizes: `NAME-WxH.EXT`; the name itself for a single size.
+fn sized_path(out: &Path, w: u32, h: u32, several: bool) -> PathBuf {
+    if !several {
+        return out.to_owned();
+    }
+    let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = match out.extension() {
+        Some(e) => format!("{stem}-{w}x{h}.{}", e.to_string_lossy()),
+        None => format!("{stem}-{w}x{h}"),
+    };
+    out.with_file_name(name)
+}
+
 fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     let start = Instant::now();
     let scene = load(&args.scene)?;
     let level = level_of(&scene, args.level)?;
-    let (width, height) = args.size;
+    let mode = args.mode.mode();
+    if args.check_coverage && !mode.is_segmented() {
+        bail!("--check-coverage checks the span pass of the segmented modes (flat, regions)");
+    }
+    if args.path_ids.is_some() && mode != Mode::Reference {
+        bail!("--path-ids is written by the reference tracer; use --mode regions for the region map");
+    }
     let gpu = open_gpu(device)?;
-    let gscene = GpuScene::upload(&gpu, &scene).context("uploading the scene")?;
     let effects = args.effects.effects(&scene, level);
-    let out = match args.mode {
-        Mode::Reference => render_reference(&gpu, &gscene, &scene, width, height, &effects)
-            .with_context(|| format!("rendering {}", args.scene.display()))?,
-    };
-    write_color_image(&args.out, width, height, &out.colors)?;
-    if let Some(p) = &args.path_ids {
-        write_id_image(p, width, height, &out.path_ids)?;
+    let mut renderer = Renderer::new(&gpu, &scene, effects).context("uploading the scene")?;
+    let several = args.size.len() > 1;
+    let mut all_stats = Vec::new();
+    for &(width, height) in &args.size {
+        let out = renderer
+            .render(mode, width, height, RasterOptions { check_coverage: args.check_coverage })
+            .with_context(|| format!("rendering {} at {width}x{height}", args.scene.display()))?;
+        let path = sized_path(&args.out, width, height, several);
+        match mode {
+            Mode::Reference => write_color_image(&path, width, height, &out.colors)?,
+            Mode::Flat if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) => {
+                write_color_image(&path, width, height, &out.colors)?
+            }
+            _ => write_rgba8(&path, width, height, out.rgba8.clone())?,
+        }
+        if let Some(p) = &args.path_ids {
+            write_id_image(&sized_path(p, width, height, several), width, height, &out.ids)?;
+        }
+        if let Some(cov) = &out.coverage {
+            let never = cov.iter().filter(|&&c| c == 0).count();
+            let twice = cov.iter().filter(|&&c| c > 1).count();
+            if never + twice > 0 {
+                bail!("coverage check failed at {width}x{height}: {never} pixels never written, {twice} written more than once");
+            }
+            eprintln!("coverage check: all {} pixels written exactly once", cov.len());
+        }
+        let st = &out.stats;
+        let gpu_ms: f64 = st.passes.iter().map(|p| p.ms).sum();
+        eprintln!(
+            "{} {width}x{height} level {}/{}: {gpu_ms:.1} ms GPU, {:.1} ms total{} -> {}",
+            st.mode,
+            st.level_used,
+            st.level,
+            st.total_ms,
+            if mode.is_segmented() {
+                format!(
+                    ", {} leaves, {} pieces, {} representative mismatches",
+                    st.leaves, st.pieces, st.representative_mismatches
+                )
+            } else {
+                format!(", {} rays", st.rays.primary + st.rays.reflection + st.rays.shadow)
+            },
+            path.display()
+        );
+        all_stats.push(out.stats);
     }
-    let total_ms = start.elapsed().as_secs_f64() * 1e3;
-    let gpu_ms: f64 = out.passes.iter().map(|p| p.ms).sum();
     if let Some(p) = &args.stats {
-        let stats = json!({
-            "mode": args.mode.name(),
-            "scene": args.scene.display().to_string(),
-            "width": width,
-            "height": height,
-            "level": level,
-            "level_used": effects.level,
-            "effects": effects.enabled(),
-            "device": gpu.info().name,
-            "rays": out.rays,
-            "passes": out.passes,
-            "gpu_ms": gpu_ms,
-            "total_ms": total_ms,
-        });
-        atomic_write_bytes(p, serde_json::to_string_pretty(&stats)?.as_bytes())?;
+        let mut v = serde_json::to_value(&all_stats[0])?;
+        v["scene"] = json!(args.scene.display().to_string());
+        v["total_ms"] = json!(start.elapsed().as_secs_f64() * 1e3);
+        v["gpu_ms"] = json!(all_stats.iter().flat_map(|s| &s.passes).map(|p| p.ms).sum::<f64>());
+        if several {
+            v["renders"] = serde_json::to_value(&all_stats)?;
+        }
+        atomic_write_bytes(p, serde_json::to_string_pretty(&v)?.as_bytes())?;
     }
-    eprintln!(
-        "{} {}x{} level {level}: {:.1} ms GPU, {:.1} ms total, {} rays -> {}",
-        args.mode.name(),
-        width,
-        height,
-        gpu_ms,
-        total_ms,
-        out.rays.primary + out.rays.reflection + out.rays.shadow,
-        args.out.display()
+    Ok(ExitCode::SUCCESS)
+}
+
+fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
+    let scene = load(&args.scene)?;
+    let level = level_of(&scene, args.level)?;
+    let effects = args.effects.effects(&scene, level);
+    let (width, height) = args.size;
+    let params = SegmentParams::new(f64::from(width) / f64::from(height), effects.level);
+    let tree = segment(&scene, &params);
+    let st = &tree.stats;
+    if let Some(p) = &args.svg {
+        let mut svg = Vec::new();
+        write_svg(&tree, &mut svg).with_context(|| format!("writing {}", p.display()))?;
+        atomic_write_bytes(p, &svg)?;
+    }
+    if let Some(p) = &args.png {
+        write_rgba8(p, width, height, region_map_rgba(&tree, width, height))?;
+    }
+    if let Some(p) = &args.stats {
+        let mut v = serde_json::to_value(st)?;
+        v["scene"] = json!(args.scene.display().to_string());
+        v["level"] = json!(level);
+        v["level_used"] = json!(effects.level);
+        v["aspect"] = json!(params.aspect);
+        v["area_threshold"] = json!(params.area_threshold);
+        atomic_write_bytes(p, serde_json::to_string_pretty(&v)?.as_bytes())?;
+    }
+    println!(
+        "{}: {} leaves ({} pieces), regions per level {:?}, max level reached {}, refused splits {} (area {:.3e}), {:.2} ms",
+        args.scene.display(),
+        st.leaves,
+        st.leaf_pieces,
+        st.regions_per_level,
+        st.max_level_reached,
+        st.refused_splits,
+        st.refused_split_area,
+        st.total_ms
     );
     Ok(ExitCode::SUCCESS)
 }

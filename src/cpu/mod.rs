@@ -4,6 +4,7 @@
 
 pub mod intersect;
 pub mod path;
+pub mod raster_regions;
 pub mod trace_reference;
 
 pub use intersect::{intersect_face, Hit, Ray};

@@ -53,7 +53,7 @@ pub struct WorldBsp {
 const CANDIDATES: usize = 12;
 
 /// Distance tolerance of the BSP, the segmentation's 3D plane tests, relative to `Scene::extent()`.
-pub const REL_TOL_3D: f64 = 1e-9;
+pub const REL_TOL_3D: f64 = 1e-8;
 
 impl WorldBsp {
     /// Builds the tree of all faces of `scene`.
@@ -83,8 +83,12 @@ impl WorldBsp {
             let mut front = Vec::new();
             let mut back = Vec::new();
             let first = bsp.fragments.len() as u32;
-            for it in items {
-                match clip3d::classify_points(&it.poly.verts, &plane, tol).1 {
+            for (k, it) in items.into_iter().enumerate() {
+                // The splitter itself always stays here, even if its vertices stray from its plane by
+                // more than the tolerance (the loader allows 1e-6 of the face diameter): every node
+                // takes at least one item, so the build terminates.
+                let side = if k == pick { PlaneSide::Coplanar } else { clip3d::classify_points(&it.poly.verts, &plane, tol).1 };
+                match side {
                     PlaneSide::Coplanar => bsp.fragments.push(Fragment { face: it.face, poly: it.poly }),
                     PlaneSide::Front => front.push(it),
                     PlaneSide::Back => back.push(it),

@@ -3,6 +3,9 @@
 pub mod image;
 pub mod layout;
 pub mod reference;
+pub mod renderer;
+pub mod segmented;
+pub mod spans;
 
 use crate::bvh::Bvh;
 use crate::gpu::{Buffer, Gpu, GpuError, SpecValue};

@@ -31,6 +31,7 @@ pub mod visibility;
 pub use stats::SegmentStats;
 pub use tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};
 
+use crate::geometry::WorldBsp;
 use crate::scene::Scene;
 use serde::Serialize;
 
@@ -38,7 +39,7 @@ use serde::Serialize;
 pub const SCREEN_AREA: f64 = 4.0;
 
 /// Default [`SegmentParams::area_threshold`]: `1e-9` of the screen.
-pub const DEFAULT_AREA_THRESHOLD: f64 = 1e-9;
+pub const DEFAULT_AREA_THRESHOLD: f64 = 1e-8;
 
 /// Smallest threshold used whatever is asked for, so that no zero-area piece can be made.
 pub const MIN_AREA_THRESHOLD: f64 = 1e-15;
@@ -86,7 +87,19 @@ impl SegmentParams {
 
 /// Segments the screen of `scene` (its camera at `params.aspect`) into leaf regions down to
 /// `params.max_level`. Infallible: any scene the loader accepts gives a tree whose pieces tile the
-/// screen, with no NaN.
+/// screen, with no NaN. Builds the world BSP first; see [`segment_with_bsp`] to reuse one.
 pub fn segment(scene: &Scene, params: &SegmentParams) -> RegionTree {
-    recursion::build(scene, params)
+    let t0 = std::time::Instant::now();
+    let bsp = WorldBsp::build(scene);
+    let bsp_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut tree = recursion::build(scene, &bsp, params);
+    tree.stats.bsp_ms = bsp_ms;
+    tree.stats.total_ms += bsp_ms;
+    tree
+}
+
+/// [`segment`] with a world BSP built beforehand by `WorldBsp::build(scene)` (the BSP depends on
+/// the faces only, not on the camera: build it once per scene and segment any number of views).
+pub fn segment_with_bsp(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> RegionTree {
+    recursion::build(scene, bsp, params)
 }

@@ -29,12 +29,11 @@ struct Task {
     open: Vec<usize>,
 }
 
-/// Builds the region tree; see [`super::segment`].
-pub(crate) fn build(scene: &Scene, params: &SegmentParams) -> RegionTree {
+/// Builds the region tree with a world BSP of `scene`; see [`super::segment_with_bsp`].
+pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> RegionTree {
     let t0 = Instant::now();
     let params = params.sanitized();
     let tol = REL_TOL_3D * scene.extent();
-    let bsp = WorldBsp::build(scene);
     let view = scene.camera.view(params.aspect);
     let mut cuts = Cuts::new(params.area_threshold * super::SCREEN_AREA);
     let mut regions: Vec<Region> = Vec::new();
@@ -51,7 +50,7 @@ pub(crate) fn build(scene: &Scene, params: &SegmentParams) -> RegionTree {
         let (mut n_regions, mut n_pieces) = (0, 0);
         let mut next = Vec::new();
         for task in tasks {
-            let claims = visible(scene, &bsp, &task.beam, &mut cuts, task.open);
+            let claims = visible(scene, bsp, &task.beam, &mut cuts, task.open);
             for claim in claims {
                 let idx = regions.len();
                 let mut path = task.parent.map_or_else(Vec::new, |p| regions[p].path.clone());

@@ -22,8 +22,10 @@ pub struct SegmentStats {
     pub refused_splits: usize,
     /// Milliseconds spent on each level.
     pub ms_per_level: Vec<f64>,
-    /// Milliseconds in total, including building the world BSP and packing the tree.
+    /// Milliseconds in total: the levels, packing the tree and, for `segment`, building the BSP.
     pub total_ms: f64,
+    /// Milliseconds spent building the world BSP (0 when a prebuilt one was passed in).
+    pub bsp_ms: f64,
     /// Distinct cut lines.
     pub lines: usize,
     /// Fragments in the world BSP (faces after BSP splits).

@@ -170,3 +170,101 @@ pub fn check_paths(tree: &RegionTree, traced: &[Vec<FaceId>], w: u32, h: u32) ->
     }
     a
 }
+
+/// `scene` scaled by `s` about the origin and then moved by `t` (faces, planes, camera, lights).
+pub fn transformed(scene: &Scene, s: f64, t: glam::DVec3) -> Scene {
+    let mut out = scene.clone();
+    let m = |p: glam::DVec3| p * s + t;
+    out.camera.eye = m(out.camera.eye);
+    out.camera.look_at = m(out.camera.look_at);
+    for l in &mut out.lights {
+        l.position = m(l.position);
+    }
+    for f in &mut out.faces {
+        for v in &mut f.vertices {
+            *v = m(*v);
+        }
+        f.plane.d = f.plane.normal.dot(f.vertices[0]);
+    }
+    out
+}
+
+/// Structural invariants of a region tree; returns the first violation.
+pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> {
+    use beamseg::segment::Unfold;
+    let eye = scene.camera.eye;
+    let max_level = tree.params.max_level;
+    let mut last_level = 1;
+    for (r, reg) in tree.regions.iter().enumerate() {
+        if reg.level < last_level {
+            return Err(format!("region {r} at level {} comes after level {last_level}", reg.level));
+        }
+        last_level = reg.level;
+        if reg.path.len() != reg.level as usize {
+            return Err(format!("region {r}: path {:?} at level {}", reg.path, reg.level));
+        }
+        let term = *reg.path.last().unwrap();
+        if reg.face.unwrap_or(beamseg::cpu::BACKGROUND) != term {
+            return Err(format!("region {r}: face {:?} but path ends in {term}", reg.face));
+        }
+        let mut t = Unfold::IDENTITY;
+        for &m in &reg.path[..reg.path.len() - 1] {
+            if !scene.material_of(m).is_mirror() {
+                return Err(format!("region {r}: path {:?} passes through non-mirror {m}", reg.path));
+            }
+            t = t.compose(&Unfold::reflection(&scene.faces[m as usize].plane));
+        }
+        let ext = scene.extent();
+        if (t.inverse().apply(eye) - reg.virtual_eye).length() > 1e-9 * ext.max(eye.length()) {
+            return Err(format!("region {r}: virtual eye {} but T⁻¹(eye) = {}", reg.virtual_eye, t.inverse().apply(eye)));
+        }
+        if (reg.unfold.apply(glam::DVec3::ONE) - t.apply(glam::DVec3::ONE)).length() > 1e-9 * ext.max(1.0) {
+            return Err(format!("region {r}: unfold is not the product of the path's reflections"));
+        }
+        let recurses = reg.face.is_some_and(|f| scene.material_of(f).is_mirror()) && reg.level < max_level;
+        if recurses == reg.children.is_empty() {
+            return Err(format!("region {r} (face {:?}, level {}): {} children", reg.face, reg.level, reg.children.len()));
+        }
+        for &c in &reg.children {
+            if tree.regions[c].parent != Some(r) || tree.regions[c].level != reg.level + 1 {
+                return Err(format!("region {r}: child {c} does not point back"));
+            }
+        }
+        if reg.children.is_empty() == reg.pieces.is_empty() {
+            return Err(format!("region {r}: leaf {} with {} pieces", reg.children.is_empty(), reg.pieces.len()));
+        }
+        if !(reg.area > 0.0) || !reg.interior.is_finite() {
+            return Err(format!("region {r}: area {} interior {}", reg.area, reg.interior));
+        }
+        if reg.is_leaf() {
+            let (x, y) = (reg.interior.x as f32, reg.interior.y as f32);
+            let p = tree.classify(x, y);
+            if tree.leaf_of_piece(p) != r && tree.stats.unconfirmed_interiors == 0 {
+                return Err(format!("region {r}: interior {} classifies into region {}", reg.interior, tree.leaf_of_piece(p)));
+            }
+            let sum: f64 = reg.pieces.iter().map(|&p| tree.pieces[p].area).sum();
+            if (sum - reg.area).abs() > 1e-12 {
+                return Err(format!("region {r}: area {} but pieces sum to {sum}", reg.area));
+            }
+        }
+    }
+    for (p, piece) in tree.pieces.iter().enumerate() {
+        if !tree.regions[piece.region].pieces.contains(&p) {
+            return Err(format!("piece {p} is not listed by its region {}", piece.region));
+        }
+        if piece.polygon.iter().any(|v| !v.is_finite()) {
+            return Err(format!("piece {p} has a non-finite vertex"));
+        }
+    }
+    if tree.lines.iter().any(|l| !(l.a.is_finite() && l.b.is_finite() && l.c.is_finite())) {
+        return Err("a cut line is not finite".into());
+    }
+    let s = &tree.stats;
+    if s.regions_per_level.iter().sum::<usize>() != tree.regions.len() || s.leaves != tree.leaves.len() || s.leaf_pieces != tree.pieces.len() || s.lines != tree.lines.len() {
+        return Err(format!("stats disagree with the tree: {s:?}"));
+    }
+    if !(s.refused_split_area >= 0.0 && s.refused_split_area.is_finite()) {
+        return Err(format!("refused area {}", s.refused_split_area));
+    }
+    Ok(())
+}

@@ -1,0 +1,232 @@
+//! One entry point for every mode: keeps the uploaded scene and, per aspect ratio, the
+//! segmentation with its uploaded tables and shaded leaves, so that rendering several sizes (or
+//! several modes) segments and shades only once.
+
+use super::reference::render_reference;
+use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions};
+use super::{GpuScene, RayCounts, RenderError};
+use crate::gpu::{Gpu, PassTiming};
+use crate::scene::{Effects, Scene};
+use crate::segment::{segment, RegionTree, SegmentParams};
+use serde::Serialize;
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// What to render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Per-pixel compute ray tracer (ground truth).
+    Reference,
+    /// One representative ray per leaf region, flat colour (the paper).
+    Flat,
+    /// The leaf-id buffer in false colours with region boundaries.
+    Regions,
+}
+
+impl Mode {
+    /// The mode's name on the command line and in statistics.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Reference => "reference",
+            Mode::Flat => "flat",
+            Mode::Regions => "regions",
+        }
+    }
+
+    /// Whether the mode works from the segmentation.
+    pub fn is_segmented(self) -> bool {
+        !matches!(self, Mode::Reference)
+    }
+}
+
+/// Statistics of one render, as written to `stats.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RenderStats {
+    /// Mode name.
+    pub mode: &'static str,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Level asked for.
+    pub level: u32,
+    /// Level actually simulated (the reachable one, unless all effects are forced).
+    pub level_used: u32,
+    /// Effects that ran.
+    pub effects: Vec<&'static str>,
+    /// Device name.
+    pub device: String,
+    /// Rays traced for this image (for segmented modes: the representative rays, counted once
+    /// per segmentation, on the render that shaded them).
+    pub rays: RayCounts,
+    /// GPU time per pass.
+    pub passes: Vec<PassTiming>,
+    /// CPU segmentation milliseconds spent for this render (0 when an earlier render's
+    /// segmentation was reused).
+    pub segment_ms: f64,
+    /// GPU milliseconds of the span pass.
+    pub raster_ms: f64,
+    /// GPU milliseconds of shading (representative rays, or the whole reference trace).
+    pub shade_ms: f64,
+    /// GPU milliseconds of the resolve: 0, the span pass writes the colour itself.
+    pub resolve_ms: f64,
+    /// Regions of the segmentation (all levels), leaves and leaf pieces.
+    pub regions: usize,
+    /// Leaf regions.
+    pub leaves: usize,
+    /// Leaf pieces.
+    pub pieces: usize,
+    /// Leaves whose representative ray took a different path than the leaf's.
+    pub representative_mismatches: usize,
+    /// Wall milliseconds of this render call (segmentation, upload, passes, readback).
+    pub total_ms: f64,
+}
+
+/// A finished image.
+pub struct Output {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear colour per pixel (reference and flat).
+    pub colors: Vec<[f32; 4]>,
+    /// 8-bit sRGB RGBA per pixel as the GPU wrote it (flat and regions), else empty.
+    pub rgba8: Vec<u8>,
+    /// Path hash per pixel (reference) or leaf slot per pixel (segmented modes).
+    pub ids: Vec<u32>,
+    /// Writes per pixel of the span pass, with `RasterOptions::check_coverage`.
+    pub coverage: Option<Vec<u32>>,
+    /// Statistics.
+    pub stats: RenderStats,
+}
+
+/// A segmentation for one aspect ratio, uploaded, with its leaves shaded.
+struct Segmented {
+    tree: RegionTree,
+    regions: GpuRegions,
+    shading: LeafShading,
+    segment_ms: f64,
+    used: bool,
+}
+
+/// Renders one scene in any mode and size, reusing work across calls.
+pub struct Renderer<'a> {
+    gpu: &'a Gpu,
+    scene: &'a Scene,
+    gscene: GpuScene,
+    effects: Effects,
+    segmented: HashMap<u64, Segmented>,
+}
+
+impl<'a> Renderer<'a> {
+    /// Uploads `scene`; `effects` says what to simulate and to which level.
+    pub fn new(gpu: &'a Gpu, scene: &'a Scene, effects: Effects) -> Result<Self, RenderError> {
+        Ok(Self { gpu, scene, gscene: GpuScene::upload(gpu, scene)?, effects, segmented: HashMap::new() })
+    }
+
+    /// The effects being simulated.
+    pub fn effects(&self) -> &Effects {
+        &self.effects
+    }
+
+    /// The segmentation for `aspect`, if one was made.
+    pub fn tree(&self, aspect: f64) -> Option<&RegionTree> {
+        self.segmented.get(&aspect.to_bits()).map(|s| &s.tree)
+    }
+
+    fn segmented(&mut self, aspect: f64) -> Result<&mut Segmented, RenderError> {
+        let key = aspect.to_bits();
+        if !self.segmented.contains_key(&key) {
+            let start = Instant::now();
+            let tree = segment(self.scene, &SegmentParams::new(aspect, self.effects.level));
+            let segment_ms = start.elapsed().as_secs_f64() * 1e3;
+            let regions = GpuRegions::upload(self.gpu, &tree)?;
+            let shading = shade_leaves(self.gpu, &self.gscene, self.scene, &regions, aspect, &self.effects)?;
+            self.segmented.insert(key, Segmented { tree, regions, shading, segment_ms, used: false });
+        }
+        Ok(self.segmented.get_mut(&key).expect("inserted above"))
+    }
+
+    /// Renders a `width` x `height` image in `mode`.
+    pub fn render(&mut self, mode: Mode, width: u32, height: u32, options: RasterOptions) -> Result<Output, RenderError> {
+        let start = Instant::now();
+        let device = self.gpu.info().name.clone();
+        let effects = self.effects.clone();
+        let mut stats = RenderStats {
+            mode: mode.name(),
+            width,
+            height,
+            level: effects.requested_level,
+            level_used: effects.level,
+            effects: effects.enabled(),
+            device,
+            rays: RayCounts::default(),
+            passes: Vec::new(),
+            segment_ms: 0.0,
+            raster_ms: 0.0,
+            shade_ms: 0.0,
+            resolve_ms: 0.0,
+            regions: 0,
+            leaves: 0,
+            pieces: 0,
+            representative_mismatches: 0,
+            total_ms: 0.0,
+        };
+        let out = if mode == Mode::Reference {
+            let r = render_reference(self.gpu, &self.gscene, self.scene, width, height, &effects)?;
+            stats.rays = r.rays;
+            stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
+            stats.passes = r.passes;
+            Output { width, height, colors: r.colors, rgba8: Vec::new(), ids: r.path_ids, coverage: None, stats }
+        } else {
+            let gpu = self.gpu;
+            let seg = self.segmented(f64::from(width) / f64::from(height))?;
+            if !seg.used {
+                // The segmentation and the representative rays are charged to the first render.
+                seg.used = true;
+                stats.segment_ms = seg.segment_ms;
+                stats.shade_ms = seg.shading.ms;
+                stats.rays = seg.shading.rays;
+                stats.passes.push(PassTiming { name: "shade_leaves".into(), ms: seg.shading.ms });
+            }
+            let shading = (mode == Mode::Flat).then_some(&seg.shading);
+            let r = raster_regions(gpu, &seg.regions, shading, width, height, options)?;
+            stats.raster_ms = r.ms;
+            stats.passes.push(PassTiming { name: "raster_regions".into(), ms: r.ms });
+            stats.regions = seg.tree.regions.len();
+            stats.leaves = seg.tree.leaves.len();
+            stats.pieces = seg.tree.pieces.len();
+            stats.representative_mismatches = seg.shading.mismatches;
+            let colors = match mode {
+                Mode::Flat => r.ids.iter().map(|&l| seg.shading.colors[l as usize]).collect(),
+                _ => Vec::new(),
+            };
+            let rgba8 = match mode {
+                Mode::Regions => region_map(&seg.tree, &seg.regions, &r.ids, width, height),
+                _ => r.rgba8,
+            };
+            Output { width, height, colors, rgba8, ids: r.ids, coverage: r.coverage, stats }
+        };
+        let mut out = out;
+        out.stats.total_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(out)
+    }
+}
+
+/// False colours per leaf region, darkened where the right or lower neighbour is another leaf.
+fn region_map(tree: &RegionTree, regions: &GpuRegions, ids: &[u32], w: u32, h: u32) -> Vec<u8> {
+    let (w, h) = (w as usize, h as usize);
+    let mut out = Vec::with_capacity(4 * w * h);
+    for j in 0..h {
+        for i in 0..w {
+            let id = ids[j * w + i];
+            let region = regions.tables.leaves[id as usize].region as usize;
+            let [r, g, b] = crate::segment::export::region_colour(tree, region);
+            let edge = (i + 1 < w && ids[j * w + i + 1] != id) || (j + 1 < h && ids[(j + 1) * w + i] != id);
+            let k = |c: u8| if edge { c / 4 } else { c };
+            out.extend_from_slice(&[k(r), k(g), k(b), 255]);
+        }
+    }
+    out
+}

@@ -1,0 +1,200 @@
+//! `flat` and `regions` modes: the paper's image synthesis on the GPU. The leaf tables of a
+//! [`RegionTree`] are uploaded once; one representative ray per leaf is traced once
+//! ([`shade_leaves`]); then each image size is one span pass ([`raster_regions`]) that writes the
+//! leaf id and the leaf's colour of every pixel.
+
+use super::layout::GpuFrame;
+use super::spans::span_jobs;
+use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
+use crate::gpu::{Buffer, Gpu, Pass, SpecValue};
+use crate::scene::{Effects, Scene};
+use crate::segment::tables::{pack, GpuTables};
+use crate::segment::RegionTree;
+
+/// Invocations per row of the raster dispatch (jobs are laid out in rows of this many, so that
+/// millions of jobs stay within the device's workgroup-count limit).
+const JOBS_PER_ROW: u32 = 64 * 1024;
+
+/// Specialisation constant ids of `raster_regions.comp`.
+const SPEC_CHECK_COVERAGE: u32 = 10;
+const SPEC_WRITE_COLOR: u32 = 11;
+
+/// The leaf tables of a segmentation, packed and uploaded.
+pub struct GpuRegions {
+    /// The packed tables (kept for CPU-side checks and job generation).
+    pub tables: GpuTables,
+    lines: Buffer,
+    pieces: Buffer,
+    constraints: Buffer,
+    leaves: Buffer,
+}
+
+impl GpuRegions {
+    /// Packs and uploads the leaves of `tree`.
+    pub fn upload(gpu: &Gpu, tree: &RegionTree) -> Result<Self, RenderError> {
+        let tables = pack(tree);
+        Ok(Self {
+            lines: gpu.upload("cut lines", &tables.lines)?,
+            pieces: gpu.upload("pieces", &tables.pieces)?,
+            constraints: gpu.upload("constraints", &tables.constraints)?,
+            leaves: gpu.upload("leaves", &tables.leaves)?,
+            tables,
+        })
+    }
+
+    /// Number of leaf regions.
+    pub fn leaf_count(&self) -> usize {
+        self.tables.leaves.len()
+    }
+}
+
+/// The representative ray of every leaf: its colour and the path it really took.
+pub struct LeafShading {
+    /// Linear colour per leaf.
+    pub colors: Vec<[f32; 4]>,
+    /// Hash of the path each representative ray took.
+    pub traced_hashes: Vec<u32>,
+    /// Leaves whose representative ray took another path than the leaf's own.
+    pub mismatches: usize,
+    /// Rays traced.
+    pub rays: RayCounts,
+    /// GPU milliseconds of the pass.
+    pub ms: f64,
+    rgba8: Buffer,
+}
+
+/// Traces one ray per leaf through its interior point with the tracer's own `trace_path`.
+pub fn shade_leaves(
+    gpu: &Gpu,
+    gscene: &GpuScene,
+    scene: &Scene,
+    regions: &GpuRegions,
+    aspect: f64,
+    effects: &Effects,
+) -> Result<LeafShading, RenderError> {
+    let n = regions.leaf_count() as u64;
+    let view = scene.camera.view(aspect);
+    let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, 1, 1, effects.level)])?;
+    let color = gpu.buffer("leaf colors", 16 * n)?;
+    let rgba8 = gpu.buffer("leaf rgba8", 4 * n)?;
+    let hashes = gpu.buffer("leaf hashes", 4 * n)?;
+    let counters = gpu.buffer("counters", 16)?;
+    let pipeline = gpu.pipeline("shade_leaves", &spec_constants(effects))?;
+    let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
+    let buffers = [&frame, b1, b2, b3, b4, b5, b6, &regions.leaves, &color, &rgba8, &hashes, &counters];
+    let push = [n as u32];
+    let t = gpu.run(&[Pass {
+        name: "shade_leaves",
+        pipeline: &pipeline,
+        buffers: &buffers,
+        push: bytemuck::cast_slice(&push),
+        threads: [n as u32, 1, 1],
+    }])?;
+    let traced_hashes: Vec<u32> = hashes.read();
+    let traced_hashes = traced_hashes[..n as usize].to_vec();
+    let mismatches =
+        regions.tables.leaves.iter().zip(&traced_hashes).filter(|(l, h)| l.path_hash != **h).count();
+    let c: Vec<u32> = counters.read();
+    let colors: Vec<[f32; 4]> = color.read();
+    Ok(LeafShading {
+        colors: colors[..n as usize].to_vec(),
+        traced_hashes,
+        mismatches,
+        rays: RayCounts { primary: n, reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
+        ms: t[0].ms,
+        rgba8,
+    })
+}
+
+/// What the span pass wrote for one image size.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rasterized {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Leaf slot per pixel (index into the packed leaves).
+    pub ids: Vec<u32>,
+    /// 8-bit sRGB RGBA per pixel (flat colour; zero when colour was not written).
+    pub rgba8: Vec<u8>,
+    /// Writes per pixel (only with `check_coverage`).
+    pub coverage: Option<Vec<u32>>,
+    /// Number of (piece, row) jobs.
+    pub jobs: usize,
+    /// GPU milliseconds of the pass.
+    pub ms: f64,
+}
+
+/// Options of the span pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RasterOptions {
+    /// Count writes per pixel (the `--check-coverage` build).
+    pub check_coverage: bool,
+}
+
+/// Rasterizes every leaf piece into a `width` x `height` ID buffer, with the flat colour of each
+/// leaf when `shading` is given.
+pub fn raster_regions(
+    gpu: &Gpu,
+    regions: &GpuRegions,
+    shading: Option<&LeafShading>,
+    width: u32,
+    height: u32,
+    options: RasterOptions,
+) -> Result<Rasterized, RenderError> {
+    check_size(gpu, width, height, 4)?;
+    let pixels = u64::from(width) * u64::from(height);
+    let jobs = span_jobs(&regions.tables.pieces, height);
+    let job_buf = gpu.upload("span jobs", &jobs)?;
+    let ids = gpu.buffer("ids", 4 * pixels)?;
+    let rgba = gpu.buffer("rgba8", if shading.is_some() { 4 * pixels } else { 0 })?;
+    let coverage = gpu.buffer("coverage", if options.check_coverage { 4 * pixels } else { 0 })?;
+    let placeholder;
+    let leaf_rgba8 = match shading {
+        Some(s) => &s.rgba8,
+        None => {
+            placeholder = gpu.buffer("no leaf colors", 0)?;
+            &placeholder
+        }
+    };
+    let spec = [
+        (SPEC_CHECK_COVERAGE, SpecValue::Bool(options.check_coverage)),
+        (SPEC_WRITE_COLOR, SpecValue::Bool(shading.is_some())),
+    ];
+    let pipeline = gpu.pipeline("raster_regions", &spec)?;
+    let job_count = jobs.len() as u32;
+    let rows = job_count.div_ceil(JOBS_PER_ROW).max(1);
+    let push: [u32; 6] = [
+        width,
+        height,
+        (1.0f32 / width as f32).to_bits(),
+        (1.0f32 / height as f32).to_bits(),
+        job_count,
+        JOBS_PER_ROW,
+    ];
+    let buffers =
+        [&regions.lines, &regions.pieces, &regions.constraints, &job_buf, leaf_rgba8, &ids, &rgba, &coverage];
+    let t = gpu.run(&[Pass {
+        name: "raster_regions",
+        pipeline: &pipeline,
+        buffers: &buffers,
+        push: bytemuck::cast_slice(&push),
+        threads: [job_count.min(JOBS_PER_ROW), rows, 1],
+    }])?;
+    let ids_v: Vec<u32> = ids.read();
+    let rgba8 = if shading.is_some() {
+        let v: Vec<u32> = rgba.read();
+        bytemuck::cast_slice(&v[..pixels as usize]).to_vec()
+    } else {
+        vec![0; 4 * pixels as usize]
+    };
+    Ok(Rasterized {
+        width,
+        height,
+        ids: ids_v[..pixels as usize].to_vec(),
+        rgba8,
+        coverage: options.check_coverage.then(|| coverage.read::<u32>()[..pixels as usize].to_vec()),
+        jobs: jobs.len(),
+        ms: t[0].ms,
+    })
+}

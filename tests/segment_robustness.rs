@@ -1,0 +1,123 @@
+//! No panic, no NaN, exactly-once coverage and path agreement on the numerically hard cases:
+//! the eye inside a box, grazing views, faces through the eye's plane, vertices on mirror planes,
+//! a hall of mirrors to level 12, scales 1e-4 and 1e4, a translation by 1e5, nothing in view.
+
+mod common;
+
+use beamseg::scene::{Camera, Scene};
+use beamseg::segment::{segment, testing, SegmentParams};
+use glam::{DMat3, DVec3};
+
+/// Coverage on a 128 x 128 grid and 5,000 random points, invariants, and path agreement at
+/// 96 x 96 for levels 1..=`max_level`.
+fn check_hard(name: &str, scene: &Scene, max_level: u32) {
+    let traced = common::traced_paths(scene, 1.0, 96, 96, max_level.min(4));
+    for level in 1..=max_level {
+        let tree = segment(scene, &SegmentParams::new(1.0, level));
+        common::check_coverage(&tree, 128, 128, 5_000, level as u64).unwrap_or_else(|e| panic!("{name} level {level}: {e}"));
+        common::check_invariants(scene, &tree).unwrap_or_else(|e| panic!("{name} level {level}: {e}"));
+        if level <= 4 {
+            let a = common::check_paths(&tree, &traced, 96, 96);
+            assert!(
+                a.rate() >= 0.999 && a.far_from_boundary.is_empty(),
+                "{name} level {level}: agreement {:.4}, {} far from a boundary, e.g. {:?}",
+                a.rate(),
+                a.far_from_boundary.len(),
+                a.far_from_boundary.first()
+            );
+        }
+    }
+}
+
+#[test]
+fn the_eye_inside_a_box_sees_only_background() {
+    let mut s = testing::empty_scene(Camera { eye: DVec3::ZERO, look_at: DVec3::X, up: DVec3::Y, fov_y_deg: 60.0 });
+    testing::add_box(&mut s, DVec3::ZERO, DVec3::splat(2.0), DMat3::IDENTITY, [testing::GREY; 6]);
+    let tree = segment(&s, &SegmentParams::new(1.0, 3));
+    assert_eq!(tree.regions.len(), 1, "outward faces seen from inside are back faces");
+    assert_eq!(tree.regions[0].face, None);
+    check_hard("eye inside a box", &s, 2);
+}
+
+#[test]
+fn nothing_in_view_is_one_background_piece() {
+    let mut s = testing::empty_scene(Camera { eye: DVec3::ZERO, look_at: -DVec3::Z, up: DVec3::Y, fov_y_deg: 60.0 });
+    testing::add_box(&mut s, DVec3::new(0.0, 0.0, 10.0), DVec3::ONE, DMat3::IDENTITY, [testing::GREY; 6]);
+    let tree = segment(&s, &SegmentParams::new(1.0, 3));
+    assert_eq!((tree.regions.len(), tree.pieces.len(), tree.lines.len()), (1, 1, 0));
+    assert_eq!(tree.classify(0.3, -0.9), 0);
+}
+
+#[test]
+fn grazing_views_and_faces_through_the_eye_plane() {
+    // The eye in the plane of the floor's top face, and a huge wall reaching behind the eye.
+    let mut s = testing::empty_scene(Camera { eye: DVec3::new(0.0, 0.0, 6.0), look_at: DVec3::new(0.0, 0.0, 0.0), up: DVec3::Y, fov_y_deg: 60.0 });
+    testing::add_box(&mut s, DVec3::new(0.0, -1.0, 0.0), DVec3::new(3.0, 1.0, 3.0), DMat3::IDENTITY, [testing::GREY; 6]);
+    testing::add_quad(&mut s, DVec3::new(-2.0, 0.0, 0.0), DVec3::new(0.0, 0.0, -50.0), DVec3::new(0.0, 3.0, 0.0), testing::MIRROR);
+    testing::add_box(&mut s, DVec3::new(0.5, 0.7, 0.0), DVec3::splat(0.7), testing::rot_y(0.4), [testing::RED; 6]);
+    check_hard("grazing floor, wall through the eye plane", &s, 3);
+    // Looking exactly along a face's plane from slightly above.
+    let mut g = s.clone();
+    g.camera.eye = DVec3::new(0.0, 1e-7, 6.0);
+    check_hard("eye 1e-7 above the floor", &g, 2);
+}
+
+#[test]
+fn vertices_on_mirror_planes_stay_put() {
+    // A box standing on a mirror (shared plane), and a box crossing a mirror's plane.
+    let mut s = testing::empty_scene(Camera { eye: DVec3::new(4.0, 3.0, 5.0), look_at: DVec3::new(0.0, 0.3, 0.0), up: DVec3::Y, fov_y_deg: 50.0 });
+    testing::add_quad(&mut s, DVec3::ZERO, DVec3::new(0.0, 0.0, 3.0), DVec3::new(3.0, 0.0, 0.0), testing::MIRROR);
+    testing::add_box(&mut s, DVec3::new(0.0, 0.5, 0.0), DVec3::splat(0.5), DMat3::IDENTITY, [testing::RED; 6]);
+    testing::add_box(&mut s, DVec3::new(1.5, 0.0, -1.0), DVec3::new(0.4, 0.6, 0.4), testing::rot_y(0.7), [testing::BLUE; 6]);
+    check_hard("boxes on and through a mirror", &s, 3);
+}
+
+#[test]
+fn a_hall_of_mirrors_to_level_12() {
+    let s = testing::two_mirrors();
+    let tree = segment(&s, &SegmentParams::new(1.0, 12));
+    assert_eq!(tree.stats.max_level_reached, 12, "two facing mirrors reach every level: {:?}", tree.stats.regions_per_level);
+    common::check_coverage(&tree, 128, 128, 5_000, 12).unwrap();
+    common::check_invariants(&s, &tree).unwrap();
+    println!("hall of mirrors level 12: {:?} regions per level, {} pieces, {:.2} ms", tree.stats.regions_per_level, tree.pieces.len(), tree.stats.total_ms);
+    if let Some((_, shipped)) = common::shipped_scenes().into_iter().find(|(n, _)| n == "two-mirrors") {
+        let t = segment(&shipped, &SegmentParams::new(1.0, 12));
+        common::check_coverage(&t, 128, 128, 5_000, 13).unwrap();
+        common::check_invariants(&shipped, &t).unwrap();
+    }
+}
+
+#[test]
+fn scale_and_translation_do_not_change_the_segmentation() {
+    let base = testing::cube_mirror();
+    let want = segment(&base, &SegmentParams::new(1.0, 3));
+    for (s, t) in [(1e-4, DVec3::ZERO), (1e4, DVec3::ZERO), (1.0, DVec3::new(1e5, -1e5, 1e5)), (1e-4, DVec3::new(3.0, 1.0, -2.0))] {
+        let scene = common::transformed(&base, s, t);
+        let got = segment(&scene, &SegmentParams::new(1.0, 3));
+        assert_eq!(
+            got.stats.regions_per_level, want.stats.regions_per_level,
+            "scale {s}, translation {t}: region counts changed"
+        );
+        check_hard(&format!("cube-mirror scaled {s} moved {t}"), &scene, 3);
+    }
+}
+
+#[test]
+fn random_scenes_with_the_camera_anywhere_are_covered() {
+    // Cameras placed among the boxes (possibly inside one, or in a face's plane).
+    for seed in 0..40u64 {
+        let mut s = testing::boxes_scene(500 + seed, 6, 2);
+        let mut rng = testing::Rng::new(seed);
+        s.camera.eye = DVec3::new(rng.range(-4.0, 4.0), rng.range(-4.0, 4.0), rng.range(-4.0, 4.0));
+        s.camera.look_at = s.camera.eye + rng.dir();
+        if (s.camera.look_at - s.camera.eye).normalize().cross(s.camera.up).length() < 0.05 {
+            s.camera.up = DVec3::X;
+        }
+        let tree = segment(&s, &SegmentParams::new(1.0, 3));
+        common::check_coverage(&tree, 64, 64, 2_000, seed).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        common::check_invariants(&s, &tree).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let traced = common::traced_paths(&s, 1.0, 64, 64, 3);
+        let a = common::check_paths(&tree, &traced, 64, 64);
+        assert!(a.far_from_boundary.is_empty() && a.rate() >= 0.999, "seed {seed}: agreement {:.4}, far {:?}", a.rate(), a.far_from_boundary.first());
+    }
+}
