@@ -3,6 +3,7 @@
 
 use beamseg::gpu::{shader_spirv, ShaderInfo};
 use beamseg::render::layout::{GpuBvhNode, GpuFace, GpuFrame, GpuLight, GpuMaterial};
+use beamseg::segment::tables::{GpuLeaf, GpuLine, GpuPiece};
 use std::mem::{offset_of, size_of};
 
 /// Checks one Rust struct against the GLSL struct `glsl` in `shader`: same size, and each listed
@@ -21,7 +22,7 @@ fn check(shader: &str, glsl: &str, size: usize, members: &[(&str, usize)]) {
 
 #[test]
 fn scene_tables_match_the_tracer_shaders() {
-    for shader in ["trace_reference"] {
+    for shader in ["trace_reference", "shade_leaves", "test_nearest_hit"] {
         check(
             shader,
             "Frame",
@@ -77,4 +78,45 @@ fn scene_tables_match_the_tracer_shaders() {
             ],
         );
     }
+}
+
+#[test]
+fn region_tables_match_the_raster_and_shading_shaders() {
+    check(
+        "raster_regions",
+        "CutLine",
+        size_of::<GpuLine>(),
+        &[
+            ("a", offset_of!(GpuLine, a)),
+            ("b", offset_of!(GpuLine, b)),
+            ("c", offset_of!(GpuLine, c)),
+            ("pad", offset_of!(GpuLine, _pad)),
+        ],
+    );
+    check(
+        "raster_regions",
+        "Piece",
+        size_of::<GpuPiece>(),
+        &[
+            ("leaf", offset_of!(GpuPiece, leaf)),
+            ("first_constraint", offset_of!(GpuPiece, first_constraint)),
+            ("constraint_count", offset_of!(GpuPiece, constraint_count)),
+            ("pad", offset_of!(GpuPiece, _pad)),
+            ("bbox", offset_of!(GpuPiece, bbox)),
+        ],
+    );
+    check(
+        "shade_leaves",
+        "Leaf",
+        size_of::<GpuLeaf>(),
+        &[
+            ("region", offset_of!(GpuLeaf, region)),
+            ("path_offset", offset_of!(GpuLeaf, path_offset)),
+            ("path_len", offset_of!(GpuLeaf, path_len)),
+            ("face", offset_of!(GpuLeaf, face)),
+            ("path_hash", offset_of!(GpuLeaf, path_hash)),
+            ("pad", offset_of!(GpuLeaf, _pad)),
+            ("interior", offset_of!(GpuLeaf, interior)),
+        ],
+    );
 }
