@@ -47,8 +47,12 @@ fn cube_mirror(c: &mut Criterion) {
     let bsp = WorldBsp::build(&scene);
     let params = SegmentParams::new(1.0, 2);
     let mut g = c.benchmark_group("cube-mirror level 2");
-    g.bench_function("segment (with BSP build)", |b| b.iter(|| black_box(segment(black_box(&scene), &params))));
-    g.bench_function("segment_with_bsp", |b| b.iter(|| black_box(segment_with_bsp(black_box(&scene), &bsp, &params))));
+    g.bench_function("segment (with BSP build)", |b| {
+        b.iter(|| black_box(segment(black_box(&scene), &params)))
+    });
+    g.bench_function("segment_with_bsp", |b| {
+        b.iter(|| black_box(segment_with_bsp(black_box(&scene), &bsp, &params)))
+    });
     g.finish();
 }
 
@@ -77,13 +81,18 @@ fn scaling(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("segment_with_bsp", n), &n, |b, _| {
             b.iter(|| black_box(segment_with_bsp(black_box(&scene), &bsp, &params)))
         });
-        g.bench_with_input(BenchmarkId::new("BSP build", n), &n, |b, _| b.iter(|| black_box(WorldBsp::build(black_box(&scene)))));
+        g.bench_with_input(BenchmarkId::new("BSP build", n), &n, |b, _| {
+            b.iter(|| black_box(WorldBsp::build(black_box(&scene))))
+        });
     }
     g.finish();
 }
 
 fn config() -> Criterion {
-    Criterion::default().sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2))
+    Criterion::default()
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
 }
 
 criterion_group! { name = benches; config = config(); targets = cube_mirror, boxes_40, scaling }

@@ -33,7 +33,9 @@ fn polygon_strategy() -> impl Strategy<Value = Vec<DVec2>> {
         0.0f64..std::f64::consts::PI,
         prop::collection::vec(0.0f64..std::f64::consts::TAU, 3..12),
     )
-        .prop_map(|((cx, cy), (rx, ry), rot, angles)| ellipse_polygon(DVec2::new(cx, cy), DVec2::new(rx, ry), rot, angles))
+        .prop_map(|((cx, cy), (rx, ry), rot, angles)| {
+            ellipse_polygon(DVec2::new(cx, cy), DVec2::new(rx, ry), rot, angles)
+        })
         .prop_filter("polygon must have positive area", |p| p.len() >= 3 && signed_area(p) > 1e-9)
 }
 

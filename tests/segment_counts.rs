@@ -19,7 +19,8 @@ fn traced_level1_faces(scene: &Scene, n: u32) -> BTreeSet<u32> {
 fn check_cube_mirror(name: &str, scene: &Scene, cube: usize, plate: usize) {
     let tree = segment(scene, &SegmentParams::new(1.0, 1));
     let faces: Vec<Option<u32>> = tree.regions.iter().map(|r| r.face).collect();
-    let of_object = |o: usize| faces.iter().flatten().filter(|&&f| scene.faces[f as usize].object == o).count();
+    let of_object =
+        |o: usize| faces.iter().flatten().filter(|&&f| scene.faces[f as usize].object == o).count();
     assert_eq!(
         (tree.regions.len(), of_object(cube), of_object(plate), faces.iter().filter(|f| f.is_none()).count()),
         (7, 3, 3, 1),
@@ -33,8 +34,10 @@ fn check_cube_mirror(name: &str, scene: &Scene, cube: usize, plate: usize) {
 fn cube_mirror_at_level_1_has_one_region_per_visible_face_plus_background() {
     check_cube_mirror("cube-mirror (programmatic)", &testing::cube_mirror(), 1, 0);
     if let Some((_, scene)) = common::shipped_scenes().into_iter().find(|(n, _)| n == "cube-mirror") {
-        let cube = scene.objects.iter().position(|o| o.name == "cube").expect("cube-mirror has an object `cube`");
-        let plate = scene.objects.iter().position(|o| o.name.contains("plate")).expect("cube-mirror has a plate");
+        let cube =
+            scene.objects.iter().position(|o| o.name == "cube").expect("cube-mirror has an object `cube`");
+        let plate =
+            scene.objects.iter().position(|o| o.name.contains("plate")).expect("cube-mirror has a plate");
         check_cube_mirror("scenes/cube-mirror.toml", &scene, cube, plate);
     }
 }
@@ -47,10 +50,17 @@ fn every_scene_has_one_region_per_face_the_tracer_sees_at_level_1() {
         assert_eq!(regions.len(), tree.regions.len(), "{name}: two level-1 regions with one face");
         let traced = traced_level1_faces(&scene, 256);
         // Every traced face is a region; a region the grid misses must be smaller than a pixel.
-        assert!(traced.is_subset(&regions), "{name}: traced faces {traced:?} are not all regions {regions:?}");
+        assert!(
+            traced.is_subset(&regions),
+            "{name}: traced faces {traced:?} are not all regions {regions:?}"
+        );
         for r in &tree.regions {
             let f = r.face.unwrap_or(BACKGROUND);
-            assert!(traced.contains(&f) || r.area < 4.0 / 256.0 / 256.0 * 4.0, "{name}: region of face {f} has area {} but no pixel", r.area);
+            assert!(
+                traced.contains(&f) || r.area < 4.0 / 256.0 / 256.0 * 4.0,
+                "{name}: region of face {f} has area {} but no pixel",
+                r.area
+            );
         }
     }
 }
@@ -92,18 +102,20 @@ fn regions_with_the_same_path_are_one_region_of_several_pieces() {
         let paths: BTreeSet<&[u32]> = tree.regions.iter().map(|r| r.path.as_slice()).collect();
         assert_eq!(paths.len(), tree.regions.len(), "{name}: a path appears in two regions");
         assert!(tree.pieces.len() >= tree.leaves.len(), "{name}: fewer pieces than leaves");
-        println!("{name}: {} leaf regions in {} pieces, {} lines", tree.leaves.len(), tree.pieces.len(), tree.lines.len());
+        println!(
+            "{name}: {} leaf regions in {} pieces, {} lines",
+            tree.leaves.len(),
+            tree.pieces.len(),
+            tree.lines.len()
+        );
     }
 }
 
 #[test]
 fn cut_lines_are_stored_once() {
     let tree = segment(&testing::boxes_scene(5, 8, 2), &SegmentParams::new(1.0, 3));
-    let keys: BTreeSet<[u32; 3]> = tree
-        .lines
-        .iter()
-        .map(|l| [l.a, l.b, l.c].map(|v| if v == 0.0 { 0 } else { v.to_bits() }))
-        .collect();
+    let keys: BTreeSet<[u32; 3]> =
+        tree.lines.iter().map(|l| [l.a, l.b, l.c].map(|v| if v == 0.0 { 0 } else { v.to_bits() })).collect();
     assert_eq!(keys.len(), tree.lines.len(), "duplicate lines in the table");
 }
 
@@ -130,12 +142,16 @@ fn the_gpu_tables_classify_like_the_tree() {
             let p = (r & !LEAF) as usize;
             assert_eq!(p, tree.classify(x, y));
             let gp = t.pieces[p];
-            let cs = &t.constraints[gp.first_constraint as usize..(gp.first_constraint + gp.constraint_count) as usize];
+            let cs = &t.constraints
+                [gp.first_constraint as usize..(gp.first_constraint + gp.constraint_count) as usize];
             assert!(cs.iter().all(|&c| {
                 let l = t.lines[(c >> 1) as usize];
                 side(&beamseg::geometry::CutLine { a: l.a, b: l.b, c: l.c }, x, y) == (c & 1 == 1)
             }));
-            assert!(x >= gp.bbox[0] && x <= gp.bbox[2] || tree.pieces[p].area < 1e-6, "pixel outside its piece's box");
+            assert!(
+                x >= gp.bbox[0] && x <= gp.bbox[2] || tree.pieces[p].area < 1e-6,
+                "pixel outside its piece's box"
+            );
             let leaf = t.leaves[gp.leaf as usize];
             assert_eq!(leaf.region as usize, tree.leaf_of_piece(p));
             let path = &t.paths[leaf.path_offset as usize..(leaf.path_offset + leaf.path_len) as usize];

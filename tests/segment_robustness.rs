@@ -14,7 +14,8 @@ fn check_hard(name: &str, scene: &Scene, max_level: u32) {
     let traced = common::traced_paths(scene, 1.0, 96, 96, max_level.min(4));
     for level in 1..=max_level {
         let tree = segment(scene, &SegmentParams::new(1.0, level));
-        common::check_coverage(&tree, 128, 128, 5_000, level as u64).unwrap_or_else(|e| panic!("{name} level {level}: {e}"));
+        common::check_coverage(&tree, 128, 128, 5_000, level as u64)
+            .unwrap_or_else(|e| panic!("{name} level {level}: {e}"));
         common::check_invariants(scene, &tree).unwrap_or_else(|e| panic!("{name} level {level}: {e}"));
         if level <= 4 {
             let a = common::check_paths(&tree, &traced, 96, 96);
@@ -31,7 +32,8 @@ fn check_hard(name: &str, scene: &Scene, max_level: u32) {
 
 #[test]
 fn the_eye_inside_a_box_sees_only_background() {
-    let mut s = testing::empty_scene(Camera { eye: DVec3::ZERO, look_at: DVec3::X, up: DVec3::Y, fov_y_deg: 60.0 });
+    let mut s =
+        testing::empty_scene(Camera { eye: DVec3::ZERO, look_at: DVec3::X, up: DVec3::Y, fov_y_deg: 60.0 });
     testing::add_box(&mut s, DVec3::ZERO, DVec3::splat(2.0), DMat3::IDENTITY, [testing::GREY; 6]);
     let tree = segment(&s, &SegmentParams::new(1.0, 3));
     assert_eq!(tree.regions.len(), 1, "outward faces seen from inside are back faces");
@@ -41,7 +43,8 @@ fn the_eye_inside_a_box_sees_only_background() {
 
 #[test]
 fn nothing_in_view_is_one_background_piece() {
-    let mut s = testing::empty_scene(Camera { eye: DVec3::ZERO, look_at: -DVec3::Z, up: DVec3::Y, fov_y_deg: 60.0 });
+    let mut s =
+        testing::empty_scene(Camera { eye: DVec3::ZERO, look_at: -DVec3::Z, up: DVec3::Y, fov_y_deg: 60.0 });
     testing::add_box(&mut s, DVec3::new(0.0, 0.0, 10.0), DVec3::ONE, DMat3::IDENTITY, [testing::GREY; 6]);
     let tree = segment(&s, &SegmentParams::new(1.0, 3));
     assert_eq!((tree.regions.len(), tree.pieces.len(), tree.lines.len()), (1, 1, 0));
@@ -51,10 +54,33 @@ fn nothing_in_view_is_one_background_piece() {
 #[test]
 fn grazing_views_and_faces_through_the_eye_plane() {
     // The eye in the plane of the floor's top face, and a huge wall reaching behind the eye.
-    let mut s = testing::empty_scene(Camera { eye: DVec3::new(0.0, 0.0, 6.0), look_at: DVec3::new(0.0, 0.0, 0.0), up: DVec3::Y, fov_y_deg: 60.0 });
-    testing::add_box(&mut s, DVec3::new(0.0, -1.0, 0.0), DVec3::new(3.0, 1.0, 3.0), DMat3::IDENTITY, [testing::GREY; 6]);
-    testing::add_quad(&mut s, DVec3::new(-2.0, 0.0, 0.0), DVec3::new(0.0, 0.0, -50.0), DVec3::new(0.0, 3.0, 0.0), testing::MIRROR);
-    testing::add_box(&mut s, DVec3::new(0.5, 0.7, 0.0), DVec3::splat(0.7), testing::rot_y(0.4), [testing::RED; 6]);
+    let mut s = testing::empty_scene(Camera {
+        eye: DVec3::new(0.0, 0.0, 6.0),
+        look_at: DVec3::new(0.0, 0.0, 0.0),
+        up: DVec3::Y,
+        fov_y_deg: 60.0,
+    });
+    testing::add_box(
+        &mut s,
+        DVec3::new(0.0, -1.0, 0.0),
+        DVec3::new(3.0, 1.0, 3.0),
+        DMat3::IDENTITY,
+        [testing::GREY; 6],
+    );
+    testing::add_quad(
+        &mut s,
+        DVec3::new(-2.0, 0.0, 0.0),
+        DVec3::new(0.0, 0.0, -50.0),
+        DVec3::new(0.0, 3.0, 0.0),
+        testing::MIRROR,
+    );
+    testing::add_box(
+        &mut s,
+        DVec3::new(0.5, 0.7, 0.0),
+        DVec3::splat(0.7),
+        testing::rot_y(0.4),
+        [testing::RED; 6],
+    );
     check_hard("grazing floor, wall through the eye plane", &s, 3);
     // Looking exactly along a face's plane from slightly above.
     let mut g = s.clone();
@@ -65,10 +91,33 @@ fn grazing_views_and_faces_through_the_eye_plane() {
 #[test]
 fn vertices_on_mirror_planes_stay_put() {
     // A box standing on a mirror (shared plane), and a box crossing a mirror's plane.
-    let mut s = testing::empty_scene(Camera { eye: DVec3::new(4.0, 3.0, 5.0), look_at: DVec3::new(0.0, 0.3, 0.0), up: DVec3::Y, fov_y_deg: 50.0 });
-    testing::add_quad(&mut s, DVec3::ZERO, DVec3::new(0.0, 0.0, 3.0), DVec3::new(3.0, 0.0, 0.0), testing::MIRROR);
-    testing::add_box(&mut s, DVec3::new(0.0, 0.5, 0.0), DVec3::splat(0.5), DMat3::IDENTITY, [testing::RED; 6]);
-    testing::add_box(&mut s, DVec3::new(1.5, 0.0, -1.0), DVec3::new(0.4, 0.6, 0.4), testing::rot_y(0.7), [testing::BLUE; 6]);
+    let mut s = testing::empty_scene(Camera {
+        eye: DVec3::new(4.0, 3.0, 5.0),
+        look_at: DVec3::new(0.0, 0.3, 0.0),
+        up: DVec3::Y,
+        fov_y_deg: 50.0,
+    });
+    testing::add_quad(
+        &mut s,
+        DVec3::ZERO,
+        DVec3::new(0.0, 0.0, 3.0),
+        DVec3::new(3.0, 0.0, 0.0),
+        testing::MIRROR,
+    );
+    testing::add_box(
+        &mut s,
+        DVec3::new(0.0, 0.5, 0.0),
+        DVec3::splat(0.5),
+        DMat3::IDENTITY,
+        [testing::RED; 6],
+    );
+    testing::add_box(
+        &mut s,
+        DVec3::new(1.5, 0.0, -1.0),
+        DVec3::new(0.4, 0.6, 0.4),
+        testing::rot_y(0.7),
+        [testing::BLUE; 6],
+    );
     check_hard("boxes on and through a mirror", &s, 3);
 }
 
@@ -76,10 +125,19 @@ fn vertices_on_mirror_planes_stay_put() {
 fn a_hall_of_mirrors_to_level_12() {
     let s = testing::two_mirrors();
     let tree = segment(&s, &SegmentParams::new(1.0, 12));
-    assert_eq!(tree.stats.max_level_reached, 12, "two facing mirrors reach every level: {:?}", tree.stats.regions_per_level);
+    assert_eq!(
+        tree.stats.max_level_reached, 12,
+        "two facing mirrors reach every level: {:?}",
+        tree.stats.regions_per_level
+    );
     common::check_coverage(&tree, 128, 128, 5_000, 12).unwrap();
     common::check_invariants(&s, &tree).unwrap();
-    println!("hall of mirrors level 12: {:?} regions per level, {} pieces, {:.2} ms", tree.stats.regions_per_level, tree.pieces.len(), tree.stats.total_ms);
+    println!(
+        "hall of mirrors level 12: {:?} regions per level, {} pieces, {:.2} ms",
+        tree.stats.regions_per_level,
+        tree.pieces.len(),
+        tree.stats.total_ms
+    );
     if let Some((_, shipped)) = common::shipped_scenes().into_iter().find(|(n, _)| n == "two-mirrors") {
         let t = segment(&shipped, &SegmentParams::new(1.0, 12));
         common::check_coverage(&t, 128, 128, 5_000, 13).unwrap();
@@ -91,7 +149,12 @@ fn a_hall_of_mirrors_to_level_12() {
 fn scale_and_translation_do_not_change_the_segmentation() {
     let base = testing::cube_mirror();
     let want = segment(&base, &SegmentParams::new(1.0, 3));
-    for (s, t) in [(1e-4, DVec3::ZERO), (1e4, DVec3::ZERO), (1.0, DVec3::new(1e5, -1e5, 1e5)), (1e-4, DVec3::new(3.0, 1.0, -2.0))] {
+    for (s, t) in [
+        (1e-4, DVec3::ZERO),
+        (1e4, DVec3::ZERO),
+        (1.0, DVec3::new(1e5, -1e5, 1e5)),
+        (1e-4, DVec3::new(3.0, 1.0, -2.0)),
+    ] {
         let scene = common::transformed(&base, s, t);
         let got = segment(&scene, &SegmentParams::new(1.0, 3));
         assert_eq!(
@@ -118,6 +181,11 @@ fn random_scenes_with_the_camera_anywhere_are_covered() {
         common::check_invariants(&s, &tree).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         let traced = common::traced_paths(&s, 1.0, 64, 64, 3);
         let a = common::check_paths(&tree, &traced, 64, 64);
-        assert!(a.far_from_boundary.is_empty() && a.rate() >= 0.999, "seed {seed}: agreement {:.4}, far {:?}", a.rate(), a.far_from_boundary.first());
+        assert!(
+            a.far_from_boundary.is_empty() && a.rate() >= 0.999,
+            "seed {seed}: agreement {:.4}, far {:?}",
+            a.rate(),
+            a.far_from_boundary.first()
+        );
     }
 }

@@ -87,7 +87,11 @@ impl WorldBsp {
                 // The splitter itself always stays here, even if its vertices stray from its plane by
                 // more than the tolerance (the loader allows 1e-6 of the face diameter): every node
                 // takes at least one item, so the build terminates.
-                let side = if k == pick { PlaneSide::Coplanar } else { clip3d::classify_points(&it.poly.verts, &plane, tol).1 };
+                let side = if k == pick {
+                    PlaneSide::Coplanar
+                } else {
+                    clip3d::classify_points(&it.poly.verts, &plane, tol).1
+                };
                 match side {
                     PlaneSide::Coplanar => bsp.fragments.push(Fragment { face: it.face, poly: it.poly }),
                     PlaneSide::Front => front.push(it),
@@ -274,7 +278,8 @@ mod tests {
                 true
             }
             fn visit(&mut self, f: &Fragment) -> ControlFlow<()> {
-                let idx = (f as *const Fragment as usize - self.base.as_ptr() as usize) / std::mem::size_of::<Fragment>();
+                let idx = (f as *const Fragment as usize - self.base.as_ptr() as usize)
+                    / std::mem::size_of::<Fragment>();
                 self.order[idx] = self.k;
                 self.k += 1;
                 ControlFlow::Continue(())
@@ -306,7 +311,10 @@ mod tests {
                         assert!(
                             order[w[0].1] < order[w[1].1],
                             "pixel ({i},{j}): fragment {} at t={} visited after {} at t={}",
-                            w[0].1, w[0].0, w[1].1, w[1].0
+                            w[0].1,
+                            w[0].0,
+                            w[1].1,
+                            w[1].0
                         );
                     }
                 }

@@ -48,12 +48,26 @@ impl Beam {
     /// The level-1 beam of `view`.
     pub fn primary(view: &View, tol: f64) -> Beam {
         let rcam = DMat3::from_cols(view.right, view.up, -view.forward).transpose();
-        Beam { eye: view.eye, cam: rcam, half_w: view.half_w, half_h: view.half_h, odd: false, mirror: None, tol }
+        Beam {
+            eye: view.eye,
+            cam: rcam,
+            half_w: view.half_w,
+            half_h: view.half_h,
+            odd: false,
+            mirror: None,
+            tol,
+        }
     }
 
     /// The beam seen in mirror face `m` (with plane `plane`) from this beam.
     pub fn reflected(&self, m: FaceId, plane: &Plane) -> Beam {
-        let r = DMat3::IDENTITY - 2.0 * DMat3::from_cols(plane.normal * plane.normal.x, plane.normal * plane.normal.y, plane.normal * plane.normal.z);
+        let r = DMat3::IDENTITY
+            - 2.0
+                * DMat3::from_cols(
+                    plane.normal * plane.normal.x,
+                    plane.normal * plane.normal.y,
+                    plane.normal * plane.normal.z,
+                );
         Beam {
             eye: plane.reflect_point(self.eye),
             cam: self.cam * r,
@@ -75,7 +89,9 @@ impl Beam {
     /// with it are excluded).
     pub fn face_lines(&self, scene: &Scene, frag: &Fragment) -> FaceLines {
         let plane = scene.faces[frag.face as usize].plane;
-        if !(plane.distance(self.eye) > self.tol) {
+        // Back-face culling with the virtual eye (NaN-safe: only a clear "in front" passes).
+        let d = plane.distance(self.eye);
+        if d.is_nan() || d <= self.tol {
             return FaceLines::Hidden;
         }
         let clipped;
@@ -128,7 +144,7 @@ impl Beam {
     /// eye plane.
     pub fn screen_bounds(&self, b: &(DVec3, DVec3)) -> Option<(DVec2, DVec2)> {
         let (lo, hi) = *b;
-        if !(lo.x <= hi.x) {
+        if lo.x.is_nan() || lo.x > hi.x {
             return None;
         }
         let corners = (0..8).map(|i| {
@@ -180,7 +196,8 @@ mod tests {
     use crate::scene::Camera;
 
     fn view() -> View {
-        Camera { eye: DVec3::new(0.0, 0.0, 5.0), look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 90.0 }.view(1.0)
+        Camera { eye: DVec3::new(0.0, 0.0, 5.0), look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 90.0 }
+            .view(1.0)
     }
 
     fn square(z: f64, flip: bool) -> Fragment {
@@ -233,7 +250,9 @@ mod tests {
         let mirror = Plane { normal: DVec3::Z, d: -10.0 };
         let r = beam.reflected(7, &mirror);
         assert!((r.eye - DVec3::new(0.0, 0.0, -25.0)).length() < 1e-12);
-        let FaceLines::Lines(lines) = r.face_lines(&s, &f) else { panic!("reflected square must be visible") };
+        let FaceLines::Lines(lines) = r.face_lines(&s, &f) else {
+            panic!("reflected square must be visible")
+        };
         let inside = |x: f32, y: f32| lines.iter().all(|(l, s)| side(l, x, y) == *s);
         assert!(inside(0.0, 0.0));
         assert!(inside(0.039, -0.039));

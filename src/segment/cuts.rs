@@ -46,8 +46,21 @@ impl Cuts {
     /// One piece: the screen `[-1, 1]²`.
     pub fn new(threshold: f64) -> Cuts {
         let polygon = crate::geometry::polygon::rect(DVec2::splat(-1.0), DVec2::splat(1.0));
-        let root = WorkPiece { area: area(&polygon), bbox: bbox(&polygon), polygon, constraints: Vec::new(), slot: None };
-        Cuts { lines: LineTable::new(), pieces: vec![root], nodes: Vec::new(), root: LEAF, threshold, refused: (0, 0.0) }
+        let root = WorkPiece {
+            area: area(&polygon),
+            bbox: bbox(&polygon),
+            polygon,
+            constraints: Vec::new(),
+            slot: None,
+        };
+        Cuts {
+            lines: LineTable::new(),
+            pieces: vec![root],
+            nodes: Vec::new(),
+            root: LEAF,
+            threshold,
+            refused: (0, 0.0),
+        }
     }
 
     /// Records a refused split of area `a`.

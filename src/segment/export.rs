@@ -48,14 +48,27 @@ pub fn write_svg<W: Write>(tree: &RegionTree, mut w: W) -> io::Result<()> {
         2.0 * a,
         (512.0 * a).round()
     )?;
-    writeln!(w, "<!-- beamseg segmentation: {} leaf regions, {} pieces, {} lines -->", tree.leaves.len(), tree.pieces.len(), tree.lines.len())?;
+    writeln!(
+        w,
+        "<!-- beamseg segmentation: {} leaf regions, {} pieces, {} lines -->",
+        tree.leaves.len(),
+        tree.pieces.len(),
+        tree.lines.len()
+    )?;
     for piece in &tree.pieces {
         let [r, g, b] = region_colour(tree, piece.region);
-        write!(w, r##"<polygon fill="#{r:02x}{g:02x}{b:02x}" stroke="#202020" stroke-width="0.5" vector-effect="non-scaling-stroke" points=""##)?;
+        write!(
+            w,
+            r##"<polygon fill="#{r:02x}{g:02x}{b:02x}" stroke="#202020" stroke-width="0.5" vector-effect="non-scaling-stroke" points=""##
+        )?;
         for p in &piece.polygon {
             write!(w, "{:.6},{:.6} ", p.x * a, -p.y)?;
         }
-        writeln!(w, r#""><title>region {} path {:?}</title></polygon>"#, piece.region, tree.regions[piece.region].path)?;
+        writeln!(
+            w,
+            r#""><title>region {} path {:?}</title></polygon>"#,
+            piece.region, tree.regions[piece.region].path
+        )?;
     }
     writeln!(w, "</svg>")
 }
@@ -89,7 +102,8 @@ pub fn region_map_rgba(tree: &RegionTree, w: u32, h: u32) -> Vec<u8> {
     for j in 0..hu {
         for i in 0..wu {
             let id = ids[j * wu + i];
-            let edge = (i + 1 < wu && ids[j * wu + i + 1] != id) || (j + 1 < hu && ids[(j + 1) * wu + i] != id);
+            let edge =
+                (i + 1 < wu && ids[j * wu + i + 1] != id) || (j + 1 < hu && ids[(j + 1) * wu + i] != id);
             let [r, g, b] = region_colour(tree, id);
             let k = |c: u8| if edge { (c as u32 * 2 / 5) as u8 } else { c };
             out.extend_from_slice(&[k(r), k(g), k(b), 255]);

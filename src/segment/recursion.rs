@@ -41,7 +41,8 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     let mut region_pieces: Vec<Vec<usize>> = Vec::new();
     let mut stats = SegmentStats { bsp_fragments: bsp.fragments.len(), ..Default::default() };
 
-    let mut tasks = vec![Task { parent: None, beam: Beam::primary(&view, tol), unfold: Unfold::IDENTITY, open: vec![0] }];
+    let mut tasks =
+        vec![Task { parent: None, beam: Beam::primary(&view, tol), unfold: Unfold::IDENTITY, open: vec![0] }];
     for level in 1..=params.max_level {
         if tasks.is_empty() {
             break;
@@ -125,8 +126,11 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         }
     }
     let relink = |r: u32| if r & LEAF != 0 { LEAF | final_of_work[(r & !LEAF) as usize] } else { r };
-    let cut_nodes: Vec<CutNode> =
-        cuts.nodes.iter().map(|n| CutNode { line: n.line, children: [relink(n.children[0]), relink(n.children[1])] }).collect();
+    let cut_nodes: Vec<CutNode> = cuts
+        .nodes
+        .iter()
+        .map(|n| CutNode { line: n.line, children: [relink(n.children[0]), relink(n.children[1])] })
+        .collect();
     let cut_root = relink(cuts.root);
 
     stats.leaves = leaves.len();
@@ -143,7 +147,8 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
 /// vertices and their `f32` neighbours; the centroid if none passes (a piece thinner than the
 /// `f32` spacing).
 fn interior_point(cuts: &Cuts, pieces: &[usize]) -> (DVec2, bool) {
-    let Some(&best) = pieces.iter().max_by(|&&a, &&b| cuts.pieces[a].area.total_cmp(&cuts.pieces[b].area)) else {
+    let Some(&best) = pieces.iter().max_by(|&&a, &&b| cuts.pieces[a].area.total_cmp(&cuts.pieces[b].area))
+    else {
         return (DVec2::ZERO, false);
     };
     let piece = &cuts.pieces[best];

@@ -100,13 +100,21 @@ pub struct GpuTables {
 /// `v` rounded to an `f32` not above it.
 fn f32_down(v: f64) -> f32 {
     let f = v as f32;
-    if f as f64 > v { f.next_down() } else { f }
+    if f as f64 > v {
+        f.next_down()
+    } else {
+        f
+    }
 }
 
 /// `v` rounded to an `f32` not below it.
 fn f32_up(v: f64) -> f32 {
     let f = v as f32;
-    if (f as f64) < v { f.next_up() } else { f }
+    if (f as f64) < v {
+        f.next_up()
+    } else {
+        f
+    }
 }
 
 /// Packs the leaves of `tree`.

@@ -74,10 +74,21 @@ pub fn empty_scene(camera: Camera) -> Scene {
     Scene {
         camera,
         settings: Settings { max_level: 4, ambient: DVec3::splat(0.1), background: DVec3::ZERO },
-        lights: vec![Light { position: DVec3::new(5.0, 10.0, 7.0), intensity: DVec3::splat(100.0), shadows: false }],
+        lights: vec![Light {
+            position: DVec3::new(5.0, 10.0, 7.0),
+            intensity: DVec3::splat(100.0),
+            shadows: false,
+        }],
         materials: vec![
             diffuse("grey", DVec3::splat(0.7)),
-            Material { name: "mirror".into(), color: DVec3::ZERO, kd: 0.0, ks: 0.9, tint: DVec3::ONE, fresnel: false },
+            Material {
+                name: "mirror".into(),
+                color: DVec3::ZERO,
+                kd: 0.0,
+                ks: 0.9,
+                tint: DVec3::ONE,
+                fresnel: false,
+            },
             diffuse("red", DVec3::new(0.8, 0.1, 0.1)),
             diffuse("blue", DVec3::new(0.1, 0.2, 0.8)),
         ],
@@ -109,14 +120,23 @@ fn push_object(scene: &mut Scene, kind: &str, faces: Vec<Face>) {
         f.object = oi;
         f
     }));
-    scene.objects.push(ObjectInfo { name: format!("{kind}#{oi}"), kind: kind.into(), first_face, face_count: count });
+    scene.objects.push(ObjectInfo {
+        name: format!("{kind}#{oi}"),
+        kind: kind.into(),
+        first_face,
+        face_count: count,
+    });
 }
 
 /// Appends a box with centre `c`, half-extents `h`, rotated by `rot` (orthogonal, det +1), with
 /// materials per face in the order -x, +x, -y, +y, -z, +z.
 pub fn add_box(scene: &mut Scene, c: DVec3, h: DVec3, rot: DMat3, materials: [usize; 6]) {
     let corner = |i: usize, j: usize, k: usize| {
-        let s = DVec3::new(if i == 1 { 1.0 } else { -1.0 }, if j == 1 { 1.0 } else { -1.0 }, if k == 1 { 1.0 } else { -1.0 });
+        let s = DVec3::new(
+            if i == 1 { 1.0 } else { -1.0 },
+            if j == 1 { 1.0 } else { -1.0 },
+            if k == 1 { 1.0 } else { -1.0 },
+        );
         c + rot * (h * s)
     };
     let mut p = [[[DVec3::ZERO; 2]; 2]; 2];
@@ -160,8 +180,20 @@ pub fn cube_mirror() -> Scene {
         up: DVec3::Y,
         fov_y_deg: 50.0,
     });
-    add_box(&mut s, DVec3::new(0.0, -0.1, 0.0), DVec3::new(2.0, 0.1, 2.0), DMat3::IDENTITY, [GREY, GREY, GREY, MIRROR, GREY, GREY]);
-    add_box(&mut s, DVec3::new(0.0, 0.5, 0.0), DVec3::splat(0.5), rot_y(0.3), [RED, RED, BLUE, BLUE, GREY, GREY]);
+    add_box(
+        &mut s,
+        DVec3::new(0.0, -0.1, 0.0),
+        DVec3::new(2.0, 0.1, 2.0),
+        DMat3::IDENTITY,
+        [GREY, GREY, GREY, MIRROR, GREY, GREY],
+    );
+    add_box(
+        &mut s,
+        DVec3::new(0.0, 0.5, 0.0),
+        DVec3::splat(0.5),
+        rot_y(0.3),
+        [RED, RED, BLUE, BLUE, GREY, GREY],
+    );
     s
 }
 
@@ -173,10 +205,28 @@ pub fn two_mirrors() -> Scene {
         up: DVec3::Y,
         fov_y_deg: 55.0,
     });
-    add_quad(&mut s, DVec3::new(0.0, 1.0, -3.0), DVec3::new(2.5, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), MIRROR);
-    add_quad(&mut s, DVec3::new(0.0, 1.0, 3.5), DVec3::new(-2.5, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), MIRROR);
+    add_quad(
+        &mut s,
+        DVec3::new(0.0, 1.0, -3.0),
+        DVec3::new(2.5, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        MIRROR,
+    );
+    add_quad(
+        &mut s,
+        DVec3::new(0.0, 1.0, 3.5),
+        DVec3::new(-2.5, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        MIRROR,
+    );
     add_box(&mut s, DVec3::new(0.0, -0.1, 0.25), DVec3::new(2.5, 0.1, 3.25), DMat3::IDENTITY, [GREY; 6]);
-    add_box(&mut s, DVec3::new(-0.3, 0.4, 0.0), DVec3::new(0.3, 0.4, 0.3), rot_y(0.5), [RED, RED, RED, BLUE, RED, RED]);
+    add_box(
+        &mut s,
+        DVec3::new(-0.3, 0.4, 0.0),
+        DVec3::new(0.3, 0.4, 0.3),
+        rot_y(0.5),
+        [RED, RED, RED, BLUE, RED, RED],
+    );
     s
 }
 
@@ -189,7 +239,13 @@ pub fn boxes_scene(seed: u64, n_boxes: usize, n_mirrors: usize) -> Scene {
     let dir = (look_at - eye).normalize();
     let up = if dir.y.abs() > 0.95 { DVec3::Z } else { DVec3::Y };
     let mut s = empty_scene(Camera { eye, look_at, up, fov_y_deg: rng.range(35.0, 75.0) });
-    add_box(&mut s, DVec3::new(0.0, -5.2, 0.0), DVec3::new(6.0, 0.2, 6.0), DMat3::IDENTITY, [GREY, GREY, GREY, GREY, GREY, GREY]);
+    add_box(
+        &mut s,
+        DVec3::new(0.0, -5.2, 0.0),
+        DVec3::new(6.0, 0.2, 6.0),
+        DMat3::IDENTITY,
+        [GREY, GREY, GREY, GREY, GREY, GREY],
+    );
     for _ in 0..n_boxes {
         let c = DVec3::new(rng.range(-4.0, 4.0), rng.range(-4.0, 4.0), rng.range(-4.0, 4.0));
         let h = DVec3::new(rng.range(0.2, 1.5), rng.range(0.2, 1.5), rng.range(0.2, 1.5));
@@ -238,7 +294,13 @@ pub fn grid_scene(n_faces: usize) -> Scene {
             let hgt = rng.range(0.3, 1.2);
             let c = DVec3::new(i as f64 * 2.0, hgt, j as f64 * 2.0);
             let m = if rng.int(0, 4) == 0 { MIRROR } else { GREY };
-            add_box(&mut s, c, DVec3::new(0.6, hgt, 0.6), rot_y(rng.range(0.0, 1.5)), [m, GREY, GREY, RED, GREY, BLUE]);
+            add_box(
+                &mut s,
+                c,
+                DVec3::new(0.6, hgt, 0.6),
+                rot_y(rng.range(0.0, 1.5)),
+                [m, GREY, GREY, RED, GREY, BLUE],
+            );
             made += 1;
         }
     }

@@ -45,7 +45,10 @@ impl Unfold {
 
     /// The composition `self ∘ other` (apply `other` first): `T_{k+1} = T_k.then_after(R(M))`.
     pub fn compose(&self, other: &Unfold) -> Unfold {
-        Unfold { linear: self.linear * other.linear, translation: self.linear * other.translation + self.translation }
+        Unfold {
+            linear: self.linear * other.linear,
+            translation: self.linear * other.translation + self.translation,
+        }
     }
 
     /// Whether the isometry reverses orientation (an odd number of reflections).

@@ -29,7 +29,13 @@ pub(crate) struct Claim {
 
 /// Runs the visibility step of `beam` on the open pieces `open`; returns the claims by face in
 /// front-to-back order of their first claim, then the background claim if anything stayed open.
-pub(crate) fn visible(scene: &Scene, bsp: &WorldBsp, beam: &Beam, cuts: &mut Cuts, open: Vec<usize>) -> Vec<Claim> {
+pub(crate) fn visible(
+    scene: &Scene,
+    bsp: &WorldBsp,
+    beam: &Beam,
+    cuts: &mut Cuts,
+    open: Vec<usize>,
+) -> Vec<Claim> {
     let open_bbox = union_bbox(cuts, &open);
     let mut step = Step {
         scene,
@@ -72,7 +78,8 @@ struct Step<'a> {
 impl BspVisitor for Step<'_> {
     fn enter(&mut self, b: &(DVec3, DVec3)) -> bool {
         let Some(sb) = self.beam.screen_bounds(b) else { return false };
-        bbox_overlap(&sb, &self.open_bbox) && self.open.iter().any(|&p| bbox_overlap(&sb, &self.cuts.pieces[p].bbox))
+        bbox_overlap(&sb, &self.open_bbox)
+            && self.open.iter().any(|&p| bbox_overlap(&sb, &self.cuts.pieces[p].bbox))
     }
 
     fn visit(&mut self, frag: &Fragment) -> ControlFlow<()> {
@@ -95,7 +102,9 @@ impl BspVisitor for Step<'_> {
         let mut i = 0;
         while i < self.open.len() {
             let p = self.open[i];
-            if bbox_overlap(&fb, &self.cuts.pieces[p].bbox) && claim(self.cuts, p, &lines, &mut self.new_open, &mut self.scratch) {
+            if bbox_overlap(&fb, &self.cuts.pieces[p].bbox)
+                && claim(self.cuts, p, &lines, &mut self.new_open, &mut self.scratch)
+            {
                 claimed.push(p);
                 self.open.swap_remove(i);
             } else {
@@ -130,7 +139,13 @@ fn union_bbox(cuts: &Cuts, open: &[usize]) -> (DVec2, DVec2) {
 /// Lets a face with half-planes `lines` claim what it covers of open piece `p`: cuts `p` by the
 /// lines (outside parts become new open pieces, pushed to `new_open`) and returns whether `p`, now
 /// the inside part, belongs to the face.
-fn claim(cuts: &mut Cuts, p: usize, lines: &[(CutLine, bool)], new_open: &mut Vec<usize>, scratch: &mut Vec<DVec2>) -> bool {
+fn claim(
+    cuts: &mut Cuts,
+    p: usize,
+    lines: &[(CutLine, bool)],
+    new_open: &mut Vec<usize>,
+    scratch: &mut Vec<DVec2>,
+) -> bool {
     // Dry run: the overlap of the piece with the face, to make no cut for a face that claims nothing.
     scratch.clear();
     scratch.extend_from_slice(&cuts.pieces[p].polygon);

@@ -16,7 +16,11 @@ pub fn shipped_scenes() -> Vec<(String, Scene)> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let dir = if dir.is_dir() { dir } else { PathBuf::from("/work/main/scenes") };
     let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|e| e == "toml")).collect())
+        .map(|rd| {
+            rd.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+                .collect()
+        })
         .unwrap_or_default();
     paths.sort();
     paths
@@ -44,14 +48,19 @@ pub fn all_scenes() -> Vec<(String, Scene)> {
 pub fn check_coverage(tree: &RegionTree, w: u32, h: u32, n_random: usize, seed: u64) -> Result<(), String> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let grid = (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| pixel_centre_f32(i, j, w, h));
-    let random: Vec<(f32, f32)> = (0..n_random).map(|_| (rng.random_range(-1.0f32..=1.0), rng.random_range(-1.0f32..=1.0))).collect();
-    for (k, (x, y)) in grid.chain(random.into_iter()).enumerate() {
+    let random: Vec<(f32, f32)> =
+        (0..n_random).map(|_| (rng.random_range(-1.0f32..=1.0), rng.random_range(-1.0f32..=1.0))).collect();
+    for (k, (x, y)) in grid.chain(random).enumerate() {
         let mut found = None;
         for p in 0..tree.pieces.len() {
             // Cheap pre-test by the polygon's box with a generous margin; the decision is the constraints'.
             let b = &tree.pieces[p].bbox;
             let m = 1e-4;
-            if (x as f64) < b.0.x - m || (x as f64) > b.1.x + m || (y as f64) < b.0.y - m || (y as f64) > b.1.y + m {
+            if (x as f64) < b.0.x - m
+                || (x as f64) > b.1.x + m
+                || (y as f64) < b.0.y - m
+                || (y as f64) > b.1.y + m
+            {
                 continue;
             }
             if tree.piece_contains(p, x, y) {
@@ -150,7 +159,12 @@ pub fn check_paths(tree: &RegionTree, traced: &[Vec<FaceId>], w: u32, h: u32) ->
             for dj in -1i64..=1 {
                 for di in -1i64..=1 {
                     let (ii, jj) = (i as i64 + di, j as i64 + dj);
-                    if ii >= 0 && jj >= 0 && ii < w as i64 && jj < h as i64 && leaf[(jj * w as i64 + ii) as usize] != leaf[k] {
+                    if ii >= 0
+                        && jj >= 0
+                        && ii < w as i64
+                        && jj < h as i64
+                        && leaf[(jj * w as i64 + ii) as usize] != leaf[k]
+                    {
                         near = true;
                     }
                 }
@@ -216,14 +230,23 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
         }
         let ext = scene.extent();
         if (t.inverse().apply(eye) - reg.virtual_eye).length() > 1e-9 * ext.max(eye.length()) {
-            return Err(format!("region {r}: virtual eye {} but T⁻¹(eye) = {}", reg.virtual_eye, t.inverse().apply(eye)));
+            return Err(format!(
+                "region {r}: virtual eye {} but T⁻¹(eye) = {}",
+                reg.virtual_eye,
+                t.inverse().apply(eye)
+            ));
         }
         if (reg.unfold.apply(glam::DVec3::ONE) - t.apply(glam::DVec3::ONE)).length() > 1e-9 * ext.max(1.0) {
             return Err(format!("region {r}: unfold is not the product of the path's reflections"));
         }
         let recurses = reg.face.is_some_and(|f| scene.material_of(f).is_mirror()) && reg.level < max_level;
         if recurses == reg.children.is_empty() {
-            return Err(format!("region {r} (face {:?}, level {}): {} children", reg.face, reg.level, reg.children.len()));
+            return Err(format!(
+                "region {r} (face {:?}, level {}): {} children",
+                reg.face,
+                reg.level,
+                reg.children.len()
+            ));
         }
         for &c in &reg.children {
             if tree.regions[c].parent != Some(r) || tree.regions[c].level != reg.level + 1 {
@@ -231,16 +254,24 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
             }
         }
         if reg.children.is_empty() == reg.pieces.is_empty() {
-            return Err(format!("region {r}: leaf {} with {} pieces", reg.children.is_empty(), reg.pieces.len()));
+            return Err(format!(
+                "region {r}: leaf {} with {} pieces",
+                reg.children.is_empty(),
+                reg.pieces.len()
+            ));
         }
-        if !(reg.area > 0.0) || !reg.interior.is_finite() {
+        if reg.area.is_nan() || reg.area <= 0.0 || !reg.interior.is_finite() {
             return Err(format!("region {r}: area {} interior {}", reg.area, reg.interior));
         }
         if reg.is_leaf() {
             let (x, y) = (reg.interior.x as f32, reg.interior.y as f32);
             let p = tree.classify(x, y);
             if tree.leaf_of_piece(p) != r && tree.stats.unconfirmed_interiors == 0 {
-                return Err(format!("region {r}: interior {} classifies into region {}", reg.interior, tree.leaf_of_piece(p)));
+                return Err(format!(
+                    "region {r}: interior {} classifies into region {}",
+                    reg.interior,
+                    tree.leaf_of_piece(p)
+                ));
             }
             let sum: f64 = reg.pieces.iter().map(|&p| tree.pieces[p].area).sum();
             if (sum - reg.area).abs() > 1e-12 {
@@ -260,7 +291,11 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
         return Err("a cut line is not finite".into());
     }
     let s = &tree.stats;
-    if s.regions_per_level.iter().sum::<usize>() != tree.regions.len() || s.leaves != tree.leaves.len() || s.leaf_pieces != tree.pieces.len() || s.lines != tree.lines.len() {
+    if s.regions_per_level.iter().sum::<usize>() != tree.regions.len()
+        || s.leaves != tree.leaves.len()
+        || s.leaf_pieces != tree.pieces.len()
+        || s.lines != tree.lines.len()
+    {
         return Err(format!("stats disagree with the tree: {s:?}"));
     }
     if !(s.refused_split_area >= 0.0 && s.refused_split_area.is_finite()) {
