@@ -11,6 +11,10 @@ layout(std430, set = 0, binding = 7) writeonly buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 8) writeonly buffer PathIds { uint path_ids[]; };
 layout(std430, set = 0, binding = 9) buffer Counters { uint counters[]; };  // reflection, shadow
 
+// n x n stratified samples per pixel (1: one ray through the centre). With n > 1 (`reference-aa`)
+// the colour is their mean and the path id that of the first sample.
+layout(push_constant) uniform Push { uint samples; } pc;
+
 shared uint wg_reflection;
 shared uint wg_shadow;
 
@@ -22,12 +26,27 @@ void main() {
     barrier();
     uvec2 px = gl_GlobalInvocationID.xy;
     if (px.x < frame.size.x && px.y < frame.size.y) {
-        PathResult r = trace_path(frame.eye.xyz, primary_dir(pixel_ndc(px)), frame.size.z);
+        uint n = pc.samples;
+        vec3 sum = vec3(0.0);
+        uint first_hash = 0u;
+        uint reflection_rays = 0u;
+        uint shadow_rays = 0u;
+        for (uint sy = 0u; sy < n; ++sy) {
+            for (uint sx = 0u; sx < n; ++sx) {
+                PathResult r = trace_path(frame.eye.xyz, primary_dir(sample_ndc(px, sx, sy, n)), frame.size.z);
+                sum += r.color;
+                if (sx == 0u && sy == 0u) {
+                    first_hash = r.hash;
+                }
+                reflection_rays += r.reflection_rays;
+                shadow_rays += r.shadow_rays;
+            }
+        }
         uint index = px.y * frame.size.x + px.x;
-        colors[index] = vec4(r.color, 1.0);
-        path_ids[index] = r.hash;
-        atomicAdd(wg_reflection, r.reflection_rays);
-        atomicAdd(wg_shadow, r.shadow_rays);
+        colors[index] = vec4(sum / float(n * n), 1.0);
+        path_ids[index] = first_hash;
+        atomicAdd(wg_reflection, reflection_rays);
+        atomicAdd(wg_shadow, shadow_rays);
     }
     barrier();
     if (gl_LocalInvocationIndex == 0u) {

@@ -5,8 +5,7 @@ use beamseg::gpu::{Gpu, GpuOptions};
 use beamseg::render::image::{atomic_write_bytes, write_color_image, write_id_image, write_rgba8};
 use beamseg::segment::export::{region_map_rgba, write_svg};
 use beamseg::segment::{segment, SegmentParams};
-use beamseg::render::renderer::{Mode, Renderer};
-use beamseg::render::segmented::RasterOptions;
+use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
 use beamseg::scene::{load_scene, Effects, Scene};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
@@ -84,6 +83,12 @@ enum ModeArg {
     Flat,
     /// The region ID buffer in false colours with boundaries.
     Regions,
+    /// Every pixel shaded along its region's known path (no BVH search): equals the reference.
+    Exact,
+    /// `exact`, plus --aa N x N supersampling of region-edge and shadow-edge pixels.
+    ExactAa,
+    /// Every pixel supersampled --aa N x N by the reference tracer.
+    ReferenceAa,
 }
 
 impl ModeArg {
@@ -92,6 +97,9 @@ impl ModeArg {
             ModeArg::Reference => Mode::Reference,
             ModeArg::Flat => Mode::Flat,
             ModeArg::Regions => Mode::Regions,
+            ModeArg::Exact => Mode::Exact,
+            ModeArg::ExactAa => Mode::ExactAa,
+            ModeArg::ReferenceAa => Mode::ReferenceAa,
         }
     }
 }
@@ -113,6 +121,9 @@ struct RenderArgs {
     /// Count the span pass's writes per pixel and fail unless every pixel is written exactly once.
     #[arg(long)]
     check_coverage: bool,
+    /// Samples per pixel side for the -aa modes (N x N).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
+    aa: u32,
     /// Deepest ray-tree level (1 = primary rays only); default: the scene's max_level.
     #[arg(long)]
     level: Option<u32>,
@@ -293,8 +304,8 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     let scene = load(&args.scene)?;
     let level = level_of(&scene, args.level)?;
     let mode = args.mode.mode();
-    if args.check_coverage && !mode.is_segmented() {
-        bail!("--check-coverage checks the span pass of the segmented modes (flat, regions)");
+    if args.check_coverage && !matches!(mode, Mode::Flat | Mode::Regions) {
+        bail!("--check-coverage checks the span pass of the flat and regions modes");
     }
     if args.path_ids.is_some() && mode != Mode::Reference {
         bail!("--path-ids is written by the reference tracer; use --mode regions for the region map");
@@ -306,15 +317,15 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     let mut all_stats = Vec::new();
     for &(width, height) in &args.size {
         let out = renderer
-            .render(mode, width, height, RasterOptions { check_coverage: args.check_coverage })
+            .render(mode, width, height, &RenderOptions { check_coverage: args.check_coverage, aa: args.aa })
             .with_context(|| format!("rendering {} at {width}x{height}", args.scene.display()))?;
         let path = sized_path(&args.out, width, height, several);
         match mode {
-            Mode::Reference => write_color_image(&path, width, height, &out.colors)?,
-            Mode::Flat if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) => {
-                write_color_image(&path, width, height, &out.colors)?
+            Mode::Regions => write_rgba8(&path, width, height, out.rgba8.clone())?,
+            Mode::Flat if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) => {
+                write_rgba8(&path, width, height, out.rgba8.clone())?
             }
-            _ => write_rgba8(&path, width, height, out.rgba8.clone())?,
+            _ => write_color_image(&path, width, height, &out.colors)?,
         }
         if let Some(p) = &args.path_ids {
             write_id_image(&sized_path(p, width, height, several), width, height, &out.ids)?;

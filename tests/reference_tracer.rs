@@ -27,7 +27,7 @@ fn shipped_scenes() -> Vec<PathBuf> {
 
 fn render(gpu: &Gpu, scene: &Scene, w: u32, h: u32, level: u32) -> Rendered {
     let gscene = GpuScene::upload(gpu, scene).expect("upload");
-    render_reference(gpu, &gscene, scene, w, h, &Effects::all(level)).expect("render")
+    render_reference(gpu, &gscene, scene, w, h, 1, &Effects::all(level)).expect("render")
 }
 
 fn srgb8(v: f64) -> i32 {

@@ -146,6 +146,24 @@ fn a_hall_of_mirrors_to_level_12() {
 }
 
 #[test]
+fn a_mirror_room_to_level_12() {
+    // Inward mirrors on five sides: the region count grows with every level.
+    let s = testing::mirror_room();
+    check_hard("mirror room", &s, 5);
+    let tree = segment(&s, &SegmentParams::new(1.0, 12));
+    assert_eq!(tree.stats.max_level_reached, 12);
+    common::check_coverage(&tree, 128, 128, 5_000, 12).unwrap();
+    common::check_invariants(&s, &tree).unwrap();
+    println!(
+        "mirror room level 12: {:?} regions per level, {} leaves, {} pieces, {:.1} ms",
+        tree.stats.regions_per_level,
+        tree.leaves.len(),
+        tree.pieces.len(),
+        tree.stats.total_ms
+    );
+}
+
+#[test]
 fn scale_and_translation_do_not_change_the_segmentation() {
     let base = testing::cube_mirror();
     let want = segment(&base, &SegmentParams::new(1.0, 3));

@@ -113,7 +113,7 @@ fn flat_equals_reference_where_flat_shading_is_exact() {
                 let regions = GpuRegions::upload(gpu, &tree).unwrap();
                 let shading = shade_leaves(gpu, &gscene, &scene, &regions, 1.0, &effects).unwrap();
                 let flat = raster_regions(gpu, &regions, Some(&shading), W, H, RasterOptions::default()).unwrap();
-                let reference = render_reference(gpu, &gscene, &scene, W, H, &effects).unwrap();
+                let reference = render_reference(gpu, &gscene, &scene, W, H, 1, &effects).unwrap();
                 let want = to_srgb8(&reference.colors);
                 let n = (W * H) as usize;
                 let off = (0..n)

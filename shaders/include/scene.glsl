@@ -69,6 +69,16 @@ vec2 pixel_ndc(uvec2 px) {
     return vec2(x, y);
 }
 
+// NDC of sub-sample (sx, sy) of an n x n stratified grid in pixel px; for n = 1 it is exactly
+// pixel_ndc(px).
+vec2 sample_ndc(uvec2 px, uint sx, uint sy, uint n) {
+    float ox = float(int(2u * sx + 1u) - int(n)) / float(n);
+    float oy = float(int(2u * sy + 1u) - int(n)) / float(n);
+    precise float x = (float(int(2u * px.x + 1u) - int(frame.size.x)) + ox) * frame.inv_size.x;
+    precise float y = (float(int(frame.size.y) - int(2u * px.y + 1u)) - oy) * frame.inv_size.y;
+    return vec2(x, y);
+}
+
 vec3 primary_dir(vec2 ndc) {
     return normalize(frame.forward.xyz + frame.right.xyz * ndc.x + frame.up.xyz * ndc.y);
 }

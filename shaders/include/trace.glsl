@@ -106,7 +106,9 @@ bool occluded(vec3 p, vec3 l, uint from) {
 }
 
 // Ambient plus Lambert from every light (shadow-tested where the light asks) at point p of face f.
-vec3 shade_local(uint f, vec3 p, inout uint shadow_rays) {
+// Sets bit (light index + shift) of shadow_mask for each light found occluded, so that a later pass
+// can tell shadow edges from the ID buffer and these masks alone.
+vec3 shade_local(uint f, vec3 p, uint shift, inout uint shadow_rays, inout uint shadow_mask) {
     Face face = faces[f];
     Material m = materials[face.material];
     vec3 base = m.color_kd.rgb;
@@ -124,6 +126,7 @@ vec3 shade_local(uint f, vec3 p, inout uint shadow_rays) {
             if (EFFECT_SHADOWS && light.shadows != 0u) {
                 shadow_rays += 1u;
                 if (occluded(p, l, f)) {
+                    shadow_mask |= 1u << ((i + shift) & 31u);
                     continue;
                 }
             }
@@ -152,16 +155,23 @@ struct PathResult {
     uint hash;
     uint reflection_rays;
     uint shadow_rays;
+    uint shadow_mask;
 };
 
-// Traces a ray from o along unit d down to max_level: ambient + Lambert at every hit, plus the
-// reflected ray's radiance weighted by reflection_weight at mirrors (a loop carrying the weight).
-PathResult trace_path(vec3 o, vec3 d, uint max_level) {
+PathResult empty_result() {
     PathResult r;
     r.color = vec3(0.0);
     r.hash = PATH_HASH_START;
     r.reflection_rays = 0u;
     r.shadow_rays = 0u;
+    r.shadow_mask = 0u;
+    return r;
+}
+
+// Traces a ray from o along unit d down to max_level: ambient + Lambert at every hit, plus the
+// reflected ray's radiance weighted by reflection_weight at mirrors (a loop carrying the weight).
+PathResult trace_path(vec3 o, vec3 d, uint max_level) {
+    PathResult r = empty_result();
     vec3 weight = vec3(1.0);
     uint exclude = NO_FACE;
     for (uint level = 1u; level <= max_level; ++level) {
@@ -174,7 +184,7 @@ PathResult trace_path(vec3 o, vec3 d, uint max_level) {
         }
         r.hash = path_hash_push(r.hash, f);
         vec3 p = o + d * t;
-        r.color += weight * shade_local(f, p, r.shadow_rays);
+        r.color += weight * shade_local(f, p, level * 5u, r.shadow_rays, r.shadow_mask);
         Face face = faces[f];
         // Spec constants are tested on their own: naga cannot read OpSpecConstantOp (e.g. a `!`).
         bool reflects = false;

@@ -1,5 +1,6 @@
 //! The render passes of every mode, on top of the `gpu` module's safe API, and what they output.
 
+pub mod exact;
 pub mod image;
 pub mod layout;
 pub mod reference;

@@ -22,13 +22,15 @@ pub struct Rendered {
     pub passes: Vec<PassTiming>,
 }
 
-/// Renders `scene` with one ray per pixel centre, simulating `effects` down to `effects.level`.
+/// Renders `scene` with `samples` x `samples` rays per pixel (1: one ray through the centre),
+/// simulating `effects` down to `effects.level`.
 pub fn render_reference(
     gpu: &Gpu,
     gscene: &GpuScene,
     scene: &Scene,
     width: u32,
     height: u32,
+    samples: u32,
     effects: &Effects,
 ) -> Result<Rendered, RenderError> {
     let max_level = effects.level;
@@ -46,7 +48,7 @@ pub fn render_reference(
         name: "trace_reference",
         pipeline: &pipeline,
         buffers: &buffers,
-        push: &[],
+        push: bytemuck::cast_slice(&[samples.max(1)]),
         threads: [width, height, 1],
     }])?;
     let c: Vec<u32> = counters.read();
@@ -55,7 +57,7 @@ pub fn render_reference(
         height,
         colors: colors.read(),
         path_ids: path_ids.read(),
-        rays: RayCounts { primary: pixels, reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
+        rays: RayCounts { primary: pixels * u64::from(samples.max(1)).pow(2), reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
         passes,
     })
 }

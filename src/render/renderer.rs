@@ -3,6 +3,7 @@
 //! several modes) segments and shades only once.
 
 use super::reference::render_reference;
+use super::exact::render_exact;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions};
 use super::{GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, PassTiming};
@@ -22,6 +23,27 @@ pub enum Mode {
     Flat,
     /// The leaf-id buffer in false colours with region boundaries.
     Regions,
+    /// Every pixel shaded along its leaf's known path (no BVH search).
+    Exact,
+    /// `Exact`, plus n x n supersampling of pixels on region and shadow edges.
+    ExactAa,
+    /// Every pixel supersampled n x n by the reference tracer: ground truth of the AA modes.
+    ReferenceAa,
+}
+
+/// Options of a render call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderOptions {
+    /// Count the span pass's writes per pixel (segmented modes).
+    pub check_coverage: bool,
+    /// n for the n x n supersampling of the `-aa` modes.
+    pub aa: u32,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self { check_coverage: false, aa: 4 }
+    }
 }
 
 impl Mode {
@@ -31,12 +53,31 @@ impl Mode {
             Mode::Reference => "reference",
             Mode::Flat => "flat",
             Mode::Regions => "regions",
+            Mode::Exact => "exact",
+            Mode::ExactAa => "exact-aa",
+            Mode::ReferenceAa => "reference-aa",
         }
+    }
+
+    /// Every mode, in order of increasing cost (roughly).
+    pub const ALL: [Mode; 6] = [Mode::Regions, Mode::Flat, Mode::Exact, Mode::ExactAa, Mode::Reference, Mode::ReferenceAa];
+
+    /// The mode named `name` (as printed by [`Mode::name`]).
+    pub fn from_name(name: &str) -> Option<Mode> {
+        Mode::ALL.into_iter().find(|m| m.name() == name)
     }
 
     /// Whether the mode works from the segmentation.
     pub fn is_segmented(self) -> bool {
-        !matches!(self, Mode::Reference)
+        !matches!(self, Mode::Reference | Mode::ReferenceAa)
+    }
+
+    /// The mode whose image this one approximates: its ground truth.
+    pub fn ground_truth(self) -> Mode {
+        match self {
+            Mode::ExactAa | Mode::ReferenceAa => Mode::ReferenceAa,
+            _ => Mode::Reference,
+        }
     }
 }
 
@@ -135,7 +176,8 @@ impl<'a> Renderer<'a> {
         self.segmented.get(&aspect.to_bits()).map(|s| &s.tree)
     }
 
-    fn segmented(&mut self, aspect: f64) -> Result<&mut Segmented, RenderError> {
+    /// Segments, uploads and shades for `aspect` unless done already; returns the cache key.
+    fn ensure_segmented(&mut self, aspect: f64) -> Result<u64, RenderError> {
         let key = aspect.to_bits();
         if !self.segmented.contains_key(&key) {
             let start = Instant::now();
@@ -145,11 +187,11 @@ impl<'a> Renderer<'a> {
             let shading = shade_leaves(self.gpu, &self.gscene, self.scene, &regions, aspect, &self.effects)?;
             self.segmented.insert(key, Segmented { tree, regions, shading, segment_ms, used: false });
         }
-        Ok(self.segmented.get_mut(&key).expect("inserted above"))
+        Ok(key)
     }
 
     /// Renders a `width` x `height` image in `mode`.
-    pub fn render(&mut self, mode: Mode, width: u32, height: u32, options: RasterOptions) -> Result<Output, RenderError> {
+    pub fn render(&mut self, mode: Mode, width: u32, height: u32, options: &RenderOptions) -> Result<Output, RenderError> {
         let start = Instant::now();
         let device = self.gpu.info().name.clone();
         let effects = self.effects.clone();
@@ -173,40 +215,56 @@ impl<'a> Renderer<'a> {
             representative_mismatches: 0,
             total_ms: 0.0,
         };
-        let out = if mode == Mode::Reference {
-            let r = render_reference(self.gpu, &self.gscene, self.scene, width, height, &effects)?;
+        let out = if !mode.is_segmented() {
+            let samples = if mode == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
+            let r = render_reference(self.gpu, &self.gscene, self.scene, width, height, samples, &effects)?;
             stats.rays = r.rays;
             stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
             stats.passes = r.passes;
             Output { width, height, colors: r.colors, rgba8: Vec::new(), ids: r.path_ids, coverage: None, stats }
         } else {
-            let gpu = self.gpu;
-            let seg = self.segmented(f64::from(width) / f64::from(height))?;
-            if !seg.used {
-                // The segmentation and the representative rays are charged to the first render.
-                seg.used = true;
-                stats.segment_ms = seg.segment_ms;
-                stats.shade_ms = seg.shading.ms;
-                stats.rays = seg.shading.rays;
-                stats.passes.push(PassTiming { name: "shade_leaves".into(), ms: seg.shading.ms });
-            }
-            let shading = (mode == Mode::Flat).then_some(&seg.shading);
-            let r = raster_regions(gpu, &seg.regions, shading, width, height, options)?;
-            stats.raster_ms = r.ms;
-            stats.passes.push(PassTiming { name: "raster_regions".into(), ms: r.ms });
+            let key = self.ensure_segmented(f64::from(width) / f64::from(height))?;
+            let (gpu, gscene, scene) = (self.gpu, &self.gscene, self.scene);
+            let seg = self.segmented.get_mut(&key).expect("segmented just above");
             stats.regions = seg.tree.regions.len();
             stats.leaves = seg.tree.leaves.len();
             stats.pieces = seg.tree.pieces.len();
             stats.representative_mismatches = seg.shading.mismatches;
-            let colors = match mode {
-                Mode::Flat => r.ids.iter().map(|&l| seg.shading.colors[l as usize]).collect(),
-                _ => Vec::new(),
-            };
-            let rgba8 = match mode {
-                Mode::Regions => region_map(&seg.tree, &seg.regions, &r.ids, width, height),
-                _ => r.rgba8,
-            };
-            Output { width, height, colors, rgba8, ids: r.ids, coverage: r.coverage, stats }
+            let first_use = !seg.used;
+            seg.used = true;
+            if first_use {
+                // The segmentation is charged to the first render that uses it.
+                stats.segment_ms = seg.segment_ms;
+            }
+            if matches!(mode, Mode::Exact | Mode::ExactAa) {
+                let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
+                let r = render_exact(gpu, gscene, scene, &seg.regions, width, height, aa, &effects)?;
+                stats.rays = r.rays;
+                stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
+                stats.passes = r.passes;
+                Output { width, height, colors: r.colors, rgba8: Vec::new(), ids: r.ids, coverage: None, stats }
+            } else {
+                if first_use {
+                    // So are the representative rays, traced once per segmentation.
+                    stats.shade_ms = seg.shading.ms;
+                    stats.rays = seg.shading.rays;
+                    stats.passes.push(PassTiming { name: "shade_leaves".into(), ms: seg.shading.ms });
+                }
+                let shading = (mode == Mode::Flat).then_some(&seg.shading);
+                let raster = RasterOptions { check_coverage: options.check_coverage };
+                let r = raster_regions(gpu, &seg.regions, shading, width, height, raster)?;
+                stats.raster_ms = r.ms;
+                stats.passes.push(PassTiming { name: "raster_regions".into(), ms: r.ms });
+                let colors = match mode {
+                    Mode::Flat => r.ids.iter().map(|&l| seg.shading.colors[l as usize]).collect(),
+                    _ => Vec::new(),
+                };
+                let rgba8 = match mode {
+                    Mode::Regions => region_map(&seg.tree, &seg.regions, &r.ids, width, height),
+                    _ => r.rgba8,
+                };
+                Output { width, height, colors, rgba8, ids: r.ids, coverage: r.coverage, stats }
+            }
         };
         let mut out = out;
         out.stats.total_ms = start.elapsed().as_secs_f64() * 1e3;

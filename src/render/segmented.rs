@@ -13,7 +13,7 @@ use crate::segment::RegionTree;
 
 /// Invocations per row of the raster dispatch (jobs are laid out in rows of this many, so that
 /// millions of jobs stay within the device's workgroup-count limit).
-const JOBS_PER_ROW: u32 = 64 * 1024;
+pub(crate) const JOBS_PER_ROW: u32 = 64 * 1024;
 
 /// Specialisation constant ids of `raster_regions.comp`.
 const SPEC_CHECK_COVERAGE: u32 = 10;
@@ -23,10 +23,12 @@ const SPEC_WRITE_COLOR: u32 = 11;
 pub struct GpuRegions {
     /// The packed tables (kept for CPU-side checks and job generation).
     pub tables: GpuTables,
-    lines: Buffer,
-    pieces: Buffer,
-    constraints: Buffer,
-    leaves: Buffer,
+    pub(crate) lines: Buffer,
+    pub(crate) pieces: Buffer,
+    pub(crate) constraints: Buffer,
+    pub(crate) leaves: Buffer,
+    pub(crate) nodes: Buffer,
+    pub(crate) paths: Buffer,
 }
 
 impl GpuRegions {
@@ -38,6 +40,8 @@ impl GpuRegions {
             pieces: gpu.upload("pieces", &tables.pieces)?,
             constraints: gpu.upload("constraints", &tables.constraints)?,
             leaves: gpu.upload("leaves", &tables.leaves)?,
+            nodes: gpu.upload("cut nodes", &tables.nodes)?,
+            paths: gpu.upload("paths", &tables.paths)?,
             tables,
         })
     }

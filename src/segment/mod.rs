@@ -8,11 +8,24 @@
 //!   [`tables`]: the leaves packed into GPU-ready tables.
 //!
 //! **Area threshold.** [`SegmentParams::area_threshold`] is a fraction of the screen area (the NDC
-//! square `[-1, 1]²`, area 4). The default, `1e-9`, is about a sixtieth of a pixel at 4K (3840 x
-//! 2160 has one pixel = 1.2e-7 of the screen). A cut that would leave a part below the threshold is
-//! not made: the part goes with the rest of its piece, and a face overlapping a piece by less than
-//! the threshold does not claim it. Nothing is ever dropped, so the pieces always tile the screen;
-//! the refused area is reported in [`SegmentStats::refused_split_area`] (as a fraction of the screen).
+//! square `[-1, 1]²`, area 4). The default, `1e-8`, is about a twelfth of a pixel at 4K (one pixel
+//! of 3840 x 2160 is 1.2e-7 of the screen) and a four-hundredth of a pixel at 512². It is chosen
+//! an order of magnitude above the slivers that a 1e-9 relative perturbation of the scene opens
+//! between faces that meet without sharing an edge (a box on a floor seen in a mirror: widths of
+//! ~1e-9 of the scene extent projected, areas up to ~2e-9 of the screen), so that region counts do
+//! not flicker with rounding-level changes of the input; with `1e-9` they did. A cut that would
+//! leave a part below the threshold is not made: the part goes with the rest of its piece, and a
+//! face overlapping a piece by less than the threshold does not claim it. Nothing is ever dropped,
+//! so the pieces always tile the screen; the refused area is reported in
+//! [`SegmentStats::refused_split_area`] (as a fraction of the screen). In 3D, plane tests (back
+//! faces, mirror planes, BSP) use `geometry::bsp::REL_TOL_3D` (1e-8) of `Scene::extent()`.
+//!
+//! **No near-plane clipping.** A face's screen region is the intersection of the half-planes of
+//! the planes through the eye and each of its edges (see [`beam`]): the cone over a convex polygon
+//! is pointed, so this is exactly the set of screen points whose rays hit the face, also for faces
+//! that reach behind the eye. Edge lines therefore always come from the original edge endpoints
+//! (bit-identical for the two faces of an edge), and nothing is ever projected through `z = 0`. The
+//! only 3D clip is the last mirror's plane, the near plane of a reflected level.
 //!
 //! **Exact cuts.** Every cut is a [`CutLine`](crate::geometry::CutLine) in the line table; pieces
 //! record `(line, side)` for each cut from the root; [`side`](crate::geometry::side) is the only
@@ -38,7 +51,7 @@ use serde::Serialize;
 /// Area of the screen in NDC units (`[-1, 1]²`).
 pub const SCREEN_AREA: f64 = 4.0;
 
-/// Default [`SegmentParams::area_threshold`]: `1e-9` of the screen.
+/// Default [`SegmentParams::area_threshold`]: `1e-8` of the screen (see the module docs).
 pub const DEFAULT_AREA_THRESHOLD: f64 = 1e-8;
 
 /// Smallest threshold used whatever is asked for, so that no zero-area piece can be made.

@@ -230,11 +230,39 @@ pub fn two_mirrors() -> Scene {
     s
 }
 
+/// A closed room whose walls and ceiling are inward-facing mirrors, with a diffuse floor and a
+/// box, the eye inside: every ray reflects until it reaches the floor or the box (a hall of
+/// mirrors with a region count that keeps growing with the level).
+pub fn mirror_room() -> Scene {
+    let mut s = empty_scene(Camera {
+        eye: DVec3::new(0.3, 0.2, 1.5),
+        look_at: DVec3::new(-1.0, -0.3, -2.0),
+        up: DVec3::Y,
+        fov_y_deg: 60.0,
+    });
+    add_box(
+        &mut s,
+        DVec3::ZERO,
+        DVec3::new(2.0, 1.5, 2.5),
+        DMat3::IDENTITY,
+        [MIRROR, MIRROR, GREY, MIRROR, MIRROR, MIRROR],
+    );
+    for f in &mut s.faces {
+        f.vertices.reverse();
+        f.plane = Plane { normal: -f.plane.normal, d: -f.plane.d };
+    }
+    add_box(&mut s, DVec3::new(-0.5, -1.0, -0.5), DVec3::splat(0.4), rot_y(0.5), [RED; 6]);
+    s
+}
+
 /// A seeded random scene: `n_boxes` boxes (some faces mirrors) and `n_mirrors` mirror quads in a
 /// 10-unit cube, a floor, and a camera outside looking at the middle.
 pub fn boxes_scene(seed: u64, n_boxes: usize, n_mirrors: usize) -> Scene {
     let mut rng = Rng::new(seed);
-    let eye = rng.dir() * rng.range(9.0, 16.0) + DVec3::new(0.0, 3.0, 0.0);
+    // Above the floor (from below, its underside would fill the screen).
+    let d = rng.dir();
+    let eye = DVec3::new(d.x, d.y.abs() * 0.9 + 0.1, d.z).normalize() * rng.range(9.0, 16.0)
+        + DVec3::new(0.0, 1.0, 0.0);
     let look_at = DVec3::new(rng.range(-1.5, 1.5), rng.range(-1.0, 1.5), rng.range(-1.5, 1.5));
     let dir = (look_at - eye).normalize();
     let up = if dir.y.abs() > 0.95 { DVec3::Z } else { DVec3::Y };

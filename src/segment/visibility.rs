@@ -184,3 +184,62 @@ fn claim(
     }
     true
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::cpu::BACKGROUND;
+    use crate::scene::Camera;
+    use crate::segment::testing::{add_quad, empty_scene, MIRROR, RED};
+    use crate::segment::{segment, SegmentParams};
+    use glam::DVec3;
+
+    /// Camera at z = 5 looking down -z with a 90° field of view: NDC = (x, y) / distance.
+    fn camera() -> Camera {
+        Camera { eye: DVec3::new(0.0, 0.0, 5.0), look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 90.0 }
+    }
+
+    #[test]
+    fn a_quad_in_the_middle_is_one_piece_and_the_background_four() {
+        let mut s = empty_scene(camera());
+        add_quad(&mut s, DVec3::ZERO, DVec3::X, DVec3::Y, RED);
+        let t = segment(&s, &SegmentParams::new(1.0, 1));
+        assert_eq!(t.regions.len(), 2);
+        assert_eq!((t.regions[0].face, t.regions[1].face), (Some(0), None));
+        assert_eq!((t.regions[0].pieces.len(), t.regions[1].pieces.len(), t.lines.len()), (1, 4, 4));
+        // Half-size 1 at distance 5: the square [-0.2, 0.2]².
+        let want = 0.4 * 0.4;
+        assert!((t.regions[0].area - want).abs() < 1e-6, "quad area {} vs {want}", t.regions[0].area);
+        assert!((t.regions[1].area - (4.0 - want)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_nearer_quad_hides_part_of_a_farther_one() {
+        let mut s = empty_scene(camera());
+        add_quad(&mut s, DVec3::new(0.0, 0.0, -5.0), DVec3::X * 2.0, DVec3::Y * 2.0, RED); // [-0.2, 0.2]² on screen
+        add_quad(&mut s, DVec3::new(0.5, 0.0, 0.0), DVec3::X * 0.5, DVec3::Y * 0.5, RED); // [0, 0.2] x [-0.1, 0.1]
+        let t = segment(&s, &SegmentParams::new(1.0, 1));
+        let area = |f: u32| t.regions.iter().find(|r| r.face == Some(f)).map(|r| r.area).unwrap();
+        assert!((area(1) - 0.2 * 0.2).abs() < 1e-6, "near quad {}", area(1));
+        assert!((area(0) - (0.16 - 0.04)).abs() < 1e-6, "far quad keeps what is not hidden: {}", area(0));
+        assert_eq!(t.regions[0].face, Some(1), "the near face claims first");
+    }
+
+    #[test]
+    fn a_mirror_shows_a_quad_that_faces_away_from_the_eye() {
+        // Mirror at z = -5 facing the eye; a red quad at z = 0 facing -z: a back face for the eye,
+        // but seen in the mirror from the virtual eye at z = -15, 15 away after unfolding.
+        let mut s = empty_scene(camera());
+        add_quad(&mut s, DVec3::new(0.0, 0.0, -5.0), DVec3::X * 4.0, DVec3::Y * 4.0, MIRROR);
+        add_quad(&mut s, DVec3::ZERO, DVec3::Y, DVec3::X, RED);
+        let t = segment(&s, &SegmentParams::new(1.0, 2));
+        assert_eq!(t.stats.regions_per_level, vec![2, 2]);
+        let red = t.regions.iter().find(|r| r.path == [0, 1]).expect("level-2 region of the red quad");
+        let want = (2.0f64 / 15.0).powi(2);
+        assert!((red.area - want).abs() < 1e-6, "reflected quad area {} vs {want}", red.area);
+        assert!((red.virtual_eye - DVec3::new(0.0, 0.0, -15.0)).length() < 1e-12);
+        assert!(t.regions.iter().any(|r| r.path == [0, BACKGROUND]));
+        // At level 1 the mirror region is a leaf whose path ends in the mirror.
+        let t1 = segment(&s, &SegmentParams::new(1.0, 1));
+        assert!(t1.regions.iter().any(|r| r.path == [0] && r.is_leaf()));
+    }
+}

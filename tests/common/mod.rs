@@ -39,6 +39,7 @@ pub fn all_scenes() -> Vec<(String, Scene)> {
     v.push(("prog-cube-mirror".into(), testing::cube_mirror()));
     v.push(("prog-two-mirrors".into(), testing::two_mirrors()));
     v.push(("prog-boxes-12".into(), testing::boxes_scene(12, 12, 3)));
+    v.push(("prog-mirror-room".into(), testing::mirror_room()));
     v
 }
 

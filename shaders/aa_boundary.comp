@@ -1,0 +1,97 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// `exact-aa` mode, second pass: pixels whose 4-neighbours have another leaf id (region edges,
+// known exactly from the ID buffer) or another shadow mask (shadow edges) are supersampled on an
+// n x n grid; each sample finds its leaf by walking the BSP of cuts and is shaded along that
+// leaf's path. Other pixels keep their exact colour.
+layout(local_size_x = 8, local_size_y = 8) in;
+
+#include "cut.glsl"
+#include "scene.glsl"
+
+struct CutNode {
+    uint line;
+    uint child_false;
+    uint child_true;
+    uint pad;
+};
+
+layout(std430, set = 0, binding = 7) readonly buffer Lines { CutLine lines[]; };
+layout(std430, set = 0, binding = 8) readonly buffer Nodes { CutNode nodes_2d[]; };
+layout(std430, set = 0, binding = 9) readonly buffer Pieces { Piece pieces[]; };
+layout(std430, set = 0, binding = 10) readonly buffer Leaves { Leaf leaves[]; };
+layout(std430, set = 0, binding = 11) readonly buffer Paths { uint paths[]; };
+layout(std430, set = 0, binding = 12) readonly buffer Ids { uint ids[]; };
+layout(std430, set = 0, binding = 13) readonly buffer Masks { uint masks[]; };
+layout(std430, set = 0, binding = 14) buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 15) buffer Counters { uint counters[]; };  // reflection, shadow, pixels
+
+layout(push_constant) uniform Push {
+    uint root;      // node index, or LEAF_BIT | piece
+    uint samples;   // n: n x n samples per boundary pixel
+} pc;
+
+const uint LEAF_BIT = 0x80000000u;
+
+#include "exact.glsl"
+
+uint classify(vec2 q) {
+    uint r = pc.root;
+    while ((r & LEAF_BIT) == 0u) {
+        CutNode n = nodes_2d[r];
+        r = cut_side(lines[n.line], q.x, q.y) ? n.child_true : n.child_false;
+    }
+    return pieces[r & ~LEAF_BIT].leaf;
+}
+
+shared uint wg_reflection;
+shared uint wg_shadow;
+shared uint wg_pixels;
+
+void main() {
+    if (gl_LocalInvocationIndex == 0u) {
+        wg_reflection = 0u;
+        wg_shadow = 0u;
+        wg_pixels = 0u;
+    }
+    barrier();
+    uvec2 px = gl_GlobalInvocationID.xy;
+    uint w = frame.size.x;
+    uint h = frame.size.y;
+    if (px.x < w && px.y < h) {
+        uint index = px.y * w + px.x;
+        uint id = ids[index];
+        uint mask = masks[index];
+        bool edge = false;
+        if (px.x > 0u) { edge = edge || ids[index - 1u] != id || masks[index - 1u] != mask; }
+        if (px.x + 1u < w) { edge = edge || ids[index + 1u] != id || masks[index + 1u] != mask; }
+        if (px.y > 0u) { edge = edge || ids[index - w] != id || masks[index - w] != mask; }
+        if (px.y + 1u < h) { edge = edge || ids[index + w] != id || masks[index + w] != mask; }
+        if (edge) {
+            uint n = pc.samples;
+            vec3 sum = vec3(0.0);
+            uint reflection_rays = 0u;
+            uint shadow_rays = 0u;
+            for (uint sy = 0u; sy < n; ++sy) {
+                for (uint sx = 0u; sx < n; ++sx) {
+                    vec2 q = sample_ndc(px, sx, sy, n);
+                    Leaf leaf = leaves[classify(q)];
+                    PathResult r = shade_along_path(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
+                    sum += r.color;
+                    reflection_rays += r.reflection_rays;
+                    shadow_rays += r.shadow_rays;
+                }
+            }
+            colors[index] = vec4(sum / float(n * n), 1.0);
+            atomicAdd(wg_reflection, reflection_rays);
+            atomicAdd(wg_shadow, shadow_rays);
+            atomicAdd(wg_pixels, 1u);
+        }
+    }
+    barrier();
+    if (gl_LocalInvocationIndex == 0u) {
+        atomicAdd(counters[0], wg_reflection);
+        atomicAdd(counters[1], wg_shadow);
+        atomicAdd(counters[2], wg_pixels);
+    }
+}

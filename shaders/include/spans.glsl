@@ -1,0 +1,61 @@
+// The exact span of a piece on a pixel row, shared by every span pass. Each constraint
+// (line, side) is monotone along a row even in f32 (rounding is monotone), so its pixels are a
+// prefix or a suffix of the row, found by binary search with the CPU's side function.
+// The includer declares `lines` (CutLine[]) and `constraints` (uint[]).
+// CPU twin: src/cpu/raster_regions.rs.
+#ifndef SPANS_GLSL
+#define SPANS_GLSL
+
+#include "cut.glsl"
+
+float span_pixel_x(int i, int width, float inv_width) {
+    precise float x = float(2 * i + 1 - width) * inv_width;
+    return x;
+}
+
+float span_pixel_y(int row, int height, float inv_height) {
+    precise float y = float(height - (2 * row + 1)) * inv_height;
+    return y;
+}
+
+// Pixel range [lo, hi) of `row` whose centres lie in `piece`.
+void find_span(Piece piece, int row, int width, float inv_width, int height, float inv_height,
+               out int lo, out int hi) {
+    float y = span_pixel_y(row, height, inv_height);
+    // Search window: the bounding box plus a pixel of margin; the constraints decide exactly.
+    lo = clamp(int(floor((piece.bbox.x + 1.0) * 0.5 * float(width) - 0.5)) - 1, 0, width);
+    hi = clamp(int(ceil((piece.bbox.z + 1.0) * 0.5 * float(width) - 0.5)) + 2, 0, width);
+    uint end = piece.first_constraint + piece.constraint_count;
+    for (uint k = piece.first_constraint; k < end && lo < hi; ++k) {
+        uint c = constraints[k];
+        CutLine l = lines[c >> 1];
+        bool s = (c & 1u) != 0u;
+        if (l.a == 0.0) {
+            if (cut_side(l, span_pixel_x(lo, width, inv_width), y) != s) {
+                hi = lo;
+            }
+            continue;
+        }
+        // side() is non-decreasing in x when a > 0, non-increasing when a < 0: the wanted pixels
+        // are a suffix for the `true` side of an increasing line or the `false` side of a
+        // decreasing one, else a prefix. Binary search for the first index of the suffix.
+        bool suffix = (l.a > 0.0) == s;
+        int a = lo;
+        int b = hi;
+        while (a < b) {
+            int m = (a + b) >> 1;
+            if ((cut_side(l, span_pixel_x(m, width, inv_width), y) == s) == suffix) {
+                b = m;
+            } else {
+                a = m + 1;
+            }
+        }
+        if (suffix) {
+            lo = a;
+        } else {
+            hi = a;
+        }
+    }
+}
+
+#endif

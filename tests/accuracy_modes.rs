@@ -1,0 +1,76 @@
+//! The accuracy ladder: `exact` equals the reference, `exact-aa` approaches `reference-aa`.
+
+mod gpu_common;
+
+use beamseg::render::image::to_srgb8;
+use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
+use beamseg::scene::{load_scene, Effects, Scene};
+use gpu_common::with_gpu;
+use std::path::{Path, PathBuf};
+
+fn shipped_scenes() -> Vec<(String, Scene)> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"))
+        .expect("scenes/ exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v.into_iter()
+        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), load_scene(&p).unwrap_or_else(|e| panic!("{e}"))))
+        .collect()
+}
+
+/// PSNR in dB of two linear images after 8-bit sRGB encoding (what a viewer sees).
+pub fn psnr(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
+    let (a, b) = (to_srgb8(a), to_srgb8(b));
+    let mut se = 0.0;
+    let mut n = 0.0;
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        if i % 4 != 3 {
+            se += (f64::from(*x) - f64::from(*y)).powi(2);
+            n += 1.0;
+        }
+    }
+    let mse = se / n;
+    if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0f64 * 255.0 / mse).log10() }
+}
+
+/// On every shipped scene at 256x256 and levels 1 to 4, `exact` (shading along each region's
+/// known path) equals `reference` within 1/255 on at least 99.9% of pixels.
+#[test]
+fn exact_equals_reference() {
+    const W: u32 = 256;
+    with_gpu(|gpu| {
+        for (name, scene) in shipped_scenes() {
+            for level in 1..=4 {
+                let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, level)).unwrap();
+                let opts = RenderOptions::default();
+                let exact = r.render(Mode::Exact, W, W, &opts).unwrap();
+                let reference = r.render(Mode::Reference, W, W, &opts).unwrap();
+                let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
+                let n = (W * W) as usize;
+                let off = (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).count();
+                assert!(exact.colors.iter().flatten().all(|v| v.is_finite()), "{name}: NaN in exact");
+                assert!(off * 1000 <= n, "{name} level {level}: exact differs from reference by more than 1/255 at {off} of {n} pixels");
+            }
+        }
+    });
+}
+
+/// On every shipped scene at 128x128 with 4x4 samples, `exact-aa` (supersampling only region and
+/// shadow edges) is within 40 dB PSNR of `reference-aa` (every pixel supersampled).
+#[test]
+fn exact_aa_is_within_40_db_of_reference_aa() {
+    const W: u32 = 128;
+    with_gpu(|gpu| {
+        for (name, scene) in shipped_scenes() {
+            let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, scene.settings.max_level)).unwrap();
+            let opts = RenderOptions { aa: 4, ..RenderOptions::default() };
+            let aa = r.render(Mode::ExactAa, W, W, &opts).unwrap();
+            let truth = r.render(Mode::ReferenceAa, W, W, &opts).unwrap();
+            let p = psnr(&aa.colors, &truth.colors);
+            eprintln!("{name}: exact-aa vs reference-aa {p:.1} dB");
+            assert!(p >= 40.0, "{name}: exact-aa is only {p:.1} dB from reference-aa");
+        }
+    });
+}
