@@ -89,7 +89,9 @@ fn scaling(c: &mut Criterion) {
 }
 
 fn config() -> Criterion {
+    // No plots: the plotters backend needs system fonts, which CI machines may lack.
     Criterion::default()
+        .without_plots()
         .sample_size(20)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2))

@@ -3,6 +3,7 @@
 //! scene → segmentation (CPU) → GPU upload → compute passes → image and statistics; and
 //! scene → BVH → reference tracer, against which every faster mode is measured.
 
+pub mod bench;
 pub mod bvh;
 pub mod cpu;
 pub mod geometry;

@@ -49,6 +49,39 @@ enum Command {
     Render(RenderArgs),
     /// Segment the screen into regions (CPU only) and export the region map.
     Segment(SegmentArgs),
+    /// Time every mode against its ground truth: bench.csv, bench.json, bench.md and plots.
+    Bench(BenchArgs),
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Scene files (TOML).
+    #[arg(required = true)]
+    scenes: Vec<PathBuf>,
+    /// Modes to time, comma separated.
+    #[arg(long, value_delimiter = ',', value_parser = parse_mode, default_value = "flat,exact,exact-aa,reference,reference-aa")]
+    modes: Vec<Mode>,
+    /// Image sizes, comma separated.
+    #[arg(long, value_delimiter = ',', value_parser = parse_size, default_value = "256x256,512x512,1024x1024")]
+    sizes: Vec<(u32, u32)>,
+    /// Levels to request, comma separated (default: each scene's max_level).
+    #[arg(long, value_delimiter = ',')]
+    levels: Vec<u32>,
+    /// Timed repeats per configuration, after one warm-up.
+    #[arg(long, default_value_t = 5)]
+    repeat: usize,
+    /// Samples per pixel side for the -aa modes.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
+    aa: u32,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn parse_mode(s: &str) -> Result<Mode, String> {
+    Mode::from_name(s).ok_or_else(|| {
+        format!("unknown mode {s:?}; modes: {}", Mode::ALL.map(|m| m.name()).join(", "))
+    })
 }
 
 #[derive(clap::Args)]
@@ -215,6 +248,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Check { scene, json, level } => check(&scene, json, level),
         Command::Render(args) => render(&cli.device, args),
         Command::Segment(args) => segment_command(args),
+        Command::Bench(args) => bench_command(&cli.device, args),
     }
 }
 
@@ -407,5 +441,55 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
         st.refused_split_area,
         st.total_ms
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
+    let mut scenes = Vec::new();
+    for p in &args.scenes {
+        let name = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        scenes.push((name, load(p)?));
+    }
+    for &l in &args.levels {
+        if l == 0 || l > MAX_LEVEL {
+            bail!("--levels {l}: levels must be between 1 and {MAX_LEVEL}");
+        }
+    }
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let gpu = open_gpu(device)?;
+    let mut report = beamseg::bench::BenchReport { device: String::new(), repeat: 0, aa: 0, records: Vec::new() };
+    let configs: usize = scenes.len() * args.levels.len().max(1) * args.sizes.len() * args.modes.len();
+    let bar = indicatif::ProgressBar::new((configs * (args.repeat.max(1) + 1)) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    for (name, scene) in &scenes {
+        let levels = if args.levels.is_empty() { vec![scene.settings.max_level] } else { args.levels.clone() };
+        let config = beamseg::bench::BenchConfig {
+            modes: args.modes.clone(),
+            sizes: args.sizes.clone(),
+            levels,
+            repeat: args.repeat,
+            aa: args.aa,
+        };
+        let one = beamseg::bench::run(&gpu, &[(name.clone(), scene.clone())], &config, |msg| {
+            bar.set_message(msg.to_owned());
+            bar.inc(1);
+        })
+        .with_context(|| format!("benchmarking {name}"))?;
+        report.device = one.device;
+        report.repeat = one.repeat;
+        report.aa = one.aa;
+        report.records.extend(one.records);
+    }
+    bar.finish_and_clear();
+    let md = report.to_markdown();
+    atomic_write_bytes(&args.out.join("bench.csv"), report.to_csv().as_bytes())?;
+    atomic_write_bytes(&args.out.join("bench.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
+    atomic_write_bytes(&args.out.join("bench.md"), md.as_bytes())?;
+    let plots = beamseg::bench::plot::write_plots(&report, &args.out).map_err(anyhow::Error::msg)?;
+    println!("{md}");
+    eprintln!("wrote bench.csv, bench.json, bench.md and {} plots to {}", plots.len(), args.out.display());
     Ok(ExitCode::SUCCESS)
 }

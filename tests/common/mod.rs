@@ -44,8 +44,9 @@ pub fn all_scenes() -> Vec<(String, Scene)> {
 }
 
 /// Exactly-once coverage: every pixel centre of a `w` x `h` grid and `n_random` uniform points
-/// of the screen lie in exactly one leaf piece by brute force over the constraint lists, and the
-/// BSP walk finds that same piece. Returns a description of the first failure.
+/// of the screen lie in exactly one leaf piece by brute force over every piece's constraint list
+/// (no bounding-box shortcut), and the BSP walk finds that same piece. Returns a description of
+/// the first failure.
 pub fn check_coverage(tree: &RegionTree, w: u32, h: u32, n_random: usize, seed: u64) -> Result<(), String> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let grid = (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| pixel_centre_f32(i, j, w, h));
@@ -54,16 +55,6 @@ pub fn check_coverage(tree: &RegionTree, w: u32, h: u32, n_random: usize, seed: 
     for (k, (x, y)) in grid.chain(random).enumerate() {
         let mut found = None;
         for p in 0..tree.pieces.len() {
-            // Cheap pre-test by the polygon's box with a generous margin; the decision is the constraints'.
-            let b = &tree.pieces[p].bbox;
-            let m = 1e-4;
-            if (x as f64) < b.0.x - m
-                || (x as f64) > b.1.x + m
-                || (y as f64) < b.0.y - m
-                || (y as f64) > b.1.y + m
-            {
-                continue;
-            }
             if tree.piece_contains(p, x, y) {
                 if let Some(q) = found {
                     return Err(format!("point #{k} ({x}, {y}) is in pieces {q} and {p}"));
@@ -72,12 +63,7 @@ pub fn check_coverage(tree: &RegionTree, w: u32, h: u32, n_random: usize, seed: 
             }
         }
         let Some(p) = found else {
-            // The box pre-test may have skipped it: look again without it before failing.
-            let all = tree.pieces_containing(x, y);
-            if all.len() == 1 && tree.classify(x, y) == all[0] {
-                continue;
-            }
-            return Err(format!("point #{k} ({x}, {y}) is in {} pieces: {all:?}", all.len()));
+            return Err(format!("point #{k} ({x}, {y}) is in no piece"));
         };
         let c = tree.classify(x, y);
         if c != p {

@@ -1,0 +1,333 @@
+//! `beamseg bench`: what each accuracy level costs in time. For every scene, level, size and
+//! mode: a warm-up render, then N timed repeats (each with a fresh segmentation, so its CPU cost is
+//! measured too), GPU timestamps per pass, rays traced, and the error against the mode's ground
+//! truth. Results go to `bench.csv`, `bench.json`, a Markdown table and plots.
+
+pub mod plot;
+
+use crate::gpu::Gpu;
+use crate::render::image::to_srgb8;
+use crate::render::renderer::{Mode, Output, RenderOptions, Renderer};
+use crate::render::RenderError;
+use crate::scene::{Effects, Scene};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// What to measure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchConfig {
+    /// Modes to time.
+    pub modes: Vec<Mode>,
+    /// Image sizes.
+    pub sizes: Vec<(u32, u32)>,
+    /// Levels to request (the reachable level is used, as in `render`).
+    pub levels: Vec<u32>,
+    /// Timed repeats per configuration (after one warm-up).
+    pub repeat: usize,
+    /// n for the n x n supersampling of the -aa modes.
+    pub aa: u32,
+}
+
+/// Error of an image against a ground truth, on 8-bit sRGB values.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct ImageError {
+    /// Peak signal-to-noise ratio in dB; `None` when the images are identical (infinite).
+    pub psnr_db: Option<f64>,
+    /// Mean absolute error per channel, in units of 1/255.
+    pub mean_abs: f64,
+    /// Largest absolute error of any channel, in units of 1/255.
+    pub max_abs: u8,
+    /// Fraction of pixels with some channel off by more than 1/255.
+    pub frac_off: f64,
+}
+
+/// Compares two linear images after 8-bit sRGB encoding.
+pub fn image_error(image: &[[f32; 4]], truth: &[[f32; 4]]) -> ImageError {
+    let (a, b) = (to_srgb8(image), to_srgb8(truth));
+    let (mut se, mut sa, mut max, mut off) = (0.0f64, 0.0f64, 0u8, 0usize);
+    for (pa, pb) in a.chunks(4).zip(b.chunks(4)) {
+        let mut pixel_off = false;
+        for k in 0..3 {
+            let d = pa[k].abs_diff(pb[k]);
+            se += f64::from(d) * f64::from(d);
+            sa += f64::from(d);
+            max = max.max(d);
+            pixel_off |= d > 1;
+        }
+        off += usize::from(pixel_off);
+    }
+    let pixels = (a.len() / 4).max(1) as f64;
+    let mse = se / (3.0 * pixels);
+    ImageError {
+        psnr_db: (mse > 0.0).then(|| 10.0 * (255.0 * 255.0 / mse).log10()),
+        mean_abs: sa / (3.0 * pixels),
+        max_abs: max,
+        frac_off: off as f64 / pixels,
+    }
+}
+
+/// Median, minimum and maximum of a sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Spread {
+    /// Median.
+    pub median: f64,
+    /// Minimum.
+    pub min: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+impl Spread {
+    /// The spread of `v` (empty gives zeros).
+    pub fn of(v: &[f64]) -> Self {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        if s.is_empty() {
+            return Self::default();
+        }
+        let m = s.len() / 2;
+        let median = if s.len() % 2 == 1 { s[m] } else { 0.5 * (s[m - 1] + s[m]) };
+        Self { median, min: s[0], max: s[s.len() - 1] }
+    }
+}
+
+/// One measured configuration.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BenchRecord {
+    /// Scene name.
+    pub scene: String,
+    /// Mode name.
+    pub mode: &'static str,
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// Level requested.
+    pub level: u32,
+    /// Level simulated.
+    pub level_used: u32,
+    /// Timed repeats.
+    pub repeats: usize,
+    /// GPU milliseconds (sum of the passes' timestamps).
+    pub gpu_ms: Spread,
+    /// CPU segmentation milliseconds (0 for the reference modes).
+    pub segment_ms: Spread,
+    /// GPU + segmentation milliseconds: the figure modes are compared by.
+    pub time_ms: Spread,
+    /// Median GPU milliseconds per pass.
+    pub passes: BTreeMap<String, f64>,
+    /// Rays traced: primary (pixels, samples or representative rays), reflection, shadow.
+    pub rays: [u64; 3],
+    /// Leaf regions (segmented modes).
+    pub leaves: usize,
+    /// The ground-truth mode the error is measured against.
+    pub ground_truth: &'static str,
+    /// Error against the ground truth (`None` for `regions`, whose colours are false).
+    pub error: Option<ImageError>,
+    /// Error against the best image measured (reference-aa if benchmarked, else reference): puts
+    /// every mode on one scale for the error-vs-time plot.
+    pub error_vs_best: Option<ImageError>,
+    /// Speed-up over the ground truth's `time_ms` (median over median).
+    pub speedup: f64,
+}
+
+/// Everything `bench` measured.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BenchReport {
+    /// Device name.
+    pub device: String,
+    /// Repeats per configuration.
+    pub repeat: usize,
+    /// Supersampling n of the -aa modes.
+    pub aa: u32,
+    /// The records.
+    pub records: Vec<BenchRecord>,
+}
+
+/// Renders once with a fresh renderer (so the segmentation is redone and timed).
+fn render_once(gpu: &Gpu, scene: &Scene, effects: &Effects, mode: Mode, size: (u32, u32), aa: u32) -> Result<Output, RenderError> {
+    let mut r = Renderer::new(gpu, scene, effects.clone())?;
+    r.render(mode, size.0, size.1, &RenderOptions { check_coverage: false, aa })
+}
+
+/// Runs the benchmark; `progress` is called after every render with a short description.
+pub fn run(
+    gpu: &Gpu,
+    scenes: &[(String, Scene)],
+    config: &BenchConfig,
+    mut progress: impl FnMut(&str),
+) -> Result<BenchReport, RenderError> {
+    let mut records = Vec::new();
+    for (name, scene) in scenes {
+        for &level in &config.levels {
+            let effects = Effects::of(scene, level);
+            for &size in &config.sizes {
+                let mut truths: BTreeMap<&'static str, (Output, f64)> = BTreeMap::new();
+                let mut group = Vec::new();
+                // Ground truths first, so every mode's error can be measured as it is timed.
+                let mut order: Vec<Mode> = config.modes.clone();
+                order.sort_by_key(|m| !matches!(m, Mode::Reference | Mode::ReferenceAa));
+                for mode in order {
+                    let label = format!("{name} L{level} {}x{} {}", size.0, size.1, mode.name());
+                    render_once(gpu, scene, &effects, mode, size, config.aa)?;
+                    progress(&label);
+                    let (mut gpu_ms, mut seg_ms, mut time_ms) = (Vec::new(), Vec::new(), Vec::new());
+                    let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+                    let mut last = None;
+                    for _ in 0..config.repeat.max(1) {
+                        let out = render_once(gpu, scene, &effects, mode, size, config.aa)?;
+                        let g: f64 = out.stats.passes.iter().map(|p| p.ms).sum();
+                        gpu_ms.push(g);
+                        seg_ms.push(out.stats.segment_ms);
+                        time_ms.push(g + out.stats.segment_ms);
+                        for p in &out.stats.passes {
+                            passes.entry(p.name.clone()).or_default().push(p.ms);
+                        }
+                        last = Some(out);
+                        progress(&label);
+                    }
+                    let out = last.expect("at least one repeat");
+                    let truth_mode = mode.ground_truth();
+                    let time = Spread::of(&time_ms);
+                    let record = BenchRecord {
+                        scene: name.clone(),
+                        mode: mode.name(),
+                        width: size.0,
+                        height: size.1,
+                        level,
+                        level_used: out.stats.level_used,
+                        repeats: gpu_ms.len(),
+                        gpu_ms: Spread::of(&gpu_ms),
+                        segment_ms: Spread::of(&seg_ms),
+                        time_ms: time,
+                        passes: passes.into_iter().map(|(k, v)| (k, Spread::of(&v).median)).collect(),
+                        rays: [out.stats.rays.primary, out.stats.rays.reflection, out.stats.rays.shadow],
+                        leaves: out.stats.leaves,
+                        ground_truth: truth_mode.name(),
+                        error: None,
+                        error_vs_best: None,
+                        speedup: 0.0,
+                    };
+                    if matches!(mode, Mode::Reference | Mode::ReferenceAa) {
+                        truths.insert(mode.name(), (out, time.median));
+                        group.push((record, None));
+                    } else {
+                        group.push((record, Some(out)));
+                    }
+                }
+                for (mut record, out) in group {
+                    // Measure against the mode's own ground truth, or the reference if that was
+                    // not benchmarked.
+                    let key = [record.ground_truth, "reference"].into_iter().find(|k| truths.contains_key(k));
+                    if let Some(key) = key {
+                        let (truth, truth_ms) = &truths[key];
+                        record.ground_truth = key;
+                        record.speedup = truth_ms / record.time_ms.median.max(1e-9);
+                        let colors = match &out {
+                            Some(o) => &o.colors,
+                            None => &truths[record.mode].0.colors,
+                        };
+                        if record.mode != "regions" {
+                            record.error = Some(image_error(colors, &truth.colors));
+                            let best = ["reference-aa", "reference"].into_iter().find(|k| truths.contains_key(k));
+                            record.error_vs_best = best.map(|b| image_error(colors, &truths[b].0.colors));
+                        }
+                    }
+                    records.push(record);
+                }
+            }
+        }
+    }
+    Ok(BenchReport { device: gpu.info().name.clone(), repeat: config.repeat, aa: config.aa, records })
+}
+
+impl BenchReport {
+    /// The records as CSV (one line per configuration, header first).
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from(
+            "scene,mode,width,height,level,level_used,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,segment_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,leaves,passes\n",
+        );
+        for r in &self.records {
+            let (psnr, mean, max, frac) = match r.error {
+                Some(e) => (
+                    e.psnr_db.map_or("inf".to_owned(), |p| format!("{p:.3}")),
+                    format!("{:.5}", e.mean_abs),
+                    e.max_abs.to_string(),
+                    format!("{:.6}", e.frac_off),
+                ),
+                None => (String::new(), String::new(), String::new(), String::new()),
+            };
+            let passes: Vec<String> = r.passes.iter().map(|(k, v)| format!("{k}={v:.3}")).collect();
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.2},{},{},{},{},{},{},{},{},{},{}",
+                r.scene,
+                r.mode,
+                r.width,
+                r.height,
+                r.level,
+                r.level_used,
+                r.repeats,
+                r.time_ms.median,
+                r.time_ms.min,
+                r.time_ms.max,
+                r.gpu_ms.median,
+                r.segment_ms.median,
+                r.speedup,
+                r.ground_truth,
+                psnr,
+                mean,
+                max,
+                frac,
+                r.rays[0],
+                r.rays[1],
+                r.rays[2],
+                r.leaves,
+                passes.join(";")
+            );
+        }
+        s
+    }
+
+    /// The records as a Markdown table.
+    pub fn to_markdown(&self) -> String {
+        let mut s = format!(
+            "Device: {}; median of {} repeats after one warm-up; time = GPU passes + CPU segmentation; error vs the ground truth in 8-bit sRGB.\n\n",
+            self.device, self.repeat
+        );
+        s.push_str("| scene | level | size | mode | time ms (min–max) | segment ms | speed-up | vs | PSNR dB | mean err /255 | >1/255 | rays |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for r in &self.records {
+            let (psnr, mean, off) = match r.error {
+                Some(e) => (
+                    e.psnr_db.map_or("∞".to_owned(), |p| format!("{p:.1}")),
+                    format!("{:.3}", e.mean_abs),
+                    format!("{:.2}%", 100.0 * e.frac_off),
+                ),
+                None => ("–".into(), "–".into(), "–".into()),
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {}/{} | {}x{} | {} | {:.1} ({:.1}–{:.1}) | {:.2} | {:.1}x | {} | {} | {} | {} | {} |",
+                r.scene,
+                r.level_used,
+                r.level,
+                r.width,
+                r.height,
+                r.mode,
+                r.time_ms.median,
+                r.time_ms.min,
+                r.time_ms.max,
+                r.segment_ms.median,
+                r.speedup,
+                r.ground_truth,
+                psnr,
+                mean,
+                off,
+                r.rays.iter().sum::<u64>()
+            );
+        }
+        s
+    }
+}
