@@ -149,8 +149,9 @@ fn the_gpu_tables_classify_like_the_tree() {
                 side(&beamseg::geometry::CutLine { a: l.a, b: l.b, c: l.c }, x, y) == (c & 1 == 1)
             }));
             assert!(
-                x >= gp.bbox[0] && x <= gp.bbox[2] || tree.pieces[p].area < 1e-6,
-                "pixel outside its piece's box"
+                x >= gp.bbox[0] && x <= gp.bbox[2] && y >= gp.bbox[1] && y <= gp.bbox[3],
+                "pixel ({x}, {y}) of piece {p} outside its uploaded box {:?}",
+                gp.bbox
             );
             let leaf = t.leaves[gp.leaf as usize];
             assert_eq!(leaf.region as usize, tree.leaf_of_piece(p));

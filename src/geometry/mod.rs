@@ -1,4 +1,4 @@
-//! Geometry for the segmentation: 2D cut lines and the side function ([`line`]), 2D convex
+//! Geometry for the segmentation: 2D cut lines and the side function ([`mod@line`]), 2D convex
 //! polygon clipping ([`polygon`]), 3D polygons with edge supports and plane splitting ([`clip3d`]),
 //! and the world BSP ([`bsp`]).
 //!

@@ -5,8 +5,9 @@
 //! * `lines[i]`: the cut lines (`a, b, c`, pad).
 //! * `nodes[i]`: the 2D BSP of cuts, for settling a pixel that a piece's boundary test leaves
 //!   ambiguous (`child_false`, `child_true`: a node index, or [`LEAF`]` | piece`).
-//! * `pieces[i]`: leaf piece → its leaf slot, its constraint range and its bounding box (rounded
-//!   outwards to `f32`, for span rasterisation).
+//! * `pieces[i]`: leaf piece → its leaf slot, its constraint range and its bounding box (widened
+//!   by [`BBOX_MARGIN`] and rounded outwards to `f32`, for span rasterisation: every point that the
+//!   side function puts in the piece lies inside it).
 //! * `constraints[k]`: `line << 1 | side`.
 //! * `leaves[s]`: leaf slot → region index, path range in `paths`, level, terminal face, path hash,
 //!   interior point (`f32`, confirmed inside by the side function where possible).
@@ -97,6 +98,13 @@ pub struct GpuTables {
     pub paths: Vec<u32>,
 }
 
+/// Widening of the uploaded piece boxes in NDC. The `f64` polygon follows the exact `f32` lines,
+/// but `side` evaluates `a*x + b*y + c` with three `f32` roundings, an error below
+/// `3 * 2^-24 * (|a x| + |b y| + |c|)`, about 6e-7 for points of the screen and lines within
+/// `FAR_LINE` of it in practice (|c| <= 1.5 for lines through the screen), so a point can be in a
+/// piece by `side` while up to that far outside its polygon.
+pub const BBOX_MARGIN: f64 = 1e-6;
+
 /// `v` rounded to an `f32` not above it.
 fn f32_down(v: f64) -> f32 {
     let f = v as f32;
@@ -150,7 +158,12 @@ pub fn pack(tree: &RegionTree) -> GpuTables {
             first_constraint: t.constraints.len() as u32,
             constraint_count: p.constraints.len() as u32,
             _pad: 0,
-            bbox: [f32_down(p.bbox.0.x), f32_down(p.bbox.0.y), f32_up(p.bbox.1.x), f32_up(p.bbox.1.y)],
+            bbox: [
+                f32_down(p.bbox.0.x - BBOX_MARGIN),
+                f32_down(p.bbox.0.y - BBOX_MARGIN),
+                f32_up(p.bbox.1.x + BBOX_MARGIN),
+                f32_up(p.bbox.1.y + BBOX_MARGIN),
+            ],
         });
         t.constraints.extend(p.constraints.iter().map(|&(l, s)| (l << 1) | s as u32));
     }

@@ -45,8 +45,8 @@ pub fn all_scenes() -> Vec<(String, Scene)> {
 
 /// Exactly-once coverage: every pixel centre of a `w` x `h` grid and `n_random` uniform points
 /// of the screen lie in exactly one leaf piece by brute force over every piece's constraint list
-/// (no bounding-box shortcut), and the BSP walk finds that same piece. Returns a description of
-/// the first failure.
+/// (no bounding-box shortcut), the BSP walk finds that same piece, and the point lies within the
+/// piece's box widened by the GPU tables' margin. Returns a description of the first failure.
 pub fn check_coverage(tree: &RegionTree, w: u32, h: u32, n_random: usize, seed: u64) -> Result<(), String> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let grid = (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| pixel_centre_f32(i, j, w, h));
@@ -65,6 +65,14 @@ pub fn check_coverage(tree: &RegionTree, w: u32, h: u32, n_random: usize, seed: 
         let Some(p) = found else {
             return Err(format!("point #{k} ({x}, {y}) is in no piece"));
         };
+        let (lo, hi) = tree.pieces[p].bbox;
+        let m = beamseg::segment::tables::BBOX_MARGIN;
+        let (xd, yd) = (x as f64, y as f64);
+        if xd < lo.x - m || xd > hi.x + m || yd < lo.y - m || yd > hi.y + m {
+            return Err(format!(
+                "point #{k} ({x}, {y}) of piece {p} lies outside its box {lo} {hi} by more than the margin"
+            ));
+        }
         let c = tree.classify(x, y);
         if c != p {
             return Err(format!("point #{k} ({x}, {y}): brute force says piece {p}, the BSP walk says {c}"));

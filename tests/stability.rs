@@ -1,0 +1,766 @@
+//! Numerical stability of the whole pipeline on the hard cases of issue #7: every case is a scene
+//! (under `tests/scenes/`, or generated here), segmented and rendered at 256x256 on the validated
+//! Vulkan device, and held to the same contract by [`check_case`]:
+//!
+//! * no panic, and no NaN or infinity anywhere: in the region tree (cut lines, piece polygons,
+//!   areas, boxes, region interiors, unfolds), in the GPU tables packed from it, and in the flat,
+//!   exact and reference images;
+//! * exactly-once coverage: the span pass writes every pixel once (`check_coverage`), every ID is
+//!   a valid leaf slot, and the GPU ID buffer equals the CPU classification (BSP walk) of every
+//!   pixel centre and the `exact` pass's own ID buffer;
+//! * `representative_mismatches == 0`: every leaf's representative ray follows the leaf's path;
+//! * path agreement: the leaf path at a pixel equals the path the reference ray through that pixel
+//!   took on at least 99.5% of the pixels, and every disagreement lies within one pixel of a region
+//!   boundary (some pixel of its 3x3 neighbourhood has another leaf);
+//! * `exact` equals `reference` within 1/255 (8-bit sRGB, every channel) on at least 99.5% of the
+//!   pixels.
+//!
+//! Each test adds the claims specific to its case. Every check prints its numbers (run with
+//! `--nocapture` to see them for passing cases too).
+
+mod gpu_common;
+
+use beamseg::cpu::{path_hash, BACKGROUND};
+use beamseg::geometry::pixel_centre_f32;
+use beamseg::gpu::Gpu;
+use beamseg::render::image::to_srgb8;
+use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
+use beamseg::scene::{load_scene, parse_scene, Effects, FaceId, Scene};
+use beamseg::segment::{tables, testing, RegionTree, SCREEN_AREA};
+use glam::{DVec2, DVec3};
+use gpu_common::with_gpu;
+use std::collections::HashSet;
+use std::fmt::Write as _;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Image size of every case.
+const W: u32 = 256;
+/// Image size of every case.
+const H: u32 = 256;
+/// Least fraction of pixels whose leaf path must equal the reference ray's path.
+const MIN_PATH_AGREEMENT: f64 = 0.995;
+/// Least fraction of pixels where `exact` must be within 1/255 of `reference`.
+const MIN_EXACT_MATCH: f64 = 0.995;
+
+// ---------------------------------------------------------------------------------------------
+// Scenes
+// ---------------------------------------------------------------------------------------------
+
+fn scene_path(file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("scenes").join(file)
+}
+
+/// Loads `tests/scenes/FILE`.
+fn load(file: &str) -> Scene {
+    load_scene(&scene_path(file)).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+/// Face ids of the object called `name`.
+fn faces_of(scene: &Scene, name: &str) -> Range<FaceId> {
+    let o = scene
+        .objects
+        .iter()
+        .find(|o| o.name == name)
+        .unwrap_or_else(|| panic!("no object {name:?} in the scene"));
+    o.first_face as FaceId..(o.first_face + o.face_count) as FaceId
+}
+
+/// The one face of object `name` whose plane has normal `n` (within 1e-9).
+fn face_with_normal(scene: &Scene, name: &str, n: DVec3) -> FaceId {
+    let found: Vec<FaceId> =
+        faces_of(scene, name).filter(|&f| (scene.faces[f as usize].plane.normal - n).length() < 1e-9).collect();
+    assert_eq!(found.len(), 1, "object {name:?}: faces with normal {n}: {found:?}");
+    found[0]
+}
+
+/// `scene` scaled by `s` about the origin, then translated by `t`: vertices, planes (normal
+/// kept, `d` recomputed from the first vertex), camera and lights. Light intensities are scaled
+/// by `s²` so that the inverse-square falloff, and so the image, stays the same.
+fn transformed(scene: &Scene, s: f64, t: DVec3) -> Scene {
+    let f = |p: DVec3| p * s + t;
+    let mut out = scene.clone();
+    for face in &mut out.faces {
+        for v in &mut face.vertices {
+            *v = f(*v);
+        }
+        face.plane.d = face.plane.normal.dot(face.vertices[0]);
+    }
+    out.camera.eye = f(out.camera.eye);
+    out.camera.look_at = f(out.camera.look_at);
+    for l in &mut out.lights {
+        l.position = f(l.position);
+        l.intensity *= s * s;
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------------------------
+// The common contract
+// ---------------------------------------------------------------------------------------------
+
+/// What [`check_case`] measured, for the case-specific claims and the report.
+struct Checked {
+    /// The region tree of the segmented renders.
+    tree: RegionTree,
+    /// Level actually simulated.
+    level_used: u32,
+    /// Leaf slot per pixel (flat ID buffer).
+    slots: Vec<u32>,
+    /// Path hash of the leaf at each pixel.
+    leaf_hashes: Vec<u32>,
+    /// Path hash of the reference ray at each pixel.
+    reference_hashes: Vec<u32>,
+    /// Fraction of pixels whose leaf path is the reference path.
+    path_agreement: f64,
+    /// Fraction of pixels where exact is within 1/255 of reference.
+    exact_match: f64,
+}
+
+/// Whether pixel `p` of a `W` x `H` slot image has a neighbour (3x3) in another leaf.
+fn near_boundary(slots: &[u32], p: usize) -> bool {
+    let (i, j) = ((p % W as usize) as i64, (p / W as usize) as i64);
+    for dj in -1..=1i64 {
+        for di in -1..=1i64 {
+            let (x, y) = (i + di, j + dj);
+            if x >= 0 && y >= 0 && x < W as i64 && y < H as i64 && slots[(y * W as i64 + x) as usize] != slots[p] {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+fn finite2(v: DVec2) -> bool {
+    v.is_finite()
+}
+
+/// Every number of the tree that could go wrong, checked finite; the first offender, if any.
+fn tree_nan(tree: &RegionTree) -> Option<String> {
+    for (i, l) in tree.lines.iter().enumerate() {
+        if !(l.a.is_finite() && l.b.is_finite() && l.c.is_finite()) {
+            return Some(format!("line {i}: {l:?}"));
+        }
+    }
+    for (i, p) in tree.pieces.iter().enumerate() {
+        if !(p.area.is_finite() && finite2(p.bbox.0) && finite2(p.bbox.1) && p.polygon.iter().all(|v| finite2(*v))) {
+            return Some(format!("piece {i}: area {}, bbox {:?}, polygon {:?}", p.area, p.bbox, p.polygon));
+        }
+    }
+    for (i, r) in tree.regions.iter().enumerate() {
+        let unfold_ok = r.unfold.linear.is_finite() && r.unfold.translation.is_finite();
+        if !(r.area.is_finite()
+            && finite2(r.bbox.0)
+            && finite2(r.bbox.1)
+            && finite2(r.interior)
+            && unfold_ok
+            && r.virtual_eye.is_finite())
+        {
+            return Some(format!(
+                "region {i} (path {:?}): area {}, bbox {:?}, interior {}, virtual eye {}",
+                r.path, r.area, r.bbox, r.interior, r.virtual_eye
+            ));
+        }
+    }
+    let s = &tree.stats;
+    if !(s.refused_split_area.is_finite() && s.total_ms.is_finite()) {
+        return Some(format!("stats: refused area {}, total ms {}", s.refused_split_area, s.total_ms));
+    }
+    None
+}
+
+/// The GPU tables packed from the tree, checked finite.
+fn tables_nan(t: &tables::GpuTables) -> Option<String> {
+    if let Some((i, l)) = t.lines.iter().enumerate().find(|(_, l)| !(l.a.is_finite() && l.b.is_finite() && l.c.is_finite())) {
+        return Some(format!("table line {i}: {l:?}"));
+    }
+    if let Some((i, p)) = t.pieces.iter().enumerate().find(|(_, p)| !p.bbox.iter().all(|v| v.is_finite())) {
+        return Some(format!("table piece {i}: {p:?}"));
+    }
+    if let Some((i, l)) = t.leaves.iter().enumerate().find(|(_, l)| !l.interior.iter().all(|v| v.is_finite())) {
+        return Some(format!("table leaf {i}: {l:?}"));
+    }
+    None
+}
+
+fn non_finite(colors: &[[f32; 4]]) -> usize {
+    colors.iter().filter(|c| !c.iter().all(|v| v.is_finite())).count()
+}
+
+/// Segments and renders `scene` at 256x256 down to `level` (flat with the coverage check, exact
+/// and reference) and asserts the common contract (module docs); returns what it measured.
+fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
+    let start = Instant::now();
+    let n = (W * H) as usize;
+    let effects = Effects::of(scene, level);
+    let level_used = effects.level;
+    let mut r = Renderer::new(gpu, scene, effects).unwrap_or_else(|e| panic!("{name}: renderer: {e}"));
+    let flat_opts = RenderOptions { check_coverage: true, aa: 4 };
+    let flat = r.render(Mode::Flat, W, H, &flat_opts).unwrap_or_else(|e| panic!("{name}: flat: {e}"));
+    let exact = r.render(Mode::Exact, W, H, &RenderOptions::default()).unwrap_or_else(|e| panic!("{name}: exact: {e}"));
+    let reference =
+        r.render(Mode::Reference, W, H, &RenderOptions::default()).unwrap_or_else(|e| panic!("{name}: reference: {e}"));
+    let tree = r.tree(f64::from(W) / f64::from(H)).unwrap_or_else(|| panic!("{name}: no tree after a flat render")).clone();
+    drop(r);
+    let ctx = format!("{name} (level {level_used} of {level})");
+
+    // No NaN or Inf anywhere.
+    if let Some(bad) = tree_nan(&tree) {
+        panic!("{ctx}: non-finite number in the region tree: {bad}");
+    }
+    let packed = tables::pack(&tree);
+    if let Some(bad) = tables_nan(&packed) {
+        panic!("{ctx}: non-finite number in the GPU tables: {bad}");
+    }
+    for (mode, img) in [("flat", &flat.colors), ("exact", &exact.colors), ("reference", &reference.colors)] {
+        assert_eq!(img.len(), n, "{ctx}: {mode} image has {} pixels, want {n}", img.len());
+        let bad = non_finite(img);
+        assert_eq!(bad, 0, "{ctx}: {bad} of {n} {mode} pixels are NaN or infinite");
+    }
+
+    // Exactly-once coverage.
+    let cov = flat.coverage.as_ref().unwrap_or_else(|| panic!("{ctx}: flat render returned no coverage counts"));
+    let unwritten = cov.iter().filter(|&&c| c == 0).count();
+    let multiple = cov.iter().filter(|&&c| c > 1).count();
+    assert!(
+        unwritten == 0 && multiple == 0,
+        "{ctx}: coverage is not exactly once: {unwritten} pixels never written, {multiple} written more than once (max {})",
+        cov.iter().max().unwrap_or(&0)
+    );
+    let slots = flat.ids.clone();
+    let leaves = packed.leaves.len();
+    let invalid = slots.iter().filter(|&&s| s as usize >= leaves).count();
+    assert_eq!(invalid, 0, "{ctx}: {invalid} pixels hold a leaf slot >= the {leaves} leaves");
+    let mut classify_off = Vec::new();
+    for j in 0..H {
+        for i in 0..W {
+            let (x, y) = pixel_centre_f32(i, j, W, H);
+            let want = packed.pieces[tree.classify(x, y)].leaf;
+            let got = slots[(j * W + i) as usize];
+            if want != got {
+                classify_off.push((i, j, want, got));
+            }
+        }
+    }
+    assert!(
+        classify_off.is_empty(),
+        "{ctx}: {} pixels' GPU leaf differs from the CPU classification, e.g. (i, j, cpu, gpu) {:?}",
+        classify_off.len(),
+        &classify_off[..classify_off.len().min(5)]
+    );
+    let exact_off = slots.iter().zip(&exact.ids).filter(|(a, b)| a != b).count();
+    assert_eq!(exact_off, 0, "{ctx}: the exact pass's ID buffer differs from the flat one at {exact_off} pixels");
+
+    // Representative rays.
+    let mismatches = flat.stats.representative_mismatches;
+    assert_eq!(mismatches, 0, "{ctx}: {mismatches} of {} leaves' representative rays took another path", leaves);
+
+    // Path agreement with the reference.
+    let leaf_hashes: Vec<u32> = slots.iter().map(|&s| packed.leaves[s as usize].path_hash).collect();
+    let reference_hashes = reference.ids.clone();
+    let mut disagree = 0usize;
+    let mut far = Vec::new();
+    for p in 0..n {
+        if leaf_hashes[p] != reference_hashes[p] {
+            disagree += 1;
+            if !near_boundary(&slots, p) {
+                far.push(p);
+            }
+        }
+    }
+    let path_agreement = 1.0 - disagree as f64 / n as f64;
+    let far_desc: Vec<String> = far
+        .iter()
+        .take(5)
+        .map(|&p| {
+            let region = packed.leaves[slots[p] as usize].region as usize;
+            format!("pixel ({}, {}) leaf path {:?}", p % W as usize, p / W as usize, tree.regions[region].path)
+        })
+        .collect();
+
+    // Exact against reference, 8-bit sRGB.
+    let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
+    let color_off: Vec<usize> = (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).collect();
+    let exact_match = 1.0 - color_off.len() as f64 / n as f64;
+
+    let st = &tree.stats;
+    eprintln!(
+        "[stability] {ctx}: regions {} {:?}, leaves {}, pieces {}, lines {}, refused splits {} ({:.2e} of the screen); \
+         coverage exactly once ({n} px), classify off 0, representative mismatches {mismatches}; \
+         path agreement {:.4}% ({disagree} off, {} far from a boundary); exact = reference {:.4}% ({} off); \
+         segmentation {:.1} ms, case {:.0} ms",
+        tree.regions.len(),
+        st.regions_per_level,
+        tree.leaves.len(),
+        tree.pieces.len(),
+        tree.lines.len(),
+        st.refused_splits,
+        st.refused_split_area,
+        100.0 * path_agreement,
+        far.len(),
+        100.0 * exact_match,
+        color_off.len(),
+        st.total_ms,
+        start.elapsed().as_secs_f64() * 1e3,
+    );
+    assert!(
+        path_agreement >= MIN_PATH_AGREEMENT && far.is_empty(),
+        "{ctx}: path agreement with the reference {:.4}% (want >= {:.1}%), {disagree} pixels off, {} of them farther \
+         than one pixel from a region boundary, e.g. {far_desc:?}",
+        100.0 * path_agreement,
+        100.0 * MIN_PATH_AGREEMENT,
+        far.len()
+    );
+    let color_desc: Vec<String> = color_off
+        .iter()
+        .take(5)
+        .map(|&p| format!("pixel ({}, {}) exact {:?} reference {:?}", p % W as usize, p / W as usize, &a[4 * p..4 * p + 3], &b[4 * p..4 * p + 3]))
+        .collect();
+    assert!(
+        exact_match >= MIN_EXACT_MATCH,
+        "{ctx}: exact is within 1/255 of reference on only {:.4}% of pixels (want >= {:.1}%): {} off, e.g. {color_desc:?}",
+        100.0 * exact_match,
+        100.0 * MIN_EXACT_MATCH,
+        color_off.len()
+    );
+    Checked { tree, level_used, slots, leaf_hashes, reference_hashes, path_agreement, exact_match }
+}
+
+/// Whether some region of `tree` has exactly this path.
+fn has_path(tree: &RegionTree, path: &[FaceId]) -> bool {
+    tree.regions.iter().any(|r| r.path == path)
+}
+
+/// Path hashes of every leaf whose path ends in the background.
+fn background_hashes(tree: &RegionTree) -> HashSet<u32> {
+    tree.leaves
+        .iter()
+        .map(|&l| &tree.regions[l].path)
+        .filter(|p| p.last() == Some(&BACKGROUND))
+        .map(|p| path_hash(p))
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// The hard cases
+// ---------------------------------------------------------------------------------------------
+
+/// Case 1 — `stab-mirror-contacts.toml`: a cube standing on a mirror floor (bottom face and edges
+/// in the mirror plane), a pyramid balanced on its apex (a vertex in the plane), a wedge on an
+/// edge and a mirror wall standing on the floor, at level 4. Claim: the common contract holds,
+/// and the reflections of the cube, pyramid and wedge in the floor exist as level-2 regions (the
+/// vertices on the plane are kept, not clipped away).
+#[test]
+fn case01_vertices_and_edges_on_a_mirror_plane() {
+    let scene = load("stab-mirror-contacts.toml");
+    with_gpu(|gpu| {
+        let c = check_case(gpu, "case 1 mirror contacts", &scene, 4);
+        assert_eq!(c.level_used, 4, "two mirrors that see each other reach level 4");
+        let floor = faces_of(&scene, "mirror-floor").start;
+        for obj in ["cube", "pyramid-on-apex", "wedge-on-edge"] {
+            let seen: Vec<FaceId> =
+                faces_of(&scene, obj).filter(|&f| c.tree.regions.iter().any(|r| r.path == [floor, f])).collect();
+            assert!(!seen.is_empty(), "case 1: no level-2 region shows {obj} in the mirror floor");
+        }
+    });
+}
+
+/// Case 2a — `stab-coplanar-touching.toml`: four coplanar floor tiles meeting along shared edges
+/// and at a shared vertex, two boxes touching face to face (coplanar tops), a mirror wall. Claim:
+/// the common contract, and no cracks: no pixel deep inside the tiled area (its whole 3x3
+/// neighbourhood in non-background leaves) is background in the reference or in the segmentation.
+#[test]
+fn case02a_coplanar_faces_touching() {
+    let scene = load("stab-coplanar-touching.toml");
+    with_gpu(|gpu| {
+        let c = check_case(gpu, "case 2a coplanar touching", &scene, 3);
+        let bg = background_hashes(&c.tree);
+        let mut cracks = Vec::new();
+        for p in 0..(W * H) as usize {
+            let (i, j) = ((p % W as usize) as i64, (p / W as usize) as i64);
+            let mut inside = true;
+            for dj in -1..=1i64 {
+                for di in -1..=1i64 {
+                    let (x, y) = (i + di, j + dj);
+                    if x < 0 || y < 0 || x >= W as i64 || y >= H as i64 || bg.contains(&c.leaf_hashes[(y * W as i64 + x) as usize]) {
+                        inside = false;
+                    }
+                }
+            }
+            if inside && bg.contains(&c.reference_hashes[p]) {
+                cracks.push((i, j));
+            }
+        }
+        assert!(cracks.is_empty(), "case 2a: {} reference pixels show background inside the tiles, e.g. {:?}", cracks.len(), &cracks[..cracks.len().min(5)]);
+    });
+}
+
+/// Case 2b — `stab-coplanar-overlap.toml`: coplanar overlapping faces (two decals in the floor's
+/// plane, one listed before and one after the floor; two overlapping wall quads), seen directly
+/// and in a mirror. Claim: the common contract: the segmentation and the reference tracer pick the
+/// same winner for every overlap, everywhere (a z-fight in either, or different winners, would
+/// show as whole areas of disagreement far from any boundary).
+#[test]
+fn case02b_coplanar_faces_overlapping() {
+    let scene = load("stab-coplanar-overlap.toml");
+    with_gpu(|gpu| {
+        let c = check_case(gpu, "case 2b coplanar overlap", &scene, 3);
+        let names = ["decal-before", "floor", "decal-after", "wall-left", "wall-right"];
+        let mut won = String::new();
+        for name in names {
+            let f = faces_of(&scene, name).start;
+            let area: f64 = c.tree.regions.iter().filter(|r| r.level == 1 && r.face == Some(f)).map(|r| r.area).sum();
+            let _ = write!(won, "{name} (face {f}) {area:.4}; ");
+        }
+        eprintln!("[stability] case 2b level-1 screen area per face: {won}");
+    });
+}
+
+/// Case 3 — `stab-grazing.toml`: the eye exactly in the plane of the floor's top face, of a pillar
+/// side and of a mirror fin, and then moved 1e-9 above and below the floor plane. Claim: the
+/// common contract in all three positions, and the floor's top face, which projects to a segment
+/// (or to a band far thinner than the area threshold), gets no level-1 region.
+#[test]
+fn case03_grazing_views() {
+    let base = load("stab-grazing.toml");
+    let top = face_with_normal(&base, "floor-slab", DVec3::Y);
+    with_gpu(|gpu| {
+        for dy in [0.0, 1e-9, -1e-9] {
+            let mut scene = base.clone();
+            scene.camera.eye.y += dy;
+            let c = check_case(gpu, &format!("case 3 grazing, eye at floor + {dy:e}"), &scene, 3);
+            let band: Vec<f64> = c.tree.regions.iter().filter(|r| r.level == 1 && r.face == Some(top)).map(|r| r.area).collect();
+            assert!(band.is_empty(), "case 3 (eye at floor + {dy:e}): the edge-on floor top has level-1 regions of area {band:?}");
+        }
+    });
+}
+
+/// Case 4 — `stab-near-plane.toml`: a floor, a ceiling and a wall running from in front of the eye
+/// to far behind it, a triangle with one vertex behind the eye, and a box behind the eye seen only
+/// in the mirror ahead. Claim: the common contract; the box shows at level 2 through the mirror
+/// and never at level 1.
+#[test]
+fn case04_faces_crossing_the_near_plane_and_behind_the_eye() {
+    let scene = load("stab-near-plane.toml");
+    with_gpu(|gpu| {
+        let c = check_case(gpu, "case 4 near plane", &scene, 3);
+        let boxf = faces_of(&scene, "box-behind");
+        let mirror = faces_of(&scene, "mirror-front").start;
+        let direct: Vec<&Vec<FaceId>> =
+            c.tree.regions.iter().filter(|r| r.level == 1 && r.face.is_some_and(|f| boxf.contains(&f))).map(|r| &r.path).collect();
+        assert!(direct.is_empty(), "case 4: the box behind the eye has level-1 regions {direct:?}");
+        assert!(boxf.clone().any(|f| has_path(&c.tree, &[mirror, f])), "case 4: the box behind the eye is missing from the mirror");
+        for name in ["floor", "ceiling", "wall-right", "slanted-triangle"] {
+            let f = faces_of(&scene, name).start;
+            assert!(has_path(&c.tree, &[f]), "case 4: {name}, which crosses the eye's plane, has no level-1 region");
+        }
+    });
+}
+
+/// Case 5 — `stab-hall-of-mirrors.toml` at level 12: two parallel facing mirrors, the eye between
+/// them. Claims: the common contract; every level up to 12 is reached; the screen area of each
+/// level's regions never grows with the level and shrinks overall (each level lies inside the
+/// previous level's mirror regions); the region count per level stays bounded: at most 4 times the
+/// largest of levels 1 to 3, and at most 64 (each image of the corridor holds one box, one floor,
+/// one mirror and the background, so the count per level should stay about constant); and no
+/// piece smaller than the area threshold survives.
+#[test]
+fn case05_hall_of_mirrors_to_level_12() {
+    let scene = load("stab-hall-of-mirrors.toml");
+    with_gpu(|gpu| {
+        let c = check_case(gpu, "case 5 hall of mirrors", &scene, 12);
+        let st = &c.tree.stats;
+        assert_eq!(st.max_level_reached, 12, "case 5: the hall of mirrors reaches level {} only: {:?}", st.max_level_reached, st.regions_per_level);
+        let mut area = vec![0.0f64; 12];
+        for r in &c.tree.regions {
+            area[r.level as usize - 1] += r.area;
+        }
+        let ratios: Vec<f64> = area.windows(2).map(|w| w[1] / w[0]).collect();
+        let areas: Vec<String> = area.iter().map(|a| format!("{a:.3e}")).collect();
+        eprintln!("[stability] case 5: screen area per level {areas:?}, ratio to the previous level {ratios:.3?}");
+        for k in 1..12 {
+            assert!(area[k] <= area[k - 1] * (1.0 + 1e-9), "case 5: level {} covers {:.4e} of the screen, more than level {} ({:.4e})", k + 1, area[k], k, area[k - 1]);
+        }
+        assert!(area[11] < 0.5 * area[1], "case 5: the level-12 regions ({:.4e}) are not smaller than half of level 2's ({:.4e})", area[11], area[1]);
+        let early = st.regions_per_level[..3].iter().copied().max().unwrap();
+        let bound = (4 * early).min(64);
+        for (k, &count) in st.regions_per_level.iter().enumerate() {
+            assert!(count <= bound, "case 5: level {} has {count} regions, above the bound {bound} (4 x {early}, at most 64): {:?}", k + 1, st.regions_per_level);
+        }
+        let min_area = c.tree.params.area_threshold * SCREEN_AREA;
+        let small: Vec<(usize, f64)> =
+            c.tree.pieces.iter().enumerate().filter(|(_, p)| p.area < min_area).map(|(i, p)| (i, p.area)).collect();
+        let smallest = c.tree.pieces.iter().map(|p| p.area).fold(f64::INFINITY, f64::min);
+        eprintln!("[stability] case 5: smallest piece {smallest:.3e} (threshold {min_area:.1e} NDC units)");
+        assert!(small.is_empty(), "case 5: {} pieces are below the area threshold {min_area:.1e}, e.g. {:?}", small.len(), &small[..small.len().min(5)]);
+    });
+}
+
+/// Case 6 — `stab-corner-reflector.toml`: three perpendicular mirrors sharing edges and a vertex,
+/// the eye looking into the corner, at levels 1, 2, 3 and 4. Claim: the common contract at every
+/// level, and at level 4 the thrice-reflected paths (three different mirrors, then the background
+/// behind the eye) exist.
+#[test]
+fn case06_corner_reflector_levels_1_to_4() {
+    let scene = load("stab-corner-reflector.toml");
+    let mirrors: Vec<FaceId> = ["wall-x", "wall-y", "wall-z"].iter().map(|n| faces_of(&scene, n).start).collect();
+    with_gpu(|gpu| {
+        for level in 1..=4 {
+            let c = check_case(gpu, "case 6 corner reflector", &scene, level);
+            assert_eq!(c.level_used, level, "case 6: mirrors in a cycle reach every level");
+            if level == 4 {
+                let triple = c.tree.regions.iter().filter(|r| {
+                    r.level == 4 && r.face.is_none() && {
+                        let m: HashSet<FaceId> = r.path[..3].iter().copied().collect();
+                        m.len() == 3 && m.iter().all(|f| mirrors.contains(f))
+                    }
+                });
+                let area: f64 = triple.map(|r| r.area).sum();
+                eprintln!("[stability] case 6: thrice-reflected background covers {area:.4} of the screen (NDC units)");
+                assert!(area > 0.0, "case 6: no path through all three mirrors to the background at level 4");
+            }
+        }
+    });
+}
+
+/// Case 7 — `stab-scale-base.toml` scaled by 1e-4 and by 1e4, and translated by 1e5 (lights and
+/// camera with it). Claim: the common contract for every variant, and the segmentation is the same
+/// as the base scene's: the same regions (level, face, path, parent and children, in order), the
+/// same number of pieces, and the same leaf slot at every pixel centre (thresholds are relative).
+#[test]
+fn case07_scaled_and_translated_scenes_segment_identically() {
+    let base = load("stab-scale-base.toml");
+    with_gpu(|gpu| {
+        let want = check_case(gpu, "case 7 base", &base, 3);
+        for (s, t) in [(1e-4, DVec3::ZERO), (1e4, DVec3::ZERO), (1.0, DVec3::new(1e5, 1e5, 1e5))] {
+            let scene = transformed(&base, s, t);
+            let name = format!("case 7 scaled {s:e} moved {t}");
+            let got = check_case(gpu, &name, &scene, 3);
+            let key = |t: &RegionTree| -> Vec<(u32, Option<FaceId>, Vec<FaceId>, Option<usize>, Vec<usize>)> {
+                t.regions.iter().map(|r| (r.level, r.face, r.path.clone(), r.parent, r.children.clone())).collect()
+            };
+            assert_eq!(got.tree.stats.regions_per_level, want.tree.stats.regions_per_level, "{name}: region counts per level changed");
+            assert!(key(&got.tree) == key(&want.tree), "{name}: the region tree changed");
+            assert_eq!(got.tree.pieces.len(), want.tree.pieces.len(), "{name}: piece count changed");
+            let off: Vec<(usize, u32, u32)> =
+                (0..want.slots.len()).filter(|&p| got.slots[p] != want.slots[p]).map(|p| (p, want.slots[p], got.slots[p])).collect();
+            assert!(off.is_empty(), "{name}: {} pixel centres changed leaf slot, e.g. (pixel, base, scaled) {:?}", off.len(), &off[..off.len().min(5)]);
+        }
+    });
+}
+
+/// Case 8 — `stab-slivers.toml`: strips with aspect ratio ~1e6 (diffuse and mirror), a needle
+/// triangle, a pentagon with a vertex 1e-7 off its edge, a concave one the loader splits into
+/// slivers, and an open mesh with T-junctions, above a mirror floor. Claim: the common contract,
+/// and the slivers whose screen area exceeds the area threshold keep their level-1 regions.
+#[test]
+fn case08_slivers_and_t_junctions() {
+    let scene = load("stab-slivers.toml");
+    with_gpu(|gpu| {
+        let c = check_case(gpu, "case 8 slivers", &scene, 3);
+        for name in ["strip", "mirror-strip", "needle-triangle"] {
+            let f = faces_of(&scene, name).start;
+            let area: f64 = c.tree.regions.iter().filter(|r| r.level == 1 && r.face == Some(f)).map(|r| r.area).sum();
+            eprintln!("[stability] case 8: {name} covers {area:.3e} NDC units at level 1");
+            assert!(area > 0.0, "case 8: the sliver {name} lost its level-1 region");
+        }
+    });
+}
+
+/// Case 9 — `stab-concave-mirror.toml`: a concave mirror prism (paper Fig. 3) whose notch and caps
+/// reflect the prism itself, at levels 1 to 4. Claim: the common contract at every level, and from
+/// level 3 on some path reflects off the prism twice in a row.
+#[test]
+fn case09_concave_mirror_reflecting_itself_to_level_4() {
+    let scene = load("stab-concave-mirror.toml");
+    let prism = faces_of(&scene, "notched-mirror");
+    with_gpu(|gpu| {
+        for level in 1..=4 {
+            let c = check_case(gpu, "case 9 concave mirror", &scene, level);
+            if level >= 3 {
+                let twice = c.tree.regions.iter().filter(|r| r.path.len() >= 3 && prism.contains(&r.path[0]) && prism.contains(&r.path[1])).count();
+                assert!(twice > 0, "case 9 level {level}: no region sees the prism in the prism");
+            }
+        }
+    });
+}
+
+/// Case 10 — `stab-scale-base.toml` and `stab-mirror-contacts.toml` with every vertex (and the eye)
+/// moved by up to 1e-9 of the scene extent, two seeds each (shared vertices move together). Claim:
+/// the common contract for the perturbed scenes, and the leaf path differs from the unperturbed
+/// scene's only at pixels within one pixel of a boundary of the unperturbed segmentation.
+#[test]
+fn case10_perturbation_by_1e_9_moves_only_boundaries() {
+    with_gpu(|gpu| {
+        for (file, level) in [("stab-scale-base.toml", 3), ("stab-mirror-contacts.toml", 4)] {
+            let base = load(file);
+            let want = check_case(gpu, &format!("case 10 {file}"), &base, level);
+            for seed in [1u64, 2] {
+                let scene = testing::perturbed(&base, 1e-9, seed);
+                let name = format!("case 10 {file} perturbed 1e-9 seed {seed}");
+                let got = check_case(gpu, &name, &scene, level);
+                let changed: Vec<usize> = (0..want.leaf_hashes.len()).filter(|&p| got.leaf_hashes[p] != want.leaf_hashes[p]).collect();
+                let far: Vec<(usize, usize)> =
+                    changed.iter().filter(|&&p| !near_boundary(&want.slots, p)).map(|&p| (p % W as usize, p / W as usize)).collect();
+                eprintln!("[stability] {name}: {} pixels changed leaf path, {} far from a boundary", changed.len(), far.len());
+                assert!(far.is_empty(), "{name}: {} of {} changed pixels are farther than one pixel from a boundary, e.g. {:?}", far.len(), changed.len(), &far[..far.len().min(5)]);
+            }
+        }
+    });
+}
+
+/// Case 11 — `stab-mirror-backs.toml`: a mirror seen from its back side (invisible: the box
+/// behind it shows through), a box whose mirror bottom faces away from the eye, a mirror facing
+/// the empty sky, a mirror facing away from the whole scene, and a mirror whose view holds the
+/// back of the first. Claim: the common contract; no path starts at a mirror the eye sees from
+/// behind; the lost mirror is on no path; everything the sky mirror shows is background.
+#[test]
+fn case11_mirrors_seen_from_behind_and_facing_away() {
+    let scene = load("stab-mirror-backs.toml");
+    with_gpu(|gpu| {
+        let c = check_case(gpu, "case 11 mirror backs", &scene, 3);
+        let back = faces_of(&scene, "back-mirror").start;
+        let lost = faces_of(&scene, "lost-mirror").start;
+        let sky = faces_of(&scene, "sky-mirror").start;
+        let slab_bottom = face_with_normal(&scene, "slab", -DVec3::Y);
+        for r in &c.tree.regions {
+            assert!(r.path[0] != back && r.path[0] != slab_bottom, "case 11: the eye sees a mirror from behind: path {:?}", r.path);
+            assert!(!r.path.contains(&lost), "case 11: a path reaches the mirror facing away from everything: {:?}", r.path);
+            if r.path.len() == 2 && r.path[0] == sky {
+                assert_eq!(r.face, None, "case 11: the sky mirror shows a face: path {:?}", r.path);
+            }
+        }
+        assert!(has_path(&c.tree, &[sky]), "case 11: the sky mirror is not seen at all");
+    });
+}
+
+/// The 10,000-face torus of case 12 (100 x 100 planar trapezoids, counter-clockwise seen from
+/// outside) standing on a floor between two facing mirrors, as scene text.
+fn torus_scene_text() -> String {
+    let (big, small, n) = (2.0f64, 0.7f64, 100usize);
+    let mut s = String::from(
+        "[camera]\neye = [1.8, 3.6, 2.9]\nlook_at = [0.0, 0.5, 0.0]\nfov = 60.0\n\n\
+         [render]\nmax_level = 3\nambient = [0.12, 0.12, 0.12]\n\n\
+         [[light]]\nposition = [3.0, 6.0, 4.0]\nintensity = [60.0, 60.0, 60.0]\n\n\
+         [material.silver]\ntype = \"mirror\"\nks = 0.9\n\n\
+         [material.torus]\ntype = \"diffuse\"\ncolor = [0.8, 0.5, 0.2]\n\n\
+         [material.floor]\ntype = \"diffuse\"\ncolor = [0.6, 0.6, 0.6]\n\n\
+         [[object]]\ntype = \"quad\"\nname = \"floor\"\nmaterial = \"floor\"\n\
+         vertices = [[-3.5, 0.0, 3.5], [3.5, 0.0, 3.5], [3.5, 0.0, -3.5], [-3.5, 0.0, -3.5]]\n\n\
+         [[object]]\ntype = \"quad\"\nname = \"mirror-back\"\nmaterial = \"silver\"\n\
+         vertices = [[-3.5, 0.0, -3.5], [3.5, 0.0, -3.5], [3.5, 2.5, -3.5], [-3.5, 2.5, -3.5]]\n\n\
+         [[object]]\ntype = \"quad\"\nname = \"mirror-front\"\nmaterial = \"silver\"\n\
+         vertices = [[-3.5, 0.0, 3.5], [-3.5, 2.5, 3.5], [3.5, 2.5, 3.5], [3.5, 0.0, 3.5]]\n\n\
+         [[object]]\ntype = \"polyhedron\"\nname = \"torus\"\nmaterial = \"torus\"\nvertices = [\n",
+    );
+    let tau = std::f64::consts::TAU;
+    for i in 0..n {
+        let th = tau * i as f64 / n as f64;
+        for j in 0..n {
+            let ph = tau * j as f64 / n as f64;
+            let rr = big + small * ph.cos();
+            let _ = writeln!(s, "[{:?}, {:?}, {:?}],", rr * th.cos(), small + 0.05 + small * ph.sin(), rr * th.sin());
+        }
+    }
+    s.push_str("]\nfaces = [\n");
+    let v = |i: usize, j: usize| (i % n) * n + (j % n);
+    for i in 0..n {
+        for j in 0..n {
+            let _ = writeln!(s, "[{}, {}, {}, {}],", v(i, j), v(i, j + 1), v(i + 1, j + 1), v(i + 1, j));
+        }
+    }
+    s.push_str("]\n");
+    s
+}
+
+/// Rough bytes held by a region tree (its vectors' contents, not their spare capacity).
+fn tree_bytes(t: &RegionTree) -> usize {
+    use std::mem::size_of;
+    let lines = t.lines.len() * size_of::<beamseg::geometry::CutLine>();
+    let pieces: usize = t
+        .pieces
+        .iter()
+        .map(|p| size_of::<beamseg::segment::Piece>() + p.polygon.len() * 16 + p.constraints.len() * 8)
+        .sum();
+    let regions: usize = t
+        .regions
+        .iter()
+        .map(|r| size_of::<beamseg::segment::Region>() + 4 * r.path.len() + 8 * (r.pieces.len() + r.children.len()))
+        .sum();
+    lines + pieces + regions + t.cut_nodes.len() * size_of::<beamseg::segment::CutNode>() + 8 * t.leaves.len()
+}
+
+/// Bytes of the packed GPU tables.
+fn table_bytes(t: &tables::GpuTables) -> usize {
+    use std::mem::size_of;
+    t.lines.len() * size_of::<tables::GpuLine>()
+        + t.nodes.len() * size_of::<tables::GpuNode>()
+        + t.pieces.len() * size_of::<tables::GpuPiece>()
+        + t.constraints.len() * 4
+        + t.leaves.len() * size_of::<tables::GpuLeaf>()
+        + t.paths.len() * 4
+}
+
+/// Peak resident memory of this test process (`VmHWM`), in KiB, where Linux reports it.
+fn peak_rss_kib() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Case 12 — a generated 10,000-face torus (one closed polyhedron) on a floor between two facing
+/// mirrors, at level 3. Claim: the common contract, and time and memory stay bounded: the
+/// segmentation takes under 60 s, the region tree and its GPU tables under 256 MiB each, and the
+/// test process's peak resident memory under 4 GiB (all printed).
+#[test]
+fn case12_ten_thousand_face_mesh_at_level_3() {
+    let text = torus_scene_text();
+    let t0 = Instant::now();
+    let scene = parse_scene(&text, Path::new("generated-torus.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let torus = faces_of(&scene, "torus");
+    assert_eq!(torus.len(), 10_000, "case 12: the torus has {} faces", torus.len());
+    with_gpu(|gpu| {
+        let c = check_case(gpu, "case 12 10k-face torus", &scene, 3);
+        let st = &c.tree.stats;
+        let (tb, gb) = (tree_bytes(&c.tree), table_bytes(&tables::pack(&c.tree)));
+        let rss = peak_rss_kib();
+        eprintln!(
+            "[stability] case 12: {} faces loaded in {load_ms:.0} ms; segmentation {:.0} ms (BSP {:.0} ms, {} fragments; per level {:.0?} ms); \
+             tree ~{:.2} MiB, GPU tables {:.2} MiB, peak RSS {:?} MiB; regions {:?}",
+            scene.faces.len(),
+            st.total_ms,
+            st.bsp_ms,
+            st.bsp_fragments,
+            st.ms_per_level,
+            tb as f64 / 1048576.0,
+            gb as f64 / 1048576.0,
+            rss.map(|k| k / 1024),
+            st.regions_per_level
+        );
+        assert!(st.total_ms < 60_000.0, "case 12: segmentation took {:.0} ms (bound 60 s)", st.total_ms);
+        assert!(tb < 256 << 20, "case 12: region tree holds ~{tb} bytes (bound 256 MiB)");
+        assert!(gb < 256 << 20, "case 12: GPU tables hold {gb} bytes (bound 256 MiB)");
+        if let Some(k) = rss {
+            assert!(k < 4 << 20, "case 12: peak resident memory {} MiB (bound 4 GiB)", k / 1024);
+        }
+        assert_eq!(c.level_used, 3, "case 12: two facing mirrors reach level 3");
+    });
+}
+
+/// Sanity of the helpers: the 3x3 boundary test and the transform keep planes consistent.
+#[test]
+fn helpers_are_sound() {
+    let mut slots = vec![0u32; (W * H) as usize];
+    slots[(10 * W + 10) as usize] = 1;
+    assert!(near_boundary(&slots, (10 * W + 10) as usize));
+    assert!(near_boundary(&slots, (11 * W + 11) as usize));
+    assert!(!near_boundary(&slots, (12 * W + 12) as usize));
+    let base = load("stab-scale-base.toml");
+    let t = transformed(&base, 1e4, DVec3::new(1e5, 0.0, 0.0));
+    for f in &t.faces {
+        let worst = f.vertices.iter().map(|v| f.plane.distance(*v).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-9 * t.extent(), "transformed face off its plane by {worst}");
+    }
+}
