@@ -59,7 +59,7 @@ struct BenchArgs {
     #[arg(required = true)]
     scenes: Vec<PathBuf>,
     /// Modes to time, comma separated.
-    #[arg(long, value_delimiter = ',', value_parser = parse_mode, default_value = "flat,exact,exact-aa,reference,reference-aa")]
+    #[arg(long, value_delimiter = ',', value_parser = parse_mode, default_value = "flat,interp,exact,exact-aa,reference,reference-aa")]
     modes: Vec<Mode>,
     /// Image sizes, comma separated.
     #[arg(long, value_delimiter = ',', value_parser = parse_size, default_value = "256x256,512x512,1024x1024")]
@@ -116,6 +116,8 @@ enum ModeArg {
     Flat,
     /// The region ID buffer in false colours with boundaries.
     Regions,
+    /// A few rays per piece (interior point and vertices pulled inside), colours interpolated.
+    Interp,
     /// Every pixel shaded along its region's known path (no BVH search): equals the reference.
     Exact,
     /// `exact`, plus --aa N x N supersampling of region-edge and shadow-edge pixels.
@@ -130,6 +132,7 @@ impl ModeArg {
             ModeArg::Reference => Mode::Reference,
             ModeArg::Flat => Mode::Flat,
             ModeArg::Regions => Mode::Regions,
+            ModeArg::Interp => Mode::Interp,
             ModeArg::Exact => Mode::Exact,
             ModeArg::ExactAa => Mode::ExactAa,
             ModeArg::ReferenceAa => Mode::ReferenceAa,

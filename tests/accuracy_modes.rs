@@ -74,3 +74,26 @@ fn exact_aa_is_within_40_db_of_reference_aa() {
         }
     });
 }
+
+/// On every shipped scene with point lights, at 128x128, `interp` (several rays per piece,
+/// interpolated) is no further from the reference than `flat` (one ray per region), by mean
+/// absolute error of 8-bit sRGB values.
+#[test]
+fn interp_is_no_worse_than_flat() {
+    use beamseg::bench::image_error;
+    const W: u32 = 128;
+    with_gpu(|gpu| {
+        for (name, scene) in shipped_scenes().into_iter().filter(|(_, s)| !s.lights.is_empty()) {
+            let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, scene.settings.max_level)).unwrap();
+            let opts = RenderOptions::default();
+            let reference = r.render(Mode::Reference, W, W, &opts).unwrap();
+            let flat = r.render(Mode::Flat, W, W, &opts).unwrap();
+            let interp = r.render(Mode::Interp, W, W, &opts).unwrap();
+            assert!(interp.colors.iter().flatten().all(|v| v.is_finite()), "{name}: NaN in interp");
+            let ef = image_error(&flat.colors, &reference.colors);
+            let ei = image_error(&interp.colors, &reference.colors);
+            eprintln!("{name}: mean error flat {:.3}/255, interp {:.3}/255", ef.mean_abs, ei.mean_abs);
+            assert!(ei.mean_abs <= ef.mean_abs, "{name}: interp error {:.3}/255 exceeds flat error {:.3}/255", ei.mean_abs, ef.mean_abs);
+        }
+    });
+}

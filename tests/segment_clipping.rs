@@ -5,7 +5,7 @@
 
 mod common;
 
-use beamseg::geometry::polygon::{area, is_convex_ccw, signed_area, split};
+use beamseg::geometry::polygon::{area, bbox, is_convex_ccw, signed_area, split};
 use beamseg::geometry::{line_through, CutLine};
 use beamseg::segment::{segment, testing, SegmentParams};
 use glam::DVec2;
@@ -26,17 +26,36 @@ fn ellipse_polygon(c: DVec2, r: DVec2, rot: f64, mut angles: Vec<f64>) -> Vec<DV
         .collect()
 }
 
-fn polygon_strategy() -> impl Strategy<Value = Vec<DVec2>> {
+/// Convex polygons with radii in `[r_min, 1]` anywhere in the screen, at least `roundness` times
+/// their bounding-box diagonal squared in area.
+fn polygons(r_min: f64, roundness: f64) -> impl Strategy<Value = Vec<DVec2>> {
     (
         (-1.0f64..1.0, -1.0f64..1.0),
-        (1e-3f64..1.0, 1e-3f64..1.0),
+        (r_min..1.0, r_min..1.0),
         0.0f64..std::f64::consts::PI,
         prop::collection::vec(0.0f64..std::f64::consts::TAU, 3..12),
     )
         .prop_map(|((cx, cy), (rx, ry), rot, angles)| {
             ellipse_polygon(DVec2::new(cx, cy), DVec2::new(rx, ry), rot, angles)
         })
-        .prop_filter("polygon must have positive area", |p| p.len() >= 3 && signed_area(p) > 1e-9)
+        .prop_filter("polygon must not be too thin", move |p| {
+            let (lo, hi) = bbox(p);
+            p.len() >= 3 && signed_area(p) > roundness * (hi - lo).length_squared()
+        })
+}
+
+/// Pieces of a screen: radii from 0.02, not slivers. For these the identity holds to 1e-12
+/// relative; its error is the rounding of the crossing points to representable coordinates,
+/// about `eps * |coordinate| * edge length`, which is below 1e-12 of the area for such pieces.
+fn polygon_strategy() -> impl Strategy<Value = Vec<DVec2>> {
+    polygons(0.02, 0.05)
+}
+
+/// A line through a point of the polygon's box, in direction `angle`, so that most lines cut.
+fn line_across(poly: &[DVec2], t: f64, angle: f64) -> CutLine {
+    let (lo, hi) = bbox(poly);
+    let o = lo + (hi - lo) * t;
+    line_through(o, o + DVec2::new(angle.cos(), angle.sin())).unwrap()
 }
 
 proptest! {
@@ -48,12 +67,8 @@ proptest! {
         t in 0.0f64..1.0,
         angle in 0.0f64..std::f64::consts::TAU,
     ) {
-        // A line through a point of the polygon's box, so that most lines cut.
-        let lo = poly.iter().fold(DVec2::splat(f64::INFINITY), |a, p| a.min(*p));
-        let hi = poly.iter().fold(DVec2::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
-        let o = lo + (hi - lo) * t;
-        let d = DVec2::new(angle.cos(), angle.sin());
-        let line: CutLine = line_through(o, o + d).unwrap();
+        let line = line_across(&poly, t, angle);
+        let (lo, hi) = bbox(&poly);
         let s = split(&poly, &line);
         let (a, ap, an) = (area(&poly), area(&s.pos), area(&s.neg));
         prop_assert!(ap >= 0.0 && an >= 0.0 && !ap.is_nan() && !an.is_nan(), "areas {ap} {an}");
@@ -65,6 +80,21 @@ proptest! {
         let scale = (hi - lo).length();
         prop_assert!(s.pos.iter().all(|p| line.eval_f64(*p) >= -1e-12 * scale), "true part crosses the line");
         prop_assert!(s.neg.iter().all(|p| line.eval_f64(*p) <= 1e-12 * scale), "false part crosses the line");
+    }
+
+    #[test]
+    fn slivers_and_tiny_pieces_conserve_area_to_the_rounding_of_their_vertices(
+        poly in polygons(1e-7, 0.0),
+        t in 0.0f64..1.0,
+        angle in 0.0f64..std::f64::consts::TAU,
+    ) {
+        let line = line_across(&poly, t, angle);
+        let s = split(&poly, &line);
+        let (a, ap, an) = (area(&poly), area(&s.pos), area(&s.neg));
+        prop_assert!(ap >= 0.0 && an >= 0.0 && !ap.is_nan() && !an.is_nan(), "areas {ap} {an}");
+        let perimeter: f64 = (0..poly.len()).map(|i| (poly[(i + 1) % poly.len()] - poly[i]).length()).sum();
+        let bound = 4.0 * f64::EPSILON * perimeter;
+        prop_assert!((ap + an - a).abs() <= bound, "area {a} split into {ap} + {an}: off by {:e} > {bound:e}", ap + an - a);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 
 pub mod exact;
 pub mod image;
+pub mod interp;
 pub mod layout;
 pub mod reference;
 pub mod renderer;

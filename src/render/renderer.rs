@@ -4,6 +4,7 @@
 
 use super::reference::render_reference;
 use super::exact::render_exact;
+use super::interp::render_interp;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions};
 use super::{GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, PassTiming};
@@ -23,6 +24,8 @@ pub enum Mode {
     Flat,
     /// The leaf-id buffer in false colours with region boundaries.
     Regions,
+    /// A few rays per piece (interior point and pulled vertices), colours interpolated.
+    Interp,
     /// Every pixel shaded along its leaf's known path (no BVH search).
     Exact,
     /// `Exact`, plus n x n supersampling of pixels on region and shadow edges.
@@ -53,6 +56,7 @@ impl Mode {
             Mode::Reference => "reference",
             Mode::Flat => "flat",
             Mode::Regions => "regions",
+            Mode::Interp => "interp",
             Mode::Exact => "exact",
             Mode::ExactAa => "exact-aa",
             Mode::ReferenceAa => "reference-aa",
@@ -60,7 +64,7 @@ impl Mode {
     }
 
     /// Every mode, in order of increasing cost (roughly).
-    pub const ALL: [Mode; 6] = [Mode::Regions, Mode::Flat, Mode::Exact, Mode::ExactAa, Mode::Reference, Mode::ReferenceAa];
+    pub const ALL: [Mode; 7] = [Mode::Regions, Mode::Flat, Mode::Interp, Mode::Exact, Mode::ExactAa, Mode::Reference, Mode::ReferenceAa];
 
     /// The mode named `name` (as printed by [`Mode::name`]).
     pub fn from_name(name: &str) -> Option<Mode> {
@@ -236,7 +240,13 @@ impl<'a> Renderer<'a> {
                 // The segmentation is charged to the first render that uses it.
                 stats.segment_ms = seg.segment_ms;
             }
-            if matches!(mode, Mode::Exact | Mode::ExactAa) {
+            if mode == Mode::Interp {
+                let r = render_interp(gpu, gscene, scene, &seg.tree, &seg.regions, width, height, &effects)?;
+                stats.rays = r.rays;
+                stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
+                stats.passes = r.passes;
+                Output { width, height, colors: r.colors, rgba8: Vec::new(), ids: r.ids, coverage: None, stats }
+            } else if matches!(mode, Mode::Exact | Mode::ExactAa) {
                 let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
                 let r = render_exact(gpu, gscene, scene, &seg.regions, width, height, aa, &effects)?;
                 stats.rays = r.rays;

@@ -1,0 +1,146 @@
+//! `interp` mode: a few rays per piece (its interior point and its vertices pulled slightly
+//! inside, each shaded along the leaf's known path) and colours interpolated across the piece over
+//! a fan of triangles, as the paper proposes instead of one flat colour. Interpolating the final
+//! colour interpolates the Fresnel-weighted reflection with it.
+
+use super::layout::GpuFrame;
+use super::segmented::{GpuRegions, JOBS_PER_ROW};
+use super::spans::span_jobs;
+use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
+use crate::gpu::{Gpu, Pass, PassTiming};
+use crate::scene::{Effects, Scene};
+use crate::segment::RegionTree;
+use bytemuck::{Pod, Zeroable};
+
+/// How far each vertex sample is pulled towards the piece's centre (fraction of the distance),
+/// so that it lies inside the piece rather than on a cut.
+pub const PULL: f64 = 0.01;
+
+/// Most vertex samples per piece the interpolation pass uses (`MAX_FAN` in raster_interp.comp).
+pub const MAX_FAN: usize = 16;
+
+/// One sample point (`Sample` in shade_samples.comp and raster_interp.comp).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuSample {
+    /// NDC position.
+    pub ndc: [f32; 2],
+    /// Leaf slot whose path shades it.
+    pub leaf: u32,
+    /// Unused.
+    pub pad: u32,
+}
+
+/// Sample points of every leaf piece: the centre, then the pulled vertices (at most `MAX_FAN`).
+/// Returns the samples and, per piece, (first sample, sample count).
+pub fn piece_samples(tree: &RegionTree, regions: &GpuRegions) -> (Vec<GpuSample>, Vec<[u32; 2]>) {
+    let mut samples = Vec::new();
+    let mut ranges = Vec::with_capacity(tree.pieces.len());
+    for (p, piece) in tree.pieces.iter().enumerate() {
+        let leaf = regions.tables.pieces[p].leaf;
+        let verts = &piece.polygon[..piece.polygon.len().min(MAX_FAN)];
+        let first = samples.len() as u32;
+        let centre = piece.polygon.iter().copied().sum::<glam::DVec2>() / piece.polygon.len().max(1) as f64;
+        let push = |samples: &mut Vec<GpuSample>, q: glam::DVec2| {
+            samples.push(GpuSample { ndc: [q.x as f32, q.y as f32], leaf, pad: 0 })
+        };
+        push(&mut samples, centre);
+        for &v in verts {
+            push(&mut samples, v + (centre - v) * PULL);
+        }
+        ranges.push([first, samples.len() as u32 - first]);
+    }
+    (samples, ranges)
+}
+
+/// An `interp` image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InterpImage {
+    /// Linear colour per pixel.
+    pub colors: Vec<[f32; 4]>,
+    /// Leaf slot per pixel.
+    pub ids: Vec<u32>,
+    /// Rays traced.
+    pub rays: RayCounts,
+    /// GPU time per pass.
+    pub passes: Vec<PassTiming>,
+}
+
+/// Shades the sample points, then interpolates across every piece in one span pass.
+#[allow(clippy::too_many_arguments)]
+pub fn render_interp(
+    gpu: &Gpu,
+    gscene: &GpuScene,
+    scene: &Scene,
+    tree: &RegionTree,
+    regions: &GpuRegions,
+    width: u32,
+    height: u32,
+    effects: &Effects,
+) -> Result<InterpImage, RenderError> {
+    check_size(gpu, width, height, 16)?;
+    let pixels = u64::from(width) * u64::from(height);
+    let view = scene.camera.view(f64::from(width) / f64::from(height));
+    let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
+    let (samples, ranges) = piece_samples(tree, regions);
+    let sample_buf = gpu.upload("samples", &samples)?;
+    let range_buf = gpu.upload("piece samples", &ranges)?;
+    let sample_colors = gpu.buffer("sample colors", 16 * samples.len() as u64)?;
+    let counters = gpu.buffer("counters", 16)?;
+    let jobs = span_jobs(&regions.tables.pieces, height);
+    let job_buf = gpu.upload("span jobs", &jobs)?;
+    let colors = gpu.buffer("colors", 16 * pixels)?;
+    let ids = gpu.buffer("ids", 4 * pixels)?;
+    let shade = gpu.pipeline("shade_samples", &spec_constants(effects))?;
+    let raster = gpu.pipeline("raster_interp", &[])?;
+    let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
+    let shade_buffers =
+        [&frame, b1, b2, b3, b4, b5, b6, &regions.leaves, &regions.paths, &sample_buf, &sample_colors, &counters];
+    let raster_buffers = [
+        &regions.lines,
+        &regions.pieces,
+        &regions.constraints,
+        &job_buf,
+        &range_buf,
+        &sample_buf,
+        &sample_colors,
+        &colors,
+        &ids,
+    ];
+    let n = samples.len() as u32;
+    let job_count = jobs.len() as u32;
+    let push_shade = [n];
+    let push_raster: [u32; 6] = [
+        width,
+        height,
+        (1.0f32 / width as f32).to_bits(),
+        (1.0f32 / height as f32).to_bits(),
+        job_count,
+        JOBS_PER_ROW,
+    ];
+    let passes = gpu.run(&[
+        Pass {
+            name: "shade_samples",
+            pipeline: &shade,
+            buffers: &shade_buffers,
+            push: bytemuck::cast_slice(&push_shade),
+            threads: [n, 1, 1],
+        },
+        Pass {
+            name: "raster_interp",
+            pipeline: &raster,
+            buffers: &raster_buffers,
+            push: bytemuck::cast_slice(&push_raster),
+            threads: [job_count.min(JOBS_PER_ROW), job_count.div_ceil(JOBS_PER_ROW).max(1), 1],
+        },
+    ])?;
+    let c: Vec<u32> = counters.read();
+    let colors: Vec<[f32; 4]> = colors.read();
+    let ids: Vec<u32> = ids.read();
+    Ok(InterpImage {
+        colors: colors[..pixels as usize].to_vec(),
+        ids: ids[..pixels as usize].to_vec(),
+        rays: RayCounts { primary: u64::from(n), reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
+        passes,
+    })
+}
