@@ -73,6 +73,9 @@ struct BenchArgs {
     /// Samples per pixel side for the -aa modes.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
     aa: u32,
+    /// Which effects to simulate: those the scene calls for, or all (for comparison).
+    #[arg(long, value_enum, default_value = "auto")]
+    effects: EffectsChoice,
     /// Output directory.
     #[arg(long)]
     out: PathBuf,
@@ -475,6 +478,7 @@ fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
             levels,
             repeat: args.repeat,
             aa: args.aa,
+            all_effects: args.effects == EffectsChoice::All,
         };
         let one = beamseg::bench::run(&gpu, &[(name.clone(), scene.clone())], &config, |msg| {
             bar.set_message(msg.to_owned());

@@ -17,6 +17,7 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
         levels: vec![2],
         repeat: 2,
         aa: 2,
+        all_effects: false,
     };
     let report = with_gpu(|gpu| {
         let mut calls = 0;

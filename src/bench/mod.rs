@@ -27,6 +27,8 @@ pub struct BenchConfig {
     pub repeat: usize,
     /// n for the n x n supersampling of the -aa modes.
     pub aa: u32,
+    /// Force every effect on (`--effects all`) instead of those the scene calls for.
+    pub all_effects: bool,
 }
 
 /// Error of an image against a ground truth, on 8-bit sRGB values.
@@ -107,6 +109,8 @@ pub struct BenchRecord {
     pub level: u32,
     /// Level simulated.
     pub level_used: u32,
+    /// Effects simulated, joined by `+`.
+    pub effects: String,
     /// Timed repeats.
     pub repeats: usize,
     /// GPU milliseconds (sum of the passes' timestamps).
@@ -161,7 +165,7 @@ pub fn run(
     let mut records = Vec::new();
     for (name, scene) in scenes {
         for &level in &config.levels {
-            let effects = Effects::of(scene, level);
+            let effects = if config.all_effects { Effects::all(level) } else { Effects::of(scene, level) };
             for &size in &config.sizes {
                 let mut truths: BTreeMap<&'static str, (Output, f64)> = BTreeMap::new();
                 let mut group = Vec::new();
@@ -197,6 +201,7 @@ pub fn run(
                         height: size.1,
                         level,
                         level_used: out.stats.level_used,
+                        effects: out.stats.effects.join("+"),
                         repeats: gpu_ms.len(),
                         gpu_ms: Spread::of(&gpu_ms),
                         segment_ms: Spread::of(&seg_ms),
@@ -246,7 +251,7 @@ impl BenchReport {
     /// The records as CSV (one line per configuration, header first).
     pub fn to_csv(&self) -> String {
         let mut s = String::from(
-            "scene,mode,width,height,level,level_used,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,segment_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,leaves,passes\n",
+            "scene,mode,width,height,level,level_used,effects,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,segment_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,leaves,passes\n",
         );
         for r in &self.records {
             let (psnr, mean, max, frac) = match r.error {
@@ -261,13 +266,14 @@ impl BenchReport {
             let passes: Vec<String> = r.passes.iter().map(|(k, v)| format!("{k}={v:.3}")).collect();
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.2},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.2},{},{},{},{},{},{},{},{},{},{}",
                 r.scene,
                 r.mode,
                 r.width,
                 r.height,
                 r.level,
                 r.level_used,
+                r.effects,
                 r.repeats,
                 r.time_ms.median,
                 r.time_ms.min,

@@ -61,13 +61,8 @@ impl Beam {
 
     /// The beam seen in mirror face `m` (with plane `plane`) from this beam.
     pub fn reflected(&self, m: FaceId, plane: &Plane) -> Beam {
-        let r = DMat3::IDENTITY
-            - 2.0
-                * DMat3::from_cols(
-                    plane.normal * plane.normal.x,
-                    plane.normal * plane.normal.y,
-                    plane.normal * plane.normal.z,
-                );
+        // L_{k+1} = L_k * L_R: cam_{k+1} = Rcam * L_k * L_R; e_{k+1} = R(e_k) (so T_{k+1}(e_{k+1}) = eye).
+        let r = super::tree::Unfold::reflection(plane).linear;
         Beam {
             eye: plane.reflect_point(self.eye),
             cam: self.cam * r,
