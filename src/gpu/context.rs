@@ -128,8 +128,11 @@ pub struct Gpu {
     query_pool: Option<vk::QueryPool>,
     timestamp_period_ns: Option<f32>,
     info: DeviceInfo,
-    pipelines: RefCell<HashMap<(String, Vec<(u32, u32)>), Arc<ComputePipeline>>>,
+    pipelines: RefCell<HashMap<PipelineKey, Arc<ComputePipeline>>>,
 }
+
+/// Pipeline cache key: shader name and its specialisation constants (id, bits).
+type PipelineKey = (String, Vec<(u32, u32)>);
 
 /// Most passes one batch can time.
 const MAX_TIMED_PASSES: u32 = 64;
@@ -523,12 +526,9 @@ fn check_interface(p: &Pass<'_>, info: &DeviceInfo) -> Result<(), GpuError> {
         return Err(err(format!("push constants are {} bytes, shader expects {}", p.push.len(), si.push_constant_size)));
     }
     let g = p.pipeline.groups_for(p.threads);
-    for i in 0..3 {
-        if g[i] > info.max_compute_work_group_count[i] {
-            return Err(err(format!(
-                "{} workgroups in dimension {i} exceed the device limit {}",
-                g[i], info.max_compute_work_group_count[i]
-            )));
+    for (i, (&n, &limit)) in g.iter().zip(&info.max_compute_work_group_count).enumerate() {
+        if n > limit {
+            return Err(err(format!("{n} workgroups in dimension {i} exceed the device limit {limit}")));
         }
     }
     Ok(())
