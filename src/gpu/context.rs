@@ -298,7 +298,7 @@ impl Gpu {
 
     /// The pipeline of shader `name` with the given specialisation constants (cached by both).
     pub fn pipeline(&self, name: &str, spec: &[(u32, SpecValue)]) -> Result<Arc<ComputePipeline>, GpuError> {
-        let key = (name.to_owned(), spec.iter().map(|(i, v)| (*i, spec_bits(*v))).collect::<Vec<_>>());
+        let key = (name.to_owned(), spec.iter().map(|(i, v)| (*i, v.bits())).collect::<Vec<_>>());
         if let Some(p) = self.pipelines.borrow().get(&key) {
             return Ok(p.clone());
         }
@@ -493,13 +493,6 @@ impl Drop for Guard<'_> {
             self.device.free_command_buffers(self.command_pool, &[self.cmd]);
             self.device.destroy_descriptor_pool(self.pool, None);
         }
-    }
-}
-
-fn spec_bits(v: SpecValue) -> u32 {
-    match v {
-        SpecValue::Bool(b) => u32::from(b),
-        SpecValue::U32(u) => u,
     }
 }
 

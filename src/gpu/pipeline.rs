@@ -16,7 +16,8 @@ pub enum SpecValue {
 }
 
 impl SpecValue {
-    fn bits(self) -> u32 {
+    /// The 32-bit value Vulkan receives.
+    pub(crate) fn bits(self) -> u32 {
         match self {
             SpecValue::Bool(b) => u32::from(b),
             SpecValue::U32(v) => v,
