@@ -59,7 +59,7 @@ struct BenchArgs {
     #[arg(required = true)]
     scenes: Vec<PathBuf>,
     /// Modes to time, comma separated.
-    #[arg(long, value_delimiter = ',', value_parser = parse_mode, default_value = "flat,interp,exact,exact-aa,reference,reference-aa")]
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "flat,interp,exact,exact-aa,reference,reference-aa")]
     modes: Vec<Mode>,
     /// Image sizes, comma separated.
     #[arg(long, value_delimiter = ',', value_parser = parse_size, default_value = "256x256,512x512,1024x1024")]
@@ -81,11 +81,6 @@ struct BenchArgs {
     out: PathBuf,
 }
 
-fn parse_mode(s: &str) -> Result<Mode, String> {
-    Mode::from_name(s).ok_or_else(|| {
-        format!("unknown mode {s:?}; modes: {}", Mode::ALL.map(|m| m.name()).join(", "))
-    })
-}
 
 #[derive(clap::Args)]
 struct SegmentArgs {
@@ -111,45 +106,13 @@ struct SegmentArgs {
     effects: EffectsChoice,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum ModeArg {
-    /// Per-pixel compute ray tracer: the ground truth.
-    Reference,
-    /// One representative ray per leaf region, flat colours (the paper's method).
-    Flat,
-    /// The region ID buffer in false colours with boundaries.
-    Regions,
-    /// A few rays per piece (interior point and vertices pulled inside), colours interpolated.
-    Interp,
-    /// Every pixel shaded along its region's known path (no BVH search): equals the reference.
-    Exact,
-    /// `exact`, plus --aa N x N supersampling of region-edge and shadow-edge pixels.
-    ExactAa,
-    /// Every pixel supersampled --aa N x N by the reference tracer.
-    ReferenceAa,
-}
-
-impl ModeArg {
-    fn mode(self) -> Mode {
-        match self {
-            ModeArg::Reference => Mode::Reference,
-            ModeArg::Flat => Mode::Flat,
-            ModeArg::Regions => Mode::Regions,
-            ModeArg::Interp => Mode::Interp,
-            ModeArg::Exact => Mode::Exact,
-            ModeArg::ExactAa => Mode::ExactAa,
-            ModeArg::ReferenceAa => Mode::ReferenceAa,
-        }
-    }
-}
-
 #[derive(clap::Args)]
 struct RenderArgs {
     /// Scene file (TOML).
     scene: PathBuf,
     /// Render mode.
     #[arg(long, value_enum, default_value = "reference")]
-    mode: ModeArg,
+    mode: Mode,
     /// Image size WIDTHxHEIGHT, or several separated by commas: one segmentation serves them all,
     /// and each size gets its own file (NAME-WxH.png).
     #[arg(long, default_value = "512x512", value_parser = parse_size, value_delimiter = ',')]
@@ -343,7 +306,7 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     let start = Instant::now();
     let scene = load(&args.scene)?;
     let level = level_of(&scene, args.level)?;
-    let mode = args.mode.mode();
+    let mode = args.mode;
     if args.check_coverage && !matches!(mode, Mode::Flat | Mode::Regions) {
         bail!("--check-coverage checks the span pass of the flat and regions modes");
     }

@@ -4,21 +4,9 @@ mod gpu_common;
 
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
-use beamseg::scene::{load_scene, Effects, Scene};
-use gpu_common::with_gpu;
-use std::path::{Path, PathBuf};
+use beamseg::scene::Effects;
+use gpu_common::{shipped_scenes, with_gpu};
 
-fn shipped_scenes() -> Vec<(String, Scene)> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"))
-        .expect("scenes/ exists")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    v.sort();
-    v.into_iter()
-        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), load_scene(&p).unwrap_or_else(|e| panic!("{e}"))))
-        .collect()
-}
 
 /// PSNR in dB of two linear images after 8-bit sRGB encoding (what a viewer sees).
 pub fn psnr(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {

@@ -9,21 +9,11 @@ use beamseg::gpu::Gpu;
 use beamseg::render::image::linear_to_srgb;
 use beamseg::render::reference::{render_reference, Rendered};
 use beamseg::render::GpuScene;
-use beamseg::scene::{load_scene, parse_scene, Effects, Scene};
+use beamseg::scene::{parse_scene, Effects, Scene};
 use glam::DVec3;
-use gpu_common::with_gpu;
-use std::path::{Path, PathBuf};
+use gpu_common::{shipped_scenes, with_gpu};
+use std::path::Path;
 
-fn shipped_scenes() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"))
-        .expect("scenes/ exists")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    v.sort();
-    assert!(!v.is_empty(), "no scenes in scenes/");
-    v
-}
 
 fn render(gpu: &Gpu, scene: &Scene, w: u32, h: u32, level: u32) -> Rendered {
     let gscene = GpuScene::upload(gpu, scene).expect("upload");
@@ -42,8 +32,7 @@ fn gpu_tracer_matches_cpu_twin_on_every_scene() {
     const W: u32 = 128;
     const H: u32 = 128;
     with_gpu(|gpu| {
-        for path in shipped_scenes() {
-            let scene = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+        for (path, scene) in shipped_scenes() {
             let level = scene.settings.max_level;
             let g = render(gpu, &scene, W, H, level);
             let c = trace_image(&scene, W, H, level);
@@ -52,14 +41,14 @@ fn gpu_tracer_matches_cpu_twin_on_every_scene() {
             for i in 0..n {
                 let cp = &c.pixels[i];
                 let d = (0..3).map(|k| (srgb8(f64::from(g.colors[i][k])) - srgb8(cp.color[k])).abs()).max().unwrap();
-                assert!(g.colors[i].iter().all(|v| v.is_finite()), "{}: NaN at pixel {i}", path.display());
+                assert!(g.colors[i].iter().all(|v| v.is_finite()), "{}: NaN at pixel {i}", path);
                 worst = worst.max(d);
                 colour_off += usize::from(d > 2);
                 path_off += usize::from(g.path_ids[i] != path_hash(&cp.path));
             }
-            eprintln!("{}: colour off {colour_off}/{n} (worst {worst}/255), path off {path_off}/{n}", path.display());
-            assert!(colour_off * 1000 <= n, "{}: {colour_off} of {n} pixels differ by more than 2/255 (worst {worst})", path.display());
-            assert!(path_off * 1000 <= n, "{}: {path_off} of {n} path ids differ", path.display());
+            eprintln!("{}: colour off {colour_off}/{n} (worst {worst}/255), path off {path_off}/{n}", path);
+            assert!(colour_off * 1000 <= n, "{}: {colour_off} of {n} pixels differ by more than 2/255 (worst {worst})", path);
+            assert!(path_off * 1000 <= n, "{}: {path_off} of {n} path ids differ", path);
         }
     });
 }

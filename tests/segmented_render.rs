@@ -10,25 +10,10 @@ use beamseg::render::image::to_srgb8;
 use beamseg::render::reference::render_reference;
 use beamseg::render::segmented::{raster_regions, shade_leaves, GpuRegions, RasterOptions};
 use beamseg::render::GpuScene;
-use beamseg::scene::{load_scene, Effects, Scene};
+use beamseg::scene::{Effects, Scene};
 use beamseg::segment::{segment, RegionTree, SegmentParams};
-use gpu_common::with_gpu;
-use std::path::{Path, PathBuf};
+use gpu_common::{shipped_scenes, with_gpu};
 
-fn shipped_scenes() -> Vec<(String, Scene)> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"))
-        .expect("scenes/ exists")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    v.sort();
-    v.into_iter()
-        .map(|p| {
-            let s = load_scene(&p).unwrap_or_else(|e| panic!("{e}"));
-            (p.file_stem().unwrap().to_string_lossy().into_owned(), s)
-        })
-        .collect()
-}
 
 fn segment_for(scene: &Scene, w: u32, h: u32, level: u32) -> (RegionTree, Effects) {
     let effects = Effects::of(scene, level);

@@ -3,8 +3,8 @@
 //! supersamples the pixels on region edges (known exactly from the ID buffer) and shadow edges.
 
 use super::layout::GpuFrame;
-use super::segmented::{GpuRegions, JOBS_PER_ROW};
-use super::spans::span_jobs;
+use super::segmented::GpuRegions;
+use super::spans::{span_jobs, span_threads, JOBS_PER_ROW};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, Pass, PassTiming};
 use crate::scene::{Effects, Scene};
@@ -75,7 +75,7 @@ pub fn render_exact(
         pipeline: &exact,
         buffers: &exact_buffers,
         push: bytemuck::cast_slice(&push_exact),
-        threads: [job_count.min(JOBS_PER_ROW), job_count.div_ceil(JOBS_PER_ROW).max(1), 1],
+        threads: span_threads(job_count),
     }];
     let aa_pipeline = match aa {
         Some(_) => Some(gpu.pipeline("aa_boundary", &spec)?),

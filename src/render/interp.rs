@@ -4,8 +4,8 @@
 //! colour interpolates the Fresnel-weighted reflection with it.
 
 use super::layout::GpuFrame;
-use super::segmented::{GpuRegions, JOBS_PER_ROW};
-use super::spans::span_jobs;
+use super::segmented::GpuRegions;
+use super::spans::{span_jobs, span_push, span_threads};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, Pass, PassTiming};
 use crate::scene::{Effects, Scene};
@@ -110,14 +110,7 @@ pub fn render_interp(
     let n = samples.len() as u32;
     let job_count = jobs.len() as u32;
     let push_shade = [n];
-    let push_raster: [u32; 6] = [
-        width,
-        height,
-        (1.0f32 / width as f32).to_bits(),
-        (1.0f32 / height as f32).to_bits(),
-        job_count,
-        JOBS_PER_ROW,
-    ];
+    let push_raster = span_push(width, height, job_count);
     let passes = gpu.run(&[
         Pass {
             name: "shade_samples",
@@ -131,7 +124,7 @@ pub fn render_interp(
             pipeline: &raster,
             buffers: &raster_buffers,
             push: bytemuck::cast_slice(&push_raster),
-            threads: [job_count.min(JOBS_PER_ROW), job_count.div_ceil(JOBS_PER_ROW).max(1), 1],
+            threads: span_threads(job_count),
         },
     ])?;
     let c: Vec<u32> = counters.read();

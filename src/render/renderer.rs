@@ -14,8 +14,8 @@ use serde::Serialize;
 use std::collections::HashMap;
 use std::time::Instant;
 
-/// What to render.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+/// What to render (the doc comments are the `--mode` help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Mode {
     /// Per-pixel compute ray tracer (ground truth).

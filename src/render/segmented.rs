@@ -4,16 +4,12 @@
 //! leaf id and the leaf's colour of every pixel.
 
 use super::layout::GpuFrame;
-use super::spans::span_jobs;
+use super::spans::{span_jobs, span_push, span_threads};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Buffer, Gpu, Pass, SpecValue};
 use crate::scene::{Effects, Scene};
 use crate::segment::tables::{pack, GpuTables};
 use crate::segment::RegionTree;
-
-/// Invocations per row of the raster dispatch (jobs are laid out in rows of this many, so that
-/// millions of jobs stay within the device's workgroup-count limit).
-pub(crate) const JOBS_PER_ROW: u32 = 64 * 1024;
 
 /// Specialisation constant ids of `raster_regions.comp`.
 const SPEC_CHECK_COVERAGE: u32 = 10;
@@ -167,15 +163,7 @@ pub fn raster_regions(
     ];
     let pipeline = gpu.pipeline("raster_regions", &spec)?;
     let job_count = jobs.len() as u32;
-    let rows = job_count.div_ceil(JOBS_PER_ROW).max(1);
-    let push: [u32; 6] = [
-        width,
-        height,
-        (1.0f32 / width as f32).to_bits(),
-        (1.0f32 / height as f32).to_bits(),
-        job_count,
-        JOBS_PER_ROW,
-    ];
+    let push = span_push(width, height, job_count);
     let buffers =
         [&regions.lines, &regions.pieces, &regions.constraints, &job_buf, leaf_rgba8, &ids, &rgba, &coverage];
     let t = gpu.run(&[Pass {
@@ -183,7 +171,7 @@ pub fn raster_regions(
         pipeline: &pipeline,
         buffers: &buffers,
         push: bytemuck::cast_slice(&push),
-        threads: [job_count.min(JOBS_PER_ROW), rows, 1],
+        threads: span_threads(job_count),
     }])?;
     let ids_v: Vec<u32> = ids.read();
     let rgba8 = if shading.is_some() {

@@ -19,3 +19,18 @@ pub fn span_jobs(pieces: &[GpuPiece], height: u32) -> Vec<[u32; 2]> {
     }
     jobs
 }
+
+/// Invocations per row of a span dispatch: jobs are laid out in rows of this many, so that
+/// millions of jobs stay within the device's workgroup-count limit.
+pub const JOBS_PER_ROW: u32 = 64 * 1024;
+
+/// Push constants of the span passes (`width, height, 1/width, 1/height, job_count,
+/// jobs_per_row`): the reciprocals rounded on the CPU, as `geometry::pixel_centre_f32` does.
+pub fn span_push(width: u32, height: u32, job_count: u32) -> [u32; 6] {
+    [width, height, (1.0f32 / width as f32).to_bits(), (1.0f32 / height as f32).to_bits(), job_count, JOBS_PER_ROW]
+}
+
+/// Dispatch size (invocations) for `job_count` span jobs.
+pub fn span_threads(job_count: u32) -> [u32; 3] {
+    [job_count.min(JOBS_PER_ROW), job_count.div_ceil(JOBS_PER_ROW).max(1), 1]
+}
