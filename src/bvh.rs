@@ -42,14 +42,16 @@ struct Item {
 }
 
 impl Bvh {
-    /// Builds the hierarchy over all faces of `scene`.
-    pub fn build(scene: &Scene) -> Self {
+    /// Builds the hierarchy over all faces of `scene`, with boxes in coordinates relative to
+    /// `origin` (the GPU works relative to the eye; see `render::layout`).
+    pub fn build(scene: &Scene, origin: DVec3) -> Self {
         let mut items: Vec<Item> = scene
             .faces
             .iter()
             .enumerate()
             .map(|(i, f)| {
                 let (lo, hi) = f.bounds();
+                let (lo, hi) = (lo - origin, hi - origin);
                 Item { lo, hi, centre: (lo + hi) * 0.5, face: i as u32 }
             })
             .collect();

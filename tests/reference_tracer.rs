@@ -129,6 +129,8 @@ rotate = [40.0, 10.0, 70.0]
                 }
                 let origin = target - dir.normalize_or(DVec3::X) * 20.0;
                 let d = target - origin;
+                // The GPU works relative to the eye (render::layout::gpu_origin).
+                let origin = origin - scene.camera.eye;
                 rays.push(TestRay {
                     origin: [origin.x as f32, origin.y as f32, origin.z as f32, 0.0],
                     dir: [d.x as f32, d.y as f32, d.z as f32, 0.0],

@@ -17,7 +17,10 @@ bool box_hit(BvhNode n, vec3 o, vec3 inv_d, float t_max) {
     vec3 tf = max(t0, t1);
     float t_near = max(max(tn.x, tn.y), max(tn.z, 0.0));
     float t_far = min(min(tf.x, tf.y), tf.z);
-    return t_near <= t_far && t_near <= t_max;
+    // A few ulps of slack (Ize, "Robust BVH ray traversal"): the slab products round, and a box
+    // whose face holds a hit at exactly t_max (a coplanar tie) must still be visited.
+    const float slack = 1.0 + 8.0 * 1.2e-7;
+    return t_near <= t_far * slack && t_near <= t_max * slack;
 }
 
 // Reciprocal direction with zero components replaced by a tiny value of the same sign, so that
@@ -53,7 +56,9 @@ uint nearest_hit(vec3 o, vec3 d, uint exclude, out float t_hit) {
                 }
                 Face face = faces[f];
                 float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, true);
-                if (t > 0.0 && t < best_t) {
+                // Exact ties (coplanar overlapping faces) go to the lowest face id, as in the
+                // segmentation and the CPU twin, whatever the BVH order.
+                if (t > 0.0 && (t < best_t || (t == best_t && f < best))) {
                     best_t = t;
                     best = f;
                 }

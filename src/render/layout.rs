@@ -1,5 +1,9 @@
 //! CPU twins of the GPU structs in `shaders/include/scene.glsl` (`#[repr(C)]`, std430) and the
 //! packing of a [`Scene`] into them. `tests/gpu_layout.rs` checks sizes and offsets against naga.
+//!
+//! Every position sent to the GPU is relative to the camera's eye ([`gpu_origin`]): the
+//! subtraction is done in `f64` before rounding to `f32`, so precision follows the distance from
+//! the eye, not from the world origin (a scene translated by 1e5 renders like the original).
 
 use crate::bvh::Bvh;
 use crate::scene::{Scene, View};
@@ -104,24 +108,30 @@ pub struct SceneTables {
     pub face_order: Vec<u32>,
 }
 
+/// The world point that is the GPU's coordinate origin: the eye.
+pub fn gpu_origin(scene: &Scene) -> glam::DVec3 {
+    scene.camera.eye
+}
+
 fn v4(v: glam::DVec3, w: f32) -> [f32; 4] {
     [v.x as f32, v.y as f32, v.z as f32, w]
 }
 
 impl SceneTables {
-    /// Packs the scene and its BVH.
+    /// Packs the scene and its BVH (built relative to [`gpu_origin`]).
     pub fn new(scene: &Scene, bvh: &Bvh) -> Self {
+        let origin = gpu_origin(scene);
         let mut vertices = Vec::new();
         let faces = scene
             .faces
             .iter()
             .map(|f| {
                 let first = vertices.len() as u32;
-                vertices.extend(f.vertices.iter().map(|v| v4(*v, 1.0)));
+                vertices.extend(f.vertices.iter().map(|v| v4(*v - origin, 1.0)));
                 let m = &scene.materials[f.material];
                 let flags = if m.is_mirror() { FACE_MIRROR } else { 0 } | if m.fresnel { FACE_FRESNEL } else { 0 };
                 GpuFace {
-                    plane: v4(f.plane.normal, f.plane.d as f32),
+                    plane: v4(f.plane.normal, (f.plane.d - f.plane.normal.dot(origin)) as f32),
                     first_vertex: first,
                     vertex_count: f.vertices.len() as u32,
                     material: f.material as u32,
@@ -138,7 +148,7 @@ impl SceneTables {
             .lights
             .iter()
             .map(|l| GpuLight {
-                position: l.position.as_vec3().to_array(),
+                position: (l.position - origin).as_vec3().to_array(),
                 shadows: u32::from(l.shadows),
                 intensity: v4(l.intensity, 0.0),
             })
@@ -161,7 +171,7 @@ impl GpuFrame {
     /// Frame constants for a `width` x `height` render of `scene` down to `max_level`.
     pub fn new(scene: &Scene, view: &View, width: u32, height: u32, max_level: u32) -> Self {
         Self {
-            eye: v4(view.eye, 0.0),
+            eye: v4(view.eye - gpu_origin(scene), 0.0),
             right: v4(view.right * view.half_w, 0.0),
             up: v4(view.up * view.half_h, 0.0),
             forward: v4(view.forward, 0.0),

@@ -39,7 +39,7 @@ pub const MAX_BVH_DEPTH: u32 = 64;
 impl GpuScene {
     /// Builds the BVH and uploads every table.
     pub fn upload(gpu: &Gpu, scene: &Scene) -> Result<Self, RenderError> {
-        let bvh = Bvh::build(scene);
+        let bvh = Bvh::build(scene, layout::gpu_origin(scene));
         if bvh.depth > MAX_BVH_DEPTH {
             return Err(RenderError::BvhTooDeep(bvh.depth));
         }
