@@ -1,8 +1,9 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// `exact` mode: every pixel shaded along its leaf's known path, one invocation per (piece, row)
-// so the piece's path is fetched once per span (see LAVAPIPE.md), writing colour, leaf id and the
-// shadow mask that the anti-aliasing pass uses to find shadow edges.
+// `exact` mode: every pixel shaded along its leaf's known path, one invocation per (piece, row,
+// chunk of SHADE_CHUNK pixels) so the piece's path is fetched once per chunk of its span (see
+// LAVAPIPE.md) while every invocation does a bounded share of the work; writes colour, leaf id
+// and the shadow mask that the anti-aliasing pass uses to find shadow edges.
 layout(local_size_x = 64) in;
 
 #include "cut.glsl"
@@ -11,7 +12,7 @@ layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 7) readonly buffer Lines { CutLine lines[]; };
 layout(std430, set = 0, binding = 8) readonly buffer Pieces { Piece pieces[]; };
 layout(std430, set = 0, binding = 9) readonly buffer Constraints { uint constraints[]; };
-layout(std430, set = 0, binding = 10) readonly buffer Jobs { uvec2 jobs[]; };
+layout(std430, set = 0, binding = 10) readonly buffer Jobs { uvec4 jobs[]; };  // piece, row, first pixel
 layout(std430, set = 0, binding = 11) readonly buffer Leaves { Leaf leaves[]; };
 layout(std430, set = 0, binding = 12) readonly buffer Paths { uint paths[]; };
 layout(std430, set = 0, binding = 13) writeonly buffer Colors { vec4 colors[]; };
@@ -23,6 +24,8 @@ layout(push_constant) uniform Push {
     uint job_count;
     uint jobs_per_row;
 } pc;
+
+const int SHADE_CHUNK = 32;  // render::spans::SHADE_CHUNK
 
 #include "spans.glsl"
 #include "exact.glsl"
@@ -38,6 +41,8 @@ void main() {
     int lo;
     int hi;
     find_span(piece, row, int(frame.size.x), frame.inv_size.x, int(frame.size.y), frame.inv_size.y, lo, hi);
+    lo = max(lo, int(jobs[job].z));
+    hi = min(hi, int(jobs[job].z) + SHADE_CHUNK);
     Leaf leaf = leaves[piece.leaf];
     uint base = uint(row) * frame.size.x;
     uint reflection_rays = 0u;

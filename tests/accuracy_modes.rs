@@ -85,3 +85,21 @@ fn interp_is_no_worse_than_flat() {
         }
     });
 }
+
+/// Regression: on lavapipe, span loops with expensive per-pixel shading lost the tail of long
+/// spans (3,159 unwritten pixels on boxes-40 at 1024x1024) until the exact pass cut spans into
+/// chunks. At that size every pixel is written and exact still equals the reference.
+#[test]
+fn exact_writes_every_pixel_of_long_spans() {
+    const W: u32 = 1024;
+    let (name, scene) = shipped_scenes().into_iter().find(|(n, _)| n == "boxes-40").expect("boxes-40 is shipped");
+    with_gpu(|gpu| {
+        let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).unwrap();
+        let exact = r.render(Mode::Exact, W, W, &RenderOptions::default()).unwrap();
+        let unwritten = exact.colors.iter().filter(|c| c[3] != 1.0).count();
+        assert_eq!(unwritten, 0, "{name}: {unwritten} pixels never shaded by the exact pass");
+        let reference = r.render(Mode::Reference, W, W, &RenderOptions::default()).unwrap();
+        let e = beamseg::bench::image_error(&exact.colors, &reference.colors);
+        assert!(e.frac_off <= 1e-3, "{name}: exact differs from reference by more than 1/255 on {:.4}% of pixels", 100.0 * e.frac_off);
+    });
+}

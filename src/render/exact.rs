@@ -4,7 +4,7 @@
 
 use super::layout::GpuFrame;
 use super::segmented::GpuRegions;
-use super::spans::{span_jobs, span_threads, JOBS_PER_ROW};
+use super::spans::{shade_jobs, span_threads, JOBS_PER_ROW};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, Pass, PassTiming};
 use crate::scene::{Effects, Scene};
@@ -40,7 +40,7 @@ pub fn render_exact(
     let pixels = u64::from(width) * u64::from(height);
     let view = scene.camera.view(f64::from(width) / f64::from(height));
     let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
-    let jobs = span_jobs(&regions.tables.pieces, height);
+    let jobs = shade_jobs(&regions.tables.pieces, width, height);
     let job_buf = gpu.upload("span jobs", &jobs)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;

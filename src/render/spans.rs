@@ -20,6 +20,29 @@ pub fn span_jobs(pieces: &[GpuPiece], height: u32) -> Vec<[u32; 2]> {
     jobs
 }
 
+/// Pixels per job of the per-pixel span passes (`exact`): long spans are cut into chunks so
+/// that every invocation does a bounded amount of shading and lanes stay evenly loaded.
+pub const SHADE_CHUNK: u32 = 32;
+
+/// Jobs `[piece, row, first_pixel, 0]` of the per-pixel span passes: the (piece, row) jobs of
+/// [`span_jobs`], each cut into chunks of [`SHADE_CHUNK`] pixels over the columns the piece's
+/// bounding box can touch (plus a pixel of margin; the pass clips the exact span to its chunk).
+pub fn shade_jobs(pieces: &[GpuPiece], width: u32, height: u32) -> Vec<[u32; 4]> {
+    let w = f64::from(width);
+    let mut jobs = Vec::new();
+    for [p, row] in span_jobs(pieces, height) {
+        let b = &pieces[p as usize].bbox;
+        let lo = (((f64::from(b[0]) + 1.0) * 0.5 * w - 0.5).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
+        let hi = (((f64::from(b[2]) + 1.0) * 0.5 * w - 0.5).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
+        let mut x = lo - lo % SHADE_CHUNK;
+        while x <= hi {
+            jobs.push([p, row, x, 0]);
+            x += SHADE_CHUNK;
+        }
+    }
+    jobs
+}
+
 /// Invocations per row of a span dispatch: jobs are laid out in rows of this many, so that
 /// millions of jobs stay within the device's workgroup-count limit.
 pub const JOBS_PER_ROW: u32 = 64 * 1024;
