@@ -89,6 +89,100 @@ fn grazing_views_and_faces_through_the_eye_plane() {
 }
 
 #[test]
+fn an_eye_a_hair_above_a_floor_sees_it_below_the_horizon() {
+    // A floor reaching far behind and ahead of an eye that looks along it: from 1e-9 above, the
+    // floor covers the lower half of the screen (up to its far edge, a hair below the horizon);
+    // from exactly in its plane or below, it is not seen at all. No tolerance may cull it.
+    for (dy, want_half) in [(1e-9, true), (0.0, false), (-1e-9, false)] {
+        let mut s = testing::empty_scene(Camera {
+            eye: DVec3::new(0.0, dy, 0.0),
+            look_at: DVec3::new(0.0, dy, -1.0),
+            up: DVec3::Y,
+            fov_y_deg: 60.0,
+        });
+        testing::add_quad(
+            &mut s,
+            DVec3::ZERO,
+            DVec3::new(0.0, 0.0, 20.0),
+            DVec3::new(5.0, 0.0, 0.0),
+            testing::GREY,
+        );
+        testing::add_box(
+            &mut s,
+            DVec3::new(1.0, 0.5, -6.0),
+            DVec3::splat(0.5),
+            DMat3::IDENTITY,
+            [testing::RED; 6],
+        );
+        let tree = segment(&s, &SegmentParams::new(1.0, 1));
+        let floor: f64 = tree.regions.iter().filter(|r| r.face == Some(0)).map(|r| r.area).sum();
+        if want_half {
+            assert!(
+                (1.9..=2.0 + 1e-6).contains(&floor),
+                "eye {dy:e} above the floor: floor area {floor} of the screen's 4"
+            );
+        } else {
+            assert_eq!(floor, 0.0, "eye {dy:e} above the floor: the floor must not be seen");
+        }
+        check_hard(&format!("eye {dy:e} above a long floor"), &s, 2);
+    }
+}
+
+#[test]
+fn a_mesh_of_faces_each_below_the_threshold_still_hides_what_is_behind_it() {
+    // A 40 x 40 grid of quads covering [-0.25, 0.25]² of the screen in front of a wall, with the
+    // threshold raised to 1e-4 of the screen: every quad (4e-5 of the screen) is below it. The
+    // pieces they cover must still go to mesh faces (not fall through to the wall), and every
+    // leaf's representative point must trace its leaf's path.
+    let mut s = testing::empty_scene(Camera {
+        eye: DVec3::new(0.0, 0.0, 4.0),
+        look_at: DVec3::ZERO,
+        up: DVec3::Y,
+        fov_y_deg: 90.0,
+    });
+    testing::add_quad(&mut s, DVec3::new(0.0, 0.0, -4.0), DVec3::X * 10.0, DVec3::Y * 10.0, testing::GREY);
+    let n = 40;
+    let h = 1.0 / n as f64; // half-size of a quad: the grid spans [-1, 1]² at distance 4
+    for i in 0..n {
+        for j in 0..n {
+            let c = DVec3::new(-1.0 + (2 * i + 1) as f64 * h, -1.0 + (2 * j + 1) as f64 * h, 0.0);
+            testing::add_quad(
+                &mut s,
+                c,
+                DVec3::X * h,
+                DVec3::Y * h,
+                if (i + j) % 2 == 0 { testing::RED } else { testing::BLUE },
+            );
+        }
+    }
+    let params = SegmentParams { aspect: 1.0, max_level: 1, area_threshold: 1e-4 };
+    let tree = segment(&s, &params);
+    let mesh: f64 = tree.regions.iter().filter(|r| r.face.is_some_and(|f| f > 0)).map(|r| r.area).sum();
+    let wall: f64 = tree.regions.iter().filter(|r| r.face == Some(0)).map(|r| r.area).sum();
+    assert!(
+        (mesh - 0.25).abs() < 0.05,
+        "the mesh covers 0.25 of the screen's 4 but got {mesh} (wall {wall})"
+    );
+    // Cut out and bisected down to parts of a few thresholds, each going to a mesh face.
+    let mesh_regions = tree.regions.iter().filter(|r| r.face.is_some_and(|f| f > 0)).count();
+    assert!(
+        mesh_regions >= 50,
+        "the mesh is kept at threshold resolution, not as one face: {mesh_regions} regions"
+    );
+    common::check_coverage(&tree, 128, 128, 5_000, 4).unwrap();
+    let view = s.camera.view(1.0);
+    for &r in &tree.leaves {
+        let reg = &tree.regions[r];
+        let traced = beamseg::cpu::trace_reference::trace_pixel(&s, &view, reg.interior, 1).path;
+        assert_eq!(
+            traced, reg.path,
+            "leaf {r} (area {:e}): its interior {} traces another path",
+            reg.area, reg.interior
+        );
+    }
+}
+
+#[test]
 fn vertices_on_mirror_planes_stay_put() {
     // A box standing on a mirror (shared plane), and a box crossing a mirror's plane.
     let mut s = testing::empty_scene(Camera {

@@ -1037,18 +1037,12 @@ fn case12a_ten_thousand_face_mesh_time_and_memory() {
 
 /// Case 12b — the 10,000-face torus of case 12a. Claim: the common contract.
 ///
-/// Bug (found by this test): the area threshold's "a face overlapping a piece by less than the
-/// threshold does not claim it" is applied face by face, so an open piece covered completely by
-/// several tiny faces, each overlapping it by less than the threshold (4e-8 NDC), is claimed by
-/// none of them and then by a face behind them. Seen in the back mirror (face 1), the torus's
-/// faces are that small: about 30,000 refused splits, and a spurious level-2 region [1, 2] (the
-/// front mirror, ~1e-6 NDC in pieces of 4e-8 to 7e-8) on which every ray actually hits torus
-/// faces. Its three level-3 leaves ([1, 2, <torus face>], [1, 2, 0] and [1, 2, BACKGROUND] at the
-/// time of writing) count as 3 representative mismatches; the f64 CPU tracer agrees with the GPU
-/// (e.g. [1, 2748] at (0.7662, 0.9306)), so it is not an f32 effect. Path agreement at 256x256 is
-/// still 100% (the region is ~0.02 pixel).
+/// Regression test: this case found that the rule "a face overlapping a piece by less than the
+/// area threshold does not claim it" was applied face by face, so a piece covered by many tiny
+/// torus faces (each below the threshold) fell through to the mirror behind them: a spurious
+/// region and 3 representative mismatches. Fixed in the segmentation: sub-threshold overlaps still
+/// hide what lies behind them (the piece goes to those faces once they cover half of it).
 #[test]
-#[ignore = "bug: per-face sub-threshold claim refusal leaves pieces hidden by many tiny faces open: 3 representative mismatches"]
 fn case12b_ten_thousand_face_mesh_common_contract() {
     let (scene, _) = torus_scene();
     with_gpu(|gpu| {

@@ -167,6 +167,70 @@ fn dedup_ring(v: &mut Vec<DVec2>) {
     }
 }
 
+/// An approximate centre of the largest circle inside a convex counter-clockwise polygon and its
+/// radius (the Chebyshev centre): bisection on the radius `r`, shrinking the polygon by moving
+/// every edge `r` inwards; the centroid of the last non-empty shrunk polygon is returned. The
+/// point farthest from every edge is where a representative ray is safest from the boundary.
+/// `None` for polygons with fewer than three vertices.
+pub fn inscribed_centre(poly: &[DVec2]) -> Option<(DVec2, f64)> {
+    if poly.len() < 3 {
+        return None;
+    }
+    let n = poly.len();
+    // Inward unit normals and offsets: inside is `normal · x - offset >= 0`.
+    let edges: Vec<(DVec2, f64)> = (0..n)
+        .filter_map(|i| {
+            let (p, q) = (poly[i], poly[(i + 1) % n]);
+            let d = q - p;
+            let len = d.length();
+            (len > 0.0).then(|| {
+                let nrm = DVec2::new(-d.y, d.x) / len;
+                (nrm, nrm.dot(p))
+            })
+        })
+        .collect();
+    let (lo, hi) = bbox(poly);
+    let (mut r_in, mut r_out) = (0.0, 0.5 * (hi - lo).min_element());
+    let mut best = centroid(poly);
+    let (mut a, mut b) = (Vec::with_capacity(n + 4), Vec::with_capacity(n + 4));
+    // 24 halvings: the radius to 6e-8 of the polygon's size, plenty for a representative point.
+    for _ in 0..24 {
+        let r = 0.5 * (r_in + r_out);
+        a.clear();
+        a.extend_from_slice(poly);
+        for (nrm, off) in &edges {
+            clip_keep_into(&a, |p| nrm.dot(p) - off - r, &mut b);
+            std::mem::swap(&mut a, &mut b);
+            if a.len() < 3 {
+                break;
+            }
+        }
+        if a.len() < 3 {
+            r_out = r;
+        } else {
+            r_in = r;
+            best = centroid(&a);
+        }
+    }
+    Some((best, r_in))
+}
+
+/// The part of convex `src` where `f >= 0`, written to `dst` (Sutherland-Hodgman, one plane).
+fn clip_keep_into(src: &[DVec2], f: impl Fn(DVec2) -> f64, dst: &mut Vec<DVec2>) {
+    dst.clear();
+    let n = src.len();
+    for i in 0..n {
+        let (p, q) = (src[i], src[(i + 1) % n]);
+        let (dp, dq) = (f(p), f(q));
+        if dp >= 0.0 {
+            dst.push(p);
+        }
+        if (dp > 0.0 && dq < 0.0) || (dp < 0.0 && dq > 0.0) {
+            dst.push(p + (q - p) * (dp / (dp - dq)));
+        }
+    }
+}
+
 /// Whether the polygon is convex and counter-clockwise, allowing turns of `-tol * scale²` where
 /// `scale` is the bounding-box diagonal (rounding of nearly collinear vertices).
 pub fn is_convex_ccw(poly: &[DVec2], tol: f64) -> bool {
@@ -225,6 +289,18 @@ mod tests {
         assert_eq!(bbox(&t), (DVec2::ZERO, DVec2::new(3.0, 3.0)));
         assert_eq!(signed_area(&[t[0], t[2], t[1]]), -4.5);
         assert_eq!(area(&[t[0], t[2], t[1]]), 0.0, "clockwise polygons have no area");
+    }
+
+    #[test]
+    fn the_inscribed_centre_of_a_long_rectangle_is_its_middle() {
+        let r = rect(DVec2::new(0.0, 0.0), DVec2::new(10.0, 1.0));
+        let (c, rad) = inscribed_centre(&r).unwrap();
+        assert!((rad - 0.5).abs() < 1e-6, "radius {rad}");
+        assert!((c.y - 0.5).abs() < 1e-6 && c.x > 0.5 && c.x < 9.5, "centre {c}");
+        // A right triangle with legs 3 and 4 has inradius (3 + 4 - 5) / 2 = 1 at (1, 1).
+        let t = vec![DVec2::new(0.0, 0.0), DVec2::new(4.0, 0.0), DVec2::new(0.0, 3.0)];
+        let (c, rad) = inscribed_centre(&t).unwrap();
+        assert!((rad - 1.0).abs() < 1e-6 && (c - DVec2::ONE).length() < 1e-4, "centre {c} radius {rad}");
     }
 
     fn line_of(a: f32, b: f32, c: f32) -> CutLine {

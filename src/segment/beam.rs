@@ -79,14 +79,17 @@ impl Beam {
         self.cam * (v - self.eye)
     }
 
-    /// The half-planes of fragment `frag`, after back-face culling with the virtual eye and
-    /// clipping by the mirror plane (vertices on it stay put; the mirror itself and faces coplanar
-    /// with it are excluded).
+    /// The half-planes of fragment `frag`, after back-face culling with the virtual eye (strict) and
+    /// clipping by the mirror plane (with tolerance `tol`: vertices on it stay put; the mirror itself
+    /// and faces coplanar with it are excluded).
     pub fn face_lines(&self, scene: &Scene, frag: &Fragment) -> FaceLines {
         let plane = scene.faces[frag.face as usize].plane;
-        // Back-face culling with the virtual eye (NaN-safe: only a clear "in front" passes).
+        // Back-face culling with the virtual eye, strictly and without tolerance, like the tracer's
+        // per-ray test: an eye a hair above a large face still sees it over a large part of the
+        // screen (the floor below the horizon from 1e-9 above it), so a tolerance here would drop
+        // whole regions. An eye exactly in the plane gets an empty cone (zero area, no claim).
         let d = plane.distance(self.eye);
-        if d.is_nan() || d <= self.tol {
+        if d.is_nan() || d <= 0.0 {
             return FaceLines::Hidden;
         }
         let clipped;

@@ -15,10 +15,13 @@
 //! ~1e-9 of the scene extent projected, areas up to ~2e-9 of the screen), so that region counts do
 //! not flicker with rounding-level changes of the input; with `1e-9` they did. A cut that would
 //! leave a part below the threshold is not made: the part goes with the rest of its piece, and a
-//! face overlapping a piece by less than the threshold does not claim it. Nothing is ever dropped,
-//! so the pieces always tile the screen; the refused area is reported in
-//! [`SegmentStats::refused_split_area`] (as a fraction of the screen). In 3D, plane tests (back
-//! faces, mirror planes, BSP) use `geometry::bsp::REL_TOL_3D` (1e-8) of `Scene::extent()`.
+//! face overlapping a piece by less than the threshold does not cut it; such refused overlaps are
+//! kept with the piece and decide it by majority later, so that many faces each below the
+//! threshold still hide what lies behind them (see [`visibility`]). Nothing is ever dropped, so
+//! the pieces always tile the screen; the misassigned area is reported in
+//! [`SegmentStats::refused_split_area`] (as a fraction of the screen). In 3D, the mirror-plane and
+//! BSP tests use `geometry::bsp::REL_TOL_3D` (1e-8) of `Scene::extent()`; back-face culling uses
+//! none (an eye a hair above a floor sees it below the horizon, as the tracer does).
 //!
 //! **No near-plane clipping.** A face's screen region is the intersection of the half-planes of
 //! the planes through the eye and each of its edges (see [`beam`]): the cone over a convex polygon

@@ -11,7 +11,7 @@ use super::visibility::visible;
 use super::SegmentParams;
 use crate::cpu::BACKGROUND;
 use crate::geometry::bsp::REL_TOL_3D;
-use crate::geometry::polygon::{bbox_union, centroid};
+use crate::geometry::polygon::{bbox_union, centroid, inscribed_centre};
 use crate::geometry::{side, CutLine, WorldBsp};
 use crate::scene::Scene;
 use glam::DVec2;
@@ -142,20 +142,34 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     RegionTree { lines: cuts.lines.lines, regions, pieces, leaves, stats, params, cut_root, cut_nodes }
 }
 
-/// A point of the largest of `pieces` that `side` puts inside it in `f32`, and whether one was
-/// found: the centroid (rounded to `f32`) if it passes, else points between the centroid and the
-/// vertices and their `f32` neighbours; the centroid if none passes (a piece thinner than the
-/// `f32` spacing).
+/// A point of one of `pieces` that `side` puts inside it in `f32`, as far from the piece's edges as
+/// possible, and whether one was confirmed. The piece is the one with the largest `area /
+/// perimeter` (the inradius for tangential polygons: round pieces beat long slivers of the same
+/// area); the point is its inscribed-circle centre, rounded to `f32`, or else its centroid or
+/// points between the centroid and the vertices, each with its `f32` neighbours. If none passes
+/// (a piece thinner than the `f32` spacing), the centroid is returned unconfirmed.
 fn interior_point(cuts: &Cuts, pieces: &[usize]) -> (DVec2, bool) {
-    let Some(&best) = pieces.iter().max_by(|&&a, &&b| cuts.pieces[a].area.total_cmp(&cuts.pieces[b].area))
-    else {
+    let roundness = |p: usize| {
+        let poly = &cuts.pieces[p].polygon;
+        let perimeter: f64 = (0..poly.len()).map(|i| (poly[(i + 1) % poly.len()] - poly[i]).length()).sum();
+        if perimeter > 0.0 {
+            cuts.pieces[p].area / perimeter
+        } else {
+            0.0
+        }
+    };
+    let Some(&best) = pieces.iter().max_by(|&&a, &&b| roundness(a).total_cmp(&roundness(b))) else {
         return (DVec2::ZERO, false);
     };
     let piece = &cuts.pieces[best];
     let lines: &[CutLine] = &cuts.lines.lines;
     let inside = |x: f32, y: f32| piece.constraints.iter().all(|&(l, s)| side(&lines[l as usize], x, y) == s);
     let c = centroid(&piece.polygon);
-    let mut candidates = vec![c];
+    let mut candidates = Vec::with_capacity(3 * piece.polygon.len() + 2);
+    if let Some((centre, _)) = inscribed_centre(&piece.polygon) {
+        candidates.push(centre);
+    }
+    candidates.push(c);
     for t in [0.5, 0.25, 0.75] {
         candidates.extend(piece.polygon.iter().map(|v| c + (*v - c) * t));
     }

@@ -15,8 +15,10 @@ pub struct SegmentStats {
     pub leaf_pieces: usize,
     /// Deepest level that has a region.
     pub max_level_reached: u32,
-    /// Total area of the splits (and of the face/piece overlaps) the area threshold refused, as a
-    /// fraction of the screen area: the screen area whose path may be off by that refusal.
+    /// Screen area (as a fraction of the screen) given to another region than its own because the
+    /// area threshold refused a split: slivers kept with their piece, overlaps of faces below the
+    /// threshold, and the uncovered rest of pieces given to such faces by majority. An estimate
+    /// (overlaps of refused faces with each other count twice).
     pub refused_split_area: f64,
     /// Number of refused splits.
     pub refused_splits: usize,

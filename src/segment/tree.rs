@@ -78,8 +78,9 @@ pub struct Region {
     pub area: f64,
     /// Bounding box (min, max) in NDC.
     pub bbox: (DVec2, DVec2),
-    /// A point inside the largest piece, at its centroid when `side` confirms it in `f32`
-    /// (see `interior_point`), for the representative ray.
+    /// A point of one of its pieces, as far from that piece's edges as possible (the inscribed
+    /// circle centre of its roundest piece), with `f32` coordinates that `side` puts inside the
+    /// piece: where the representative ray goes.
     pub interior: DVec2,
     /// Child regions (the next level seen through this mirror region).
     pub children: Vec<usize>,

@@ -6,12 +6,27 @@
 //!
 //! Area threshold (DESIGN §4, "never drop, refuse to split"): a cut whose outside part would be
 //! smaller than the threshold is not made (the sliver goes with the face), and a face whose
-//! overlap with a piece is smaller than the threshold does not claim it (the sliver stays open).
+//! overlap with a piece is smaller than the threshold does not cut it (the sliver stays open).
 //! Both are counted as refused splits with their area.
+//!
+//! Refused overlaps are not forgotten: each open piece keeps the polygons of the overlaps that
+//! nearer faces were refused (split along with the piece when it is cut later). Whenever a piece
+//! is to be decided (it is about to be claimed by a face behind them, or it is open and they have
+//! grown), and those polygons cover at least half of it, the whole piece goes to one of those
+//! nearer faces instead: the first whose overlap contains the piece's inscribed-circle centre
+//! (where a representative ray would go), else the one with the largest overlap. This is "the
+//! whole piece goes to the larger side" for a piece hidden by many faces that are each below the
+//! threshold (a far-away fine mesh, or a face cut into small BSP fragments), which would otherwise
+//! fall through to whatever lies behind them. If they cover less than half of a piece that is
+//! being decided but at least the threshold, the piece is first cut along the convex hull of the
+//! overlaps and the inside bisected down to parts of a few thresholds, each decided by the same
+//! majority rule (`Step::settle`): a cluster of sub-threshold faces keeps its place on the screen
+//! at the resolution the threshold allows. The covered area is a sum, so overlaps of refused faces
+//! with each other count twice: a piece may go to them with somewhat less than half covered.
 
 use super::beam::{Beam, FaceLines};
 use super::cuts::Cuts;
-use crate::geometry::polygon::{self, area, bbox_overlap, bbox_union};
+use crate::geometry::polygon::{self, area, bbox_overlap, bbox_union, inscribed_centre};
 use crate::geometry::{BspVisitor, CutLine, Fragment, WorldBsp};
 use crate::scene::{FaceId, Scene};
 use glam::{DVec2, DVec3};
@@ -44,16 +59,48 @@ pub(crate) fn visible(
         open,
         open_bbox,
         claims: Vec::new(),
-        claim_of_face: Default::default(),
+        claim_of_face: HashMap::new(),
         new_open: Vec::new(),
         scratch: Vec::new(),
+        hidden: HashMap::new(),
     };
     bsp.front_to_back(beam.eye, &mut step);
+    // What stays open is background, except where refused overlaps of faces cover enough of it.
+    let mut background = Vec::new();
+    for p in std::mem::take(&mut step.open) {
+        for (face, q) in step.settle(p) {
+            match face {
+                Some(f) => step.give(f, q),
+                None => background.push(q),
+            }
+        }
+    }
     let mut claims = step.claims;
-    if !step.open.is_empty() {
-        claims.push(Claim { face: None, pieces: step.open });
+    if !background.is_empty() {
+        claims.push(Claim { face: None, pieces: background });
     }
     claims
+}
+
+/// A refused overlap: part of an open piece that a nearer face covers, below the threshold.
+#[derive(Clone, Debug)]
+struct Hidden {
+    /// The nearer face.
+    face: FaceId,
+    /// The overlap (convex, counter-clockwise).
+    polygon: Vec<DVec2>,
+    /// Its area.
+    area: f64,
+}
+
+/// What a face did to an open piece.
+enum Outcome {
+    /// The piece (now the inside part) is covered by the face.
+    Claimed,
+    /// No overlap.
+    Missed,
+    /// An overlap below the threshold (left in the scratch polygon): no cut.
+    Tiny(f64),
 }
 
 /// State of one visibility step.
@@ -73,6 +120,8 @@ struct Step<'a> {
     new_open: Vec<usize>,
     /// Polygon buffer of the dry run.
     scratch: Vec<DVec2>,
+    /// Refused overlaps of open pieces, nearest face first.
+    hidden: HashMap<usize, Vec<Hidden>>,
 }
 
 impl BspVisitor for Step<'_> {
@@ -86,7 +135,8 @@ impl BspVisitor for Step<'_> {
         let FaceLines::Lines(lines) = self.beam.face_lines(self.scene, frag) else {
             return ControlFlow::Continue(());
         };
-        // The face's screen region within the open set's box: a cheap overlap filter.
+        // The face's screen region within the open set's box: a cheap overlap filter. Faces below
+        // the threshold still count: their refused overlaps are kept (see the module docs).
         let mut region = polygon::rect(self.open_bbox.0, self.open_bbox.1);
         for (l, s) in &lines {
             region = polygon::clip(&region, l, *s);
@@ -94,31 +144,65 @@ impl BspVisitor for Step<'_> {
                 return ControlFlow::Continue(());
             }
         }
-        if area(&region) < self.cuts.threshold {
+        if area(&region) <= 0.0 {
             return ControlFlow::Continue(());
         }
         let fb = polygon::bbox(&region);
-        let mut claimed = Vec::new();
+        let mut given: Vec<(FaceId, usize)> = Vec::new();
+        let mut reopened: Vec<usize> = Vec::new();
         let mut i = 0;
         while i < self.open.len() {
             let p = self.open[i];
-            if bbox_overlap(&fb, &self.cuts.pieces[p].bbox)
-                && claim(self.cuts, p, &lines, &mut self.new_open, &mut self.scratch)
-            {
-                claimed.push(p);
-                self.open.swap_remove(i);
-            } else {
+            if !bbox_overlap(&fb, &self.cuts.pieces[p].bbox) {
                 i += 1;
+                continue;
+            }
+            let outcome =
+                claim(self.cuts, &mut self.hidden, p, &lines, &mut self.new_open, &mut self.scratch);
+            match outcome {
+                Outcome::Missed => i += 1,
+                Outcome::Claimed => {
+                    self.open.swap_remove(i);
+                    for (face, q) in self.settle(p) {
+                        self.hidden.remove(&q);
+                        given.push((face.unwrap_or(frag.face), q));
+                    }
+                }
+                Outcome::Tiny(a) => {
+                    let polygon = std::mem::take(&mut self.scratch);
+                    self.hidden.entry(p).or_default().push(Hidden { face: frag.face, polygon, area: a });
+                    if self.covered(p) >= 0.5 * self.cuts.pieces[p].area {
+                        self.open.swap_remove(i);
+                        for (face, q) in self.settle(p) {
+                            match face {
+                                Some(f) => given.push((f, q)),
+                                None => reopened.push(q),
+                            }
+                        }
+                    } else {
+                        i += 1;
+                    }
+                }
             }
         }
-        self.open.append(&mut self.new_open);
-        if !claimed.is_empty() {
-            let claims = &mut self.claims;
-            let slot = *self.claim_of_face.entry(frag.face).or_insert_with(|| {
-                claims.push(Claim { face: Some(frag.face), pieces: Vec::new() });
-                claims.len() - 1
-            });
-            self.claims[slot].pieces.extend(claimed);
+        // Outside parts inherit refused overlaps from their parent: they may be decided already.
+        for q in std::mem::take(&mut self.new_open).into_iter().chain(reopened) {
+            let c = self.covered(q);
+            if c > 0.0 && c >= 0.5 * self.cuts.pieces[q].area {
+                for (face, r) in self.settle(q) {
+                    match face {
+                        Some(f) => given.push((f, r)),
+                        None => self.open.push(r),
+                    }
+                }
+            } else {
+                self.open.push(q);
+            }
+        }
+        if !given.is_empty() {
+            for (face, p) in given {
+                self.give(face, p);
+            }
             self.open_bbox = union_bbox(self.cuts, &self.open);
         }
         if self.open.is_empty() {
@@ -129,6 +213,104 @@ impl BspVisitor for Step<'_> {
     }
 }
 
+impl Step<'_> {
+    /// Refused overlap area recorded on piece `q`.
+    fn covered(&self, q: usize) -> f64 {
+        self.hidden.get(&q).map_or(0.0, |hs| hs.iter().map(|h| h.area).sum())
+    }
+
+    /// Decides piece `p` by the refused overlaps of nearer faces it holds: a piece too small to
+    /// split (below four thresholds) goes whole to them if they cover half of it; a larger one
+    /// with at least a threshold covered is first cut along the convex hull of the overlaps and
+    /// then bisected until its parts are that small or hardly covered. Returns every resulting
+    /// piece with the face it goes to, or `None` for "the caller's default" (the face claiming
+    /// it, the background, or staying open). Decided pieces lose their overlaps; the others keep
+    /// theirs.
+    fn settle(&mut self, p: usize) -> Vec<(Option<FaceId>, usize)> {
+        let thr = self.cuts.threshold;
+        let mut out = Vec::new();
+        let mut work = vec![p];
+        let big = self.cuts.pieces[p].area >= 4.0 * thr;
+        if big && self.covered(p) >= thr {
+            // Cut out the hull of the overlaps: the parts outside it hold none of them.
+            let points: Vec<DVec2> = self.hidden[&p].iter().flat_map(|h| h.polygon.iter().copied()).collect();
+            let hull = convex_hull(points);
+            if hull.len() >= 3 {
+                for k in 0..hull.len() {
+                    let Some(l) = crate::geometry::line_through(hull[k], hull[(k + 1) % hull.len()]) else {
+                        continue;
+                    };
+                    if let Some(q) = cut_piece(self.cuts, &mut self.hidden, p, l, true) {
+                        work.push(q);
+                    }
+                }
+            }
+        }
+        while let Some(q) = work.pop() {
+            let (a, c) = (self.cuts.pieces[q].area, self.covered(q));
+            if a >= 4.0 * thr && c >= thr {
+                // A line through the centroid, across the longer side of the box: both parts keep
+                // at least 4/9 of a convex piece.
+                let piece = &self.cuts.pieces[q];
+                let centre = polygon::centroid(&piece.polygon);
+                let (lo, hi) = piece.bbox;
+                let l = if hi.x - lo.x >= hi.y - lo.y {
+                    CutLine { a: 1.0, b: 0.0, c: -(centre.x as f32) }
+                } else {
+                    CutLine { a: 0.0, b: 1.0, c: -(centre.y as f32) }
+                };
+                if let Some(r) = cut_piece(self.cuts, &mut self.hidden, q, l, true) {
+                    work.push(q);
+                    work.push(r);
+                    continue;
+                }
+            }
+            if c > 0.0 && c >= 0.5 * a {
+                let w = self.winner(q);
+                self.hidden.remove(&q);
+                out.push((w, q));
+            } else {
+                out.push((None, q));
+            }
+        }
+        out
+    }
+
+    /// Adds piece `p` to the claim of `face`.
+    fn give(&mut self, face: FaceId, p: usize) {
+        let claims = &mut self.claims;
+        let slot = *self.claim_of_face.entry(face).or_insert_with(|| {
+            claims.push(Claim { face: Some(face), pieces: Vec::new() });
+            claims.len() - 1
+        });
+        self.claims[slot].pieces.push(p);
+    }
+
+    /// The nearer face that piece `p` goes to whole: the first of its refused overlaps that contains
+    /// the piece's inscribed-circle centre, else the largest. Books the areas this misassigns.
+    fn winner(&mut self, p: usize) -> Option<FaceId> {
+        let hs = self.hidden.get(&p)?;
+        let piece = &self.cuts.pieces[p];
+        let covered: f64 = hs.iter().map(|h| h.area).sum();
+        let centre =
+            inscribed_centre(&piece.polygon).map_or_else(|| polygon::centroid(&piece.polygon), |c| c.0);
+        let at_centre = hs.iter().find(|h| contains(&h.polygon, centre));
+        let largest = hs.iter().max_by(|a, b| a.area.total_cmp(&b.area));
+        let winner = at_centre.or(largest)?;
+        // Its own overlap, counted as refused when it was made, is where it belongs after all; the
+        // uncovered rest of the piece now goes to it as well.
+        let own: f64 = hs.iter().filter(|h| h.face == winner.face).map(|h| h.area).sum();
+        self.cuts.refused.1 += (piece.area - covered).max(0.0) - own;
+        Some(winner.face)
+    }
+}
+
+/// Whether convex counter-clockwise `poly` contains `p` (boundary included).
+fn contains(poly: &[DVec2], p: DVec2) -> bool {
+    let n = poly.len();
+    n >= 3 && (0..n).all(|i| (poly[(i + 1) % n] - poly[i]).perp_dot(p - poly[i]) >= 0.0)
+}
+
 /// Bounding box of the open pieces.
 fn union_bbox(cuts: &Cuts, open: &[usize]) -> (DVec2, DVec2) {
     open.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |b, &p| {
@@ -137,15 +319,17 @@ fn union_bbox(cuts: &Cuts, open: &[usize]) -> (DVec2, DVec2) {
 }
 
 /// Lets a face with half-planes `lines` claim what it covers of open piece `p`: cuts `p` by the
-/// lines (outside parts become new open pieces, pushed to `new_open`) and returns whether `p`, now
-/// the inside part, belongs to the face.
+/// lines (outside parts become new open pieces, pushed to `new_open`, and take their share of the
+/// refused overlaps in `hidden`) and reports whether `p`, now the inside part, is covered by the
+/// face, or the overlap was empty or below the threshold (then left in `scratch`).
 fn claim(
     cuts: &mut Cuts,
+    hidden: &mut HashMap<usize, Vec<Hidden>>,
     p: usize,
     lines: &[(CutLine, bool)],
     new_open: &mut Vec<usize>,
     scratch: &mut Vec<DVec2>,
-) -> bool {
+) -> Outcome {
     // Dry run: the overlap of the piece with the face, to make no cut for a face that claims nothing.
     scratch.clear();
     scratch.extend_from_slice(&cuts.pieces[p].polygon);
@@ -153,13 +337,16 @@ fn claim(
         let part = polygon::clip(scratch, l, *s);
         *scratch = part;
         if scratch.is_empty() {
-            return false;
+            return Outcome::Missed;
         }
     }
     let overlap = area(scratch);
+    if overlap <= 0.0 {
+        return Outcome::Missed;
+    }
     if overlap < cuts.threshold {
         cuts.refuse(overlap);
-        return false;
+        return Outcome::Tiny(overlap);
     }
     for (l, s) in lines {
         let split = polygon::split(&cuts.pieces[p].polygon, l);
@@ -175,14 +362,90 @@ fn claim(
         if in_area < cuts.threshold {
             // Cannot happen (the inside contains the overlap), but never make a sub-threshold piece.
             cuts.refuse(in_area);
-            return false;
+            return Outcome::Missed;
         }
         let (pos, neg) = (split.pos, split.neg);
         let (kept, other) = if *s { (pos, neg) } else { (neg, pos) };
         let q = cuts.cut(p, *l, *s, kept, other);
         new_open.push(q);
+        follow_cut(hidden, p, q, l, *s);
     }
-    true
+    Outcome::Claimed
+}
+
+/// Moves the refused overlaps of `p` that lie on side `!keep` of `l` to `q`, after `p` was cut by
+/// `l` (keeping side `keep`) and `q` made of the rest.
+fn follow_cut(hidden: &mut HashMap<usize, Vec<Hidden>>, p: usize, q: usize, l: &CutLine, keep: bool) {
+    let Some(hs) = hidden.remove(&p) else { return };
+    let (mut mine, mut theirs) = (Vec::new(), Vec::new());
+    for h in hs {
+        let sp = polygon::split(&h.polygon, l);
+        for (part, to) in [(sp.part(keep), &mut mine), (sp.part(!keep), &mut theirs)] {
+            let a = area(part);
+            if a > 0.0 {
+                to.push(Hidden { face: h.face, polygon: part.to_vec(), area: a });
+            }
+        }
+    }
+    if !mine.is_empty() {
+        hidden.insert(p, mine);
+    }
+    if !theirs.is_empty() {
+        hidden.insert(q, theirs);
+    }
+}
+
+/// Cuts piece `p` by `l`, keeping side `keep` in `p`, unless a part would be below the threshold
+/// (then refused, `None`); the refused overlaps follow. Returns the new piece.
+fn cut_piece(
+    cuts: &mut Cuts,
+    hidden: &mut HashMap<usize, Vec<Hidden>>,
+    p: usize,
+    l: CutLine,
+    keep: bool,
+) -> Option<usize> {
+    let split = polygon::split(&cuts.pieces[p].polygon, &l);
+    let (a_keep, a_other) = (area(split.part(keep)), area(split.part(!keep)));
+    if a_keep == 0.0 || a_other == 0.0 {
+        return None;
+    }
+    if a_keep < cuts.threshold || a_other < cuts.threshold {
+        cuts.refuse(a_keep.min(a_other));
+        return None;
+    }
+    let (pos, neg) = (split.pos, split.neg);
+    let (kept, other) = if keep { (pos, neg) } else { (neg, pos) };
+    let q = cuts.cut(p, l, keep, kept, other);
+    follow_cut(hidden, p, q, &l, keep);
+    Some(q)
+}
+
+/// Convex hull (counter-clockwise, Andrew's monotone chain) of `points`.
+fn convex_hull(mut points: Vec<DVec2>) -> Vec<DVec2> {
+    points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    points.dedup();
+    if points.len() < 3 {
+        return points;
+    }
+    let mut hull: Vec<DVec2> = Vec::with_capacity(points.len() + 1);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> =
+            if pass == 0 { Box::new(points.iter()) } else { Box::new(points.iter().rev()) };
+        for &p in iter {
+            while hull.len() >= start + 2 {
+                let (a, b) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+                if (b - a).perp_dot(p - a) <= 0.0 {
+                    hull.pop();
+                } else {
+                    break;
+                }
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
 }
 
 #[cfg(test)]

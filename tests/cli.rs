@@ -1,0 +1,64 @@
+//! Bad input on the command line: a clear message, a non-zero exit, no panic, no file left behind.
+
+use std::path::Path;
+use std::process::Command;
+
+fn beamseg(args: &[&str], env: &[(&str, &str)]) -> (i32, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_beamseg"));
+    cmd.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().expect("the binary runs");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+const SCENE: &str = "scenes/cube-mirror.toml";
+
+/// Each bad invocation exits non-zero with a message naming the problem, and writes nothing.
+#[test]
+fn bad_invocations_fail_clearly_without_partial_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.png");
+    let out_s = out.to_str().unwrap();
+    let cases: &[(&[&str], &[(&str, &str)], &str)] = &[
+        (&["render", SCENE, "--size", "0x0", "--out", out_s], &[], "at least 1"),
+        (&["render", SCENE, "--size", "100000x100000", "--out", out_s], &[], "MiB limit per buffer"),
+        (&["render", SCENE, "--mode", "flat", "--size", "100000x100000", "--out", out_s], &[], "MiB limit per buffer"),
+        (&["render", SCENE, "--level", "0", "--out", out_s], &[], "between 1"),
+        (&["render", SCENE, "--level", "1000", "--out", out_s], &[], "between 1"),
+        (&["render", "scenes/no-such-scene.toml", "--out", out_s], &[], "no-such-scene.toml"),
+        (&["render", SCENE, "--size", "16x16", "--out", "/nonexistent-dir/out.png"], &[], "cannot write /nonexistent-dir/out.png"),
+        (&["render", SCENE, "--size", "16x16", "--out", out_s], &[("VK_ICD_FILENAMES", "/nonexistent.json")], "mesa-vulkan-drivers"),
+        (&["render", SCENE, "--size", "16x16", "--out", out_s, "--device", "no-such-gpu"], &[], "no-such-gpu"),
+    ];
+    for (args, env, want) in cases {
+        let (code, stderr) = beamseg(args, env);
+        assert_ne!(code, 0, "{args:?} succeeded");
+        assert!(!stderr.contains("panicked"), "{args:?} panicked:\n{stderr}");
+        assert!(stderr.contains(want), "{args:?}: message does not mention {want:?}:\n{stderr}");
+        assert!(!out.exists(), "{args:?} left {} behind", out.display());
+        let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert!(leftovers.is_empty(), "{args:?} left temporary files: {leftovers:?}");
+    }
+    assert!(!Path::new("/nonexistent-dir").exists());
+}
+
+/// A good invocation writes the image and valid statistics.
+#[test]
+fn render_writes_image_and_stats() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cube.png");
+    let stats = dir.path().join("stats.json");
+    let (code, stderr) = beamseg(
+        &["render", SCENE, "--mode", "flat", "--size", "32x24", "--out", out.to_str().unwrap(), "--stats", stats.to_str().unwrap()],
+        &[],
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (32, 24));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(v["mode"], "flat");
+    assert_eq!(v["representative_mismatches"], 0);
+    assert!(v["segment_ms"].as_f64().unwrap() > 0.0);
+}
