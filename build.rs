@@ -23,7 +23,9 @@ fn main() {
     }
 
     let glslang = env::var("GLSLANG_VALIDATOR").unwrap_or_else(|_| "glslangValidator".into());
-    let mut table = String::from("/// Compiled compute shaders: (name, SPIR-V bytes).\npub static SHADERS: &[(&str, &[u8])] = &[\n");
+    let mut table = String::from(
+        "/// Compiled compute shaders: (name, SPIR-V bytes).\npub static SHADERS: &[(&str, &[u8])] = &[\n",
+    );
     let mut failures = Vec::new();
     for src in read_sorted(&shader_dir) {
         if src.extension().and_then(|e| e.to_str()) != Some("comp") {

@@ -99,9 +99,10 @@ fn half_area(lo: DVec3, hi: DVec3) -> f64 {
 
 /// Partitions `items` along the best binned-SAH plane; `None` when a leaf is cheaper.
 fn sah_split(items: &mut [Item]) -> Option<usize> {
-    let (clo, chi) = items.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), i| {
-        (lo.min(i.centre), hi.max(i.centre))
-    });
+    let (clo, chi) =
+        items.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), i| {
+            (lo.min(i.centre), hi.max(i.centre))
+        });
     let extent = chi - clo;
     let mut best: Option<(f64, usize, usize)> = None;
     for axis in 0..3 {
@@ -118,9 +119,10 @@ fn sah_split(items: &mut [Item]) -> Option<usize> {
         }
         for cut in 1..BINS {
             let merge = |r: std::ops::Range<usize>| {
-                r.fold((0usize, DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(n, lo, hi), b| {
-                    (n + counts[b], lo.min(boxes[b].0), hi.max(boxes[b].1))
-                })
+                r.fold(
+                    (0usize, DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                    |(n, lo, hi), b| (n + counts[b], lo.min(boxes[b].0), hi.max(boxes[b].1)),
+                )
             };
             let (nl, llo, lhi) = merge(0..cut);
             let (nr, rlo, rhi) = merge(cut..BINS);

@@ -3,10 +3,10 @@
 use anyhow::{bail, Context, Result};
 use beamseg::gpu::{Gpu, GpuOptions};
 use beamseg::render::image::{atomic_write_bytes, write_color_image, write_id_image, write_rgba8};
-use beamseg::segment::export::{region_map_rgba, write_svg};
-use beamseg::segment::{segment, SegmentParams};
 use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
 use beamseg::scene::{load_scene, Effects, Scene};
+use beamseg::segment::export::{region_map_rgba, write_svg};
+use beamseg::segment::{segment, SegmentParams};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -17,7 +17,11 @@ use std::time::Instant;
 const MAX_LEVEL: u32 = 64;
 
 #[derive(Parser)]
-#[command(name = "beamseg", version, about = "Recursive region segmentation for beam tracing, on Vulkan compute")]
+#[command(
+    name = "beamseg",
+    version,
+    about = "Recursive region segmentation for beam tracing, on Vulkan compute"
+)]
 struct Cli {
     /// Use the first Vulkan device whose name contains this (case-insensitive); also BEAMSEG_DEVICE.
     #[arg(long, global = true)]
@@ -59,7 +63,12 @@ struct BenchArgs {
     #[arg(required = true)]
     scenes: Vec<PathBuf>,
     /// Modes to time, comma separated.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "flat,interp,exact,exact-aa,reference,reference-aa")]
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "flat,interp,exact,exact-aa,reference,reference-aa"
+    )]
     modes: Vec<Mode>,
     /// Image sizes, comma separated.
     #[arg(long, value_delimiter = ',', value_parser = parse_size, default_value = "256x256,512x512,1024x1024")]
@@ -80,7 +89,6 @@ struct BenchArgs {
     #[arg(long)]
     out: PathBuf,
 }
-
 
 #[derive(clap::Args)]
 struct SegmentArgs {
@@ -159,7 +167,9 @@ impl EffectsChoice {
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("size {s:?} is not WIDTHxHEIGHT"))?;
-    let parse = |v: &str| v.trim().parse::<u32>().map_err(|e| format!("size {s:?}: {v:?} is not a whole number ({e})"));
+    let parse = |v: &str| {
+        v.trim().parse::<u32>().map_err(|e| format!("size {s:?}: {v:?} is not a whole number ({e})"))
+    };
     let (w, h) = (parse(w)?, parse(h)?);
     if w == 0 || h == 0 {
         return Err(format!("size {s:?}: width and height must be at least 1"));
@@ -226,7 +236,10 @@ fn check(path: &Path, json: bool, level: Option<u32>) -> Result<ExitCode> {
         Ok(s) => s,
         Err(e) => {
             if json {
-                println!("{}", json!({ "ok": false, "error": e.to_string(), "kind": format!("{:?}", e.kind) }));
+                println!(
+                    "{}",
+                    json!({ "ok": false, "error": e.to_string(), "kind": format!("{:?}", e.kind) })
+                );
             } else {
                 eprintln!("error: {e}");
             }
@@ -265,7 +278,12 @@ fn check(path: &Path, json: bool, level: Option<u32>) -> Result<ExitCode> {
         println!("objects:   {}", scene.objects.len());
         println!("max_level: {}", scene.settings.max_level);
         println!("bounds:    {:?} .. {:?}", lo.to_array(), hi.to_array());
-        println!("effects:   {} (level {} of {})", effects.enabled().join(", "), effects.level, effects.requested_level);
+        println!(
+            "effects:   {} (level {} of {})",
+            effects.enabled().join(", "),
+            effects.level,
+            effects.requested_level
+        );
         for r in &effects.reasons {
             println!("  - {r}");
         }
@@ -426,7 +444,8 @@ fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
     }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let gpu = open_gpu(device)?;
-    let mut report = beamseg::bench::BenchReport { device: String::new(), repeat: 0, aa: 0, records: Vec::new() };
+    let mut report =
+        beamseg::bench::BenchReport { device: String::new(), repeat: 0, aa: 0, records: Vec::new() };
     let configs: usize = scenes.len() * args.levels.len().max(1) * args.sizes.len() * args.modes.len();
     let bar = indicatif::ProgressBar::new((configs * (args.repeat.max(1) + 1)) as u64);
     bar.set_style(
@@ -434,7 +453,8 @@ fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     for (name, scene) in &scenes {
-        let levels = if args.levels.is_empty() { vec![scene.settings.max_level] } else { args.levels.clone() };
+        let levels =
+            if args.levels.is_empty() { vec![scene.settings.max_level] } else { args.levels.clone() };
         let config = beamseg::bench::BenchConfig {
             modes: args.modes.clone(),
             sizes: args.sizes.clone(),

@@ -7,7 +7,6 @@ use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
 use beamseg::scene::Effects;
 use gpu_common::{shipped_scenes, with_gpu};
 
-
 /// PSNR in dB of two linear images after 8-bit sRGB encoding (what a viewer sees).
 pub fn psnr(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
     let (a, b) = (to_srgb8(a), to_srgb8(b));
@@ -20,7 +19,11 @@ pub fn psnr(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
         }
     }
     let mse = se / n;
-    if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0f64 * 255.0 / mse).log10() }
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0f64 * 255.0 / mse).log10()
+    }
 }
 
 /// On every shipped scene at 256x256 and levels 1 to 4, `exact` (shading along each region's
@@ -81,7 +84,12 @@ fn interp_is_no_worse_than_flat() {
             let ef = image_error(&flat.colors, &reference.colors);
             let ei = image_error(&interp.colors, &reference.colors);
             eprintln!("{name}: mean error flat {:.3}/255, interp {:.3}/255", ef.mean_abs, ei.mean_abs);
-            assert!(ei.mean_abs <= ef.mean_abs, "{name}: interp error {:.3}/255 exceeds flat error {:.3}/255", ei.mean_abs, ef.mean_abs);
+            assert!(
+                ei.mean_abs <= ef.mean_abs,
+                "{name}: interp error {:.3}/255 exceeds flat error {:.3}/255",
+                ei.mean_abs,
+                ef.mean_abs
+            );
         }
     });
 }
@@ -92,7 +100,8 @@ fn interp_is_no_worse_than_flat() {
 #[test]
 fn exact_writes_every_pixel_of_long_spans() {
     const W: u32 = 1024;
-    let (name, scene) = shipped_scenes().into_iter().find(|(n, _)| n == "boxes-40").expect("boxes-40 is shipped");
+    let (name, scene) =
+        shipped_scenes().into_iter().find(|(n, _)| n == "boxes-40").expect("boxes-40 is shipped");
     with_gpu(|gpu| {
         let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).unwrap();
         let exact = r.render(Mode::Exact, W, W, &RenderOptions::default()).unwrap();
@@ -100,6 +109,10 @@ fn exact_writes_every_pixel_of_long_spans() {
         assert_eq!(unwritten, 0, "{name}: {unwritten} pixels never shaded by the exact pass");
         let reference = r.render(Mode::Reference, W, W, &RenderOptions::default()).unwrap();
         let e = beamseg::bench::image_error(&exact.colors, &reference.colors);
-        assert!(e.frac_off <= 1e-3, "{name}: exact differs from reference by more than 1/255 on {:.4}% of pixels", 100.0 * e.frac_off);
+        assert!(
+            e.frac_off <= 1e-3,
+            "{name}: exact differs from reference by more than 1/255 on {:.4}% of pixels",
+            100.0 * e.frac_off
+        );
     });
 }

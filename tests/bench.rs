@@ -27,7 +27,14 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
     });
     assert_eq!(report.records.len(), 2 * 5, "one record per size and mode");
     for r in &report.records {
-        assert!(r.time_ms.median > 0.0 && r.gpu_ms.min > 0.0, "{} {}x{}: non-positive time {:?}", r.mode, r.width, r.height, r.time_ms);
+        assert!(
+            r.time_ms.median > 0.0 && r.gpu_ms.min > 0.0,
+            "{} {}x{}: non-positive time {:?}",
+            r.mode,
+            r.width,
+            r.height,
+            r.time_ms
+        );
         assert!(r.time_ms.min <= r.time_ms.median && r.time_ms.median <= r.time_ms.max);
         assert_eq!(r.repeats, 2);
         let e = r.error.expect("every mode here has a ground truth");
@@ -35,7 +42,11 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
             // The ground truths against themselves, and exact against the reference at 32x32
             // (a handful of boundary pixels may differ by rounding).
             if r.mode != "exact" {
-                assert!(e.psnr_db.is_none() && e.mean_abs == 0.0 && e.max_abs == 0, "{}: error vs itself {e:?}", r.mode);
+                assert!(
+                    e.psnr_db.is_none() && e.mean_abs == 0.0 && e.max_abs == 0,
+                    "{}: error vs itself {e:?}",
+                    r.mode
+                );
                 assert!((r.speedup - 1.0).abs() < 1e-12);
             }
         }

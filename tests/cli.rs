@@ -24,13 +24,29 @@ fn bad_invocations_fail_clearly_without_partial_files() {
     let cases: &[(&[&str], &[(&str, &str)], &str)] = &[
         (&["render", SCENE, "--size", "0x0", "--out", out_s], &[], "at least 1"),
         (&["render", SCENE, "--size", "100000x100000", "--out", out_s], &[], "MiB limit per buffer"),
-        (&["render", SCENE, "--mode", "flat", "--size", "100000x100000", "--out", out_s], &[], "MiB limit per buffer"),
+        (
+            &["render", SCENE, "--mode", "flat", "--size", "100000x100000", "--out", out_s],
+            &[],
+            "MiB limit per buffer",
+        ),
         (&["render", SCENE, "--level", "0", "--out", out_s], &[], "between 1"),
         (&["render", SCENE, "--level", "1000", "--out", out_s], &[], "between 1"),
         (&["render", "scenes/no-such-scene.toml", "--out", out_s], &[], "no-such-scene.toml"),
-        (&["render", SCENE, "--size", "16x16", "--out", "/nonexistent-dir/out.png"], &[], "cannot write /nonexistent-dir/out.png"),
-        (&["render", SCENE, "--size", "16x16", "--out", out_s], &[("VK_ICD_FILENAMES", "/nonexistent.json")], "mesa-vulkan-drivers"),
-        (&["render", SCENE, "--size", "16x16", "--out", out_s, "--device", "no-such-gpu"], &[], "no-such-gpu"),
+        (
+            &["render", SCENE, "--size", "16x16", "--out", "/nonexistent-dir/out.png"],
+            &[],
+            "cannot write /nonexistent-dir/out.png",
+        ),
+        (
+            &["render", SCENE, "--size", "16x16", "--out", out_s],
+            &[("VK_ICD_FILENAMES", "/nonexistent.json")],
+            "mesa-vulkan-drivers",
+        ),
+        (
+            &["render", SCENE, "--size", "16x16", "--out", out_s, "--device", "no-such-gpu"],
+            &[],
+            "no-such-gpu",
+        ),
     ];
     for (args, env, want) in cases {
         let (code, stderr) = beamseg(args, env);
@@ -51,7 +67,18 @@ fn render_writes_image_and_stats() {
     let out = dir.path().join("cube.png");
     let stats = dir.path().join("stats.json");
     let (code, stderr) = beamseg(
-        &["render", SCENE, "--mode", "flat", "--size", "32x24", "--out", out.to_str().unwrap(), "--stats", stats.to_str().unwrap()],
+        &[
+            "render",
+            SCENE,
+            "--mode",
+            "flat",
+            "--size",
+            "32x24",
+            "--out",
+            out.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ],
         &[],
     );
     assert_eq!(code, 0, "{stderr}");

@@ -25,7 +25,10 @@ fn diffuse_only_runs_no_reflection_and_matches_all_effects() {
     assert!(!auto.reflection && auto.level == 1, "effects {:?}", auto);
     with_gpu(|gpu| {
         for mode in [Mode::Reference, Mode::Flat] {
-            let a = Renderer::new(gpu, &s, auto.clone()).unwrap().render(mode, 96, 96, &RenderOptions::default()).unwrap();
+            let a = Renderer::new(gpu, &s, auto.clone())
+                .unwrap()
+                .render(mode, 96, 96, &RenderOptions::default())
+                .unwrap();
             let b = Renderer::new(gpu, &s, Effects::all(s.settings.max_level))
                 .unwrap()
                 .render(mode, 96, 96, &RenderOptions::default())
@@ -45,8 +48,14 @@ fn one_plane_mirror_needs_only_level_two() {
     let auto = Effects::of(&s, 8);
     assert_eq!(auto.level, 2, "level used for a single plane mirror: {:?}", auto.reasons);
     with_gpu(|gpu| {
-        let a = Renderer::new(gpu, &s, auto).unwrap().render(Mode::Reference, 96, 96, &RenderOptions::default()).unwrap();
-        let b = Renderer::new(gpu, &s, Effects::all(8)).unwrap().render(Mode::Reference, 96, 96, &RenderOptions::default()).unwrap();
+        let a = Renderer::new(gpu, &s, auto)
+            .unwrap()
+            .render(Mode::Reference, 96, 96, &RenderOptions::default())
+            .unwrap();
+        let b = Renderer::new(gpu, &s, Effects::all(8))
+            .unwrap()
+            .render(Mode::Reference, 96, 96, &RenderOptions::default())
+            .unwrap();
         assert_eq!(a.stats.level_used, 2);
         let d = max_diff(&a.colors, &b.colors);
         assert!(d == 0.0, "level-2 image differs from the level-8 reference by {d}");
@@ -72,13 +81,21 @@ fn no_shadow_rays_without_shadow_casting_lights() {
     assert!(!auto.shadows, "{:?}", auto.reasons);
     with_gpu(|gpu| {
         for mode in [Mode::Reference, Mode::Flat] {
-            let a = Renderer::new(gpu, &s, auto.clone()).unwrap().render(mode, 96, 96, &RenderOptions::default()).unwrap();
+            let a = Renderer::new(gpu, &s, auto.clone())
+                .unwrap()
+                .render(mode, 96, 96, &RenderOptions::default())
+                .unwrap();
             assert_eq!(a.stats.rays.shadow, 0, "{}: shadow rays traced", mode.name());
             let b = Renderer::new(gpu, &s, Effects::all(s.settings.max_level))
                 .unwrap()
                 .render(mode, 96, 96, &RenderOptions::default())
                 .unwrap();
-            assert_eq!(b.stats.rays.shadow, 0, "{}: --effects all traced shadow rays for lights without shadows", mode.name());
+            assert_eq!(
+                b.stats.rays.shadow,
+                0,
+                "{}: --effects all traced shadow rays for lights without shadows",
+                mode.name()
+            );
         }
     });
 }

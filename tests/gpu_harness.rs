@@ -15,7 +15,11 @@ fn every_shader_validates_with_naga() {
     assert!(!SHADERS.is_empty(), "no shaders were embedded");
     for (name, spirv) in SHADERS {
         let info = ShaderInfo::reflect(name, spirv).unwrap_or_else(|e| panic!("{e}"));
-        assert!(info.workgroup_size.iter().all(|&n| n > 0), "{name}: workgroup size {:?}", info.workgroup_size);
+        assert!(
+            info.workgroup_size.iter().all(|&n| n > 0),
+            "{name}: workgroup size {:?}",
+            info.workgroup_size
+        );
     }
 }
 
@@ -38,7 +42,8 @@ struct TestPush {
 /// The harness structs match what naga reflects from `test_intersect.comp`.
 #[test]
 fn test_intersect_layouts_match_naga() {
-    let info = ShaderInfo::reflect("test_intersect", beamseg::gpu::shader_spirv("test_intersect").unwrap()).unwrap();
+    let info =
+        ShaderInfo::reflect("test_intersect", beamseg::gpu::shader_spirv("test_intersect").unwrap()).unwrap();
     let ray = info.struct_layout("TestRay").expect("TestRay in shader");
     assert_eq!(ray.size as usize, std::mem::size_of::<TestRay>());
     assert_eq!(ray.members[1].offset as usize, std::mem::offset_of!(TestRay, dir));
@@ -56,15 +61,14 @@ fn random_face(rng: &mut ChaCha8Rng) -> (Vec<Vec3>, Vec3) {
         angles = vec![0.0, 2.0, 4.0];
     }
     let (rx, ry) = (rng.random_range(0.2..3.0), rng.random_range(0.2..3.0));
-    let normal = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
-        .normalize_or(DVec3::Z);
+    let normal =
+        DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+            .normalize_or(DVec3::Z);
     let u = normal.any_orthonormal_vector();
     let v = normal.cross(u);
-    let centre = DVec3::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
-    let verts = angles
-        .iter()
-        .map(|a| (centre + u * (rx * a.cos()) + v * (ry * a.sin())).as_vec3())
-        .collect();
+    let centre =
+        DVec3::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+    let verts = angles.iter().map(|a| (centre + u * (rx * a.cos()) + v * (ry * a.sin())).as_vec3()).collect();
     (verts, normal.as_vec3())
 }
 
@@ -100,7 +104,8 @@ fn gpu_intersection_matches_cpu_twin() {
             for k in 0..RAYS_PER_FACE {
                 let (w1, w2) = (rng.random_range(0.0f32..1.0), rng.random_range(0.0f32..1.0));
                 let weights: Vec<f32> = verts.iter().map(|_| rng.random_range(0.05f32..1.0)).collect();
-                let inside = verts.iter().zip(&weights).map(|(v, w)| *v * *w).sum::<Vec3>() / weights.iter().sum::<f32>();
+                let inside = verts.iter().zip(&weights).map(|(v, w)| *v * *w).sum::<Vec3>()
+                    / weights.iter().sum::<f32>();
                 let corner = verts[(k / 6) % verts.len()];
                 let next = verts[(k / 6 + 1) % verts.len()];
                 let target = match k % 6 {
@@ -116,7 +121,9 @@ fn gpu_intersection_matches_cpu_twin() {
                     edge_aims += 1;
                 }
                 let side = if k % 7 == 0 { -1.0 } else { 1.0 };
-                let origin = target + (normal * side + Vec3::new(w1 - 0.5, w2 - 0.5, 0.3) * 0.5) * rng.random_range(0.5f32..20.0);
+                let origin = target
+                    + (normal * side + Vec3::new(w1 - 0.5, w2 - 0.5, 0.3) * 0.5)
+                        * rng.random_range(0.5f32..20.0);
                 let mut dir = target - origin;
                 if k % 13 == 0 {
                     dir -= normal * normal.dot(dir);
@@ -139,8 +146,14 @@ fn gpu_intersection_matches_cpu_twin() {
                 _pad: [0; 2],
             };
             let push_bytes = bytemuck::bytes_of(&push);
-            run_shader(gpu, "test_intersect", &[&vertices, &ray_buf, &results], push_bytes, [rays.len() as u32, 1, 1])
-                .unwrap();
+            run_shader(
+                gpu,
+                "test_intersect",
+                &[&vertices, &ray_buf, &results],
+                push_bytes,
+                [rays.len() as u32, 1, 1],
+            )
+            .unwrap();
             let gpu_t: Vec<f32> = results.read();
             for (i, r) in rays.iter().enumerate() {
                 let ray = Ray {
@@ -150,7 +163,8 @@ fn gpu_intersection_matches_cpu_twin() {
                 let cpu = intersect_face(&ray, &verts64, normal.as_dvec3(), r.origin[3] != 0.0);
                 let g = gpu_t[i];
                 total += 1;
-                let plane_t = (f64::from(plane_w) - normal.as_dvec3().dot(ray.origin)) / normal.as_dvec3().dot(ray.dir);
+                let plane_t =
+                    (f64::from(plane_w) - normal.as_dvec3().dot(ray.origin)) / normal.as_dvec3().dot(ray.dir);
                 let grazing = normal.as_dvec3().dot(ray.dir.normalize()).abs() < 1e-5;
                 let near_edge = plane_t.is_finite()
                     && boundary_distance(ray.origin + ray.dir * plane_t, &verts64) < 1e-5 * size;
@@ -177,7 +191,10 @@ fn gpu_intersection_matches_cpu_twin() {
         assert_eq!(total, FACES * RAYS_PER_FACE);
         assert!(edge_aims >= 4000 && parallel >= 800, "edge/vertex aims {edge_aims}, parallel {parallel}");
         // The band is for rays aimed exactly at the boundary; random rays must almost never need it.
-        assert!(banded_interior * 200 < total, "{banded_interior} of {total} random (not edge-aimed) rays disagreed in the band");
+        assert!(
+            banded_interior * 200 < total,
+            "{banded_interior} of {total} random (not edge-aimed) rays disagreed in the band"
+        );
         eprintln!("{total} rays, {edge_aims} aimed at edges/vertices, {parallel} parallel, {banded} banded disagreements ({banded_interior} not edge-aimed)");
     });
 }

@@ -16,7 +16,11 @@ fn check(shader: &str, glsl: &str, size: usize, members: &[(&str, usize)]) {
     let rust_names: Vec<&str> = members.iter().map(|m| m.0).collect();
     assert_eq!(glsl_names, rust_names, "{glsl}: member lists differ");
     for (m, (name, offset)) in layout.members.iter().zip(members) {
-        assert_eq!(m.offset as usize, *offset, "{glsl}.{name}: GLSL offset {} vs Rust offset {offset}", m.offset);
+        assert_eq!(
+            m.offset as usize, *offset,
+            "{glsl}.{name}: GLSL offset {} vs Rust offset {offset}",
+            m.offset
+        );
     }
 }
 

@@ -14,7 +14,6 @@ use glam::DVec3;
 use gpu_common::{shipped_scenes, with_gpu};
 use std::path::Path;
 
-
 fn render(gpu: &Gpu, scene: &Scene, w: u32, h: u32, level: u32) -> Rendered {
     let gscene = GpuScene::upload(gpu, scene).expect("upload");
     render_reference(gpu, &gscene, scene, w, h, 1, &Effects::all(level)).expect("render")
@@ -40,14 +39,21 @@ fn gpu_tracer_matches_cpu_twin_on_every_scene() {
             let (mut colour_off, mut path_off, mut worst) = (0, 0, 0);
             for i in 0..n {
                 let cp = &c.pixels[i];
-                let d = (0..3).map(|k| (srgb8(f64::from(g.colors[i][k])) - srgb8(cp.color[k])).abs()).max().unwrap();
+                let d = (0..3)
+                    .map(|k| (srgb8(f64::from(g.colors[i][k])) - srgb8(cp.color[k])).abs())
+                    .max()
+                    .unwrap();
                 assert!(g.colors[i].iter().all(|v| v.is_finite()), "{}: NaN at pixel {i}", path);
                 worst = worst.max(d);
                 colour_off += usize::from(d > 2);
                 path_off += usize::from(g.path_ids[i] != path_hash(&cp.path));
             }
             eprintln!("{}: colour off {colour_off}/{n} (worst {worst}/255), path off {path_off}/{n}", path);
-            assert!(colour_off * 1000 <= n, "{}: {colour_off} of {n} pixels differ by more than 2/255 (worst {worst})", path);
+            assert!(
+                colour_off * 1000 <= n,
+                "{}: {colour_off} of {n} pixels differ by more than 2/255 (worst {worst})",
+                path
+            );
             assert!(path_off * 1000 <= n, "{}: {path_off} of {n} path ids differ", path);
         }
     });
@@ -122,7 +128,11 @@ rotate = [40.0, 10.0, 70.0]
                     .map(|g| g.plane.normal)
                     .collect();
                 let mean = sharing.iter().copied().sum::<DVec3>().normalize();
-                let jitter = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                let jitter = DVec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
                 let dir = -(mean + jitter * 0.4);
                 if sharing.len() < 2 || sharing.iter().any(|n| n.dot(dir.normalize()) > -0.05) {
                     continue;
@@ -137,15 +147,30 @@ rotate = [40.0, 10.0, 70.0]
                 });
             }
             let gscene = GpuScene::upload(gpu, &scene).unwrap();
-            let frame = gpu.upload("frame", &[GpuFrame::new(&scene, &scene.camera.view(1.0), 1, 1, 1)]).unwrap();
+            let frame =
+                gpu.upload("frame", &[GpuFrame::new(&scene, &scene.camera.view(1.0), 1, 1, 1)]).unwrap();
             let ray_buf = gpu.upload("rays", &rays).unwrap();
             let hits = gpu.buffer("hits", 4 * rays.len() as u64).unwrap();
             let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
             let push = [rays.len() as u32];
-            run_shader(gpu, "test_nearest_hit", &[&frame, b1, b2, b3, b4, b5, b6, &ray_buf, &hits], bytemuck::cast_slice(&push), [rays.len() as u32, 1, 1]).unwrap();
+            run_shader(
+                gpu,
+                "test_nearest_hit",
+                &[&frame, b1, b2, b3, b4, b5, b6, &ray_buf, &hits],
+                bytemuck::cast_slice(&push),
+                [rays.len() as u32, 1, 1],
+            )
+            .unwrap();
             let hits: Vec<u32> = hits.read();
-            let misses: Vec<&TestRay> = rays.iter().zip(&hits).filter(|(_, h)| **h == u32::MAX).map(|(r, _)| r).collect();
-            assert!(misses.is_empty(), "{name}: {} of {} edge/vertex rays fell through, e.g. {:?}", misses.len(), rays.len(), &misses[..misses.len().min(3)]);
+            let misses: Vec<&TestRay> =
+                rays.iter().zip(&hits).filter(|(_, h)| **h == u32::MAX).map(|(r, _)| r).collect();
+            assert!(
+                misses.is_empty(),
+                "{name}: {} of {} edge/vertex rays fell through, e.g. {:?}",
+                misses.len(),
+                rays.len(),
+                &misses[..misses.len().min(3)]
+            );
         }
     });
 }
@@ -255,11 +280,26 @@ translate = [2.0, 0.0, 0.0]
         };
         let under = pixel_of(DVec3::new(2.0, 0.0, 0.0));
         let free = pixel_of(DVec3::new(-2.0, 0.0, 0.0));
-        assert!(b.colors[under][0] < 0.5 * a.colors[under][0], "shadowed {} vs lit {}", b.colors[under][0], a.colors[under][0]);
-        assert!((b.colors[free][0] - a.colors[free][0]).abs() < 1e-6, "unshadowed pixel changed: {} vs {}", b.colors[free][0], a.colors[free][0]);
+        assert!(
+            b.colors[under][0] < 0.5 * a.colors[under][0],
+            "shadowed {} vs lit {}",
+            b.colors[under][0],
+            a.colors[under][0]
+        );
+        assert!(
+            (b.colors[free][0] - a.colors[free][0]).abs() < 1e-6,
+            "unshadowed pixel changed: {} vs {}",
+            b.colors[free][0],
+            a.colors[free][0]
+        );
         assert_eq!(a.rays.shadow, 0, "shadows = false must trace no shadow rays");
         assert!(b.rays.shadow > 0);
-        let cpu = trace_ray(&shadowed, shadowed.camera.eye, DVec3::new(2.0, 0.0, 0.0) - shadowed.camera.eye, 1);
-        assert!((cpu.color.x - 0.1).abs() < 1e-9, "CPU twin: shadowed floor shows only ambient, got {}", cpu.color.x);
+        let cpu =
+            trace_ray(&shadowed, shadowed.camera.eye, DVec3::new(2.0, 0.0, 0.0) - shadowed.camera.eye, 1);
+        assert!(
+            (cpu.color.x - 0.1).abs() < 1e-9,
+            "CPU twin: shadowed floor shows only ambient, got {}",
+            cpu.color.x
+        );
     });
 }

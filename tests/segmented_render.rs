@@ -14,7 +14,6 @@ use beamseg::scene::{Effects, Scene};
 use beamseg::segment::{segment, RegionTree, SegmentParams};
 use gpu_common::{shipped_scenes, with_gpu};
 
-
 fn segment_for(scene: &Scene, w: u32, h: u32, level: u32) -> (RegionTree, Effects) {
     let effects = Effects::of(scene, level);
     let tree = segment(scene, &SegmentParams::new(f64::from(w) / f64::from(h), effects.level));
@@ -31,14 +30,21 @@ fn span_raster_covers_every_pixel_once_and_matches_cpu() {
             for (w, h) in [(256u32, 256u32), (200, 120)] {
                 let (tree, _) = segment_for(&scene, w, h, scene.settings.max_level);
                 let regions = GpuRegions::upload(gpu, &tree).unwrap();
-                let r = raster_regions(gpu, &regions, None, w, h, RasterOptions { check_coverage: true }).unwrap();
+                let r = raster_regions(gpu, &regions, None, w, h, RasterOptions { check_coverage: true })
+                    .unwrap();
                 let cov = r.coverage.as_ref().unwrap();
                 let zero = cov.iter().filter(|&&c| c == 0).count();
                 let many = cov.iter().filter(|&&c| c > 1).count();
-                assert!(zero == 0 && many == 0, "{name} {w}x{h}: {zero} pixels never written, {many} written more than once");
+                assert!(
+                    zero == 0 && many == 0,
+                    "{name} {w}x{h}: {zero} pixels never written, {many} written more than once"
+                );
                 let (cpu_ids, _) = cpu_raster(&regions.tables, w, h);
                 let twin_off = cpu_ids.iter().zip(&r.ids).filter(|(a, b)| a != b).count();
-                assert_eq!(twin_off, 0, "{name} {w}x{h}: GPU and CPU span rasters differ at {twin_off} pixels");
+                assert_eq!(
+                    twin_off, 0,
+                    "{name} {w}x{h}: GPU and CPU span rasters differ at {twin_off} pixels"
+                );
                 let mut off = Vec::new();
                 for j in 0..h {
                     for i in 0..w {
@@ -50,7 +56,12 @@ fn span_raster_covers_every_pixel_once_and_matches_cpu() {
                         }
                     }
                 }
-                assert!(off.is_empty(), "{name} {w}x{h}: {} pixels differ from the CPU classification, e.g. {:?}", off.len(), &off[..off.len().min(5)]);
+                assert!(
+                    off.is_empty(),
+                    "{name} {w}x{h}: {} pixels differ from the CPU classification, e.g. {:?}",
+                    off.len(),
+                    &off[..off.len().min(5)]
+                );
             }
         }
     });
@@ -73,7 +84,13 @@ fn representative_rays_follow_their_leaf_paths() {
                 .filter(|(l, h)| l.path_hash != **h)
                 .map(|(l, _)| (l.region, tree.regions[l.region as usize].path.clone(), l.interior))
                 .collect();
-            assert_eq!(s.mismatches, 0, "{name}: {} of {} leaves mismatch: {bad:?}", s.mismatches, regions.leaf_count());
+            assert_eq!(
+                s.mismatches,
+                0,
+                "{name}: {} of {} leaves mismatch: {bad:?}",
+                s.mismatches,
+                regions.leaf_count()
+            );
             assert!(s.colors.iter().flatten().all(|v| v.is_finite()), "{name}: NaN in leaf colours");
         }
     });
@@ -97,14 +114,22 @@ fn flat_equals_reference_where_flat_shading_is_exact() {
                 let (tree, effects) = segment_for(&scene, W, H, level);
                 let regions = GpuRegions::upload(gpu, &tree).unwrap();
                 let shading = shade_leaves(gpu, &gscene, &scene, &regions, 1.0, &effects).unwrap();
-                let flat = raster_regions(gpu, &regions, Some(&shading), W, H, RasterOptions::default()).unwrap();
+                let flat =
+                    raster_regions(gpu, &regions, Some(&shading), W, H, RasterOptions::default()).unwrap();
                 let reference = render_reference(gpu, &gscene, &scene, W, H, 1, &effects).unwrap();
                 let want = to_srgb8(&reference.colors);
                 let n = (W * H) as usize;
                 let off = (0..n)
-                    .filter(|&i| (0..3).any(|k| (i32::from(want[4 * i + k]) - i32::from(flat.rgba8[4 * i + k])).abs() > 1))
+                    .filter(|&i| {
+                        (0..3).any(|k| {
+                            (i32::from(want[4 * i + k]) - i32::from(flat.rgba8[4 * i + k])).abs() > 1
+                        })
+                    })
                     .count();
-                assert!(off * 1000 <= n, "{name} level {level}: {off} of {n} pixels differ from the reference by more than 1/255");
+                assert!(
+                    off * 1000 <= n,
+                    "{name} level {level}: {off} of {n} pixels differ from the reference by more than 1/255"
+                );
             }
         }
     });
@@ -129,7 +154,10 @@ fn one_segmentation_serves_every_size() {
                     if a != b {
                         let (x, y) = pixel_centre_f32(i, j, 128, 128);
                         let near_cut = tree.lines.iter().any(|l| (l.a * x + l.b * y + l.c).abs() < 1e-6);
-                        assert!(near_cut, "{name}: pixel ({i}, {j}) is leaf {a} at 128 but {b} at 384, away from any cut");
+                        assert!(
+                            near_cut,
+                            "{name}: pixel ({i}, {j}) is leaf {a} at 128 but {b} at 384, away from any cut"
+                        );
                         off += 1;
                     }
                 }
@@ -138,4 +166,3 @@ fn one_segmentation_serves_every_size() {
         }
     });
 }
-

@@ -150,7 +150,14 @@ pub struct BenchReport {
 }
 
 /// Renders once with a fresh renderer (so the segmentation is redone and timed).
-fn render_once(gpu: &Gpu, scene: &Scene, effects: &Effects, mode: Mode, size: (u32, u32), aa: u32) -> Result<Output, RenderError> {
+fn render_once(
+    gpu: &Gpu,
+    scene: &Scene,
+    effects: &Effects,
+    mode: Mode,
+    size: (u32, u32),
+    aa: u32,
+) -> Result<Output, RenderError> {
     let mut r = Renderer::new(gpu, scene, effects.clone())?;
     r.render(mode, size.0, size.1, &RenderOptions { check_coverage: false, aa })
 }
@@ -235,7 +242,8 @@ pub fn run(
                         };
                         if record.mode != "regions" {
                             record.error = Some(image_error(colors, &truth.colors));
-                            let best = ["reference-aa", "reference"].into_iter().find(|k| truths.contains_key(k));
+                            let best =
+                                ["reference-aa", "reference"].into_iter().find(|k| truths.contains_key(k));
                             record.error_vs_best = best.map(|b| image_error(colors, &truths[b].0.colors));
                         }
                     }

@@ -58,7 +58,12 @@ pub fn write_plots(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>, Str
         };
         if sizes.len() > 1 {
             let path = dir.join(format!("time-vs-size-{scene}-L{level}.png"));
-            time_vs_size(&path, &format!("{scene}, level {level}: time vs resolution"), recs, &report.device)?;
+            time_vs_size(
+                &path,
+                &format!("{scene}, level {level}: time vs resolution"),
+                recs,
+                &report.device,
+            )?;
             files.push(path);
         }
         let largest = *sizes.last().unwrap_or(&0);
@@ -86,7 +91,10 @@ fn time_vs_size(path: &Path, title: &str, recs: &[&BenchRecord], device: &str) -
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d((xmin * 0.8..xmax * 1.25).log_scale(), (ymin.max(1e-3) * 0.7..ymax * 1.5).log_scale())
+        .build_cartesian_2d(
+            (xmin * 0.8..xmax * 1.25).log_scale(),
+            (ymin.max(1e-3) * 0.7..ymax * 1.5).log_scale(),
+        )
         .map_err(err)?;
     chart
         .configure_mesh()
@@ -111,7 +119,12 @@ fn time_vs_size(path: &Path, title: &str, recs: &[&BenchRecord], device: &str) -
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(err)?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
     root.present().map_err(err)
 }
 
@@ -148,12 +161,19 @@ fn error_vs_time(path: &Path, title: &str, recs: &[&BenchRecord]) -> Result<(), 
             front.push((p.1, p.2));
         }
     }
-    chart.draw_series(LineSeries::new(front, BLACK.mix(0.5).stroke_width(1))).map_err(err)?.label("Pareto front");
+    chart
+        .draw_series(LineSeries::new(front, BLACK.mix(0.5).stroke_width(1)))
+        .map_err(err)?
+        .label("Pareto front");
     for (i, (mode, t, e)) in pts.iter().enumerate() {
         let c = colour(i);
         chart.draw_series(std::iter::once(Circle::new((*t, *e), 6, c.filled()))).map_err(err)?;
         chart
-            .draw_series(std::iter::once(Text::new(mode.to_string(), (*t, *e + ymax * 0.03), ("sans-serif", 15))))
+            .draw_series(std::iter::once(Text::new(
+                mode.to_string(),
+                (*t, *e + ymax * 0.03),
+                ("sans-serif", 15),
+            )))
             .map_err(err)?;
     }
     root.present().map_err(err)

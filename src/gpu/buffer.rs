@@ -45,7 +45,8 @@ impl Buffer {
                 d.destroy_buffer(raw, None);
                 return Err(GpuError::NoMemoryType(alloc_size));
             };
-            let alloc = vk::MemoryAllocateInfo::default().allocation_size(req.size).memory_type_index(type_index);
+            let alloc =
+                vk::MemoryAllocateInfo::default().allocation_size(req.size).memory_type_index(type_index);
             let memory = match d.allocate_memory(&alloc, None) {
                 Ok(m) => m,
                 Err(result) => {
@@ -90,7 +91,13 @@ impl Buffer {
     /// If `data` is larger than the buffer (a programming error, not an input error).
     pub fn write<T: bytemuck::Pod>(&self, data: &[T]) {
         let bytes: &[u8] = bytemuck::cast_slice(data);
-        assert!(bytes.len() as u64 <= self.size, "write of {} bytes into buffer {:?} of {}", bytes.len(), self.name, self.size);
+        assert!(
+            bytes.len() as u64 <= self.size,
+            "write of {} bytes into buffer {:?} of {}",
+            bytes.len(),
+            self.name,
+            self.size
+        );
         // SAFETY: the mapping covers `size` bytes and no GPU work runs while the CPU writes
         // (every submission is waited for).
         unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), self.ptr, bytes.len()) };

@@ -71,7 +71,9 @@ impl DeviceShared {
     pub fn host_memory_type(&self, bits: u32) -> Option<u32> {
         let want = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
         let types = &self.memory.memory_types[..self.memory.memory_type_count as usize];
-        let ok = |i: usize, flags: vk::MemoryPropertyFlags| bits & (1 << i) != 0 && types[i].property_flags.contains(flags);
+        let ok = |i: usize, flags: vk::MemoryPropertyFlags| {
+            bits & (1 << i) != 0 && types[i].property_flags.contains(flags)
+        };
         (0..types.len())
             .find(|&i| ok(i, want | vk::MemoryPropertyFlags::DEVICE_LOCAL))
             .or_else(|| (0..types.len()).find(|&i| ok(i, want)))
@@ -149,7 +151,8 @@ impl Gpu {
         for &pd in &physicals {
             // SAFETY: `pd` comes from this instance.
             let props = unsafe { inst.get_physical_device_properties(pd) };
-            let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
+            let name =
+                props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
             // SAFETY: as above.
             let families = unsafe { inst.get_physical_device_queue_family_properties(pd) };
             let family = families.iter().position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE));
@@ -164,9 +167,10 @@ impl Gpu {
         let chosen = match &options.device {
             Some(want) => {
                 let w = want.to_lowercase();
-                candidates.iter().position(|c| c.2.to_lowercase().contains(&w)).ok_or_else(|| {
-                    GpuError::DeviceNotFound { wanted: want.clone(), available: names() }
-                })?
+                candidates
+                    .iter()
+                    .position(|c| c.2.to_lowercase().contains(&w))
+                    .ok_or_else(|| GpuError::DeviceNotFound { wanted: want.clone(), available: names() })?
             }
             None => {
                 if candidates.is_empty() {
@@ -185,7 +189,8 @@ impl Gpu {
         let (pd, props, name, family, ts_bits) = candidates.swap_remove(chosen);
         let mut maint3 = vk::PhysicalDeviceMaintenance3Properties::default();
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut maint3).push_next(&mut driver);
+        let mut props2 =
+            vk::PhysicalDeviceProperties2::default().push_next(&mut maint3).push_next(&mut driver);
         // SAFETY: valid physical device, chained structs live on the stack.
         unsafe { inst.get_physical_device_properties2(pd, &mut props2) };
         let max_alloc = maint3.max_memory_allocation_size;
@@ -197,7 +202,8 @@ impl Gpu {
         // SAFETY: valid physical device.
         let memory = unsafe { inst.get_physical_device_memory_properties(pd) };
         let priorities = [1.0f32];
-        let queue_info = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
+        let queue_info =
+            [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
         let device_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
         // SAFETY: valid physical device and create info.
         let device = unsafe { inst.create_device(pd, &device_info, None) }.vk("vkCreateDevice")?;
@@ -206,15 +212,9 @@ impl Gpu {
         let debug = options.validation.then(|| ash::ext::debug_utils::Device::new(inst, &device));
         let limits = props.limits;
         let max_buffer_size = u64::from(limits.max_storage_buffer_range).min(max_alloc);
-        let shared = Arc::new(DeviceShared {
-            device,
-            queue,
-            memory,
-            max_buffer_size,
-            debug,
-            instance,
-        });
-        let timestamp_period_ns = (ts_bits > 0 && limits.timestamp_period > 0.0).then_some(limits.timestamp_period);
+        let shared = Arc::new(DeviceShared { device, queue, memory, max_buffer_size, debug, instance });
+        let timestamp_period_ns =
+            (ts_bits > 0 && limits.timestamp_period > 0.0).then_some(limits.timestamp_period);
         let d = &shared.device;
         // SAFETY: valid device; the pools are destroyed in Drop.
         let command_pool = unsafe {
@@ -255,7 +255,12 @@ impl Gpu {
             }
             .into(),
             driver: driver_text.trim().to_owned(),
-            api_version: format!("{}.{}.{}", vk::api_version_major(v), vk::api_version_minor(v), vk::api_version_patch(v)),
+            api_version: format!(
+                "{}.{}.{}",
+                vk::api_version_major(v),
+                vk::api_version_minor(v),
+                vk::api_version_patch(v)
+            ),
             max_storage_buffer_range: limits.max_storage_buffer_range,
             max_memory_allocation_size: max_alloc,
             max_compute_work_group_count: limits.max_compute_work_group_count,
@@ -263,7 +268,14 @@ impl Gpu {
             timestamp_period_ns,
             validation: options.validation,
         };
-        Ok(Self { shared, command_pool, query_pool, timestamp_period_ns, info, pipelines: RefCell::default() })
+        Ok(Self {
+            shared,
+            command_pool,
+            query_pool,
+            timestamp_period_ns,
+            info,
+            pipelines: RefCell::default(),
+        })
     }
 
     /// Facts about the device in use.
@@ -349,13 +361,20 @@ impl Gpu {
         }
         let mut sizes = Vec::new();
         if storage > 0 {
-            sizes.push(vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: storage });
+            sizes.push(vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: storage,
+            });
         }
         if uniform > 0 {
-            sizes.push(vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: uniform });
+            sizes.push(vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: uniform,
+            });
         }
         // One pool per submission: the batch is waited for, so it can all go at once afterwards.
-        let pool_info = vk::DescriptorPoolCreateInfo::default().max_sets(passes.len().max(1) as u32).pool_sizes(&sizes);
+        let pool_info =
+            vk::DescriptorPoolCreateInfo::default().max_sets(passes.len().max(1) as u32).pool_sizes(&sizes);
         // SAFETY: everything created here is destroyed by `Guard` before returning.
         let pool = unsafe { d.create_descriptor_pool(&pool_info, None) }.vk("vkCreateDescriptorPool")?;
         let alloc = vk::CommandBufferAllocateInfo::default()
@@ -431,7 +450,14 @@ impl Gpu {
                     d.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, q, 2 * i as u32);
                 }
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, p.pipeline.raw);
-                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, p.pipeline.layout, 0, &[*set], &[]);
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::COMPUTE,
+                    p.pipeline.layout,
+                    0,
+                    &[*set],
+                    &[],
+                );
                 if !p.push.is_empty() {
                     d.cmd_push_constants(cmd, p.pipeline.layout, vk::ShaderStageFlags::COMPUTE, 0, p.push);
                 }
@@ -465,8 +491,13 @@ impl Gpu {
             d.wait_for_fences(&[guard.fence], true, u64::MAX).vk("vkWaitForFences")?;
             let mut ticks = vec![0u64; 2 * passes.len()];
             if let Some(q) = queries {
-                d.get_query_pool_results(q, 0, &mut ticks, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT)
-                    .vk("vkGetQueryPoolResults")?;
+                d.get_query_pool_results(
+                    q,
+                    0,
+                    &mut ticks,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                )
+                .vk("vkGetQueryPoolResults")?;
             }
             Ok(ticks)
         }
@@ -501,7 +532,11 @@ fn check_interface(p: &Pass<'_>, info: &DeviceInfo) -> Result<(), GpuError> {
     let err = |message: String| GpuError::Interface { pass: p.name.to_owned(), message };
     let si = &p.pipeline.info;
     if p.buffers.len() != si.bindings.len() {
-        return Err(err(format!("shader has {} bindings, pass gives {} buffers", si.bindings.len(), p.buffers.len())));
+        return Err(err(format!(
+            "shader has {} bindings, pass gives {} buffers",
+            si.bindings.len(),
+            p.buffers.len()
+        )));
     }
     for (b, buf) in si.bindings.iter().zip(p.buffers) {
         if buf.bound_size() < b.min_size {
@@ -516,7 +551,11 @@ fn check_interface(p: &Pass<'_>, info: &DeviceInfo) -> Result<(), GpuError> {
         }
     }
     if p.push.len() as u32 != si.push_constant_size {
-        return Err(err(format!("push constants are {} bytes, shader expects {}", p.push.len(), si.push_constant_size)));
+        return Err(err(format!(
+            "push constants are {} bytes, shader expects {}",
+            p.push.len(),
+            si.push_constant_size
+        )));
     }
     let g = p.pipeline.groups_for(p.threads);
     for (i, (&n, &limit)) in g.iter().zip(&info.max_compute_work_group_count).enumerate() {

@@ -35,9 +35,8 @@ impl Instance {
             // SAFETY: plain enumeration with a valid entry.
             let available = unsafe { entry.enumerate_instance_layer_properties() }
                 .vk("vkEnumerateInstanceLayerProperties")?;
-            let present = available
-                .iter()
-                .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
+            let present =
+                available.iter().any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
             if !present {
                 return Err(GpuError::NoValidationLayer);
             }
@@ -71,7 +70,9 @@ impl Instance {
         }
         // SAFETY: all pointers in `info` outlive the call.
         let raw = unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
-            vk::Result::ERROR_INCOMPATIBLE_DRIVER => GpuError::NoDevice(" (no Vulkan driver installed)".into()),
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+                GpuError::NoDevice(" (no Vulkan driver installed)".into())
+            }
             result => GpuError::Vulkan { call: "vkCreateInstance", result },
         })?;
         let debug = match messenger_info {

@@ -68,9 +68,8 @@ impl ComputePipeline {
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
             .collect();
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| GpuError::Reflection {
-            shader: name.to_owned(),
-            message: format!("not SPIR-V words: {e}"),
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| {
+            GpuError::Reflection { shader: name.to_owned(), message: format!("not SPIR-V words: {e}") }
         })?;
         let push_ranges = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::COMPUTE)
@@ -81,10 +80,15 @@ impl ComputePipeline {
         let entries: Vec<_> = spec
             .iter()
             .enumerate()
-            .map(|(i, (id, _))| vk::SpecializationMapEntry { constant_id: *id, offset: 4 * i as u32, size: 4 })
+            .map(|(i, (id, _))| vk::SpecializationMapEntry {
+                constant_id: *id,
+                offset: 4 * i as u32,
+                size: 4,
+            })
             .collect();
         let data: Vec<u32> = spec.iter().map(|(_, v)| v.bits()).collect();
-        let spec_info = vk::SpecializationInfo::default().map_entries(&entries).data(bytemuck::cast_slice(&data));
+        let spec_info =
+            vk::SpecializationInfo::default().map_entries(&entries).data(bytemuck::cast_slice(&data));
         let d = &device.device;
         // SAFETY: create infos reference locals that outlive the calls; partial objects are
         // destroyed on error paths.
@@ -97,7 +101,9 @@ impl ComputePipeline {
                 .vk("vkCreateDescriptorSetLayout")?;
             let set_layouts = [set_layout];
             let layout = match d.create_pipeline_layout(
-                &vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(push_ranges),
+                &vk::PipelineLayoutCreateInfo::default()
+                    .set_layouts(&set_layouts)
+                    .push_constant_ranges(push_ranges),
                 None,
             ) {
                 Ok(l) => l,
@@ -106,14 +112,15 @@ impl ComputePipeline {
                     return Err(GpuError::Vulkan { call: "vkCreatePipelineLayout", result });
                 }
             };
-            let module = match d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None) {
-                Ok(m) => m,
-                Err(result) => {
-                    d.destroy_pipeline_layout(layout, None);
-                    d.destroy_descriptor_set_layout(set_layout, None);
-                    return Err(GpuError::Vulkan { call: "vkCreateShaderModule", result });
-                }
-            };
+            let module =
+                match d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None) {
+                    Ok(m) => m,
+                    Err(result) => {
+                        d.destroy_pipeline_layout(layout, None);
+                        d.destroy_descriptor_set_layout(set_layout, None);
+                        return Err(GpuError::Vulkan { call: "vkCreateShaderModule", result });
+                    }
+                };
             let mut stage = vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::COMPUTE)
                 .module(module)

@@ -96,12 +96,14 @@ impl ShaderInfo {
             let size = || -> u64 {
                 let ty = &module.types[var.ty];
                 match &ty.inner {
-                    TypeInner::Struct { members, span } => match members.last().map(|m| &module.types[m.ty].inner) {
-                        Some(TypeInner::Array { size: naga::ArraySize::Dynamic, stride, .. }) => {
-                            u64::from(members.last().map_or(0, |m| m.offset) + stride)
+                    TypeInner::Struct { members, span } => {
+                        match members.last().map(|m| &module.types[m.ty].inner) {
+                            Some(TypeInner::Array { size: naga::ArraySize::Dynamic, stride, .. }) => {
+                                u64::from(members.last().map_or(0, |m| m.offset) + stride)
+                            }
+                            _ => u64::from(*span),
                         }
-                        _ => u64::from(*span),
-                    },
+                    }
                     TypeInner::Array { size: naga::ArraySize::Dynamic, stride, .. } => u64::from(*stride),
                     _ => u64::from(layouter[var.ty].size),
                 }
@@ -148,13 +150,15 @@ impl ShaderInfo {
     /// Layout of the struct type named `type_name` (as written in the GLSL), if the shader has it.
     pub fn struct_layout(&self, type_name: &str) -> Option<StructLayout> {
         self.module.types.iter().find_map(|(_, ty)| match &ty.inner {
-            TypeInner::Struct { members, span } if ty.name.as_deref() == Some(type_name) => Some(StructLayout {
-                size: *span,
-                members: members
-                    .iter()
-                    .map(|m| MemberLayout { name: m.name.clone().unwrap_or_default(), offset: m.offset })
-                    .collect(),
-            }),
+            TypeInner::Struct { members, span } if ty.name.as_deref() == Some(type_name) => {
+                Some(StructLayout {
+                    size: *span,
+                    members: members
+                        .iter()
+                        .map(|m| MemberLayout { name: m.name.clone().unwrap_or_default(), offset: m.offset })
+                        .collect(),
+                })
+            }
             _ => None,
         })
     }

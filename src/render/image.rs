@@ -33,7 +33,12 @@ pub fn id_color(id: u32) -> [u8; 4] {
 }
 
 /// Writes `colors` to `path`: EXR (linear float) when the extension is `exr`, else 8-bit sRGB PNG.
-pub fn write_color_image(path: &Path, width: u32, height: u32, colors: &[[f32; 4]]) -> Result<(), RenderError> {
+pub fn write_color_image(
+    path: &Path,
+    width: u32,
+    height: u32,
+    colors: &[[f32; 4]],
+) -> Result<(), RenderError> {
     let is_exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
     if is_exr {
         let flat: Vec<f32> = colors.iter().flatten().copied().collect();
@@ -56,7 +61,10 @@ pub fn write_id_image(path: &Path, width: u32, height: u32, ids: &[u32]) -> Resu
 }
 
 fn size_error(path: &Path) -> RenderError {
-    RenderError::Output { path: path.to_owned(), message: "pixel buffer does not match the image size".into() }
+    RenderError::Output {
+        path: path.to_owned(),
+        message: "pixel buffer does not match the image size".into(),
+    }
 }
 
 /// Runs `write` on a temporary file next to `path`, then renames it into place.

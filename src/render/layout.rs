@@ -129,7 +129,8 @@ impl SceneTables {
                 let first = vertices.len() as u32;
                 vertices.extend(f.vertices.iter().map(|v| v4(*v - origin, 1.0)));
                 let m = &scene.materials[f.material];
-                let flags = if m.is_mirror() { FACE_MIRROR } else { 0 } | if m.fresnel { FACE_FRESNEL } else { 0 };
+                let flags =
+                    if m.is_mirror() { FACE_MIRROR } else { 0 } | if m.fresnel { FACE_FRESNEL } else { 0 };
                 GpuFace {
                     plane: v4(f.plane.normal, (f.plane.d - f.plane.normal.dot(origin)) as f32),
                     first_vertex: first,

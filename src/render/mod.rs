@@ -11,9 +11,9 @@ pub mod spans;
 
 use crate::bvh::Bvh;
 use crate::gpu::{Buffer, Gpu, GpuError, SpecValue};
-use std::path::PathBuf;
 use crate::scene::{Effects, Scene};
 use layout::SceneTables;
+use std::path::PathBuf;
 
 /// The scene tables uploaded once and bound at bindings 1..=6 of every tracing shader.
 pub struct GpuScene {

@@ -57,7 +57,11 @@ pub fn render_reference(
         height,
         colors: colors.read(),
         path_ids: path_ids.read(),
-        rays: RayCounts { primary: pixels * u64::from(samples.max(1)).pow(2), reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
+        rays: RayCounts {
+            primary: pixels * u64::from(samples.max(1)).pow(2),
+            reflection: u64::from(c[0]),
+            shadow: u64::from(c[1]),
+        },
         passes,
     })
 }

@@ -2,9 +2,9 @@
 //! segmentation with its uploaded tables and shaded leaves, so that rendering several sizes (or
 //! several modes) segments and shades only once.
 
-use super::reference::render_reference;
 use super::exact::render_exact;
 use super::interp::render_interp;
+use super::reference::render_reference;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions};
 use super::{GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, PassTiming};
@@ -64,7 +64,15 @@ impl Mode {
     }
 
     /// Every mode, in order of increasing cost (roughly).
-    pub const ALL: [Mode; 7] = [Mode::Regions, Mode::Flat, Mode::Interp, Mode::Exact, Mode::ExactAa, Mode::Reference, Mode::ReferenceAa];
+    pub const ALL: [Mode; 7] = [
+        Mode::Regions,
+        Mode::Flat,
+        Mode::Interp,
+        Mode::Exact,
+        Mode::ExactAa,
+        Mode::Reference,
+        Mode::ReferenceAa,
+    ];
 
     /// The mode named `name` (as printed by [`Mode::name`]).
     pub fn from_name(name: &str) -> Option<Mode> {
@@ -195,7 +203,13 @@ impl<'a> Renderer<'a> {
     }
 
     /// Renders a `width` x `height` image in `mode`.
-    pub fn render(&mut self, mode: Mode, width: u32, height: u32, options: &RenderOptions) -> Result<Output, RenderError> {
+    pub fn render(
+        &mut self,
+        mode: Mode,
+        width: u32,
+        height: u32,
+        options: &RenderOptions,
+    ) -> Result<Output, RenderError> {
         let start = Instant::now();
         let device = self.gpu.info().name.clone();
         let effects = self.effects.clone();
@@ -225,7 +239,15 @@ impl<'a> Renderer<'a> {
             stats.rays = r.rays;
             stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
             stats.passes = r.passes;
-            Output { width, height, colors: r.colors, rgba8: Vec::new(), ids: r.path_ids, coverage: None, stats }
+            Output {
+                width,
+                height,
+                colors: r.colors,
+                rgba8: Vec::new(),
+                ids: r.path_ids,
+                coverage: None,
+                stats,
+            }
         } else {
             let key = self.ensure_segmented(f64::from(width) / f64::from(height))?;
             let (gpu, gscene, scene) = (self.gpu, &self.gscene, self.scene);
@@ -245,14 +267,30 @@ impl<'a> Renderer<'a> {
                 stats.rays = r.rays;
                 stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
                 stats.passes = r.passes;
-                Output { width, height, colors: r.colors, rgba8: Vec::new(), ids: r.ids, coverage: None, stats }
+                Output {
+                    width,
+                    height,
+                    colors: r.colors,
+                    rgba8: Vec::new(),
+                    ids: r.ids,
+                    coverage: None,
+                    stats,
+                }
             } else if matches!(mode, Mode::Exact | Mode::ExactAa) {
                 let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
                 let r = render_exact(gpu, gscene, scene, &seg.regions, width, height, aa, &effects)?;
                 stats.rays = r.rays;
                 stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
                 stats.passes = r.passes;
-                Output { width, height, colors: r.colors, rgba8: Vec::new(), ids: r.ids, coverage: None, stats }
+                Output {
+                    width,
+                    height,
+                    colors: r.colors,
+                    rgba8: Vec::new(),
+                    ids: r.ids,
+                    coverage: None,
+                    stats,
+                }
             } else {
                 if first_use {
                     // So are the representative rays, traced once per segmentation.

@@ -50,7 +50,14 @@ pub const JOBS_PER_ROW: u32 = 64 * 1024;
 /// Push constants of the span passes (`width, height, 1/width, 1/height, job_count,
 /// jobs_per_row`): the reciprocals rounded on the CPU, as `geometry::pixel_centre_f32` does.
 pub fn span_push(width: u32, height: u32, job_count: u32) -> [u32; 6] {
-    [width, height, (1.0f32 / width as f32).to_bits(), (1.0f32 / height as f32).to_bits(), job_count, JOBS_PER_ROW]
+    [
+        width,
+        height,
+        (1.0f32 / width as f32).to_bits(),
+        (1.0f32 / height as f32).to_bits(),
+        job_count,
+        JOBS_PER_ROW,
+    ]
 }
 
 /// Dispatch size (invocations) for `job_count` span jobs.

@@ -99,7 +99,9 @@ impl Effects {
                 ));
                 true
             } else {
-                reasons.push("shadows off: no face lies in front of another, so nothing can cast a shadow".into());
+                reasons.push(
+                    "shadows off: no face lies in front of another, so nothing can cast a shadow".into(),
+                );
                 false
             };
         if casting == 0 {
@@ -124,10 +126,15 @@ impl Effects {
 
     /// Short names of the effects that run, e.g. `["reflection", "lambert"]`.
     pub fn enabled(&self) -> Vec<&'static str> {
-        [("reflection", self.reflection), ("shadows", self.shadows), ("fresnel", self.fresnel), ("lambert", self.lambert)]
-            .into_iter()
-            .filter_map(|(n, on)| on.then_some(n))
-            .collect()
+        [
+            ("reflection", self.reflection),
+            ("shadows", self.shadows),
+            ("fresnel", self.fresnel),
+            ("lambert", self.lambert),
+        ]
+        .into_iter()
+        .filter_map(|(n, on)| on.then_some(n))
+        .collect()
     }
 }
 

@@ -15,7 +15,12 @@ pub fn with_gpu<R>(f: impl FnOnce(&Gpu) -> R) -> R {
     let out = f(&gpu);
     drop(gpu);
     let messages = log.lock().expect("validation log lock").clone();
-    assert!(messages.is_empty(), "validation layer reported {} message(s):\n{}", messages.len(), messages.join("\n"));
+    assert!(
+        messages.is_empty(),
+        "validation layer reported {} message(s):\n{}",
+        messages.len(),
+        messages.join("\n")
+    );
     out
 }
 
