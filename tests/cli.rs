@@ -15,13 +15,16 @@ fn beamseg(args: &[&str], env: &[(&str, &str)]) -> (i32, String) {
 
 const SCENE: &str = "scenes/cube-mirror.toml";
 
+/// (arguments, extra environment, text the error must contain).
+type Case<'a> = (&'a [&'a str], &'a [(&'a str, &'a str)], &'a str);
+
 /// Each bad invocation exits non-zero with a message naming the problem, and writes nothing.
 #[test]
 fn bad_invocations_fail_clearly_without_partial_files() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.png");
     let out_s = out.to_str().unwrap();
-    let cases: &[(&[&str], &[(&str, &str)], &str)] = &[
+    let cases: &[Case] = &[
         (&["render", SCENE, "--size", "0x0", "--out", out_s], &[], "at least 1"),
         (&["render", SCENE, "--size", "100000x100000", "--out", out_s], &[], "MiB limit per buffer"),
         (

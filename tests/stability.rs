@@ -613,7 +613,7 @@ fn case05_hall_of_mirrors_to_level_12() {
             "case 5: the hall of mirrors reaches level {} only: {:?}",
             st.max_level_reached, st.regions_per_level
         );
-        let mut area = vec![0.0f64; 12];
+        let mut area = [0.0f64; 12];
         for r in &c.tree.regions {
             area[r.level as usize - 1] += r.area;
         }
@@ -695,7 +695,8 @@ fn case06_corner_reflector_levels_1_to_4() {
 /// base scene's (`want`): the same regions (level, face, path, parent and children, in order), the
 /// same number of pieces, and the same leaf slot at every pixel centre.
 fn assert_same_segmentation(name: &str, got: (&RegionTree, &[u32]), want: (&RegionTree, &[u32])) {
-    let key = |t: &RegionTree| -> Vec<(u32, Option<FaceId>, Vec<FaceId>, Option<usize>, Vec<usize>)> {
+    type RegionKey = (u32, Option<FaceId>, Vec<FaceId>, Option<usize>, Vec<usize>);
+    let key = |t: &RegionTree| -> Vec<RegionKey> {
         t.regions.iter().map(|r| (r.level, r.face, r.path.clone(), r.parent, r.children.clone())).collect()
     };
     assert_eq!(
