@@ -236,18 +236,7 @@ impl<'a> Renderer<'a> {
         let out = if !mode.is_segmented() {
             let samples = if mode == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
             let r = render_reference(self.gpu, &self.gscene, self.scene, width, height, samples, &effects)?;
-            stats.rays = r.rays;
-            stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
-            stats.passes = r.passes;
-            Output {
-                width,
-                height,
-                colors: r.colors,
-                rgba8: Vec::new(),
-                ids: r.path_ids,
-                coverage: None,
-                stats,
-            }
+            shaded_output(width, height, r.colors, r.path_ids, r.rays, r.passes, stats)
         } else {
             let key = self.ensure_segmented(f64::from(width) / f64::from(height))?;
             let (gpu, gscene, scene) = (self.gpu, &self.gscene, self.scene);
@@ -264,33 +253,11 @@ impl<'a> Renderer<'a> {
             }
             if mode == Mode::Interp {
                 let r = render_interp(gpu, gscene, scene, &seg.tree, &seg.regions, width, height, &effects)?;
-                stats.rays = r.rays;
-                stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
-                stats.passes = r.passes;
-                Output {
-                    width,
-                    height,
-                    colors: r.colors,
-                    rgba8: Vec::new(),
-                    ids: r.ids,
-                    coverage: None,
-                    stats,
-                }
+                shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
             } else if matches!(mode, Mode::Exact | Mode::ExactAa) {
                 let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
                 let r = render_exact(gpu, gscene, scene, &seg.regions, width, height, aa, &effects)?;
-                stats.rays = r.rays;
-                stats.shade_ms = r.passes.iter().map(|p| p.ms).sum();
-                stats.passes = r.passes;
-                Output {
-                    width,
-                    height,
-                    colors: r.colors,
-                    rgba8: Vec::new(),
-                    ids: r.ids,
-                    coverage: None,
-                    stats,
-                }
+                shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
             } else {
                 if first_use {
                     // So are the representative rays, traced once per segmentation.
@@ -318,6 +285,22 @@ impl<'a> Renderer<'a> {
         out.stats.total_ms = start.elapsed().as_secs_f64() * 1e3;
         Ok(out)
     }
+}
+
+/// The output of a mode that shades every pixel itself: its passes are all shading.
+fn shaded_output(
+    width: u32,
+    height: u32,
+    colors: Vec<[f32; 4]>,
+    ids: Vec<u32>,
+    rays: RayCounts,
+    passes: Vec<PassTiming>,
+    mut stats: RenderStats,
+) -> Output {
+    stats.rays = rays;
+    stats.shade_ms = passes.iter().map(|p| p.ms).sum();
+    stats.passes = passes;
+    Output { width, height, colors, rgba8: Vec::new(), ids, coverage: None, stats }
 }
 
 /// False colours per leaf region, darkened where the right or lower neighbour is another leaf.
