@@ -880,3 +880,45 @@ fn huge_coordinates_give_errors_not_nan() {
         parse_err(&format!("{text}\n[[object]]\ntype = \"plate\"\nmaterial = \"red\"\nsize = [1.0, 1.0]\n"));
     assert_eq!(err.kind, SceneErrorKind::DegenerateCamera, "{err}");
 }
+
+/// A mesh with more than `MAX_FACES` faces is refused with a clear error naming the object and
+/// the limit, before any face is built (memory stays bounded by the OBJ parse itself).
+#[test]
+fn scenes_beyond_the_face_limit_are_refused() {
+    use std::fmt::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let n = 1001usize; // an n x n vertex grid: 2 (n-1)^2 = 2,000,000 triangles, plus one more
+    let mut obj = String::with_capacity(90 << 20);
+    for j in 0..n {
+        for i in 0..n {
+            let _ = writeln!(obj, "v {i} 0 {j}");
+        }
+    }
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = j * n + i + 1;
+            let _ = writeln!(obj, "f {a} {} {}", a + n, a + 1);
+            let _ = writeln!(obj, "f {} {} {}", a + 1, a + n, a + n + 1);
+        }
+    }
+    obj.push_str("f 1 2 3\n");
+    std::fs::write(dir.path().join("huge.obj"), obj).unwrap();
+    let text = r#"
+[camera]
+eye = [500.0, 300.0, -300.0]
+look_at = [500.0, 0.0, 500.0]
+fov = 60.0
+[material.grey]
+type = "diffuse"
+[[object]]
+type = "mesh"
+name = "huge"
+material = "grey"
+file = "huge.obj"
+"#;
+    let err =
+        parse_scene(text, &dir.path().join("huge.toml")).expect_err("a 2,000,001-face scene must be refused");
+    assert_eq!(err.kind, SceneErrorKind::TooManyFaces, "{err}");
+    let msg = err.to_string();
+    assert!(msg.contains("huge") && msg.contains(&beamseg::scene::MAX_FACES.to_string()), "{msg}");
+}

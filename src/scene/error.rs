@@ -37,6 +37,8 @@ pub enum SceneErrorKind {
     BadIndex,
     /// A closed solid whose faces are not all counter-clockwise seen from outside.
     WindingInconsistent,
+    /// More faces than beamseg handles ([`crate::scene::MAX_FACES`]).
+    TooManyFaces,
 }
 
 /// A scene loading error: `FILE:LINE:COL: ELEMENT: message`, with absent parts left out.

@@ -207,6 +207,17 @@ impl<'a> Builder<'a> {
                     }
                 }
             }
+            if faces.len() > MAX_FACES {
+                return Err(self.ctx.err(
+                    SceneErrorKind::TooManyFaces,
+                    &element,
+                    None,
+                    format!(
+                        "the scene has more than {MAX_FACES} faces after this object; beamseg refuses \
+                         scenes that large (their GPU tables would exceed the per-buffer limit)"
+                    ),
+                ));
+            }
             objects.push(ObjectInfo { name, kind, first_face, face_count: faces.len() - first_face });
         }
         if faces.is_empty() {

@@ -16,6 +16,11 @@ pub use load::{load_scene, parse_scene};
 
 use glam::{DVec2, DVec3};
 
+/// Most faces (after splitting into convex pieces) a scene may have. Beyond this the GPU tables
+/// outgrow the 128 MiB per-buffer limit of lavapipe (and of many GPUs) and the world BSP takes
+/// minutes, so the loader refuses such scenes up front, before building them.
+pub const MAX_FACES: usize = 2_000_000;
+
 /// Index of a face in [`Scene::faces`]; the id the path hashes are built from.
 pub type FaceId = u32;
 

@@ -2,7 +2,7 @@
 
 use super::raw::{RawObject, RawScale, V3};
 use super::Ctx;
-use crate::scene::{SceneError, SceneErrorKind};
+use crate::scene::{SceneError, SceneErrorKind, MAX_FACES};
 use glam::{DMat3, DVec3};
 use std::collections::HashMap;
 use std::ops::Range;
@@ -426,6 +426,18 @@ fn obj_mesh(
         } else {
             m.face_arities.iter().map(|&a| a as usize).collect()
         };
+        if faces.len() + arities.len() > MAX_FACES {
+            return Err(ctx.err(
+                SceneErrorKind::TooManyFaces,
+                element,
+                Some(file.span()),
+                format!(
+                    "OBJ file `{}` has more than {MAX_FACES} faces; beamseg refuses scenes that large \
+                     (their GPU tables would exceed the per-buffer limit)",
+                    path.display()
+                ),
+            ));
+        }
         let mut at = 0;
         for arity in arities {
             let Some(ids) = m.indices.get(at..at + arity) else {
