@@ -136,3 +136,32 @@ fn leaf_pieces_of_real_segmentations_are_convex_and_tile_the_screen() {
         assert!((region_total - 4.0).abs() <= 1e-9, "{name}: leaf regions cover {region_total}");
     }
 }
+
+proptest::proptest! {
+    /// The side function is antisymmetric: the flipped line puts every point on the other side,
+    /// except points exactly on the line (value 0, either sign of zero), which both give to `true`.
+    #[test]
+    fn side_is_antisymmetric_off_the_line(
+        a in -1.0f32..1.0, b in -1.0f32..1.0, c in -2.0f32..2.0,
+        x in -1.0f32..1.0, y in -1.0f32..1.0,
+    ) {
+        use beamseg::geometry::side;
+        let l = CutLine { a, b, c };
+        let v = a * x + b * y + c;
+        let on_line = v == 0.0 || (-a) * x + (-b) * y + (-c) == 0.0;
+        if on_line {
+            proptest::prop_assert!(side(&l, x, y));
+        } else {
+            proptest::prop_assert_ne!(side(&l, x, y), side(&l.flipped(), x, y), "v = {}", v);
+        }
+    }
+
+    /// A point exactly on a cut line through it (built from the point itself) goes to `true`.
+    #[test]
+    fn ties_go_to_the_true_side(x in -1.0f32..1.0, y in -1.0f32..1.0) {
+        use beamseg::geometry::side;
+        let l = CutLine { a: 0.0, b: 1.0, c: -y };
+        proptest::prop_assert!(side(&l, x, y));
+        proptest::prop_assert!(side(&l.flipped(), x, y));
+    }
+}
