@@ -124,3 +124,20 @@ fn region_tables_match_the_raster_and_shading_shaders() {
         ],
     );
 }
+
+#[test]
+fn interp_samples_match_both_interp_shaders() {
+    use beamseg::render::interp::GpuSample;
+    for shader in ["shade_samples", "raster_interp"] {
+        check(
+            shader,
+            "Sample",
+            size_of::<GpuSample>(),
+            &[
+                ("ndc", offset_of!(GpuSample, ndc)),
+                ("leaf", offset_of!(GpuSample, leaf)),
+                ("pad", offset_of!(GpuSample, pad)),
+            ],
+        );
+    }
+}
