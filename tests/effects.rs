@@ -2,7 +2,8 @@
 
 mod gpu_common;
 
-use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
+use beamseg::gpu::Gpu;
+use beamseg::render::renderer::{Mode, Output, RenderOptions, Renderer};
 use beamseg::scene::{load_scene, Effects, Scene};
 use gpu_common::with_gpu;
 use std::path::Path;
@@ -10,6 +11,11 @@ use std::path::Path;
 fn scene(name: &str) -> Scene {
     load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(format!("{name}.toml")))
         .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A 96x96 render of `s` in `mode` simulating `effects`, with a fresh renderer.
+fn render_96(gpu: &Gpu, s: &Scene, effects: Effects, mode: Mode) -> Output {
+    Renderer::new(gpu, s, effects).unwrap().render(mode, 96, 96, &RenderOptions::default()).unwrap()
 }
 
 fn max_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
@@ -25,14 +31,8 @@ fn diffuse_only_runs_no_reflection_and_matches_all_effects() {
     assert!(!auto.reflection && auto.level == 1, "effects {:?}", auto);
     with_gpu(|gpu| {
         for mode in [Mode::Reference, Mode::Flat] {
-            let a = Renderer::new(gpu, &s, auto.clone())
-                .unwrap()
-                .render(mode, 96, 96, &RenderOptions::default())
-                .unwrap();
-            let b = Renderer::new(gpu, &s, Effects::all(s.settings.max_level))
-                .unwrap()
-                .render(mode, 96, 96, &RenderOptions::default())
-                .unwrap();
+            let a = render_96(gpu, &s, auto.clone(), mode);
+            let b = render_96(gpu, &s, Effects::all(s.settings.max_level), mode);
             assert_eq!(a.stats.rays.reflection, 0, "{}: reflection rays traced", mode.name());
             let d = max_diff(&a.colors, &b.colors);
             assert!(d == 0.0, "{}: automatic effects differ from --effects all by {d}", mode.name());
@@ -48,14 +48,8 @@ fn one_plane_mirror_needs_only_level_two() {
     let auto = Effects::of(&s, 8);
     assert_eq!(auto.level, 2, "level used for a single plane mirror: {:?}", auto.reasons);
     with_gpu(|gpu| {
-        let a = Renderer::new(gpu, &s, auto)
-            .unwrap()
-            .render(Mode::Reference, 96, 96, &RenderOptions::default())
-            .unwrap();
-        let b = Renderer::new(gpu, &s, Effects::all(8))
-            .unwrap()
-            .render(Mode::Reference, 96, 96, &RenderOptions::default())
-            .unwrap();
+        let a = render_96(gpu, &s, auto, Mode::Reference);
+        let b = render_96(gpu, &s, Effects::all(8), Mode::Reference);
         assert_eq!(a.stats.level_used, 2);
         let d = max_diff(&a.colors, &b.colors);
         assert!(d == 0.0, "level-2 image differs from the level-8 reference by {d}");
@@ -81,15 +75,9 @@ fn no_shadow_rays_without_shadow_casting_lights() {
     assert!(!auto.shadows, "{:?}", auto.reasons);
     with_gpu(|gpu| {
         for mode in [Mode::Reference, Mode::Flat] {
-            let a = Renderer::new(gpu, &s, auto.clone())
-                .unwrap()
-                .render(mode, 96, 96, &RenderOptions::default())
-                .unwrap();
+            let a = render_96(gpu, &s, auto.clone(), mode);
             assert_eq!(a.stats.rays.shadow, 0, "{}: shadow rays traced", mode.name());
-            let b = Renderer::new(gpu, &s, Effects::all(s.settings.max_level))
-                .unwrap()
-                .render(mode, 96, 96, &RenderOptions::default())
-                .unwrap();
+            let b = render_96(gpu, &s, Effects::all(s.settings.max_level), mode);
             assert_eq!(
                 b.stats.rays.shadow,
                 0,
