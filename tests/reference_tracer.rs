@@ -151,12 +151,11 @@ rotate = [40.0, 10.0, 70.0]
                 gpu.upload("frame", &[GpuFrame::new(&scene, &scene.camera.view(1.0), 1, 1, 1)]).unwrap();
             let ray_buf = gpu.upload("rays", &rays).unwrap();
             let hits = gpu.buffer("hits", 4 * rays.len() as u64).unwrap();
-            let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
             let push = [rays.len() as u32];
             run_shader(
                 gpu,
                 "test_nearest_hit",
-                &[&frame, b1, b2, b3, b4, b5, b6, &ray_buf, &hits],
+                &gscene.bind(&frame, &[&ray_buf, &hits]),
                 bytemuck::cast_slice(&push),
                 [rays.len() as u32, 1, 1],
             )

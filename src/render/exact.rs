@@ -48,28 +48,23 @@ pub fn render_exact(
     let counters = gpu.buffer("counters", 16)?;
     let spec = spec_constants(effects);
     let exact = gpu.pipeline("shade_exact", &spec)?;
-    let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
     let job_count = jobs.len() as u32;
     let push_exact = [job_count, JOBS_PER_ROW];
-    let exact_buffers = [
+    let exact_buffers = gscene.bind(
         &frame,
-        b1,
-        b2,
-        b3,
-        b4,
-        b5,
-        b6,
-        &regions.lines,
-        &regions.pieces,
-        &regions.constraints,
-        &job_buf,
-        &regions.leaves,
-        &regions.paths,
-        &colors,
-        &ids,
-        &masks,
-        &counters,
-    ];
+        &[
+            &regions.lines,
+            &regions.pieces,
+            &regions.constraints,
+            &job_buf,
+            &regions.leaves,
+            &regions.paths,
+            &colors,
+            &ids,
+            &masks,
+            &counters,
+        ],
+    );
     let mut passes = vec![Pass {
         name: "shade_exact",
         pipeline: &exact,
@@ -83,24 +78,20 @@ pub fn render_exact(
     };
     let n = aa.unwrap_or(1).max(1);
     let push_aa = [regions.tables.root, n];
-    let aa_buffers = [
+    let aa_buffers = gscene.bind(
         &frame,
-        b1,
-        b2,
-        b3,
-        b4,
-        b5,
-        b6,
-        &regions.lines,
-        &regions.nodes,
-        &regions.pieces,
-        &regions.leaves,
-        &regions.paths,
-        &ids,
-        &masks,
-        &colors,
-        &counters,
-    ];
+        &[
+            &regions.lines,
+            &regions.nodes,
+            &regions.pieces,
+            &regions.leaves,
+            &regions.paths,
+            &ids,
+            &masks,
+            &colors,
+            &counters,
+        ],
+    );
     if let Some(p) = &aa_pipeline {
         passes.push(Pass {
             name: "aa_boundary",

@@ -93,21 +93,8 @@ pub fn render_interp(
     let ids = gpu.buffer("ids", 4 * pixels)?;
     let shade = gpu.pipeline("shade_samples", &spec_constants(effects))?;
     let raster = gpu.pipeline("raster_interp", &[])?;
-    let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
-    let shade_buffers = [
-        &frame,
-        b1,
-        b2,
-        b3,
-        b4,
-        b5,
-        b6,
-        &regions.leaves,
-        &regions.paths,
-        &sample_buf,
-        &sample_colors,
-        &counters,
-    ];
+    let shade_buffers =
+        gscene.bind(&frame, &[&regions.leaves, &regions.paths, &sample_buf, &sample_colors, &counters]);
     let raster_buffers = [
         &regions.lines,
         &regions.pieces,

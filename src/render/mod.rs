@@ -55,9 +55,12 @@ impl GpuScene {
         })
     }
 
-    /// The six scene buffers in binding order 1..=6.
-    pub fn bindings(&self) -> [&Buffer; 6] {
-        [&self.faces, &self.vertices, &self.materials, &self.lights, &self.nodes, &self.face_order]
+    /// The buffers of a tracing pass in binding order: `frame` at 0, the six scene tables at
+    /// 1..=6 (scene.glsl), then the pass's own buffers from binding 7 on.
+    pub fn bind<'a>(&'a self, frame: &'a Buffer, rest: &[&'a Buffer]) -> Vec<&'a Buffer> {
+        let scene =
+            [&self.faces, &self.vertices, &self.materials, &self.lights, &self.nodes, &self.face_order];
+        std::iter::once(frame).chain(scene).chain(rest.iter().copied()).collect()
     }
 }
 

@@ -42,8 +42,7 @@ pub fn render_reference(
     let path_ids = gpu.buffer("path ids", 4 * pixels)?;
     let counters = gpu.buffer("counters", 16)?;
     let pipeline = gpu.pipeline("trace_reference", &spec_constants(effects))?;
-    let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
-    let buffers = [&frame, b1, b2, b3, b4, b5, b6, &colors, &path_ids, &counters];
+    let buffers = gscene.bind(&frame, &[&colors, &path_ids, &counters]);
     let passes = gpu.run(&[Pass {
         name: "trace_reference",
         pipeline: &pipeline,

@@ -80,8 +80,7 @@ pub fn shade_leaves(
     let hashes = gpu.buffer("leaf hashes", 4 * n)?;
     let counters = gpu.buffer("counters", 16)?;
     let pipeline = gpu.pipeline("shade_leaves", &spec_constants(effects))?;
-    let [b1, b2, b3, b4, b5, b6] = gscene.bindings();
-    let buffers = [&frame, b1, b2, b3, b4, b5, b6, &regions.leaves, &color, &rgba8, &hashes, &counters];
+    let buffers = gscene.bind(&frame, &[&regions.leaves, &color, &rgba8, &hashes, &counters]);
     let push = [n as u32];
     let t = gpu.run(&[Pass {
         name: "shade_leaves",
