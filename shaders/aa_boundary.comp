@@ -3,7 +3,8 @@
 // `exact-aa` mode, second pass: pixels whose 4-neighbours have another leaf id (region edges,
 // known exactly from the ID buffer) or another shadow mask (shadow edges) are supersampled on an
 // n x n grid; each sample finds its leaf by walking the BSP of cuts and is shaded along that
-// leaf's path. Other pixels keep their exact colour.
+// leaf's path, with its piece's occluder lists (occluders.glsl). Other pixels keep their exact
+// colour.
 layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "cut.glsl"
@@ -25,6 +26,9 @@ layout(std430, set = 0, binding = 12) readonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 13) readonly buffer Masks { uint masks[]; };
 layout(std430, set = 0, binding = 14) buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 15) buffer Counters { uint counters[]; };  // reflection, shadow, pixels
+layout(std430, set = 0, binding = 16) readonly buffer OccluderPieces { uvec4 occluder_pieces[]; };
+layout(std430, set = 0, binding = 17) readonly buffer OccluderPairs { uvec2 occluder_pairs[]; };
+layout(std430, set = 0, binding = 18) readonly buffer OccluderFaces { uint occluder_faces[]; };
 
 layout(push_constant) uniform Push {
     uint root;      // node index, or LEAF_BIT | piece
@@ -33,15 +37,19 @@ layout(push_constant) uniform Push {
 
 const uint LEAF_BIT = 0x80000000u;
 
+#define LIGHT_OCCLUDED piece_light_occluded
+bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays);
 #include "exact.glsl"
+#include "occluders.glsl"
 
+// The piece holding NDC point q.
 uint classify(vec2 q) {
     uint r = pc.root;
     while ((r & LEAF_BIT) == 0u) {
         CutNode n = nodes_2d[r];
         r = cut_side(lines[n.line], q.x, q.y) ? n.child_true : n.child_false;
     }
-    return pieces[r & ~LEAF_BIT].leaf;
+    return r & ~LEAF_BIT;
 }
 
 shared uint wg_reflection;
@@ -75,7 +83,9 @@ void main() {
             for (uint sy = 0u; sy < n; ++sy) {
                 for (uint sx = 0u; sx < n; ++sx) {
                     vec2 q = sample_ndc(px, sx, sy, n);
-                    Leaf leaf = leaves[classify(q)];
+                    uint piece = classify(q);
+                    shading_at(piece, q);
+                    Leaf leaf = leaves[pieces[piece].leaf];
                     PathResult r = shade_along_path(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
                     sum += r.color;
                     reflection_rays += r.reflection_rays;

@@ -33,6 +33,8 @@ layout(push_constant) uniform Push {
 layout(constant_id = 10) const bool CHECK_COVERAGE = false;
 // Writes the flat colour next to the id when on (off for `--mode regions`).
 layout(constant_id = 11) const bool WRITE_COLOR = true;
+// Writes the piece index instead of the leaf slot (for `exact`, whose shading needs the piece).
+layout(constant_id = 12) const bool WRITE_PIECE = false;
 
 void main() {
     uint job = gl_GlobalInvocationID.y * pc.jobs_per_row + gl_GlobalInvocationID.x;
@@ -46,12 +48,16 @@ void main() {
     int hi;
     find_span(piece, row, int(pc.width), pc.inv_width, int(pc.height), pc.inv_height, lo, hi);
     uint base = uint(row) * pc.width;
+    uint id = piece.leaf;
+    if (WRITE_PIECE) {
+        id = p;
+    }
     uint color = 0u;
     if (WRITE_COLOR) {
         color = leaf_rgba8[piece.leaf];
     }
     for (int i = lo; i < hi; ++i) {
-        ids[base + uint(i)] = piece.leaf;
+        ids[base + uint(i)] = id;
         if (WRITE_COLOR) {
             rgba[base + uint(i)] = color;
         }

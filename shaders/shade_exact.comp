@@ -1,63 +1,67 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// `exact` mode: every pixel shaded along its leaf's known path, one invocation per (piece, row,
-// chunk of SHADE_CHUNK pixels) so the piece's path is fetched once per chunk of its span (see
-// LAVAPIPE.md) while every invocation does a bounded share of the work; writes colour, leaf id
-// and the shadow mask that the anti-aliasing pass uses to find shadow edges.
+// `exact` mode: every pixel shaded along its leaf's known path. One invocation per pixel, in rows
+// of 64, so that neighbouring lanes almost always share a piece and its path (their loads hit the
+// same addresses and their loops run alike); the piece comes from the span pass's ID buffer.
+// Shadow rays test only the piece's occluder list (occluders.glsl). Writes colour, leaf id and
+// the shadow mask that the anti-aliasing pass uses to find shadow edges.
 layout(local_size_x = 64) in;
 
 #include "cut.glsl"
 #include "scene.glsl"
 
-layout(std430, set = 0, binding = 7) readonly buffer Lines { CutLine lines[]; };
-layout(std430, set = 0, binding = 8) readonly buffer Pieces { Piece pieces[]; };
-layout(std430, set = 0, binding = 9) readonly buffer Constraints { uint constraints[]; };
-layout(std430, set = 0, binding = 10) readonly buffer Jobs { uvec4 jobs[]; };  // piece, row, first pixel
-layout(std430, set = 0, binding = 11) readonly buffer Leaves { Leaf leaves[]; };
-layout(std430, set = 0, binding = 12) readonly buffer Paths { uint paths[]; };
-layout(std430, set = 0, binding = 13) writeonly buffer Colors { vec4 colors[]; };
-layout(std430, set = 0, binding = 14) writeonly buffer Ids { uint ids[]; };
-layout(std430, set = 0, binding = 15) writeonly buffer Masks { uint masks[]; };
-layout(std430, set = 0, binding = 16) buffer Counters { uint counters[]; };  // reflection, shadow
+layout(std430, set = 0, binding = 7) readonly buffer Pieces { Piece pieces[]; };
+layout(std430, set = 0, binding = 8) readonly buffer Leaves { Leaf leaves[]; };
+layout(std430, set = 0, binding = 9) readonly buffer Paths { uint paths[]; };
+layout(std430, set = 0, binding = 10) readonly buffer PieceIds { uint piece_ids[]; };
+layout(std430, set = 0, binding = 11) readonly buffer OccluderPieces { uvec4 occluder_pieces[]; };
+layout(std430, set = 0, binding = 12) readonly buffer OccluderPairs { uvec2 occluder_pairs[]; };
+layout(std430, set = 0, binding = 13) readonly buffer OccluderFaces { uint occluder_faces[]; };
+layout(std430, set = 0, binding = 14) writeonly buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 15) writeonly buffer Ids { uint ids[]; };
+layout(std430, set = 0, binding = 16) writeonly buffer Masks { uint masks[]; };
+layout(std430, set = 0, binding = 17) buffer Counters { uint counters[]; };  // reflection, shadow
 
-layout(push_constant) uniform Push {
-    uint job_count;
-    uint jobs_per_row;
-} pc;
-
-const int SHADE_CHUNK = 32;  // render::spans::SHADE_CHUNK
-
-#include "spans.glsl"
+#define LIGHT_OCCLUDED piece_light_occluded
+bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays);
 #include "exact.glsl"
+#include "occluders.glsl"
+
+shared uint wg_reflection;
+shared uint wg_shadow;
 
 void main() {
-    uint job = gl_GlobalInvocationID.y * pc.jobs_per_row + gl_GlobalInvocationID.x;
-    if (gl_GlobalInvocationID.x >= pc.jobs_per_row || job >= pc.job_count) {
-        return;
+    if (gl_LocalInvocationIndex == 0u) {
+        wg_reflection = 0u;
+        wg_shadow = 0u;
     }
-    uint p = jobs[job].x;
-    int row = int(jobs[job].y);
-    Piece piece = pieces[p];
-    int lo;
-    int hi;
-    find_span(piece, row, int(frame.size.x), frame.inv_size.x, int(frame.size.y), frame.inv_size.y, lo, hi);
-    lo = max(lo, int(jobs[job].z));
-    hi = min(hi, int(jobs[job].z) + SHADE_CHUNK);
-    Leaf leaf = leaves[piece.leaf];
-    uint base = uint(row) * frame.size.x;
-    uint reflection_rays = 0u;
-    uint shadow_rays = 0u;
-    for (int i = lo; i < hi; ++i) {
-        vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
-        PathResult r = shade_along_path(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
-        colors[base + uint(i)] = vec4(r.color, 1.0);
-        ids[base + uint(i)] = piece.leaf;
-        masks[base + uint(i)] = r.shadow_mask;
-        reflection_rays += r.reflection_rays;
-        shadow_rays += r.shadow_rays;
+    barrier();
+    uvec2 px = gl_GlobalInvocationID.xy;
+    if (px.x < frame.size.x && px.y < frame.size.y) {
+        uint index = px.y * frame.size.x + px.x;
+        uint piece = piece_ids[index];
+        uint slot = pieces[piece].leaf;
+        Leaf leaf = leaves[slot];
+        vec2 q = pixel_ndc(px);
+        shading_at(piece, q);
+        PathResult r = shade_along_path(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
+        colors[index] = vec4(r.color, 1.0);
+        ids[index] = slot;
+        masks[index] = r.shadow_mask;
+        if (r.reflection_rays > 0u) {
+            atomicAdd(wg_reflection, r.reflection_rays);
+        }
+        if (r.shadow_rays > 0u) {
+            atomicAdd(wg_shadow, r.shadow_rays);
+        }
     }
-    if (hi > lo) {
-        atomicAdd(counters[0], reflection_rays);
-        atomicAdd(counters[1], shadow_rays);
+    barrier();
+    if (gl_LocalInvocationIndex == 0u) {
+        if (wg_reflection > 0u) {
+            atomicAdd(counters[0], wg_reflection);
+        }
+        if (wg_shadow > 0u) {
+            atomicAdd(counters[1], wg_shadow);
+        }
     }
 }

@@ -21,7 +21,7 @@ PathResult shade_along_path(vec3 o, vec3 d, uint offset, uint len) {
         precise float denom = dot(face.plane.xyz, d);
         precise float t = (face.plane.w - dot(face.plane.xyz, o)) / denom;
         vec3 p = o + d * t;
-        r.color += weight * shade_local(f, p, (k + 1u) * 5u, r.shadow_rays, r.shadow_mask);
+        r.color += weight * shade_local(f, p, k + 1u, r.shadow_rays, r.shadow_mask);
         if (k + 1u < len) {
             weight *= reflection_weight(f, d);
             d = reflect(d, face.plane.xyz);

@@ -110,10 +110,23 @@ bool occluded(vec3 p, vec3 l, uint from) {
     return false;
 }
 
-// Ambient plus Lambert from every light (shadow-tested where the light asks) at point p of face f.
-// Sets bit (light index + shift) of shadow_mask for each light found occluded, so that a later pass
-// can tell shadow edges from the ID buffer and these masks alone.
-vec3 shade_local(uint f, vec3 p, uint shift, inout uint shadow_rays, inout uint shadow_mask) {
+// The shadow test of shade_local: the BVH any-hit walk, one ray. An includer may define
+// LIGHT_OCCLUDED to a function with this signature that answers the same question faster from
+// what it knows (shade_exact: the faces that can shade its span); it must give the same answer.
+bool bvh_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays) {
+    shadow_rays += 1u;
+    return occluded(p, l, from);
+}
+
+#ifndef LIGHT_OCCLUDED
+#define LIGHT_OCCLUDED bvh_light_occluded
+#endif
+
+// Ambient plus Lambert from every light (shadow-tested where the light asks) at point p of face f,
+// the level-th face of the path (from 1). Sets bit (light index + 5 * level) of shadow_mask for
+// each light found occluded, so that a later pass can tell shadow edges from the ID buffer and
+// these masks alone.
+vec3 shade_local(uint f, vec3 p, uint level, inout uint shadow_rays, inout uint shadow_mask) {
     Face face = faces[f];
     Material m = materials[face.material];
     vec3 base = m.color_kd.rgb;
@@ -129,9 +142,8 @@ vec3 shade_local(uint f, vec3 p, uint shift, inout uint shadow_rays, inout uint 
                 continue;
             }
             if (EFFECT_SHADOWS && light.shadows != 0u) {
-                shadow_rays += 1u;
-                if (occluded(p, l, f)) {
-                    shadow_mask |= 1u << ((i + shift) & 31u);
+                if (LIGHT_OCCLUDED(p, l, f, level, i, shadow_rays)) {
+                    shadow_mask |= 1u << ((i + level * 5u) & 31u);
                     continue;
                 }
             }
@@ -189,7 +201,7 @@ PathResult trace_path(vec3 o, vec3 d, uint max_level) {
         }
         r.hash = path_hash_push(r.hash, f);
         vec3 p = o + d * t;
-        r.color += weight * shade_local(f, p, level * 5u, r.shadow_rays, r.shadow_mask);
+        r.color += weight * shade_local(f, p, level, r.shadow_rays, r.shadow_mask);
         Face face = faces[f];
         // Spec constants are tested on their own: naga cannot read OpSpecConstantOp (e.g. a `!`).
         bool reflects = false;

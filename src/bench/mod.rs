@@ -190,8 +190,8 @@ pub fn run(
                         let out = render_once(gpu, scene, &effects, mode, size, config.aa)?;
                         let g: f64 = out.stats.passes.iter().map(|p| p.ms).sum();
                         gpu_ms.push(g);
-                        seg_ms.push(out.stats.segment_ms);
-                        time_ms.push(g + out.stats.segment_ms);
+                        seg_ms.push(out.stats.segment_ms + out.stats.occluders_ms);
+                        time_ms.push(g + out.stats.segment_ms + out.stats.occluders_ms);
                         for p in &out.stats.passes {
                             passes.entry(p.name.clone()).or_default().push(p.ms);
                         }

@@ -215,6 +215,47 @@ pub fn inscribed_centre(poly: &[DVec2]) -> Option<(DVec2, f64)> {
     Some((best, r_in))
 }
 
+/// Convex counter-clockwise `poly` grown by `r`: every edge moved `r` outwards, the new vertices
+/// where neighbouring moved edges meet (so it contains every point within `r` of `poly`).
+/// Vertices whose edges are (nearly) parallel move straight out along the edge normal.
+pub fn grow(poly: &[DVec2], r: f64) -> Vec<DVec2> {
+    let n = poly.len();
+    // Outward unit normals of the edges poly[i] -> poly[i + 1] (zero for repeated vertices).
+    let normals: Vec<DVec2> = (0..n)
+        .map(|i| {
+            let d = poly[(i + 1) % n] - poly[i];
+            DVec2::new(d.y, -d.x).normalize_or_zero()
+        })
+        .collect();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (normals[(i + n - 1) % n], normals[i]);
+            let det = a.perp_dot(b);
+            if det.abs() < 1e-9 {
+                return poly[i] + if b == DVec2::ZERO { a } else { b } * r;
+            }
+            // Solve a·x = a·v + r, b·x = b·v + r for x = v + u: a·u = r, b·u = r.
+            poly[i] + DVec2::new(r * (b.y - a.y), r * (a.x - b.x)) / det
+        })
+        .collect()
+}
+
+/// The part of convex `poly` inside the axis-aligned rectangle [lo, hi] (empty if none).
+pub fn clip_rect(poly: &[DVec2], lo: DVec2, hi: DVec2) -> Vec<DVec2> {
+    let mut a = poly.to_vec();
+    let mut b = Vec::with_capacity(poly.len() + 4);
+    let sides: [&dyn Fn(DVec2) -> f64; 4] =
+        [&|p: DVec2| p.x - lo.x, &|p: DVec2| hi.x - p.x, &|p: DVec2| p.y - lo.y, &|p: DVec2| hi.y - p.y];
+    for f in sides {
+        clip_keep_into(&a, f, &mut b);
+        std::mem::swap(&mut a, &mut b);
+        if a.len() < 3 {
+            return Vec::new();
+        }
+    }
+    a
+}
+
 /// The part of convex `src` where `f >= 0`, written to `dst` (Sutherland-Hodgman, one plane).
 fn clip_keep_into(src: &[DVec2], f: impl Fn(DVec2) -> f64, dst: &mut Vec<DVec2>) {
     dst.clear();

@@ -1,13 +1,52 @@
-//! `exact` and `exact-aa` modes: every pixel shaded along its leaf's known path (no BVH search,
-//! shadow rays only for lights that cast them), then for `exact-aa` a second pass that
-//! supersamples the pixels on region edges (known exactly from the ID buffer) and shadow edges.
+//! `exact` and `exact-aa` modes: the span pass writes each pixel's piece, then every pixel is
+//! shaded along its leaf's known path (no BVH search; shadow rays, only for lights that cast them,
+//! test the piece's occluder list), then for `exact-aa` a third pass supersamples the pixels on
+//! region edges (known exactly from the ID buffer) and shadow edges.
 
-use super::layout::GpuFrame;
-use super::segmented::GpuRegions;
-use super::spans::{shade_jobs, span_threads, JOBS_PER_ROW};
+use super::layout::{gpu_origin, GpuFrame};
+use super::segmented::{GpuRegions, SPEC_CHECK_COVERAGE, SPEC_WRITE_COLOR, SPEC_WRITE_PIECE};
+use super::spans::{span_jobs, span_push, span_threads};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
-use crate::gpu::{Gpu, Pass, PassTiming};
+use crate::gpu::{Buffer, Gpu, Pass, PassTiming, SpecValue};
+use crate::occluders::{self, OccluderLists};
 use crate::scene::{Effects, Scene};
+use crate::segment::RegionTree;
+use std::time::Instant;
+
+/// The occluder lists of one segmentation, uploaded.
+pub struct GpuOccluders {
+    /// The lists (kept for their statistics).
+    pub lists: OccluderLists,
+    /// CPU milliseconds spent building them.
+    pub ms: f64,
+    pieces: Buffer,
+    pairs: Buffer,
+    faces: Buffer,
+}
+
+impl GpuOccluders {
+    /// Builds the lists of every piece of `tree` (for images of the given aspect) and uploads them.
+    pub fn build(
+        gpu: &Gpu,
+        gscene: &GpuScene,
+        scene: &Scene,
+        tree: &RegionTree,
+        aspect: f64,
+        effects: &Effects,
+    ) -> Result<Self, RenderError> {
+        let start = Instant::now();
+        let view = scene.camera.view(aspect);
+        let lists = occluders::build(scene, tree, &view, &gscene.bvh, gpu_origin(scene), effects);
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(Self {
+            pieces: gpu.upload("occluder pieces", &lists.pieces)?,
+            pairs: gpu.upload("occluder pairs", &lists.pairs)?,
+            faces: gpu.upload("occluder faces", &lists.faces)?,
+            lists,
+            ms,
+        })
+    }
+}
 
 /// An `exact` or `exact-aa` image.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,6 +70,7 @@ pub fn render_exact(
     gscene: &GpuScene,
     scene: &Scene,
     regions: &GpuRegions,
+    occluders: &GpuOccluders,
     width: u32,
     height: u32,
     aa: Option<u32>,
@@ -40,38 +80,66 @@ pub fn render_exact(
     let pixels = u64::from(width) * u64::from(height);
     let view = scene.camera.view(f64::from(width) / f64::from(height));
     let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
-    let jobs = shade_jobs(&regions.tables.pieces, width, height);
+    let jobs = span_jobs(&regions.tables.pieces, height);
     let job_buf = gpu.upload("span jobs", &jobs)?;
+    let piece_ids = gpu.buffer("piece ids", 4 * pixels)?;
+    let unused = gpu.buffer("unused", 0)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
     let masks = gpu.buffer("shadow masks", 4 * pixels)?;
     let counters = gpu.buffer("counters", 16)?;
+    let raster_spec = [
+        (SPEC_CHECK_COVERAGE, SpecValue::Bool(false)),
+        (SPEC_WRITE_COLOR, SpecValue::Bool(false)),
+        (SPEC_WRITE_PIECE, SpecValue::Bool(true)),
+    ];
+    let raster = gpu.pipeline("raster_regions", &raster_spec)?;
+    let job_count = jobs.len() as u32;
+    let push_raster = span_push(width, height, job_count);
+    let raster_buffers = [
+        &regions.lines,
+        &regions.pieces,
+        &regions.constraints,
+        &job_buf,
+        &unused,
+        &piece_ids,
+        &unused,
+        &unused,
+    ];
     let spec = spec_constants(effects);
     let exact = gpu.pipeline("shade_exact", &spec)?;
-    let job_count = jobs.len() as u32;
-    let push_exact = [job_count, JOBS_PER_ROW];
     let exact_buffers = gscene.bind(
         &frame,
         &[
-            &regions.lines,
             &regions.pieces,
-            &regions.constraints,
-            &job_buf,
             &regions.leaves,
             &regions.paths,
+            &piece_ids,
+            &occluders.pieces,
+            &occluders.pairs,
+            &occluders.faces,
             &colors,
             &ids,
             &masks,
             &counters,
         ],
     );
-    let mut passes = vec![Pass {
-        name: "shade_exact",
-        pipeline: &exact,
-        buffers: &exact_buffers,
-        push: bytemuck::cast_slice(&push_exact),
-        threads: span_threads(job_count),
-    }];
+    let mut passes = vec![
+        Pass {
+            name: "raster_regions",
+            pipeline: &raster,
+            buffers: &raster_buffers,
+            push: bytemuck::cast_slice(&push_raster),
+            threads: span_threads(job_count),
+        },
+        Pass {
+            name: "shade_exact",
+            pipeline: &exact,
+            buffers: &exact_buffers,
+            push: &[],
+            threads: [width, height, 1],
+        },
+    ];
     let aa_pipeline = match aa {
         Some(_) => Some(gpu.pipeline("aa_boundary", &spec)?),
         None => None,
@@ -90,6 +158,9 @@ pub fn render_exact(
             &masks,
             &colors,
             &counters,
+            &occluders.pieces,
+            &occluders.pairs,
+            &occluders.faces,
         ],
     );
     if let Some(p) = &aa_pipeline {

@@ -31,6 +31,8 @@ pub struct GpuScene {
     pub face_order: Buffer,
     /// Depth of the BVH (the GPU traversal stack must hold it).
     pub bvh_depth: u32,
+    /// The BVH itself, for CPU queries on the same boxes (occluder lists).
+    pub bvh: Bvh,
 }
 
 /// Deepest BVH the GPU traversal stack (`STACK_SIZE` in trace.glsl) can walk without loss.
@@ -52,6 +54,7 @@ impl GpuScene {
             nodes: gpu.upload("bvh nodes", &t.nodes)?,
             face_order: gpu.upload("face order", &t.face_order)?,
             bvh_depth: bvh.depth,
+            bvh,
         })
     }
 

@@ -2,12 +2,13 @@
 //! segmentation with its uploaded tables and shaded leaves, so that rendering several sizes (or
 //! several modes) segments and shades only once.
 
-use super::exact::render_exact;
+use super::exact::{render_exact, GpuOccluders};
 use super::interp::render_interp;
 use super::reference::render_reference;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions};
 use super::{GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, PassTiming};
+use crate::occluders::OccluderStats;
 use crate::scene::{Effects, Scene};
 use crate::segment::{segment, RegionTree, SegmentParams};
 use serde::Serialize;
@@ -118,6 +119,10 @@ pub struct RenderStats {
     /// CPU segmentation milliseconds spent for this render (0 when an earlier render's
     /// segmentation was reused).
     pub segment_ms: f64,
+    /// CPU milliseconds spent on occluder lists for this render (`exact` modes; 0 when reused).
+    pub occluders_ms: f64,
+    /// The occluder lists used (`exact` modes).
+    pub occluders: Option<OccluderStats>,
     /// GPU milliseconds of the span pass.
     pub raster_ms: f64,
     /// GPU milliseconds of shading (representative rays, or the whole reference trace).
@@ -161,6 +166,8 @@ struct Segmented {
     shading: LeafShading,
     segment_ms: f64,
     used: bool,
+    /// Built on the first `exact` render.
+    occluders: Option<GpuOccluders>,
 }
 
 /// Renders one scene in any mode and size, reusing work across calls.
@@ -197,7 +204,8 @@ impl<'a> Renderer<'a> {
             let segment_ms = start.elapsed().as_secs_f64() * 1e3;
             let regions = GpuRegions::upload(self.gpu, &tree)?;
             let shading = shade_leaves(self.gpu, &self.gscene, self.scene, &regions, aspect, &self.effects)?;
-            self.segmented.insert(key, Segmented { tree, regions, shading, segment_ms, used: false });
+            self.segmented
+                .insert(key, Segmented { tree, regions, shading, segment_ms, used: false, occluders: None });
         }
         Ok(key)
     }
@@ -224,6 +232,8 @@ impl<'a> Renderer<'a> {
             rays: RayCounts::default(),
             passes: Vec::new(),
             segment_ms: 0.0,
+            occluders_ms: 0.0,
+            occluders: None,
             raster_ms: 0.0,
             shade_ms: 0.0,
             resolve_ms: 0.0,
@@ -256,8 +266,22 @@ impl<'a> Renderer<'a> {
                 shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
             } else if matches!(mode, Mode::Exact | Mode::ExactAa) {
                 let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
-                let r = render_exact(gpu, gscene, scene, &seg.regions, width, height, aa, &effects)?;
-                shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
+                if seg.occluders.is_none() {
+                    let aspect = f64::from(width) / f64::from(height);
+                    let o = GpuOccluders::build(gpu, gscene, scene, &seg.tree, aspect, &effects)?;
+                    // Charged, like the segmentation, to the render that needed them first.
+                    stats.occluders_ms = o.ms;
+                    seg.occluders = Some(o);
+                }
+                let occluders = seg.occluders.as_ref().expect("built just above");
+                stats.occluders = Some(occluders.lists.stats);
+                let r =
+                    render_exact(gpu, gscene, scene, &seg.regions, occluders, width, height, aa, &effects)?;
+                let raster_ms = r.passes.iter().filter(|p| p.name == "raster_regions").map(|p| p.ms).sum();
+                let mut out = shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats);
+                out.stats.raster_ms = raster_ms;
+                out.stats.shade_ms -= raster_ms;
+                out
             } else {
                 if first_use {
                     // So are the representative rays, traced once per segmentation.

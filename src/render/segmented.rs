@@ -12,8 +12,9 @@ use crate::segment::tables::{pack, GpuTables};
 use crate::segment::RegionTree;
 
 /// Specialisation constant ids of `raster_regions.comp`.
-const SPEC_CHECK_COVERAGE: u32 = 10;
-const SPEC_WRITE_COLOR: u32 = 11;
+pub(crate) const SPEC_CHECK_COVERAGE: u32 = 10;
+pub(crate) const SPEC_WRITE_COLOR: u32 = 11;
+pub(crate) const SPEC_WRITE_PIECE: u32 = 12;
 
 /// The leaf tables of a segmentation, packed and uploaded.
 pub struct GpuRegions {
