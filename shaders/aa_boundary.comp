@@ -28,7 +28,8 @@ layout(std430, set = 0, binding = 14) buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 15) buffer Counters { uint counters[]; };  // reflection, shadow, pixels
 layout(std430, set = 0, binding = 16) readonly buffer OccluderPieces { uvec4 occluder_pieces[]; };
 layout(std430, set = 0, binding = 17) readonly buffer OccluderPairs { uvec2 occluder_pairs[]; };
-layout(std430, set = 0, binding = 18) readonly buffer OccluderFaces { uint occluder_faces[]; };
+layout(std430, set = 0, binding = 18) readonly buffer OccluderTestAt { uint occluder_test_at[]; };
+layout(std430, set = 0, binding = 19) readonly buffer OccluderTests { vec4 occluder_tests[]; };
 
 layout(push_constant) uniform Push {
     uint root;      // node index, or LEAF_BIT | piece
@@ -38,6 +39,7 @@ layout(push_constant) uniform Push {
 const uint LEAF_BIT = 0x80000000u;
 
 #define LIGHT_OCCLUDED piece_light_occluded
+#define OCCLUDERS_WALK_BVH
 bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays);
 #include "exact.glsl"
 #include "occluders.glsl"

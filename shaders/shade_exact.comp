@@ -16,11 +16,12 @@ layout(std430, set = 0, binding = 9) readonly buffer Paths { uint paths[]; };
 layout(std430, set = 0, binding = 10) readonly buffer PieceIds { uint piece_ids[]; };
 layout(std430, set = 0, binding = 11) readonly buffer OccluderPieces { uvec4 occluder_pieces[]; };
 layout(std430, set = 0, binding = 12) readonly buffer OccluderPairs { uvec2 occluder_pairs[]; };
-layout(std430, set = 0, binding = 13) readonly buffer OccluderFaces { uint occluder_faces[]; };
-layout(std430, set = 0, binding = 14) writeonly buffer Colors { vec4 colors[]; };
-layout(std430, set = 0, binding = 15) writeonly buffer Ids { uint ids[]; };
-layout(std430, set = 0, binding = 16) writeonly buffer Masks { uint masks[]; };
-layout(std430, set = 0, binding = 17) buffer Counters { uint counters[]; };  // reflection, shadow
+layout(std430, set = 0, binding = 13) readonly buffer OccluderTestAt { uint occluder_test_at[]; };
+layout(std430, set = 0, binding = 14) readonly buffer OccluderTests { vec4 occluder_tests[]; };
+layout(std430, set = 0, binding = 15) writeonly buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 16) writeonly buffer Ids { uint ids[]; };
+layout(std430, set = 0, binding = 17) writeonly buffer Masks { uint masks[]; };
+layout(std430, set = 0, binding = 18) buffer Counters { uint counters[]; };  // reflection, shadow
 
 #define LIGHT_OCCLUDED piece_light_occluded
 bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays);

@@ -23,6 +23,9 @@ use serde::Serialize;
 /// `count` of a pair whose pixels walk the BVH instead of testing a list.
 pub const WALK_BVH: u32 = u32::MAX;
 
+/// `count` of a pair whose pixels are all in one face's shadow: occluded, no ray needed.
+pub const SHADOWED: u32 = u32::MAX - 1;
+
 /// Longest list kept: a longer one costs more per pixel than the BVH walk it replaces.
 pub const MAX_LIST: usize = 32;
 
@@ -50,6 +53,12 @@ pub struct OccluderLists {
     pub pairs: Vec<[u32; 2]>,
     /// Concatenated lists, likeliest blockers first.
     pub faces: Vec<u32>,
+    /// Per entry of `faces`: where its shadow test data starts in `tests`.
+    pub test_at: Vec<u32>,
+    /// The shadow test of each (face, light), see [`shadow_test`].
+    pub tests: Vec<[f32; 4]>,
+    /// Pieces with a pair left to the BVH walk: the GPU reshades their pixels with it.
+    pub walk_pieces: Vec<u32>,
     /// What was found.
     pub stats: OccluderStats,
 }
@@ -63,6 +72,8 @@ pub struct OccluderStats {
     pub empty: usize,
     /// Pairs left to the BVH walk.
     pub walk_bvh: usize,
+    /// Pairs whose pixels are all in one face's shadow: no ray needed.
+    pub shadowed: usize,
     /// Faces in all lists together.
     pub faces: usize,
 }
@@ -148,6 +159,31 @@ impl Beam {
         !self.bounds.iter().any(|b| face.vertices.iter().all(|&v| b.outside(v, m)))
     }
 
+    /// Whether `face` blocks, with room to spare, the shadow ray of every point within twice the
+    /// margin of the base: then every pixel of the part is in its shadow and none needs a ray.
+    /// The base's shadow on the face's plane is the convex hull of its vertices' shadows, so
+    /// checking the vertices, each well inside every edge and well within the segment's ends,
+    /// is enough.
+    fn covers(&self, face: &Face) -> bool {
+        let eps = f64::from(crate::render::layout::SHADOW_EPS);
+        let m = 2.0 * self.margin;
+        let d_l = face.plane.distance(self.light);
+        let k = face.vertices.len();
+        self.base.iter().all(|&p| {
+            let d_p = face.plane.distance(p);
+            let t = d_p / (d_p - d_l);
+            let slack = m / (self.light - p).length() + 1e-6;
+            if !(t > eps + slack && t < 1.0 - eps - slack) {
+                return false;
+            }
+            let x = p + (self.light - p) * t;
+            (0..k).all(|i| {
+                let (a, b) = (face.vertices[i], face.vertices[(i + 1) % k]);
+                face.plane.normal.cross(b - a).normalize_or_zero().dot(x - a) > m
+            })
+        })
+    }
+
     /// How many of the base's vertex shadow rays `face` blocks: the likeliest blockers go first.
     fn blocked_corners(&self, face: &Face) -> usize {
         self.base
@@ -160,12 +196,21 @@ impl Beam {
     }
 }
 
-/// Faces but `from` that may block a shadow ray inside `beam`, or `None` if more than
-/// [`MAX_LIST`].
-fn occluders(scene: &Scene, bvh: &Bvh, origin: DVec3, beam: &Beam, from: u32) -> Option<Vec<u32>> {
+/// Faces but `from` that may block a shadow ray inside `beam` (or the one that blocks them all),
+/// or `None` if more than [`MAX_LIST`]. Faces of an object in `exits` that face away from the light are left out: a
+/// segment from outside a convex solid to a light outside it that crosses the solid also crosses
+/// a face whose front faces the light, on its way out.
+fn occluders(
+    scene: &Scene,
+    bvh: &Bvh,
+    origin: DVec3,
+    beam: &Beam,
+    from: u32,
+    exits: &[bool],
+) -> Option<Blockers> {
     let mut found = Vec::new();
     if bvh.nodes.is_empty() {
-        return Some(found);
+        return Some(Blockers::List(found));
     }
     let mut stack = vec![0usize];
     while let Some(i) = stack.pop() {
@@ -180,7 +225,11 @@ fn occluders(scene: &Scene, bvh: &Bvh, origin: DVec3, beam: &Beam, from: u32) ->
         }
         let first = n.right_or_first as usize;
         for &f in &bvh.order[first..first + n.count as usize] {
-            if f != from && beam.may_meet(&scene.faces[f as usize]) {
+            let face = &scene.faces[f as usize];
+            if exits[face.object] && face.plane.distance(beam.light) < -beam.margin {
+                continue;
+            }
+            if f != from && beam.may_meet(face) {
                 if found.len() == MAX_LIST {
                     return None;
                 }
@@ -191,7 +240,77 @@ fn occluders(scene: &Scene, bvh: &Bvh, origin: DVec3, beam: &Beam, from: u32) ->
     let mut scored: Vec<(usize, u32)> =
         found.into_iter().map(|f| (beam.blocked_corners(&scene.faces[f as usize]), f)).collect();
     scored.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-    Some(scored.into_iter().map(|(_, f)| f).collect())
+    let covering = scored
+        .iter()
+        .take_while(|(corners, _)| *corners == beam.base.len())
+        .find(|(_, f)| beam.covers(&scene.faces[*f as usize]));
+    Some(match covering {
+        Some(_) => Blockers::Covered,
+        None => Blockers::List(scored.into_iter().map(|(_, f)| f).collect()),
+    })
+}
+
+/// What can block the shadow rays of a beam.
+enum Blockers {
+    /// These faces, likeliest first (empty: nothing, the part is lit).
+    List(Vec<u32>),
+    /// This face blocks all of them.
+    Covered,
+}
+
+/// Per light, per object: whether only the object's faces toward the light need testing. So for
+/// a convex solid with the eye outside it (every shaded point is then outside too: it is seen)
+/// and the light outside it by more than the shadow rays' end tolerance (so that the exit
+/// crossing is never the one the reference ignores).
+fn exit_faces_suffice(scene: &Scene, scale: f64) -> Vec<Vec<bool>> {
+    let gap = 4.0 * f64::from(crate::render::layout::SHADOW_EPS) * scale;
+    let outside = |o: &crate::scene::ObjectInfo, x: DVec3, by: f64| {
+        scene.faces[o.first_face..o.first_face + o.face_count].iter().any(|f| f.plane.distance(x) > by)
+    };
+    scene
+        .lights
+        .iter()
+        .map(|l| {
+            scene
+                .objects
+                .iter()
+                .map(|o| o.convex_solid && outside(o, scene.camera.eye, 0.0) && outside(o, l.position, gap))
+                .collect()
+        })
+        .collect()
+}
+
+/// The shadow test of face `f` for the light at `light`, in coordinates relative to `origin`, as
+/// `f32` rows for the GPU: `[n, w]` (the face's plane `n·x = w`), `[d, count, 0, 0]` (the light's
+/// signed distance from that plane; `count` as bits), then per edge `[m, o]`, the plane through
+/// the light and the edge with the face on its side `m·x <= o`. A segment from `p` to the light
+/// crosses the face iff `t = (n·p - w) / ((n·p - w) - d)` is in (eps, 1 - eps) and `m·p <= o` for
+/// every edge. Each edge's plane is computed from its endpoints in one canonical order and only
+/// then turned towards its face, so two faces sharing an edge get exactly opposite planes and no
+/// segment slips between them (the same watertightness as the reference's edge functions).
+pub fn shadow_test(scene: &Scene, f: u32, light: DVec3, origin: DVec3) -> Vec<[f32; 4]> {
+    let face = &scene.faces[f as usize];
+    let l = light - origin;
+    let verts: Vec<DVec3> = face.vertices.iter().map(|&v| v - origin).collect();
+    let n = face.plane.normal;
+    let w = face.plane.d - n.dot(origin);
+    let centre = verts.iter().copied().sum::<DVec3>() / verts.len() as f64;
+    let row = |v: DVec3, o: f64| [v.x as f32, v.y as f32, v.z as f32, o as f32];
+    let mut out = vec![row(n, w), [(n.dot(l) - w) as f32, f32::from_bits(verts.len() as u32), 0.0, 0.0]];
+    for (i, &a) in verts.iter().enumerate() {
+        let b = verts[(i + 1) % verts.len()];
+        let (p, q) = if a.to_array() < b.to_array() { (a, b) } else { (b, a) };
+        let m = (p - l).cross(q - l);
+        let len = m.length();
+        if len == 0.0 {
+            // The light on the edge's line lies in the face's plane: t never passes.
+            out.push([0.0; 4]);
+            continue;
+        }
+        let m = if m.dot(centre - l) > 0.0 { -m / len } else { m / len };
+        out.push(row(m, m.dot(l)));
+    }
+    out
 }
 
 /// Cells per screen axis of the occluder grid. Each piece gets its lists per grid cell it covers:
@@ -230,8 +349,11 @@ pub fn build(
 ) -> OccluderLists {
     let light_count = scene.lights.len();
     let scale = scene.lights.iter().fold(scene.extent(), |s, l| s.max((l.position - origin).length()));
+    let exits = exit_faces_suffice(scene, scale);
     let mut out = OccluderLists::default();
-    for piece in &tree.pieces {
+    let mut test_of: std::collections::HashMap<(u32, usize), u32> = std::collections::HashMap::new();
+    for (pi, piece) in tree.pieces.iter().enumerate() {
+        let mut walks = false;
         let path = &tree.regions[piece.region].path;
         let grown = grow(&piece.polygon, PIECE_SLACK);
         let (lo, hi) = bbox(&grown);
@@ -251,21 +373,49 @@ pub fn build(
                 let first = out.pairs.len();
                 out.pairs.extend(std::iter::repeat([0, WALK_BVH]).take(stride as usize));
                 if part.len() >= 3 {
-                    let lists = beam_lists(scene, view, bvh, origin, effects, path, &part, scale);
+                    let lists = beam_lists(scene, view, bvh, origin, effects, path, &part, scale, &exits);
                     for (slot, list) in lists {
                         out.stats.lists += 1;
                         match list {
-                            Some(list) => {
+                            Some(Blockers::Covered) => {
+                                out.stats.shadowed += 1;
+                                out.pairs[first + slot] = [0, SHADOWED];
+                            }
+                            Some(Blockers::List(list)) => {
                                 out.stats.empty += usize::from(list.is_empty());
                                 out.stats.faces += list.len();
                                 out.pairs[first + slot] = [out.faces.len() as u32, list.len() as u32];
-                                out.faces.extend(list);
+                                let light = slot % light_count;
+                                for f in list {
+                                    let at = *test_of.entry((f, light)).or_insert_with(|| {
+                                        let at = out.tests.len() as u32;
+                                        out.tests.extend(shadow_test(
+                                            scene,
+                                            f,
+                                            scene.lights[light].position,
+                                            origin,
+                                        ));
+                                        at
+                                    });
+                                    out.faces.push(f);
+                                    out.test_at.push(at);
+                                }
                             }
-                            None => out.stats.walk_bvh += 1,
+                            None => {
+                                out.stats.walk_bvh += 1;
+                                walks = true;
+                            }
                         }
                     }
+                } else {
+                    // No pixel of the piece can be in this cell (the part is empty even with
+                    // the slack), so nothing reads these pairs; an empty list keeps them harmless.
+                    out.pairs[first..first + stride as usize].fill([0, 0]);
                 }
             }
+        }
+        if walks {
+            out.walk_pieces.push(pi as u32);
         }
     }
     out
@@ -283,7 +433,8 @@ fn beam_lists(
     path: &[u32],
     polygon: &[DVec2],
     scale: f64,
-) -> Vec<(usize, Option<Vec<u32>>)> {
+    exits: &[Vec<bool>],
+) -> Vec<(usize, Option<Blockers>)> {
     let light_count = scene.lights.len();
     let n = polygon.len();
     let mut origins = vec![view.eye; n];
@@ -328,7 +479,8 @@ fn beam_lists(
             } else {
                 None
             };
-            out.push((k * light_count + i, beam.and_then(|b| occluders(scene, bvh, origin, &b, f))));
+            let list = beam.and_then(|b| occluders(scene, bvh, origin, &b, f, &exits[i]));
+            out.push((k * light_count + i, list));
         }
     }
     out

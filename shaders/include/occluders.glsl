@@ -1,14 +1,23 @@
 // The shadow test of `exact` and `exact-aa` (LIGHT_OCCLUDED = piece_light_occluded): the pixel's
 // piece has, per grid cell it covers, face of its path and light, the list of faces that can
-// block its shadow rays (src/occluders.rs, built on the CPU with margins for f32 rounding). The
-// list is tested with the reference's own any-hit arithmetic, so the answer is the reference's:
-// an empty list is lit with no ray, and a pair marked WALK_BVH walks the BVH as the reference does.
+// block its shadow rays (src/occluders.rs, built on the CPU with margins for f32 rounding), each
+// with its shadow test: the face's plane and the planes through the light and its edges, built so
+// that faces sharing an edge get exactly opposite planes (watertight, like the reference's edge
+// functions). It decides what the reference's intersect_face decides, up to rounding for
+// segments that graze an edge. An empty list is lit with no ray at all, and a pair whose whole
+// part lies well inside one face's shadow (SHADOWED) is occluded with no ray at all.
+// Pairs marked WALK_BVH (lists that would be long, or margins that cannot be trusted) are
+// answered by the reference's BVH walk where OCCLUDERS_WALK_BVH is defined; shade_exact leaves
+// them out of its hot loop (on llvmpipe every branch is executed, taken or not, and the walk
+// would cost every pixel) and reshades those pieces' pixels in a second pass instead.
 // The includer declares the buffers `occluder_pieces` (uvec4 per piece), `occluder_pairs` (uvec2:
-// first, count) and `occluder_faces` (uint), and calls shading_at before shading a pixel.
+// first, count), `occluder_test_at` (uint) and `occluder_tests` (vec4), and calls shading_at
+// before shading a pixel.
 #ifndef OCCLUDERS_GLSL
 #define OCCLUDERS_GLSL
 
 const uint WALK_BVH = 0xffffffffu;  // occluders::WALK_BVH
+const uint SHADOWED = 0xfffffffeu;  // occluders::SHADOWED: in one face's shadow, no ray needed
 const float OCCLUDER_GRID = 32.0;    // occluders::GRID
 
 // The first pair of the cell of the sample being shaded, or WALK_BVH (set by shading_at).
@@ -20,10 +29,27 @@ void shading_at(uint piece, vec2 q) {
     ivec2 cell = clamp(ivec2(floor((q + 1.0) * (0.5 * OCCLUDER_GRID))), ivec2(0), ivec2(int(OCCLUDER_GRID) - 1));
     ivec2 c = cell - ivec2(info.y & 0xffffu, info.y >> 16);
     ivec2 n = ivec2(info.z & 0xffffu, info.z >> 16);
-    // Outside the piece's cells cannot happen for a sample of the piece; walking the BVH stays
-    // right even so.
+    // A sample of the piece is always in one of its cells; walking the BVH would stay right even
+    // if it were not.
     bool inside = all(greaterThanEqual(c, ivec2(0))) && all(lessThan(c, n));
     shading_pairs = inside ? info.x + uint(c.y * n.x + c.x) * info.w : WALK_BVH;
+}
+
+// Whether the segment p -> p + l (l = light - p) crosses the face of the shadow test at `at`
+// strictly between the shadow epsilons of its ends (see occluders::shadow_test).
+bool shadow_test_blocks(uint at, vec3 p, float eps) {
+    vec4 plane = occluder_tests[at];
+    vec4 info = occluder_tests[at + 1u];
+    precise float dp = dot(plane.xyz, p) - plane.w;
+    precise float t = dp / (dp - info.x);
+    bool hit = t > eps && t < 1.0 - eps;
+    uint edges = floatBitsToUint(info.y);
+    for (uint e = 0u; e < edges; ++e) {
+        vec4 m = occluder_tests[at + 2u + e];
+        precise float s = dot(m.xyz, p) - m.w;
+        hit = hit && s <= 0.0;
+    }
+    return hit;
 }
 
 bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays) {
@@ -32,22 +58,23 @@ bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, ino
         pair = occluder_pairs[shading_pairs + (level - 1u) * frame.size.w + light];
     }
     if (pair.y == WALK_BVH) {
+#ifdef OCCLUDERS_WALK_BVH
         shadow_rays += 1u;
         return occluded(p, l, from);
-    }
-    if (pair.y == 0u) {
+#else
         return false;
+#endif
+    }
+    if (pair.y == 0u || pair.y == SHADOWED) {
+        return pair.y == SHADOWED;
     }
     shadow_rays += 1u;
     float eps = frame.inv_size.z;
-    for (uint k = 0u; k < pair.y; ++k) {
-        Face face = faces[occluder_faces[pair.x + k]];
-        float t = intersect_face(p, l, face.first_vertex, face.vertex_count, face.plane, false);
-        if (t > eps && t < 1.0 - eps) {
-            return true;
-        }
+    bool blocked = false;
+    for (uint k = 0u; k < pair.y && !blocked; ++k) {
+        blocked = shadow_test_blocks(occluder_test_at[pair.x + k], p, eps);
     }
-    return false;
+    return blocked;
 }
 
 #endif

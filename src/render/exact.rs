@@ -1,11 +1,12 @@
 //! `exact` and `exact-aa` modes: the span pass writes each pixel's piece, then every pixel is
 //! shaded along its leaf's known path (no BVH search; shadow rays, only for lights that cast them,
-//! test the piece's occluder list), then for `exact-aa` a third pass supersamples the pixels on
-//! region edges (known exactly from the ID buffer) and shadow edges.
+//! test the piece's occluder list); the few pieces whose lists left a test to the BVH are
+//! reshaded with it; for `exact-aa` a last pass supersamples the pixels on region edges (known
+//! exactly from the ID buffer) and shadow edges.
 
 use super::layout::{gpu_origin, GpuFrame};
 use super::segmented::{GpuRegions, SPEC_CHECK_COVERAGE, SPEC_WRITE_COLOR, SPEC_WRITE_PIECE};
-use super::spans::{span_jobs, span_push, span_threads};
+use super::spans::{span_jobs, span_jobs_of, span_push, span_threads, JOBS_PER_ROW};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Buffer, Gpu, Pass, PassTiming, SpecValue};
 use crate::occluders::{self, OccluderLists};
@@ -21,7 +22,8 @@ pub struct GpuOccluders {
     pub ms: f64,
     pieces: Buffer,
     pairs: Buffer,
-    faces: Buffer,
+    test_at: Buffer,
+    tests: Buffer,
 }
 
 impl GpuOccluders {
@@ -41,7 +43,8 @@ impl GpuOccluders {
         Ok(Self {
             pieces: gpu.upload("occluder pieces", &lists.pieces)?,
             pairs: gpu.upload("occluder pairs", &lists.pairs)?,
-            faces: gpu.upload("occluder faces", &lists.faces)?,
+            test_at: gpu.upload("occluder test offsets", &lists.test_at)?,
+            tests: gpu.upload("occluder tests", &lists.tests)?,
             lists,
             ms,
         })
@@ -117,9 +120,29 @@ pub fn render_exact(
             &piece_ids,
             &occluders.pieces,
             &occluders.pairs,
-            &occluders.faces,
+            &occluders.test_at,
+            &occluders.tests,
             &colors,
             &ids,
+            &masks,
+            &counters,
+        ],
+    );
+    let walk_jobs = span_jobs_of(&regions.tables.pieces, occluders.lists.walk_pieces.iter().copied(), height);
+    let walk_job_buf = gpu.upload("walk jobs", &walk_jobs)?;
+    let walk = gpu.pipeline("shade_exact_walk", &spec)?;
+    let walk_count = walk_jobs.len() as u32;
+    let push_walk = [walk_count, JOBS_PER_ROW];
+    let walk_buffers = gscene.bind(
+        &frame,
+        &[
+            &regions.lines,
+            &regions.pieces,
+            &regions.constraints,
+            &walk_job_buf,
+            &regions.leaves,
+            &regions.paths,
+            &colors,
             &masks,
             &counters,
         ],
@@ -140,6 +163,15 @@ pub fn render_exact(
             threads: [width, height, 1],
         },
     ];
+    if walk_count > 0 {
+        passes.push(Pass {
+            name: "shade_exact_walk",
+            pipeline: &walk,
+            buffers: &walk_buffers,
+            push: bytemuck::cast_slice(&push_walk),
+            threads: span_threads(walk_count),
+        });
+    }
     let aa_pipeline = match aa {
         Some(_) => Some(gpu.pipeline("aa_boundary", &spec)?),
         None => None,
@@ -160,7 +192,8 @@ pub fn render_exact(
             &counters,
             &occluders.pieces,
             &occluders.pairs,
-            &occluders.faces,
+            &occluders.test_at,
+            &occluders.tests,
         ],
     );
     if let Some(p) = &aa_pipeline {

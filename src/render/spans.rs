@@ -5,9 +5,15 @@ use crate::segment::tables::GpuPiece;
 /// One job per pixel row that each piece's bounding box can touch, plus a row of margin on either
 /// side (the span pass's exact side tests drop rows the piece does not really cover).
 pub fn span_jobs(pieces: &[GpuPiece], height: u32) -> Vec<[u32; 2]> {
+    span_jobs_of(pieces, 0..pieces.len() as u32, height)
+}
+
+/// [`span_jobs`] for the pieces `which` only.
+pub fn span_jobs_of(pieces: &[GpuPiece], which: impl IntoIterator<Item = u32>, height: u32) -> Vec<[u32; 2]> {
     let h = f64::from(height);
     let mut jobs = Vec::new();
-    for (p, piece) in pieces.iter().enumerate() {
+    for p in which {
+        let piece = &pieces[p as usize];
         // Row j has its centre at y = 1 - (2j + 1) / h, so y in [y0, y1] means
         // j in [(1 - y1) h / 2 - 1/2, (1 - y0) h / 2 - 1/2].
         let (y0, y1) = (f64::from(piece.bbox[1]), f64::from(piece.bbox[3]));
@@ -15,30 +21,7 @@ pub fn span_jobs(pieces: &[GpuPiece], height: u32) -> Vec<[u32; 2]> {
         let last = ((1.0 - y0) * h * 0.5 - 0.5).ceil() + 1.0;
         let first = first.clamp(0.0, h - 1.0) as u32;
         let last = last.clamp(0.0, h - 1.0) as u32;
-        jobs.extend((first..=last).map(|row| [p as u32, row]));
-    }
-    jobs
-}
-
-/// Pixels per job of the per-pixel span passes (`exact`): long spans are cut into chunks so
-/// that every invocation does a bounded amount of shading and lanes stay evenly loaded.
-pub const SHADE_CHUNK: u32 = 32;
-
-/// Jobs `[piece, row, first_pixel, 0]` of the per-pixel span passes: the (piece, row) jobs of
-/// [`span_jobs`], each cut into chunks of [`SHADE_CHUNK`] pixels over the columns the piece's
-/// bounding box can touch (plus a pixel of margin; the pass clips the exact span to its chunk).
-pub fn shade_jobs(pieces: &[GpuPiece], width: u32, height: u32) -> Vec<[u32; 4]> {
-    let w = f64::from(width);
-    let mut jobs = Vec::new();
-    for [p, row] in span_jobs(pieces, height) {
-        let b = &pieces[p as usize].bbox;
-        let lo = (((f64::from(b[0]) + 1.0) * 0.5 * w - 0.5).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
-        let hi = (((f64::from(b[2]) + 1.0) * 0.5 * w - 0.5).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
-        let mut x = lo - lo % SHADE_CHUNK;
-        while x <= hi {
-            jobs.push([p, row, x, 0]);
-            x += SHADE_CHUNK;
-        }
+        jobs.extend((first..=last).map(|row| [p, row]));
     }
     jobs
 }

@@ -157,7 +157,7 @@ impl<'a> Builder<'a> {
             let name = obj.name.as_ref().map_or_else(|| format!("{kind}#{oi}"), |n| n.get_ref().clone());
             let element = locate::object_element(Some(&name), None, oi);
             let mesh = objects::build(&self.ctx, obj, &element)?;
-            objects::check_winding(&self.ctx, &mesh, &element, obj.kind.span())?;
+            let closed = objects::check_winding(&self.ctx, &mesh, &element, obj.kind.span())?;
             let first_face = faces.len();
             for f in &mesh.faces {
                 let face_el = format!("{element} face {}", f.label);
@@ -218,7 +218,14 @@ impl<'a> Builder<'a> {
                     ),
                 ));
             }
-            objects.push(ObjectInfo { name, kind, first_face, face_count: faces.len() - first_face });
+            let convex_solid = closed && is_convex_solid(&faces[first_face..]);
+            objects.push(ObjectInfo {
+                name,
+                kind,
+                first_face,
+                face_count: faces.len() - first_face,
+                convex_solid,
+            });
         }
         if faces.is_empty() {
             return Err(SceneError::new(
@@ -437,4 +444,23 @@ impl<'a> Builder<'a> {
         }
         Ok(d)
     }
+}
+
+/// Objects with more faces than this are not checked for convexity (the check is quadratic).
+const CONVEX_CHECK_MAX_FACES: usize = 256;
+
+/// Whether the faces of a closed, outward solid bound a convex one: every vertex on or behind
+/// every face's plane (to 1e-9 of the solid's size).
+fn is_convex_solid(faces: &[Face]) -> bool {
+    if faces.is_empty() || faces.len() > CONVEX_CHECK_MAX_FACES {
+        return false;
+    }
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for f in faces {
+        let (a, b) = f.bounds();
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    let tol = 1e-9 * (hi - lo).length();
+    faces.iter().all(|f| faces.iter().flat_map(|g| &g.vertices).all(|&v| f.plane.distance(v) <= tol))
 }

@@ -212,6 +212,9 @@ pub struct ObjectInfo {
     pub first_face: usize,
     /// Number of (convex, split) faces this object produced.
     pub face_count: usize,
+    /// Closed, outward and convex: a segment between two points outside it that crosses it
+    /// leaves it through a face whose front faces the segment's far end.
+    pub convex_solid: bool,
 }
 
 /// A loaded, validated scene.

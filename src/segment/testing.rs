@@ -125,6 +125,7 @@ fn push_object(scene: &mut Scene, kind: &str, faces: Vec<Face>) {
         kind: kind.into(),
         first_face,
         face_count: count,
+        convex_solid: false,
     });
 }
 

@@ -516,15 +516,16 @@ fn transform(ctx: &Ctx<'_>, obj: &RawObject, element: &str, mesh: &mut Mesh) -> 
     Ok(())
 }
 
-/// For closed solids: every edge traversed once in each direction and positive volume.
+/// For closed solids: every edge traversed once in each direction and positive volume. Returns
+/// whether the mesh is a closed, outward solid.
 pub(super) fn check_winding(
     ctx: &Ctx<'_>,
     mesh: &Mesh,
     element: &str,
     span: Range<usize>,
-) -> Result<(), SceneError> {
+) -> Result<bool, SceneError> {
     if mesh.closure == Closure::Open {
-        return Ok(());
+        return Ok(false);
     }
     // Weld by exact position, so that meshes listing one corner twice still count as closed.
     let mut canon: HashMap<[u64; 3], usize> = HashMap::new();
@@ -576,7 +577,7 @@ pub(super) fn check_winding(
                 "generated solid is not closed",
             ));
         }
-        return Ok(());
+        return Ok(false);
     }
     let mut bad: Vec<(&(usize, usize), &Vec<usize>)> = directed.iter().filter(|(_, f)| f.len() > 1).collect();
     bad.sort();
@@ -613,5 +614,5 @@ pub(super) fn check_winding(
             ),
         ));
     }
-    Ok(())
+    Ok(true)
 }

@@ -1,0 +1,57 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// `exact` mode, second pass, only for the pieces whose occluder lists left some shadow test to
+// the BVH (occluders::WALK_BVH: the lists would be long, or no margin could be trusted): one
+// invocation per (piece, pixel row) reshades the piece's span with the reference's BVH shadow
+// walk, overwriting what shade_exact wrote there.
+layout(local_size_x = 64) in;
+
+#include "cut.glsl"
+#include "scene.glsl"
+
+layout(std430, set = 0, binding = 7) readonly buffer Lines { CutLine lines[]; };
+layout(std430, set = 0, binding = 8) readonly buffer Pieces { Piece pieces[]; };
+layout(std430, set = 0, binding = 9) readonly buffer Constraints { uint constraints[]; };
+layout(std430, set = 0, binding = 10) readonly buffer Jobs { uvec2 jobs[]; };  // piece, row
+layout(std430, set = 0, binding = 11) readonly buffer Leaves { Leaf leaves[]; };
+layout(std430, set = 0, binding = 12) readonly buffer Paths { uint paths[]; };
+layout(std430, set = 0, binding = 13) writeonly buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 14) writeonly buffer Masks { uint masks[]; };
+layout(std430, set = 0, binding = 15) buffer Counters { uint counters[]; };  // reflection, shadow
+
+layout(push_constant) uniform Push {
+    uint job_count;
+    uint jobs_per_row;
+} pc;
+
+#include "spans.glsl"
+#include "exact.glsl"
+
+void main() {
+    uint job = gl_GlobalInvocationID.y * pc.jobs_per_row + gl_GlobalInvocationID.x;
+    if (gl_GlobalInvocationID.x >= pc.jobs_per_row || job >= pc.job_count) {
+        return;
+    }
+    uint p = jobs[job].x;
+    int row = int(jobs[job].y);
+    Piece piece = pieces[p];
+    int lo;
+    int hi;
+    find_span(piece, row, int(frame.size.x), frame.inv_size.x, int(frame.size.y), frame.inv_size.y, lo, hi);
+    Leaf leaf = leaves[piece.leaf];
+    uint base = uint(row) * frame.size.x;
+    uint reflection_rays = 0u;
+    uint shadow_rays = 0u;
+    for (int i = lo; i < hi; ++i) {
+        vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
+        PathResult r = shade_along_path(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
+        colors[base + uint(i)] = vec4(r.color, 1.0);
+        masks[base + uint(i)] = r.shadow_mask;
+        reflection_rays += r.reflection_rays;
+        shadow_rays += r.shadow_rays;
+    }
+    if (hi > lo) {
+        atomicAdd(counters[0], reflection_rays);
+        atomicAdd(counters[1], shadow_rays);
+    }
+}
