@@ -55,7 +55,7 @@ bool shadow_test_blocks(uint at, vec3 p, float eps) {
 bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays) {
     uvec2 pair = uvec2(0u, WALK_BVH);
     if (shading_pairs != WALK_BVH) {
-        pair = occluder_pairs[shading_pairs + (level - 1u) * frame.size.w + light];
+        pair = occluder_pairs[shading_pairs + (level - 1u) * LIGHT_COUNT + light];
     }
     if (pair.y == WALK_BVH) {
 #ifdef OCCLUDERS_WALK_BVH

@@ -60,6 +60,8 @@ layout(constant_id = 0) const bool EFFECT_LAMBERT = true;
 layout(constant_id = 1) const bool EFFECT_SHADOWS = true;
 layout(constant_id = 2) const bool EFFECT_REFLECTION = true;
 layout(constant_id = 3) const bool EFFECT_FRESNEL = true;
+// The scene's light count (= frame.size.w), constant so that light loops unroll.
+layout(constant_id = 4) const uint LIGHT_COUNT = 1u;
 
 // NDC of the centre of pixel (i, j): integer arithmetic, then one multiply by the CPU-rounded
 // reciprocal, so the CPU (geometry::pixel_centre_f32) gets bit-identical coordinates.

@@ -133,7 +133,7 @@ vec3 shade_local(uint f, vec3 p, uint level, inout uint shadow_rays, inout uint 
     vec3 c = frame.ambient.rgb * base;
     if (EFFECT_LAMBERT && m.color_kd.a > 0.0) {
         vec3 n = face.plane.xyz;
-        for (uint i = 0u; i < frame.size.w; ++i) {
+        for (uint i = 0u; i < LIGHT_COUNT; ++i) {
             Light light = lights[i];
             vec3 l = light.position - p;
             float dist2 = dot(l, l);

@@ -109,7 +109,7 @@ pub fn render_exact(
         &unused,
         &unused,
     ];
-    let spec = spec_constants(effects);
+    let spec = spec_constants(scene, effects);
     let exact = gpu.pipeline("shade_exact", &spec)?;
     let exact_buffers = gscene.bind(
         &frame,

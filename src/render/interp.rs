@@ -91,7 +91,7 @@ pub fn render_interp(
     let job_buf = gpu.upload("span jobs", &jobs)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
-    let shade = gpu.pipeline("shade_samples", &spec_constants(effects))?;
+    let shade = gpu.pipeline("shade_samples", &spec_constants(scene, effects))?;
     let raster = gpu.pipeline("raster_interp", &[])?;
     let shade_buffers =
         gscene.bind(&frame, &[&regions.leaves, &regions.paths, &sample_buf, &sample_colors, &counters]);

@@ -41,7 +41,7 @@ pub fn render_reference(
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let path_ids = gpu.buffer("path ids", 4 * pixels)?;
     let counters = gpu.buffer("counters", 16)?;
-    let pipeline = gpu.pipeline("trace_reference", &spec_constants(effects))?;
+    let pipeline = gpu.pipeline("trace_reference", &spec_constants(scene, effects))?;
     let buffers = gscene.bind(&frame, &[&colors, &path_ids, &counters]);
     let passes = gpu.run(&[Pass {
         name: "trace_reference",

@@ -80,7 +80,7 @@ pub fn shade_leaves(
     let rgba8 = gpu.buffer("leaf rgba8", 4 * n)?;
     let hashes = gpu.buffer("leaf hashes", 4 * n)?;
     let counters = gpu.buffer("counters", 16)?;
-    let pipeline = gpu.pipeline("shade_leaves", &spec_constants(effects))?;
+    let pipeline = gpu.pipeline("shade_leaves", &spec_constants(scene, effects))?;
     let buffers = gscene.bind(&frame, &[&regions.leaves, &color, &rgba8, &hashes, &counters]);
     let push = [n as u32];
     let t = gpu.run(&[Pass {
