@@ -28,6 +28,9 @@ bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, ino
 #include "exact.glsl"
 #include "occluders.glsl"
 
+// Writes the shadow masks (only the anti-aliasing pass reads them).
+layout(constant_id = 13) const bool WRITE_MASKS = true;
+
 shared uint wg_reflection;
 shared uint wg_shadow;
 
@@ -48,7 +51,9 @@ void main() {
         PathResult r = shade_along_path(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
         colors[index] = vec4(r.color, 1.0);
         ids[index] = slot;
-        masks[index] = r.shadow_mask;
+        if (WRITE_MASKS) {
+            masks[index] = r.shadow_mask;
+        }
         if (r.reflection_rays > 0u) {
             atomicAdd(wg_reflection, r.reflection_rays);
         }

@@ -347,12 +347,77 @@ pub fn build(
     origin: DVec3,
     effects: &Effects,
 ) -> OccluderLists {
-    let light_count = scene.lights.len();
     let scale = scene.lights.iter().fold(scene.extent(), |s, l| s.max((l.position - origin).length()));
     let exits = exit_faces_suffice(scene, scale);
+    let ctx = Ctx { scene, tree, view, bvh, origin, effects, scale, exits };
+    // The pieces are independent: the cores take chunks of them in turn (their costs vary a lot),
+    // then the tables are joined in piece order.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 8);
+    let n = tree.pieces.len();
+    let chunk = 32;
+    let chunks = n.div_ceil(chunk);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut parts: Vec<(usize, OccluderLists)> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..threads.min(chunks.max(1)))
+            .map(|_| {
+                let (ctx, next) = (&ctx, &next);
+                s.spawn(move || {
+                    let mut done = Vec::new();
+                    loop {
+                        let c = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if c >= chunks {
+                            return done;
+                        }
+                        done.push((c, build_pieces(ctx, c * chunk..((c + 1) * chunk).min(n))));
+                    }
+                })
+            })
+            .collect();
+        workers.into_iter().flat_map(|w| w.join().expect("occluder worker panicked")).collect()
+    });
+    parts.sort_by_key(|(c, _)| *c);
+    let mut out = OccluderLists::default();
+    for (_, part) in parts {
+        let (pairs0, faces0, tests0) =
+            (out.pairs.len() as u32, out.faces.len() as u32, out.tests.len() as u32);
+        out.pieces.extend(part.pieces.iter().map(|p| [p[0] + pairs0, p[1], p[2], p[3]]));
+        out.pairs
+            .extend(part.pairs.iter().map(|&[f, c]| if c < SHADOWED { [f + faces0, c] } else { [f, c] }));
+        out.faces.extend_from_slice(&part.faces);
+        out.test_at.extend(part.test_at.iter().map(|&t| t + tests0));
+        out.tests.extend_from_slice(&part.tests);
+        out.walk_pieces.extend_from_slice(&part.walk_pieces);
+        let (a, b) = (&mut out.stats, part.stats);
+        a.lists += b.lists;
+        a.empty += b.empty;
+        a.walk_bvh += b.walk_bvh;
+        a.shadowed += b.shadowed;
+        a.faces += b.faces;
+    }
+    out
+}
+
+/// What every piece's lists are built from.
+struct Ctx<'a> {
+    scene: &'a Scene,
+    tree: &'a RegionTree,
+    view: &'a View,
+    bvh: &'a Bvh,
+    origin: DVec3,
+    effects: &'a Effects,
+    scale: f64,
+    exits: Vec<Vec<bool>>,
+}
+
+/// The lists of pieces `range` (indices into the tables it returns start at 0; `walk_pieces`
+/// holds absolute piece indices).
+fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
+    let Ctx { scene, tree, view, bvh, origin, effects, scale, ref exits } = *ctx;
+    let light_count = scene.lights.len();
     let mut out = OccluderLists::default();
     let mut test_of: std::collections::HashMap<(u32, usize), u32> = std::collections::HashMap::new();
-    for (pi, piece) in tree.pieces.iter().enumerate() {
+    for pi in range {
+        let piece = &tree.pieces[pi];
         let mut walks = false;
         let path = &tree.regions[piece.region].path;
         let grown = grow(&piece.polygon, PIECE_SLACK);
@@ -373,7 +438,7 @@ pub fn build(
                 let first = out.pairs.len();
                 out.pairs.extend(std::iter::repeat([0, WALK_BVH]).take(stride as usize));
                 if part.len() >= 3 {
-                    let lists = beam_lists(scene, view, bvh, origin, effects, path, &part, scale, &exits);
+                    let lists = beam_lists(scene, view, bvh, origin, effects, path, &part, scale, exits);
                     for (slot, list) in lists {
                         out.stats.lists += 1;
                         match list {

@@ -14,6 +14,9 @@ use crate::scene::{Effects, Scene};
 use crate::segment::RegionTree;
 use std::time::Instant;
 
+/// Specialisation constant id of `shade_exact.comp`: write the shadow masks (for `exact-aa`).
+const SPEC_WRITE_MASKS: u32 = 13;
+
 /// The occluder lists of one segmentation, uploaded.
 pub struct GpuOccluders {
     /// The lists (kept for their statistics).
@@ -110,7 +113,9 @@ pub fn render_exact(
         &unused,
     ];
     let spec = spec_constants(scene, effects);
-    let exact = gpu.pipeline("shade_exact", &spec)?;
+    let mut exact_spec = spec.clone();
+    exact_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
+    let exact = gpu.pipeline("shade_exact", &exact_spec)?;
     let exact_buffers = gscene.bind(
         &frame,
         &[
