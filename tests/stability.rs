@@ -1053,6 +1053,46 @@ fn case12b_ten_thousand_face_mesh_common_contract() {
 }
 
 /// Sanity of the helpers: the 3x3 boundary test and the transform keep planes consistent.
+/// Case 13 — `stab-shadows.toml`: shadows in hard places for `exact`'s occluder lists (blinds of
+/// 40 slats that overflow the lists, a light exactly in a box's top plane, a grazing light, boxes
+/// on the floor and on each other, a mirror showing shadows). Claim: the common contract at levels
+/// 1 to 3; the lists were really put to every use (some pairs empty, some fully shadowed, some
+/// left to the BVH walk, whose pass ran); and `exact` agrees with the reference's shadows: no
+/// pixel whose leaf path is the reference ray's path is off by more than 1/255 (the others are
+/// the common contract's path disagreements at region boundaries).
+#[test]
+fn case13_shadows_for_the_occluder_lists() {
+    let scene = load("stab-shadows.toml");
+    with_gpu(|gpu| {
+        for level in 1..=3 {
+            let c = check_case(gpu, "case 13 shadows", &scene, level);
+            let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, level)).unwrap();
+            let exact = r.render(Mode::Exact, W, H, &RenderOptions::default()).unwrap();
+            let reference = r.render(Mode::Reference, W, H, &RenderOptions::default()).unwrap();
+            let st = exact.stats.occluders.expect("exact reports its occluder lists");
+            let walked = exact.stats.passes.iter().any(|p| p.name == "shade_exact_walk");
+            eprintln!("[stability] case 13 level {level}: occluder lists {st:?}, walk pass {walked}");
+            assert!(
+                st.empty > 0 && st.shadowed > 0 && st.walk_bvh > 0,
+                "case 13 level {level}: lists {st:?}"
+            );
+            assert!(walked, "case 13 level {level}: pairs were left to the BVH but no walk pass ran");
+            let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
+            let off: Vec<usize> = (0..(W * H) as usize)
+                .filter(|&i| c.leaf_hashes[i] == c.reference_hashes[i])
+                .filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1))
+                .collect();
+            assert!(
+                off.is_empty(),
+                "case 13 level {level}: on the reference's own path, exact differs from it by more than 1/255 at {} \
+                 pixels, e.g. {:?}",
+                off.len(),
+                off.iter().take(5).map(|&p| (p % W as usize, p / W as usize)).collect::<Vec<_>>()
+            );
+        }
+    });
+}
+
 #[test]
 fn helpers_are_sound() {
     let mut slots = vec![0u32; (W * H) as usize];
