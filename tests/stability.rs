@@ -1054,7 +1054,8 @@ fn case12b_ten_thousand_face_mesh_common_contract() {
 
 /// Sanity of the helpers: the 3x3 boundary test and the transform keep planes consistent.
 /// Case 13 — `stab-shadows.toml`: shadows in hard places for `exact`'s occluder lists (blinds of
-/// 40 slats that overflow the lists, a light exactly in a box's top plane, a grazing light, boxes
+/// 40 slats, a stack of 40 strips that overflows the lists, a light exactly in a box's top plane,
+/// a grazing light, boxes
 /// on the floor and on each other, a mirror showing shadows). Claim: the common contract at levels
 /// 1 to 3; the lists were really put to every use (some pairs empty, some fully shadowed, some
 /// left to the BVH walk, whose pass ran); and `exact` agrees with the reference's shadows: no

@@ -1,0 +1,265 @@
+//! The occluder lists of `exact` (src/occluders.rs), checked on the CPU in f64 against the whole
+//! scene: wherever a pixel of a piece can be, at every shaded face of its path and for every
+//! shadow-casting light, the list of the pixel's grid cell answers "is the light blocked?" as the
+//! full scene does (an empty list: never blocked; a fully shadowed pair: always blocked). And the
+//! per-face shadow tests the GPU evaluates decide as the reference's ray/face intersection does,
+//! watertight along shared edges.
+
+mod common;
+
+use beamseg::bvh::Bvh;
+use beamseg::cpu::intersect::{intersect_face, Ray};
+use beamseg::cpu::trace_reference::{occluded, SHADOW_EPS};
+use beamseg::cpu::BACKGROUND;
+use beamseg::occluders::{self, OccluderLists, GRID, SHADOWED, WALK_BVH};
+use beamseg::scene::{load_scene, Effects, Light, Scene};
+use beamseg::segment::{segment, testing, RegionTree, SegmentParams};
+use glam::{DVec2, DVec3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::PathBuf;
+
+/// What one scene's check found.
+#[derive(Debug, Default)]
+struct Tally {
+    /// Shadow queries compared.
+    queries: usize,
+    /// Of them answered by an empty list, by a fully shadowed pair, by a list.
+    empty: usize,
+    shadowed: usize,
+    listed: usize,
+    /// Left to the BVH walk (not compared here; the GPU tests compare the image).
+    walked: usize,
+}
+
+/// Whether face `g` blocks the segment from `p` to `light` as the reference decides it.
+fn blocks(scene: &Scene, g: u32, p: DVec3, light: DVec3) -> bool {
+    let f = &scene.faces[g as usize];
+    intersect_face(&Ray { origin: p, dir: light - p }, &f.vertices, f.plane.normal, false)
+        .is_some_and(|h| h.t > SHADOW_EPS && h.t < 1.0 - SHADOW_EPS)
+}
+
+/// The grid cell of an NDC point, computed in f32 as shaders/include/occluders.glsl does.
+fn cell(q: DVec2) -> (i64, i64) {
+    let g = GRID as f32;
+    let c = |x: f64| (((x as f32 + 1.0) * (0.5 * g)).floor() as i64).clamp(0, GRID as i64 - 1);
+    (c(q.x), c(q.y))
+}
+
+/// Points where a piece's pixels can be: random points inside, kept away from the boundary by a
+/// hair so that exactly degenerate shadow rays (through an occluder's edge) stay improbable.
+fn samples(poly: &[DVec2], rng: &mut ChaCha8Rng, n: usize) -> Vec<DVec2> {
+    let c = poly.iter().copied().sum::<DVec2>() / poly.len() as f64;
+    (0..n)
+        .map(|_| {
+            let w: Vec<f64> = poly.iter().map(|_| rng.random::<f64>().powi(3)).collect();
+            let sum: f64 = w.iter().sum();
+            let x = poly.iter().zip(&w).map(|(&v, &wi)| v * wi).sum::<DVec2>() / sum;
+            c + (x - c) * 0.999
+        })
+        .collect()
+}
+
+/// Checks every piece of `scene` at `level` (aspect 1) and returns the tally; panics with the
+/// numbers on the first disagreement.
+fn check(name: &str, scene: &Scene, level: u32, per_piece: usize) -> Tally {
+    let effects = Effects::all(level);
+    let tree: RegionTree = segment(scene, &SegmentParams::new(1.0, level));
+    let view = scene.camera.view(1.0);
+    let origin = scene.camera.eye;
+    let bvh = Bvh::build(scene, origin);
+    let lists: OccluderLists = occluders::build(scene, &tree, &view, &bvh, origin, &effects);
+    let lights = scene.lights.len();
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
+    let mut tally = Tally::default();
+    for (pi, piece) in tree.pieces.iter().enumerate() {
+        let path = &tree.regions[piece.region].path;
+        let [first, origin_cell, size, stride] = lists.pieces[pi];
+        let (x0, y0) = (i64::from(origin_cell & 0xffff), i64::from(origin_cell >> 16));
+        let (across, down) = (i64::from(size & 0xffff), i64::from(size >> 16));
+        for q in samples(&piece.polygon, &mut rng, per_piece) {
+            let (cx, cy) = cell(q);
+            let (dx, dy) = (cx - x0, cy - y0);
+            assert!(
+                (0..across).contains(&dx) && (0..down).contains(&dy),
+                "{name}: point {q} of piece {pi} is in cell ({cx}, {cy}), outside the piece's cells \
+                 ({x0}, {y0}) + ({across}, {down})"
+            );
+            let base = first as usize + ((dy * across + dx) as usize) * stride as usize;
+            let mut o = view.eye;
+            let mut d = view.ray_dir(q).normalize();
+            for (k, &f) in path.iter().enumerate() {
+                if f == BACKGROUND {
+                    break;
+                }
+                let face = &scene.faces[f as usize];
+                let t = (face.plane.d - face.plane.normal.dot(o)) / face.plane.normal.dot(d);
+                let p = o + d * t;
+                if scene.materials[face.material].kd > 0.0 {
+                    for (i, light) in scene.lights.iter().enumerate() {
+                        if !light.shadows || face.plane.normal.dot(light.position - p) <= 0.0 {
+                            continue;
+                        }
+                        let [at, count] = lists.pairs[base + k * lights + i];
+                        let whole = occluded(scene, p, light.position, f);
+                        tally.queries += 1;
+                        let (got, kind) = match count {
+                            WALK_BVH => {
+                                tally.walked += 1;
+                                continue;
+                            }
+                            SHADOWED => {
+                                tally.shadowed += 1;
+                                (true, "fully shadowed pair")
+                            }
+                            0 => {
+                                tally.empty += 1;
+                                (false, "empty list")
+                            }
+                            n => {
+                                tally.listed += 1;
+                                let list = &lists.faces[at as usize..(at + n) as usize];
+                                (list.iter().any(|&g| blocks(scene, g, p, light.position)), "list")
+                            }
+                        };
+                        assert_eq!(
+                            got, whole,
+                            "{name}: piece {pi} (path {path:?}) at NDC {q}, depth {k}, light {i}: the {kind} says \
+                             blocked = {got}, the whole scene says {whole} (hit point {p})"
+                        );
+                    }
+                }
+                o = p;
+                d = face.plane.reflect_dir(d);
+            }
+        }
+    }
+    tally
+}
+
+fn scene_file(dir: &str, file: &str) -> Scene {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(dir).join(file);
+    load_scene(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The shipped scenes with shadow-casting lights and the shadow stability scene (convex solids,
+/// contacts, overflowing lists, a light in a face's plane): every compared query agrees, and
+/// each kind of answer occurs.
+#[test]
+fn lists_answer_as_the_whole_scene_on_shadow_scenes() {
+    let mut total = Tally::default();
+    for (dir, file, level) in [
+        ("scenes", "boxes-40.toml", 3),
+        ("scenes", "diffuse-only.toml", 1),
+        ("tests/scenes", "stab-shadows.toml", 2),
+    ] {
+        let scene = scene_file(dir, file);
+        let t = check(file, &scene, level, 24);
+        eprintln!("{file}: {t:?}");
+        assert!(t.queries > 500, "{file}: only {} shadow queries were compared", t.queries);
+        total.queries += t.queries;
+        total.empty += t.empty;
+        total.shadowed += t.shadowed;
+        total.listed += t.listed;
+        total.walked += t.walked;
+    }
+    assert!(
+        total.empty > 0 && total.shadowed > 0 && total.listed > 0 && total.walked > 0,
+        "some kind of answer never occurred: {total:?}"
+    );
+}
+
+/// Seeded random scenes (boxes, mirrors, a floor; the builders' faces are not marked as convex
+/// solids, so every face of the beam is listed) under two shadow-casting lights, levels 1 to 3.
+#[test]
+fn lists_answer_as_the_whole_scene_on_random_scenes() {
+    for seed in 0..12u64 {
+        let mut scene = testing::boxes_scene(seed, 8, 2);
+        scene.lights = vec![
+            Light { position: DVec3::new(3.0, 9.0, 2.0), intensity: DVec3::splat(80.0), shadows: true },
+            Light { position: DVec3::new(-6.0, 2.0, -5.0), intensity: DVec3::splat(40.0), shadows: true },
+        ];
+        let level = 1 + (seed % 3) as u32;
+        let t = check(&format!("random scene {seed}"), &scene, level, 8);
+        assert!(t.queries > 0, "random scene {seed}: nothing compared");
+    }
+}
+
+/// The rows of `occluders::shadow_test`, evaluated in f64, decide as `intersect_face` does for
+/// random segments from points around a face to a light (away from rounding-level ties), and two
+/// faces that share an edge get exactly opposite rows for it, so that no segment slips between.
+#[test]
+fn shadow_tests_match_the_intersection_and_are_watertight() {
+    let scene = scene_file("scenes", "boxes-40.toml");
+    let origin = scene.camera.eye;
+    let light = scene.lights[0].position;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut compared = 0;
+    for (g, face) in scene.faces.iter().enumerate() {
+        let rows = occluders::shadow_test(&scene, g as u32, light, origin);
+        let (plane, info) = (rows[0], rows[1]);
+        assert_eq!(info[1].to_bits() as usize, face.vertices.len(), "face {g}: edge count");
+        let c = face.centroid();
+        let r = face.vertices.iter().map(|v| (*v - c).length()).fold(0.0, f64::max);
+        for _ in 0..20 {
+            // A point beyond the face as seen from the light, near the face's shadow.
+            let x = c + DVec3::new(
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-1.5..1.5),
+            ) * r;
+            let p = light + (x - light) * rng.random_range(1.05..1.6);
+            let pr = p - origin;
+            let f = |row: [f32; 4]| {
+                DVec3::new(f64::from(row[0]), f64::from(row[1]), f64::from(row[2])).dot(pr)
+                    - f64::from(row[3])
+            };
+            let dp = f(plane);
+            let t = dp / (dp - f64::from(info[0]));
+            let edges: Vec<f64> = rows[2..].iter().map(|&row| f(row)).collect();
+            let tie = edges.iter().any(|e| e.abs() < 1e-4 * r) || (t - 0.5).abs() > 0.5 - 1e-3;
+            if tie {
+                continue;
+            }
+            let by_rows =
+                t > f64::from(SHADOW_EPS as f32) && t < 1.0 - SHADOW_EPS && edges.iter().all(|&e| e <= 0.0);
+            assert_eq!(
+                by_rows,
+                blocks(&scene, g as u32, p, light),
+                "face {g}, point {p}: rows and intersection disagree"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared > 1000, "only {compared} segments compared");
+    // Shared edges: the same two endpoints in two faces of one object.
+    let mut shared = 0;
+    for (a, fa) in scene.faces.iter().enumerate() {
+        for (b, fb) in scene.faces.iter().enumerate().skip(a + 1) {
+            if fa.object != fb.object {
+                continue;
+            }
+            for (i, &u) in fa.vertices.iter().enumerate() {
+                let v = fa.vertices[(i + 1) % fa.vertices.len()];
+                let Some(j) = (0..fb.vertices.len())
+                    .find(|&j| fb.vertices[j] == v && fb.vertices[(j + 1) % fb.vertices.len()] == u)
+                else {
+                    continue;
+                };
+                let ra = occluders::shadow_test(&scene, a as u32, light, origin)[2 + i];
+                let rb = occluders::shadow_test(&scene, b as u32, light, origin)[2 + j];
+                // Only edges the light sees between the two faces (not a silhouette) must flip.
+                let cb = fb.centroid() - origin;
+                let side = |row: [f32; 4], x: DVec3| {
+                    DVec3::new(f64::from(row[0]), f64::from(row[1]), f64::from(row[2])).dot(x)
+                        - f64::from(row[3])
+                };
+                if side(ra, cb) > 0.0 {
+                    assert_eq!(ra.map(|x| -x), rb, "faces {a} and {b}: edge rows are not exact opposites");
+                    shared += 1;
+                }
+            }
+        }
+    }
+    assert!(shared > 100, "only {shared} shared edges checked");
+}
