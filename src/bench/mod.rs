@@ -115,8 +115,9 @@ pub struct BenchRecord {
     pub repeats: usize,
     /// GPU milliseconds (sum of the passes' timestamps).
     pub gpu_ms: Spread,
-    /// CPU segmentation milliseconds (0 for the reference modes).
-    pub segment_ms: Spread,
+    /// CPU milliseconds: the segmentation, plus the occluder lists for the `exact` modes (0 for
+    /// the reference modes).
+    pub cpu_ms: Spread,
     /// GPU + segmentation milliseconds: the figure modes are compared by.
     pub time_ms: Spread,
     /// Median GPU milliseconds per pass.
@@ -183,14 +184,14 @@ pub fn run(
                     let label = format!("{name} L{level} {}x{} {}", size.0, size.1, mode.name());
                     render_once(gpu, scene, &effects, mode, size, config.aa)?;
                     progress(&label);
-                    let (mut gpu_ms, mut seg_ms, mut time_ms) = (Vec::new(), Vec::new(), Vec::new());
+                    let (mut gpu_ms, mut cpu_ms, mut time_ms) = (Vec::new(), Vec::new(), Vec::new());
                     let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
                     let mut last = None;
                     for _ in 0..config.repeat.max(1) {
                         let out = render_once(gpu, scene, &effects, mode, size, config.aa)?;
                         let g: f64 = out.stats.passes.iter().map(|p| p.ms).sum();
                         gpu_ms.push(g);
-                        seg_ms.push(out.stats.segment_ms + out.stats.occluders_ms);
+                        cpu_ms.push(out.stats.segment_ms + out.stats.occluders_ms);
                         time_ms.push(g + out.stats.segment_ms + out.stats.occluders_ms);
                         for p in &out.stats.passes {
                             passes.entry(p.name.clone()).or_default().push(p.ms);
@@ -211,7 +212,7 @@ pub fn run(
                         effects: out.stats.effects.join("+"),
                         repeats: gpu_ms.len(),
                         gpu_ms: Spread::of(&gpu_ms),
-                        segment_ms: Spread::of(&seg_ms),
+                        cpu_ms: Spread::of(&cpu_ms),
                         time_ms: time,
                         passes: passes.into_iter().map(|(k, v)| (k, Spread::of(&v).median)).collect(),
                         rays: [out.stats.rays.primary, out.stats.rays.reflection, out.stats.rays.shadow],
@@ -259,7 +260,7 @@ impl BenchReport {
     /// The records as CSV (one line per configuration, header first).
     pub fn to_csv(&self) -> String {
         let mut s = String::from(
-            "scene,mode,width,height,level,level_used,effects,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,segment_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,leaves,passes\n",
+            "scene,mode,width,height,level,level_used,effects,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,cpu_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,leaves,passes\n",
         );
         for r in &self.records {
             let (psnr, mean, max, frac) = match r.error {
@@ -287,7 +288,7 @@ impl BenchReport {
                 r.time_ms.min,
                 r.time_ms.max,
                 r.gpu_ms.median,
-                r.segment_ms.median,
+                r.cpu_ms.median,
                 r.speedup,
                 r.ground_truth,
                 psnr,
@@ -307,10 +308,10 @@ impl BenchReport {
     /// The records as a Markdown table.
     pub fn to_markdown(&self) -> String {
         let mut s = format!(
-            "Device: {}; median of {} repeats after one warm-up; time = GPU passes + CPU segmentation; error vs the ground truth in 8-bit sRGB.\n\n",
+            "Device: {}; median of {} repeats after one warm-up; time = GPU passes + CPU work (segmentation, and for exact modes the occluder lists); error vs the ground truth in 8-bit sRGB.\n\n",
             self.device, self.repeat
         );
-        s.push_str("| scene | level | size | mode | time ms (min–max) | segment ms | speed-up | vs | PSNR dB | mean err /255 | >1/255 | rays |\n");
+        s.push_str("| scene | level | size | mode | time ms (min–max) | CPU ms | speed-up | vs | PSNR dB | mean err /255 | >1/255 | rays |\n");
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for r in &self.records {
             let (psnr, mean, off) = match r.error {
@@ -333,7 +334,7 @@ impl BenchReport {
                 r.time_ms.median,
                 r.time_ms.min,
                 r.time_ms.max,
-                r.segment_ms.median,
+                r.cpu_ms.median,
                 r.speedup,
                 r.ground_truth,
                 psnr,
