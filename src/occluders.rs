@@ -347,6 +347,11 @@ pub fn build(
     origin: DVec3,
     effects: &Effects,
 ) -> OccluderLists {
+    if !(effects.shadows && effects.lambert && scene.lights.iter().any(|l| l.shadows)) {
+        // No shadow test will be asked for (no shadow-casting light, or the shaders compile the
+        // test out): no lists, and every piece covers no cell.
+        return OccluderLists { pieces: vec![[0; 4]; tree.pieces.len()], ..OccluderLists::default() };
+    }
     let scale = scene.lights.iter().fold(scene.extent(), |s, l| s.max((l.position - origin).length()));
     let exits = exit_faces_suffice(scene, scale);
     let ctx = Ctx { scene, tree, view, bvh, origin, effects, scale, exits };
@@ -436,7 +441,7 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
                 let ((ax, bx), (ay, by)) = (cell_range(cx), cell_range(cy));
                 let part = clip_rect(&grown, DVec2::new(ax, ay), DVec2::new(bx, by));
                 let first = out.pairs.len();
-                out.pairs.extend(std::iter::repeat([0, WALK_BVH]).take(stride as usize));
+                out.pairs.extend(std::iter::repeat_n([0, WALK_BVH], stride as usize));
                 if part.len() >= 3 {
                     let lists = beam_lists(scene, view, bvh, origin, effects, path, &part, scale, exits);
                     for (slot, list) in lists {

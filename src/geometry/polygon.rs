@@ -296,6 +296,27 @@ mod tests {
     }
 
     #[test]
+    fn growing_moves_every_edge_out_by_r() {
+        let g = grow(&sq(), 0.5);
+        assert_eq!(bbox(&g), (DVec2::splat(-1.5), DVec2::splat(1.5)), "square grown by 0.5: {g:?}");
+        // A thin triangle: every point within r of it is inside its grown copy.
+        let t = vec![DVec2::new(0.0, 0.0), DVec2::new(10.0, 0.0), DVec2::new(0.0, 0.1)];
+        let g = grow(&t, 1e-3);
+        assert!(is_convex_ccw(&g, 1e-12), "{g:?}");
+        for p in [DVec2::new(5.0, -0.999e-3), DVec2::new(-0.999e-3, 0.05), DVec2::new(10.0 + 0.9e-3, 0.0)] {
+            let inside = (0..3).all(|i| (g[(i + 1) % 3] - g[i]).perp_dot(p - g[i]) >= 0.0);
+            assert!(inside, "{p} is within 1e-3 of the triangle but outside its grown copy {g:?}");
+        }
+    }
+
+    #[test]
+    fn clipping_to_a_rectangle_keeps_the_overlap() {
+        let c = clip_rect(&sq(), DVec2::new(0.0, -3.0), DVec2::new(3.0, 0.5));
+        assert_eq!(area(&c), 1.5, "{c:?}");
+        assert!(clip_rect(&sq(), DVec2::new(2.0, 2.0), DVec2::new(3.0, 3.0)).is_empty());
+    }
+
+    #[test]
     fn square_split_through_the_middle_gives_two_halves() {
         let l = CutLine { a: 1.0, b: 0.0, c: 0.0 };
         let s = split(&sq(), &l);
