@@ -1,15 +1,18 @@
-//! Occluder lists for `exact` shading: for every leaf piece, every face on its path and every
-//! shadow-casting light, the faces that can block a shadow ray from that piece's part of the face
-//! to the light. They are found once per segmentation, on the CPU, by walking the BVH with the
-//! shadow beam: the pyramid from the light through the polygon where the piece's rays hit the face
-//! (the piece's vertex rays traced along the path; the hits of a convex screen polygon on a plane
-//! are the convex hull of its vertices' hits, and reflection keeps that true at every depth).
+//! Occluder lists for `exact` shading: for every leaf piece, every cell of a screen grid it covers
+//! ([`GRID`]), every face on its path and every shadow-casting light, the faces that can block a
+//! shadow ray from that part of the face to the light. They are found once per segmentation, on
+//! the CPU (all cores), by walking the BVH with the shadow beam: the pyramid from the light
+//! through the polygon where the part's rays hit the face (its vertex rays traced along the path;
+//! the hits of a convex screen polygon on a plane are the convex hull of its vertices' hits, and
+//! reflection keeps that true at every depth).
 //!
 //! Every test is conservative by a margin that bounds the GPU's `f32` error (its hit points and
 //! the pixels the side function gives the piece), so the per-pixel shadow test against a list
-//! gives the reference tracer's answer: an empty list means lit with no ray at all, a short list
-//! replaces the BVH walk, and where no margin can be trusted (grazing hits, a light in the face's
-//! plane) or the list would be long, the pair says [`WALK_BVH`] and the pixel walks the BVH.
+//! gives the reference tracer's answer: an empty list means lit with no ray at all, a face that
+//! covers the whole beam with room to spare means in shadow with no ray at all ([`SHADOWED`]), a
+//! short list replaces the BVH walk (each face with its [`shadow_test`]), and where no margin can
+//! be trusted (grazing hits, a light in the face's plane) or the list would be long, the pair says
+//! [`WALK_BVH`] and the pixel walks the BVH.
 
 use crate::bvh::Bvh;
 use crate::cpu::intersect::{intersect_face, Ray};
@@ -40,7 +43,7 @@ const SAFETY: f64 = 8.0;
 /// A hit more grazing than this (|cos| of the incidence) has no trustworthy margin.
 const MIN_COS: f64 = 1e-4;
 
-/// Lists per (piece, depth, light), packed for upload.
+/// Lists per (piece, grid cell, depth, light), packed for upload.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct OccluderLists {
     /// Per piece (in `RegionTree::pieces` order): `[first pair, x0 | y0 << 16, across | down << 16,
@@ -49,7 +52,7 @@ pub struct OccluderLists {
     /// `first + ((cy - y0) * across + (cx - x0)) * stride + k * light_count + i`, with stride =
     /// path length x light count.
     pub pieces: Vec<[u32; 4]>,
-    /// `[first, count]` into `faces`, or `[0, WALK_BVH]`.
+    /// `[first, count]` into `faces`, or `[0, SHADOWED]`, or `[0, WALK_BVH]`.
     pub pairs: Vec<[u32; 2]>,
     /// Concatenated lists, likeliest blockers first.
     pub faces: Vec<u32>,
