@@ -92,3 +92,24 @@ fn render_writes_image_and_stats() {
     assert_eq!(v["representative_mismatches"], 0);
     assert!(v["segment_ms"].as_f64().unwrap() > 0.0);
 }
+
+/// `exact` on a scene with shadow-casting lights reports its occluder lists in the statistics:
+/// how long they took on the CPU and how many there are of each kind.
+#[test]
+fn exact_stats_report_the_occluder_lists() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("boxes.png");
+    let stats = dir.path().join("stats.json");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/boxes-40.toml");
+    let args = ["render", scene, "--mode", "exact", "--size", "48x32", "--out", out.to_str().unwrap()];
+    let (code, stderr) = beamseg(&[&args[..], &["--stats", stats.to_str().unwrap()]].concat(), &[]);
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(v["mode"], "exact");
+    assert!(v["occluders_ms"].as_f64().unwrap() > 0.0, "{v}");
+    let o = &v["occluders"];
+    let lists = o["lists"].as_u64().unwrap();
+    let kinds =
+        o["empty"].as_u64().unwrap() + o["shadowed"].as_u64().unwrap() + o["walk_bvh"].as_u64().unwrap();
+    assert!(lists > 0 && kinds <= lists && o["faces"].as_u64().unwrap() > 0, "occluders: {o}");
+}
