@@ -5,8 +5,8 @@
 //! exactly from the ID buffer) and shadow edges.
 
 use super::layout::{gpu_origin, GpuFrame};
-use super::segmented::{GpuRegions, SPEC_CHECK_COVERAGE, SPEC_WRITE_COLOR, SPEC_WRITE_PIECE};
-use super::spans::{span_jobs, span_jobs_of, span_push, span_threads, JOBS_PER_ROW};
+use super::segmented::{GpuRegions, SpanPass};
+use super::spans::{span_jobs_of, span_threads, JOBS_PER_ROW};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Buffer, Gpu, Pass, PassTiming, SpecValue};
 use crate::occluders::{self, OccluderLists};
@@ -86,32 +86,14 @@ pub fn render_exact(
     let pixels = u64::from(width) * u64::from(height);
     let view = scene.camera.view(f64::from(width) / f64::from(height));
     let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
-    let jobs = span_jobs(&regions.tables.pieces, height);
-    let job_buf = gpu.upload("span jobs", &jobs)?;
     let piece_ids = gpu.buffer("piece ids", 4 * pixels)?;
     let unused = gpu.buffer("unused", 0)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
     let masks = gpu.buffer("shadow masks", 4 * pixels)?;
     let counters = gpu.buffer("counters", 16)?;
-    let raster_spec = [
-        (SPEC_CHECK_COVERAGE, SpecValue::Bool(false)),
-        (SPEC_WRITE_COLOR, SpecValue::Bool(false)),
-        (SPEC_WRITE_PIECE, SpecValue::Bool(true)),
-    ];
-    let raster = gpu.pipeline("raster_regions", &raster_spec)?;
-    let job_count = jobs.len() as u32;
-    let push_raster = span_push(width, height, job_count);
-    let raster_buffers = [
-        &regions.lines,
-        &regions.pieces,
-        &regions.constraints,
-        &job_buf,
-        &unused,
-        &piece_ids,
-        &unused,
-        &unused,
-    ];
+    let span = SpanPass::new(gpu, regions, width, height, false, false, true)?;
+    let span_buffers = span.buffers(regions, &unused, &piece_ids, &unused, &unused);
     let spec = spec_constants(scene, effects);
     let mut exact_spec = spec.clone();
     exact_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
@@ -134,9 +116,9 @@ pub fn render_exact(
         ],
     );
     let walk_jobs = span_jobs_of(&regions.tables.pieces, occluders.lists.walk_pieces.iter().copied(), height);
-    let walk_job_buf = gpu.upload("walk jobs", &walk_jobs)?;
-    let walk = gpu.pipeline("shade_exact_walk", &spec)?;
     let walk_count = walk_jobs.len() as u32;
+    let walk_job_buf = gpu.upload("walk jobs", &walk_jobs)?;
+    let walk = (walk_count > 0).then(|| gpu.pipeline("shade_exact_walk", &spec)).transpose()?;
     let push_walk = [walk_count, JOBS_PER_ROW];
     let walk_buffers = gscene.bind(
         &frame,
@@ -153,13 +135,7 @@ pub fn render_exact(
         ],
     );
     let mut passes = vec![
-        Pass {
-            name: "raster_regions",
-            pipeline: &raster,
-            buffers: &raster_buffers,
-            push: bytemuck::cast_slice(&push_raster),
-            threads: span_threads(job_count),
-        },
+        span.pass(&span_buffers),
         Pass {
             name: "shade_exact",
             pipeline: &exact,
@@ -168,10 +144,10 @@ pub fn render_exact(
             threads: [width, height, 1],
         },
     ];
-    if walk_count > 0 {
+    if let Some(walk) = &walk {
         passes.push(Pass {
             name: "shade_exact_walk",
-            pipeline: &walk,
+            pipeline: walk,
             buffers: &walk_buffers,
             push: bytemuck::cast_slice(&push_walk),
             threads: span_threads(walk_count),

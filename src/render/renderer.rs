@@ -277,11 +277,7 @@ impl<'a> Renderer<'a> {
                 stats.occluders = Some(occluders.lists.stats);
                 let r =
                     render_exact(gpu, gscene, scene, &seg.regions, occluders, width, height, aa, &effects)?;
-                let raster_ms = r.passes.iter().filter(|p| p.name == "raster_regions").map(|p| p.ms).sum();
-                let mut out = shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats);
-                out.stats.raster_ms = raster_ms;
-                out.stats.shade_ms -= raster_ms;
-                out
+                shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
             } else {
                 if first_use {
                     // So are the representative rays, traced once per segmentation.
@@ -311,7 +307,8 @@ impl<'a> Renderer<'a> {
     }
 }
 
-/// The output of a mode that shades every pixel itself: its passes are all shading.
+/// The output of a mode that shades every pixel itself: its passes are shading, but for the span
+/// pass of the exact modes.
 fn shaded_output(
     width: u32,
     height: u32,
@@ -322,7 +319,10 @@ fn shaded_output(
     mut stats: RenderStats,
 ) -> Output {
     stats.rays = rays;
-    stats.shade_ms = passes.iter().map(|p| p.ms).sum();
+    // The span pass that writes the piece ids (exact modes) is rasterization; the rest is shading.
+    let is_raster = |p: &&PassTiming| p.name == "raster_regions";
+    stats.raster_ms = passes.iter().filter(is_raster).map(|p| p.ms).sum();
+    stats.shade_ms = passes.iter().filter(|p| !is_raster(p)).map(|p| p.ms).sum();
     stats.passes = passes;
     Output { width, height, colors, rgba8: Vec::new(), ids, coverage: None, stats }
 }

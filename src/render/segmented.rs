@@ -6,15 +6,16 @@
 use super::layout::GpuFrame;
 use super::spans::{span_jobs, span_push, span_threads};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
-use crate::gpu::{Buffer, Gpu, Pass, SpecValue};
+use crate::gpu::{Buffer, ComputePipeline, Gpu, Pass, SpecValue};
 use crate::scene::{Effects, Scene};
 use crate::segment::tables::{pack, GpuTables};
 use crate::segment::RegionTree;
+use std::sync::Arc;
 
 /// Specialisation constant ids of `raster_regions.comp`.
-pub(crate) const SPEC_CHECK_COVERAGE: u32 = 10;
-pub(crate) const SPEC_WRITE_COLOR: u32 = 11;
-pub(crate) const SPEC_WRITE_PIECE: u32 = 12;
+const SPEC_CHECK_COVERAGE: u32 = 10;
+const SPEC_WRITE_COLOR: u32 = 11;
+const SPEC_WRITE_PIECE: u32 = 12;
 
 /// The leaf tables of a segmentation, packed and uploaded.
 pub struct GpuRegions {
@@ -106,6 +107,69 @@ pub fn shade_leaves(
     })
 }
 
+/// The span pass for one image size, ready to record: its specialised pipeline, the (piece, row)
+/// jobs and the push constants. `flat` and `regions` run it alone; the exact modes record it
+/// (writing piece indices) before their shading passes.
+pub(crate) struct SpanPass {
+    pipeline: Arc<ComputePipeline>,
+    jobs: Buffer,
+    job_count: u32,
+    push: [u32; 6],
+}
+
+impl SpanPass {
+    /// The pass for a `width` x `height` image: counting writes per pixel (`check_coverage`),
+    /// writing the flat colour (`write_color`), writing piece indices instead of leaf slots
+    /// (`write_piece`).
+    pub(crate) fn new(
+        gpu: &Gpu,
+        regions: &GpuRegions,
+        width: u32,
+        height: u32,
+        check_coverage: bool,
+        write_color: bool,
+        write_piece: bool,
+    ) -> Result<Self, RenderError> {
+        let jobs = span_jobs(&regions.tables.pieces, height);
+        let spec = [
+            (SPEC_CHECK_COVERAGE, SpecValue::Bool(check_coverage)),
+            (SPEC_WRITE_COLOR, SpecValue::Bool(write_color)),
+            (SPEC_WRITE_PIECE, SpecValue::Bool(write_piece)),
+        ];
+        let job_count = jobs.len() as u32;
+        Ok(Self {
+            pipeline: gpu.pipeline("raster_regions", &spec)?,
+            jobs: gpu.upload("span jobs", &jobs)?,
+            job_count,
+            push: span_push(width, height, job_count),
+        })
+    }
+
+    /// Its buffers in binding order: the region tables, then the leaf colours (read when writing
+    /// colour), the id, colour and coverage outputs (unused ones may be any buffer).
+    pub(crate) fn buffers<'a>(
+        &'a self,
+        regions: &'a GpuRegions,
+        leaf_rgba8: &'a Buffer,
+        ids: &'a Buffer,
+        rgba: &'a Buffer,
+        coverage: &'a Buffer,
+    ) -> [&'a Buffer; 8] {
+        [&regions.lines, &regions.pieces, &regions.constraints, &self.jobs, leaf_rgba8, ids, rgba, coverage]
+    }
+
+    /// The pass with `buffers` (from [`SpanPass::buffers`]).
+    pub(crate) fn pass<'a>(&'a self, buffers: &'a [&'a Buffer]) -> Pass<'a> {
+        Pass {
+            name: "raster_regions",
+            pipeline: &self.pipeline,
+            buffers,
+            push: bytemuck::cast_slice(&self.push),
+            threads: span_threads(self.job_count),
+        }
+    }
+}
+
 /// What the span pass wrote for one image size.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rasterized {
@@ -144,8 +208,6 @@ pub fn raster_regions(
 ) -> Result<Rasterized, RenderError> {
     check_size(gpu, width, height, 4)?;
     let pixels = u64::from(width) * u64::from(height);
-    let jobs = span_jobs(&regions.tables.pieces, height);
-    let job_buf = gpu.upload("span jobs", &jobs)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
     let rgba = gpu.buffer("rgba8", if shading.is_some() { 4 * pixels } else { 0 })?;
     let coverage = gpu.buffer("coverage", if options.check_coverage { 4 * pixels } else { 0 })?;
@@ -157,22 +219,9 @@ pub fn raster_regions(
             &placeholder
         }
     };
-    let spec = [
-        (SPEC_CHECK_COVERAGE, SpecValue::Bool(options.check_coverage)),
-        (SPEC_WRITE_COLOR, SpecValue::Bool(shading.is_some())),
-    ];
-    let pipeline = gpu.pipeline("raster_regions", &spec)?;
-    let job_count = jobs.len() as u32;
-    let push = span_push(width, height, job_count);
-    let buffers =
-        [&regions.lines, &regions.pieces, &regions.constraints, &job_buf, leaf_rgba8, &ids, &rgba, &coverage];
-    let t = gpu.run(&[Pass {
-        name: "raster_regions",
-        pipeline: &pipeline,
-        buffers: &buffers,
-        push: bytemuck::cast_slice(&push),
-        threads: span_threads(job_count),
-    }])?;
+    let span = SpanPass::new(gpu, regions, width, height, options.check_coverage, shading.is_some(), false)?;
+    let buffers = span.buffers(regions, leaf_rgba8, &ids, &rgba, &coverage);
+    let t = gpu.run(&[span.pass(&buffers)])?;
     let ids_v: Vec<u32> = ids.read();
     let rgba8 = if shading.is_some() {
         let v: Vec<u32> = rgba.read();
@@ -186,7 +235,7 @@ pub fn raster_regions(
         ids: ids_v[..pixels as usize].to_vec(),
         rgba8,
         coverage: options.check_coverage.then(|| coverage.read::<u32>()[..pixels as usize].to_vec()),
-        jobs: jobs.len(),
+        jobs: span.job_count as usize,
         ms: t[0].ms,
     })
 }
