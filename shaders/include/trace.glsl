@@ -112,7 +112,8 @@ bool occluded(vec3 p, vec3 l, uint from) {
 
 // The shadow test of shade_local: the BVH any-hit walk, one ray. An includer may define
 // LIGHT_OCCLUDED to a function with this signature that answers the same question faster from
-// what it knows (shade_exact: the faces that can shade its span); it must give the same answer.
+// what it knows (exact modes: the occluder list of the pixel's piece, occluders.glsl), with the
+// same answer up to rounding.
 bool bvh_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays) {
     shadow_rays += 1u;
     return occluded(p, l, from);
