@@ -17,6 +17,7 @@
 use crate::bvh::Bvh;
 use crate::cpu::intersect::{intersect_face, Ray};
 use crate::cpu::path::BACKGROUND;
+use crate::cpu::trace_reference::SHADOW_EPS;
 use crate::geometry::polygon::{bbox, clip_rect, grow};
 use crate::scene::{Effects, Face, Scene, View};
 use crate::segment::RegionTree;
@@ -168,7 +169,7 @@ impl Beam {
     /// checking the vertices, each well inside every edge and well within the segment's ends,
     /// is enough.
     fn covers(&self, face: &Face) -> bool {
-        let eps = f64::from(crate::render::layout::SHADOW_EPS);
+        let eps = SHADOW_EPS;
         let m = 2.0 * self.margin;
         let d_l = face.plane.distance(self.light);
         let k = face.vertices.len();
@@ -266,7 +267,7 @@ enum Blockers {
 /// and the light outside it by more than the shadow rays' end tolerance (so that the exit
 /// crossing is never the one the reference ignores).
 fn exit_faces_suffice(scene: &Scene, scale: f64) -> Vec<Vec<bool>> {
-    let gap = 4.0 * f64::from(crate::render::layout::SHADOW_EPS) * scale;
+    let gap = 4.0 * SHADOW_EPS * scale;
     let outside = |o: &crate::scene::ObjectInfo, x: DVec3, by: f64| {
         scene.faces[o.first_face..o.first_face + o.face_count].iter().any(|f| f.plane.distance(x) > by)
     };
