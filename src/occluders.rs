@@ -33,6 +33,10 @@ pub const SHADOWED: u32 = u32::MAX - 1;
 /// Longest list kept: a longer one costs more per pixel than the BVH walk it replaces.
 pub const MAX_LIST: usize = 32;
 
+/// Most candidates kept for a whole piece's beam (its cells filter them); beyond, each cell
+/// walks the BVH itself.
+const PIECE_CANDIDATES: usize = 512;
+
 /// Relative size of an `f32` rounding step with room to spare (about 8 ulps): the unit of the
 /// error bounds below.
 const F32_ERR: f64 = 1e-6;
@@ -200,21 +204,28 @@ impl Beam {
     }
 }
 
-/// Faces but `from` that may block a shadow ray inside `beam` (or the one that blocks them all),
-/// or `None` if more than [`MAX_LIST`]. Faces of an object in `exits` that face away from the light are left out: a
-/// segment from outside a convex solid to a light outside it that crosses the solid also crosses
-/// a face whose front faces the light, on its way out.
-fn occluders(
+/// Whether the shadow rays of `beam` need not test `face`: faces of an object in `exits` that
+/// face away from the light are left out, since a segment from outside a convex solid to a light
+/// outside it that crosses the solid also crosses a face whose front faces the light, on its way
+/// out.
+fn skipped_exit(face: &Face, beam: &Beam, exits: &[bool]) -> bool {
+    exits[face.object] && face.plane.distance(beam.light) < -beam.margin
+}
+
+/// Faces but `from` that may block a shadow ray inside `beam` (see [`skipped_exit`]), found by
+/// walking the BVH, or `None` if more than `cap`.
+fn candidates(
     scene: &Scene,
     bvh: &Bvh,
     origin: DVec3,
     beam: &Beam,
     from: u32,
     exits: &[bool],
-) -> Option<Blockers> {
+    cap: usize,
+) -> Option<Vec<u32>> {
     let mut found = Vec::new();
     if bvh.nodes.is_empty() {
-        return Some(Blockers::List(found));
+        return Some(found);
     }
     let mut stack = vec![0usize];
     while let Some(i) = stack.pop() {
@@ -230,17 +241,20 @@ fn occluders(
         let first = n.right_or_first as usize;
         for &f in &bvh.order[first..first + n.count as usize] {
             let face = &scene.faces[f as usize];
-            if exits[face.object] && face.plane.distance(beam.light) < -beam.margin {
-                continue;
-            }
-            if f != from && beam.may_meet(face) {
-                if found.len() == MAX_LIST {
+            if f != from && !skipped_exit(face, beam, exits) && beam.may_meet(face) {
+                if found.len() == cap {
                     return None;
                 }
                 found.push(f);
             }
         }
     }
+    Some(found)
+}
+
+/// The blockers of `beam` among `found` (all that may block it): the list, likeliest first, or
+/// the one face that blocks every ray.
+fn blockers(scene: &Scene, beam: &Beam, found: Vec<u32>) -> Blockers {
     let mut scored: Vec<(usize, u32)> =
         found.into_iter().map(|f| (beam.blocked_corners(&scene.faces[f as usize]), f)).collect();
     scored.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
@@ -248,10 +262,10 @@ fn occluders(
         .iter()
         .take_while(|(corners, _)| *corners == beam.base.len())
         .find(|(_, f)| beam.covers(&scene.faces[*f as usize]));
-    Some(match covering {
+    match covering {
         Some(_) => Blockers::Covered,
         None => Blockers::List(scored.into_iter().map(|(_, f)| f).collect()),
-    })
+    }
 }
 
 /// What can block the shadow rays of a beam.
@@ -421,7 +435,7 @@ struct Ctx<'a> {
 /// The lists of pieces `range` (indices into the tables it returns start at 0; `walk_pieces`
 /// holds absolute piece indices).
 fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
-    let Ctx { scene, tree, view, bvh, origin, effects, scale, ref exits } = *ctx;
+    let Ctx { scene, tree, bvh, origin, ref exits, .. } = *ctx;
     let light_count = scene.lights.len();
     let mut out = OccluderLists::default();
     let mut test_of: std::collections::HashMap<(u32, usize), u32> = std::collections::HashMap::new();
@@ -440,6 +454,17 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
             (x1 - x0 + 1) | ((y1 - y0 + 1) << 16),
             stride,
         ]);
+        // The whole piece's beams, walked through the BVH once: each cell then only filters
+        // these candidates (where the piece's margin covers the cell's).
+        let whole: Vec<Option<(f64, Vec<u32>)>> = beams(ctx, path, &grown)
+            .into_iter()
+            .map(|(slot, f, beam)| {
+                let beam = beam?;
+                let light = slot % light_count;
+                let found = candidates(scene, bvh, origin, &beam, f, &exits[light], PIECE_CANDIDATES)?;
+                Some((beam.margin, found))
+            })
+            .collect();
         for cy in y0..=y1 {
             for cx in x0..=x1 {
                 let ((ax, bx), (ay, by)) = (cell_range(cx), cell_range(cy));
@@ -447,8 +472,25 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
                 let first = out.pairs.len();
                 out.pairs.extend(std::iter::repeat_n([0, WALK_BVH], stride as usize));
                 if part.len() >= 3 {
-                    let lists = beam_lists(scene, view, bvh, origin, effects, path, &part, scale, exits);
-                    for (slot, list) in lists {
+                    for ((slot, f, beam), whole) in beams(ctx, path, &part).into_iter().zip(&whole) {
+                        let list = beam.and_then(|beam| {
+                            let light = slot % light_count;
+                            let found = match whole {
+                                Some((margin, found)) if *margin >= beam.margin => {
+                                    let found: Vec<u32> = found
+                                        .iter()
+                                        .copied()
+                                        .filter(|&g| {
+                                            let face = &scene.faces[g as usize];
+                                            !skipped_exit(face, &beam, &exits[light]) && beam.may_meet(face)
+                                        })
+                                        .collect();
+                                    (found.len() <= MAX_LIST).then_some(found)?
+                                }
+                                _ => candidates(scene, bvh, origin, &beam, f, &exits[light], MAX_LIST)?,
+                            };
+                            Some(blockers(scene, &beam, found))
+                        });
                         out.stats.lists += 1;
                         match list {
                             Some(Blockers::Covered) => {
@@ -495,20 +537,11 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
     out
 }
 
-/// The lists of one screen polygon whose rays follow `path`: `(k * light_count + light, list)`
-/// for every shaded depth k and shadow-casting light, `None` where the BVH must be walked.
-#[allow(clippy::too_many_arguments)]
-fn beam_lists(
-    scene: &Scene,
-    view: &View,
-    bvh: &Bvh,
-    origin: DVec3,
-    effects: &Effects,
-    path: &[u32],
-    polygon: &[DVec2],
-    scale: f64,
-    exits: &[Vec<bool>],
-) -> Vec<(usize, Option<Blockers>)> {
+/// The shadow beams of one screen polygon whose rays follow `path`: for every shaded depth k and
+/// shadow-casting light, `(k * light_count + light, the face at depth k, the beam)`, the beam
+/// `None` where no margin can be trusted.
+fn beams(ctx: &Ctx<'_>, path: &[u32], polygon: &[DVec2]) -> Vec<(usize, u32, Option<Beam>)> {
+    let Ctx { scene, view, origin, effects, scale, .. } = *ctx;
     let light_count = scene.lights.len();
     let n = polygon.len();
     let mut origins = vec![view.eye; n];
@@ -553,8 +586,7 @@ fn beam_lists(
             } else {
                 None
             };
-            let list = beam.and_then(|b| occluders(scene, bvh, origin, &b, f, &exits[i]));
-            out.push((k * light_count + i, list));
+            out.push((k * light_count + i, f, beam));
         }
     }
     out
