@@ -473,24 +473,8 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
                 out.pairs.extend(std::iter::repeat_n([0, WALK_BVH], stride as usize));
                 if part.len() >= 3 {
                     for ((slot, f, beam), whole) in beams(ctx, path, &part).into_iter().zip(&whole) {
-                        let list = beam.and_then(|beam| {
-                            let light = slot % light_count;
-                            let found = match whole {
-                                Some((margin, found)) if *margin >= beam.margin => {
-                                    let found: Vec<u32> = found
-                                        .iter()
-                                        .copied()
-                                        .filter(|&g| {
-                                            let face = &scene.faces[g as usize];
-                                            !skipped_exit(face, &beam, &exits[light]) && beam.may_meet(face)
-                                        })
-                                        .collect();
-                                    (found.len() <= MAX_LIST).then_some(found)?
-                                }
-                                _ => candidates(scene, bvh, origin, &beam, f, &exits[light], MAX_LIST)?,
-                            };
-                            Some(blockers(scene, &beam, found))
-                        });
+                        let list =
+                            beam.and_then(|beam| cell_blockers(ctx, &beam, f, slot % light_count, whole));
                         out.stats.lists += 1;
                         match list {
                             Some(Blockers::Covered) => {
@@ -505,12 +489,8 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
                                 for f in list {
                                     let at = *test_of.entry((f, light)).or_insert_with(|| {
                                         let at = out.tests.len() as u32;
-                                        out.tests.extend(shadow_test(
-                                            scene,
-                                            f,
-                                            scene.lights[light].position,
-                                            origin,
-                                        ));
+                                        let position = scene.lights[light].position;
+                                        out.tests.extend(shadow_test(scene, f, position, origin));
                                         at
                                     });
                                     out.faces.push(f);
@@ -535,6 +515,34 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
         }
     }
     out
+}
+
+/// The blockers of a cell's `beam` (from face `f` to light `light`): the piece's candidates
+/// filtered where the piece's beam was walked with a margin at least the cell's, else a BVH walk
+/// of its own; `None` where more than [`MAX_LIST`] may block it.
+fn cell_blockers(
+    ctx: &Ctx<'_>,
+    beam: &Beam,
+    f: u32,
+    light: usize,
+    whole: &Option<(f64, Vec<u32>)>,
+) -> Option<Blockers> {
+    let (scene, exits) = (ctx.scene, &ctx.exits[light]);
+    let found = match whole {
+        Some((margin, found)) if *margin >= beam.margin => {
+            let found: Vec<u32> = found
+                .iter()
+                .copied()
+                .filter(|&g| {
+                    let face = &scene.faces[g as usize];
+                    !skipped_exit(face, beam, exits) && beam.may_meet(face)
+                })
+                .collect();
+            (found.len() <= MAX_LIST).then_some(found)?
+        }
+        _ => candidates(scene, ctx.bvh, ctx.origin, beam, f, exits, MAX_LIST)?,
+    };
+    Some(blockers(scene, beam, found))
 }
 
 /// The shadow beams of one screen polygon whose rays follow `path`: for every shaded depth k and
