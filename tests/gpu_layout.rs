@@ -141,3 +141,34 @@ fn interp_samples_match_both_interp_shaders() {
         );
     }
 }
+
+/// The occluder tables (`occluders::OccluderLists`) are arrays of plain elements; the four
+/// bindings that read them (pieces, pairs, test offsets, tests, in that order) hold elements of
+/// exactly the Rust element's size, in both shaders that read them.
+#[test]
+fn occluder_tables_match_the_exact_shaders() {
+    use beamseg::occluders::OccluderLists;
+    fn element<T>(_: &[T]) -> usize {
+        size_of::<T>()
+    }
+    let lists = OccluderLists::default();
+    let want =
+        [element(&lists.pieces), element(&lists.pairs), element(&lists.test_at), element(&lists.tests)];
+    // The first binding of the four in each shader (see its layout declarations).
+    for (shader, first) in [("shade_exact", 11), ("aa_boundary", 16)] {
+        let info = ShaderInfo::reflect(shader, shader_spirv(shader).unwrap()).unwrap();
+        for (k, size) in want.into_iter().enumerate() {
+            let binding = first + k as u32;
+            let b = info
+                .bindings
+                .iter()
+                .find(|b| b.binding == binding)
+                .unwrap_or_else(|| panic!("{shader} has no binding {binding}"));
+            assert_eq!(
+                b.min_size as usize, size,
+                "{shader} binding {binding}: GLSL element {} bytes vs Rust {size}",
+                b.min_size
+            );
+        }
+    }
+}
