@@ -5,7 +5,7 @@
 use super::exact::{render_exact, GpuOccluders};
 use super::interp::render_interp;
 use super::reference::render_reference;
-use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions};
+use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
 use super::{GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, PassTiming};
 use crate::occluders::OccluderStats;
@@ -289,7 +289,7 @@ impl<'a> Renderer<'a> {
                 let raster = RasterOptions { check_coverage: options.check_coverage };
                 let r = raster_regions(gpu, &seg.regions, shading, width, height, raster)?;
                 stats.raster_ms = r.ms;
-                stats.passes.push(PassTiming { name: "raster_regions".into(), ms: r.ms });
+                stats.passes.push(PassTiming { name: SPAN_PASS.into(), ms: r.ms });
                 let colors = match mode {
                     Mode::Flat => r.ids.iter().map(|&l| seg.shading.colors[l as usize]).collect(),
                     _ => Vec::new(),
@@ -320,7 +320,7 @@ fn shaded_output(
 ) -> Output {
     stats.rays = rays;
     // The span pass that writes the piece ids (exact modes) is rasterization; the rest is shading.
-    let is_raster = |p: &&PassTiming| p.name == "raster_regions";
+    let is_raster = |p: &&PassTiming| p.name == SPAN_PASS;
     stats.raster_ms = passes.iter().filter(is_raster).map(|p| p.ms).sum();
     stats.shade_ms = passes.iter().filter(|p| !is_raster(p)).map(|p| p.ms).sum();
     stats.passes = passes;

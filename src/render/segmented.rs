@@ -107,6 +107,9 @@ pub fn shade_leaves(
     })
 }
 
+/// Name of the span pass (its shader and its timings).
+pub const SPAN_PASS: &str = "raster_regions";
+
 /// The span pass for one image size, ready to record: its specialised pipeline, the (piece, row)
 /// jobs and the push constants. `flat` and `regions` run it alone; the exact modes record it
 /// (writing piece indices) before their shading passes.
@@ -138,7 +141,7 @@ impl SpanPass {
         ];
         let job_count = jobs.len() as u32;
         Ok(Self {
-            pipeline: gpu.pipeline("raster_regions", &spec)?,
+            pipeline: gpu.pipeline(SPAN_PASS, &spec)?,
             jobs: gpu.upload("span jobs", &jobs)?,
             job_count,
             push: span_push(width, height, job_count),
@@ -161,7 +164,7 @@ impl SpanPass {
     /// The pass with `buffers` (from [`SpanPass::buffers`]).
     pub(crate) fn pass<'a>(&'a self, buffers: &'a [&'a Buffer]) -> Pass<'a> {
         Pass {
-            name: "raster_regions",
+            name: SPAN_PASS,
             pipeline: &self.pipeline,
             buffers,
             push: bytemuck::cast_slice(&self.push),

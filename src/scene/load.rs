@@ -455,12 +455,7 @@ fn is_convex_solid(faces: &[Face]) -> bool {
     if faces.is_empty() || faces.len() > CONVEX_CHECK_MAX_FACES {
         return false;
     }
-    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for f in faces {
-        let (a, b) = f.bounds();
-        lo = lo.min(a);
-        hi = hi.max(b);
-    }
+    let (lo, hi) = faces_bounds(faces);
     let tol = 1e-9 * (hi - lo).length();
     faces.iter().all(|f| faces.iter().flat_map(|g| &g.vertices).all(|&v| f.plane.distance(v) <= tol))
 }

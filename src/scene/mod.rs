@@ -201,6 +201,18 @@ impl Face {
     }
 }
 
+/// Axis-aligned bounding box (min, max) of `faces` (infinite and inverted when empty).
+pub fn faces_bounds(faces: &[Face]) -> (DVec3, DVec3) {
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for f in faces {
+        let (a, b) = f.bounds();
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    (lo, hi)
+}
+
 /// One object of the scene file, for messages and statistics.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectInfo {
@@ -244,14 +256,7 @@ impl Scene {
 
     /// Axis-aligned bounding box of all faces (min, max).
     pub fn bounds(&self) -> (DVec3, DVec3) {
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for f in &self.faces {
-            let (a, b) = f.bounds();
-            lo = lo.min(a);
-            hi = hi.max(b);
-        }
-        (lo, hi)
+        faces_bounds(&self.faces)
     }
 
     /// Length of the bounding-box diagonal, including the eye: the scene's size for relative tolerances.
