@@ -8,6 +8,7 @@ pub mod bvh;
 pub mod cpu;
 pub mod geometry;
 pub mod gpu;
+pub mod meshgen;
 pub mod occluders;
 pub mod render;
 pub mod scene;

@@ -55,6 +55,24 @@ enum Command {
     Segment(SegmentArgs),
     /// Time every mode against its ground truth: bench.csv, bench.json, bench.md and plots.
     Bench(BenchArgs),
+    /// Generate a closed triangle mesh as OBJ (and optionally a scene around it) for benchmarks.
+    Mesh(MeshArgs),
+}
+
+#[derive(clap::Args)]
+struct MeshArgs {
+    /// Shape: sphere (UV sphere), torus, or boxes (a 3x3x3 grid of tessellated cubes).
+    #[arg(value_parser = ["sphere", "torus", "boxes"])]
+    shape: String,
+    /// Target triangle count (the count made is within a few percent; printed).
+    #[arg(long, default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(12..=4_000_000))]
+    triangles: u64,
+    /// Output OBJ file.
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the mesh-scale scene (the mesh on a floor beside a mirror wall) here, as TOML.
+    #[arg(long)]
+    scene: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -228,7 +246,43 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Render(args) => render(&cli.device, args),
         Command::Segment(args) => segment_command(args),
         Command::Bench(args) => bench_command(&cli.device, args),
+        Command::Mesh(args) => mesh_command(args),
     }
+}
+
+fn mesh_command(args: MeshArgs) -> Result<ExitCode> {
+    use beamseg::meshgen::{scene_toml, Mesh, Shape};
+    let shape = Shape::parse(&args.shape).context("unknown shape")?;
+    let mesh = Mesh::generate(shape, args.triangles as usize);
+    atomic_write_bytes(&args.out, mesh.to_obj().as_bytes())
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    if let Some(scene) = &args.scene {
+        // The scene names the OBJ relative to its own directory.
+        let dir = scene.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let obj = relative_to(&args.out, dir);
+        atomic_write_bytes(scene, scene_toml(&obj).as_bytes())
+            .with_context(|| format!("cannot write {}", scene.display()))?;
+    }
+    println!("{} {}: {} vertices, {} triangles", args.shape, args.out.display(), mesh.vertices.len(), mesh.triangles());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `path` as seen from directory `dir` (absolute if they share no prefix).
+fn relative_to(path: &Path, dir: &Path) -> String {
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    let (p, d) = (abs(path), abs(dir));
+    let common = p.components().zip(d.components()).take_while(|(a, b)| a == b).count();
+    if common == 0 {
+        return p.display().to_string();
+    }
+    let mut rel = PathBuf::new();
+    for _ in d.components().skip(common) {
+        rel.push("..");
+    }
+    for c in p.components().skip(common) {
+        rel.push(c);
+    }
+    rel.display().to_string()
 }
 
 fn check(path: &Path, json: bool, level: Option<u32>) -> Result<ExitCode> {

@@ -63,50 +63,34 @@ impl WorldBsp {
             .faces
             .iter()
             .enumerate()
-            .map(|(i, f)| Item { face: i as FaceId, plane: f.plane, poly: Poly3::new(f.vertices.clone()) })
+            .map(|(i, f)| Item::new(i as FaceId, f.plane, Poly3::new(f.vertices.clone())))
             .collect();
         let mut bsp = WorldBsp { nodes: Vec::new(), fragments: Vec::new(), tol };
         if items.is_empty() {
             return bsp;
         }
-        // Work list: (items, slot to link the new node into).
-        let mut work: Vec<(Vec<Item>, Link)> = vec![(items, Link::Root)];
-        while let Some((items, link)) = work.pop() {
+        let max_depth = kd_depth_limit(items.len());
+        // Work list: (items, slot to link the new node into, depth of the kd part above).
+        let mut work: Vec<(Vec<Item>, Link, usize)> = vec![(items, Link::Root, 0)];
+        while let Some((items, link, depth)) = work.pop() {
             let id = bsp.nodes.len() as u32;
             match link {
                 Link::Root => {}
                 Link::Front(p) => bsp.nodes[p as usize].front = Some(id),
                 Link::Back(p) => bsp.nodes[p as usize].back = Some(id),
             }
-            let pick = choose_splitter(&items, tol);
-            let plane = items[pick].plane;
-            let mut front = Vec::new();
-            let mut back = Vec::new();
             let first = bsp.fragments.len() as u32;
-            for (k, it) in items.into_iter().enumerate() {
-                // The splitter itself always stays here, even if its vertices stray from its plane by
-                // more than the tolerance (the loader allows 1e-6 of the face diameter): every node
-                // takes at least one item, so the build terminates.
-                let side = if k == pick {
-                    PlaneSide::Coplanar
-                } else {
-                    clip3d::classify_points(&it.poly.verts, &plane, tol).1
-                };
-                match side {
-                    PlaneSide::Coplanar => bsp.fragments.push(Fragment { face: it.face, poly: it.poly }),
-                    PlaneSide::Front => front.push(it),
-                    PlaneSide::Back => back.push(it),
-                    PlaneSide::Spanning => {
-                        let (f, b) = clip3d::split(&it.poly, &plane, tol);
-                        if let Some(poly) = f {
-                            front.push(Item { face: it.face, plane: it.plane, poly });
-                        }
-                        if let Some(poly) = b {
-                            back.push(Item { face: it.face, plane: it.plane, poly });
-                        }
-                    }
+            let kd = if items.len() > KD_LEAF && depth < max_depth { choose_axis_split(&items, tol) } else { None };
+            let (plane, front, back, kd_depth) = match kd {
+                Some(plane) => {
+                    let (front, back) = distribute_axis(items, &plane, tol, &mut bsp.fragments);
+                    (plane, front, back, depth + 1)
                 }
-            }
+                None => {
+                    let (plane, front, back) = distribute_face(items, tol, &mut bsp.fragments);
+                    (plane, front, back, max_depth)
+                }
+            };
             let last = bsp.fragments.len() as u32;
             bsp.nodes.push(BspNode {
                 plane,
@@ -116,10 +100,10 @@ impl WorldBsp {
                 bounds: (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
             });
             if !back.is_empty() {
-                work.push((back, Link::Back(id)));
+                work.push((back, Link::Back(id), kd_depth));
             }
             if !front.is_empty() {
-                work.push((front, Link::Front(id)));
+                work.push((front, Link::Front(id), kd_depth));
             }
         }
         // Children always come after their parent: accumulate bounds bottom-up.
@@ -199,6 +183,14 @@ struct Item {
     face: FaceId,
     plane: Plane,
     poly: Poly3,
+    /// Bounding box of `poly`.
+    bounds: (DVec3, DVec3),
+}
+
+impl Item {
+    fn new(face: FaceId, plane: Plane, poly: Poly3) -> Item {
+        Item { bounds: poly.bounds(), face, plane, poly }
+    }
 }
 
 /// Where a new node hangs.
@@ -208,12 +200,141 @@ enum Link {
     Back(u32),
 }
 
+/// Largest item count left to the face-plane auto-partition without trying an axis split.
+const KD_LEAF: usize = 128;
+
+/// Item count above which an axis split is made whenever one separates anything.
+const KD_FORCE: usize = 128;
+
+/// Bins per axis of the surface-area heuristic.
+const SAH_BINS: usize = 16;
+
+/// Depth limit of the axis-aligned part: `8 + 1.3 log2(n)` (pbrt's kd-tree rule), so the number of
+/// clipped fragments stays bounded even where splits do not separate the faces.
+fn kd_depth_limit(n: usize) -> usize {
+    8 + (1.3 * (n.max(1) as f64).log2()).round() as usize
+}
+
+/// The best axis-aligned splitting plane for `items` by the surface-area heuristic over their
+/// bounding boxes (items straddling a candidate count on both sides), or `None` when no candidate
+/// is predicted to beat leaving them to the face-plane auto-partition.
+fn choose_axis_split(items: &[Item], tol: f64) -> Option<Plane> {
+    let (lo, hi) = items.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), it| (lo.min(it.bounds.0), hi.max(it.bounds.1)),
+    );
+    let ext = hi - lo;
+    let area = |e: DVec3| e.x * e.y + e.y * e.z + e.z * e.x;
+    let n = items.len() as f64;
+    // A leaf of n items costs about n per unit of area (every beam reaching it meets them all).
+    let leaf_cost = area(ext) * n;
+    let mut best = (f64::INFINITY, None);
+    for axis in 0..3 {
+        let (a0, a1) = (lo[axis], hi[axis]);
+        let width = a1 - a0;
+        if !(width > 4.0 * tol) {
+            continue;
+        }
+        let bin = |x: f64| (((x - a0) / width * SAH_BINS as f64) as usize).min(SAH_BINS - 1);
+        // starts[b]: items whose box begins in bin b; ends[b]: items whose box ends in bin b.
+        let mut starts = [0usize; SAH_BINS];
+        let mut ends = [0usize; SAH_BINS];
+        for it in items {
+            starts[bin(it.bounds.0[axis])] += 1;
+            ends[bin(it.bounds.1[axis])] += 1;
+        }
+        // Candidate k lies between bins k-1 and k: left has the items starting before it, right
+        // the items ending at or after it.
+        let mut left = 0usize;
+        let mut right = items.len();
+        for k in 1..SAH_BINS {
+            left += starts[k - 1];
+            right -= ends[k - 1];
+            let x = a0 + width * k as f64 / SAH_BINS as f64;
+            let mut el = ext;
+            el[axis] = x - a0;
+            let mut er = ext;
+            er[axis] = a1 - x;
+            let cost = area(el) * left as f64 + area(er) * right as f64;
+            if cost < best.0 && left < items.len() && right < items.len() {
+                best = (cost, Some((axis, x)));
+            }
+        }
+    }
+    // Large sets are always split where a split makes progress: the face-plane auto-partition
+    // costs O(n²) on them.
+    if best.0 >= leaf_cost && items.len() <= KD_FORCE {
+        return None;
+    }
+    let (axis, x) = best.1?;
+    let mut normal = DVec3::ZERO;
+    normal[axis] = 1.0;
+    Some(Plane { normal, d: x })
+}
+
+/// Sorts `items` by the axis plane `plane`: items within `tol` of it are stored at the node (in
+/// `out`), the others go to the front or back list, spanning ones split in two.
+fn distribute_axis(items: Vec<Item>, plane: &Plane, tol: f64, out: &mut Vec<Fragment>) -> (Vec<Item>, Vec<Item>) {
+    let axis = if plane.normal.x != 0.0 { 0 } else if plane.normal.y != 0.0 { 1 } else { 2 };
+    let (mut front, mut back) = (Vec::new(), Vec::new());
+    for it in items {
+        let (a, b) = (it.bounds.0[axis] - plane.d, it.bounds.1[axis] - plane.d);
+        if a > tol || (a >= -tol && b > tol) {
+            front.push(it);
+        } else if b < -tol || (b <= tol && a < -tol) {
+            back.push(it);
+        } else if a >= -tol && b <= tol {
+            out.push(Fragment { face: it.face, poly: it.poly });
+        } else {
+            split_item(it, plane, tol, &mut front, &mut back);
+        }
+    }
+    (front, back)
+}
+
+/// Picks a face plane among `items` (see [`choose_splitter`]) and sorts them by it: faces coplanar
+/// with it are stored at the node (in `out`), the others go front or back, spanning ones split.
+fn distribute_face(items: Vec<Item>, tol: f64, out: &mut Vec<Fragment>) -> (Plane, Vec<Item>, Vec<Item>) {
+    let pick = choose_splitter(&items, tol);
+    let plane = items[pick].plane;
+    let (mut front, mut back) = (Vec::new(), Vec::new());
+    for (k, it) in items.into_iter().enumerate() {
+        // The splitter itself always stays here, even if its vertices stray from its plane by
+        // more than the tolerance (the loader allows 1e-6 of the face diameter): every node
+        // takes at least one item, so the build terminates.
+        let side =
+            if k == pick { PlaneSide::Coplanar } else { clip3d::plane_side(&it.poly.verts, &plane, tol) };
+        match side {
+            PlaneSide::Coplanar => out.push(Fragment { face: it.face, poly: it.poly }),
+            PlaneSide::Front => front.push(it),
+            PlaneSide::Back => back.push(it),
+            PlaneSide::Spanning => split_item(it, &plane, tol, &mut front, &mut back),
+        }
+    }
+    (plane, front, back)
+}
+
+/// Splits a spanning item by `plane` into its front and back parts.
+fn split_item(it: Item, plane: &Plane, tol: f64, front: &mut Vec<Item>, back: &mut Vec<Item>) {
+    let (f, b) = clip3d::split(&it.poly, plane, tol);
+    if let Some(poly) = f {
+        front.push(Item::new(it.face, it.plane, poly));
+    }
+    if let Some(poly) = b {
+        back.push(Item::new(it.face, it.plane, poly));
+    }
+}
+
 /// Index of the best of a few evenly spaced candidate splitters.
 fn choose_splitter(items: &[Item], tol: f64) -> usize {
     let n = items.len();
     if n <= 2 {
         return 0;
     }
+    // Large sets inside a kd leaf are mostly patches of meshes, where no face plane splits
+    // another: take the first candidate that splits nothing, which keeps their build linear per
+    // node instead of scoring a dozen candidates against every item.
+    let large = n > 32;
     let k = CANDIDATES.min(n);
     let mut best = (usize::MAX, 0usize);
     for c in 0..k {
@@ -221,7 +342,7 @@ fn choose_splitter(items: &[Item], tol: f64) -> usize {
         let plane = items[idx].plane;
         let (mut f, mut b, mut s) = (0usize, 0usize, 0usize);
         for it in items {
-            match clip3d::classify_points(&it.poly.verts, &plane, tol).1 {
+            match clip3d::plane_side(&it.poly.verts, &plane, tol) {
                 PlaneSide::Front => f += 1,
                 PlaneSide::Back => b += 1,
                 PlaneSide::Spanning => s += 1,
@@ -231,6 +352,9 @@ fn choose_splitter(items: &[Item], tol: f64) -> usize {
         let score = 5 * s + f.abs_diff(b);
         if score < best.0 {
             best = (score, idx);
+        }
+        if large && s == 0 {
+            break;
         }
     }
     best.1

@@ -61,6 +61,24 @@ pub enum PlaneSide {
     Spanning,
 }
 
+/// Where `verts` lie relative to `plane` with tolerance `tol` ([`classify_points`] without the
+/// per-vertex signs, and without allocating: the visibility structure's build calls it per item
+/// and candidate).
+pub fn plane_side(verts: &[DVec3], plane: &Plane, tol: f64) -> PlaneSide {
+    let (mut front, mut back) = (false, false);
+    for v in verts {
+        let d = plane.distance(*v);
+        front |= d > tol;
+        back |= d < -tol;
+    }
+    match (front, back) {
+        (false, false) => PlaneSide::Coplanar,
+        (true, false) => PlaneSide::Front,
+        (false, true) => PlaneSide::Back,
+        (true, true) => PlaneSide::Spanning,
+    }
+}
+
 /// Classifies the vertices of `verts` against `plane` with tolerance `tol`: `+1`, `0` or `-1` each.
 pub fn classify_points(verts: &[DVec3], plane: &Plane, tol: f64) -> (Vec<i8>, PlaneSide) {
     let mut front = false;

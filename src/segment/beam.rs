@@ -99,7 +99,7 @@ impl Beam {
                 if *m == frag.face {
                     return FaceLines::Hidden;
                 }
-                match clip3d::classify_points(&frag.poly.verts, mp, self.tol).1 {
+                match clip3d::plane_side(&frag.poly.verts, mp, self.tol) {
                     PlaneSide::Coplanar | PlaneSide::Back => return FaceLines::Hidden,
                     PlaneSide::Front => &frag.poly,
                     PlaneSide::Spanning => match clip3d::clip_front(&frag.poly, mp, self.tol) {

@@ -37,6 +37,7 @@
 pub mod beam;
 mod cuts;
 pub mod export;
+mod open_set;
 pub mod recursion;
 pub mod stats;
 pub mod tables;

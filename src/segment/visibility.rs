@@ -26,6 +26,7 @@
 
 use super::beam::{Beam, FaceLines};
 use super::cuts::Cuts;
+use super::open_set::OpenSet;
 use crate::geometry::polygon::{self, area, bbox_overlap, bbox_union, inscribed_centre};
 use crate::geometry::{BspVisitor, CutLine, Fragment, WorldBsp};
 use crate::scene::{FaceId, Scene};
@@ -51,13 +52,20 @@ pub(crate) fn visible(
     cuts: &mut Cuts,
     open: Vec<usize>,
 ) -> Vec<Claim> {
-    let open_bbox = union_bbox(cuts, &open);
+    let bounds = union_bbox(cuts, &open);
+    // About one cell per few visible faces: a mesh gets a fine grid, a box scene a coarse one.
+    let g = ((bsp.fragments.len() as f64).sqrt() / 2.0).ceil() as usize;
+    let mut open_set = OpenSet::new(bounds, g.clamp(2, 64));
+    for &p in &open {
+        open_set.insert(p, &cuts.pieces[p].bbox);
+    }
     let mut step = Step {
         scene,
         beam,
         cuts,
-        open,
-        open_bbox,
+        open: open_set,
+        bounds,
+        candidates: Vec::new(),
         claims: Vec::new(),
         claim_of_face: HashMap::new(),
         new_open: Vec::new(),
@@ -67,7 +75,7 @@ pub(crate) fn visible(
     bsp.front_to_back(beam.eye, &mut step);
     // What stays open is background, except where refused overlaps of faces cover enough of it.
     let mut background = Vec::new();
-    for p in std::mem::take(&mut step.open) {
+    for p in step.open.drain() {
         for (face, q) in step.settle(p) {
             match face {
                 Some(f) => step.give(f, q),
@@ -109,9 +117,11 @@ struct Step<'a> {
     beam: &'a Beam,
     cuts: &'a mut Cuts,
     /// Open pieces.
-    open: Vec<usize>,
-    /// Their bounding box.
-    open_bbox: (DVec2, DVec2),
+    open: OpenSet,
+    /// Bounding box of the open set at the start (every piece of the step lies inside it).
+    bounds: (DVec2, DVec2),
+    /// Candidate buffer of open-set queries.
+    candidates: Vec<usize>,
     /// Claims so far.
     claims: Vec<Claim>,
     /// Face → index into `claims`.
@@ -127,8 +137,8 @@ struct Step<'a> {
 impl BspVisitor for Step<'_> {
     fn enter(&mut self, b: &(DVec3, DVec3)) -> bool {
         let Some(sb) = self.beam.screen_bounds(b) else { return false };
-        bbox_overlap(&sb, &self.open_bbox)
-            && self.open.iter().any(|&p| bbox_overlap(&sb, &self.cuts.pieces[p].bbox))
+        let pieces = &self.cuts.pieces;
+        bbox_overlap(&sb, &self.bounds) && self.open.any_overlap(&sb, |p| pieces[p].bbox)
     }
 
     fn visit(&mut self, frag: &Fragment) -> ControlFlow<()> {
@@ -137,7 +147,7 @@ impl BspVisitor for Step<'_> {
         };
         // The face's screen region within the open set's box: a cheap overlap filter. Faces below
         // the threshold still count: their refused overlaps are kept (see the module docs).
-        let mut region = polygon::rect(self.open_bbox.0, self.open_bbox.1);
+        let mut region = polygon::rect(self.bounds.0, self.bounds.1);
         for (l, s) in &lines {
             region = polygon::clip(&region, l, *s);
             if region.is_empty() {
@@ -150,19 +160,18 @@ impl BspVisitor for Step<'_> {
         let fb = polygon::bbox(&region);
         let mut given: Vec<(FaceId, usize)> = Vec::new();
         let mut reopened: Vec<usize> = Vec::new();
-        let mut i = 0;
-        while i < self.open.len() {
-            let p = self.open[i];
-            if !bbox_overlap(&fb, &self.cuts.pieces[p].bbox) {
-                i += 1;
+        let mut candidates = std::mem::take(&mut self.candidates);
+        self.open.query(&fb, &mut candidates);
+        for &p in &candidates {
+            if !self.open.contains(p) || !bbox_overlap(&fb, &self.cuts.pieces[p].bbox) {
                 continue;
             }
             let outcome =
                 claim(self.cuts, &mut self.hidden, p, &lines, &mut self.new_open, &mut self.scratch);
             match outcome {
-                Outcome::Missed => i += 1,
+                Outcome::Missed => {}
                 Outcome::Claimed => {
-                    self.open.swap_remove(i);
+                    self.open.remove(p);
                     for (face, q) in self.settle(p) {
                         self.hidden.remove(&q);
                         given.push((face.unwrap_or(frag.face), q));
@@ -172,19 +181,18 @@ impl BspVisitor for Step<'_> {
                     let polygon = std::mem::take(&mut self.scratch);
                     self.hidden.entry(p).or_default().push(Hidden { face: frag.face, polygon, area: a });
                     if self.covered(p) >= 0.5 * self.cuts.pieces[p].area {
-                        self.open.swap_remove(i);
+                        self.open.remove(p);
                         for (face, q) in self.settle(p) {
                             match face {
                                 Some(f) => given.push((f, q)),
                                 None => reopened.push(q),
                             }
                         }
-                    } else {
-                        i += 1;
                     }
                 }
             }
         }
+        self.candidates = candidates;
         // Outside parts inherit refused overlaps from their parent: they may be decided already.
         for q in std::mem::take(&mut self.new_open).into_iter().chain(reopened) {
             let c = self.covered(q);
@@ -192,18 +200,17 @@ impl BspVisitor for Step<'_> {
                 for (face, r) in self.settle(q) {
                     match face {
                         Some(f) => given.push((f, r)),
-                        None => self.open.push(r),
+                        None => self.open.insert(r, &self.cuts.pieces[r].bbox),
                     }
                 }
             } else {
-                self.open.push(q);
+                self.open.insert(q, &self.cuts.pieces[q].bbox);
             }
         }
         if !given.is_empty() {
             for (face, p) in given {
                 self.give(face, p);
             }
-            self.open_bbox = union_bbox(self.cuts, &self.open);
         }
         if self.open.is_empty() {
             ControlFlow::Break(())

@@ -1,0 +1,202 @@
+//! The open pieces of one visibility step, indexed by a uniform grid over the beam's screen box,
+//! so that a face (or a subtree of the visibility structure) meets only the open pieces near its
+//! screen box instead of every open piece. Without it the visibility step of a mesh costs
+//! (visited faces) x (open pieces): 13.5 million box tests for the first level of a 10k-triangle
+//! sphere, most of its time.
+//!
+//! A piece is registered in every cell its box overlaps when it is opened. A piece that is cut
+//! keeps its index for one part and its (now too large) registration: candidates are always
+//! filtered by their current box. Closed pieces are removed from their cells' live counts at once
+//! and from the cell lists lazily, when a query passes over them.
+
+use glam::DVec2;
+
+/// Open pieces with a grid index over their boxes.
+#[derive(Debug)]
+pub(crate) struct OpenSet {
+    /// Grid origin and cells per unit.
+    lo: DVec2,
+    scale: DVec2,
+    /// Cells per side.
+    g: usize,
+    /// Piece indices registered in each cell (some closed, removed lazily).
+    cells: Vec<Vec<u32>>,
+    /// Open pieces registered in each cell.
+    live: Vec<u32>,
+    /// Per piece: the cell range it is registered in while open (`x0, y0, x1, y1`, inclusive).
+    member: Vec<Option<[u16; 4]>>,
+    /// Number of open pieces.
+    count: usize,
+    /// Query stamps per piece, so that a query reports each piece once.
+    stamp: Vec<u32>,
+    query: u32,
+}
+
+impl OpenSet {
+    /// An empty set for pieces inside `bounds`, with about `g` x `g` cells.
+    pub fn new(bounds: (DVec2, DVec2), g: usize) -> OpenSet {
+        let g = g.clamp(1, 256);
+        let ext = (bounds.1 - bounds.0).max(DVec2::splat(1e-300));
+        OpenSet {
+            lo: bounds.0,
+            scale: DVec2::splat(g as f64) / ext,
+            g,
+            cells: vec![Vec::new(); g * g],
+            live: vec![0; g * g],
+            member: Vec::new(),
+            count: 0,
+            stamp: Vec::new(),
+            query: 0,
+        }
+    }
+
+    /// Number of open pieces.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// Whether no piece is open.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// Whether piece `p` is open.
+    pub fn contains(&self, p: usize) -> bool {
+        self.member.get(p).is_some_and(Option::is_some)
+    }
+
+    /// Cell range covered by `b`, clamped to the grid.
+    fn range(&self, b: &(DVec2, DVec2)) -> [u16; 4] {
+        let cell = |v: f64| {
+            // NaN and infinities clamp to the grid too (`as` saturates; NaN becomes 0).
+            (v.max(0.0) as usize).min(self.g - 1) as u16
+        };
+        let a = (b.0 - self.lo) * self.scale;
+        let c = (b.1 - self.lo) * self.scale;
+        [cell(a.x), cell(a.y), cell(c.x), cell(c.y)]
+    }
+
+    /// Opens piece `p` with box `b`.
+    pub fn insert(&mut self, p: usize, b: &(DVec2, DVec2)) {
+        if p >= self.member.len() {
+            self.member.resize(p + 1, None);
+            self.stamp.resize(p + 1, 0);
+        }
+        if self.member[p].is_some() {
+            return;
+        }
+        let r = self.range(b);
+        for y in r[1]..=r[3] {
+            for x in r[0]..=r[2] {
+                let c = y as usize * self.g + x as usize;
+                self.cells[c].push(p as u32);
+                self.live[c] += 1;
+            }
+        }
+        self.member[p] = Some(r);
+        self.count += 1;
+    }
+
+    /// Closes piece `p` (no effect if it is not open).
+    pub fn remove(&mut self, p: usize) {
+        let Some(r) = self.member.get_mut(p).and_then(Option::take) else { return };
+        for y in r[1]..=r[3] {
+            for x in r[0]..=r[2] {
+                self.live[y as usize * self.g + x as usize] -= 1;
+            }
+        }
+        self.count -= 1;
+    }
+
+    /// The open pieces registered in cells that `b` overlaps, each once, in ascending order.
+    /// (Their current boxes may not overlap `b`: the caller filters.)
+    pub fn query(&mut self, b: &(DVec2, DVec2), out: &mut Vec<usize>) {
+        out.clear();
+        self.query = self.query.wrapping_add(1);
+        if self.query == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.query = 1;
+        }
+        let r = self.range(b);
+        for y in r[1]..=r[3] {
+            for x in r[0]..=r[2] {
+                let c = y as usize * self.g + x as usize;
+                if self.live[c] == 0 {
+                    self.cells[c].clear();
+                    continue;
+                }
+                let member = &self.member;
+                let cell = &mut self.cells[c];
+                if cell.len() > 2 * self.live[c] as usize {
+                    cell.retain(|&p| member[p as usize].is_some());
+                }
+                for &p in cell.iter() {
+                    let p = p as usize;
+                    if member[p].is_some() && self.stamp[p] != self.query {
+                        self.stamp[p] = self.query;
+                        out.push(p);
+                    }
+                }
+            }
+        }
+        out.sort_unstable();
+    }
+
+    /// Whether some open piece whose current box (from `bbox_of`) overlaps `b` exists.
+    pub fn any_overlap(&self, b: &(DVec2, DVec2), bbox_of: impl Fn(usize) -> (DVec2, DVec2)) -> bool {
+        let r = self.range(b);
+        for y in r[1]..=r[3] {
+            for x in r[0]..=r[2] {
+                let c = y as usize * self.g + x as usize;
+                if self.live[c] == 0 {
+                    continue;
+                }
+                for &p in &self.cells[c] {
+                    let p = p as usize;
+                    if self.member[p].is_some() && crate::geometry::polygon::bbox_overlap(b, &bbox_of(p)) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// Every open piece, ascending; the set is left empty.
+    pub fn drain(&mut self) -> Vec<usize> {
+        let open: Vec<usize> = (0..self.member.len()).filter(|&p| self.member[p].is_some()).collect();
+        for &p in &open {
+            self.remove(p);
+        }
+        open
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bx(x0: f64, y0: f64, x1: f64, y1: f64) -> (DVec2, DVec2) {
+        (DVec2::new(x0, y0), DVec2::new(x1, y1))
+    }
+
+    #[test]
+    fn queries_find_exactly_the_open_pieces_near_a_box() {
+        let mut s = OpenSet::new(bx(-1.0, -1.0, 1.0, 1.0), 8);
+        let boxes = [bx(-1.0, -1.0, -0.5, -0.5), bx(0.6, 0.6, 0.9, 0.9), bx(-1.0, -1.0, 1.0, 1.0)];
+        for (i, b) in boxes.iter().enumerate() {
+            s.insert(i, b);
+        }
+        assert_eq!(s.len(), 3);
+        let mut out = Vec::new();
+        s.query(&bx(0.7, 0.7, 0.8, 0.8), &mut out);
+        assert_eq!(out, vec![1, 2], "the small box far away is not a candidate");
+        s.remove(2);
+        s.query(&bx(0.7, 0.7, 0.8, 0.8), &mut out);
+        assert_eq!(out, vec![1], "closed pieces are not reported");
+        assert!(s.any_overlap(&bx(-0.9, -0.9, -0.8, -0.8), |p| boxes[p]));
+        assert!(!s.any_overlap(&bx(0.0, -0.9, 0.1, -0.8), |p| boxes[p]), "piece 2 is closed");
+        assert_eq!(s.drain(), vec![0, 1]);
+        assert!(s.is_empty() && !s.contains(0));
+    }
+}
