@@ -23,6 +23,7 @@ mod gpu_common;
 use beamseg::cpu::trace_reference::trace_pixel;
 use beamseg::cpu::{path_hash, BACKGROUND};
 use beamseg::geometry::pixel_centre_f32;
+use beamseg::meshgen::{self, Mesh, Shape};
 use beamseg::gpu::Gpu;
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
@@ -1049,6 +1050,36 @@ fn case12b_ten_thousand_face_mesh_common_contract() {
     with_gpu(|gpu| {
         let c = check_case(gpu, "case 12b 10k-face torus", &scene, 3);
         assert_eq!(c.level_used, 3, "case 12b: two facing mirrors reach level 3");
+    });
+}
+
+/// A generated mesh scene (`beamseg::meshgen`: the mesh on a floor beside a mirror wall, one
+/// shadow light, level 3), written with its OBJ into a temporary directory and loaded from there.
+fn mesh_scene(shape: Shape, triangles: usize) -> Scene {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let mesh = Mesh::generate(shape, triangles);
+    std::fs::write(dir.path().join("mesh.obj"), mesh.to_obj()).expect("write OBJ");
+    let path = dir.path().join("mesh.toml");
+    std::fs::write(&path, meshgen::scene_toml("mesh.obj")).expect("write scene");
+    load_scene(&path).unwrap_or_else(|e| panic!("generated {shape:?} scene: {e}"))
+}
+
+/// Case 14 — generated meshes of 2k to 20k triangles (a UV sphere, a torus, a grid of tessellated
+/// boxes whose faces meet in T-junctions and coplanar neighbours) beside a mirror, with a shadow
+/// light: the meshes that the axis-aligned top of the visibility structure splits and clips.
+/// Claim: the common contract on each, and the mirror shows the mesh (level 2 reached).
+#[test]
+fn case14_generated_meshes_beside_a_mirror() {
+    with_gpu(|gpu| {
+        for (shape, n) in [(Shape::Sphere, 2_000), (Shape::Torus, 8_000), (Shape::Boxes, 20_000)] {
+            let scene = mesh_scene(shape, n);
+            let c = check_case(gpu, &format!("case 14 {shape:?} {n}"), &scene, 3);
+            assert_eq!(c.level_used, 2, "case 14 {shape:?}: one mirror reaches level 2");
+            assert!(
+                c.tree.regions.iter().filter(|r| r.level == 2).count() > 10,
+                "case 14 {shape:?}: the mirror shows the mesh in pieces"
+            );
+        }
     });
 }
 

@@ -22,6 +22,9 @@ pub(crate) struct WorkPiece {
     pub constraints: Vec<(u32, bool)>,
     /// Where the BSP refers to it: `None` = the root, else (node, side).
     pub slot: Option<(u32, bool)>,
+    /// For a piece given whole to a nearer face by the majority rule (see `visibility`): a point
+    /// inside that face's overlap with it, where its representative ray should go.
+    pub hint: Option<DVec2>,
 }
 
 /// Pieces, lines and nodes of the 2D BSP, plus the threshold bookkeeping.
@@ -52,6 +55,7 @@ impl Cuts {
             polygon,
             constraints: Vec::new(),
             slot: None,
+            hint: None,
         };
         Cuts {
             lines: LineTable::new(),
@@ -90,6 +94,7 @@ impl Cuts {
         let piece = &mut self.pieces[p];
         piece.constraints.push((li, keep));
         piece.slot = Some((node, keep));
+        piece.hint = None;
         piece.area = area(&kept);
         piece.bbox = bbox(&kept);
         piece.polygon = kept;
@@ -99,6 +104,7 @@ impl Cuts {
             polygon: other,
             constraints: oc,
             slot: Some((node, !keep)),
+            hint: None,
         });
         q
     }

@@ -51,6 +51,7 @@ impl OpenSet {
     }
 
     /// Number of open pieces.
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.count
     }

@@ -115,11 +115,12 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         for &w in wp {
             final_of_work[w] = pieces.len() as u32;
             regions[r].pieces.push(pieces.len());
-            let p = &cuts.pieces[w];
+            // Each work piece ends in at most one leaf: move its vectors out.
+            let p = &mut cuts.pieces[w];
             pieces.push(Piece {
                 region: r,
-                constraints: p.constraints.clone(),
-                polygon: p.polygon.clone(),
+                constraints: std::mem::take(&mut p.constraints),
+                polygon: std::mem::take(&mut p.polygon),
                 area: p.area,
                 bbox: p.bbox,
             });
@@ -165,7 +166,8 @@ fn interior_point(cuts: &Cuts, pieces: &[usize]) -> (DVec2, bool) {
     let lines: &[CutLine] = &cuts.lines.lines;
     let inside = |x: f32, y: f32| piece.constraints.iter().all(|&(l, s)| side(&lines[l as usize], x, y) == s);
     let c = centroid(&piece.polygon);
-    let mut candidates = Vec::with_capacity(3 * piece.polygon.len() + 2);
+    let mut candidates = Vec::with_capacity(3 * piece.polygon.len() + 3);
+    candidates.extend(piece.hint);
     if let Some((centre, _)) = inscribed_centre(&piece.polygon) {
         candidates.push(centre);
     }

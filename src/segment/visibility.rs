@@ -304,11 +304,22 @@ impl Step<'_> {
         let at_centre = hs.iter().find(|h| contains(&h.polygon, centre));
         let largest = hs.iter().max_by(|a, b| a.area.total_cmp(&b.area));
         let winner = at_centre.or(largest)?;
+        // The representative ray goes where the winner is seen: inside its largest overlap (the
+        // piece's own centre may lie in another face's overlap or in none).
+        let own_largest = hs
+            .iter()
+            .filter(|h| h.face == winner.face)
+            .max_by(|a, b| a.area.total_cmp(&b.area))
+            .unwrap_or(winner);
+        let hint = inscribed_centre(&own_largest.polygon)
+            .map_or_else(|| polygon::centroid(&own_largest.polygon), |c| c.0);
         // Its own overlap, counted as refused when it was made, is where it belongs after all; the
         // uncovered rest of the piece now goes to it as well.
         let own: f64 = hs.iter().filter(|h| h.face == winner.face).map(|h| h.area).sum();
         self.cuts.refused.1 += (piece.area - covered).max(0.0) - own;
-        Some(winner.face)
+        let face = winner.face;
+        self.cuts.pieces[p].hint = Some(hint);
+        Some(face)
     }
 }
 
@@ -355,6 +366,7 @@ fn claim(
         cuts.refuse(overlap);
         return Outcome::Tiny(overlap);
     }
+    let mut sliver_kept = false;
     for (l, s) in lines {
         let split = polygon::split(&cuts.pieces[p].polygon, l);
         let out_area = area(split.part(!s));
@@ -363,6 +375,7 @@ fn claim(
         }
         if out_area < cuts.threshold {
             cuts.refuse(out_area);
+            sliver_kept = true;
             continue;
         }
         let in_area = area(split.part(*s));
@@ -376,6 +389,12 @@ fn claim(
         let q = cuts.cut(p, *l, *s, kept, other);
         new_open.push(q);
         follow_cut(hidden, p, q, l, *s);
+    }
+    if sliver_kept {
+        // The piece holds slivers outside the face: its representative ray goes inside the
+        // overlap, where the face is really seen.
+        // (The centroid, not the inscribed centre: it is cheap, and inside the convex overlap.)
+        cuts.pieces[p].hint = Some(polygon::centroid(scratch));
     }
     Outcome::Claimed
 }
