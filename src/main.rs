@@ -164,6 +164,10 @@ struct RenderArgs {
     /// Which effects to simulate: those the scene calls for, or all (for comparison).
     #[arg(long, value_enum, default_value = "auto")]
     effects: EffectsChoice,
+    /// Segment even where the leaf pieces are so many that tracing every pixel is cheaper (by
+    /// default such renders trace, and say so on stderr and in the stats' `fallback`).
+    #[arg(long)]
+    no_fallback: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -392,12 +396,26 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     let mut all_stats = Vec::new();
     for &(width, height) in &args.size {
         let out = renderer
-            .render(mode, width, height, &RenderOptions { check_coverage: args.check_coverage, aa: args.aa })
+            .render(
+                mode,
+                width,
+                height,
+                &RenderOptions {
+                    check_coverage: args.check_coverage,
+                    aa: args.aa,
+                    allow_fallback: !args.no_fallback && !args.check_coverage,
+                },
+            )
             .with_context(|| format!("rendering {} at {width}x{height}", args.scene.display()))?;
+        if let Some(why) = &out.stats.fallback {
+            eprintln!("note: {why} (--no-fallback segments anyway)");
+        }
         let path = sized_path(&args.out, width, height, several);
         match mode {
             Mode::Regions => write_rgba8(&path, width, height, out.rgba8.clone())?,
-            Mode::Flat if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) => {
+            Mode::Flat
+                if !out.rgba8.is_empty() && !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) =>
+            {
                 write_rgba8(&path, width, height, out.rgba8.clone())?
             }
             _ => write_color_image(&path, width, height, &out.colors)?,

@@ -244,10 +244,10 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
     let level_used = effects.level;
     let mut r =
         Renderer::new(gpu, scene, effects.clone()).unwrap_or_else(|e| panic!("{name}: renderer: {e}"));
-    let flat_opts = RenderOptions { check_coverage: true, aa: 4 };
+    let flat_opts = RenderOptions { check_coverage: true, aa: 4, allow_fallback: false };
     let flat = r.render(Mode::Flat, W, H, &flat_opts).unwrap_or_else(|e| panic!("{name}: flat: {e}"));
     let exact = r
-        .render(Mode::Exact, W, H, &RenderOptions::default())
+        .render(Mode::Exact, W, H, &RenderOptions { allow_fallback: false, ..RenderOptions::default() })
         .unwrap_or_else(|e| panic!("{name}: exact: {e}"));
     let reference = r
         .render(Mode::Reference, W, H, &RenderOptions::default())
@@ -998,7 +998,7 @@ fn case12a_ten_thousand_face_mesh_time_and_memory() {
         let t0 = Instant::now();
         let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).expect("renderer");
         let flat =
-            r.render(Mode::Flat, W, H, &RenderOptions { check_coverage: true, aa: 4 }).expect("flat render");
+            r.render(Mode::Flat, W, H, &RenderOptions { check_coverage: true, aa: 4, allow_fallback: false }).expect("flat render");
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         let tree = r.tree(1.0).expect("tree");
         let st = &tree.stats;

@@ -126,6 +126,8 @@ pub struct BenchRecord {
     pub rays: [u64; 3],
     /// Leaf regions (segmented modes).
     pub leaves: usize,
+    /// Whether the mode fell back to tracing every pixel (segmenting would have cost more).
+    pub traced: bool,
     /// The ground-truth mode the error is measured against.
     pub ground_truth: &'static str,
     /// Error against the ground truth (`None` for `regions`, whose colours are false).
@@ -160,7 +162,7 @@ fn render_once(
     aa: u32,
 ) -> Result<Output, RenderError> {
     let mut r = Renderer::new(gpu, scene, effects.clone())?;
-    r.render(mode, size.0, size.1, &RenderOptions { check_coverage: false, aa })
+    r.render(mode, size.0, size.1, &RenderOptions { check_coverage: false, aa, allow_fallback: true })
 }
 
 /// Runs the benchmark; `progress` is called after every render with a short description.
@@ -217,6 +219,7 @@ pub fn run(
                         passes: passes.into_iter().map(|(k, v)| (k, Spread::of(&v).median)).collect(),
                         rays: [out.stats.rays.primary, out.stats.rays.reflection, out.stats.rays.shadow],
                         leaves: out.stats.leaves,
+                        traced: out.stats.fallback.is_some(),
                         ground_truth: truth_mode.name(),
                         error: None,
                         error_vs_best: None,
@@ -260,7 +263,7 @@ impl BenchReport {
     /// The records as CSV (one line per configuration, header first).
     pub fn to_csv(&self) -> String {
         let mut s = String::from(
-            "scene,mode,width,height,level,level_used,effects,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,cpu_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,leaves,passes\n",
+            "scene,mode,width,height,level,level_used,effects,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,cpu_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,leaves,traced,passes\n",
         );
         for r in &self.records {
             let (psnr, mean, max, frac) = match r.error {
@@ -275,7 +278,7 @@ impl BenchReport {
             let passes: Vec<String> = r.passes.iter().map(|(k, v)| format!("{k}={v:.3}")).collect();
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.2},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.2},{},{},{},{},{},{},{},{},{},{},{}",
                 r.scene,
                 r.mode,
                 r.width,
@@ -299,6 +302,7 @@ impl BenchReport {
                 r.rays[1],
                 r.rays[2],
                 r.leaves,
+                r.traced,
                 passes.join(";")
             );
         }
@@ -330,7 +334,7 @@ impl BenchReport {
                 r.level,
                 r.width,
                 r.height,
-                r.mode,
+                if r.traced { format!("{} (traced: fallback)", r.mode) } else { r.mode.to_string() },
                 r.time_ms.median,
                 r.time_ms.min,
                 r.time_ms.max,

@@ -42,12 +42,46 @@ pub struct RenderOptions {
     pub check_coverage: bool,
     /// n for the n x n supersampling of the `-aa` modes.
     pub aa: u32,
+    /// Let a segmented mode trace every pixel instead where segmenting would cost more than it
+    /// saves (see [`trace_fallback`]); off in tests that check the segmented passes themselves.
+    pub allow_fallback: bool,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        Self { check_coverage: false, aa: 4 }
+        Self { check_coverage: false, aa: 4, allow_fallback: true }
     }
+}
+
+/// Fewest leaf pieces (or predicted pieces) for which a segmented mode falls back to tracing: below
+/// this the segmentation costs tens of milliseconds at most, whatever the image size.
+pub const FALLBACK_MIN_PIECES: usize = 8192;
+
+/// Leaf pieces predicted per scene face before segmenting (measured: 2.4-3.0 on generated
+/// spheres, tori and box grids with a mirror, at level 3).
+const PIECES_PER_FACE: usize = 3;
+
+/// Why `mode` should trace every pixel instead of segmenting, if it should: when the leaf pieces
+/// (`pieces`, or `3 x faces` before segmenting) are at least [`FALLBACK_MIN_PIECES`] and more than
+/// a mode-specific share of the pixels. Measured on lavapipe (a 9,800-triangle sphere beside a
+/// mirror, 29,049 pieces): `exact` costs about 0.4 ms per thousand pieces beyond its per-pixel
+/// work and broke even with the reference at about one piece per 16 pixels; `flat`, `interp` and
+/// `regions`' span pass at about one piece per 4 pixels.
+pub fn trace_fallback(mode: Mode, pieces: usize, pixels: u64, predicted: bool) -> Option<String> {
+    let per_piece: u64 = match mode {
+        Mode::Exact | Mode::ExactAa => 16,
+        Mode::Flat | Mode::Interp => 4,
+        Mode::Regions | Mode::Reference | Mode::ReferenceAa => return None,
+    };
+    if pieces < FALLBACK_MIN_PIECES || (pieces as u64) * per_piece <= pixels {
+        return None;
+    }
+    let count = if predicted { format!("about {pieces} leaf pieces (predicted)") } else { format!("{pieces} leaf pieces") };
+    Some(format!(
+        "{count} for {pixels} pixels, more than one per {per_piece}: segmenting would cost more than tracing, \
+         so every pixel is traced as in {} mode",
+        mode.ground_truth().name()
+    ))
 }
 
 impl Mode {
@@ -139,6 +173,8 @@ pub struct RenderStats {
     pub representative_mismatches: usize,
     /// Wall milliseconds of this render call (segmentation, upload, passes, readback).
     pub total_ms: f64,
+    /// Why this segmented mode traced every pixel instead (see [`trace_fallback`]), if it did.
+    pub fallback: Option<String>,
 }
 
 /// A finished image.
@@ -242,13 +278,39 @@ impl<'a> Renderer<'a> {
             pieces: 0,
             representative_mismatches: 0,
             total_ms: 0.0,
+            fallback: None,
         };
-        let out = if !mode.is_segmented() {
-            let samples = if mode == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
+        let aspect = f64::from(width) / f64::from(height);
+        let pixels = u64::from(width) * u64::from(height);
+        // The coverage check counts the span pass's writes: it needs the segmented pass itself.
+        if options.allow_fallback && !options.check_coverage && mode.is_segmented() {
+            // Predicted from the face count before segmenting, else from the pieces made.
+            stats.fallback = match self.tree(aspect) {
+                Some(t) => trace_fallback(mode, t.pieces.len(), pixels, false),
+                None => trace_fallback(mode, PIECES_PER_FACE * self.scene.faces.len(), pixels, true),
+            };
+            if stats.fallback.is_none() {
+                self.ensure_segmented(aspect)?;
+                let pieces = self.tree(aspect).map_or(0, |t| t.pieces.len());
+                stats.fallback = trace_fallback(mode, pieces, pixels, false);
+                if stats.fallback.is_some() {
+                    // The segmentation was made for nothing: charge it here.
+                    if let Some(seg) = self.segmented.get_mut(&aspect.to_bits()) {
+                        if !seg.used {
+                            seg.used = true;
+                            stats.segment_ms = seg.segment_ms;
+                        }
+                    }
+                }
+            }
+        }
+        let out = if !mode.is_segmented() || stats.fallback.is_some() {
+            let truth = mode.ground_truth();
+            let samples = if truth == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
             let r = render_reference(self.gpu, &self.gscene, self.scene, width, height, samples, &effects)?;
             shaded_output(width, height, r.colors, r.path_ids, r.rays, r.passes, stats)
         } else {
-            let key = self.ensure_segmented(f64::from(width) / f64::from(height))?;
+            let key = self.ensure_segmented(aspect)?;
             let (gpu, gscene, scene) = (self.gpu, &self.gscene, self.scene);
             let seg = self.segmented.get_mut(&key).expect("segmented just above");
             stats.regions = seg.tree.regions.len();

@@ -1,0 +1,85 @@
+//! The trace fallback: a segmented mode traces every pixel where segmenting would cost more than
+//! it saves (many leaf pieces per pixel), says so in its statistics, and then gives exactly the
+//! image of its ground truth; where the pieces are few it segments as always.
+
+mod gpu_common;
+
+use beamseg::meshgen::{self, Mesh, Shape};
+use beamseg::render::renderer::{trace_fallback, Mode, RenderOptions, Renderer, FALLBACK_MIN_PIECES};
+use beamseg::scene::{load_scene, Effects, Scene};
+use gpu_common::{shipped_scenes, with_gpu};
+
+/// The mesh-scale scene with a generated sphere of `triangles` triangles.
+fn sphere_scene(triangles: usize) -> Scene {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    std::fs::write(dir.path().join("s.obj"), Mesh::generate(Shape::Sphere, triangles).to_obj()).expect("OBJ");
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, meshgen::scene_toml("s.obj")).expect("scene");
+    load_scene(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The rule: few pieces never fall back whatever the size; many pieces per pixel do, `exact` at
+/// a lower density than `flat`; the reference and the region map never do.
+#[test]
+fn the_rule_weighs_pieces_against_pixels_per_mode() {
+    let small = FALLBACK_MIN_PIECES - 1;
+    assert_eq!(trace_fallback(Mode::Exact, small, 16, false), None, "below the minimum nothing falls back");
+    let n = 100_000;
+    let px = 1024 * 1024;
+    // 100k pieces on 1M pixels: one per 10.5 pixels, above exact's 1/16 and below flat's 1/4.
+    assert!(trace_fallback(Mode::Exact, n, px, false).is_some());
+    assert!(trace_fallback(Mode::ExactAa, n, px, false).is_some());
+    assert_eq!(trace_fallback(Mode::Flat, n, px, false), None);
+    assert_eq!(trace_fallback(Mode::Interp, n, px, false), None);
+    assert!(trace_fallback(Mode::Flat, n, px / 8, false).is_some());
+    for m in [Mode::Regions, Mode::Reference, Mode::ReferenceAa] {
+        assert_eq!(trace_fallback(m, n, 1, false), None, "{m:?} never falls back");
+    }
+    let why = trace_fallback(Mode::Exact, n, px, true).expect("falls back");
+    assert!(why.contains("predicted") && why.contains("reference"), "the reason names the prediction: {why}");
+}
+
+/// A 9,800-triangle sphere at 64x64: about 29k predicted pieces for 4,096 pixels. Claim: `exact`
+/// and `flat` trace every pixel without segmenting (no tree is made, no segmentation time), say
+/// why in `fallback`, and give the reference image bit for bit; `exact-aa` gives `reference-aa`'s;
+/// with the fallback off, `exact` segments.
+#[test]
+fn a_dense_mesh_at_a_small_size_is_traced_and_equals_the_reference() {
+    let scene = sphere_scene(9_800);
+    with_gpu(|gpu| {
+        let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).expect("renderer");
+        let opts = RenderOptions::default();
+        let reference = r.render(Mode::Reference, 64, 64, &opts).expect("reference");
+        for mode in [Mode::Exact, Mode::Flat] {
+            let out = r.render(mode, 64, 64, &opts).expect("render");
+            let why = out.stats.fallback.as_deref().unwrap_or_else(|| panic!("{mode:?} did not fall back"));
+            assert!(why.contains("leaf pieces"), "{mode:?}: reason {why:?}");
+            assert_eq!(out.stats.segment_ms, 0.0, "{mode:?}: predicted, so nothing was segmented");
+            assert!(r.tree(1.0).is_none(), "{mode:?}: no segmentation was made");
+            assert!(out.colors == reference.colors, "{mode:?}: the traced image differs from the reference");
+        }
+        let opts_aa = RenderOptions { aa: 2, ..RenderOptions::default() };
+        let truth = r.render(Mode::ReferenceAa, 64, 64, &opts_aa).expect("reference-aa");
+        let aa = r.render(Mode::ExactAa, 64, 64, &opts_aa).expect("exact-aa");
+        assert!(aa.stats.fallback.is_some(), "exact-aa falls back too");
+        assert!(aa.colors == truth.colors, "exact-aa traced differs from reference-aa");
+        let forced = RenderOptions { allow_fallback: false, ..RenderOptions::default() };
+        let seg = r.render(Mode::Exact, 64, 64, &forced).expect("exact without fallback");
+        assert_eq!(seg.stats.fallback, None);
+        assert!(seg.stats.pieces > 8_000, "segmented: {} pieces", seg.stats.pieces);
+    });
+}
+
+/// The shipped scenes at 64x64 (their pieces are a few thousand at most). Claim: no mode falls back.
+#[test]
+fn shipped_scenes_never_fall_back() {
+    with_gpu(|gpu| {
+        for (name, scene) in shipped_scenes() {
+            let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, scene.settings.max_level)).expect("renderer");
+            for mode in [Mode::Flat, Mode::Exact] {
+                let out = r.render(mode, 64, 64, &RenderOptions::default()).expect("render");
+                assert_eq!(out.stats.fallback, None, "{name} {mode:?}: {} pieces", out.stats.pieces);
+            }
+        }
+    });
+}
