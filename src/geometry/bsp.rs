@@ -1,13 +1,32 @@
-//! The world BSP: an auto-partition of all scene faces, built once per scene, traversed front to
-//! back from any (virtual) eye (DESIGN §2: one tree serves every level and every mirror).
+//! The world visibility structure: a BSP of all scene faces, built once per scene, traversed front
+//! to back from any (virtual) eye (DESIGN §2: one tree serves every level and every mirror).
 //!
-//! Splitting planes are face planes. At each node a few evenly spaced candidate faces are scored
-//! by `5 * splits + |front - back|` and the best is taken; faces coplanar with it (either
-//! orientation, within the tolerance) are stored at the node. Faces spanning the plane are split
-//! into [`Fragment`]s that keep their face id and their edges' support points ([`Poly3`]), so
-//! screen lines of split faces are the lines of the original edges. Building and traversal use
-//! explicit stacks (no recursion depth limit). Each node stores the bounding box of its subtree for
-//! culling during traversal.
+//! **Two kinds of node, one traversal.** The top of the tree splits by axis-aligned planes chosen
+//! with the surface-area heuristic (a kd-tree); below a few dozen faces per cell it splits by face
+//! planes (an auto-partition). Both are BSP nodes (a plane, the fragments lying in it, a front and
+//! a back subtree), so one walk orders both: near subtree, the node's own fragments, far subtree.
+//!
+//! **Why this shape.** A pure auto-partition degenerates on meshes: on a closed, roughly convex
+//! mesh every face plane has all other faces on one side, so each node peels off one face, the
+//! tree is a list of depth n, its build is O(n²) and a beam walks O(n) nodes (a 9,800-triangle
+//! sphere took 7.3 s to build). Axis-aligned splits order exactly from any eye because the cells
+//! are convex and every fragment lies inside its cell (faces that cross a split are clipped into
+//! fragments that keep their edges' support points, so their screen lines stay bit-identical); the
+//! binned SAH makes that part O(n log n), and a cell's bounding box lets a beam skip what its open
+//! pieces cannot see. Inside a small cell the auto-partition is cheap and exact, and unlike
+//! depth-sorting it needs no tie rules for faces that overlap in depth. The leaf size (128) was
+//! measured on generated spheres: smaller cells clip more faces into fragments (each fragment
+//! cuts the pieces of its face along the clip line: 46k pieces for the 9,800-triangle sphere at 16
+//! per cell, 27k at 128), larger ones make the auto-partition quadratic again.
+//!
+//! **Auto-partition.** At each node a few evenly spaced candidate faces are scored by `5 * splits +
+//! |front - back|` and the best is taken (in cells of more than 32 faces, the first that splits
+//! nothing); faces coplanar with it (either orientation, within the tolerance) are stored at the
+//! node. Building and traversal use explicit stacks (no recursion depth limit). Each node stores
+//! the bounding box of its subtree for culling during traversal.
+//!
+//! Measured build (lavapipe machine, 2 cores, one used): 1 ms for a 1,000-triangle sphere, 25 ms
+//! for 10,000, 394 ms for 160,000, 3.0 s for 1,000,000 (1.0 / 2.5 / 2.5 / 3.0 µs per face).
 
 use super::clip3d::{self, PlaneSide, Poly3};
 use crate::scene::{FaceId, Plane, Scene};
@@ -387,9 +406,40 @@ mod tests {
 
     #[test]
     fn front_to_back_order_never_visits_an_occluder_after_what_it_hides() {
-        // Along rays from the eye, the first fragment hit must be visited before any other hit.
         let scene = testing::boxes_scene(3, 8, 0);
-        let bsp = WorldBsp::build(&scene);
+        let checked = check_order(&scene, &WorldBsp::build(&scene));
+        assert!(checked > 100, "the test scene must have overlapping faces ({checked})");
+    }
+
+    /// A generated sphere inside a ring of tessellated boxes (6,000 triangles: the axis-aligned
+    /// top of the tree splits and clips them), seen from outside and from between the boxes.
+    #[test]
+    fn mesh_order_is_exact_across_axis_splits_from_any_eye() {
+        use crate::meshgen::{Mesh, Shape};
+        use crate::scene::Camera;
+        // Boxes of side 1 at pitch 1.5 about the origin; x = 0.75 or y = -0.75 lies in a gap.
+        for eye in [DVec3::new(4.0, 2.5, 3.5), DVec3::new(0.75, 0.1, 3.0), DVec3::new(-0.75, -0.75, -0.4)] {
+            let cam = Camera { eye, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 70.0 };
+            let mut scene = testing::empty_scene(cam);
+            let gap = DVec3::splat(0.75);
+            for (shape, n, scale, at) in [(Shape::Sphere, 2_000, 0.2, gap), (Shape::Boxes, 4_000, 2.0, DVec3::ZERO)] {
+                let m = Mesh::generate(shape, n);
+                for t in &m.triangles {
+                    let v = t.iter().map(|&i| m.vertices[i as usize] * scale + at).collect();
+                    scene.faces.push(testing::face(v, 0));
+                }
+            }
+            let bsp = WorldBsp::build(&scene);
+            let axis_nodes = bsp.nodes.iter().filter(|n| n.plane.normal.abs().max_element() == 1.0 && n.frags.0 == n.frags.1).count();
+            assert!(axis_nodes > 20, "eye {eye}: only {axis_nodes} axis-aligned splits");
+            let checked = check_order(&scene, &bsp);
+            assert!(checked > 500, "eye {eye}: only {checked} overlapping pairs checked");
+        }
+    }
+
+    /// Along rays through a 40 x 40 grid from the scene's eye, the first fragment hit must be
+    /// visited before any other hit; returns the number of ordered pairs checked.
+    fn check_order(scene: &crate::scene::Scene, bsp: &WorldBsp) -> usize {
         let eye = scene.camera.eye;
         let mut order = vec![usize::MAX; bsp.fragments.len()];
         struct Order<'a> {
@@ -444,6 +494,6 @@ mod tests {
                 }
             }
         }
-        assert!(checked > 100, "the test scene must have overlapping faces ({checked})");
+        checked
     }
 }
