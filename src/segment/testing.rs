@@ -112,7 +112,7 @@ pub fn face(vertices: Vec<DVec3>, material: usize) -> Face {
 }
 
 /// Appends faces as one object.
-fn push_object(scene: &mut Scene, kind: &str, faces: Vec<Face>) {
+pub fn push_object(scene: &mut Scene, kind: &str, faces: Vec<Face>) {
     let oi = scene.objects.len();
     let first_face = scene.faces.len();
     let count = faces.len();
