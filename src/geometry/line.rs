@@ -200,6 +200,14 @@ mod tests {
         let fused = l.a.mul_add(x, l.c);
         assert!(fused > 0.0, "the fused value keeps eps²: {fused}");
         assert!(side(&l, x, 0.0), "side must see the unfused 0.0 (tie -> true)");
+        // A case where the two disagree on the side itself: a = 1 + eps, x = 1 - eps, c = -1.
+        // Unfused, a * x = 1 - eps² rounds to 1 and the sum is 0 (a tie: true); fused, the sum
+        // is -eps² (false). So a contracted `side` fails here.
+        let l = CutLine { a: 1.0 + f32::EPSILON, b: 0.0, c: -1.0 };
+        let x = 1.0 - f32::EPSILON;
+        assert!(l.a.mul_add(x, l.c) < 0.0, "fused gives -eps²");
+        assert!(side(&l, x, 0.0), "side must evaluate unfused: 0.0, a tie, true");
+        assert!(side(&l, x, 0.5) && side(&l, x, -0.5), "b * y = 0 must not change that");
     }
 
     #[test]

@@ -203,10 +203,15 @@ mod tests {
 
     #[test]
     fn composition_applies_the_right_factor_first() {
+        // Planes at 45 degrees: their reflections do not commute (the two orders differ by a
+        // rotation of 180 degrees about their line), so a swapped composition fails.
         let a = Unfold::reflection(&Plane { normal: DVec3::X, d: 1.0 });
-        let b = Unfold::reflection(&Plane { normal: DVec3::Y, d: 2.0 });
+        let b = Unfold::reflection(&Plane { normal: DVec3::new(1.0, 1.0, 0.0).normalize(), d: 0.3 });
         let p = DVec3::new(0.5, 0.25, 3.0);
-        assert!((a.compose(&b).apply(p) - a.apply(b.apply(p))).length() < 1e-15);
+        let (ab, ba) = (a.apply(b.apply(p)), b.apply(a.apply(p)));
+        assert!((ab - ba).length() > 0.5, "the test planes must not commute: {ab} vs {ba}");
+        let got = a.compose(&b).apply(p);
+        assert!((got - ab).length() < 1e-14, "a.compose(b) applies b first: {got} vs {ab}");
         assert!(!a.compose(&b).is_reflecting());
     }
 }
