@@ -4,7 +4,8 @@
 mod gpu_common;
 
 use beamseg::cpu::path::path_hash;
-use beamseg::cpu::trace_reference::{trace_image, trace_ray};
+use beamseg::cpu::trace_reference::{nearest_hit, trace_image, trace_ray};
+use beamseg::cpu::BACKGROUND;
 use beamseg::gpu::Gpu;
 use beamseg::render::image::linear_to_srgb;
 use beamseg::render::reference::{render_reference, Rendered};
@@ -114,6 +115,8 @@ rotate = [40.0, 10.0, 70.0]
     with_gpu(|gpu| {
         for (name, scene) in [("box", box_scene("")), ("prism", box_scene(prism))] {
             let mut rays = Vec::new();
+            // Per ray, the faces sharing the aimed-at corner: the hit must be one of them.
+            let mut expect: Vec<Vec<u32>> = Vec::new();
             while rays.len() < 4000 {
                 let f = &scene.faces[rng.random_range(0..scene.faces.len())];
                 let k = rng.random_range(0..f.vertices.len());
@@ -121,12 +124,14 @@ rotate = [40.0, 10.0, 70.0]
                 let target = if rays.len() % 2 == 0 { a } else { a.lerp(b, rng.random_range(0.0..1.0)) };
                 // A ray through a silhouette edge may rightly pass outside once rounded to f32; the
                 // claim is about edges between faces that both face the ray, where a crack would be.
-                let sharing: Vec<DVec3> = scene
-                    .faces
-                    .iter()
-                    .filter(|g| g.plane.distance(target).abs() < 1e-9 && g.vertices.contains(&a))
-                    .map(|g| g.plane.normal)
+                let sharing_ids: Vec<u32> = (0..scene.faces.len() as u32)
+                    .filter(|&g| {
+                        let g = &scene.faces[g as usize];
+                        g.plane.distance(target).abs() < 1e-9 && g.vertices.contains(&a)
+                    })
                     .collect();
+                let sharing: Vec<DVec3> =
+                    sharing_ids.iter().map(|&g| scene.faces[g as usize].plane.normal).collect();
                 let mean = sharing.iter().copied().sum::<DVec3>().normalize();
                 let jitter = DVec3::new(
                     rng.random_range(-1.0..1.0),
@@ -145,12 +150,20 @@ rotate = [40.0, 10.0, 70.0]
                     origin: [origin.x as f32, origin.y as f32, origin.z as f32, 0.0],
                     dir: [d.x as f32, d.y as f32, d.z as f32, 0.0],
                 });
+                // Or whatever face the f64 CPU search meets first (another solid may be in front).
+                let cpu_ray = beamseg::cpu::intersect::Ray { origin: target - dir.normalize_or(DVec3::X) * 20.0, dir: d };
+                let mut want = sharing_ids;
+                want.extend(nearest_hit(&scene, &cpu_ray, None).map(|(f, _)| f));
+                expect.push(want);
             }
             let gscene = GpuScene::upload(gpu, &scene).unwrap();
             let frame =
                 gpu.upload("frame", &[GpuFrame::new(&scene, &scene.camera.view(1.0), 1, 1, 1)]).unwrap();
             let ray_buf = gpu.upload("rays", &rays).unwrap();
-            let hits = gpu.buffer("hits", 4 * rays.len() as u64).unwrap();
+            // Pre-filled with a sentinel that is neither a face id nor the miss value, so that a
+            // shader that writes nothing fails.
+            const UNWRITTEN: u32 = 0xDEAD_BEEF;
+            let hits = gpu.upload("hits", &vec![UNWRITTEN; rays.len()]).unwrap();
             let push = [rays.len() as u32];
             run_shader(
                 gpu,
@@ -161,6 +174,20 @@ rotate = [40.0, 10.0, 70.0]
             )
             .unwrap();
             let hits: Vec<u32> = hits.read();
+            let unwritten = hits.iter().filter(|&&h| h == UNWRITTEN).count();
+            assert_eq!(unwritten, 0, "{name}: the shader left {unwritten} of {} hits unwritten", rays.len());
+            let wrong: Vec<(u32, &Vec<u32>)> = hits
+                .iter()
+                .zip(&expect)
+                .filter(|(h, want)| **h != u32::MAX && !want.contains(h))
+                .map(|(h, want)| (*h, want))
+                .collect();
+            assert!(
+                wrong.is_empty(),
+                "{name}: {} rays hit neither a face holding the aimed-at corner nor the CPU's hit, e.g. (hit, allowed) {:?}",
+                wrong.len(),
+                &wrong[..wrong.len().min(3)]
+            );
             let misses: Vec<&TestRay> =
                 rays.iter().zip(&hits).filter(|(_, h)| **h == u32::MAX).map(|(r, _)| r).collect();
             assert!(
@@ -215,14 +242,36 @@ vertices = [[10.0, -5.0, -10.0], [10.0, -5.0, 10.0], [10.0, 7.0, 10.0], [10.0, 7
     let cos_out = r.dot(n);
     assert!((cos_in - cos_out).abs() < 1e-12, "angle in {} vs out {}", cos_in.acos(), cos_out.acos());
     assert!(d.cross(n).dot(r).abs() < 1e-12, "reflected ray leaves the plane of incidence");
-    // The traced path agrees: the ray reflects off the mirror and lands on the target wall at the
-    // point the mirror law predicts.
-    let traced = trace_ray(&scene, eye, d, 2);
-    assert_eq!(traced.path, vec![0, 1], "path {:?}", traced.path);
-    let p = mirror.centroid();
-    let t = (10.0 - p.x) / r.x;
-    let hit = p + r * t;
-    assert!(hit.y > -5.0 && hit.y < 7.0 && hit.z.abs() < 10.0, "predicted hit {hit} not on the target");
+    // The tracer agrees, ray by ray over a grid of points on the mirror: where the mirror law
+    // (computed here, independently of the tracer) lands the reflected ray on the target wall
+    // x = 10, the tracer's path is [mirror, target] and its hit is the predicted point; where the
+    // law sends it past the wall's edges, the path ends in the background. Both kinds occur.
+    let (mut on, mut off) = (0, 0);
+    let v = &mirror.vertices;
+    for i in 1..20 {
+        for j in 1..20 {
+            let q = v[0] + (v[1] - v[0]) * (i as f64 / 20.0) + (v[3] - v[0]) * (j as f64 / 20.0);
+            let d = (q - eye).normalize();
+            let r = mirror.plane.reflect_dir(d);
+            let t = (10.0 - q.x) / r.x;
+            let predicted = q + r * t;
+            let lands = t > 0.0 && predicted.y > -5.0 && predicted.y < 7.0 && predicted.z.abs() < 10.0;
+            let traced = trace_ray(&scene, eye, d, 2);
+            if lands {
+                on += 1;
+                assert_eq!(traced.path, vec![0, 1], "point ({i}, {j}): path {:?}", traced.path);
+                let ray = beamseg::cpu::intersect::Ray { origin: q, dir: r };
+                let (f, th) = nearest_hit(&scene, &ray, Some(0)).expect("the reflected ray hits");
+                let hit = q + r * th;
+                assert_eq!(f, 1);
+                assert!((hit - predicted).length() < 1e-9, "point ({i}, {j}): hit {hit} vs mirror law {predicted}");
+            } else {
+                off += 1;
+                assert_eq!(traced.path, vec![0, BACKGROUND], "point ({i}, {j}): the law misses the wall");
+            }
+        }
+    }
+    assert!(on > 20 && off > 20, "both outcomes must occur: {on} on the wall, {off} past it");
 }
 
 /// A light with shadows = true darkens the floor behind a box; with shadows = false the same
