@@ -37,21 +37,43 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
         );
         assert!(r.time_ms.min <= r.time_ms.median && r.time_ms.median <= r.time_ms.max);
         assert_eq!(r.repeats, 2);
-        let e = r.error.expect("every mode here has a ground truth");
-        if r.mode == "reference" || r.mode == "reference-aa" || r.mode == "exact" {
-            // The ground truths against themselves, and exact against the reference at 32x32
-            // (a handful of boundary pixels may differ by rounding).
-            if r.mode != "exact" {
-                assert!(
-                    e.psnr_db.is_none() && e.mean_abs == 0.0 && e.max_abs == 0,
-                    "{}: error vs itself {e:?}",
-                    r.mode
-                );
-                assert!((r.speedup - 1.0).abs() < 1e-12);
+        match r.mode {
+            // The ground truths are not scored against themselves; the AA truth is timed
+            // against the reference and costs more.
+            "reference" | "reference-aa" => {
+                assert!(r.error.is_none(), "{}: a ground truth has no error of its own: {:?}", r.mode, r.error);
+                assert_eq!(r.ground_truth, "reference");
+                if r.mode == "reference" {
+                    assert!((r.speedup - 1.0).abs() < 1e-12);
+                } else {
+                    assert!(r.speedup < 1.0, "reference-aa (2x2) must cost more than the reference: {}x", r.speedup);
+                }
             }
-        }
-        if r.mode == "exact-aa" {
-            assert_eq!(r.ground_truth, "reference-aa");
+            mode => {
+                let e = r.error.unwrap_or_else(|| panic!("{mode}: no error measured"));
+                let want = if mode == "exact-aa" { "reference-aa" } else { "reference" };
+                assert_eq!(r.ground_truth, want, "{mode}: scored against the wrong truth");
+                match mode {
+                    // exact and exact-aa equal their truths up to rounding at a few boundary pixels.
+                    "exact" | "exact-aa" => assert!(
+                        e.frac_off <= 0.01 && e.mean_abs < 0.2,
+                        "{mode} {}x{}: {:.2}% of pixels off by > 1/255 (mean {:.3}) vs {want}",
+                        r.width,
+                        r.height,
+                        100.0 * e.frac_off,
+                        e.mean_abs
+                    ),
+                    // flat paints one colour per region: visibly off where the lighting varies in
+                    // a region (the cube's faces), but not garbage.
+                    "flat" => assert!(
+                        e.mean_abs > 0.2 && e.psnr_db.is_some_and(|p| p > 15.0),
+                        "flat {}x{}: error {e:?} is not that of a flat-shaded image",
+                        r.width,
+                        r.height
+                    ),
+                    _ => {}
+                }
+            }
         }
         assert!(r.rays[0] > 0, "{}: no primary rays", r.mode);
     }
@@ -71,5 +93,27 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
     for f in files {
         let img = image::open(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         assert!(img.width() > 100 && img.height() > 100);
+    }
+}
+
+/// Modes whose ground truths were not asked for. Claim: bench renders the truths anyway (rows of
+/// their own), so every mode is scored: no missing errors, no 0.0x speed-ups.
+#[test]
+fn bench_renders_the_ground_truths_it_was_not_asked_for() {
+    let scene = load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cube-mirror.toml")).unwrap();
+    let config = BenchConfig {
+        modes: vec![Mode::Exact, Mode::ExactAa],
+        sizes: vec![(32, 32)],
+        levels: vec![2],
+        repeat: 1,
+        aa: 2,
+        all_effects: false,
+    };
+    let report = with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene)], &config, |_| {}).unwrap());
+    let mut modes: Vec<&str> = report.records.iter().map(|r| r.mode).collect();
+    modes.sort();
+    assert_eq!(modes, ["exact", "exact-aa", "reference", "reference-aa"]);
+    for r in report.records.iter().filter(|r| r.mode.starts_with("exact")) {
+        assert!(r.error.is_some() && r.speedup > 0.0, "{}: error {:?}, speed-up {}", r.mode, r.error, r.speedup);
     }
 }

@@ -128,14 +128,17 @@ pub struct BenchRecord {
     pub leaves: usize,
     /// Whether the mode fell back to tracing every pixel (segmenting would have cost more).
     pub traced: bool,
-    /// The ground-truth mode the error is measured against.
+    /// The ground-truth mode the error is measured against (for a ground truth itself: the
+    /// reference, which its speed-up is measured against).
     pub ground_truth: &'static str,
-    /// Error against the ground truth (`None` for `regions`, whose colours are false).
+    /// Error against the ground truth (`None` for the ground truths themselves, which are not
+    /// measured against anything, and for `regions`, whose colours are false).
     pub error: Option<ImageError>,
     /// Error against the best image measured (reference-aa if benchmarked, else reference): puts
     /// every mode on one scale for the error-vs-time plot.
     pub error_vs_best: Option<ImageError>,
-    /// Speed-up over the ground truth's `time_ms` (median over median).
+    /// Speed-up over the ground truth's `time_ms` (median over median); for `reference-aa`, over
+    /// the reference (below 1: what supersampling the truth costs); 1 for the reference.
     pub speedup: f64,
 }
 
@@ -179,8 +182,16 @@ pub fn run(
             for &size in &config.sizes {
                 let mut truths: BTreeMap<&'static str, (Output, f64)> = BTreeMap::new();
                 let mut group = Vec::new();
-                // Ground truths first, so every mode's error can be measured as it is timed.
+                // Every mode's ground truth is rendered even where it was not asked for (a row of
+                // its own), first, so every mode's error can be measured as it is timed.
                 let mut order: Vec<Mode> = config.modes.clone();
+                for m in &config.modes {
+                    for t in [m.ground_truth(), Mode::Reference] {
+                        if !order.contains(&t) {
+                            order.push(t);
+                        }
+                    }
+                }
                 order.sort_by_key(|m| !matches!(m, Mode::Reference | Mode::ReferenceAa));
                 for mode in order {
                     let label = format!("{name} L{level} {}x{} {}", size.0, size.1, mode.name());
@@ -232,24 +243,28 @@ pub fn run(
                         group.push((record, Some(out)));
                     }
                 }
+                let best = ["reference-aa", "reference"].into_iter().find(|k| truths.contains_key(k));
                 for (mut record, out) in group {
-                    // Measure against the mode's own ground truth, or the reference if that was
-                    // not benchmarked.
-                    let key = [record.ground_truth, "reference"].into_iter().find(|k| truths.contains_key(k));
-                    if let Some(key) = key {
-                        let (truth, truth_ms) = &truths[key];
-                        record.ground_truth = key;
-                        record.speedup = truth_ms / record.time_ms.median.max(1e-9);
-                        let colors = match &out {
-                            Some(o) => &o.colors,
-                            None => &truths[record.mode].0.colors,
-                        };
-                        if record.mode != "regions" {
-                            record.error = Some(image_error(colors, &truth.colors));
-                            let best =
-                                ["reference-aa", "reference"].into_iter().find(|k| truths.contains_key(k));
-                            record.error_vs_best = best.map(|b| image_error(colors, &truths[b].0.colors));
+                    let colors = match &out {
+                        Some(o) => &o.colors,
+                        None => &truths[record.mode].0.colors,
+                    };
+                    match out {
+                        // A ground truth: no error against itself; timed against the reference.
+                        None => {
+                            record.ground_truth = "reference";
+                            record.speedup = truths["reference"].1 / record.time_ms.median.max(1e-9);
                         }
+                        Some(_) => {
+                            let (truth, truth_ms) = &truths[record.ground_truth];
+                            record.speedup = truth_ms / record.time_ms.median.max(1e-9);
+                            if record.mode != "regions" {
+                                record.error = Some(image_error(colors, &truth.colors));
+                            }
+                        }
+                    }
+                    if record.mode != "regions" {
+                        record.error_vs_best = best.map(|b| image_error(colors, &truths[b].0.colors));
                     }
                     records.push(record);
                 }
