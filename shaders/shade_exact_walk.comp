@@ -2,9 +2,11 @@
 #extension GL_GOOGLE_include_directive : require
 // `exact` mode, second pass, only for the pieces whose occluder lists left some shadow test to
 // the BVH (occluders::WALK_BVH: the lists would be long, or no margin could be trusted): one
-// invocation per (piece, pixel row) reshades the piece's span with the reference's BVH shadow
-// walk, overwriting what shade_exact wrote there.
+// invocation per (piece, pixel row, chunk of WALK_CHUNK columns) reshades its part of the piece's
+// span with the reference's BVH shadow walk, overwriting what shade_exact wrote there.
 layout(local_size_x = 64) in;
+
+const int WALK_CHUNK = 16;  // render::exact::WALK_CHUNK
 
 #include "cut.glsl"
 #include "scene.glsl"
@@ -33,11 +35,16 @@ void main() {
         return;
     }
     uint p = jobs[job].x;
-    int row = int(jobs[job].y);
+    int row = int(jobs[job].y & 0xffffu);
+    // Only the job's chunk of WALK_CHUNK columns (render::exact::WALK_CHUNK): long loops of BVH
+    // walks lose their tail on lavapipe.
+    int chunk = int(jobs[job].y >> 16);
     Piece piece = pieces[p];
     int lo;
     int hi;
     find_span(piece, row, int(frame.size.x), frame.inv_size.x, int(frame.size.y), frame.inv_size.y, lo, hi);
+    lo = max(lo, chunk * WALK_CHUNK);
+    hi = min(hi, (chunk + 1) * WALK_CHUNK);
     Leaf leaf = leaves[piece.leaf];
     uint base = uint(row) * frame.size.x;
     uint reflection_rays = 0u;

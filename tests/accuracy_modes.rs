@@ -116,3 +116,33 @@ fn exact_writes_every_pixel_of_long_spans() {
         );
     });
 }
+
+/// Regression: the BVH walk pass of `exact` (pieces whose shadow lists were left to the BVH) lost
+/// the tail of long spans the same way, leaving those pixels lit: 2,118 wrong pixels in the
+/// shadow of the shipped 20k-triangle torus at 1024x1024, until its jobs were cut into chunks of
+/// `WALK_CHUNK` columns. Claim: there, exact equals the reference within 1/255 on 99.9% of the
+/// pixels, and the walk pass ran.
+#[test]
+fn exact_walk_pass_shades_every_pixel_of_long_spans_on_a_mesh() {
+    const W: u32 = 1024;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/mesh/torus-mirror.toml");
+    let scene = beamseg::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    with_gpu(|gpu| {
+        let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).unwrap();
+        let opts = RenderOptions { allow_fallback: false, ..RenderOptions::default() };
+        let exact = r.render(Mode::Exact, W, W, &opts).unwrap();
+        assert!(
+            exact.stats.passes.iter().any(|p| p.name == "shade_exact_walk"),
+            "the torus's shadow must need the walk pass: {:?}",
+            exact.stats.passes
+        );
+        let reference = r.render(Mode::Reference, W, W, &opts).unwrap();
+        let e = beamseg::bench::image_error(&exact.colors, &reference.colors);
+        assert!(
+            e.frac_off <= 1e-3,
+            "torus: exact differs from reference by more than 1/255 on {:.4}% of pixels ({:.0} px)",
+            100.0 * e.frac_off,
+            e.frac_off * f64::from(W * W)
+        );
+    });
+}

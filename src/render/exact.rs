@@ -11,6 +11,7 @@ use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Buffer, Gpu, Pass, PassTiming, SpecValue};
 use crate::occluders::{self, OccluderLists};
 use crate::scene::{Effects, Scene};
+use crate::segment::tables::GpuPiece;
 use crate::segment::RegionTree;
 use std::time::Instant;
 
@@ -115,7 +116,7 @@ pub fn render_exact(
             &counters,
         ],
     );
-    let walk_jobs = span_jobs_of(&regions.tables.pieces, occluders.lists.walk_pieces.iter().copied(), height);
+    let walk_jobs = walk_jobs_of(&regions.tables.pieces, &occluders.lists.walk_pieces, width, height);
     let walk_count = walk_jobs.len() as u32;
     let walk_job_buf = gpu.upload("walk jobs", &walk_jobs)?;
     let walk = (walk_count > 0).then(|| gpu.pipeline("shade_exact_walk", &spec)).transpose()?;
@@ -202,4 +203,27 @@ pub fn render_exact(
         },
         passes: timings,
     })
+}
+
+/// Pixel columns per job of the BVH walk pass. On lavapipe a span loop whose pixels each walk the
+/// BVH lost the tail of long spans (the pixels kept the lit placeholder of the first pass: 2,118
+/// wrong pixels of the shipped torus scene's shadow at 1024x1024), as the first exact pass did
+/// before it went per pixel; short chunks keep every loop short.
+pub const WALK_CHUNK: u32 = 16;
+
+/// Jobs of the walk pass: for every piece in `walk` and pixel row its box meets, one job per
+/// [`WALK_CHUNK`] columns its box meets, as `[piece, row | chunk << 16]` (heights and chunk counts
+/// stay below 65536: the image size limits of `render`).
+fn walk_jobs_of(pieces: &[GpuPiece], walk: &[u32], width: u32, height: u32) -> Vec<[u32; 2]> {
+    let w = f64::from(width);
+    let mut jobs = Vec::new();
+    for [p, row] in span_jobs_of(pieces, walk.iter().copied(), height) {
+        let piece = &pieces[p as usize];
+        // Column i has its centre at x = (2i + 1) / w - 1.
+        let (x0, x1) = (f64::from(piece.bbox[0]), f64::from(piece.bbox[2]));
+        let first = (((x0 + 1.0) * w * 0.5 - 0.5).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
+        let last = (((x1 + 1.0) * w * 0.5 - 0.5).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
+        jobs.extend((first / WALK_CHUNK..=last / WALK_CHUNK).map(|c| [p, row | (c << 16)]));
+    }
+    jobs
 }
