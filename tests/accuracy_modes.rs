@@ -67,8 +67,9 @@ fn exact_aa_is_within_40_db_of_reference_aa() {
 }
 
 /// On every shipped scene with point lights, at 128x128, `interp` (several rays per piece,
-/// interpolated) is no further from the reference than `flat` (one ray per region), by mean
-/// absolute error of 8-bit sRGB values.
+/// interpolated) is at most half as far from the reference as `flat` (one ray per region), by
+/// mean absolute error of 8-bit sRGB values (measured: 2.6 to 27 times closer), so an `interp`
+/// that degrades to flat colours fails.
 #[test]
 fn interp_is_no_worse_than_flat() {
     use beamseg::bench::image_error;
@@ -85,8 +86,8 @@ fn interp_is_no_worse_than_flat() {
             let ei = image_error(&interp.colors, &reference.colors);
             eprintln!("{name}: mean error flat {:.3}/255, interp {:.3}/255", ef.mean_abs, ei.mean_abs);
             assert!(
-                ei.mean_abs <= ef.mean_abs,
-                "{name}: interp error {:.3}/255 exceeds flat error {:.3}/255",
+                ef.mean_abs > 0.0 && 2.0 * ei.mean_abs <= ef.mean_abs,
+                "{name}: interp error {:.3}/255 is not at most half the flat error {:.3}/255",
                 ei.mean_abs,
                 ef.mean_abs
             );

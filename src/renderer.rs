@@ -1,0 +1,407 @@
+//! One entry point for every mode: keeps the uploaded scene and, per aspect ratio, the
+//! segmentation with its uploaded tables and shaded leaves, so that rendering several sizes (or
+//! several modes) segments and shades only once.
+
+use super::exact::{render_exact, GpuOccluders};
+use super::interp::render_interp;
+use super::reference::render_reference;
+use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
+use super::{GpuScene, RayCounts, RenderError};
+use crate::gpu::{Gpu, PassTiming};
+use crate::occluders::OccluderStats;
+use crate::scene::{Effects, Scene};
+use crate::segment::{segment, RegionTree, SegmentParams};
+use serde::Serialize;
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// What to render (the doc comments are the `--mode` help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Per-pixel compute ray tracer (ground truth).
+    Reference,
+    /// One representative ray per leaf region, flat colour (the paper).
+    Flat,
+    /// The leaf-id buffer in false colours with region boundaries.
+    Regions,
+    /// A few rays per piece (interior point and pulled vertices), colours interpolated.
+    Interp,
+    /// Every pixel shaded along its leaf's known path (no BVH search).
+    Exact,
+    /// `Exact`, plus n x n supersampling of pixels on region and shadow edges.
+    ExactAa,
+    /// Every pixel supersampled n x n by the reference tracer: ground truth of the AA modes.
+    ReferenceAa,
+}
+
+/// Options of a render call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderOptions {
+    /// Count the span pass's writes per pixel (segmented modes).
+    pub check_coverage: bool,
+    /// n for the n x n supersampling of the `-aa` modes.
+    pub aa: u32,
+    /// Let a segmented mode trace every pixel instead where segmenting would cost more than it
+    /// saves (see [`trace_fallback`]); off in tests that check the segmented passes themselves.
+    pub allow_fallback: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self { check_coverage: false, aa: 4, allow_fallback: true }
+    }
+}
+
+/// Fewest leaf pieces (or predicted pieces) for which a segmented mode falls back to tracing: below
+/// this the segmentation costs tens of milliseconds at most, whatever the image size.
+pub const FALLBACK_MIN_PIECES: usize = 8192;
+
+/// Leaf pieces predicted per scene face before segmenting (measured: 2.4-3.0 on generated
+/// spheres, tori and box grids with a mirror, at level 3).
+const PIECES_PER_FACE: usize = 3;
+
+/// Why `mode` should trace every pixel instead of segmenting, if it should: when the leaf pieces
+/// (`pieces`, or `3 x faces` before segmenting) are at least [`FALLBACK_MIN_PIECES`] and more than
+/// a mode-specific share of the pixels. Measured on lavapipe (a 9,800-triangle sphere beside a
+/// mirror, 29,049 pieces): `exact` costs about 0.4 ms per thousand pieces beyond its per-pixel
+/// work and broke even with the reference at about one piece per 16 pixels; `flat`, `interp` and
+/// `regions`' span pass at about one piece per 4 pixels.
+pub fn trace_fallback(mode: Mode, pieces: usize, pixels: u64, predicted: bool) -> Option<String> {
+    let per_piece: u64 = match mode {
+        Mode::Exact | Mode::ExactAa => 16,
+        Mode::Flat | Mode::Interp => 4,
+        Mode::Regions | Mode::Reference | Mode::ReferenceAa => return None,
+    };
+    if pieces < FALLBACK_MIN_PIECES || (pieces as u64) * per_piece <= pixels {
+        return None;
+    }
+    let count = if predicted { format!("about {pieces} leaf pieces (predicted)") } else { format!("{pieces} leaf pieces") };
+    Some(format!(
+        "{count} for {pixels} pixels, more than one per {per_piece}: segmenting would cost more than tracing, \
+         so every pixel is traced as in {} mode",
+        mode.ground_truth().name()
+    ))
+}
+
+impl Mode {
+    /// The mode's name on the command line and in statistics.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Reference => "reference",
+            Mode::Flat => "flat",
+            Mode::Regions => "regions",
+            Mode::Interp => "interp",
+            Mode::Exact => "exact",
+            Mode::ExactAa => "exact-aa",
+            Mode::ReferenceAa => "reference-aa",
+        }
+    }
+
+    /// Every mode, in order of increasing cost (roughly).
+    pub const ALL: [Mode; 7] = [
+        Mode::Regions,
+        Mode::Flat,
+        Mode::Interp,
+        Mode::Exact,
+        Mode::ExactAa,
+        Mode::Reference,
+        Mode::ReferenceAa,
+    ];
+
+    /// The mode named `name` (as printed by [`Mode::name`]).
+    pub fn from_name(name: &str) -> Option<Mode> {
+        Mode::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// Whether the mode works from the segmentation.
+    pub fn is_segmented(self) -> bool {
+        !matches!(self, Mode::Reference | Mode::ReferenceAa)
+    }
+
+    /// The mode whose image this one approximates: its ground truth.
+    pub fn ground_truth(self) -> Mode {
+        match self {
+            Mode::ExactAa | Mode::ReferenceAa => Mode::ReferenceAa,
+            _ => Mode::Reference,
+        }
+    }
+}
+
+/// Statistics of one render, as written to `stats.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RenderStats {
+    /// Mode name.
+    pub mode: &'static str,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Level asked for.
+    pub level: u32,
+    /// Level actually simulated (the reachable one, unless all effects are forced).
+    pub level_used: u32,
+    /// Effects that ran.
+    pub effects: Vec<&'static str>,
+    /// Device name.
+    pub device: String,
+    /// Rays traced for this image (for segmented modes: the representative rays, counted once
+    /// per segmentation, on the render that shaded them).
+    pub rays: RayCounts,
+    /// GPU time per pass.
+    pub passes: Vec<PassTiming>,
+    /// CPU segmentation milliseconds spent for this render (0 when an earlier render's
+    /// segmentation was reused).
+    pub segment_ms: f64,
+    /// CPU milliseconds spent on occluder lists for this render (`exact` modes; 0 when reused).
+    pub occluders_ms: f64,
+    /// The occluder lists used (`exact` modes).
+    pub occluders: Option<OccluderStats>,
+    /// GPU milliseconds of the span pass.
+    pub raster_ms: f64,
+    /// GPU milliseconds of shading (representative rays, or the whole reference trace).
+    pub shade_ms: f64,
+    /// GPU milliseconds of the resolve: 0, the span pass writes the colour itself.
+    pub resolve_ms: f64,
+    /// Regions of the segmentation (all levels), leaves and leaf pieces.
+    pub regions: usize,
+    /// Leaf regions.
+    pub leaves: usize,
+    /// Leaf pieces.
+    pub pieces: usize,
+    /// Leaves whose representative ray took a different path than the leaf's.
+    pub representative_mismatches: usize,
+    /// Wall milliseconds of this render call (segmentation, upload, passes, readback).
+    pub total_ms: f64,
+    /// Why this segmented mode traced every pixel instead (see [`trace_fallback`]), if it did.
+    pub fallback: Option<String>,
+}
+
+/// A finished image.
+pub struct Output {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear colour per pixel (reference and flat).
+    pub colors: Vec<[f32; 4]>,
+    /// 8-bit sRGB RGBA per pixel as the GPU wrote it (flat and regions), else empty.
+    pub rgba8: Vec<u8>,
+    /// Path hash per pixel (reference) or leaf slot per pixel (segmented modes).
+    pub ids: Vec<u32>,
+    /// Writes per pixel of the span pass, with `RasterOptions::check_coverage`.
+    pub coverage: Option<Vec<u32>>,
+    /// Statistics.
+    pub stats: RenderStats,
+}
+
+/// A segmentation for one aspect ratio, uploaded, with its leaves shaded.
+struct Segmented {
+    tree: RegionTree,
+    regions: GpuRegions,
+    shading: LeafShading,
+    segment_ms: f64,
+    used: bool,
+    /// Built on the first `exact` render.
+    occluders: Option<GpuOccluders>,
+}
+
+/// Renders one scene in any mode and size, reusing work across calls.
+pub struct Renderer<'a> {
+    gpu: &'a Gpu,
+    scene: &'a Scene,
+    gscene: GpuScene,
+    effects: Effects,
+    segmented: HashMap<u64, Segmented>,
+}
+
+impl<'a> Renderer<'a> {
+    /// Uploads `scene`; `effects` says what to simulate and to which level.
+    pub fn new(gpu: &'a Gpu, scene: &'a Scene, effects: Effects) -> Result<Self, RenderError> {
+        Ok(Self { gpu, scene, gscene: GpuScene::upload(gpu, scene)?, effects, segmented: HashMap::new() })
+    }
+
+    /// The effects being simulated.
+    pub fn effects(&self) -> &Effects {
+        &self.effects
+    }
+
+    /// The segmentation for `aspect`, if one was made.
+    pub fn tree(&self, aspect: f64) -> Option<&RegionTree> {
+        self.segmented.get(&aspect.to_bits()).map(|s| &s.tree)
+    }
+
+    /// Segments, uploads and shades for `aspect` unless done already; returns the cache key.
+    fn ensure_segmented(&mut self, aspect: f64) -> Result<u64, RenderError> {
+        let key = aspect.to_bits();
+        if !self.segmented.contains_key(&key) {
+            let start = Instant::now();
+            let tree = segment(self.scene, &SegmentParams::new(aspect, self.effects.level));
+            let segment_ms = start.elapsed().as_secs_f64() * 1e3;
+            let regions = GpuRegions::upload(self.gpu, &tree)?;
+            let shading = shade_leaves(self.gpu, &self.gscene, self.scene, &regions, aspect, &self.effects)?;
+            self.segmented
+                .insert(key, Segmented { tree, regions, shading, segment_ms, used: false, occluders: None });
+        }
+        Ok(key)
+    }
+
+    /// Renders a `width` x `height` image in `mode`.
+    pub fn render(
+        &mut self,
+        mode: Mode,
+        width: u32,
+        height: u32,
+        options: &RenderOptions,
+    ) -> Result<Output, RenderError> {
+        let start = Instant::now();
+        let device = self.gpu.info().name.clone();
+        let effects = self.effects.clone();
+        let mut stats = RenderStats {
+            mode: mode.name(),
+            width,
+            height,
+            level: effects.requested_level,
+            level_used: effects.level,
+            effects: effects.enabled(),
+            device,
+            rays: RayCounts::default(),
+            passes: Vec::new(),
+            segment_ms: 0.0,
+            occluders_ms: 0.0,
+            occluders: None,
+            raster_ms: 0.0,
+            shade_ms: 0.0,
+            resolve_ms: 0.0,
+            regions: 0,
+            leaves: 0,
+            pieces: 0,
+            representative_mismatches: 0,
+            total_ms: 0.0,
+            fallback: None,
+        };
+        let aspect = f64::from(width) / f64::from(height);
+        let pixels = u64::from(width) * u64::from(height);
+        // The coverage check counts the span pass's writes: it needs the segmented pass itself.
+        if options.allow_fallback && !options.check_coverage && mode.is_segmented() {
+            // Predicted from the face count before segmenting, else from the pieces made.
+            stats.fallback = match self.tree(aspect) {
+                Some(t) => trace_fallback(mode, t.pieces.len(), pixels, false),
+                None => trace_fallback(mode, PIECES_PER_FACE * self.scene.faces.len(), pixels, true),
+            };
+            if stats.fallback.is_none() {
+                self.ensure_segmented(aspect)?;
+                let pieces = self.tree(aspect).map_or(0, |t| t.pieces.len());
+                stats.fallback = trace_fallback(mode, pieces, pixels, false);
+                if stats.fallback.is_some() {
+                    // The segmentation was made for nothing: charge it here.
+                    if let Some(seg) = self.segmented.get_mut(&aspect.to_bits()) {
+                        if !seg.used {
+                            seg.used = true;
+                            stats.segment_ms = seg.segment_ms;
+                        }
+                    }
+                }
+            }
+        }
+        let out = if !mode.is_segmented() || stats.fallback.is_some() {
+            let truth = mode.ground_truth();
+            let samples = if truth == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
+            let r = render_reference(self.gpu, &self.gscene, self.scene, width, height, samples, &effects)?;
+            shaded_output(width, height, r.colors, r.path_ids, r.rays, r.passes, stats)
+        } else {
+            let key = self.ensure_segmented(aspect)?;
+            let (gpu, gscene, scene) = (self.gpu, &self.gscene, self.scene);
+            let seg = self.segmented.get_mut(&key).expect("segmented just above");
+            stats.regions = seg.tree.regions.len();
+            stats.leaves = seg.tree.leaves.len();
+            stats.pieces = seg.tree.pieces.len();
+            stats.representative_mismatches = seg.shading.mismatches;
+            let first_use = !seg.used;
+            seg.used = true;
+            if first_use {
+                // The segmentation is charged to the first render that uses it.
+                stats.segment_ms = seg.segment_ms;
+            }
+            if mode == Mode::Interp {
+                let r = render_interp(gpu, gscene, scene, &seg.tree, &seg.regions, width, height, &effects)?;
+                shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
+            } else if matches!(mode, Mode::Exact | Mode::ExactAa) {
+                let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
+                if seg.occluders.is_none() {
+                    let aspect = f64::from(width) / f64::from(height);
+                    let o = GpuOccluders::build(gpu, gscene, scene, &seg.tree, aspect, &effects)?;
+                    // Charged, like the segmentation, to the render that needed them first.
+                    stats.occluders_ms = o.ms;
+                    seg.occluders = Some(o);
+                }
+                let occluders = seg.occluders.as_ref().expect("built just above");
+                stats.occluders = Some(occluders.lists.stats);
+                let r =
+                    render_exact(gpu, gscene, scene, &seg.regions, occluders, width, height, aa, &effects)?;
+                shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
+            } else {
+                if first_use {
+                    // So are the representative rays, traced once per segmentation.
+                    stats.shade_ms = seg.shading.ms;
+                    stats.rays = seg.shading.rays;
+                    stats.passes.push(PassTiming { name: "shade_leaves".into(), ms: seg.shading.ms });
+                }
+                let shading = (mode == Mode::Flat).then_some(&seg.shading);
+                let raster = RasterOptions { check_coverage: options.check_coverage };
+                let r = raster_regions(gpu, &seg.regions, shading, width, height, raster)?;
+                stats.raster_ms = r.ms;
+                stats.passes.push(PassTiming { name: SPAN_PASS.into(), ms: r.ms });
+                let colors = match mode {
+                    Mode::Flat => r.ids.iter().map(|&l| seg.shading.colors[l as usize]).collect(),
+                    _ => Vec::new(),
+                };
+                let rgba8 = match mode {
+                    Mode::Regions => region_map(&seg.tree, &seg.regions, &r.ids, width, height),
+                    _ => r.rgba8,
+                };
+                Output { width, height, colors, rgba8, ids: r.ids, coverage: r.coverage, stats }
+            }
+        };
+        let mut out = out;
+        out.stats.total_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(out)
+    }
+}
+
+/// The output of a mode that shades every pixel itself: its passes are shading, but for the span
+/// pass of the exact modes.
+fn shaded_output(
+    width: u32,
+    height: u32,
+    colors: Vec<[f32; 4]>,
+    ids: Vec<u32>,
+    rays: RayCounts,
+    passes: Vec<PassTiming>,
+    mut stats: RenderStats,
+) -> Output {
+    stats.rays = rays;
+    // The span pass that writes the piece ids (exact modes) is rasterization; the rest is shading.
+    let is_raster = |p: &&PassTiming| p.name == SPAN_PASS;
+    stats.raster_ms = passes.iter().filter(is_raster).map(|p| p.ms).sum();
+    stats.shade_ms = passes.iter().filter(|p| !is_raster(p)).map(|p| p.ms).sum();
+    stats.passes = passes;
+    Output { width, height, colors, rgba8: Vec::new(), ids, coverage: None, stats }
+}
+
+/// False colours per leaf region, darkened where the right or lower neighbour is another leaf.
+fn region_map(tree: &RegionTree, regions: &GpuRegions, ids: &[u32], w: u32, h: u32) -> Vec<u8> {
+    let (w, h) = (w as usize, h as usize);
+    let mut out = Vec::with_capacity(4 * w * h);
+    for j in 0..h {
+        for i in 0..w {
+            let id = ids[j * w + i];
+            let region = regions.tables.leaves[id as usize].region as usize;
+            let [r, g, b] = crate::segment::export::region_colour(tree, region);
+            let edge = (i + 1 < w && ids[j * w + i + 1] != id) || (j + 1 < h && ids[(j + 1) * w + i] != id);
+            let k = |c: u8| if edge { c / 4 } else { c };
+            out.extend_from_slice(&[k(r), k(g), k(b), 255]);
+        }
+    }
+    out
+}
