@@ -175,7 +175,25 @@ fn exports_draw_every_piece_and_every_pixel() {
     let ids = export::region_ids(&tree, 64, 48);
     let distinct: BTreeSet<usize> = ids.iter().copied().collect();
     assert!(distinct.len() >= 5, "cube-mirror shows at least 5 leaf regions at 64x48: {distinct:?}");
-    // Interior pixels of a region have its colour; boundary pixels are darker.
-    let k = ids.iter().position(|&r| r == ids[0]).unwrap();
-    assert_eq!(&rgba[k * 4..k * 4 + 3], &export::region_colour(&tree, ids[0])[..]);
+    // Every pixel: a region's own colour inside it, the darkened colour where the right or lower
+    // neighbour is another region; both kinds occur.
+    let (mut inside, mut edge) = (0, 0);
+    for j in 0..48usize {
+        for i in 0..64usize {
+            let id = ids[j * 64 + i];
+            let boundary = (i + 1 < 64 && ids[j * 64 + i + 1] != id) || (j + 1 < 48 && ids[(j + 1) * 64 + i] != id);
+            let c = export::region_colour(&tree, id);
+            let want = if boundary { c.map(export::boundary_shade) } else { c };
+            let k = (j * 64 + i) * 4;
+            assert_eq!(&rgba[k..k + 3], &want[..], "pixel ({i}, {j}) of region {id}, boundary {boundary}");
+            assert_eq!(rgba[k + 3], 255);
+            if boundary {
+                edge += 1;
+                assert_ne!(want, c, "region {id}'s colour {c:?} must darken visibly");
+            } else {
+                inside += 1;
+            }
+        }
+    }
+    assert!(inside > 1000 && edge > 50, "{inside} interior and {edge} boundary pixels");
 }

@@ -399,7 +399,7 @@ fn region_map(tree: &RegionTree, regions: &GpuRegions, ids: &[u32], w: u32, h: u
             let region = regions.tables.leaves[id as usize].region as usize;
             let [r, g, b] = crate::segment::export::region_colour(tree, region);
             let edge = (i + 1 < w && ids[j * w + i + 1] != id) || (j + 1 < h && ids[(j + 1) * w + i] != id);
-            let k = |c: u8| if edge { c / 4 } else { c };
+            let k = |c: u8| if edge { crate::segment::export::boundary_shade(c) } else { c };
             out.extend_from_slice(&[k(r), k(g), k(b), 255]);
         }
     }

@@ -93,6 +93,12 @@ pub fn region_ids(tree: &RegionTree, w: u32, h: u32) -> Vec<usize> {
     ids
 }
 
+/// A region colour channel darkened for a boundary pixel (its right or lower neighbour is in
+/// another region), the one rule of every region map.
+pub fn boundary_shade(c: u8) -> u8 {
+    (u32::from(c) * 2 / 5) as u8
+}
+
 /// RGBA region map: each pixel the false colour of its leaf region, darker where the right or
 /// lower neighbour lies in another leaf region (the region boundaries).
 pub fn region_map_rgba(tree: &RegionTree, w: u32, h: u32) -> Vec<u8> {
@@ -105,7 +111,7 @@ pub fn region_map_rgba(tree: &RegionTree, w: u32, h: u32) -> Vec<u8> {
             let edge =
                 (i + 1 < wu && ids[j * wu + i + 1] != id) || (j + 1 < hu && ids[(j + 1) * wu + i] != id);
             let [r, g, b] = region_colour(tree, id);
-            let k = |c: u8| if edge { (c as u32 * 2 / 5) as u8 } else { c };
+            let k = |c: u8| if edge { boundary_shade(c) } else { c };
             out.extend_from_slice(&[k(r), k(g), k(b), 255]);
         }
     }
