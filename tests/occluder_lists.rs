@@ -22,7 +22,7 @@ use std::path::PathBuf;
 /// What one scene's check found.
 #[derive(Debug, Default)]
 struct Tally {
-    /// Shadow queries compared.
+    /// Shadow queries compared with the whole scene (not those left to the BVH walk).
     queries: usize,
     /// Of them answered by an empty list, by a fully shadowed pair, by a list.
     empty: usize,
@@ -102,8 +102,8 @@ fn check(name: &str, scene: &Scene, level: u32, per_piece: usize) -> Tally {
                         }
                         let [at, count] = lists.pairs[base + k * lights + i];
                         let whole = occluded(scene, p, light.position, f);
-                        tally.queries += 1;
                         let (got, kind) = match count {
+                            // Not compared here: counted apart, so "compared" means compared.
                             WALK_BVH => {
                                 tally.walked += 1;
                                 continue;
@@ -122,6 +122,7 @@ fn check(name: &str, scene: &Scene, level: u32, per_piece: usize) -> Tally {
                                 (list.iter().any(|&g| blocks(scene, g, p, light.position)), "list")
                             }
                         };
+                        tally.queries += 1;
                         assert_eq!(
                             got, whole,
                             "{name}: piece {pi} (path {path:?}) at NDC {q}, depth {k}, light {i}: the {kind} says \
@@ -181,7 +182,8 @@ fn lists_answer_as_the_whole_scene_on_random_scenes() {
         ];
         let level = 1 + (seed % 3) as u32;
         let t = check(&format!("random scene {seed}"), &scene, level, 8);
-        assert!(t.queries > 0, "random scene {seed}: nothing compared");
+        assert!(t.queries > 0, "random scene {seed}: nothing compared ({} left to the BVH walk)", t.walked);
+        assert_eq!(t.empty + t.shadowed + t.listed, t.queries, "random scene {seed}: {t:?}");
     }
 }
 
