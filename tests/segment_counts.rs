@@ -33,13 +33,10 @@ fn check_cube_mirror(name: &str, scene: &Scene, cube: usize, plate: usize) {
 #[test]
 fn cube_mirror_at_level_1_has_one_region_per_visible_face_plus_background() {
     check_cube_mirror("cube-mirror (programmatic)", &testing::cube_mirror(), 1, 0);
-    if let Some((_, scene)) = common::shipped_scenes().into_iter().find(|(n, _)| n == "cube-mirror") {
-        let cube =
-            scene.objects.iter().position(|o| o.name == "cube").expect("cube-mirror has an object `cube`");
-        let plate =
-            scene.objects.iter().position(|o| o.name.contains("plate")).expect("cube-mirror has a plate");
-        check_cube_mirror("scenes/cube-mirror.toml", &scene, cube, plate);
-    }
+    let scene = common::shipped_scene("cube-mirror");
+    let cube = scene.objects.iter().position(|o| o.name == "cube").expect("cube-mirror has an object `cube`");
+    let plate = scene.objects.iter().position(|o| o.name.contains("plate")).expect("cube-mirror has a plate");
+    check_cube_mirror("scenes/cube-mirror.toml", &scene, cube, plate);
 }
 
 #[test]

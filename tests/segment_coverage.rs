@@ -21,7 +21,9 @@ fn levels(scene_max: u32) -> Vec<u32> {
 #[test]
 fn every_point_is_in_exactly_one_leaf_on_every_scene() {
     let scenes = common::all_scenes();
-    assert!(scenes.len() >= 3);
+    let shipped = common::shipped_scenes().len();
+    assert!(shipped >= 6, "only {shipped} shipped scenes found: the list must not be empty or partial");
+    assert_eq!(scenes.len(), shipped + 4, "all_scenes = the shipped ones and the 4 programmatic ones");
     for (name, scene) in &scenes {
         for level in levels(scene.settings.max_level) {
             let tree = segment(scene, &SegmentParams::new(1.0, level));

@@ -232,11 +232,10 @@ fn a_hall_of_mirrors_to_level_12() {
         tree.pieces.len(),
         tree.stats.total_ms
     );
-    if let Some((_, shipped)) = common::shipped_scenes().into_iter().find(|(n, _)| n == "two-mirrors") {
-        let t = segment(&shipped, &SegmentParams::new(1.0, 12));
-        common::check_coverage(&t, 128, 128, 5_000, 13).unwrap();
-        common::check_invariants(&shipped, &t).unwrap();
-    }
+    let shipped = common::shipped_scene("two-mirrors");
+    let t = segment(&shipped, &SegmentParams::new(1.0, 12));
+    common::check_coverage(&t, 128, 128, 5_000, 13).unwrap();
+    common::check_invariants(&shipped, &t).unwrap();
 }
 
 #[test]

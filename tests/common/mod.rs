@@ -11,17 +11,16 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 
-/// The shipped scene files (`scenes/*.toml`), sorted by name; panics if one fails to load.
+/// The shipped scene files (`scenes/*.toml`), sorted by name; panics if the folder is missing or
+/// holds none, or if one fails to load, so that no test silently runs on nothing.
 pub fn shipped_scenes() -> Vec<(String, Scene)> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let dir = if dir.is_dir() { dir } else { PathBuf::from("/work/main/scenes") };
     let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map(|rd| {
-            rd.filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-                .collect()
-        })
-        .unwrap_or_default();
+        .unwrap_or_else(|e| panic!("cannot read the shipped scenes in {}: {e}", dir.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    assert!(!paths.is_empty(), "no scene files in {}", dir.display());
     paths.sort();
     paths
         .into_iter()
@@ -31,6 +30,15 @@ pub fn shipped_scenes() -> Vec<(String, Scene)> {
             (name, scene)
         })
         .collect()
+}
+
+/// The shipped scene `scenes/NAME.toml`; panics if it is not there.
+pub fn shipped_scene(name: &str) -> Scene {
+    shipped_scenes()
+        .into_iter()
+        .find(|(n, _)| n == name)
+        .unwrap_or_else(|| panic!("scenes/{name}.toml is not shipped"))
+        .1
 }
 
 /// Shipped scenes plus the programmatic ones of `segment::testing`.
@@ -204,6 +212,7 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
     let eye = scene.camera.eye;
     let max_level = tree.params.max_level;
     let mut last_level = 1;
+    let mut misplaced: Vec<String> = Vec::new();
     for (r, reg) in tree.regions.iter().enumerate() {
         if reg.level < last_level {
             return Err(format!("region {r} at level {} comes after level {last_level}", reg.level));
@@ -261,12 +270,17 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
         if reg.is_leaf() {
             let (x, y) = (reg.interior.x as f32, reg.interior.y as f32);
             let p = tree.classify(x, y);
-            if tree.leaf_of_piece(p) != r && tree.stats.unconfirmed_interiors == 0 {
-                return Err(format!(
-                    "region {r}: interior {} classifies into region {}",
-                    reg.interior,
-                    tree.leaf_of_piece(p)
-                ));
+            if tree.leaf_of_piece(p) != r {
+                // Only the regions the segmentation itself reported unconfirmed may fail this.
+                misplaced.push(format!("region {r}: interior {} classifies into region {}", reg.interior, tree.leaf_of_piece(p)));
+                if misplaced.len() > tree.stats.unconfirmed_interiors {
+                    return Err(format!(
+                        "{} leaf interiors lie outside their regions, but only {} were reported unconfirmed: {}",
+                        misplaced.len(),
+                        tree.stats.unconfirmed_interiors,
+                        misplaced.join("; ")
+                    ));
+                }
             }
             let sum: f64 = reg.pieces.iter().map(|&p| tree.pieces[p].area).sum();
             if (sum - reg.area).abs() > 1e-12 {
