@@ -7,13 +7,20 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "trace.glsl"
 
-layout(std430, set = 0, binding = 7) writeonly buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 7) buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 8) writeonly buffer PathIds { uint path_ids[]; };
 layout(std430, set = 0, binding = 9) buffer Counters { uint counters[]; };  // reflection, shadow
 
 // n x n stratified samples per pixel (1: one ray through the centre). With n > 1 (`reference-aa`)
-// the colour is their mean and the path id that of the first sample.
-layout(push_constant) uniform Push { uint samples; } pc;
+// the colour is their mean and the path id that of the first sample. One dispatch traces the
+// sample rows [row_first, row_first + row_count) and adds their sum to the pixel's colour (the
+// first band writes it, the last divides by n x n): on lavapipe a loop of more than about 64
+// traced samples per invocation lost its tail (render::reference::SAMPLES_PER_BAND).
+layout(push_constant) uniform Push {
+    uint samples;
+    uint row_first;
+    uint row_count;
+} pc;
 
 shared uint wg_reflection;
 shared uint wg_shadow;
@@ -31,7 +38,8 @@ void main() {
         uint first_hash = 0u;
         uint reflection_rays = 0u;
         uint shadow_rays = 0u;
-        for (uint sy = 0u; sy < n; ++sy) {
+        uint row_end = min(n, pc.row_first + pc.row_count);
+        for (uint sy = pc.row_first; sy < row_end; ++sy) {
             for (uint sx = 0u; sx < n; ++sx) {
                 PathResult r = trace_path(frame.eye.xyz, primary_dir(sample_ndc(px, sx, sy, n)), frame.size.z);
                 sum += r.color;
@@ -43,8 +51,12 @@ void main() {
             }
         }
         uint index = px.y * frame.size.x + px.x;
-        colors[index] = vec4(sum / float(n * n), 1.0);
-        path_ids[index] = first_hash;
+        if (pc.row_first > 0u) {
+            sum += colors[index].rgb;
+        } else {
+            path_ids[index] = first_hash;
+        }
+        colors[index] = vec4(row_end == n ? sum / float(n * n) : sum, 1.0);
         atomicAdd(wg_reflection, reflection_rays);
         atomicAdd(wg_shadow, shadow_rays);
     }

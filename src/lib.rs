@@ -10,6 +10,7 @@ pub mod geometry;
 pub mod gpu;
 pub mod meshgen;
 pub mod occluders;
+pub mod output;
 pub mod render;
 pub mod scene;
 pub mod segment;

@@ -2,7 +2,8 @@
 
 use anyhow::{bail, Context, Result};
 use beamseg::gpu::{Gpu, GpuOptions};
-use beamseg::render::image::{atomic_write_bytes, write_color_image, write_id_image, write_rgba8};
+use beamseg::output::{install_signal_cleanup, ImageFormat, Outputs};
+use beamseg::render::image::{atomic_write_bytes, id_color, stage_color_image, stage_rgba8};
 use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
 use beamseg::scene::{load_scene, Effects, Scene};
 use beamseg::segment::export::{region_map_rgba, write_svg};
@@ -12,6 +13,9 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
+
+/// Largest region map `segment --png` makes (CPU memory: 4 bytes a pixel plus the ids): 8k x 8k.
+const MAX_REGION_MAP_PIXELS: u64 = 8192 * 8192;
 
 /// Deepest ray-tree level any command accepts (the scene format's limit too).
 const MAX_LEVEL: u32 = 64;
@@ -139,7 +143,7 @@ struct RenderArgs {
     /// Render mode.
     #[arg(long, value_enum, default_value = "reference")]
     mode: Mode,
-    /// Image size WIDTHxHEIGHT, or several separated by commas: one segmentation serves them all,
+    /// Image size WIDTHxHEIGHT, or several separated by commas: one segmentation per aspect ratio serves them,
     /// and each size gets its own file (NAME-WxH.png).
     #[arg(long, default_value = "512x512", value_parser = parse_size, value_delimiter = ',')]
     size: Vec<(u32, u32)>,
@@ -202,6 +206,7 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn,naga=error")).init();
     let cli = Cli::parse();
+    install_signal_cleanup();
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
@@ -389,10 +394,32 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     if args.path_ids.is_some() && mode != Mode::Reference {
         bail!("--path-ids is written by the reference tracer; use --mode regions for the region map");
     }
+    // Every output of the run is checked before any GPU work, and all are committed together at
+    // the end (beamseg::output): a failure leaves every existing file as it was.
+    let several = args.size.len() > 1;
+    let mut outputs = Outputs::new(&scene.sources);
+    for &(width, height) in &args.size {
+        let path = sized_path(&args.out, width, height, several);
+        outputs.plan(&path)?;
+        ImageFormat::of(&path)?;
+        if let Some(p) = &args.path_ids {
+            let q = sized_path(p, width, height, several);
+            outputs.plan(&q)?;
+            if ImageFormat::of(&q)? != ImageFormat::Png {
+                bail!("--path-ids {}: the path-id map is a false-colour PNG", q.display());
+            }
+        }
+    }
+    if let Some(p) = &args.stats {
+        outputs.plan(p)?;
+    }
     let gpu = open_gpu(device)?;
+    for &(width, height) in &args.size {
+        beamseg::render::check_size(&gpu, width, height, mode.bytes_per_pixel())
+            .with_context(|| format!("--size {width}x{height}"))?;
+    }
     let effects = args.effects.effects(&scene, level);
     let mut renderer = Renderer::new(&gpu, &scene, effects).context("uploading the scene")?;
-    let several = args.size.len() > 1;
     let mut all_stats = Vec::new();
     for &(width, height) in &args.size {
         let out = renderer
@@ -412,16 +439,15 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
         }
         let path = sized_path(&args.out, width, height, several);
         match mode {
-            Mode::Regions => write_rgba8(&path, width, height, out.rgba8.clone())?,
-            Mode::Flat
-                if !out.rgba8.is_empty() && !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) =>
-            {
-                write_rgba8(&path, width, height, out.rgba8.clone())?
+            Mode::Regions => stage_rgba8(&mut outputs, &path, width, height, out.rgba8.clone())?,
+            Mode::Flat if !out.rgba8.is_empty() && ImageFormat::of(&path)? == ImageFormat::Png => {
+                stage_rgba8(&mut outputs, &path, width, height, out.rgba8.clone())?
             }
-            _ => write_color_image(&path, width, height, &out.colors)?,
+            _ => stage_color_image(&mut outputs, &path, width, height, &out.colors)?,
         }
         if let Some(p) = &args.path_ids {
-            write_id_image(&sized_path(p, width, height, several), width, height, &out.ids)?;
+            let ids: Vec<u8> = out.ids.iter().flat_map(|&i| id_color(i)).collect();
+            stage_rgba8(&mut outputs, &sized_path(p, width, height, several), width, height, ids)?;
         }
         if let Some(cov) = &out.coverage {
             let never = cov.iter().filter(|&&c| c == 0).count();
@@ -459,8 +485,10 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
         if several {
             v["renders"] = serde_json::to_value(&all_stats)?;
         }
-        atomic_write_bytes(p, serde_json::to_string_pretty(&v)?.as_bytes())?;
+        let text = serde_json::to_string_pretty(&v)?;
+        outputs.stage(p, |tmp| std::fs::write(tmp, &text))?;
     }
+    outputs.commit()?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -470,15 +498,26 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
     let effects = args.effects.effects(&scene, level);
     let (width, height) = args.size;
     let params = SegmentParams::new(f64::from(width) / f64::from(height), effects.level);
+    let mut outputs = Outputs::new(&scene.sources);
+    for p in [&args.svg, &args.png, &args.stats].into_iter().flatten() {
+        outputs.plan(p)?;
+    }
+    if let Some(p) = &args.png {
+        ImageFormat::of(p)?;
+        // The region map is made on the CPU: bound it as the renderer's buffers are bounded.
+        if u64::from(width) * u64::from(height) > MAX_REGION_MAP_PIXELS {
+            bail!("--size {width}x{height}: a region map of more than {MAX_REGION_MAP_PIXELS} pixels is refused");
+        }
+    }
     let tree = segment(&scene, &params);
     let st = &tree.stats;
     if let Some(p) = &args.svg {
         let mut svg = Vec::new();
         write_svg(&tree, &mut svg).with_context(|| format!("writing {}", p.display()))?;
-        atomic_write_bytes(p, &svg)?;
+        outputs.stage(p, |tmp| std::fs::write(tmp, &svg))?;
     }
     if let Some(p) = &args.png {
-        write_rgba8(p, width, height, region_map_rgba(&tree, width, height))?;
+        stage_rgba8(&mut outputs, p, width, height, region_map_rgba(&tree, width, height))?;
     }
     if let Some(p) = &args.stats {
         let mut v = serde_json::to_value(st)?;
@@ -487,8 +526,10 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
         v["level_used"] = json!(effects.level);
         v["aspect"] = json!(params.aspect);
         v["area_threshold"] = json!(params.area_threshold);
-        atomic_write_bytes(p, serde_json::to_string_pretty(&v)?.as_bytes())?;
+        let text = serde_json::to_string_pretty(&v)?;
+        outputs.stage(p, |tmp| std::fs::write(tmp, &text))?;
     }
+    outputs.commit()?;
     println!(
         "{}: {} leaves ({} pieces), regions per level {:?}, max level reached {}, refused splits {} (area {:.3e}), {:.2} ms",
         args.scene.display(),

@@ -46,7 +46,15 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
                 if r.mode == "reference" {
                     assert!((r.speedup - 1.0).abs() < 1e-12);
                 } else {
-                    assert!(r.speedup < 1.0, "reference-aa (2x2) must cost more than the reference: {}x", r.speedup);
+                    // Its speed-up is a measured ratio (no timing claim here); its rays are exact:
+                    // 2 x 2 primary samples per pixel.
+                    assert!(r.speedup.is_finite() && r.speedup > 0.0, "reference-aa speed-up {}", r.speedup);
+                    let plain = report
+                        .records
+                        .iter()
+                        .find(|q| q.mode == "reference" && (q.width, q.height) == (r.width, r.height))
+                        .expect("the reference row");
+                    assert_eq!(r.rays[0], 4 * plain.rays[0], "reference-aa primary rays at 2x2");
                 }
             }
             mode => {

@@ -38,7 +38,7 @@ fn bad_invocations_fail_clearly_without_partial_files() {
         (
             &["render", SCENE, "--size", "16x16", "--out", "/nonexistent-dir/out.png"],
             &[],
-            "cannot write /nonexistent-dir/out.png",
+            "output `/nonexistent-dir/out.png`: its directory `/nonexistent-dir` is not usable",
         ),
         (
             &["render", SCENE, "--size", "16x16", "--out", out_s],

@@ -1,8 +1,9 @@
 //! Writing renders to files: 8-bit sRGB PNG, linear float EXR, false-colour path-id maps.
-//! Files are written to a temporary name beside the target and renamed, so a failure never
-//! leaves a partial file behind.
+//! Files go through [`crate::output`]: a temporary beside the target, renamed into place when
+//! complete, so a failure never leaves a partial file behind.
 
 use super::RenderError;
+use crate::output::{ImageFormat, Outputs};
 use std::path::Path;
 
 /// The sRGB transfer function applied to a linear value in [0, 1].
@@ -32,27 +33,74 @@ pub fn id_color(id: u32) -> [u8; 4] {
     [(h >> 24) as u8 | 0x30, (h >> 12) as u8 | 0x30, (h >> 4) as u8 | 0x30, 255]
 }
 
-/// Writes `colors` to `path`: EXR (linear float) when the extension is `exr`, else 8-bit sRGB PNG.
+/// Writes `colors` to `path`: EXR (linear float) for `.exr`, 8-bit sRGB PNG for `.png`; any other
+/// extension is an error (see [`crate::output::ImageFormat`]).
 pub fn write_color_image(
     path: &Path,
     width: u32,
     height: u32,
     colors: &[[f32; 4]],
 ) -> Result<(), RenderError> {
-    let is_exr = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-    if is_exr {
-        let flat: Vec<f32> = colors.iter().flatten().copied().collect();
-        let img = image::Rgba32FImage::from_raw(width, height, flat).ok_or_else(|| size_error(path))?;
-        atomic_write(path, |tmp| img.save_with_format(tmp, image::ImageFormat::OpenExr))
-    } else {
-        write_rgba8(path, width, height, to_srgb8(colors))
+    let mut out = Outputs::default();
+    stage_color_image(&mut out, path, width, height, colors)?;
+    out.commit().map_err(output_error)
+}
+
+/// Stages `colors` as output `path` of `out` (see [`write_color_image`]).
+pub fn stage_color_image(
+    out: &mut Outputs,
+    path: &Path,
+    width: u32,
+    height: u32,
+    colors: &[[f32; 4]],
+) -> Result<(), RenderError> {
+    match ImageFormat::of(path).map_err(output_error)? {
+        ImageFormat::Exr => {
+            let flat: Vec<f32> = colors.iter().flatten().copied().collect();
+            let img = image::Rgba32FImage::from_raw(width, height, flat).ok_or_else(|| size_error(path))?;
+            out.stage(path, |tmp| img.save_with_format(tmp, image::ImageFormat::OpenExr)).map_err(output_error)
+        }
+        ImageFormat::Png => stage_rgba8(out, path, width, height, to_srgb8(colors)),
     }
 }
 
-/// Writes raw RGBA8 bytes as PNG.
+/// Stages 8-bit sRGB RGBA bytes as output `path` of `out`: PNG for `.png`, the linear float
+/// equivalent for `.exr`.
+pub fn stage_rgba8(out: &mut Outputs, path: &Path, width: u32, height: u32, rgba: Vec<u8>) -> Result<(), RenderError> {
+    match ImageFormat::of(path).map_err(output_error)? {
+        ImageFormat::Png => {
+            let img = image::RgbaImage::from_raw(width, height, rgba).ok_or_else(|| size_error(path))?;
+            out.stage(path, |tmp| img.save_with_format(tmp, image::ImageFormat::Png)).map_err(output_error)
+        }
+        ImageFormat::Exr => {
+            let colors: Vec<[f32; 4]> = rgba
+                .chunks_exact(4)
+                .map(|c| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), f32::from(c[3]) / 255.0])
+                .collect();
+            stage_color_image(out, path, width, height, &colors)
+        }
+    }
+}
+
+/// The linear value of an 8-bit sRGB value.
+pub fn srgb_to_linear(v: u8) -> f32 {
+    let x = f32::from(v) / 255.0;
+    if x <= 0.040_45 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn output_error(e: crate::output::OutputError) -> RenderError {
+    RenderError::Output { path: e.path, message: e.message }
+}
+
+/// Writes raw 8-bit sRGB RGBA bytes (PNG, or float EXR by the extension).
 pub fn write_rgba8(path: &Path, width: u32, height: u32, rgba: Vec<u8>) -> Result<(), RenderError> {
-    let img = image::RgbaImage::from_raw(width, height, rgba).ok_or_else(|| size_error(path))?;
-    atomic_write(path, |tmp| img.save_with_format(tmp, image::ImageFormat::Png))
+    let mut out = Outputs::default();
+    stage_rgba8(&mut out, path, width, height, rgba)?;
+    out.commit().map_err(output_error)
 }
 
 /// Writes a false-colour PNG of per-pixel ids.
@@ -67,31 +115,13 @@ fn size_error(path: &Path) -> RenderError {
     }
 }
 
-/// Runs `write` on a temporary file next to `path`, then renames it into place.
+/// Runs `write` on a temporary file beside `path`, then renames it into place (through
+/// [`crate::output`]: regular files only, symlinks written through, modes kept).
 pub fn atomic_write(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), image::ImageError>,
 ) -> Result<(), RenderError> {
-    let err = |message: String| RenderError::Output { path: path.to_owned(), message };
-    let name = path.file_name().ok_or_else(|| err("not a file name".into()))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    let ext = path.extension().map(|e| e.to_owned());
-    // `image` picks the encoder from the format argument, but keep the extension for clarity.
-    let tmp = match ext {
-        Some(e) => tmp.with_extension(e),
-        None => tmp,
-    };
-    if let Err(e) = write(&tmp) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(err(e.to_string()));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        err(e.to_string())
-    })
+    crate::output::write_file(path, &[], write).map_err(output_error)
 }
 
 /// Writes bytes atomically (for JSON statistics and SVG).

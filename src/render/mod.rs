@@ -124,8 +124,13 @@ pub fn check_size(gpu: &Gpu, width: u32, height: u32, bytes_per_pixel: u64) -> R
         )));
     }
     let groups = gpu.info().max_compute_work_group_count;
-    if width.div_ceil(8) > groups[0] || height.div_ceil(8) > groups[1] {
-        return Err(bad(format!("exceeds the device's dispatch limit of {groups:?} workgroups of 8x8")));
+    // Per-pixel passes dispatch rows of 64 x 1 (exact) or tiles of 8 x 8: one workgroup row per
+    // pixel row is the most any pass needs.
+    if width.div_ceil(8) > groups[0] || height > groups[1] {
+        return Err(bad(format!(
+            "exceeds the device's dispatch limit of {groups:?} workgroups (at most {} columns of 8 and {} rows)",
+            groups[0], groups[1]
+        )));
     }
     Ok(())
 }

@@ -22,6 +22,11 @@ pub struct Rendered {
     pub passes: Vec<PassTiming>,
 }
 
+/// Most samples one invocation of the tracer traces per pixel in one dispatch: on lavapipe a
+/// longer loop of traced samples lost its tail (`reference-aa` at `--aa 9` and above rendered too
+/// few shadow rays: 29% of boxes-40's pixels wrong at `--aa 16`); 64 (8 x 8) was measured right.
+pub const SAMPLES_PER_BAND: u32 = 64;
+
 /// Renders `scene` with `samples` x `samples` rays per pixel (1: one ray through the centre),
 /// simulating `effects` down to `effects.level`.
 pub fn render_reference(
@@ -43,13 +48,21 @@ pub fn render_reference(
     let counters = gpu.buffer("counters", 16)?;
     let pipeline = gpu.pipeline("trace_reference", &spec_constants(scene, effects))?;
     let buffers = gscene.bind(&frame, &[&colors, &path_ids, &counters]);
-    let passes = gpu.run(&[Pass {
-        name: "trace_reference",
-        pipeline: &pipeline,
-        buffers: &buffers,
-        push: bytemuck::cast_slice(&[samples.max(1)]),
-        threads: [width, height, 1],
-    }])?;
+    let n = samples.max(1);
+    // Bands of sample rows, each at most SAMPLES_PER_BAND samples per pixel.
+    let rows = (SAMPLES_PER_BAND / n).max(1);
+    let pushes: Vec<[u32; 3]> = (0..n).step_by(rows as usize).map(|first| [n, first, rows]).collect();
+    let bands: Vec<Pass> = pushes
+        .iter()
+        .map(|push| Pass {
+            name: "trace_reference",
+            pipeline: &pipeline,
+            buffers: &buffers,
+            push: bytemuck::cast_slice(push),
+            threads: [width, height, 1],
+        })
+        .collect();
+    let passes = gpu.run(&bands)?;
     let c: Vec<u32> = counters.read();
     Ok(Rendered {
         width,

@@ -114,6 +114,15 @@ impl Mode {
         Mode::ALL.into_iter().find(|m| m.name() == name)
     }
 
+    /// Bytes per pixel of the mode's largest per-image GPU buffer (colours: 16; ids or packed
+    /// colours: 4), for [`super::check_size`].
+    pub fn bytes_per_pixel(self) -> u64 {
+        match self {
+            Mode::Flat | Mode::Regions => 4,
+            _ => 16,
+        }
+    }
+
     /// Whether the mode works from the segmentation.
     pub fn is_segmented(self) -> bool {
         !matches!(self, Mode::Reference | Mode::ReferenceAa)

@@ -240,7 +240,10 @@ impl<'a> Builder<'a> {
                 ),
             ));
         }
-        Ok(Scene { camera, settings, lights, materials, faces, objects, warnings })
+        // The files this scene was read from: outputs must never replace them.
+        let mut sources = vec![self.ctx.file.to_owned()];
+        sources.extend(raw.object.iter().filter_map(|o| o.file.as_ref().map(|f| self.ctx.dir.join(f.get_ref()))));
+        Ok(Scene { camera, settings, lights, materials, faces, objects, warnings, sources })
     }
 
     /// `[camera]`, with a frame that [`Camera::view`] can build without NaN.

@@ -246,6 +246,9 @@ pub struct Scene {
     pub objects: Vec<ObjectInfo>,
     /// Non-fatal findings of the loader (e.g. dropped zero-area faces).
     pub warnings: Vec<String>,
+    /// The files the scene was read from (the scene file, then its meshes); empty for scenes
+    /// built in code.
+    pub sources: Vec<std::path::PathBuf>,
 }
 
 impl Scene {

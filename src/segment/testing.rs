@@ -95,6 +95,7 @@ pub fn empty_scene(camera: Camera) -> Scene {
         faces: Vec::new(),
         objects: Vec::new(),
         warnings: Vec::new(),
+        sources: Vec::new(),
     }
 }
 

@@ -1,0 +1,195 @@
+//! Output files are safe (src/output.rs): the renderer never replaces an input, a device, a FIFO
+//! or a directory; writes through symlinks; keeps modes; refuses unknown formats and two outputs
+//! with one name; checks every output before rendering and commits all or nothing; concurrent
+//! writers never mix; and no temporary file is ever left behind.
+
+use std::os::unix::fs::{FileTypeExt, PermissionsExt};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+const SCENE: &str = "scenes/cube-mirror.toml";
+
+/// Runs beamseg from the repository root: (exit code, stderr).
+fn beamseg(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_beamseg"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// A fast render to `out` with extra arguments.
+fn render(out: &Path, extra: &[&str]) -> (i32, String) {
+    let mut args = vec!["render", SCENE, "--mode", "flat", "--size", "32x32", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    beamseg(&args)
+}
+
+/// Names in `dir` that look like beamseg temporaries.
+fn temporaries(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect()
+}
+
+fn is_png(p: &Path) -> Option<(u32, u32)> {
+    image::open(p).ok().map(|i| (i.width(), i.height()))
+}
+
+fn copy_scene(dir: &Path) -> PathBuf {
+    let p = dir.join("scene.toml");
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join(SCENE), &p).unwrap();
+    p
+}
+
+#[test]
+fn inputs_are_never_overwritten_by_path_or_by_link() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = copy_scene(dir.path());
+    let before = std::fs::read(&scene).unwrap();
+    let s = scene.to_str().unwrap();
+    let link = dir.path().join("link.png");
+    std::os::unix::fs::symlink(&scene, &link).unwrap();
+    let hard = dir.path().join("hard.png");
+    std::fs::hard_link(&scene, &hard).unwrap();
+    for out in [s.to_string(), link.to_str().unwrap().to_string(), hard.to_str().unwrap().to_string()] {
+        let (code, err) = beamseg(&["render", s, "--size", "16x16", "--out", &out]);
+        assert_ne!(code, 0, "--out {out} over the input must fail");
+        assert!(err.contains("input of this run"), "--out {out}: {err}");
+        assert_eq!(std::fs::read(&scene).unwrap(), before, "--out {out} changed the scene");
+    }
+    let (code, err) = beamseg(&["render", s, "--size", "16x16", "--out", "x.png", "--stats", s]);
+    assert!(code != 0 && err.contains("input of this run"), "--stats over the scene: {err}");
+    assert_eq!(std::fs::read(&scene).unwrap(), before);
+    assert!(temporaries(dir.path()).is_empty());
+}
+
+#[test]
+fn devices_fifos_and_directories_are_refused_and_left_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.png");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let sub = dir.path().join("sub.png");
+    std::fs::create_dir(&sub).unwrap();
+    for (target, what) in [(PathBuf::from("/dev/null"), "a device"), (fifo.clone(), "a FIFO"), (sub.clone(), "a directory")] {
+        let (code, err) = render(&target, &[]);
+        assert!(code != 0 && err.contains(what), "--out {}: exit {code}, {err}", target.display());
+    }
+    assert!(std::fs::metadata("/dev/null").unwrap().file_type().is_char_device(), "/dev/null was replaced");
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    assert!(std::fs::metadata(&sub).unwrap().is_dir());
+    assert!(temporaries(dir.path()).is_empty());
+}
+
+#[test]
+fn symlinks_are_written_through_and_modes_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let real = dir.path().join("real.png");
+    std::fs::write(&real, b"old").unwrap();
+    std::fs::set_permissions(&real, std::fs::Permissions::from_mode(0o444)).unwrap();
+    let link = dir.path().join("link.png");
+    std::os::unix::fs::symlink("real.png", &link).unwrap();
+    let (code, err) = render(&link, &[]);
+    assert_eq!(code, 0, "{err}");
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link was replaced");
+    assert_eq!(is_png(&real), Some((32, 32)), "the linked file holds the image");
+    let mode = std::fs::metadata(&real).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o444, "mode {mode:o} not kept");
+    let dangling = dir.path().join("dangling.png");
+    std::os::unix::fs::symlink("nowhere/x.png", &dangling).unwrap();
+    let (code, err) = render(&dangling, &[]);
+    assert!(code != 0 && err.contains("symlink"), "dangling link: {err}");
+    assert!(temporaries(dir.path()).is_empty());
+}
+
+#[test]
+fn formats_duplicates_and_unwritable_outputs_fail_before_anything_is_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.png");
+    std::fs::write(&out, b"keep me").unwrap();
+    let o = out.to_str().unwrap();
+    let jpg = dir.path().join("x.jpg");
+    let none = dir.path().join("noext");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["render", SCENE, "--size", "16x16", "--out", jpg.to_str().unwrap()], "unknown image format"),
+        (vec!["render", SCENE, "--size", "16x16", "--out", none.to_str().unwrap()], "no file extension"),
+        (vec!["render", SCENE, "--size", "16x16", "--out", o, "--path-ids", o], "same file"),
+        (vec!["render", SCENE, "--size", "16x16", "--out", o, "--stats", "/nonexistent-dir/s.json"], "not usable"),
+        (vec!["render", SCENE, "--size", "16x16,16x100000", "--mode", "exact", "--out", o], "16x100000"),
+        (vec!["segment", SCENE, "--png", o, "--size", "65536x65536"], "refused"),
+    ];
+    for (args, want) in cases {
+        let (code, err) = beamseg(&args);
+        assert!(code != 0 && err.contains(want), "{args:?}: exit {code}, want {want:?} in: {err}");
+        assert_eq!(std::fs::read(&out).unwrap(), b"keep me", "{args:?} replaced the existing output");
+    }
+    assert!(!jpg.exists() && !none.exists());
+    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names.len(), 1, "only the kept file remains: {names:?}");
+}
+
+#[test]
+fn regions_mode_writes_a_real_exr() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.exr");
+    let (code, err) = beamseg(&["render", SCENE, "--mode", "regions", "--size", "24x16", "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "not an OpenEXR file (magic {:x?})", &bytes[..4]);
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (24, 16));
+}
+
+#[test]
+fn concurrent_writers_never_mix_and_leave_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("same.png");
+    let o = out.to_str().unwrap().to_string();
+    for round in 0..10 {
+        let spawn = |size: &str| {
+            Command::new(env!("CARGO_BIN_EXE_beamseg"))
+                .args(["render", SCENE, "--mode", "flat", "--size", size, "--out", &o])
+                .current_dir(env!("CARGO_MANIFEST_DIR"))
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap()
+        };
+        let (mut a, mut b) = (spawn("40x40"), spawn("56x56"));
+        let (ra, rb) = (a.wait().unwrap(), b.wait().unwrap());
+        assert!(ra.success() && rb.success(), "round {round}: {ra} {rb}");
+        let size = is_png(&out);
+        assert!(size == Some((40, 40)) || size == Some((56, 56)), "round {round}: the file is {size:?}");
+        let len = std::fs::metadata(&out).unwrap().len();
+        let reencoded = image::open(&out).unwrap();
+        assert!(len > 0 && reencoded.width() > 0);
+        assert!(temporaries(dir.path()).is_empty(), "round {round}: {:?}", temporaries(dir.path()));
+    }
+}
+
+#[test]
+fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.png");
+    std::fs::write(&out, b"old").unwrap();
+    for delay_ms in [50u64, 200, 400] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_beamseg"))
+            .args(["render", "scenes/boxes-40.toml", "--mode", "reference", "--size", "768x768", "--out"])
+            .arg(&out)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+        let status = child.wait().unwrap();
+        let content = std::fs::read(&out).unwrap();
+        assert!(
+            content == b"old" || is_png(&out) == Some((768, 768)),
+            "after SIGTERM at {delay_ms} ms ({status}): neither the old file nor a whole image"
+        );
+        assert!(temporaries(dir.path()).is_empty(), "after SIGTERM at {delay_ms} ms: {:?}", temporaries(dir.path()));
+    }
+}
