@@ -922,3 +922,83 @@ file = "huge.obj"
     let msg = err.to_string();
     assert!(msg.contains("huge") && msg.contains(&beamseg::scene::MAX_FACES.to_string()), "{msg}");
 }
+
+/// The dynamic range the f32 GPU arithmetic supports, as families of scenes: coordinates beyond
+/// ±1e12 (vertices after transforms, eye, look_at, lights), faces below 1e-6 of the scene seen
+/// from the eye (a box scaled by 1e-16 beside a floor, a unit box seen from 1e11 away), fields of
+/// view beyond 179 degrees. Each is refused with the element and the reason; the edges of the
+/// range are accepted.
+#[test]
+fn scenes_beyond_the_f32_dynamic_range_are_refused_by_name() {
+    let floor = "\n[[object]]\ntype = \"plate\"\nname = \"floor\"\nmaterial = \"red\"\nsize = [4.0, 4.0]\n";
+    let bx = |extra: &str| format!("\n[[object]]\ntype = \"box\"\nname = \"b\"\nmaterial = \"red\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n{extra}\n");
+    let with_camera = |eye: &str, fov: &str| PRELUDE.replace("eye = [4.0, 3.0, 6.0]", eye).replace("fov = 45.0", fov);
+    let refused: Vec<(String, &str)> = vec![
+        (format!("{PRELUDE}{}\n[[light]]\nposition = [1e39, 0.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n", bx("")), "light #0"),
+        (format!("{PRELUDE}{}\n[[light]]\nposition = [0.0, 2e12, 0.0]\nintensity = [1.0, 1.0, 1.0]\n", bx("")), "too far out"),
+        (format!("{PRELUDE}{}", bx("translate = [1e13, 0.0, 0.0]")), "object \"b\""),
+        (format!("{}{}", with_camera("eye = [1e17, 3.0, 6.0]", "fov = 45.0"), bx("")), "camera"),
+        (format!("{PRELUDE}{floor}{}", bx("scale = 1e-16")), "too small"),
+        (format!("{PRELUDE}{floor}{}", bx("scale = 1e-7")), "too small"),
+        (format!("{}{}", with_camera("eye = [1e11, 3.0, 6.0]", "fov = 45.0"), bx("")), "too small"),
+        (format!("{}{}", with_camera("eye = [4.0, 3.0, 6.0]", "fov = 179.9999"), bx("")), "camera.fov"),
+        (format!("{}{}", with_camera("eye = [4.0, 3.0, 6.0]", "fov = 179.5"), bx("")), "179"),
+    ];
+    for (text, want) in &refused {
+        let e = parse_err(text).to_string();
+        assert!(e.contains(want), "want {want:?} in: {e}");
+    }
+    // The edges of the range load.
+    parse_ok(&format!("{PRELUDE}{floor}{}", bx("scale = 1e-5")));
+    parse_ok(&format!("{}{}", with_camera("eye = [4.0, 3.0, 6.0]", "fov = 179.0"), bx("")));
+    parse_ok(&format!("{}{}", with_camera("eye = [1e5, 3.0, 6.0]", "fov = 45.0"), bx("")));
+}
+
+/// Rotation angles are reduced mod 360 in f64 before the radians: `1e20` degrees (exactly 280 mod
+/// 360) gives the faces of `280`, and `360 + 30` those of `30`.
+#[test]
+fn huge_rotation_angles_are_reduced_exactly() {
+    let text = |deg: &str| {
+        format!("{PRELUDE}\n[[object]]\ntype = \"box\"\nmaterial = \"red\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 2.0, 3.0]\nrotate = [{deg}, 0.0, 0.0]\n")
+    };
+    for (big, small) in [("1e20", "280.0"), ("390.0", "30.0"), ("-1e20", "-280.0")] {
+        let (a, b) = (parse_ok(&text(big)), parse_ok(&text(small)));
+        for (fa, fb) in a.faces.iter().zip(&b.faces) {
+            for (va, vb) in fa.vertices.iter().zip(&fb.vertices) {
+                assert!((*va - *vb).length() < 1e-12, "rotate {big} vs {small}: {va} vs {vb}");
+            }
+        }
+    }
+}
+
+/// A face of more vertices than the limit is refused before it is split or segmented.
+#[test]
+fn faces_with_too_many_vertices_are_refused() {
+    let n = beamseg::scene::MAX_FACE_VERTICES + 1;
+    let verts: Vec<String> = (0..n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            format!("[{:?}, {:?}, 0.0]", a.cos(), a.sin())
+        })
+        .collect();
+    let text = format!("{PRELUDE}\n[[object]]\ntype = \"quad\"\nname = \"disc\"\nmaterial = \"red\"\nvertices = [{}]\n", verts.join(", "));
+    let e = parse_err(&text).to_string();
+    assert!(e.contains("object \"disc\"") && e.contains(&format!("{n} vertices")), "{e}");
+}
+
+/// Inputs are read only from regular files, within a size limit: `/dev/zero` and a FIFO as the
+/// scene or as a mesh are refused at once (no hang, no gigabytes), naming the file.
+#[test]
+fn inputs_must_be_regular_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.obj");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    for path in [Path::new("/dev/zero"), fifo.as_path()] {
+        let e = load_scene(path).unwrap_err().to_string();
+        assert!(e.contains("not a regular file") && e.contains(&path.display().to_string()), "{e}");
+        let scene = dir.path().join("s.toml");
+        std::fs::write(&scene, format!("{PRELUDE}\n[[object]]\ntype = \"mesh\"\nmaterial = \"red\"\nfile = \"{}\"\n", path.display())).unwrap();
+        let e = load_scene(&scene).unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "mesh {}: {e}", path.display());
+    }
+}

@@ -20,10 +20,56 @@ use toml::Spanned;
 
 /// Reads and parses the scene file at `path`; relative OBJ paths are resolved against its directory.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
+    let bytes = read_input(path, MAX_SCENE_BYTES).map_err(|e| {
         SceneError::new(path, SceneErrorKind::Io, format!("cannot read scene file `{}`: {e}", path.display()))
     })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        SceneError::new(path, SceneErrorKind::Io, format!("scene file `{}` is not UTF-8 text: {e}", path.display()))
+    })?;
     parse_scene(&text, path)
+}
+
+/// Most vertices one face may have: the loader's convex splitting and the segmentation's clipping
+/// cost grows with it (a 10,000-vertex quad took 1 GB and a concave one over a minute).
+pub const MAX_FACE_VERTICES: usize = 4096;
+
+/// Widest vertical field of view accepted, in degrees.
+pub const MAX_FOV: f64 = 179.0;
+
+/// Largest coordinate magnitude accepted anywhere (vertices after transforms, camera, lights):
+/// beyond it `f32` arithmetic on the GPU (squared distances, plane offsets) would overflow or lose
+/// every digit.
+pub const MAX_COORD: f64 = 1e12;
+
+/// Smallest face diameter accepted, relative to the scene's size seen from the eye (the extent of
+/// the faces' box plus the eye's distance from it): below it the face is narrower than `f32`
+/// rounding of the positions around it, and neither the segmentation nor the GPU could place it.
+pub const MIN_REL_FACE: f64 = 1e-6;
+
+/// Largest scene file read (TOML): 256 MiB.
+pub const MAX_SCENE_BYTES: u64 = 256 << 20;
+
+/// Largest mesh file read (OBJ): 2 GiB (a 2,000,000-face OBJ, the face limit, is about 100 MB).
+pub const MAX_MESH_BYTES: u64 = 2 << 30;
+
+/// Reads an input file: only a regular file (after symlinks), and at most `limit` bytes, so that
+/// `/dev/zero`, a FIFO or a growing file never hangs or exhausts memory.
+pub(crate) fn read_input(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file (a device, FIFO or directory): refused".into());
+    }
+    if meta.len() > limit {
+        return Err(format!("{} bytes, more than the limit of {limit}", meta.len()));
+    }
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(limit + 1).read_to_end(&mut bytes).map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(format!("grew past the limit of {limit} bytes while being read"));
+    }
+    Ok(bytes)
 }
 
 /// Parses scene text; `file` names it in messages and anchors relative OBJ paths.
@@ -162,6 +208,18 @@ impl<'a> Builder<'a> {
             for f in &mesh.faces {
                 let face_el = format!("{element} face {}", f.label);
                 let span = f.span.clone().unwrap_or_else(|| obj.kind.span());
+                if f.idx.len() > MAX_FACE_VERTICES {
+                    return Err(self.ctx.err(
+                        SceneErrorKind::OutOfRange,
+                        &face_el,
+                        Some(span),
+                        format!(
+                            "a face of {} vertices; beamseg accepts at most {MAX_FACE_VERTICES} per face \
+                             (split it, or give the mesh as triangles)",
+                            f.idx.len()
+                        ),
+                    ));
+                }
                 let pts: Vec<DVec3> = f.idx.iter().map(|&i| mesh.vertices[i]).collect();
                 match polygon::clean_face(&pts) {
                     Ok(c) => faces.extend(c.pieces.into_iter().map(|vertices| Face {
@@ -240,6 +298,7 @@ impl<'a> Builder<'a> {
                 ),
             ));
         }
+        self.check_range(&camera, &lights, &faces, &objects)?;
         // The files this scene was read from: outputs must never replace them.
         let mut sources = vec![self.ctx.file.to_owned()];
         sources.extend(raw.object.iter().filter_map(|o| o.file.as_ref().map(|f| self.ctx.dir.join(f.get_ref()))));
@@ -247,15 +306,69 @@ impl<'a> Builder<'a> {
     }
 
     /// `[camera]`, with a frame that [`Camera::view`] can build without NaN.
+    /// The dynamic range `f32` GPU arithmetic supports: every coordinate within [`MAX_COORD`],
+    /// and every face at least [`MIN_REL_FACE`] of the scene's size seen from the eye.
+    fn check_range(
+        &self,
+        camera: &Camera,
+        lights: &[Light],
+        faces: &[Face],
+        objects: &[ObjectInfo],
+    ) -> Result<(), SceneError> {
+        let far = |v: DVec3| v.abs().max_element() > MAX_COORD;
+        let range_err = |element: &str, what: String| {
+            self.ctx.err(
+                SceneErrorKind::OutOfRange,
+                element,
+                None,
+                format!("{what}; beamseg computes in f32 on the GPU and supports coordinates within ±{MAX_COORD:e}"),
+            )
+        };
+        if far(camera.eye) || far(camera.look_at) {
+            return Err(range_err("camera", format!("eye {} / look_at {} is too far out", camera.eye, camera.look_at)));
+        }
+        for (i, l) in lights.iter().enumerate() {
+            if far(l.position) {
+                return Err(range_err(&locate::light_element(i), format!("position {} is too far out", l.position)));
+            }
+        }
+        let (lo, hi) = crate::scene::faces_bounds(faces);
+        let face_name = |f: &Face| locate::object_element(Some(&objects[f.object].name), None, f.object);
+        if let Some(f) = faces.iter().find(|f| f.vertices.iter().any(|&v| far(v))) {
+            return Err(range_err(&face_name(f), "a vertex is too far out (after the transform)".into()));
+        }
+        // The scene's size seen from the eye: the faces' box, plus how far the eye is from it.
+        let extent = (hi - lo).length();
+        let eye_gap = (camera.eye - camera.eye.clamp(lo, hi)).length();
+        let size = extent + eye_gap;
+        let min_face = MIN_REL_FACE * size;
+        if let Some(f) = faces.iter().find(|f| face_diameter(f) < min_face) {
+            return Err(self.ctx.err(
+                SceneErrorKind::OutOfRange,
+                &face_name(f),
+                None,
+                format!(
+                    "a face {:.3e} across is too small beside a scene {size:.3e} across seen from the eye \
+                     (f32 keeps about 7 digits: faces must be at least {MIN_REL_FACE:e} of that); scale the \
+                     small object up or move the eye closer",
+                    face_diameter(f)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn camera(&self, raw: &RawScene) -> Result<Camera, SceneError> {
         let c = raw.camera.get_ref();
         let fov = *c.fov.get_ref();
-        if !(fov > 0.0 && fov < 180.0) {
+        // Up to 179 degrees: wider, the screen half-height tan(fov/2) exceeds 1e2 and the f32
+        // projection of a pixel loses its precision (179.9999 painted the frame one colour).
+        if !(fov > 0.0 && fov <= MAX_FOV) {
             return Err(self.ctx.err(
                 SceneErrorKind::OutOfRange,
                 "camera.fov",
                 Some(c.fov.span()),
-                format!("`fov` = {fov} must be in (0, 180) degrees"),
+                format!("`fov` = {fov} must be in (0, {MAX_FOV}] degrees"),
             ));
         }
         let eye = DVec3::from(*c.eye.get_ref());
@@ -461,4 +574,12 @@ fn is_convex_solid(faces: &[Face]) -> bool {
     let (lo, hi) = faces_bounds(faces);
     let tol = 1e-9 * (hi - lo).length();
     faces.iter().all(|f| faces.iter().flat_map(|g| &g.vertices).all(|&v| f.plane.distance(v) <= tol))
+}
+
+/// Diagonal of the bounding box of `f` (between its diameter and √3 times it; linear time).
+fn face_diameter(f: &Face) -> f64 {
+    let (lo, hi) = f.vertices.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), &v| {
+        (lo.min(v), hi.max(v))
+    });
+    (hi - lo).length()
 }

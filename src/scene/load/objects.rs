@@ -398,7 +398,7 @@ fn obj_mesh(
     let file = require(ctx, &obj.file, "file", kind, element, obj)?;
     let path = ctx.dir.join(file.get_ref());
     let obj_err = |msg: String| ctx.err(SceneErrorKind::ObjFile, element, Some(file.span()), msg);
-    let bytes = std::fs::read(&path)
+    let bytes = super::read_input(&path, super::MAX_MESH_BYTES)
         .map_err(|e| obj_err(format!("cannot read OBJ file `{}`: {e}", path.display())))?;
     // The struct update keeps this compiling when another crate turns on tobj's optional fields.
     #[allow(clippy::needless_update)]
@@ -497,7 +497,9 @@ fn transform(ctx: &Ctx<'_>, obj: &RawObject, element: &str, mesh: &mut Mesh) -> 
         None => DVec3::ONE,
     };
     let deg = |v: &Option<V3>| v.as_ref().map_or(DVec3::ZERO, |v| DVec3::from(*v.get_ref()));
+    // Reduced mod 360 in f64 first (exact): 1e20 degrees is exactly 280, but its radians are not.
     let r = deg(&obj.rotate);
+    let r = DVec3::new(r.x % 360.0, r.y % 360.0, r.z % 360.0);
     let rot = DMat3::from_rotation_z(r.z.to_radians())
         * DMat3::from_rotation_y(r.y.to_radians())
         * DMat3::from_rotation_x(r.x.to_radians());
