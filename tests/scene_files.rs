@@ -1002,3 +1002,32 @@ fn inputs_must_be_regular_files() {
         assert!(e.contains("not a regular file"), "mesh {}: {e}", path.display());
     }
 }
+
+/// Arrays must have exactly the length their key takes: extra or missing numbers in a point, a
+/// colour, a size or a base point are errors at the value's line and column, naming the element
+/// and both lengths (serde's fixed arrays used to drop extra elements silently).
+#[test]
+fn arrays_of_the_wrong_length_are_errors() {
+    let bx = "\n[[object]]\ntype = \"box\"\nmaterial = \"red\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n";
+    let cases: Vec<(String, &str, &str)> = vec![
+        (PRELUDE.replace("eye = [4.0, 3.0, 6.0]", "eye = [4.0, 3.0, 6.0, 999.0]") + bx, "camera.eye", "of 3 numbers, found 4"),
+        (PRELUDE.replace("color = [0.8, 0.2, 0.2]", "color = [0.8, 0.2, 0.2, 0.5]") + bx, "inline.toml:9:9: material \"red\"", "found 4"),
+        (PRELUDE.replace("look_at = [0.0, 0.0, 0.0]", "look_at = [0.0, 0.0]") + bx, "look_at", "found 2"),
+        (format!("{PRELUDE}\n[[object]]\ntype = \"plate\"\nmaterial = \"red\"\nsize = [1.0, 2.0, 3.0]\n"), "inline.toml:18:8: object \"plate#0\"", "of 2 numbers, found 3"),
+        (
+            format!("{PRELUDE}\n[[object]]\ntype = \"prism\"\nmaterial = \"red\"\nheight = 1.0\nbase = [[0.0, 0.0], [1.0, 0.0, 5.0], [0.0, 1.0]]\n"),
+            "object \"prism#0\"",
+            "found 3",
+        ),
+        (
+            format!("{PRELUDE}\n[[object]]\ntype = \"quad\"\nmaterial = \"red\"\nvertices = [[0.0, 0.0, 0.0], [1.0, 0.0], [0.0, 1.0, 0.0]]\n"),
+            "object \"quad#0\"",
+            "found 2",
+        ),
+        (format!("{PRELUDE}{bx}translate = [1.0, 2.0, 3.0, 4.0]\n"), "object \"box#0\"", "found 4"),
+    ];
+    for (text, key, want) in &cases {
+        let e = parse_err(text).to_string();
+        assert!(e.contains(key) && e.contains(want), "want {key:?} and {want:?} in: {e}");
+    }
+}

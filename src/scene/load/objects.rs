@@ -135,7 +135,7 @@ pub(super) fn build(ctx: &Ctx<'_>, obj: &RawObject, element: &str) -> Result<Mes
         }
         "plate" => {
             let size = require(ctx, &obj.size, "size", kind, element, obj)?;
-            let [w, d] = *size.get_ref();
+            let [w, d] = size.get_ref().0;
             if !(w > 0.0 && d > 0.0) {
                 return Err(ctx.err(
                     SceneErrorKind::OutOfRange,
@@ -272,7 +272,7 @@ fn prism(
     let mut pts: Vec<[f64; 2]> = Vec::new();
     for p in base.get_ref() {
         if pts.last() != Some(p.get_ref()) {
-            pts.push(*p.get_ref());
+            pts.push(p.get_ref().0);
         }
     }
     while pts.len() > 1 && pts.first() == pts.last() {

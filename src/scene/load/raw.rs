@@ -6,8 +6,42 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use toml::Spanned;
 
+/// Exactly `N` numbers: a TOML array of another length (`eye = [1, 2, 3, 4]`) is an error, where
+/// serde's fixed-size arrays would silently drop the extra elements.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Exact<const N: usize>(pub [f64; N]);
+
+impl<'de, const N: usize> Deserialize<'de> for Exact<N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        let n = v.len();
+        v.try_into()
+            .map(Exact)
+            .map_err(|_| serde::de::Error::custom(format!("expected an array of {N} numbers, found {n}")))
+    }
+}
+
+impl From<Exact<3>> for glam::DVec3 {
+    fn from(v: Exact<3>) -> Self {
+        glam::DVec3::from(v.0)
+    }
+}
+
+impl From<Exact<2>> for glam::DVec2 {
+    fn from(v: Exact<2>) -> Self {
+        glam::DVec2::from(v.0)
+    }
+}
+
+impl<const N: usize> std::ops::Deref for Exact<N> {
+    type Target = [f64; N];
+    fn deref(&self) -> &[f64; N] {
+        &self.0
+    }
+}
+
 /// Three numbers with their span.
-pub(super) type V3 = Spanned<[f64; 3]>;
+pub(super) type V3 = Spanned<Exact<3>>;
 /// A string with its span.
 pub(super) type Str = Spanned<String>;
 
@@ -77,7 +111,7 @@ pub(super) struct RawMaterial {
 #[serde(untagged, expecting = "a number or an array of three numbers")]
 pub(super) enum RawScale {
     Uniform(f64),
-    Axes([f64; 3]),
+    Axes(Exact<3>),
 }
 
 /// One `[[object]]`: the union of every kind's keys; which are allowed is checked per kind.
@@ -100,13 +134,13 @@ pub(super) struct RawObject {
     // polyhedron; signed so that a negative index is a bad index, not a type error
     pub faces: Option<IndexFaces>,
     // plate
-    pub size: Option<Spanned<[f64; 2]>>,
+    pub size: Option<Spanned<Exact<2>>>,
     pub thickness: Option<Spanned<f64>>,
     // plate, prism
     pub side_material: Option<Str>,
     // prism
     pub cap_material: Option<Str>,
-    pub base: Option<Spanned<Vec<Spanned<[f64; 2]>>>>,
+    pub base: Option<Spanned<Vec<Spanned<Exact<2>>>>>,
     pub height: Option<Spanned<f64>>,
     // mesh
     pub file: Option<Str>,
