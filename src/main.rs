@@ -134,6 +134,10 @@ struct SegmentArgs {
     /// Use every level asked for even where no path can reach it (for comparison).
     #[arg(long, value_enum, default_value = "auto")]
     effects: EffectsChoice,
+    /// Most pieces the segmentation may make (its memory: up to about 3 KB a piece); past it the
+    /// deeper mirror levels are left unsegmented, with a warning.
+    #[arg(long, default_value_t = beamseg::segment::DEFAULT_MAX_PIECES)]
+    max_pieces: usize,
 }
 
 #[derive(clap::Args)]
@@ -172,6 +176,10 @@ struct RenderArgs {
     /// default such renders trace, and say so on stderr and in the stats' `fallback`).
     #[arg(long)]
     no_fallback: bool,
+    /// Most pieces a segmentation may make (its memory: up to about 3 KB a piece); past it the
+    /// deeper mirror levels are not segmented and the render traces every pixel instead.
+    #[arg(long, default_value_t = beamseg::segment::DEFAULT_MAX_PIECES)]
+    max_pieces: usize,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -420,6 +428,7 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     }
     let effects = args.effects.effects(&scene, level);
     let mut renderer = Renderer::new(&gpu, &scene, effects).context("uploading the scene")?;
+    renderer.set_max_pieces(args.max_pieces);
     let mut all_stats = Vec::new();
     for &(width, height) in &args.size {
         let out = renderer
@@ -497,7 +506,10 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
     let level = level_of(&scene, args.level)?;
     let effects = args.effects.effects(&scene, level);
     let (width, height) = args.size;
-    let params = SegmentParams::new(f64::from(width) / f64::from(height), effects.level);
+    let params = SegmentParams {
+        max_pieces: args.max_pieces,
+        ..SegmentParams::new(f64::from(width) / f64::from(height), effects.level)
+    };
     let mut outputs = Outputs::new(&scene.sources);
     for p in [&args.svg, &args.png, &args.stats].into_iter().flatten() {
         outputs.plan(p)?;
@@ -511,6 +523,9 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
     }
     let tree = segment(&scene, &params);
     let st = &tree.stats;
+    if let Some(why) = &st.truncated {
+        eprintln!("warning: the segmentation {why} (--max-pieces)");
+    }
     if let Some(p) = &args.svg {
         let mut svg = Vec::new();
         write_svg(&tree, &mut svg).with_context(|| format!("writing {}", p.display()))?;

@@ -155,7 +155,7 @@ fn a_mesh_of_faces_each_below_the_threshold_still_hides_what_is_behind_it() {
             );
         }
     }
-    let params = SegmentParams { aspect: 1.0, max_level: 1, area_threshold: 1e-4 };
+    let params = SegmentParams { area_threshold: 1e-4, ..SegmentParams::new(1.0, 1) };
     let tree = segment(&s, &params);
     let mesh: f64 = tree.regions.iter().filter(|r| r.face.is_some_and(|f| f > 0)).map(|r| r.area).sum();
     let wall: f64 = tree.regions.iter().filter(|r| r.face == Some(0)).map(|r| r.area).sum();

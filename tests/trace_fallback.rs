@@ -83,3 +83,33 @@ fn shipped_scenes_never_fall_back() {
         }
     });
 }
+
+/// A closed box of mirrors with the eye inside, at level 64, under a piece limit of 3,000 (below
+/// the density rule's minimum, so only the limit can make it trace).
+/// Claims: the segmentation stops at the limit (bounded memory), says where, and still tiles the
+/// screen exactly once; `exact` then traces every pixel and equals the reference.
+#[test]
+fn a_piece_limit_bounds_deep_mirror_recursion_and_the_render_traces() {
+    use beamseg::segment::{segment, SegmentParams};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/stab-mirror-box.toml");
+    let scene = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let params = SegmentParams { max_pieces: 3_000, ..SegmentParams::new(1.0, 64) };
+    let tree = segment(&scene, &params);
+    let why = tree.stats.truncated.as_deref().expect("level 64 needs more than 3,000 pieces");
+    assert!(why.contains("3000") && tree.stats.max_level_reached < 64, "{why}");
+    // The last level may finish its started steps: the bound is the limit plus one step's pieces.
+    assert!(tree.pieces.len() < 10_000, "{} pieces under a limit of 3,000", tree.pieces.len());
+    for (x, y) in [(0.1f32, 0.2f32), (-0.7, 0.4), (0.93, -0.88)] {
+        let p = tree.classify(x, y);
+        assert!(tree.piece_contains(p, x, y), "({x}, {y}) is not in the piece the walk finds");
+    }
+    with_gpu(|gpu| {
+        let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 64)).expect("renderer");
+        r.set_max_pieces(3_000);
+        let exact = r.render(Mode::Exact, 48, 48, &RenderOptions::default()).expect("exact");
+        let why = exact.stats.fallback.as_deref().expect("a truncated segmentation is not rendered");
+        assert!(why.contains("stopped short"), "{why}");
+        let reference = r.render(Mode::Reference, 48, 48, &RenderOptions::default()).expect("reference");
+        assert!(exact.colors == reference.colors, "the traced image differs from the reference");
+    });
+}

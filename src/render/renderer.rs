@@ -222,12 +222,26 @@ pub struct Renderer<'a> {
     gscene: GpuScene,
     effects: Effects,
     segmented: HashMap<u64, Segmented>,
+    max_pieces: usize,
 }
 
 impl<'a> Renderer<'a> {
     /// Uploads `scene`; `effects` says what to simulate and to which level.
     pub fn new(gpu: &'a Gpu, scene: &'a Scene, effects: Effects) -> Result<Self, RenderError> {
-        Ok(Self { gpu, scene, gscene: GpuScene::upload(gpu, scene)?, effects, segmented: HashMap::new() })
+        Ok(Self {
+            gpu,
+            scene,
+            gscene: GpuScene::upload(gpu, scene)?,
+            effects,
+            segmented: HashMap::new(),
+            max_pieces: crate::segment::DEFAULT_MAX_PIECES,
+        })
+    }
+
+    /// Bounds the pieces (and so the memory) of the segmentations made from now on (see
+    /// `SegmentParams::max_pieces`).
+    pub fn set_max_pieces(&mut self, max_pieces: usize) {
+        self.max_pieces = max_pieces;
     }
 
     /// The effects being simulated.
@@ -245,7 +259,8 @@ impl<'a> Renderer<'a> {
         let key = aspect.to_bits();
         if !self.segmented.contains_key(&key) {
             let start = Instant::now();
-            let tree = segment(self.scene, &SegmentParams::new(aspect, self.effects.level));
+            let params = SegmentParams { max_pieces: self.max_pieces, ..SegmentParams::new(aspect, self.effects.level) };
+            let tree = segment(self.scene, &params);
             let segment_ms = start.elapsed().as_secs_f64() * 1e3;
             let regions = GpuRegions::upload(self.gpu, &tree)?;
             let shading = shade_leaves(self.gpu, &self.gscene, self.scene, &regions, aspect, &self.effects)?;
@@ -302,13 +317,23 @@ impl<'a> Renderer<'a> {
                 self.ensure_segmented(aspect)?;
                 let pieces = self.tree(aspect).map_or(0, |t| t.pieces.len());
                 stats.fallback = trace_fallback(mode, pieces, pixels, false);
-                if stats.fallback.is_some() {
-                    // The segmentation was made for nothing: charge it here.
-                    if let Some(seg) = self.segmented.get_mut(&aspect.to_bits()) {
-                        if !seg.used {
-                            seg.used = true;
-                            stats.segment_ms = seg.segment_ms;
-                        }
+            }
+            if stats.fallback.is_none() && mode != Mode::Regions {
+                // A segmentation cut short by its piece limit is not the scene's at this level:
+                // trace instead.
+                if let Some(why) = self.tree(aspect).and_then(|t| t.stats.truncated.as_ref()) {
+                    stats.fallback = Some(format!(
+                        "the segmentation {why}, so every pixel is traced as in {} mode",
+                        mode.ground_truth().name()
+                    ));
+                }
+            }
+            if stats.fallback.is_some() {
+                // A segmentation made for nothing is charged to the render that made it.
+                if let Some(seg) = self.segmented.get_mut(&aspect.to_bits()) {
+                    if !seg.used {
+                        seg.used = true;
+                        stats.segment_ms = seg.segment_ms;
                     }
                 }
             }

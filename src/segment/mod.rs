@@ -70,18 +70,25 @@ pub struct SegmentParams {
     pub max_level: u32,
     /// Smallest piece a cut may leave, as a fraction of the screen area (see the module docs).
     pub area_threshold: f64,
+    /// Most work pieces the segmentation makes (a bound on its memory, about 3 KB a piece at
+    /// most): past it, no further mirror beam is opened; the mirror regions left unexpanded stay
+    /// leaves and [`SegmentStats::truncated`] says so (renderers then trace per pixel).
+    pub max_pieces: usize,
 }
+
+/// Default [`SegmentParams::max_pieces`]: 1,000,000 (about 1 to 3 GB at most).
+pub const DEFAULT_MAX_PIECES: usize = 1_000_000;
 
 impl Default for SegmentParams {
     fn default() -> Self {
-        SegmentParams { aspect: 1.0, max_level: 3, area_threshold: DEFAULT_AREA_THRESHOLD }
+        SegmentParams { aspect: 1.0, max_level: 3, area_threshold: DEFAULT_AREA_THRESHOLD, max_pieces: DEFAULT_MAX_PIECES }
     }
 }
 
 impl SegmentParams {
     /// Parameters with the default area threshold.
     pub fn new(aspect: f64, max_level: u32) -> Self {
-        SegmentParams { aspect, max_level, area_threshold: DEFAULT_AREA_THRESHOLD }
+        SegmentParams { aspect, max_level, area_threshold: DEFAULT_AREA_THRESHOLD, max_pieces: DEFAULT_MAX_PIECES }
     }
 
     /// For a scene at its own `max_level`.
@@ -98,7 +105,7 @@ impl SegmentParams {
         } else {
             DEFAULT_AREA_THRESHOLD
         };
-        SegmentParams { aspect, max_level: self.max_level.max(1), area_threshold }
+        SegmentParams { aspect, max_level: self.max_level.max(1), area_threshold, max_pieces: self.max_pieces.max(1) }
     }
 }
 

@@ -23,18 +23,30 @@ pub(crate) struct OpenSet {
     cells: Vec<Vec<u32>>,
     /// Open pieces registered in each cell.
     live: Vec<u32>,
-    /// Per piece: the cell range it is registered in while open (`x0, y0, x1, y1`, inclusive).
-    member: Vec<Option<[u16; 4]>>,
+    /// Per piece: the cell range it is registered in while open (`x0, y0, x1, y1`, inclusive), and
+    /// the stamp of the last query that reported it (so that a query reports each piece once).
+    /// Pieces made during the step (index `base` on) are kept by offset; the few older ones (the
+    /// step's initial open set) in a map, so that a step costs nothing per piece of the whole
+    /// segmentation (a deep mirror recursion runs thousands of small steps).
+    recent: Vec<Slot>,
+    older: std::collections::HashMap<usize, Slot>,
+    base: usize,
     /// Number of open pieces.
     count: usize,
-    /// Query stamps per piece, so that a query reports each piece once.
-    stamp: Vec<u32>,
     query: u32,
 }
 
+/// What the set knows of one piece.
+#[derive(Clone, Copy, Debug, Default)]
+struct Slot {
+    member: Option<[u16; 4]>,
+    stamp: u32,
+}
+
 impl OpenSet {
-    /// An empty set for pieces inside `bounds`, with about `g` x `g` cells.
-    pub fn new(bounds: (DVec2, DVec2), g: usize) -> OpenSet {
+    /// An empty set for pieces inside `bounds`, with about `g` x `g` cells; pieces numbered from
+    /// `base` on are expected to be made during the step.
+    pub fn new(bounds: (DVec2, DVec2), g: usize, base: usize) -> OpenSet {
         let g = g.clamp(1, 256);
         let ext = (bounds.1 - bounds.0).max(DVec2::splat(1e-300));
         OpenSet {
@@ -43,10 +55,31 @@ impl OpenSet {
             g,
             cells: vec![Vec::new(); g * g],
             live: vec![0; g * g],
-            member: Vec::new(),
+            recent: Vec::new(),
+            older: std::collections::HashMap::new(),
+            base,
             count: 0,
-            stamp: Vec::new(),
             query: 0,
+        }
+    }
+
+    fn slot(&self, p: usize) -> Slot {
+        if p >= self.base {
+            self.recent.get(p - self.base).copied().unwrap_or_default()
+        } else {
+            self.older.get(&p).copied().unwrap_or_default()
+        }
+    }
+
+    fn slot_mut(&mut self, p: usize) -> &mut Slot {
+        if p >= self.base {
+            let i = p - self.base;
+            if i >= self.recent.len() {
+                self.recent.resize(i + 1, Slot::default());
+            }
+            &mut self.recent[i]
+        } else {
+            self.older.entry(p).or_default()
         }
     }
 
@@ -63,7 +96,7 @@ impl OpenSet {
 
     /// Whether piece `p` is open.
     pub fn contains(&self, p: usize) -> bool {
-        self.member.get(p).is_some_and(Option::is_some)
+        self.slot(p).member.is_some()
     }
 
     /// Cell range covered by `b`, clamped to the grid.
@@ -79,11 +112,7 @@ impl OpenSet {
 
     /// Opens piece `p` with box `b`.
     pub fn insert(&mut self, p: usize, b: &(DVec2, DVec2)) {
-        if p >= self.member.len() {
-            self.member.resize(p + 1, None);
-            self.stamp.resize(p + 1, 0);
-        }
-        if self.member[p].is_some() {
+        if self.contains(p) {
             return;
         }
         let r = self.range(b);
@@ -94,13 +123,14 @@ impl OpenSet {
                 self.live[c] += 1;
             }
         }
-        self.member[p] = Some(r);
+        self.slot_mut(p).member = Some(r);
         self.count += 1;
     }
 
     /// Closes piece `p` (no effect if it is not open).
     pub fn remove(&mut self, p: usize) {
-        let Some(r) = self.member.get_mut(p).and_then(Option::take) else { return };
+        let Some(r) = self.slot(p).member else { return };
+        self.slot_mut(p).member = None;
         for y in r[1]..=r[3] {
             for x in r[0]..=r[2] {
                 self.live[y as usize * self.g + x as usize] -= 1;
@@ -115,7 +145,8 @@ impl OpenSet {
         out.clear();
         self.query = self.query.wrapping_add(1);
         if self.query == 0 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.recent.iter_mut().for_each(|s| s.stamp = 0);
+            self.older.values_mut().for_each(|s| s.stamp = 0);
             self.query = 1;
         }
         let r = self.range(b);
@@ -126,18 +157,20 @@ impl OpenSet {
                     self.cells[c].clear();
                     continue;
                 }
-                let member = &self.member;
-                let cell = &mut self.cells[c];
+                let mut cell = std::mem::take(&mut self.cells[c]);
                 if cell.len() > 2 * self.live[c] as usize {
-                    cell.retain(|&p| member[p as usize].is_some());
+                    cell.retain(|&p| self.contains(p as usize));
                 }
                 for &p in cell.iter() {
                     let p = p as usize;
-                    if member[p].is_some() && self.stamp[p] != self.query {
-                        self.stamp[p] = self.query;
+                    let q = self.query;
+                    let slot = self.slot_mut(p);
+                    if slot.member.is_some() && slot.stamp != q {
+                        slot.stamp = q;
                         out.push(p);
                     }
                 }
+                self.cells[c] = cell;
             }
         }
         out.sort_unstable();
@@ -154,7 +187,7 @@ impl OpenSet {
                 }
                 for &p in &self.cells[c] {
                     let p = p as usize;
-                    if self.member[p].is_some() && crate::geometry::polygon::bbox_overlap(b, &bbox_of(p)) {
+                    if self.contains(p) && crate::geometry::polygon::bbox_overlap(b, &bbox_of(p)) {
                         return true;
                     }
                 }
@@ -165,7 +198,9 @@ impl OpenSet {
 
     /// Every open piece, ascending; the set is left empty.
     pub fn drain(&mut self) -> Vec<usize> {
-        let open: Vec<usize> = (0..self.member.len()).filter(|&p| self.member[p].is_some()).collect();
+        let mut open: Vec<usize> = self.older.iter().filter(|(_, s)| s.member.is_some()).map(|(&p, _)| p).collect();
+        open.sort_unstable();
+        open.extend((0..self.recent.len()).filter(|&i| self.recent[i].member.is_some()).map(|i| i + self.base));
         for &p in &open {
             self.remove(p);
         }
@@ -183,7 +218,7 @@ mod tests {
 
     #[test]
     fn queries_find_exactly_the_open_pieces_near_a_box() {
-        let mut s = OpenSet::new(bx(-1.0, -1.0, 1.0, 1.0), 8);
+        let mut s = OpenSet::new(bx(-1.0, -1.0, 1.0, 1.0), 8, 1);
         let boxes = [bx(-1.0, -1.0, -0.5, -0.5), bx(0.6, 0.6, 0.9, 0.9), bx(-1.0, -1.0, 1.0, 1.0)];
         for (i, b) in boxes.iter().enumerate() {
             s.insert(i, b);

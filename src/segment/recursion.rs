@@ -51,6 +51,22 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         let (mut n_regions, mut n_pieces) = (0, 0);
         let mut next = Vec::new();
         for task in tasks {
+            if cuts.pieces.len() > params.max_pieces {
+                // The bound on memory: this mirror region stays a leaf (its path ends in the
+                // mirror at this depth), and so do the rest of the level's.
+                stats.truncated.get_or_insert_with(|| {
+                    format!(
+                        "stopped short of level {} (of {}): {} pieces made, more than the limit of {}; \
+                         mirror regions from level {} on are leaves",
+                        level,
+                        params.max_level,
+                        cuts.pieces.len(),
+                        params.max_pieces,
+                        level - 1
+                    )
+                });
+                continue;
+            }
             let claims = visible(scene, bsp, &task.beam, &mut cuts, task.open);
             for claim in claims {
                 let idx = regions.len();

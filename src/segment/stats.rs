@@ -35,4 +35,6 @@ pub struct SegmentStats {
     /// Regions whose interior point could not be confirmed inside its piece by `side` in `f32`
     /// (pieces thinner than the `f32` spacing); the centroid is used for them.
     pub unconfirmed_interiors: usize,
+    /// Why the segmentation stopped short of `max_level` (the piece limit was reached), if it did.
+    pub truncated: Option<String>,
 }

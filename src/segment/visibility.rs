@@ -55,7 +55,7 @@ pub(crate) fn visible(
     let bounds = union_bbox(cuts, &open);
     // About one cell per few visible faces: a mesh gets a fine grid, a box scene a coarse one.
     let g = ((bsp.fragments.len() as f64).sqrt() / 2.0).ceil() as usize;
-    let mut open_set = OpenSet::new(bounds, g.clamp(2, 64));
+    let mut open_set = OpenSet::new(bounds, g.clamp(2, 64), cuts.pieces.len());
     for &p in &open {
         open_set.insert(p, &cuts.pieces[p].bbox);
     }
