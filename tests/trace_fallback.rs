@@ -108,7 +108,7 @@ fn a_piece_limit_bounds_deep_mirror_recursion_and_the_render_traces() {
         r.set_max_pieces(3_000);
         let exact = r.render(Mode::Exact, 48, 48, &RenderOptions::default()).expect("exact");
         let why = exact.stats.fallback.as_deref().expect("a truncated segmentation is not rendered");
-        assert!(why.contains("stopped short"), "{why}");
+        assert!(why.contains("stopped at level"), "{why}");
         let reference = r.render(Mode::Reference, 48, 48, &RenderOptions::default()).expect("reference");
         assert!(exact.colors == reference.colors, "the traced image differs from the reference");
     });

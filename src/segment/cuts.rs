@@ -43,6 +43,9 @@ pub(crate) struct Cuts {
     pub threshold: f64,
     /// Refused splits and their area (NDC units).
     pub refused: (usize, f64),
+    /// Bytes held by the pieces' polygons and constraint lists (what bounds the segmentation's
+    /// memory: a constraint list grows by one entry per cut above the piece).
+    pub bytes: usize,
 }
 
 impl Cuts {
@@ -64,6 +67,7 @@ impl Cuts {
             root: LEAF,
             threshold,
             refused: (0, 0.0),
+            bytes: 0,
         }
     }
 
@@ -89,6 +93,9 @@ impl Cuts {
             None => self.root = node,
             Some((n, s)) => self.nodes[n as usize].children[s as usize] = node,
         }
+        let held = |c: usize, v: usize| std::mem::size_of::<WorkPiece>() + 8 * c + 16 * v;
+        let depth = self.pieces[p].constraints.len() + 1;
+        self.bytes += held(depth, other.len()) + 8 + 16 * kept.len().saturating_sub(self.pieces[p].polygon.len());
         let mut oc = self.pieces[p].constraints.clone();
         oc.push((li, !keep));
         let piece = &mut self.pieces[p];

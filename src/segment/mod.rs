@@ -74,21 +74,28 @@ pub struct SegmentParams {
     /// most): past it, no further mirror beam is opened; the mirror regions left unexpanded stay
     /// leaves and [`SegmentStats::truncated`] says so (renderers then trace per pixel).
     pub max_pieces: usize,
+    /// Most bytes the pieces' polygons and constraint lists and the regions may hold (the bulk of
+    /// a segmentation's memory; the process peaks at about 2 to 3 times this): past it, as past
+    /// `max_pieces`, no further mirror beam is opened.
+    pub max_bytes: usize,
 }
+
+/// Default [`SegmentParams::max_bytes`]: 512 MiB.
+pub const DEFAULT_MAX_BYTES: usize = 512 << 20;
 
 /// Default [`SegmentParams::max_pieces`]: 1,000,000 (about 1 to 3 GB at most).
 pub const DEFAULT_MAX_PIECES: usize = 1_000_000;
 
 impl Default for SegmentParams {
     fn default() -> Self {
-        SegmentParams { aspect: 1.0, max_level: 3, area_threshold: DEFAULT_AREA_THRESHOLD, max_pieces: DEFAULT_MAX_PIECES }
+        SegmentParams { aspect: 1.0, max_level: 3, area_threshold: DEFAULT_AREA_THRESHOLD, max_pieces: DEFAULT_MAX_PIECES, max_bytes: DEFAULT_MAX_BYTES }
     }
 }
 
 impl SegmentParams {
     /// Parameters with the default area threshold.
     pub fn new(aspect: f64, max_level: u32) -> Self {
-        SegmentParams { aspect, max_level, area_threshold: DEFAULT_AREA_THRESHOLD, max_pieces: DEFAULT_MAX_PIECES }
+        SegmentParams { aspect, max_level, area_threshold: DEFAULT_AREA_THRESHOLD, max_pieces: DEFAULT_MAX_PIECES, max_bytes: DEFAULT_MAX_BYTES }
     }
 
     /// For a scene at its own `max_level`.
@@ -105,7 +112,7 @@ impl SegmentParams {
         } else {
             DEFAULT_AREA_THRESHOLD
         };
-        SegmentParams { aspect, max_level: self.max_level.max(1), area_threshold, max_pieces: self.max_pieces.max(1) }
+        SegmentParams { aspect, max_level: self.max_level.max(1), area_threshold, max_pieces: self.max_pieces.max(1), max_bytes: self.max_bytes }
     }
 }
 

@@ -41,6 +41,7 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     let mut region_pieces: Vec<Vec<usize>> = Vec::new();
     let mut stats = SegmentStats { bsp_fragments: bsp.fragments.len(), ..Default::default() };
 
+    let mut region_bytes = 0usize;
     let mut tasks =
         vec![Task { parent: None, beam: Beam::primary(&view, tol), unfold: Unfold::IDENTITY, open: vec![0] }];
     for level in 1..=params.max_level {
@@ -51,17 +52,19 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         let (mut n_regions, mut n_pieces) = (0, 0);
         let mut next = Vec::new();
         for task in tasks {
-            if cuts.pieces.len() > params.max_pieces {
+            if cuts.pieces.len() > params.max_pieces || cuts.bytes + region_bytes > params.max_bytes {
                 // The bound on memory: this mirror region stays a leaf (its path ends in the
                 // mirror at this depth), and so do the rest of the level's.
                 stats.truncated.get_or_insert_with(|| {
                     format!(
-                        "stopped short of level {} (of {}): {} pieces made, more than the limit of {}; \
-                         mirror regions from level {} on are leaves",
+                        "stopped at level {} (of {}): {} pieces holding {} MiB made, past the limit of \
+                         {} pieces or {} MiB; mirror regions from level {} on may be leaves",
                         level,
                         params.max_level,
                         cuts.pieces.len(),
+                        (cuts.bytes + region_bytes) >> 20,
                         params.max_pieces,
+                        params.max_bytes >> 20,
                         level - 1
                     )
                 });
@@ -96,6 +99,9 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
                         });
                     }
                 }
+                // A deep mirror recursion holds far more regions than leaf pieces (1.5 million
+                // regions for 243,000 pieces in a closed mirror box at level 50): count them too.
+                region_bytes += std::mem::size_of::<Region>() + 4 * path.len() + 16 * claim.pieces.len();
                 regions.push(Region {
                     level,
                     face: claim.face,
@@ -115,7 +121,9 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         stats.regions_per_level.push(n_regions);
         stats.pieces_per_level.push(n_pieces);
         stats.ms_per_level.push(tl.elapsed().as_secs_f64() * 1e3);
-        stats.max_level_reached = level;
+        if n_regions > 0 {
+            stats.max_level_reached = level;
+        }
         tasks = next;
     }
 
@@ -155,6 +163,7 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     stats.refused_splits = cuts.refused.0;
     stats.refused_split_area = cuts.refused.1 / super::SCREEN_AREA;
     stats.lines = cuts.lines.len();
+    stats.piece_bytes = cuts.bytes + region_bytes;
     stats.total_ms = t0.elapsed().as_secs_f64() * 1e3;
     RegionTree { lines: cuts.lines.lines, regions, pieces, leaves, stats, params, cut_root, cut_nodes }
 }

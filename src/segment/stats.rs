@@ -35,6 +35,9 @@ pub struct SegmentStats {
     /// Regions whose interior point could not be confirmed inside its piece by `side` in `f32`
     /// (pieces thinner than the `f32` spacing); the centroid is used for them.
     pub unconfirmed_interiors: usize,
+    /// Bytes the pieces' polygons and constraint lists and the regions held (see
+    /// `SegmentParams::max_bytes`).
+    pub piece_bytes: usize,
     /// Why the segmentation stopped short of `max_level` (the piece limit was reached), if it did.
     pub truncated: Option<String>,
 }
