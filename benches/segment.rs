@@ -3,7 +3,9 @@
 //! * boxes-40 at levels 1 to 4;
 //! * scaling with 100, 1,000 and 10,000 faces (boxes on a grid seen from a low camera): the
 //!   segmentation time should follow the visible regions, not the face count; the BSP build,
-//!   once per scene, is measured apart.
+//!   once per scene, is measured apart;
+//! * meshes: generated spheres of 1,000, 10,000 and 40,000 triangles beside a mirror (targets:
+//!   10,000 in at most 100 ms; the structure's build time per face within 3x across sizes).
 //!
 //! Region and piece counts are printed once per case, before its timings.
 
@@ -88,6 +90,34 @@ fn scaling(c: &mut Criterion) {
     g.finish();
 }
 
+/// The mesh-scale scene (`beamseg::meshgen`: a UV sphere on a floor beside a mirror wall, one
+/// shadow light) with about `n` triangles, written to a temporary directory and loaded.
+fn sphere_scene(n: usize) -> Scene {
+    use beamseg::meshgen::{scene_toml, Mesh, Shape};
+    let dir = tempfile::tempdir().expect("temporary directory");
+    std::fs::write(dir.path().join("m.obj"), Mesh::generate(Shape::Sphere, n).to_obj()).expect("OBJ");
+    let path = dir.path().join("m.toml");
+    std::fs::write(&path, scene_toml("m.obj")).expect("scene");
+    load_scene(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn meshes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("meshes (sphere beside a mirror, level 3)");
+    g.sample_size(10);
+    for n in [1_000usize, 10_000, 40_000] {
+        let scene = sphere_scene(n);
+        describe(&format!("sphere {n}"), &scene, 3);
+        let params = SegmentParams::new(1.0, 3);
+        g.bench_with_input(BenchmarkId::new("segment (with build)", n), &n, |b, _| {
+            b.iter(|| black_box(segment(black_box(&scene), &params)))
+        });
+        g.bench_with_input(BenchmarkId::new("visibility structure build", n), &n, |b, _| {
+            b.iter(|| black_box(WorldBsp::build(black_box(&scene))))
+        });
+    }
+    g.finish();
+}
+
 fn config() -> Criterion {
     // No plots: the plotters backend needs system fonts, which CI machines may lack.
     Criterion::default()
@@ -97,5 +127,5 @@ fn config() -> Criterion {
         .measurement_time(Duration::from_secs(2))
 }
 
-criterion_group! { name = benches; config = config(); targets = cube_mirror, boxes_40, scaling }
+criterion_group! { name = benches; config = config(); targets = cube_mirror, boxes_40, scaling, meshes }
 criterion_main!(benches);
