@@ -98,9 +98,9 @@ struct BenchArgs {
     /// Levels to request, comma separated (default: each scene's max_level).
     #[arg(long, value_delimiter = ',')]
     levels: Vec<u32>,
-    /// Timed repeats per configuration, after one warm-up.
-    #[arg(long, default_value_t = 5)]
-    repeat: usize,
+    /// Timed repeats per configuration, after one warm-up (at least 1).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    repeat: u64,
     /// Samples per pixel side for the -aa modes.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
     aa: u32,
@@ -541,6 +541,7 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
         v["level_used"] = json!(effects.level);
         v["aspect"] = json!(params.aspect);
         v["area_threshold"] = json!(params.area_threshold);
+        v["faces"] = json!(scene.faces.len());
         let text = serde_json::to_string_pretty(&v)?;
         outputs.stage(p, |tmp| std::fs::write(tmp, &text))?;
     }
@@ -575,7 +576,7 @@ fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
     let mut report =
         beamseg::bench::BenchReport { device: String::new(), repeat: 0, aa: 0, records: Vec::new() };
     let configs: usize = scenes.len() * args.levels.len().max(1) * args.sizes.len() * args.modes.len();
-    let bar = indicatif::ProgressBar::new((configs * (args.repeat.max(1) + 1)) as u64);
+    let bar = indicatif::ProgressBar::new((configs as u64) * (args.repeat.max(1) + 1));
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
@@ -587,7 +588,7 @@ fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
             modes: args.modes.clone(),
             sizes: args.sizes.clone(),
             levels,
-            repeat: args.repeat,
+            repeat: args.repeat as usize,
             aa: args.aa,
             all_effects: args.effects == EffectsChoice::All,
         };

@@ -864,14 +864,16 @@ fn huge_coordinates_give_errors_not_nan() {
         "{PRELUDE}\n[[object]]\ntype = \"quad\"\nname = \"huge\"\nmaterial = \"red\"\n\
          vertices = [[0.0, 0.0, 0.0], [1e200, 0.0, 0.0], [0.0, 1e200, 0.0]]\n"
     ));
-    assert_eq!(err.kind, SceneErrorKind::InvalidNumber, "{err}");
-    assert_eq!(err.element.as_deref(), Some("object \"huge\" face 0"));
+    // Beyond the f32 range the GPU supports (scene::MAX_COORD), before any f64 overflow.
+    assert_eq!(err.kind, SceneErrorKind::OutOfRange, "{err}");
+    assert_eq!(err.element.as_deref(), Some("object \"huge\""));
+    assert!(err.to_string().contains("too far out"), "{err}");
 
     let err = parse_err(&format!(
         "{PRELUDE}\n[[object]]\ntype = \"box\"\nname = \"blown-up\"\nmaterial = \"red\"\n\
          min = [0.0, 0.0, 0.0]\nmax = [1e300, 1.0, 1.0]\nscale = 1e300\n"
     ));
-    assert_eq!(err.kind, SceneErrorKind::InvalidNumber, "{err}");
+    assert_eq!(err.kind, SceneErrorKind::OutOfRange, "{err}");
 
     let text = PRELUDE
         .replace("eye = [4.0, 3.0, 6.0]", "eye = [1.7e308, 0.0, 0.0]")
@@ -1029,5 +1031,29 @@ fn arrays_of_the_wrong_length_are_errors() {
     for (text, key, want) in &cases {
         let e = parse_err(text).to_string();
         assert!(e.contains(key) && e.contains(want), "want {key:?} and {want:?} in: {e}");
+    }
+}
+
+/// Messages name the real cause: an empty OBJ and `faces = []` have no faces (not "faces point
+/// inward"), a box scaled by 1e-300 has no volume f64 can hold, a box moved by 1e39 is too far
+/// out (not "not closed"), and a NaN OBJ coordinate is not a number (not an f64 overflow).
+#[test]
+fn messages_name_the_real_cause() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("empty.obj"), "# nothing\n").unwrap();
+    std::fs::write(dir.path().join("nan.obj"), "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n").unwrap();
+    let cases: Vec<(String, &str)> = vec![
+        (format!("{PRELUDE}\n[[object]]\ntype = \"mesh\"\nmaterial = \"red\"\nfile = \"empty.obj\"\n"), "no faces"),
+        (format!("{PRELUDE}\n[[object]]\ntype = \"polyhedron\"\nmaterial = \"red\"\nvertices = []\nfaces = []\n"), "no faces"),
+        (format!("{PRELUDE}\n[[object]]\ntype = \"box\"\nmaterial = \"red\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\nscale = 1e-300\n"), "no volume"),
+        (format!("{PRELUDE}\n[[object]]\ntype = \"box\"\nmaterial = \"red\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\ntranslate = [1e39, 0.0, 0.0]\n"), "too far out"),
+        (format!("{PRELUDE}\n[[object]]\ntype = \"mesh\"\nmaterial = \"red\"\nfile = \"nan.obj\"\n"), "vertex 3"),
+    ];
+    for (text, want) in &cases {
+        let path = dir.path().join("s.toml");
+        std::fs::write(&path, text).unwrap();
+        let e = load_scene(&path).unwrap_err().to_string();
+        assert!(e.contains(want), "want {want:?} in: {e}");
+        assert!(!e.contains("point inward") && !e.contains("not closed") && !e.contains("overflow"), "{e}");
     }
 }

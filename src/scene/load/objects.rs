@@ -418,6 +418,15 @@ fn obj_mesh(
     for model in &models {
         let m = &model.mesh;
         let base = vertices.len();
+        if let Some(k) = m.positions.iter().position(|v| !v.is_finite()) {
+            return Err(obj_err(format!(
+                "OBJ file `{}`: vertex {} of object `{}` has a coordinate that is not a finite number ({})",
+                path.display(),
+                vertices.len() + k / 3 + 1,
+                model.name,
+                m.positions[k]
+            )));
+        }
         vertices
             .extend(m.positions.chunks_exact(3).map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)));
         let nv = m.positions.len() / 3;
@@ -509,6 +518,20 @@ fn transform(ctx: &Ctx<'_>, obj: &RawObject, element: &str, mesh: &mut Mesh) -> 
         for v in &mut mesh.vertices {
             *v = rot * (*v * scale) + t;
         }
+    }
+    // The f32 range of the GPU (see `scene::MAX_COORD`), checked before anything else is derived
+    // from the vertices (a far-out vertex used to be reported as a solid that is "not closed").
+    if let Some(v) = mesh.vertices.iter().find(|v| !(v.abs().max_element() <= super::MAX_COORD)) {
+        return Err(ctx.err(
+            SceneErrorKind::OutOfRange,
+            element,
+            obj.translate.as_ref().map(|t| t.span()).or_else(|| obj.scale.as_ref().map(|s| s.span())),
+            format!(
+                "a vertex lies at {v} after the transform, too far out; beamseg computes in f32 on the GPU \
+                 and supports coordinates within ±{:e}",
+                super::MAX_COORD
+            ),
+        ));
     }
     if scale.x * scale.y * scale.z < 0.0 {
         for f in &mut mesh.faces {
@@ -605,7 +628,21 @@ pub(super) fn check_winding(
             volume += p.dot(q.cross(r)) / 6.0;
         }
     }
-    if volume <= 0.0 {
+    if mesh.faces.is_empty() {
+        return Err(ctx.err(SceneErrorKind::EmptyScene, element, Some(span), "the object has no faces"));
+    }
+    if volume == 0.0 || !volume.is_finite() {
+        return Err(ctx.err(
+            SceneErrorKind::WindingInconsistent,
+            element,
+            Some(span),
+            format!(
+                "the closed solid has no volume to compute ({volume:e}): it is flat, or scaled beyond what \
+                 f64 can hold"
+            ),
+        ));
+    }
+    if volume < 0.0 {
         return Err(ctx.err(
             SceneErrorKind::WindingInconsistent,
             element,
