@@ -280,7 +280,13 @@ fn mesh_command(args: MeshArgs) -> Result<ExitCode> {
         atomic_write_bytes(scene, scene_toml(&obj).as_bytes())
             .with_context(|| format!("cannot write {}", scene.display()))?;
     }
-    println!("{} {}: {} vertices, {} triangles", args.shape, args.out.display(), mesh.vertices.len(), mesh.triangles());
+    println!(
+        "{} {}: {} vertices, {} triangles",
+        args.shape,
+        args.out.display(),
+        mesh.vertices.len(),
+        mesh.triangles()
+    );
     Ok(ExitCode::SUCCESS)
 }
 

@@ -8,8 +8,8 @@
 //! loader recognises it as a solid.
 
 use glam::DVec3;
-use std::fmt::Write;
 use std::f64::consts::PI;
+use std::fmt::Write;
 
 /// A triangle mesh: positions and counter-clockwise (seen from outside) vertex triples.
 #[derive(Clone, Debug, Default)]
@@ -73,7 +73,12 @@ impl Mesh {
     /// The mesh as OBJ text (`v` lines with 9 significant digits, then 1-based `f` lines).
     pub fn to_obj(&self) -> String {
         let mut s = String::with_capacity(self.vertices.len() * 40 + self.triangles.len() * 24);
-        let _ = writeln!(s, "# beamseg meshgen: {} vertices, {} triangles", self.vertices.len(), self.triangles.len());
+        let _ = writeln!(
+            s,
+            "# beamseg meshgen: {} vertices, {} triangles",
+            self.vertices.len(),
+            self.triangles.len()
+        );
         for v in &self.vertices {
             let _ = writeln!(s, "v {:.9} {:.9} {:.9}", v.x, v.y, v.z);
         }

@@ -280,7 +280,9 @@ fn create_temp(named: &Path, target: &Path) -> Result<PathBuf, OutputError> {
     for attempt in 0..16u32 {
         let mut h = RandomState::new().build_hasher();
         h.write_u32(attempt);
-        h.write_u128(std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos()));
+        h.write_u128(
+            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos()),
+        );
         let tmp = dir.join(format!(".{name}.tmp-{}-{:016x}", std::process::id(), h.finish()));
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Ok(_) => {

@@ -155,19 +155,32 @@ fn exact_walk_pass_shades_every_pixel_of_long_spans_on_a_mesh() {
 /// `--aa 16`, too few shadow rays), until the samples were traced in bands.
 #[test]
 fn reference_aa_agrees_with_half_the_samples_at_twice_the_size() {
-    let (_, scene) = shipped_scenes().into_iter().find(|(n, _)| n == "boxes-40").expect("boxes-40 is shipped");
+    let (_, scene) =
+        shipped_scenes().into_iter().find(|(n, _)| n == "boxes-40").expect("boxes-40 is shipped");
     with_gpu(|gpu| {
         let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).unwrap();
         for (n, w) in [(16u32, 24u32), (32, 12)] {
-            let fine = r.render(Mode::ReferenceAa, w, w, &RenderOptions { aa: n, ..RenderOptions::default() }).unwrap();
+            let fine = r
+                .render(Mode::ReferenceAa, w, w, &RenderOptions { aa: n, ..RenderOptions::default() })
+                .unwrap();
             let half = r
-                .render(Mode::ReferenceAa, 2 * w, 2 * w, &RenderOptions { aa: n / 2, ..RenderOptions::default() })
+                .render(
+                    Mode::ReferenceAa,
+                    2 * w,
+                    2 * w,
+                    &RenderOptions { aa: n / 2, ..RenderOptions::default() },
+                )
                 .unwrap();
             let (mut worst, mut off) = (0.0f32, 0);
             for j in 0..w as usize {
                 for i in 0..w as usize {
                     let at = |x: usize, y: usize| half.colors[y * 2 * w as usize + x];
-                    let (a, b, c, d) = (at(2 * i, 2 * j), at(2 * i + 1, 2 * j), at(2 * i, 2 * j + 1), at(2 * i + 1, 2 * j + 1));
+                    let (a, b, c, d) = (
+                        at(2 * i, 2 * j),
+                        at(2 * i + 1, 2 * j),
+                        at(2 * i, 2 * j + 1),
+                        at(2 * i + 1, 2 * j + 1),
+                    );
                     let got = fine.colors[j * w as usize + i];
                     for k in 0..3 {
                         let avg = (a[k] + b[k] + c[k] + d[k]) / 4.0;
@@ -181,7 +194,10 @@ fn reference_aa_agrees_with_half_the_samples_at_twice_the_size() {
             eprintln!("aa {n} at {w}: worst {worst:.2e}, {off} channels off, shadow rays {rf} vs {rh}");
             assert_eq!(fine.stats.rays.primary, half.stats.rays.primary, "aa {n}: primary rays");
             assert!((rf - rh).abs() <= 1e-3 * rh, "aa {n}: {rf} shadow rays vs {rh} at half the samples");
-            assert!(off == 0, "aa {n} at {w}x{w}: {off} channels differ by more than 1/255 (worst {worst:.3e})");
+            assert!(
+                off == 0,
+                "aa {n} at {w}x{w}: {off} channels differ by more than 1/255 (worst {worst:.3e})"
+            );
         }
     });
 }

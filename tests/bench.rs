@@ -41,7 +41,12 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
             // The ground truths are not scored against themselves; the AA truth is timed
             // against the reference and costs more.
             "reference" | "reference-aa" => {
-                assert!(r.error.is_none(), "{}: a ground truth has no error of its own: {:?}", r.mode, r.error);
+                assert!(
+                    r.error.is_none(),
+                    "{}: a ground truth has no error of its own: {:?}",
+                    r.mode,
+                    r.error
+                );
                 assert_eq!(r.ground_truth, "reference");
                 if r.mode == "reference" {
                     assert!((r.speedup - 1.0).abs() < 1e-12);
@@ -122,6 +127,12 @@ fn bench_renders_the_ground_truths_it_was_not_asked_for() {
     modes.sort();
     assert_eq!(modes, ["exact", "exact-aa", "reference", "reference-aa"]);
     for r in report.records.iter().filter(|r| r.mode.starts_with("exact")) {
-        assert!(r.error.is_some() && r.speedup > 0.0, "{}: error {:?}, speed-up {}", r.mode, r.error, r.speedup);
+        assert!(
+            r.error.is_some() && r.speedup > 0.0,
+            "{}: error {:?}, speed-up {}",
+            r.mode,
+            r.error,
+            r.speedup
+        );
     }
 }

@@ -86,7 +86,13 @@ fn no_shadow_rays_without_shadow_casting_lights() {
             );
             assert!(!a.colors.is_empty() && a.colors.len() == b.colors.len());
             let differ = a.colors.iter().zip(&b.colors).filter(|(x, y)| x != y).count();
-            assert_eq!(differ, 0, "{}: --effects all changes {differ} of {} pixels", mode.name(), a.colors.len());
+            assert_eq!(
+                differ,
+                0,
+                "{}: --effects all changes {differ} of {} pixels",
+                mode.name(),
+                a.colors.len()
+            );
         }
     });
 }

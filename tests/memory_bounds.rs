@@ -23,7 +23,15 @@ fn a_deep_mirror_box_segments_within_its_memory_limit() {
     let peak = peak_rss_kib();
     let why = tree.stats.truncated.as_deref().expect("level 64 needs more than 64 MiB");
     eprintln!("{why}; {} pieces, {} regions, peak {} MiB", tree.pieces.len(), tree.regions.len(), peak >> 10);
-    assert!(tree.stats.piece_bytes < 2 * limit, "counted {} bytes for a limit of {limit}", tree.stats.piece_bytes);
+    assert!(
+        tree.stats.piece_bytes < 2 * limit,
+        "counted {} bytes for a limit of {limit}",
+        tree.stats.piece_bytes
+    );
     assert!(peak < 384 << 10, "peak resident memory {} MiB for a 64 MiB limit", peak >> 10);
-    assert!(tree.stats.max_level_reached >= 10, "the limit cut too early: level {}", tree.stats.max_level_reached);
+    assert!(
+        tree.stats.max_level_reached >= 10,
+        "the limit cut too early: level {}",
+        tree.stats.max_level_reached
+    );
 }

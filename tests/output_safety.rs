@@ -74,7 +74,9 @@ fn devices_fifos_and_directories_are_refused_and_left_alone() {
     assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
     let sub = dir.path().join("sub.png");
     std::fs::create_dir(&sub).unwrap();
-    for (target, what) in [(PathBuf::from("/dev/null"), "a device"), (fifo.clone(), "a FIFO"), (sub.clone(), "a directory")] {
+    for (target, what) in
+        [(PathBuf::from("/dev/null"), "a device"), (fifo.clone(), "a FIFO"), (sub.clone(), "a directory")]
+    {
         let (code, err) = render(&target, &[]);
         assert!(code != 0 && err.contains(what), "--out {}: exit {code}, {err}", target.display());
     }
@@ -117,7 +119,10 @@ fn formats_duplicates_and_unwritable_outputs_fail_before_anything_is_replaced() 
         (vec!["render", SCENE, "--size", "16x16", "--out", jpg.to_str().unwrap()], "unknown image format"),
         (vec!["render", SCENE, "--size", "16x16", "--out", none.to_str().unwrap()], "no file extension"),
         (vec!["render", SCENE, "--size", "16x16", "--out", o, "--path-ids", o], "same file"),
-        (vec!["render", SCENE, "--size", "16x16", "--out", o, "--stats", "/nonexistent-dir/s.json"], "not usable"),
+        (
+            vec!["render", SCENE, "--size", "16x16", "--out", o, "--stats", "/nonexistent-dir/s.json"],
+            "not usable",
+        ),
         (vec!["render", SCENE, "--size", "16x16,16x100000", "--mode", "exact", "--out", o], "16x100000"),
         (vec!["segment", SCENE, "--png", o, "--size", "65536x65536"], "refused"),
     ];
@@ -135,7 +140,8 @@ fn formats_duplicates_and_unwritable_outputs_fail_before_anything_is_replaced() 
 fn regions_mode_writes_a_real_exr() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.exr");
-    let (code, err) = beamseg(&["render", SCENE, "--mode", "regions", "--size", "24x16", "--out", out.to_str().unwrap()]);
+    let (code, err) =
+        beamseg(&["render", SCENE, "--mode", "regions", "--size", "24x16", "--out", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let bytes = std::fs::read(&out).unwrap();
     assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "not an OpenEXR file (magic {:x?})", &bytes[..4]);
@@ -190,6 +196,10 @@ fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
             content == b"old" || is_png(&out) == Some((768, 768)),
             "after SIGTERM at {delay_ms} ms ({status}): neither the old file nor a whole image"
         );
-        assert!(temporaries(dir.path()).is_empty(), "after SIGTERM at {delay_ms} ms: {:?}", temporaries(dir.path()));
+        assert!(
+            temporaries(dir.path()).is_empty(),
+            "after SIGTERM at {delay_ms} ms: {:?}",
+            temporaries(dir.path())
+        );
     }
 }

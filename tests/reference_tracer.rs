@@ -151,7 +151,10 @@ rotate = [40.0, 10.0, 70.0]
                     dir: [d.x as f32, d.y as f32, d.z as f32, 0.0],
                 });
                 // Or whatever face the f64 CPU search meets first (another solid may be in front).
-                let cpu_ray = beamseg::cpu::intersect::Ray { origin: target - dir.normalize_or(DVec3::X) * 20.0, dir: d };
+                let cpu_ray = beamseg::cpu::intersect::Ray {
+                    origin: target - dir.normalize_or(DVec3::X) * 20.0,
+                    dir: d,
+                };
                 let mut want = sharing_ids;
                 want.extend(nearest_hit(&scene, &cpu_ray, None).map(|(f, _)| f));
                 expect.push(want);
@@ -264,7 +267,10 @@ vertices = [[10.0, -5.0, -10.0], [10.0, -5.0, 10.0], [10.0, 7.0, 10.0], [10.0, 7
                 let (f, th) = nearest_hit(&scene, &ray, Some(0)).expect("the reflected ray hits");
                 let hit = q + r * th;
                 assert_eq!(f, 1);
-                assert!((hit - predicted).length() < 1e-9, "point ({i}, {j}): hit {hit} vs mirror law {predicted}");
+                assert!(
+                    (hit - predicted).length() < 1e-9,
+                    "point ({i}, {j}): hit {hit} vs mirror law {predicted}"
+                );
             } else {
                 off += 1;
                 assert_eq!(traced.path, vec![0, BACKGROUND], "point ({i}, {j}): the law misses the wall");

@@ -933,11 +933,26 @@ file = "huge.obj"
 #[test]
 fn scenes_beyond_the_f32_dynamic_range_are_refused_by_name() {
     let floor = "\n[[object]]\ntype = \"plate\"\nname = \"floor\"\nmaterial = \"red\"\nsize = [4.0, 4.0]\n";
-    let bx = |extra: &str| format!("\n[[object]]\ntype = \"box\"\nname = \"b\"\nmaterial = \"red\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n{extra}\n");
-    let with_camera = |eye: &str, fov: &str| PRELUDE.replace("eye = [4.0, 3.0, 6.0]", eye).replace("fov = 45.0", fov);
+    let bx = |extra: &str| {
+        format!("\n[[object]]\ntype = \"box\"\nname = \"b\"\nmaterial = \"red\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n{extra}\n")
+    };
+    let with_camera =
+        |eye: &str, fov: &str| PRELUDE.replace("eye = [4.0, 3.0, 6.0]", eye).replace("fov = 45.0", fov);
     let refused: Vec<(String, &str)> = vec![
-        (format!("{PRELUDE}{}\n[[light]]\nposition = [1e39, 0.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n", bx("")), "light #0"),
-        (format!("{PRELUDE}{}\n[[light]]\nposition = [0.0, 2e12, 0.0]\nintensity = [1.0, 1.0, 1.0]\n", bx("")), "too far out"),
+        (
+            format!(
+                "{PRELUDE}{}\n[[light]]\nposition = [1e39, 0.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n",
+                bx("")
+            ),
+            "light #0",
+        ),
+        (
+            format!(
+                "{PRELUDE}{}\n[[light]]\nposition = [0.0, 2e12, 0.0]\nintensity = [1.0, 1.0, 1.0]\n",
+                bx("")
+            ),
+            "too far out",
+        ),
         (format!("{PRELUDE}{}", bx("translate = [1e13, 0.0, 0.0]")), "object \"b\""),
         (format!("{}{}", with_camera("eye = [1e17, 3.0, 6.0]", "fov = 45.0"), bx("")), "camera"),
         (format!("{PRELUDE}{floor}{}", bx("scale = 1e-16")), "too small"),
@@ -983,7 +998,10 @@ fn faces_with_too_many_vertices_are_refused() {
             format!("[{:?}, {:?}, 0.0]", a.cos(), a.sin())
         })
         .collect();
-    let text = format!("{PRELUDE}\n[[object]]\ntype = \"quad\"\nname = \"disc\"\nmaterial = \"red\"\nvertices = [{}]\n", verts.join(", "));
+    let text = format!(
+        "{PRELUDE}\n[[object]]\ntype = \"quad\"\nname = \"disc\"\nmaterial = \"red\"\nvertices = [{}]\n",
+        verts.join(", ")
+    );
     let e = parse_err(&text).to_string();
     assert!(e.contains("object \"disc\"") && e.contains(&format!("{n} vertices")), "{e}");
 }
@@ -999,7 +1017,14 @@ fn inputs_must_be_regular_files() {
         let e = load_scene(path).unwrap_err().to_string();
         assert!(e.contains("not a regular file") && e.contains(&path.display().to_string()), "{e}");
         let scene = dir.path().join("s.toml");
-        std::fs::write(&scene, format!("{PRELUDE}\n[[object]]\ntype = \"mesh\"\nmaterial = \"red\"\nfile = \"{}\"\n", path.display())).unwrap();
+        std::fs::write(
+            &scene,
+            format!(
+                "{PRELUDE}\n[[object]]\ntype = \"mesh\"\nmaterial = \"red\"\nfile = \"{}\"\n",
+                path.display()
+            ),
+        )
+        .unwrap();
         let e = load_scene(&scene).unwrap_err().to_string();
         assert!(e.contains("not a regular file"), "mesh {}: {e}", path.display());
     }
@@ -1010,7 +1035,8 @@ fn inputs_must_be_regular_files() {
 /// and both lengths (serde's fixed arrays used to drop extra elements silently).
 #[test]
 fn arrays_of_the_wrong_length_are_errors() {
-    let bx = "\n[[object]]\ntype = \"box\"\nmaterial = \"red\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n";
+    let bx =
+        "\n[[object]]\ntype = \"box\"\nmaterial = \"red\"\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\n";
     let cases: Vec<(String, &str, &str)> = vec![
         (PRELUDE.replace("eye = [4.0, 3.0, 6.0]", "eye = [4.0, 3.0, 6.0, 999.0]") + bx, "camera.eye", "of 3 numbers, found 4"),
         (PRELUDE.replace("color = [0.8, 0.2, 0.2]", "color = [0.8, 0.2, 0.2, 0.5]") + bx, "inline.toml:9:9: material \"red\"", "found 4"),

@@ -178,7 +178,8 @@ fn exports_draw_every_piece_and_every_pixel() {
     for j in 0..48usize {
         for i in 0..64usize {
             let id = ids[j * 64 + i];
-            let boundary = (i + 1 < 64 && ids[j * 64 + i + 1] != id) || (j + 1 < 48 && ids[(j + 1) * 64 + i] != id);
+            let boundary =
+                (i + 1 < 64 && ids[j * 64 + i + 1] != id) || (j + 1 < 48 && ids[(j + 1) * 64 + i] != id);
             let c = export::region_colour(&tree, id);
             let want = if boundary { c.map(export::boundary_shade) } else { c };
             let k = (j * 64 + i) * 4;

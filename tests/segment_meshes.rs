@@ -22,7 +22,12 @@ fn mesh_scene(seed: u64, shape: Shape, n: usize, jitter: f64) -> Scene {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
     let eye = DVec3::new(4.5 * a.cos(), rng.random_range(0.5..3.5), 4.5 * a.sin());
-    let cam = Camera { eye, look_at: DVec3::new(0.0, 0.3, 0.0), up: DVec3::Y, fov_y_deg: rng.random_range(30.0..70.0) };
+    let cam = Camera {
+        eye,
+        look_at: DVec3::new(0.0, 0.3, 0.0),
+        up: DVec3::Y,
+        fov_y_deg: rng.random_range(30.0..70.0),
+    };
     let mut s = testing::empty_scene(cam);
     // A mirror behind the mesh, seen from the eye.
     let back = -DVec3::new(a.cos(), 0.0, a.sin()) * 3.0;
@@ -40,7 +45,8 @@ fn mesh_scene(seed: u64, shape: Shape, n: usize, jitter: f64) -> Scene {
     let m = Mesh::generate(shape, n);
     let vs: Vec<DVec3> =
         m.vertices.iter().map(|&v| v * (1.0 + rng.random_range(-jitter..=jitter)) + DVec3::Y * 0.4).collect();
-    let faces = m.triangles.iter().map(|t| testing::face(t.iter().map(|&i| vs[i as usize]).collect(), RED)).collect();
+    let faces =
+        m.triangles.iter().map(|t| testing::face(t.iter().map(|&i| vs[i as usize]).collect(), RED)).collect();
     testing::push_object(&mut s, "mesh", faces);
     s
 }

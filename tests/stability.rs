@@ -23,8 +23,8 @@ mod gpu_common;
 use beamseg::cpu::trace_reference::trace_pixel;
 use beamseg::cpu::{path_hash, BACKGROUND};
 use beamseg::geometry::pixel_centre_f32;
-use beamseg::meshgen::{self, Mesh, Shape};
 use beamseg::gpu::Gpu;
+use beamseg::meshgen::{self, Mesh, Shape};
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
 use beamseg::render::segmented::{shade_leaves, GpuRegions};
@@ -997,8 +997,9 @@ fn case12a_ten_thousand_face_mesh_time_and_memory() {
     with_gpu(|gpu| {
         let t0 = Instant::now();
         let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).expect("renderer");
-        let flat =
-            r.render(Mode::Flat, W, H, &RenderOptions { check_coverage: true, aa: 4, allow_fallback: false }).expect("flat render");
+        let flat = r
+            .render(Mode::Flat, W, H, &RenderOptions { check_coverage: true, aa: 4, allow_fallback: false })
+            .expect("flat render");
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         let tree = r.tree(1.0).expect("tree");
         let st = &tree.stats;

@@ -75,7 +75,8 @@ fn a_dense_mesh_at_a_small_size_is_traced_and_equals_the_reference() {
 fn shipped_scenes_never_fall_back() {
     with_gpu(|gpu| {
         for (name, scene) in shipped_scenes() {
-            let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, scene.settings.max_level)).expect("renderer");
+            let mut r =
+                Renderer::new(gpu, &scene, Effects::of(&scene, scene.settings.max_level)).expect("renderer");
             for mode in [Mode::Flat, Mode::Exact] {
                 let out = r.render(mode, 64, 64, &RenderOptions::default()).expect("render");
                 assert_eq!(out.stats.fallback, None, "{name} {mode:?}: {} pieces", out.stats.pieces);

@@ -99,7 +99,11 @@ impl WorldBsp {
                 Link::Back(p) => bsp.nodes[p as usize].back = Some(id),
             }
             let first = bsp.fragments.len() as u32;
-            let kd = if items.len() > KD_LEAF && depth < max_depth { choose_axis_split(&items, tol) } else { None };
+            let kd = if items.len() > KD_LEAF && depth < max_depth {
+                choose_axis_split(&items, tol)
+            } else {
+                None
+            };
             let (plane, front, back, kd_depth) = match kd {
                 Some(plane) => {
                     let (front, back) = distribute_axis(items, &plane, tol, &mut bsp.fragments);
@@ -238,10 +242,10 @@ fn kd_depth_limit(n: usize) -> usize {
 /// bounding boxes (items straddling a candidate count on both sides), or `None` when no candidate
 /// is predicted to beat leaving them to the face-plane auto-partition.
 fn choose_axis_split(items: &[Item], tol: f64) -> Option<Plane> {
-    let (lo, hi) = items.iter().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), it| (lo.min(it.bounds.0), hi.max(it.bounds.1)),
-    );
+    let (lo, hi) =
+        items.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), it| {
+            (lo.min(it.bounds.0), hi.max(it.bounds.1))
+        });
     let ext = hi - lo;
     let area = |e: DVec3| e.x * e.y + e.y * e.z + e.z * e.x;
     let n = items.len() as f64;
@@ -293,8 +297,19 @@ fn choose_axis_split(items: &[Item], tol: f64) -> Option<Plane> {
 
 /// Sorts `items` by the axis plane `plane`: items within `tol` of it are stored at the node (in
 /// `out`), the others go to the front or back list, spanning ones split in two.
-fn distribute_axis(items: Vec<Item>, plane: &Plane, tol: f64, out: &mut Vec<Fragment>) -> (Vec<Item>, Vec<Item>) {
-    let axis = if plane.normal.x != 0.0 { 0 } else if plane.normal.y != 0.0 { 1 } else { 2 };
+fn distribute_axis(
+    items: Vec<Item>,
+    plane: &Plane,
+    tol: f64,
+    out: &mut Vec<Fragment>,
+) -> (Vec<Item>, Vec<Item>) {
+    let axis = if plane.normal.x != 0.0 {
+        0
+    } else if plane.normal.y != 0.0 {
+        1
+    } else {
+        2
+    };
     let (mut front, mut back) = (Vec::new(), Vec::new());
     for it in items {
         let (a, b) = (it.bounds.0[axis] - plane.d, it.bounds.1[axis] - plane.d);
@@ -422,7 +437,9 @@ mod tests {
             let cam = Camera { eye, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 70.0 };
             let mut scene = testing::empty_scene(cam);
             let gap = DVec3::splat(0.75);
-            for (shape, n, scale, at) in [(Shape::Sphere, 2_000, 0.2, gap), (Shape::Boxes, 4_000, 2.0, DVec3::ZERO)] {
+            for (shape, n, scale, at) in
+                [(Shape::Sphere, 2_000, 0.2, gap), (Shape::Boxes, 4_000, 2.0, DVec3::ZERO)]
+            {
                 let m = Mesh::generate(shape, n);
                 for t in &m.triangles {
                     let v = t.iter().map(|&i| m.vertices[i as usize] * scale + at).collect();
@@ -430,7 +447,11 @@ mod tests {
                 }
             }
             let bsp = WorldBsp::build(&scene);
-            let axis_nodes = bsp.nodes.iter().filter(|n| n.plane.normal.abs().max_element() == 1.0 && n.frags.0 == n.frags.1).count();
+            let axis_nodes = bsp
+                .nodes
+                .iter()
+                .filter(|n| n.plane.normal.abs().max_element() == 1.0 && n.frags.0 == n.frags.1)
+                .count();
             assert!(axis_nodes > 20, "eye {eye}: only {axis_nodes} axis-aligned splits");
             let checked = check_order(&scene, &bsp);
             assert!(checked > 500, "eye {eye}: only {checked} overlapping pairs checked");

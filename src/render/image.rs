@@ -58,7 +58,8 @@ pub fn stage_color_image(
         ImageFormat::Exr => {
             let flat: Vec<f32> = colors.iter().flatten().copied().collect();
             let img = image::Rgba32FImage::from_raw(width, height, flat).ok_or_else(|| size_error(path))?;
-            out.stage(path, |tmp| img.save_with_format(tmp, image::ImageFormat::OpenExr)).map_err(output_error)
+            out.stage(path, |tmp| img.save_with_format(tmp, image::ImageFormat::OpenExr))
+                .map_err(output_error)
         }
         ImageFormat::Png => stage_rgba8(out, path, width, height, to_srgb8(colors)),
     }
@@ -66,7 +67,13 @@ pub fn stage_color_image(
 
 /// Stages 8-bit sRGB RGBA bytes as output `path` of `out`: PNG for `.png`, the linear float
 /// equivalent for `.exr`.
-pub fn stage_rgba8(out: &mut Outputs, path: &Path, width: u32, height: u32, rgba: Vec<u8>) -> Result<(), RenderError> {
+pub fn stage_rgba8(
+    out: &mut Outputs,
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgba: Vec<u8>,
+) -> Result<(), RenderError> {
     match ImageFormat::of(path).map_err(output_error)? {
         ImageFormat::Png => {
             let img = image::RgbaImage::from_raw(width, height, rgba).ok_or_else(|| size_error(path))?;
@@ -75,7 +82,14 @@ pub fn stage_rgba8(out: &mut Outputs, path: &Path, width: u32, height: u32, rgba
         ImageFormat::Exr => {
             let colors: Vec<[f32; 4]> = rgba
                 .chunks_exact(4)
-                .map(|c| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), f32::from(c[3]) / 255.0])
+                .map(|c| {
+                    [
+                        srgb_to_linear(c[0]),
+                        srgb_to_linear(c[1]),
+                        srgb_to_linear(c[2]),
+                        f32::from(c[3]) / 255.0,
+                    ]
+                })
                 .collect();
             stage_color_image(out, path, width, height, &colors)
         }

@@ -66,17 +66,22 @@ const PIECES_PER_FACE: usize = 3;
 /// a mode-specific share of the pixels. Measured on lavapipe (a 9,800-triangle sphere beside a
 /// mirror, 29,049 pieces): `exact` costs about 0.4 ms per thousand pieces beyond its per-pixel
 /// work and broke even with the reference at about one piece per 16 pixels; `flat`, `interp` and
-/// `regions`' span pass at about one piece per 4 pixels.
+/// `regions`' span pass at about one piece per 6 pixels (about 4.8 µs of segmentation per piece
+/// against 0.85 µs of tracing per pixel).
 pub fn trace_fallback(mode: Mode, pieces: usize, pixels: u64, predicted: bool) -> Option<String> {
     let per_piece: u64 = match mode {
         Mode::Exact | Mode::ExactAa => 16,
-        Mode::Flat | Mode::Interp => 4,
+        Mode::Flat | Mode::Interp => 6,
         Mode::Regions | Mode::Reference | Mode::ReferenceAa => return None,
     };
     if pieces < FALLBACK_MIN_PIECES || (pieces as u64) * per_piece <= pixels {
         return None;
     }
-    let count = if predicted { format!("about {pieces} leaf pieces (predicted)") } else { format!("{pieces} leaf pieces") };
+    let count = if predicted {
+        format!("about {pieces} leaf pieces (predicted)")
+    } else {
+        format!("{pieces} leaf pieces")
+    };
     Some(format!(
         "{count} for {pixels} pixels, more than one per {per_piece}: segmenting would cost more than tracing, \
          so every pixel is traced as in {} mode",
@@ -259,7 +264,10 @@ impl<'a> Renderer<'a> {
         let key = aspect.to_bits();
         if !self.segmented.contains_key(&key) {
             let start = Instant::now();
-            let params = SegmentParams { max_pieces: self.max_pieces, ..SegmentParams::new(aspect, self.effects.level) };
+            let params = SegmentParams {
+                max_pieces: self.max_pieces,
+                ..SegmentParams::new(aspect, self.effects.level)
+            };
             let tree = segment(self.scene, &params);
             let segment_ms = start.elapsed().as_secs_f64() * 1e3;
             let regions = GpuRegions::upload(self.gpu, &tree)?;

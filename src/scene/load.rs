@@ -24,7 +24,11 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
         SceneError::new(path, SceneErrorKind::Io, format!("cannot read scene file `{}`: {e}", path.display()))
     })?;
     let text = String::from_utf8(bytes).map_err(|e| {
-        SceneError::new(path, SceneErrorKind::Io, format!("scene file `{}` is not UTF-8 text: {e}", path.display()))
+        SceneError::new(
+            path,
+            SceneErrorKind::Io,
+            format!("scene file `{}` is not UTF-8 text: {e}", path.display()),
+        )
     })?;
     parse_scene(&text, path)
 }
@@ -301,7 +305,9 @@ impl<'a> Builder<'a> {
         self.check_range(&camera, &lights, &faces, &objects)?;
         // The files this scene was read from: outputs must never replace them.
         let mut sources = vec![self.ctx.file.to_owned()];
-        sources.extend(raw.object.iter().filter_map(|o| o.file.as_ref().map(|f| self.ctx.dir.join(f.get_ref()))));
+        sources.extend(
+            raw.object.iter().filter_map(|o| o.file.as_ref().map(|f| self.ctx.dir.join(f.get_ref()))),
+        );
         Ok(Scene { camera, settings, lights, materials, faces, objects, warnings, sources })
     }
 
@@ -325,11 +331,17 @@ impl<'a> Builder<'a> {
             )
         };
         if far(camera.eye) || far(camera.look_at) {
-            return Err(range_err("camera", format!("eye {} / look_at {} is too far out", camera.eye, camera.look_at)));
+            return Err(range_err(
+                "camera",
+                format!("eye {} / look_at {} is too far out", camera.eye, camera.look_at),
+            ));
         }
         for (i, l) in lights.iter().enumerate() {
             if far(l.position) {
-                return Err(range_err(&locate::light_element(i), format!("position {} is too far out", l.position)));
+                return Err(range_err(
+                    &locate::light_element(i),
+                    format!("position {} is too far out", l.position),
+                ));
             }
         }
         let (lo, hi) = crate::scene::faces_bounds(faces);
@@ -578,8 +590,11 @@ fn is_convex_solid(faces: &[Face]) -> bool {
 
 /// Diagonal of the bounding box of `f` (between its diameter and √3 times it; linear time).
 fn face_diameter(f: &Face) -> f64 {
-    let (lo, hi) = f.vertices.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), &v| {
-        (lo.min(v), hi.max(v))
-    });
+    let (lo, hi) = f
+        .vertices
+        .iter()
+        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
     (hi - lo).length()
 }

@@ -95,7 +95,8 @@ impl Cuts {
         }
         let held = |c: usize, v: usize| std::mem::size_of::<WorkPiece>() + 8 * c + 16 * v;
         let depth = self.pieces[p].constraints.len() + 1;
-        self.bytes += held(depth, other.len()) + 8 + 16 * kept.len().saturating_sub(self.pieces[p].polygon.len());
+        self.bytes +=
+            held(depth, other.len()) + 8 + 16 * kept.len().saturating_sub(self.pieces[p].polygon.len());
         let mut oc = self.pieces[p].constraints.clone();
         oc.push((li, !keep));
         let piece = &mut self.pieces[p];

@@ -88,14 +88,26 @@ pub const DEFAULT_MAX_PIECES: usize = 1_000_000;
 
 impl Default for SegmentParams {
     fn default() -> Self {
-        SegmentParams { aspect: 1.0, max_level: 3, area_threshold: DEFAULT_AREA_THRESHOLD, max_pieces: DEFAULT_MAX_PIECES, max_bytes: DEFAULT_MAX_BYTES }
+        SegmentParams {
+            aspect: 1.0,
+            max_level: 3,
+            area_threshold: DEFAULT_AREA_THRESHOLD,
+            max_pieces: DEFAULT_MAX_PIECES,
+            max_bytes: DEFAULT_MAX_BYTES,
+        }
     }
 }
 
 impl SegmentParams {
     /// Parameters with the default area threshold.
     pub fn new(aspect: f64, max_level: u32) -> Self {
-        SegmentParams { aspect, max_level, area_threshold: DEFAULT_AREA_THRESHOLD, max_pieces: DEFAULT_MAX_PIECES, max_bytes: DEFAULT_MAX_BYTES }
+        SegmentParams {
+            aspect,
+            max_level,
+            area_threshold: DEFAULT_AREA_THRESHOLD,
+            max_pieces: DEFAULT_MAX_PIECES,
+            max_bytes: DEFAULT_MAX_BYTES,
+        }
     }
 
     /// For a scene at its own `max_level`.
@@ -112,7 +124,13 @@ impl SegmentParams {
         } else {
             DEFAULT_AREA_THRESHOLD
         };
-        SegmentParams { aspect, max_level: self.max_level.max(1), area_threshold, max_pieces: self.max_pieces.max(1), max_bytes: self.max_bytes }
+        SegmentParams {
+            aspect,
+            max_level: self.max_level.max(1),
+            area_threshold,
+            max_pieces: self.max_pieces.max(1),
+            max_bytes: self.max_bytes,
+        }
     }
 }
 

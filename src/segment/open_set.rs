@@ -198,9 +198,12 @@ impl OpenSet {
 
     /// Every open piece, ascending; the set is left empty.
     pub fn drain(&mut self) -> Vec<usize> {
-        let mut open: Vec<usize> = self.older.iter().filter(|(_, s)| s.member.is_some()).map(|(&p, _)| p).collect();
+        let mut open: Vec<usize> =
+            self.older.iter().filter(|(_, s)| s.member.is_some()).map(|(&p, _)| p).collect();
         open.sort_unstable();
-        open.extend((0..self.recent.len()).filter(|&i| self.recent[i].member.is_some()).map(|i| i + self.base));
+        open.extend(
+            (0..self.recent.len()).filter(|&i| self.recent[i].member.is_some()).map(|i| i + self.base),
+        );
         for &p in &open {
             self.remove(p);
         }

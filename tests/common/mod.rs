@@ -272,7 +272,11 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
             let p = tree.classify(x, y);
             if tree.leaf_of_piece(p) != r {
                 // Only the regions the segmentation itself reported unconfirmed may fail this.
-                misplaced.push(format!("region {r}: interior {} classifies into region {}", reg.interior, tree.leaf_of_piece(p)));
+                misplaced.push(format!(
+                    "region {r}: interior {} classifies into region {}",
+                    reg.interior,
+                    tree.leaf_of_piece(p)
+                ));
                 if misplaced.len() > tree.stats.unconfirmed_interiors {
                     return Err(format!(
                         "{} leaf interiors lie outside their regions, but only {} were reported unconfirmed: {}",
