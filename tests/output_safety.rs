@@ -177,29 +177,60 @@ fn concurrent_writers_never_mix_and_leave_no_temporary() {
 
 #[test]
 fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
+    // Two sizes: the first image is staged (a complete temporary) while the second renders, so
+    // the poll below finds the run mid-write. Killed at a few fixed delays, and once then.
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("big.png");
-    std::fs::write(&out, b"old").unwrap();
-    for delay_ms in [50u64, 200, 400] {
+    let named = dir.path().join("big.png");
+    let out = dir.path().join("big-512x512.png");
+    let mut caught_mid_write = false;
+    for delay_ms in [Some(50u64), Some(200), Some(400), None] {
+        std::fs::write(&out, b"old").unwrap();
         let mut child = Command::new(env!("CARGO_BIN_EXE_beamseg"))
-            .args(["render", "scenes/boxes-40.toml", "--mode", "reference", "--size", "768x768", "--out"])
-            .arg(&out)
+            .args([
+                "render",
+                "scenes/boxes-40.toml",
+                "--mode",
+                "reference",
+                "--size",
+                "512x512,1024x1024",
+                "--out",
+            ])
+            .arg(&named)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
-        let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+        match delay_ms {
+            Some(ms) => std::thread::sleep(std::time::Duration::from_millis(ms)),
+            None => {
+                // Poll for the staged image (the planning probe is created and removed at once).
+                let t0 = std::time::Instant::now();
+                while t0.elapsed().as_secs() < 20 && child.try_wait().unwrap().is_none() {
+                    if std::fs::read_dir(dir.path()).unwrap().any(|e| {
+                        let e = e.unwrap();
+                        e.file_name().to_string_lossy().contains(".tmp")
+                            && e.metadata().is_ok_and(|m| m.len() > 0)
+                    }) {
+                        caught_mid_write = true;
+                        break;
+                    }
+                    std::thread::sleep(std::time::Duration::from_micros(200));
+                }
+            }
+        }
+        // The shell's builtin kill: present wherever sh is, unlike /bin/kill.
+        let _ = Command::new("sh").args(["-c", &format!("kill -TERM {}", child.id())]).status();
         let status = child.wait().unwrap();
         let content = std::fs::read(&out).unwrap();
         assert!(
-            content == b"old" || is_png(&out) == Some((768, 768)),
-            "after SIGTERM at {delay_ms} ms ({status}): neither the old file nor a whole image"
+            content == b"old" || is_png(&out) == Some((512, 512)),
+            "after SIGTERM ({delay_ms:?} ms, {status}): neither the old file nor a whole image"
         );
         assert!(
             temporaries(dir.path()).is_empty(),
-            "after SIGTERM at {delay_ms} ms: {:?}",
+            "after SIGTERM ({delay_ms:?} ms): {:?}",
             temporaries(dir.path())
         );
     }
+    assert!(caught_mid_write, "the poll never saw the staged first image");
 }
