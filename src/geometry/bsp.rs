@@ -89,46 +89,7 @@ impl WorldBsp {
             return bsp;
         }
         let max_depth = kd_depth_limit(items.len());
-        // Work list: (items, slot to link the new node into, depth of the kd part above).
-        let mut work: Vec<(Vec<Item>, Link, usize)> = vec![(items, Link::Root, 0)];
-        while let Some((items, link, depth)) = work.pop() {
-            let id = bsp.nodes.len() as u32;
-            match link {
-                Link::Root => {}
-                Link::Front(p) => bsp.nodes[p as usize].front = Some(id),
-                Link::Back(p) => bsp.nodes[p as usize].back = Some(id),
-            }
-            let first = bsp.fragments.len() as u32;
-            let kd = if items.len() > KD_LEAF && depth < max_depth {
-                choose_axis_split(&items, tol)
-            } else {
-                None
-            };
-            let (plane, front, back, kd_depth) = match kd {
-                Some(plane) => {
-                    let (front, back) = distribute_axis(items, &plane, tol, &mut bsp.fragments);
-                    (plane, front, back, depth + 1)
-                }
-                None => {
-                    let (plane, front, back) = distribute_face(items, tol, &mut bsp.fragments);
-                    (plane, front, back, max_depth)
-                }
-            };
-            let last = bsp.fragments.len() as u32;
-            bsp.nodes.push(BspNode {
-                plane,
-                frags: (first, last),
-                front: None,
-                back: None,
-                bounds: (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            });
-            if !back.is_empty() {
-                work.push((back, Link::Back(id), kd_depth));
-            }
-            if !front.is_empty() {
-                work.push((front, Link::Front(id), kd_depth));
-            }
-        }
+        (bsp.nodes, bsp.fragments) = build_tree(items, tol, max_depth);
         // Children always come after their parent: accumulate bounds bottom-up.
         for i in (0..bsp.nodes.len()).rev() {
             let n = &bsp.nodes[i];
@@ -191,6 +152,108 @@ impl WorldBsp {
             }
         }
     }
+}
+
+/// Item count above which the two subtrees of the root are built on two threads.
+const PARALLEL_MIN: usize = 4096;
+
+/// The nodes (root first, every child after its parent) and fragments of the tree of `items`.
+/// Large sets split at the root by an axis plane build their two subtrees in parallel; the
+/// result is the one the sequential build gives (same numbering, same fragment order).
+fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Vec<Fragment>) {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if items.len() < PARALLEL_MIN || threads < 2 {
+        return build_sequential(items, tol, max_depth, 0);
+    }
+    let Some(plane) = choose_axis_split(&items, tol) else {
+        return build_sequential(items, tol, max_depth, 0);
+    };
+    let mut fragments = Vec::new();
+    let (front, back) = distribute_axis(items, &plane, tol, &mut fragments);
+    let root_frags = fragments.len() as u32;
+    let build = |items: Vec<Item>| {
+        if items.is_empty() {
+            (Vec::new(), Vec::new())
+        } else {
+            build_sequential(items, tol, max_depth, 1)
+        }
+    };
+    let ((front_nodes, front_frags), (back_nodes, back_frags)) = std::thread::scope(|s| {
+        let b = s.spawn(|| build(back));
+        let f = build(front);
+        (f, b.join().expect("the BSP build thread panicked"))
+    });
+    let unbounded = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    let front_at = 1u32;
+    let back_at = front_at + front_nodes.len() as u32;
+    let mut nodes = vec![BspNode {
+        plane,
+        frags: (0, root_frags),
+        front: (!front_nodes.is_empty()).then_some(front_at),
+        back: (!back_nodes.is_empty()).then_some(back_at),
+        bounds: unbounded,
+    }];
+    // Subtrees append after the root: shift their node and fragment indices.
+    for (sub, sub_frags, at) in [(front_nodes, front_frags, front_at), (back_nodes, back_frags, back_at)] {
+        let f0 = fragments.len() as u32;
+        nodes.extend(sub.into_iter().map(|mut n| {
+            n.frags = (n.frags.0 + f0, n.frags.1 + f0);
+            n.front = n.front.map(|c| c + at);
+            n.back = n.back.map(|c| c + at);
+            n
+        }));
+        fragments.extend(sub_frags);
+    }
+    (nodes, fragments)
+}
+
+/// The tree of `items` built on one thread, its kd part starting at `depth`.
+fn build_sequential(
+    items: Vec<Item>,
+    tol: f64,
+    max_depth: usize,
+    depth: usize,
+) -> (Vec<BspNode>, Vec<Fragment>) {
+    let mut nodes: Vec<BspNode> = Vec::new();
+    let mut fragments: Vec<Fragment> = Vec::new();
+    // Work list: (items, slot to link the new node into, depth of the kd part above).
+    let mut work: Vec<(Vec<Item>, Link, usize)> = vec![(items, Link::Root, depth)];
+    while let Some((items, link, depth)) = work.pop() {
+        let id = nodes.len() as u32;
+        match link {
+            Link::Root => {}
+            Link::Front(p) => nodes[p as usize].front = Some(id),
+            Link::Back(p) => nodes[p as usize].back = Some(id),
+        }
+        let first = fragments.len() as u32;
+        let kd =
+            if items.len() > KD_LEAF && depth < max_depth { choose_axis_split(&items, tol) } else { None };
+        let (plane, front, back, kd_depth) = match kd {
+            Some(plane) => {
+                let (front, back) = distribute_axis(items, &plane, tol, &mut fragments);
+                (plane, front, back, depth + 1)
+            }
+            None => {
+                let (plane, front, back) = distribute_face(items, tol, &mut fragments);
+                (plane, front, back, max_depth)
+            }
+        };
+        let last = fragments.len() as u32;
+        nodes.push(BspNode {
+            plane,
+            frags: (first, last),
+            front: None,
+            back: None,
+            bounds: (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        });
+        if !back.is_empty() {
+            work.push((back, Link::Back(id), kd_depth));
+        }
+        if !front.is_empty() {
+            work.push((front, Link::Front(id), kd_depth));
+        }
+    }
+    (nodes, fragments)
 }
 
 /// What a front-to-back walk does at each subtree and fragment.
@@ -456,6 +519,32 @@ mod tests {
             let checked = check_order(&scene, &bsp);
             assert!(checked > 500, "eye {eye}: only {checked} overlapping pairs checked");
         }
+    }
+
+    /// The two-thread build gives exactly the tree of the one-thread build (a 10k-triangle torus).
+    #[test]
+    fn the_parallel_build_equals_the_sequential_one() {
+        use crate::meshgen::{Mesh, Shape};
+        let mut scene = testing::boxes_scene(3, 8, 0);
+        let m = Mesh::generate(Shape::Torus, 10_000);
+        for t in &m.triangles {
+            scene.faces.push(testing::face(t.iter().map(|&i| m.vertices[i as usize]).collect(), 0));
+        }
+        assert!(scene.faces.len() > PARALLEL_MIN);
+        let tol = REL_TOL_3D * scene.extent();
+        let items = || {
+            scene
+                .faces
+                .iter()
+                .enumerate()
+                .map(|(i, f)| Item::new(i as FaceId, f.plane, Poly3::new(f.vertices.clone())))
+                .collect::<Vec<_>>()
+        };
+        let max_depth = kd_depth_limit(scene.faces.len());
+        let (pn, pf) = build_tree(items(), tol, max_depth);
+        let (sn, sf) = build_sequential(items(), tol, max_depth, 0);
+        assert_eq!(pn.len(), sn.len());
+        assert!(pn == sn && pf == sf, "the parallel tree differs from the sequential one");
     }
 
     /// Along rays through a 40 x 40 grid from the scene's eye, the first fragment hit must be

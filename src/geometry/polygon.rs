@@ -177,6 +177,17 @@ pub fn inscribed_centre(poly: &[DVec2]) -> Option<(DVec2, f64)> {
         return None;
     }
     let n = poly.len();
+    if n == 3 {
+        // A triangle's incircle in closed form (most mesh pieces are triangles): the centre is the
+        // mean of the vertices weighted by the opposite sides, the radius 2 area / perimeter.
+        let (p, q, r) = (poly[0], poly[1], poly[2]);
+        let (a, b, c) = ((q - r).length(), (r - p).length(), (p - q).length());
+        let twice_area = (q - p).perp_dot(r - p);
+        let perimeter = a + b + c;
+        if a > 0.0 && b > 0.0 && c > 0.0 && twice_area > 0.0 && perimeter.is_finite() {
+            return Some(((p * a + q * b + r * c) / perimeter, twice_area / perimeter));
+        }
+    }
     // Inward unit normals and offsets: inside is `normal · x - offset >= 0`.
     let edges: Vec<(DVec2, f64)> = (0..n)
         .filter_map(|i| {

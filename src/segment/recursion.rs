@@ -190,9 +190,15 @@ fn interior_point(cuts: &Cuts, pieces: &[usize]) -> (DVec2, bool) {
     let piece = &cuts.pieces[best];
     let lines: &[CutLine] = &cuts.lines.lines;
     let inside = |x: f32, y: f32| piece.constraints.iter().all(|&(l, s)| side(&lines[l as usize], x, y) == s);
+    // The hint (where the piece's face is really seen), when `side` confirms it, needs no more.
+    if let Some(h) = piece.hint {
+        let (x, y) = (h.x as f32, h.y as f32);
+        if inside(x, y) {
+            return (DVec2::new(x as f64, y as f64), true);
+        }
+    }
     let c = centroid(&piece.polygon);
     let mut candidates = Vec::with_capacity(3 * piece.polygon.len() + 3);
-    candidates.extend(piece.hint);
     if let Some((centre, _)) = inscribed_centre(&piece.polygon) {
         candidates.push(centre);
     }
