@@ -215,6 +215,7 @@ fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn,naga=error")).init();
     let cli = Cli::parse();
     install_signal_cleanup();
+    quiet_broken_pipe();
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
@@ -222,6 +223,24 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Output piped into a reader that stops early (`beamseg check big.toml | head`) ends the run
+/// quietly, as with other command-line tools, instead of `println!`'s panic on a closed pipe.
+fn quiet_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let text = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if text.contains("failed printing to stdout") && text.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
 }
 
 fn gpu_options(cli_device: &Option<String>) -> GpuOptions {

@@ -1083,3 +1083,34 @@ fn messages_name_the_real_cause() {
         assert!(!e.contains("point inward") && !e.contains("not closed") && !e.contains("overflow"), "{e}");
     }
 }
+
+/// More messages that name the cause and the place: a duplicate key names the key; a symmetric
+/// bowtie quad crosses itself (it is not "zero area"); OBJ problems name the OBJ line (a face of
+/// two vertices, which tobj would drop silently; a face index that is no index; a short vertex).
+#[test]
+fn duplicate_keys_bowties_and_obj_lines_are_named() {
+    let e = parse_err(&PRELUDE.replace("fov = 45.0", "fov = 45.0\nfov = 50.0")).to_string();
+    assert!(e.contains("duplicate key `fov`"), "{e}");
+    let bowtie = format!(
+        "{PRELUDE}\n[[object]]\ntype = \"quad\"\nname = \"tie\"\nmaterial = \"red\"\n\
+         vertices = [[0.0, 0.0, 0.0], [2.0, 2.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]]\n"
+    );
+    let e = parse_err(&bowtie).to_string();
+    assert!(e.contains("object \"tie\"") && e.contains("crosses itself"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    for (obj, want) in [
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n", "line 5: face `f 1 2` has 2 vertices"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\n# a comment\nf 1 2 x\n", "line 5: face vertex `x`"),
+        ("v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n", "line 2: vertex `v 1 0`"),
+    ] {
+        std::fs::write(dir.path().join("m.obj"), obj).unwrap();
+        let scene = dir.path().join("s.toml");
+        std::fs::write(
+            &scene,
+            format!("{PRELUDE}\n[[object]]\ntype = \"mesh\"\nmaterial = \"red\"\nfile = \"m.obj\"\n"),
+        )
+        .unwrap();
+        let e = load_scene(&scene).unwrap_err().to_string();
+        assert!(e.contains(want), "want {want:?} in: {e}");
+    }
+}

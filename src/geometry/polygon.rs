@@ -365,6 +365,14 @@ mod tests {
     }
 
     #[test]
+    fn a_triangles_inscribed_centre_is_its_incircle() {
+        // The 3-4-5 right triangle: incircle of radius 1 about (1, 1).
+        let t = [DVec2::new(0.0, 0.0), DVec2::new(3.0, 0.0), DVec2::new(0.0, 4.0)];
+        let (c, r) = inscribed_centre(&t).unwrap();
+        assert!((c - DVec2::ONE).length() < 1e-12 && (r - 1.0).abs() < 1e-12, "{c} {r}");
+    }
+
+    #[test]
     fn the_inscribed_centre_of_a_long_rectangle_is_its_middle() {
         let r = rect(DVec2::new(0.0, 0.0), DVec2::new(10.0, 1.0));
         let (c, rad) = inscribed_centre(&r).unwrap();

@@ -79,7 +79,18 @@ pub(crate) fn read_input(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
 /// Parses scene text; `file` names it in messages and anchors relative OBJ paths.
 pub fn parse_scene(text: &str, file: &Path) -> Result<Scene, SceneError> {
     let doc = toml::de::DeTable::parse(text).map_err(|e| {
-        SceneError::new(file, SceneErrorKind::Syntax, e.message().trim().to_string()).at_span(text, e.span())
+        let mut msg = e.message().trim().to_string();
+        // toml says "duplicate key" without the key: name it from the text it points at.
+        if msg.starts_with("duplicate key") {
+            if let Some(key) = e.span().and_then(|r| text.get(r)).map(|k| {
+                k.split(['=', '\n']).next().unwrap_or("").trim().trim_matches(['[', ']']).trim().to_string()
+            }) {
+                if !key.is_empty() {
+                    msg = format!("duplicate key `{key}`");
+                }
+            }
+        }
+        SceneError::new(file, SceneErrorKind::Syntax, msg).at_span(text, e.span())
     })?;
     // serde hands NaN and Inf over like any other number, so they are caught on the syntax tree.
     if let Some(nf) = locate::first_non_finite(&doc) {

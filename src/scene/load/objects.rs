@@ -400,6 +400,11 @@ fn obj_mesh(
     let obj_err = |msg: String| ctx.err(SceneErrorKind::ObjFile, element, Some(file.span()), msg);
     let bytes = super::read_input(&path, super::MAX_MESH_BYTES)
         .map_err(|e| obj_err(format!("cannot read OBJ file `{}`: {e}", path.display())))?;
+    // tobj drops faces of fewer than 3 vertices silently and reports parse errors without a line:
+    // a scan of our own names the line first.
+    if let Some((line, why)) = obj_first_problem(&bytes) {
+        return Err(obj_err(format!("OBJ file `{}` line {line}: {why}", path.display())));
+    }
     // The struct update keeps this compiling when another crate turns on tobj's optional fields.
     #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
@@ -654,4 +659,39 @@ pub(super) fn check_winding(
         ));
     }
     Ok(true)
+}
+
+/// The first line of an OBJ file that beamseg cannot take, and why: a vertex without three
+/// numbers, a face with fewer than three vertices, or a face index that is not a nonzero integer.
+fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
+    for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = String::from_utf8_lossy(raw);
+        let line = line.split('#').next().unwrap_or("").trim();
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                let nums: Vec<&str> = words.collect();
+                if nums.len() < 3 || nums[..3].iter().any(|w| w.parse::<f64>().is_err()) {
+                    return Some((k + 1, format!("vertex `{line}` does not have three numbers")));
+                }
+            }
+            Some("f") => {
+                let refs: Vec<&str> = words.collect();
+                if refs.len() < 3 {
+                    return Some((
+                        k + 1,
+                        format!("face `{line}` has {} vertices (at least 3 are needed)", refs.len()),
+                    ));
+                }
+                if let Some(bad) = refs
+                    .iter()
+                    .find(|r| r.split('/').next().and_then(|i| i.parse::<i64>().ok()).is_none_or(|i| i == 0))
+                {
+                    return Some((k + 1, format!("face vertex `{bad}` is not a vertex index")));
+                }
+            }
+            _ => {}
+        }
+    }
+    None
 }

@@ -71,6 +71,20 @@ pub(super) fn clean_face(points: &[DVec3]) -> Result<Cleaned, FaceIssue> {
         return Err(FaceIssue::NonFinite);
     }
     if area <= AREA_REL * diam * diam {
+        // Zero net area but vertices that span a plane: loops of opposite orientation cancel, as
+        // in a symmetric bowtie. That is a boundary crossing itself, not a degenerate face.
+        let p0 = pts[0];
+        let far = pts
+            .iter()
+            .copied()
+            .max_by(|a, b| (*a - p0).length().total_cmp(&(*b - p0).length()))
+            .unwrap_or(p0);
+        let spread = pts.iter().map(|p| (far - p0).cross(*p - p0).length()).fold(0.0, f64::max);
+        if pts.len() >= 4 && spread > 2.0 * AREA_REL * diam * diam {
+            return Err(FaceIssue::SelfIntersecting(
+                "its boundary crosses itself (loops of opposite orientation cancel to zero area)".into(),
+            ));
+        }
         return Err(FaceIssue::Degenerate(format!(
             "zero area ({area:.3e} <= {:.3e})",
             AREA_REL * diam * diam
@@ -479,6 +493,18 @@ mod tests {
             }
             other => panic!("expected NonPlanar, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn a_symmetric_bowtie_is_self_intersecting_not_zero_area() {
+        let bowtie = d3(&[[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 2.0]]);
+        match clean_face(&bowtie) {
+            Err(FaceIssue::SelfIntersecting(why)) => assert!(why.contains("crosses itself"), "{why}"),
+            other => panic!("expected SelfIntersecting, got {other:?}"),
+        }
+        // Collinear points stay degenerate.
+        let line = d3(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]]);
+        assert!(matches!(clean_face(&line), Err(FaceIssue::Degenerate(_))));
     }
 
     #[test]
