@@ -1114,3 +1114,17 @@ fn duplicate_keys_bowties_and_obj_lines_are_named() {
         assert!(e.contains(want), "want {want:?} in: {e}");
     }
 }
+
+/// Large TOML stays bounded: more objects or materials than the limits are refused with the
+/// count and the limit (700,000 one-quad objects took 4.6 GB to check).
+#[test]
+fn too_many_objects_or_materials_are_refused() {
+    let quad = "[[object]]\ntype = \"quad\"\nmaterial = \"red\"\nvertices = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\n";
+    let n = beamseg::scene::MAX_OBJECTS + 1;
+    let e = parse_err(&format!("{PRELUDE}{}", quad.repeat(n))).to_string();
+    assert!(e.contains(&format!("{n} objects")) && e.contains("limit"), "{e}");
+    let m = beamseg::scene::MAX_MATERIALS + 1;
+    let mats: String = (0..m).map(|i| format!("[material.m{i}]\ntype = \"diffuse\"\n")).collect();
+    let e = parse_err(&format!("{PRELUDE}{mats}{quad}")).to_string();
+    assert!(e.contains(&format!("{} materials", m + 2)), "{e}");
+}

@@ -50,8 +50,9 @@ pub const MAX_COORD: f64 = 1e12;
 /// rounding of the positions around it, and neither the segmentation nor the GPU could place it.
 pub const MIN_REL_FACE: f64 = 1e-6;
 
-/// Largest scene file read (TOML): 256 MiB.
-pub const MAX_SCENE_BYTES: u64 = 256 << 20;
+/// Largest scene file read (TOML): 32 MiB (parsing TOML with spans costs tens of times its size;
+/// large geometry belongs in OBJ files).
+pub const MAX_SCENE_BYTES: u64 = 32 << 20;
 
 /// Largest mesh file read (OBJ): 2 GiB (a 2,000,000-face OBJ, the face limit, is about 100 MB).
 pub const MAX_MESH_BYTES: u64 = 2 << 30;
@@ -119,8 +120,28 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Scene, SceneError> {
         err.element = span.and_then(|s| locate::element_of(&doc, &locate::path_at(&doc, s.start)));
         err
     })?;
+    for (what, count, limit) in
+        [("objects", raw.object.len(), MAX_OBJECTS), ("materials", raw.material.len(), MAX_MATERIALS)]
+    {
+        if count > limit {
+            return Err(SceneError::new(
+                file,
+                SceneErrorKind::TooManyFaces,
+                format!(
+                    "the scene has {count} {what}, more than the limit of {limit}: put large geometry in \
+                     OBJ meshes (one object each), whose faces count towards the {MAX_FACES}-face limit"
+                ),
+            ));
+        }
+    }
     Builder::new(text, file).build(&raw)
 }
+
+/// Most `[[object]]`s a scene file may have (each costs kilobytes to build; meshes hold faces).
+pub const MAX_OBJECTS: usize = 100_000;
+
+/// Most materials a scene file may define.
+pub const MAX_MATERIALS: usize = 10_000;
 
 /// What the object builders need to name materials and report errors.
 struct Ctx<'a> {

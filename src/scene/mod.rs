@@ -13,8 +13,8 @@ mod load;
 pub use effects::Effects;
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{
-    load_scene, parse_scene, MAX_COORD, MAX_FACE_VERTICES, MAX_FOV, MAX_MESH_BYTES, MAX_SCENE_BYTES,
-    MIN_REL_FACE,
+    load_scene, parse_scene, MAX_COORD, MAX_FACE_VERTICES, MAX_FOV, MAX_MATERIALS, MAX_MESH_BYTES,
+    MAX_OBJECTS, MAX_SCENE_BYTES, MIN_REL_FACE,
 };
 
 use glam::{DVec2, DVec3};
