@@ -201,3 +201,22 @@ fn reference_aa_agrees_with_half_the_samples_at_twice_the_size() {
         }
     });
 }
+
+/// `exact-aa` at the CLI's largest `--aa` (16 x 16 samples on edge pixels) against the banded
+/// `reference-aa` on boxes-40: its per-pixel sample loop keeps every sample (the long-loop tail
+/// loss would leave edge pixels with too few shadow rays, far below 40 dB).
+#[test]
+fn exact_aa_at_16_samples_matches_reference_aa() {
+    const W: u32 = 48;
+    let (_, scene) =
+        shipped_scenes().into_iter().find(|(n, _)| n == "boxes-40").expect("boxes-40 is shipped");
+    with_gpu(|gpu| {
+        let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).unwrap();
+        let opts = RenderOptions { aa: 16, ..RenderOptions::default() };
+        let aa = r.render(Mode::ExactAa, W, W, &opts).unwrap();
+        let truth = r.render(Mode::ReferenceAa, W, W, &opts).unwrap();
+        let p = psnr(&aa.colors, &truth.colors);
+        eprintln!("boxes-40 at --aa 16: exact-aa vs reference-aa {p:.1} dB");
+        assert!(p >= 40.0, "exact-aa at --aa 16 is only {p:.1} dB from reference-aa");
+    });
+}
