@@ -113,3 +113,17 @@ fn exact_stats_report_the_occluder_lists() {
         o["empty"].as_u64().unwrap() + o["shadowed"].as_u64().unwrap() + o["walk_bvh"].as_u64().unwrap();
     assert!(lists > 0 && kinds <= lists && o["faces"].as_u64().unwrap() > 0, "occluders: {o}");
 }
+
+/// A driver manifest that is not one (garbage JSON) is named in the message, not reported as a
+/// host memory allocation failure.
+#[test]
+fn a_garbage_driver_manifest_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let icd = dir.path().join("garbage.json");
+    std::fs::write(&icd, "{garbage").unwrap();
+    let icd_s = icd.to_str().unwrap();
+    let (code, stderr) = beamseg(&["info"], &[("VK_ICD_FILENAMES", icd_s)]);
+    assert_ne!(code, 0);
+    assert!(stderr.contains(icd_s) && stderr.contains("driver manifest"), "{stderr}");
+    assert!(!stderr.contains("host memory"), "{stderr}");
+}

@@ -71,7 +71,13 @@ impl Instance {
         // SAFETY: all pointers in `info` outlive the call.
         let raw = unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
-                GpuError::NoDevice(" (no Vulkan driver installed)".into())
+                GpuError::NoDevice(format!(" (no Vulkan driver installed{})", driver_override()))
+            }
+            // The loader answers an unreadable driver manifest this way too.
+            vk::Result::ERROR_OUT_OF_HOST_MEMORY | vk::Result::ERROR_INITIALIZATION_FAILED
+                if !driver_override().is_empty() =>
+            {
+                GpuError::NoDevice(format!(" (the Vulkan loader could not start a driver{})", driver_override()))
             }
             result => GpuError::Vulkan { call: "vkCreateInstance", result },
         })?;
@@ -139,4 +145,13 @@ unsafe extern "system" fn messenger_callback(
         }
     }
     vk::FALSE
+}
+
+/// `: VK_ICD_FILENAMES=... is set; check that file` where the user chose the driver manifest
+/// (a wrong or garbage manifest makes the loader fail with unrelated-looking results), else "".
+fn driver_override() -> String {
+    ["VK_ICD_FILENAMES", "VK_DRIVER_FILES"]
+        .iter()
+        .find_map(|k| std::env::var(k).ok().map(|v| format!("; {k}={v} is set: check that the file is a Vulkan driver manifest")))
+        .unwrap_or_default()
 }
