@@ -546,6 +546,9 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
             bail!("--size {width}x{height}: a region map of more than {MAX_REGION_MAP_PIXELS} pixels is refused");
         }
     }
+    if let Some(why) = beamseg::render::renderer::too_large_to_segment(scene.faces.len(), args.max_pieces) {
+        bail!("{}: {why}", args.scene.display());
+    }
     let tree = segment(&scene, &params);
     let st = &tree.stats;
     if let Some(why) = &st.truncated {

@@ -114,3 +114,16 @@ fn a_piece_limit_bounds_deep_mirror_recursion_and_the_render_traces() {
         assert!(exact.colors == reference.colors, "the traced image differs from the reference");
     });
 }
+
+/// A scene whose first level alone would pass the piece limit is refused for segmentation before
+/// anything is allocated, with the face count and the estimate (a million-triangle mesh under the
+/// default limit); smaller scenes are not.
+#[test]
+fn scenes_too_large_to_segment_are_refused_with_the_estimate() {
+    use beamseg::render::renderer::too_large_to_segment;
+    use beamseg::segment::DEFAULT_MAX_PIECES;
+    let why = too_large_to_segment(1_000_000, DEFAULT_MAX_PIECES).expect("a million faces is too many");
+    assert!(why.contains("1000000 faces") && why.contains("3000000 pieces") && why.contains("MiB"), "{why}");
+    assert_eq!(too_large_to_segment(160_000, DEFAULT_MAX_PIECES), None);
+    assert!(too_large_to_segment(40_000, 100_000).is_some(), "the limit is the caller's");
+}

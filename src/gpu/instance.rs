@@ -77,7 +77,10 @@ impl Instance {
             vk::Result::ERROR_OUT_OF_HOST_MEMORY | vk::Result::ERROR_INITIALIZATION_FAILED
                 if !driver_override().is_empty() =>
             {
-                GpuError::NoDevice(format!(" (the Vulkan loader could not start a driver{})", driver_override()))
+                GpuError::NoDevice(format!(
+                    " (the Vulkan loader could not start a driver{})",
+                    driver_override()
+                ))
             }
             result => GpuError::Vulkan { call: "vkCreateInstance", result },
         })?;
@@ -152,6 +155,10 @@ unsafe extern "system" fn messenger_callback(
 fn driver_override() -> String {
     ["VK_ICD_FILENAMES", "VK_DRIVER_FILES"]
         .iter()
-        .find_map(|k| std::env::var(k).ok().map(|v| format!("; {k}={v} is set: check that the file is a Vulkan driver manifest")))
+        .find_map(|k| {
+            std::env::var(k)
+                .ok()
+                .map(|v| format!("; {k}={v} is set: check that the file is a Vulkan driver manifest"))
+        })
         .unwrap_or_default()
 }

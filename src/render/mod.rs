@@ -97,6 +97,9 @@ pub enum RenderError {
         /// What is wrong with it.
         reason: String,
     },
+    /// The scene would need a segmentation larger than its limit.
+    #[error("{0}")]
+    TooLarge(String),
     /// An output file could not be written.
     #[error("cannot write {path}: {message}")]
     Output {

@@ -59,7 +59,21 @@ pub const FALLBACK_MIN_PIECES: usize = 8192;
 
 /// Leaf pieces predicted per scene face before segmenting (measured: 2.4-3.0 on generated
 /// spheres, tori and box grids with a mirror, at level 3).
-const PIECES_PER_FACE: usize = 3;
+pub const PIECES_PER_FACE: usize = 3;
+
+/// Why a scene of `faces` faces is refused for segmentation under a limit of `max_pieces`: the
+/// predicted pieces (3 a face at the first level alone, which the limit cannot cut short) exceed
+/// it. `None` when it may be segmented.
+pub fn too_large_to_segment(faces: usize, max_pieces: usize) -> Option<String> {
+    let predicted = PIECES_PER_FACE.saturating_mul(faces);
+    (predicted > max_pieces).then(|| {
+        format!(
+            "{faces} faces would make about {predicted} pieces (about {} MiB) at the first level alone, more \
+             than the limit of {max_pieces} pieces (--max-pieces)",
+            predicted.saturating_mul(2600) >> 20
+        )
+    })
+}
 
 /// Why `mode` should trace every pixel instead of segmenting, if it should: when the leaf pieces
 /// (`pieces`, or `3 x faces` before segmenting) are at least [`FALLBACK_MIN_PIECES`] and more than
@@ -263,6 +277,9 @@ impl<'a> Renderer<'a> {
     fn ensure_segmented(&mut self, aspect: f64) -> Result<u64, RenderError> {
         let key = aspect.to_bits();
         if !self.segmented.contains_key(&key) {
+            if let Some(why) = too_large_to_segment(self.scene.faces.len(), self.max_pieces) {
+                return Err(RenderError::TooLarge(why));
+            }
             let start = Instant::now();
             let params = SegmentParams {
                 max_pieces: self.max_pieces,
@@ -319,7 +336,19 @@ impl<'a> Renderer<'a> {
             // Predicted from the face count before segmenting, else from the pieces made.
             stats.fallback = match self.tree(aspect) {
                 Some(t) => trace_fallback(mode, t.pieces.len(), pixels, false),
-                None => trace_fallback(mode, PIECES_PER_FACE * self.scene.faces.len(), pixels, true),
+                None => trace_fallback(mode, PIECES_PER_FACE * self.scene.faces.len(), pixels, true).or_else(
+                    || {
+                        (mode != Mode::Regions)
+                            .then(|| too_large_to_segment(self.scene.faces.len(), self.max_pieces))
+                            .flatten()
+                            .map(|why| {
+                                format!(
+                                    "{why}, so every pixel is traced as in {} mode",
+                                    mode.ground_truth().name()
+                                )
+                            })
+                    },
+                ),
             };
             if stats.fallback.is_none() {
                 self.ensure_segmented(aspect)?;
