@@ -151,7 +151,7 @@ struct RenderArgs {
     /// and each size gets its own file (NAME-WxH.png).
     #[arg(long, default_value = "512x512", value_parser = parse_size, value_delimiter = ',')]
     size: Vec<(u32, u32)>,
-    /// Output image: .png (8-bit sRGB) or .exr (linear float).
+    /// Output image: .png (8-bit sRGB), .exr (linear float) or .jpg (8-bit sRGB, quality 95).
     #[arg(long, default_value = "out.png")]
     out: PathBuf,
     /// Count the span pass's writes per pixel and fail unless every pixel is written exactly once.

@@ -17,8 +17,9 @@
 //!   Temporaries are removed on error, when an [`Outputs`] is dropped uncommitted, and on
 //!   SIGINT/SIGTERM (see [`install_signal_cleanup`]).
 //! * **Modes kept.** A replaced file keeps its permission bits (a 0444 file stays 0444).
-//! * **Formats by extension.** [`ImageFormat::of`] accepts `.png` and `.exr` only (case
-//!   insensitive); anything else is an error naming the path, never PNG bytes under another name.
+//! * **Formats by extension.** [`ImageFormat::of`] accepts `.png`, `.exr` and `.jpg`/`.jpeg` only
+//!   (case insensitive); anything else is an error naming the path, never PNG bytes under another
+//!   name.
 //!
 //! Hard links are not written through: the rename gives the target a new inode, so other names
 //! of the old file keep the old content (writing in place would lose atomicity).
@@ -51,6 +52,8 @@ pub enum ImageFormat {
     Png,
     /// Linear float OpenEXR (`.exr`).
     Exr,
+    /// 8-bit sRGB JPEG (`.jpg`, `.jpeg`), quality 95, no alpha.
+    Jpeg,
 }
 
 impl ImageFormat {
@@ -60,8 +63,9 @@ impl ImageFormat {
         match ext.as_deref() {
             Some("png") => Ok(ImageFormat::Png),
             Some("exr") => Ok(ImageFormat::Exr),
-            Some(other) => Err(err(path, format!("unknown image format `.{other}`: use .png or .exr"))),
-            None => Err(err(path, "no file extension: use .png (8-bit sRGB) or .exr (linear float)")),
+            Some("jpg" | "jpeg") => Ok(ImageFormat::Jpeg),
+            Some(other) => Err(err(path, format!("unknown image format `.{other}`: use .png, .exr or .jpg"))),
+            None => Err(err(path, "no file extension: use .png (8-bit sRGB), .exr (linear float) or .jpg")),
         }
     }
 }
@@ -306,7 +310,8 @@ mod tests {
     fn formats_come_from_the_extension_only() {
         assert_eq!(ImageFormat::of(Path::new("a/b.PNG")).unwrap(), ImageFormat::Png);
         assert_eq!(ImageFormat::of(Path::new("x.exr")).unwrap(), ImageFormat::Exr);
-        for bad in ["x.jpg", "x.bmp", "x", "x.png.tmp"] {
+        assert_eq!(ImageFormat::of(Path::new("x.JPEG")).unwrap(), ImageFormat::Jpeg);
+        for bad in ["x.bmp", "x.gif", "x", "x.png.tmp"] {
             let e = ImageFormat::of(Path::new(bad)).unwrap_err();
             assert!(e.to_string().contains(bad), "{bad}: {e}");
         }

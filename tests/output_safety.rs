@@ -113,7 +113,7 @@ fn formats_duplicates_and_unwritable_outputs_fail_before_anything_is_replaced() 
     let out = dir.path().join("out.png");
     std::fs::write(&out, b"keep me").unwrap();
     let o = out.to_str().unwrap();
-    let jpg = dir.path().join("x.jpg");
+    let jpg = dir.path().join("x.bmp");
     let none = dir.path().join("noext");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["render", SCENE, "--size", "16x16", "--out", jpg.to_str().unwrap()], "unknown image format"),
@@ -134,6 +134,21 @@ fn formats_duplicates_and_unwritable_outputs_fail_before_anything_is_replaced() 
     assert!(!jpg.exists() && !none.exists());
     let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names.len(), 1, "only the kept file remains: {names:?}");
+}
+
+#[test]
+fn jpeg_is_written_where_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    for (mode, name) in [("flat", "f.jpg"), ("exact", "e.JPEG")] {
+        let out = dir.path().join(name);
+        let (code, err) =
+            beamseg(&["render", SCENE, "--mode", mode, "--size", "40x24", "--out", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        let bytes = std::fs::read(&out).unwrap();
+        assert_eq!(&bytes[..3], &[0xFF, 0xD8, 0xFF], "{name}: not a JPEG");
+        let img = image::open(&out).unwrap();
+        assert_eq!((img.width(), img.height()), (40, 24));
+    }
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! Writing renders to files: 8-bit sRGB PNG, linear float EXR, false-colour path-id maps.
+//! Writing renders to files: 8-bit sRGB PNG or JPEG, linear float EXR, false-colour path-id maps.
 //! Files go through [`crate::output`]: a temporary beside the target, renamed into place when
 //! complete, so a failure never leaves a partial file behind.
 
@@ -61,7 +61,7 @@ pub fn stage_color_image(
             out.stage(path, |tmp| img.save_with_format(tmp, image::ImageFormat::OpenExr))
                 .map_err(output_error)
         }
-        ImageFormat::Png => stage_rgba8(out, path, width, height, to_srgb8(colors)),
+        ImageFormat::Png | ImageFormat::Jpeg => stage_rgba8(out, path, width, height, to_srgb8(colors)),
     }
 }
 
@@ -78,6 +78,18 @@ pub fn stage_rgba8(
         ImageFormat::Png => {
             let img = image::RgbaImage::from_raw(width, height, rgba).ok_or_else(|| size_error(path))?;
             out.stage(path, |tmp| img.save_with_format(tmp, image::ImageFormat::Png)).map_err(output_error)
+        }
+        ImageFormat::Jpeg => {
+            // JPEG has no alpha channel: the opaque RGB, at quality 95.
+            let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect();
+            let img = image::RgbImage::from_raw(width, height, rgb).ok_or_else(|| size_error(path))?;
+            out.stage(path, |tmp| {
+                let file = std::fs::File::create(tmp).map_err(image::ImageError::IoError)?;
+                let mut enc =
+                    image::codecs::jpeg::JpegEncoder::new_with_quality(std::io::BufWriter::new(file), 95);
+                enc.encode_image(&img)
+            })
+            .map_err(output_error)
         }
         ImageFormat::Exr => {
             let colors: Vec<[f32; 4]> = rgba
