@@ -93,11 +93,9 @@ fn scaling(c: &mut Criterion) {
 /// The mesh-scale scene (`beamseg::meshgen`: a UV sphere on a floor beside a mirror wall, one
 /// shadow light) with about `n` triangles, written to a temporary directory and loaded.
 fn sphere_scene(n: usize) -> Scene {
-    use beamseg::meshgen::{scene_toml, Mesh, Shape};
+    use beamseg::meshgen::{write_scene, Shape};
     let dir = tempfile::tempdir().expect("temporary directory");
-    std::fs::write(dir.path().join("m.obj"), Mesh::generate(Shape::Sphere, n).to_obj()).expect("OBJ");
-    let path = dir.path().join("m.toml");
-    std::fs::write(&path, scene_toml("m.obj")).expect("scene");
+    let path = write_scene(dir.path(), Shape::Sphere, n).expect("write the mesh scene");
     load_scene(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 

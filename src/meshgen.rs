@@ -197,6 +197,19 @@ fn tessellated_cube(mesh: &mut Mesh, lo: DVec3, side: f64, m: usize) {
     }
 }
 
+/// Writes the mesh-scale scene around a generated `shape` of about `triangles` triangles into
+/// `dir` (`mesh.obj` and `mesh.toml`) and returns the scene file's path, for tests and benchmarks.
+pub fn write_scene(
+    dir: &std::path::Path,
+    shape: Shape,
+    triangles: usize,
+) -> std::io::Result<std::path::PathBuf> {
+    std::fs::write(dir.join("mesh.obj"), Mesh::generate(shape, triangles).to_obj())?;
+    let path = dir.join("mesh.toml");
+    std::fs::write(&path, scene_toml("mesh.obj"))?;
+    Ok(path)
+}
+
 /// The mesh-scale benchmark scene: `obj` (a path relative to the scene file) scaled by 1.2 and
 /// resting on a grey floor, a mirror wall behind it to the left, one shadow-casting light, level 3.
 pub fn scene_toml(obj: &str) -> String {

@@ -24,7 +24,7 @@ use beamseg::cpu::trace_reference::trace_pixel;
 use beamseg::cpu::{path_hash, BACKGROUND};
 use beamseg::geometry::pixel_centre_f32;
 use beamseg::gpu::Gpu;
-use beamseg::meshgen::{self, Mesh, Shape};
+use beamseg::meshgen::{self, Shape};
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
 use beamseg::render::segmented::{shade_leaves, GpuRegions};
@@ -1058,10 +1058,7 @@ fn case12b_ten_thousand_face_mesh_common_contract() {
 /// shadow light, level 3), written with its OBJ into a temporary directory and loaded from there.
 fn mesh_scene(shape: Shape, triangles: usize) -> Scene {
     let dir = tempfile::tempdir().expect("temporary directory");
-    let mesh = Mesh::generate(shape, triangles);
-    std::fs::write(dir.path().join("mesh.obj"), mesh.to_obj()).expect("write OBJ");
-    let path = dir.path().join("mesh.toml");
-    std::fs::write(&path, meshgen::scene_toml("mesh.obj")).expect("write scene");
+    let path = meshgen::write_scene(dir.path(), shape, triangles).expect("write the mesh scene");
     load_scene(&path).unwrap_or_else(|e| panic!("generated {shape:?} scene: {e}"))
 }
 

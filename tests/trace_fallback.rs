@@ -4,7 +4,7 @@
 
 mod gpu_common;
 
-use beamseg::meshgen::{self, Mesh, Shape};
+use beamseg::meshgen::{self, Shape};
 use beamseg::render::renderer::{trace_fallback, Mode, RenderOptions, Renderer, FALLBACK_MIN_PIECES};
 use beamseg::scene::{load_scene, Effects, Scene};
 use gpu_common::{shipped_scenes, with_gpu};
@@ -12,9 +12,7 @@ use gpu_common::{shipped_scenes, with_gpu};
 /// The mesh-scale scene with a generated sphere of `triangles` triangles.
 fn sphere_scene(triangles: usize) -> Scene {
     let dir = tempfile::tempdir().expect("temporary directory");
-    std::fs::write(dir.path().join("s.obj"), Mesh::generate(Shape::Sphere, triangles).to_obj()).expect("OBJ");
-    let path = dir.path().join("s.toml");
-    std::fs::write(&path, meshgen::scene_toml("s.obj")).expect("scene");
+    let path = meshgen::write_scene(dir.path(), Shape::Sphere, triangles).expect("write the mesh scene");
     load_scene(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 

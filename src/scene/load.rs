@@ -386,7 +386,7 @@ impl<'a> Builder<'a> {
         let eye_gap = (camera.eye - camera.eye.clamp(lo, hi)).length();
         let size = extent + eye_gap;
         let min_face = MIN_REL_FACE * size;
-        if let Some(f) = faces.iter().find(|f| face_diameter(f) < min_face) {
+        if let Some(f) = faces.iter().find(|f| polygon::diameter(&f.vertices) < min_face) {
             return Err(self.ctx.err(
                 SceneErrorKind::OutOfRange,
                 &face_name(f),
@@ -395,7 +395,7 @@ impl<'a> Builder<'a> {
                     "a face {:.3e} across is too small beside a scene {size:.3e} across seen from the eye \
                      (f32 keeps about 7 digits: faces must be at least {MIN_REL_FACE:e} of that); scale the \
                      small object up or move the eye closer",
-                    face_diameter(f)
+                    polygon::diameter(&f.vertices)
                 ),
             ));
         }
@@ -618,15 +618,4 @@ fn is_convex_solid(faces: &[Face]) -> bool {
     let (lo, hi) = faces_bounds(faces);
     let tol = 1e-9 * (hi - lo).length();
     faces.iter().all(|f| faces.iter().flat_map(|g| &g.vertices).all(|&v| f.plane.distance(v) <= tol))
-}
-
-/// Diagonal of the bounding box of `f` (between its diameter and √3 times it; linear time).
-fn face_diameter(f: &Face) -> f64 {
-    let (lo, hi) = f
-        .vertices
-        .iter()
-        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
-    (hi - lo).length()
 }

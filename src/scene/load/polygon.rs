@@ -145,7 +145,7 @@ pub(super) fn newell_normal(pts: &[DVec3]) -> DVec3 {
 }
 
 /// Largest distance between two vertices (bounding-box diagonal for very large polygons).
-fn diameter(pts: &[DVec3]) -> f64 {
+pub(super) fn diameter(pts: &[DVec3]) -> f64 {
     if pts.len() > EXACT_DIAMETER_MAX {
         let lo = pts.iter().copied().fold(DVec3::splat(f64::INFINITY), DVec3::min);
         let hi = pts.iter().copied().fold(DVec3::splat(f64::NEG_INFINITY), DVec3::max);
