@@ -334,22 +334,20 @@ impl<'a> Renderer<'a> {
         // The coverage check counts the span pass's writes: it needs the segmented pass itself.
         if options.allow_fallback && !options.check_coverage && mode.is_segmented() {
             // Predicted from the face count before segmenting, else from the pieces made.
-            stats.fallback = match self.tree(aspect) {
-                Some(t) => trace_fallback(mode, t.pieces.len(), pixels, false),
-                None => trace_fallback(mode, PIECES_PER_FACE * self.scene.faces.len(), pixels, true).or_else(
-                    || {
-                        (mode != Mode::Regions)
-                            .then(|| too_large_to_segment(self.scene.faces.len(), self.max_pieces))
-                            .flatten()
-                            .map(|why| {
-                                format!(
-                                    "{why}, so every pixel is traced as in {} mode",
-                                    mode.ground_truth().name()
-                                )
-                            })
-                    },
-                ),
-            };
+            if self.tree(aspect).is_none() {
+                let faces = self.scene.faces.len();
+                stats.fallback = trace_fallback(mode, PIECES_PER_FACE * faces, pixels, true).or_else(|| {
+                    (mode != Mode::Regions)
+                        .then(|| too_large_to_segment(faces, self.max_pieces))
+                        .flatten()
+                        .map(|why| {
+                            format!(
+                                "{why}, so every pixel is traced as in {} mode",
+                                mode.ground_truth().name()
+                            )
+                        })
+                });
+            }
             if stats.fallback.is_none() {
                 self.ensure_segmented(aspect)?;
                 let pieces = self.tree(aspect).map_or(0, |t| t.pieces.len());
