@@ -30,10 +30,17 @@ layout(std430, set = 0, binding = 16) readonly buffer OccluderPieces { uvec4 occ
 layout(std430, set = 0, binding = 17) readonly buffer OccluderPairs { uvec2 occluder_pairs[]; };
 layout(std430, set = 0, binding = 18) readonly buffer OccluderTestAt { uint occluder_test_at[]; };
 layout(std430, set = 0, binding = 19) readonly buffer OccluderTests { vec4 occluder_tests[]; };
+layout(std430, set = 0, binding = 20) buffer Partial { vec4 partial[]; };  // sums of earlier bands
 
+// One dispatch shades the sample rows [row_first, row_first + row_count) of every edge pixel:
+// with traced leaves a sample may walk the BVH, and on lavapipe a loop of more than about 64
+// traced samples per invocation loses its tail (render::reference::SAMPLES_PER_BAND), so those
+// renders go in bands whose sums meet in `partial`; the last band writes the mean.
 layout(push_constant) uniform Push {
     uint root;      // node index, or LEAF_BIT | piece
     uint samples;   // n: n x n samples per boundary pixel
+    uint row_first;
+    uint row_count;
 } pc;
 
 const uint LEAF_BIT = 0x80000000u;
@@ -43,6 +50,10 @@ const uint LEAF_BIT = 0x80000000u;
 bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays);
 #include "exact.glsl"
 #include "occluders.glsl"
+
+// The segmentation has traced leaves: samples in them are traced from where their path ends
+// (their pieces have no occluder cells, so their shadow rays walk the BVH).
+layout(constant_id = 14) const bool TRACE_TAIL = false;
 
 // The piece holding NDC point q.
 uint classify(vec2 q) {
@@ -82,22 +93,37 @@ void main() {
             vec3 sum = vec3(0.0);
             uint reflection_rays = 0u;
             uint shadow_rays = 0u;
-            for (uint sy = 0u; sy < n; ++sy) {
+            uint row_end = min(n, pc.row_first + pc.row_count);
+            for (uint sy = pc.row_first; sy < row_end; ++sy) {
                 for (uint sx = 0u; sx < n; ++sx) {
                     vec2 q = sample_ndc(px, sx, sy, n);
                     uint piece = classify(q);
                     shading_at(piece, q);
                     Leaf leaf = leaves[pieces[piece].leaf];
-                    PathResult r = shade_along_path(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
+                    PathResult r;
+                    if (TRACE_TAIL) {
+                        r = shade_or_trace(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
+                    } else {
+                        r = shade_along_path(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
+                    }
                     sum += r.color;
                     reflection_rays += r.reflection_rays;
                     shadow_rays += r.shadow_rays;
                 }
             }
-            colors[index] = vec4(sum / float(n * n), 1.0);
+            if (pc.row_first > 0u) {
+                sum += partial[index].rgb;
+            }
+            if (row_end == n) {
+                colors[index] = vec4(sum / float(n * n), 1.0);
+            } else {
+                partial[index] = vec4(sum, 1.0);
+            }
             atomicAdd(wg_reflection, reflection_rays);
             atomicAdd(wg_shadow, shadow_rays);
-            atomicAdd(wg_pixels, 1u);
+            if (pc.row_first == 0u) {
+                atomicAdd(wg_pixels, 1u);
+            }
         }
     }
     barrier();

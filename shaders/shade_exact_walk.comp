@@ -3,7 +3,9 @@
 // `exact` mode, second pass, only for the pieces whose occluder lists left some shadow test to
 // the BVH (occluders::WALK_BVH: the lists would be long, or no margin could be trusted): one
 // invocation per (piece, pixel row, chunk of WALK_CHUNK columns) reshades its part of the piece's
-// span with the reference's BVH shadow walk, overwriting what shade_exact wrote there.
+// span with the reference's BVH shadow walk, overwriting what shade_exact wrote there. With
+// TRACE_TAIL the jobs are those of the traced leaves (segment::Region::is_traced), whose pixels are
+// traced from where their known path ends (also for `flat` and `interp`).
 layout(local_size_x = 64) in;
 
 const int WALK_CHUNK = 16;  // render::exact::WALK_CHUNK
@@ -29,6 +31,9 @@ layout(push_constant) uniform Push {
 #include "spans.glsl"
 #include "exact.glsl"
 
+// The jobs are traced leaves' (render::traced).
+layout(constant_id = 14) const bool TRACE_TAIL = false;
+
 void main() {
     uint job = gl_GlobalInvocationID.y * pc.jobs_per_row + gl_GlobalInvocationID.x;
     if (gl_GlobalInvocationID.x >= pc.jobs_per_row || job >= pc.job_count) {
@@ -51,9 +56,16 @@ void main() {
     uint shadow_rays = 0u;
     for (int i = lo; i < hi; ++i) {
         vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
-        PathResult r = shade_along_path(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
+        PathResult r;
+        if (TRACE_TAIL) {
+            r = shade_or_trace(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
+        } else {
+            r = shade_along_path(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
+        }
         colors[base + uint(i)] = vec4(r.color, 1.0);
-        masks[base + uint(i)] = r.shadow_mask;
+        // For traced pixels the mask also carries the path: the ID buffer holds one slot for the
+        // whole traced leaf, so exact-aa finds the edges inside it from these masks.
+        masks[base + uint(i)] = TRACE_TAIL ? (r.shadow_mask ^ r.hash) : r.shadow_mask;
         reflection_rays += r.reflection_rays;
         shadow_rays += r.shadow_rays;
     }

@@ -61,6 +61,27 @@ enum Command {
     Bench(BenchArgs),
     /// Generate a closed triangle mesh as OBJ (and optionally a scene around it) for benchmarks.
     Mesh(MeshArgs),
+    /// Write the loaded scene (every face, the camera, lights, materials and the effects simulated)
+    /// for other renderers: JSON in beamseg's shading model (see `bench --peer`).
+    Export(ExportArgs),
+}
+
+#[derive(clap::Args)]
+struct ExportArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// Output format.
+    #[arg(long, value_parser = ["json"], default_value = "json")]
+    format: String,
+    /// Output file.
+    #[arg(long)]
+    out: PathBuf,
+    /// Level to export the effects for (default: the scene's max_level).
+    #[arg(long)]
+    level: Option<u32>,
+    /// Which effects to simulate: those the scene calls for, or all.
+    #[arg(long, value_enum, default_value = "auto")]
+    effects: EffectsChoice,
 }
 
 #[derive(clap::Args)]
@@ -107,6 +128,14 @@ struct BenchArgs {
     /// Which effects to simulate: those the scene calls for, or all (for comparison).
     #[arg(long, value_enum, default_value = "auto")]
     effects: EffectsChoice,
+    /// The segmentation's floor: open pieces smaller than this many pixels (of each size) are not cut further but traced per pixel (0: no floor).
+    #[arg(long, default_value_t = beamseg::segment::DEFAULT_MIN_PIECE_PX, value_parser = parse_min_piece_px)]
+    min_piece_px: f64,
+    /// Also time a peer renderer on the same scenes in beamseg's shading model and score it
+    /// against the reference: `mitsuba` (Mitsuba 3 through bench/peers/mitsuba_whitted.py; needs
+    /// Python with `mitsuba` and `numpy`, else the bench says so and goes on without it).
+    #[arg(long, value_parser = ["mitsuba"])]
+    peer: Option<String>,
     /// Output directory.
     #[arg(long)]
     out: PathBuf,
@@ -138,6 +167,9 @@ struct SegmentArgs {
     /// deeper mirror levels are left unsegmented, with a warning.
     #[arg(long, default_value_t = beamseg::segment::DEFAULT_MAX_PIECES)]
     max_pieces: usize,
+    /// The segmentation's floor: open pieces smaller than this many pixels (of --size) are not cut further but traced per pixel (0: no floor).
+    #[arg(long, default_value_t = beamseg::segment::DEFAULT_MIN_PIECE_PX, value_parser = parse_min_piece_px)]
+    min_piece_px: f64,
 }
 
 #[derive(clap::Args)]
@@ -180,6 +212,10 @@ struct RenderArgs {
     /// deeper mirror levels are not segmented and the render traces every pixel instead.
     #[arg(long, default_value_t = beamseg::segment::DEFAULT_MAX_PIECES)]
     max_pieces: usize,
+    /// The segmentation's floor: open pieces smaller than this many pixels (of the largest size
+    /// asked for) are not cut further but traced per pixel (0: no floor).
+    #[arg(long, default_value_t = beamseg::segment::DEFAULT_MIN_PIECE_PX, value_parser = parse_min_piece_px)]
+    min_piece_px: f64,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -197,6 +233,14 @@ impl EffectsChoice {
             EffectsChoice::All => Effects::all(level),
         }
     }
+}
+
+fn parse_min_piece_px(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|e| format!("{s:?} is not a number ({e})"))?;
+    if !v.is_finite() || !(0.0..=1e6).contains(&v) {
+        return Err(format!("{s:?}: the floor must be between 0 and 1000000 pixels"));
+    }
+    Ok(v)
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -283,6 +327,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Segment(args) => segment_command(args),
         Command::Bench(args) => bench_command(&cli.device, args),
         Command::Mesh(args) => mesh_command(args),
+        Command::Export(args) => export_command(args),
     }
 }
 
@@ -454,6 +499,9 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     let effects = args.effects.effects(&scene, level);
     let mut renderer = Renderer::new(&gpu, &scene, effects).context("uploading the scene")?;
     renderer.set_max_pieces(args.max_pieces);
+    // One segmentation per aspect serves every size of it: its floor is in pixels of the largest.
+    let largest = args.size.iter().copied().max_by_key(|&(w, h)| u64::from(w) * u64::from(h));
+    renderer.set_floor(args.min_piece_px, largest);
     let mut all_stats = Vec::new();
     for &(width, height) in &args.size {
         let out = renderer
@@ -526,6 +574,27 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn export_command(args: ExportArgs) -> Result<ExitCode> {
+    let scene = load(&args.scene)?;
+    let level = level_of(&scene, args.level)?;
+    let effects = args.effects.effects(&scene, level);
+    let mut outputs = Outputs::new(&scene.sources);
+    outputs.plan(&args.out)?;
+    let text = beamseg::scene::json::to_json(&scene, &effects);
+    outputs.stage(&args.out, |tmp| std::fs::write(tmp, &text))?;
+    outputs.commit()?;
+    println!(
+        "{}: {} faces, {} lights, level {} -> {} ({})",
+        args.scene.display(),
+        scene.faces.len(),
+        scene.lights.len(),
+        effects.level,
+        args.out.display(),
+        args.format
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
     let scene = load(&args.scene)?;
     let level = level_of(&scene, args.level)?;
@@ -534,7 +603,8 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
     let params = SegmentParams {
         max_pieces: args.max_pieces,
         ..SegmentParams::new(f64::from(width) / f64::from(height), effects.level)
-    };
+    }
+    .with_floor(args.min_piece_px, width, height);
     let mut outputs = Outputs::new(&scene.sources);
     for p in [&args.svg, &args.png, &args.stats].into_iter().flatten() {
         outputs.plan(p)?;
@@ -569,16 +639,20 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
         v["level_used"] = json!(effects.level);
         v["aspect"] = json!(params.aspect);
         v["area_threshold"] = json!(params.area_threshold);
+        v["min_piece_px"] = json!(args.min_piece_px);
         v["faces"] = json!(scene.faces.len());
         let text = serde_json::to_string_pretty(&v)?;
         outputs.stage(p, |tmp| std::fs::write(tmp, &text))?;
     }
     outputs.commit()?;
     println!(
-        "{}: {} leaves ({} pieces), regions per level {:?}, max level reached {}, refused splits {} (area {:.3e}), {:.2} ms",
+        "{}: {} leaves ({} pieces, {} traced leaves of {} pieces, {:.3}% of the screen), regions per level {:?}, max level reached {}, refused splits {} (area {:.3e}), {:.2} ms",
         args.scene.display(),
         st.leaves,
         st.leaf_pieces,
+        st.traced_leaves,
+        st.traced_pieces,
+        100.0 * st.traced_area,
         st.regions_per_level,
         st.max_level_reached,
         st.refused_splits,
@@ -601,8 +675,27 @@ fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
     }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let gpu = open_gpu(device)?;
-    let mut report =
-        beamseg::bench::BenchReport { device: String::new(), repeat: 0, aa: 0, records: Vec::new() };
+    let mut report = beamseg::bench::BenchReport {
+        device: String::new(),
+        repeat: 0,
+        aa: 0,
+        records: Vec::new(),
+        peer_notes: Vec::new(),
+    };
+    // The peer's script is looked for in the current directory's checkout, then in this build's.
+    let root = if Path::new("bench/peers").is_dir() {
+        PathBuf::from(".")
+    } else {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    };
+    let mut peer = match args.peer.as_deref() {
+        Some("mitsuba") => {
+            let dir = args.out.join("peer");
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            Some((beamseg::bench::peer::Peer::mitsuba(&root), dir))
+        }
+        _ => None,
+    };
     let configs: usize = scenes.len() * args.levels.len().max(1) * args.sizes.len() * args.modes.len();
     let bar = indicatif::ProgressBar::new((configs as u64) * (args.repeat.max(1) + 1));
     bar.set_style(
@@ -619,6 +712,8 @@ fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
             repeat: args.repeat as usize,
             aa: args.aa,
             all_effects: args.effects == EffectsChoice::All,
+            min_piece_px: args.min_piece_px,
+            peer: peer.clone(),
         };
         let one = beamseg::bench::run(&gpu, &[(name.clone(), scene.clone())], &config, |msg| {
             bar.set_message(msg.to_owned());
@@ -629,9 +724,24 @@ fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
         report.repeat = one.repeat;
         report.aa = one.aa;
         report.records.extend(one.records);
+        for note in one.peer_notes {
+            if note.contains("goes on without it") {
+                eprintln!("warning: {note}");
+                peer = None;
+            }
+            if !report.peer_notes.contains(&note) {
+                report.peer_notes.push(note);
+            }
+        }
     }
     bar.finish_and_clear();
-    let md = report.to_markdown();
+    let mut md = report.to_markdown();
+    let peer_md = report.to_peer_markdown();
+    if !peer_md.is_empty() {
+        md.push('\n');
+        md.push_str(&peer_md);
+        atomic_write_bytes(&args.out.join("peer.md"), peer_md.as_bytes())?;
+    }
     atomic_write_bytes(&args.out.join("bench.csv"), report.to_csv().as_bytes())?;
     atomic_write_bytes(&args.out.join("bench.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
     atomic_write_bytes(&args.out.join("bench.md"), md.as_bytes())?;

@@ -441,6 +441,11 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
     let mut test_of: std::collections::HashMap<(u32, usize), u32> = std::collections::HashMap::new();
     for pi in range {
         let piece = &tree.pieces[pi];
+        if tree.regions[piece.region].is_traced() {
+            // Traced per pixel (render::walk): no cell, so every shadow ray of it walks the BVH.
+            out.pieces.push([out.pairs.len() as u32, 0, 0, 0]);
+            continue;
+        }
         let mut walks = false;
         let path = &tree.regions[piece.region].path;
         let grown = grow(&piece.polygon, PIECE_SLACK);

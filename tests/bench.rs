@@ -18,6 +18,8 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
         repeat: 2,
         aa: 2,
         all_effects: false,
+        min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
+        peer: None,
     };
     let report = with_gpu(|gpu| {
         let mut calls = 0;
@@ -121,6 +123,8 @@ fn bench_renders_the_ground_truths_it_was_not_asked_for() {
         repeat: 1,
         aa: 2,
         all_effects: false,
+        min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
+        peer: None,
     };
     let report = with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene)], &config, |_| {}).unwrap());
     let mut modes: Vec<&str> = report.records.iter().map(|r| r.mode).collect();

@@ -329,8 +329,22 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
     let reference_hashes = reference.ids.clone();
     let mut disagree = 0usize;
     let mut far = Vec::new();
+    let view = scene.camera.view(f64::from(W) / f64::from(H));
+    // A traced leaf knows only its mirrors: it agrees where the reference ray takes them (its
+    // path comes from the CPU twin of the tracer, since the ID buffer holds hashes).
+    let traced_agrees = |p: usize| {
+        let leaf = &packed.leaves[slots[p] as usize];
+        if leaf.face != beamseg::cpu::TRACED {
+            return false;
+        }
+        let (i, j) = ((p % W as usize) as u32, (p / W as usize) as u32);
+        let path = trace_pixel(scene, &view, beamseg::scene::pixel_ndc(i, j, W, H), level_used).path;
+        let mirrors = &tree.regions[leaf.region as usize].path;
+        let k = mirrors.len() - 1;
+        path.len() > k && path[..k] == mirrors[..k]
+    };
     for p in 0..n {
-        if leaf_hashes[p] != reference_hashes[p] {
+        if leaf_hashes[p] != reference_hashes[p] && !traced_agrees(p) {
             disagree += 1;
             if !near_boundary(&slots, p) {
                 far.push(p);

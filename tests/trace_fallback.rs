@@ -64,7 +64,9 @@ fn a_dense_mesh_at_a_small_size_is_traced_and_equals_the_reference() {
         let forced = RenderOptions { allow_fallback: false, ..RenderOptions::default() };
         let seg = r.render(Mode::Exact, 64, 64, &forced).expect("exact without fallback");
         assert_eq!(seg.stats.fallback, None);
-        assert!(seg.stats.pieces > 8_000, "segmented: {} pieces", seg.stats.pieces);
+        // The floor (1 px of 64x64) leaves the sub-pixel pieces to traced leaves: still thousands.
+        assert!(seg.stats.pieces > 2_000 && seg.stats.segment_ms > 0.0, "segmented: {:?}", seg.stats);
+        assert!(seg.stats.traced_leaves > 0, "a dense mesh at 64x64 has traced leaves: {:?}", seg.stats);
     });
 }
 

@@ -7,11 +7,31 @@
 
 #include "trace.glsl"
 
-PathResult shade_along_path(vec3 o, vec3 d, uint offset, uint len) {
+// Where a traced leaf's known path ends: the ray arriving at level `level` (from 1) after the
+// path's mirrors, their weight, and the last of them (NO_FACE at level 1).
+struct Tail {
+    bool traced;
+    vec3 o;
+    vec3 d;
+    vec3 weight;
+    uint exclude;
+    uint level;
+};
+
+// Shades along the path at `offset` (length `len`); a path ending in TRACED stops there, with
+// the ray to trace on in `tail` (the hash then holds only the known mirrors).
+PathResult follow_path(vec3 o, vec3 d, uint offset, uint len, out Tail tail) {
     PathResult r = empty_result();
     vec3 weight = vec3(1.0);
+    tail.traced = false;
+    tail.exclude = NO_FACE;
     for (uint k = 0u; k < len; ++k) {
         uint f = paths[offset + k];
+        if (f == TRACED) {
+            tail.traced = true;
+            tail.level = k + 1u;
+            break;
+        }
         r.hash = path_hash_push(r.hash, f);
         if (f == BACKGROUND) {
             r.color += weight * frame.background.rgb;
@@ -26,8 +46,29 @@ PathResult shade_along_path(vec3 o, vec3 d, uint offset, uint len) {
             weight *= reflection_weight(f, d);
             d = reflect(d, face.plane.xyz);
             o = p;
+            tail.exclude = f;
             r.reflection_rays += 1u;
         }
+    }
+    tail.o = o;
+    tail.d = d;
+    tail.weight = weight;
+    return r;
+}
+
+// Shades along a known path; a traced leaf's pixel gets only its mirrors' part (a pass that
+// traces the tail overwrites it).
+PathResult shade_along_path(vec3 o, vec3 d, uint offset, uint len) {
+    Tail tail;
+    return follow_path(o, d, offset, len, tail);
+}
+
+// Shades along a known path and, for a traced leaf, traces the rest as the reference does.
+PathResult shade_or_trace(vec3 o, vec3 d, uint offset, uint len) {
+    Tail tail;
+    PathResult r = follow_path(o, d, offset, len, tail);
+    if (tail.traced) {
+        trace_on(r, tail.o, tail.d, tail.weight, tail.exclude, tail.level, frame.size.z);
     }
     return r;
 }

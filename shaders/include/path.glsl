@@ -3,6 +3,7 @@
 #define PATH_GLSL
 
 const uint BACKGROUND = 0xffffffffu;
+const uint TRACED = 0xfffffffeu;  // cpu::TRACED: the rest of a traced leaf's path is traced
 const uint PATH_HASH_START = 2166136261u;
 
 uint path_hash_push(uint h, uint face) {

@@ -186,13 +186,13 @@ PathResult empty_result() {
     return r;
 }
 
-// Traces a ray from o along unit d down to max_level: ambient + Lambert at every hit, plus the
-// reflected ray's radiance weighted by reflection_weight at mirrors (a loop carrying the weight).
-PathResult trace_path(vec3 o, vec3 d, uint max_level) {
-    PathResult r = empty_result();
-    vec3 weight = vec3(1.0);
-    uint exclude = NO_FACE;
-    for (uint level = 1u; level <= max_level; ++level) {
+// Traces a ray from o along unit d, arriving at level first_level with the weight `weight` of
+// the mirrors before it (exclude: the last of them, or NO_FACE), down to max_level, adding to r:
+// ambient + Lambert at every hit, plus the reflected ray's radiance weighted by reflection_weight
+// at mirrors (a loop carrying the weight). trace_path starts it at level 1; the traced leaves of
+// the segmented modes start it where their known path ends.
+void trace_on(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, uint first_level, uint max_level) {
+    for (uint level = first_level; level <= max_level; ++level) {
         float t;
         uint f = nearest_hit(o, d, exclude, t);
         if (f == NO_FACE) {
@@ -218,6 +218,12 @@ PathResult trace_path(vec3 o, vec3 d, uint max_level) {
         exclude = f;
         r.reflection_rays += 1u;
     }
+}
+
+// Traces a ray from o along unit d down to max_level (see trace_on).
+PathResult trace_path(vec3 o, vec3 d, uint max_level) {
+    PathResult r = empty_result();
+    trace_on(r, o, d, vec3(1.0), NO_FACE, 1u, max_level);
     return r;
 }
 

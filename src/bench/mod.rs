@@ -3,6 +3,7 @@
 //! measured too), GPU timestamps per pass, rays traced, and the error against the mode's ground
 //! truth. Results go to `bench.csv`, `bench.json`, a Markdown table and plots.
 
+pub mod peer;
 pub mod plot;
 
 use crate::gpu::Gpu;
@@ -29,6 +30,10 @@ pub struct BenchConfig {
     pub aa: u32,
     /// Force every effect on (`--effects all`) instead of those the scene calls for.
     pub all_effects: bool,
+    /// The segmentation's floor in pixels of each size (see `Renderer::set_floor`).
+    pub min_piece_px: f64,
+    /// A peer renderer to time beside the modes (`--peer`), with a folder for its files.
+    pub peer: Option<(peer::Peer, std::path::PathBuf)>,
 }
 
 /// Error of an image against a ground truth, on 8-bit sRGB values.
@@ -128,6 +133,8 @@ pub struct BenchRecord {
     pub leaves: usize,
     /// Whether the mode fell back to tracing every pixel (segmenting would have cost more).
     pub traced: bool,
+    /// Share of the pixels in traced leaves (below the segmentation's floor), traced per pixel.
+    pub traced_share: f64,
     /// The ground-truth mode the error is measured against (for a ground truth itself: the
     /// reference, which its speed-up is measured against).
     pub ground_truth: &'static str,
@@ -140,6 +147,10 @@ pub struct BenchRecord {
     /// Speed-up over the ground truth's `time_ms` (median over median); for `reference-aa`, over
     /// the reference (below 1: what supersampling the truth costs); 1 for the reference.
     pub speedup: f64,
+    /// Speed-up over the peer renderer's time for the same scene, level and size, if one ran.
+    pub speedup_vs_peer: Option<f64>,
+    /// Whether this row is the peer renderer's (`--peer`), not a beamseg mode's.
+    pub peer: bool,
 }
 
 /// Everything `bench` measured.
@@ -153,6 +164,8 @@ pub struct BenchReport {
     pub aa: u32,
     /// The records.
     pub records: Vec<BenchRecord>,
+    /// What the peer renderer was (version, variant, threads), or why it did not run.
+    pub peer_notes: Vec<String>,
 }
 
 /// Renders once with a fresh renderer (so the segmentation is redone and timed).
@@ -163,8 +176,10 @@ fn render_once(
     mode: Mode,
     size: (u32, u32),
     aa: u32,
+    min_piece_px: f64,
 ) -> Result<Output, RenderError> {
     let mut r = Renderer::new(gpu, scene, effects.clone())?;
+    r.set_floor(min_piece_px, None);
     r.render(mode, size.0, size.1, &RenderOptions { check_coverage: false, aa, allow_fallback: true })
 }
 
@@ -176,6 +191,8 @@ pub fn run(
     mut progress: impl FnMut(&str),
 ) -> Result<BenchReport, RenderError> {
     let mut records = Vec::new();
+    let mut peer_notes = Vec::new();
+    let mut peer_ok = true;
     for (name, scene) in scenes {
         for &level in &config.levels {
             let effects = if config.all_effects { Effects::all(level) } else { Effects::of(scene, level) };
@@ -195,13 +212,14 @@ pub fn run(
                 order.sort_by_key(|m| !matches!(m, Mode::Reference | Mode::ReferenceAa));
                 for mode in order {
                     let label = format!("{name} L{level} {}x{} {}", size.0, size.1, mode.name());
-                    render_once(gpu, scene, &effects, mode, size, config.aa)?;
+                    render_once(gpu, scene, &effects, mode, size, config.aa, config.min_piece_px)?;
                     progress(&label);
                     let (mut gpu_ms, mut cpu_ms, mut time_ms) = (Vec::new(), Vec::new(), Vec::new());
                     let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
                     let mut last = None;
                     for _ in 0..config.repeat.max(1) {
-                        let out = render_once(gpu, scene, &effects, mode, size, config.aa)?;
+                        let out =
+                            render_once(gpu, scene, &effects, mode, size, config.aa, config.min_piece_px)?;
                         let g: f64 = out.stats.passes.iter().map(|p| p.ms).sum();
                         gpu_ms.push(g);
                         cpu_ms.push(out.stats.segment_ms + out.stats.occluders_ms);
@@ -231,10 +249,13 @@ pub fn run(
                         rays: [out.stats.rays.primary, out.stats.rays.reflection, out.stats.rays.shadow],
                         leaves: out.stats.leaves,
                         traced: out.stats.fallback.is_some(),
+                        traced_share: out.stats.traced_share,
                         ground_truth: truth_mode.name(),
                         error: None,
                         error_vs_best: None,
                         speedup: 0.0,
+                        speedup_vs_peer: None,
+                        peer: false,
                     };
                     if matches!(mode, Mode::Reference | Mode::ReferenceAa) {
                         truths.insert(mode.name(), (out, time.median));
@@ -268,17 +289,130 @@ pub fn run(
                     }
                     records.push(record);
                 }
+                if let Some((p, dir)) = config.peer.as_ref().filter(|_| peer_ok) {
+                    let first = records.len() - config_rows(&records, name, level, size);
+                    match peer::run(p, scene, &effects, size.0, size.1, config.repeat.max(1), dir) {
+                        Ok(run) => {
+                            if !peer_notes.contains(&run.about) {
+                                peer_notes.push(run.about.clone());
+                            }
+                            let time = Spread::of(&run.times_ms);
+                            let (truth, truth_ms) = &truths["reference"];
+                            for r in &mut records[first..] {
+                                r.speedup_vs_peer = Some(time.median / r.time_ms.median.max(1e-9));
+                            }
+                            let error = image_error(&run.colors, &truth.colors);
+                            records.push(BenchRecord {
+                                scene: name.clone(),
+                                mode: p.name,
+                                width: size.0,
+                                height: size.1,
+                                level,
+                                level_used: effects.level,
+                                effects: effects.enabled().join("+"),
+                                repeats: run.times_ms.len(),
+                                gpu_ms: Spread::default(),
+                                cpu_ms: time,
+                                time_ms: time,
+                                passes: BTreeMap::new(),
+                                rays: [0; 3],
+                                leaves: 0,
+                                traced: false,
+                                traced_share: 0.0,
+                                ground_truth: "reference",
+                                error: Some(error),
+                                error_vs_best: best.map(|b| image_error(&run.colors, &truths[b].0.colors)),
+                                speedup: truth_ms / time.median.max(1e-9),
+                                speedup_vs_peer: Some(1.0),
+                                peer: true,
+                            });
+                        }
+                        Err(e) => {
+                            // Missing or broken, the peer is left out of the rest of the run.
+                            peer_notes.push(format!("{e}; the benchmark goes on without it"));
+                            peer_ok = false;
+                        }
+                    }
+                    progress(&format!("{name} L{level} {}x{} {}", size.0, size.1, p.name));
+                }
             }
         }
     }
-    Ok(BenchReport { device: gpu.info().name.clone(), repeat: config.repeat, aa: config.aa, records })
+    Ok(BenchReport {
+        device: gpu.info().name.clone(),
+        repeat: config.repeat,
+        aa: config.aa,
+        records,
+        peer_notes,
+    })
+}
+
+/// How many of the last `records` belong to configuration (scene, level, size).
+fn config_rows(records: &[BenchRecord], name: &str, level: u32, size: (u32, u32)) -> usize {
+    records
+        .iter()
+        .rev()
+        .take_while(|r| r.scene == name && r.level == level && (r.width, r.height) == size)
+        .count()
 }
 
 impl BenchReport {
+    /// The peer comparison as a Markdown table: per scene, level and size, the peer's time and
+    /// error against the reference, and each beamseg mode's time and speed-up over the peer.
+    /// Empty without a peer row.
+    pub fn to_peer_markdown(&self) -> String {
+        let peers: Vec<&BenchRecord> = self.records.iter().filter(|r| r.peer).collect();
+        let Some(first) = peers.first() else { return String::new() };
+        let modes: Vec<&'static str> = {
+            let mut m: Vec<&'static str> = Vec::new();
+            for r in &self.records {
+                if r.speedup_vs_peer.is_some() && !r.peer && r.mode != "regions" && !m.contains(&r.mode) {
+                    m.push(r.mode);
+                }
+            }
+            m
+        };
+        let mut s = format!("beamseg vs {} ({}); times in ms (median), speed-up over the peer in brackets; the peer's error is against beamseg's reference.\n\n", first.mode, self.peer_notes.join("; "));
+        let _ = write!(s, "| scene | level | size | {} ms | >1/255 vs reference |", first.mode);
+        for m in &modes {
+            let _ = write!(s, " {m} |");
+        }
+        s.push('\n');
+        s.push_str(&"|---".repeat(5 + modes.len()));
+        s.push_str("|\n");
+        for p in &peers {
+            let off = p.error.map_or("–".to_owned(), |e| format!("{:.2}%", 100.0 * e.frac_off));
+            let _ = write!(
+                s,
+                "| {} | {}/{} | {}x{} | {:.1} | {} |",
+                p.scene, p.level_used, p.level, p.width, p.height, p.time_ms.median, off
+            );
+            for m in &modes {
+                let cell = self
+                    .records
+                    .iter()
+                    .find(|r| {
+                        !r.peer
+                            && r.mode == *m
+                            && r.scene == p.scene
+                            && r.level == p.level
+                            && (r.width, r.height) == (p.width, p.height)
+                    })
+                    .map_or("–".to_owned(), |r| {
+                        let traced = if r.traced { ", traced" } else { "" };
+                        format!("{:.1} ({:.2}x{traced})", r.time_ms.median, r.speedup_vs_peer.unwrap_or(0.0))
+                    });
+                let _ = write!(s, " {cell} |");
+            }
+            s.push('\n');
+        }
+        s
+    }
+
     /// The records as CSV (one line per configuration, header first).
     pub fn to_csv(&self) -> String {
         let mut s = String::from(
-            "scene,mode,width,height,level,level_used,effects,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,cpu_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,leaves,traced,passes\n",
+            "scene,mode,width,height,level,level_used,effects,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,cpu_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,leaves,traced,traced_share,peer,speedup_vs_peer,passes\n",
         );
         for r in &self.records {
             let (psnr, mean, max, frac) = match r.error {
@@ -293,7 +427,7 @@ impl BenchReport {
             let passes: Vec<String> = r.passes.iter().map(|(k, v)| format!("{k}={v:.3}")).collect();
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.2},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.2},{},{},{},{},{},{},{},{},{},{},{:.6},{},{},{}",
                 r.scene,
                 r.mode,
                 r.width,
@@ -318,6 +452,9 @@ impl BenchReport {
                 r.rays[2],
                 r.leaves,
                 r.traced,
+                r.traced_share,
+                r.peer,
+                r.speedup_vs_peer.map_or(String::new(), |v| format!("{v:.3}")),
                 passes.join(";")
             );
         }
@@ -349,7 +486,13 @@ impl BenchReport {
                 r.level,
                 r.width,
                 r.height,
-                if r.traced { format!("{} (traced: fallback)", r.mode) } else { r.mode.to_string() },
+                if r.traced {
+                    format!("{} (traced: fallback)", r.mode)
+                } else if r.traced_share > 0.0 {
+                    format!("{} ({:.1}% px traced)", r.mode, 100.0 * r.traced_share)
+                } else {
+                    r.mode.to_string()
+                },
                 r.time_ms.median,
                 r.time_ms.min,
                 r.time_ms.max,

@@ -8,5 +8,5 @@ pub mod raster_regions;
 pub mod trace_reference;
 
 pub use intersect::{intersect_face, Hit, Ray};
-pub use path::{path_hash, BACKGROUND};
+pub use path::{path_hash, BACKGROUND, TRACED};
 pub use trace_reference::{trace_image, trace_ray, CpuImage, TraceResult};

@@ -9,6 +9,11 @@ use crate::scene::FaceId;
 /// Path entry for a ray that hits nothing.
 pub const BACKGROUND: FaceId = u32::MAX;
 
+/// Last entry of the path of a *traced* leaf region (see `segment::SegmentParams::min_piece_area`):
+/// the mirrors before it are known, and from this level on every pixel is traced. Never the
+/// entry of a ray's own path.
+pub const TRACED: FaceId = u32::MAX - 1;
+
 /// FNV-1a offset basis.
 const FNV_OFFSET: u32 = 2_166_136_261;
 /// FNV-1a prime.

@@ -1,17 +1,18 @@
 //! `exact` and `exact-aa` modes: the span pass writes each pixel's piece, then every pixel is
 //! shaded along its leaf's known path (no BVH search; shadow rays, only for lights that cast them,
 //! test the piece's occluder list); the few pieces whose lists left a test to the BVH are
-//! reshaded with it; for `exact-aa` a last pass supersamples the pixels on region edges (known
+//! reshaded with it, and the pixels of traced leaves are traced (`walk`); for `exact-aa` a last
+//! pass supersamples the pixels on region edges (known
 //! exactly from the ID buffer) and shadow edges.
 
 use super::layout::{gpu_origin, GpuFrame};
+use super::reference::SAMPLES_PER_BAND;
 use super::segmented::{GpuRegions, SpanPass};
-use super::spans::{span_jobs_of, span_threads, JOBS_PER_ROW};
+use super::walk::{traced_pieces, WalkPass, SPEC_TRACE_TAIL};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Buffer, Gpu, Pass, PassTiming, SpecValue};
 use crate::occluders::{self, OccluderLists};
 use crate::scene::{Effects, Scene};
-use crate::segment::tables::GpuPiece;
 use crate::segment::RegionTree;
 use std::time::Instant;
 
@@ -64,8 +65,10 @@ pub struct ExactImage {
     pub ids: Vec<u32>,
     /// Pixels that were supersampled (0 without anti-aliasing).
     pub supersampled: u64,
-    /// Rays traced (primary counts one per pixel plus the extra samples).
+    /// Rays traced (primary counts one per pixel plus the extra samples), the traced leaves' included.
     pub rays: RayCounts,
+    /// Rays of the traced leaves' pixels (primary: their pixels), part of `rays`.
+    pub traced: RayCounts,
     /// GPU time per pass.
     pub passes: Vec<PassTiming>,
 }
@@ -116,25 +119,15 @@ pub fn render_exact(
             &counters,
         ],
     );
-    let walk_jobs = walk_jobs_of(&regions.tables.pieces, &occluders.lists.walk_pieces, width, height);
-    let walk_count = walk_jobs.len() as u32;
-    let walk_job_buf = gpu.upload("walk jobs", &walk_jobs)?;
-    let walk = (walk_count > 0).then(|| gpu.pipeline("shade_exact_walk", &spec)).transpose()?;
-    let push_walk = [walk_count, JOBS_PER_ROW];
-    let walk_buffers = gscene.bind(
-        &frame,
-        &[
-            &regions.lines,
-            &regions.pieces,
-            &regions.constraints,
-            &walk_job_buf,
-            &regions.leaves,
-            &regions.paths,
-            &colors,
-            &masks,
-            &counters,
-        ],
-    );
+    let tables = &regions.tables;
+    let walk =
+        WalkPass::new(gpu, scene, effects, tables, &occluders.lists.walk_pieces, width, height, false)?;
+    let walk_buffers = walk.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &counters));
+    let traced = traced_pieces(tables);
+    let traced_counters = gpu.buffer("traced counters", 16)?;
+    let tracer = WalkPass::new(gpu, scene, effects, tables, &traced, width, height, true)?;
+    let tracer_buffers =
+        tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
     let mut passes = vec![
         span.pass(&span_buffers),
         Pass {
@@ -145,21 +138,23 @@ pub fn render_exact(
             threads: [width, height, 1],
         },
     ];
-    if let Some(walk) = &walk {
-        passes.push(Pass {
-            name: "shade_exact_walk",
-            pipeline: walk,
-            buffers: &walk_buffers,
-            push: bytemuck::cast_slice(&push_walk),
-            threads: span_threads(walk_count),
-        });
+    for (w, b) in [(&walk, &walk_buffers), (&tracer, &tracer_buffers)] {
+        if let (Some(w), Some(b)) = (w, b) {
+            passes.push(w.pass(b));
+        }
     }
+    let mut aa_spec = spec.clone();
+    aa_spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(!traced.is_empty())));
     let aa_pipeline = match aa {
-        Some(_) => Some(gpu.pipeline("aa_boundary", &spec)?),
+        Some(_) => Some(gpu.pipeline("aa_boundary", &aa_spec)?),
         None => None,
     };
     let n = aa.unwrap_or(1).max(1);
-    let push_aa = [regions.tables.root, n];
+    // With traced leaves a sample may walk the BVH: bands, as the reference's (see aa_boundary).
+    let rows = if traced.is_empty() { n } else { (SAMPLES_PER_BAND / n).max(1) };
+    let push_aa: Vec<[u32; 4]> =
+        (0..n).step_by(rows as usize).map(|first| [regions.tables.root, n, first, rows]).collect();
+    let partial = gpu.buffer("aa partial sums", if rows < n { 16 * pixels } else { 0 })?;
     let aa_buffers = gscene.bind(
         &frame,
         &[
@@ -176,54 +171,43 @@ pub fn render_exact(
             &occluders.pairs,
             &occluders.test_at,
             &occluders.tests,
+            &partial,
         ],
     );
     if let Some(p) = &aa_pipeline {
-        passes.push(Pass {
-            name: "aa_boundary",
-            pipeline: p,
-            buffers: &aa_buffers,
-            push: bytemuck::cast_slice(&push_aa),
-            threads: [width, height, 1],
-        });
+        for push in &push_aa {
+            passes.push(Pass {
+                name: "aa_boundary",
+                pipeline: p,
+                buffers: &aa_buffers,
+                push: bytemuck::cast_slice(push),
+                threads: [width, height, 1],
+            });
+        }
     }
     let timings = gpu.run(&passes)?;
     let c: Vec<u32> = counters.read();
     let supersampled = u64::from(c[2]);
     let colors: Vec<[f32; 4]> = colors.read();
     let ids: Vec<u32> = ids.read();
+    let t: Vec<u32> = traced_counters.read();
+    let traced_pixels = if traced.is_empty() {
+        0
+    } else {
+        ids[..pixels as usize].iter().filter(|&&slot| super::walk::is_traced_slot(tables, slot)).count()
+            as u64
+    };
+    let traced = RayCounts { primary: traced_pixels, reflection: u64::from(t[0]), shadow: u64::from(t[1]) };
     Ok(ExactImage {
         colors: colors[..pixels as usize].to_vec(),
         ids: ids[..pixels as usize].to_vec(),
         supersampled,
         rays: RayCounts {
             primary: pixels + supersampled * u64::from(n * n),
-            reflection: u64::from(c[0]),
-            shadow: u64::from(c[1]),
+            reflection: u64::from(c[0]) + traced.reflection,
+            shadow: u64::from(c[1]) + traced.shadow,
         },
+        traced,
         passes: timings,
     })
-}
-
-/// Pixel columns per job of the BVH walk pass. On lavapipe a span loop whose pixels each walk the
-/// BVH lost the tail of long spans (the pixels kept the lit placeholder of the first pass: 2,118
-/// wrong pixels of the shipped torus scene's shadow at 1024x1024), as the first exact pass did
-/// before it went per pixel; short chunks keep every loop short.
-pub const WALK_CHUNK: u32 = 16;
-
-/// Jobs of the walk pass: for every piece in `walk` and pixel row its box meets, one job per
-/// [`WALK_CHUNK`] columns its box meets, as `[piece, row | chunk << 16]` (heights and chunk counts
-/// stay below 65536: the image size limits of `render`).
-fn walk_jobs_of(pieces: &[GpuPiece], walk: &[u32], width: u32, height: u32) -> Vec<[u32; 2]> {
-    let w = f64::from(width);
-    let mut jobs = Vec::new();
-    for [p, row] in span_jobs_of(pieces, walk.iter().copied(), height) {
-        let piece = &pieces[p as usize];
-        // Column i has its centre at x = (2i + 1) / w - 1.
-        let (x0, x1) = (f64::from(piece.bbox[0]), f64::from(piece.bbox[2]));
-        let first = (((x0 + 1.0) * w * 0.5 - 0.5).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
-        let last = (((x1 + 1.0) * w * 0.5 - 0.5).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
-        jobs.extend((first / WALK_CHUNK..=last / WALK_CHUNK).map(|c| [p, row | (c << 16)]));
-    }
-    jobs
 }

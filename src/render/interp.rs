@@ -6,6 +6,7 @@
 use super::layout::GpuFrame;
 use super::segmented::GpuRegions;
 use super::spans::{span_jobs, span_push, span_threads};
+use super::walk::{is_traced_slot, traced_pieces, WalkPass};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, Pass, PassTiming};
 use crate::scene::{Effects, Scene};
@@ -60,8 +61,10 @@ pub struct InterpImage {
     pub colors: Vec<[f32; 4]>,
     /// Leaf slot per pixel.
     pub ids: Vec<u32>,
-    /// Rays traced.
+    /// Rays traced, the traced leaves' included.
     pub rays: RayCounts,
+    /// Rays of the traced leaves' pixels (primary: their pixels), part of `rays`.
+    pub traced: RayCounts,
     /// GPU time per pass.
     pub passes: Vec<PassTiming>,
 }
@@ -110,7 +113,14 @@ pub fn render_interp(
     let job_count = jobs.len() as u32;
     let push_shade = [n];
     let push_raster = span_push(width, height, job_count);
-    let passes = gpu.run(&[
+    // The traced leaves' pixels are traced over what the interpolation wrote there.
+    let traced = traced_pieces(&regions.tables);
+    let tracer = WalkPass::new(gpu, scene, effects, &regions.tables, &traced, width, height, true)?;
+    let masks = gpu.buffer("traced masks", if tracer.is_some() { 4 * pixels } else { 0 })?;
+    let traced_counters = gpu.buffer("traced counters", 16)?;
+    let tracer_buffers =
+        tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
+    let mut passes = vec![
         Pass {
             name: "shade_samples",
             pipeline: &shade,
@@ -125,14 +135,31 @@ pub fn render_interp(
             push: bytemuck::cast_slice(&push_raster),
             threads: span_threads(job_count),
         },
-    ])?;
+    ];
+    if let (Some(w), Some(b)) = (&tracer, &tracer_buffers) {
+        passes.push(w.pass(b));
+    }
+    let passes = gpu.run(&passes)?;
     let c: Vec<u32> = counters.read();
+    let t: Vec<u32> = traced_counters.read();
     let colors: Vec<[f32; 4]> = colors.read();
     let ids: Vec<u32> = ids.read();
+    let ids = ids[..pixels as usize].to_vec();
+    let traced_pixels = if traced.is_empty() {
+        0
+    } else {
+        ids.iter().filter(|&&slot| is_traced_slot(&regions.tables, slot)).count() as u64
+    };
+    let traced = RayCounts { primary: traced_pixels, reflection: u64::from(t[0]), shadow: u64::from(t[1]) };
     Ok(InterpImage {
         colors: colors[..pixels as usize].to_vec(),
-        ids: ids[..pixels as usize].to_vec(),
-        rays: RayCounts { primary: u64::from(n), reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
+        ids,
+        rays: RayCounts {
+            primary: u64::from(n) + traced.primary,
+            reflection: u64::from(c[0]) + traced.reflection,
+            shadow: u64::from(c[1]) + traced.shadow,
+        },
+        traced,
         passes,
     })
 }

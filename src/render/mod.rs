@@ -8,6 +8,7 @@ pub mod reference;
 pub mod renderer;
 pub mod segmented;
 pub mod spans;
+pub mod walk;
 
 use crate::bvh::Bvh;
 use crate::gpu::{Buffer, Gpu, GpuError, SpecValue};

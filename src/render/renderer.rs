@@ -3,9 +3,11 @@
 //! several modes) segments and shades only once.
 
 use super::exact::{render_exact, GpuOccluders};
+use super::image::to_srgb8;
 use super::interp::render_interp;
 use super::reference::render_reference;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
+use super::walk::{is_traced_slot, trace_leaves, TRACED_PASS};
 use super::{GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, PassTiming};
 use crate::occluders::OccluderStats;
@@ -203,6 +205,16 @@ pub struct RenderStats {
     pub total_ms: f64,
     /// Why this segmented mode traced every pixel instead (see [`trace_fallback`]), if it did.
     pub fallback: Option<String>,
+    /// Traced leaves of the segmentation (pieces below its floor, see `--min-piece-px`).
+    pub traced_leaves: usize,
+    /// Pixels of this image in traced leaves, traced per pixel from where their path ends.
+    pub traced_pixels: u64,
+    /// Their share of the image's pixels.
+    pub traced_share: f64,
+    /// The rays of the traced pixels (primary: one per pixel), part of `rays`.
+    pub traced_rays: RayCounts,
+    /// The segmentation's floor in pixels of its largest size (0: none).
+    pub min_piece_px: f64,
 }
 
 /// A finished image.
@@ -229,6 +241,7 @@ struct Segmented {
     regions: GpuRegions,
     shading: LeafShading,
     segment_ms: f64,
+    min_piece_px: f64,
     used: bool,
     /// Built on the first `exact` render.
     occluders: Option<GpuOccluders>,
@@ -242,6 +255,8 @@ pub struct Renderer<'a> {
     effects: Effects,
     segmented: HashMap<u64, Segmented>,
     max_pieces: usize,
+    min_piece_px: f64,
+    largest: Option<(u32, u32)>,
 }
 
 impl<'a> Renderer<'a> {
@@ -254,7 +269,18 @@ impl<'a> Renderer<'a> {
             effects,
             segmented: HashMap::new(),
             max_pieces: crate::segment::DEFAULT_MAX_PIECES,
+            min_piece_px: crate::segment::DEFAULT_MIN_PIECE_PX,
+            largest: None,
         })
+    }
+
+    /// Sets the floor of the segmentations made from now on: open pieces below `min_piece_px`
+    /// pixels of `largest` (the largest size that will be rendered; `None`: the size of the render
+    /// that segments) are traced per pixel instead of cut further (see `SegmentParams::min_piece_area`;
+    /// 0 turns the floor off).
+    pub fn set_floor(&mut self, min_piece_px: f64, largest: Option<(u32, u32)>) {
+        self.min_piece_px = if min_piece_px.is_finite() { min_piece_px.max(0.0) } else { 0.0 };
+        self.largest = largest;
     }
 
     /// Bounds the pieces (and so the memory) of the segmentations made from now on (see
@@ -273,24 +299,37 @@ impl<'a> Renderer<'a> {
         self.segmented.get(&aspect.to_bits()).map(|s| &s.tree)
     }
 
-    /// Segments, uploads and shades for `aspect` unless done already; returns the cache key.
-    fn ensure_segmented(&mut self, aspect: f64) -> Result<u64, RenderError> {
+    /// Segments (with the floor for a `width` x `height` image unless a largest size was set),
+    /// uploads and shades for `aspect` unless done already; returns the cache key.
+    fn ensure_segmented(&mut self, aspect: f64, width: u32, height: u32) -> Result<u64, RenderError> {
         let key = aspect.to_bits();
         if !self.segmented.contains_key(&key) {
             if let Some(why) = too_large_to_segment(self.scene.faces.len(), self.max_pieces) {
                 return Err(RenderError::TooLarge(why));
             }
             let start = Instant::now();
+            let (w, h) = self.largest.unwrap_or((width, height));
             let params = SegmentParams {
                 max_pieces: self.max_pieces,
                 ..SegmentParams::new(aspect, self.effects.level)
-            };
+            }
+            .with_floor(self.min_piece_px, w, h);
             let tree = segment(self.scene, &params);
             let segment_ms = start.elapsed().as_secs_f64() * 1e3;
             let regions = GpuRegions::upload(self.gpu, &tree)?;
             let shading = shade_leaves(self.gpu, &self.gscene, self.scene, &regions, aspect, &self.effects)?;
-            self.segmented
-                .insert(key, Segmented { tree, regions, shading, segment_ms, used: false, occluders: None });
+            self.segmented.insert(
+                key,
+                Segmented {
+                    tree,
+                    regions,
+                    shading,
+                    segment_ms,
+                    min_piece_px: self.min_piece_px,
+                    used: false,
+                    occluders: None,
+                },
+            );
         }
         Ok(key)
     }
@@ -328,6 +367,11 @@ impl<'a> Renderer<'a> {
             representative_mismatches: 0,
             total_ms: 0.0,
             fallback: None,
+            traced_leaves: 0,
+            traced_pixels: 0,
+            traced_share: 0.0,
+            traced_rays: RayCounts::default(),
+            min_piece_px: 0.0,
         };
         let aspect = f64::from(width) / f64::from(height);
         let pixels = u64::from(width) * u64::from(height);
@@ -349,7 +393,7 @@ impl<'a> Renderer<'a> {
                 });
             }
             if stats.fallback.is_none() {
-                self.ensure_segmented(aspect)?;
+                self.ensure_segmented(aspect, width, height)?;
                 let pieces = self.tree(aspect).map_or(0, |t| t.pieces.len());
                 stats.fallback = trace_fallback(mode, pieces, pixels, false);
             }
@@ -379,13 +423,15 @@ impl<'a> Renderer<'a> {
             let r = render_reference(self.gpu, &self.gscene, self.scene, width, height, samples, &effects)?;
             shaded_output(width, height, r.colors, r.path_ids, r.rays, r.passes, stats)
         } else {
-            let key = self.ensure_segmented(aspect)?;
+            let key = self.ensure_segmented(aspect, width, height)?;
             let (gpu, gscene, scene) = (self.gpu, &self.gscene, self.scene);
             let seg = self.segmented.get_mut(&key).expect("segmented just above");
             stats.regions = seg.tree.regions.len();
             stats.leaves = seg.tree.leaves.len();
             stats.pieces = seg.tree.pieces.len();
             stats.representative_mismatches = seg.shading.mismatches;
+            stats.traced_leaves = seg.tree.stats.traced_leaves;
+            stats.min_piece_px = seg.min_piece_px;
             let first_use = !seg.used;
             seg.used = true;
             if first_use {
@@ -394,6 +440,7 @@ impl<'a> Renderer<'a> {
             }
             if mode == Mode::Interp {
                 let r = render_interp(gpu, gscene, scene, &seg.tree, &seg.regions, width, height, &effects)?;
+                stats.traced_rays = r.traced;
                 shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
             } else if matches!(mode, Mode::Exact | Mode::ExactAa) {
                 let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
@@ -408,6 +455,7 @@ impl<'a> Renderer<'a> {
                 stats.occluders = Some(occluders.lists.stats);
                 let r =
                     render_exact(gpu, gscene, scene, &seg.regions, occluders, width, height, aa, &effects)?;
+                stats.traced_rays = r.traced;
                 shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
             } else {
                 if first_use {
@@ -421,18 +469,41 @@ impl<'a> Renderer<'a> {
                 let r = raster_regions(gpu, &seg.regions, shading, width, height, raster)?;
                 stats.raster_ms = r.ms;
                 stats.passes.push(PassTiming { name: SPAN_PASS.into(), ms: r.ms });
-                let colors = match mode {
+                let mut colors: Vec<[f32; 4]> = match mode {
                     Mode::Flat => r.ids.iter().map(|&l| seg.shading.colors[l as usize]).collect(),
                     _ => Vec::new(),
                 };
-                let rgba8 = match mode {
+                let mut rgba8 = match mode {
                     Mode::Regions => region_map(&seg.tree, &seg.regions, &r.ids, width, height),
                     _ => r.rgba8,
                 };
+                if mode == Mode::Flat {
+                    // The traced leaves' pixels get the per-pixel trace instead of a flat colour.
+                    if let Some(t) = trace_leaves(gpu, gscene, scene, &seg.regions, width, height, &effects)?
+                    {
+                        let mut n = 0u64;
+                        for (i, &slot) in r.ids.iter().enumerate() {
+                            if is_traced_slot(&seg.regions.tables, slot) {
+                                colors[i] = t.colors[i];
+                                let px = to_srgb8(&t.colors[i..=i]);
+                                rgba8[4 * i..4 * i + 4].copy_from_slice(&px);
+                                n += 1;
+                            }
+                        }
+                        stats.traced_rays = RayCounts { primary: n, ..t.rays };
+                        stats.rays.primary += n;
+                        stats.rays.reflection += t.rays.reflection;
+                        stats.rays.shadow += t.rays.shadow;
+                        stats.shade_ms += t.ms;
+                        stats.passes.push(PassTiming { name: TRACED_PASS.into(), ms: t.ms });
+                    }
+                }
                 Output { width, height, colors, rgba8, ids: r.ids, coverage: r.coverage, stats }
             }
         };
         let mut out = out;
+        out.stats.traced_pixels = out.stats.traced_rays.primary;
+        out.stats.traced_share = out.stats.traced_pixels as f64 / pixels.max(1) as f64;
         out.stats.total_ms = start.elapsed().as_secs_f64() * 1e3;
         Ok(out)
     }

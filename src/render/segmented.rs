@@ -93,8 +93,14 @@ pub fn shade_leaves(
     }])?;
     let traced_hashes: Vec<u32> = hashes.read();
     let traced_hashes = traced_hashes[..n as usize].to_vec();
-    let mismatches =
-        regions.tables.leaves.iter().zip(&traced_hashes).filter(|(l, h)| l.path_hash != **h).count();
+    // A traced leaf's path is unknown below its mirrors: its pixels are traced, not represented.
+    let mismatches = regions
+        .tables
+        .leaves
+        .iter()
+        .zip(&traced_hashes)
+        .filter(|(l, h)| l.face != crate::cpu::TRACED && l.path_hash != **h)
+        .count();
     let c: Vec<u32> = counters.read();
     let colors: Vec<[f32; 4]> = color.read();
     Ok(LeafShading {

@@ -8,6 +8,7 @@
 
 mod effects;
 mod error;
+pub mod json;
 mod load;
 
 pub use effects::Effects;

@@ -23,6 +23,21 @@
 //! BSP tests use `geometry::bsp::REL_TOL_3D` (1e-8) of `Scene::extent()`; back-face culling uses
 //! none (an eye a hair above a floor sees it below the horizon, as the tracer does).
 //!
+//! **Traced leaves.** Below a floor ([`SegmentParams::min_piece_area`], set by renderers from
+//! `--min-piece-px`, default [`DEFAULT_MIN_PIECE_PX`] pixel of the largest image size asked for)
+//! cutting stops paying: a piece of a fraction of a pixel costs a region, lines and constraints and
+//! still shades at most a pixel or two. An *open* piece (one whose visible face is not known yet)
+//! smaller than the floor is therefore not cut by the faces behind it. It joins its beam's *traced
+//! leaf*: a leaf region whose path is the beam's mirrors followed by [`TRACED`](crate::cpu::TRACED).
+//! Renderers trace its pixels per pixel from that level on (the BVH search of the reference,
+//! starting from the last mirror), so the picture there is the reference's. Pieces a face has
+//! claimed are final at their level and keep their face however small; at the next level, seen
+//! in a mirror, they start open and so are traced if below the floor. Faces of a fine mesh thus
+//! cost cuts only down to about a pixel, and the segmentation stays independent of the image size
+//! above the floor. The floor is tied to the largest size: at a smaller size a traced piece covers
+//! fewer pixels still, and a larger size than the one asked for would see traced leaves of more
+//! than one of its pixels, which are still right, only traced.
+//!
 //! **No near-plane clipping.** A face's screen region is the intersection of the half-planes of
 //! the planes through the eye and each of its edges (see [`beam`]): the cone over a convex polygon
 //! is pointed, so this is exactly the set of screen points whose rays hit the face, also for faces
@@ -58,6 +73,9 @@ pub const SCREEN_AREA: f64 = 4.0;
 /// Default [`SegmentParams::area_threshold`]: `1e-8` of the screen (see the module docs).
 pub const DEFAULT_AREA_THRESHOLD: f64 = 1e-8;
 
+/// Default floor of renderers, in pixels of the largest image size (see "Traced leaves").
+pub const DEFAULT_MIN_PIECE_PX: f64 = 1.0;
+
 /// Smallest threshold used whatever is asked for, so that no zero-area piece can be made.
 pub const MIN_AREA_THRESHOLD: f64 = 1e-15;
 
@@ -70,6 +88,10 @@ pub struct SegmentParams {
     pub max_level: u32,
     /// Smallest piece a cut may leave, as a fraction of the screen area (see the module docs).
     pub area_threshold: f64,
+    /// The floor of the segmentation, as a fraction of the screen area (0: none; see the module
+    /// docs, "Traced leaves"): an open piece smaller than this is not cut further but becomes part
+    /// of its beam's traced leaf, whose pixels are traced per pixel from that level on.
+    pub min_piece_area: f64,
     /// Most work pieces the segmentation makes (a bound on its memory, about 3 KB a piece at
     /// most): past it, no further mirror beam is opened; the mirror regions left unexpanded stay
     /// leaves and [`SegmentStats::truncated`] says so (renderers then trace per pixel).
@@ -92,6 +114,7 @@ impl Default for SegmentParams {
             aspect: 1.0,
             max_level: 3,
             area_threshold: DEFAULT_AREA_THRESHOLD,
+            min_piece_area: 0.0,
             max_pieces: DEFAULT_MAX_PIECES,
             max_bytes: DEFAULT_MAX_BYTES,
         }
@@ -105,9 +128,18 @@ impl SegmentParams {
             aspect,
             max_level,
             area_threshold: DEFAULT_AREA_THRESHOLD,
+            min_piece_area: 0.0,
             max_pieces: DEFAULT_MAX_PIECES,
             max_bytes: DEFAULT_MAX_BYTES,
         }
+    }
+
+    /// These parameters with the floor of `min_piece_px` pixels of a `width` x `height` image (the
+    /// largest size the segmentation will be drawn at: smaller ones then see pieces of at least
+    /// that many of their own, smaller, pixels below the floor only where they are traced anyway).
+    pub fn with_floor(self, min_piece_px: f64, width: u32, height: u32) -> Self {
+        let pixels = f64::from(width.max(1)) * f64::from(height.max(1));
+        SegmentParams { min_piece_area: min_piece_px / pixels, ..self }
     }
 
     /// For a scene at its own `max_level`.
@@ -124,10 +156,13 @@ impl SegmentParams {
         } else {
             DEFAULT_AREA_THRESHOLD
         };
+        let min_piece_area =
+            if self.min_piece_area.is_finite() { self.min_piece_area.clamp(0.0, 1.0) } else { 0.0 };
         SegmentParams {
             aspect,
             max_level: self.max_level.max(1),
             area_threshold,
+            min_piece_area,
             max_pieces: self.max_pieces.max(1),
             max_bytes: self.max_bytes,
         }

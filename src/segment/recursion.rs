@@ -9,7 +9,7 @@ use super::stats::SegmentStats;
 use super::tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};
 use super::visibility::visible;
 use super::SegmentParams;
-use crate::cpu::BACKGROUND;
+use crate::cpu::{BACKGROUND, TRACED};
 use crate::geometry::bsp::REL_TOL_3D;
 use crate::geometry::polygon::{bbox_union, centroid, inscribed_centre};
 use crate::geometry::{side, CutLine, WorldBsp};
@@ -36,6 +36,7 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     let tol = REL_TOL_3D * scene.extent();
     let view = scene.camera.view(params.aspect);
     let mut cuts = Cuts::new(params.area_threshold * super::SCREEN_AREA);
+    let floor = params.min_piece_area * super::SCREEN_AREA;
     let mut regions: Vec<Region> = Vec::new();
     // Work-piece indices of each region, as they were when it was made.
     let mut region_pieces: Vec<Vec<usize>> = Vec::new();
@@ -70,11 +71,14 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
                 });
                 continue;
             }
-            let claims = visible(scene, bsp, &task.beam, &mut cuts, task.open);
+            let claims = visible(scene, bsp, &task.beam, &mut cuts, task.open, floor);
             for claim in claims {
                 let idx = regions.len();
                 let mut path = task.parent.map_or_else(Vec::new, |p| regions[p].path.clone());
-                path.push(claim.face.unwrap_or(BACKGROUND));
+                path.push(match (claim.traced, claim.face) {
+                    (true, _) => TRACED,
+                    (false, f) => f.unwrap_or(BACKGROUND),
+                });
                 let (area, bbox) = claim.pieces.iter().fold(
                     (0.0, (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY))),
                     |(a, b), &p| (a + cuts.pieces[p].area, bbox_union(&b, &cuts.pieces[p].bbox)),
@@ -88,6 +92,11 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
                 }
                 n_regions += 1;
                 n_pieces += claim.pieces.len();
+                if claim.traced {
+                    stats.traced_leaves += 1;
+                    stats.traced_pieces += claim.pieces.len();
+                    stats.traced_area += area / super::SCREEN_AREA;
+                }
                 if let Some(f) = claim.face {
                     if level < params.max_level && scene.material_of(f).is_mirror() {
                         let plane = scene.faces[f as usize].plane;

@@ -13,6 +13,12 @@ pub struct SegmentStats {
     pub leaves: usize,
     /// Leaf pieces (the tiles of the screen).
     pub leaf_pieces: usize,
+    /// Traced leaf regions (see `SegmentParams::min_piece_area`): at most one per beam.
+    pub traced_leaves: usize,
+    /// Pieces of the traced leaves.
+    pub traced_pieces: usize,
+    /// Screen area of the traced leaves, as a fraction of the screen.
+    pub traced_area: f64,
     /// Deepest level that has a region.
     pub max_level_reached: u32,
     /// Screen area (as a fraction of the screen) given to another region than its own because the

@@ -13,7 +13,7 @@
 //!   interior point (`f32`, confirmed inside by the side function where possible).
 
 use super::tree::{RegionTree, LEAF};
-use crate::cpu::{path_hash, BACKGROUND};
+use crate::cpu::{path_hash, BACKGROUND, TRACED};
 
 /// A cut line as uploaded.
 #[repr(C)]
@@ -69,7 +69,7 @@ pub struct GpuLeaf {
     pub path_offset: u32,
     /// Path length (= level).
     pub path_len: u32,
-    /// Terminal face, or `BACKGROUND`.
+    /// Terminal face, or `BACKGROUND`, or `TRACED` for a traced leaf.
     pub face: u32,
     /// `cpu::path_hash` of the path.
     pub path_hash: u32,
@@ -145,7 +145,7 @@ pub fn pack(tree: &RegionTree) -> GpuTables {
             region: r as u32,
             path_offset: t.paths.len() as u32,
             path_len: reg.path.len() as u32,
-            face: reg.face.unwrap_or(BACKGROUND),
+            face: if reg.is_traced() { TRACED } else { reg.face.unwrap_or(BACKGROUND) },
             path_hash: path_hash(&reg.path),
             _pad: 0,
             interior: [reg.interior.x as f32, reg.interior.y as f32],

@@ -62,9 +62,10 @@ impl Unfold {
 pub struct Region {
     /// Ray-tree level (1 = primary rays); equals `path.len()`.
     pub level: u32,
-    /// The face this region shows at its level, `None` for the background.
+    /// The face this region shows at its level, `None` for the background and for a traced leaf.
     pub face: Option<FaceId>,
-    /// Faces hit in order, same convention as `cpu::path`: the mirrors, then `face` or `BACKGROUND`.
+    /// Faces hit in order, same convention as `cpu::path`: the mirrors, then `face` or `BACKGROUND`
+    /// (or `TRACED` for a traced leaf, whose face is unknown).
     pub path: Vec<FaceId>,
     /// `T_{level-1}`: maps the world faces seen at this level into unfolded space (identity at
     /// level 1; `T_k = R(M1) ∘ … ∘ R(Mk)` below k mirrors).
@@ -92,6 +93,12 @@ impl Region {
     /// Whether this region has no children.
     pub fn is_leaf(&self) -> bool {
         self.children.is_empty()
+    }
+
+    /// Whether this is a traced leaf: its pieces fell below the segmentation's floor, and its
+    /// pixels are traced per pixel from its level on (its path ends in `cpu::TRACED`).
+    pub fn is_traced(&self) -> bool {
+        self.path.last() == Some(&crate::cpu::TRACED)
     }
 }
 

@@ -34,31 +34,34 @@ use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 use std::ops::ControlFlow;
 
-/// Pieces claimed by one face (or left to the background, `face == None`), in claim order.
+/// Pieces claimed by one face (or left to the background, `face == None`, or below the floor and
+/// traced, `traced`), in claim order.
 #[derive(Clone, Debug)]
 pub(crate) struct Claim {
     /// The face.
     pub face: Option<FaceId>,
+    /// Whether these are the beam's traced pieces (then `face` is `None`).
+    pub traced: bool,
     /// Piece indices into `Cuts::pieces`.
     pub pieces: Vec<usize>,
 }
 
 /// Runs the visibility step of `beam` on the open pieces `open`; returns the claims by face in
-/// front-to-back order of their first claim, then the background claim if anything stayed open.
+/// front-to-back order of their first claim, then the background claim if anything stayed open,
+/// then the traced claim if any open piece fell below `floor` (NDC area; see
+/// `SegmentParams::min_piece_area`).
 pub(crate) fn visible(
     scene: &Scene,
     bsp: &WorldBsp,
     beam: &Beam,
     cuts: &mut Cuts,
     open: Vec<usize>,
+    floor: f64,
 ) -> Vec<Claim> {
     let bounds = union_bbox(cuts, &open);
     // About one cell per few visible faces: a mesh gets a fine grid, a box scene a coarse one.
     let g = ((bsp.fragments.len() as f64).sqrt() / 2.0).ceil() as usize;
-    let mut open_set = OpenSet::new(bounds, g.clamp(2, 64), cuts.pieces.len());
-    for &p in &open {
-        open_set.insert(p, &cuts.pieces[p].bbox);
-    }
+    let open_set = OpenSet::new(bounds, g.clamp(2, 64), cuts.pieces.len());
     let mut step = Step {
         scene,
         beam,
@@ -71,8 +74,15 @@ pub(crate) fn visible(
         new_open: Vec::new(),
         scratch: Vec::new(),
         hidden: HashMap::new(),
+        floor,
+        traced: Vec::new(),
     };
-    bsp.front_to_back(beam.eye, &mut step);
+    for p in open {
+        step.reopen(p);
+    }
+    if !step.open.is_empty() {
+        bsp.front_to_back(beam.eye, &mut step);
+    }
     // What stays open is background, except where refused overlaps of faces cover enough of it.
     let mut background = Vec::new();
     for p in step.open.drain() {
@@ -85,7 +95,10 @@ pub(crate) fn visible(
     }
     let mut claims = step.claims;
     if !background.is_empty() {
-        claims.push(Claim { face: None, pieces: background });
+        claims.push(Claim { face: None, traced: false, pieces: background });
+    }
+    if !step.traced.is_empty() {
+        claims.push(Claim { face: None, traced: true, pieces: step.traced });
     }
     claims
 }
@@ -132,6 +145,10 @@ struct Step<'a> {
     scratch: Vec<DVec2>,
     /// Refused overlaps of open pieces, nearest face first.
     hidden: HashMap<usize, Vec<Hidden>>,
+    /// Open pieces below this area (NDC) are traced instead of cut further.
+    floor: f64,
+    /// Pieces below the floor, traced.
+    traced: Vec<usize>,
 }
 
 impl BspVisitor for Step<'_> {
@@ -200,11 +217,11 @@ impl BspVisitor for Step<'_> {
                 for (face, r) in self.settle(q) {
                     match face {
                         Some(f) => given.push((f, r)),
-                        None => self.open.insert(r, &self.cuts.pieces[r].bbox),
+                        None => self.reopen(r),
                     }
                 }
             } else {
-                self.open.insert(q, &self.cuts.pieces[q].bbox);
+                self.reopen(q);
             }
         }
         if !given.is_empty() {
@@ -221,6 +238,17 @@ impl BspVisitor for Step<'_> {
 }
 
 impl Step<'_> {
+    /// Puts piece `q` (open, undecided) into the open set, or into the traced pieces if it is below
+    /// the floor.
+    fn reopen(&mut self, q: usize) {
+        if self.cuts.pieces[q].area < self.floor {
+            self.hidden.remove(&q);
+            self.traced.push(q);
+        } else {
+            self.open.insert(q, &self.cuts.pieces[q].bbox);
+        }
+    }
+
     /// Refused overlap area recorded on piece `q`.
     fn covered(&self, q: usize) -> f64 {
         self.hidden.get(&q).map_or(0.0, |hs| hs.iter().map(|h| h.area).sum())
@@ -287,7 +315,7 @@ impl Step<'_> {
     fn give(&mut self, face: FaceId, p: usize) {
         let claims = &mut self.claims;
         let slot = *self.claim_of_face.entry(face).or_insert_with(|| {
-            claims.push(Claim { face: Some(face), pieces: Vec::new() });
+            claims.push(Claim { face: Some(face), traced: false, pieces: Vec::new() });
             claims.len() - 1
         });
         self.claims[slot].pieces.push(p);

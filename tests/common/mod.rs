@@ -154,7 +154,11 @@ pub fn check_paths(tree: &RegionTree, traced: &[Vec<FaceId>], w: u32, h: u32) ->
             let t = &traced[k];
             let want = &t[..t.len().min(level)];
             let got = tree.path(leaf[k]);
-            if got == want {
+            // A traced leaf knows its mirrors only: the ray must take them, then anything.
+            let traced_prefix = tree.regions[leaf[k]].is_traced()
+                && want.len() >= got.len()
+                && want[..got.len() - 1] == got[..got.len() - 1];
+            if got == want || traced_prefix {
                 continue;
             }
             a.disagree += 1;
@@ -222,7 +226,12 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
             return Err(format!("region {r}: path {:?} at level {}", reg.path, reg.level));
         }
         let term = *reg.path.last().unwrap();
-        if reg.face.unwrap_or(beamseg::cpu::BACKGROUND) != term {
+        let want_term =
+            if reg.is_traced() { beamseg::cpu::TRACED } else { reg.face.unwrap_or(beamseg::cpu::BACKGROUND) };
+        if reg.is_traced() && reg.face.is_some() {
+            return Err(format!("region {r}: traced, but with face {:?}", reg.face));
+        }
+        if want_term != term {
             return Err(format!("region {r}: face {:?} but path ends in {term}", reg.face));
         }
         let mut t = Unfold::IDENTITY;

@@ -1,0 +1,179 @@
+//! Per-pixel passes over chosen pieces (`shade_exact_walk.comp`): the BVH shadow walk of the
+//! pieces whose occluder lists left a test to the BVH (`exact`), and the tracing of the traced
+//! leaves (every segmented mode): pixels whose path the segmentation left unknown below its floor
+//! (`segment::Region::is_traced`) are traced from where their known path ends, as the reference
+//! does.
+
+use super::layout::GpuFrame;
+use super::segmented::GpuRegions;
+use super::spans::{span_jobs_of, span_threads, JOBS_PER_ROW};
+use super::{spec_constants, GpuScene, RayCounts, RenderError};
+use crate::cpu::TRACED;
+use crate::gpu::{Buffer, ComputePipeline, Gpu, Pass, SpecValue};
+use crate::scene::{Effects, Scene};
+use crate::segment::tables::{GpuPiece, GpuTables};
+
+/// Name of the walk pass's shader.
+pub const WALK_SHADER: &str = "shade_exact_walk";
+
+/// Name of the traced leaves' pass (its timings).
+pub const TRACED_PASS: &str = "trace_leaves";
+
+/// Specialisation constant id of `shade_exact_walk.comp` and `aa_boundary.comp`: trace the tails
+/// of traced leaves.
+pub const SPEC_TRACE_TAIL: u32 = 14;
+
+/// Pixel columns per job of the walk passes. On lavapipe a span loop whose pixels each walk the
+/// BVH lost the tail of long spans (the pixels kept the lit placeholder of the first pass: 2,118
+/// wrong pixels of the shipped torus scene's shadow at 1024x1024), as the first exact pass did
+/// before it went per pixel; short chunks keep every loop short.
+pub const WALK_CHUNK: u32 = 16;
+
+/// Jobs of a walk pass: for every piece in `walk` and pixel row its box meets, one job per
+/// [`WALK_CHUNK`] columns its box meets, as `[piece, row | chunk << 16]` (heights and chunk counts
+/// stay below 65536: the image size limits of `render`).
+pub fn walk_jobs_of(pieces: &[GpuPiece], walk: &[u32], width: u32, height: u32) -> Vec<[u32; 2]> {
+    let w = f64::from(width);
+    let mut jobs = Vec::new();
+    for [p, row] in span_jobs_of(pieces, walk.iter().copied(), height) {
+        let piece = &pieces[p as usize];
+        // Column i has its centre at x = (2i + 1) / w - 1.
+        let (x0, x1) = (f64::from(piece.bbox[0]), f64::from(piece.bbox[2]));
+        let first = (((x0 + 1.0) * w * 0.5 - 0.5).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
+        let last = (((x1 + 1.0) * w * 0.5 - 0.5).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
+        jobs.extend((first / WALK_CHUNK..=last / WALK_CHUNK).map(|c| [p, row | (c << 16)]));
+    }
+    jobs
+}
+
+/// Whether leaf slot `slot` of `tables` is a traced leaf.
+pub fn is_traced_slot(tables: &GpuTables, slot: u32) -> bool {
+    tables.leaves[slot as usize].face == TRACED
+}
+
+/// Pieces of the traced leaves.
+pub fn traced_pieces(tables: &GpuTables) -> Vec<u32> {
+    (0..tables.pieces.len() as u32)
+        .filter(|&p| is_traced_slot(tables, tables.pieces[p as usize].leaf))
+        .collect()
+}
+
+/// One walk pass, ready to record: its pipeline, jobs and push constants.
+pub(crate) struct WalkPass {
+    name: &'static str,
+    pipeline: std::sync::Arc<ComputePipeline>,
+    jobs: Buffer,
+    push: [u32; 2],
+    count: u32,
+}
+
+impl WalkPass {
+    /// The pass over `pieces` for a `width` x `height` image: the BVH shadow walk, or with
+    /// `trace_tail` the traced leaves' tracing. `None` without pieces.
+    pub(crate) fn new(
+        gpu: &Gpu,
+        scene: &Scene,
+        effects: &Effects,
+        tables: &GpuTables,
+        pieces: &[u32],
+        width: u32,
+        height: u32,
+        trace_tail: bool,
+    ) -> Result<Option<Self>, RenderError> {
+        if pieces.is_empty() {
+            return Ok(None);
+        }
+        let jobs = walk_jobs_of(&tables.pieces, pieces, width, height);
+        let count = jobs.len() as u32;
+        let mut spec = spec_constants(scene, effects);
+        spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(trace_tail)));
+        Ok(Some(Self {
+            name: if trace_tail { TRACED_PASS } else { WALK_SHADER },
+            pipeline: gpu.pipeline(WALK_SHADER, &spec)?,
+            jobs: gpu.upload("walk jobs", &jobs)?,
+            push: [count, JOBS_PER_ROW],
+            count,
+        }))
+    }
+
+    /// Its buffers in binding order: the scene and frame, the region tables, then the outputs.
+    pub(crate) fn buffers<'a>(
+        &'a self,
+        gscene: &'a GpuScene,
+        frame: &'a Buffer,
+        regions: &'a GpuRegions,
+        colors: &'a Buffer,
+        masks: &'a Buffer,
+        counters: &'a Buffer,
+    ) -> Vec<&'a Buffer> {
+        gscene.bind(
+            frame,
+            &[
+                &regions.lines,
+                &regions.pieces,
+                &regions.constraints,
+                &self.jobs,
+                &regions.leaves,
+                &regions.paths,
+                colors,
+                masks,
+                counters,
+            ],
+        )
+    }
+
+    /// The pass with `buffers` (from [`WalkPass::buffers`]).
+    pub(crate) fn pass<'a>(&'a self, buffers: &'a [&'a Buffer]) -> Pass<'a> {
+        Pass {
+            name: self.name,
+            pipeline: &self.pipeline,
+            buffers,
+            push: bytemuck::cast_slice(&self.push),
+            threads: span_threads(self.count),
+        }
+    }
+}
+
+/// What tracing the traced leaves of one image gave.
+pub struct TracedPixels {
+    /// Linear colour per pixel (meaningful at the traced leaves' pixels only).
+    pub colors: Vec<[f32; 4]>,
+    /// Rays: one primary per traced pixel, and the reflected and shadow rays of their paths.
+    pub rays: RayCounts,
+    /// GPU milliseconds of the pass.
+    pub ms: f64,
+}
+
+/// Traces the pixels of the traced leaves of `regions` alone (for `flat`, whose own pass writes no
+/// linear colour buffer); `None` when there are none. `exact` and `interp` record the same pass
+/// behind their own.
+pub fn trace_leaves(
+    gpu: &Gpu,
+    gscene: &GpuScene,
+    scene: &Scene,
+    regions: &GpuRegions,
+    width: u32,
+    height: u32,
+    effects: &Effects,
+) -> Result<Option<TracedPixels>, RenderError> {
+    let pieces = traced_pieces(&regions.tables);
+    let Some(walk) = WalkPass::new(gpu, scene, effects, &regions.tables, &pieces, width, height, true)?
+    else {
+        return Ok(None);
+    };
+    let pixels = u64::from(width) * u64::from(height);
+    let view = scene.camera.view(f64::from(width) / f64::from(height));
+    let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
+    let colors = gpu.buffer("traced colors", 16 * pixels)?;
+    let masks = gpu.buffer("traced masks", 4 * pixels)?;
+    let counters = gpu.buffer("traced counters", 16)?;
+    let buffers = walk.buffers(gscene, &frame, regions, &colors, &masks, &counters);
+    let t = gpu.run(&[walk.pass(&buffers)])?;
+    let c: Vec<u32> = counters.read();
+    let colors: Vec<[f32; 4]> = colors.read();
+    Ok(Some(TracedPixels {
+        colors: colors[..pixels as usize].to_vec(),
+        rays: RayCounts { primary: 0, reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
+        ms: t[0].ms,
+    }))
+}
