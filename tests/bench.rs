@@ -140,3 +140,63 @@ fn bench_renders_the_ground_truths_it_was_not_asked_for() {
         );
     }
 }
+
+/// A peer renderer through the `--peer` protocol, played by a shell script that reports two times
+/// and writes a black image; and a peer whose script is missing. Claim: the first gives a `peer`
+/// row with its median time, its error against the reference (black is far off) and every mode's
+/// speed-up over it; the second is left out with a note, and the modes are still measured.
+#[test]
+fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
+    use beamseg::bench::peer::Peer;
+    let scene = load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cube-mirror.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("peer.sh");
+    // Arguments: SCENE --size WxH --repeat N --out IMAGE.
+    std::fs::write(
+        &script,
+        "w=${3%x*}; h=${3#*x}; head -c $((w * h * 12)) /dev/zero > \"$7\"\n\
+         echo '{\"peer\": \"fake\", \"version\": \"0\", \"variant\": \"sh\", \"threads\": 1, \"times_ms\": [4.0, 6.0]}'\n",
+    )
+    .unwrap();
+    let fake = Peer { name: "fake", script, python: "/bin/sh".into() };
+    let missing = Peer { name: "gone", script: dir.path().join("nothing.py"), python: "/bin/sh".into() };
+    for (peer, works) in [(fake, true), (missing, false)] {
+        let config = BenchConfig {
+            modes: vec![Mode::Exact],
+            sizes: vec![(32, 32)],
+            levels: vec![2],
+            repeat: 1,
+            aa: 2,
+            all_effects: false,
+            min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
+            peer: Some((peer, dir.path().to_path_buf())),
+        };
+        let report =
+            with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene.clone())], &config, |_| {}).unwrap());
+        let rows: Vec<_> = report.records.iter().filter(|r| r.peer).collect();
+        assert!(report.records.iter().any(|r| r.mode == "exact"), "the modes are measured either way");
+        if works {
+            assert_eq!(rows.len(), 1, "one peer row: {:?}", report.records);
+            let p = rows[0];
+            assert_eq!((p.mode, p.time_ms.median, p.repeats), ("fake", 5.0, 2));
+            let e = p.error.expect("scored against the reference");
+            assert!(e.frac_off > 0.5, "a black image is far from the reference: {e:?}");
+            let exact = report.records.iter().find(|r| r.mode == "exact").unwrap();
+            let want = 5.0 / exact.time_ms.median;
+            assert!(
+                (exact.speedup_vs_peer.unwrap() - want).abs() < 1e-9,
+                "{:?} vs {want}",
+                exact.speedup_vs_peer
+            );
+            assert!(report.to_peer_markdown().contains("| cube-mirror |"), "{}", report.to_peer_markdown());
+        } else {
+            assert!(rows.is_empty());
+            assert!(
+                report.peer_notes.iter().any(|n| n.contains("no script") && n.contains("goes on without it")),
+                "{:?}",
+                report.peer_notes
+            );
+            assert!(report.to_peer_markdown().is_empty());
+        }
+    }
+}

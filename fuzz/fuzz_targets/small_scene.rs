@@ -5,11 +5,17 @@
 //! `glam`.
 //!
 //! Layout (bytes past the end read as 0):
-//! * `b0`: `max_level = 1 + b0 % 4`; bit 2 (`0x04`): fine jitter on every coordinate.
+//! * `b0`: `max_level = 1 + b0 % 4`; bit 2 (`0x04`): fine jitter on every coordinate; bits 3-5:
+//!   the aspect ratio ([`aspect`]); bits 6-7: the floor ([`min_piece_area`]).
 //! * camera: eye (3 coordinates), look_at (3), `fov = 10 + b % 160` degrees, up choice
 //!   (`b % 4`: +y, +x, +z, or 3 more coordinates). Cameras the loader would reject are skipped.
-//! * `1 + b % 4` objects, each `kind = b % 3`: 0 axis-aligned box, 1 rotated box (3 angle bytes,
-//!   multiples of 2π/256, 0 included), 2 one-sided quad `c ± u ± v`. Box: centre (3 coordinates),
+//! * `1 + b % 4` objects, each `kind = b % 5`: 0 axis-aligned box, 1 rotated box (3 angle bytes,
+//!   multiples of 2π/256, 0 included), 2 one-sided quad `c ± u ± v`, 3 rotated prism over a convex
+//!   n-gon, 4 rotated bipyramid over a convex n-gon (a closed convex polyhedron of triangles).
+//!   Prism and bipyramid: 3 angle bytes, centre, `n = 3 + b % 6`, radius `(1 + b % 32) / 8`, then
+//!   per vertex an angle-jitter byte (the angles stay increasing, so the n-gon stays convex), then
+//!   the height (prism) or the two apex heights (bipyramid) `(1 + b % 32) / 16`, then a mask byte
+//!   whose bit 0 makes the side faces mirrors and bit 1 the caps. Box: centre (3 coordinates),
 //!   half-extents `(1 + b % 64) / 16` each, then a mask byte: bit i makes face i (-x, +x, -y, +y,
 //!   -z, +z) a mirror. Quad: centre, u, v (coordinates halved), then a byte whose bit 0 makes it
 //!   a mirror. Quads with `|u × v| < 1e-3` are dropped; scenes with no face are skipped.
@@ -64,6 +70,55 @@ fn camera_ok(c: &Camera) -> bool {
     dir.normalize().cross(c.up.normalize()).length() > 1e-9
 }
 
+/// The aspect ratio (width / height) encoded by bits 3-5 of the first byte.
+pub fn aspect(data: &[u8]) -> f64 {
+    const ASPECTS: [f64; 8] = [1.0, 4.0 / 3.0, 16.0 / 9.0, 0.5, 2.39, 1.0 / 3.0, 3.0, 0.75];
+    ASPECTS[usize::from((data.first().copied().unwrap_or(0) >> 3) & 7)]
+}
+
+/// The segmentation's floor (`SegmentParams::min_piece_area`) encoded by bits 6-7 of the first
+/// byte: none, or a piece of 1, 16 or 256 pixels of a 256 x 256 image.
+pub fn min_piece_area(data: &[u8]) -> f64 {
+    const FLOORS: [f64; 4] = [0.0, 1.0 / 65536.0, 16.0 / 65536.0, 256.0 / 65536.0];
+    FLOORS[usize::from(data.first().copied().unwrap_or(0) >> 6)]
+}
+
+/// The faces of a convex n-gon (radius-jittered angles) around `c` in the plane spanned by the
+/// first two columns of `rot`, extruded along the third (`tops`: one height, a prism) or coned to
+/// two apexes (`tops`: two heights, a bipyramid); outward and counter-clockwise from outside.
+fn ngon_solid(r: &mut Reader<'_>, rot: DMat3, c: DVec3, tops: usize) -> Vec<(Vec<DVec3>, bool)> {
+    let n = 3 + (r.u8() % 6) as usize;
+    let radius = (1 + r.u8() % 32) as f64 / 8.0;
+    let step = std::f64::consts::TAU / n as f64;
+    // Angle k lies in [k step, (k + 0.75) step): increasing, less than a half turn apart.
+    let ring: Vec<DVec3> = (0..n)
+        .map(|k| {
+            let a = (k as f64 + 0.75 * f64::from(r.u8()) / 256.0) * step;
+            c + rot * DVec3::new(radius * a.cos(), radius * a.sin(), 0.0)
+        })
+        .collect();
+    let axis = rot * DVec3::Z;
+    let heights: Vec<f64> = (0..tops).map(|_| (1 + r.u8() % 32) as f64 / 16.0).collect();
+    let mut faces = Vec::new();
+    if tops == 1 {
+        let up: Vec<DVec3> = ring.iter().map(|&p| p + axis * heights[0]).collect();
+        faces.push((ring.iter().rev().copied().collect(), true));
+        faces.push((up.clone(), true));
+        for k in 0..n {
+            let l = (k + 1) % n;
+            faces.push((vec![ring[k], ring[l], up[l], up[k]], false));
+        }
+    } else {
+        let (top, bottom) = (c + axis * heights[0], c - axis * heights[1]);
+        for k in 0..n {
+            let l = (k + 1) % n;
+            faces.push((vec![ring[k], ring[l], top], false));
+            faces.push((vec![ring[l], ring[k], bottom], true));
+        }
+    }
+    faces
+}
+
 /// The scene and level encoded by `data`, or `None` for an input that encodes no valid scene.
 pub fn decode(data: &[u8]) -> Option<(Scene, u32)> {
     let mut r = Reader { data, pos: 0, jitter: false };
@@ -87,7 +142,23 @@ pub fn decode(data: &[u8]) -> Option<(Scene, u32)> {
     scene.settings.max_level = level;
     let n_objects = 1 + r.u8() % 4;
     for _ in 0..n_objects {
-        let kind = r.u8() % 3;
+        let kind = r.u8() % 5;
+        if kind >= 3 {
+            let (a, b, c) = (r.angle(), r.angle(), r.angle());
+            let rot = DMat3::from_euler(EulerRot::YXZ, a, b, c);
+            let centre = r.vec3();
+            let faces = ngon_solid(&mut r, rot, centre, if kind == 3 { 1 } else { 2 });
+            let mask = r.u8();
+            let faces = faces
+                .into_iter()
+                .map(|(v, cap)| {
+                    let mirror = if cap { mask & 2 != 0 } else { mask & 1 != 0 };
+                    testing::face(v, if mirror { testing::MIRROR } else { testing::GREY })
+                })
+                .collect();
+            testing::push_object(&mut scene, if kind == 3 { "prism" } else { "polyhedron" }, faces);
+            continue;
+        }
         if kind == 2 {
             let c = r.vec3();
             let u = r.vec3() * 0.5;
