@@ -176,9 +176,14 @@ struct SegmentArgs {
 struct RenderArgs {
     /// Scene file (TOML).
     scene: PathBuf,
-    /// Render mode.
-    #[arg(long, value_enum, default_value = "reference")]
+    /// Render mode (default: exact, the method: segmented, every pixel shaded along its region's
+    /// known path).
+    #[arg(long, value_enum, default_value = "exact")]
     mode: Mode,
+    /// Also render the mode's ground truth (reference, or reference-aa) at each size and report
+    /// its time and the speed-up (on stderr and in --stats).
+    #[arg(long)]
+    compare_reference: bool,
     /// Image size WIDTHxHEIGHT, or several separated by commas: one segmentation per aspect ratio serves them,
     /// and each size gets its own file (NAME-WxH.png).
     #[arg(long, default_value = "512x512", value_parser = parse_size, value_delimiter = ',')]
@@ -547,25 +552,61 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
             st.level_used,
             st.level,
             st.total_ms,
-            if mode.is_segmented() {
+            if mode.is_segmented() && st.fallback.is_none() {
                 format!(
-                    ", {} leaves, {} pieces, {} representative mismatches",
-                    st.leaves, st.pieces, st.representative_mismatches
+                    " (segmentation {:.1} ms), {} regions, {} leaves, {} pieces, {:.2}% of the pixels in traced \
+                     leaves, {} representative mismatches",
+                    st.segment_ms,
+                    st.regions,
+                    st.leaves,
+                    st.pieces,
+                    100.0 * st.traced_share,
+                    st.representative_mismatches
                 )
             } else {
                 format!(", {} rays", st.rays.primary + st.rays.reflection + st.rays.shadow)
             },
             path.display()
         );
-        all_stats.push(out.stats);
+        let mut comparison = None;
+        if args.compare_reference && mode.ground_truth() != mode {
+            let truth = mode.ground_truth();
+            let opts = RenderOptions { check_coverage: false, aa: args.aa, allow_fallback: false };
+            let r = renderer.render(truth, width, height, &opts).with_context(|| {
+                format!("rendering {} at {width}x{height} for --compare-reference", truth.name())
+            })?;
+            let (ms, truth_ms) = (st.total_ms, r.stats.total_ms);
+            let error = beamseg::bench::image_error(&out.colors, &r.colors);
+            eprintln!(
+                "{} {width}x{height}: {truth_ms:.1} ms; {} is {:.1}x faster, {:.3}% of the pixels off by more than 1/255",
+                truth.name(),
+                st.mode,
+                truth_ms / ms.max(1e-9),
+                100.0 * error.frac_off
+            );
+            comparison = Some(json!({
+                "mode": truth.name(),
+                "total_ms": truth_ms,
+                "speedup": truth_ms / ms.max(1e-9),
+                "error": error,
+            }));
+        }
+        all_stats.push((out.stats, comparison));
     }
     if let Some(p) = &args.stats {
-        let mut v = serde_json::to_value(&all_stats[0])?;
+        let one = |(st, cmp): &(beamseg::render::renderer::RenderStats, Option<serde_json::Value>)| {
+            let mut v = serde_json::to_value(st)?;
+            if let Some(c) = cmp {
+                v["reference"] = c.clone();
+            }
+            Ok::<_, serde_json::Error>(v)
+        };
+        let mut v = one(&all_stats[0])?;
         v["scene"] = json!(args.scene.display().to_string());
         v["total_ms"] = json!(start.elapsed().as_secs_f64() * 1e3);
-        v["gpu_ms"] = json!(all_stats.iter().flat_map(|s| &s.passes).map(|p| p.ms).sum::<f64>());
+        v["gpu_ms"] = json!(all_stats.iter().flat_map(|s| &s.0.passes).map(|p| p.ms).sum::<f64>());
         if several {
-            v["renders"] = serde_json::to_value(&all_stats)?;
+            v["renders"] = serde_json::Value::Array(all_stats.iter().map(one).collect::<Result<_, _>>()?);
         }
         let text = serde_json::to_string_pretty(&v)?;
         outputs.stage(p, |tmp| std::fs::write(tmp, &text))?;

@@ -127,3 +127,38 @@ fn a_garbage_driver_manifest_is_named() {
     assert!(stderr.contains(icd_s) && stderr.contains("driver manifest"), "{stderr}");
     assert!(!stderr.contains("host memory"), "{stderr}");
 }
+
+/// The README's first command, as written there (its `render` part, with the output moved to a
+/// temporary folder). Claim: it renders with the method (`exact`), and its summary line names the
+/// segmentation's time, regions, leaves and pieces; `--compare-reference` adds the reference's time
+/// and the speed-up.
+#[test]
+fn the_readme_first_command_renders_with_the_method() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let line = readme
+        .lines()
+        .find(|l| l.contains("cargo run --release -- render"))
+        .expect("a render in the quick start");
+    let args: Vec<&str> = line.split("cargo run --release -- ").nth(1).unwrap().split_whitespace().collect();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("first.png");
+    let mut argv: Vec<&str> = args.clone();
+    let at = argv.iter().position(|a| *a == "--out").expect("--out in the first command");
+    argv[at + 1] = out.to_str().unwrap();
+    let (code, err) = beamseg(&argv, &[]);
+    assert_eq!(code, 0, "the README's first command failed: {err}");
+    assert!(out.is_file(), "no image written");
+    let summary =
+        err.lines().find(|l| l.contains("->")).unwrap_or_else(|| panic!("no summary line in {err:?}"));
+    assert!(summary.starts_with("exact "), "the default mode is not the method: {summary}");
+    for word in ["segmentation", "regions", "leaves", "pieces"] {
+        assert!(summary.contains(word), "the summary {summary:?} does not name the {word}");
+    }
+    argv.push("--compare-reference");
+    let (code, err) = beamseg(&argv, &[]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.lines().any(|l| l.starts_with("reference ") && l.contains("faster")),
+        "no comparison in {err:?}"
+    );
+}

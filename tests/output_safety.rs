@@ -118,7 +118,10 @@ fn formats_duplicates_and_unwritable_outputs_fail_before_anything_is_replaced() 
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["render", SCENE, "--size", "16x16", "--out", jpg.to_str().unwrap()], "unknown image format"),
         (vec!["render", SCENE, "--size", "16x16", "--out", none.to_str().unwrap()], "no file extension"),
-        (vec!["render", SCENE, "--size", "16x16", "--out", o, "--path-ids", o], "same file"),
+        (
+            vec!["render", SCENE, "--mode", "reference", "--size", "16x16", "--out", o, "--path-ids", o],
+            "same file",
+        ),
         (
             vec!["render", SCENE, "--size", "16x16", "--out", o, "--stats", "/nonexistent-dir/s.json"],
             "not usable",
