@@ -8,7 +8,7 @@
 use super::layout::{gpu_origin, GpuFrame};
 use super::reference::SAMPLES_PER_BAND;
 use super::segmented::{GpuRegions, SpanPass};
-use super::walk::{traced_pieces, WalkPass, SPEC_TRACE_TAIL};
+use super::walk::{traced_pieces, traced_rays, WalkPass, SPEC_TRACE_TAIL};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Buffer, Gpu, Pass, PassTiming, SpecValue};
 use crate::occluders::{self, OccluderLists};
@@ -190,14 +190,11 @@ pub fn render_exact(
     let supersampled = u64::from(c[2]);
     let colors: Vec<[f32; 4]> = colors.read();
     let ids: Vec<u32> = ids.read();
-    let t: Vec<u32> = traced_counters.read();
-    let traced_pixels = if traced.is_empty() {
-        0
+    let traced = if traced.is_empty() {
+        RayCounts::default()
     } else {
-        ids[..pixels as usize].iter().filter(|&&slot| super::walk::is_traced_slot(tables, slot)).count()
-            as u64
+        traced_rays(tables, &ids[..pixels as usize], &traced_counters.read::<u32>())
     };
-    let traced = RayCounts { primary: traced_pixels, reflection: u64::from(t[0]), shadow: u64::from(t[1]) };
     Ok(ExactImage {
         colors: colors[..pixels as usize].to_vec(),
         ids: ids[..pixels as usize].to_vec(),

@@ -6,7 +6,7 @@
 use super::layout::GpuFrame;
 use super::segmented::GpuRegions;
 use super::spans::{span_jobs, span_push, span_threads};
-use super::walk::{is_traced_slot, traced_pieces, WalkPass};
+use super::walk::{traced_pieces, traced_rays, WalkPass};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, Pass, PassTiming};
 use crate::scene::{Effects, Scene};
@@ -141,16 +141,14 @@ pub fn render_interp(
     }
     let passes = gpu.run(&passes)?;
     let c: Vec<u32> = counters.read();
-    let t: Vec<u32> = traced_counters.read();
     let colors: Vec<[f32; 4]> = colors.read();
     let ids: Vec<u32> = ids.read();
     let ids = ids[..pixels as usize].to_vec();
-    let traced_pixels = if traced.is_empty() {
-        0
+    let traced = if traced.is_empty() {
+        RayCounts::default()
     } else {
-        ids.iter().filter(|&&slot| is_traced_slot(&regions.tables, slot)).count() as u64
+        traced_rays(&regions.tables, &ids, &traced_counters.read::<u32>())
     };
-    let traced = RayCounts { primary: traced_pixels, reflection: u64::from(t[0]), shadow: u64::from(t[1]) };
     Ok(InterpImage {
         colors: colors[..pixels as usize].to_vec(),
         ids,

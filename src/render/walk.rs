@@ -51,6 +51,13 @@ pub fn is_traced_slot(tables: &GpuTables, slot: u32) -> bool {
     tables.leaves[slot as usize].face == TRACED
 }
 
+/// The rays of the traced leaves' pixels of an image: one primary per pixel whose slot in `ids`
+/// is a traced leaf, and the reflected and shadow rays the traced pass counted (`counters`).
+pub fn traced_rays(tables: &GpuTables, ids: &[u32], counters: &[u32]) -> RayCounts {
+    let primary = ids.iter().filter(|&&slot| is_traced_slot(tables, slot)).count() as u64;
+    RayCounts { primary, reflection: u64::from(counters[0]), shadow: u64::from(counters[1]) }
+}
+
 /// Pieces of the traced leaves.
 pub fn traced_pieces(tables: &GpuTables) -> Vec<u32> {
     (0..tables.pieces.len() as u32)
