@@ -228,7 +228,7 @@ impl<'a> Builder<'a> {
                 })
             })
             .collect::<Result<Vec<_>, SceneError>>()?;
-        let materials = self.materials(raw)?;
+        let mut materials = self.materials(raw)?;
         self.ctx.materials = materials.iter().enumerate().map(|(i, m)| (m.name.clone(), i)).collect();
 
         let mut faces = Vec::new();
@@ -238,7 +238,25 @@ impl<'a> Builder<'a> {
             let kind = obj.kind.get_ref().clone();
             let name = obj.name.as_ref().map_or_else(|| format!("{kind}#{oi}"), |n| n.get_ref().clone());
             let element = locate::object_element(Some(&name), None, oi);
-            let mesh = objects::build(&self.ctx, obj, &element)?;
+            let mut mesh = objects::build(&self.ctx, obj, &element)?;
+            // An OBJ's own materials join the scene's, numbered after them.
+            if !mesh.own_materials.is_empty() {
+                if materials.len() + mesh.own_materials.len() > MAX_MATERIALS {
+                    return Err(self.ctx.err(
+                        SceneErrorKind::TooManyFaces,
+                        &element,
+                        Some(obj.kind.span()),
+                        format!("more than {MAX_MATERIALS} materials with this OBJ's own"),
+                    ));
+                }
+                let base = materials.len();
+                materials.append(&mut mesh.own_materials);
+                for f in &mut mesh.faces {
+                    if f.material >= objects::OWN_MATERIAL {
+                        f.material = base + (f.material - objects::OWN_MATERIAL);
+                    }
+                }
+            }
             let closed = objects::check_winding(&self.ctx, &mesh, &element, obj.kind.span())?;
             let first_face = faces.len();
             for f in &mesh.faces {

@@ -41,7 +41,13 @@ pub(super) struct Mesh {
     pub faces: Vec<MeshFace>,
     /// Which orientation check applies.
     pub closure: Closure,
+    /// Materials of the object's own (an OBJ's MTL with `obj_materials`), referred to by faces as
+    /// `OWN_MATERIAL + k`; the builder appends them to the scene's and renumbers.
+    pub own_materials: Vec<crate::scene::Material>,
 }
+
+/// Material indices from here on refer to [`Mesh::own_materials`].
+pub(super) const OWN_MATERIAL: usize = usize::MAX / 2;
 
 /// Keys each object kind allows beyond type, name, material and the transform.
 const KIND_KEYS: &[(&str, &[&str])] = &[
@@ -50,7 +56,7 @@ const KIND_KEYS: &[(&str, &[&str])] = &[
     ("plate", &["size", "thickness", "side_material"]),
     ("prism", &["base", "height", "side_material", "cap_material"]),
     ("polyhedron", &["vertices", "faces"]),
-    ("mesh", &["file"]),
+    ("mesh", &["file", "obj_materials"]),
 ];
 
 /// Box face labels in the order [`box_faces`] produces them.
@@ -131,6 +137,7 @@ pub(super) fn build(ctx: &Ctx<'_>, obj: &RawObject, element: &str) -> Result<Mes
                 vertices,
                 faces: vec![MeshFace { idx, material, label: "0".into(), span: Some(verts.span()) }],
                 closure: Closure::Open,
+                own_materials: Vec::new(),
             }
         }
         "plate" => {
@@ -188,6 +195,7 @@ pub(super) fn build(ctx: &Ctx<'_>, obj: &RawObject, element: &str) -> Result<Mes
                             span: None,
                         }],
                         closure: Closure::Open,
+                        own_materials: Vec::new(),
                     }
                 }
             }
@@ -246,7 +254,7 @@ fn box_mesh(lo: DVec3, hi: DVec3, mats: [usize; 6]) -> Mesh {
         .zip(mats)
         .map(|((q, label), material)| MeshFace { idx: q.to_vec(), material, label: label.into(), span: None })
         .collect();
-    Mesh { vertices, faces, closure: Closure::Solid }
+    Mesh { vertices, faces, closure: Closure::Solid, own_materials: Vec::new() }
 }
 
 /// An extruded polygon from y = 0 to y = height; caps are split into convex pieces later.
@@ -336,7 +344,7 @@ fn prism(
             span: Some(base.span()),
         });
     }
-    Ok(Mesh { vertices, faces, closure: Closure::Solid })
+    Ok(Mesh { vertices, faces, closure: Closure::Solid, own_materials: Vec::new() })
 }
 
 /// Inline vertices and index faces.
@@ -384,7 +392,7 @@ fn polyhedron(
         }
         out.push(MeshFace { idx, material, label: fi.to_string(), span: Some(face.span()) });
     }
-    Ok(Mesh { vertices, faces: out, closure: Closure::IfClosed })
+    Ok(Mesh { vertices, faces: out, closure: Closure::IfClosed, own_materials: Vec::new() })
 }
 
 /// A Wavefront OBJ file, polygons kept as polygons.
@@ -414,10 +422,38 @@ fn obj_mesh(
         ignore_lines: true,
         ..Default::default()
     };
-    // Materials come from the scene file, so the OBJ's own material libraries are not read.
-    let (models, _) =
-        tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Err(tobj::LoadError::GenericFailure))
-            .map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
+    // Materials come from the scene file unless `obj_materials` asks for the OBJ's own libraries.
+    let own = obj.obj_materials.as_ref().is_some_and(|b| *b.get_ref());
+    let obj_dir = path.parent().map_or_else(|| ctx.dir.to_path_buf(), |d| d.to_path_buf());
+    let mtl_problem: std::cell::RefCell<Option<String>> = std::cell::RefCell::new(None);
+    let (models, mtl) = tobj::load_obj_buf(&mut bytes.as_slice(), &options, |lib| {
+        if !own {
+            return Err(tobj::LoadError::GenericFailure);
+        }
+        let lib_path = obj_dir.join(lib);
+        match super::read_input(&lib_path, super::MAX_SCENE_BYTES) {
+            Ok(text) => tobj::load_mtl_buf(&mut text.as_slice()).inspect_err(|e| {
+                *mtl_problem.borrow_mut() =
+                    Some(format!("cannot parse material library `{}`: {e}", lib_path.display()));
+            }),
+            Err(e) => {
+                *mtl_problem.borrow_mut() =
+                    Some(format!("cannot read material library `{}`: {e}", lib_path.display()));
+                Err(tobj::LoadError::OpenFileFailed)
+            }
+        }
+    })
+    .map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
+    let own_materials = if own {
+        if let Some(why) = mtl_problem.into_inner() {
+            return Err(obj_err(format!("OBJ file `{}` (`obj_materials = true`): {why}", path.display())));
+        }
+        let mtl = mtl.unwrap_or_default();
+        let file_name = file.get_ref();
+        mtl.iter().map(|m| mtl_material(m, file_name).map_err(&obj_err)).collect::<Result<Vec<_>, _>>()?
+    } else {
+        Vec::new()
+    };
     let mut vertices = Vec::new();
     let mut faces = Vec::new();
     for model in &models {
@@ -477,13 +513,44 @@ fn obj_mesh(
             }
             faces.push(MeshFace {
                 idx: ids.iter().map(|&i| base + i as usize).collect(),
-                material,
+                material: match m.material_id {
+                    Some(k) if k < own_materials.len() => OWN_MATERIAL + k,
+                    _ => material,
+                },
                 label: fi.to_string(),
                 span: None,
             });
         }
     }
-    Ok(Mesh { vertices, faces, closure: Closure::IfClosed })
+    Ok(Mesh { vertices, faces, closure: Closure::IfClosed, own_materials })
+}
+
+/// A beamseg material from an MTL material (`obj_materials = true`): `Kd` is the diffuse colour;
+/// `illum` 3, 5 or 7, or `Ks` with `Ns` ≥ 1000, makes a mirror with `ks` = the largest component of
+/// `Ks` and `tint` = `Ks` / `ks` (a zero `Ks` stays diffuse). Named `NAME (FILE)`.
+fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material, String> {
+    let name = format!("{} ({file})", m.name);
+    let unit = |what: &str, v: [f32; 3]| -> Result<DVec3, String> {
+        let d = DVec3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]));
+        if d.is_finite() && d.min_element() >= 0.0 && d.max_element() <= 1.0 {
+            Ok(d)
+        } else {
+            Err(format!("material `{}` in its MTL: `{what}` {d} must be in [0, 1]", m.name))
+        }
+    };
+    let color = match m.diffuse {
+        Some(kd) => unit("Kd", kd)?,
+        None => DVec3::splat(0.8),
+    };
+    let specular = m.specular.map(|ks| unit("Ks", ks)).transpose()?.unwrap_or(DVec3::ZERO);
+    let shiny = m.shininess.is_some_and(|ns| ns >= 1000.0);
+    let mirror_illum = matches!(m.illumination_model, Some(3 | 5 | 7));
+    let ks = specular.max_element();
+    if (mirror_illum || shiny) && ks > 0.0 {
+        Ok(crate::scene::Material { name, color, kd: 1.0, ks, tint: specular / ks, fresnel: false })
+    } else {
+        Ok(crate::scene::Material { name, color, kd: 1.0, ks: 0.0, tint: DVec3::ONE, fresnel: false })
+    }
 }
 
 /// The per-axis scale factors; zero would flatten the object, so it is rejected.

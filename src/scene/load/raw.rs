@@ -144,6 +144,7 @@ pub(super) struct RawObject {
     pub height: Option<Spanned<f64>>,
     // mesh
     pub file: Option<Str>,
+    pub obj_materials: Option<Spanned<bool>>,
 }
 
 impl RawObject {
@@ -167,6 +168,7 @@ impl RawObject {
         add("base", self.base.as_ref().map(|v| v.span()));
         add("height", self.height.as_ref().map(|v| v.span()));
         add("file", self.file.as_ref().map(|v| v.span()));
+        add("obj_materials", self.obj_materials.as_ref().map(|v| v.span()));
         keys
     }
 }

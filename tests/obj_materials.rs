@@ -1,0 +1,109 @@
+//! OBJ + MTL materials: a `mesh` object with `obj_materials = true` takes its faces' materials from
+//! the OBJ's own material library (`Kd` diffuse; `illum` 3/5/7, or `Ks` with `Ns` ≥ 1000, a mirror
+//! with `ks` = max `Ks` and `tint` = `Ks` / `ks`); faces without one keep the object's material.
+
+use beamseg::scene::{load_scene, Effects, Scene};
+use std::path::Path;
+
+/// Three quads facing +z: the first before any `usemtl` (no material), then `red`, then `chrome`.
+const OBJ: &str = "mtllib looks.mtl
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 2 0 0
+v 3 0 0
+v 3 1 0
+v 2 1 0
+v 4 0 -1
+v 5 0 -1
+v 5 1 -1
+v 4 1 -1
+o c
+f 9 10 11 12
+o a
+usemtl red
+f 1 2 3 4
+o b
+usemtl chrome
+f 5 6 7 8
+";
+
+const MTL: &str = "newmtl red
+Kd 0.9 0.1 0.1
+illum 2
+
+newmtl chrome
+Kd 0.0 0.0 0.0
+Ks 0.8 0.4 0.2
+Ns 1200
+illum 3
+";
+
+fn scene_with(dir: &Path, obj_materials: Option<bool>, mtl: Option<&str>) -> Result<Scene, String> {
+    std::fs::write(dir.join("m.obj"), OBJ).unwrap();
+    if let Some(m) = mtl {
+        std::fs::write(dir.join("looks.mtl"), m).unwrap();
+    }
+    let flag = obj_materials.map_or(String::new(), |b| format!("obj_materials = {b}\n"));
+    let toml = format!(
+        "[camera]\neye = [2.0, 0.5, 6.0]\nlook_at = [2.0, 0.5, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 60.0\n\n\
+         [render]\nmax_level = 2\n\n[[light]]\nposition = [2.0, 3.0, 4.0]\nintensity = [10.0, 10.0, 10.0]\n\n\
+         [material.grey]\ntype = \"diffuse\"\ncolor = [0.5, 0.5, 0.5]\n\n\
+         [[object]]\ntype = \"mesh\"\nfile = \"m.obj\"\nmaterial = \"grey\"\n{flag}"
+    );
+    let path = dir.join("s.toml");
+    std::fs::write(&path, toml).unwrap();
+    load_scene(&path).map_err(|e| e.to_string())
+}
+
+/// Claim: with `obj_materials = true` the red quad is diffuse (0.9, 0.1, 0.1), the chrome quad a
+/// mirror with ks 0.8 and tint (1, 0.5, 0.25), the quad without `usemtl` keeps `grey`, and the
+/// mirror makes level 2 reachable; without the flag every face is grey.
+#[test]
+fn mtl_colours_and_mirrors_follow_the_rules() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scene_with(dir.path(), Some(true), Some(MTL)).unwrap();
+    assert_eq!(s.faces.len(), 3);
+    let mat = |f: usize| &s.materials[s.faces[f].material];
+    let (plain, red, chrome) = (mat(0), mat(1), mat(2));
+    assert_eq!(red.name, "red (m.obj)");
+    assert!(!red.is_mirror() && (red.color - glam::DVec3::new(0.9, 0.1, 0.1)).length() < 1e-6, "{red:?}");
+    assert!(chrome.is_mirror(), "{chrome:?}");
+    assert!((chrome.ks - 0.8).abs() < 1e-6, "{chrome:?}");
+    assert!((chrome.tint - glam::DVec3::new(1.0, 0.5, 0.25)).length() < 1e-6, "{chrome:?}");
+    assert_eq!(plain.name, "grey");
+    assert_eq!(Effects::of(&s, 2).level, 2, "the MTL mirror is seen: {:?}", Effects::of(&s, 2).reasons);
+    for flag in [None, Some(false)] {
+        let s = scene_with(dir.path(), flag, Some(MTL)).unwrap();
+        assert!(s.faces.iter().all(|f| s.materials[f.material].name == "grey"), "{flag:?}: the MTL was used");
+    }
+}
+
+/// `Ns` ≥ 1000 alone makes a mirror; `illum 3` with a zero `Ks` stays diffuse; out-of-range `Kd`
+/// is refused with the material named.
+#[test]
+fn shininess_alone_makes_a_mirror_and_bad_values_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let mtl = "newmtl red\nKd 0.2 0.2 0.2\nKs 0 0 0\nillum 3\n\nnewmtl chrome\nKs 0.5 0.5 0.5\nNs 1000\n";
+    let s = scene_with(dir.path(), Some(true), Some(mtl)).unwrap();
+    assert!(!s.materials[s.faces[1].material].is_mirror(), "illum 3 with Ks = 0 is not a mirror");
+    let chrome = &s.materials[s.faces[2].material];
+    assert!(
+        chrome.is_mirror() && (chrome.ks - 0.5).abs() < 1e-6 && chrome.tint == glam::DVec3::ONE,
+        "{chrome:?}"
+    );
+    let err =
+        scene_with(dir.path(), Some(true), Some("newmtl red\nKd 1.5 0 0\nnewmtl chrome\n")).unwrap_err();
+    assert!(err.contains("red") && err.contains("Kd"), "{err}");
+}
+
+/// A missing `.mtl` with `obj_materials = true`. Claim: a clear error naming the library; without
+/// the flag the OBJ loads as before.
+#[test]
+fn a_missing_material_library_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let err = scene_with(dir.path(), Some(true), None).unwrap_err();
+    assert!(err.contains("looks.mtl") && err.contains("material library"), "{err}");
+    assert!(scene_with(dir.path(), None, None).is_ok());
+}
