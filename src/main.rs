@@ -70,12 +70,16 @@ enum Command {
 struct ExportArgs {
     /// Scene file (TOML).
     scene: PathBuf,
-    /// Output format.
-    #[arg(long, value_parser = ["json"], default_value = "json")]
+    /// Output format: json (beamseg's model, for `bench --peer`), or mitsuba (a Mitsuba 3 XML
+    /// scene with one OBJ per material next to it, named OUT-STEM-K.obj).
+    #[arg(long, value_parser = ["json", "mitsuba"], default_value = "json")]
     format: String,
     /// Output file.
     #[arg(long)]
     out: PathBuf,
+    /// Image size of the Mitsuba scene's film, WIDTHxHEIGHT.
+    #[arg(long, default_value = "512x512", value_parser = parse_size)]
+    size: (u32, u32),
     /// Level to export the effects for (default: the scene's max_level).
     #[arg(long)]
     level: Option<u32>,
@@ -621,8 +625,23 @@ fn export_command(args: ExportArgs) -> Result<ExitCode> {
     let effects = args.effects.effects(&scene, level);
     let mut outputs = Outputs::new(&scene.sources);
     outputs.plan(&args.out)?;
-    let text = beamseg::scene::json::to_json(&scene, &effects);
-    outputs.stage(&args.out, |tmp| std::fs::write(tmp, &text))?;
+    if args.format == "mitsuba" {
+        let stem =
+            args.out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        let dir = args.out.parent().map(Path::to_path_buf).unwrap_or_default();
+        let (width, height) = args.size;
+        let (xml, meshes) = beamseg::scene::mitsuba::to_mitsuba(&scene, &effects, width, height, &stem);
+        for m in &meshes {
+            outputs.plan(&dir.join(&m.name))?;
+        }
+        outputs.stage(&args.out, |tmp| std::fs::write(tmp, &xml))?;
+        for m in &meshes {
+            outputs.stage(&dir.join(&m.name), |tmp| std::fs::write(tmp, &m.text))?;
+        }
+    } else {
+        let text = beamseg::scene::json::to_json(&scene, &effects);
+        outputs.stage(&args.out, |tmp| std::fs::write(tmp, &text))?;
+    }
     outputs.commit()?;
     println!(
         "{}: {} faces, {} lights, level {} -> {} ({})",

@@ -111,3 +111,78 @@ fn the_export_command_writes_json() {
         .unwrap();
     assert!(!st.status.success(), "export overwrote its own input");
 }
+
+/// Checks that `xml` is well-formed (tags balanced and nested, attributes quoted, comments and the
+/// declaration skipped) and returns the `type` of every element, in order, as `tag:type`.
+fn xml_elements(xml: &str) -> Result<Vec<String>, String> {
+    let (mut stack, mut out, mut rest) = (Vec::<String>::new(), Vec::new(), xml);
+    while let Some(i) = rest.find('<') {
+        rest = &rest[i..];
+        if let Some(r) = rest.strip_prefix("<!--") {
+            rest = &r[r.find("-->").ok_or("unclosed comment")? + 3..];
+            continue;
+        }
+        let end = rest.find('>').ok_or("unclosed tag")?;
+        let tag = &rest[1..end];
+        rest = &rest[end + 1..];
+        if tag.starts_with('?') {
+            continue;
+        }
+        if let Some(name) = tag.strip_prefix('/') {
+            let open = stack.pop().ok_or(format!("</{name}> closes nothing"))?;
+            if open != name.trim() {
+                return Err(format!("<{open}> closed by </{name}>"));
+            }
+            continue;
+        }
+        let self_closing = tag.ends_with('/');
+        let body = tag.trim_end_matches('/');
+        let name = body.split_whitespace().next().ok_or("empty tag")?.to_string();
+        if body.matches('"').count() % 2 != 0 {
+            return Err(format!("unbalanced quotes in <{body}>"));
+        }
+        let kind = body.split("type=\"").nth(1).and_then(|t| t.split('"').next()).unwrap_or("");
+        out.push(format!("{name}:{kind}"));
+        if !self_closing {
+            stack.push(name);
+        }
+    }
+    if let Some(open) = stack.pop() {
+        return Err(format!("<{open}> never closed"));
+    }
+    Ok(out)
+}
+
+/// `export --format mitsuba` of cube-mirror (two diffuse materials with faces, one mirror, one
+/// light). Claim: well-formed XML naming a perspective sensor with the scene's fov, a point and a
+/// constant emitter, one `obj` shape per material with faces (diffuse, diffuse, conductor), whose
+/// files hold each material's faces fan-triangulated.
+#[test]
+fn the_mitsuba_export_is_well_formed_and_complete() {
+    let scene = shipped_scenes().into_iter().find(|(n, _)| n == "cube-mirror").expect("cube-mirror").1;
+    let effects = Effects::of(&scene, 2);
+    let (xml, meshes) = beamseg::scene::mitsuba::to_mitsuba(&scene, &effects, 64, 48, "cube");
+    let elements = xml_elements(&xml).unwrap_or_else(|e| panic!("malformed XML: {e}\n{xml}"));
+    let count = |k: &str| elements.iter().filter(|e| *e == k).count();
+    assert_eq!(count("sensor:perspective"), 1, "{elements:?}");
+    assert_eq!(count("emitter:point"), scene.lights.len());
+    assert_eq!(count("emitter:constant"), 1);
+    assert_eq!(count("shape:obj"), meshes.len());
+    let used: Vec<usize> =
+        (0..scene.materials.len()).filter(|&k| scene.faces.iter().any(|f| f.material == k)).collect();
+    assert_eq!(meshes.len(), used.len());
+    let mirrors = used.iter().filter(|&&k| scene.materials[k].is_mirror()).count();
+    assert_eq!((count("bsdf:conductor"), count("bsdf:diffuse")), (mirrors, used.len() - mirrors));
+    assert!(xml.contains(&format!("value=\"{:?}\"", scene.camera.fov_y_deg)), "fov missing");
+    assert!(xml.contains("name=\"width\" value=\"64\"") && xml.contains("name=\"height\" value=\"48\""));
+    for (m, &k) in meshes.iter().zip(&used) {
+        let want: usize = scene.faces.iter().filter(|f| f.material == k).map(|f| f.vertices.len() - 2).sum();
+        let got = m.text.lines().filter(|l| l.starts_with("f ")).count();
+        assert_eq!(got, want, "{}: triangles", m.name);
+        assert!(xml.contains(&format!("value=\"{}\"", m.name)), "{} not referenced", m.name);
+    }
+    assert!(
+        xml_elements("<a><b></a></b>").is_err() && xml_elements("<a x=\"1>").is_err(),
+        "the checker can fail"
+    );
+}

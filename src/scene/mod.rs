@@ -10,6 +10,7 @@ mod effects;
 mod error;
 pub mod json;
 mod load;
+pub mod mitsuba;
 
 pub use effects::Effects;
 pub use error::{SceneError, SceneErrorKind};
