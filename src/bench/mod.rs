@@ -489,7 +489,7 @@ impl BenchReport {
                 if r.traced {
                     format!("{} (traced: fallback)", r.mode)
                 } else if r.traced_share > 0.0 {
-                    format!("{} ({:.1}% px traced)", r.mode, 100.0 * r.traced_share)
+                    format!("{} ({:.2}% px traced)", r.mode, 100.0 * r.traced_share)
                 } else {
                     r.mode.to_string()
                 },
