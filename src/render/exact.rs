@@ -121,11 +121,11 @@ pub fn render_exact(
     );
     let tables = &regions.tables;
     let walk =
-        WalkPass::new(gpu, scene, effects, tables, &occluders.lists.walk_pieces, width, height, false)?;
+        WalkPass::new(gpu, scene, effects, tables, &occluders.lists.walk_pieces, (width, height), false)?;
     let walk_buffers = walk.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &counters));
     let traced = traced_pieces(tables);
     let traced_counters = gpu.buffer("traced counters", 16)?;
-    let tracer = WalkPass::new(gpu, scene, effects, tables, &traced, width, height, true)?;
+    let tracer = WalkPass::new(gpu, scene, effects, tables, &traced, (width, height), true)?;
     let tracer_buffers =
         tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
     let mut passes = vec![

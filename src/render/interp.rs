@@ -115,7 +115,7 @@ pub fn render_interp(
     let push_raster = span_push(width, height, job_count);
     // The traced leaves' pixels are traced over what the interpolation wrote there.
     let traced = traced_pieces(&regions.tables);
-    let tracer = WalkPass::new(gpu, scene, effects, &regions.tables, &traced, width, height, true)?;
+    let tracer = WalkPass::new(gpu, scene, effects, &regions.tables, &traced, (width, height), true)?;
     let masks = gpu.buffer("traced masks", if tracer.is_some() { 4 * pixels } else { 0 })?;
     let traced_counters = gpu.buffer("traced counters", 16)?;
     let tracer_buffers =

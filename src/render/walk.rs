@@ -75,7 +75,7 @@ pub(crate) struct WalkPass {
 }
 
 impl WalkPass {
-    /// The pass over `pieces` for a `width` x `height` image: the BVH shadow walk, or with
+    /// The pass over `pieces` for an image of `(width, height)`: the BVH shadow walk, or with
     /// `trace_tail` the traced leaves' tracing. `None` without pieces.
     pub(crate) fn new(
         gpu: &Gpu,
@@ -83,8 +83,7 @@ impl WalkPass {
         effects: &Effects,
         tables: &GpuTables,
         pieces: &[u32],
-        width: u32,
-        height: u32,
+        (width, height): (u32, u32),
         trace_tail: bool,
     ) -> Result<Option<Self>, RenderError> {
         if pieces.is_empty() {
@@ -164,7 +163,7 @@ pub fn trace_leaves(
     effects: &Effects,
 ) -> Result<Option<TracedPixels>, RenderError> {
     let pieces = traced_pieces(&regions.tables);
-    let Some(walk) = WalkPass::new(gpu, scene, effects, &regions.tables, &pieces, width, height, true)?
+    let Some(walk) = WalkPass::new(gpu, scene, effects, &regions.tables, &pieces, (width, height), true)?
     else {
         return Ok(None);
     };
