@@ -1,5 +1,5 @@
 //! beamseg: recursive region segmentation for beam tracing (Koyama, Okada, Uchikawa), rendered
-//! windowless with Vulkan compute shaders. See `DESIGN.md` §3 for the data flow:
+//! windowless with Vulkan compute shaders. See `docs/architecture.md` §3 for the data flow:
 //! scene → segmentation (CPU) → GPU upload → compute passes → image and statistics; and
 //! scene → BVH → reference tracer, against which every faster mode is measured.
 

@@ -1,4 +1,4 @@
-//! Exactly-once coverage (DESIGN §4): every pixel centre of a 256 x 256 grid and 100,000 random
+//! Exactly-once coverage (docs/architecture.md §4): every pixel centre of a 256 x 256 grid and 100,000 random
 //! points of the screen lie in exactly one leaf piece, found alike by brute force over the
 //! constraint lists and by walking the BSP of cuts; on every scene in `scenes/` and on 200 random
 //! scenes (random boxes, random mirrors, random camera, random level and aspect).

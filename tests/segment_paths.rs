@@ -1,4 +1,4 @@
-//! Path agreement (DESIGN §4): at 256 x 256, the leaf region of each pixel centre has the path the
+//! Path agreement (docs/architecture.md §4): at 256 x 256, the leaf region of each pixel centre has the path the
 //! CPU reference tracer follows through that pixel for at least 99.9% of the pixels, and every
 //! disagreeing pixel lies within one pixel of a region boundary; on every scene, at every level up
 //! to 4.

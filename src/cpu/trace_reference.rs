@@ -1,7 +1,7 @@
 //! Per-pixel reference ray tracer on the CPU, twin of `shaders/trace_reference.comp`.
 //!
 //! Brute force over all faces in `f64`: slow, but simple enough to be obviously right, which is
-//! its job. Shading follows DESIGN §1: ambient plus Lambert per point light (with a shadow test
+//! its job. Shading follows docs/architecture.md §1: ambient plus Lambert per point light (with a shadow test
 //! only for lights with `shadows`), plus `ks * tint * I(reflected)` for mirrors, iterated up to
 //! `max_level` with the throughput carried along instead of recursion.
 

@@ -1,5 +1,5 @@
 //! The world visibility structure: a BSP of all scene faces, built once per scene, traversed front
-//! to back from any (virtual) eye (DESIGN §2: one tree serves every level and every mirror).
+//! to back from any (virtual) eye (docs/architecture.md §2: one tree serves every level and every mirror).
 //!
 //! **Two kinds of node, one traversal.** The top of the tree splits by axis-aligned planes chosen
 //! with the surface-area heuristic (a kd-tree); below a few dozen faces per cell it splits by face

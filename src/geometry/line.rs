@@ -3,7 +3,7 @@
 //! Every cut of the segmentation is a line `a*x + b*y + c = 0` in NDC with `f32` coefficients,
 //! stored once in a [`LineTable`]. Membership is decided by [`side`] alone, on the CPU here and in
 //! GLSL (`precise`) on the GPU, by the same expression on the same `f32` values, so that the two
-//! agree bit for bit (DESIGN §4):
+//! agree bit for bit (docs/architecture.md §4):
 //!
 //! * `side(l, x, y)` is `((l.a * x) + (l.b * y)) + l.c >= 0.0` in `f32`, in exactly that order.
 //!   Rust never contracts `a * x + b` into a fused multiply-add (LLVM only does so under fast-math
@@ -48,7 +48,7 @@ pub fn side(l: &CutLine, x: f32, y: f32) -> bool {
 /// `x = ((2i + 1) - w) * (1 / w)` and `y = (h - (2j + 1)) * (1 / h)`: the integer differences are
 /// exact, each conversion to `f32` is correctly rounded, the reciprocal is one correctly rounded `f32`
 /// division done on the CPU (the GPU receives it as a push constant), and the product is one
-/// correctly rounded multiply. Mathematically this is DESIGN §2's `(i + 0.5) / w * 2 - 1`.
+/// correctly rounded multiply. Mathematically this is docs/architecture.md §2's `(i + 0.5) / w * 2 - 1`.
 #[inline]
 pub fn pixel_centre_f32(i: u32, j: u32, w: u32, h: u32) -> (f32, f32) {
     let x = ((2 * i as i64 + 1) - w as i64) as f32 * (1.0f32 / w as f32);

@@ -88,7 +88,7 @@ impl View {
     }
 }
 
-/// NDC of the centre of pixel (i, j) in a `w` x `h` image (DESIGN §2).
+/// NDC of the centre of pixel (i, j) in a `w` x `h` image (docs/architecture.md §2).
 pub fn pixel_ndc(i: u32, j: u32, w: u32, h: u32) -> DVec2 {
     DVec2::new((i as f64 + 0.5) / w as f64 * 2.0 - 1.0, 1.0 - (j as f64 + 0.5) / h as f64 * 2.0)
 }

@@ -1,4 +1,4 @@
-//! The recursive region segmentation (DESIGN §1, §4): the screen is cut into convex pieces, each
+//! The recursive region segmentation (docs/architecture.md §1, §4): the screen is cut into convex pieces, each
 //! belonging to one leaf region of the ray tree, on the CPU, once per scene and view.
 //!
 //! * [`beam`]: the (virtual) eye, camera and near plane of one visibility step.

@@ -132,7 +132,7 @@ pub struct CutNode {
     pub children: [u32; 2],
 }
 
-/// The segmentation of the screen into regions, built once per scene and view (DESIGN §4).
+/// The segmentation of the screen into regions, built once per scene and view (docs/architecture.md §4).
 #[derive(Clone, Debug)]
 pub struct RegionTree {
     /// Every cut line, once.

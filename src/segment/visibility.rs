@@ -4,7 +4,7 @@
 //! becomes a visible piece of that face, the outside pieces stay open. What stays open at the end
 //! is background.
 //!
-//! Area threshold (DESIGN §4, "never drop, refuse to split"): a cut whose outside part would be
+//! Area threshold (docs/architecture.md §4, "never drop, refuse to split"): a cut whose outside part would be
 //! smaller than the threshold is not made (the sliver goes with the face), and a face whose
 //! overlap with a piece is smaller than the threshold does not cut it (the sliver stays open).
 //! Both are counted as refused splits with their area.
