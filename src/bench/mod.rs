@@ -265,6 +265,7 @@ pub fn run(
                     }
                 }
                 let best = ["reference-aa", "reference"].into_iter().find(|k| truths.contains_key(k));
+                let first = records.len();
                 for (mut record, out) in group {
                     let colors = match &out {
                         Some(o) => &o.colors,
@@ -290,7 +291,6 @@ pub fn run(
                     records.push(record);
                 }
                 if let Some((p, dir)) = config.peer.as_ref().filter(|_| peer_ok) {
-                    let first = records.len() - config_rows(&records, name, level, size);
                     match peer::run(p, scene, &effects, size.0, size.1, config.repeat.max(1), dir) {
                         Ok(run) => {
                             if !peer_notes.contains(&run.about) {
@@ -345,15 +345,6 @@ pub fn run(
         records,
         peer_notes,
     })
-}
-
-/// How many of the last `records` belong to configuration (scene, level, size).
-fn config_rows(records: &[BenchRecord], name: &str, level: u32, size: (u32, u32)) -> usize {
-    records
-        .iter()
-        .rev()
-        .take_while(|r| r.scene == name && r.level == level && (r.width, r.height) == size)
-        .count()
 }
 
 impl BenchReport {
