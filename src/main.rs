@@ -10,6 +10,11 @@ use beamseg::segment::export::{region_map_rgba, write_svg};
 use beamseg::segment::{segment, SegmentParams};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
+
+/// The segmentation makes and frees millions of small polygons and constraint lists; mimalloc's
+/// thread-local free lists make that about a third cheaper than glibc's allocator.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;

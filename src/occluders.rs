@@ -438,7 +438,7 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
     let Ctx { scene, tree, bvh, origin, ref exits, .. } = *ctx;
     let light_count = scene.lights.len();
     let mut out = OccluderLists::default();
-    let mut test_of: std::collections::HashMap<(u32, usize), u32> = std::collections::HashMap::new();
+    let mut test_of: rustc_hash::FxHashMap<(u32, usize), u32> = rustc_hash::FxHashMap::default();
     for pi in range {
         let piece = &tree.pieces[pi];
         if tree.regions[piece.region].is_traced() {

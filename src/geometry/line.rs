@@ -19,7 +19,7 @@
 //! regions the `f32` side function defines, up to `f64` rounding.
 
 use glam::{DVec2, DVec3};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// A cut line `a*x + b*y + c = 0` in NDC; `(a, b)` has unit length up to `f32` rounding, so the
 /// value `a*x + b*y + c` is the signed distance from the line in NDC units.

@@ -105,8 +105,60 @@ impl Split {
 /// Splits a convex polygon by `l` (evaluated in `f64` on the `f32` coefficients). A side that only
 /// touches the line (no vertex strictly on it) comes back empty.
 pub fn split(poly: &[DVec2], l: &CutLine) -> Split {
-    let d: Vec<f64> = poly.iter().map(|p| l.eval_f64(*p)).collect();
+    // Pieces have a handful of vertices: the values live on the stack (the segmentation splits
+    // millions of polygons, and the allocator was a third of its time).
+    let d: smallvec::SmallVec<[f64; 16]> = poly.iter().map(|p| l.eval_f64(*p)).collect();
     split_with(poly, &d)
+}
+
+/// Whether `l` leaves some vertex of `poly` strictly on side `s`, i.e. whether the part of `poly`
+/// on side `s` can have area. When it is `false`, [`split`] returns that part empty: a caller that
+/// only needs "does this line cut anything off" asks this and allocates nothing.
+pub fn reaches(poly: &[DVec2], l: &CutLine, s: bool) -> bool {
+    poly.iter().any(|p| {
+        let v = l.eval_f64(*p);
+        if s {
+            v > 0.0
+        } else {
+            v < 0.0
+        }
+    })
+}
+
+/// [`clip`] into `out` (cleared first), reusing its allocation: the same vertices as `clip`.
+pub fn clip_into(poly: &[DVec2], l: &CutLine, keep: bool, out: &mut Vec<DVec2>) {
+    out.clear();
+    let d: smallvec::SmallVec<[f64; 16]> = poly.iter().map(|p| l.eval_f64(*p)).collect();
+    let any_pos = d.iter().any(|&v| v > 0.0);
+    let any_neg = d.iter().any(|&v| v < 0.0);
+    let (has_keep, has_other) = if keep { (any_pos, any_neg) } else { (any_neg, any_pos) };
+    if !has_other {
+        // Everything on the kept side (or on the line): `split_with` returns the polygon whole
+        // when the kept side has a vertex strictly on it, else nothing.
+        if has_keep {
+            out.extend_from_slice(poly);
+        }
+        return;
+    }
+    if !has_keep {
+        return;
+    }
+    let n = poly.len();
+    for i in 0..n {
+        let j = if i + 1 == n { 0 } else { i + 1 };
+        let (p, dp, dq) = (poly[i], d[i], d[j]);
+        if (keep && dp >= 0.0) || (!keep && dp <= 0.0) {
+            out.push(p);
+        }
+        if (dp > 0.0 && dq < 0.0) || (dp < 0.0 && dq > 0.0) {
+            let t = dp / (dp - dq);
+            out.push(p + (poly[j] - p) * t);
+        }
+    }
+    dedup_ring(out);
+    if out.len() < 3 {
+        out.clear();
+    }
 }
 
 /// [`split`] with the vertex values already computed.
@@ -304,6 +356,33 @@ mod tests {
 
     fn sq() -> Vec<DVec2> {
         rect(DVec2::new(-1.0, -1.0), DVec2::new(1.0, 1.0))
+    }
+
+    #[test]
+    fn clip_into_and_reaches_agree_with_split_vertex_for_vertex() {
+        // Lines through vertices, along edges, missing the polygon, and cutting it, both sides.
+        let polys = [sq(), vec![DVec2::new(0.0, 0.0), DVec2::new(3.0, 0.0), DVec2::new(0.0, 1e-9)]];
+        let lines = [
+            CutLine { a: 1.0, b: 0.0, c: 0.0 },
+            CutLine { a: 1.0, b: 1.0, c: 0.0 },
+            CutLine { a: 0.0, b: 1.0, c: -1.0 },
+            CutLine { a: 0.3, b: -0.7, c: 0.1 },
+            CutLine { a: 1.0, b: 0.0, c: 5.0 },
+            CutLine { a: 0.0, b: -1.0, c: 5e-10 },
+        ];
+        let mut out = vec![DVec2::splat(9.0)];
+        for poly in &polys {
+            for l in &lines {
+                let sp = split(poly, l);
+                for keep in [true, false] {
+                    clip_into(poly, l, keep, &mut out);
+                    assert_eq!(out, sp.part(keep), "clip_into({poly:?}, {l:?}, {keep})");
+                    if !reaches(poly, l, keep) {
+                        assert!(sp.part(keep).is_empty(), "reaches says no part on side {keep} of {l:?}: {sp:?}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

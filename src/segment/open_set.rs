@@ -29,7 +29,7 @@ pub(crate) struct OpenSet {
     /// step's initial open set) in a map, so that a step costs nothing per piece of the whole
     /// segmentation (a deep mirror recursion runs thousands of small steps).
     recent: Vec<Slot>,
-    older: std::collections::HashMap<usize, Slot>,
+    older: rustc_hash::FxHashMap<usize, Slot>,
     base: usize,
     /// Number of open pieces.
     count: usize,
@@ -56,7 +56,7 @@ impl OpenSet {
             cells: vec![Vec::new(); g * g],
             live: vec![0; g * g],
             recent: Vec::new(),
-            older: std::collections::HashMap::new(),
+            older: rustc_hash::FxHashMap::default(),
             base,
             count: 0,
             query: 0,

@@ -31,7 +31,7 @@ use crate::geometry::polygon::{self, area, bbox_overlap, bbox_union, inscribed_c
 use crate::geometry::{BspVisitor, CutLine, Fragment, WorldBsp};
 use crate::scene::{FaceId, Scene};
 use glam::{DVec2, DVec3};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::ops::ControlFlow;
 
 /// Pieces claimed by one face (or left to the background, `face == None`, or below the floor and
@@ -70,10 +70,11 @@ pub(crate) fn visible(
         bounds,
         candidates: Vec::new(),
         claims: Vec::new(),
-        claim_of_face: HashMap::new(),
+        claim_of_face: HashMap::default(),
         new_open: Vec::new(),
         scratch: Vec::new(),
-        hidden: HashMap::new(),
+        region: Vec::new(),
+        hidden: HashMap::default(),
         floor,
         traced: Vec::new(),
     };
@@ -143,6 +144,8 @@ struct Step<'a> {
     new_open: Vec<usize>,
     /// Polygon buffer of the dry run.
     scratch: Vec<DVec2>,
+    /// A second polygon buffer (the face's screen region, the dry run's other half).
+    region: Vec<DVec2>,
     /// Refused overlaps of open pieces, nearest face first.
     hidden: HashMap<usize, Vec<Hidden>>,
     /// Open pieces below this area (NDC) are traced instead of cut further.
@@ -164,17 +167,24 @@ impl BspVisitor for Step<'_> {
         };
         // The face's screen region within the open set's box: a cheap overlap filter. Faces below
         // the threshold still count: their refused overlaps are kept (see the module docs).
-        let mut region = polygon::rect(self.bounds.0, self.bounds.1);
+        let mut region = std::mem::take(&mut self.region);
+        let mut other = std::mem::take(&mut self.scratch);
+        region.clear();
+        region.extend_from_slice(&polygon::rect(self.bounds.0, self.bounds.1));
         for (l, s) in &lines {
-            region = polygon::clip(&region, l, *s);
+            polygon::clip_into(&region, l, *s, &mut other);
+            std::mem::swap(&mut region, &mut other);
             if region.is_empty() {
-                return ControlFlow::Continue(());
+                break;
             }
         }
-        if area(&region) <= 0.0 {
+        let fb = polygon::bbox(&region);
+        let seen = area(&region) > 0.0;
+        self.region = region;
+        self.scratch = other;
+        if !seen {
             return ControlFlow::Continue(());
         }
-        let fb = polygon::bbox(&region);
         let mut given: Vec<(FaceId, usize)> = Vec::new();
         let mut reopened: Vec<usize> = Vec::new();
         let mut candidates = std::mem::take(&mut self.candidates);
@@ -183,8 +193,15 @@ impl BspVisitor for Step<'_> {
             if !self.open.contains(p) || !bbox_overlap(&fb, &self.cuts.pieces[p].bbox) {
                 continue;
             }
-            let outcome =
-                claim(self.cuts, &mut self.hidden, p, &lines, &mut self.new_open, &mut self.scratch);
+            let outcome = claim(
+                self.cuts,
+                &mut self.hidden,
+                p,
+                &lines,
+                &mut self.new_open,
+                &mut self.scratch,
+                &mut self.region,
+            );
             match outcome {
                 Outcome::Missed => {}
                 Outcome::Claimed => {
@@ -375,13 +392,14 @@ fn claim(
     lines: &[(CutLine, bool)],
     new_open: &mut Vec<usize>,
     scratch: &mut Vec<DVec2>,
+    spare: &mut Vec<DVec2>,
 ) -> Outcome {
     // Dry run: the overlap of the piece with the face, to make no cut for a face that claims nothing.
     scratch.clear();
     scratch.extend_from_slice(&cuts.pieces[p].polygon);
     for (l, s) in lines {
-        let part = polygon::clip(scratch, l, *s);
-        *scratch = part;
+        polygon::clip_into(scratch, l, *s, spare);
+        std::mem::swap(scratch, spare);
         if scratch.is_empty() {
             return Outcome::Missed;
         }
@@ -396,6 +414,10 @@ fn claim(
     }
     let mut sliver_kept = false;
     for (l, s) in lines {
+        if !polygon::reaches(&cuts.pieces[p].polygon, l, !s) {
+            // Nothing of the piece outside this edge (`split` would return that part empty).
+            continue;
+        }
         let split = polygon::split(&cuts.pieces[p].polygon, l);
         let out_area = area(split.part(!s));
         if out_area == 0.0 {

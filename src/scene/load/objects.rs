@@ -4,7 +4,7 @@ use super::raw::{RawObject, RawScale, V3};
 use super::Ctx;
 use crate::scene::{SceneError, SceneErrorKind, MAX_FACES};
 use glam::{DMat3, DVec3};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::ops::Range;
 use toml::Spanned;
 
@@ -625,7 +625,7 @@ pub(super) fn check_winding(
         return Ok(false);
     }
     // Weld by exact position, so that meshes listing one corner twice still count as closed.
-    let mut canon: HashMap<[u64; 3], usize> = HashMap::new();
+    let mut canon: HashMap<[u64; 3], usize> = HashMap::default();
     let weld: Vec<usize> = mesh
         .vertices
         .iter()
@@ -654,7 +654,7 @@ pub(super) fn check_winding(
         })
         .collect();
     // Directed edge → faces using it.
-    let mut directed: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
+    let mut directed: HashMap<(usize, usize), Vec<usize>> = HashMap::default();
     for (fi, l) in loops.iter().enumerate() {
         if l.len() < 2 {
             continue;
