@@ -18,8 +18,10 @@ pub(crate) struct WorkPiece {
     pub area: f64,
     /// Its bounding box.
     pub bbox: (DVec2, DVec2),
-    /// Cuts from the root.
-    pub constraints: Vec<(u32, bool)>,
+    /// Number of cuts from the root (the constraint list itself is read off the BSP when needed,
+    /// [`Cuts::constraints_of`]: copying it into every new piece made a third of the mesh
+    /// segmentation's time, mostly page faults of the growing copies).
+    pub depth: u32,
     /// Where the BSP refers to it: `None` = the root, else (node, side).
     pub slot: Option<(u32, bool)>,
     /// For a piece given whole to a nearer face by the majority rule (see `visibility`): a point
@@ -39,6 +41,8 @@ pub(crate) struct Cuts {
     pub nodes: Vec<CutNode>,
     /// Root reference (`LEAF | piece` or a node).
     pub root: u32,
+    /// Where each node hangs: `None` = the root, else (parent node, side).
+    pub node_slot: Vec<Option<(u32, bool)>>,
     /// Absolute area threshold in NDC units.
     pub threshold: f64,
     /// Refused splits and their area (NDC units).
@@ -56,7 +60,7 @@ impl Cuts {
             area: area(&polygon),
             bbox: bbox(&polygon),
             polygon,
-            constraints: Vec::new(),
+            depth: 0,
             slot: None,
             hint: None,
         };
@@ -65,6 +69,7 @@ impl Cuts {
             pieces: vec![root],
             nodes: Vec::new(),
             root: LEAF,
+            node_slot: Vec::new(),
             threshold,
             refused: (0, 0.0),
             bytes: 0,
@@ -79,6 +84,19 @@ impl Cuts {
         }
     }
 
+    /// The cuts from the root to piece `p`, root first: the `(line, side)` pairs a point must
+    /// satisfy to lie in it.
+    pub fn constraints_of(&self, p: usize) -> Vec<(u32, bool)> {
+        let mut out = Vec::with_capacity(self.pieces[p].depth as usize);
+        let mut at = self.pieces[p].slot;
+        while let Some((n, side)) = at {
+            out.push((self.nodes[n as usize].line, side));
+            at = self.node_slot[n as usize];
+        }
+        out.reverse();
+        out
+    }
+
     /// Cuts piece `p` by `line`: `p` keeps the part on side `keep` (polygon `kept`), a new piece gets
     /// the other part (polygon `other`) and is returned.
     pub fn cut(&mut self, p: usize, line: CutLine, keep: bool, kept: Vec<DVec2>, other: Vec<DVec2>) -> usize {
@@ -89,18 +107,18 @@ impl Cuts {
         children[keep as usize] = LEAF | p as u32;
         children[!keep as usize] = LEAF | q as u32;
         self.nodes.push(CutNode { line: li, children });
+        self.node_slot.push(self.pieces[p].slot);
         match self.pieces[p].slot {
             None => self.root = node,
             Some((n, s)) => self.nodes[n as usize].children[s as usize] = node,
         }
         let held = |c: usize, v: usize| std::mem::size_of::<WorkPiece>() + 8 * c + 16 * v;
-        let depth = self.pieces[p].constraints.len() + 1;
-        self.bytes +=
-            held(depth, other.len()) + 8 + 16 * kept.len().saturating_sub(self.pieces[p].polygon.len());
-        let mut oc = self.pieces[p].constraints.clone();
-        oc.push((li, !keep));
+        let depth = self.pieces[p].depth + 1;
+        self.bytes += held(depth as usize, other.len())
+            + 8
+            + 16 * kept.len().saturating_sub(self.pieces[p].polygon.len());
         let piece = &mut self.pieces[p];
-        piece.constraints.push((li, keep));
+        piece.depth = depth;
         piece.slot = Some((node, keep));
         piece.hint = None;
         piece.area = area(&kept);
@@ -110,7 +128,7 @@ impl Cuts {
             area: area(&other),
             bbox: bbox(&other),
             polygon: other,
-            constraints: oc,
+            depth,
             slot: Some((node, !keep)),
             hint: None,
         });

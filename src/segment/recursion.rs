@@ -148,11 +148,12 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         for &w in wp {
             final_of_work[w] = pieces.len() as u32;
             regions[r].pieces.push(pieces.len());
-            // Each work piece ends in at most one leaf: move its vectors out.
+            // Each work piece ends in at most one leaf: move its polygon out.
+            let constraints = cuts.constraints_of(w);
             let p = &mut cuts.pieces[w];
             pieces.push(Piece {
                 region: r,
-                constraints: std::mem::take(&mut p.constraints),
+                constraints,
                 polygon: std::mem::take(&mut p.polygon),
                 area: p.area,
                 bbox: p.bbox,
@@ -198,7 +199,8 @@ fn interior_point(cuts: &Cuts, pieces: &[usize]) -> (DVec2, bool) {
     };
     let piece = &cuts.pieces[best];
     let lines: &[CutLine] = &cuts.lines.lines;
-    let inside = |x: f32, y: f32| piece.constraints.iter().all(|&(l, s)| side(&lines[l as usize], x, y) == s);
+    let constraints = cuts.constraints_of(best);
+    let inside = |x: f32, y: f32| constraints.iter().all(|&(l, s)| side(&lines[l as usize], x, y) == s);
     // The hint (where the piece's face is really seen), when `side` confirms it, needs no more.
     if let Some(h) = piece.hint {
         let (x, y) = (h.x as f32, h.y as f32);

@@ -626,6 +626,7 @@ pub(super) fn check_winding(
     }
     // Weld by exact position, so that meshes listing one corner twice still count as closed.
     let mut canon: HashMap<[u64; 3], usize> = HashMap::default();
+    canon.reserve(mesh.vertices.len());
     let weld: Vec<usize> = mesh
         .vertices
         .iter()
@@ -653,18 +654,24 @@ pub(super) fn check_winding(
             l
         })
         .collect();
-    // Directed edge → faces using it.
-    let mut directed: HashMap<(usize, usize), Vec<usize>> = HashMap::default();
+    // Directed edges (from, to, face), sorted: the faces using one edge are a run, in face order.
+    // (A sorted list, not a map of vectors: a million-face mesh made three million small vectors.)
+    let mut directed: Vec<(usize, usize, usize)> = Vec::with_capacity(loops.iter().map(Vec::len).sum());
     for (fi, l) in loops.iter().enumerate() {
         if l.len() < 2 {
             continue;
         }
         for k in 0..l.len() {
-            directed.entry((l[k], l[(k + 1) % l.len()])).or_default().push(fi);
+            directed.push((l[k], l[(k + 1) % l.len()], fi));
         }
     }
-    let uses = |a: usize, b: usize| directed.get(&(a, b)).map_or(0, Vec::len);
-    let closed = directed.keys().all(|&(a, b)| uses(a, b) + uses(b, a) == 2);
+    directed.sort_unstable();
+    let run = |a: usize, b: usize| {
+        let lo = directed.partition_point(|e| (e.0, e.1) < (a, b));
+        let hi = directed.partition_point(|e| (e.0, e.1) <= (a, b));
+        &directed[lo..hi]
+    };
+    let closed = directed.iter().all(|&(a, b, _)| run(a, b).len() + run(b, a).len() == 2);
     if !closed {
         if mesh.closure == Closure::Solid {
             return Err(ctx.err(
@@ -676,9 +683,8 @@ pub(super) fn check_winding(
         }
         return Ok(false);
     }
-    let mut bad: Vec<(&(usize, usize), &Vec<usize>)> = directed.iter().filter(|(_, f)| f.len() > 1).collect();
-    bad.sort();
-    if let Some(((a, b), fs)) = bad.first() {
+    if let Some(w) = directed.windows(2).find(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1)) {
+        let ((a, b), fs) = ((w[0].0, w[0].1), [w[0].2, w[1].2]);
         let label = |fi: usize| mesh.faces[fi].label.clone();
         return Err(ctx.err(
             SceneErrorKind::WindingInconsistent,
