@@ -18,13 +18,21 @@ float span_pixel_y(int row, int height, float inv_height) {
     return y;
 }
 
+// How far beyond its box a piece's pixels are looked for, at most (NDC): a piece lists only the
+// cuts that cross its box widened by twice this. Rust: segment::tables::SPAN_WINDOW.
+const float SPAN_WINDOW = 0.00390625;
+
 // Pixel range [lo, hi) of `row` whose centres lie in `piece`.
 void find_span(Piece piece, int row, int width, float inv_width, int height, float inv_height,
                out int lo, out int hi) {
     float y = span_pixel_y(row, height, inv_height);
-    // Search window: the bounding box plus a pixel of margin; the constraints decide exactly.
-    lo = clamp(int(floor((piece.bbox.x + 1.0) * 0.5 * float(width) - 0.5)) - 1, 0, width);
-    hi = clamp(int(ceil((piece.bbox.z + 1.0) * 0.5 * float(width) - 0.5)) + 2, 0, width);
+    // Search window: the bounding box plus a pixel of margin, but no more than SPAN_WINDOW; the
+    // constraints decide exactly.
+    float fw = float(width);
+    lo = clamp(max(int(floor((piece.bbox.x + 1.0) * 0.5 * fw - 0.5)) - 1,
+                   int(ceil((piece.bbox.x - SPAN_WINDOW + 1.0) * 0.5 * fw - 0.5))), 0, width);
+    hi = clamp(min(int(ceil((piece.bbox.z + 1.0) * 0.5 * fw - 0.5)) + 2,
+                   int(floor((piece.bbox.z + SPAN_WINDOW + 1.0) * 0.5 * fw - 0.5)) + 1), 0, width);
     uint end = piece.first_constraint + piece.constraint_count;
     for (uint k = piece.first_constraint; k < end && lo < hi; ++k) {
         uint c = constraints[k];

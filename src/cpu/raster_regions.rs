@@ -3,7 +3,7 @@
 
 use crate::geometry::{side, CutLine};
 use crate::render::spans::span_jobs;
-use crate::segment::tables::GpuTables;
+use crate::segment::tables::{GpuTables, SPAN_WINDOW};
 
 /// Leaf id per pixel (row-major from the top) and the number of writes each pixel received.
 pub fn raster_regions(t: &GpuTables, width: u32, height: u32) -> (Vec<u32>, Vec<u32>) {
@@ -17,8 +17,13 @@ pub fn raster_regions(t: &GpuTables, width: u32, height: u32) -> (Vec<u32>, Vec<
     for [p, row] in span_jobs(&t.pieces, height) {
         let piece = &t.pieces[p as usize];
         let y = (height as i32 - (2 * row as i32 + 1)) as f32 * inv_h;
-        let mut lo = (((piece.bbox[0] + 1.0) * 0.5 * w as f32 - 0.5).floor() as i32 - 1).clamp(0, w);
-        let mut hi = (((piece.bbox[2] + 1.0) * 0.5 * w as f32 - 0.5).ceil() as i32 + 2).clamp(0, w);
+        let (fw, win) = (w as f32, SPAN_WINDOW as f32);
+        let mut lo = ((((piece.bbox[0] + 1.0) * 0.5 * fw - 0.5).floor() as i32 - 1)
+            .max(((piece.bbox[0] - win + 1.0) * 0.5 * fw - 0.5).ceil() as i32))
+        .clamp(0, w);
+        let mut hi = ((((piece.bbox[2] + 1.0) * 0.5 * fw - 0.5).ceil() as i32 + 2)
+            .min(((piece.bbox[2] + win + 1.0) * 0.5 * fw - 0.5).floor() as i32 + 1))
+        .clamp(0, w);
         let first = piece.first_constraint as usize;
         for &c in &t.constraints[first..first + piece.constraint_count as usize] {
             if lo >= hi {

@@ -1,9 +1,9 @@
 //! The (piece, row) jobs of the span raster pass, computed on the CPU per image size.
 
-use crate::segment::tables::GpuPiece;
+use crate::segment::tables::{GpuPiece, SPAN_WINDOW};
 
 /// One job per pixel row that each piece's bounding box can touch, plus a row of margin on either
-/// side (the span pass's exact side tests drop rows the piece does not really cover).
+/// side (but not past `SPAN_WINDOW`) (the span pass's exact side tests drop rows the piece does not really cover).
 pub fn span_jobs(pieces: &[GpuPiece], height: u32) -> Vec<[u32; 2]> {
     span_jobs_of(pieces, 0..pieces.len() as u32, height)
 }
@@ -17,8 +17,10 @@ pub fn span_jobs_of(pieces: &[GpuPiece], which: impl IntoIterator<Item = u32>, h
         // Row j has its centre at y = 1 - (2j + 1) / h, so y in [y0, y1] means
         // j in [(1 - y1) h / 2 - 1/2, (1 - y0) h / 2 - 1/2].
         let (y0, y1) = (f64::from(piece.bbox[1]), f64::from(piece.bbox[3]));
-        let first = ((1.0 - y1) * h * 0.5 - 0.5).floor() - 1.0;
-        let last = ((1.0 - y0) * h * 0.5 - 0.5).ceil() + 1.0;
+        // No further than SPAN_WINDOW beyond the box (a piece lists only the cuts near it).
+        let w = SPAN_WINDOW;
+        let first = (((1.0 - y1) * h * 0.5 - 0.5).floor() - 1.0).max(((1.0 - y1 - w) * h * 0.5 - 0.5).ceil());
+        let last = (((1.0 - y0) * h * 0.5 - 0.5).ceil() + 1.0).min(((1.0 - y0 + w) * h * 0.5 - 0.5).floor());
         let first = first.clamp(0.0, h - 1.0) as u32;
         let last = last.clamp(0.0, h - 1.0) as u32;
         jobs.extend((first..=last).map(|row| [p, row]));

@@ -6,6 +6,7 @@
 use super::beam::Beam;
 use super::cuts::Cuts;
 use super::stats::SegmentStats;
+use super::tables::keeps_constraint;
 use super::tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};
 use super::visibility::visible;
 use super::SegmentParams;
@@ -148,8 +149,11 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         for &w in wp {
             final_of_work[w] = pieces.len() as u32;
             regions[r].pieces.push(pieces.len());
-            // Each work piece ends in at most one leaf: move its polygon out.
-            let constraints = cuts.constraints_of(w);
+            // Each work piece ends in at most one leaf: move its polygon out. It keeps only the
+            // cuts that pass near it (see `tables::SPAN_WINDOW`).
+            let bbox = cuts.pieces[w].bbox;
+            let mut constraints = cuts.constraints_of(w);
+            constraints.retain(|&(l, s)| keeps_constraint(&cuts.lines.lines[l as usize], s, &bbox));
             let p = &mut cuts.pieces[w];
             pieces.push(Piece {
                 region: r,

@@ -107,8 +107,10 @@ impl Region {
 pub struct Piece {
     /// Index of its (leaf) region in [`RegionTree::regions`].
     pub region: usize,
-    /// The cuts on the way from the screen root: `(line index, side)`. A point is in the piece iff
-    /// `side(lines[l], p) == s` for every pair. The screen boundary is not a constraint.
+    /// The cuts on the way from the screen root that pass near the piece: `(line index, side)`. A
+    /// point is in the piece iff it lies within `SPAN_WINDOW` of the piece's box and
+    /// `side(lines[l], p) == s` for every pair (the cuts left out hold on all of that window; see
+    /// `tables::SPAN_WINDOW`). The screen boundary is not a constraint.
     pub constraints: Vec<(u32, bool)>,
     /// Counter-clockwise polygon in NDC (`f64`, following the `f32` lines up to `f64` rounding).
     pub polygon: Vec<DVec2>,
@@ -170,9 +172,17 @@ impl RegionTree {
         (0..self.pieces.len()).filter(|&p| self.piece_contains(p, x, y)).collect()
     }
 
-    /// Whether `(x, y)` satisfies every constraint of piece `p`.
+    /// Whether `(x, y)` lies in the window of piece `p` and satisfies every constraint it lists.
     pub fn piece_contains(&self, p: usize, x: f32, y: f32) -> bool {
-        self.pieces[p].constraints.iter().all(|&(l, s)| side(&self.lines[l as usize], x, y) == s)
+        let piece = &self.pieces[p];
+        let w = super::tables::SPAN_WINDOW;
+        let (xd, yd) = (x as f64, y as f64);
+        let (lo, hi) = piece.bbox;
+        xd >= lo.x - w
+            && xd <= hi.x + w
+            && yd >= lo.y - w
+            && yd <= hi.y + w
+            && piece.constraints.iter().all(|&(l, s)| side(&self.lines[l as usize], x, y) == s)
     }
 
     /// The (leaf) region of piece `p`.
