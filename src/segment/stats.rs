@@ -36,6 +36,10 @@ pub struct SegmentStats {
     pub bsp_ms: f64,
     /// Distinct cut lines.
     pub lines: usize,
+    /// Constraints the leaf pieces list (the cuts near each piece; see `tables::SPAN_WINDOW`).
+    pub leaf_constraints: usize,
+    /// Cuts above the leaf pieces in the BSP, summed (what the lists would hold without the window).
+    pub leaf_depth: usize,
     /// Fragments in the world BSP (faces after BSP splits).
     pub bsp_fragments: usize,
     /// Regions whose interior point could not be confirmed inside its piece by `side` in `f32`
