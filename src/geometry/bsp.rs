@@ -373,7 +373,14 @@ fn distribute_axis(
     } else {
         2
     };
-    let (mut front, mut back) = (Vec::new(), Vec::new());
+    // Sized by a counting pass: growing the lists moved every item several times per level.
+    let (mut n_front, mut n_back) = (0, 0);
+    for it in &items {
+        let (a, b) = (it.bounds.0[axis] - plane.d, it.bounds.1[axis] - plane.d);
+        n_front += (b > tol) as usize;
+        n_back += (a < -tol) as usize;
+    }
+    let (mut front, mut back) = (Vec::with_capacity(n_front), Vec::with_capacity(n_back));
     for it in items {
         let (a, b) = (it.bounds.0[axis] - plane.d, it.bounds.1[axis] - plane.d);
         if a > tol || (a >= -tol && b > tol) {
@@ -392,15 +399,14 @@ fn distribute_axis(
 /// Picks a face plane among `items` (see [`choose_splitter`]) and sorts them by it: faces coplanar
 /// with it are stored at the node (in `out`), the others go front or back, spanning ones split.
 fn distribute_face(items: Vec<Item>, tol: f64, out: &mut Vec<Fragment>) -> (Plane, Vec<Item>, Vec<Item>) {
-    let pick = choose_splitter(&items, tol);
+    let (pick, sides) = choose_splitter(&items, tol);
     let plane = items[pick].plane;
     let (mut front, mut back) = (Vec::new(), Vec::new());
-    for (k, it) in items.into_iter().enumerate() {
+    for (k, (it, side)) in items.into_iter().zip(sides).enumerate() {
         // The splitter itself always stays here, even if its vertices stray from its plane by
         // more than the tolerance (the loader allows 1e-6 of the face diameter): every node
         // takes at least one item, so the build terminates.
-        let side =
-            if k == pick { PlaneSide::Coplanar } else { clip3d::plane_side(&it.poly.verts, &plane, tol) };
+        let side = if k == pick { PlaneSide::Coplanar } else { side };
         match side {
             PlaneSide::Coplanar => out.push(Fragment { face: it.face, poly: it.poly }),
             PlaneSide::Front => front.push(it),
@@ -422,24 +428,28 @@ fn split_item(it: Item, plane: &Plane, tol: f64, front: &mut Vec<Item>, back: &m
     }
 }
 
-/// Index of the best of a few evenly spaced candidate splitters.
-fn choose_splitter(items: &[Item], tol: f64) -> usize {
+/// Index of the best of a few evenly spaced candidate splitters, and the side of every item
+/// relative to its plane (so that distributing them does not classify them again).
+fn choose_splitter(items: &[Item], tol: f64) -> (usize, Vec<PlaneSide>) {
     let n = items.len();
+    let sides_of = |plane: &Plane| -> Vec<PlaneSide> {
+        items.iter().map(|it| clip3d::plane_side(&it.poly.verts, plane, tol)).collect()
+    };
     if n <= 2 {
-        return 0;
+        return (0, sides_of(&items[0].plane));
     }
     // Large sets inside a kd leaf are mostly patches of meshes, where no face plane splits
     // another: take the first candidate that splits nothing, which keeps their build linear per
     // node instead of scoring a dozen candidates against every item.
     let large = n > 32;
     let k = CANDIDATES.min(n);
-    let mut best = (usize::MAX, 0usize);
+    let mut best = (usize::MAX, 0usize, Vec::new());
     for c in 0..k {
         let idx = c * n / k;
-        let plane = items[idx].plane;
+        let sides = sides_of(&items[idx].plane);
         let (mut f, mut b, mut s) = (0usize, 0usize, 0usize);
-        for it in items {
-            match clip3d::plane_side(&it.poly.verts, &plane, tol) {
+        for side in &sides {
+            match side {
                 PlaneSide::Front => f += 1,
                 PlaneSide::Back => b += 1,
                 PlaneSide::Spanning => s += 1,
@@ -448,13 +458,13 @@ fn choose_splitter(items: &[Item], tol: f64) -> usize {
         }
         let score = 5 * s + f.abs_diff(b);
         if score < best.0 {
-            best = (score, idx);
+            best = (score, idx, sides);
         }
         if large && s == 0 {
             break;
         }
     }
-    best.1
+    (best.1, best.2)
 }
 
 #[cfg(test)]

@@ -49,7 +49,7 @@ pub fn point_cmp(p: &DVec3, q: &DVec3) -> Ordering {
 }
 
 /// Where a polygon lies relative to a plane.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlaneSide {
     /// Every vertex within `tol` of the plane.
     Coplanar,

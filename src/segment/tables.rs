@@ -122,13 +122,14 @@ pub fn keeps_constraint(l: &CutLine, s: bool, bbox: &(DVec2, DVec2)) -> bool {
     let w = 2.0 * SPAN_WINDOW + BBOX_MARGIN;
     let (lo, hi) = (bbox.0 - DVec2::splat(w), bbox.1 + DVec2::splat(w));
     let (a, b, c) = (l.a as f64, l.b as f64, l.c as f64);
-    // A linear function is smallest (on side `true`) or largest (on `false`) at a corner.
-    let v = |x: f64, y: f64| a * x + b * y + c;
-    let corners = [v(lo.x, lo.y), v(hi.x, lo.y), v(lo.x, hi.y), v(hi.x, hi.y)];
+    // On the box the line's value lies within `reach` of its value at the centre.
+    let (centre, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+    let v = a * centre.x + b * centre.y + c;
+    let reach = a.abs() * half.x + b.abs() * half.y;
     // Three f32 roundings of terms bounded on the box: a generous multiple of 2^-24 of their sum.
     let scale = a.abs() * lo.x.abs().max(hi.x.abs()) + b.abs() * lo.y.abs().max(hi.y.abs()) + c.abs();
     let err = 1e-6 * scale;
-    let clear = if s { corners.iter().all(|&c| c > err) } else { corners.iter().all(|&c| c < -err) };
+    let clear = if s { v - reach > err } else { v + reach < -err };
     !(clear && err.is_finite())
 }
 
