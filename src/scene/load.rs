@@ -4,6 +4,7 @@
 //! the element behind any later serde error), serde into [`raw`] structs that keep spans, and
 //! validation that builds the scene and points at the offending value on failure.
 
+mod gltf;
 mod locate;
 mod objects;
 mod polygon;
@@ -18,8 +19,14 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
-/// Reads and parses the scene file at `path`; relative OBJ paths are resolved against its directory.
+/// Reads and parses the scene file at `path`: a TOML scene (relative OBJ and glTF paths are
+/// resolved against its directory), or a bare glTF 2.0 file (`.gltf`, `.glb`) with the defaults
+/// of docs/scene-format.md.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if matches!(ext.as_deref(), Some("gltf" | "glb")) {
+        return Builder::new("", path).build_gltf();
+    }
     let bytes = read_input(path, MAX_SCENE_BYTES).map_err(|e| {
         SceneError::new(path, SceneErrorKind::Io, format!("cannot read scene file `{}`: {e}", path.display()))
     })?;
@@ -198,6 +205,19 @@ impl Ctx<'_> {
     }
 }
 
+/// What the objects have added so far.
+#[derive(Default)]
+struct Assembly {
+    /// The scene's materials, then the objects' own.
+    materials: Vec<Material>,
+    /// Clean convex faces.
+    faces: Vec<Face>,
+    /// One per object.
+    objects: Vec<ObjectInfo>,
+    /// Non-fatal findings.
+    warnings: Vec<String>,
+}
+
 /// Validates the raw scene and assembles the [`Scene`].
 struct Builder<'a> {
     /// Shared context.
@@ -213,9 +233,9 @@ impl<'a> Builder<'a> {
 
     /// Runs every check and builds the scene.
     fn build(mut self, raw: &RawScene) -> Result<Scene, SceneError> {
-        let camera = self.camera(raw)?;
+        let toml_camera = raw.camera.as_ref().map(|c| self.camera(c)).transpose()?;
         let settings = self.settings(raw)?;
-        let lights = raw
+        let mut lights = raw
             .light
             .iter()
             .enumerate()
@@ -228,117 +248,211 @@ impl<'a> Builder<'a> {
                 })
             })
             .collect::<Result<Vec<_>, SceneError>>()?;
-        let mut materials = self.materials(raw)?;
+        let materials = self.materials(raw)?;
         self.ctx.materials = materials.iter().enumerate().map(|(i, m)| (m.name.clone(), i)).collect();
 
-        let mut faces = Vec::new();
-        let mut objects = Vec::with_capacity(raw.object.len());
-        let mut warnings = Vec::new();
+        let mut asm = Assembly { materials, ..Assembly::default() };
+        let mut gltf_camera = None;
+        let mut gltf_lights = Vec::new();
+        let mut extra_sources = Vec::new();
         for (oi, obj) in raw.object.iter().enumerate() {
             let kind = obj.kind.get_ref().clone();
             let name = obj.name.as_ref().map_or_else(|| format!("{kind}#{oi}"), |n| n.get_ref().clone());
             let element = locate::object_element(Some(&name), None, oi);
-            let mut mesh = objects::build(&self.ctx, obj, &element)?;
-            // An OBJ's own materials join the scene's, numbered after them.
-            if !mesh.own_materials.is_empty() {
-                if materials.len() + mesh.own_materials.len() > MAX_MATERIALS {
-                    return Err(self.ctx.err(
-                        SceneErrorKind::TooManyFaces,
-                        &element,
-                        Some(obj.kind.span()),
-                        format!("more than {MAX_MATERIALS} materials with this OBJ's own"),
-                    ));
+            let (mesh, extras) = objects::build(&self.ctx, obj, &element)?;
+            if let Some(x) = extras {
+                // The TOML's own camera and lights win; a glTF object's fill in where it has none.
+                if gltf_camera.is_none() {
+                    gltf_camera = x.camera;
                 }
-                let base = materials.len();
-                materials.append(&mut mesh.own_materials);
-                for f in &mut mesh.faces {
-                    if f.material >= objects::OWN_MATERIAL {
-                        f.material = base + (f.material - objects::OWN_MATERIAL);
-                    }
-                }
+                gltf_lights.extend(x.lights);
+                asm.warnings.extend(x.warnings);
+                extra_sources.extend(x.files);
             }
-            let closed = objects::check_winding(&self.ctx, &mesh, &element, obj.kind.span())?;
-            let first_face = faces.len();
-            for f in &mesh.faces {
-                let face_el = format!("{element} face {}", f.label);
-                let span = f.span.clone().unwrap_or_else(|| obj.kind.span());
-                if f.idx.len() > MAX_FACE_VERTICES {
-                    return Err(self.ctx.err(
-                        SceneErrorKind::OutOfRange,
-                        &face_el,
-                        Some(span),
-                        format!(
-                            "a face of {} vertices; beamseg accepts at most {MAX_FACE_VERTICES} per face \
-                             (split it, or give the mesh as triangles)",
-                            f.idx.len()
-                        ),
-                    ));
-                }
-                let pts: Vec<DVec3> = f.idx.iter().map(|&i| mesh.vertices[i]).collect();
-                match polygon::clean_face(&pts) {
-                    Ok(c) => faces.extend(c.pieces.into_iter().map(|vertices| Face {
-                        plane: Plane { normal: c.normal, d: c.normal.dot(vertices[0]) },
-                        vertices,
-                        material: f.material,
-                        object: oi,
-                    })),
-                    Err(polygon::FaceIssue::Degenerate(why)) => {
-                        warnings.push(self.ctx.warning(
-                            &face_el,
-                            Some(span),
-                            &format!("dropped degenerate face: {why}"),
-                        ));
-                    }
-                    Err(polygon::FaceIssue::NonPlanar { deviation, tolerance }) => {
-                        return Err(self.ctx.err(
-                            SceneErrorKind::NonPlanarFace,
-                            &face_el,
-                            Some(span),
-                            format!(
-                                "face is not planar: a vertex lies {deviation:.3e} from the face's plane \
-                                 (tolerance {tolerance:.3e} = {:e} x face diameter)",
-                                polygon::PLANAR_REL
-                            ),
-                        ));
-                    }
-                    Err(polygon::FaceIssue::SelfIntersecting(why)) => {
-                        return Err(self.ctx.err(
-                            SceneErrorKind::SelfIntersectingFace,
-                            &face_el,
-                            Some(span),
-                            format!("face boundary is not a simple polygon: {why}"),
-                        ));
-                    }
-                    Err(polygon::FaceIssue::NonFinite) => {
-                        return Err(self.ctx.err(
-                            SceneErrorKind::InvalidNumber,
-                            &face_el,
-                            Some(span),
-                            "vertex coordinates are too large to compute with (they overflow f64)",
-                        ));
-                    }
-                }
-            }
-            if faces.len() > MAX_FACES {
+            self.add_object(&mut asm, mesh, name, kind, Some(obj.kind.span()), &element)?;
+        }
+        let camera =
+            match toml_camera.or(gltf_camera) {
+                Some(c) => c,
+                None => return Err(SceneError::new(
+                    self.ctx.file,
+                    SceneErrorKind::MissingKey,
+                    "missing field `camera`: the scene needs a `[camera]` table (or a glTF object with a \
+                     perspective camera)",
+                )),
+            };
+        if lights.is_empty() {
+            lights = gltf_lights;
+        }
+        let mut scene = self.finish(asm, camera, settings, lights)?;
+        scene.sources.extend(
+            raw.object.iter().filter_map(|o| o.file.as_ref().map(|f| self.ctx.dir.join(f.get_ref()))),
+        );
+        scene.sources.extend(extra_sources);
+        Ok(scene)
+    }
+
+    /// A bare glTF file as the whole scene: its camera (required), its lights (or one at the eye),
+    /// its materials and the TOML defaults for everything else.
+    fn build_gltf(self) -> Result<Scene, SceneError> {
+        let (mesh, extras) = gltf::read(self.ctx.file, None)?;
+        let Some(camera) = extras.camera else {
+            return Err(SceneError::new(
+                self.ctx.file,
+                SceneErrorKind::MissingKey,
+                "the glTF file has no perspective camera in its default scene; write a TOML scene with a \
+                 `[camera]` table and the file as an object (`type = \"gltf\"`, `file = \"...\"`)",
+            ));
+        };
+        let mut asm = Assembly { warnings: extras.warnings, ..Assembly::default() };
+        let name =
+            self.ctx.file.file_stem().map_or_else(|| "gltf".into(), |s| s.to_string_lossy().into_owned());
+        let element = locate::object_element(Some(&name), None, 0);
+        self.add_object(&mut asm, mesh, name, "gltf".into(), None, &element)?;
+        let mut lights = extras.lights;
+        if lights.is_empty() {
+            // A light at the eye leaves nothing it lights in shadow, and with intensity d² it
+            // gives a white face at the scene's centre, facing the eye, the value 1.
+            let (lo, hi) = faces_bounds(&asm.faces);
+            let d2 = camera.eye.distance_squared(0.5 * (lo + hi)).max(f64::MIN_POSITIVE);
+            lights.push(Light { position: camera.eye, intensity: DVec3::splat(d2), shadows: false });
+            asm.warnings.push(self.ctx.warning(
+                "KHR_lights_punctual",
+                None,
+                &format!("the glTF file has no lights: one is put at the camera, of intensity {d2:.4}"),
+            ));
+        }
+        let settings = Settings { max_level: 3, ambient: DVec3::splat(0.1), background: DVec3::ZERO };
+        let mut scene = self.finish(asm, camera, settings, lights)?;
+        scene.sources.extend(extras.files);
+        Ok(scene)
+    }
+
+    /// Turns an object's polygons into clean convex faces and records the object: its own
+    /// materials join the scene's, closed solids have their winding checked, and the face limit
+    /// holds after it.
+    fn add_object(
+        &self,
+        asm: &mut Assembly,
+        mut mesh: objects::Mesh,
+        name: String,
+        kind: String,
+        span: Option<Range<usize>>,
+        element: &str,
+    ) -> Result<(), SceneError> {
+        let oi = asm.objects.len();
+        // An object's own materials (an OBJ's MTL, a glTF's) join the scene's, numbered after them.
+        if !mesh.own_materials.is_empty() {
+            if asm.materials.len() + mesh.own_materials.len() > MAX_MATERIALS {
                 return Err(self.ctx.err(
                     SceneErrorKind::TooManyFaces,
-                    &element,
-                    None,
+                    element,
+                    span,
+                    format!("more than {MAX_MATERIALS} materials with this object's own"),
+                ));
+            }
+            let base = asm.materials.len();
+            asm.materials.append(&mut mesh.own_materials);
+            for f in &mut mesh.faces {
+                if f.material >= objects::OWN_MATERIAL {
+                    f.material = base + (f.material - objects::OWN_MATERIAL);
+                }
+            }
+        }
+        let closed = objects::check_winding(&self.ctx, &mesh, element, span.clone())?;
+        let first_face = asm.faces.len();
+        for f in &mesh.faces {
+            let face_el = format!("{element} face {}", f.label);
+            let span = f.span.clone().or_else(|| span.clone());
+            if f.idx.len() > MAX_FACE_VERTICES {
+                return Err(self.ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    &face_el,
+                    span,
                     format!(
-                        "the scene has more than {MAX_FACES} faces after this object; beamseg refuses \
-                         scenes that large (their GPU tables would exceed the per-buffer limit)"
+                        "a face of {} vertices; beamseg accepts at most {MAX_FACE_VERTICES} per face \
+                         (split it, or give the mesh as triangles)",
+                        f.idx.len()
                     ),
                 ));
             }
-            let convex_solid = closed && is_convex_solid(&faces[first_face..]);
-            objects.push(ObjectInfo {
-                name,
-                kind,
-                first_face,
-                face_count: faces.len() - first_face,
-                convex_solid,
-            });
+            let pts: Vec<DVec3> = f.idx.iter().map(|&i| mesh.vertices[i]).collect();
+            match polygon::clean_face(&pts) {
+                Ok(c) => asm.faces.extend(c.pieces.into_iter().map(|vertices| Face {
+                    plane: Plane { normal: c.normal, d: c.normal.dot(vertices[0]) },
+                    vertices,
+                    material: f.material,
+                    object: oi,
+                })),
+                Err(polygon::FaceIssue::Degenerate(why)) => {
+                    asm.warnings.push(self.ctx.warning(
+                        &face_el,
+                        span,
+                        &format!("dropped degenerate face: {why}"),
+                    ));
+                }
+                Err(polygon::FaceIssue::NonPlanar { deviation, tolerance }) => {
+                    return Err(self.ctx.err(
+                        SceneErrorKind::NonPlanarFace,
+                        &face_el,
+                        span,
+                        format!(
+                            "face is not planar: a vertex lies {deviation:.3e} from the face's plane \
+                             (tolerance {tolerance:.3e} = {:e} x face diameter)",
+                            polygon::PLANAR_REL
+                        ),
+                    ));
+                }
+                Err(polygon::FaceIssue::SelfIntersecting(why)) => {
+                    return Err(self.ctx.err(
+                        SceneErrorKind::SelfIntersectingFace,
+                        &face_el,
+                        span,
+                        format!("face boundary is not a simple polygon: {why}"),
+                    ));
+                }
+                Err(polygon::FaceIssue::NonFinite) => {
+                    return Err(self.ctx.err(
+                        SceneErrorKind::InvalidNumber,
+                        &face_el,
+                        span,
+                        "vertex coordinates are too large to compute with (they overflow f64)",
+                    ));
+                }
+            }
         }
+        if asm.faces.len() > MAX_FACES {
+            return Err(self.ctx.err(
+                SceneErrorKind::TooManyFaces,
+                element,
+                None,
+                format!(
+                    "the scene has more than {MAX_FACES} faces after this object; beamseg refuses \
+                     scenes that large (their GPU tables would exceed the per-buffer limit)"
+                ),
+            ));
+        }
+        let convex_solid = closed && is_convex_solid(&asm.faces[first_face..]);
+        asm.objects.push(ObjectInfo {
+            name,
+            kind,
+            first_face,
+            face_count: asm.faces.len() - first_face,
+            convex_solid,
+        });
+        Ok(())
+    }
+
+    /// The checks on the whole scene (some face, the `f32` range) and the [`Scene`]; its sources
+    /// start with the scene file.
+    fn finish(
+        &self,
+        asm: Assembly,
+        camera: Camera,
+        settings: Settings,
+        lights: Vec<Light>,
+    ) -> Result<Scene, SceneError> {
+        let Assembly { materials, faces, objects, warnings } = asm;
         if faces.is_empty() {
             return Err(SceneError::new(
                 self.ctx.file,
@@ -354,14 +468,10 @@ impl<'a> Builder<'a> {
         }
         self.check_range(&camera, &lights, &faces, &objects)?;
         // The files this scene was read from: outputs must never replace them.
-        let mut sources = vec![self.ctx.file.to_owned()];
-        sources.extend(
-            raw.object.iter().filter_map(|o| o.file.as_ref().map(|f| self.ctx.dir.join(f.get_ref()))),
-        );
+        let sources = vec![self.ctx.file.to_owned()];
         Ok(Scene { camera, settings, lights, materials, faces, objects, warnings, sources })
     }
 
-    /// `[camera]`, with a frame that [`Camera::view`] can build without NaN.
     /// The dynamic range `f32` GPU arithmetic supports: every coordinate within [`MAX_COORD`],
     /// and every face at least [`MIN_REL_FACE`] of the scene's size seen from the eye.
     fn check_range(
@@ -420,8 +530,9 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
-    fn camera(&self, raw: &RawScene) -> Result<Camera, SceneError> {
-        let c = raw.camera.get_ref();
+    /// `[camera]`, with a frame that [`Camera::view`] can build without NaN.
+    fn camera(&self, camera: &Spanned<raw::RawCamera>) -> Result<Camera, SceneError> {
+        let c = camera.get_ref();
         let fov = *c.fov.get_ref();
         // Up to 179 degrees: wider, the screen half-height tan(fov/2) exceeds 1e2 and the f32
         // projection of a pixel loses its precision (179.9999 painted the frame one colour).
@@ -455,7 +566,7 @@ impl<'a> Builder<'a> {
         }
         let (up, up_span) = match &c.up {
             Some(u) => (DVec3::from(*u.get_ref()), Some(u.span())),
-            None => (DVec3::Y, Some(raw.camera.span())),
+            None => (DVec3::Y, Some(camera.span())),
         };
         if up.length() == 0.0 || !up.length().is_finite() {
             return Err(self.ctx.err(

@@ -223,7 +223,7 @@ pub fn faces_bounds(faces: &[Face]) -> (DVec3, DVec3) {
 pub struct ObjectInfo {
     /// Name given in the file, or `kind#index`.
     pub name: String,
-    /// Object kind: box, quad, plate, prism, polyhedron or mesh.
+    /// Object kind: box, quad, plate, prism, polyhedron, mesh or gltf.
     pub kind: String,
     /// Faces of this object are `faces[first_face .. first_face + face_count]`.
     pub first_face: usize,

@@ -1,5 +1,6 @@
 //! Object kinds → indexed polygon meshes in world space, plus the orientation check of closed solids.
 
+use super::gltf::GltfExtras;
 use super::raw::{RawObject, RawScale, V3};
 use super::Ctx;
 use crate::scene::{SceneError, SceneErrorKind, MAX_FACES};
@@ -57,13 +58,19 @@ const KIND_KEYS: &[(&str, &[&str])] = &[
     ("prism", &["base", "height", "side_material", "cap_material"]),
     ("polyhedron", &["vertices", "faces"]),
     ("mesh", &["file", "obj_materials"]),
+    ("gltf", &["file"]),
 ];
 
 /// Box face labels in the order [`box_faces`] produces them.
 const BOX_LABELS: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
 
-/// Builds object `index` in local coordinates, then applies its transform.
-pub(super) fn build(ctx: &Ctx<'_>, obj: &RawObject, element: &str) -> Result<Mesh, SceneError> {
+/// Builds object `index` in local coordinates, then applies its transform (to a glTF object's
+/// camera and lights too).
+pub(super) fn build(
+    ctx: &Ctx<'_>,
+    obj: &RawObject,
+    element: &str,
+) -> Result<(Mesh, Option<GltfExtras>), SceneError> {
     let kind = obj.kind.get_ref().as_str();
     let unknown_kind = || {
         let kinds: Vec<&str> = KIND_KEYS.iter().map(|(k, _)| *k).collect();
@@ -87,7 +94,36 @@ pub(super) fn build(ctx: &Ctx<'_>, obj: &RawObject, element: &str) -> Result<Mes
             ));
         }
     }
-    let material = ctx.material(&obj.material, element)?;
+    // A glTF object's faces have the file's own materials; `material` only fills in for
+    // primitives without one.
+    let material = match (&obj.material, kind) {
+        (Some(m), _) => Some(ctx.material(m, element)?),
+        (None, "gltf") => None,
+        (None, _) => {
+            return Err(ctx.err(
+                SceneErrorKind::MissingKey,
+                element,
+                Some(obj.kind.span()),
+                format!("a {kind} object needs `material`"),
+            ))
+        }
+    };
+    if kind == "gltf" {
+        let file = require(ctx, &obj.file, "file", kind, element, obj)?;
+        let path = ctx.dir.join(file.get_ref());
+        if !path.is_file() {
+            return Err(ctx.err(
+                SceneErrorKind::Io,
+                element,
+                Some(file.span()),
+                format!("cannot read glTF file `{}`: not a regular file, or missing", path.display()),
+            ));
+        }
+        let (mut mesh, mut extras) = super::gltf::read(&path, material)?;
+        transform(ctx, obj, element, &mut mesh, Some(&mut extras))?;
+        return Ok((mesh, Some(extras)));
+    }
+    let material = material.expect("only gltf objects go without a material");
     let mut mesh = match kind {
         "box" => {
             let min = require(ctx, &obj.min, "min", kind, element, obj)?;
@@ -205,8 +241,8 @@ pub(super) fn build(ctx: &Ctx<'_>, obj: &RawObject, element: &str) -> Result<Mes
         "mesh" => obj_mesh(ctx, obj, kind, element, material)?,
         _ => return Err(unknown_kind()),
     };
-    transform(ctx, obj, element, &mut mesh)?;
-    Ok(mesh)
+    transform(ctx, obj, element, &mut mesh, None)?;
+    Ok((mesh, None))
 }
 
 /// The value of a required key, or a MissingKey error pointing at the object's `type`.
@@ -572,7 +608,13 @@ fn scale_of(ctx: &Ctx<'_>, s: &Spanned<RawScale>, element: &str) -> Result<DVec3
 
 /// Applies scale, then rotation (about x, then y, then z), then translation, and keeps faces
 /// counter-clockwise when the scale mirrors the object.
-fn transform(ctx: &Ctx<'_>, obj: &RawObject, element: &str, mesh: &mut Mesh) -> Result<(), SceneError> {
+fn transform(
+    ctx: &Ctx<'_>,
+    obj: &RawObject,
+    element: &str,
+    mesh: &mut Mesh,
+    extras: Option<&mut GltfExtras>,
+) -> Result<(), SceneError> {
     let scale = match &obj.scale {
         Some(s) => scale_of(ctx, s, element)?,
         None => DVec3::ONE,
@@ -589,6 +631,17 @@ fn transform(ctx: &Ctx<'_>, obj: &RawObject, element: &str, mesh: &mut Mesh) -> 
     if !identity {
         for v in &mut mesh.vertices {
             *v = rot * (*v * scale) + t;
+        }
+        if let Some(x) = extras {
+            if let Some(c) = &mut x.camera {
+                let dir = rot * ((c.look_at - c.eye) * scale);
+                c.eye = rot * (c.eye * scale) + t;
+                c.look_at = c.eye + dir.normalize();
+                c.up = (rot * (c.up * scale)).normalize();
+            }
+            for l in &mut x.lights {
+                l.position = rot * (l.position * scale) + t;
+            }
         }
     }
     // The f32 range of the GPU (see `scene::MAX_COORD`), checked before anything else is derived
@@ -619,7 +672,7 @@ pub(super) fn check_winding(
     ctx: &Ctx<'_>,
     mesh: &Mesh,
     element: &str,
-    span: Range<usize>,
+    span: Option<Range<usize>>,
 ) -> Result<bool, SceneError> {
     if mesh.closure == Closure::Open {
         return Ok(false);
@@ -670,7 +723,7 @@ pub(super) fn check_winding(
             return Err(ctx.err(
                 SceneErrorKind::WindingInconsistent,
                 element,
-                Some(span),
+                span.clone(),
                 "generated solid is not closed",
             ));
         }
@@ -683,7 +736,7 @@ pub(super) fn check_winding(
         return Err(ctx.err(
             SceneErrorKind::WindingInconsistent,
             element,
-            Some(mesh.faces[fs[1]].span.clone().unwrap_or(span)),
+            mesh.faces[fs[1]].span.clone().or(span),
             format!(
                 "faces {} and {} both run from vertex {a} to vertex {b}: the faces of a closed solid must all be \
                  counter-clockwise seen from outside",
@@ -701,13 +754,13 @@ pub(super) fn check_winding(
         }
     }
     if mesh.faces.is_empty() {
-        return Err(ctx.err(SceneErrorKind::EmptyScene, element, Some(span), "the object has no faces"));
+        return Err(ctx.err(SceneErrorKind::EmptyScene, element, span.clone(), "the object has no faces"));
     }
     if volume == 0.0 || !volume.is_finite() {
         return Err(ctx.err(
             SceneErrorKind::WindingInconsistent,
             element,
-            Some(span),
+            span.clone(),
             format!(
                 "the closed solid has no volume to compute ({volume:e}): it is flat, or scaled beyond what \
                  f64 can hold"
@@ -718,7 +771,7 @@ pub(super) fn check_winding(
         return Err(ctx.err(
             SceneErrorKind::WindingInconsistent,
             element,
-            Some(span),
+            span.clone(),
             format!(
                 "the closed solid's faces point inward (signed volume {volume:.6}): they must be \
                  counter-clockwise seen from outside"

@@ -52,7 +52,9 @@ pub(super) type IndexFaces = Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>;
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawScene {
-    pub camera: Spanned<RawCamera>,
+    // Optional only for scenes whose glTF object brings a camera; checked by the builder.
+    #[serde(default)]
+    pub camera: Option<Spanned<RawCamera>>,
     #[serde(default)]
     pub render: Option<Spanned<RawRender>>,
     #[serde(default)]
@@ -121,7 +123,8 @@ pub(super) struct RawObject {
     #[serde(rename = "type")]
     pub kind: Str,
     pub name: Option<Str>,
-    pub material: Str,
+    // Required for every kind but gltf; checked per kind.
+    pub material: Option<Str>,
     pub translate: Option<V3>,
     pub rotate: Option<V3>,
     pub scale: Option<Spanned<RawScale>>,
@@ -142,7 +145,7 @@ pub(super) struct RawObject {
     pub cap_material: Option<Str>,
     pub base: Option<Spanned<Vec<Spanned<Exact<2>>>>>,
     pub height: Option<Spanned<f64>>,
-    // mesh
+    // mesh, gltf
     pub file: Option<Str>,
     pub obj_materials: Option<Spanned<bool>>,
 }

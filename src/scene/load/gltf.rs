@@ -1,0 +1,897 @@
+//! glTF 2.0 input (`.gltf` with embedded, external or data-URI buffers, and `.glb`): the default
+//! scene's triangles in world space, its materials, its first perspective camera and its
+//! `KHR_lights_punctual` lights. The mapping is documented in docs/scene-format.md ("glTF 2.0").
+//!
+//! The `gltf` crate parses and validates the JSON; the GLB container, the buffers and the
+//! accessors are read here, so that every size claimed by the file is checked against the bytes
+//! that are really there before anything is allocated from it.
+
+use super::objects::{Closure, Mesh, MeshFace, OWN_MATERIAL};
+use crate::scene::error::write_located;
+use crate::scene::{Camera, Light, Material, SceneError, SceneErrorKind, MAX_FACES};
+use base64::Engine as _;
+use glam::{DMat4, DQuat, DVec3, DVec4};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::Mode;
+use std::path::{Path, PathBuf};
+
+/// Most vertices (summed over every mesh instance) a glTF file may bring: three per face of the
+/// face limit. More can only be vertices that no face uses, and each costs a transform and memory.
+pub(super) const MAX_GLTF_VERTICES: usize = 3 * MAX_FACES;
+
+/// How much farther than the scene's radius a directional light's stand-in point light is put:
+/// far enough that its rays are parallel to a thousandth of a radian across the scene.
+const DIRECTIONAL_DISTANCE: f64 = 1000.0;
+
+/// metallic ≥ this and roughness ≤ [`MIRROR_ROUGHNESS`] makes a glTF material a mirror.
+const MIRROR_METALLIC: f32 = 0.9;
+
+/// See [`MIRROR_METALLIC`].
+const MIRROR_ROUGHNESS: f32 = 0.05;
+
+/// Camera, lights and bookkeeping of a glTF file, besides its geometry.
+#[derive(Debug, Default)]
+pub(super) struct GltfExtras {
+    /// The first perspective camera of the default scene, in world space.
+    pub camera: Option<Camera>,
+    /// The punctual lights, converted to beamseg point lights.
+    pub lights: Vec<Light>,
+    /// Findings to pass on (ignored textures, skipped primitives, converted lights).
+    pub warnings: Vec<String>,
+    /// External buffer files the glTF read (outputs must never replace them).
+    pub files: Vec<PathBuf>,
+}
+
+/// Reads the glTF file at `path`. Faces refer to the file's own materials as `OWN_MATERIAL + k`
+/// (in `mesh.own_materials`); primitives without a material get `fallback` when given, else a
+/// default white diffuse material (glTF's default material).
+pub(super) fn read(path: &Path, fallback: Option<usize>) -> Result<(Mesh, GltfExtras), SceneError> {
+    let bytes = super::read_input(path, super::MAX_MESH_BYTES).map_err(|e| {
+        SceneError::new(path, SceneErrorKind::Io, format!("cannot read glTF file `{}`: {e}", path.display()))
+    })?;
+    let r = Reader { path, dir: path.parent().map(Path::to_path_buf).unwrap_or_default() };
+    let (json, bin) = r.split_glb(&bytes)?;
+    let doc = r.parse(json, bin.is_none())?;
+    let mut extras = GltfExtras::default();
+    let buffers = r.buffers(&doc, bin, &mut extras.files)?;
+    let instances = r.instances(&doc)?;
+    r.check_counts(&doc, &instances)?;
+    let mut materials = r.materials(&doc, &mut extras.warnings)?;
+    let mut default_material = None;
+    let mut mesh =
+        Mesh { vertices: Vec::new(), faces: Vec::new(), closure: Closure::Open, own_materials: Vec::new() };
+    for inst in &instances {
+        let node = doc.nodes().nth(inst.node).expect("instance nodes come from the document");
+        let node_el = format!("nodes[{}]", inst.node);
+        if let Some(cam) = node.camera() {
+            r.camera(&cam, inst, &node_el, &mut extras)?;
+        }
+        if let Some(light) = node.light() {
+            extras.lights.push(r.light(&light, inst, &node_el, &mut extras.warnings)?);
+        }
+        let Some(m) = node.mesh() else { continue };
+        if node.skin().is_some() {
+            extras.warnings.push(r.warning(
+                &node_el,
+                &format!("meshes[{}] is skinned; skins are not supported, the mesh is skipped", m.index()),
+            ));
+            continue;
+        }
+        for prim in m.primitives() {
+            let el = format!("meshes[{}].primitives[{}]", m.index(), prim.index());
+            let material = match prim.material().index() {
+                Some(k) => OWN_MATERIAL + k,
+                None => match fallback {
+                    Some(f) => f,
+                    None => *default_material.get_or_insert_with(|| {
+                        materials.push(default_white(r.path));
+                        OWN_MATERIAL + materials.len() - 1
+                    }),
+                },
+            };
+            let double = prim.material().double_sided();
+            r.primitive(
+                &prim,
+                &buffers,
+                inst,
+                &el,
+                &node_el,
+                material,
+                double,
+                &mut mesh,
+                &mut extras.warnings,
+            )?;
+        }
+    }
+    mesh.own_materials = materials;
+    // Directional lights stand in as far point lights, placed from the geometry's extent.
+    let (lo, hi) = mesh
+        .vertices
+        .iter()
+        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), v| {
+            (lo.min(*v), hi.max(*v))
+        });
+    if lo.x <= hi.x {
+        let centre = 0.5 * (lo + hi);
+        let far = DIRECTIONAL_DISTANCE * (0.5 * (hi - lo).length()).max(1.0);
+        for (l, dir) in extras.lights.iter_mut().zip(&directional_dirs(&doc, &instances)) {
+            if let Some(d) = dir {
+                l.position = centre - *d * far;
+                l.intensity *= far * far;
+            }
+        }
+    }
+    Ok((mesh, extras))
+}
+
+/// glTF's default material: white, metallic 1, roughness 1, so diffuse by beamseg's rule.
+fn default_white(path: &Path) -> Material {
+    Material {
+        name: format!("default ({})", file_name(path)),
+        color: DVec3::ONE,
+        kd: 1.0,
+        ks: 0.0,
+        tint: DVec3::ONE,
+        fresnel: false,
+    }
+}
+
+/// The last path component, for material names.
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// For each light in instance order: the unit direction its light travels if it is directional.
+fn directional_dirs(doc: &gltf::Document, instances: &[Instance]) -> Vec<Option<DVec3>> {
+    use gltf::khr_lights_punctual::Kind;
+    instances
+        .iter()
+        .filter_map(|inst| {
+            let light = doc.nodes().nth(inst.node)?.light()?;
+            Some(match light.kind() {
+                Kind::Directional => Some(inst.world.transform_vector3(DVec3::NEG_Z).normalize()),
+                _ => None,
+            })
+        })
+        .collect()
+}
+
+/// One node of the default scene with its world matrix.
+struct Instance {
+    /// Index into the document's nodes.
+    node: usize,
+    /// Parent-to-child composition of the node transforms down to this node.
+    world: DMat4,
+}
+
+/// An accessor's bytes, checked to lie inside its buffer view and buffer.
+struct Elements<'b> {
+    /// The bytes from the first element's start on.
+    bytes: &'b [u8],
+    /// Distance between element starts.
+    stride: usize,
+    /// Number of elements.
+    count: usize,
+    /// Component type.
+    ty: DataType,
+}
+
+impl Elements<'_> {
+    /// Bytes of element `i`, component `c` (of `size` bytes each).
+    fn component(&self, i: usize, c: usize, size: usize) -> &[u8] {
+        let at = i * self.stride + c * size;
+        &self.bytes[at..at + size]
+    }
+}
+
+/// What the reading steps share: the file (for messages) and its directory (for buffer URIs).
+struct Reader<'p> {
+    /// The glTF file.
+    path: &'p Path,
+    /// Its directory.
+    dir: PathBuf,
+}
+
+impl Reader<'_> {
+    /// An error about glTF element `element`.
+    fn err(&self, kind: SceneErrorKind, element: &str, msg: impl Into<String>) -> SceneError {
+        SceneError::new(self.path, kind, msg).with_element(element)
+    }
+
+    /// A warning line `FILE: ELEMENT: message`.
+    fn warning(&self, element: &str, msg: &str) -> String {
+        let mut out = String::new();
+        // Writing into a String cannot fail.
+        let _ = write_located(&mut out, self.path, None, None, Some(element), msg);
+        out
+    }
+
+    /// The JSON and the BIN chunk of a GLB file, or the whole file as JSON. The container is
+    /// parsed here because every length in it must be checked against the file (the `gltf`
+    /// crate's parser subtracts before it checks).
+    fn split_glb<'b>(&self, bytes: &'b [u8]) -> Result<(&'b [u8], Option<&'b [u8]>), SceneError> {
+        if !bytes.starts_with(b"glTF") {
+            return Ok((bytes, None));
+        }
+        let bad = |msg: String| self.err(SceneErrorKind::Syntax, "GLB container", msg);
+        let u32_at = |at: usize| -> Option<usize> {
+            bytes.get(at..at + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+        };
+        let (Some(version), Some(length)) = (u32_at(4), u32_at(8)) else {
+            return Err(bad(format!("truncated: {} bytes, shorter than the 12-byte header", bytes.len())));
+        };
+        if version != 2 {
+            return Err(bad(format!("version {version}; beamseg reads glTF 2 (GLB version 2)")));
+        }
+        if length > bytes.len() {
+            return Err(bad(format!(
+                "truncated: the header says {length} bytes, the file has {}",
+                bytes.len()
+            )));
+        }
+        let body = &bytes[..length];
+        let mut at = 12;
+        let mut chunks: Vec<(&[u8], &[u8])> = Vec::new();
+        while at < body.len() {
+            let (Some(len), Some(ty)) = (u32_at(at), body.get(at + 4..at + 8)) else {
+                return Err(bad(format!("truncated chunk header at byte {at}")));
+            };
+            let data = at.checked_add(8 + len).and_then(|end| body.get(at + 8..end)).ok_or_else(|| {
+                bad(format!("chunk at byte {at} claims {len} bytes, beyond the file's end"))
+            })?;
+            chunks.push((ty, data));
+            at += 8 + len;
+        }
+        let json = match chunks.first() {
+            Some((ty, data)) if *ty == b"JSON" => *data,
+            _ => return Err(bad("the first chunk is not a JSON chunk".into())),
+        };
+        // Chunks of other types are to be ignored (glTF 2.0 §4.4.3).
+        let bin = chunks.get(1).filter(|(ty, _)| *ty == b"BIN\0").map(|(_, d)| *d);
+        Ok((json, bin))
+    }
+
+    /// The validated document.
+    fn parse(&self, json: &[u8], plain: bool) -> Result<gltf::Document, SceneError> {
+        match gltf::Gltf::from_slice(json) {
+            Ok(g) => Ok(g.document),
+            Err(gltf::Error::Deserialize(e)) => {
+                let mut err =
+                    self.err(SceneErrorKind::Syntax, "JSON", format!("not a valid glTF document: {e}"));
+                err.element = None;
+                // serde's line and column count in the JSON, which is the file for a `.gltf`.
+                if plain && e.line() > 0 {
+                    err.line = Some(e.line());
+                    err.column = Some(e.column());
+                }
+                Err(err)
+            }
+            Err(gltf::Error::Validation(errors)) => {
+                let (p, e) = &errors[0];
+                let more = match errors.len() {
+                    1 => String::new(),
+                    n => format!(" (and {} more problem{})", n - 1, if n == 2 { "" } else { "s" }),
+                };
+                let kind = match e {
+                    gltf::json::validation::Error::IndexOutOfBounds => SceneErrorKind::BadIndex,
+                    gltf::json::validation::Error::Missing => SceneErrorKind::MissingKey,
+                    _ => SceneErrorKind::InvalidValue,
+                };
+                Err(self.err(kind, p.as_str(), format!("{e}{more}")))
+            }
+            Err(e) => {
+                Err(self.err(SceneErrorKind::Syntax, "JSON", format!("not a valid glTF document: {e}")))
+            }
+        }
+    }
+
+    /// Every buffer's bytes, each at least as long as its `byteLength`.
+    fn buffers<'b>(
+        &self,
+        doc: &gltf::Document,
+        bin: Option<&'b [u8]>,
+        files: &mut Vec<PathBuf>,
+    ) -> Result<Vec<std::borrow::Cow<'b, [u8]>>, SceneError> {
+        use std::borrow::Cow;
+        let mut out = Vec::new();
+        for b in doc.buffers() {
+            let el = format!("buffers[{}]", b.index());
+            let data: Cow<'b, [u8]> = match b.source() {
+                gltf::buffer::Source::Bin => Cow::Borrowed(bin.ok_or_else(|| {
+                    self.err(
+                        SceneErrorKind::MissingKey,
+                        &el,
+                        "has no `uri` and the file has no GLB binary chunk to stand for it",
+                    )
+                })?),
+                gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => Cow::Owned(
+                    self.data_uri(uri).map_err(|why| self.err(SceneErrorKind::InvalidValue, &el, why))?,
+                ),
+                gltf::buffer::Source::Uri(uri) => {
+                    let rel = percent_decode(uri)
+                        .map_err(|why| self.err(SceneErrorKind::InvalidValue, &el, why))?;
+                    if rel.contains("://") || Path::new(&rel).is_absolute() {
+                        return Err(self.err(
+                            SceneErrorKind::InvalidValue,
+                            &el,
+                            format!(
+                                "`uri` {uri:?}: only data URIs and paths relative to the glTF file are read"
+                            ),
+                        ));
+                    }
+                    let file = self.dir.join(&rel);
+                    let bytes = super::read_input(&file, super::MAX_MESH_BYTES).map_err(|e| {
+                        self.err(
+                            SceneErrorKind::Io,
+                            &el,
+                            format!("cannot read buffer file `{}`: {e}", file.display()),
+                        )
+                    })?;
+                    files.push(file);
+                    Cow::Owned(bytes)
+                }
+            };
+            if data.len() < b.length() {
+                return Err(self.err(
+                    SceneErrorKind::OutOfRange,
+                    &el,
+                    format!("`byteLength` says {} bytes, but its data holds only {}", b.length(), data.len()),
+                ));
+            }
+            out.push(data);
+        }
+        Ok(out)
+    }
+
+    /// The bytes of a base64 data URI.
+    fn data_uri(&self, uri: &str) -> Result<Vec<u8>, String> {
+        let Some((head, payload)) = uri.split_once(',') else {
+            return Err("data URI without a `,`".into());
+        };
+        if !head.ends_with(";base64") {
+            return Err(format!("data URI `{head},…` is not base64; beamseg reads base64 data URIs only"));
+        }
+        base64::engine::general_purpose::STANDARD
+            .decode(payload.trim_end())
+            .map_err(|e| format!("data URI is not valid base64: {e}"))
+    }
+
+    /// The nodes of the default scene (or the first scene; or every parentless node if there are
+    /// no scenes) in depth-first order, with their world matrices. The node graph must be a forest:
+    /// a cycle or a node with two parents is an error (the latter could make exponentially many
+    /// instances out of a small file).
+    fn instances(&self, doc: &gltf::Document) -> Result<Vec<Instance>, SceneError> {
+        let n = doc.nodes().len();
+        let mut parent: Vec<Option<usize>> = vec![None; n];
+        for node in doc.nodes() {
+            for c in node.children() {
+                if let Some(p) = parent[c.index()] {
+                    return Err(self.err(
+                        SceneErrorKind::InvalidValue,
+                        &format!("nodes[{}]", c.index()),
+                        format!(
+                            "is a child of both nodes[{p}] and nodes[{}]: a glTF node hierarchy must be a tree",
+                            node.index()
+                        ),
+                    ));
+                }
+                parent[c.index()] = Some(node.index());
+            }
+        }
+        // With one parent each, a cycle is a parent chain that comes back to where it started.
+        let mut state = vec![0u8; n]; // 0 unseen, 1 on the chain being walked, 2 done
+        for start in 0..n {
+            let mut chain = Vec::new();
+            let mut at = Some(start);
+            while let Some(i) = at {
+                match state[i] {
+                    2 => break,
+                    1 => {
+                        let from = chain.iter().position(|&c| c == i).unwrap_or(0);
+                        let cycle: Vec<String> =
+                            chain[from..].iter().chain([&i]).map(|c| format!("nodes[{c}]")).collect();
+                        return Err(self.err(
+                            SceneErrorKind::InvalidValue,
+                            &format!("nodes[{i}]"),
+                            format!("the node hierarchy has a cycle: {}", cycle.join(" → ")),
+                        ));
+                    }
+                    _ => {
+                        state[i] = 1;
+                        chain.push(i);
+                        at = parent[i];
+                    }
+                }
+            }
+            for c in chain {
+                state[c] = 2;
+            }
+        }
+        let roots: Vec<usize> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+            Some(s) => {
+                let el = format!("scenes[{}]", s.index());
+                let mut seen = vec![false; n];
+                let mut roots = Vec::new();
+                for r in s.nodes() {
+                    if let Some(p) = parent[r.index()] {
+                        return Err(self.err(
+                            SceneErrorKind::InvalidValue,
+                            &el,
+                            format!("lists nodes[{}] as a root, but it is a child of nodes[{p}]", r.index()),
+                        ));
+                    }
+                    if std::mem::replace(&mut seen[r.index()], true) {
+                        return Err(self.err(
+                            SceneErrorKind::InvalidValue,
+                            &el,
+                            format!("lists nodes[{}] twice", r.index()),
+                        ));
+                    }
+                    roots.push(r.index());
+                }
+                roots
+            }
+            None => (0..n).filter(|&i| parent[i].is_none()).collect(),
+        };
+        let nodes: Vec<gltf::Node> = doc.nodes().collect();
+        let mut out = Vec::new();
+        let mut stack: Vec<(usize, DMat4)> = roots.iter().rev().map(|&r| (r, DMat4::IDENTITY)).collect();
+        while let Some((i, parent_world)) = stack.pop() {
+            let world = parent_world * self.local(&nodes[i])?;
+            if !world.is_finite() {
+                return Err(self.err(
+                    SceneErrorKind::InvalidNumber,
+                    &format!("nodes[{i}]"),
+                    "its transform, composed with its parents', is not finite",
+                ));
+            }
+            out.push(Instance { node: i, world });
+            stack.extend(nodes[i].children().collect::<Vec<_>>().iter().rev().map(|c| (c.index(), world)));
+        }
+        Ok(out)
+    }
+
+    /// A node's own transform, in f64.
+    fn local(&self, node: &gltf::Node) -> Result<DMat4, SceneError> {
+        let f = |v: [f32; 3]| DVec3::new(v[0].into(), v[1].into(), v[2].into());
+        match node.transform() {
+            gltf::scene::Transform::Matrix { matrix } => {
+                Ok(DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from))))
+            }
+            gltf::scene::Transform::Decomposed { translation, rotation, scale } => {
+                let q = DQuat::from_xyzw(
+                    rotation[0].into(),
+                    rotation[1].into(),
+                    rotation[2].into(),
+                    rotation[3].into(),
+                );
+                if !(q.length() > 0.0 && q.is_finite()) {
+                    return Err(self.err(
+                        SceneErrorKind::InvalidValue,
+                        &format!("nodes[{}].rotation", node.index()),
+                        format!("{rotation:?} is not a unit quaternion"),
+                    ));
+                }
+                Ok(DMat4::from_scale_rotation_translation(f(scale), q.normalize(), f(translation)))
+            }
+        }
+    }
+
+    /// Refuses files beyond the face or vertex limit from the accessor counts, before any
+    /// geometry is read.
+    fn check_counts(&self, doc: &gltf::Document, instances: &[Instance]) -> Result<(), SceneError> {
+        let (mut faces, mut vertices) = (0u64, 0u64);
+        for inst in instances {
+            let node = doc.nodes().nth(inst.node).expect("instance nodes come from the document");
+            let Some(m) = node.mesh() else { continue };
+            if node.skin().is_some() {
+                continue;
+            }
+            for prim in m.primitives() {
+                let Some(pos) = prim.get(&gltf::Semantic::Positions) else { continue };
+                let n = prim.indices().map_or(pos.count(), |a| a.count()) as u64;
+                let tris = match prim.mode() {
+                    Mode::Triangles => n / 3,
+                    Mode::TriangleStrip | Mode::TriangleFan => n.saturating_sub(2),
+                    _ => 0,
+                };
+                if tris == 0 {
+                    continue;
+                }
+                faces += tris * if prim.material().double_sided() { 2 } else { 1 };
+                vertices += pos.count() as u64;
+                let el = format!("nodes[{}] meshes[{}].primitives[{}]", inst.node, m.index(), prim.index());
+                if faces > MAX_FACES as u64 {
+                    return Err(self.err(
+                        SceneErrorKind::TooManyFaces,
+                        &el,
+                        format!(
+                            "the file has more than {MAX_FACES} triangles (counted from its accessors, \
+                             double-sided ones twice) by here; beamseg refuses scenes that large"
+                        ),
+                    ));
+                }
+                if vertices > MAX_GLTF_VERTICES as u64 {
+                    return Err(self.err(
+                        SceneErrorKind::TooManyFaces,
+                        &el,
+                        format!(
+                            "the file's mesh instances have more than {MAX_GLTF_VERTICES} vertices by here"
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The file's materials: mirrors by the metallic/roughness rule, diffuse otherwise.
+    fn materials(
+        &self,
+        doc: &gltf::Document,
+        warnings: &mut Vec<String>,
+    ) -> Result<Vec<Material>, SceneError> {
+        let file = file_name(self.path);
+        doc.materials()
+            .map(|m| {
+                let k = m.index().expect("document materials have an index");
+                let el = format!("materials[{k}]");
+                let name = match m.name() {
+                    Some(n) => format!("{n} ({file})"),
+                    None => format!("{el} ({file})"),
+                };
+                let pbr = m.pbr_metallic_roughness();
+                let textured = pbr.base_color_texture().is_some()
+                    || pbr.metallic_roughness_texture().is_some()
+                    || m.normal_texture().is_some()
+                    || m.occlusion_texture().is_some()
+                    || m.emissive_texture().is_some();
+                if textured {
+                    warnings.push(self.warning(
+                        &format!("{el} {:?}", m.name().unwrap_or("")),
+                        "textures are ignored: beamseg uses the material's constant factors only",
+                    ));
+                }
+                let [r, g, b, _] = pbr.base_color_factor();
+                let color = DVec3::new(r.into(), g.into(), b.into());
+                if !(color.min_element() >= 0.0 && color.max_element() <= 1.0) {
+                    return Err(self.err(
+                        SceneErrorKind::OutOfRange,
+                        &format!("{el}.pbrMetallicRoughness.baseColorFactor"),
+                        format!("{color} must be in [0, 1] in every component"),
+                    ));
+                }
+                let mirror =
+                    pbr.metallic_factor() >= MIRROR_METALLIC && pbr.roughness_factor() <= MIRROR_ROUGHNESS;
+                let ks = m.specular().map_or(1.0, |s| f64::from(s.specular_factor()));
+                if mirror && !(0.0..=1.0).contains(&ks) {
+                    return Err(self.err(
+                        SceneErrorKind::OutOfRange,
+                        &format!("{el}.extensions.KHR_materials_specular.specularFactor"),
+                        format!("{ks} must be in [0, 1]"),
+                    ));
+                }
+                Ok(if mirror && ks > 0.0 {
+                    // A metal has no diffuse part: its base colour filters what it reflects.
+                    Material { name, color: DVec3::ZERO, kd: 0.0, ks, tint: color, fresnel: false }
+                } else {
+                    Material { name, color, kd: 1.0, ks: 0.0, tint: DVec3::ONE, fresnel: false }
+                })
+            })
+            .collect()
+    }
+
+    /// Takes the node's camera if it is the first perspective one.
+    fn camera(
+        &self,
+        cam: &gltf::Camera,
+        inst: &Instance,
+        node_el: &str,
+        extras: &mut GltfExtras,
+    ) -> Result<(), SceneError> {
+        if extras.camera.is_some() {
+            return Ok(());
+        }
+        let el = format!("{node_el} cameras[{}]", cam.index());
+        let gltf::camera::Projection::Perspective(p) = cam.projection() else {
+            extras.warnings.push(self.warning(&el, "orthographic cameras are not supported; skipped"));
+            return Ok(());
+        };
+        let fov = f64::from(p.yfov()).to_degrees();
+        if !(fov > 0.0 && fov <= super::MAX_FOV) {
+            return Err(self.err(
+                SceneErrorKind::OutOfRange,
+                &format!("cameras[{}].perspective.yfov", cam.index()),
+                format!("{} radians ({fov:.3} degrees) must be in (0, {}] degrees", p.yfov(), super::MAX_FOV),
+            ));
+        }
+        // glTF cameras look down their local -z with +y up.
+        let eye = inst.world.transform_point3(DVec3::ZERO);
+        let forward = inst.world.transform_vector3(DVec3::NEG_Z);
+        let up = inst.world.transform_vector3(DVec3::Y);
+        if !(forward.length() > 0.0
+            && up.length() > 0.0
+            && forward.normalize().cross(up.normalize()).length() > 1e-9)
+        {
+            return Err(self.err(
+                SceneErrorKind::DegenerateCamera,
+                &el,
+                "the node's transform collapses the camera's view or up direction",
+            ));
+        }
+        extras.camera =
+            Some(Camera { eye, look_at: eye + forward.normalize(), up: up.normalize(), fov_y_deg: fov });
+        Ok(())
+    }
+
+    /// A punctual light as a beamseg point light: intensity (candela) / π, see docs/scene-format.md.
+    fn light(
+        &self,
+        light: &gltf::khr_lights_punctual::Light,
+        inst: &Instance,
+        node_el: &str,
+        warnings: &mut Vec<String>,
+    ) -> Result<Light, SceneError> {
+        use gltf::khr_lights_punctual::Kind;
+        let el = format!("{node_el} KHR_lights_punctual.lights[{}]", light.index());
+        let [r, g, b] = light.color();
+        let color = DVec3::new(r.into(), g.into(), b.into());
+        let intensity = f64::from(light.intensity());
+        if !(color.min_element() >= 0.0 && color.is_finite() && intensity >= 0.0 && intensity.is_finite()) {
+            return Err(self.err(
+                SceneErrorKind::OutOfRange,
+                &el,
+                format!("color {color} and intensity {intensity} must be finite and >= 0"),
+            ));
+        }
+        match light.kind() {
+            Kind::Point => {}
+            Kind::Spot { .. } => warnings
+                .push(self.warning(&el, "spot light: beamseg has point lights only, its cone is ignored")),
+            Kind::Directional => warnings.push(self.warning(
+                &el,
+                &format!(
+                    "directional light: stands in as a point light {DIRECTIONAL_DISTANCE} scene radii away, \
+                     as bright at the scene's centre"
+                ),
+            )),
+        }
+        if light.range().is_some() {
+            warnings
+                .push(self.warning(&el, "`range` is ignored: beamseg's lights fall off with 1 / d² only"));
+        }
+        Ok(Light {
+            position: inst.world.transform_point3(DVec3::ZERO),
+            intensity: color * intensity / std::f64::consts::PI,
+            shadows: true,
+        })
+    }
+
+    /// Appends one primitive's triangles (both windings where double-sided) to `mesh`.
+    #[allow(clippy::too_many_arguments)]
+    fn primitive(
+        &self,
+        prim: &gltf::Primitive,
+        buffers: &[std::borrow::Cow<'_, [u8]>],
+        inst: &Instance,
+        el: &str,
+        node_el: &str,
+        material: usize,
+        double: bool,
+        mesh: &mut Mesh,
+        warnings: &mut Vec<String>,
+    ) -> Result<(), SceneError> {
+        let mode = prim.mode();
+        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            warnings
+                .push(self.warning(el, &format!("mode {mode:?}: beamseg renders triangles only; skipped")));
+            return Ok(());
+        }
+        if prim.morph_targets().next().is_some() {
+            warnings.push(self.warning(el, "morph targets are not supported: the base shape is used"));
+        }
+        let Some(pos_acc) = prim.get(&gltf::Semantic::Positions) else {
+            return Err(self.err(SceneErrorKind::MissingKey, el, "has no POSITION attribute"));
+        };
+        let acc_el = format!("{el} POSITION accessors[{}]", pos_acc.index());
+        let pos = self.elements(&pos_acc, buffers, &acc_el)?;
+        if pos_acc.dimensions() != Dimensions::Vec3 || pos.ty != DataType::F32 {
+            return Err(self.err(
+                SceneErrorKind::InvalidValue,
+                &acc_el,
+                format!(
+                    "POSITION must be VEC3 of FLOAT (5126), not {:?} of {:?}",
+                    pos_acc.dimensions(),
+                    pos.ty
+                ),
+            ));
+        }
+        let base = mesh.vertices.len();
+        let flip = inst.world.determinant() < 0.0;
+        mesh.vertices.reserve(pos.count);
+        for i in 0..pos.count {
+            let c = |k| f64::from(f32::from_le_bytes(pos.component(i, k, 4).try_into().expect("4 bytes")));
+            let local = DVec3::new(c(0), c(1), c(2));
+            if !local.is_finite() {
+                return Err(self.err(
+                    SceneErrorKind::InvalidNumber,
+                    &acc_el,
+                    format!("vertex {i} is {local}: not a finite number"),
+                ));
+            }
+            let world = inst.world * DVec4::new(local.x, local.y, local.z, 1.0);
+            let world = world.truncate() / world.w;
+            if !(world.abs().max_element() <= super::MAX_COORD) {
+                return Err(self.err(
+                    SceneErrorKind::OutOfRange,
+                    &format!("{node_el} {acc_el}"),
+                    format!(
+                        "vertex {i} lies at {world} after the node transforms; beamseg supports coordinates \
+                         within ±{:e}",
+                        super::MAX_COORD
+                    ),
+                ));
+            }
+            mesh.vertices.push(world);
+        }
+        let indices: Vec<usize> = match prim.indices() {
+            Some(ia) => {
+                let idx_el = format!("{el} indices accessors[{}]", ia.index());
+                let e = self.elements(&ia, buffers, &idx_el)?;
+                let size =
+                    match (ia.dimensions(), e.ty) {
+                        (Dimensions::Scalar, DataType::U8) => 1,
+                        (Dimensions::Scalar, DataType::U16) => 2,
+                        (Dimensions::Scalar, DataType::U32) => 4,
+                        (d, t) => return Err(self.err(
+                            SceneErrorKind::InvalidValue,
+                            &idx_el,
+                            format!(
+                                "indices must be SCALAR of UNSIGNED_BYTE, _SHORT or _INT, not {d:?} of {t:?}"
+                            ),
+                        )),
+                    };
+                let mut out = Vec::with_capacity(e.count);
+                for i in 0..e.count {
+                    let b = e.component(i, 0, size);
+                    let v = match size {
+                        1 => usize::from(b[0]),
+                        2 => usize::from(u16::from_le_bytes([b[0], b[1]])),
+                        _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
+                    };
+                    if v >= pos.count {
+                        return Err(self.err(
+                            SceneErrorKind::BadIndex,
+                            &idx_el,
+                            format!(
+                                "index {v} (element {i}) is out of range: POSITION has {} vertices",
+                                pos.count
+                            ),
+                        ));
+                    }
+                    out.push(v);
+                }
+                out
+            }
+            None => (0..pos.count).collect(),
+        };
+        let tris: Vec<[usize; 3]> = match mode {
+            Mode::Triangles => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+            // Every other strip triangle runs the other way round; swapping its first two keeps
+            // them all counter-clockwise (glTF 2.0 §3.7.2.1).
+            Mode::TriangleStrip => (0..indices.len().saturating_sub(2))
+                .map(|i| {
+                    if i % 2 == 0 {
+                        [indices[i], indices[i + 1], indices[i + 2]]
+                    } else {
+                        [indices[i + 1], indices[i], indices[i + 2]]
+                    }
+                })
+                .collect(),
+            _ => (1..indices.len().saturating_sub(1))
+                .map(|i| [indices[0], indices[i], indices[i + 1]])
+                .collect(),
+        };
+        for (t, tri) in tris.iter().enumerate() {
+            let mut idx: Vec<usize> = tri.iter().map(|&i| base + i).collect();
+            // A mirroring node transform turns counter-clockwise into clockwise (glTF 2.0 §3.5.3).
+            if flip {
+                idx.reverse();
+            }
+            let label = format!("{node_el} {el} triangle {t}");
+            if double {
+                let back: Vec<usize> = idx.iter().rev().copied().collect();
+                mesh.faces.push(MeshFace { idx: back, material, label: format!("{label} back"), span: None });
+            }
+            mesh.faces.push(MeshFace { idx, material, label, span: None });
+        }
+        Ok(())
+    }
+
+    /// An accessor's elements, after checking that they lie inside its view and its buffer.
+    fn elements<'b>(
+        &self,
+        acc: &gltf::Accessor,
+        buffers: &'b [std::borrow::Cow<'_, [u8]>],
+        el: &str,
+    ) -> Result<Elements<'b>, SceneError> {
+        if acc.sparse().is_some() {
+            return Err(self.err(SceneErrorKind::InvalidValue, el, "sparse accessors are not supported"));
+        }
+        let Some(view) = acc.view() else {
+            return Err(self.err(SceneErrorKind::MissingKey, el, "has no bufferView"));
+        };
+        let view_el = format!("{el} bufferViews[{}]", view.index());
+        let buffer = &buffers[view.buffer().index()];
+        let declared = view.buffer().length().min(buffer.len());
+        let view_end =
+            view.offset().checked_add(view.length()).filter(|&e| e <= declared).ok_or_else(|| {
+                self.err(
+                    SceneErrorKind::OutOfRange,
+                    &view_el,
+                    format!(
+                        "bytes {}..{}+{} lie beyond the end of buffers[{}] ({declared} bytes)",
+                        view.offset(),
+                        view.offset(),
+                        view.length(),
+                        view.buffer().index()
+                    ),
+                )
+            })?;
+        let view_bytes = &buffer[view.offset()..view_end];
+        let ty = acc.data_type();
+        let elem = ty.size() * acc.dimensions().multiplicity();
+        let stride = view.stride().unwrap_or(elem);
+        if stride < elem {
+            return Err(self.err(
+                SceneErrorKind::InvalidValue,
+                &view_el,
+                format!("byteStride {stride} is shorter than one element ({elem} bytes)"),
+            ));
+        }
+        let count = acc.count();
+        let needed = match count {
+            0 => Some(0),
+            n => (n - 1)
+                .checked_mul(stride)
+                .and_then(|b| b.checked_add(elem))
+                .and_then(|b| b.checked_add(acc.offset())),
+        };
+        match needed {
+            Some(end) if end <= view_bytes.len() => {
+                Ok(Elements { bytes: &view_bytes[acc.offset()..], stride, count, ty })
+            }
+            _ => Err(self.err(
+                SceneErrorKind::OutOfRange,
+                el,
+                format!(
+                    "{count} elements of {elem} bytes (stride {stride}) from byte {} do not fit in its \
+                     bufferView of {} bytes",
+                    acc.offset(),
+                    view_bytes.len()
+                ),
+            )),
+        }
+    }
+}
+
+/// Decodes `%XX` escapes of a relative URI reference.
+fn percent_decode(uri: &str) -> Result<String, String> {
+    let b = uri.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = b.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok());
+            let v = hex
+                .and_then(|h| u8::from_str_radix(h, 16).ok())
+                .ok_or_else(|| format!("bad escape in `uri` {uri:?}"))?;
+            out.push(v);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).map_err(|_| format!("`uri` {uri:?} is not UTF-8 once decoded"))
+}
