@@ -738,19 +738,20 @@ impl Reader<'_> {
             Some(ia) => {
                 let idx_el = format!("{el} indices accessors[{}]", ia.index());
                 let e = self.elements(&ia, buffers, &idx_el)?;
-                let size =
-                    match (ia.dimensions(), e.ty) {
-                        (Dimensions::Scalar, DataType::U8) => 1,
-                        (Dimensions::Scalar, DataType::U16) => 2,
-                        (Dimensions::Scalar, DataType::U32) => 4,
-                        (d, t) => return Err(self.err(
+                let size = match (ia.dimensions(), e.ty) {
+                    (Dimensions::Scalar, DataType::U8) => 1,
+                    (Dimensions::Scalar, DataType::U16) => 2,
+                    (Dimensions::Scalar, DataType::U32) => 4,
+                    (d, t) => {
+                        return Err(self.err(
                             SceneErrorKind::InvalidValue,
                             &idx_el,
                             format!(
                                 "indices must be SCALAR of UNSIGNED_BYTE, _SHORT or _INT, not {d:?} of {t:?}"
                             ),
-                        )),
-                    };
+                        ))
+                    }
+                };
                 let mut out = Vec::with_capacity(e.count);
                 for i in 0..e.count {
                     let b = e.component(i, 0, size);
