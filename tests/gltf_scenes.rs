@@ -4,6 +4,8 @@
 //! and the glTF element.
 
 use base64::Engine as _;
+mod gpu_common;
+
 use beamseg::scene::{load_scene, Face, Scene, SceneError, SceneErrorKind};
 use glam::DVec3;
 use serde_json::{json, Value};
@@ -73,7 +75,7 @@ impl Doc {
 
     /// Appends bytes 4-aligned; returns their offset and length.
     fn push(&mut self, bytes: &[u8]) -> (usize, usize) {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let at = self.bin.len();
@@ -120,11 +122,11 @@ impl Doc {
     /// The GLB container: header, JSON chunk, BIN chunk, each padded to 4 bytes.
     fn glb_bytes(&self) -> Vec<u8> {
         let mut json = serde_json::to_vec(&self.json_with(None)).unwrap();
-        while json.len() % 4 != 0 {
+        while !json.len().is_multiple_of(4) {
             json.push(b' ');
         }
         let mut bin = self.bin.clone();
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let total = 12 + 8 + json.len() + 8 + bin.len();
@@ -200,13 +202,11 @@ fn the_sample_scene_loads_with_its_faces_mirrors_and_light() {
 }
 
 /// A parent node (translation, rotation about y, uniform scale 2) with a child (translation,
-/// rotation about y, scale 0.5) and a third node placed by a matrix, all carrying the cube.
-/// Claim: the faces equal, to 1e-6, those of the same cubes written as TOML polyhedra whose
-/// transform keys compose the node chain by hand: scale 2 · 0.5 = 1, angle 30° + 45° = 75°,
-/// translation t1 + 2 · R(30°) t2.
-#[test]
-fn node_transforms_compose_parent_to_child_like_the_toml_transform() {
-    let dir = tempfile::tempdir().unwrap();
+/// rotation about y, scale 0.5) and a third node placed by a matrix, all carrying the cube; and
+/// the same cubes written as TOML polyhedra whose transform keys compose the node chain by hand:
+/// scale 2 · 0.5 = 1, angle 30° + 45° = 75°, translation t1 + 2 · R(30°) t2. The TOML has the
+/// glTF's light as 100 cd / π with shadows. Returns (glTF scene, TOML scene).
+fn node_scenes(dir: &Path) -> (Scene, Scene) {
     let mut d = Doc::base();
     let q = |deg: f64| {
         let h = deg.to_radians() / 2.0;
@@ -222,7 +222,7 @@ fn node_transforms_compose_parent_to_child_like_the_toml_transform() {
         {"name": "matrix", "mesh": 0, "matrix": matrix}
     ]);
     d.json["scenes"][0]["nodes"] = json!([0, 1, 2, 4]);
-    let gltf = load(&d.write_gltf(dir.path(), "nodes"));
+    let gltf = load(&d.write_gltf(dir, "nodes"));
 
     let r30 = glam::DMat3::from_rotation_y(30f64.to_radians());
     let child_t = DVec3::new(1.0, 0.5, -1.0) + r30 * (2.0 * DVec3::new(0.0, 0.75, 0.5));
@@ -241,17 +241,27 @@ fn node_transforms_compose_parent_to_child_like_the_toml_transform() {
             translate.z
         )
     };
+    let i = 100.0 / std::f64::consts::PI;
     let toml = format!(
         "[camera]\neye = [0.0, 1.0, 9.0]\nlook_at = [0.0, 1.0, 8.0]\nfov = {}\n\n\
+         [[light]]\nposition = [2.0, 4.0, 3.0]\nintensity = [{i}, {i}, {i}]\nshadows = true\n\n\
          [material.orange]\ntype = \"diffuse\"\ncolor = [0.8, 0.4, 0.1]\n\n{}{}{}",
         0.8f64.to_degrees(),
         cube(DVec3::new(1.0, 0.5, -1.0), 30.0, "2.0"),
         cube(child_t, 75.0, "1.0"),
         cube(DVec3::new(-3.0, 1.0, -2.0), 0.0, "[1.5, 1.0, 1.0]"),
     );
-    let toml_path = dir.path().join("nodes.toml");
+    let toml_path = dir.join("nodes.toml");
     std::fs::write(&toml_path, toml).unwrap();
-    let by_hand = load(&toml_path);
+    (gltf, load(&toml_path))
+}
+
+/// Claim: node transforms compose parent to child exactly like the TOML transform written out by
+/// hand: the faces agree to 1e-6, and so do the camera and the materials.
+#[test]
+fn node_transforms_compose_parent_to_child_like_the_toml_transform() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gltf, by_hand) = node_scenes(dir.path());
     let dist = face_distance(&gltf.faces, &by_hand.faces);
     assert!(
         dist < 1e-6,
@@ -267,8 +277,40 @@ fn node_transforms_compose_parent_to_child_like_the_toml_transform() {
     assert!(orange(&gltf) && orange(&by_hand), "every face is orange in both");
 }
 
+/// The reference tracer's 64x48 image of a scene, as 8-bit sRGB.
+fn image(gpu: &beamseg::gpu::Gpu, scene: &Scene) -> Vec<u8> {
+    let effects = beamseg::scene::Effects::of(scene, scene.settings.max_level);
+    let gscene = beamseg::render::GpuScene::upload(gpu, scene).unwrap();
+    let r = beamseg::render::reference::render_reference(gpu, &gscene, scene, 64, 48, 1, &effects).unwrap();
+    beamseg::render::image::to_srgb8(&r.colors)
+}
+
+/// Claim (GPU): the glTF node scene renders like its TOML twin (at most 1% of the pixels differ
+/// by more than one 8-bit level: the faces agree only to 1e-6, so an edge pixel may flip), and
+/// the `.gltf` and `.glb` of one document render identically.
+#[test]
+fn gltf_images_equal_the_toml_twin_and_the_glb() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gltf, by_hand) = node_scenes(dir.path());
+    let d = Doc::base();
+    let text = load(&d.write_gltf(dir.path(), "a"));
+    let glb = load(&d.write_glb(dir.path(), "a"));
+    gpu_common::with_gpu(|gpu| {
+        let (a, b) = (image(gpu, &gltf), image(gpu, &by_hand));
+        let off =
+            a.chunks(4).zip(b.chunks(4)).filter(|(p, q)| (0..3).any(|k| p[k].abs_diff(q[k]) > 1)).count();
+        assert!(off <= 64 * 48 / 100, "{off} of {} pixels differ between the glTF and the TOML", 64 * 48);
+        let lit = a.chunks(4).filter(|p| p[0] > 40).count();
+        assert!(lit > 100, "the cubes are seen and lit: {lit} bright pixels");
+        assert!(image(gpu, &text) == image(gpu, &glb), ".gltf and .glb images differ");
+    });
+}
+
+/// A scene's faces, material values, lights (printed) and camera with settings (printed).
+type Content = (Vec<Face>, Vec<(DVec3, f64, f64, DVec3)>, String, String);
+
 /// The scene without material names, sources and warnings (which name the file they came from).
-fn content(s: &Scene) -> (Vec<Face>, Vec<(DVec3, f64, f64, DVec3)>, String, String) {
+fn content(s: &Scene) -> Content {
     let mats = s.materials.iter().map(|m| (m.color, m.kd, m.ks, m.tint)).collect();
     (s.faces.clone(), mats, format!("{:?}", s.lights), format!("{:?} {:?}", s.camera, s.settings))
 }

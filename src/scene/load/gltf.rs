@@ -721,7 +721,7 @@ impl Reader<'_> {
             }
             let world = inst.world * DVec4::new(local.x, local.y, local.z, 1.0);
             let world = world.truncate() / world.w;
-            if !(world.abs().max_element() <= super::MAX_COORD) {
+            if !world.is_finite() || world.abs().max_element() > super::MAX_COORD {
                 return Err(self.err(
                     SceneErrorKind::OutOfRange,
                     &format!("{node_el} {acc_el}"),
