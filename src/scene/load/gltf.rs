@@ -223,6 +223,9 @@ impl Reader<'_> {
         if version != 2 {
             return Err(bad(format!("version {version}; beamseg reads glTF 2 (GLB version 2)")));
         }
+        if length < 12 {
+            return Err(bad(format!("the header says {length} bytes, less than the header itself (12)")));
+        }
         if length > bytes.len() {
             return Err(bad(format!(
                 "truncated: the header says {length} bytes, the file has {}",
