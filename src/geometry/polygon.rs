@@ -378,10 +378,7 @@ mod tests {
                     clip_into(poly, l, keep, &mut out);
                     assert_eq!(out, sp.part(keep), "clip_into({poly:?}, {l:?}, {keep})");
                     if !reaches(poly, l, keep) {
-                        assert!(
-                            sp.part(keep).is_empty(),
-                            "reaches says no part on side {keep} of {l:?}: {sp:?}"
-                        );
+                        assert!(sp.part(keep).is_empty(), "reaches says no part on side {keep} of {l:?}: {sp:?}");
                     }
                 }
             }
