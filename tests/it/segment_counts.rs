@@ -3,7 +3,7 @@
 //! background); counts are stable under a 1e-9 relative perturbation of the scene; the tree's
 //! structure, statistics, exports and GPU tables are consistent.
 
-mod common;
+use crate::common;
 
 use beamseg::cpu::BACKGROUND;
 use beamseg::geometry::{pixel_centre_f32, side};

@@ -1,6 +1,6 @@
 //! The accuracy ladder: `exact` equals the reference, `exact-aa` approaches `reference-aa`.
 
-mod gpu_common;
+use crate::gpu_common;
 
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{Mode, RenderOptions, Renderer};

@@ -3,8 +3,8 @@
 //! material, light and camera mapping, and malformed files that must be refused naming the file
 //! and the glTF element.
 
+use crate::gpu_common;
 use base64::Engine as _;
-mod gpu_common;
 
 use beamseg::scene::{load_scene, Face, Scene, SceneError, SceneErrorKind};
 use glam::DVec3;

@@ -1,6 +1,6 @@
 //! `beamseg bench` on a tiny configuration: well-formed CSV and JSON, consistent numbers.
 
-mod gpu_common;
+use crate::gpu_common;
 
 use beamseg::bench::{plot::write_plots, run, BenchConfig};
 use beamseg::render::renderer::Mode;

@@ -3,7 +3,7 @@
 //! disagreeing pixel lies within one pixel of a region boundary; on every scene, at every level up
 //! to 4.
 
-mod common;
+use crate::common;
 
 use beamseg::segment::{segment, testing, SegmentParams};
 

@@ -3,7 +3,7 @@
 //! area, and leaves both parts convex and on their own side; and the leaf pieces of real
 //! segmentations are convex and tile the screen.
 
-mod common;
+use crate::common;
 
 use beamseg::geometry::polygon::{area, bbox, is_convex_ccw, signed_area, split};
 use beamseg::geometry::{line_through, CutLine};

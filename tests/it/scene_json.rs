@@ -1,7 +1,7 @@
 //! `beamseg export --format json`: the scene for peer renderers. It must say everything the
 //! reference tracer uses, so that a peer can render the same picture.
 
-mod common;
+use crate::common;
 
 use beamseg::scene::json::{from_json, to_json};
 use beamseg::scene::{load_scene, Effects};

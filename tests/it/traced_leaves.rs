@@ -2,8 +2,8 @@
 //! further; their pixels are traced per pixel from where their known mirror path ends. The tree
 //! keeps every invariant, and every segmented mode shows the reference's picture there.
 
-mod common;
-mod gpu_common;
+use crate::common;
+use crate::gpu_common;
 
 use beamseg::bench::image_error;
 use beamseg::render::renderer::{Mode, RenderOptions, Renderer};

@@ -1,7 +1,7 @@
 //! The GPU reference tracer against its CPU twin, and the physical claims it must honour:
 //! watertight closed meshes, the mirror law, shadows only where asked for.
 
-mod gpu_common;
+use crate::gpu_common;
 
 use beamseg::cpu::path::path_hash;
 use beamseg::cpu::trace_reference::{nearest_hit, trace_image, trace_ray};

@@ -3,7 +3,7 @@
 //! constraint lists and by walking the BSP of cuts; on every scene in `scenes/` and on 200 random
 //! scenes (random boxes, random mirrors, random camera, random level and aspect).
 
-mod common;
+use crate::common;
 
 use beamseg::segment::{segment, testing, SegmentParams};
 use proptest::prelude::*;

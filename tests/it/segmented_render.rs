@@ -2,7 +2,7 @@
 //! classification, representative rays, flat = reference where flat shading is exact, and one
 //! segmentation serving several image sizes.
 
-mod gpu_common;
+use crate::gpu_common;
 
 use beamseg::cpu::raster_regions::raster_regions as cpu_raster;
 use beamseg::geometry::pixel_centre_f32;

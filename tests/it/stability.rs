@@ -18,7 +18,7 @@
 //! Each test adds the claims specific to its case. Every check prints its numbers (run with
 //! `--nocapture` to see them for passing cases too).
 
-mod gpu_common;
+use crate::gpu_common;
 
 use beamseg::cpu::trace_reference::trace_pixel;
 use beamseg::cpu::{path_hash, BACKGROUND};

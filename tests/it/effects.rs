@@ -1,6 +1,6 @@
 //! Only the effects a scene calls for are simulated, and skipping the others changes nothing.
 
-mod gpu_common;
+use crate::gpu_common;
 
 use beamseg::gpu::Gpu;
 use beamseg::render::renderer::{Mode, Output, RenderOptions, Renderer};

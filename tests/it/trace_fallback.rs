@@ -2,7 +2,7 @@
 //! it saves (many leaf pieces per pixel), says so in its statistics, and then gives exactly the
 //! image of its ground truth; where the pieces are few it segments as always.
 
-mod gpu_common;
+use crate::gpu_common;
 
 use beamseg::meshgen::{self, Shape};
 use beamseg::render::renderer::{trace_fallback, Mode, RenderOptions, Renderer, FALLBACK_MIN_PIECES};

@@ -2,7 +2,7 @@
 //! the eye inside a box, grazing views, faces through the eye's plane, vertices on mirror planes,
 //! a hall of mirrors to level 12, scales 1e-4 and 1e4, a translation by 1e5, nothing in view.
 
-mod common;
+use crate::common;
 
 use beamseg::scene::{Camera, Scene};
 use beamseg::segment::{segment, testing, SegmentParams};

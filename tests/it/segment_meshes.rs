@@ -4,7 +4,7 @@
 //! and path agreement with the f64 CPU tracer on at least 99.5% of pixel centres, every
 //! disagreement next to a region boundary.
 
-mod common;
+use crate::common;
 
 use beamseg::meshgen::{Mesh, Shape};
 use beamseg::scene::{Camera, Scene};

@@ -1,6 +1,6 @@
 //! The shader test harness and the interface checks every shader must pass.
 
-mod gpu_common;
+use crate::gpu_common;
 
 use beamseg::cpu::intersect::{intersect_face, Ray};
 use beamseg::gpu::{run_shader, ShaderInfo, SHADERS};
