@@ -4,6 +4,7 @@
 //! full scene does (an empty list: never blocked; a fully shadowed pair: always blocked). And the
 //! per-face shadow tests the GPU evaluates decide as the reference's ray/face intersection does,
 //! watertight along shared edges.
+
 use beamseg::bvh::Bvh;
 use beamseg::cpu::intersect::{intersect_face, Ray};
 use beamseg::cpu::trace_reference::{occluded, SHADOW_EPS};
