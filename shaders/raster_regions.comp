@@ -3,7 +3,9 @@
 // Rasterizes the leaf pieces as spans: one invocation per (piece, pixel row); find_span
 // (spans.glsl) gives the exact pixel range with the CPU's side function, so siblings that share a
 // cut split every row exactly and each pixel centre is written exactly once.
-// Flat shading writes the leaf's colour in the same loop (no separate resolve pass).
+// It writes one 32-bit value per pixel: llvmpipe scatters every stored component lane by lane, so
+// a second per-pixel store (the flat colour, even interleaved with the id) cost 2-5x the id
+// pass; `flat` resolves its colours from the ids on the CPU instead (render/segmented.rs).
 // CPU twin: src/cpu/raster_regions.rs.
 layout(local_size_x = 64) in;
 
@@ -13,10 +15,8 @@ layout(std430, set = 0, binding = 0) readonly buffer Lines { CutLine lines[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Pieces { Piece pieces[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Constraints { uint constraints[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Jobs { uvec2 jobs[]; };        // (piece, row)
-layout(std430, set = 0, binding = 4) readonly buffer LeafColors { uint leaf_rgba8[]; };
-layout(std430, set = 0, binding = 5) writeonly buffer Ids { uint ids[]; };
-layout(std430, set = 0, binding = 6) writeonly buffer Rgba { uint rgba[]; };
-layout(std430, set = 0, binding = 7) buffer Coverage { uint coverage[]; };
+layout(std430, set = 0, binding = 4) writeonly buffer Ids { uint ids[]; };
+layout(std430, set = 0, binding = 5) buffer Coverage { uint coverage[]; };
 
 layout(push_constant) uniform Push {
     uint width;
@@ -31,8 +31,6 @@ layout(push_constant) uniform Push {
 
 // Counts writes per pixel when on: the `--check-coverage` build of this pass.
 layout(constant_id = 10) const bool CHECK_COVERAGE = false;
-// Writes the flat colour next to the id when on (off for `--mode regions`).
-layout(constant_id = 11) const bool WRITE_COLOR = true;
 // Writes the piece index instead of the leaf slot (for `exact`, whose shading needs the piece).
 layout(constant_id = 12) const bool WRITE_PIECE = false;
 
@@ -52,15 +50,8 @@ void main() {
     if (WRITE_PIECE) {
         id = p;
     }
-    uint color = 0u;
-    if (WRITE_COLOR) {
-        color = leaf_rgba8[piece.leaf];
-    }
     for (int i = lo; i < hi; ++i) {
         ids[base + uint(i)] = id;
-        if (WRITE_COLOR) {
-            rgba[base + uint(i)] = color;
-        }
         if (CHECK_COVERAGE) {
             atomicAdd(coverage[base + uint(i)], 1u);
         }

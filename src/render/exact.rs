@@ -96,8 +96,8 @@ pub fn render_exact(
     let ids = gpu.buffer("ids", 4 * pixels)?;
     let masks = gpu.buffer("shadow masks", 4 * pixels)?;
     let counters = gpu.buffer("counters", 16)?;
-    let span = SpanPass::new(gpu, regions, width, height, false, false, true)?;
-    let span_buffers = span.buffers(regions, &unused, &piece_ids, &unused, &unused);
+    let span = SpanPass::new(gpu, regions, width, height, false, true)?;
+    let span_buffers = span.buffers(regions, &piece_ids, &unused);
     let spec = spec_constants(scene, effects);
     let mut exact_spec = spec.clone();
     exact_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));

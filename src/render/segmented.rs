@@ -1,7 +1,7 @@
 //! `flat` and `regions` modes: the paper's image synthesis on the GPU. The leaf tables of a
 //! [`RegionTree`] are uploaded once; one representative ray per leaf is traced once
 //! ([`shade_leaves`]); then each image size is one span pass ([`raster_regions`]) that writes the
-//! leaf id and the leaf's colour of every pixel.
+//! leaf id of every pixel, and `flat` looks each pixel's colour up in the leaf table.
 
 use super::layout::GpuFrame;
 use super::spans::{span_jobs, span_push, span_threads};
@@ -14,7 +14,6 @@ use std::sync::Arc;
 
 /// Specialisation constant ids of `raster_regions.comp`.
 const SPEC_CHECK_COVERAGE: u32 = 10;
-const SPEC_WRITE_COLOR: u32 = 11;
 const SPEC_WRITE_PIECE: u32 = 12;
 
 /// The leaf tables of a segmentation, packed and uploaded.
@@ -62,7 +61,8 @@ pub struct LeafShading {
     pub rays: RayCounts,
     /// GPU milliseconds of the pass.
     pub ms: f64,
-    rgba8: Buffer,
+    /// 8-bit sRGB RGBA per leaf, packed as the GPU packs it (`flat` resolves its pixels from it).
+    pub rgba8: Vec<u32>,
 }
 
 /// Traces one ray per leaf through its interior point with the tracer's own `trace_path`.
@@ -103,13 +103,14 @@ pub fn shade_leaves(
         .count();
     let c: Vec<u32> = counters.read();
     let colors: Vec<[f32; 4]> = color.read();
+    let rgba8: Vec<u32> = rgba8.read();
     Ok(LeafShading {
         colors: colors[..n as usize].to_vec(),
         traced_hashes,
         mismatches,
         rays: RayCounts { primary: n, reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
         ms: t[0].ms,
-        rgba8,
+        rgba8: rgba8[..n as usize].to_vec(),
     })
 }
 
@@ -128,21 +129,18 @@ pub(crate) struct SpanPass {
 
 impl SpanPass {
     /// The pass for a `width` x `height` image: counting writes per pixel (`check_coverage`),
-    /// writing the flat colour (`write_color`), writing piece indices instead of leaf slots
-    /// (`write_piece`).
+    /// writing piece indices instead of leaf slots (`write_piece`).
     pub(crate) fn new(
         gpu: &Gpu,
         regions: &GpuRegions,
         width: u32,
         height: u32,
         check_coverage: bool,
-        write_color: bool,
         write_piece: bool,
     ) -> Result<Self, RenderError> {
         let jobs = span_jobs(&regions.tables.pieces, height);
         let spec = [
             (SPEC_CHECK_COVERAGE, SpecValue::Bool(check_coverage)),
-            (SPEC_WRITE_COLOR, SpecValue::Bool(write_color)),
             (SPEC_WRITE_PIECE, SpecValue::Bool(write_piece)),
         ];
         let job_count = jobs.len() as u32;
@@ -154,17 +152,15 @@ impl SpanPass {
         })
     }
 
-    /// Its buffers in binding order: the region tables, then the leaf colours (read when writing
-    /// colour), the id, colour and coverage outputs (unused ones may be any buffer).
+    /// Its buffers in binding order: the region tables, then the id and coverage outputs (an
+    /// unused coverage buffer may be any buffer).
     pub(crate) fn buffers<'a>(
         &'a self,
         regions: &'a GpuRegions,
-        leaf_rgba8: &'a Buffer,
         ids: &'a Buffer,
-        rgba: &'a Buffer,
         coverage: &'a Buffer,
-    ) -> [&'a Buffer; 8] {
-        [&regions.lines, &regions.pieces, &regions.constraints, &self.jobs, leaf_rgba8, ids, rgba, coverage]
+    ) -> [&'a Buffer; 6] {
+        [&regions.lines, &regions.pieces, &regions.constraints, &self.jobs, ids, coverage]
     }
 
     /// The pass with `buffers` (from [`SpanPass::buffers`]).
@@ -218,30 +214,24 @@ pub fn raster_regions(
     check_size(gpu, width, height, 4)?;
     let pixels = u64::from(width) * u64::from(height);
     let ids = gpu.buffer("ids", 4 * pixels)?;
-    let rgba = gpu.buffer("rgba8", if shading.is_some() { 4 * pixels } else { 0 })?;
     let coverage = gpu.buffer("coverage", if options.check_coverage { 4 * pixels } else { 0 })?;
-    let placeholder;
-    let leaf_rgba8 = match shading {
-        Some(s) => &s.rgba8,
-        None => {
-            placeholder = gpu.buffer("no leaf colors", 0)?;
-            &placeholder
-        }
-    };
-    let span = SpanPass::new(gpu, regions, width, height, options.check_coverage, shading.is_some(), false)?;
-    let buffers = span.buffers(regions, leaf_rgba8, &ids, &rgba, &coverage);
+    let span = SpanPass::new(gpu, regions, width, height, options.check_coverage, false)?;
+    let buffers = span.buffers(regions, &ids, &coverage);
     let t = gpu.run(&[span.pass(&buffers)])?;
     let ids_v: Vec<u32> = ids.read();
-    let rgba8 = if shading.is_some() {
-        let v: Vec<u32> = rgba.read();
-        bytemuck::cast_slice(&v[..pixels as usize]).to_vec()
-    } else {
-        vec![0; 4 * pixels as usize]
+    let ids_v = ids_v[..pixels as usize].to_vec();
+    // The flat colour per pixel, gathered here from the leaf table: on llvmpipe a second store
+    // per pixel in the span pass cost 2-5x the pass itself (see `raster_regions.comp`).
+    let rgba8 = match shading {
+        Some(s) => {
+            ids_v.iter().flat_map(|&l| s.rgba8.get(l as usize).copied().unwrap_or(0).to_le_bytes()).collect()
+        }
+        None => vec![0; 4 * pixels as usize],
     };
     Ok(Rasterized {
         width,
         height,
-        ids: ids_v[..pixels as usize].to_vec(),
+        ids: ids_v,
         rgba8,
         coverage: options.check_coverage.then(|| coverage.read::<u32>()[..pixels as usize].to_vec()),
         jobs: span.job_count as usize,
