@@ -531,17 +531,8 @@ fn shaded_output(
 
 /// False colours per leaf region, darkened where the right or lower neighbour is another leaf.
 fn region_map(tree: &RegionTree, regions: &GpuRegions, ids: &[u32], w: u32, h: u32) -> Vec<u8> {
-    let (w, h) = (w as usize, h as usize);
-    let mut out = Vec::with_capacity(4 * w * h);
-    for j in 0..h {
-        for i in 0..w {
-            let id = ids[j * w + i];
-            let region = regions.tables.leaves[id as usize].region as usize;
-            let [r, g, b] = crate::segment::export::region_colour(tree, region);
-            let edge = (i + 1 < w && ids[j * w + i + 1] != id) || (j + 1 < h && ids[(j + 1) * w + i] != id);
-            let k = |c: u8| if edge { crate::segment::export::boundary_shade(c) } else { c };
-            out.extend_from_slice(&[k(r), k(g), k(b), 255]);
-        }
-    }
-    out
+    use crate::segment::export::{false_colour_map, region_colour};
+    false_colour_map(ids, w, h, |slot: u32| {
+        region_colour(tree, regions.tables.leaves[slot as usize].region as usize)
+    })
 }

@@ -103,6 +103,18 @@ pub fn boundary_shade(c: u8) -> u8 {
 /// lower neighbour lies in another leaf region (the region boundaries).
 pub fn region_map_rgba(tree: &RegionTree, w: u32, h: u32) -> Vec<u8> {
     let ids = region_ids(tree, w, h);
+    false_colour_map(&ids, w, h, |id| region_colour(tree, id))
+}
+
+/// RGBA8 of a `w` x `h` id image (row-major from the top): `colour(id)` per pixel, darkened by
+/// [`boundary_shade`] where the right or lower neighbour has another id. The one region-map
+/// drawing of `segment --png` and `render --mode regions`.
+pub fn false_colour_map<T: Copy + PartialEq>(
+    ids: &[T],
+    w: u32,
+    h: u32,
+    colour: impl Fn(T) -> [u8; 3],
+) -> Vec<u8> {
     let (wu, hu) = (w as usize, h as usize);
     let mut out = Vec::with_capacity(wu * hu * 4);
     for j in 0..hu {
@@ -110,7 +122,7 @@ pub fn region_map_rgba(tree: &RegionTree, w: u32, h: u32) -> Vec<u8> {
             let id = ids[j * wu + i];
             let edge =
                 (i + 1 < wu && ids[j * wu + i + 1] != id) || (j + 1 < hu && ids[(j + 1) * wu + i] != id);
-            let [r, g, b] = region_colour(tree, id);
+            let [r, g, b] = colour(id);
             let k = |c: u8| if edge { boundary_shade(c) } else { c };
             out.extend_from_slice(&[k(r), k(g), k(b), 255]);
         }
