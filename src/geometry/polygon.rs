@@ -125,7 +125,8 @@ pub fn reaches(poly: &[DVec2], l: &CutLine, s: bool) -> bool {
     })
 }
 
-/// [`clip`] into `out` (cleared first), reusing its allocation: the same vertices as `clip`.
+/// [`clip`] into `out` (cleared first), reusing its allocation: the part [`split`] gives on side
+/// `keep`, vertex for vertex.
 pub fn clip_into(poly: &[DVec2], l: &CutLine, keep: bool, out: &mut Vec<DVec2>) {
     out.clear();
     let d: smallvec::SmallVec<[f64; 16]> = poly.iter().map(|p| l.eval_f64(*p)).collect();
@@ -203,12 +204,9 @@ pub fn split_with(poly: &[DVec2], d: &[f64]) -> Split {
 
 /// The part of `poly` on side `keep` of `l` (empty if none).
 pub fn clip(poly: &[DVec2], l: &CutLine, keep: bool) -> Vec<DVec2> {
-    let s = split(poly, l);
-    if keep {
-        s.pos
-    } else {
-        s.neg
-    }
+    let mut out = Vec::new();
+    clip_into(poly, l, keep, &mut out);
+    out
 }
 
 /// Removes exactly repeated consecutive vertices (including last == first).

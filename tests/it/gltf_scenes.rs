@@ -665,6 +665,15 @@ const BAD: &[Bad] = &[
         names: "buffers[0]",
     },
     Bad {
+        // Found by the gltf_loader fuzz target: gltf-json's own validation indexed the accessors
+        // with this before checking it, and panicked.
+        name: "position-accessor-out-of-bounds",
+        make: |d| d.json["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(6),
+        glb: false,
+        kind: SceneErrorKind::BadIndex,
+        names: "meshes[0].primitives[0].attributes.POSITION",
+    },
+    Bad {
         name: "bin-chunk-missing",
         make: |d| d.json["buffers"][0]["uri"] = Value::Null,
         glb: false,

@@ -256,19 +256,13 @@ impl Reader<'_> {
 
     /// The validated document.
     fn parse(&self, json: &[u8], plain: bool) -> Result<gltf::Document, SceneError> {
-        match gltf::Gltf::from_slice(json) {
-            Ok(g) => Ok(g.document),
-            Err(gltf::Error::Deserialize(e)) => {
-                let mut err =
-                    self.err(SceneErrorKind::Syntax, "JSON", format!("not a valid glTF document: {e}"));
-                err.element = None;
-                // serde's line and column count in the JSON, which is the file for a `.gltf`.
-                if plain && e.line() > 0 {
-                    err.line = Some(e.line());
-                    err.column = Some(e.column());
-                }
-                Err(err)
-            }
+        let root = gltf::json::Root::from_slice(json).map_err(|e| self.not_gltf(e, plain))?;
+        // gltf-json 1.4.1's validation indexes `accessors` with a primitive's POSITION before
+        // checking the index (a panic found by fuzzing): check those first.
+        self.check_attribute_accessors(&root)?;
+        match gltf::Document::from_json(root) {
+            Ok(doc) => Ok(doc),
+            Err(gltf::Error::Deserialize(e)) => Err(self.not_gltf(e, plain)),
             Err(gltf::Error::Validation(errors)) => {
                 let (p, e) = &errors[0];
                 let more = match errors.len() {
@@ -286,6 +280,44 @@ impl Reader<'_> {
                 Err(self.err(SceneErrorKind::Syntax, "JSON", format!("not a valid glTF document: {e}")))
             }
         }
+    }
+
+    /// The error for a file that does not deserialise as glTF JSON.
+    fn not_gltf(&self, e: gltf::json::Error, plain: bool) -> SceneError {
+        let mut err = self.err(SceneErrorKind::Syntax, "JSON", format!("not a valid glTF document: {e}"));
+        err.element = None;
+        // serde's line and column count in the JSON, which is the file for a `.gltf`.
+        if plain && e.line() > 0 {
+            err.line = Some(e.line());
+            err.column = Some(e.column());
+        }
+        err
+    }
+
+    /// Every primitive attribute names an accessor that exists.
+    fn check_attribute_accessors(&self, root: &gltf::json::Root) -> Result<(), SceneError> {
+        for (m, mesh) in root.meshes.iter().enumerate() {
+            for (k, prim) in mesh.primitives.iter().enumerate() {
+                for (semantic, index) in &prim.attributes {
+                    if index.value() >= root.accessors.len() {
+                        let name = match semantic {
+                            gltf::json::validation::Checked::Valid(s) => s.to_string(),
+                            gltf::json::validation::Checked::Invalid => "an invalid semantic".into(),
+                        };
+                        return Err(self.err(
+                            SceneErrorKind::BadIndex,
+                            &format!("meshes[{m}].primitives[{k}].attributes.{name}"),
+                            format!(
+                                "accessor {} does not exist: the file has {} accessors",
+                                index.value(),
+                                root.accessors.len()
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Every buffer's bytes, each at least as long as its `byteLength`.
