@@ -1,5 +1,5 @@
 //! CPU twins of the GPU structs in `shaders/include/scene.glsl` (`#[repr(C)]`, std430) and the
-//! packing of a [`Scene`] into them. `tests/gpu_layout.rs` checks sizes and offsets against naga.
+//! packing of a [`Scene`] into them. `tests/it/gpu_layout.rs` checks sizes and offsets against naga.
 //!
 //! Every position sent to the GPU is relative to the camera's eye ([`gpu_origin`]): the
 //! subtraction is done in `f64` before rounding to `f32`, so precision follows the distance from
