@@ -77,9 +77,10 @@ pub fn centroid(poly: &[DVec2]) -> DVec2 {
     }
 }
 
-/// The counter-clockwise axis-aligned rectangle `[lo, hi]`.
-pub fn rect(lo: DVec2, hi: DVec2) -> Vec<DVec2> {
-    vec![lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)]
+/// The counter-clockwise axis-aligned rectangle `[lo, hi]` (an array: the visibility step starts
+/// a polygon from it per visited face, without allocating).
+pub fn rect(lo: DVec2, hi: DVec2) -> [DVec2; 4] {
+    [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)]
 }
 
 /// Result of splitting a polygon by a line.
@@ -353,7 +354,7 @@ mod tests {
     use super::*;
 
     fn sq() -> Vec<DVec2> {
-        rect(DVec2::new(-1.0, -1.0), DVec2::new(1.0, 1.0))
+        rect(DVec2::new(-1.0, -1.0), DVec2::new(1.0, 1.0)).to_vec()
     }
 
     #[test]

@@ -218,8 +218,8 @@ pub fn raster_regions(
     let span = SpanPass::new(gpu, regions, width, height, options.check_coverage, false)?;
     let buffers = span.buffers(regions, &ids, &coverage);
     let t = gpu.run(&[span.pass(&buffers)])?;
-    let ids_v: Vec<u32> = ids.read();
-    let ids_v = ids_v[..pixels as usize].to_vec();
+    let mut ids_v: Vec<u32> = ids.read();
+    ids_v.truncate(pixels as usize);
     // The flat colour per pixel, gathered here from the leaf table: on llvmpipe a second store
     // per pixel in the span pass cost 2-5x the pass itself (see `raster_regions.comp`).
     let rgba8 = match shading {

@@ -55,7 +55,7 @@ pub(crate) struct Cuts {
 impl Cuts {
     /// One piece: the screen `[-1, 1]²`.
     pub fn new(threshold: f64) -> Cuts {
-        let polygon = crate::geometry::polygon::rect(DVec2::splat(-1.0), DVec2::splat(1.0));
+        let polygon = crate::geometry::polygon::rect(DVec2::splat(-1.0), DVec2::splat(1.0)).to_vec();
         let root = WorkPiece {
             area: area(&polygon),
             bbox: bbox(&polygon),

@@ -155,6 +155,7 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
             let mut constraints = cuts.constraints_of(w);
             stats.leaf_depth += constraints.len();
             constraints.retain(|&(l, s)| keeps_constraint(&cuts.lines.lines[l as usize], s, &bbox));
+            stats.leaf_constraints += constraints.len();
             let p = &mut cuts.pieces[w];
             pieces.push(Piece {
                 region: r,
@@ -178,7 +179,6 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     stats.refused_splits = cuts.refused.0;
     stats.refused_split_area = cuts.refused.1 / super::SCREEN_AREA;
     stats.lines = cuts.lines.len();
-    stats.leaf_constraints = pieces.iter().map(|p: &Piece| p.constraints.len()).sum();
     stats.piece_bytes = cuts.bytes + region_bytes;
     stats.total_ms = t0.elapsed().as_secs_f64() * 1e3;
     RegionTree { lines: cuts.lines.lines, regions, pieces, leaves, stats, params, cut_root, cut_nodes }
