@@ -4,6 +4,7 @@
 //! Every piece is a leaf of the BSP and records the `(line, side)` pairs on its way from the root,
 //! so coverage is exactly-once by construction: a point goes left or right at every node.
 
+use super::tables::keeps_constraint;
 use super::tree::{CutNode, LEAF};
 use crate::geometry::polygon::{area, bbox};
 use crate::geometry::{CutLine, LineTable};
@@ -94,6 +95,62 @@ impl Cuts {
             at = self.node_slot[n as usize];
         }
         out.reverse();
+        out
+    }
+
+    /// For every piece, the cuts from the root that pass near it (root first): the pairs of
+    /// [`Self::constraints_of`] that [`keeps_constraint`] keeps for the piece's bounding box.
+    ///
+    /// One walk down the BSP instead of one walk up per piece: a node's cut is tested against
+    /// the bounding box of its whole subtree, and a cut that box leaves clear is clear for every
+    /// smaller box below it (the line's least value on a smaller box is no lower, the rounding
+    /// allowance no larger), so it is dropped there once for all the pieces below. On a
+    /// 160k-triangle sphere that is 74 cuts per piece on the way up but 15 kept.
+    pub fn leaf_constraints(&self) -> Vec<Vec<(u32, bool)>> {
+        let empty = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        let mut node_box = vec![empty; self.nodes.len()];
+        let child_box = |r: u32, node_box: &[(DVec2, DVec2)]| {
+            if r & LEAF != 0 {
+                self.pieces[(r & !LEAF) as usize].bbox
+            } else {
+                node_box[r as usize]
+            }
+        };
+        // A child node is always made after its parent: fill the boxes bottom-up.
+        for i in (0..self.nodes.len()).rev() {
+            let [a, b] = self.nodes[i].children.map(|c| child_box(c, &node_box));
+            node_box[i] = (a.0.min(b.0), a.1.max(b.1));
+        }
+        let lines = &self.lines.lines;
+        let mut out = vec![Vec::new(); self.pieces.len()];
+        // The lists on the way down, stacked in `live`: an entry's parent list is
+        // `live[from..to]`, its own list is the kept part of that plus its own cut, appended at
+        // `to`. Depth first, whatever lies above `to` when an entry is taken belongs to entries
+        // already done, so it is dropped then.
+        let mut live: Vec<(u32, bool)> = Vec::new();
+        let mut work: Vec<(u32, usize, usize, Option<(u32, bool)>)> = vec![(self.root, 0, 0, None)];
+        while let Some((r, from, to, cut)) = work.pop() {
+            live.truncate(to);
+            let bbox = child_box(r, &node_box);
+            for k in from..to {
+                let c = live[k];
+                if keeps_constraint(&lines[c.0 as usize], c.1, &bbox) {
+                    live.push(c);
+                }
+            }
+            if let Some(c) = cut.filter(|c| keeps_constraint(&lines[c.0 as usize], c.1, &bbox)) {
+                live.push(c);
+            }
+            if r & LEAF != 0 {
+                out[(r & !LEAF) as usize] = live[to..].to_vec();
+                continue;
+            }
+            let n = &self.nodes[r as usize];
+            let end = live.len();
+            for side in [true, false] {
+                work.push((n.children[side as usize], to, end, Some((n.line, side))));
+            }
+        }
         out
     }
 

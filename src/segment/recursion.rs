@@ -6,7 +6,6 @@
 use super::beam::Beam;
 use super::cuts::Cuts;
 use super::stats::SegmentStats;
-use super::tables::keeps_constraint;
 use super::tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};
 use super::visibility::visible;
 use super::SegmentParams;
@@ -16,6 +15,7 @@ use crate::geometry::polygon::{bbox_union, centroid, inscribed_centre};
 use crate::geometry::{side, CutLine, WorldBsp};
 use crate::scene::Scene;
 use glam::DVec2;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// One visibility step still to do.
@@ -84,10 +84,6 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
                     (0.0, (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY))),
                     |(a, b), &p| (a + cuts.pieces[p].area, bbox_union(&b, &cuts.pieces[p].bbox)),
                 );
-                let (interior, confirmed) = interior_point(&cuts, &claim.pieces);
-                if !confirmed {
-                    stats.unconfirmed_interiors += 1;
-                }
                 if let Some(p) = task.parent {
                     regions[p].children.push(idx);
                 }
@@ -121,12 +117,22 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
                     pieces: Vec::new(),
                     area,
                     bbox,
-                    interior,
+                    interior: DVec2::ZERO,
                     children: Vec::new(),
                     parent: task.parent,
                 });
                 region_pieces.push(claim.pieces);
             }
+        }
+        // The level's interior points, in parallel: the regions of one level hold disjoint
+        // pieces, which no later task of the level cuts (a task cuts only its parent's pieces),
+        // and the next level has not started.
+        let made = regions.len() - n_regions..regions.len();
+        let points: Vec<(DVec2, bool)> =
+            made.clone().into_par_iter().map(|r| interior_point(&cuts, &region_pieces[r])).collect();
+        for (r, (interior, confirmed)) in made.zip(points) {
+            regions[r].interior = interior;
+            stats.unconfirmed_interiors += usize::from(!confirmed);
         }
         stats.regions_per_level.push(n_regions);
         stats.pieces_per_level.push(n_pieces);
@@ -141,6 +147,7 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     let mut leaves = Vec::new();
     let mut pieces = Vec::new();
     let mut final_of_work = vec![u32::MAX; cuts.pieces.len()];
+    let mut kept = cuts.leaf_constraints();
     for (r, wp) in region_pieces.iter().enumerate() {
         if !regions[r].is_leaf() {
             continue;
@@ -151,10 +158,8 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
             regions[r].pieces.push(pieces.len());
             // Each work piece ends in at most one leaf: move its polygon out. It keeps only the
             // cuts that pass near it (see `tables::SPAN_WINDOW`).
-            let bbox = cuts.pieces[w].bbox;
-            let mut constraints = cuts.constraints_of(w);
-            stats.leaf_depth += constraints.len();
-            constraints.retain(|&(l, s)| keeps_constraint(&cuts.lines.lines[l as usize], s, &bbox));
+            let constraints = std::mem::take(&mut kept[w]);
+            stats.leaf_depth += cuts.pieces[w].depth as usize;
             stats.leaf_constraints += constraints.len();
             let p = &mut cuts.pieces[w];
             pieces.push(Piece {
