@@ -5,6 +5,7 @@
 
 pub mod bench;
 pub mod bvh;
+pub mod closed_form;
 pub mod cpu;
 pub mod geometry;
 pub mod gpu;

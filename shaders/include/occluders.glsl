@@ -23,9 +23,9 @@ const float OCCLUDER_GRID = 32.0;    // occluders::GRID
 // The first pair of the cell of the sample being shaded, or WALK_BVH (set by shading_at).
 uint shading_pairs;
 
-// Selects the lists of piece `piece` at NDC point q for the shading that follows.
-void shading_at(uint piece, vec2 q) {
-    uvec4 info = occluder_pieces[piece];
+// Selects the lists of the piece whose `occluder_pieces` entry is `info` at NDC point q (for
+// passes that load the entry once for many pixels).
+void shading_at_info(uvec4 info, vec2 q) {
     ivec2 cell = clamp(ivec2(floor((q + 1.0) * (0.5 * OCCLUDER_GRID))), ivec2(0), ivec2(int(OCCLUDER_GRID) - 1));
     ivec2 c = cell - ivec2(info.y & 0xffffu, info.y >> 16);
     ivec2 n = ivec2(info.z & 0xffffu, info.z >> 16);
@@ -33,6 +33,11 @@ void shading_at(uint piece, vec2 q) {
     // if it were not.
     bool inside = all(greaterThanEqual(c, ivec2(0))) && all(lessThan(c, n));
     shading_pairs = inside ? info.x + uint(c.y * n.x + c.x) * info.w : WALK_BVH;
+}
+
+// Selects the lists of piece `piece` at NDC point q for the shading that follows.
+void shading_at(uint piece, vec2 q) {
+    shading_at_info(occluder_pieces[piece], q);
 }
 
 // Whether the segment p -> p + l (l = light - p) crosses the face of the shadow test at `at`

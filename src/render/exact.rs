@@ -8,8 +8,10 @@
 use super::layout::{gpu_origin, GpuFrame};
 use super::reference::SAMPLES_PER_BAND;
 use super::segmented::{GpuRegions, SpanPass};
-use super::walk::{traced_pieces, traced_rays, WalkPass, SPEC_TRACE_TAIL};
+use super::spans::{span_threads, JOBS_PER_ROW};
+use super::walk::{chunk_jobs_of, traced_pieces, traced_rays, WalkPass, SPEC_TRACE_TAIL};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
+use crate::closed_form;
 use crate::gpu::{Buffer, Gpu, Pass, PassTiming, SpecValue};
 use crate::occluders::{self, OccluderLists};
 use crate::scene::{Effects, Scene};
@@ -19,12 +21,25 @@ use std::time::Instant;
 /// Specialisation constant id of `shade_exact.comp`: write the shadow masks (for `exact-aa`).
 const SPEC_WRITE_MASKS: u32 = 13;
 
+/// Specialisation constant id of `shade_spans.comp`: the levels it unrolls.
+const SPEC_CF_LEVELS: u32 = 15;
+
+/// Pixel columns per job of `shade_spans.comp` (`CF_CHUNK` there, at most 32: a job keeps its
+/// shadow answers as bit masks): llvmpipe stops an invocation's loops after 65,535 iterations
+/// in all, and a job loops over the occluder lists of its levels and lights, their edges and
+/// its pixels (up to 6 x 4 lists of 32 faces).
+pub const CF_CHUNK: u32 = 16;
+
 /// The occluder lists of one segmentation, uploaded.
 pub struct GpuOccluders {
     /// The lists (kept for their statistics).
     pub lists: OccluderLists,
     /// CPU milliseconds spent building them.
     pub ms: f64,
+    /// The closed-form constants of the leaves (`closed_form`), for `exact` without AA.
+    pub forms: closed_form::Forms,
+    leaf_forms: Buffer,
+    form_data: Buffer,
     pieces: Buffer,
     pairs: Buffer,
     test_at: Buffer,
@@ -44,8 +59,12 @@ impl GpuOccluders {
         let start = Instant::now();
         let view = scene.camera.view(aspect);
         let lists = occluders::build(scene, tree, &view, &gscene.bvh, gpu_origin(scene), effects);
+        let forms = closed_form::build(scene, tree, &view, gpu_origin(scene), effects);
         let ms = start.elapsed().as_secs_f64() * 1e3;
         Ok(Self {
+            leaf_forms: gpu.upload("leaf forms", &forms.leaves)?,
+            form_data: gpu.upload("forms", &forms.forms)?,
+            forms,
             pieces: gpu.upload("occluder pieces", &lists.pieces)?,
             pairs: gpu.upload("occluder pairs", &lists.pairs)?,
             test_at: gpu.upload("occluder test offsets", &lists.test_at)?,
@@ -87,6 +106,9 @@ pub fn render_exact(
     effects: &Effects,
 ) -> Result<ExactImage, RenderError> {
     check_size(gpu, width, height, 16)?;
+    if closed_form::suits(scene) && aa.is_none() {
+        return render_closed_form(gpu, gscene, scene, regions, occluders, width, height, effects);
+    }
     let pixels = u64::from(width) * u64::from(height);
     let view = scene.camera.view(f64::from(width) / f64::from(height));
     let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
@@ -201,6 +223,112 @@ pub fn render_exact(
         supersampled,
         rays: RayCounts {
             primary: pixels + supersampled * u64::from(n * n),
+            reflection: u64::from(c[0]) + traced.reflection,
+            shadow: u64::from(c[1]) + traced.shadow,
+        },
+        traced,
+        passes: timings,
+    })
+}
+
+/// `exact` without anti-aliasing in closed form (`shade_spans.comp`, see `closed_form`): one
+/// pass writes every pixel's leaf slot and shades the leaves in closed form; the walk pass then
+/// shades the pieces the closed form leaves out and those with a shadow test left to the BVH,
+/// with the reference's per-level arithmetic and BVH shadow walk, and the tracer the traced
+/// leaves.
+#[allow(clippy::too_many_arguments)]
+fn render_closed_form(
+    gpu: &Gpu,
+    gscene: &GpuScene,
+    scene: &Scene,
+    regions: &GpuRegions,
+    occluders: &GpuOccluders,
+    width: u32,
+    height: u32,
+    effects: &Effects,
+) -> Result<ExactImage, RenderError> {
+    let pixels = u64::from(width) * u64::from(height);
+    let view = scene.camera.view(f64::from(width) / f64::from(height));
+    let tables = &regions.tables;
+    let forms = &occluders.forms;
+    // Pieces shaded per pixel by the walk pass: a shadow test left to the BVH, or a leaf the
+    // closed form does not suit.
+    let mut skip = vec![0u32; tables.pieces.len()];
+    for &p in &occluders.lists.walk_pieces {
+        skip[p as usize] = 1;
+    }
+    let fallback_leaf: std::collections::HashSet<u32> = forms.fallback.iter().copied().collect();
+    let walk_pieces: Vec<u32> = (0..tables.pieces.len() as u32)
+        .filter(|&p| skip[p as usize] != 0 || fallback_leaf.contains(&tables.pieces[p as usize].leaf))
+        .collect();
+    let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
+    let colors = gpu.buffer("colors", 16 * pixels)?;
+    let ids = gpu.buffer("ids", 4 * pixels)?;
+    let masks = gpu.buffer("shadow masks", 4 * pixels)?;
+    let counters = gpu.buffer("counters", 16)?;
+    let all: Vec<u32> = (0..tables.pieces.len() as u32).collect();
+    let jobs = chunk_jobs_of(&tables.pieces, &all, width, height, CF_CHUNK);
+    let job_count = jobs.len() as u32;
+    let jobs = gpu.upload("closed-form jobs", &jobs)?;
+    let piece_skip = gpu.upload("piece skip", &skip)?;
+    let mut spec = spec_constants(scene, effects);
+    let levels = effects.level.clamp(1, closed_form::MAX_LEVELS as u32);
+    spec.push((SPEC_CF_LEVELS, SpecValue::U32(levels)));
+    let shade = gpu.pipeline("shade_spans", &spec)?;
+    let shade_buffers = gscene.bind(
+        &frame,
+        &[
+            &regions.lines,
+            &regions.pieces,
+            &regions.constraints,
+            &jobs,
+            &occluders.leaf_forms,
+            &occluders.form_data,
+            &piece_skip,
+            &occluders.pieces,
+            &occluders.pairs,
+            &occluders.test_at,
+            &occluders.tests,
+            &colors,
+            &ids,
+            &counters,
+        ],
+    );
+    let push = [job_count, JOBS_PER_ROW];
+    let walk = WalkPass::new(gpu, scene, effects, tables, &walk_pieces, (width, height), false)?;
+    let walk_buffers = walk.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &counters));
+    let traced = traced_pieces(tables);
+    let traced_counters = gpu.buffer("traced counters", 16)?;
+    let tracer = WalkPass::new(gpu, scene, effects, tables, &traced, (width, height), true)?;
+    let tracer_buffers =
+        tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
+    let mut passes = vec![Pass {
+        name: "shade_spans",
+        pipeline: &shade,
+        buffers: &shade_buffers,
+        push: bytemuck::cast_slice(&push),
+        threads: span_threads(job_count),
+    }];
+    for (w, b) in [(&walk, &walk_buffers), (&tracer, &tracer_buffers)] {
+        if let (Some(w), Some(b)) = (w, b) {
+            passes.push(w.pass(b));
+        }
+    }
+    let timings = gpu.run(&passes)?;
+    let c: Vec<u32> = counters.read();
+    let colors: Vec<[f32; 4]> = colors.read();
+    let ids: Vec<u32> = ids.read();
+    let traced = if traced.is_empty() {
+        RayCounts::default()
+    } else {
+        traced_rays(tables, &ids[..pixels as usize], &traced_counters.read::<u32>())
+    };
+    Ok(ExactImage {
+        colors: colors[..pixels as usize].to_vec(),
+        ids: ids[..pixels as usize].to_vec(),
+        supersampled: 0,
+        rays: RayCounts {
+            primary: pixels,
             reflection: u64::from(c[0]) + traced.reflection,
             shadow: u64::from(c[1]) + traced.shadow,
         },

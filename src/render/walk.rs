@@ -33,7 +33,19 @@ pub const WALK_CHUNK: u32 = 16;
 /// [`WALK_CHUNK`] columns its box meets, as `[piece, row | chunk << 16]` (heights and chunk counts
 /// stay below 65536: the image size limits of `render`).
 pub fn walk_jobs_of(pieces: &[GpuPiece], walk: &[u32], width: u32, height: u32) -> Vec<[u32; 2]> {
-    let w = f64::from(width);
+    chunk_jobs_of(pieces, walk, width, height, WALK_CHUNK)
+}
+
+/// Jobs for the pieces `which`: one per pixel row and `chunk` columns that each piece's box meets
+/// (with a pixel of margin), as `[piece, row | chunk index << 16]`.
+pub fn chunk_jobs_of(
+    pieces: &[GpuPiece],
+    which: &[u32],
+    width: u32,
+    height: u32,
+    chunk: u32,
+) -> Vec<[u32; 2]> {
+    let (walk, w) = (which, f64::from(width));
     let mut jobs = Vec::new();
     for [p, row] in span_jobs_of(pieces, walk.iter().copied(), height) {
         let piece = &pieces[p as usize];
@@ -41,7 +53,7 @@ pub fn walk_jobs_of(pieces: &[GpuPiece], walk: &[u32], width: u32, height: u32) 
         let (x0, x1) = (f64::from(piece.bbox[0]), f64::from(piece.bbox[2]));
         let first = (((x0 + 1.0) * w * 0.5 - 0.5).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
         let last = (((x1 + 1.0) * w * 0.5 - 0.5).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
-        jobs.extend((first / WALK_CHUNK..=last / WALK_CHUNK).map(|c| [p, row | (c << 16)]));
+        jobs.extend((first / chunk..=last / chunk).map(|c| [p, row | (c << 16)]));
     }
     jobs
 }

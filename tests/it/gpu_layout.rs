@@ -155,7 +155,7 @@ fn occluder_tables_match_the_exact_shaders() {
     let want =
         [element(&lists.pieces), element(&lists.pairs), element(&lists.test_at), element(&lists.tests)];
     // The first binding of the four in each shader (see its layout declarations).
-    for (shader, first) in [("shade_exact", 11), ("aa_boundary", 16)] {
+    for (shader, first) in [("shade_exact", 11), ("aa_boundary", 16), ("shade_spans", 14)] {
         let info = ShaderInfo::reflect(shader, shader_spirv(shader).unwrap()).unwrap();
         for (k, size) in want.into_iter().enumerate() {
             let binding = first + k as u32;
@@ -170,5 +170,31 @@ fn occluder_tables_match_the_exact_shaders() {
                 b.min_size
             );
         }
+    }
+}
+
+/// The closed-form tables (`closed_form::Forms`: leaf forms, forms, then the per-piece skip
+/// flags) hold elements of exactly the Rust element's size in `shade_spans.comp`.
+#[test]
+fn closed_form_tables_match_the_span_shader() {
+    use beamseg::closed_form::Forms;
+    fn element<T>(_: &[T]) -> usize {
+        size_of::<T>()
+    }
+    let forms = Forms::default();
+    let info = ShaderInfo::reflect("shade_spans", shader_spirv("shade_spans").unwrap()).unwrap();
+    for (binding, size) in
+        [(11u32, element(&forms.leaves)), (12, element(&forms.forms)), (13, size_of::<u32>())]
+    {
+        let b = info
+            .bindings
+            .iter()
+            .find(|b| b.binding == binding)
+            .unwrap_or_else(|| panic!("shade_spans has no binding {binding}"));
+        assert_eq!(
+            b.min_size as usize, size,
+            "shade_spans binding {binding}: GLSL {} bytes vs Rust {size}",
+            b.min_size
+        );
     }
 }

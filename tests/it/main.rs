@@ -9,6 +9,7 @@ mod gpu_common;
 mod accuracy_modes;
 mod bench;
 mod cli;
+mod closed_form;
 mod effects;
 mod gltf_scenes;
 mod gpu_harness;
