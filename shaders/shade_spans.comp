@@ -9,6 +9,7 @@
 // this loads only the occluder pairs of shadow-casting lights (docs/lavapipe.md).
 // Leaves marked SKIP (traced leaves, and those the closed form does not suit) get only their ids
 // here: the walk passes shade them. So do pieces of `walk` (a shadow test left to the BVH).
+// With WRITE_MASKS it also writes the shadow masks that exact-aa's edge pass reads.
 layout(local_size_x = 64) in;
 
 #include "cut.glsl"
@@ -28,6 +29,7 @@ layout(std430, set = 0, binding = 17) readonly buffer OccluderTests { vec4 occlu
 layout(std430, set = 0, binding = 18) writeonly buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 19) writeonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 20) buffer Counters { uint counters[]; };  // reflection, shadow
+layout(std430, set = 0, binding = 21) writeonly buffer Masks { uint masks[]; };
 
 layout(push_constant) uniform Push {
     uint job_count;
@@ -48,6 +50,8 @@ const uint ENDS_IN_BACKGROUND = 1u;  // closed_form::ENDS_IN_BACKGROUND
 const uint SKIP = 2u;                // closed_form::SKIP
 // Levels unrolled: min(max level, CF_MAX_LEVELS), so shallow scenes pay for their own depth.
 layout(constant_id = 15) const uint CF_LEVELS = 6u;
+// Writes the shadow masks (for exact-aa, whose edge pass reads them), as shade_local sets them.
+layout(constant_id = 13) const bool WRITE_MASKS = false;
 
 // The world point (GPU coordinates) of pixel column i of `row` on level k's face.
 #define WORLD_AT(k, d) vec3(dot(cf[(k) * CF_SLOTS + 1u], vec4((d) * (cf[(k) * CF_SLOTS].w / dot(cf[(k) * CF_SLOTS].xyz, (d))), 1.0)), \
@@ -174,6 +178,7 @@ void main() {
             uint bit = 1u << uint(i - a);
             vec3 color = vec3(0.0);
             vec3 weight = vec3(1.0);
+            uint shadow_mask = 0u;
             for (uint k = 0u; k < CF_LEVELS; ++k) {
                 if (k < hits) {
                     vec4 plane = cf[k * CF_SLOTS];
@@ -196,6 +201,7 @@ void main() {
                                 shadow_rays += 1u;
                             }
                             if ((blocked[k * CF_MAX_LIGHTS + j] & bit) != 0u) {
+                                shadow_mask |= 1u << ((j + (k + 1u) * 5u) & 31u);
                                 continue;
                             }
                             c += cf[k * CF_SLOTS + 7u + 2u * j].rgb * (cosine / dist2);
@@ -220,6 +226,9 @@ void main() {
             }
             colors[base + uint(i)] = vec4(color, 1.0);
             ids[base + uint(i)] = slot;
+            if (WRITE_MASKS) {
+                masks[base + uint(i)] = shadow_mask;
+            }
         }
         a = b;
     }

@@ -19,7 +19,8 @@
 //! - unfolded distances over `MAX_UNFOLDED` scene extents (a long corridor of mirrors), where
 //!   the `f32` rounding of `P'_k` grows with the distance, not with the last bounce.
 //!
-//! Scenes with more than [`MAX_LIGHTS`] lights do not use this pass at all (`render::exact`).
+//! Scenes with more than [`MAX_LIGHTS`] lights, or with small pieces ([`suits`]), do not use this
+//! pass at all (`render::exact`).
 //! Traced leaves are left to the tracer, whose pass shades their pixels.
 
 use crate::cpu::{BACKGROUND, TRACED};
@@ -39,10 +40,19 @@ pub const MIN_COS: f64 = 1e-3;
 /// Largest unfolded distance, in scene extents, for the closed form.
 pub const MAX_UNFOLDED: f64 = 100.0;
 
-/// Whether `exact` (without AA) takes the closed-form pass for `scene`: at most [`MAX_LIGHTS`]
-/// lights.
-pub fn suits(scene: &Scene) -> bool {
-    scene.lights.len() <= MAX_LIGHTS
+/// Fewest pixels per leaf piece, on average, for the closed-form route (see [`suits`]).
+pub const MIN_PIXELS_PER_PIECE: f64 = 2048.0;
+
+/// Whether `exact` takes the closed-form pass for `scene` segmented into `pieces` leaf pieces, at
+/// `pixels` pixels: at most [`MAX_LIGHTS`] lights, and pieces of at least
+/// [`MIN_PIXELS_PER_PIECE`] pixels on average. A job costs its span search and the loads of its
+/// leaf's constants and lists whatever its length, and every pixel pays for all the levels the
+/// pass unrolls, so small pieces favour the per-pixel pass. Measured in one run at 1024² (ms,
+/// per-pixel route → closed form): concave-mirror 160 → 73, corner-reflector 187 → 91,
+/// diffuse-only 154 → 84 (44 pieces and fewer than 1,000), but boxes-40 (955 pieces, two shadow
+/// lights) 321 → 381, and the 10k-triangle sphere (26,743 pieces) 1,000 → 1,842.
+pub fn suits(scene: &Scene, pieces: usize, pixels: u64) -> bool {
+    scene.lights.len() <= MAX_LIGHTS && pixels as f64 >= MIN_PIXELS_PER_PIECE * pieces.max(1) as f64
 }
 
 /// `vec4`s per level in [`Forms::forms`] for `lights` lights.

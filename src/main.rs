@@ -222,6 +222,11 @@ struct RenderArgs {
     /// default such renders trace, and say so on stderr and in the stats' `fallback`).
     #[arg(long)]
     no_fallback: bool,
+    /// How `exact` and `exact-aa` shade: `auto` takes the closed-form span pass where the pieces
+    /// are large (at least 2,048 pixels on average) and the scene has at most 4 lights, else the
+    /// per-pixel pass.
+    #[arg(long, value_enum, default_value = "auto")]
+    exact_route: beamseg::render::renderer::ExactRoute,
     /// Most pieces a segmentation may make (its memory: up to about 3 KB a piece); past it the
     /// deeper mirror levels are not segmented and the render traces every pixel instead.
     #[arg(long, default_value_t = beamseg::segment::DEFAULT_MAX_PIECES)]
@@ -527,6 +532,7 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
                     check_coverage: args.check_coverage,
                     aa: args.aa,
                     allow_fallback: !args.no_fallback && !args.check_coverage,
+                    exact_route: args.exact_route,
                 },
             )
             .with_context(|| format!("rendering {} at {width}x{height}", args.scene.display()))?;
@@ -580,7 +586,12 @@ fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
         let mut comparison = None;
         if args.compare_reference && mode.ground_truth() != mode {
             let truth = mode.ground_truth();
-            let opts = RenderOptions { check_coverage: false, aa: args.aa, allow_fallback: false };
+            let opts = RenderOptions {
+                check_coverage: false,
+                aa: args.aa,
+                allow_fallback: false,
+                exact_route: args.exact_route,
+            };
             let r = renderer.render(truth, width, height, &opts).with_context(|| {
                 format!("rendering {} at {width}x{height} for --compare-reference", truth.name())
             })?;

@@ -180,7 +180,12 @@ fn render_once(
 ) -> Result<Output, RenderError> {
     let mut r = Renderer::new(gpu, scene, effects.clone())?;
     r.set_floor(min_piece_px, None);
-    r.render(mode, size.0, size.1, &RenderOptions { check_coverage: false, aa, allow_fallback: true })
+    r.render(
+        mode,
+        size.0,
+        size.1,
+        &RenderOptions { check_coverage: false, aa, allow_fallback: true, ..RenderOptions::default() },
+    )
 }
 
 /// Runs the benchmark; `progress` is called after every render with a short description.

@@ -92,7 +92,27 @@ pub struct ExactImage {
     pub passes: Vec<PassTiming>,
 }
 
+/// How `exact` shades its pixels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum ExactRoute {
+    /// The closed form where the pieces are large enough and the scene has at most 4 lights, else
+    /// per pixel.
+    #[default]
+    Auto,
+    /// The closed-form span pass (`shade_spans.comp`) for every scene of at most 4 lights.
+    ClosedForm,
+    /// The span pass of piece ids, then `shade_exact.comp` over every pixel.
+    PerPixel,
+}
+
 /// Shades every pixel along its leaf's path; with `aa = Some(n)`, supersamples edge pixels n x n.
+///
+/// Scenes that [`closed_form::suits`] take the closed-form route: one span pass
+/// (`shade_spans.comp`) writes every pixel's leaf slot and shades the leaves in closed form, and
+/// the walk pass shades the pieces it leaves out (see `closed_form`) with the reference's
+/// per-level arithmetic. The others take the per-pixel route: the span pass writes piece ids and
+/// `shade_exact.comp` shades every pixel. Either way the walk pass then reshades the pieces with a
+/// shadow test left to the BVH, the tracer the traced leaves, and `exact-aa` supersamples edges.
 #[allow(clippy::too_many_arguments)]
 pub fn render_exact(
     gpu: &Gpu,
@@ -100,30 +120,36 @@ pub fn render_exact(
     scene: &Scene,
     regions: &GpuRegions,
     occluders: &GpuOccluders,
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
     aa: Option<u32>,
     effects: &Effects,
+    route: ExactRoute,
 ) -> Result<ExactImage, RenderError> {
     check_size(gpu, width, height, 16)?;
-    if closed_form::suits(scene) && aa.is_none() {
-        return render_closed_form(gpu, gscene, scene, regions, occluders, width, height, effects);
-    }
     let pixels = u64::from(width) * u64::from(height);
+    let closed = scene.lights.len() <= closed_form::MAX_LIGHTS
+        && match route {
+            ExactRoute::Auto => closed_form::suits(scene, regions.tables.pieces.len(), pixels),
+            ExactRoute::ClosedForm => true,
+            ExactRoute::PerPixel => false,
+        };
     let view = scene.camera.view(f64::from(width) / f64::from(height));
+    let tables = &regions.tables;
     let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
-    let piece_ids = gpu.buffer("piece ids", 4 * pixels)?;
+    let piece_ids = gpu.buffer("piece ids", if closed { 0 } else { 4 * pixels })?;
     let unused = gpu.buffer("unused", 0)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
     let masks = gpu.buffer("shadow masks", 4 * pixels)?;
     let counters = gpu.buffer("counters", 16)?;
-    let span = SpanPass::new(gpu, regions, width, height, false, true)?;
-    let span_buffers = span.buffers(regions, &piece_ids, &unused);
     let spec = spec_constants(scene, effects);
-    let mut exact_spec = spec.clone();
-    exact_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
-    let exact = gpu.pipeline("shade_exact", &exact_spec)?;
+    let mut shade_spec = spec.clone();
+    shade_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
+
+    // The per-pixel route: span pass (piece ids), then shade_exact.
+    let span = if closed { None } else { Some(SpanPass::new(gpu, regions, width, height, false, true)?) };
+    let span_buffers = span.as_ref().map(|s| s.buffers(regions, &piece_ids, &unused));
+    let exact = if closed { None } else { Some(gpu.pipeline("shade_exact", &shade_spec)?) };
     let exact_buffers = gscene.bind(
         &frame,
         &[
@@ -141,25 +167,85 @@ pub fn render_exact(
             &counters,
         ],
     );
-    let tables = &regions.tables;
-    let walk =
-        WalkPass::new(gpu, scene, effects, tables, &occluders.lists.walk_pieces, (width, height), false)?;
+
+    // The closed-form route: one span pass that writes ids and shades; pieces it leaves out go to
+    // the walk pass with those of a shadow test left to the BVH.
+    let mut skip = vec![0u32; if closed { tables.pieces.len() } else { 0 }];
+    let mut walk_pieces = occluders.lists.walk_pieces.clone();
+    if closed {
+        for &p in &walk_pieces {
+            skip[p as usize] = 1;
+        }
+        let fallback: std::collections::HashSet<u32> = occluders.forms.fallback.iter().copied().collect();
+        walk_pieces = (0..tables.pieces.len() as u32)
+            .filter(|&p| skip[p as usize] != 0 || fallback.contains(&tables.pieces[p as usize].leaf))
+            .collect();
+    }
+    let jobs = if closed {
+        let all: Vec<u32> = (0..tables.pieces.len() as u32).collect();
+        chunk_jobs_of(&tables.pieces, &all, width, height, CF_CHUNK)
+    } else {
+        Vec::new()
+    };
+    let push_spans = [jobs.len() as u32, JOBS_PER_ROW];
+    let jobs_buffer = gpu.upload("closed-form jobs", &jobs)?;
+    let piece_skip = gpu.upload("piece skip", &skip)?;
+    let spans = if closed {
+        let mut spec = shade_spec.clone();
+        let levels = effects.level.clamp(1, closed_form::MAX_LEVELS as u32);
+        spec.push((SPEC_CF_LEVELS, SpecValue::U32(levels)));
+        Some(gpu.pipeline("shade_spans", &spec)?)
+    } else {
+        None
+    };
+    let spans_buffers = gscene.bind(
+        &frame,
+        &[
+            &regions.lines,
+            &regions.pieces,
+            &regions.constraints,
+            &jobs_buffer,
+            &occluders.leaf_forms,
+            &occluders.form_data,
+            &piece_skip,
+            &occluders.pieces,
+            &occluders.pairs,
+            &occluders.test_at,
+            &occluders.tests,
+            &colors,
+            &ids,
+            &counters,
+            &masks,
+        ],
+    );
+
+    let walk = WalkPass::new(gpu, scene, effects, tables, &walk_pieces, (width, height), false)?;
     let walk_buffers = walk.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &counters));
     let traced = traced_pieces(tables);
     let traced_counters = gpu.buffer("traced counters", 16)?;
     let tracer = WalkPass::new(gpu, scene, effects, tables, &traced, (width, height), true)?;
     let tracer_buffers =
         tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
-    let mut passes = vec![
-        span.pass(&span_buffers),
-        Pass {
+    let mut passes = Vec::new();
+    if let (Some(span), Some(b), Some(exact)) = (&span, &span_buffers, &exact) {
+        passes.push(span.pass(b));
+        passes.push(Pass {
             name: "shade_exact",
-            pipeline: &exact,
+            pipeline: exact,
             buffers: &exact_buffers,
             push: &[],
             threads: [width, height, 1],
-        },
-    ];
+        });
+    }
+    if let Some(p) = &spans {
+        passes.push(Pass {
+            name: "shade_spans",
+            pipeline: p,
+            buffers: &spans_buffers,
+            push: bytemuck::cast_slice(&push_spans),
+            threads: span_threads(push_spans[0]),
+        });
+    }
     for (w, b) in [(&walk, &walk_buffers), (&tracer, &tracer_buffers)] {
         if let (Some(w), Some(b)) = (w, b) {
             passes.push(w.pass(b));
@@ -223,112 +309,6 @@ pub fn render_exact(
         supersampled,
         rays: RayCounts {
             primary: pixels + supersampled * u64::from(n * n),
-            reflection: u64::from(c[0]) + traced.reflection,
-            shadow: u64::from(c[1]) + traced.shadow,
-        },
-        traced,
-        passes: timings,
-    })
-}
-
-/// `exact` without anti-aliasing in closed form (`shade_spans.comp`, see `closed_form`): one
-/// pass writes every pixel's leaf slot and shades the leaves in closed form; the walk pass then
-/// shades the pieces the closed form leaves out and those with a shadow test left to the BVH,
-/// with the reference's per-level arithmetic and BVH shadow walk, and the tracer the traced
-/// leaves.
-#[allow(clippy::too_many_arguments)]
-fn render_closed_form(
-    gpu: &Gpu,
-    gscene: &GpuScene,
-    scene: &Scene,
-    regions: &GpuRegions,
-    occluders: &GpuOccluders,
-    width: u32,
-    height: u32,
-    effects: &Effects,
-) -> Result<ExactImage, RenderError> {
-    let pixels = u64::from(width) * u64::from(height);
-    let view = scene.camera.view(f64::from(width) / f64::from(height));
-    let tables = &regions.tables;
-    let forms = &occluders.forms;
-    // Pieces shaded per pixel by the walk pass: a shadow test left to the BVH, or a leaf the
-    // closed form does not suit.
-    let mut skip = vec![0u32; tables.pieces.len()];
-    for &p in &occluders.lists.walk_pieces {
-        skip[p as usize] = 1;
-    }
-    let fallback_leaf: std::collections::HashSet<u32> = forms.fallback.iter().copied().collect();
-    let walk_pieces: Vec<u32> = (0..tables.pieces.len() as u32)
-        .filter(|&p| skip[p as usize] != 0 || fallback_leaf.contains(&tables.pieces[p as usize].leaf))
-        .collect();
-    let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
-    let colors = gpu.buffer("colors", 16 * pixels)?;
-    let ids = gpu.buffer("ids", 4 * pixels)?;
-    let masks = gpu.buffer("shadow masks", 4 * pixels)?;
-    let counters = gpu.buffer("counters", 16)?;
-    let all: Vec<u32> = (0..tables.pieces.len() as u32).collect();
-    let jobs = chunk_jobs_of(&tables.pieces, &all, width, height, CF_CHUNK);
-    let job_count = jobs.len() as u32;
-    let jobs = gpu.upload("closed-form jobs", &jobs)?;
-    let piece_skip = gpu.upload("piece skip", &skip)?;
-    let mut spec = spec_constants(scene, effects);
-    let levels = effects.level.clamp(1, closed_form::MAX_LEVELS as u32);
-    spec.push((SPEC_CF_LEVELS, SpecValue::U32(levels)));
-    let shade = gpu.pipeline("shade_spans", &spec)?;
-    let shade_buffers = gscene.bind(
-        &frame,
-        &[
-            &regions.lines,
-            &regions.pieces,
-            &regions.constraints,
-            &jobs,
-            &occluders.leaf_forms,
-            &occluders.form_data,
-            &piece_skip,
-            &occluders.pieces,
-            &occluders.pairs,
-            &occluders.test_at,
-            &occluders.tests,
-            &colors,
-            &ids,
-            &counters,
-        ],
-    );
-    let push = [job_count, JOBS_PER_ROW];
-    let walk = WalkPass::new(gpu, scene, effects, tables, &walk_pieces, (width, height), false)?;
-    let walk_buffers = walk.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &counters));
-    let traced = traced_pieces(tables);
-    let traced_counters = gpu.buffer("traced counters", 16)?;
-    let tracer = WalkPass::new(gpu, scene, effects, tables, &traced, (width, height), true)?;
-    let tracer_buffers =
-        tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
-    let mut passes = vec![Pass {
-        name: "shade_spans",
-        pipeline: &shade,
-        buffers: &shade_buffers,
-        push: bytemuck::cast_slice(&push),
-        threads: span_threads(job_count),
-    }];
-    for (w, b) in [(&walk, &walk_buffers), (&tracer, &tracer_buffers)] {
-        if let (Some(w), Some(b)) = (w, b) {
-            passes.push(w.pass(b));
-        }
-    }
-    let timings = gpu.run(&passes)?;
-    let c: Vec<u32> = counters.read();
-    let colors: Vec<[f32; 4]> = colors.read();
-    let ids: Vec<u32> = ids.read();
-    let traced = if traced.is_empty() {
-        RayCounts::default()
-    } else {
-        traced_rays(tables, &ids[..pixels as usize], &traced_counters.read::<u32>())
-    };
-    Ok(ExactImage {
-        colors: colors[..pixels as usize].to_vec(),
-        ids: ids[..pixels as usize].to_vec(),
-        supersampled: 0,
-        rays: RayCounts {
-            primary: pixels,
             reflection: u64::from(c[0]) + traced.reflection,
             shadow: u64::from(c[1]) + traced.shadow,
         },

@@ -2,6 +2,7 @@
 //! segmentation with its uploaded tables and shaded leaves, so that rendering several sizes (or
 //! several modes) segments and shades only once.
 
+pub use super::exact::ExactRoute;
 use super::exact::{render_exact, GpuOccluders};
 use super::image::to_srgb8;
 use super::interp::render_interp;
@@ -47,11 +48,13 @@ pub struct RenderOptions {
     /// Let a segmented mode trace every pixel instead where segmenting would cost more than it
     /// saves (see [`trace_fallback`]); off in tests that check the segmented passes themselves.
     pub allow_fallback: bool,
+    /// How `exact` and `exact-aa` shade (see [`ExactRoute`]).
+    pub exact_route: ExactRoute,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        Self { check_coverage: false, aa: 4, allow_fallback: true }
+        Self { check_coverage: false, aa: 4, allow_fallback: true, exact_route: ExactRoute::Auto }
     }
 }
 
@@ -453,8 +456,17 @@ impl<'a> Renderer<'a> {
                 }
                 let occluders = seg.occluders.as_ref().expect("built just above");
                 stats.occluders = Some(occluders.lists.stats);
-                let r =
-                    render_exact(gpu, gscene, scene, &seg.regions, occluders, width, height, aa, &effects)?;
+                let r = render_exact(
+                    gpu,
+                    gscene,
+                    scene,
+                    &seg.regions,
+                    occluders,
+                    (width, height),
+                    aa,
+                    &effects,
+                    options.exact_route,
+                )?;
                 stats.traced_rays = r.traced;
                 shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
             } else {

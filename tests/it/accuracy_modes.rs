@@ -3,7 +3,7 @@
 use crate::gpu_common;
 
 use beamseg::render::image::to_srgb8;
-use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
+use beamseg::render::renderer::{ExactRoute, Mode, RenderOptions, Renderer};
 use beamseg::scene::Effects;
 use gpu_common::{shipped_scenes, with_gpu};
 
@@ -27,7 +27,9 @@ pub fn psnr(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
 }
 
 /// On every shipped scene at 256x256 and levels 1 to 4, `exact` (shading along each region's
-/// known path) equals `reference` within 1/255 on at least 99.9% of pixels.
+/// known path) equals `reference` within 1/255 on at least 99.9% of pixels, by either route: the
+/// closed-form span pass and the per-pixel pass (at this size `auto` would take the per-pixel
+/// pass almost everywhere), and both give every pixel the same leaf id.
 #[test]
 fn exact_equals_reference() {
     const W: u32 = 256;
@@ -35,14 +37,23 @@ fn exact_equals_reference() {
         for (name, scene) in shipped_scenes() {
             for level in 1..=4 {
                 let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, level)).unwrap();
-                let opts = RenderOptions::default();
-                let exact = r.render(Mode::Exact, W, W, &opts).unwrap();
-                let reference = r.render(Mode::Reference, W, W, &opts).unwrap();
-                let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
-                let n = (W * W) as usize;
-                let off = (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).count();
-                assert!(exact.colors.iter().flatten().all(|v| v.is_finite()), "{name}: NaN in exact");
-                assert!(off * 1000 <= n, "{name} level {level}: exact differs from reference by more than 1/255 at {off} of {n} pixels");
+                let reference = r.render(Mode::Reference, W, W, &RenderOptions::default()).unwrap();
+                let mut ids = Vec::new();
+                for route in [ExactRoute::ClosedForm, ExactRoute::PerPixel] {
+                    let opts = RenderOptions { exact_route: route, ..RenderOptions::default() };
+                    let exact = r.render(Mode::Exact, W, W, &opts).unwrap();
+                    let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
+                    let n = (W * W) as usize;
+                    let off =
+                        (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).count();
+                    assert!(
+                        exact.colors.iter().flatten().all(|v| v.is_finite()),
+                        "{name}: NaN in exact ({route:?})"
+                    );
+                    assert!(off * 1000 <= n, "{name} level {level}, {route:?}: exact differs from reference by more than 1/255 at {off} of {n} pixels");
+                    ids.push(exact.ids.clone());
+                }
+                assert!(ids[0] == ids[1], "{name} level {level}: the two routes give different leaf ids");
             }
         }
     });
@@ -57,11 +68,14 @@ fn exact_aa_is_within_40_db_of_reference_aa() {
         for (name, scene) in shipped_scenes() {
             let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, scene.settings.max_level)).unwrap();
             let opts = RenderOptions { aa: 4, ..RenderOptions::default() };
-            let aa = r.render(Mode::ExactAa, W, W, &opts).unwrap();
             let truth = r.render(Mode::ReferenceAa, W, W, &opts).unwrap();
-            let p = psnr(&aa.colors, &truth.colors);
-            eprintln!("{name}: exact-aa vs reference-aa {p:.1} dB");
-            assert!(p >= 40.0, "{name}: exact-aa is only {p:.1} dB from reference-aa");
+            for route in [ExactRoute::ClosedForm, ExactRoute::PerPixel] {
+                let aa =
+                    r.render(Mode::ExactAa, W, W, &RenderOptions { exact_route: route, ..opts }).unwrap();
+                let p = psnr(&aa.colors, &truth.colors);
+                eprintln!("{name}: exact-aa ({route:?}) vs reference-aa {p:.1} dB");
+                assert!(p >= 40.0, "{name}: exact-aa ({route:?}) is only {p:.1} dB from reference-aa");
+            }
         }
     });
 }

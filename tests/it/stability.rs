@@ -26,7 +26,7 @@ use beamseg::geometry::pixel_centre_f32;
 use beamseg::gpu::Gpu;
 use beamseg::meshgen::{self, Shape};
 use beamseg::render::image::to_srgb8;
-use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
+use beamseg::render::renderer::{ExactRoute, Mode, RenderOptions, Renderer};
 use beamseg::render::segmented::{shade_leaves, GpuRegions};
 use beamseg::render::GpuScene;
 use beamseg::scene::{load_scene, parse_scene, Effects, FaceId, Scene};
@@ -244,11 +244,21 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
     let level_used = effects.level;
     let mut r =
         Renderer::new(gpu, scene, effects.clone()).unwrap_or_else(|e| panic!("{name}: renderer: {e}"));
-    let flat_opts = RenderOptions { check_coverage: true, aa: 4, allow_fallback: false };
+    let flat_opts =
+        RenderOptions { check_coverage: true, aa: 4, allow_fallback: false, ..RenderOptions::default() };
     let flat = r.render(Mode::Flat, W, H, &flat_opts).unwrap_or_else(|e| panic!("{name}: flat: {e}"));
     let exact = r
         .render(Mode::Exact, W, H, &RenderOptions { allow_fallback: false, ..RenderOptions::default() })
         .unwrap_or_else(|e| panic!("{name}: exact: {e}"));
+    // The closed-form route, which `auto` leaves to larger images.
+    let closed_opts = RenderOptions {
+        allow_fallback: false,
+        exact_route: ExactRoute::ClosedForm,
+        ..RenderOptions::default()
+    };
+    let closed = r
+        .render(Mode::Exact, W, H, &closed_opts)
+        .unwrap_or_else(|e| panic!("{name}: exact (closed form): {e}"));
     let reference = r
         .render(Mode::Reference, W, H, &RenderOptions::default())
         .unwrap_or_else(|e| panic!("{name}: reference: {e}"));
@@ -373,6 +383,24 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
             100.0 * MIN_PATH_AGREEMENT,
             far.len()
         ));
+    }
+
+    // The closed-form route against reference, and its ids against the per-pixel route's.
+    {
+        let (a, b) = (to_srgb8(&closed.colors), to_srgb8(&reference.colors));
+        let off = (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).count();
+        let matched = 1.0 - off as f64 / n as f64;
+        if matched < MIN_EXACT_MATCH || non_finite(&closed.colors) > 0 {
+            failures.push(format!(
+                "exact in closed form is within 1/255 of reference on only {:.4}% of pixels (want >= {:.1}%), {} NaN",
+                100.0 * matched,
+                100.0 * MIN_EXACT_MATCH,
+                non_finite(&closed.colors)
+            ));
+        }
+        if closed.ids != exact.ids {
+            failures.push("the closed-form and per-pixel routes of exact give different leaf ids".into());
+        }
     }
 
     // Exact against reference, 8-bit sRGB.
@@ -1012,7 +1040,17 @@ fn case12a_ten_thousand_face_mesh_time_and_memory() {
         let t0 = Instant::now();
         let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).expect("renderer");
         let flat = r
-            .render(Mode::Flat, W, H, &RenderOptions { check_coverage: true, aa: 4, allow_fallback: false })
+            .render(
+                Mode::Flat,
+                W,
+                H,
+                &RenderOptions {
+                    check_coverage: true,
+                    aa: 4,
+                    allow_fallback: false,
+                    ..RenderOptions::default()
+                },
+            )
             .expect("flat render");
         let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
         let tree = r.tree(1.0).expect("tree");
