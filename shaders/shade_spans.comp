@@ -39,10 +39,12 @@ layout(push_constant) uniform Push {
 #include "spans.glsl"
 #include "occluders.glsl"
 
-// Columns per job (render::exact::CF_CHUNK), at most 32 (a job's shadow answers are bit masks).
-// llvmpipe ends an invocation's loops after 65,535 iterations of all its loops together, so one
-// job must not loop over a whole row of pixels times their occluder lists and edges.
-const int CF_CHUNK = 16;
+// Columns per job (render::exact::cf_chunk): llvmpipe ends an invocation's loops after 65,535
+// iterations of all its loops together, so a job must not loop over a whole row of pixels times
+// their occluder lists and edges: 16 columns with shadow lists, 64 without.
+layout(constant_id = 16) const int CF_CHUNK = 16;
+// Longest run of pixels whose shadow answers are kept as the bits of one uint.
+const int CF_RUN = 32;
 const uint CF_MAX_LEVELS = 6u;  // closed_form::MAX_LEVELS
 const uint CF_MAX_LIGHTS = 4u;  // closed_form::MAX_LIGHTS
 const uint CF_SLOTS = 6u + 2u * CF_MAX_LIGHTS;
@@ -97,8 +99,15 @@ void main() {
     // them in registers).
     vec4 cf[CF_MAX_LEVELS * CF_SLOTS];
     for (uint k = 0u; k < CF_LEVELS; ++k) {
-        for (uint s = 0u; s < CF_SLOTS; ++s) {
-            cf[k * CF_SLOTS + s] = k < hits && s < stride ? forms[form.x + k * stride + s] : vec4(0.0);
+        uint at = form.x + k * stride;
+        bool used = k < hits;
+        for (uint s = 0u; s < 6u; ++s) {
+            cf[k * CF_SLOTS + s] = used ? forms[at + s] : vec4(0.0);
+        }
+        // Only the scene's lights (a loop over LIGHT_COUNT unrolls to it).
+        for (uint j = 0u; j < LIGHT_COUNT; ++j) {
+            cf[k * CF_SLOTS + 6u + 2u * j] = used ? forms[at + 6u + 2u * j] : vec4(0.0);
+            cf[k * CF_SLOTS + 7u + 2u * j] = used ? forms[at + 7u + 2u * j] : vec4(0.0);
         }
     }
     uvec4 occ = occluder_pieces[p];
@@ -110,7 +119,7 @@ void main() {
         shading_at_info(occ, pixel_ndc(uvec2(uint(a), uint(row))));
         uint cell = shading_pairs;
         int b = a + 1;
-        while (b < hi) {
+        while (b < hi && b - a < CF_RUN) {
             shading_at_info(occ, pixel_ndc(uvec2(uint(b), uint(row))));
             if (shading_pairs != cell) {
                 break;
@@ -136,7 +145,7 @@ void main() {
                     } else if (pair.y != 0u && pair.y != WALK_BVH) {
                         tested |= 1u << (k * CF_MAX_LIGHTS + j);
                         // The run's world points on this level's face, once for all its tests.
-                        vec3 wp[CF_CHUNK];
+                        vec3 wp[CF_RUN];
                         for (int i = a; i < b; ++i) {
                             vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
                             wp[i - a] = WORLD_AT(k, d);

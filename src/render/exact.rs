@@ -24,11 +24,19 @@ const SPEC_WRITE_MASKS: u32 = 13;
 /// Specialisation constant id of `shade_spans.comp`: the levels it unrolls.
 const SPEC_CF_LEVELS: u32 = 15;
 
-/// Pixel columns per job of `shade_spans.comp` (`CF_CHUNK` there, at most 32: a job keeps its
-/// shadow answers as bit masks): llvmpipe stops an invocation's loops after 65,535 iterations
-/// in all, and a job loops over the occluder lists of its levels and lights, their edges and
-/// its pixels (up to 6 x 4 lists of 32 faces).
-pub const CF_CHUNK: u32 = 16;
+/// Specialisation constant id of `shade_spans.comp`: its columns per job.
+const SPEC_CF_CHUNK: u32 = 16;
+
+/// Pixel columns per job of `shade_spans.comp`: llvmpipe stops an invocation's loops after 65,535
+/// iterations in all, and with shadow lists a job loops over the lists of its levels and lights,
+/// their edges and its pixels (up to 6 x 4 lists of 32 faces), so 16 columns then; 64 without.
+pub fn cf_chunk(shadow_lists: bool) -> u32 {
+    if shadow_lists {
+        16
+    } else {
+        64
+    }
+}
 
 /// The occluder lists of one segmentation, uploaded.
 pub struct GpuOccluders {
@@ -181,9 +189,10 @@ pub fn render_exact(
             .filter(|&p| skip[p as usize] != 0 || fallback.contains(&tables.pieces[p as usize].leaf))
             .collect();
     }
+    let chunk = cf_chunk(!occluders.lists.pairs.is_empty());
     let jobs = if closed {
         let all: Vec<u32> = (0..tables.pieces.len() as u32).collect();
-        chunk_jobs_of(&tables.pieces, &all, width, height, CF_CHUNK)
+        chunk_jobs_of(&tables.pieces, &all, width, height, chunk)
     } else {
         Vec::new()
     };
@@ -194,6 +203,7 @@ pub fn render_exact(
         let mut spec = shade_spec.clone();
         let levels = effects.level.clamp(1, closed_form::MAX_LEVELS as u32);
         spec.push((SPEC_CF_LEVELS, SpecValue::U32(levels)));
+        spec.push((SPEC_CF_CHUNK, SpecValue::U32(chunk)));
         Some(gpu.pipeline("shade_spans", &spec)?)
     } else {
         None
