@@ -14,7 +14,7 @@
 //! **Where it is not used** ([`Forms::fallback`], shaded per pixel with the per-level arithmetic
 //! of the reference by the walk pass instead):
 //! - paths of more than [`MAX_LEVELS`] faces (the shader keeps a leaf's constants in registers);
-//! - grazing levels: `|n'_k · d| < MIN_COS` at a corner or the centre of the leaf's box, where
+//! - grazing levels: `|n'_k · d| < MIN_COS` at a vertex or the centroid of one of its pieces, where
 //!   `t_k` loses the digits that the occluder lists' margins assume;
 //! - unfolded distances over `MAX_UNFOLDED` scene extents (a long corridor of mirrors), where
 //!   the `f32` rounding of `P'_k` grows with the distance, not with the last bounce.
@@ -83,18 +83,19 @@ pub struct Forms {
     pub fallback: Vec<u32>,
 }
 
-/// Why a leaf is not in closed form.
+/// Whether leaf region `region` is unsuited to the closed form: a grazing level or an unfolded
+/// distance beyond the limit at a vertex or the centroid of one of its pieces.
 fn unsuitable(scene: &Scene, view: &View, tree: &RegionTree, region: usize, planes: &[(DVec3, f64)]) -> bool {
-    let r = &tree.regions[region];
-    let (lo, hi) = r.bbox;
     let limit = MAX_UNFOLDED * scene.extent().max(f64::MIN_POSITIVE);
-    let probes = [lo, hi, DVec2::new(lo.x, hi.y), DVec2::new(hi.x, lo.y), (lo + hi) * 0.5];
-    probes.iter().any(|&q| {
-        let d = view.ray_dir(q.clamp(DVec2::splat(-1.0), DVec2::splat(1.0))).normalize();
-        planes.iter().any(|&(n, w)| {
-            let c = n.dot(d);
-            let t = w / c;
-            !(c <= -MIN_COS) || !(t.abs() <= limit)
+    tree.regions[region].pieces.iter().any(|&p| {
+        let poly = &tree.pieces[p].polygon;
+        let centre = poly.iter().copied().sum::<DVec2>() / poly.len().max(1) as f64;
+        poly.iter().copied().chain(std::iter::once(centre)).any(|q| {
+            let d = view.ray_dir(q.clamp(DVec2::splat(-1.0), DVec2::splat(1.0))).normalize();
+            planes.iter().any(|&(n, w)| {
+                let c = n.dot(d);
+                !(c <= -MIN_COS) || !((w / c).abs() <= limit)
+            })
         })
     })
 }

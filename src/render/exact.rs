@@ -44,7 +44,7 @@ pub struct GpuOccluders {
     pub lists: OccluderLists,
     /// CPU milliseconds spent building them.
     pub ms: f64,
-    /// The closed-form constants of the leaves (`closed_form`), for `exact` without AA.
+    /// The closed-form constants of the leaves (`closed_form`), for the closed-form route.
     pub forms: closed_form::Forms,
     leaf_forms: Buffer,
     form_data: Buffer,
