@@ -94,7 +94,9 @@ fn unsuitable(scene: &Scene, view: &View, tree: &RegionTree, region: usize, plan
             let d = view.ray_dir(q.clamp(DVec2::splat(-1.0), DVec2::splat(1.0))).normalize();
             planes.iter().any(|&(n, w)| {
                 let c = n.dot(d);
-                !(c <= -MIN_COS) || !((w / c).abs() <= limit)
+                // Written so that a NaN counts as unsuitable.
+                let suitable = c <= -MIN_COS && (w / c).abs() <= limit;
+                !suitable
             })
         })
     })

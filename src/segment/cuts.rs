@@ -128,7 +128,9 @@ impl Cuts {
         // `to`. Depth first, whatever lies above `to` when an entry is taken belongs to entries
         // already done, so it is dropped then.
         let mut live: Vec<(u32, bool)> = Vec::new();
-        let mut work: Vec<(u32, usize, usize, Option<(u32, bool)>)> = vec![(self.root, 0, 0, None)];
+        // (subtree, its parent's list as `live[from..to]`, the cut leading to it)
+        type Entry = (u32, usize, usize, Option<(u32, bool)>);
+        let mut work: Vec<Entry> = vec![(self.root, 0, 0, None)];
         while let Some((r, from, to, cut)) = work.pop() {
             live.truncate(to);
             let bbox = child_box(r, &node_box);
