@@ -85,8 +85,8 @@ pub struct Forms {
 
 /// Whether leaf region `region` is unsuited to the closed form: a grazing level or an unfolded
 /// distance beyond the limit at a vertex or the centroid of one of its pieces.
-fn unsuitable(scene: &Scene, view: &View, tree: &RegionTree, region: usize, planes: &[(DVec3, f64)]) -> bool {
-    let limit = MAX_UNFOLDED * scene.extent().max(f64::MIN_POSITIVE);
+/// `limit`: [`MAX_UNFOLDED`] scene extents.
+fn unsuitable(view: &View, tree: &RegionTree, region: usize, planes: &[(DVec3, f64)], limit: f64) -> bool {
     tree.regions[region].pieces.iter().any(|&p| {
         let poly = &tree.pieces[p].polygon;
         let centre = poly.iter().copied().sum::<DVec2>() / poly.len().max(1) as f64;
@@ -106,6 +106,8 @@ fn unsuitable(scene: &Scene, view: &View, tree: &RegionTree, region: usize, plan
 /// coordinates relative to `origin` (the eye, `render::layout::gpu_origin`).
 pub fn build(scene: &Scene, tree: &RegionTree, view: &View, origin: DVec3, effects: &Effects) -> Forms {
     let lights = scene.lights.len();
+    // Scene::extent walks every face: once, not once per leaf.
+    let limit = MAX_UNFOLDED * scene.extent().max(f64::MIN_POSITIVE);
     let mut out = Forms::default();
     // Unfoldings relative to the GPU origin: x'_g = L x_g + (L o + t - o).
     let relative = |u: &Unfold| Unfold { linear: u.linear, translation: u.apply(origin) - origin };
@@ -136,7 +138,7 @@ pub fn build(scene: &Scene, tree: &RegionTree, view: &View, origin: DVec3, effec
             unfold = unfold.compose(&Unfold::reflection(&face.plane));
         }
         let planes: Vec<(DVec3, f64)> = levels.iter().map(|&(_, _, n, w)| (n, w)).collect();
-        if unsuitable(scene, view, tree, leaf, &planes) {
+        if unsuitable(view, tree, leaf, &planes, limit) {
             out.leaves.push([0, 0, SKIP, 0]);
             out.fallback.push(slot);
             continue;
