@@ -44,10 +44,6 @@ pub struct GpuOccluders {
     pub lists: OccluderLists,
     /// CPU milliseconds spent building them.
     pub ms: f64,
-    /// The closed-form constants of the leaves (`closed_form`), for the closed-form route.
-    pub forms: closed_form::Forms,
-    leaf_forms: Buffer,
-    form_data: Buffer,
     pieces: Buffer,
     pairs: Buffer,
     test_at: Buffer,
@@ -67,12 +63,8 @@ impl GpuOccluders {
         let start = Instant::now();
         let view = scene.camera.view(aspect);
         let lists = occluders::build(scene, tree, &view, &gscene.bvh, gpu_origin(scene), effects);
-        let forms = closed_form::build(scene, tree, &view, gpu_origin(scene), effects);
         let ms = start.elapsed().as_secs_f64() * 1e3;
         Ok(Self {
-            leaf_forms: gpu.upload("leaf forms", &forms.leaves)?,
-            form_data: gpu.upload("forms", &forms.forms)?,
-            forms,
             pieces: gpu.upload("occluder pieces", &lists.pieces)?,
             pairs: gpu.upload("occluder pairs", &lists.pairs)?,
             test_at: gpu.upload("occluder test offsets", &lists.test_at)?,
@@ -81,6 +73,48 @@ impl GpuOccluders {
             ms,
         })
     }
+}
+
+/// The closed-form constants of one segmentation (`closed_form`), uploaded: built only for a
+/// render that takes the closed-form route.
+pub struct GpuForms {
+    /// The constants (kept for the fallback list).
+    pub forms: closed_form::Forms,
+    /// CPU milliseconds spent building them.
+    pub ms: f64,
+    leaves: Buffer,
+    data: Buffer,
+}
+
+impl GpuForms {
+    /// Builds the constants of every leaf of `tree` (for images of the given aspect) and uploads them.
+    pub fn build(
+        gpu: &Gpu,
+        scene: &Scene,
+        tree: &RegionTree,
+        aspect: f64,
+        effects: &Effects,
+    ) -> Result<Self, RenderError> {
+        let start = Instant::now();
+        let forms = closed_form::build(scene, tree, &scene.camera.view(aspect), gpu_origin(scene), effects);
+        Ok(Self {
+            leaves: gpu.upload("leaf forms", &forms.leaves)?,
+            data: gpu.upload("forms", &forms.forms)?,
+            ms: start.elapsed().as_secs_f64() * 1e3,
+            forms,
+        })
+    }
+}
+
+/// Whether `exact` takes the closed-form route for `scene` segmented into `pieces` leaf pieces at
+/// `pixels` pixels (see [`ExactRoute`]).
+pub fn takes_closed_form(route: ExactRoute, scene: &Scene, pieces: usize, pixels: u64) -> bool {
+    scene.lights.len() <= closed_form::MAX_LIGHTS
+        && match route {
+            ExactRoute::Auto => closed_form::suits(scene, pieces, pixels),
+            ExactRoute::ClosedForm => true,
+            ExactRoute::PerPixel => false,
+        }
 }
 
 /// An `exact` or `exact-aa` image.
@@ -115,7 +149,7 @@ pub enum ExactRoute {
 
 /// Shades every pixel along its leaf's path; with `aa = Some(n)`, supersamples edge pixels n x n.
 ///
-/// Scenes that [`closed_form::suits`] take the closed-form route: one span pass
+/// With `forms` (see [`takes_closed_form`]) it takes the closed-form route: one span pass
 /// (`shade_spans.comp`) writes every pixel's leaf slot and shades the leaves in closed form, and
 /// the walk pass shades the pieces it leaves out (see `closed_form`) with the reference's
 /// per-level arithmetic. The others take the per-pixel route: the span pass writes piece ids and
@@ -128,19 +162,14 @@ pub fn render_exact(
     scene: &Scene,
     regions: &GpuRegions,
     occluders: &GpuOccluders,
+    forms: Option<&GpuForms>,
     (width, height): (u32, u32),
     aa: Option<u32>,
     effects: &Effects,
-    route: ExactRoute,
 ) -> Result<ExactImage, RenderError> {
     check_size(gpu, width, height, 16)?;
     let pixels = u64::from(width) * u64::from(height);
-    let closed = scene.lights.len() <= closed_form::MAX_LIGHTS
-        && match route {
-            ExactRoute::Auto => closed_form::suits(scene, regions.tables.pieces.len(), pixels),
-            ExactRoute::ClosedForm => true,
-            ExactRoute::PerPixel => false,
-        };
+    let closed = forms.is_some();
     let view = scene.camera.view(f64::from(width) / f64::from(height));
     let tables = &regions.tables;
     let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
@@ -184,7 +213,8 @@ pub fn render_exact(
         for &p in &walk_pieces {
             skip[p as usize] = 1;
         }
-        let fallback: std::collections::HashSet<u32> = occluders.forms.fallback.iter().copied().collect();
+        let fallback: std::collections::HashSet<u32> =
+            forms.map_or(&[][..], |f| &f.forms.fallback[..]).iter().copied().collect();
         walk_pieces = (0..tables.pieces.len() as u32)
             .filter(|&p| skip[p as usize] != 0 || fallback.contains(&tables.pieces[p as usize].leaf))
             .collect();
@@ -199,6 +229,8 @@ pub fn render_exact(
     let push_spans = [jobs.len() as u32, JOBS_PER_ROW];
     let jobs_buffer = gpu.upload("closed-form jobs", &jobs)?;
     let piece_skip = gpu.upload("piece skip", &skip)?;
+    let empty = gpu.buffer("no forms", 0)?;
+    let (leaf_forms, form_data) = forms.map_or((&empty, &empty), |f| (&f.leaves, &f.data));
     let spans = if closed {
         let mut spec = shade_spec.clone();
         let levels = effects.level.clamp(1, closed_form::MAX_LEVELS as u32);
@@ -215,8 +247,8 @@ pub fn render_exact(
             &regions.pieces,
             &regions.constraints,
             &jobs_buffer,
-            &occluders.leaf_forms,
-            &occluders.form_data,
+            leaf_forms,
+            form_data,
             &piece_skip,
             &occluders.pieces,
             &occluders.pairs,

@@ -3,7 +3,7 @@
 //! several modes) segments and shades only once.
 
 pub use super::exact::ExactRoute;
-use super::exact::{render_exact, GpuOccluders};
+use super::exact::{render_exact, takes_closed_form, GpuForms, GpuOccluders};
 use super::image::to_srgb8;
 use super::interp::render_interp;
 use super::reference::render_reference;
@@ -248,6 +248,8 @@ struct Segmented {
     used: bool,
     /// Built on the first `exact` render.
     occluders: Option<GpuOccluders>,
+    /// Built on the first `exact` render that takes the closed-form route.
+    forms: Option<GpuForms>,
 }
 
 /// Renders one scene in any mode and size, reusing work across calls.
@@ -331,6 +333,7 @@ impl<'a> Renderer<'a> {
                     min_piece_px: self.min_piece_px,
                     used: false,
                     occluders: None,
+                    forms: None,
                 },
             );
         }
@@ -454,6 +457,16 @@ impl<'a> Renderer<'a> {
                     stats.occluders_ms = o.ms;
                     seg.occluders = Some(o);
                 }
+                let pixels = u64::from(width) * u64::from(height);
+                let closed =
+                    takes_closed_form(options.exact_route, scene, seg.regions.tables.pieces.len(), pixels);
+                if closed && seg.forms.is_none() {
+                    let aspect = f64::from(width) / f64::from(height);
+                    let f = GpuForms::build(gpu, scene, &seg.tree, aspect, &effects)?;
+                    stats.occluders_ms += f.ms;
+                    seg.forms = Some(f);
+                }
+                let forms = if closed { seg.forms.as_ref() } else { None };
                 let occluders = seg.occluders.as_ref().expect("built just above");
                 stats.occluders = Some(occluders.lists.stats);
                 let r = render_exact(
@@ -462,10 +475,10 @@ impl<'a> Renderer<'a> {
                     scene,
                     &seg.regions,
                     occluders,
+                    forms,
                     (width, height),
                     aa,
                     &effects,
-                    options.exact_route,
                 )?;
                 stats.traced_rays = r.traced;
                 shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
