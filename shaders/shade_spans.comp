@@ -77,7 +77,7 @@ void main() {
     span_window(piece, width, lo, hi);
     lo = max(lo, chunk * CF_CHUNK);
     hi = min(hi, (chunk + 1) * CF_CHUNK);
-    narrow_span(piece, row, width, frame.inv_size.x, span_pixel_y(row, int(frame.size.y), frame.inv_size.y), lo, hi);
+    narrow_span(piece, width, frame.inv_size.x, span_pixel_y(row, int(frame.size.y), frame.inv_size.y), lo, hi);
     if (lo >= hi) {
         // Most jobs of a piece whose box it fills badly: nothing to load.
         return;

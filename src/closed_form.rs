@@ -43,16 +43,17 @@ pub const MAX_UNFOLDED: f64 = 100.0;
 /// Fewest pixels per leaf piece, on average, for the closed-form route (see [`suits`]).
 pub const MIN_PIXELS_PER_PIECE: f64 = 2048.0;
 
-/// Whether `exact` takes the closed-form pass for `scene` segmented into `pieces` leaf pieces, at
-/// `pixels` pixels: at most [`MAX_LIGHTS`] lights, and pieces of at least
-/// [`MIN_PIXELS_PER_PIECE`] pixels on average. A job costs its span search and the loads of its
-/// leaf's constants and lists whatever its length, and every pixel pays for all the levels the
-/// pass unrolls, so small pieces favour the per-pixel pass. Measured in one run at 1024² (ms,
-/// per-pixel route → closed form): concave-mirror 160 → 73, corner-reflector 187 → 91,
-/// diffuse-only 154 → 84 (44 pieces and fewer than 1,000), but boxes-40 (955 pieces, two shadow
-/// lights) 321 → 381, and the 10k-triangle sphere (26,743 pieces) 1,000 → 1,842.
-pub fn suits(scene: &Scene, pieces: usize, pixels: u64) -> bool {
-    scene.lights.len() <= MAX_LIGHTS && pixels as f64 >= MIN_PIXELS_PER_PIECE * pieces.max(1) as f64
+/// Whether `exact` in `auto` takes the closed-form pass for a segmentation of `pieces` leaf pieces
+/// at `pixels` pixels: pieces of at least [`MIN_PIXELS_PER_PIECE`] pixels on average (the light
+/// count, at most [`MAX_LIGHTS`], is checked by `render::exact::takes_closed_form` for every
+/// route). A job costs its span search and the loads of its leaf's constants and lists whatever
+/// its length, and every pixel pays for all the levels the pass unrolls, so small pieces favour
+/// the per-pixel pass. Measured in one run at 1024² (ms, per-pixel route → closed form):
+/// concave-mirror 160 → 73, corner-reflector 187 → 91, diffuse-only 154 → 84 (44 pieces and
+/// fewer than 1,000), but boxes-40 (955 pieces, two shadow lights) 321 → 381, and the
+/// 10k-triangle sphere (26,743 pieces) 1,000 → 1,842.
+pub fn suits(pieces: usize, pixels: u64) -> bool {
+    pixels as f64 >= MIN_PIXELS_PER_PIECE * pieces.max(1) as f64
 }
 
 /// `vec4`s per level in [`Forms::forms`] for `lights` lights.
@@ -164,7 +165,7 @@ pub fn build(scene: &Scene, tree: &RegionTree, view: &View, origin: DVec3, effec
                 (scene.settings.ambient.z * base.z) as f32,
                 flags,
             ]);
-            let (tint, ks) = if face_is_mirror(scene, f) { (m.tint, m.ks) } else { (DVec3::ZERO, 0.0) };
+            let (tint, ks) = if m.is_mirror() { (m.tint, m.ks) } else { (DVec3::ZERO, 0.0) };
             out.forms.push(v4(tint, ks));
             for l in &scene.lights {
                 let shadows = effects.shadows && l.shadows;
@@ -176,11 +177,6 @@ pub fn build(scene: &Scene, tree: &RegionTree, view: &View, origin: DVec3, effec
         out.leaves.push([first, hits as u32, if background { ENDS_IN_BACKGROUND } else { 0 }, 0]);
     }
     out
-}
-
-/// Whether face `f` reflects (its material is a mirror).
-fn face_is_mirror(scene: &Scene, f: u32) -> bool {
-    scene.material_of(f).is_mirror()
 }
 
 impl Forms {

@@ -22,29 +22,10 @@ float span_pixel_y(int row, int height, float inv_height) {
 // cuts that cross its box widened by twice this. Rust: segment::tables::SPAN_WINDOW.
 const float SPAN_WINDOW = 0.00390625;
 
-void narrow_span(Piece piece, int row, int width, float inv_width, float y, inout int lo, inout int hi);
-
-// The columns [lo, hi) where `row`'s span of `piece` is looked for: the bounding box plus a pixel
-// of margin, but no more than SPAN_WINDOW; the constraints decide exactly.
-void span_window(Piece piece, int width, out int lo, out int hi) {
-    float fw = float(width);
-    lo = clamp(max(int(floor((piece.bbox.x + 1.0) * 0.5 * fw - 0.5)) - 1,
-                   int(ceil((piece.bbox.x - SPAN_WINDOW + 1.0) * 0.5 * fw - 0.5))), 0, width);
-    hi = clamp(min(int(ceil((piece.bbox.z + 1.0) * 0.5 * fw - 0.5)) + 2,
-                   int(floor((piece.bbox.z + SPAN_WINDOW + 1.0) * 0.5 * fw - 0.5)) + 1), 0, width);
-}
-
-// Pixel range [lo, hi) of `row` whose centres lie in `piece`.
-void find_span(Piece piece, int row, int width, float inv_width, int height, float inv_height,
-               out int lo, out int hi) {
-    span_window(piece, width, lo, hi);
-    narrow_span(piece, row, width, inv_width, span_pixel_y(row, height, inv_height), lo, hi);
-}
-
 // Narrows the pixel range [lo, hi) of `row` (at NDC height y) to the centres that lie in
 // `piece`. Each constraint keeps a prefix or a suffix of the row, so narrowing any sub-range of
 // find_span's window gives that sub-range's part of the span.
-void narrow_span(Piece piece, int row, int width, float inv_width, float y, inout int lo, inout int hi) {
+void narrow_span(Piece piece, int width, float inv_width, float y, inout int lo, inout int hi) {
     uint end = piece.first_constraint + piece.constraint_count;
     for (uint k = piece.first_constraint; k < end && lo < hi; ++k) {
         uint c = constraints[k];
@@ -76,6 +57,23 @@ void narrow_span(Piece piece, int row, int width, float inv_width, float y, inou
             hi = a;
         }
     }
+}
+
+// The columns [lo, hi) where `row`'s span of `piece` is looked for: the bounding box plus a pixel
+// of margin, but no more than SPAN_WINDOW; the constraints decide exactly.
+void span_window(Piece piece, int width, out int lo, out int hi) {
+    float fw = float(width);
+    lo = clamp(max(int(floor((piece.bbox.x + 1.0) * 0.5 * fw - 0.5)) - 1,
+                   int(ceil((piece.bbox.x - SPAN_WINDOW + 1.0) * 0.5 * fw - 0.5))), 0, width);
+    hi = clamp(min(int(ceil((piece.bbox.z + 1.0) * 0.5 * fw - 0.5)) + 2,
+                   int(floor((piece.bbox.z + SPAN_WINDOW + 1.0) * 0.5 * fw - 0.5)) + 1), 0, width);
+}
+
+// Pixel range [lo, hi) of `row` whose centres lie in `piece`.
+void find_span(Piece piece, int row, int width, float inv_width, int height, float inv_height,
+               out int lo, out int hi) {
+    span_window(piece, width, lo, hi);
+    narrow_span(piece, width, inv_width, span_pixel_y(row, height, inv_height), lo, hi);
 }
 
 #endif

@@ -111,7 +111,7 @@ impl GpuForms {
 pub fn takes_closed_form(route: ExactRoute, scene: &Scene, pieces: usize, pixels: u64) -> bool {
     scene.lights.len() <= closed_form::MAX_LIGHTS
         && match route {
-            ExactRoute::Auto => closed_form::suits(scene, pieces, pixels),
+            ExactRoute::Auto => closed_form::suits(pieces, pixels),
             ExactRoute::ClosedForm => true,
             ExactRoute::PerPixel => false,
         }
@@ -213,10 +213,12 @@ pub fn render_exact(
         for &p in &walk_pieces {
             skip[p as usize] = 1;
         }
-        let fallback: std::collections::HashSet<u32> =
-            forms.map_or(&[][..], |f| &f.forms.fallback[..]).iter().copied().collect();
+        let mut fallback = vec![false; tables.leaves.len()];
+        for &slot in forms.map_or(&[][..], |f| &f.forms.fallback[..]) {
+            fallback[slot as usize] = true;
+        }
         walk_pieces = (0..tables.pieces.len() as u32)
-            .filter(|&p| skip[p as usize] != 0 || fallback.contains(&tables.pieces[p as usize].leaf))
+            .filter(|&p| skip[p as usize] != 0 || fallback[tables.pieces[p as usize].leaf as usize])
             .collect();
     }
     let chunk = cf_chunk(!occluders.lists.pairs.is_empty());
