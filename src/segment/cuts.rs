@@ -51,6 +51,9 @@ pub(crate) struct Cuts {
     /// Bytes held by the pieces' polygons and constraint lists (what bounds the segmentation's
     /// memory: a constraint list grows by one entry per cut above the piece).
     pub bytes: usize,
+    /// Nodes made on a piece that had no slot, with that piece: the root's first cut, or in a
+    /// [`Self::fork`], the first cut of each forked piece (where [`Self::join`] grafts it).
+    grafts: Vec<(u32, usize)>,
 }
 
 impl Cuts {
@@ -74,7 +77,84 @@ impl Cuts {
             threshold,
             refused: (0, 0.0),
             bytes: 0,
+            grafts: Vec::new(),
         }
+    }
+
+    /// Moves pieces `base` into a new, private `Cuts` (its pieces `0..base.len()`, in that order),
+    /// so that several visibility steps on disjoint pieces can cut at once; [`Self::join`] puts the
+    /// result back. The forked pieces' polygons are moved out: `self` must not read them until then.
+    pub fn fork(&mut self, base: &[usize]) -> Cuts {
+        let pieces = base
+            .iter()
+            .map(|&p| {
+                let w = &mut self.pieces[p];
+                WorkPiece { polygon: std::mem::take(&mut w.polygon), slot: None, ..w.clone() }
+            })
+            .collect();
+        Cuts {
+            lines: LineTable::new(),
+            pieces,
+            nodes: Vec::new(),
+            root: LEAF,
+            node_slot: Vec::new(),
+            threshold: self.threshold,
+            refused: (0, 0.0),
+            bytes: 0,
+            grafts: Vec::new(),
+        }
+    }
+
+    /// Makes room for joining `forks` (one growth of each table instead of one per fork: the
+    /// tables of a mesh hold hundreds of thousands of entries).
+    pub fn reserve_for(&mut self, forks: &[Cuts], bases: usize) {
+        let nodes: usize = forks.iter().map(|f| f.nodes.len()).sum();
+        let pieces: usize = forks.iter().map(|f| f.pieces.len()).sum::<usize>() - bases;
+        self.nodes.reserve(nodes);
+        self.node_slot.reserve(nodes);
+        self.pieces.reserve(pieces);
+    }
+
+    /// Takes back a [`Self::fork`] of pieces `base`: its lines, nodes and pieces join this BSP,
+    /// each forked piece's subtree hanging where the piece hung. Returns the new index of every
+    /// piece of `local` (the forked ones keep theirs).
+    pub fn join(&mut self, local: Cuts, base: &[usize]) -> Vec<usize> {
+        let n0 = self.nodes.len() as u32;
+        let p0 = self.pieces.len();
+        let line_of: Vec<u32> = local.lines.lines.iter().map(|l| self.lines.insert(*l)).collect();
+        let piece_of: Vec<usize> = (0..local.pieces.len())
+            .map(|i| if i < base.len() { base[i] } else { p0 + i - base.len() })
+            .collect();
+        let child =
+            |c: u32| if c & LEAF != 0 { LEAF | piece_of[(c & !LEAF) as usize] as u32 } else { c + n0 };
+        let hung: Vec<Option<(u32, bool)>> = base.iter().map(|&p| self.pieces[p].slot).collect();
+        for (n, slot) in local.nodes.iter().zip(&local.node_slot) {
+            self.nodes.push(CutNode { line: line_of[n.line as usize], children: n.children.map(child) });
+            self.node_slot.push(slot.map(|(m, s)| (m + n0, s)));
+        }
+        for &(node, i) in &local.grafts {
+            let (node, slot) = (node + n0, hung[i]);
+            self.node_slot[node as usize] = slot;
+            match slot {
+                None => self.root = node,
+                Some((n, s)) => self.nodes[n as usize].children[s as usize] = node,
+            }
+        }
+        for (i, mut w) in local.pieces.into_iter().enumerate() {
+            w.slot = match w.slot {
+                Some((m, s)) => Some((m + n0, s)),
+                None => hung[i],
+            };
+            if i < base.len() {
+                self.pieces[base[i]] = w;
+            } else {
+                self.pieces.push(w);
+            }
+        }
+        self.refused.0 += local.refused.0;
+        self.refused.1 += local.refused.1;
+        self.bytes += local.bytes;
+        piece_of
     }
 
     /// Records a refused split of area `a`.
@@ -168,7 +248,10 @@ impl Cuts {
         self.nodes.push(CutNode { line: li, children });
         self.node_slot.push(self.pieces[p].slot);
         match self.pieces[p].slot {
-            None => self.root = node,
+            None => {
+                self.root = node;
+                self.grafts.push((node, p));
+            }
             Some((n, s)) => self.nodes[n as usize].children[s as usize] = node,
         }
         let held = |c: usize, v: usize| std::mem::size_of::<WorkPiece>() + 8 * c + 16 * v;

@@ -53,6 +53,7 @@ pub mod beam;
 mod cuts;
 pub mod export;
 mod open_set;
+mod parallel;
 pub mod recursion;
 pub mod stats;
 pub mod tables;
@@ -100,7 +101,14 @@ pub struct SegmentParams {
     /// a segmentation's memory; the process peaks at about 2 to 3 times this): past it, as past
     /// `max_pieces`, no further mirror beam is opened.
     pub max_bytes: usize,
+    /// World BSP fragments from which a level's visibility steps run on all cores, large open
+    /// sets cut into strips first (see `segment::parallel`). The pieces then differ, never what
+    /// they show; the result never depends on the number of cores.
+    pub parallel_from: usize,
 }
+
+/// Default [`SegmentParams::parallel_from`]: below it a scene segments in a few milliseconds.
+pub const DEFAULT_PARALLEL_FROM: usize = 2048;
 
 /// Default [`SegmentParams::max_bytes`]: 512 MiB.
 pub const DEFAULT_MAX_BYTES: usize = 512 << 20;
@@ -117,6 +125,7 @@ impl Default for SegmentParams {
             min_piece_area: 0.0,
             max_pieces: DEFAULT_MAX_PIECES,
             max_bytes: DEFAULT_MAX_BYTES,
+            parallel_from: DEFAULT_PARALLEL_FROM,
         }
     }
 }
@@ -131,6 +140,7 @@ impl SegmentParams {
             min_piece_area: 0.0,
             max_pieces: DEFAULT_MAX_PIECES,
             max_bytes: DEFAULT_MAX_BYTES,
+            parallel_from: DEFAULT_PARALLEL_FROM,
         }
     }
 
@@ -165,6 +175,7 @@ impl SegmentParams {
             min_piece_area,
             max_pieces: self.max_pieces.max(1),
             max_bytes: self.max_bytes,
+            parallel_from: self.parallel_from,
         }
     }
 }

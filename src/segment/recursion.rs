@@ -5,9 +5,10 @@
 
 use super::beam::Beam;
 use super::cuts::Cuts;
+use super::parallel::visible_all;
 use super::stats::SegmentStats;
 use super::tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};
-use super::visibility::visible;
+use super::visibility::{visible, Claim};
 use super::SegmentParams;
 use crate::cpu::{BACKGROUND, TRACED};
 use crate::geometry::bsp::REL_TOL_3D;
@@ -17,6 +18,10 @@ use crate::scene::Scene;
 use glam::DVec2;
 use rayon::prelude::*;
 use std::time::Instant;
+
+/// Visibility steps run at once in a large scene (more than the cores, so that one dear step
+/// does not leave the others idle; few enough that the memory bound is checked often).
+const BATCH_STEPS: usize = 64;
 
 /// One visibility step still to do.
 struct Task {
@@ -38,12 +43,12 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     let view = scene.camera.view(params.aspect);
     let mut cuts = Cuts::new(params.area_threshold * super::SCREEN_AREA);
     let floor = params.min_piece_area * super::SCREEN_AREA;
-    let mut regions: Vec<Region> = Vec::new();
-    // Work-piece indices of each region, as they were when it was made.
-    let mut region_pieces: Vec<Vec<usize>> = Vec::new();
-    let mut stats = SegmentStats { bsp_fragments: bsp.fragments.len(), ..Default::default() };
-
-    let mut region_bytes = 0usize;
+    let mut built = Built {
+        regions: Vec::new(),
+        region_pieces: Vec::new(),
+        region_bytes: 0,
+        stats: SegmentStats { bsp_fragments: bsp.fragments.len(), ..Default::default() },
+    };
     let mut tasks =
         vec![Task { parent: None, beam: Beam::primary(&view, tol), unfold: Unfold::IDENTITY, open: vec![0] }];
     for level in 1..=params.max_level {
@@ -53,87 +58,54 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         let tl = Instant::now();
         let (mut n_regions, mut n_pieces) = (0, 0);
         let mut next = Vec::new();
-        for task in tasks {
-            if cuts.pieces.len() > params.max_pieces || cuts.bytes + region_bytes > params.max_bytes {
-                // The bound on memory: this mirror region stays a leaf (its path ends in the
-                // mirror at this depth), and so do the rest of the level's.
-                stats.truncated.get_or_insert_with(|| {
+        // Small scenes one step at a time; large ones a batch of steps at once (see `parallel`),
+        // checking the memory bound between batches instead of between steps.
+        let batch = if bsp.fragments.len() >= params.parallel_from { BATCH_STEPS } else { 1 };
+        let mut todo = tasks.into_iter().peekable();
+        while todo.peek().is_some() {
+            if cuts.pieces.len() > params.max_pieces || cuts.bytes + built.region_bytes > params.max_bytes {
+                // The bound on memory: the level's remaining mirror regions stay leaves (their
+                // paths end in the mirror at this depth).
+                built.stats.truncated.get_or_insert_with(|| {
                     format!(
                         "stopped at level {} (of {}): {} pieces holding {} MiB made, past the limit of \
                          {} pieces or {} MiB; mirror regions from level {} on may be leaves",
                         level,
                         params.max_level,
                         cuts.pieces.len(),
-                        (cuts.bytes + region_bytes) >> 20,
+                        (cuts.bytes + built.region_bytes) >> 20,
                         params.max_pieces,
                         params.max_bytes >> 20,
                         level - 1
                     )
                 });
-                continue;
+                break;
             }
-            let claims = visible(scene, bsp, &task.beam, &mut cuts, task.open, floor);
-            for claim in claims {
-                let idx = regions.len();
-                let mut path = task.parent.map_or_else(Vec::new, |p| regions[p].path.clone());
-                path.push(match (claim.traced, claim.face) {
-                    (true, _) => TRACED,
-                    (false, f) => f.unwrap_or(BACKGROUND),
-                });
-                let (area, bbox) = claim.pieces.iter().fold(
-                    (0.0, (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY))),
-                    |(a, b), &p| (a + cuts.pieces[p].area, bbox_union(&b, &cuts.pieces[p].bbox)),
-                );
-                if let Some(p) = task.parent {
-                    regions[p].children.push(idx);
-                }
-                n_regions += 1;
-                n_pieces += claim.pieces.len();
-                if claim.traced {
-                    stats.traced_leaves += 1;
-                    stats.traced_pieces += claim.pieces.len();
-                    stats.traced_area += area / super::SCREEN_AREA;
-                }
-                if let Some(f) = claim.face {
-                    if level < params.max_level && scene.material_of(f).is_mirror() {
-                        let plane = scene.faces[f as usize].plane;
-                        next.push(Task {
-                            parent: Some(idx),
-                            beam: task.beam.reflected(f, &plane),
-                            unfold: task.unfold.compose(&Unfold::reflection(&plane)),
-                            open: claim.pieces.clone(),
-                        });
-                    }
-                }
-                // A deep mirror recursion holds far more regions than leaf pieces (1.5 million
-                // regions for 243,000 pieces in a closed mirror box at level 50): count them too.
-                region_bytes += std::mem::size_of::<Region>() + 4 * path.len() + 16 * claim.pieces.len();
-                regions.push(Region {
-                    level,
-                    face: claim.face,
-                    path,
-                    unfold: task.unfold,
-                    virtual_eye: task.beam.eye,
-                    pieces: Vec::new(),
-                    area,
-                    bbox,
-                    interior: DVec2::ZERO,
-                    children: Vec::new(),
-                    parent: task.parent,
-                });
-                region_pieces.push(claim.pieces);
+            let mut chunk: Vec<Task> = todo.by_ref().take(batch).collect();
+            let claims = if batch == 1 {
+                let open = std::mem::take(&mut chunk[0].open);
+                vec![visible(scene, bsp, &chunk[0].beam, &mut cuts, open, floor)]
+            } else {
+                let beams: Vec<(&Beam, &[usize])> = chunk.iter().map(|t| (&t.beam, &t.open[..])).collect();
+                visible_all(scene, bsp, &beams, &mut cuts, floor)
+            };
+            for (task, claims) in chunk.into_iter().zip(claims) {
+                let (r, p) = built.record(scene, &cuts, &params, level, task, claims, &mut next);
+                n_regions += r;
+                n_pieces += p;
             }
         }
         // The level's interior points, in parallel: the regions of one level hold disjoint
         // pieces, which no later task of the level cuts (a task cuts only its parent's pieces),
         // and the next level has not started.
-        let made = regions.len() - n_regions..regions.len();
+        let made = built.regions.len() - n_regions..built.regions.len();
         let points: Vec<(DVec2, bool)> =
-            made.clone().into_par_iter().map(|r| interior_point(&cuts, &region_pieces[r])).collect();
+            made.clone().into_par_iter().map(|r| interior_point(&cuts, &built.region_pieces[r])).collect();
         for (r, (interior, confirmed)) in made.zip(points) {
-            regions[r].interior = interior;
-            stats.unconfirmed_interiors += usize::from(!confirmed);
+            built.regions[r].interior = interior;
+            built.stats.unconfirmed_interiors += usize::from(!confirmed);
         }
+        let stats = &mut built.stats;
         stats.regions_per_level.push(n_regions);
         stats.pieces_per_level.push(n_pieces);
         stats.ms_per_level.push(tl.elapsed().as_secs_f64() * 1e3);
@@ -143,6 +115,7 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         tasks = next;
     }
 
+    let Built { mut regions, region_pieces, region_bytes, mut stats } = built;
     // Leaf pieces, numbered leaf region by leaf region; the BSP's leaf references follow.
     let mut leaves = Vec::new();
     let mut pieces = Vec::new();
@@ -187,6 +160,89 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     stats.piece_bytes = cuts.bytes + region_bytes;
     stats.total_ms = t0.elapsed().as_secs_f64() * 1e3;
     RegionTree { lines: cuts.lines.lines, regions, pieces, leaves, stats, params, cut_root, cut_nodes }
+}
+
+/// The regions made so far.
+struct Built {
+    /// Regions, level by level.
+    regions: Vec<Region>,
+    /// Work-piece indices of each region, as they were when it was made.
+    region_pieces: Vec<Vec<usize>>,
+    /// Bytes the regions hold.
+    region_bytes: usize,
+    /// Statistics so far.
+    stats: SegmentStats,
+}
+
+impl Built {
+    /// Makes a region of every claim of `task`'s visibility step, and the next level's task of
+    /// every mirror region among them (pushed to `next`); returns the regions and pieces made.
+    #[allow(clippy::too_many_arguments)] // the build's state, threaded through one level
+    fn record(
+        &mut self,
+        scene: &Scene,
+        cuts: &Cuts,
+        params: &SegmentParams,
+        level: u32,
+        task: Task,
+        claims: Vec<Claim>,
+        next: &mut Vec<Task>,
+    ) -> (usize, usize) {
+        let (mut n_regions, mut n_pieces) = (0, 0);
+        let regions = &mut self.regions;
+        for claim in claims {
+            let idx = regions.len();
+            let mut path = task.parent.map_or_else(Vec::new, |p| regions[p].path.clone());
+            path.push(match (claim.traced, claim.face) {
+                (true, _) => TRACED,
+                (false, f) => f.unwrap_or(BACKGROUND),
+            });
+            let (area, bbox) =
+                claim.pieces.iter().fold(
+                    (0.0, (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY))),
+                    |(a, b), &p| (a + cuts.pieces[p].area, bbox_union(&b, &cuts.pieces[p].bbox)),
+                );
+            if let Some(p) = task.parent {
+                regions[p].children.push(idx);
+            }
+            n_regions += 1;
+            n_pieces += claim.pieces.len();
+            if claim.traced {
+                self.stats.traced_leaves += 1;
+                self.stats.traced_pieces += claim.pieces.len();
+                self.stats.traced_area += area / super::SCREEN_AREA;
+            }
+            if let Some(f) = claim.face {
+                if level < params.max_level && scene.material_of(f).is_mirror() {
+                    let plane = scene.faces[f as usize].plane;
+                    next.push(Task {
+                        parent: Some(idx),
+                        beam: task.beam.reflected(f, &plane),
+                        unfold: task.unfold.compose(&Unfold::reflection(&plane)),
+                        open: claim.pieces.clone(),
+                    });
+                }
+            }
+            // A deep mirror recursion holds far more regions than leaf pieces (1.5 million
+            // regions for 243,000 pieces in a closed mirror box at level 50): count them too.
+            self.region_bytes += std::mem::size_of::<Region>() + 4 * path.len() + 16 * claim.pieces.len();
+            regions.push(Region {
+                level,
+                face: claim.face,
+                path,
+                unfold: task.unfold,
+                virtual_eye: task.beam.eye,
+                pieces: Vec::new(),
+                area,
+                bbox,
+                interior: DVec2::ZERO,
+                children: Vec::new(),
+                parent: task.parent,
+            });
+            self.region_pieces.push(claim.pieces);
+        }
+        (n_regions, n_pieces)
+    }
 }
 
 /// A point of one of `pieces` that `side` puts inside it in `f32`, as far from the piece's edges as
