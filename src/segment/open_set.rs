@@ -17,8 +17,9 @@ pub(crate) struct OpenSet {
     /// Grid origin and cells per unit.
     lo: DVec2,
     scale: DVec2,
-    /// Cells per side.
+    /// Cells per row and per column.
     g: usize,
+    rows: usize,
     /// Piece indices registered in each cell (some closed, removed lazily).
     cells: Vec<Vec<u32>>,
     /// Open pieces registered in each cell.
@@ -44,17 +45,21 @@ struct Slot {
 }
 
 impl OpenSet {
-    /// An empty set for pieces inside `bounds`, with about `g` x `g` cells; pieces numbered from
-    /// `base` on are expected to be made during the step.
+    /// An empty set for pieces inside `bounds`, with about `g` x `g` cells, as square as the box
+    /// allows (a narrow strip of the screen gets narrow columns, not narrow cells); pieces numbered
+    /// from `base` on are expected to be made during the step.
     pub fn new(bounds: (DVec2, DVec2), g: usize, base: usize) -> OpenSet {
-        let g = g.clamp(1, 256);
         let ext = (bounds.1 - bounds.0).max(DVec2::splat(1e-300));
+        let aspect = (ext.x / ext.y).clamp(1.0 / 64.0, 64.0).sqrt();
+        let (cols, rows) = ((g as f64 * aspect).round() as usize, (g as f64 / aspect).round() as usize);
+        let (g, rows) = (cols.clamp(1, 256), rows.clamp(1, 256));
         OpenSet {
             lo: bounds.0,
-            scale: DVec2::splat(g as f64) / ext,
+            scale: DVec2::new(g as f64, rows as f64) / ext,
             g,
-            cells: vec![Vec::new(); g * g],
-            live: vec![0; g * g],
+            rows,
+            cells: vec![Vec::new(); g * rows],
+            live: vec![0; g * rows],
             recent: Vec::new(),
             older: rustc_hash::FxHashMap::default(),
             base,
@@ -101,13 +106,11 @@ impl OpenSet {
 
     /// Cell range covered by `b`, clamped to the grid.
     fn range(&self, b: &(DVec2, DVec2)) -> [u16; 4] {
-        let cell = |v: f64| {
-            // NaN and infinities clamp to the grid too (`as` saturates; NaN becomes 0).
-            (v.max(0.0) as usize).min(self.g - 1) as u16
-        };
+        // NaN and infinities clamp to the grid too (`as` saturates; NaN becomes 0).
+        let cell = |v: f64, n: usize| (v.max(0.0) as usize).min(n - 1) as u16;
         let a = (b.0 - self.lo) * self.scale;
         let c = (b.1 - self.lo) * self.scale;
-        [cell(a.x), cell(a.y), cell(c.x), cell(c.y)]
+        [cell(a.x, self.g), cell(a.y, self.rows), cell(c.x, self.g), cell(c.y, self.rows)]
     }
 
     /// Opens piece `p` with box `b`.
