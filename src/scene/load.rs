@@ -14,6 +14,7 @@ use super::error::write_located;
 use super::*;
 use glam::DVec3;
 use raw::{RawMaterial, RawScene, Str, V3};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -361,13 +362,24 @@ impl<'a> Builder<'a> {
         }
         let closed = objects::check_winding(&self.ctx, &mesh, element, span.clone())?;
         let first_face = asm.faces.len();
-        for f in &mesh.faces {
-            let face_el = format!("{element} face {}", f.label);
+        // Faces are cleaned on all cores (a million-face mesh spent most of its load here), then
+        // taken in order, so that the first bad face is the one reported.
+        let cleaned: Vec<Option<Result<polygon::Cleaned, polygon::FaceIssue>>> = mesh
+            .faces
+            .par_iter()
+            .map(|f| {
+                (f.idx.len() <= MAX_FACE_VERTICES).then(|| {
+                    let pts: Vec<DVec3> = f.idx.iter().map(|&i| mesh.vertices[i]).collect();
+                    polygon::clean_face(&pts)
+                })
+            })
+            .collect();
+        for (f, outcome) in mesh.faces.iter().zip(cleaned) {
             let span = f.span.clone().or_else(|| span.clone());
-            if f.idx.len() > MAX_FACE_VERTICES {
+            let Some(outcome) = outcome else {
                 return Err(self.ctx.err(
                     SceneErrorKind::OutOfRange,
-                    &face_el,
+                    &format!("{element} face {}", f.label),
                     span,
                     format!(
                         "a face of {} vertices; beamseg accepts at most {MAX_FACE_VERTICES} per face \
@@ -375,9 +387,9 @@ impl<'a> Builder<'a> {
                         f.idx.len()
                     ),
                 ));
-            }
-            let pts: Vec<DVec3> = f.idx.iter().map(|&i| mesh.vertices[i]).collect();
-            match polygon::clean_face(&pts) {
+            };
+            let face_el = || format!("{element} face {}", f.label);
+            match outcome {
                 Ok(c) => asm.faces.extend(c.pieces.into_iter().map(|vertices| Face {
                     plane: Plane { normal: c.normal, d: c.normal.dot(vertices[0]) },
                     vertices,
@@ -386,7 +398,7 @@ impl<'a> Builder<'a> {
                 })),
                 Err(polygon::FaceIssue::Degenerate(why)) => {
                     asm.warnings.push(self.ctx.warning(
-                        &face_el,
+                        &face_el(),
                         span,
                         &format!("dropped degenerate face: {why}"),
                     ));
@@ -394,7 +406,7 @@ impl<'a> Builder<'a> {
                 Err(polygon::FaceIssue::NonPlanar { deviation, tolerance }) => {
                     return Err(self.ctx.err(
                         SceneErrorKind::NonPlanarFace,
-                        &face_el,
+                        &face_el(),
                         span,
                         format!(
                             "face is not planar: a vertex lies {deviation:.3e} from the face's plane \
@@ -406,7 +418,7 @@ impl<'a> Builder<'a> {
                 Err(polygon::FaceIssue::SelfIntersecting(why)) => {
                     return Err(self.ctx.err(
                         SceneErrorKind::SelfIntersectingFace,
-                        &face_el,
+                        &face_el(),
                         span,
                         format!("face boundary is not a simple polygon: {why}"),
                     ));
@@ -414,7 +426,7 @@ impl<'a> Builder<'a> {
                 Err(polygon::FaceIssue::NonFinite) => {
                     return Err(self.ctx.err(
                         SceneErrorKind::InvalidNumber,
-                        &face_el,
+                        &face_el(),
                         span,
                         "vertex coordinates are too large to compute with (they overflow f64)",
                     ));

@@ -1128,3 +1128,26 @@ fn too_many_objects_or_materials_are_refused() {
     let e = parse_err(&format!("{PRELUDE}{mats}{quad}")).to_string();
     assert!(e.contains(&format!("{} materials", m + 2)), "{e}");
 }
+
+/// The unit cube with one face (face 2), then two faces (0 and 5), turned clockwise. Claim: the
+/// error names the least directed edge used twice and its two faces in face order, as it did
+/// before the edge check was rewritten as one sort (messages pinned from that version).
+#[test]
+fn a_face_turned_clockwise_names_the_faces_and_the_edge_they_share() {
+    let cases = [
+        (CUBE_OBJ.replace("f 3 7 8 4", "f 4 8 7 3"), "faces 0 and 2 both run from vertex 1 to vertex 2"),
+        (
+            CUBE_OBJ.replace("f 2 4 8 6", "f 6 8 4 2").replace("f 1 3 4 2", "f 2 4 3 1"),
+            "faces 0 and 4 both run from vertex 0 to vertex 1",
+        ),
+    ];
+    for (obj, want) in cases {
+        let scene = format!(
+            "{PRELUDE}\n[[object]]\ntype = \"mesh\"\nname = \"cube\"\nmaterial = \"red\"\nfile = \"cube.obj\"\n"
+        );
+        let dir = temp_scene(&[("scene.toml", &scene), ("cube.obj", &obj)]);
+        let e = load_scene(&dir.path().join("scene.toml")).expect_err("a clockwise face is refused");
+        assert_eq!(e.kind, SceneErrorKind::WindingInconsistent, "{e}");
+        assert!(e.to_string().contains(want), "expected `{want}` in: {e}");
+    }
+}

@@ -95,8 +95,16 @@ fn parallel_segmentation_does_not_depend_on_the_thread_count() {
     let shape = |t: &beamseg::segment::RegionTree| {
         (t.regions.len(), t.pieces.len(), t.lines.len(), t.cut_nodes.len(), t.stats.regions_per_level.clone())
     };
-    assert_eq!(shape(&one), shape(&four), "(regions, pieces, lines, cut nodes, regions per level): 1 vs 4 threads");
-    assert!(one.stats.regions_per_level.len() >= 2, "the mirror shows the torus: {:?}", one.stats.regions_per_level);
+    assert_eq!(
+        shape(&one),
+        shape(&four),
+        "(regions, pieces, lines, cut nodes, regions per level): 1 vs 4 threads"
+    );
+    assert!(
+        one.stats.regions_per_level.len() >= 2,
+        "the mirror shows the torus: {:?}",
+        one.stats.regions_per_level
+    );
     for (k, (a, b)) in one.pieces.iter().zip(&four.pieces).enumerate() {
         assert!(
             a.region == b.region && a.polygon == b.polygon && a.constraints == b.constraints,
@@ -108,7 +116,11 @@ fn parallel_segmentation_does_not_depend_on_the_thread_count() {
     assert_eq!(one.lines, four.lines, "the line tables differ");
     assert_eq!(one.cut_nodes, four.cut_nodes, "the cut BSPs differ");
     for (k, (a, b)) in one.regions.iter().zip(&four.regions).enumerate() {
-        assert_eq!((&a.path, a.interior), (&b.path, b.interior), "region {k} differs between 1 and 4 threads");
+        assert_eq!(
+            (&a.path, a.interior),
+            (&b.path, b.interior),
+            "region {k} differs between 1 and 4 threads"
+        );
     }
 }
 

@@ -5,6 +5,7 @@ use super::raw::{RawObject, RawScale, V3};
 use super::Ctx;
 use crate::scene::{SceneError, SceneErrorKind, MAX_FACES};
 use glam::{DMat3, DVec3};
+use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
 use std::ops::Range;
 use toml::Spanned;
@@ -707,24 +708,37 @@ pub(super) fn check_winding(
             l
         })
         .collect();
-    // Directed edges (from, to, face), sorted: the faces using one edge are a run, in face order.
-    // (A sorted list, not a map of vectors: a million-face mesh made three million small vectors.)
-    let mut directed: Vec<(usize, usize, usize)> = Vec::with_capacity(loops.iter().map(Vec::len).sum());
+    // Edges as (low vertex, high vertex, whether it runs low to high, face), sorted on all cores:
+    // the uses of one edge are a run, each direction in face order. (A sorted list, not a map of
+    // vectors: a million-face mesh made three million small vectors; one sort, not a sort and four
+    // binary searches per edge, which made this check a third of such a load.)
+    let mut edges: Vec<(usize, usize, bool, usize)> = Vec::with_capacity(loops.iter().map(Vec::len).sum());
     for (fi, l) in loops.iter().enumerate() {
         if l.len() < 2 {
             continue;
         }
         for k in 0..l.len() {
-            directed.push((l[k], l[(k + 1) % l.len()], fi));
+            let (a, b) = (l[k], l[(k + 1) % l.len()]);
+            edges.push((a.min(b), a.max(b), a < b, fi));
         }
     }
-    directed.sort_unstable();
-    let run = |a: usize, b: usize| {
-        let lo = directed.partition_point(|e| (e.0, e.1) < (a, b));
-        let hi = directed.partition_point(|e| (e.0, e.1) <= (a, b));
-        &directed[lo..hi]
-    };
-    let closed = directed.iter().all(|&(a, b, _)| run(a, b).len() + run(b, a).len() == 2);
+    edges.par_sort_unstable();
+    // Closed: every edge used exactly twice. Then consistent: never twice in one direction; the
+    // reported pair is the one with the least directed edge (from, to), its faces in face order.
+    let mut closed = true;
+    let mut twice: Option<((usize, usize), [usize; 2])> = None;
+    for run in edges.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+        if run.len() != 2 {
+            closed = false;
+            break;
+        }
+        if run[0].2 == run[1].2 {
+            let from_to = if run[0].2 { (run[0].0, run[0].1) } else { (run[0].1, run[0].0) };
+            if twice.is_none_or(|(e, _)| from_to < e) {
+                twice = Some((from_to, [run[0].3, run[1].3]));
+            }
+        }
+    }
     if !closed {
         if mesh.closure == Closure::Solid {
             return Err(ctx.err(
@@ -736,8 +750,7 @@ pub(super) fn check_winding(
         }
         return Ok(false);
     }
-    if let Some(w) = directed.windows(2).find(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1)) {
-        let ((a, b), fs) = ((w[0].0, w[0].1), [w[0].2, w[1].2]);
+    if let Some(((a, b), fs)) = twice {
         let label = |fi: usize| mesh.faces[fi].label.clone();
         return Err(ctx.err(
             SceneErrorKind::WindingInconsistent,
