@@ -21,6 +21,9 @@ pub struct BvhNode {
     pub right_or_first: u32,
     /// Face count (leaf) or 0 (inner node).
     pub count: u32,
+    /// Split axis of an inner node (0, 1, 2 = x, y, z; its left child holds the lower side), 0
+    /// for a leaf: the GPU walk visits the child nearer along the ray first.
+    pub axis: u8,
 }
 
 /// The hierarchy plus the face order its leaves index into.
@@ -68,7 +71,13 @@ impl Bvh {
         let (lo, hi) = bounds(items);
         let index = self.nodes.len();
         // Boxes are rounded outwards to f32 so the GPU never misses a face its box should contain.
-        self.nodes.push(BvhNode { lo: round_down(lo), hi: round_up(hi), right_or_first: 0, count: 0 });
+        self.nodes.push(BvhNode {
+            lo: round_down(lo),
+            hi: round_up(hi),
+            right_or_first: 0,
+            count: 0,
+            axis: 0,
+        });
         let split = if items.len() <= MAX_LEAF { None } else { sah_split(items) };
         match split {
             None => {
@@ -76,7 +85,8 @@ impl Bvh {
                 self.nodes[index].count = items.len() as u32;
                 self.order.extend(items.iter().map(|i| i.face));
             }
-            Some(mid) => {
+            Some((mid, axis)) => {
+                self.nodes[index].axis = axis as u8;
                 let (left, right) = items.split_at_mut(mid);
                 self.build_node(left, depth + 1);
                 self.nodes[index].right_or_first = self.nodes.len() as u32;
@@ -97,8 +107,9 @@ fn half_area(lo: DVec3, hi: DVec3) -> f64 {
     d.x * d.y + d.y * d.z + d.z * d.x
 }
 
-/// Partitions `items` along the best binned-SAH plane; `None` when a leaf is cheaper.
-fn sah_split(items: &mut [Item]) -> Option<usize> {
+/// Partitions `items` along the best binned-SAH plane (lower side first); returns the split
+/// point and axis, or `None` when a leaf is cheaper.
+fn sah_split(items: &mut [Item]) -> Option<(usize, usize)> {
     let (clo, chi) =
         items.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), i| {
             (lo.min(i.centre), hi.max(i.centre))
@@ -149,7 +160,7 @@ fn sah_split(items: &mut [Item]) -> Option<usize> {
             mid += 1;
         }
     }
-    (mid > 0 && mid < items.len()).then_some(mid)
+    (mid > 0 && mid < items.len()).then_some((mid, axis))
 }
 
 fn round_down(v: DVec3) -> Vec3 {

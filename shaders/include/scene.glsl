@@ -38,8 +38,11 @@ struct Light {
     vec4 intensity;   // rgb
 };
 
-// Inner node: count == 0, left child = this + 1, right child = right_or_first.
+// Inner node: count = INNER_NODE + split axis, left child (the lower side) = this + 1, right
+// child = right_or_first.
 // Leaf: faces face_order[right_or_first .. right_or_first + count].
+const uint INNER_NODE = 0x80000000u;
+
 struct BvhNode {
     vec3 lo;
     uint right_or_first;

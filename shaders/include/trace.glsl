@@ -42,11 +42,14 @@ uint nearest_hit(vec3 o, vec3 d, uint exclude, out float t_hit) {
     while (true) {
         BvhNode n = nodes[node];
         if (box_hit(n, o, inv_d, best_t)) {
-            if (n.count == 0u) {
+            if (n.count >= INNER_NODE) {
+                // The nearer child first, so that best_t shrinks early and culls the farther one.
+                bool right_first = d[n.count & 3u] < 0.0;
+                uint left = node + 1u;
                 if (sp < STACK_SIZE) {
-                    stack[sp++] = n.right_or_first;
+                    stack[sp++] = right_first ? left : n.right_or_first;
                 }
-                node = node + 1u;
+                node = right_first ? n.right_or_first : left;
                 continue;
             }
             for (uint k = 0u; k < n.count; ++k) {
@@ -83,7 +86,7 @@ bool occluded(vec3 p, vec3 l, uint from) {
     while (true) {
         BvhNode n = nodes[node];
         if (box_hit(n, p, inv_d, 1.0)) {
-            if (n.count == 0u) {
+            if (n.count >= INNER_NODE) {
                 if (sp < STACK_SIZE) {
                     stack[sp++] = n.right_or_first;
                 }

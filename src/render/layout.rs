@@ -87,9 +87,12 @@ pub struct GpuBvhNode {
     pub right_or_first: u32,
     /// Box maximum.
     pub hi: [f32; 3],
-    /// Face count (0 for inner nodes).
+    /// Face count of a leaf, or [`INNER_NODE`] + the split axis (0, 1, 2) of an inner node.
     pub count: u32,
 }
+
+/// `GpuBvhNode::count` of an inner node, plus its split axis (`INNER_NODE` in `scene.glsl`).
+pub const INNER_NODE: u32 = 0x8000_0000;
 
 /// All scene tables, ready to upload (bindings 1..=6 of every tracing shader).
 #[derive(Clone, Debug, PartialEq)]
@@ -161,7 +164,7 @@ impl SceneTables {
                 lo: n.lo.to_array(),
                 right_or_first: n.right_or_first,
                 hi: n.hi.to_array(),
-                count: n.count,
+                count: if n.count == 0 { INNER_NODE | u32::from(n.axis) } else { n.count },
             })
             .collect();
         Self { faces, vertices, materials, lights, nodes, face_order: bvh.order.clone() }
@@ -180,6 +183,32 @@ impl GpuFrame {
             background: v4(scene.settings.background, 0.0),
             size: [width, height, max_level, scene.lights.len() as u32],
             inv_size: [1.0 / width as f32, 1.0 / height as f32, SHADOW_EPS, 0.0],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_traversal_reads_inner_nodes_as_they_are_written() {
+        let glsl = include_str!("../../shaders/include/scene.glsl");
+        let want = format!("const uint INNER_NODE = 0x{INNER_NODE:08x}u;");
+        assert!(glsl.contains(&want), "scene.glsl must declare `{want}`");
+        // Every inner node carries its axis; no leaf count reaches the flag.
+        let scene = crate::segment::testing::boxes_scene(2, 6, 3);
+        let bvh = crate::bvh::Bvh::build(&scene, gpu_origin(&scene));
+        let t = SceneTables::new(&scene, &bvh);
+        assert!(
+            t.nodes.iter().any(|n| n.count >= INNER_NODE),
+            "no inner node in a {}-face scene",
+            scene.faces.len()
+        );
+        for (k, (g, n)) in t.nodes.iter().zip(&bvh.nodes).enumerate() {
+            let inner = n.count == 0;
+            assert_eq!(g.count >= INNER_NODE, inner, "node {k}: count {:#x}", g.count);
+            assert!(!inner || g.count & 3 == u32::from(n.axis) && n.axis < 3, "node {k}: axis {}", n.axis);
         }
     }
 }
