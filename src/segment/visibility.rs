@@ -162,6 +162,11 @@ impl BspVisitor for Step<'_> {
     }
 
     fn visit(&mut self, frag: &Fragment) -> ControlFlow<()> {
+        // The fragment's own box first, as a subtree's: the cell around it often reaches open
+        // pieces that it does not (a strip of the screen walks whole cells for a few fragments).
+        if !self.enter(&frag.poly.bounds()) {
+            return ControlFlow::Continue(());
+        }
         let FaceLines::Lines(lines) = self.beam.face_lines(self.scene, frag) else {
             return ControlFlow::Continue(());
         };
