@@ -22,7 +22,10 @@
 //! **Auto-partition.** At each node a few evenly spaced candidate faces are scored by `5 * splits +
 //! |front - back|` and the best is taken (in cells of more than 32 faces, the first that splits
 //! nothing); faces coplanar with it (either orientation, within the tolerance) are stored at the
-//! node. Building and traversal use explicit stacks (no recursion depth limit). Each node stores
+//! node. In a scene of at least `PARALLEL_MIN` (4,096) faces every cell takes the first candidate
+//! that splits nothing: its cells are patches of meshes, where scoring a dozen candidates made the
+//! small cells cost as much as the large ones (15–25% of the build) and saved no pieces. Building
+//! and traversal use explicit stacks (no recursion depth limit). Each node stores
 //! the bounding box of its subtree for culling during traversal.
 //!
 //! Measured build (lavapipe machine, 2 cores, one used): 1 ms for a 1,000-triangle sphere, 25 ms
@@ -162,11 +165,12 @@ const PARALLEL_MIN: usize = 4096;
 /// result is the one the sequential build gives (same numbering, same fragment order).
 fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Vec<Fragment>) {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let quick = items.len() >= PARALLEL_MIN;
     if items.len() < PARALLEL_MIN || threads < 2 {
-        return build_sequential(items, tol, max_depth, 0);
+        return build_sequential(items, tol, max_depth, 0, quick);
     }
     let Some(plane) = choose_axis_split(&items, tol) else {
-        return build_sequential(items, tol, max_depth, 0);
+        return build_sequential(items, tol, max_depth, 0, quick);
     };
     let mut fragments = Vec::new();
     let (front, back) = distribute_axis(items, &plane, tol, &mut fragments);
@@ -175,7 +179,7 @@ fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Ve
         if items.is_empty() {
             (Vec::new(), Vec::new())
         } else {
-            build_sequential(items, tol, max_depth, 1)
+            build_sequential(items, tol, max_depth, 1, quick)
         }
     };
     let ((front_nodes, front_frags), (back_nodes, back_frags)) = std::thread::scope(|s| {
@@ -207,12 +211,14 @@ fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Ve
     (nodes, fragments)
 }
 
-/// The tree of `items` built on one thread, its kd part starting at `depth`.
+/// The tree of `items` built on one thread, its kd part starting at `depth`; `quick`: every cell
+/// takes the first face plane that splits nothing (see the module docs).
 fn build_sequential(
     items: Vec<Item>,
     tol: f64,
     max_depth: usize,
     depth: usize,
+    quick: bool,
 ) -> (Vec<BspNode>, Vec<Fragment>) {
     let mut nodes: Vec<BspNode> = Vec::new();
     let mut fragments: Vec<Fragment> = Vec::new();
@@ -234,7 +240,7 @@ fn build_sequential(
                 (plane, front, back, depth + 1)
             }
             None => {
-                let (plane, front, back) = distribute_face(items, tol, &mut fragments);
+                let (plane, front, back) = distribute_face(items, tol, quick, &mut fragments);
                 (plane, front, back, max_depth)
             }
         };
@@ -398,8 +404,13 @@ fn distribute_axis(
 
 /// Picks a face plane among `items` (see [`choose_splitter`]) and sorts them by it: faces coplanar
 /// with it are stored at the node (in `out`), the others go front or back, spanning ones split.
-fn distribute_face(items: Vec<Item>, tol: f64, out: &mut Vec<Fragment>) -> (Plane, Vec<Item>, Vec<Item>) {
-    let (pick, sides) = choose_splitter(&items, tol);
+fn distribute_face(
+    items: Vec<Item>,
+    tol: f64,
+    quick: bool,
+    out: &mut Vec<Fragment>,
+) -> (Plane, Vec<Item>, Vec<Item>) {
+    let (pick, sides) = choose_splitter(&items, tol, quick);
     let plane = items[pick].plane;
     let (mut front, mut back) = (Vec::new(), Vec::new());
     for (k, (it, side)) in items.into_iter().zip(sides).enumerate() {
@@ -430,7 +441,7 @@ fn split_item(it: Item, plane: &Plane, tol: f64, front: &mut Vec<Item>, back: &m
 
 /// Index of the best of a few evenly spaced candidate splitters, and the side of every item
 /// relative to its plane (so that distributing them does not classify them again).
-fn choose_splitter(items: &[Item], tol: f64) -> (usize, Vec<PlaneSide>) {
+fn choose_splitter(items: &[Item], tol: f64, quick: bool) -> (usize, Vec<PlaneSide>) {
     let n = items.len();
     let sides_of = |plane: &Plane| -> Vec<PlaneSide> {
         items.iter().map(|it| clip3d::plane_side(&it.poly.verts, plane, tol)).collect()
@@ -441,7 +452,7 @@ fn choose_splitter(items: &[Item], tol: f64) -> (usize, Vec<PlaneSide>) {
     // Large sets inside a kd leaf are mostly patches of meshes, where no face plane splits
     // another: take the first candidate that splits nothing, which keeps their build linear per
     // node instead of scoring a dozen candidates against every item.
-    let large = n > 32;
+    let large = quick || n > 32;
     let k = CANDIDATES.min(n);
     let mut best = (usize::MAX, 0usize, Vec::new());
     for c in 0..k {
@@ -552,7 +563,7 @@ mod tests {
         };
         let max_depth = kd_depth_limit(scene.faces.len());
         let (pn, pf) = build_tree(items(), tol, max_depth);
-        let (sn, sf) = build_sequential(items(), tol, max_depth, 0);
+        let (sn, sf) = build_sequential(items(), tol, max_depth, 0, true);
         assert_eq!(pn.len(), sn.len());
         assert!(pn == sn && pf == sf, "the parallel tree differs from the sequential one");
     }
