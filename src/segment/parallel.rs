@@ -12,6 +12,7 @@
 //! Small scenes keep the single-threaded walk: they segment in about a millisecond, and their
 //! regions stay as they were.
 
+use super::beam::Beam;
 use super::cuts::Cuts;
 use super::visibility::{visible, Claim};
 use crate::geometry::polygon::{self, area, bbox_union, centroid};
@@ -20,8 +21,6 @@ use crate::scene::{FaceId, Scene};
 use glam::DVec2;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
-
-use super::beam::Beam;
 
 /// Strips a large open set is cut into (more than the cores, so that work stealing evens out
 /// strips of unequal cost: a mesh in the middle of the screen makes the middle strips dear).

@@ -44,6 +44,8 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     let mut cuts = Cuts::new(params.area_threshold * super::SCREEN_AREA);
     let floor = params.min_piece_area * super::SCREEN_AREA;
     let mut built = Built {
+        scene,
+        params: &params,
         regions: Vec::new(),
         region_pieces: Vec::new(),
         region_bytes: 0,
@@ -90,7 +92,7 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
                 visible_all(scene, bsp, &beams, &mut cuts, floor)
             };
             for (task, claims) in chunk.into_iter().zip(claims) {
-                let (r, p) = built.record(scene, &cuts, &params, level, task, claims, &mut next);
+                let (r, p) = built.record(&cuts, level, task, claims, &mut next);
                 n_regions += r;
                 n_pieces += p;
             }
@@ -115,7 +117,7 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         tasks = next;
     }
 
-    let Built { mut regions, region_pieces, region_bytes, mut stats } = built;
+    let Built { mut regions, region_pieces, region_bytes, mut stats, .. } = built;
     // Leaf pieces, numbered leaf region by leaf region; the BSP's leaf references follow.
     let mut leaves = Vec::new();
     let mut pieces = Vec::new();
@@ -162,8 +164,12 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     RegionTree { lines: cuts.lines.lines, regions, pieces, leaves, stats, params, cut_root, cut_nodes }
 }
 
-/// The regions made so far.
-struct Built {
+/// The regions made so far, and what they are made for.
+struct Built<'a> {
+    /// The scene.
+    scene: &'a Scene,
+    /// The (sanitized) parameters.
+    params: &'a SegmentParams,
     /// Regions, level by level.
     regions: Vec<Region>,
     /// Work-piece indices of each region, as they were when it was made.
@@ -174,21 +180,19 @@ struct Built {
     stats: SegmentStats,
 }
 
-impl Built {
+impl Built<'_> {
     /// Makes a region of every claim of `task`'s visibility step, and the next level's task of
     /// every mirror region among them (pushed to `next`); returns the regions and pieces made.
-    #[allow(clippy::too_many_arguments)] // the build's state, threaded through one level
     fn record(
         &mut self,
-        scene: &Scene,
         cuts: &Cuts,
-        params: &SegmentParams,
         level: u32,
         task: Task,
         claims: Vec<Claim>,
         next: &mut Vec<Task>,
     ) -> (usize, usize) {
         let (mut n_regions, mut n_pieces) = (0, 0);
+        let (scene, params) = (self.scene, self.params);
         let regions = &mut self.regions;
         for claim in claims {
             let idx = regions.len();
