@@ -14,8 +14,8 @@
 
 use super::beam::Beam;
 use super::cuts::Cuts;
-use super::visibility::{visible, Claim};
-use crate::geometry::polygon::{self, area, bbox_union, centroid};
+use super::visibility::{union_bbox, visible, Claim};
+use crate::geometry::polygon::{self, area, centroid};
 use crate::geometry::{CutLine, WorldBsp};
 use crate::scene::{FaceId, Scene};
 use glam::DVec2;
@@ -67,8 +67,7 @@ pub(crate) fn visible_all(
 /// Cuts the pieces `open` of `beam` along `STRIPS - 1` vertical lines (a part below the area
 /// threshold is not cut off) and groups them by strip. A small open set stays one group.
 fn strips(bsp: &WorldBsp, beam: &Beam, cuts: &mut Cuts, open: &[usize]) -> Vec<Vec<usize>> {
-    let empty = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-    let (lo, hi) = open.iter().fold(empty, |b, &p| bbox_union(&b, &cuts.pieces[p].bbox));
+    let (lo, hi) = union_bbox(cuts, open);
     if (hi - lo).x * (hi - lo).y < MIN_STRIP_SHARE * super::SCREEN_AREA {
         return vec![open.to_vec()];
     }

@@ -380,7 +380,7 @@ fn contains(poly: &[DVec2], p: DVec2) -> bool {
 }
 
 /// Bounding box of the open pieces.
-fn union_bbox(cuts: &Cuts, open: &[usize]) -> (DVec2, DVec2) {
+pub(crate) fn union_bbox(cuts: &Cuts, open: &[usize]) -> (DVec2, DVec2) {
     open.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |b, &p| {
         bbox_union(&b, &cuts.pieces[p].bbox)
     })
