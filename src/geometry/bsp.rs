@@ -160,26 +160,71 @@ impl WorldBsp {
 /// Item count above which the two subtrees of the root are built on two threads.
 const PARALLEL_MIN: usize = 4096;
 
+/// The items of a build and the lists that name them. Items stay where they are: a node's lists
+/// hold their indices, so sorting them by a plane moves 4 bytes each, not the item (moving whole
+/// items was a fifth of the 1M-face build). A split item keeps its index for its front part.
+struct Arena {
+    items: Vec<Item>,
+}
+
+impl Arena {
+    /// An arena of `items`, with room for the parts that splits add (a quarter more: the 1M-face
+    /// sphere's splits add 0.43 fragments per face, most of them from few items).
+    fn new(mut items: Vec<Item>) -> Arena {
+        items.reserve(items.len() / 4);
+        Arena { items }
+    }
+
+    /// The item at index `i`.
+    fn at(&self, i: u32) -> &Item {
+        &self.items[i as usize]
+    }
+
+    /// Moves item `i`'s polygon into a fragment stored at the node being built.
+    fn store(&mut self, i: u32, out: &mut Vec<Fragment>) {
+        let it = &mut self.items[i as usize];
+        out.push(Fragment { face: it.face, poly: std::mem::take(&mut it.poly) });
+    }
+
+    /// The items of `list`, moved into an arena of their own (indices 0.. in list order).
+    fn take(&mut self, list: &[u32]) -> Arena {
+        let items = list
+            .iter()
+            .map(|&i| {
+                let it = &mut self.items[i as usize];
+                Item { face: it.face, plane: it.plane, poly: std::mem::take(&mut it.poly), bounds: it.bounds }
+            })
+            .collect();
+        Arena::new(items)
+    }
+}
+
 /// The nodes (root first, every child after its parent) and fragments of the tree of `items`.
 /// Large sets split at the root by an axis plane build their two subtrees in parallel; the
 /// result is the one the sequential build gives (same numbering, same fragment order).
 fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Vec<Fragment>) {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let quick = items.len() >= PARALLEL_MIN;
-    if items.len() < PARALLEL_MIN || threads < 2 {
-        return build_sequential(items, tol, max_depth, 0, quick);
+    let n = items.len();
+    let quick = n >= PARALLEL_MIN;
+    let mut arena = Arena::new(items);
+    let all: Vec<u32> = (0..n as u32).collect();
+    if n < PARALLEL_MIN || threads < 2 {
+        return build_sequential(arena, all, tol, max_depth, 0, quick);
     }
-    let Some(plane) = choose_axis_split(&items, tol) else {
-        return build_sequential(items, tol, max_depth, 0, quick);
+    let Some(plane) = choose_axis_split(&arena, &all, tol) else {
+        return build_sequential(arena, all, tol, max_depth, 0, quick);
     };
     let mut fragments = Vec::new();
-    let (front, back) = distribute_axis(items, &plane, tol, &mut fragments);
+    let (front, back) = distribute_axis(&mut arena, all, &plane, tol, &mut fragments);
     let root_frags = fragments.len() as u32;
-    let build = |items: Vec<Item>| {
-        if items.is_empty() {
+    let (front, back) = (arena.take(&front), arena.take(&back));
+    drop(arena);
+    let build = |sub: Arena| {
+        if sub.items.is_empty() {
             (Vec::new(), Vec::new())
         } else {
-            build_sequential(items, tol, max_depth, 1, quick)
+            let all = (0..sub.items.len() as u32).collect();
+            build_sequential(sub, all, tol, max_depth, 1, quick)
         }
     };
     let ((front_nodes, front_frags), (back_nodes, back_frags)) = std::thread::scope(|s| {
@@ -211,20 +256,21 @@ fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Ve
     (nodes, fragments)
 }
 
-/// The tree of `items` built on one thread, its kd part starting at `depth`; `quick`: every cell
-/// takes the first face plane that splits nothing (see the module docs).
+/// The tree of the items `list` of `arena` built on one thread, its kd part starting at `depth`;
+/// `quick`: every cell takes the first face plane that splits nothing (see the module docs).
 fn build_sequential(
-    items: Vec<Item>,
+    mut arena: Arena,
+    list: Vec<u32>,
     tol: f64,
     max_depth: usize,
     depth: usize,
     quick: bool,
 ) -> (Vec<BspNode>, Vec<Fragment>) {
     let mut nodes: Vec<BspNode> = Vec::new();
-    let mut fragments: Vec<Fragment> = Vec::new();
+    let mut fragments: Vec<Fragment> = Vec::with_capacity(arena.items.len() + arena.items.len() / 4);
     // Work list: (items, slot to link the new node into, depth of the kd part above).
-    let mut work: Vec<(Vec<Item>, Link, usize)> = vec![(items, Link::Root, depth)];
-    while let Some((items, link, depth)) = work.pop() {
+    let mut work: Vec<(Vec<u32>, Link, usize)> = vec![(list, Link::Root, depth)];
+    while let Some((list, link, depth)) = work.pop() {
         let id = nodes.len() as u32;
         match link {
             Link::Root => {}
@@ -232,15 +278,18 @@ fn build_sequential(
             Link::Back(p) => nodes[p as usize].back = Some(id),
         }
         let first = fragments.len() as u32;
-        let kd =
-            if items.len() > KD_LEAF && depth < max_depth { choose_axis_split(&items, tol) } else { None };
+        let kd = if list.len() > KD_LEAF && depth < max_depth {
+            choose_axis_split(&arena, &list, tol)
+        } else {
+            None
+        };
         let (plane, front, back, kd_depth) = match kd {
             Some(plane) => {
-                let (front, back) = distribute_axis(items, &plane, tol, &mut fragments);
+                let (front, back) = distribute_axis(&mut arena, list, &plane, tol, &mut fragments);
                 (plane, front, back, depth + 1)
             }
             None => {
-                let (plane, front, back) = distribute_face(items, tol, quick, &mut fragments);
+                let (plane, front, back) = distribute_face(&mut arena, list, tol, quick, &mut fragments);
                 (plane, front, back, max_depth)
             }
         };
@@ -307,19 +356,33 @@ fn kd_depth_limit(n: usize) -> usize {
     8 + (1.3 * (n.max(1) as f64).log2()).round() as usize
 }
 
-/// The best axis-aligned splitting plane for `items` by the surface-area heuristic over their
-/// bounding boxes (items straddling a candidate count on both sides), or `None` when no candidate
-/// is predicted to beat leaving them to the face-plane auto-partition.
-fn choose_axis_split(items: &[Item], tol: f64) -> Option<Plane> {
+/// The best axis-aligned splitting plane for the items `list` by the surface-area heuristic over
+/// their bounding boxes (items straddling a candidate count on both sides), or `None` when no
+/// candidate is predicted to beat leaving them to the face-plane auto-partition.
+fn choose_axis_split(arena: &Arena, list: &[u32], tol: f64) -> Option<Plane> {
     let (lo, hi) =
-        items.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), it| {
-            (lo.min(it.bounds.0), hi.max(it.bounds.1))
+        list.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), &i| {
+            let b = arena.at(i).bounds;
+            (lo.min(b.0), hi.max(b.1))
         });
     let ext = hi - lo;
     let area = |e: DVec3| e.x * e.y + e.y * e.z + e.z * e.x;
-    let n = items.len() as f64;
+    let count = list.len();
     // A leaf of n items costs about n per unit of area (every beam reaching it meets them all).
-    let leaf_cost = area(ext) * n;
+    let leaf_cost = area(ext) * count as f64;
+    // starts[axis][b]: items whose box begins in bin b; ends[axis][b]: items whose box ends in
+    // bin b. All three axes in one pass over the items.
+    let bin =
+        |x: f64, axis: usize| (((x - lo[axis]) / ext[axis] * SAH_BINS as f64) as usize).min(SAH_BINS - 1);
+    let mut starts = [[0u32; SAH_BINS]; 3];
+    let mut ends = [[0u32; SAH_BINS]; 3];
+    for &i in list {
+        let b = arena.at(i).bounds;
+        for axis in 0..3 {
+            starts[axis][bin(b.0[axis], axis)] += 1;
+            ends[axis][bin(b.1[axis], axis)] += 1;
+        }
+    }
     let mut best = (f64::INFINITY, None);
     for axis in 0..3 {
         let (a0, a1) = (lo[axis], hi[axis]);
@@ -327,35 +390,27 @@ fn choose_axis_split(items: &[Item], tol: f64) -> Option<Plane> {
         if !(width > 4.0 * tol) {
             continue;
         }
-        let bin = |x: f64| (((x - a0) / width * SAH_BINS as f64) as usize).min(SAH_BINS - 1);
-        // starts[b]: items whose box begins in bin b; ends[b]: items whose box ends in bin b.
-        let mut starts = [0usize; SAH_BINS];
-        let mut ends = [0usize; SAH_BINS];
-        for it in items {
-            starts[bin(it.bounds.0[axis])] += 1;
-            ends[bin(it.bounds.1[axis])] += 1;
-        }
         // Candidate k lies between bins k-1 and k: left has the items starting before it, right
         // the items ending at or after it.
         let mut left = 0usize;
-        let mut right = items.len();
+        let mut right = count;
         for k in 1..SAH_BINS {
-            left += starts[k - 1];
-            right -= ends[k - 1];
+            left += starts[axis][k - 1] as usize;
+            right -= ends[axis][k - 1] as usize;
             let x = a0 + width * k as f64 / SAH_BINS as f64;
             let mut el = ext;
             el[axis] = x - a0;
             let mut er = ext;
             er[axis] = a1 - x;
             let cost = area(el) * left as f64 + area(er) * right as f64;
-            if cost < best.0 && left < items.len() && right < items.len() {
+            if cost < best.0 && left < count && right < count {
                 best = (cost, Some((axis, x)));
             }
         }
     }
     // Large sets are always split where a split makes progress: the face-plane auto-partition
     // costs O(n²) on them.
-    if best.0 >= leaf_cost && items.len() <= KD_FORCE {
+    if best.0 >= leaf_cost && count <= KD_FORCE {
         return None;
     }
     let (axis, x) = best.1?;
@@ -364,14 +419,15 @@ fn choose_axis_split(items: &[Item], tol: f64) -> Option<Plane> {
     Some(Plane { normal, d: x })
 }
 
-/// Sorts `items` by the axis plane `plane`: items within `tol` of it are stored at the node (in
-/// `out`), the others go to the front or back list, spanning ones split in two.
+/// Sorts the items `list` by the axis plane `plane`: items within `tol` of it are stored at the
+/// node (in `out`), the others go to the front or back list, spanning ones split in two.
 fn distribute_axis(
-    items: Vec<Item>,
+    arena: &mut Arena,
+    list: Vec<u32>,
     plane: &Plane,
     tol: f64,
     out: &mut Vec<Fragment>,
-) -> (Vec<Item>, Vec<Item>) {
+) -> (Vec<u32>, Vec<u32>) {
     let axis = if plane.normal.x != 0.0 {
         0
     } else if plane.normal.y != 0.0 {
@@ -379,75 +435,87 @@ fn distribute_axis(
     } else {
         2
     };
-    // Sized by a counting pass: growing the lists moved every item several times per level.
+    // Sized by a counting pass, so the lists are allocated once.
     let (mut n_front, mut n_back) = (0, 0);
-    for it in &items {
-        let (a, b) = (it.bounds.0[axis] - plane.d, it.bounds.1[axis] - plane.d);
+    for &i in &list {
+        let b = arena.at(i).bounds;
+        let (a, b) = (b.0[axis] - plane.d, b.1[axis] - plane.d);
         n_front += (b > tol) as usize;
         n_back += (a < -tol) as usize;
     }
     let (mut front, mut back) = (Vec::with_capacity(n_front), Vec::with_capacity(n_back));
-    for it in items {
-        let (a, b) = (it.bounds.0[axis] - plane.d, it.bounds.1[axis] - plane.d);
+    for i in list {
+        let b = arena.at(i).bounds;
+        let (a, b) = (b.0[axis] - plane.d, b.1[axis] - plane.d);
         if a > tol || (a >= -tol && b > tol) {
-            front.push(it);
+            front.push(i);
         } else if b < -tol || (b <= tol && a < -tol) {
-            back.push(it);
+            back.push(i);
         } else if a >= -tol && b <= tol {
-            out.push(Fragment { face: it.face, poly: it.poly });
+            arena.store(i, out);
         } else {
-            split_item(it, plane, tol, &mut front, &mut back);
+            split_item(arena, i, plane, tol, &mut front, &mut back);
         }
     }
     (front, back)
 }
 
-/// Picks a face plane among `items` (see [`choose_splitter`]) and sorts them by it: faces coplanar
-/// with it are stored at the node (in `out`), the others go front or back, spanning ones split.
+/// Picks a face plane among the items `list` (see [`choose_splitter`]) and sorts them by it:
+/// faces coplanar with it are stored at the node (in `out`), the others go front or back,
+/// spanning ones split.
 fn distribute_face(
-    items: Vec<Item>,
+    arena: &mut Arena,
+    list: Vec<u32>,
     tol: f64,
     quick: bool,
     out: &mut Vec<Fragment>,
-) -> (Plane, Vec<Item>, Vec<Item>) {
-    let (pick, sides) = choose_splitter(&items, tol, quick);
-    let plane = items[pick].plane;
+) -> (Plane, Vec<u32>, Vec<u32>) {
+    let (pick, sides) = choose_splitter(arena, &list, tol, quick);
+    let plane = arena.at(list[pick]).plane;
     let (mut front, mut back) = (Vec::new(), Vec::new());
-    for (k, (it, side)) in items.into_iter().zip(sides).enumerate() {
+    for (k, (i, side)) in list.into_iter().zip(sides).enumerate() {
         // The splitter itself always stays here, even if its vertices stray from its plane by
         // more than the tolerance (the loader allows 1e-6 of the face diameter): every node
         // takes at least one item, so the build terminates.
         let side = if k == pick { PlaneSide::Coplanar } else { side };
         match side {
-            PlaneSide::Coplanar => out.push(Fragment { face: it.face, poly: it.poly }),
-            PlaneSide::Front => front.push(it),
-            PlaneSide::Back => back.push(it),
-            PlaneSide::Spanning => split_item(it, &plane, tol, &mut front, &mut back),
+            PlaneSide::Coplanar => arena.store(i, out),
+            PlaneSide::Front => front.push(i),
+            PlaneSide::Back => back.push(i),
+            PlaneSide::Spanning => split_item(arena, i, &plane, tol, &mut front, &mut back),
         }
     }
     (plane, front, back)
 }
 
-/// Splits a spanning item by `plane` into its front and back parts.
-fn split_item(it: Item, plane: &Plane, tol: f64, front: &mut Vec<Item>, back: &mut Vec<Item>) {
+/// Splits the spanning item `i` by `plane`: its front part keeps index `i`, its back part is
+/// appended to the arena.
+fn split_item(arena: &mut Arena, i: u32, plane: &Plane, tol: f64, front: &mut Vec<u32>, back: &mut Vec<u32>) {
+    let it = &arena.items[i as usize];
+    let (face, face_plane) = (it.face, it.plane);
     let (f, b) = clip3d::split(&it.poly, plane, tol);
-    if let Some(poly) = f {
-        front.push(Item::new(it.face, it.plane, poly));
+    match f {
+        Some(poly) => {
+            arena.items[i as usize] = Item::new(face, face_plane, poly);
+            front.push(i);
+        }
+        None => arena.items[i as usize].poly = Poly3::default(),
     }
     if let Some(poly) = b {
-        back.push(Item::new(it.face, it.plane, poly));
+        back.push(arena.items.len() as u32);
+        arena.items.push(Item::new(face, face_plane, poly));
     }
 }
 
-/// Index of the best of a few evenly spaced candidate splitters, and the side of every item
-/// relative to its plane (so that distributing them does not classify them again).
-fn choose_splitter(items: &[Item], tol: f64, quick: bool) -> (usize, Vec<PlaneSide>) {
-    let n = items.len();
+/// Index in `list` of the best of a few evenly spaced candidate splitters, and the side of every
+/// item relative to its plane (so that distributing them does not classify them again).
+fn choose_splitter(arena: &Arena, list: &[u32], tol: f64, quick: bool) -> (usize, Vec<PlaneSide>) {
+    let n = list.len();
     let sides_of = |plane: &Plane| -> Vec<PlaneSide> {
-        items.iter().map(|it| clip3d::plane_side(&it.poly.verts, plane, tol)).collect()
+        list.iter().map(|&i| clip3d::plane_side(&arena.at(i).poly.verts, plane, tol)).collect()
     };
     if n <= 2 {
-        return (0, sides_of(&items[0].plane));
+        return (0, sides_of(&arena.at(list[0]).plane));
     }
     // Large sets inside a kd leaf are mostly patches of meshes, where no face plane splits
     // another: take the first candidate that splits nothing, which keeps their build linear per
@@ -457,7 +525,7 @@ fn choose_splitter(items: &[Item], tol: f64, quick: bool) -> (usize, Vec<PlaneSi
     let mut best = (usize::MAX, 0usize, Vec::new());
     for c in 0..k {
         let idx = c * n / k;
-        let sides = sides_of(&items[idx].plane);
+        let sides = sides_of(&arena.at(list[idx]).plane);
         let (mut f, mut b, mut s) = (0usize, 0usize, 0usize);
         for side in &sides {
             match side {
@@ -563,7 +631,8 @@ mod tests {
         };
         let max_depth = kd_depth_limit(scene.faces.len());
         let (pn, pf) = build_tree(items(), tol, max_depth);
-        let (sn, sf) = build_sequential(items(), tol, max_depth, 0, true);
+        let all = (0..scene.faces.len() as u32).collect();
+        let (sn, sf) = build_sequential(Arena { items: items() }, all, tol, max_depth, 0, true);
         assert_eq!(pn.len(), sn.len());
         assert!(pn == sn && pf == sf, "the parallel tree differs from the sequential one");
     }

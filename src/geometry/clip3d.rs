@@ -15,7 +15,7 @@ use glam::DVec3;
 use std::cmp::Ordering;
 
 /// A planar convex polygon with per-edge support points.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Poly3 {
     /// Vertices, counter-clockwise seen from the front of the face it belongs to.
     pub verts: Vec<DVec3>,
