@@ -252,17 +252,39 @@ pub fn inscribed_centre(poly: &[DVec2]) -> Option<(DVec2, f64)> {
         })
         .collect();
     let (lo, hi) = bbox(poly);
-    let (mut r_in, mut r_out) = (0.0, 0.5 * (hi - lo).min_element());
-    let mut best = centroid(poly);
     let (mut a, mut b) = (Vec::with_capacity(n + 4), Vec::with_capacity(n + 4));
+    if edges.len() <= EXACT_CENTRE_EDGES {
+        if let Some(found) = largest_circle(&edges, (hi - lo).max_element()) {
+            // The largest circle may slide along a band between parallel edges: take the middle
+            // of the centres, the centroid of the polygon shrunk by (just under) its radius.
+            let r = found * (1.0 - 1e-6);
+            if let Some(c) = shrunk_centroid(poly, &edges, r, &mut a, &mut b) {
+                return Some((c, r));
+            }
+        }
+    }
+    Some(bisected_centre(poly, &edges, 0.5 * (hi - lo).min_element(), &mut a, &mut b))
+}
+
+/// The inscribed centre by bisection on the radius below `r_out`: the largest `r` for which the
+/// polygon shrunk by `r` is not empty, and that polygon's centroid.
+fn bisected_centre(
+    poly: &[DVec2],
+    edges: &[(DVec2, f64)],
+    mut r_out: f64,
+    a: &mut Vec<DVec2>,
+    b: &mut Vec<DVec2>,
+) -> (DVec2, f64) {
+    let mut r_in = 0.0;
+    let mut best = centroid(poly);
     // 24 halvings: the radius to 6e-8 of the polygon's size, plenty for a representative point.
     for _ in 0..24 {
         let r = 0.5 * (r_in + r_out);
         a.clear();
         a.extend_from_slice(poly);
-        for (nrm, off) in &edges {
-            clip_keep_into(&a, |p| nrm.dot(p) - off - r, &mut b);
-            std::mem::swap(&mut a, &mut b);
+        for (nrm, off) in edges {
+            clip_keep_into(a, |p| nrm.dot(p) - off - r, b);
+            std::mem::swap(a, b);
             if a.len() < 3 {
                 break;
             }
@@ -271,10 +293,70 @@ pub fn inscribed_centre(poly: &[DVec2]) -> Option<(DVec2, f64)> {
             r_out = r;
         } else {
             r_in = r;
-            best = centroid(&a);
+            best = centroid(a);
         }
     }
-    Some((best, r_in))
+    (best, r_in)
+}
+
+/// Polygons of at most this many edges get their inscribed circle by enumeration (cheaper than
+/// 24 bisection steps of n clips each up to here; most pieces have 3-6 edges).
+const EXACT_CENTRE_EDGES: usize = 8;
+
+/// Radius of the largest circle inside the half-planes `normal · x - offset >= 0`: the best
+/// vertex of the linear programme max r, `normal_i · c - offset_i >= r`, which lies equidistant
+/// from three of the lines. `None` when no triple gives a positive radius.
+fn largest_circle(edges: &[(DVec2, f64)], size: f64) -> Option<f64> {
+    let tol = 1e-12 * size;
+    let mut best: Option<f64> = None;
+    let n = edges.len();
+    for i in 0..n {
+        for j in i + 1..n {
+            for k in j + 1..n {
+                let (p, q, s) = (edges[i], edges[j], edges[k]);
+                // n·c - r = o for the three lines (Cramer's rule on the 3x3 system).
+                let det3 = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+                    a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                        + a[2] * (b[0] * c[1] - b[1] * c[0])
+                };
+                let (c0, c1, c2) = ([p.0.x, q.0.x, s.0.x], [p.0.y, q.0.y, s.0.y], [-1.0, -1.0, -1.0]);
+                let rhs = [p.1, q.1, s.1];
+                let det = det3(c0, c1, c2);
+                if !(det.abs() > 1e-12) {
+                    continue;
+                }
+                let r = det3(c0, c1, rhs) / det;
+                if !(r > 0.0) || best.is_some_and(|b| r <= b) {
+                    continue;
+                }
+                let c = DVec2::new(det3(rhs, c1, c2), det3(c0, rhs, c2)) / det;
+                if edges.iter().all(|(nrm, off)| nrm.dot(c) - off >= r - tol) {
+                    best = Some(r);
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Centroid of `poly` with every edge moved inwards by `r`, or `None` if nothing is left.
+fn shrunk_centroid(
+    poly: &[DVec2],
+    edges: &[(DVec2, f64)],
+    r: f64,
+    a: &mut Vec<DVec2>,
+    b: &mut Vec<DVec2>,
+) -> Option<DVec2> {
+    a.clear();
+    a.extend_from_slice(poly);
+    for (nrm, off) in edges {
+        clip_keep_into(a, |p| nrm.dot(p) - off - r, b);
+        std::mem::swap(a, b);
+        if a.len() < 3 {
+            return None;
+        }
+    }
+    Some(centroid(a))
 }
 
 /// Convex counter-clockwise `poly` grown by `r`: every edge moved `r` outwards, the new vertices
@@ -451,6 +533,48 @@ mod tests {
         let t = [DVec2::new(0.0, 0.0), DVec2::new(3.0, 0.0), DVec2::new(0.0, 4.0)];
         let (c, r) = inscribed_centre(&t).unwrap();
         assert!((c - DVec2::ONE).length() < 1e-12 && (r - 1.0).abs() < 1e-12, "{c} {r}");
+    }
+
+    /// Convex polygons of 4-8 edges (the hulls of points on a jittered ellipse, some with nearly
+    /// parallel sides): the enumerated circle has the radius bisection finds, within the
+    /// bisection's resolution, and its centre clears every edge by that radius.
+    #[test]
+    fn the_enumerated_inscribed_circle_agrees_with_bisection() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..2000 {
+            let n = 4 + case % 5;
+            let (ax, ay) = (0.1 + 3.0 * next(), 0.01 + next());
+            let mut angles: Vec<f64> = (0..n).map(|_| std::f64::consts::TAU * next()).collect();
+            angles.sort_by(f64::total_cmp);
+            let poly: Vec<DVec2> = angles.iter().map(|t| DVec2::new(ax * t.cos(), ay * t.sin())).collect();
+            if signed_area(&poly) <= 1e-9 {
+                continue;
+            }
+            let edges: Vec<(DVec2, f64)> = (0..n)
+                .map(|i| {
+                    let d = poly[(i + 1) % n] - poly[i];
+                    let nrm = DVec2::new(-d.y, d.x) / d.length();
+                    (nrm, nrm.dot(poly[i]))
+                })
+                .collect();
+            let (lo, hi) = bbox(&poly);
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            let (_, r_bis) = bisected_centre(&poly, &edges, 0.5 * (hi - lo).min_element(), &mut a, &mut b);
+            let (c, r) = inscribed_centre(&poly).unwrap();
+            let res = 1e-6 * (hi - lo).min_element();
+            assert!((r - r_bis).abs() <= res + 2e-6 * r, "case {case}: enumerated r {r} vs bisected {r_bis}");
+            let clearance = edges.iter().map(|(nrm, off)| nrm.dot(c) - off).fold(f64::INFINITY, f64::min);
+            assert!(
+                clearance >= r * (1.0 - 1e-9),
+                "case {case}: centre {c} clears the edges by {clearance} < r {r}"
+            );
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! accessors are read here, so that every size claimed by the file is checked against the bytes
 //! that are really there before anything is allocated from it.
 
-use super::objects::{Closure, Mesh, MeshFace, OWN_MATERIAL};
+use super::objects::{Closure, Label, Mesh, MeshFace, OWN_MATERIAL};
 use crate::scene::error::write_located;
 use crate::scene::{Camera, Light, Material, SceneError, SceneErrorKind, MAX_FACES};
 use base64::Engine as _;
@@ -837,9 +837,14 @@ impl Reader<'_> {
             let label = format!("{node_el} {el} triangle {t}");
             if double {
                 let back: Vec<usize> = idx.iter().rev().copied().collect();
-                mesh.faces.push(MeshFace { idx: back, material, label: format!("{label} back"), span: None });
+                mesh.faces.push(MeshFace {
+                    idx: back,
+                    material,
+                    label: Label::Text(format!("{label} back")),
+                    span: None,
+                });
             }
-            mesh.faces.push(MeshFace { idx, material, label, span: None });
+            mesh.faces.push(MeshFace { idx, material, label: Label::Text(label), span: None });
         }
         Ok(())
     }

@@ -18,9 +18,28 @@ pub(super) struct MeshFace {
     /// Material index.
     pub material: usize,
     /// How messages name this face within its object (`3`, `+y`, `top`).
-    pub label: String,
+    pub label: Label,
     /// Where in the TOML the face comes from, if anywhere more precise than the object.
     pub span: Option<Range<usize>>,
+}
+
+/// A face's name in messages: its number in a file, or a word. Numbers are formatted only when a
+/// message needs them (a million-face mesh made a million strings that no message used).
+#[derive(Debug, Clone)]
+pub(super) enum Label {
+    /// The face's index in its file or list.
+    Index(usize),
+    /// A name (`+y`, `top`, `side 3`, a glTF triangle).
+    Text(String),
+}
+
+impl std::fmt::Display for Label {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Label::Index(i) => write!(f, "{i}"),
+            Label::Text(t) => f.write_str(t),
+        }
+    }
 }
 
 /// Whether an object's faces must bound a solid.
@@ -172,7 +191,7 @@ pub(super) fn build(
             let idx = (0..vertices.len()).collect();
             Mesh {
                 vertices,
-                faces: vec![MeshFace { idx, material, label: "0".into(), span: Some(verts.span()) }],
+                faces: vec![MeshFace { idx, material, label: Label::Index(0), span: Some(verts.span()) }],
                 closure: Closure::Open,
                 own_materials: Vec::new(),
             }
@@ -228,7 +247,7 @@ pub(super) fn build(
                         faces: vec![MeshFace {
                             idx: vec![0, 1, 2, 3],
                             material,
-                            label: "+y".into(),
+                            label: Label::Text("+y".into()),
                             span: None,
                         }],
                         closure: Closure::Open,
@@ -289,7 +308,12 @@ fn box_mesh(lo: DVec3, hi: DVec3, mats: [usize; 6]) -> Mesh {
         .iter()
         .zip(BOX_LABELS)
         .zip(mats)
-        .map(|((q, label), material)| MeshFace { idx: q.to_vec(), material, label: label.into(), span: None })
+        .map(|((q, label), material)| MeshFace {
+            idx: q.to_vec(),
+            material,
+            label: Label::Text(label.into()),
+            span: None,
+        })
         .collect();
     Mesh { vertices, faces, closure: Closure::Solid, own_materials: Vec::new() }
 }
@@ -362,11 +386,16 @@ fn prism(
     let mut vertices: Vec<DVec3> = pts.iter().map(|p| DVec3::new(p[0], 0.0, p[1])).collect();
     vertices.extend(pts.iter().map(|p| DVec3::new(p[0], h, p[1])));
     let mut faces = vec![
-        MeshFace { idx: (n..2 * n).collect(), material: cap, label: "top".into(), span: Some(base.span()) },
+        MeshFace {
+            idx: (n..2 * n).collect(),
+            material: cap,
+            label: Label::Text("top".into()),
+            span: Some(base.span()),
+        },
         MeshFace {
             idx: (0..n).rev().collect(),
             material: cap,
-            label: "bottom".into(),
+            label: Label::Text("bottom".into()),
             span: Some(base.span()),
         },
     ];
@@ -377,7 +406,7 @@ fn prism(
         faces.push(MeshFace {
             idx: vec![i, j, n + j, n + i],
             material: side,
-            label: format!("side {i}"),
+            label: Label::Text(format!("side {i}")),
             span: Some(base.span()),
         });
     }
@@ -427,7 +456,7 @@ fn polyhedron(
             }
             idx.push(v as usize);
         }
-        out.push(MeshFace { idx, material, label: fi.to_string(), span: Some(face.span()) });
+        out.push(MeshFace { idx, material, label: Label::Index(fi), span: Some(face.span()) });
     }
     Ok(Mesh { vertices, faces: out, closure: Closure::IfClosed, own_materials: Vec::new() })
 }
@@ -446,10 +475,8 @@ fn obj_mesh(
     let bytes = super::read_input(&path, super::MAX_MESH_BYTES)
         .map_err(|e| obj_err(format!("cannot read OBJ file `{}`: {e}", path.display())))?;
     // tobj drops faces of fewer than 3 vertices silently and reports parse errors without a line:
-    // a scan of our own names the line first.
-    if let Some((line, why)) = obj_first_problem(&bytes) {
-        return Err(obj_err(format!("OBJ file `{}` line {line}: {why}", path.display())));
-    }
+    // a scan of our own names the line first. It runs beside tobj's parse (a third of a 1M-face
+    // load before), and its finding wins over whatever tobj made of the file.
     // The struct update keeps this compiling when another crate turns on tobj's optional fields.
     #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
@@ -462,27 +489,35 @@ fn obj_mesh(
     // Materials come from the scene file unless `obj_materials` asks for the OBJ's own libraries.
     let own = obj.obj_materials.as_ref().is_some_and(|b| *b.get_ref());
     let obj_dir = path.parent().map_or_else(|| ctx.dir.to_path_buf(), |d| d.to_path_buf());
-    let mtl_problem: std::cell::RefCell<Option<String>> = std::cell::RefCell::new(None);
-    let (models, mtl) = tobj::load_obj_buf(&mut bytes.as_slice(), &options, |lib| {
-        if !own {
-            return Err(tobj::LoadError::GenericFailure);
-        }
-        let lib_path = obj_dir.join(lib);
-        match super::read_input(&lib_path, super::MAX_SCENE_BYTES) {
-            Ok(text) => tobj::load_mtl_buf(&mut text.as_slice()).inspect_err(|e| {
-                *mtl_problem.borrow_mut() =
-                    Some(format!("cannot parse material library `{}`: {e}", lib_path.display()));
-            }),
-            Err(e) => {
-                *mtl_problem.borrow_mut() =
-                    Some(format!("cannot read material library `{}`: {e}", lib_path.display()));
-                Err(tobj::LoadError::OpenFileFailed)
-            }
-        }
-    })
-    .map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
+    let mtl_problem: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+    let set_problem = |why: String| *mtl_problem.lock().unwrap_or_else(|e| e.into_inner()) = Some(why);
+    let (problem, parsed) = rayon::join(
+        || obj_first_problem(&bytes),
+        || {
+            tobj::load_obj_buf(&mut bytes.as_slice(), &options, |lib| {
+                if !own {
+                    return Err(tobj::LoadError::GenericFailure);
+                }
+                let lib_path = obj_dir.join(lib);
+                match super::read_input(&lib_path, super::MAX_SCENE_BYTES) {
+                    Ok(text) => tobj::load_mtl_buf(&mut text.as_slice()).inspect_err(|e| {
+                        set_problem(format!("cannot parse material library `{}`: {e}", lib_path.display()));
+                    }),
+                    Err(e) => {
+                        set_problem(format!("cannot read material library `{}`: {e}", lib_path.display()));
+                        Err(tobj::LoadError::OpenFileFailed)
+                    }
+                }
+            })
+        },
+    );
+    if let Some((line, why)) = problem {
+        return Err(obj_err(format!("OBJ file `{}` line {line}: {why}", path.display())));
+    }
+    let (models, mtl) =
+        parsed.map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
     let own_materials = if own {
-        if let Some(why) = mtl_problem.into_inner() {
+        if let Some(why) = mtl_problem.into_inner().unwrap_or_else(|e| e.into_inner()) {
             return Err(obj_err(format!("OBJ file `{}` (`obj_materials = true`): {why}", path.display())));
         }
         let mtl = mtl.unwrap_or_default();
@@ -554,7 +589,7 @@ fn obj_mesh(
                     Some(k) if k < own_materials.len() => OWN_MATERIAL + k,
                     _ => material,
                 },
-                label: fi.to_string(),
+                label: Label::Index(fi),
                 span: None,
             });
         }
@@ -691,35 +726,43 @@ pub(super) fn check_winding(
             *canon.entry(key).or_insert(i)
         })
         .collect();
-    let loops: Vec<Vec<usize>> = mesh
-        .faces
-        .iter()
-        .map(|f| {
-            let mut l: Vec<usize> = Vec::with_capacity(f.idx.len());
-            for &i in &f.idx {
-                let w = weld[i];
-                if l.last() != Some(&w) {
-                    l.push(w);
-                }
+    // Edges as (low vertex, high vertex, whether it runs low to high, face), packed into one
+    // u128 (32 bits each) and sorted on all cores: the uses of one edge are a run, each direction
+    // in face order. (One sort of a flat list: a map of vectors made three million small vectors
+    // for a million faces, and sorting tuples of four usizes moved twice the bytes.)
+    let pack = |lo: usize, hi: usize, up: bool, face: usize| -> u128 {
+        (lo as u128) << 96 | (hi as u128) << 64 | (up as u128) << 32 | face as u128
+    };
+    let unpack = |e: u128| -> (usize, usize, bool, usize) {
+        let w = |k: u32| ((e >> k) & 0xffff_ffff) as usize;
+        (w(96), w(64), w(32) == 1, w(0))
+    };
+    let mut edges: Vec<u128> = Vec::with_capacity(mesh.faces.iter().map(|f| f.idx.len()).sum());
+    let mut l: Vec<usize> = Vec::new();
+    // The signed volume, from the same welded loops (read only once the mesh proves closed).
+    let c = mesh.vertices.iter().copied().sum::<DVec3>() / mesh.vertices.len().max(1) as f64;
+    let mut volume = 0.0;
+    for (fi, f) in mesh.faces.iter().enumerate() {
+        l.clear();
+        for &i in &f.idx {
+            let w = weld[i];
+            if l.last() != Some(&w) {
+                l.push(w);
             }
-            while l.len() > 1 && l.first() == l.last() {
-                l.pop();
-            }
-            l
-        })
-        .collect();
-    // Edges as (low vertex, high vertex, whether it runs low to high, face), sorted on all cores:
-    // the uses of one edge are a run, each direction in face order. (A sorted list, not a map of
-    // vectors: a million-face mesh made three million small vectors; one sort, not a sort and four
-    // binary searches per edge, which made this check a third of such a load.)
-    let mut edges: Vec<(usize, usize, bool, usize)> = Vec::with_capacity(loops.iter().map(Vec::len).sum());
-    for (fi, l) in loops.iter().enumerate() {
+        }
+        while l.len() > 1 && l.first() == l.last() {
+            l.pop();
+        }
+        for k in 1..l.len().saturating_sub(1) {
+            let (p, q, r) = (mesh.vertices[l[0]] - c, mesh.vertices[l[k]] - c, mesh.vertices[l[k + 1]] - c);
+            volume += p.dot(q.cross(r)) / 6.0;
+        }
         if l.len() < 2 {
             continue;
         }
         for k in 0..l.len() {
             let (a, b) = (l[k], l[(k + 1) % l.len()]);
-            edges.push((a.min(b), a.max(b), a < b, fi));
+            edges.push(pack(a.min(b), a.max(b), a < b, fi));
         }
     }
     edges.par_sort_unstable();
@@ -727,15 +770,16 @@ pub(super) fn check_winding(
     // reported pair is the one with the least directed edge (from, to), its faces in face order.
     let mut closed = true;
     let mut twice: Option<((usize, usize), [usize; 2])> = None;
-    for run in edges.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+    for run in edges.chunk_by(|x, y| x >> 64 == y >> 64) {
         if run.len() != 2 {
             closed = false;
             break;
         }
-        if run[0].2 == run[1].2 {
-            let from_to = if run[0].2 { (run[0].0, run[0].1) } else { (run[0].1, run[0].0) };
+        let (e0, e1) = (unpack(run[0]), unpack(run[1]));
+        if e0.2 == e1.2 {
+            let from_to = if e0.2 { (e0.0, e0.1) } else { (e0.1, e0.0) };
             if twice.is_none_or(|(e, _)| from_to < e) {
-                twice = Some((from_to, [run[0].3, run[1].3]));
+                twice = Some((from_to, [e0.3, e1.3]));
             }
         }
     }
@@ -751,7 +795,7 @@ pub(super) fn check_winding(
         return Ok(false);
     }
     if let Some(((a, b), fs)) = twice {
-        let label = |fi: usize| mesh.faces[fi].label.clone();
+        let label = |fi: usize| mesh.faces[fi].label.to_string();
         return Err(ctx.err(
             SceneErrorKind::WindingInconsistent,
             element,
@@ -763,14 +807,6 @@ pub(super) fn check_winding(
                 label(fs[1])
             ),
         ));
-    }
-    let c = mesh.vertices.iter().copied().sum::<DVec3>() / mesh.vertices.len().max(1) as f64;
-    let mut volume = 0.0;
-    for l in &loops {
-        for k in 1..l.len().saturating_sub(1) {
-            let (p, q, r) = (mesh.vertices[l[0]] - c, mesh.vertices[l[k]] - c, mesh.vertices[l[k + 1]] - c);
-            volume += p.dot(q.cross(r)) / 6.0;
-        }
     }
     if mesh.faces.is_empty() {
         return Err(ctx.err(SceneErrorKind::EmptyScene, element, span.clone(), "the object has no faces"));
