@@ -735,6 +735,10 @@ fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
         st.refused_split_area,
         st.total_ms
     );
+    // The process ends here: freeing millions of pieces and faces one by one took 0.3-0.4 s of a
+    // 1M-face run, for memory the exit returns anyway.
+    std::mem::forget(tree);
+    std::mem::forget(scene);
     Ok(ExitCode::SUCCESS)
 }
 

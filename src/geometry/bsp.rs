@@ -81,12 +81,14 @@ impl WorldBsp {
     /// Builds the tree of all faces of `scene`.
     pub fn build(scene: &Scene) -> WorldBsp {
         let tol = REL_TOL_3D * scene.extent();
-        let items: Vec<Item> = scene
-            .faces
-            .iter()
-            .enumerate()
-            .map(|(i, f)| Item::new(i as FaceId, f.plane, Poly3::new(f.vertices.clone())))
-            .collect();
+        let mut items: Vec<Item> = Vec::with_capacity(Arena::capacity(scene.faces.len()));
+        items.extend(
+            scene
+                .faces
+                .iter()
+                .enumerate()
+                .map(|(i, f)| Item::new(i as FaceId, f.plane, Poly3::new(f.vertices.clone()))),
+        );
         let mut bsp = WorldBsp { nodes: Vec::new(), fragments: Vec::new(), tol };
         if items.is_empty() {
             return bsp;
@@ -168,11 +170,10 @@ struct Arena {
 }
 
 impl Arena {
-    /// An arena of `items`, with room for the parts that splits add (a quarter more: the 1M-face
-    /// sphere's splits add 0.43 fragments per face, most of them from few items).
-    fn new(mut items: Vec<Item>) -> Arena {
-        items.reserve(items.len() / 4);
-        Arena { items }
+    /// Room for the parts that splits add to `n` items, to allocate with them (a quarter more:
+    /// the 1M-face sphere's splits add 0.43 fragments per face; growing the arena later copies it).
+    fn capacity(n: usize) -> usize {
+        n + n / 4
     }
 
     /// The item at index `i`.
@@ -188,14 +189,12 @@ impl Arena {
 
     /// The items of `list`, moved into an arena of their own (indices 0.. in list order).
     fn take(&mut self, list: &[u32]) -> Arena {
-        let items = list
-            .iter()
-            .map(|&i| {
-                let it = &mut self.items[i as usize];
-                Item { face: it.face, plane: it.plane, poly: std::mem::take(&mut it.poly), bounds: it.bounds }
-            })
-            .collect();
-        Arena::new(items)
+        let mut items = Vec::with_capacity(Arena::capacity(list.len()));
+        items.extend(list.iter().map(|&i| {
+            let it = &mut self.items[i as usize];
+            Item { face: it.face, plane: it.plane, poly: std::mem::take(&mut it.poly), bounds: it.bounds }
+        }));
+        Arena { items }
     }
 }
 
@@ -206,7 +205,7 @@ fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Ve
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let n = items.len();
     let quick = n >= PARALLEL_MIN;
-    let mut arena = Arena::new(items);
+    let mut arena = Arena { items };
     let all: Vec<u32> = (0..n as u32).collect();
     if n < PARALLEL_MIN || threads < 2 {
         return build_sequential(arena, all, tol, max_depth, 0, quick);
@@ -243,6 +242,8 @@ fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Ve
         bounds: unbounded,
     }];
     // Subtrees append after the root: shift their node and fragment indices.
+    nodes.reserve(front_nodes.len() + back_nodes.len());
+    fragments.reserve(front_frags.len() + back_frags.len());
     for (sub, sub_frags, at) in [(front_nodes, front_frags, front_at), (back_nodes, back_frags, back_at)] {
         let f0 = fragments.len() as u32;
         nodes.extend(sub.into_iter().map(|mut n| {
@@ -267,7 +268,7 @@ fn build_sequential(
     quick: bool,
 ) -> (Vec<BspNode>, Vec<Fragment>) {
     let mut nodes: Vec<BspNode> = Vec::new();
-    let mut fragments: Vec<Fragment> = Vec::with_capacity(arena.items.len() + arena.items.len() / 4);
+    let mut fragments: Vec<Fragment> = Vec::with_capacity(arena.items.len() + arena.items.len() / 2);
     // Work list: (items, slot to link the new node into, depth of the kd part above).
     let mut work: Vec<(Vec<u32>, Link, usize)> = vec![(list, Link::Root, depth)];
     while let Some((list, link, depth)) = work.pop() {

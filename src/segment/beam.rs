@@ -79,17 +79,21 @@ impl Beam {
         self.cam * (v - self.eye)
     }
 
+    /// Whether fragment `frag` turns its back to the (virtual) eye, so that it claims nothing.
+    /// Strict and without tolerance, like the tracer's per-ray test: an eye a hair above a large
+    /// face still sees it over a large part of the screen (the floor below the horizon from 1e-9
+    /// above it), so a tolerance here would drop whole regions. An eye exactly in the plane gets
+    /// an empty cone (zero area, no claim).
+    pub fn faces_away(&self, scene: &Scene, frag: &Fragment) -> bool {
+        let d = scene.faces[frag.face as usize].plane.distance(self.eye);
+        d.is_nan() || d <= 0.0
+    }
+
     /// The half-planes of fragment `frag`, after back-face culling with the virtual eye (strict) and
     /// clipping by the mirror plane (with tolerance `tol`: vertices on it stay put; the mirror itself
     /// and faces coplanar with it are excluded).
     pub fn face_lines(&self, scene: &Scene, frag: &Fragment) -> FaceLines {
-        let plane = scene.faces[frag.face as usize].plane;
-        // Back-face culling with the virtual eye, strictly and without tolerance, like the tracer's
-        // per-ray test: an eye a hair above a large face still sees it over a large part of the
-        // screen (the floor below the horizon from 1e-9 above it), so a tolerance here would drop
-        // whole regions. An eye exactly in the plane gets an empty cone (zero area, no claim).
-        let d = plane.distance(self.eye);
-        if d.is_nan() || d <= 0.0 {
+        if self.faces_away(scene, frag) {
             return FaceLines::Hidden;
         }
         let clipped;

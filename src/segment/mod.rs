@@ -188,10 +188,17 @@ pub fn segment(scene: &Scene, params: &SegmentParams) -> RegionTree {
     let bsp = WorldBsp::build(scene);
     let bsp_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut tree = recursion::build(scene, &bsp, params);
+    // Freeing a large BSP (1.4M fragments of a 1M-face mesh: 0.2 s) need not hold up the caller.
+    if bsp.fragments.len() >= FREE_ASIDE_FRAGMENTS {
+        rayon::spawn(move || drop(bsp));
+    }
     tree.stats.bsp_ms = bsp_ms;
     tree.stats.total_ms += bsp_ms;
     tree
 }
+
+/// A BSP of at least this many fragments is freed on the thread pool, not by the caller.
+const FREE_ASIDE_FRAGMENTS: usize = 100_000;
 
 /// [`segment`] with a world BSP built beforehand by `WorldBsp::build(scene)` (the BSP depends on
 /// the faces only, not on the camera: build it once per scene and segment any number of views).

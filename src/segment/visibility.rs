@@ -162,9 +162,10 @@ impl BspVisitor for Step<'_> {
     }
 
     fn visit(&mut self, frag: &Fragment) -> ControlFlow<()> {
-        // The fragment's own box first, as a subtree's: the cell around it often reaches open
-        // pieces that it does not (a strip of the screen walks whole cells for a few fragments).
-        if !self.enter(&frag.poly.bounds()) {
+        // Back faces first (half of a closed mesh; one dot product), then the fragment's own box,
+        // as a subtree's: the cell around it often reaches open pieces that it does not (a strip
+        // of the screen walks whole cells for a few fragments).
+        if self.beam.faces_away(self.scene, frag) || !self.enter(&frag.poly.bounds()) {
             return ControlFlow::Continue(());
         }
         let FaceLines::Lines(lines) = self.beam.face_lines(self.scene, frag) else {
