@@ -28,8 +28,12 @@
 //! and traversal use explicit stacks (no recursion depth limit). Each node stores
 //! the bounding box of its subtree for culling during traversal.
 //!
-//! Measured build (lavapipe machine, 2 cores, one used): 1 ms for a 1,000-triangle sphere, 25 ms
-//! for 10,000, 394 ms for 160,000, 3.0 s for 1,000,000 (1.0 / 2.5 / 2.5 / 3.0 µs per face).
+//! The build works on indices: items stay in an arena and a node's lists name them, so sorting by
+//! a plane moves 4 bytes per item, not the item.
+//!
+//! Measured build (the 2-core development machine, both cores from the root split on; best of 4):
+//! 16 ms for a 10,000-triangle sphere, 263 ms for 160,000, 2.1 s for 1,000,000 (1.6 / 1.6 / 2.1
+//! µs per face).
 
 use super::clip3d::{self, PlaneSide, Poly3};
 use crate::scene::{FaceId, Plane, Scene};

@@ -310,23 +310,24 @@ fn largest_circle(edges: &[(DVec2, f64)], size: f64) -> Option<f64> {
     let tol = 1e-12 * size;
     let mut best: Option<f64> = None;
     let n = edges.len();
+    // The determinant of the 3x3 matrix with columns a, b, c.
+    let det3 = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+        a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0])
+    };
     for i in 0..n {
         for j in i + 1..n {
             for k in j + 1..n {
                 let (p, q, s) = (edges[i], edges[j], edges[k]);
                 // n·c - r = o for the three lines (Cramer's rule on the 3x3 system).
-                let det3 = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
-                    a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-                        + a[2] * (b[0] * c[1] - b[1] * c[0])
-                };
                 let (c0, c1, c2) = ([p.0.x, q.0.x, s.0.x], [p.0.y, q.0.y, s.0.y], [-1.0, -1.0, -1.0]);
                 let rhs = [p.1, q.1, s.1];
                 let det = det3(c0, c1, c2);
-                if !(det.abs() > 1e-12) {
+                if det.is_nan() || det.abs() <= 1e-12 {
                     continue;
                 }
                 let r = det3(c0, c1, rhs) / det;
-                if !(r > 0.0) || best.is_some_and(|b| r <= b) {
+                if r.is_nan() || r <= 0.0 || best.is_some_and(|b| r <= b) {
                     continue;
                 }
                 let c = DVec2::new(det3(rhs, c1, c2), det3(c0, rhs, c2)) / det;
