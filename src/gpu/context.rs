@@ -105,13 +105,17 @@ pub struct Pass<'a> {
     pub name: &'a str,
     /// The pipeline to run.
     pub pipeline: &'a ComputePipeline,
-    /// Buffers bound at bindings 0, 1, … of set 0, in the shader's binding order.
-    pub buffers: &'a [&'a Buffer],
+    /// Buffers by the names of the shader's blocks (`buffer Lines { … }` is `"Lines"`), in any
+    /// order: every block of the shader needs exactly one, and every name must be one of them.
+    pub buffers: &'a [Binding<'a>],
     /// Push-constant bytes (exactly the reflected size).
     pub push: &'a [u8],
     /// Invocations in each dimension (divided by the workgroup size, rounding up).
     pub threads: [u32; 3],
 }
+
+/// A buffer and the name of the shader block it is bound to.
+pub type Binding<'a> = (&'a str, &'a Buffer);
 
 /// GPU time of one pass.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -401,9 +405,8 @@ impl Gpu {
                         &vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts),
                     )
                     .vk("vkAllocateDescriptorSets")?[0];
-                let infos: Vec<[vk::DescriptorBufferInfo; 1]> = p
-                    .buffers
-                    .iter()
+                let infos: Vec<[vk::DescriptorBufferInfo; 1]> = bound_in_order(p)?
+                    .into_iter()
                     .map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: b.bound_size() }])
                     .collect();
                 let writes: Vec<_> = p
@@ -527,21 +530,46 @@ impl Drop for Guard<'_> {
     }
 }
 
+/// The pass's buffers in the order of its shader's reflected bindings, matched by block name;
+/// an error names the shader, the block and the binding of whatever does not match.
+fn bound_in_order<'a>(p: &Pass<'a>) -> Result<Vec<&'a Buffer>, GpuError> {
+    let si = &p.pipeline.info;
+    let err = |message: String| GpuError::Interface { pass: p.name.to_owned(), message };
+    for (k, (name, _)) in p.buffers.iter().enumerate() {
+        if !si.bindings.iter().any(|b| b.name == *name) {
+            let names: Vec<&str> = si.bindings.iter().map(|b| b.name.as_str()).collect();
+            return Err(err(format!(
+                "shader `{}` has no block named `{name}` (its blocks: {})",
+                si.name,
+                names.join(", ")
+            )));
+        }
+        if p.buffers[..k].iter().any(|(n, _)| n == name) {
+            return Err(err(format!("block `{name}` of shader `{}` is given two buffers", si.name)));
+        }
+    }
+    si.bindings
+        .iter()
+        .map(|b| {
+            p.buffers.iter().find(|(n, _)| *n == b.name).map(|(_, buf)| *buf).ok_or_else(|| {
+                err(format!(
+                    "shader `{}` binding {} (block `{}`) is given no buffer",
+                    si.name, b.binding, b.name
+                ))
+            })
+        })
+        .collect()
+}
+
 /// Checks a pass against its shader's reflected interface before anything is recorded.
 fn check_interface(p: &Pass<'_>, info: &DeviceInfo) -> Result<(), GpuError> {
     let err = |message: String| GpuError::Interface { pass: p.name.to_owned(), message };
     let si = &p.pipeline.info;
-    if p.buffers.len() != si.bindings.len() {
-        return Err(err(format!(
-            "shader has {} bindings, pass gives {} buffers",
-            si.bindings.len(),
-            p.buffers.len()
-        )));
-    }
-    for (b, buf) in si.bindings.iter().zip(p.buffers) {
+    for (b, buf) in si.bindings.iter().zip(bound_in_order(p)?) {
         if buf.bound_size() < b.min_size {
             return Err(err(format!(
-                "binding {} ({}) needs at least {} bytes, buffer {:?} has {}",
+                "shader `{}` binding {} (block `{}`) needs at least {} bytes, buffer {:?} has {}",
+                si.name,
                 b.binding,
                 b.name,
                 b.min_size,

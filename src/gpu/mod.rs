@@ -20,7 +20,7 @@ mod pipeline;
 pub mod shader;
 
 pub use buffer::Buffer;
-pub use context::{DeviceInfo, Gpu, GpuOptions, Pass, PassTiming};
+pub use context::{Binding, DeviceInfo, Gpu, GpuOptions, Pass, PassTiming};
 pub use error::GpuError;
 pub use pipeline::{ComputePipeline, SpecValue};
 pub use shader::{shader_spirv, BindingInfo, BindingKind, ShaderInfo, SHADERS};
@@ -28,12 +28,12 @@ pub use shader::{shader_spirv, BindingInfo, BindingKind, ShaderInfo, SHADERS};
 /// Runs a single compute shader once on the given buffers and returns the GPU time in
 /// milliseconds: the shader test harness, for comparing shader functions with their CPU twins.
 ///
-/// `buffers` are bound in binding order (set 0); `threads` is divided by the reflected workgroup
-/// size, rounding up, so shaders must bound-check their invocation ids.
+/// `buffers` are bound by block name; `threads` is divided by the reflected workgroup size,
+/// rounding up, so shaders must bound-check their invocation ids.
 pub fn run_shader(
     gpu: &Gpu,
     shader: &str,
-    buffers: &[&Buffer],
+    buffers: &[Binding<'_>],
     push: &[u8],
     threads: [u32; 3],
 ) -> Result<f64, GpuError> {

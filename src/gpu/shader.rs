@@ -35,7 +35,8 @@ pub struct BindingInfo {
     pub binding: u32,
     /// Buffer kind.
     pub kind: BindingKind,
-    /// Variable or block name, for messages.
+    /// The block's name (`Lines` in `buffer Lines { … }`): what a pass binds a buffer by. A
+    /// block without a type name goes by its variable's name.
     pub name: String,
     /// Minimum buffer size in bytes: the fixed part plus one element of a runtime array.
     pub min_size: u64,
@@ -122,12 +123,13 @@ impl ShaderInfo {
             let Some(rb) = &var.binding else {
                 return Err(err(format!("buffer {:?} has no binding", var.name)));
             };
-            let type_name = module.types[var.ty].name.clone();
+            let non_empty = |n: &Option<String>| n.clone().filter(|n| !n.is_empty());
+            let name = non_empty(&module.types[var.ty].name).or_else(|| non_empty(&var.name));
             bindings.push(BindingInfo {
                 set: rb.group,
                 binding: rb.binding,
                 kind,
-                name: var.name.clone().or(type_name).unwrap_or_else(|| format!("binding {}", rb.binding)),
+                name: name.unwrap_or_else(|| format!("binding {}", rb.binding)),
                 min_size: size(),
             });
         }

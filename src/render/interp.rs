@@ -8,7 +8,7 @@ use super::segmented::GpuRegions;
 use super::spans::{span_jobs, span_push, span_threads};
 use super::walk::{traced_pieces, traced_rays, WalkPass};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
-use crate::gpu::{Gpu, Pass, PassTiming};
+use crate::gpu::{Binding, Gpu, Pass, PassTiming};
 use crate::scene::{Effects, Scene};
 use crate::segment::RegionTree;
 use bytemuck::{Pod, Zeroable};
@@ -96,18 +96,26 @@ pub fn render_interp(
     let ids = gpu.buffer("ids", 4 * pixels)?;
     let shade = gpu.pipeline("shade_samples", &spec_constants(scene, effects))?;
     let raster = gpu.pipeline("raster_interp", &[])?;
-    let shade_buffers =
-        gscene.bind(&frame, &[&regions.leaves, &regions.paths, &sample_buf, &sample_colors, &counters]);
-    let raster_buffers = [
-        &regions.lines,
-        &regions.pieces,
-        &regions.constraints,
-        &job_buf,
-        &range_buf,
-        &sample_buf,
-        &sample_colors,
-        &colors,
-        &ids,
+    let shade_buffers = gscene.bind(
+        &frame,
+        &[
+            ("Leaves", &regions.leaves),
+            ("Paths", &regions.paths),
+            ("Samples", &sample_buf),
+            ("SampleColors", &sample_colors),
+            ("Counters", &counters),
+        ],
+    );
+    let raster_buffers: [Binding<'_>; 9] = [
+        ("Lines", &regions.lines),
+        ("Pieces", &regions.pieces),
+        ("Constraints", &regions.constraints),
+        ("Jobs", &job_buf),
+        ("PieceSamples", &range_buf),
+        ("Samples", &sample_buf),
+        ("SampleColors", &sample_colors),
+        ("Colors", &colors),
+        ("Ids", &ids),
     ];
     let n = samples.len() as u32;
     let job_count = jobs.len() as u32;

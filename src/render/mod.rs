@@ -11,7 +11,7 @@ pub mod spans;
 pub mod walk;
 
 use crate::bvh::Bvh;
-use crate::gpu::{Buffer, Gpu, GpuError, SpecValue};
+use crate::gpu::{Binding, Buffer, Gpu, GpuError, SpecValue};
 use crate::scene::{Effects, Scene};
 use layout::SceneTables;
 use std::path::PathBuf;
@@ -59,12 +59,19 @@ impl GpuScene {
         })
     }
 
-    /// The buffers of a tracing pass in binding order: `frame` at 0, the six scene tables at
-    /// 1..=6 (scene.glsl), then the pass's own buffers from binding 7 on.
-    pub fn bind<'a>(&'a self, frame: &'a Buffer, rest: &[&'a Buffer]) -> Vec<&'a Buffer> {
-        let scene =
-            [&self.faces, &self.vertices, &self.materials, &self.lights, &self.nodes, &self.face_order];
-        std::iter::once(frame).chain(scene).chain(rest.iter().copied()).collect()
+    /// The buffers of a tracing pass by block name: `frame` and the six scene tables of
+    /// scene.glsl, then the pass's own buffers.
+    pub fn bind<'a>(&'a self, frame: &'a Buffer, rest: &[Binding<'a>]) -> Vec<Binding<'a>> {
+        let scene = [
+            ("FrameBlock", frame),
+            ("Faces", &self.faces),
+            ("Vertices", &self.vertices),
+            ("Materials", &self.materials),
+            ("Lights", &self.lights),
+            ("BvhNodes", &self.nodes),
+            ("FaceOrder", &self.face_order),
+        ];
+        scene.into_iter().chain(rest.iter().copied()).collect()
     }
 }
 

@@ -47,7 +47,8 @@ pub fn render_reference(
     let path_ids = gpu.buffer("path ids", 4 * pixels)?;
     let counters = gpu.buffer("counters", 16)?;
     let pipeline = gpu.pipeline("trace_reference", &spec_constants(scene, effects))?;
-    let buffers = gscene.bind(&frame, &[&colors, &path_ids, &counters]);
+    let buffers =
+        gscene.bind(&frame, &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters)]);
     let n = samples.max(1);
     // Bands of sample rows, each at most SAMPLES_PER_BAND samples per pixel.
     let rows = (SAMPLES_PER_BAND / n).max(1);

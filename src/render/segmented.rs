@@ -6,7 +6,7 @@
 use super::layout::GpuFrame;
 use super::spans::{span_jobs, span_push, span_threads};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
-use crate::gpu::{Buffer, ComputePipeline, Gpu, Pass, SpecValue};
+use crate::gpu::{Binding, Buffer, ComputePipeline, Gpu, Pass, SpecValue};
 use crate::scene::{Effects, Scene};
 use crate::segment::tables::{pack, GpuTables};
 use crate::segment::RegionTree;
@@ -82,7 +82,16 @@ pub fn shade_leaves(
     let hashes = gpu.buffer("leaf hashes", 4 * n)?;
     let counters = gpu.buffer("counters", 16)?;
     let pipeline = gpu.pipeline("shade_leaves", &spec_constants(scene, effects))?;
-    let buffers = gscene.bind(&frame, &[&regions.leaves, &color, &rgba8, &hashes, &counters]);
+    let buffers = gscene.bind(
+        &frame,
+        &[
+            ("Leaves", &regions.leaves),
+            ("LeafColor", &color),
+            ("LeafRgba", &rgba8),
+            ("LeafHash", &hashes),
+            ("Counters", &counters),
+        ],
+    );
     let push = [n as u32];
     let t = gpu.run(&[Pass {
         name: "shade_leaves",
@@ -152,19 +161,26 @@ impl SpanPass {
         })
     }
 
-    /// Its buffers in binding order: the region tables, then the id and coverage outputs (an
-    /// unused coverage buffer may be any buffer).
+    /// Its buffers: the region tables, then the id and coverage outputs (an unused coverage
+    /// buffer may be any buffer).
     pub(crate) fn buffers<'a>(
         &'a self,
         regions: &'a GpuRegions,
         ids: &'a Buffer,
         coverage: &'a Buffer,
-    ) -> [&'a Buffer; 6] {
-        [&regions.lines, &regions.pieces, &regions.constraints, &self.jobs, ids, coverage]
+    ) -> [Binding<'a>; 6] {
+        [
+            ("Lines", &regions.lines),
+            ("Pieces", &regions.pieces),
+            ("Constraints", &regions.constraints),
+            ("Jobs", &self.jobs),
+            ("Ids", ids),
+            ("Coverage", coverage),
+        ]
     }
 
     /// The pass with `buffers` (from [`SpanPass::buffers`]).
-    pub(crate) fn pass<'a>(&'a self, buffers: &'a [&'a Buffer]) -> Pass<'a> {
+    pub(crate) fn pass<'a>(&'a self, buffers: &'a [Binding<'a>]) -> Pass<'a> {
         Pass {
             name: SPAN_PASS,
             pipeline: &self.pipeline,

@@ -9,7 +9,7 @@ use super::segmented::GpuRegions;
 use super::spans::{span_jobs_of, span_threads, JOBS_PER_ROW};
 use super::{spec_constants, GpuScene, RayCounts, RenderError};
 use crate::cpu::TRACED;
-use crate::gpu::{Buffer, ComputePipeline, Gpu, Pass, SpecValue};
+use crate::gpu::{Binding, Buffer, ComputePipeline, Gpu, Pass, SpecValue};
 use crate::scene::{Effects, Scene};
 use crate::segment::tables::{GpuPiece, GpuTables};
 
@@ -114,7 +114,7 @@ impl WalkPass {
         }))
     }
 
-    /// Its buffers in binding order: the scene and frame, the region tables, then the outputs.
+    /// Its buffers: the scene and frame, the region tables, then the outputs.
     pub(crate) fn buffers<'a>(
         &'a self,
         gscene: &'a GpuScene,
@@ -123,25 +123,25 @@ impl WalkPass {
         colors: &'a Buffer,
         masks: &'a Buffer,
         counters: &'a Buffer,
-    ) -> Vec<&'a Buffer> {
+    ) -> Vec<Binding<'a>> {
         gscene.bind(
             frame,
             &[
-                &regions.lines,
-                &regions.pieces,
-                &regions.constraints,
-                &self.jobs,
-                &regions.leaves,
-                &regions.paths,
-                colors,
-                masks,
-                counters,
+                ("Lines", &regions.lines),
+                ("Pieces", &regions.pieces),
+                ("Constraints", &regions.constraints),
+                ("Jobs", &self.jobs),
+                ("Leaves", &regions.leaves),
+                ("Paths", &regions.paths),
+                ("Colors", colors),
+                ("Masks", masks),
+                ("Counters", counters),
             ],
         )
     }
 
     /// The pass with `buffers` (from [`WalkPass::buffers`]).
-    pub(crate) fn pass<'a>(&'a self, buffers: &'a [&'a Buffer]) -> Pass<'a> {
+    pub(crate) fn pass<'a>(&'a self, buffers: &'a [Binding<'a>]) -> Pass<'a> {
         Pass {
             name: self.name,
             pipeline: &self.pipeline,

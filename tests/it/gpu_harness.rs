@@ -51,6 +51,48 @@ fn test_intersect_layouts_match_naga() {
     assert_eq!(info.push_constant_size as usize, std::mem::size_of::<TestPush>());
 }
 
+/// Buffers are bound by the shader's block names, in any order: a block left without a buffer, a
+/// name the shader does not have and a block given twice each fail before anything is recorded,
+/// with the shader, the block and (where there is one) the binding named. (A buffer smaller than
+/// its block is refused too, but every buffer is bound at 256 bytes or more, more than one
+/// element of any block here.)
+#[test]
+fn buffers_bind_by_block_name_and_mistakes_are_named() {
+    with_gpu(|gpu| {
+        let vertices = gpu.upload("vertices", &[[0.0f32; 4]; 3]).unwrap();
+        let rays = gpu.upload("rays", &[TestRay { origin: [0.0; 4], dir: [0.0, 0.0, 1.0, 0.0] }]).unwrap();
+        let results = gpu.buffer("results", 4).unwrap();
+        let push = TestPush { plane: [0.0, 0.0, 1.0, 0.0], vertex_count: 3, ray_count: 1, _pad: [0; 2] };
+        let run = |buffers: &[beamseg::gpu::Binding<'_>]| {
+            run_shader(gpu, "test_intersect", buffers, bytemuck::bytes_of(&push), [1, 1, 1])
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        };
+        // Any order works: the names decide the bindings.
+        run(&[("Results", &results), ("Rays", &rays), ("Vertices", &vertices)]).expect("named buffers bind");
+        let cases: [(&[beamseg::gpu::Binding<'_>], &[&str]); 3] = [
+            (
+                &[("Vertices", &vertices), ("Rays", &rays)],
+                &["test_intersect", "binding 2", "`Results`", "no buffer"],
+            ),
+            (
+                &[("Vertices", &vertices), ("Rays", &rays), ("Result", &results)],
+                &["test_intersect", "no block named `Result`", "Results"],
+            ),
+            (
+                &[("Vertices", &vertices), ("Rays", &rays), ("Results", &results), ("Rays", &rays)],
+                &["`Rays`", "two buffers"],
+            ),
+        ];
+        for (k, (buffers, want)) in cases.iter().enumerate() {
+            let msg = run(buffers).expect_err(&format!("case {k} must fail"));
+            for w in *want {
+                assert!(msg.contains(w), "case {k}: the message {msg:?} does not name {w:?}");
+            }
+        }
+    });
+}
+
 /// A random convex polygon: points on an ellipse at sorted random angles, placed in 3D.
 fn random_face(rng: &mut ChaCha8Rng) -> (Vec<Vec3>, Vec3) {
     let n = rng.random_range(3..=8);
@@ -149,7 +191,7 @@ fn gpu_intersection_matches_cpu_twin() {
             run_shader(
                 gpu,
                 "test_intersect",
-                &[&vertices, &ray_buf, &results],
+                &[("Vertices", &vertices), ("Rays", &ray_buf), ("Results", &results)],
                 push_bytes,
                 [rays.len() as u32, 1, 1],
             )

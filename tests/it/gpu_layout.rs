@@ -143,8 +143,8 @@ fn interp_samples_match_both_interp_shaders() {
 }
 
 /// The occluder tables (`occluders::OccluderLists`) are arrays of plain elements; the four
-/// bindings that read them (pieces, pairs, test offsets, tests, in that order) hold elements of
-/// exactly the Rust element's size, in both shaders that read them.
+/// blocks that read them (pieces, pairs, test offsets, tests), wherever each shader puts them,
+/// hold elements of exactly the Rust element's size, in every shader that reads them.
 #[test]
 fn occluder_tables_match_the_exact_shaders() {
     use beamseg::occluders::OccluderLists;
@@ -154,20 +154,19 @@ fn occluder_tables_match_the_exact_shaders() {
     let lists = OccluderLists::default();
     let want =
         [element(&lists.pieces), element(&lists.pairs), element(&lists.test_at), element(&lists.tests)];
-    // The first binding of the four in each shader (see its layout declarations).
-    for (shader, first) in [("shade_exact", 11), ("aa_boundary", 16), ("shade_spans", 14)] {
+    let blocks = ["OccluderPieces", "OccluderPairs", "OccluderTestAt", "OccluderTests"];
+    for shader in ["shade_exact", "aa_boundary", "shade_spans"] {
         let info = ShaderInfo::reflect(shader, shader_spirv(shader).unwrap()).unwrap();
-        for (k, size) in want.into_iter().enumerate() {
-            let binding = first + k as u32;
+        for (block, size) in blocks.into_iter().zip(want) {
             let b = info
                 .bindings
                 .iter()
-                .find(|b| b.binding == binding)
-                .unwrap_or_else(|| panic!("{shader} has no binding {binding}"));
+                .find(|b| b.name == block)
+                .unwrap_or_else(|| panic!("{shader} has no block {block}"));
             assert_eq!(
                 b.min_size as usize, size,
-                "{shader} binding {binding}: GLSL element {} bytes vs Rust {size}",
-                b.min_size
+                "{shader} {block} (binding {}): GLSL element {} bytes vs Rust {size}",
+                b.binding, b.min_size
             );
         }
     }
@@ -183,18 +182,20 @@ fn closed_form_tables_match_the_span_shader() {
     }
     let forms = Forms::default();
     let info = ShaderInfo::reflect("shade_spans", shader_spirv("shade_spans").unwrap()).unwrap();
-    for (binding, size) in
-        [(11u32, element(&forms.leaves)), (12, element(&forms.forms)), (13, size_of::<u32>())]
-    {
+    for (block, size) in [
+        ("LeafForms", element(&forms.leaves)),
+        ("Forms", element(&forms.forms)),
+        ("PieceSkip", size_of::<u32>()),
+    ] {
         let b = info
             .bindings
             .iter()
-            .find(|b| b.binding == binding)
-            .unwrap_or_else(|| panic!("shade_spans has no binding {binding}"));
+            .find(|b| b.name == block)
+            .unwrap_or_else(|| panic!("shade_spans has no block {block}"));
         assert_eq!(
             b.min_size as usize, size,
-            "shade_spans binding {binding}: GLSL {} bytes vs Rust {size}",
-            b.min_size
+            "shade_spans {block} (binding {}): GLSL {} bytes vs Rust {size}",
+            b.binding, b.min_size
         );
     }
 }

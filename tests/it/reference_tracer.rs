@@ -171,7 +171,7 @@ rotate = [40.0, 10.0, 70.0]
             run_shader(
                 gpu,
                 "test_nearest_hit",
-                &gscene.bind(&frame, &[&ray_buf, &hits]),
+                &gscene.bind(&frame, &[("Rays", &ray_buf), ("Hits", &hits)]),
                 bytemuck::cast_slice(&push),
                 [rays.len() as u32, 1, 1],
             )
