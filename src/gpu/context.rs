@@ -3,7 +3,7 @@
 use super::buffer::Buffer;
 use super::error::{GpuError, VkContext};
 use super::instance::{Instance, MessageLog};
-use super::pipeline::{descriptor_type, ComputePipeline, SpecValue};
+use super::pipeline::{descriptor_type, ComputePipeline, Spec};
 use super::shader::{shader_spirv, BindingKind};
 use ash::vk;
 use std::cell::RefCell;
@@ -137,8 +137,9 @@ pub struct Gpu {
     pipelines: RefCell<HashMap<PipelineKey, Arc<ComputePipeline>>>,
 }
 
-/// Pipeline cache key: shader name and its specialisation constants (id, bits).
-type PipelineKey = (String, Vec<(u32, u32)>);
+/// Pipeline cache key: shader name and its specialisation constants (a value of the wrong type
+/// must not find the pipeline of the right one).
+type PipelineKey = (String, Vec<Spec>);
 
 /// Most passes one batch can time.
 const MAX_TIMED_PASSES: u32 = 64;
@@ -313,8 +314,8 @@ impl Gpu {
     }
 
     /// The pipeline of shader `name` with the given specialisation constants (cached by both).
-    pub fn pipeline(&self, name: &str, spec: &[(u32, SpecValue)]) -> Result<Arc<ComputePipeline>, GpuError> {
-        let key = (name.to_owned(), spec.iter().map(|(i, v)| (*i, v.bits())).collect::<Vec<_>>());
+    pub fn pipeline(&self, name: &str, spec: &[Spec]) -> Result<Arc<ComputePipeline>, GpuError> {
+        let key = (name.to_owned(), spec.to_vec());
         if let Some(p) = self.pipelines.borrow().get(&key) {
             return Ok(p.clone());
         }

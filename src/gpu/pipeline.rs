@@ -6,8 +6,11 @@ use super::shader::{BindingKind, ShaderInfo};
 use ash::vk;
 use std::sync::Arc;
 
-/// A value for a specialisation constant, by constant id.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A specialisation constant's name in the shader and its value.
+pub type Spec = (&'static str, SpecValue);
+
+/// A value for a specialisation constant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SpecValue {
     /// A `bool` constant (32-bit in SPIR-V).
     Bool(bool),
@@ -25,6 +28,31 @@ impl SpecValue {
     }
 }
 
+/// The constant ids of `spec`, looked up by name in the shader's reflection; a name the shader
+/// does not declare, or a value of the wrong type, is an error naming the shader and the constant.
+fn spec_ids(info: &ShaderInfo, spec: &[Spec]) -> Result<Vec<u32>, GpuError> {
+    let err = |message: String| GpuError::Reflection { shader: info.name.clone(), message };
+    spec.iter()
+        .map(|(name, value)| {
+            let Some(c) = info.spec_constants.iter().find(|c| c.name == *name) else {
+                let names: Vec<&str> = info.spec_constants.iter().map(|c| c.name.as_str()).collect();
+                return Err(err(format!(
+                    "no specialisation constant named `{name}` (it has: {})",
+                    if names.is_empty() { "none".to_owned() } else { names.join(", ") }
+                )));
+            };
+            if c.boolean != matches!(value, SpecValue::Bool(_)) {
+                let want = if c.boolean { "a bool" } else { "an integer" };
+                return Err(err(format!(
+                    "specialisation constant `{name}` (id {}) is {want}, given {value:?}",
+                    c.id
+                )));
+            }
+            Ok(c.id)
+        })
+        .collect()
+}
+
 /// A compute pipeline with its descriptor set layout and pipeline layout.
 pub struct ComputePipeline {
     device: Arc<DeviceShared>,
@@ -40,7 +68,7 @@ impl ComputePipeline {
         device: Arc<DeviceShared>,
         name: &str,
         spirv: &[u8],
-        spec: &[(u32, SpecValue)],
+        spec: &[Spec],
     ) -> Result<Self, GpuError> {
         let info = ShaderInfo::reflect(name, spirv)?;
         if let Some(b) = info.bindings.iter().find(|b| b.set != 0) {
@@ -49,14 +77,7 @@ impl ComputePipeline {
                 message: format!("binding {:?} is in set {}; beamseg uses set 0 only", b.name, b.set),
             });
         }
-        for (id, _) in spec {
-            if !info.spec_constants.iter().any(|(i, _)| i == id) {
-                return Err(GpuError::Reflection {
-                    shader: name.to_owned(),
-                    message: format!("no specialisation constant with id {id}"),
-                });
-            }
-        }
+        let ids = spec_ids(&info, spec)?;
         let layout_bindings: Vec<_> = info
             .bindings
             .iter()
@@ -77,14 +98,10 @@ impl ComputePipeline {
             .size(info.push_constant_size)];
         let push_ranges: &[vk::PushConstantRange] =
             if info.push_constant_size > 0 { &push_ranges } else { &[] };
-        let entries: Vec<_> = spec
+        let entries: Vec<_> = ids
             .iter()
             .enumerate()
-            .map(|(i, (id, _))| vk::SpecializationMapEntry {
-                constant_id: *id,
-                offset: 4 * i as u32,
-                size: 4,
-            })
+            .map(|(i, id)| vk::SpecializationMapEntry { constant_id: *id, offset: 4 * i as u32, size: 4 })
             .collect();
         let data: Vec<u32> = spec.iter().map(|(_, v)| v.bits()).collect();
         let spec_info =

@@ -60,6 +60,17 @@ pub struct StructLayout {
     pub members: Vec<MemberLayout>,
 }
 
+/// A specialisation constant as the shader declares it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpecConstant {
+    /// `constant_id`.
+    pub id: u32,
+    /// Its name in the GLSL (`LIGHT_COUNT`): what a pipeline sets it by.
+    pub name: String,
+    /// Whether it is a `bool` (else a 32-bit integer).
+    pub boolean: bool,
+}
+
 /// The interface of a compute shader, as reflected from its SPIR-V.
 #[derive(Debug)]
 pub struct ShaderInfo {
@@ -71,8 +82,8 @@ pub struct ShaderInfo {
     pub push_constant_size: u32,
     /// Local workgroup size.
     pub workgroup_size: [u32; 3],
-    /// Specialisation constants: (constant id, name).
-    pub spec_constants: Vec<(u32, String)>,
+    /// Specialisation constants, in declaration order.
+    pub spec_constants: Vec<SpecConstant>,
     module: naga::Module,
 }
 
@@ -137,7 +148,17 @@ impl ShaderInfo {
         let spec_constants = module
             .overrides
             .iter()
-            .filter_map(|(_, o)| o.id.map(|id| (u32::from(id), o.name.clone().unwrap_or_default())))
+            .filter_map(|(_, o)| {
+                let boolean = matches!(
+                    module.types[o.ty].inner,
+                    TypeInner::Scalar(naga::Scalar { kind: naga::ScalarKind::Bool, .. })
+                );
+                o.id.map(|id| SpecConstant {
+                    id: u32::from(id),
+                    name: o.name.clone().unwrap_or_default(),
+                    boolean,
+                })
+            })
             .collect();
         Ok(Self {
             name: name.to_owned(),

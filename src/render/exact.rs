@@ -18,14 +18,15 @@ use crate::scene::{Effects, Scene};
 use crate::segment::RegionTree;
 use std::time::Instant;
 
-/// Specialisation constant id of `shade_exact.comp`: write the shadow masks (for `exact-aa`).
-const SPEC_WRITE_MASKS: u32 = 13;
+/// Specialisation constant of `shade_exact.comp` and `shade_spans.comp`: write the shadow masks
+/// (for `exact-aa`).
+const SPEC_WRITE_MASKS: &str = "WRITE_MASKS";
 
-/// Specialisation constant id of `shade_spans.comp`: the levels it unrolls.
-const SPEC_CF_LEVELS: u32 = 15;
+/// Specialisation constant of `shade_spans.comp`: the levels it unrolls.
+const SPEC_CF_LEVELS: &str = "CF_LEVELS";
 
-/// Specialisation constant id of `shade_spans.comp`: its columns per job.
-const SPEC_CF_CHUNK: u32 = 16;
+/// Specialisation constant of `shade_spans.comp`: its columns per job.
+const SPEC_CF_CHUNK: &str = "CF_CHUNK";
 
 /// Pixel columns per job of `shade_spans.comp`: llvmpipe stops an invocation's loops after 65,535
 /// iterations in all, and with shadow lists a job loops over the lists of its levels and lights,

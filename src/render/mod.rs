@@ -11,7 +11,7 @@ pub mod spans;
 pub mod walk;
 
 use crate::bvh::Bvh;
-use crate::gpu::{Binding, Buffer, Gpu, GpuError, SpecValue};
+use crate::gpu::{Binding, Buffer, Gpu, GpuError, Spec, SpecValue};
 use crate::scene::{Effects, Scene};
 use layout::SceneTables;
 use std::path::PathBuf;
@@ -146,15 +146,15 @@ pub fn check_size(gpu: &Gpu, width: u32, height: u32, bytes_per_pixel: u64) -> R
     Ok(())
 }
 
-/// Specialisation constant id of the light count in the tracing shaders (scene.glsl).
-pub const SPEC_LIGHT_COUNT: u32 = 4;
+/// Specialisation constant of the light count in the tracing shaders (scene.glsl).
+pub const SPEC_LIGHT_COUNT: &str = "LIGHT_COUNT";
 
 /// The effects, and the scene's light count, as specialisation constants of the tracing shaders.
 /// A constant light count lets the compiler unroll the light loop, and on llvmpipe the loads of
 /// light data then use constant offsets (one load, not one per lane).
-pub fn spec_constants(scene: &Scene, effects: &Effects) -> Vec<(u32, SpecValue)> {
-    let mut spec: Vec<(u32, SpecValue)> =
-        effects.spec_constants().iter().map(|&(id, on)| (id, SpecValue::Bool(on))).collect();
+pub fn spec_constants(scene: &Scene, effects: &Effects) -> Vec<Spec> {
+    let mut spec: Vec<Spec> =
+        effects.spec_constants().iter().map(|&(name, on)| (name, SpecValue::Bool(on))).collect();
     spec.push((SPEC_LIGHT_COUNT, SpecValue::U32(scene.lights.len() as u32)));
     spec
 }

@@ -12,9 +12,10 @@ use crate::segment::tables::{pack, GpuTables};
 use crate::segment::RegionTree;
 use std::sync::Arc;
 
-/// Specialisation constant ids of `raster_regions.comp`.
-const SPEC_CHECK_COVERAGE: u32 = 10;
-const SPEC_WRITE_PIECE: u32 = 12;
+/// Specialisation constants of `raster_regions.comp`: count writes per pixel, write piece
+/// indices instead of leaf slots.
+const SPEC_CHECK_COVERAGE: &str = "CHECK_COVERAGE";
+const SPEC_WRITE_PIECE: &str = "WRITE_PIECE";
 
 /// The leaf tables of a segmentation, packed and uploaded.
 pub struct GpuRegions {

@@ -19,9 +19,9 @@ pub const WALK_SHADER: &str = "shade_exact_walk";
 /// Name of the traced leaves' pass (its timings).
 pub const TRACED_PASS: &str = "trace_leaves";
 
-/// Specialisation constant id of `shade_exact_walk.comp` and `aa_boundary.comp`: trace the tails
-/// of traced leaves.
-pub const SPEC_TRACE_TAIL: u32 = 14;
+/// Specialisation constant of `shade_exact_walk.comp` and `aa_boundary.comp`: trace the tails of
+/// traced leaves.
+pub const SPEC_TRACE_TAIL: &str = "TRACE_TAIL";
 
 /// Pixel columns per job of the walk passes. On lavapipe a span loop whose pixels each walk the
 /// BVH lost the tail of long spans (the pixels kept the lit placeholder of the first pass: 2,118

@@ -119,9 +119,15 @@ impl Effects {
         Self { reflection, shadows, fresnel, lambert: lit, level, requested_level, reasons }
     }
 
-    /// The effects as the specialisation constants of the tracing shaders (ids 0..=3 in scene.glsl).
-    pub fn spec_constants(&self) -> [(u32, bool); 4] {
-        [(0, self.lambert), (1, self.shadows), (2, self.reflection), (3, self.fresnel)]
+    /// The effects as the specialisation constants of the tracing shaders, by their names in
+    /// scene.glsl.
+    pub fn spec_constants(&self) -> [(&'static str, bool); 4] {
+        [
+            ("EFFECT_LAMBERT", self.lambert),
+            ("EFFECT_SHADOWS", self.shadows),
+            ("EFFECT_REFLECTION", self.reflection),
+            ("EFFECT_FRESNEL", self.fresnel),
+        ]
     }
 
     /// Short names of the effects that run, e.g. `["reflection", "lambert"]`.

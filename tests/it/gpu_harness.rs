@@ -93,6 +93,34 @@ fn buffers_bind_by_block_name_and_mistakes_are_named() {
     });
 }
 
+/// Specialisation constants are set by their GLSL names: an unknown name and a value of the wrong
+/// type fail at pipeline creation, naming the shader and the constant.
+#[test]
+fn spec_constants_are_set_by_name_and_mistakes_are_named() {
+    use beamseg::gpu::SpecValue;
+    with_gpu(|gpu| {
+        gpu.pipeline("raster_regions", &[("CHECK_COVERAGE", SpecValue::Bool(true))])
+            .expect("a declared constant");
+        let cases: [(&str, SpecValue, &[&str]); 2] = [
+            (
+                "CHECK_COVERAGES",
+                SpecValue::Bool(true),
+                &["raster_regions", "`CHECK_COVERAGES`", "CHECK_COVERAGE"],
+            ),
+            ("CHECK_COVERAGE", SpecValue::U32(1), &["raster_regions", "`CHECK_COVERAGE`", "a bool"]),
+        ];
+        for (name, value, want) in cases {
+            let msg = match gpu.pipeline("raster_regions", &[(name, value)]) {
+                Ok(_) => panic!("{name} = {value:?} must be refused"),
+                Err(e) => e.to_string(),
+            };
+            for w in want {
+                assert!(msg.contains(w), "{name}: the message {msg:?} does not name {w:?}");
+            }
+        }
+    });
+}
+
 /// A random convex polygon: points on an ellipse at sorted random angles, placed in 3D.
 fn random_face(rng: &mut ChaCha8Rng) -> (Vec<Vec3>, Vec3) {
     let n = rng.random_range(3..=8);
