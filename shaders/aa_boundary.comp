@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#include "counters.glsl"
 // `exact-aa` mode, second pass: pixels whose 4-neighbours have another leaf id (region edges,
 // known exactly from the ID buffer) or another shadow mask (shadow edges) are supersampled on an
 // n x n grid; each sample finds its leaf by walking the BSP of cuts and is shaded along that
@@ -25,7 +26,7 @@ layout(std430, set = 0, binding = 11) readonly buffer Paths { uint paths[]; };
 layout(std430, set = 0, binding = 12) readonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 13) readonly buffer Masks { uint masks[]; };
 layout(std430, set = 0, binding = 14) buffer Colors { vec4 colors[]; };
-layout(std430, set = 0, binding = 15) buffer Counters { uint counters[]; };  // reflection, shadow, pixels
+layout(std430, set = 0, binding = 15) buffer Counters { RayCounters counters; };
 layout(std430, set = 0, binding = 16) readonly buffer OccluderPieces { uvec4 occluder_pieces[]; };
 layout(std430, set = 0, binding = 17) readonly buffer OccluderPairs { uvec2 occluder_pairs[]; };
 layout(std430, set = 0, binding = 18) readonly buffer OccluderTestAt { uint occluder_test_at[]; };
@@ -128,8 +129,8 @@ void main() {
     }
     barrier();
     if (gl_LocalInvocationIndex == 0u) {
-        atomicAdd(counters[0], wg_reflection);
-        atomicAdd(counters[1], wg_shadow);
-        atomicAdd(counters[2], wg_pixels);
+        atomicAdd(counters.reflection, wg_reflection);
+        atomicAdd(counters.shadow, wg_shadow);
+        atomicAdd(counters.supersampled, wg_pixels);
     }
 }

@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#include "counters.glsl"
 // `exact` mode: every pixel shaded along its leaf's known path. One invocation per pixel, in rows
 // of 64, so that neighbouring lanes almost always share a piece and its path (their loads hit the
 // same addresses and their loops run alike); the piece comes from the span pass's ID buffer.
@@ -21,7 +22,7 @@ layout(std430, set = 0, binding = 14) readonly buffer OccluderTests { vec4 occlu
 layout(std430, set = 0, binding = 15) writeonly buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 16) writeonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 17) writeonly buffer Masks { uint masks[]; };
-layout(std430, set = 0, binding = 18) buffer Counters { uint counters[]; };  // reflection, shadow
+layout(std430, set = 0, binding = 18) buffer Counters { RayCounters counters; };
 
 #define LIGHT_OCCLUDED piece_light_occluded
 bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays);
@@ -64,10 +65,10 @@ void main() {
     barrier();
     if (gl_LocalInvocationIndex == 0u) {
         if (wg_reflection > 0u) {
-            atomicAdd(counters[0], wg_reflection);
+            atomicAdd(counters.reflection, wg_reflection);
         }
         if (wg_shadow > 0u) {
-            atomicAdd(counters[1], wg_shadow);
+            atomicAdd(counters.shadow, wg_shadow);
         }
     }
 }

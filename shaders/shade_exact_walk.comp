@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#include "counters.glsl"
 // `exact` mode, second pass, only for the pieces whose occluder lists left some shadow test to
 // the BVH (occluders::WALK_BVH: the lists would be long, or no margin could be trusted): one
 // invocation per (piece, pixel row, chunk of WALK_CHUNK columns) reshades its part of the piece's
@@ -21,7 +22,7 @@ layout(std430, set = 0, binding = 11) readonly buffer Leaves { Leaf leaves[]; };
 layout(std430, set = 0, binding = 12) readonly buffer Paths { uint paths[]; };
 layout(std430, set = 0, binding = 13) writeonly buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 14) writeonly buffer Masks { uint masks[]; };
-layout(std430, set = 0, binding = 15) buffer Counters { uint counters[]; };  // reflection, shadow
+layout(std430, set = 0, binding = 15) buffer Counters { RayCounters counters; };
 
 layout(push_constant) uniform Push {
     uint job_count;
@@ -70,7 +71,7 @@ void main() {
         shadow_rays += r.shadow_rays;
     }
     if (hi > lo) {
-        atomicAdd(counters[0], reflection_rays);
-        atomicAdd(counters[1], shadow_rays);
+        atomicAdd(counters.reflection, reflection_rays);
+        atomicAdd(counters.shadow, shadow_rays);
     }
 }

@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#include "counters.glsl"
 // `exact` mode in one pass: one invocation per (piece, pixel row, chunk of CF_CHUNK columns)
 // finds the piece's exact span on its row (spans.glsl), writes the leaf slot of every pixel and
 // shades it in closed form from its leaf's constants (src/closed_form.rs), which it loads once:
@@ -28,7 +29,7 @@ layout(std430, set = 0, binding = 16) readonly buffer OccluderTestAt { uint occl
 layout(std430, set = 0, binding = 17) readonly buffer OccluderTests { vec4 occluder_tests[]; };
 layout(std430, set = 0, binding = 18) writeonly buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 19) writeonly buffer Ids { uint ids[]; };
-layout(std430, set = 0, binding = 20) buffer Counters { uint counters[]; };  // reflection, shadow
+layout(std430, set = 0, binding = 20) buffer Counters { RayCounters counters; };
 layout(std430, set = 0, binding = 21) writeonly buffer Masks { uint masks[]; };
 
 layout(push_constant) uniform Push {
@@ -242,9 +243,9 @@ void main() {
         a = b;
     }
     if (reflection_rays > 0u) {
-        atomicAdd(counters[0], reflection_rays);
+        atomicAdd(counters.reflection, reflection_rays);
     }
     if (shadow_rays > 0u) {
-        atomicAdd(counters[1], shadow_rays);
+        atomicAdd(counters.shadow, shadow_rays);
     }
 }

@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#include "counters.glsl"
 // Reference tracer: one ray per pixel centre, full BVH search at every level. Ground truth for
 // every faster mode. Writes linear colour, the path hash, and ray counts (per workgroup, then one
 // global atomic, since per-ray global atomics would serialise on lavapipe).
@@ -9,7 +10,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(std430, set = 0, binding = 7) buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 8) writeonly buffer PathIds { uint path_ids[]; };
-layout(std430, set = 0, binding = 9) buffer Counters { uint counters[]; };  // reflection, shadow
+layout(std430, set = 0, binding = 9) buffer Counters { RayCounters counters; };
 
 // n x n stratified samples per pixel (1: one ray through the centre). With n > 1 (`reference-aa`)
 // the colour is their mean and the path id that of the first sample. One dispatch traces the
@@ -62,7 +63,7 @@ void main() {
     }
     barrier();
     if (gl_LocalInvocationIndex == 0u) {
-        atomicAdd(counters[0], wg_reflection);
-        atomicAdd(counters[1], wg_shadow);
+        atomicAdd(counters.reflection, wg_reflection);
+        atomicAdd(counters.shadow, wg_shadow);
     }
 }

@@ -5,7 +5,7 @@
 //! pass supersamples the pixels on region edges (known
 //! exactly from the ID buffer) and shadow edges.
 
-use super::layout::{gpu_origin, GpuFrame};
+use super::layout::{gpu_origin, GpuCounters, GpuFrame};
 use super::reference::SAMPLES_PER_BAND;
 use super::segmented::{GpuRegions, SpanPass};
 use super::spans::{span_threads, JOBS_PER_ROW};
@@ -179,7 +179,7 @@ pub fn render_exact(
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
     let masks = gpu.buffer("shadow masks", 4 * pixels)?;
-    let counters = gpu.buffer("counters", 16)?;
+    let counters = GpuCounters::buffer(gpu, "counters")?;
     let spec = spec_constants(scene, effects);
     let mut shade_spec = spec.clone();
     shade_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
@@ -267,7 +267,7 @@ pub fn render_exact(
     let walk = WalkPass::new(gpu, scene, effects, tables, &walk_pieces, (width, height), false)?;
     let walk_buffers = walk.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &counters));
     let traced = traced_pieces(tables);
-    let traced_counters = gpu.buffer("traced counters", 16)?;
+    let traced_counters = GpuCounters::buffer(gpu, "traced counters")?;
     let tracer = WalkPass::new(gpu, scene, effects, tables, &traced, (width, height), true)?;
     let tracer_buffers =
         tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
@@ -339,14 +339,14 @@ pub fn render_exact(
         }
     }
     let timings = gpu.run(&passes)?;
-    let c: Vec<u32> = counters.read();
-    let supersampled = u64::from(c[2]);
+    let c = GpuCounters::read(&counters);
+    let supersampled = u64::from(c.supersampled);
     let colors: Vec<[f32; 4]> = colors.read();
     let ids: Vec<u32> = ids.read();
     let traced = if traced.is_empty() {
         RayCounts::default()
     } else {
-        traced_rays(tables, &ids[..pixels as usize], &traced_counters.read::<u32>())
+        traced_rays(tables, &ids[..pixels as usize], &GpuCounters::read(&traced_counters))
     };
     Ok(ExactImage {
         colors: colors[..pixels as usize].to_vec(),
@@ -354,8 +354,8 @@ pub fn render_exact(
         supersampled,
         rays: RayCounts {
             primary: pixels + supersampled * u64::from(n * n),
-            reflection: u64::from(c[0]) + traced.reflection,
-            shadow: u64::from(c[1]) + traced.shadow,
+            reflection: u64::from(c.reflection) + traced.reflection,
+            shadow: u64::from(c.shadow) + traced.shadow,
         },
         traced,
         passes: timings,

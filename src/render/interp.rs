@@ -3,7 +3,7 @@
 //! a fan of triangles, as the paper proposes instead of one flat colour. Interpolating the final
 //! colour interpolates the Fresnel-weighted reflection with it.
 
-use super::layout::GpuFrame;
+use super::layout::{GpuCounters, GpuFrame};
 use super::segmented::GpuRegions;
 use super::spans::{span_jobs, span_push, span_threads};
 use super::walk::{traced_pieces, traced_rays, WalkPass};
@@ -89,7 +89,7 @@ pub fn render_interp(
     let sample_buf = gpu.upload("samples", &samples)?;
     let range_buf = gpu.upload("piece samples", &ranges)?;
     let sample_colors = gpu.buffer("sample colors", 16 * samples.len() as u64)?;
-    let counters = gpu.buffer("counters", 16)?;
+    let counters = GpuCounters::buffer(gpu, "counters")?;
     let jobs = span_jobs(&regions.tables.pieces, height);
     let job_buf = gpu.upload("span jobs", &jobs)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
@@ -125,7 +125,7 @@ pub fn render_interp(
     let traced = traced_pieces(&regions.tables);
     let tracer = WalkPass::new(gpu, scene, effects, &regions.tables, &traced, (width, height), true)?;
     let masks = gpu.buffer("traced masks", if tracer.is_some() { 4 * pixels } else { 0 })?;
-    let traced_counters = gpu.buffer("traced counters", 16)?;
+    let traced_counters = GpuCounters::buffer(gpu, "traced counters")?;
     let tracer_buffers =
         tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
     let mut passes = vec![
@@ -148,22 +148,22 @@ pub fn render_interp(
         passes.push(w.pass(b));
     }
     let passes = gpu.run(&passes)?;
-    let c: Vec<u32> = counters.read();
+    let c = GpuCounters::read(&counters);
     let colors: Vec<[f32; 4]> = colors.read();
     let ids: Vec<u32> = ids.read();
     let ids = ids[..pixels as usize].to_vec();
     let traced = if traced.is_empty() {
         RayCounts::default()
     } else {
-        traced_rays(&regions.tables, &ids, &traced_counters.read::<u32>())
+        traced_rays(&regions.tables, &ids, &GpuCounters::read(&traced_counters))
     };
     Ok(InterpImage {
         colors: colors[..pixels as usize].to_vec(),
         ids,
         rays: RayCounts {
             primary: u64::from(n) + traced.primary,
-            reflection: u64::from(c[0]) + traced.reflection,
-            shadow: u64::from(c[1]) + traced.shadow,
+            reflection: u64::from(c.reflection) + traced.reflection,
+            shadow: u64::from(c.shadow) + traced.shadow,
         },
         traced,
         passes,

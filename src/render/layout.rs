@@ -6,6 +6,7 @@
 //! the eye, not from the world origin (a scene translated by 1e5 renders like the original).
 
 use crate::bvh::Bvh;
+use crate::gpu::{Buffer, Gpu, GpuError};
 use crate::scene::{Scene, View};
 use bytemuck::{Pod, Zeroable};
 
@@ -89,6 +90,32 @@ pub struct GpuBvhNode {
     pub hi: [f32; 3],
     /// Face count of a leaf, or [`INNER_NODE`] + the split axis (0, 1, 2) of an inner node.
     pub count: u32,
+}
+
+/// The ray counters a tracing pass adds to (`RayCounters` in counters.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct GpuCounters {
+    /// Reflected rays traced.
+    pub reflection: u32,
+    /// Shadow rays traced.
+    pub shadow: u32,
+    /// Pixels supersampled (the anti-aliasing edge pass only).
+    pub supersampled: u32,
+    /// Padding to 16 bytes.
+    pub unused: u32,
+}
+
+impl GpuCounters {
+    /// A zeroed counters buffer for one pass (or several that add to the same counts).
+    pub fn buffer(gpu: &Gpu, name: &str) -> Result<Buffer, GpuError> {
+        gpu.buffer(name, std::mem::size_of::<GpuCounters>() as u64)
+    }
+
+    /// The counts in `buffer` (made by [`GpuCounters::buffer`]).
+    pub fn read(buffer: &Buffer) -> GpuCounters {
+        buffer.read::<GpuCounters>()[0]
+    }
 }
 
 /// `GpuBvhNode::count` of an inner node, plus its split axis (`INNER_NODE` in `scene.glsl`).

@@ -1,6 +1,6 @@
 //! `reference` mode: the per-pixel compute ray tracer (`shaders/trace_reference.comp`).
 
-use super::layout::GpuFrame;
+use super::layout::{GpuCounters, GpuFrame};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Gpu, Pass, PassTiming};
 use crate::scene::{Effects, Scene};
@@ -45,7 +45,7 @@ pub fn render_reference(
     let pixels = u64::from(width) * u64::from(height);
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let path_ids = gpu.buffer("path ids", 4 * pixels)?;
-    let counters = gpu.buffer("counters", 16)?;
+    let counters = GpuCounters::buffer(gpu, "counters")?;
     let pipeline = gpu.pipeline("trace_reference", &spec_constants(scene, effects))?;
     let buffers =
         gscene.bind(&frame, &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters)]);
@@ -64,7 +64,7 @@ pub fn render_reference(
         })
         .collect();
     let passes = gpu.run(&bands)?;
-    let c: Vec<u32> = counters.read();
+    let c = GpuCounters::read(&counters);
     Ok(Rendered {
         width,
         height,
@@ -72,8 +72,8 @@ pub fn render_reference(
         path_ids: path_ids.read(),
         rays: RayCounts {
             primary: pixels * u64::from(samples.max(1)).pow(2),
-            reflection: u64::from(c[0]),
-            shadow: u64::from(c[1]),
+            reflection: u64::from(c.reflection),
+            shadow: u64::from(c.shadow),
         },
         passes,
     })

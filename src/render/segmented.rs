@@ -3,7 +3,7 @@
 //! ([`shade_leaves`]); then each image size is one span pass ([`raster_regions`]) that writes the
 //! leaf id of every pixel, and `flat` looks each pixel's colour up in the leaf table.
 
-use super::layout::GpuFrame;
+use super::layout::{GpuCounters, GpuFrame};
 use super::spans::{span_jobs, span_push, span_threads};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Binding, Buffer, ComputePipeline, Gpu, Pass, SpecValue};
@@ -81,7 +81,7 @@ pub fn shade_leaves(
     let color = gpu.buffer("leaf colors", 16 * n)?;
     let rgba8 = gpu.buffer("leaf rgba8", 4 * n)?;
     let hashes = gpu.buffer("leaf hashes", 4 * n)?;
-    let counters = gpu.buffer("counters", 16)?;
+    let counters = GpuCounters::buffer(gpu, "counters")?;
     let pipeline = gpu.pipeline("shade_leaves", &spec_constants(scene, effects))?;
     let buffers = gscene.bind(
         &frame,
@@ -111,14 +111,14 @@ pub fn shade_leaves(
         .zip(&traced_hashes)
         .filter(|(l, h)| l.face != crate::cpu::TRACED && l.path_hash != **h)
         .count();
-    let c: Vec<u32> = counters.read();
+    let c = GpuCounters::read(&counters);
     let colors: Vec<[f32; 4]> = color.read();
     let rgba8: Vec<u32> = rgba8.read();
     Ok(LeafShading {
         colors: colors[..n as usize].to_vec(),
         traced_hashes,
         mismatches,
-        rays: RayCounts { primary: n, reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
+        rays: RayCounts { primary: n, reflection: u64::from(c.reflection), shadow: u64::from(c.shadow) },
         ms: t[0].ms,
         rgba8: rgba8[..n as usize].to_vec(),
     })

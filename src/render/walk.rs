@@ -4,7 +4,7 @@
 //! (`segment::Region::is_traced`) are traced from where their known path ends, as the reference
 //! does.
 
-use super::layout::GpuFrame;
+use super::layout::{GpuCounters, GpuFrame};
 use super::segmented::GpuRegions;
 use super::spans::{span_jobs_of, span_threads, JOBS_PER_ROW};
 use super::{spec_constants, GpuScene, RayCounts, RenderError};
@@ -65,9 +65,9 @@ pub fn is_traced_slot(tables: &GpuTables, slot: u32) -> bool {
 
 /// The rays of the traced leaves' pixels of an image: one primary per pixel whose slot in `ids`
 /// is a traced leaf, and the reflected and shadow rays the traced pass counted (`counters`).
-pub fn traced_rays(tables: &GpuTables, ids: &[u32], counters: &[u32]) -> RayCounts {
+pub fn traced_rays(tables: &GpuTables, ids: &[u32], counters: &GpuCounters) -> RayCounts {
     let primary = ids.iter().filter(|&&slot| is_traced_slot(tables, slot)).count() as u64;
-    RayCounts { primary, reflection: u64::from(counters[0]), shadow: u64::from(counters[1]) }
+    RayCounts { primary, reflection: u64::from(counters.reflection), shadow: u64::from(counters.shadow) }
 }
 
 /// Pieces of the traced leaves.
@@ -184,14 +184,14 @@ pub fn trace_leaves(
     let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
     let colors = gpu.buffer("traced colors", 16 * pixels)?;
     let masks = gpu.buffer("traced masks", 4 * pixels)?;
-    let counters = gpu.buffer("traced counters", 16)?;
+    let counters = GpuCounters::buffer(gpu, "traced counters")?;
     let buffers = walk.buffers(gscene, &frame, regions, &colors, &masks, &counters);
     let t = gpu.run(&[walk.pass(&buffers)])?;
-    let c: Vec<u32> = counters.read();
+    let c = GpuCounters::read(&counters);
     let colors: Vec<[f32; 4]> = colors.read();
     Ok(Some(TracedPixels {
         colors: colors[..pixels as usize].to_vec(),
-        rays: RayCounts { primary: 0, reflection: u64::from(c[0]), shadow: u64::from(c[1]) },
+        rays: RayCounts { primary: 0, reflection: u64::from(c.reflection), shadow: u64::from(c.shadow) },
         ms: t[0].ms,
     }))
 }

@@ -2,7 +2,7 @@
 //! from the shaders that read it (std430 / std140), so nothing is kept in sync by comment.
 
 use beamseg::gpu::{shader_spirv, ShaderInfo};
-use beamseg::render::layout::{GpuBvhNode, GpuFace, GpuFrame, GpuLight, GpuMaterial};
+use beamseg::render::layout::{GpuBvhNode, GpuCounters, GpuFace, GpuFrame, GpuLight, GpuMaterial};
 use beamseg::segment::tables::{GpuLeaf, GpuLine, GpuPiece};
 use std::mem::{offset_of, size_of};
 
@@ -20,6 +20,34 @@ fn check(shader: &str, glsl: &str, size: usize, members: &[(&str, usize)]) {
             m.offset as usize, *offset,
             "{glsl}.{name}: GLSL offset {} vs Rust offset {offset}",
             m.offset
+        );
+    }
+}
+
+/// Every pass that counts rays reads its counters as `GpuCounters` (counters.glsl), so no count
+/// is read back by a magic index.
+#[test]
+fn ray_counters_match_every_counting_shader() {
+    let counting: Vec<&str> = beamseg::gpu::SHADERS
+        .iter()
+        .map(|(name, _)| *name)
+        .filter(|name| {
+            let info = ShaderInfo::reflect(name, shader_spirv(name).unwrap()).unwrap();
+            info.bindings.iter().any(|b| b.name == "Counters")
+        })
+        .collect();
+    assert!(counting.len() >= 7, "only {counting:?} bind ray counters");
+    for shader in counting {
+        check(
+            shader,
+            "RayCounters",
+            size_of::<GpuCounters>(),
+            &[
+                ("reflection", offset_of!(GpuCounters, reflection)),
+                ("shadow", offset_of!(GpuCounters, shadow)),
+                ("supersampled", offset_of!(GpuCounters, supersampled)),
+                ("unused", offset_of!(GpuCounters, unused)),
+            ],
         );
     }
 }

@@ -1,0 +1,14 @@
+// The ray counters every tracing pass adds to (`GpuCounters` in src/render/layout.rs; a test
+// checks the two against naga's reflection). Each shader binds one at its own binding:
+//   layout(std430, set = 0, binding = N) buffer Counters { RayCounters counters; };
+#ifndef COUNTERS_GLSL
+#define COUNTERS_GLSL
+
+struct RayCounters {
+    uint reflection;    // reflected rays traced
+    uint shadow;        // shadow rays traced
+    uint supersampled;  // pixels supersampled (aa_boundary only)
+    uint unused;
+};
+
+#endif
