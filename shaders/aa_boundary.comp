@@ -78,8 +78,8 @@ void main() {
     }
     barrier();
     uvec2 px = gl_GlobalInvocationID.xy;
-    uint w = frame.size.x;
-    uint h = frame.size.y;
+    uint w = frame.width;
+    uint h = frame.height;
     if (px.x < w && px.y < h) {
         uint index = px.y * w + px.x;
         uint id = ids[index];

@@ -42,8 +42,8 @@ void main() {
     }
     barrier();
     uvec2 px = gl_GlobalInvocationID.xy;
-    if (px.x < frame.size.x && px.y < frame.size.y) {
-        uint index = px.y * frame.size.x + px.x;
+    if (px.x < frame.width && px.y < frame.height) {
+        uint index = px.y * frame.width + px.x;
         uint piece = piece_ids[index];
         uint slot = pieces[piece].leaf;
         Leaf leaf = leaves[slot];

@@ -24,7 +24,7 @@ void main() {
         return;
     }
     Leaf leaf = leaves[i];
-    PathResult r = trace_path(frame.eye.xyz, primary_dir(leaf.interior), frame.size.z);
+    PathResult r = trace_path(frame.eye.xyz, primary_dir(leaf.interior), frame.max_level);
     leaf_color[i] = vec4(r.color, 1.0);
     leaf_rgba8[i] = pack_srgb8(r.color);
     leaf_hash[i] = r.hash;

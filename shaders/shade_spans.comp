@@ -72,18 +72,18 @@ void main() {
     int row = int(jobs[job].y & 0xffffu);
     int chunk = int(jobs[job].y >> 16);
     Piece piece = pieces[p];
-    int width = int(frame.size.x);
+    int width = int(frame.width);
     int lo;
     int hi;
     span_window(piece, width, lo, hi);
     lo = max(lo, chunk * CF_CHUNK);
     hi = min(hi, (chunk + 1) * CF_CHUNK);
-    narrow_span(piece, width, frame.inv_size.x, span_pixel_y(row, int(frame.size.y), frame.inv_size.y), lo, hi);
+    narrow_span(piece, width, frame.inv_width, span_pixel_y(row, int(frame.height), frame.inv_height), lo, hi);
     if (lo >= hi) {
         // Most jobs of a piece whose box it fills badly: nothing to load.
         return;
     }
-    uint base = uint(row) * frame.size.x;
+    uint base = uint(row) * frame.width;
     uint slot = piece.leaf;
     uvec4 form = leaf_forms[slot];
     if ((form.z & SKIP) != 0u || piece_skip[p] != 0u) {
@@ -95,7 +95,7 @@ void main() {
     uint hits = form.y;
     bool background = (form.z & ENDS_IN_BACKGROUND) != 0u;
     // From the frame, not LIGHT_COUNT: naga reads no spec-constant arithmetic.
-    uint stride = 6u + 2u * frame.size.w;
+    uint stride = 6u + 2u * frame.light_count;
     // The leaf's constants, loaded once for the job (the loops unroll: constant indices keep
     // them in registers).
     vec4 cf[CF_MAX_LEVELS * CF_SLOTS];
@@ -112,7 +112,7 @@ void main() {
         }
     }
     uvec4 occ = occluder_pieces[p];
-    float eps = frame.inv_size.z;
+    float eps = frame.shadow_eps;
     // Runs of pixels that share one occluder cell: per run and (level, light), the list is walked
     // once, each test's planes loaded once for all the run's pixels, and the answers kept as bits.
     int a = lo;

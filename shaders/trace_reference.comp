@@ -33,7 +33,7 @@ void main() {
     }
     barrier();
     uvec2 px = gl_GlobalInvocationID.xy;
-    if (px.x < frame.size.x && px.y < frame.size.y) {
+    if (px.x < frame.width && px.y < frame.height) {
         uint n = pc.samples;
         vec3 sum = vec3(0.0);
         uint first_hash = 0u;
@@ -42,7 +42,7 @@ void main() {
         uint row_end = min(n, pc.row_first + pc.row_count);
         for (uint sy = pc.row_first; sy < row_end; ++sy) {
             for (uint sx = 0u; sx < n; ++sx) {
-                PathResult r = trace_path(frame.eye.xyz, primary_dir(sample_ndc(px, sx, sy, n)), frame.size.z);
+                PathResult r = trace_path(frame.eye.xyz, primary_dir(sample_ndc(px, sx, sy, n)), frame.max_level);
                 sum += r.color;
                 if (sx == 0u && sy == 0u) {
                     first_hash = r.hash;
@@ -51,7 +51,7 @@ void main() {
                 shadow_rays += r.shadow_rays;
             }
         }
-        uint index = px.y * frame.size.x + px.x;
+        uint index = px.y * frame.width + px.x;
         if (pc.row_first > 0u) {
             sum += colors[index].rgb;
         } else {

@@ -68,7 +68,7 @@ PathResult shade_or_trace(vec3 o, vec3 d, uint offset, uint len) {
     Tail tail;
     PathResult r = follow_path(o, d, offset, len, tail);
     if (tail.traced) {
-        trace_on(r, tail.o, tail.d, tail.weight, tail.exclude, tail.level, frame.size.z);
+        trace_on(r, tail.o, tail.d, tail.weight, tail.exclude, tail.level, frame.max_level);
     }
     return r;
 }

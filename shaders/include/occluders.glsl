@@ -74,7 +74,7 @@ bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, ino
         return pair.y == SHADOWED;
     }
     shadow_rays += 1u;
-    float eps = frame.inv_size.z;
+    float eps = frame.shadow_eps;
     bool blocked = false;
     for (uint k = 0u; k < pair.y && !blocked; ++k) {
         blocked = shadow_test_blocks(occluder_test_at[pair.x + k], p, eps);

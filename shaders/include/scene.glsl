@@ -3,7 +3,8 @@
 #ifndef SCENE_GLSL
 #define SCENE_GLSL
 
-// Per-render constants. std140 and std430 agree because every member is a 16-byte vector.
+// Per-render constants. std140 and std430 agree: the vectors are 16-byte ones, and the eight
+// scalars after them fill two 16-byte rows.
 struct Frame {
     vec4 eye;         // xyz: eye position
     vec4 right;       // xyz: camera right scaled by the screen half-width tan(fov/2)*aspect
@@ -11,8 +12,14 @@ struct Frame {
     vec4 forward;     // xyz: unit view direction
     vec4 ambient;     // rgb: ambient intensity
     vec4 background;  // rgb: colour of rays that hit nothing
-    uvec4 size;       // width, height, max_level, light_count
-    vec4 inv_size;    // 1/width, 1/height (f32, rounded on the CPU), shadow epsilon, unused
+    uint width;       // image size in pixels
+    uint height;
+    uint max_level;   // deepest level a path may reach
+    uint light_count; // = LIGHT_COUNT
+    float inv_width;  // 1/width and 1/height (f32, rounded on the CPU)
+    float inv_height;
+    float shadow_eps; // shadow rays start this far along (SHADOW_EPS)
+    float unused;
 };
 
 // A convex face: plane (xyz normal, w offset: n·x = w) and its vertex range; flags: FACE_*.
@@ -63,14 +70,14 @@ layout(constant_id = 0) const bool EFFECT_LAMBERT = true;
 layout(constant_id = 1) const bool EFFECT_SHADOWS = true;
 layout(constant_id = 2) const bool EFFECT_REFLECTION = true;
 layout(constant_id = 3) const bool EFFECT_FRESNEL = true;
-// The scene's light count (= frame.size.w), constant so that light loops unroll.
+// The scene's light count (= frame.light_count), constant so that light loops unroll.
 layout(constant_id = 4) const uint LIGHT_COUNT = 1u;
 
 // NDC of the centre of pixel (i, j): integer arithmetic, then one multiply by the CPU-rounded
 // reciprocal, so the CPU (geometry::pixel_centre_f32) gets bit-identical coordinates.
 vec2 pixel_ndc(uvec2 px) {
-    precise float x = float(int(2u * px.x + 1u) - int(frame.size.x)) * frame.inv_size.x;
-    precise float y = float(int(frame.size.y) - int(2u * px.y + 1u)) * frame.inv_size.y;
+    precise float x = float(int(2u * px.x + 1u) - int(frame.width)) * frame.inv_width;
+    precise float y = float(int(frame.height) - int(2u * px.y + 1u)) * frame.inv_height;
     return vec2(x, y);
 }
 
@@ -79,8 +86,8 @@ vec2 pixel_ndc(uvec2 px) {
 vec2 sample_ndc(uvec2 px, uint sx, uint sy, uint n) {
     float ox = float(int(2u * sx + 1u) - int(n)) / float(n);
     float oy = float(int(2u * sy + 1u) - int(n)) / float(n);
-    precise float x = (float(int(2u * px.x + 1u) - int(frame.size.x)) + ox) * frame.inv_size.x;
-    precise float y = (float(int(frame.size.y) - int(2u * px.y + 1u)) - oy) * frame.inv_size.y;
+    precise float x = (float(int(2u * px.x + 1u) - int(frame.width)) + ox) * frame.inv_width;
+    precise float y = (float(int(frame.height) - int(2u * px.y + 1u)) - oy) * frame.inv_height;
     return vec2(x, y);
 }
 

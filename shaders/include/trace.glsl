@@ -79,7 +79,7 @@ uint nearest_hit(vec3 o, vec3 d, uint exclude, out float t_hit) {
 // Whether any face but `from` blocks the segment p -> p + l (two-sided: solids block both ways).
 bool occluded(vec3 p, vec3 l, uint from) {
     vec3 inv_d = safe_inverse(l);
-    float eps = frame.inv_size.z;
+    float eps = frame.shadow_eps;
     uint stack[STACK_SIZE];
     int sp = 0;
     uint node = 0u;

@@ -34,10 +34,22 @@ pub struct GpuFrame {
     pub ambient: [f32; 4],
     /// Background colour.
     pub background: [f32; 4],
-    /// Width, height, max_level, light count.
-    pub size: [u32; 4],
-    /// 1/width, 1/height, shadow epsilon, unused.
-    pub inv_size: [f32; 4],
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Deepest level a path may reach.
+    pub max_level: u32,
+    /// Number of lights (the shaders' `LIGHT_COUNT` too).
+    pub light_count: u32,
+    /// 1 / width, rounded to f32 here so that every shader uses the same value.
+    pub inv_width: f32,
+    /// 1 / height.
+    pub inv_height: f32,
+    /// How far along a shadow ray starts ([`SHADOW_EPS`]).
+    pub shadow_eps: f32,
+    /// Padding to a 16-byte row.
+    pub unused: f32,
 }
 
 /// A convex face (`Face` in scene.glsl).
@@ -208,8 +220,14 @@ impl GpuFrame {
             forward: v4(view.forward, 0.0),
             ambient: v4(scene.settings.ambient, 0.0),
             background: v4(scene.settings.background, 0.0),
-            size: [width, height, max_level, scene.lights.len() as u32],
-            inv_size: [1.0 / width as f32, 1.0 / height as f32, SHADOW_EPS, 0.0],
+            width,
+            height,
+            max_level,
+            light_count: scene.lights.len() as u32,
+            inv_width: 1.0 / width as f32,
+            inv_height: 1.0 / height as f32,
+            shadow_eps: SHADOW_EPS,
+            unused: 0.0,
         }
     }
 }

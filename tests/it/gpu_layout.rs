@@ -66,8 +66,14 @@ fn scene_tables_match_the_tracer_shaders() {
                 ("forward", offset_of!(GpuFrame, forward)),
                 ("ambient", offset_of!(GpuFrame, ambient)),
                 ("background", offset_of!(GpuFrame, background)),
-                ("size", offset_of!(GpuFrame, size)),
-                ("inv_size", offset_of!(GpuFrame, inv_size)),
+                ("width", offset_of!(GpuFrame, width)),
+                ("height", offset_of!(GpuFrame, height)),
+                ("max_level", offset_of!(GpuFrame, max_level)),
+                ("light_count", offset_of!(GpuFrame, light_count)),
+                ("inv_width", offset_of!(GpuFrame, inv_width)),
+                ("inv_height", offset_of!(GpuFrame, inv_height)),
+                ("shadow_eps", offset_of!(GpuFrame, shadow_eps)),
+                ("unused", offset_of!(GpuFrame, unused)),
             ],
         );
         check(
