@@ -22,6 +22,7 @@ use crate::geometry::polygon::{bbox, clip_rect, grow};
 use crate::scene::{Effects, Face, Scene, View};
 use crate::segment::RegionTree;
 use glam::{DVec2, DVec3};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// `count` of a pair whose pixels walk the BVH instead of testing a list.
@@ -373,34 +374,17 @@ pub fn build(
     let scale = scene.lights.iter().fold(scene.extent(), |s, l| s.max((l.position - origin).length()));
     let exits = exit_faces_suffice(scene, scale);
     let ctx = Ctx { scene, tree, view, bvh, origin, effects, scale, exits };
-    // The pieces are independent: the cores take chunks of them in turn (their costs vary a lot),
+    // The pieces are independent: the pool's cores take chunks of 32 (their costs vary a lot),
     // then the tables are joined in piece order.
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 8);
     let n = tree.pieces.len();
     let chunk = 32;
-    let chunks = n.div_ceil(chunk);
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut parts: Vec<(usize, OccluderLists)> = std::thread::scope(|s| {
-        let workers: Vec<_> = (0..threads.min(chunks.max(1)))
-            .map(|_| {
-                let (ctx, next) = (&ctx, &next);
-                s.spawn(move || {
-                    let mut done = Vec::new();
-                    loop {
-                        let c = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        if c >= chunks {
-                            return done;
-                        }
-                        done.push((c, build_pieces(ctx, c * chunk..((c + 1) * chunk).min(n))));
-                    }
-                })
-            })
-            .collect();
-        workers.into_iter().flat_map(|w| w.join().expect("occluder worker panicked")).collect()
-    });
-    parts.sort_by_key(|(c, _)| *c);
+    let parts: Vec<OccluderLists> = (0..n.div_ceil(chunk))
+        .into_par_iter()
+        .with_max_len(1)
+        .map(|c| build_pieces(&ctx, c * chunk..((c + 1) * chunk).min(n)))
+        .collect();
     let mut out = OccluderLists::default();
-    for (_, part) in parts {
+    for part in parts {
         let (pairs0, faces0, tests0) =
             (out.pairs.len() as u32, out.faces.len() as u32, out.tests.len() as u32);
         out.pieces.extend(part.pieces.iter().map(|p| [p[0] + pairs0, p[1], p[2], p[3]]));

@@ -116,28 +116,15 @@ pub struct CpuImage {
 
 /// Traces every pixel centre of a `width` x `height` image, on all available cores.
 pub fn trace_image(scene: &Scene, width: u32, height: u32, max_level: u32) -> CpuImage {
+    use rayon::prelude::*;
     let view = scene.camera.view(width as f64 / height as f64);
-    let rows: Vec<u32> = (0..height).collect();
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let chunk = rows.len().div_ceil(threads).max(1);
-    let pixels = std::thread::scope(|s| {
-        let handles: Vec<_> = rows
-            .chunks(chunk)
-            .map(|js| {
-                let view = &view;
-                s.spawn(move || {
-                    let mut out = Vec::with_capacity(js.len() * width as usize);
-                    for &j in js {
-                        for i in 0..width {
-                            out.push(trace_pixel(scene, view, pixel_ndc(i, j, width, height), max_level));
-                        }
-                    }
-                    out
-                })
-            })
-            .collect();
-        handles.into_iter().flat_map(|h| h.join().expect("tracer thread panicked")).collect()
-    });
+    let view = &view;
+    let pixels = (0..height)
+        .into_par_iter()
+        .flat_map_iter(|j| {
+            (0..width).map(move |i| trace_pixel(scene, view, pixel_ndc(i, j, width, height), max_level))
+        })
+        .collect();
     CpuImage { width, height, pixels }
 }
 

@@ -163,7 +163,7 @@ impl WorldBsp {
     }
 }
 
-/// Item count above which the two subtrees of the root are built on two threads.
+/// Item count above which the two subtrees of the root are built in parallel (on the rayon pool).
 const PARALLEL_MIN: usize = 4096;
 
 /// The items of a build and the lists that name them. Items stay where they are: a node's lists
@@ -206,7 +206,7 @@ impl Arena {
 /// Large sets split at the root by an axis plane build their two subtrees in parallel; the
 /// result is the one the sequential build gives (same numbering, same fragment order).
 fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Vec<Fragment>) {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = rayon::current_num_threads();
     let n = items.len();
     let quick = n >= PARALLEL_MIN;
     let mut arena = Arena { items };
@@ -230,11 +230,7 @@ fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Ve
             build_sequential(sub, all, tol, max_depth, 1, quick)
         }
     };
-    let ((front_nodes, front_frags), (back_nodes, back_frags)) = std::thread::scope(|s| {
-        let b = s.spawn(|| build(back));
-        let f = build(front);
-        (f, b.join().expect("the BSP build thread panicked"))
-    });
+    let ((front_nodes, front_frags), (back_nodes, back_frags)) = rayon::join(|| build(front), || build(back));
     let unbounded = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     let front_at = 1u32;
     let back_at = front_at + front_nodes.len() as u32;
