@@ -280,20 +280,12 @@ fn bisected_centre(
     // 24 halvings: the radius to 6e-8 of the polygon's size, plenty for a representative point.
     for _ in 0..24 {
         let r = 0.5 * (r_in + r_out);
-        a.clear();
-        a.extend_from_slice(poly);
-        for (nrm, off) in edges {
-            clip_keep_into(a, |p| nrm.dot(p) - off - r, b);
-            std::mem::swap(a, b);
-            if a.len() < 3 {
-                break;
+        match shrunk_centroid(poly, edges, r, a, b) {
+            Some(c) => {
+                r_in = r;
+                best = c;
             }
-        }
-        if a.len() < 3 {
-            r_out = r;
-        } else {
-            r_in = r;
-            best = centroid(a);
+            None => r_out = r,
         }
     }
     (best, r_in)
