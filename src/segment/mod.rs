@@ -57,6 +57,7 @@ mod parallel;
 pub mod recursion;
 pub mod stats;
 pub mod tables;
+#[cfg(any(test, feature = "testing"))]
 pub mod testing;
 pub mod tree;
 pub mod visibility;

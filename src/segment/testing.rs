@@ -1,7 +1,10 @@
 //! Programmatic scenes for tests and benchmarks: boxes as six counter-clockwise quads with outward
 //! normals, mirror quads, the cube-on-a-mirror scene, seeded random scenes and large face counts.
-//! Not used by the renderer. Shared vertices are computed once, so neighbouring faces hold
-//! bit-identical corners, as the loader's boxes do.
+//! Not used by the renderer, and compiled only for the unit tests and with the `testing` feature,
+//! which the integration tests, benches and fuzz targets turn on (the crate is its own
+//! dev-dependency with that feature): the library a user builds does not carry it. Shared
+//! vertices are computed once, so neighbouring faces hold bit-identical corners, as the loader's
+//! boxes do.
 
 use crate::scene::{Camera, Face, Light, Material, ObjectInfo, Plane, Scene, Settings};
 use glam::{DMat3, DVec3};
