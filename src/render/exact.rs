@@ -12,7 +12,7 @@ use super::spans::{span_threads, JOBS_PER_ROW};
 use super::walk::{chunk_jobs_of, traced_pieces, traced_rays, WalkPass, SPEC_TRACE_TAIL};
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::closed_form;
-use crate::gpu::{Buffer, Gpu, Pass, PassTiming, SpecValue};
+use crate::gpu::{Binding, Buffer, Gpu, Pass, PassTiming, SpecValue};
 use crate::occluders::{self, OccluderLists};
 use crate::scene::{Effects, Scene};
 use crate::segment::RegionTree;
@@ -52,6 +52,17 @@ pub struct GpuOccluders {
 }
 
 impl GpuOccluders {
+    /// The four tables, by the block names of every shader that tests shadows from them
+    /// (`shade_exact`, `shade_spans`, `aa_boundary`).
+    fn bindings(&self) -> [Binding<'_>; 4] {
+        [
+            ("OccluderPieces", &self.pieces),
+            ("OccluderPairs", &self.pairs),
+            ("OccluderTestAt", &self.test_at),
+            ("OccluderTests", &self.tests),
+        ]
+    }
+
     /// Builds the lists of every piece of `tree` (for images of the given aspect) and uploads them.
     pub fn build(
         gpu: &Gpu,
@@ -195,15 +206,14 @@ pub fn render_exact(
             ("Leaves", &regions.leaves),
             ("Paths", &regions.paths),
             ("PieceIds", &piece_ids),
-            ("OccluderPieces", &occluders.pieces),
-            ("OccluderPairs", &occluders.pairs),
-            ("OccluderTestAt", &occluders.test_at),
-            ("OccluderTests", &occluders.tests),
             ("Colors", &colors),
             ("Ids", &ids),
             ("Masks", &masks),
             ("Counters", &counters),
-        ],
+        ]
+        .into_iter()
+        .chain(occluders.bindings())
+        .collect::<Vec<_>>(),
     );
 
     // The closed-form route: one span pass that writes ids and shades; pieces it leaves out go to
@@ -253,15 +263,14 @@ pub fn render_exact(
             ("LeafForms", leaf_forms),
             ("Forms", form_data),
             ("PieceSkip", &piece_skip),
-            ("OccluderPieces", &occluders.pieces),
-            ("OccluderPairs", &occluders.pairs),
-            ("OccluderTestAt", &occluders.test_at),
-            ("OccluderTests", &occluders.tests),
             ("Colors", &colors),
             ("Ids", &ids),
             ("Counters", &counters),
             ("Masks", &masks),
-        ],
+        ]
+        .into_iter()
+        .chain(occluders.bindings())
+        .collect::<Vec<_>>(),
     );
 
     let walk = WalkPass::new(gpu, scene, effects, tables, &walk_pieces, (width, height), false)?;
@@ -320,12 +329,11 @@ pub fn render_exact(
             ("Masks", &masks),
             ("Colors", &colors),
             ("Counters", &counters),
-            ("OccluderPieces", &occluders.pieces),
-            ("OccluderPairs", &occluders.pairs),
-            ("OccluderTestAt", &occluders.test_at),
-            ("OccluderTests", &occluders.tests),
             ("Partial", &partial),
-        ],
+        ]
+        .into_iter()
+        .chain(occluders.bindings())
+        .collect::<Vec<_>>(),
     );
     if let Some(p) = &aa_pipeline {
         for push in &push_aa {
