@@ -9,8 +9,8 @@
 //!
 //! Region and piece counts are printed once per case, before its timings.
 
-use beamseg::geometry::WorldBsp;
 use beamseg::scene::{load_scene, Scene};
+use beamseg::segment::bsp::WorldBsp;
 use beamseg::segment::{segment, segment_with_bsp, testing, SegmentParams};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;

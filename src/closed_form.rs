@@ -23,7 +23,7 @@
 //! pass at all (`render::exact`).
 //! Traced leaves are left to the tracer, whose pass shades their pixels.
 
-use crate::cpu::{BACKGROUND, TRACED};
+use crate::path::{BACKGROUND, TRACED};
 use crate::scene::{Effects, Scene, View};
 use crate::segment::{RegionTree, Unfold};
 use glam::{DVec2, DVec3, Vec3};

@@ -6,12 +6,16 @@
 pub mod bench;
 pub mod bvh;
 pub mod closed_form;
+/// The CPU twins of the shaders, for the tests and benches that check the GPU against them.
+#[cfg(any(test, feature = "testing"))]
 pub mod cpu;
 pub mod geometry;
 pub mod gpu;
 pub mod meshgen;
 pub mod occluders;
 pub mod output;
+pub mod path;
 pub mod render;
 pub mod scene;
 pub mod segment;
+pub mod trace;

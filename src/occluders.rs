@@ -15,12 +15,12 @@
 //! [`WALK_BVH`] and the pixel walks the BVH.
 
 use crate::bvh::Bvh;
-use crate::cpu::intersect::{intersect_face, Ray};
-use crate::cpu::path::BACKGROUND;
-use crate::cpu::trace_reference::SHADOW_EPS;
 use crate::geometry::polygon::{bbox, clip_rect, grow};
+use crate::path::BACKGROUND;
 use crate::scene::{Effects, Face, Scene, View};
 use crate::segment::RegionTree;
+use crate::trace::SHADOW_EPS;
+use crate::trace::{intersect_face, Ray};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use serde::Serialize;

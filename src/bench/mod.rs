@@ -4,7 +4,6 @@
 //! truth. Results go to `bench.csv`, `bench.json`, a Markdown table and plots.
 
 pub mod peer;
-pub mod plot;
 
 use crate::gpu::Gpu;
 use crate::render::image::to_srgb8;

@@ -2,11 +2,7 @@
 //! exact `f32` arithmetic is the point), so that each GPU stage can be tested against an
 //! implementation that is simple enough to be obviously right.
 
-pub mod intersect;
-pub mod path;
 pub mod raster_regions;
 pub mod trace_reference;
 
-pub use intersect::{intersect_face, Hit, Ray};
-pub use path::{path_hash, BACKGROUND, TRACED};
 pub use trace_reference::{trace_image, trace_ray, CpuImage, TraceResult};

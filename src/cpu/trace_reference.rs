@@ -5,14 +5,10 @@
 //! only for lights with `shadows`), plus `ks * tint * I(reflected)` for mirrors, iterated up to
 //! `max_level` with the throughput carried along instead of recursion.
 
-use super::intersect::{intersect_face, Ray};
-use super::path::BACKGROUND;
+use crate::path::BACKGROUND;
 use crate::scene::{pixel_ndc, FaceId, Scene, View};
+use crate::trace::{intersect_face, schlick, Ray, SHADOW_EPS};
 use glam::{DVec2, DVec3};
-
-/// Shadow-ray parameter margin at both ends of the segment to the light, relative to its length:
-/// large enough for the GPU's f32 hits on faces that touch the shaded point, shared with it.
-pub const SHADOW_EPS: f64 = 1e-4;
 
 /// Colour and path of one traced pixel ray.
 #[derive(Clone, Debug, PartialEq)]
@@ -49,11 +45,6 @@ pub fn occluded(scene: &Scene, p: DVec3, light: DVec3, from: FaceId) -> bool {
             && intersect_face(&ray, &f.vertices, f.plane.normal, false)
                 .is_some_and(|h| h.t > SHADOW_EPS && h.t < 1.0 - SHADOW_EPS)
     })
-}
-
-/// Schlick's approximation of the Fresnel reflectance with normal-incidence reflectance `f0`.
-pub fn schlick(f0: f64, cos_theta: f64) -> f64 {
-    f0 + (1.0 - f0) * (1.0 - cos_theta.clamp(0.0, 1.0)).powi(5)
 }
 
 /// Traces one primary ray from the eye with direction `dir` down to `max_level`.

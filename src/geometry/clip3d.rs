@@ -10,7 +10,7 @@
 //! points are computed from the edge's endpoints in a canonical (lexicographic) order, so the same
 //! edge split by the same plane gives the same point whichever face does it.
 
-use crate::scene::Plane;
+use super::Plane;
 use glam::DVec3;
 use std::cmp::Ordering;
 

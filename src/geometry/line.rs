@@ -49,6 +49,11 @@ pub fn side(l: &CutLine, x: f32, y: f32) -> bool {
 /// exact, each conversion to `f32` is correctly rounded, the reciprocal is one correctly rounded `f32`
 /// division done on the CPU (the GPU receives it as a push constant), and the product is one
 /// correctly rounded multiply. Mathematically this is docs/architecture.md §2's `(i + 0.5) / w * 2 - 1`.
+/// NDC of the centre of pixel (i, j) in a `w` x `h` image (docs/architecture.md §2).
+pub fn pixel_ndc(i: u32, j: u32, w: u32, h: u32) -> DVec2 {
+    DVec2::new((i as f64 + 0.5) / w as f64 * 2.0 - 1.0, 1.0 - (j as f64 + 0.5) / h as f64 * 2.0)
+}
+
 #[inline]
 pub fn pixel_centre_f32(i: u32, j: u32, w: u32, h: u32) -> (f32, f32) {
     let x = ((2 * i as i64 + 1) - w as i64) as f32 * (1.0f32 / w as f32);
@@ -216,7 +221,7 @@ mod tests {
             for j in 0..h.min(9) {
                 for i in 0..w.min(9) {
                     let (x, y) = pixel_centre_f32(i, j, w, h);
-                    let d = crate::scene::pixel_ndc(i, j, w, h);
+                    let d = super::pixel_ndc(i, j, w, h);
                     assert!((x as f64 - d.x).abs() <= 2.0 * f32::EPSILON as f64, "x {x} vs {}", d.x);
                     assert!((y as f64 - d.y).abs() <= 2.0 * f32::EPSILON as f64, "y {y} vs {}", d.y);
                     let (xm, ym) = pixel_centre_f32(w - 1 - i, h - 1 - j, w, h);

@@ -147,7 +147,7 @@ pub struct ExactImage {
 }
 
 /// How `exact` shades its pixels.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub enum ExactRoute {
     /// The closed form where the pieces are large enough and the scene has at most 4 lights, else
     /// per pixel.
@@ -157,6 +157,29 @@ pub enum ExactRoute {
     ClosedForm,
     /// The span pass of piece ids, then `shade_exact.comp` over every pixel.
     PerPixel,
+}
+
+impl ExactRoute {
+    /// Every route.
+    pub const ALL: [ExactRoute; 3] = [ExactRoute::Auto, ExactRoute::ClosedForm, ExactRoute::PerPixel];
+
+    /// The route's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ExactRoute::Auto => "auto",
+            ExactRoute::ClosedForm => "closed-form",
+            ExactRoute::PerPixel => "per-pixel",
+        }
+    }
+
+    /// One line on the route, for `--exact-route` help.
+    pub fn summary(self) -> &'static str {
+        match self {
+            ExactRoute::Auto => "The closed form where the pieces are large enough and the scene has at most 4 lights, else per pixel",
+            ExactRoute::ClosedForm => "The closed-form span pass for every scene of at most 4 lights",
+            ExactRoute::PerPixel => "The span pass of piece ids, then a shading pass over every pixel",
+        }
+    }
 }
 
 /// Shades every pixel along its leaf's path; with `aa = Some(n)`, supersamples edge pixels n x n.

@@ -11,7 +11,7 @@ use crate::scene::{Scene, View};
 use bytemuck::{Pod, Zeroable};
 
 /// Shadow-ray margin (fraction of the segment to the light), the same as the CPU twin's.
-pub const SHADOW_EPS: f32 = crate::cpu::trace_reference::SHADOW_EPS as f32;
+pub const SHADOW_EPS: f32 = crate::trace::SHADOW_EPS as f32;
 
 /// Face flag: the material reflects.
 pub const FACE_MIRROR: u32 = 1;

@@ -14,7 +14,7 @@ pub struct Rendered {
     pub height: u32,
     /// Linear RGBA per pixel, row-major from the top.
     pub colors: Vec<[f32; 4]>,
-    /// Path hash per pixel (see `cpu::path`).
+    /// Path hash per pixel (see `crate::path`).
     pub path_ids: Vec<u32>,
     /// Rays traced.
     pub rays: RayCounts,

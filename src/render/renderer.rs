@@ -18,8 +18,8 @@ use serde::Serialize;
 use std::collections::HashMap;
 use std::time::Instant;
 
-/// What to render (the doc comments are the `--mode` help).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
+/// What to render ([`Mode::summary`] is the `--mode` help).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Mode {
     /// Per-pixel compute ray tracer (ground truth).
@@ -132,6 +132,21 @@ impl Mode {
         Mode::Reference,
         Mode::ReferenceAa,
     ];
+
+    /// One line on what the mode does, for `--mode` help.
+    pub fn summary(self) -> &'static str {
+        match self {
+            Mode::Reference => "Per-pixel compute ray tracer (ground truth)",
+            Mode::Flat => "One representative ray per leaf region, flat colour (the paper)",
+            Mode::Regions => "The leaf-id buffer in false colours with region boundaries",
+            Mode::Interp => "A few rays per piece (interior point and pulled vertices), colours interpolated",
+            Mode::Exact => "Every pixel shaded along its leaf's known path (no BVH search)",
+            Mode::ExactAa => "`exact`, plus n x n supersampling of pixels on region and shadow edges",
+            Mode::ReferenceAa => {
+                "Every pixel supersampled n x n by the reference tracer: ground truth of the AA modes"
+            }
+        }
+    }
 
     /// The mode named `name` (as printed by [`Mode::name`]).
     pub fn from_name(name: &str) -> Option<Mode> {

@@ -109,7 +109,7 @@ pub fn shade_leaves(
         .leaves
         .iter()
         .zip(&traced_hashes)
-        .filter(|(l, h)| l.face != crate::cpu::TRACED && l.path_hash != **h)
+        .filter(|(l, h)| l.face != crate::path::TRACED && l.path_hash != **h)
         .count();
     let c = GpuCounters::read(&counters);
     let colors: Vec<[f32; 4]> = color.read();

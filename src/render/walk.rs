@@ -8,8 +8,8 @@ use super::layout::{GpuCounters, GpuFrame};
 use super::segmented::GpuRegions;
 use super::spans::{span_jobs_of, span_threads, JOBS_PER_ROW};
 use super::{spec_constants, GpuScene, RayCounts, RenderError};
-use crate::cpu::TRACED;
 use crate::gpu::{Binding, Buffer, ComputePipeline, Gpu, Pass, SpecValue};
+use crate::path::TRACED;
 use crate::scene::{Effects, Scene};
 use crate::segment::tables::{GpuPiece, GpuTables};
 

@@ -138,7 +138,7 @@ pub fn to_json(scene: &Scene, effects: &Effects) -> String {
             max_level: effects.level,
             ambient: v3(scene.settings.ambient),
             background: v3(scene.settings.background),
-            shadow_eps: crate::cpu::trace_reference::SHADOW_EPS,
+            shadow_eps: crate::trace::SHADOW_EPS,
             effects: JsonEffects {
                 lambert: effects.lambert,
                 shadows: effects.shadows,

@@ -12,6 +12,7 @@ pub mod json;
 mod load;
 pub mod mitsuba;
 
+pub use crate::geometry::{line::pixel_ndc, Plane};
 pub use effects::Effects;
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{
@@ -88,11 +89,6 @@ impl View {
     }
 }
 
-/// NDC of the centre of pixel (i, j) in a `w` x `h` image (docs/architecture.md §2).
-pub fn pixel_ndc(i: u32, j: u32, w: u32, h: u32) -> DVec2 {
-    DVec2::new((i as f64 + 0.5) / w as f64 * 2.0 - 1.0, 1.0 - (j as f64 + 0.5) / h as f64 * 2.0)
-}
-
 /// Global render settings from the scene's `[render]` table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
@@ -136,32 +132,6 @@ impl Material {
     /// A material reflects (and so spawns reflection levels) when its `ks` is positive.
     pub fn is_mirror(&self) -> bool {
         self.ks > 0.0
-    }
-}
-
-/// A plane `normal · x = d` with a unit normal.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Plane {
-    /// Unit normal, pointing to the front side.
-    pub normal: DVec3,
-    /// Offset: `normal · x = d` on the plane.
-    pub d: f64,
-}
-
-impl Plane {
-    /// Signed distance of `p` from the plane (positive on the front side).
-    pub fn distance(&self, p: DVec3) -> f64 {
-        self.normal.dot(p) - self.d
-    }
-
-    /// Mirror image of `p` through the plane.
-    pub fn reflect_point(&self, p: DVec3) -> DVec3 {
-        p - self.normal * (2.0 * self.distance(p))
-    }
-
-    /// Mirror image of direction `v` through the plane.
-    pub fn reflect_dir(&self, v: DVec3) -> DVec3 {
-        v - self.normal * (2.0 * self.normal.dot(v))
     }
 }
 

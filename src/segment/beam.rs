@@ -10,8 +10,9 @@
 //! half-planes is exactly the set of screen points whose rays hit the face (the cone over a
 //! convex polygon is pointed), so faces crossing the eye plane need no near-plane clipping.
 
+use super::bsp::Fragment;
 use crate::geometry::clip3d::{self, point_cmp, PlaneSide, Poly3};
-use crate::geometry::{screen_line, CutLine, Fragment, ScreenLine};
+use crate::geometry::{screen_line, CutLine, ScreenLine};
 use crate::scene::{FaceId, Plane, Scene, View};
 use glam::{DMat3, DVec2, DVec3};
 use std::cmp::Ordering;

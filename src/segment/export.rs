@@ -4,8 +4,8 @@
 //! keeps its colour across runs and resolutions.
 
 use super::tree::RegionTree;
-use crate::cpu::path_hash;
 use crate::geometry::pixel_centre_f32;
+use crate::path::path_hash;
 use std::io::{self, Write};
 use std::path::Path;
 

@@ -20,7 +20,7 @@
 //! threshold still hide what lies behind them (see [`visibility`]). Nothing is ever dropped, so
 //! the pieces always tile the screen; the misassigned area is reported in
 //! [`SegmentStats::refused_split_area`] (as a fraction of the screen). In 3D, the mirror-plane and
-//! BSP tests use `geometry::bsp::REL_TOL_3D` (1e-8) of `Scene::extent()`; back-face culling uses
+//! BSP tests use `bsp::REL_TOL_3D` (1e-8) of `Scene::extent()`; back-face culling uses
 //! none (an eye a hair above a floor sees it below the horizon, as the tracer does).
 //!
 //! **Traced leaves.** Below a floor ([`SegmentParams::min_piece_area`], set by renderers from
@@ -28,7 +28,7 @@
 //! cutting stops paying: a piece of a fraction of a pixel costs a region, lines and constraints and
 //! still shades at most a pixel or two. An *open* piece (one whose visible face is not known yet)
 //! smaller than the floor is therefore not cut by the faces behind it. It joins its beam's *traced
-//! leaf*: a leaf region whose path is the beam's mirrors followed by [`TRACED`](crate::cpu::TRACED).
+//! leaf*: a leaf region whose path is the beam's mirrors followed by [`TRACED`](crate::path::TRACED).
 //! Renderers trace its pixels per pixel from that level on (the BVH search of the reference,
 //! starting from the last mirror), so the picture there is the reference's. Pieces a face has
 //! claimed are final at their level and keep their face however small; at the next level, seen
@@ -50,6 +50,7 @@
 //! membership test (see `geometry::line` for its `f32` evaluation order and tie rule).
 
 pub mod beam;
+pub mod bsp;
 mod cuts;
 pub mod export;
 mod open_set;
@@ -65,8 +66,8 @@ pub mod visibility;
 pub use stats::SegmentStats;
 pub use tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};
 
-use crate::geometry::WorldBsp;
 use crate::scene::Scene;
+use bsp::WorldBsp;
 use serde::Serialize;
 
 /// Area of the screen in NDC units (`[-1, 1]²`).

@@ -13,10 +13,11 @@
 //! regions stay as they were.
 
 use super::beam::Beam;
+use super::bsp::WorldBsp;
 use super::cuts::Cuts;
 use super::visibility::{union_bbox, visible, Claim};
 use crate::geometry::polygon::{self, area, centroid};
-use crate::geometry::{CutLine, WorldBsp};
+use crate::geometry::CutLine;
 use crate::scene::{FaceId, Scene};
 use glam::DVec2;
 use rayon::prelude::*;

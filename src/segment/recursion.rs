@@ -4,16 +4,16 @@
 //! first, so regions come out level by level.
 
 use super::beam::Beam;
+use super::bsp::{WorldBsp, REL_TOL_3D};
 use super::cuts::Cuts;
 use super::parallel::visible_all;
 use super::stats::SegmentStats;
 use super::tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};
 use super::visibility::{visible, Claim};
 use super::SegmentParams;
-use crate::cpu::{BACKGROUND, TRACED};
-use crate::geometry::bsp::REL_TOL_3D;
 use crate::geometry::polygon::{bbox_union, centroid, inscribed_centre};
-use crate::geometry::{side, CutLine, WorldBsp};
+use crate::geometry::{side, CutLine};
+use crate::path::{BACKGROUND, TRACED};
 use crate::scene::Scene;
 use glam::DVec2;
 use rayon::prelude::*;

@@ -13,8 +13,8 @@
 //!   interior point (`f32`, confirmed inside by the side function where possible).
 
 use super::tree::{RegionTree, LEAF};
-use crate::cpu::{path_hash, BACKGROUND, TRACED};
 use crate::geometry::CutLine;
+use crate::path::{path_hash, BACKGROUND, TRACED};
 use glam::DVec2;
 
 /// A cut line as uploaded.
@@ -73,7 +73,7 @@ pub struct GpuLeaf {
     pub path_len: u32,
     /// Terminal face, or `BACKGROUND`, or `TRACED` for a traced leaf.
     pub face: u32,
-    /// `cpu::path_hash` of the path.
+    /// `crate::path::path_hash` of the path.
     pub path_hash: u32,
     /// Padding.
     pub _pad: u32,

@@ -64,7 +64,7 @@ pub struct Region {
     pub level: u32,
     /// The face this region shows at its level, `None` for the background and for a traced leaf.
     pub face: Option<FaceId>,
-    /// Faces hit in order, same convention as `cpu::path`: the mirrors, then `face` or `BACKGROUND`
+    /// Faces hit in order, same convention as `crate::path`: the mirrors, then `face` or `BACKGROUND`
     /// (or `TRACED` for a traced leaf, whose face is unknown).
     pub path: Vec<FaceId>,
     /// `T_{level-1}`: maps the world faces seen at this level into unfolded space (identity at
@@ -96,9 +96,9 @@ impl Region {
     }
 
     /// Whether this is a traced leaf: its pieces fell below the segmentation's floor, and its
-    /// pixels are traced per pixel from its level on (its path ends in `cpu::TRACED`).
+    /// pixels are traced per pixel from its level on (its path ends in `crate::path::TRACED`).
     pub fn is_traced(&self) -> bool {
-        self.path.last() == Some(&crate::cpu::TRACED)
+        self.path.last() == Some(&crate::path::TRACED)
     }
 }
 

@@ -25,10 +25,11 @@
 //! with each other count twice: a piece may go to them with somewhat less than half covered.
 
 use super::beam::{Beam, FaceLines};
+use super::bsp::{BspVisitor, Fragment, WorldBsp};
 use super::cuts::Cuts;
 use super::open_set::OpenSet;
 use crate::geometry::polygon::{self, area, bbox_overlap, bbox_union, inscribed_centre};
-use crate::geometry::{BspVisitor, CutLine, Fragment, WorldBsp};
+use crate::geometry::CutLine;
 use crate::scene::{FaceId, Scene};
 use glam::{DVec2, DVec3};
 use rustc_hash::FxHashMap as HashMap;
@@ -532,7 +533,7 @@ fn convex_hull(mut points: Vec<DVec2>) -> Vec<DVec2> {
 
 #[cfg(test)]
 mod tests {
-    use crate::cpu::BACKGROUND;
+    use crate::path::BACKGROUND;
     use crate::scene::Camera;
     use crate::segment::testing::{add_quad, empty_scene, MIRROR, RED};
     use crate::segment::{segment, SegmentParams};

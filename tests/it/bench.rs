@@ -2,7 +2,7 @@
 
 use crate::gpu_common;
 
-use beamseg::bench::{plot::write_plots, run, BenchConfig};
+use beamseg::bench::{run, BenchConfig};
 use beamseg::render::renderer::Mode;
 use beamseg::scene::load_scene;
 use gpu_common::with_gpu;
@@ -102,12 +102,42 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
     let json: serde_json::Value = serde_json::from_str(&serde_json::to_string(&report).unwrap()).unwrap();
     assert_eq!(json["records"].as_array().map(Vec::len), Some(report.records.len()));
     assert!(report.to_markdown().lines().count() >= 2 + report.records.len());
+}
+
+/// `beamseg bench` on two sizes: the binary writes the tables and the two plots (time against
+/// size, error against time) that the README shows, each a readable PNG.
+#[test]
+fn bench_command_writes_tables_and_plots() {
     let dir = tempfile::tempdir().unwrap();
-    let files = write_plots(&report, dir.path()).unwrap();
-    assert_eq!(files.len(), 2, "a time-vs-size and an error-vs-time plot: {files:?}");
-    for f in files {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_beamseg"))
+        .args([
+            "bench",
+            "scenes/cube-mirror.toml",
+            "--modes",
+            "flat,exact,reference",
+            "--sizes",
+            "32x32,48x32",
+        ])
+        .args(["--repeat", "1", "--out"])
+        .arg(dir.path())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    assert!(out.status.success(), "bench failed: {}", String::from_utf8_lossy(&out.stderr));
+    for table in ["bench.csv", "bench.json", "bench.md"] {
+        let len = std::fs::metadata(dir.path().join(table)).map(|m| m.len()).unwrap_or(0);
+        assert!(len > 0, "{table} missing or empty");
+    }
+    let mut plots: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+        .collect();
+    plots.sort();
+    assert_eq!(plots.len(), 2, "a time-vs-size and an error-vs-time plot: {plots:?}");
+    for f in plots {
         let img = image::open(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
-        assert!(img.width() > 100 && img.height() > 100);
+        assert!(img.width() > 100 && img.height() > 100, "{}: {}x{}", f.display(), img.width(), img.height());
     }
 }
 

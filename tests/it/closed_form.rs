@@ -5,7 +5,7 @@
 
 use crate::common::all_scenes;
 use beamseg::closed_form::{self, MAX_LEVELS};
-use beamseg::cpu::BACKGROUND;
+use beamseg::path::BACKGROUND;
 use beamseg::render::layout::gpu_origin;
 use beamseg::scene::{load_scene, Effects, Scene};
 use beamseg::segment::{segment, SegmentParams};

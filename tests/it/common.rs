@@ -226,8 +226,11 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
             return Err(format!("region {r}: path {:?} at level {}", reg.path, reg.level));
         }
         let term = *reg.path.last().unwrap();
-        let want_term =
-            if reg.is_traced() { beamseg::cpu::TRACED } else { reg.face.unwrap_or(beamseg::cpu::BACKGROUND) };
+        let want_term = if reg.is_traced() {
+            beamseg::path::TRACED
+        } else {
+            reg.face.unwrap_or(beamseg::path::BACKGROUND)
+        };
         if reg.is_traced() && reg.face.is_some() {
             return Err(format!("region {r}: traced, but with face {:?}", reg.face));
         }

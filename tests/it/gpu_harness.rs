@@ -2,8 +2,8 @@
 
 use crate::gpu_common;
 
-use beamseg::cpu::intersect::{intersect_face, Ray};
 use beamseg::gpu::{run_shader, ShaderInfo, SHADERS};
+use beamseg::trace::{intersect_face, Ray};
 use glam::{DVec3, Vec3};
 use gpu_common::with_gpu;
 use rand::{Rng, SeedableRng};

@@ -6,12 +6,13 @@
 //! watertight along shared edges.
 
 use beamseg::bvh::Bvh;
-use beamseg::cpu::intersect::{intersect_face, Ray};
-use beamseg::cpu::trace_reference::{occluded, SHADOW_EPS};
-use beamseg::cpu::BACKGROUND;
+use beamseg::cpu::trace_reference::occluded;
 use beamseg::occluders::{self, OccluderLists, GRID, SHADOWED, WALK_BVH};
+use beamseg::path::BACKGROUND;
 use beamseg::scene::{load_scene, Effects, Light, Scene};
 use beamseg::segment::{segment, testing, RegionTree, SegmentParams};
+use beamseg::trace::SHADOW_EPS;
+use beamseg::trace::{intersect_face, Ray};
 use glam::{DVec2, DVec3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -3,10 +3,10 @@
 
 use crate::gpu_common;
 
-use beamseg::cpu::path::path_hash;
 use beamseg::cpu::trace_reference::{nearest_hit, trace_image, trace_ray};
-use beamseg::cpu::BACKGROUND;
 use beamseg::gpu::Gpu;
+use beamseg::path::path_hash;
+use beamseg::path::BACKGROUND;
 use beamseg::render::image::linear_to_srgb;
 use beamseg::render::reference::{render_reference, Rendered};
 use beamseg::render::GpuScene;
@@ -151,10 +151,8 @@ rotate = [40.0, 10.0, 70.0]
                     dir: [d.x as f32, d.y as f32, d.z as f32, 0.0],
                 });
                 // Or whatever face the f64 CPU search meets first (another solid may be in front).
-                let cpu_ray = beamseg::cpu::intersect::Ray {
-                    origin: target - dir.normalize_or(DVec3::X) * 20.0,
-                    dir: d,
-                };
+                let cpu_ray =
+                    beamseg::trace::Ray { origin: target - dir.normalize_or(DVec3::X) * 20.0, dir: d };
                 let mut want = sharing_ids;
                 want.extend(nearest_hit(&scene, &cpu_ray, None).map(|(f, _)| f));
                 expect.push(want);
@@ -263,7 +261,7 @@ vertices = [[10.0, -5.0, -10.0], [10.0, -5.0, 10.0], [10.0, 7.0, 10.0], [10.0, 7
             if lands {
                 on += 1;
                 assert_eq!(traced.path, vec![0, 1], "point ({i}, {j}): path {:?}", traced.path);
-                let ray = beamseg::cpu::intersect::Ray { origin: q, dir: r };
+                let ray = beamseg::trace::Ray { origin: q, dir: r };
                 let (f, th) = nearest_hit(&scene, &ray, Some(0)).expect("the reflected ray hits");
                 let hit = q + r * th;
                 assert_eq!(f, 1);

@@ -5,8 +5,8 @@
 
 use crate::common;
 
-use beamseg::cpu::BACKGROUND;
 use beamseg::geometry::{pixel_centre_f32, side};
+use beamseg::path::BACKGROUND;
 use beamseg::scene::Scene;
 use beamseg::segment::{export, segment, tables, testing, SegmentParams, LEAF};
 use std::collections::BTreeSet;

@@ -21,10 +21,10 @@
 use crate::gpu_common;
 
 use beamseg::cpu::trace_reference::trace_pixel;
-use beamseg::cpu::{path_hash, BACKGROUND};
 use beamseg::geometry::pixel_centre_f32;
 use beamseg::gpu::Gpu;
 use beamseg::meshgen::{self, Shape};
+use beamseg::path::{path_hash, BACKGROUND};
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{ExactRoute, Mode, RenderOptions, Renderer};
 use beamseg::render::segmented::{shade_leaves, GpuRegions};
@@ -344,7 +344,7 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
     // path comes from the CPU twin of the tracer, since the ID buffer holds hashes).
     let traced_agrees = |p: usize| {
         let leaf = &packed.leaves[slots[p] as usize];
-        if leaf.face != beamseg::cpu::TRACED {
+        if leaf.face != beamseg::path::TRACED {
             return false;
         }
         let (i, j) = ((p % W as usize) as u32, (p / W as usize) as u32);

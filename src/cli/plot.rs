@@ -1,7 +1,7 @@
 //! Plots of a [`BenchReport`] (PNG, `plotters`): time against resolution per mode (log–log), and
 //! error against time per scene with the Pareto front drawn through the best trade-offs.
 
-use super::{BenchRecord, BenchReport};
+use beamseg::bench::{BenchRecord, BenchReport};
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -1,4 +1,6 @@
-//! Ray / convex-face intersection, twin of `shaders/include/intersect.glsl`.
+//! The shading model's shared pieces, used by the renderer, the occluder lists and the CPU twins
+//! alike: ray / convex-face intersection (twin of `shaders/include/intersect.glsl`), the shadow
+//! margin [`SHADOW_EPS`] and Schlick's Fresnel term.
 //!
 //! Watertight in the manner of Woop, Benthin and Wald (2013), generalised from triangles to convex
 //! polygons: the vertices are moved into a ray-aligned frame where the ray is the z axis, and the
@@ -9,6 +11,15 @@
 //! Zero counts as inside, so a ray through an edge or vertex hits (at least) one of its faces.
 
 use glam::DVec3;
+
+/// Shadow-ray parameter margin at both ends of the segment to the light, relative to its length:
+/// large enough for the GPU's f32 hits on faces that touch the shaded point, shared with it.
+pub const SHADOW_EPS: f64 = 1e-4;
+
+/// Schlick's approximation of the Fresnel reflectance with normal-incidence reflectance `f0`.
+pub fn schlick(f0: f64, cos_theta: f64) -> f64 {
+    f0 + (1.0 - f0) * (1.0 - cos_theta.clamp(0.0, 1.0)).powi(5)
+}
 
 /// A ray `origin + t * dir`, `t > 0`.
 #[derive(Clone, Copy, Debug, PartialEq)]

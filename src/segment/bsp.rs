@@ -35,7 +35,7 @@
 //! 16 ms for a 10,000-triangle sphere, 263 ms for 160,000, 2.1 s for 1,000,000 (1.6 / 1.6 / 2.1
 //! µs per face).
 
-use super::clip3d::{self, PlaneSide, Poly3};
+use crate::geometry::clip3d::{self, PlaneSide, Poly3};
 use crate::scene::{FaceId, Plane, Scene};
 use glam::DVec3;
 use std::ops::ControlFlow;
@@ -669,14 +669,14 @@ mod tests {
         for j in 0..40 {
             for i in 0..40 {
                 let ndc = crate::scene::pixel_ndc(i, j, 40, 40);
-                let ray = crate::cpu::Ray { origin: eye, dir: view.ray_dir(ndc) };
+                let ray = crate::trace::Ray { origin: eye, dir: view.ray_dir(ndc) };
                 let mut hits: Vec<(f64, usize)> = bsp
                     .fragments
                     .iter()
                     .enumerate()
                     .filter_map(|(fi, f)| {
                         let n = scene.faces[f.face as usize].plane.normal;
-                        crate::cpu::intersect_face(&ray, &f.poly.verts, n, false).map(|h| (h.t, fi))
+                        crate::trace::intersect_face(&ray, &f.poly.verts, n, false).map(|h| (h.t, fi))
                     })
                     .collect();
                 hits.sort_by(|a, b| a.0.total_cmp(&b.0));

@@ -1,0 +1,138 @@
+//! `beamseg bench`: its arguments and its handler (the runner itself is the library's `bench`).
+
+use crate::{load, open_gpu, parse_min_piece_px, parse_size, EffectsChoice, MAX_LEVEL};
+use anyhow::{bail, Context, Result};
+use beamseg::render::image::atomic_write_bytes;
+use beamseg::render::renderer::Mode;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Scene files (TOML).
+    #[arg(required = true)]
+    scenes: Vec<PathBuf>,
+    /// Modes to time, comma separated.
+    #[arg(
+        long,
+        value_parser = super::mode_parser(),
+        value_delimiter = ',',
+        default_value = "flat,interp,exact,exact-aa,reference,reference-aa"
+    )]
+    modes: Vec<Mode>,
+    /// Image sizes, comma separated.
+    #[arg(long, value_delimiter = ',', value_parser = parse_size, default_value = "256x256,512x512,1024x1024")]
+    sizes: Vec<(u32, u32)>,
+    /// Levels to request, comma separated (default: each scene's max_level).
+    #[arg(long, value_delimiter = ',')]
+    levels: Vec<u32>,
+    /// Timed repeats per configuration, after one warm-up (at least 1).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    repeat: u64,
+    /// Samples per pixel side for the -aa modes.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
+    aa: u32,
+    /// Which effects to simulate: those the scene calls for, or all (for comparison).
+    #[arg(long, value_enum, default_value = "auto")]
+    effects: EffectsChoice,
+    /// The segmentation's floor: open pieces smaller than this many pixels (of each size) are not cut further but traced per pixel (0: no floor).
+    #[arg(long, default_value_t = beamseg::segment::DEFAULT_MIN_PIECE_PX, value_parser = parse_min_piece_px)]
+    min_piece_px: f64,
+    /// Also time a peer renderer on the same scenes in beamseg's shading model and score it
+    /// against the reference: `mitsuba` (Mitsuba 3 through bench/peers/mitsuba_whitted.py; needs
+    /// Python with `mitsuba` and `numpy`, else the bench says so and goes on without it).
+    #[arg(long, value_parser = ["mitsuba"])]
+    peer: Option<String>,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCode> {
+    let mut scenes = Vec::new();
+    for p in &args.scenes {
+        let name = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        scenes.push((name, load(p)?));
+    }
+    for &l in &args.levels {
+        if l == 0 || l > MAX_LEVEL {
+            bail!("--levels {l}: levels must be between 1 and {MAX_LEVEL}");
+        }
+    }
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let gpu = open_gpu(device)?;
+    let mut report = beamseg::bench::BenchReport {
+        device: String::new(),
+        repeat: 0,
+        aa: 0,
+        records: Vec::new(),
+        peer_notes: Vec::new(),
+    };
+    // The peer's script is looked for in the current directory's checkout, then in this build's.
+    let root = if Path::new("bench/peers").is_dir() {
+        PathBuf::from(".")
+    } else {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    };
+    let mut peer = match args.peer.as_deref() {
+        Some("mitsuba") => {
+            let dir = args.out.join("peer");
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            Some((beamseg::bench::peer::Peer::mitsuba(&root), dir))
+        }
+        _ => None,
+    };
+    let configs: usize = scenes.len() * args.levels.len().max(1) * args.sizes.len() * args.modes.len();
+    let bar = indicatif::ProgressBar::new((configs as u64) * (args.repeat.max(1) + 1));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    for (name, scene) in &scenes {
+        let levels =
+            if args.levels.is_empty() { vec![scene.settings.max_level] } else { args.levels.clone() };
+        let config = beamseg::bench::BenchConfig {
+            modes: args.modes.clone(),
+            sizes: args.sizes.clone(),
+            levels,
+            repeat: args.repeat as usize,
+            aa: args.aa,
+            all_effects: args.effects == EffectsChoice::All,
+            min_piece_px: args.min_piece_px,
+            peer: peer.clone(),
+        };
+        let one = beamseg::bench::run(&gpu, &[(name.clone(), scene.clone())], &config, |msg| {
+            bar.set_message(msg.to_owned());
+            bar.inc(1);
+        })
+        .with_context(|| format!("benchmarking {name}"))?;
+        report.device = one.device;
+        report.repeat = one.repeat;
+        report.aa = one.aa;
+        report.records.extend(one.records);
+        for note in one.peer_notes {
+            if note.contains("goes on without it") {
+                eprintln!("warning: {note}");
+                peer = None;
+            }
+            if !report.peer_notes.contains(&note) {
+                report.peer_notes.push(note);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let mut md = report.to_markdown();
+    let peer_md = report.to_peer_markdown();
+    if !peer_md.is_empty() {
+        md.push('\n');
+        md.push_str(&peer_md);
+        atomic_write_bytes(&args.out.join("peer.md"), peer_md.as_bytes())?;
+    }
+    atomic_write_bytes(&args.out.join("bench.csv"), report.to_csv().as_bytes())?;
+    atomic_write_bytes(&args.out.join("bench.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
+    atomic_write_bytes(&args.out.join("bench.md"), md.as_bytes())?;
+    let plots = super::plot::write_plots(&report, &args.out).map_err(anyhow::Error::msg)?;
+    println!("{md}");
+    eprintln!("wrote bench.csv, bench.json, bench.md and {} plots to {}", plots.len(), args.out.display());
+    Ok(ExitCode::SUCCESS)
+}
