@@ -1,6 +1,7 @@
 //! Bounding-volume hierarchy over the scene's faces: binned SAH build on the CPU, flattened to
 //! the array layout the GPU traversal (`shaders/include/trace.glsl`) walks.
 
+use crate::geometry::Aabb;
 use crate::scene::Scene;
 use glam::{DVec3, Vec3};
 
@@ -38,8 +39,7 @@ pub struct Bvh {
 }
 
 struct Item {
-    lo: DVec3,
-    hi: DVec3,
+    bounds: Aabb,
     centre: DVec3,
     face: u32,
 }
@@ -53,9 +53,8 @@ impl Bvh {
             .iter()
             .enumerate()
             .map(|(i, f)| {
-                let (lo, hi) = f.bounds();
-                let (lo, hi) = (lo - origin, hi - origin);
-                Item { lo, hi, centre: (lo + hi) * 0.5, face: i as u32 }
+                let bounds = f.bounds().relative_to(origin);
+                Item { bounds, centre: bounds.centre(), face: i as u32 }
             })
             .collect();
         let mut bvh = Bvh { nodes: Vec::new(), order: Vec::new(), depth: 0 };
@@ -68,7 +67,7 @@ impl Bvh {
 
     fn build_node(&mut self, items: &mut [Item], depth: u32) {
         self.depth = self.depth.max(depth);
-        let (lo, hi) = bounds(items);
+        let Aabb { lo, hi } = bounds(items);
         let index = self.nodes.len();
         // Boxes are rounded outwards to f32 so the GPU never misses a face its box should contain.
         self.nodes.push(BvhNode {
@@ -96,24 +95,14 @@ impl Bvh {
     }
 }
 
-fn bounds(items: &[Item]) -> (DVec3, DVec3) {
-    items.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), i| {
-        (lo.min(i.lo), hi.max(i.hi))
-    })
-}
-
-fn half_area(lo: DVec3, hi: DVec3) -> f64 {
-    let d = (hi - lo).max(DVec3::ZERO);
-    d.x * d.y + d.y * d.z + d.z * d.x
+fn bounds(items: &[Item]) -> Aabb {
+    items.iter().fold(Aabb::EMPTY, |b, i| b.union(i.bounds))
 }
 
 /// Partitions `items` along the best binned-SAH plane (lower side first); returns the split
 /// point and axis, or `None` when a leaf is cheaper.
 fn sah_split(items: &mut [Item]) -> Option<(usize, usize)> {
-    let (clo, chi) =
-        items.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), i| {
-            (lo.min(i.centre), hi.max(i.centre))
-        });
+    let Aabb { lo: clo, hi: chi } = items.iter().fold(Aabb::EMPTY, |b, i| b.grow(i.centre));
     let extent = chi - clo;
     let mut best: Option<(f64, usize, usize)> = None;
     for axis in 0..3 {
@@ -122,34 +111,31 @@ fn sah_split(items: &mut [Item]) -> Option<(usize, usize)> {
         }
         let bin_of = |c: DVec3| (((c[axis] - clo[axis]) / extent[axis] * BINS as f64) as usize).min(BINS - 1);
         let mut counts = [0usize; BINS];
-        let mut boxes = [(DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)); BINS];
+        let mut boxes = [Aabb::EMPTY; BINS];
         for it in items.iter() {
             let b = bin_of(it.centre);
             counts[b] += 1;
-            boxes[b] = (boxes[b].0.min(it.lo), boxes[b].1.max(it.hi));
+            boxes[b] = boxes[b].union(it.bounds);
         }
         for cut in 1..BINS {
             let merge = |r: std::ops::Range<usize>| {
-                r.fold(
-                    (0usize, DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                    |(n, lo, hi), b| (n + counts[b], lo.min(boxes[b].0), hi.max(boxes[b].1)),
-                )
+                r.fold((0usize, Aabb::EMPTY), |(n, bb), b| (n + counts[b], bb.union(boxes[b])))
             };
-            let (nl, llo, lhi) = merge(0..cut);
-            let (nr, rlo, rhi) = merge(cut..BINS);
+            let (nl, left) = merge(0..cut);
+            let (nr, right) = merge(cut..BINS);
             if nl == 0 || nr == 0 {
                 continue;
             }
-            let cost = nl as f64 * half_area(llo, lhi) + nr as f64 * half_area(rlo, rhi);
+            let cost = nl as f64 * left.half_area() + nr as f64 * right.half_area();
             if best.is_none_or(|(c, _, _)| cost < c) {
                 best = Some((cost, axis, cut));
             }
         }
     }
     let (cost, axis, cut) = best?;
-    let (lo, hi) = bounds(items);
+    let all = bounds(items);
     // Leaf cost in the same units (intersection cost 1, traversal cost 1 relative to a face test).
-    if items.len() <= 2 * MAX_LEAF && cost >= items.len() as f64 * half_area(lo, hi) {
+    if items.len() <= 2 * MAX_LEAF && cost >= items.len() as f64 * all.half_area() {
         return None;
     }
     let mut mid = 0;

@@ -276,7 +276,7 @@ fn check(path: &Path, json: bool, level: Option<u32>) -> Result<ExitCode> {
             return Ok(ExitCode::FAILURE);
         }
     };
-    let (lo, hi) = scene.bounds();
+    let beamseg::scene::Aabb { lo, hi } = scene.bounds();
     let effects = Effects::of(&scene, level_of(&scene, level)?);
     if json {
         let v = json!({

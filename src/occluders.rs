@@ -101,7 +101,7 @@ impl Bound {
 }
 
 /// The pyramid from a light through a convex polygon, grown by a margin.
-struct Beam {
+struct ShadowPyramid {
     light: DVec3,
     base: Vec<DVec3>,
     bounds: Vec<Bound>,
@@ -110,9 +110,9 @@ struct Beam {
     margin: f64,
 }
 
-impl Beam {
+impl ShadowPyramid {
     /// `None` when the light lies (within the margin) in the polygon's plane.
-    fn new(light: DVec3, base: Vec<DVec3>, face: &Face, margin: f64) -> Option<Beam> {
+    fn new(light: DVec3, base: Vec<DVec3>, face: &Face, margin: f64) -> Option<ShadowPyramid> {
         let side = face.plane.distance(light);
         if side.abs() <= margin {
             return None;
@@ -145,7 +145,7 @@ impl Beam {
             hi = hi.max(p);
         }
         let m = DVec3::splat(margin);
-        Some(Beam { light, base, bounds, lo: lo - m, hi: hi + m, margin })
+        Some(ShadowPyramid { light, base, bounds, lo: lo - m, hi: hi + m, margin })
     }
 
     fn meets_box(&self, lo: DVec3, hi: DVec3) -> bool {
@@ -209,7 +209,7 @@ impl Beam {
 /// face away from the light are left out, since a segment from outside a convex solid to a light
 /// outside it that crosses the solid also crosses a face whose front faces the light, on its way
 /// out.
-fn skipped_exit(face: &Face, beam: &Beam, exits: &[bool]) -> bool {
+fn skipped_exit(face: &Face, beam: &ShadowPyramid, exits: &[bool]) -> bool {
     exits[face.object] && face.plane.distance(beam.light) < -beam.margin
 }
 
@@ -219,7 +219,7 @@ fn candidates(
     scene: &Scene,
     bvh: &Bvh,
     origin: DVec3,
-    beam: &Beam,
+    beam: &ShadowPyramid,
     from: u32,
     exits: &[bool],
     cap: usize,
@@ -255,7 +255,7 @@ fn candidates(
 
 /// The blockers of `beam` among `found` (all that may block it): the list, likeliest first, or
 /// the one face that blocks every ray.
-fn blockers(scene: &Scene, beam: &Beam, found: Vec<u32>) -> Blockers {
+fn blockers(scene: &Scene, beam: &ShadowPyramid, found: Vec<u32>) -> Blockers {
     let mut scored: Vec<(usize, u32)> =
         found.into_iter().map(|f| (beam.blocked_corners(&scene.faces[f as usize]), f)).collect();
     scored.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
@@ -373,7 +373,7 @@ pub fn build(
     }
     let scale = scene.lights.iter().fold(scene.extent(), |s, l| s.max((l.position - origin).length()));
     let exits = exit_faces_suffice(scene, scale);
-    let ctx = Ctx { scene, tree, view, bvh, origin, effects, scale, exits };
+    let ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits };
     // The pieces are independent: the pool's cores take chunks of 32 (their costs vary a lot),
     // then the tables are joined in piece order.
     let n = tree.pieces.len();
@@ -405,7 +405,7 @@ pub fn build(
 }
 
 /// What every piece's lists are built from.
-struct Ctx<'a> {
+struct ListInputs<'a> {
     scene: &'a Scene,
     tree: &'a RegionTree,
     view: &'a View,
@@ -418,8 +418,8 @@ struct Ctx<'a> {
 
 /// The lists of pieces `range` (indices into the tables it returns start at 0; `walk_pieces`
 /// holds absolute piece indices).
-fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
-    let Ctx { scene, tree, bvh, origin, ref exits, .. } = *ctx;
+fn build_pieces(ctx: &ListInputs<'_>, range: std::ops::Range<usize>) -> OccluderLists {
+    let ListInputs { scene, tree, bvh, origin, ref exits, .. } = *ctx;
     let light_count = scene.lights.len();
     let mut out = OccluderLists::default();
     let mut test_of: rustc_hash::FxHashMap<(u32, usize), u32> = rustc_hash::FxHashMap::default();
@@ -510,8 +510,8 @@ fn build_pieces(ctx: &Ctx<'_>, range: std::ops::Range<usize>) -> OccluderLists {
 /// filtered where the piece's beam was walked with a margin at least the cell's, else a BVH walk
 /// of its own; `None` where more than [`MAX_LIST`] may block it.
 fn cell_blockers(
-    ctx: &Ctx<'_>,
-    beam: &Beam,
+    ctx: &ListInputs<'_>,
+    beam: &ShadowPyramid,
     f: u32,
     light: usize,
     whole: &Option<(f64, Vec<u32>)>,
@@ -537,8 +537,8 @@ fn cell_blockers(
 /// The shadow beams of one screen polygon whose rays follow `path`: for every shaded depth k and
 /// shadow-casting light, `(k * light_count + light, the face at depth k, the beam)`, the beam
 /// `None` where no margin can be trusted.
-fn beams(ctx: &Ctx<'_>, path: &[u32], polygon: &[DVec2]) -> Vec<(usize, u32, Option<Beam>)> {
-    let Ctx { scene, view, origin, effects, scale, .. } = *ctx;
+fn beams(ctx: &ListInputs<'_>, path: &[u32], polygon: &[DVec2]) -> Vec<(usize, u32, Option<ShadowPyramid>)> {
+    let ListInputs { scene, view, origin, effects, scale, .. } = *ctx;
     let light_count = scene.lights.len();
     let n = polygon.len();
     let mut origins = vec![view.eye; n];
@@ -579,7 +579,7 @@ fn beams(ctx: &Ctx<'_>, path: &[u32], polygon: &[DVec2]) -> Vec<(usize, u32, Opt
                 continue;
             }
             let beam = if trusted && margin < 0.05 * scale {
-                Beam::new(light.position, hits.clone(), face, margin)
+                ShadowPyramid::new(light.position, hits.clone(), face, margin)
             } else {
                 None
             };

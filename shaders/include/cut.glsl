@@ -3,11 +3,12 @@
 #ifndef CUT_GLSL
 #define CUT_GLSL
 
+// std430 gives this struct a 12-byte stride: the very bytes of geometry::CutLine, uploaded as
+// they are.
 struct CutLine {
     float a;
     float b;
     float c;
-    float pad;
 };
 
 struct Piece {

@@ -10,7 +10,7 @@
 //! points are computed from the edge's endpoints in a canonical (lexicographic) order, so the same
 //! edge split by the same plane gives the same point whichever face does it.
 
-use super::Plane;
+use super::{Aabb, Plane};
 use glam::DVec3;
 use std::cmp::Ordering;
 
@@ -31,15 +31,9 @@ impl Poly3 {
         Poly3 { verts, supports }
     }
 
-    /// Axis-aligned bounding box (min, max).
-    pub fn bounds(&self) -> (DVec3, DVec3) {
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for v in &self.verts {
-            lo = lo.min(*v);
-            hi = hi.max(*v);
-        }
-        (lo, hi)
+    /// Axis-aligned bounding box.
+    pub fn bounds(&self) -> Aabb {
+        Aabb::of_points(&self.verts)
     }
 }
 

@@ -5,14 +5,14 @@
 //! pass supersamples the pixels on region edges (known
 //! exactly from the ID buffer) and shadow edges.
 
-use super::layout::{gpu_origin, GpuCounters, GpuFrame};
+use super::layout::{gpu_origin, GpuCounters};
 use super::reference::SAMPLES_PER_BAND;
 use super::segmented::{GpuRegions, SpanPass};
 use super::spans::{span_threads, JOBS_PER_ROW};
 use super::walk::{chunk_jobs_of, traced_pieces, traced_rays, WalkPass, SPEC_TRACE_TAIL};
-use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
+use super::{check_size, spec_constants, FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::closed_form;
-use crate::gpu::{Binding, Buffer, Gpu, Pass, PassTiming, SpecValue};
+use crate::gpu::{Binding, Buffer, Gpu, Pass, SpecValue};
 use crate::occluders::{self, OccluderLists};
 use crate::scene::{Effects, Scene};
 use crate::segment::RegionTree;
@@ -129,23 +129,6 @@ pub fn takes_closed_form(route: ExactRoute, scene: &Scene, pieces: usize, pixels
         }
 }
 
-/// An `exact` or `exact-aa` image.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ExactImage {
-    /// Linear colour per pixel.
-    pub colors: Vec<[f32; 4]>,
-    /// Leaf slot per pixel.
-    pub ids: Vec<u32>,
-    /// Pixels that were supersampled (0 without anti-aliasing).
-    pub supersampled: u64,
-    /// Rays traced (primary counts one per pixel plus the extra samples), the traced leaves' included.
-    pub rays: RayCounts,
-    /// Rays of the traced leaves' pixels (primary: their pixels), part of `rays`.
-    pub traced: RayCounts,
-    /// GPU time per pass.
-    pub passes: Vec<PassTiming>,
-}
-
 /// How `exact` shades its pixels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub enum ExactRoute {
@@ -190,24 +173,19 @@ impl ExactRoute {
 /// per-level arithmetic. The others take the per-pixel route: the span pass writes piece ids and
 /// `shade_exact.comp` shades every pixel. Either way the walk pass then reshades the pieces with a
 /// shadow test left to the BVH, the tracer the traced leaves, and `exact-aa` supersamples edges.
-#[allow(clippy::too_many_arguments)]
 pub fn render_exact(
-    gpu: &Gpu,
-    gscene: &GpuScene,
-    scene: &Scene,
+    ctx: &FrameContext<'_>,
     regions: &GpuRegions,
     occluders: &GpuOccluders,
     forms: Option<&GpuForms>,
-    (width, height): (u32, u32),
     aa: Option<u32>,
-    effects: &Effects,
-) -> Result<ExactImage, RenderError> {
+) -> Result<Shaded, RenderError> {
+    let FrameContext { gpu, gscene, scene, effects, width, height } = *ctx;
     check_size(gpu, width, height, 16)?;
-    let pixels = u64::from(width) * u64::from(height);
+    let pixels = ctx.pixels();
     let closed = forms.is_some();
-    let view = scene.camera.view(f64::from(width) / f64::from(height));
     let tables = &regions.tables;
-    let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
+    let frame = ctx.upload_frame()?;
     let piece_ids = gpu.buffer("piece ids", if closed { 0 } else { 4 * pixels })?;
     let unused = gpu.buffer("unused", 0)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
@@ -379,7 +357,7 @@ pub fn render_exact(
     } else {
         traced_rays(tables, &ids[..pixels as usize], &GpuCounters::read(&traced_counters))
     };
-    Ok(ExactImage {
+    Ok(Shaded {
         colors: colors[..pixels as usize].to_vec(),
         ids: ids[..pixels as usize].to_vec(),
         supersampled,
@@ -390,5 +368,6 @@ pub fn render_exact(
         },
         traced,
         passes: timings,
+        ..Shaded::default()
     })
 }

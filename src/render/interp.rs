@@ -3,13 +3,12 @@
 //! a fan of triangles, as the paper proposes instead of one flat colour. Interpolating the final
 //! colour interpolates the Fresnel-weighted reflection with it.
 
-use super::layout::{GpuCounters, GpuFrame};
+use super::layout::GpuCounters;
 use super::segmented::GpuRegions;
 use super::spans::{span_jobs, span_push, span_threads};
 use super::walk::{traced_pieces, traced_rays, WalkPass};
-use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
-use crate::gpu::{Binding, Gpu, Pass, PassTiming};
-use crate::scene::{Effects, Scene};
+use super::{check_size, FrameContext, RayCounts, RenderError, Shaded};
+use crate::gpu::{Binding, Pass};
 use crate::segment::RegionTree;
 use bytemuck::{Pod, Zeroable};
 
@@ -54,37 +53,16 @@ pub fn piece_samples(tree: &RegionTree, regions: &GpuRegions) -> (Vec<GpuSample>
     (samples, ranges)
 }
 
-/// An `interp` image.
-#[derive(Clone, Debug, PartialEq)]
-pub struct InterpImage {
-    /// Linear colour per pixel.
-    pub colors: Vec<[f32; 4]>,
-    /// Leaf slot per pixel.
-    pub ids: Vec<u32>,
-    /// Rays traced, the traced leaves' included.
-    pub rays: RayCounts,
-    /// Rays of the traced leaves' pixels (primary: their pixels), part of `rays`.
-    pub traced: RayCounts,
-    /// GPU time per pass.
-    pub passes: Vec<PassTiming>,
-}
-
 /// Shades the sample points, then interpolates across every piece in one span pass.
-#[allow(clippy::too_many_arguments)]
 pub fn render_interp(
-    gpu: &Gpu,
-    gscene: &GpuScene,
-    scene: &Scene,
+    ctx: &FrameContext<'_>,
     tree: &RegionTree,
     regions: &GpuRegions,
-    width: u32,
-    height: u32,
-    effects: &Effects,
-) -> Result<InterpImage, RenderError> {
+) -> Result<Shaded, RenderError> {
+    let FrameContext { gpu, gscene, scene, effects, width, height } = *ctx;
     check_size(gpu, width, height, 16)?;
-    let pixels = u64::from(width) * u64::from(height);
-    let view = scene.camera.view(f64::from(width) / f64::from(height));
-    let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
+    let pixels = ctx.pixels();
+    let frame = ctx.upload_frame()?;
     let (samples, ranges) = piece_samples(tree, regions);
     let sample_buf = gpu.upload("samples", &samples)?;
     let range_buf = gpu.upload("piece samples", &ranges)?;
@@ -94,7 +72,7 @@ pub fn render_interp(
     let job_buf = gpu.upload("span jobs", &jobs)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
-    let shade = gpu.pipeline("shade_samples", &spec_constants(scene, effects))?;
+    let shade = gpu.pipeline("shade_samples", &ctx.spec_constants())?;
     let raster = gpu.pipeline("raster_interp", &[])?;
     let shade_buffers = gscene.bind(
         &frame,
@@ -157,7 +135,7 @@ pub fn render_interp(
     } else {
         traced_rays(&regions.tables, &ids, &GpuCounters::read(&traced_counters))
     };
-    Ok(InterpImage {
+    Ok(Shaded {
         colors: colors[..pixels as usize].to_vec(),
         ids,
         rays: RayCounts {
@@ -167,5 +145,6 @@ pub fn render_interp(
         },
         traced,
         passes,
+        ..Shaded::default()
     })
 }

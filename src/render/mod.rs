@@ -11,7 +11,7 @@ pub mod spans;
 pub mod walk;
 
 use crate::bvh::Bvh;
-use crate::gpu::{Binding, Buffer, Gpu, GpuError, Spec, SpecValue};
+use crate::gpu::{Binding, Buffer, Gpu, GpuError, PassTiming, Spec, SpecValue};
 use crate::scene::{Effects, Scene};
 use layout::SceneTables;
 use std::path::PathBuf;
@@ -73,6 +73,69 @@ impl GpuScene {
         ];
         scene.into_iter().chain(rest.iter().copied()).collect()
     }
+}
+
+/// One frame to render, as every mode's passes take it: the device, the scene and its tables on
+/// it, the effects simulated and the image size.
+#[derive(Clone, Copy)]
+pub struct FrameContext<'a> {
+    /// The device.
+    pub gpu: &'a Gpu,
+    /// The scene's tables on the device.
+    pub gscene: &'a GpuScene,
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The effects simulated, down to `effects.level`.
+    pub effects: &'a Effects,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl FrameContext<'_> {
+    /// Pixels of the image.
+    pub fn pixels(&self) -> u64 {
+        u64::from(self.width) * u64::from(self.height)
+    }
+
+    /// Width over height.
+    pub fn aspect(&self) -> f64 {
+        f64::from(self.width) / f64::from(self.height)
+    }
+
+    /// The frame block of the tracing shaders (camera, size, level), uploaded.
+    pub fn upload_frame(&self) -> Result<Buffer, RenderError> {
+        let view = self.scene.camera.view(self.aspect());
+        let frame = layout::GpuFrame::new(self.scene, &view, self.width, self.height, self.effects.level);
+        Ok(self.gpu.upload("frame", &[frame])?)
+    }
+
+    /// The tracing shaders' specialisation constants for this scene and these effects.
+    pub fn spec_constants(&self) -> Vec<Spec> {
+        spec_constants(self.scene, self.effects)
+    }
+}
+
+/// What a mode's passes make of one frame: one type for every mode.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Shaded {
+    /// Linear RGBA per pixel, row-major from the top (empty for `regions`).
+    pub colors: Vec<[f32; 4]>,
+    /// 8-bit sRGB RGBA per pixel as the GPU wrote it (flat and regions), else empty.
+    pub rgba8: Vec<u8>,
+    /// Per pixel: the path hash (reference modes) or the leaf slot (segmented modes).
+    pub ids: Vec<u32>,
+    /// Writes per pixel of the span pass, when the coverage check was asked for.
+    pub coverage: Option<Vec<u32>>,
+    /// Rays traced, the traced leaves' included.
+    pub rays: RayCounts,
+    /// Rays of the traced leaves' pixels (primary: their pixels), part of `rays`.
+    pub traced: RayCounts,
+    /// Pixels supersampled on region and shadow edges (`exact-aa`; 0 otherwise).
+    pub supersampled: u64,
+    /// GPU time per pass.
+    pub passes: Vec<PassTiming>,
 }
 
 /// Ray counts of a render.

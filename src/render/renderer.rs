@@ -9,7 +9,7 @@ use super::interp::render_interp;
 use super::reference::render_reference;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
 use super::walk::{is_traced_slot, trace_leaves, TRACED_PASS};
-use super::{GpuScene, RayCounts, RenderError};
+use super::{FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::gpu::{Gpu, PassTiming};
 use crate::occluders::OccluderStats;
 use crate::scene::{Effects, Scene};
@@ -253,6 +253,40 @@ pub struct Output {
     pub stats: RenderStats,
 }
 
+impl RenderStats {
+    /// The statistics of a render not yet made: what was asked for, every figure zero.
+    fn new(mode: Mode, width: u32, height: u32, effects: &Effects, device: String) -> Self {
+        RenderStats {
+            mode: mode.name(),
+            width,
+            height,
+            level: effects.requested_level,
+            level_used: effects.level,
+            effects: effects.enabled(),
+            device,
+            rays: RayCounts::default(),
+            passes: Vec::new(),
+            segment_ms: 0.0,
+            occluders_ms: 0.0,
+            occluders: None,
+            raster_ms: 0.0,
+            shade_ms: 0.0,
+            resolve_ms: 0.0,
+            regions: 0,
+            leaves: 0,
+            pieces: 0,
+            representative_mismatches: 0,
+            total_ms: 0.0,
+            fallback: None,
+            traced_leaves: 0,
+            traced_pixels: 0,
+            traced_share: 0.0,
+            traced_rays: RayCounts::default(),
+            min_piece_px: 0.0,
+        }
+    }
+}
+
 /// A segmentation for one aspect ratio, uploaded, with its leaves shaded.
 struct Segmented {
     tree: RegionTree,
@@ -364,70 +398,11 @@ impl<'a> Renderer<'a> {
         options: &RenderOptions,
     ) -> Result<Output, RenderError> {
         let start = Instant::now();
-        let device = self.gpu.info().name.clone();
-        let effects = self.effects.clone();
-        let mut stats = RenderStats {
-            mode: mode.name(),
-            width,
-            height,
-            level: effects.requested_level,
-            level_used: effects.level,
-            effects: effects.enabled(),
-            device,
-            rays: RayCounts::default(),
-            passes: Vec::new(),
-            segment_ms: 0.0,
-            occluders_ms: 0.0,
-            occluders: None,
-            raster_ms: 0.0,
-            shade_ms: 0.0,
-            resolve_ms: 0.0,
-            regions: 0,
-            leaves: 0,
-            pieces: 0,
-            representative_mismatches: 0,
-            total_ms: 0.0,
-            fallback: None,
-            traced_leaves: 0,
-            traced_pixels: 0,
-            traced_share: 0.0,
-            traced_rays: RayCounts::default(),
-            min_piece_px: 0.0,
-        };
+        let mut stats = RenderStats::new(mode, width, height, &self.effects, self.gpu.info().name.clone());
         let aspect = f64::from(width) / f64::from(height);
-        let pixels = u64::from(width) * u64::from(height);
         // The coverage check counts the span pass's writes: it needs the segmented pass itself.
         if options.allow_fallback && !options.check_coverage && mode.is_segmented() {
-            // Predicted from the face count before segmenting, else from the pieces made.
-            if self.tree(aspect).is_none() {
-                let faces = self.scene.faces.len();
-                stats.fallback = trace_fallback(mode, PIECES_PER_FACE * faces, pixels, true).or_else(|| {
-                    (mode != Mode::Regions)
-                        .then(|| too_large_to_segment(faces, self.max_pieces))
-                        .flatten()
-                        .map(|why| {
-                            format!(
-                                "{why}, so every pixel is traced as in {} mode",
-                                mode.ground_truth().name()
-                            )
-                        })
-                });
-            }
-            if stats.fallback.is_none() {
-                self.ensure_segmented(aspect, width, height)?;
-                let pieces = self.tree(aspect).map_or(0, |t| t.pieces.len());
-                stats.fallback = trace_fallback(mode, pieces, pixels, false);
-            }
-            if stats.fallback.is_none() && mode != Mode::Regions {
-                // A segmentation cut short by its piece limit is not the scene's at this level:
-                // trace instead.
-                if let Some(why) = self.tree(aspect).and_then(|t| t.stats.truncated.as_ref()) {
-                    stats.fallback = Some(format!(
-                        "the segmentation {why}, so every pixel is traced as in {} mode",
-                        mode.ground_truth().name()
-                    ));
-                }
-            }
+            stats.fallback = self.fallback_reason(mode, width, height)?;
             if stats.fallback.is_some() {
                 // A segmentation made for nothing is charged to the render that made it.
                 if let Some(seg) = self.segmented.get_mut(&aspect.to_bits()) {
@@ -438,135 +413,185 @@ impl<'a> Renderer<'a> {
                 }
             }
         }
-        let out = if !mode.is_segmented() || stats.fallback.is_some() {
-            let truth = mode.ground_truth();
-            let samples = if truth == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
-            let r = render_reference(self.gpu, &self.gscene, self.scene, width, height, samples, &effects)?;
-            shaded_output(width, height, r.colors, r.path_ids, r.rays, r.passes, stats)
+        let key = if mode.is_segmented() && stats.fallback.is_none() {
+            Some(self.ensure_segmented(aspect, width, height)?)
         } else {
-            let key = self.ensure_segmented(aspect, width, height)?;
-            let (gpu, gscene, scene) = (self.gpu, &self.gscene, self.scene);
-            let seg = self.segmented.get_mut(&key).expect("segmented just above");
-            stats.regions = seg.tree.regions.len();
-            stats.leaves = seg.tree.leaves.len();
-            stats.pieces = seg.tree.pieces.len();
-            stats.representative_mismatches = seg.shading.mismatches;
-            stats.traced_leaves = seg.tree.stats.traced_leaves;
-            stats.min_piece_px = seg.min_piece_px;
-            let first_use = !seg.used;
-            seg.used = true;
-            if first_use {
-                // The segmentation is charged to the first render that uses it.
-                stats.segment_ms = seg.segment_ms;
+            None
+        };
+        let effects = self.effects.clone();
+        let ctx = FrameContext {
+            gpu: self.gpu,
+            gscene: &self.gscene,
+            scene: self.scene,
+            effects: &effects,
+            width,
+            height,
+        };
+        let seg = key.and_then(|k| self.segmented.get_mut(&k));
+        let shaded = match (mode, seg) {
+            (Mode::Interp, Some(seg)) => {
+                seg.charge(&mut stats);
+                render_interp(&ctx, &seg.tree, &seg.regions)?
             }
-            if mode == Mode::Interp {
-                let r = render_interp(gpu, gscene, scene, &seg.tree, &seg.regions, width, height, &effects)?;
-                stats.traced_rays = r.traced;
-                shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
-            } else if matches!(mode, Mode::Exact | Mode::ExactAa) {
+            (Mode::Exact | Mode::ExactAa, Some(seg)) => {
+                seg.charge(&mut stats);
                 let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
-                if seg.occluders.is_none() {
-                    let aspect = f64::from(width) / f64::from(height);
-                    let o = GpuOccluders::build(gpu, gscene, scene, &seg.tree, aspect, &effects)?;
-                    // Charged, like the segmentation, to the render that needed them first.
-                    stats.occluders_ms = o.ms;
-                    seg.occluders = Some(o);
-                }
-                let pixels = u64::from(width) * u64::from(height);
-                let closed =
-                    takes_closed_form(options.exact_route, scene, seg.regions.tables.pieces.len(), pixels);
-                if closed && seg.forms.is_none() {
-                    let aspect = f64::from(width) / f64::from(height);
-                    let f = GpuForms::build(gpu, scene, &seg.tree, aspect, &effects)?;
-                    stats.occluders_ms += f.ms;
-                    seg.forms = Some(f);
-                }
-                let forms = if closed { seg.forms.as_ref() } else { None };
-                let occluders = seg.occluders.as_ref().expect("built just above");
-                stats.occluders = Some(occluders.lists.stats);
-                let r = render_exact(
-                    gpu,
-                    gscene,
-                    scene,
-                    &seg.regions,
-                    occluders,
-                    forms,
-                    (width, height),
-                    aa,
-                    &effects,
-                )?;
-                stats.traced_rays = r.traced;
-                shaded_output(width, height, r.colors, r.ids, r.rays, r.passes, stats)
-            } else {
-                if first_use {
-                    // So are the representative rays, traced once per segmentation.
-                    stats.shade_ms = seg.shading.ms;
-                    stats.rays = seg.shading.rays;
-                    stats.passes.push(PassTiming { name: "shade_leaves".into(), ms: seg.shading.ms });
-                }
-                let shading = (mode == Mode::Flat).then_some(&seg.shading);
-                let raster = RasterOptions { check_coverage: options.check_coverage };
-                let r = raster_regions(gpu, &seg.regions, shading, width, height, raster)?;
-                stats.raster_ms = r.ms;
-                stats.passes.push(PassTiming { name: SPAN_PASS.into(), ms: r.ms });
-                let mut colors: Vec<[f32; 4]> = match mode {
-                    Mode::Flat => r.ids.iter().map(|&l| seg.shading.colors[l as usize]).collect(),
-                    _ => Vec::new(),
-                };
-                let mut rgba8 = match mode {
-                    Mode::Regions => region_map(&seg.tree, &seg.regions, &r.ids, width, height),
-                    _ => r.rgba8,
-                };
-                if mode == Mode::Flat {
-                    // The traced leaves' pixels get the per-pixel trace instead of a flat colour.
-                    if let Some(t) = trace_leaves(gpu, gscene, scene, &seg.regions, width, height, &effects)?
-                    {
-                        let mut n = 0u64;
-                        for (i, &slot) in r.ids.iter().enumerate() {
-                            if is_traced_slot(&seg.regions.tables, slot) {
-                                colors[i] = t.colors[i];
-                                let px = to_srgb8(&t.colors[i..=i]);
-                                rgba8[4 * i..4 * i + 4].copy_from_slice(&px);
-                                n += 1;
-                            }
-                        }
-                        stats.traced_rays = RayCounts { primary: n, ..t.rays };
-                        stats.rays.primary += n;
-                        stats.rays.reflection += t.rays.reflection;
-                        stats.rays.shadow += t.rays.shadow;
-                        stats.shade_ms += t.ms;
-                        stats.passes.push(PassTiming { name: TRACED_PASS.into(), ms: t.ms });
-                    }
-                }
-                Output { width, height, colors, rgba8, ids: r.ids, coverage: r.coverage, stats }
+                seg.render_exact(&ctx, aa, options.exact_route, &mut stats)?
+            }
+            (Mode::Flat | Mode::Regions, Some(seg)) => {
+                let first_use = seg.charge(&mut stats);
+                seg.render_raster(&ctx, mode == Mode::Flat, options.check_coverage, first_use)?
+            }
+            // The ground truths, and every mode that traces instead of segmenting.
+            _ => {
+                let samples = if mode.ground_truth() == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
+                render_reference(&ctx, samples)?
             }
         };
-        let mut out = out;
-        out.stats.traced_pixels = out.stats.traced_rays.primary;
-        out.stats.traced_share = out.stats.traced_pixels as f64 / pixels.max(1) as f64;
-        out.stats.total_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(finish(shaded, stats, width, height, start))
+    }
+
+    /// Why `mode` should trace every pixel instead of segmenting at this size, if it should:
+    /// predicted from the face count before segmenting, else from the pieces made.
+    fn fallback_reason(
+        &mut self,
+        mode: Mode,
+        width: u32,
+        height: u32,
+    ) -> Result<Option<String>, RenderError> {
+        let aspect = f64::from(width) / f64::from(height);
+        let pixels = u64::from(width) * u64::from(height);
+        let traced_as = || mode.ground_truth().name();
+        if self.tree(aspect).is_none() {
+            let faces = self.scene.faces.len();
+            let why = trace_fallback(mode, PIECES_PER_FACE * faces, pixels, true).or_else(|| {
+                (mode != Mode::Regions)
+                    .then(|| too_large_to_segment(faces, self.max_pieces))
+                    .flatten()
+                    .map(|why| format!("{why}, so every pixel is traced as in {} mode", traced_as()))
+            });
+            if why.is_some() {
+                return Ok(why);
+            }
+        }
+        self.ensure_segmented(aspect, width, height)?;
+        let tree = self.tree(aspect).expect("segmented just above");
+        if let Some(why) = trace_fallback(mode, tree.pieces.len(), pixels, false) {
+            return Ok(Some(why));
+        }
+        // A segmentation cut short by its piece limit is not the scene's at this level: trace.
+        Ok(tree.stats.truncated.as_ref().filter(|_| mode != Mode::Regions).map(|why| {
+            format!("the segmentation {why}, so every pixel is traced as in {} mode", traced_as())
+        }))
+    }
+}
+
+impl Segmented {
+    /// Copies the segmentation's figures into `stats`, and charges its time to the first render
+    /// that uses it; returns whether this is that render.
+    fn charge(&mut self, stats: &mut RenderStats) -> bool {
+        stats.regions = self.tree.regions.len();
+        stats.leaves = self.tree.leaves.len();
+        stats.pieces = self.tree.pieces.len();
+        stats.representative_mismatches = self.shading.mismatches;
+        stats.traced_leaves = self.tree.stats.traced_leaves;
+        stats.min_piece_px = self.min_piece_px;
+        let first_use = !self.used;
+        self.used = true;
+        if first_use {
+            stats.segment_ms = self.segment_ms;
+        }
+        first_use
+    }
+
+    /// `exact` (`aa: None`) or `exact-aa`: builds the occluder lists, and the closed forms where
+    /// that route is taken, on first need (charged, like the segmentation, to that render).
+    fn render_exact(
+        &mut self,
+        ctx: &FrameContext<'_>,
+        aa: Option<u32>,
+        route: ExactRoute,
+        stats: &mut RenderStats,
+    ) -> Result<Shaded, RenderError> {
+        let FrameContext { gpu, gscene, scene, effects, .. } = *ctx;
+        if self.occluders.is_none() {
+            let o = GpuOccluders::build(gpu, gscene, scene, &self.tree, ctx.aspect(), effects)?;
+            stats.occluders_ms = o.ms;
+            self.occluders = Some(o);
+        }
+        let closed = takes_closed_form(route, scene, self.regions.tables.pieces.len(), ctx.pixels());
+        if closed && self.forms.is_none() {
+            let f = GpuForms::build(gpu, scene, &self.tree, ctx.aspect(), effects)?;
+            stats.occluders_ms += f.ms;
+            self.forms = Some(f);
+        }
+        let forms = if closed { self.forms.as_ref() } else { None };
+        let occluders = self.occluders.as_ref().expect("built just above");
+        stats.occluders = Some(occluders.lists.stats);
+        render_exact(ctx, &self.regions, occluders, forms, aa)
+    }
+
+    /// `flat` (one colour per leaf; the traced leaves' pixels traced) or `regions` (false colours):
+    /// the span pass of leaf ids, after the representative rays traced once per segmentation
+    /// (their time and rays go to the first render).
+    fn render_raster(
+        &self,
+        ctx: &FrameContext<'_>,
+        flat: bool,
+        check_coverage: bool,
+        first_use: bool,
+    ) -> Result<Shaded, RenderError> {
+        let FrameContext { gpu, gscene, scene, effects, width, height } = *ctx;
+        let mut out = Shaded::default();
+        if first_use {
+            out.rays = self.shading.rays;
+            out.passes.push(PassTiming { name: "shade_leaves".into(), ms: self.shading.ms });
+        }
+        let shading = flat.then_some(&self.shading);
+        let r = raster_regions(gpu, &self.regions, shading, width, height, RasterOptions { check_coverage })?;
+        out.passes.push(PassTiming { name: SPAN_PASS.into(), ms: r.ms });
+        if !flat {
+            out.rgba8 = region_map(&self.tree, &self.regions, &r.ids, width, height);
+            (out.ids, out.coverage) = (r.ids, r.coverage);
+            return Ok(out);
+        }
+        out.colors = r.ids.iter().map(|&l| self.shading.colors[l as usize]).collect();
+        out.rgba8 = r.rgba8;
+        // The traced leaves' pixels get the per-pixel trace instead of a flat colour.
+        if let Some(t) = trace_leaves(gpu, gscene, scene, &self.regions, width, height, effects)? {
+            let mut n = 0u64;
+            for (i, &slot) in r.ids.iter().enumerate() {
+                if is_traced_slot(&self.regions.tables, slot) {
+                    out.colors[i] = t.colors[i];
+                    out.rgba8[4 * i..4 * i + 4].copy_from_slice(&to_srgb8(&t.colors[i..=i]));
+                    n += 1;
+                }
+            }
+            out.traced = RayCounts { primary: n, ..t.rays };
+            out.rays.primary += n;
+            out.rays.reflection += t.rays.reflection;
+            out.rays.shadow += t.rays.shadow;
+            out.passes.push(PassTiming { name: TRACED_PASS.into(), ms: t.ms });
+        }
+        (out.ids, out.coverage) = (r.ids, r.coverage);
         Ok(out)
     }
 }
 
-/// The output of a mode that shades every pixel itself: its passes are shading, but for the span
-/// pass of the exact modes.
-fn shaded_output(
-    width: u32,
-    height: u32,
-    colors: Vec<[f32; 4]>,
-    ids: Vec<u32>,
-    rays: RayCounts,
-    passes: Vec<PassTiming>,
-    mut stats: RenderStats,
-) -> Output {
+/// The output of any mode: its image, and its rays and pass times in the statistics (the span
+/// pass is rasterization; every other pass is shading).
+fn finish(shaded: Shaded, mut stats: RenderStats, width: u32, height: u32, start: Instant) -> Output {
+    let Shaded { colors, rgba8, ids, coverage, rays, traced, supersampled: _, passes } = shaded;
     stats.rays = rays;
-    // The span pass that writes the piece ids (exact modes) is rasterization; the rest is shading.
     let is_raster = |p: &&PassTiming| p.name == SPAN_PASS;
     stats.raster_ms = passes.iter().filter(is_raster).map(|p| p.ms).sum();
     stats.shade_ms = passes.iter().filter(|p| !is_raster(p)).map(|p| p.ms).sum();
     stats.passes = passes;
-    Output { width, height, colors, rgba8: Vec::new(), ids, coverage: None, stats }
+    stats.traced_rays = traced;
+    stats.traced_pixels = traced.primary;
+    stats.traced_share = traced.primary as f64 / (u64::from(width) * u64::from(height)).max(1) as f64;
+    stats.total_ms = start.elapsed().as_secs_f64() * 1e3;
+    Output { width, height, colors, rgba8, ids, coverage, stats }
 }
 
 /// False colours per leaf region, darkened where the right or lower neighbour is another leaf.

@@ -164,13 +164,8 @@ fn find_occluder(faces: &[Face]) -> Option<(usize, usize)> {
 }
 
 fn scale(faces: &[Face]) -> f64 {
-    let (mut lo, mut hi) = (glam::DVec3::splat(f64::INFINITY), glam::DVec3::splat(f64::NEG_INFINITY));
-    for f in faces {
-        let (a, b) = f.bounds();
-        lo = lo.min(a);
-        hi = hi.max(b);
-    }
-    (hi - lo).length()
+    let b = super::faces_bounds(faces);
+    (b.hi - b.lo).length()
 }
 
 enum Chain {

@@ -152,7 +152,7 @@ pub const MAX_OBJECTS: usize = 100_000;
 pub const MAX_MATERIALS: usize = 10_000;
 
 /// What the object builders need to name materials and report errors.
-struct Ctx<'a> {
+struct FileContext<'a> {
     /// The scene file, for messages.
     file: &'a Path,
     /// Its text, for turning spans into line:column.
@@ -163,7 +163,7 @@ struct Ctx<'a> {
     materials: HashMap<String, usize>,
 }
 
-impl Ctx<'_> {
+impl FileContext<'_> {
     /// An error about `element` located at `span`.
     fn err(
         &self,
@@ -222,14 +222,14 @@ struct Assembly {
 /// Validates the raw scene and assembles the [`Scene`].
 struct Builder<'a> {
     /// Shared context.
-    ctx: Ctx<'a>,
+    ctx: FileContext<'a>,
 }
 
 impl<'a> Builder<'a> {
     /// A builder for `text` read from `file`.
     fn new(text: &'a str, file: &'a Path) -> Self {
         let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
-        Builder { ctx: Ctx { file, text, dir, materials: HashMap::new() } }
+        Builder { ctx: FileContext { file, text, dir, materials: HashMap::new() } }
     }
 
     /// Runs every check and builds the scene.
@@ -314,7 +314,7 @@ impl<'a> Builder<'a> {
         if lights.is_empty() {
             // A light at the eye leaves nothing it lights in shadow, and with intensity d² it
             // gives a white face at the scene's centre, facing the eye, the value 1.
-            let (lo, hi) = faces_bounds(&asm.faces);
+            let crate::geometry::Aabb { lo, hi } = faces_bounds(&asm.faces);
             let d2 = camera.eye.distance_squared(0.5 * (lo + hi)).max(f64::MIN_POSITIVE);
             lights.push(Light { position: camera.eye, intensity: DVec3::splat(d2), shadows: false });
             asm.warnings.push(self.ctx.warning(
@@ -516,7 +516,7 @@ impl<'a> Builder<'a> {
                 ));
             }
         }
-        let (lo, hi) = crate::scene::faces_bounds(faces);
+        let crate::geometry::Aabb { lo, hi } = crate::scene::faces_bounds(faces);
         let face_name = |f: &Face| locate::object_element(Some(&objects[f.object].name), None, f.object);
         if let Some(f) = faces.iter().find(|f| f.vertices.iter().any(|&v| far(v))) {
             return Err(range_err(&face_name(f), "a vertex is too far out (after the transform)".into()));
@@ -756,7 +756,7 @@ fn is_convex_solid(faces: &[Face]) -> bool {
     if faces.is_empty() || faces.len() > CONVEX_CHECK_MAX_FACES {
         return false;
     }
-    let (lo, hi) = faces_bounds(faces);
+    let crate::geometry::Aabb { lo, hi } = faces_bounds(faces);
     let tol = 1e-9 * (hi - lo).length();
     faces.iter().all(|f| faces.iter().flat_map(|g| &g.vertices).all(|&v| f.plane.distance(v) <= tol))
 }

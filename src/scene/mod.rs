@@ -12,7 +12,7 @@ pub mod json;
 mod load;
 pub mod mitsuba;
 
-pub use crate::geometry::{line::pixel_ndc, Plane};
+pub use crate::geometry::{line::pixel_ndc, Aabb, Plane};
 pub use effects::Effects;
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{
@@ -149,15 +149,9 @@ pub struct Face {
 }
 
 impl Face {
-    /// Axis-aligned bounding box (min, max).
-    pub fn bounds(&self) -> (DVec3, DVec3) {
-        let mut lo = DVec3::splat(f64::INFINITY);
-        let mut hi = DVec3::splat(f64::NEG_INFINITY);
-        for v in &self.vertices {
-            lo = lo.min(*v);
-            hi = hi.max(*v);
-        }
-        (lo, hi)
+    /// Axis-aligned bounding box.
+    pub fn bounds(&self) -> Aabb {
+        Aabb::of_points(&self.vertices)
     }
 
     /// Area of the polygon.
@@ -176,16 +170,9 @@ impl Face {
     }
 }
 
-/// Axis-aligned bounding box (min, max) of `faces` (infinite and inverted when empty).
-pub fn faces_bounds(faces: &[Face]) -> (DVec3, DVec3) {
-    let mut lo = DVec3::splat(f64::INFINITY);
-    let mut hi = DVec3::splat(f64::NEG_INFINITY);
-    for f in faces {
-        let (a, b) = f.bounds();
-        lo = lo.min(a);
-        hi = hi.max(b);
-    }
-    (lo, hi)
+/// Axis-aligned bounding box of `faces` ([`Aabb::EMPTY`] when there are none).
+pub fn faces_bounds(faces: &[Face]) -> Aabb {
+    faces.iter().fold(Aabb::EMPTY, |b, f| b.union(f.bounds()))
 }
 
 /// One object of the scene file, for messages and statistics.
@@ -232,17 +219,15 @@ impl Scene {
         &self.materials[self.faces[f as usize].material]
     }
 
-    /// Axis-aligned bounding box of all faces (min, max).
-    pub fn bounds(&self) -> (DVec3, DVec3) {
+    /// Axis-aligned bounding box of all faces.
+    pub fn bounds(&self) -> Aabb {
         faces_bounds(&self.faces)
     }
 
     /// Length of the bounding-box diagonal, including the eye: the scene's size for relative tolerances.
     pub fn extent(&self) -> f64 {
-        let (lo, hi) = self.bounds();
-        let lo = lo.min(self.camera.eye);
-        let hi = hi.max(self.camera.eye);
-        (hi - lo).length().max(f64::MIN_POSITIVE)
+        let b = self.bounds().grow(self.camera.eye);
+        (b.hi - b.lo).length().max(f64::MIN_POSITIVE)
     }
 
     /// Number of faces whose material is a mirror.

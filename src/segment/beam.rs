@@ -12,7 +12,7 @@
 
 use super::bsp::Fragment;
 use crate::geometry::clip3d::{self, point_cmp, PlaneSide, Poly3};
-use crate::geometry::{screen_line, CutLine, ScreenLine};
+use crate::geometry::{screen_line, Aabb, CutLine, ScreenLine};
 use crate::scene::{FaceId, Plane, Scene, View};
 use glam::{DMat3, DVec2, DVec3};
 use std::cmp::Ordering;
@@ -145,8 +145,8 @@ impl Beam {
     /// Screen bounding box of the world box `b` for culling: `None` when nothing in it can be seen
     /// (entirely behind the mirror plane or behind the eye), an unbounded box when it reaches the
     /// eye plane.
-    pub fn screen_bounds(&self, b: &(DVec3, DVec3)) -> Option<(DVec2, DVec2)> {
-        let (lo, hi) = *b;
+    pub fn screen_bounds(&self, b: &Aabb) -> Option<(DVec2, DVec2)> {
+        let Aabb { lo, hi } = *b;
         if lo.x.is_nan() || lo.x > hi.x {
             return None;
         }

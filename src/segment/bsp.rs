@@ -36,6 +36,7 @@
 //! µs per face).
 
 use crate::geometry::clip3d::{self, PlaneSide, Poly3};
+use crate::geometry::Aabb;
 use crate::scene::{FaceId, Plane, Scene};
 use glam::DVec3;
 use std::ops::ControlFlow;
@@ -60,8 +61,8 @@ pub struct BspNode {
     pub front: Option<u32>,
     /// Subtree behind the plane.
     pub back: Option<u32>,
-    /// Bounding box (min, max) of every fragment in this subtree.
-    pub bounds: (DVec3, DVec3),
+    /// Bounding box of every fragment in this subtree.
+    pub bounds: Aabb,
 }
 
 /// Auto-partition BSP of the scene's faces.
@@ -104,12 +105,10 @@ impl WorldBsp {
             let n = &bsp.nodes[i];
             let mut b = n.bounds;
             for f in &bsp.fragments[n.frags.0 as usize..n.frags.1 as usize] {
-                let (lo, hi) = f.poly.bounds();
-                b = (b.0.min(lo), b.1.max(hi));
+                b = b.union(f.poly.bounds());
             }
             for c in [n.front, n.back].into_iter().flatten() {
-                let cb = bsp.nodes[c as usize].bounds;
-                b = (b.0.min(cb.0), b.1.max(cb.1));
+                b = b.union(bsp.nodes[c as usize].bounds);
             }
             bsp.nodes[i].bounds = b;
         }
@@ -231,7 +230,7 @@ fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Ve
         }
     };
     let ((front_nodes, front_frags), (back_nodes, back_frags)) = rayon::join(|| build(front), || build(back));
-    let unbounded = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    let unbounded = Aabb::EMPTY;
     let front_at = 1u32;
     let back_at = front_at + front_nodes.len() as u32;
     let mut nodes = vec![BspNode {
@@ -295,13 +294,7 @@ fn build_sequential(
             }
         };
         let last = fragments.len() as u32;
-        nodes.push(BspNode {
-            plane,
-            frags: (first, last),
-            front: None,
-            back: None,
-            bounds: (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        });
+        nodes.push(BspNode { plane, frags: (first, last), front: None, back: None, bounds: Aabb::EMPTY });
         if !back.is_empty() {
             work.push((back, Link::Back(id), kd_depth));
         }
@@ -314,8 +307,8 @@ fn build_sequential(
 
 /// What a front-to-back walk does at each subtree and fragment.
 pub trait BspVisitor {
-    /// Whether to enter a subtree with these bounds (min, max).
-    fn enter(&mut self, bounds: &(DVec3, DVec3)) -> bool;
+    /// Whether to enter a subtree with these bounds.
+    fn enter(&mut self, bounds: &Aabb) -> bool;
     /// Visits one fragment; `Break` ends the walk.
     fn visit(&mut self, frag: &Fragment) -> ControlFlow<()>;
 }
@@ -326,7 +319,7 @@ struct Item {
     plane: Plane,
     poly: Poly3,
     /// Bounding box of `poly`.
-    bounds: (DVec3, DVec3),
+    bounds: Aabb,
 }
 
 impl Item {
@@ -361,11 +354,7 @@ fn kd_depth_limit(n: usize) -> usize {
 /// their bounding boxes (items straddling a candidate count on both sides), or `None` when no
 /// candidate is predicted to beat leaving them to the face-plane auto-partition.
 fn choose_axis_split(arena: &Arena, list: &[u32], tol: f64) -> Option<Plane> {
-    let (lo, hi) =
-        list.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), &i| {
-            let b = arena.at(i).bounds;
-            (lo.min(b.0), hi.max(b.1))
-        });
+    let Aabb { lo, hi } = list.iter().fold(Aabb::EMPTY, |b, &i| b.union(arena.at(i).bounds));
     let ext = hi - lo;
     let area = |e: DVec3| e.x * e.y + e.y * e.z + e.z * e.x;
     let count = list.len();
@@ -380,8 +369,8 @@ fn choose_axis_split(arena: &Arena, list: &[u32], tol: f64) -> Option<Plane> {
     for &i in list {
         let b = arena.at(i).bounds;
         for axis in 0..3 {
-            starts[axis][bin(b.0[axis], axis)] += 1;
-            ends[axis][bin(b.1[axis], axis)] += 1;
+            starts[axis][bin(b.lo[axis], axis)] += 1;
+            ends[axis][bin(b.hi[axis], axis)] += 1;
         }
     }
     let mut best = (f64::INFINITY, None);
@@ -440,14 +429,14 @@ fn distribute_axis(
     let (mut n_front, mut n_back) = (0, 0);
     for &i in &list {
         let b = arena.at(i).bounds;
-        let (a, b) = (b.0[axis] - plane.d, b.1[axis] - plane.d);
+        let (a, b) = (b.lo[axis] - plane.d, b.hi[axis] - plane.d);
         n_front += (b > tol) as usize;
         n_back += (a < -tol) as usize;
     }
     let (mut front, mut back) = (Vec::with_capacity(n_front), Vec::with_capacity(n_back));
     for i in list {
         let b = arena.at(i).bounds;
-        let (a, b) = (b.0[axis] - plane.d, b.1[axis] - plane.d);
+        let (a, b) = (b.lo[axis] - plane.d, b.hi[axis] - plane.d);
         if a > tol || (a >= -tol && b > tol) {
             front.push(i);
         } else if b < -tol || (b <= tol && a < -tol) {
@@ -649,7 +638,7 @@ mod tests {
             k: usize,
         }
         impl BspVisitor for Order<'_> {
-            fn enter(&mut self, _: &(DVec3, DVec3)) -> bool {
+            fn enter(&mut self, _: &Aabb) -> bool {
                 true
             }
             fn visit(&mut self, f: &Fragment) -> ControlFlow<()> {

@@ -111,7 +111,7 @@ fn strip_lines(bsp: &WorldBsp, beam: &Beam, (lo, hi): (DVec2, DVec2)) -> Vec<f32
         .step_by(stride)
         .filter_map(|f| {
             let v = *f.poly.verts.first()?;
-            let (p, q) = beam.screen_bounds(&(v, v))?;
+            let (p, q) = beam.screen_bounds(&crate::geometry::Aabb { lo: v, hi: v })?;
             let inside = p.x == q.x && p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y;
             inside.then_some(p.x)
         })

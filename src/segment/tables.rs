@@ -2,7 +2,7 @@
 //! only 4-byte scalars so that the layout needs no padding rules beyond the explicit fields).
 //! The upload itself belongs to the renderer.
 //!
-//! * `lines[i]`: the cut lines (`a, b, c`, pad).
+//! * `lines[i]`: the cut lines (`a, b, c`), uploaded as `geometry::CutLine` itself.
 //! * `nodes[i]`: the 2D BSP of cuts, for settling a pixel that a piece's boundary test leaves
 //!   ambiguous (`child_false`, `child_true`: a node index, or [`LEAF`]` | piece`).
 //! * `pieces[i]`: leaf piece → its leaf slot, its constraint range and its bounding box (widened
@@ -16,20 +16,6 @@ use super::tree::{RegionTree, LEAF};
 use crate::geometry::CutLine;
 use crate::path::{path_hash, BACKGROUND, TRACED};
 use glam::DVec2;
-
-/// A cut line as uploaded.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct GpuLine {
-    /// Coefficients of `a*x + b*y + c`.
-    pub a: f32,
-    /// See `a`.
-    pub b: f32,
-    /// See `a`.
-    pub c: f32,
-    /// Padding to 16 bytes.
-    pub _pad: f32,
-}
 
 /// An inner node of the BSP of cuts.
 #[repr(C)]
@@ -85,7 +71,7 @@ pub struct GpuLeaf {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct GpuTables {
     /// Cut lines.
-    pub lines: Vec<GpuLine>,
+    pub lines: Vec<CutLine>,
     /// BSP root (`LEAF | piece` or node index).
     pub root: u32,
     /// BSP nodes.
@@ -156,7 +142,7 @@ fn f32_up(v: f64) -> f32 {
 /// Packs the leaves of `tree`.
 pub fn pack(tree: &RegionTree) -> GpuTables {
     let mut t = GpuTables {
-        lines: tree.lines.iter().map(|l| GpuLine { a: l.a, b: l.b, c: l.c, _pad: 0.0 }).collect(),
+        lines: tree.lines.clone(),
         root: tree.cut_root,
         nodes: tree
             .cut_nodes

@@ -29,9 +29,9 @@ use super::bsp::{BspVisitor, Fragment, WorldBsp};
 use super::cuts::Cuts;
 use super::open_set::OpenSet;
 use crate::geometry::polygon::{self, area, bbox_overlap, bbox_union, inscribed_centre};
-use crate::geometry::CutLine;
+use crate::geometry::{Aabb, CutLine};
 use crate::scene::{FaceId, Scene};
-use glam::{DVec2, DVec3};
+use glam::DVec2;
 use rustc_hash::FxHashMap as HashMap;
 use std::ops::ControlFlow;
 
@@ -156,7 +156,7 @@ struct Step<'a> {
 }
 
 impl BspVisitor for Step<'_> {
-    fn enter(&mut self, b: &(DVec3, DVec3)) -> bool {
+    fn enter(&mut self, b: &Aabb) -> bool {
         let Some(sb) = self.beam.screen_bounds(b) else { return false };
         let pieces = &self.cuts.pieces;
         bbox_overlap(&sb, &self.bounds) && self.open.any_overlap(&sb, |p| pieces[p].bbox)

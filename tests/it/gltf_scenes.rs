@@ -281,7 +281,15 @@ fn node_transforms_compose_parent_to_child_like_the_toml_transform() {
 fn image(gpu: &beamseg::gpu::Gpu, scene: &Scene) -> Vec<u8> {
     let effects = beamseg::scene::Effects::of(scene, scene.settings.max_level);
     let gscene = beamseg::render::GpuScene::upload(gpu, scene).unwrap();
-    let r = beamseg::render::reference::render_reference(gpu, &gscene, scene, 64, 48, 1, &effects).unwrap();
+    let ctx = beamseg::render::FrameContext {
+        gpu,
+        gscene: &gscene,
+        scene,
+        effects: &effects,
+        width: 64,
+        height: 48,
+    };
+    let r = beamseg::render::reference::render_reference(&ctx, 1).unwrap();
     beamseg::render::image::to_srgb8(&r.colors)
 }
 

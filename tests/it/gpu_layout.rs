@@ -1,9 +1,10 @@
 //! Every CPU struct sent to the GPU has exactly the size and member offsets that naga reflects
 //! from the shaders that read it (std430 / std140), so nothing is kept in sync by comment.
 
+use beamseg::geometry::CutLine;
 use beamseg::gpu::{shader_spirv, ShaderInfo};
 use beamseg::render::layout::{GpuBvhNode, GpuCounters, GpuFace, GpuFrame, GpuLight, GpuMaterial};
-use beamseg::segment::tables::{GpuLeaf, GpuLine, GpuPiece};
+use beamseg::segment::tables::{GpuLeaf, GpuPiece};
 use std::mem::{offset_of, size_of};
 
 /// Checks one Rust struct against the GLSL struct `glsl` in `shader`: same size, and each listed
@@ -123,13 +124,8 @@ fn region_tables_match_the_raster_and_shading_shaders() {
     check(
         "raster_regions",
         "CutLine",
-        size_of::<GpuLine>(),
-        &[
-            ("a", offset_of!(GpuLine, a)),
-            ("b", offset_of!(GpuLine, b)),
-            ("c", offset_of!(GpuLine, c)),
-            ("pad", offset_of!(GpuLine, _pad)),
-        ],
+        size_of::<CutLine>(),
+        &[("a", offset_of!(CutLine, a)), ("b", offset_of!(CutLine, b)), ("c", offset_of!(CutLine, c))],
     );
     check(
         "raster_regions",

@@ -8,16 +8,19 @@ use beamseg::gpu::Gpu;
 use beamseg::path::path_hash;
 use beamseg::path::BACKGROUND;
 use beamseg::render::image::linear_to_srgb;
-use beamseg::render::reference::{render_reference, Rendered};
-use beamseg::render::GpuScene;
+use beamseg::render::reference::render_reference;
+use beamseg::render::{FrameContext, GpuScene, Shaded};
 use beamseg::scene::{parse_scene, Effects, Scene};
 use glam::DVec3;
 use gpu_common::{shipped_scenes, with_gpu};
 use std::path::Path;
 
-fn render(gpu: &Gpu, scene: &Scene, w: u32, h: u32, level: u32) -> Rendered {
+/// The GPU reference image of `scene` at `w` x `h`; its `ids` are the path hashes.
+fn render(gpu: &Gpu, scene: &Scene, w: u32, h: u32, level: u32) -> Shaded {
     let gscene = GpuScene::upload(gpu, scene).expect("upload");
-    render_reference(gpu, &gscene, scene, w, h, 1, &Effects::all(level)).expect("render")
+    let effects = Effects::all(level);
+    let ctx = FrameContext { gpu, gscene: &gscene, scene, effects: &effects, width: w, height: h };
+    render_reference(&ctx, 1).expect("render")
 }
 
 fn srgb8(v: f64) -> i32 {
@@ -47,7 +50,7 @@ fn gpu_tracer_matches_cpu_twin_on_every_scene() {
                 assert!(g.colors[i].iter().all(|v| v.is_finite()), "{}: NaN at pixel {i}", path);
                 worst = worst.max(d);
                 colour_off += usize::from(d > 2);
-                path_off += usize::from(g.path_ids[i] != path_hash(&cp.path));
+                path_off += usize::from(g.ids[i] != path_hash(&cp.path));
             }
             eprintln!("{}: colour off {colour_off}/{n} (worst {worst}/255), path off {path_off}/{n}", path);
             assert!(

@@ -9,7 +9,7 @@ use beamseg::geometry::pixel_centre_f32;
 use beamseg::render::image::to_srgb8;
 use beamseg::render::reference::render_reference;
 use beamseg::render::segmented::{raster_regions, shade_leaves, GpuRegions, RasterOptions};
-use beamseg::render::GpuScene;
+use beamseg::render::{FrameContext, GpuScene};
 use beamseg::scene::{Effects, Scene};
 use beamseg::segment::{segment, RegionTree, SegmentParams};
 use gpu_common::{shipped_scenes, with_gpu};
@@ -116,7 +116,15 @@ fn flat_equals_reference_where_flat_shading_is_exact() {
                 let shading = shade_leaves(gpu, &gscene, &scene, &regions, 1.0, &effects).unwrap();
                 let flat =
                     raster_regions(gpu, &regions, Some(&shading), W, H, RasterOptions::default()).unwrap();
-                let reference = render_reference(gpu, &gscene, &scene, W, H, 1, &effects).unwrap();
+                let ctx = FrameContext {
+                    gpu,
+                    gscene: &gscene,
+                    scene: &scene,
+                    effects: &effects,
+                    width: W,
+                    height: H,
+                };
+                let reference = render_reference(&ctx, 1).unwrap();
                 let want = to_srgb8(&reference.colors);
                 let n = (W * H) as usize;
                 let off = (0..n)

@@ -1002,7 +1002,7 @@ fn tree_bytes(t: &RegionTree) -> usize {
 /// Bytes of the packed GPU tables.
 fn table_bytes(t: &tables::GpuTables) -> usize {
     use std::mem::size_of;
-    t.lines.len() * size_of::<tables::GpuLine>()
+    t.lines.len() * size_of::<beamseg::geometry::CutLine>()
         + t.nodes.len() * size_of::<tables::GpuNode>()
         + t.pieces.len() * size_of::<tables::GpuPiece>()
         + t.constraints.len() * 4

@@ -105,12 +105,7 @@ pub(super) fn read(path: &Path, fallback: Option<usize>) -> Result<(Mesh, GltfEx
     }
     mesh.own_materials = materials;
     // Directional lights stand in as far point lights, placed from the geometry's extent.
-    let (lo, hi) = mesh
-        .vertices
-        .iter()
-        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), v| {
-            (lo.min(*v), hi.max(*v))
-        });
+    let crate::geometry::Aabb { lo, hi } = crate::geometry::Aabb::of_points(&mesh.vertices);
     if lo.x <= hi.x {
         let centre = 0.5 * (lo + hi);
         let far = DIRECTIONAL_DISTANCE * (0.5 * (hi - lo).length()).max(1.0);

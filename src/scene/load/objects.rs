@@ -2,7 +2,7 @@
 
 use super::gltf::GltfExtras;
 use super::raw::{RawObject, RawScale, V3};
-use super::Ctx;
+use super::FileContext;
 use crate::scene::{SceneError, SceneErrorKind, MAX_FACES};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
@@ -87,7 +87,7 @@ const BOX_LABELS: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
 /// Builds object `index` in local coordinates, then applies its transform (to a glTF object's
 /// camera and lights too).
 pub(super) fn build(
-    ctx: &Ctx<'_>,
+    ctx: &FileContext<'_>,
     obj: &RawObject,
     element: &str,
 ) -> Result<(Mesh, Option<GltfExtras>), SceneError> {
@@ -267,7 +267,7 @@ pub(super) fn build(
 
 /// The value of a required key, or a MissingKey error pointing at the object's `type`.
 fn require<'a, T>(
-    ctx: &Ctx<'_>,
+    ctx: &FileContext<'_>,
     v: &'a Option<T>,
     key: &str,
     kind: &str,
@@ -320,7 +320,7 @@ fn box_mesh(lo: DVec3, hi: DVec3, mats: [usize; 6]) -> Mesh {
 
 /// An extruded polygon from y = 0 to y = height; caps are split into convex pieces later.
 fn prism(
-    ctx: &Ctx<'_>,
+    ctx: &FileContext<'_>,
     obj: &RawObject,
     kind: &str,
     element: &str,
@@ -415,7 +415,7 @@ fn prism(
 
 /// Inline vertices and index faces.
 fn polyhedron(
-    ctx: &Ctx<'_>,
+    ctx: &FileContext<'_>,
     obj: &RawObject,
     kind: &str,
     element: &str,
@@ -463,7 +463,7 @@ fn polyhedron(
 
 /// A Wavefront OBJ file, polygons kept as polygons.
 fn obj_mesh(
-    ctx: &Ctx<'_>,
+    ctx: &FileContext<'_>,
     obj: &RawObject,
     kind: &str,
     element: &str,
@@ -626,7 +626,7 @@ fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material
 }
 
 /// The per-axis scale factors; zero would flatten the object, so it is rejected.
-fn scale_of(ctx: &Ctx<'_>, s: &Spanned<RawScale>, element: &str) -> Result<DVec3, SceneError> {
+fn scale_of(ctx: &FileContext<'_>, s: &Spanned<RawScale>, element: &str) -> Result<DVec3, SceneError> {
     let v = match *s.get_ref() {
         RawScale::Uniform(k) => DVec3::splat(k),
         RawScale::Axes(a) => DVec3::from(a),
@@ -645,7 +645,7 @@ fn scale_of(ctx: &Ctx<'_>, s: &Spanned<RawScale>, element: &str) -> Result<DVec3
 /// Applies scale, then rotation (about x, then y, then z), then translation, and keeps faces
 /// counter-clockwise when the scale mirrors the object.
 fn transform(
-    ctx: &Ctx<'_>,
+    ctx: &FileContext<'_>,
     obj: &RawObject,
     element: &str,
     mesh: &mut Mesh,
@@ -705,7 +705,7 @@ fn transform(
 /// For closed solids: every edge traversed once in each direction and positive volume. Returns
 /// whether the mesh is a closed, outward solid.
 pub(super) fn check_winding(
-    ctx: &Ctx<'_>,
+    ctx: &FileContext<'_>,
     mesh: &Mesh,
     element: &str,
     span: Option<Range<usize>>,

@@ -147,9 +147,8 @@ pub(super) fn newell_normal(pts: &[DVec3]) -> DVec3 {
 /// Largest distance between two vertices (bounding-box diagonal for very large polygons).
 pub(super) fn diameter(pts: &[DVec3]) -> f64 {
     if pts.len() > EXACT_DIAMETER_MAX {
-        let lo = pts.iter().copied().fold(DVec3::splat(f64::INFINITY), DVec3::min);
-        let hi = pts.iter().copied().fold(DVec3::splat(f64::NEG_INFINITY), DVec3::max);
-        return (hi - lo).length();
+        let b = crate::geometry::Aabb::of_points(pts);
+        return (b.hi - b.lo).length();
     }
     let mut d2: f64 = 0.0;
     for (i, a) in pts.iter().enumerate() {
