@@ -4,6 +4,7 @@
 use crate::geometry::Aabb;
 use crate::scene::Scene;
 use glam::{DVec3, Vec3};
+use std::ops::ControlFlow;
 
 /// Number of SAH bins per axis.
 const BINS: usize = 16;
@@ -63,6 +64,38 @@ impl Bvh {
             bvh.build_node(&mut items[..n], 1);
         }
         bvh
+    }
+
+    /// Walks the hierarchy on the CPU, in the GPU's layout and stored order (left child first):
+    /// `enter(node)` decides whether to descend into a node's box, `visit(face)` is called for
+    /// each face of an entered leaf and may stop the walk with `Break`. The one CPU walk of the
+    /// flattened nodes, for queries that are not rays (the occluder lists' shadow pyramids).
+    pub fn walk(
+        &self,
+        mut enter: impl FnMut(&BvhNode) -> bool,
+        mut visit: impl FnMut(u32) -> ControlFlow<()>,
+    ) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            let n = &self.nodes[i];
+            if !enter(n) {
+                continue;
+            }
+            if n.count == 0 {
+                stack.push(n.right_or_first as usize);
+                stack.push(i + 1);
+                continue;
+            }
+            let first = n.right_or_first as usize;
+            for &f in &self.order[first..first + n.count as usize] {
+                if visit(f).is_break() {
+                    return;
+                }
+            }
+        }
     }
 
     fn build_node(&mut self, items: &mut [Item], depth: u32) {

@@ -24,6 +24,7 @@ use crate::trace::{intersect_face, Ray};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::ops::ControlFlow;
 
 /// `count` of a pair whose pixels walk the BVH instead of testing a list.
 pub const WALK_BVH: u32 = u32::MAX;
@@ -225,32 +226,22 @@ fn candidates(
     cap: usize,
 ) -> Option<Vec<u32>> {
     let mut found = Vec::new();
-    if bvh.nodes.is_empty() {
-        return Some(found);
-    }
-    let mut stack = vec![0usize];
-    while let Some(i) = stack.pop() {
-        let n = &bvh.nodes[i];
-        if !beam.meets_box(n.lo.as_dvec3() + origin, n.hi.as_dvec3() + origin) {
-            continue;
-        }
-        if n.count == 0 {
-            stack.push(n.right_or_first as usize);
-            stack.push(i + 1);
-            continue;
-        }
-        let first = n.right_or_first as usize;
-        for &f in &bvh.order[first..first + n.count as usize] {
+    let mut over = false;
+    bvh.walk(
+        |n| beam.meets_box(n.lo.as_dvec3() + origin, n.hi.as_dvec3() + origin),
+        |f| {
             let face = &scene.faces[f as usize];
             if f != from && !skipped_exit(face, beam, exits) && beam.may_meet(face) {
                 if found.len() == cap {
-                    return None;
+                    over = true;
+                    return ControlFlow::Break(());
                 }
                 found.push(f);
             }
-        }
-    }
-    Some(found)
+            ControlFlow::Continue(())
+        },
+    );
+    (!over).then_some(found)
 }
 
 /// The blockers of `beam` among `found` (all that may block it): the list, likeliest first, or

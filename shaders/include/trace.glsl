@@ -31,10 +31,14 @@ vec3 safe_inverse(vec3 d) {
     return 1.0 / s;
 }
 
-// Nearest front-facing face along (o, d), ignoring `exclude`; NO_FACE on a miss.
-uint nearest_hit(vec3 o, vec3 d, uint exclude, out float t_hit) {
+// The one BVH walk of both ray queries, ignoring face `exclude`. With any_hit: the first face
+// found that blocks the open segment (eps, 1 - eps) of o + t * d (two-sided: solids block both
+// ways), children in stored order. Without: the nearest front-facing hit below best_t, the
+// nearer child first so that best_t shrinks early and culls the farther one, exact ties to the
+// lowest face id. NO_FACE when there is none. Every call passes a constant any_hit, so each
+// inlined copy keeps only its own branch.
+uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float best_t) {
     vec3 inv_d = safe_inverse(d);
-    float best_t = 3.0e38;
     uint best = NO_FACE;
     uint stack[STACK_SIZE];
     int sp = 0;
@@ -43,8 +47,7 @@ uint nearest_hit(vec3 o, vec3 d, uint exclude, out float t_hit) {
         BvhNode n = nodes[node];
         if (box_hit(n, o, inv_d, best_t)) {
             if (n.count >= INNER_NODE) {
-                // The nearer child first, so that best_t shrinks early and culls the farther one.
-                bool right_first = d[n.count & 3u] < 0.0;
+                bool right_first = !any_hit && d[n.count & 3u] < 0.0;
                 uint left = node + 1u;
                 if (sp < STACK_SIZE) {
                     stack[sp++] = right_first ? left : n.right_or_first;
@@ -58,10 +61,14 @@ uint nearest_hit(vec3 o, vec3 d, uint exclude, out float t_hit) {
                     continue;
                 }
                 Face face = faces[f];
-                float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, true);
-                // Exact ties (coplanar overlapping faces) go to the lowest face id, as in the
-                // segmentation and the CPU twin, whatever the BVH order.
-                if (t > 0.0 && (t < best_t || (t == best_t && f < best))) {
+                float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, !any_hit);
+                if (any_hit) {
+                    if (t > eps && t < 1.0 - eps) {
+                        return f;
+                    }
+                } else if (t > 0.0 && (t < best_t || (t == best_t && f < best))) {
+                    // Exact ties (coplanar overlapping faces) go to the lowest face id, as in
+                    // the segmentation and the CPU twin, whatever the BVH order.
                     best_t = t;
                     best = f;
                 }
@@ -72,45 +79,21 @@ uint nearest_hit(vec3 o, vec3 d, uint exclude, out float t_hit) {
         }
         node = stack[--sp];
     }
-    t_hit = best_t;
     return best;
+}
+
+// Nearest front-facing face along (o, d), ignoring `exclude`; NO_FACE on a miss.
+uint nearest_hit(vec3 o, vec3 d, uint exclude, out float t_hit) {
+    float best_t = 3.0e38;
+    uint f = bvh_walk(o, d, exclude, false, 0.0, best_t);
+    t_hit = best_t;
+    return f;
 }
 
 // Whether any face but `from` blocks the segment p -> p + l (two-sided: solids block both ways).
 bool occluded(vec3 p, vec3 l, uint from) {
-    vec3 inv_d = safe_inverse(l);
-    float eps = frame.shadow_eps;
-    uint stack[STACK_SIZE];
-    int sp = 0;
-    uint node = 0u;
-    while (true) {
-        BvhNode n = nodes[node];
-        if (box_hit(n, p, inv_d, 1.0)) {
-            if (n.count >= INNER_NODE) {
-                if (sp < STACK_SIZE) {
-                    stack[sp++] = n.right_or_first;
-                }
-                node = node + 1u;
-                continue;
-            }
-            for (uint k = 0u; k < n.count; ++k) {
-                uint f = face_order[n.right_or_first + k];
-                if (f == from) {
-                    continue;
-                }
-                Face face = faces[f];
-                float t = intersect_face(p, l, face.first_vertex, face.vertex_count, face.plane, false);
-                if (t > eps && t < 1.0 - eps) {
-                    return true;
-                }
-            }
-        }
-        if (sp == 0) {
-            break;
-        }
-        node = stack[--sp];
-    }
-    return false;
+    float t_max = 1.0;
+    return bvh_walk(p, l, from, true, frame.shadow_eps, t_max) != NO_FACE;
 }
 
 // The shadow test of shade_local: the BVH any-hit walk, one ray. An includer may define
