@@ -15,6 +15,7 @@ use crate::closed_form;
 use crate::gpu::{Binding, Buffer, Gpu, Pass, SpecValue};
 use crate::occluders::{self, OccluderLists};
 use crate::scene::{Effects, Scene};
+use crate::segment::tables::GpuTables;
 use crate::segment::RegionTree;
 use std::time::Instant;
 
@@ -165,6 +166,94 @@ impl ExactRoute {
     }
 }
 
+/// The buffers that every pass of one exact render shares: the frame block, the image (colours,
+/// leaf slots, shadow masks) and the ray counters.
+struct Targets {
+    frame: Buffer,
+    piece_ids: Buffer,
+    unused: Buffer,
+    colors: Buffer,
+    ids: Buffer,
+    masks: Buffer,
+    counters: Buffer,
+    traced_counters: Buffer,
+}
+
+impl Targets {
+    /// Allocates them for `ctx`'s size (piece ids only on the per-pixel route).
+    fn new(ctx: &FrameContext<'_>, closed: bool) -> Result<Self, RenderError> {
+        let (gpu, pixels) = (ctx.gpu, ctx.pixels());
+        Ok(Targets {
+            frame: ctx.upload_frame()?,
+            piece_ids: gpu.buffer("piece ids", if closed { 0 } else { 4 * pixels })?,
+            unused: gpu.buffer("unused", 0)?,
+            colors: gpu.buffer("colors", 16 * pixels)?,
+            ids: gpu.buffer("ids", 4 * pixels)?,
+            masks: gpu.buffer("shadow masks", 4 * pixels)?,
+            counters: GpuCounters::buffer(gpu, "counters")?,
+            traced_counters: GpuCounters::buffer(gpu, "traced counters")?,
+        })
+    }
+
+    /// The bindings of a shading pass (shade_exact, shade_spans, aa_boundary): the scene, the
+    /// pass's own buffers, the shared image and counters, and the occluder tables.
+    fn bind<'a>(
+        &'a self,
+        gscene: &'a GpuScene,
+        occluders: &'a GpuOccluders,
+        own: &[Binding<'a>],
+    ) -> Vec<Binding<'a>> {
+        let shared = [
+            ("Colors", &self.colors),
+            ("Ids", &self.ids),
+            ("Masks", &self.masks),
+            ("Counters", &self.counters),
+        ];
+        let rest: Vec<Binding<'a>> = own.iter().copied().chain(shared).chain(occluders.bindings()).collect();
+        gscene.bind(&self.frame, &rest)
+    }
+}
+
+/// The closed-form route's work lists: which pieces its span pass leaves out (`skip`), which
+/// the walk pass shades (those, and the leaves the closed form cannot shade), and the span jobs.
+struct ClosedFormPlan {
+    skip: Vec<u32>,
+    walk_pieces: Vec<u32>,
+    jobs: Vec<[u32; 2]>,
+    chunk: u32,
+}
+
+impl ClosedFormPlan {
+    /// On the per-pixel route (`forms` is `None`) nothing is skipped, there are no span jobs,
+    /// and the walk pass shades the pieces with a shadow test left to the BVH.
+    fn new(
+        ctx: &FrameContext<'_>,
+        tables: &GpuTables,
+        occluders: &GpuOccluders,
+        forms: Option<&GpuForms>,
+    ) -> Self {
+        let chunk = cf_chunk(!occluders.lists.pairs.is_empty());
+        let walk_pieces = occluders.lists.walk_pieces.clone();
+        let Some(forms) = forms else {
+            return ClosedFormPlan { skip: Vec::new(), walk_pieces, jobs: Vec::new(), chunk };
+        };
+        let mut skip = vec![0u32; tables.pieces.len()];
+        for &p in &walk_pieces {
+            skip[p as usize] = 1;
+        }
+        let mut fallback = vec![false; tables.leaves.len()];
+        for &slot in &forms.forms.fallback {
+            fallback[slot as usize] = true;
+        }
+        let walk_pieces = (0..tables.pieces.len() as u32)
+            .filter(|&p| skip[p as usize] != 0 || fallback[tables.pieces[p as usize].leaf as usize])
+            .collect();
+        let all: Vec<u32> = (0..tables.pieces.len() as u32).collect();
+        let jobs = chunk_jobs_of(&tables.pieces, &all, ctx.width, ctx.height, chunk);
+        ClosedFormPlan { skip, walk_pieces, jobs, chunk }
+    }
+}
+
 /// Shades every pixel along its leaf's path; with `aa = Some(n)`, supersamples edge pixels n x n.
 ///
 /// With `forms` (see [`takes_closed_form`]) it takes the closed-form route: one span pass
@@ -182,80 +271,48 @@ pub fn render_exact(
 ) -> Result<Shaded, RenderError> {
     let FrameContext { gpu, gscene, scene, effects, width, height } = *ctx;
     check_size(gpu, width, height, 16)?;
-    let pixels = ctx.pixels();
     let closed = forms.is_some();
     let tables = &regions.tables;
-    let frame = ctx.upload_frame()?;
-    let piece_ids = gpu.buffer("piece ids", if closed { 0 } else { 4 * pixels })?;
-    let unused = gpu.buffer("unused", 0)?;
-    let colors = gpu.buffer("colors", 16 * pixels)?;
-    let ids = gpu.buffer("ids", 4 * pixels)?;
-    let masks = gpu.buffer("shadow masks", 4 * pixels)?;
-    let counters = GpuCounters::buffer(gpu, "counters")?;
+    let t = Targets::new(ctx, closed)?;
     let spec = spec_constants(scene, effects);
     let mut shade_spec = spec.clone();
     shade_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
 
     // The per-pixel route: span pass (piece ids), then shade_exact.
     let span = if closed { None } else { Some(SpanPass::new(gpu, regions, width, height, false, true)?) };
-    let span_buffers = span.as_ref().map(|s| s.buffers(regions, &piece_ids, &unused));
+    let span_buffers = span.as_ref().map(|s| s.buffers(regions, &t.piece_ids, &t.unused));
     let exact = if closed { None } else { Some(gpu.pipeline("shade_exact", &shade_spec)?) };
-    let exact_buffers = gscene.bind(
-        &frame,
+    let exact_buffers = t.bind(
+        gscene,
+        occluders,
         &[
             ("Pieces", &regions.pieces),
             ("Leaves", &regions.leaves),
             ("Paths", &regions.paths),
-            ("PieceIds", &piece_ids),
-            ("Colors", &colors),
-            ("Ids", &ids),
-            ("Masks", &masks),
-            ("Counters", &counters),
-        ]
-        .into_iter()
-        .chain(occluders.bindings())
-        .collect::<Vec<_>>(),
+            ("PieceIds", &t.piece_ids),
+        ],
     );
 
     // The closed-form route: one span pass that writes ids and shades; pieces it leaves out go to
     // the walk pass with those of a shadow test left to the BVH.
-    let mut skip = vec![0u32; if closed { tables.pieces.len() } else { 0 }];
-    let mut walk_pieces = occluders.lists.walk_pieces.clone();
-    if closed {
-        for &p in &walk_pieces {
-            skip[p as usize] = 1;
-        }
-        let mut fallback = vec![false; tables.leaves.len()];
-        for &slot in forms.map_or(&[][..], |f| &f.forms.fallback[..]) {
-            fallback[slot as usize] = true;
-        }
-        walk_pieces = (0..tables.pieces.len() as u32)
-            .filter(|&p| skip[p as usize] != 0 || fallback[tables.pieces[p as usize].leaf as usize])
-            .collect();
-    }
-    let chunk = cf_chunk(!occluders.lists.pairs.is_empty());
-    let jobs = if closed {
-        let all: Vec<u32> = (0..tables.pieces.len() as u32).collect();
-        chunk_jobs_of(&tables.pieces, &all, width, height, chunk)
-    } else {
-        Vec::new()
-    };
-    let push_spans = [jobs.len() as u32, JOBS_PER_ROW];
-    let jobs_buffer = gpu.upload("closed-form jobs", &jobs)?;
-    let piece_skip = gpu.upload("piece skip", &skip)?;
+    let plan = ClosedFormPlan::new(ctx, tables, occluders, forms);
+    let push_spans = [plan.jobs.len() as u32, JOBS_PER_ROW];
+    let jobs_buffer = gpu.upload("closed-form jobs", &plan.jobs)?;
+    let piece_skip = gpu.upload("piece skip", &plan.skip)?;
     let empty = gpu.buffer("no forms", 0)?;
     let (leaf_forms, form_data) = forms.map_or((&empty, &empty), |f| (&f.leaves, &f.data));
     let spans = if closed {
         let mut spec = shade_spec.clone();
         let levels = effects.level.clamp(1, closed_form::MAX_LEVELS as u32);
         spec.push((SPEC_CF_LEVELS, SpecValue::U32(levels)));
-        spec.push((SPEC_CF_CHUNK, SpecValue::U32(chunk)));
+        spec.push((SPEC_CF_CHUNK, SpecValue::U32(plan.chunk)));
         Some(gpu.pipeline("shade_spans", &spec)?)
     } else {
         None
     };
-    let spans_buffers = gscene.bind(
-        &frame,
+    let spans_buffers = t.bind(
+        gscene,
+        occluders,
         &[
             ("Lines", &regions.lines),
             ("Pieces", &regions.pieces),
@@ -264,23 +321,43 @@ pub fn render_exact(
             ("LeafForms", leaf_forms),
             ("Forms", form_data),
             ("PieceSkip", &piece_skip),
-            ("Colors", &colors),
-            ("Ids", &ids),
-            ("Counters", &counters),
-            ("Masks", &masks),
-        ]
-        .into_iter()
-        .chain(occluders.bindings())
-        .collect::<Vec<_>>(),
+        ],
     );
 
-    let walk = WalkPass::new(gpu, scene, effects, tables, &walk_pieces, (width, height), false)?;
-    let walk_buffers = walk.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &counters));
+    let walk = WalkPass::new(gpu, scene, effects, tables, &plan.walk_pieces, (width, height), false)?;
+    let walk_buffers =
+        walk.as_ref().map(|w| w.buffers(gscene, &t.frame, regions, &t.colors, &t.masks, &t.counters));
     let traced = traced_pieces(tables);
-    let traced_counters = GpuCounters::buffer(gpu, "traced counters")?;
     let tracer = WalkPass::new(gpu, scene, effects, tables, &traced, (width, height), true)?;
-    let tracer_buffers =
-        tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
+    let tracer_buffers = tracer
+        .as_ref()
+        .map(|w| w.buffers(gscene, &t.frame, regions, &t.colors, &t.masks, &t.traced_counters));
+
+    // exact-aa: supersampling of edge pixels, in bands where a sample may walk the BVH.
+    let mut aa_spec = spec.clone();
+    aa_spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(!traced.is_empty())));
+    let aa_pipeline = match aa {
+        Some(_) => Some(gpu.pipeline("aa_boundary", &aa_spec)?),
+        None => None,
+    };
+    let n = aa.unwrap_or(1).max(1);
+    let rows = if traced.is_empty() { n } else { (SAMPLES_PER_BAND / n).max(1) };
+    let push_aa: Vec<[u32; 4]> =
+        (0..n).step_by(rows as usize).map(|first| [tables.root, n, first, rows]).collect();
+    let partial = gpu.buffer("aa partial sums", if rows < n { 16 * ctx.pixels() } else { 0 })?;
+    let aa_buffers = t.bind(
+        gscene,
+        occluders,
+        &[
+            ("Lines", &regions.lines),
+            ("Nodes", &regions.nodes),
+            ("Pieces", &regions.pieces),
+            ("Leaves", &regions.leaves),
+            ("Paths", &regions.paths),
+            ("Partial", &partial),
+        ],
+    );
+
     let mut passes = Vec::new();
     if let (Some(span), Some(b), Some(exact)) = (&span, &span_buffers, &exact) {
         passes.push(span.pass(b));
@@ -306,58 +383,38 @@ pub fn render_exact(
             passes.push(w.pass(b));
         }
     }
-    let mut aa_spec = spec.clone();
-    aa_spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(!traced.is_empty())));
-    let aa_pipeline = match aa {
-        Some(_) => Some(gpu.pipeline("aa_boundary", &aa_spec)?),
-        None => None,
-    };
-    let n = aa.unwrap_or(1).max(1);
-    // With traced leaves a sample may walk the BVH: bands, as the reference's (see aa_boundary).
-    let rows = if traced.is_empty() { n } else { (SAMPLES_PER_BAND / n).max(1) };
-    let push_aa: Vec<[u32; 4]> =
-        (0..n).step_by(rows as usize).map(|first| [regions.tables.root, n, first, rows]).collect();
-    let partial = gpu.buffer("aa partial sums", if rows < n { 16 * pixels } else { 0 })?;
-    let aa_buffers = gscene.bind(
-        &frame,
-        &[
-            ("Lines", &regions.lines),
-            ("Nodes", &regions.nodes),
-            ("Pieces", &regions.pieces),
-            ("Leaves", &regions.leaves),
-            ("Paths", &regions.paths),
-            ("Ids", &ids),
-            ("Masks", &masks),
-            ("Colors", &colors),
-            ("Counters", &counters),
-            ("Partial", &partial),
-        ]
-        .into_iter()
-        .chain(occluders.bindings())
-        .collect::<Vec<_>>(),
-    );
-    if let Some(p) = &aa_pipeline {
-        for push in &push_aa {
-            passes.push(Pass {
-                name: "aa_boundary",
-                pipeline: p,
-                buffers: &aa_buffers,
-                push: bytemuck::cast_slice(push),
-                threads: [width, height, 1],
-            });
-        }
+    for push in aa_pipeline.iter().flat_map(|p| push_aa.iter().map(move |push| (p, push))) {
+        passes.push(Pass {
+            name: "aa_boundary",
+            pipeline: push.0,
+            buffers: &aa_buffers,
+            push: bytemuck::cast_slice(push.1),
+            threads: [width, height, 1],
+        });
     }
     let timings = gpu.run(&passes)?;
-    let c = GpuCounters::read(&counters);
+    Ok(read_back(&t, tables, !traced.is_empty(), ctx.pixels(), n, timings))
+}
+
+/// The image and ray counts of an exact render, once its passes have run.
+fn read_back(
+    t: &Targets,
+    tables: &GpuTables,
+    has_traced: bool,
+    pixels: u64,
+    n: u32,
+    passes: Vec<crate::gpu::PassTiming>,
+) -> Shaded {
+    let c = GpuCounters::read(&t.counters);
     let supersampled = u64::from(c.supersampled);
-    let colors: Vec<[f32; 4]> = colors.read();
-    let ids: Vec<u32> = ids.read();
-    let traced = if traced.is_empty() {
-        RayCounts::default()
+    let colors: Vec<[f32; 4]> = t.colors.read();
+    let ids: Vec<u32> = t.ids.read();
+    let traced = if has_traced {
+        traced_rays(tables, &ids[..pixels as usize], &GpuCounters::read(&t.traced_counters))
     } else {
-        traced_rays(tables, &ids[..pixels as usize], &GpuCounters::read(&traced_counters))
+        RayCounts::default()
     };
-    Ok(Shaded {
+    Shaded {
         colors: colors[..pixels as usize].to_vec(),
         ids: ids[..pixels as usize].to_vec(),
         supersampled,
@@ -367,7 +424,7 @@ pub fn render_exact(
             shadow: u64::from(c.shadow) + traced.shadow,
         },
         traced,
-        passes: timings,
+        passes,
         ..Shaded::default()
-    })
+    }
 }
