@@ -1,4 +1,7 @@
-//! The only module that touches Vulkan (`ash`).
+//! The only module that touches Vulkan (`ash`): `instance.rs` (instance, validation messages),
+//! `device.rs` (which device, what it can do), `context.rs` (the `Gpu`: device, queue, pools,
+//! pipeline cache), `submit.rs` (running passes), `buffer.rs`, `pipeline.rs`, `shader.rs`
+//! (naga's reflection of the SPIR-V).
 //!
 //! Design choices:
 //! - Compute only, one queue, one submission per batch of passes, waited on with a fence: the
@@ -14,10 +17,12 @@
 
 mod buffer;
 mod context;
+mod device;
 mod error;
 mod instance;
 mod pipeline;
 pub mod shader;
+mod submit;
 
 pub use buffer::Buffer;
 pub use context::{Binding, DeviceInfo, Gpu, GpuOptions, Pass, PassTiming};
