@@ -145,117 +145,9 @@ pub(super) fn build(
     }
     let material = material.expect("only gltf objects go without a material");
     let mut mesh = match kind {
-        "box" => {
-            let min = require(ctx, &obj.min, "min", kind, element, obj)?;
-            let max = require(ctx, &obj.max, "max", kind, element, obj)?;
-            let (lo, hi) = (DVec3::from(*min.get_ref()), DVec3::from(*max.get_ref()));
-            if !(lo.cmplt(hi).all()) {
-                return Err(ctx.err(
-                    SceneErrorKind::OutOfRange,
-                    element,
-                    Some(max.span()),
-                    format!("box `max` {hi} must exceed `min` {lo} in every coordinate"),
-                ));
-            }
-            let mut mats = [material; 6];
-            if let Some(fm) = &obj.face_materials {
-                for (key, name) in fm.get_ref() {
-                    let Some(k) = BOX_LABELS.iter().position(|l| l == key.get_ref()) else {
-                        return Err(ctx.err(
-                            SceneErrorKind::UnknownKey,
-                            element,
-                            Some(key.span()),
-                            format!(
-                                "unknown box face `{}` in `face_materials`, expected one of {}",
-                                key.get_ref(),
-                                BOX_LABELS.join(" ")
-                            ),
-                        ));
-                    };
-                    mats[k] = ctx.material(name, element)?;
-                }
-            }
-            box_mesh(lo, hi, mats)
-        }
-        "quad" => {
-            let verts = require(ctx, &obj.vertices, "vertices", kind, element, obj)?;
-            if verts.get_ref().len() < 3 {
-                return Err(ctx.err(
-                    SceneErrorKind::BadIndex,
-                    element,
-                    Some(verts.span()),
-                    format!("a quad needs at least 3 vertices, {} given", verts.get_ref().len()),
-                ));
-            }
-            let vertices: Vec<DVec3> = verts.get_ref().iter().map(|v| DVec3::from(*v.get_ref())).collect();
-            let idx = (0..vertices.len()).collect();
-            Mesh {
-                vertices,
-                faces: vec![MeshFace { idx, material, label: Label::Index(0), span: Some(verts.span()) }],
-                closure: Closure::Open,
-                own_materials: Vec::new(),
-            }
-        }
-        "plate" => {
-            let size = require(ctx, &obj.size, "size", kind, element, obj)?;
-            let [w, d] = size.get_ref().0;
-            if !(w > 0.0 && d > 0.0) {
-                return Err(ctx.err(
-                    SceneErrorKind::OutOfRange,
-                    element,
-                    Some(size.span()),
-                    format!("plate `size` [{w}, {d}] must be positive"),
-                ));
-            }
-            let (hw, hd) = (0.5 * w, 0.5 * d);
-            match &obj.thickness {
-                Some(t) => {
-                    let t_val = *t.get_ref();
-                    if t_val <= 0.0 {
-                        return Err(ctx.err(
-                            SceneErrorKind::OutOfRange,
-                            element,
-                            Some(t.span()),
-                            format!("plate `thickness` = {t_val} must be > 0"),
-                        ));
-                    }
-                    let side = match &obj.side_material {
-                        Some(s) => ctx.material(s, element)?,
-                        None => material,
-                    };
-                    let mut mats = [side; 6];
-                    mats[2] = material;
-                    box_mesh(DVec3::new(-hw, -t_val, -hd), DVec3::new(hw, 0.0, hd), mats)
-                }
-                None => {
-                    if let Some(s) = &obj.side_material {
-                        return Err(ctx.err(
-                            SceneErrorKind::UnknownKey,
-                            element,
-                            Some(s.span()),
-                            "`side_material` needs `thickness`: a plate without thickness has one face",
-                        ));
-                    }
-                    let vertices = vec![
-                        DVec3::new(-hw, 0.0, -hd),
-                        DVec3::new(-hw, 0.0, hd),
-                        DVec3::new(hw, 0.0, hd),
-                        DVec3::new(hw, 0.0, -hd),
-                    ];
-                    Mesh {
-                        vertices,
-                        faces: vec![MeshFace {
-                            idx: vec![0, 1, 2, 3],
-                            material,
-                            label: Label::Text("+y".into()),
-                            span: None,
-                        }],
-                        closure: Closure::Open,
-                        own_materials: Vec::new(),
-                    }
-                }
-            }
-        }
+        "box" => box_object(ctx, obj, kind, element, material)?,
+        "quad" => quad_object(ctx, obj, kind, element, material)?,
+        "plate" => plate_object(ctx, obj, kind, element, material)?,
         "prism" => prism(ctx, obj, kind, element, material)?,
         "polyhedron" => polyhedron(ctx, obj, kind, element, material)?,
         "mesh" => obj_mesh(ctx, obj, kind, element, material)?,
@@ -263,6 +155,141 @@ pub(super) fn build(
     };
     transform(ctx, obj, element, &mut mesh, None)?;
     Ok((mesh, None))
+}
+
+/// A `box` object: six faces, `face_materials` by face label.
+fn box_object(
+    ctx: &FileContext<'_>,
+    obj: &RawObject,
+    kind: &str,
+    element: &str,
+    material: usize,
+) -> Result<Mesh, SceneError> {
+    let min = require(ctx, &obj.min, "min", kind, element, obj)?;
+    let max = require(ctx, &obj.max, "max", kind, element, obj)?;
+    let (lo, hi) = (DVec3::from(*min.get_ref()), DVec3::from(*max.get_ref()));
+    if !(lo.cmplt(hi).all()) {
+        return Err(ctx.err(
+            SceneErrorKind::OutOfRange,
+            element,
+            Some(max.span()),
+            format!("box `max` {hi} must exceed `min` {lo} in every coordinate"),
+        ));
+    }
+    let mut mats = [material; 6];
+    if let Some(fm) = &obj.face_materials {
+        for (key, name) in fm.get_ref() {
+            let Some(k) = BOX_LABELS.iter().position(|l| l == key.get_ref()) else {
+                return Err(ctx.err(
+                    SceneErrorKind::UnknownKey,
+                    element,
+                    Some(key.span()),
+                    format!(
+                        "unknown box face `{}` in `face_materials`, expected one of {}",
+                        key.get_ref(),
+                        BOX_LABELS.join(" ")
+                    ),
+                ));
+            };
+            mats[k] = ctx.material(name, element)?;
+        }
+    }
+    Ok(box_mesh(lo, hi, mats))
+}
+
+/// A `quad` object: one convex polygon.
+fn quad_object(
+    ctx: &FileContext<'_>,
+    obj: &RawObject,
+    kind: &str,
+    element: &str,
+    material: usize,
+) -> Result<Mesh, SceneError> {
+    let verts = require(ctx, &obj.vertices, "vertices", kind, element, obj)?;
+    if verts.get_ref().len() < 3 {
+        return Err(ctx.err(
+            SceneErrorKind::BadIndex,
+            element,
+            Some(verts.span()),
+            format!("a quad needs at least 3 vertices, {} given", verts.get_ref().len()),
+        ));
+    }
+    let vertices: Vec<DVec3> = verts.get_ref().iter().map(|v| DVec3::from(*v.get_ref())).collect();
+    let idx = (0..vertices.len()).collect();
+    Ok(Mesh {
+        vertices,
+        faces: vec![MeshFace { idx, material, label: Label::Index(0), span: Some(verts.span()) }],
+        closure: Closure::Open,
+        own_materials: Vec::new(),
+    })
+}
+
+/// A `plate` object: one face, or a thin box with `thickness`.
+fn plate_object(
+    ctx: &FileContext<'_>,
+    obj: &RawObject,
+    kind: &str,
+    element: &str,
+    material: usize,
+) -> Result<Mesh, SceneError> {
+    let size = require(ctx, &obj.size, "size", kind, element, obj)?;
+    let [w, d] = size.get_ref().0;
+    if !(w > 0.0 && d > 0.0) {
+        return Err(ctx.err(
+            SceneErrorKind::OutOfRange,
+            element,
+            Some(size.span()),
+            format!("plate `size` [{w}, {d}] must be positive"),
+        ));
+    }
+    let (hw, hd) = (0.5 * w, 0.5 * d);
+    Ok(match &obj.thickness {
+        Some(t) => {
+            let t_val = *t.get_ref();
+            if t_val <= 0.0 {
+                return Err(ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    element,
+                    Some(t.span()),
+                    format!("plate `thickness` = {t_val} must be > 0"),
+                ));
+            }
+            let side = match &obj.side_material {
+                Some(s) => ctx.material(s, element)?,
+                None => material,
+            };
+            let mut mats = [side; 6];
+            mats[2] = material;
+            box_mesh(DVec3::new(-hw, -t_val, -hd), DVec3::new(hw, 0.0, hd), mats)
+        }
+        None => {
+            if let Some(s) = &obj.side_material {
+                return Err(ctx.err(
+                    SceneErrorKind::UnknownKey,
+                    element,
+                    Some(s.span()),
+                    "`side_material` needs `thickness`: a plate without thickness has one face",
+                ));
+            }
+            let vertices = vec![
+                DVec3::new(-hw, 0.0, -hd),
+                DVec3::new(-hw, 0.0, hd),
+                DVec3::new(hw, 0.0, hd),
+                DVec3::new(hw, 0.0, -hd),
+            ];
+            Mesh {
+                vertices,
+                faces: vec![MeshFace {
+                    idx: vec![0, 1, 2, 3],
+                    material,
+                    label: Label::Text("+y".into()),
+                    span: None,
+                }],
+                closure: Closure::Open,
+                own_materials: Vec::new(),
+            }
+        }
+    })
 }
 
 /// The value of a required key, or a MissingKey error pointing at the object's `type`.
