@@ -42,7 +42,6 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
     let tol = REL_TOL_3D * scene.extent();
     let view = scene.camera.view(params.aspect);
     let mut cuts = Cuts::new(params.area_threshold * super::SCREEN_AREA);
-    let floor = params.min_piece_area * super::SCREEN_AREA;
     let mut built = Built {
         scene,
         params: &params,
@@ -57,6 +56,17 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         if tasks.is_empty() {
             break;
         }
+        tasks = built.level(bsp, &mut cuts, tasks, level);
+    }
+    built.into_tree(cuts, t0)
+}
+
+impl<'a> Built<'a> {
+    /// Segments one level: every task's beam through its open pieces, then the interior points
+    /// of the regions made; returns the next level's tasks.
+    fn level(&mut self, bsp: &WorldBsp, cuts: &mut Cuts, tasks: Vec<Task>, level: u32) -> Vec<Task> {
+        let (scene, params) = (self.scene, self.params);
+        let floor = params.min_piece_area * super::SCREEN_AREA;
         let tl = Instant::now();
         let (mut n_regions, mut n_pieces) = (0, 0);
         let mut next = Vec::new();
@@ -65,34 +75,23 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         let batch = if bsp.fragments.len() >= params.parallel_from { BATCH_STEPS } else { 1 };
         let mut todo = tasks.into_iter().peekable();
         while todo.peek().is_some() {
-            if cuts.pieces.len() > params.max_pieces || cuts.bytes + built.region_bytes > params.max_bytes {
+            if cuts.pieces.len() > params.max_pieces || cuts.bytes + self.region_bytes > params.max_bytes {
                 // The bound on memory: the level's remaining mirror regions stay leaves (their
                 // paths end in the mirror at this depth).
-                built.stats.truncated.get_or_insert_with(|| {
-                    format!(
-                        "stopped at level {} (of {}): {} pieces holding {} MiB made, past the limit of \
-                         {} pieces or {} MiB; mirror regions from level {} on may be leaves",
-                        level,
-                        params.max_level,
-                        cuts.pieces.len(),
-                        (cuts.bytes + built.region_bytes) >> 20,
-                        params.max_pieces,
-                        params.max_bytes >> 20,
-                        level - 1
-                    )
-                });
+                let note = self.truncation_note(cuts, level);
+                self.stats.truncated.get_or_insert(note);
                 break;
             }
             let mut chunk: Vec<Task> = todo.by_ref().take(batch).collect();
             let claims = if batch == 1 {
                 let open = std::mem::take(&mut chunk[0].open);
-                vec![visible(scene, bsp, &chunk[0].beam, &mut cuts, open, floor)]
+                vec![visible(scene, bsp, &chunk[0].beam, cuts, open, floor)]
             } else {
                 let beams: Vec<(&Beam, &[usize])> = chunk.iter().map(|t| (&t.beam, &t.open[..])).collect();
-                visible_all(scene, bsp, &beams, &mut cuts, floor)
+                visible_all(scene, bsp, &beams, cuts, floor)
             };
             for (task, claims) in chunk.into_iter().zip(claims) {
-                let (r, p) = built.record(&cuts, level, task, claims, &mut next);
+                let (r, p) = self.record(cuts, level, task, claims, &mut next);
                 n_regions += r;
                 n_pieces += p;
             }
@@ -100,68 +99,89 @@ pub(crate) fn build(scene: &Scene, bsp: &WorldBsp, params: &SegmentParams) -> Re
         // The level's interior points, in parallel: the regions of one level hold disjoint
         // pieces, which no later task of the level cuts (a task cuts only its parent's pieces),
         // and the next level has not started.
-        let made = built.regions.len() - n_regions..built.regions.len();
+        let made = self.regions.len() - n_regions..self.regions.len();
         let points: Vec<(DVec2, bool)> =
-            made.clone().into_par_iter().map(|r| interior_point(&cuts, &built.region_pieces[r])).collect();
+            made.clone().into_par_iter().map(|r| interior_point(cuts, &self.region_pieces[r])).collect();
         for (r, (interior, confirmed)) in made.zip(points) {
-            built.regions[r].interior = interior;
-            built.stats.unconfirmed_interiors += usize::from(!confirmed);
+            self.regions[r].interior = interior;
+            self.stats.unconfirmed_interiors += usize::from(!confirmed);
         }
-        let stats = &mut built.stats;
+        let stats = &mut self.stats;
         stats.regions_per_level.push(n_regions);
         stats.pieces_per_level.push(n_pieces);
         stats.ms_per_level.push(tl.elapsed().as_secs_f64() * 1e3);
         if n_regions > 0 {
             stats.max_level_reached = level;
         }
-        tasks = next;
+        next
     }
 
-    let Built { mut regions, region_pieces, region_bytes, mut stats, .. } = built;
-    // Leaf pieces, numbered leaf region by leaf region; the BSP's leaf references follow.
-    let mut leaves = Vec::new();
-    let mut pieces = Vec::new();
-    let mut final_of_work = vec![u32::MAX; cuts.pieces.len()];
-    let mut kept = cuts.leaf_constraints();
-    for (r, wp) in region_pieces.iter().enumerate() {
-        if !regions[r].is_leaf() {
-            continue;
-        }
-        leaves.push(r);
-        for &w in wp {
-            final_of_work[w] = pieces.len() as u32;
-            regions[r].pieces.push(pieces.len());
-            // Each work piece ends in at most one leaf: move its polygon out. It keeps only the
-            // cuts that pass near it (see `tables::SPAN_WINDOW`).
-            let constraints = std::mem::take(&mut kept[w]);
-            stats.leaf_depth += cuts.pieces[w].depth as usize;
-            stats.leaf_constraints += constraints.len();
-            let p = &mut cuts.pieces[w];
-            pieces.push(Piece {
-                region: r,
-                constraints,
-                polygon: std::mem::take(&mut p.polygon),
-                area: p.area,
-                bbox: p.bbox,
-            });
-        }
+    /// Why the segmentation stopped at `level`: the memory bound, with the figures.
+    fn truncation_note(&self, cuts: &Cuts, level: u32) -> String {
+        let params = self.params;
+        format!(
+            "stopped at level {} (of {}): {} pieces holding {} MiB made, past the limit of \
+             {} pieces or {} MiB; mirror regions from level {} on may be leaves",
+            level,
+            params.max_level,
+            cuts.pieces.len(),
+            (cuts.bytes + self.region_bytes) >> 20,
+            params.max_pieces,
+            params.max_bytes >> 20,
+            level - 1
+        )
     }
-    let relink = |r: u32| if r & LEAF != 0 { LEAF | final_of_work[(r & !LEAF) as usize] } else { r };
-    let cut_nodes: Vec<CutNode> = cuts
-        .nodes
-        .iter()
-        .map(|n| CutNode { line: n.line, children: [relink(n.children[0]), relink(n.children[1])] })
-        .collect();
-    let cut_root = relink(cuts.root);
 
-    stats.leaves = leaves.len();
-    stats.leaf_pieces = pieces.len();
-    stats.refused_splits = cuts.refused.0;
-    stats.refused_split_area = cuts.refused.1 / super::SCREEN_AREA;
-    stats.lines = cuts.lines.len();
-    stats.piece_bytes = cuts.bytes + region_bytes;
-    stats.total_ms = t0.elapsed().as_secs_f64() * 1e3;
-    RegionTree { lines: cuts.lines.lines, regions, pieces, leaves, stats, params, cut_root, cut_nodes }
+    /// The finished tree: leaf pieces numbered leaf region by leaf region, the cut BSP's leaf
+    /// references relinked to them, the statistics completed.
+    fn into_tree(self, mut cuts: Cuts, t0: Instant) -> RegionTree {
+        let params = self.params.clone();
+        let Built { mut regions, region_pieces, region_bytes, mut stats, .. } = self;
+        // Leaf pieces, numbered leaf region by leaf region; the BSP's leaf references follow.
+        let mut leaves = Vec::new();
+        let mut pieces = Vec::new();
+        let mut final_of_work = vec![u32::MAX; cuts.pieces.len()];
+        let mut kept = cuts.leaf_constraints();
+        for (r, wp) in region_pieces.iter().enumerate() {
+            if !regions[r].is_leaf() {
+                continue;
+            }
+            leaves.push(r);
+            for &w in wp {
+                final_of_work[w] = pieces.len() as u32;
+                regions[r].pieces.push(pieces.len());
+                // Each work piece ends in at most one leaf: move its polygon out. It keeps only the
+                // cuts that pass near it (see `tables::SPAN_WINDOW`).
+                let constraints = std::mem::take(&mut kept[w]);
+                stats.leaf_depth += cuts.pieces[w].depth as usize;
+                stats.leaf_constraints += constraints.len();
+                let p = &mut cuts.pieces[w];
+                pieces.push(Piece {
+                    region: r,
+                    constraints,
+                    polygon: std::mem::take(&mut p.polygon),
+                    area: p.area,
+                    bbox: p.bbox,
+                });
+            }
+        }
+        let relink = |r: u32| if r & LEAF != 0 { LEAF | final_of_work[(r & !LEAF) as usize] } else { r };
+        let cut_nodes: Vec<CutNode> = cuts
+            .nodes
+            .iter()
+            .map(|n| CutNode { line: n.line, children: [relink(n.children[0]), relink(n.children[1])] })
+            .collect();
+        let cut_root = relink(cuts.root);
+
+        stats.leaves = leaves.len();
+        stats.leaf_pieces = pieces.len();
+        stats.refused_splits = cuts.refused.0;
+        stats.refused_split_area = cuts.refused.1 / super::SCREEN_AREA;
+        stats.lines = cuts.lines.len();
+        stats.piece_bytes = cuts.bytes + region_bytes;
+        stats.total_ms = t0.elapsed().as_secs_f64() * 1e3;
+        RegionTree { lines: cuts.lines.lines, regions, pieces, leaves, stats, params, cut_root, cut_nodes }
+    }
 }
 
 /// The regions made so far, and what they are made for.
