@@ -203,66 +203,11 @@ pub fn run(
             for &size in &config.sizes {
                 let mut truths: BTreeMap<&'static str, (Output, f64)> = BTreeMap::new();
                 let mut group = Vec::new();
-                // Every mode's ground truth is rendered even where it was not asked for (a row of
-                // its own), first, so every mode's error can be measured as it is timed.
-                let mut order: Vec<Mode> = config.modes.clone();
-                for m in &config.modes {
-                    for t in [m.ground_truth(), Mode::Reference] {
-                        if !order.contains(&t) {
-                            order.push(t);
-                        }
-                    }
-                }
-                order.sort_by_key(|m| !matches!(m, Mode::Reference | Mode::ReferenceAa));
-                for mode in order {
-                    let label = format!("{name} L{level} {}x{} {}", size.0, size.1, mode.name());
-                    render_once(gpu, scene, &effects, mode, size, config.aa, config.min_piece_px)?;
-                    progress(&label);
-                    let (mut gpu_ms, mut cpu_ms, mut time_ms) = (Vec::new(), Vec::new(), Vec::new());
-                    let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-                    let mut last = None;
-                    for _ in 0..config.repeat.max(1) {
-                        let out =
-                            render_once(gpu, scene, &effects, mode, size, config.aa, config.min_piece_px)?;
-                        let g: f64 = out.stats.passes.iter().map(|p| p.ms).sum();
-                        gpu_ms.push(g);
-                        cpu_ms.push(out.stats.segment_ms + out.stats.occluders_ms);
-                        time_ms.push(g + out.stats.segment_ms + out.stats.occluders_ms);
-                        for p in &out.stats.passes {
-                            passes.entry(p.name.clone()).or_default().push(p.ms);
-                        }
-                        last = Some(out);
-                        progress(&label);
-                    }
-                    let out = last.expect("at least one repeat");
-                    let truth_mode = mode.ground_truth();
-                    let time = Spread::of(&time_ms);
-                    let record = BenchRecord {
-                        scene: name.clone(),
-                        mode: mode.name(),
-                        width: size.0,
-                        height: size.1,
-                        level,
-                        level_used: out.stats.level_used,
-                        effects: out.stats.effects.join("+"),
-                        repeats: gpu_ms.len(),
-                        gpu_ms: Spread::of(&gpu_ms),
-                        cpu_ms: Spread::of(&cpu_ms),
-                        time_ms: time,
-                        passes: passes.into_iter().map(|(k, v)| (k, Spread::of(&v).median)).collect(),
-                        rays: [out.stats.rays.primary, out.stats.rays.reflection, out.stats.rays.shadow],
-                        leaves: out.stats.leaves,
-                        traced: out.stats.fallback.is_some(),
-                        traced_share: out.stats.traced_share,
-                        ground_truth: truth_mode.name(),
-                        error: None,
-                        error_vs_best: None,
-                        speedup: 0.0,
-                        speedup_vs_peer: None,
-                        peer: false,
-                    };
+                let cell = Cell { name, scene, level, size, effects: &effects };
+                for mode in mode_order(&config.modes) {
+                    let (record, out) = time_mode(gpu, &cell, mode, config, &mut progress)?;
                     if matches!(mode, Mode::Reference | Mode::ReferenceAa) {
-                        truths.insert(mode.name(), (out, time.median));
+                        truths.insert(mode.name(), (out, record.time_ms.median));
                         group.push((record, None));
                     } else {
                         group.push((record, Some(out)));
@@ -270,66 +215,20 @@ pub fn run(
                 }
                 let best = ["reference-aa", "reference"].into_iter().find(|k| truths.contains_key(k));
                 let first = records.len();
-                for (mut record, out) in group {
-                    let colors = match &out {
-                        Some(o) => &o.colors,
-                        None => &truths[record.mode].0.colors,
-                    };
-                    match out {
-                        // A ground truth: no error against itself; timed against the reference.
-                        None => {
-                            record.ground_truth = "reference";
-                            record.speedup = truths["reference"].1 / record.time_ms.median.max(1e-9);
-                        }
-                        Some(_) => {
-                            let (truth, truth_ms) = &truths[record.ground_truth];
-                            record.speedup = truth_ms / record.time_ms.median.max(1e-9);
-                            if record.mode != "regions" {
-                                record.error = Some(image_error(colors, &truth.colors));
-                            }
-                        }
-                    }
-                    if record.mode != "regions" {
-                        record.error_vs_best = best.map(|b| image_error(colors, &truths[b].0.colors));
-                    }
-                    records.push(record);
-                }
+                records.extend(
+                    group.into_iter().map(|(record, out)| score(record, out.as_ref(), &truths, best)),
+                );
                 if let Some((p, dir)) = config.peer.as_ref().filter(|_| peer_ok) {
                     match peer::run(p, scene, &effects, size.0, size.1, config.repeat.max(1), dir) {
                         Ok(run) => {
                             if !peer_notes.contains(&run.about) {
                                 peer_notes.push(run.about.clone());
                             }
-                            let time = Spread::of(&run.times_ms);
-                            let (truth, truth_ms) = &truths["reference"];
+                            let record = peer_record(p.name, &cell, &run, &truths, best);
                             for r in &mut records[first..] {
-                                r.speedup_vs_peer = Some(time.median / r.time_ms.median.max(1e-9));
+                                r.speedup_vs_peer = Some(record.time_ms.median / r.time_ms.median.max(1e-9));
                             }
-                            let error = image_error(&run.colors, &truth.colors);
-                            records.push(BenchRecord {
-                                scene: name.clone(),
-                                mode: p.name,
-                                width: size.0,
-                                height: size.1,
-                                level,
-                                level_used: effects.level,
-                                effects: effects.enabled().join("+"),
-                                repeats: run.times_ms.len(),
-                                gpu_ms: Spread::default(),
-                                cpu_ms: time,
-                                time_ms: time,
-                                passes: BTreeMap::new(),
-                                rays: [0; 3],
-                                leaves: 0,
-                                traced: false,
-                                traced_share: 0.0,
-                                ground_truth: "reference",
-                                error: Some(error),
-                                error_vs_best: best.map(|b| image_error(&run.colors, &truths[b].0.colors)),
-                                speedup: truth_ms / time.median.max(1e-9),
-                                speedup_vs_peer: Some(1.0),
-                                peer: true,
-                            });
+                            records.push(record);
                         }
                         Err(e) => {
                             // Missing or broken, the peer is left out of the rest of the run.
@@ -349,6 +248,155 @@ pub fn run(
         records,
         peer_notes,
     })
+}
+
+/// The modes to time: those asked for, plus every one's ground truth and the reference (a row
+/// of their own), the truths first, so every mode's error can be measured as it is timed.
+fn mode_order(modes: &[Mode]) -> Vec<Mode> {
+    let mut order: Vec<Mode> = modes.to_vec();
+    for m in modes {
+        for t in [m.ground_truth(), Mode::Reference] {
+            if !order.contains(&t) {
+                order.push(t);
+            }
+        }
+    }
+    order.sort_by_key(|m| !matches!(m, Mode::Reference | Mode::ReferenceAa));
+    order
+}
+
+/// Where in the benchmark's table a measurement sits: the scene, the level asked for, the image
+/// size, and the effects simulated there.
+struct Cell<'a> {
+    name: &'a str,
+    scene: &'a Scene,
+    level: u32,
+    size: (u32, u32),
+    effects: &'a Effects,
+}
+
+/// One mode in one cell: a warm-up render, then the timed repeats; the record (not yet scored)
+/// and the last output.
+fn time_mode(
+    gpu: &Gpu,
+    cell: &Cell<'_>,
+    mode: Mode,
+    config: &BenchConfig,
+    progress: &mut impl FnMut(&str),
+) -> Result<(BenchRecord, Output), RenderError> {
+    let Cell { name, scene, level, size, effects } = *cell;
+    let label = &format!("{name} L{level} {}x{} {}", size.0, size.1, mode.name());
+    render_once(gpu, scene, effects, mode, size, config.aa, config.min_piece_px)?;
+    progress(label);
+    let (mut gpu_ms, mut cpu_ms, mut time_ms) = (Vec::new(), Vec::new(), Vec::new());
+    let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut last = None;
+    for _ in 0..config.repeat.max(1) {
+        let out = render_once(gpu, scene, effects, mode, size, config.aa, config.min_piece_px)?;
+        let g: f64 = out.stats.passes.iter().map(|p| p.ms).sum();
+        gpu_ms.push(g);
+        cpu_ms.push(out.stats.segment_ms + out.stats.occluders_ms);
+        time_ms.push(g + out.stats.segment_ms + out.stats.occluders_ms);
+        for p in &out.stats.passes {
+            passes.entry(p.name.clone()).or_default().push(p.ms);
+        }
+        last = Some(out);
+        progress(label);
+    }
+    let out = last.expect("at least one repeat");
+    let record = BenchRecord {
+        scene: name.to_owned(),
+        mode: mode.name(),
+        width: size.0,
+        height: size.1,
+        level,
+        level_used: out.stats.level_used,
+        effects: out.stats.effects.join("+"),
+        repeats: gpu_ms.len(),
+        gpu_ms: Spread::of(&gpu_ms),
+        cpu_ms: Spread::of(&cpu_ms),
+        time_ms: Spread::of(&time_ms),
+        passes: passes.into_iter().map(|(k, v)| (k, Spread::of(&v).median)).collect(),
+        rays: [out.stats.rays.primary, out.stats.rays.reflection, out.stats.rays.shadow],
+        leaves: out.stats.leaves,
+        traced: out.stats.fallback.is_some(),
+        traced_share: out.stats.traced_share,
+        ground_truth: mode.ground_truth().name(),
+        error: None,
+        error_vs_best: None,
+        speedup: 0.0,
+        speedup_vs_peer: None,
+        peer: false,
+    };
+    Ok((record, out))
+}
+
+/// A record's speed-up and errors against the ground truths of its group (`out` is `None` for a
+/// ground truth itself: no error against itself, timed against the reference).
+fn score(
+    mut record: BenchRecord,
+    out: Option<&Output>,
+    truths: &BTreeMap<&'static str, (Output, f64)>,
+    best: Option<&str>,
+) -> BenchRecord {
+    let colors = match out {
+        Some(o) => &o.colors,
+        None => &truths[record.mode].0.colors,
+    };
+    match out {
+        None => {
+            record.ground_truth = "reference";
+            record.speedup = truths["reference"].1 / record.time_ms.median.max(1e-9);
+        }
+        Some(_) => {
+            let (truth, truth_ms) = &truths[record.ground_truth];
+            record.speedup = truth_ms / record.time_ms.median.max(1e-9);
+            if record.mode != "regions" {
+                record.error = Some(image_error(colors, &truth.colors));
+            }
+        }
+    }
+    if record.mode != "regions" {
+        record.error_vs_best = best.map(|b| image_error(colors, &truths[b].0.colors));
+    }
+    record
+}
+
+/// The peer renderer's row: its time, and its error against the reference (and the best truth).
+fn peer_record(
+    peer_name: &'static str,
+    cell: &Cell<'_>,
+    run: &peer::PeerRun,
+    truths: &BTreeMap<&'static str, (Output, f64)>,
+    best: Option<&str>,
+) -> BenchRecord {
+    let Cell { name, level, size, effects, .. } = *cell;
+    let time = Spread::of(&run.times_ms);
+    let (truth, truth_ms) = &truths["reference"];
+    BenchRecord {
+        scene: name.to_owned(),
+        mode: peer_name,
+        width: size.0,
+        height: size.1,
+        level,
+        level_used: effects.level,
+        effects: effects.enabled().join("+"),
+        repeats: run.times_ms.len(),
+        gpu_ms: Spread::default(),
+        cpu_ms: time,
+        time_ms: time,
+        passes: BTreeMap::new(),
+        rays: [0; 3],
+        leaves: 0,
+        traced: false,
+        traced_share: 0.0,
+        ground_truth: "reference",
+        error: Some(image_error(&run.colors, &truth.colors)),
+        error_vs_best: best.map(|b| image_error(&run.colors, &truths[b].0.colors)),
+        speedup: truth_ms / time.median.max(1e-9),
+        speedup_vs_peer: Some(1.0),
+        peer: true,
+    }
 }
 
 impl BenchReport {

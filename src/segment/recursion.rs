@@ -135,7 +135,7 @@ impl<'a> Built<'a> {
     /// The finished tree: leaf pieces numbered leaf region by leaf region, the cut BSP's leaf
     /// references relinked to them, the statistics completed.
     fn into_tree(self, mut cuts: Cuts, t0: Instant) -> RegionTree {
-        let params = self.params.clone();
+        let params = *self.params;
         let Built { mut regions, region_pieces, region_bytes, mut stats, .. } = self;
         // Leaf pieces, numbered leaf region by leaf region; the BSP's leaf references follow.
         let mut leaves = Vec::new();
