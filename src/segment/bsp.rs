@@ -377,7 +377,7 @@ fn choose_axis_split(arena: &Arena, list: &[u32], tol: f64) -> Option<Plane> {
     for axis in 0..3 {
         let (a0, a1) = (lo[axis], hi[axis]);
         let width = a1 - a0;
-        if !(width > 4.0 * tol) {
+        if width.is_nan() || width <= 4.0 * tol {
             continue;
         }
         // Candidate k lies between bins k-1 and k: left has the items starting before it, right

@@ -738,91 +738,12 @@ impl Reader<'_> {
         }
         let base = mesh.vertices.len();
         let flip = inst.world.determinant() < 0.0;
-        mesh.vertices.reserve(pos.count);
-        for i in 0..pos.count {
-            let c = |k| f64::from(f32::from_le_bytes(pos.component(i, k, 4).try_into().expect("4 bytes")));
-            let local = DVec3::new(c(0), c(1), c(2));
-            if !local.is_finite() {
-                return Err(self.err(
-                    SceneErrorKind::InvalidNumber,
-                    &acc_el,
-                    format!("vertex {i} is {local}: not a finite number"),
-                ));
-            }
-            let world = inst.world * DVec4::new(local.x, local.y, local.z, 1.0);
-            let world = world.truncate() / world.w;
-            if !world.is_finite() || world.abs().max_element() > super::MAX_COORD {
-                return Err(self.err(
-                    SceneErrorKind::OutOfRange,
-                    &format!("{node_el} {acc_el}"),
-                    format!(
-                        "vertex {i} lies at {world} after the node transforms; beamseg supports coordinates \
-                         within ±{:e}",
-                        super::MAX_COORD
-                    ),
-                ));
-            }
-            mesh.vertices.push(world);
-        }
-        let indices: Vec<usize> = match prim.indices() {
-            Some(ia) => {
-                let idx_el = format!("{el} indices accessors[{}]", ia.index());
-                let e = self.elements(&ia, buffers, &idx_el)?;
-                let size = match (ia.dimensions(), e.ty) {
-                    (Dimensions::Scalar, DataType::U8) => 1,
-                    (Dimensions::Scalar, DataType::U16) => 2,
-                    (Dimensions::Scalar, DataType::U32) => 4,
-                    (d, t) => {
-                        return Err(self.err(
-                            SceneErrorKind::InvalidValue,
-                            &idx_el,
-                            format!(
-                                "indices must be SCALAR of UNSIGNED_BYTE, _SHORT or _INT, not {d:?} of {t:?}"
-                            ),
-                        ))
-                    }
-                };
-                let mut out = Vec::with_capacity(e.count);
-                for i in 0..e.count {
-                    let b = e.component(i, 0, size);
-                    let v = match size {
-                        1 => usize::from(b[0]),
-                        2 => usize::from(u16::from_le_bytes([b[0], b[1]])),
-                        _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
-                    };
-                    if v >= pos.count {
-                        return Err(self.err(
-                            SceneErrorKind::BadIndex,
-                            &idx_el,
-                            format!(
-                                "index {v} (element {i}) is out of range: POSITION has {} vertices",
-                                pos.count
-                            ),
-                        ));
-                    }
-                    out.push(v);
-                }
-                out
-            }
+        self.push_positions(&pos, inst, &acc_el, node_el, mesh)?;
+        let indices = match prim.indices() {
+            Some(ia) => self.indices(&ia, buffers, el, pos.count)?,
             None => (0..pos.count).collect(),
         };
-        let tris: Vec<[usize; 3]> = match mode {
-            Mode::Triangles => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
-            // Every other strip triangle runs the other way round; swapping its first two keeps
-            // them all counter-clockwise (glTF 2.0 §3.7.2.1).
-            Mode::TriangleStrip => (0..indices.len().saturating_sub(2))
-                .map(|i| {
-                    if i % 2 == 0 {
-                        [indices[i], indices[i + 1], indices[i + 2]]
-                    } else {
-                        [indices[i + 1], indices[i], indices[i + 2]]
-                    }
-                })
-                .collect(),
-            _ => (1..indices.len().saturating_sub(1))
-                .map(|i| [indices[0], indices[i], indices[i + 1]])
-                .collect(),
-        };
+        let tris = triangles(mode, &indices);
         for (t, tri) in tris.iter().enumerate() {
             let mut idx: Vec<usize> = tri.iter().map(|&i| base + i).collect();
             // A mirroring node transform turns counter-clockwise into clockwise (glTF 2.0 §3.5.3).
@@ -842,6 +763,87 @@ impl Reader<'_> {
             mesh.faces.push(MeshFace { idx, material, label: Label::Text(label), span: None });
         }
         Ok(())
+    }
+
+    /// Appends a primitive's positions to `mesh`, in world space; each must be finite and within
+    /// the coordinate range.
+    fn push_positions(
+        &self,
+        pos: &Elements<'_>,
+        inst: &Instance,
+        acc_el: &str,
+        node_el: &str,
+        mesh: &mut Mesh,
+    ) -> Result<(), SceneError> {
+        mesh.vertices.reserve(pos.count);
+        for i in 0..pos.count {
+            let c = |k| f64::from(f32::from_le_bytes(pos.component(i, k, 4).try_into().expect("4 bytes")));
+            let local = DVec3::new(c(0), c(1), c(2));
+            if !local.is_finite() {
+                return Err(self.err(
+                    SceneErrorKind::InvalidNumber,
+                    acc_el,
+                    format!("vertex {i} is {local}: not a finite number"),
+                ));
+            }
+            let world = inst.world * DVec4::new(local.x, local.y, local.z, 1.0);
+            let world = world.truncate() / world.w;
+            if !world.is_finite() || world.abs().max_element() > super::MAX_COORD {
+                return Err(self.err(
+                    SceneErrorKind::OutOfRange,
+                    &format!("{node_el} {acc_el}"),
+                    format!(
+                        "vertex {i} lies at {world} after the node transforms; beamseg supports coordinates \
+                         within ±{:e}",
+                        super::MAX_COORD
+                    ),
+                ));
+            }
+            mesh.vertices.push(world);
+        }
+        Ok(())
+    }
+
+    /// A primitive's indices, each checked against its `count` vertices.
+    fn indices(
+        &self,
+        ia: &gltf::Accessor,
+        buffers: &[std::borrow::Cow<'_, [u8]>],
+        el: &str,
+        count: usize,
+    ) -> Result<Vec<usize>, SceneError> {
+        let idx_el = format!("{el} indices accessors[{}]", ia.index());
+        let e = self.elements(ia, buffers, &idx_el)?;
+        let size = match (ia.dimensions(), e.ty) {
+            (Dimensions::Scalar, DataType::U8) => 1,
+            (Dimensions::Scalar, DataType::U16) => 2,
+            (Dimensions::Scalar, DataType::U32) => 4,
+            (d, t) => {
+                return Err(self.err(
+                    SceneErrorKind::InvalidValue,
+                    &idx_el,
+                    format!("indices must be SCALAR of UNSIGNED_BYTE, _SHORT or _INT, not {d:?} of {t:?}"),
+                ))
+            }
+        };
+        let mut out = Vec::with_capacity(e.count);
+        for i in 0..e.count {
+            let b = e.component(i, 0, size);
+            let v = match size {
+                1 => usize::from(b[0]),
+                2 => usize::from(u16::from_le_bytes([b[0], b[1]])),
+                _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
+            };
+            if v >= count {
+                return Err(self.err(
+                    SceneErrorKind::BadIndex,
+                    &idx_el,
+                    format!("index {v} (element {i}) is out of range: POSITION has {count} vertices"),
+                ));
+            }
+            out.push(v);
+        }
+        Ok(out)
     }
 
     /// An accessor's elements, after checking that they lie inside its view and its buffer.
@@ -930,4 +932,23 @@ fn percent_decode(uri: &str) -> Result<String, String> {
         }
     }
     String::from_utf8(out).map_err(|_| format!("`uri` {uri:?} is not UTF-8 once decoded"))
+}
+
+/// The triangles of a primitive's index list, counter-clockwise as glTF defines them.
+fn triangles(mode: Mode, indices: &[usize]) -> Vec<[usize; 3]> {
+    match mode {
+        Mode::Triangles => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        // Every other strip triangle runs the other way round; swapping its first two keeps
+        // them all counter-clockwise (glTF 2.0 §3.7.2.1).
+        Mode::TriangleStrip => (0..indices.len().saturating_sub(2))
+            .map(|i| {
+                if i % 2 == 0 {
+                    [indices[i], indices[i + 1], indices[i + 2]]
+                } else {
+                    [indices[i + 1], indices[i], indices[i + 2]]
+                }
+            })
+            .collect(),
+        _ => (1..indices.len().saturating_sub(1)).map(|i| [indices[0], indices[i], indices[i + 1]]).collect(),
+    }
 }
