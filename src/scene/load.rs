@@ -6,9 +6,11 @@
 
 mod gltf;
 mod locate;
+mod obj;
 mod objects;
 mod polygon;
 mod raw;
+mod winding;
 
 use super::error::write_located;
 use super::*;
@@ -360,7 +362,7 @@ impl<'a> Builder<'a> {
                 }
             }
         }
-        let closed = objects::check_winding(&self.ctx, &mesh, element, span.clone())?;
+        let closed = winding::check_winding(&self.ctx, &mesh, element, span.clone())?;
         let first_face = asm.faces.len();
         // Faces are cleaned on all cores (a million-face mesh spent most of its load here), then
         // taken in order, so that the first bad face is the one reported.

@@ -1,0 +1,207 @@
+//! Wavefront OBJ meshes (and their MTL materials) as scene objects: tobj parses, a line scan
+//! of our own names the first line tobj would mis-read.
+
+use super::objects::{require, Closure, Label, Mesh, MeshFace, OWN_MATERIAL};
+use super::raw::RawObject;
+use super::FileContext;
+use crate::scene::{SceneError, SceneErrorKind, MAX_FACES};
+use glam::DVec3;
+
+/// A Wavefront OBJ file, polygons kept as polygons.
+pub(super) fn obj_mesh(
+    ctx: &FileContext<'_>,
+    obj: &RawObject,
+    kind: &str,
+    element: &str,
+    material: usize,
+) -> Result<Mesh, SceneError> {
+    let file = require(ctx, &obj.file, "file", kind, element, obj)?;
+    let path = ctx.dir.join(file.get_ref());
+    let obj_err = |msg: String| ctx.err(SceneErrorKind::ObjFile, element, Some(file.span()), msg);
+    let bytes = super::read_input(&path, super::MAX_MESH_BYTES)
+        .map_err(|e| obj_err(format!("cannot read OBJ file `{}`: {e}", path.display())))?;
+    // tobj drops faces of fewer than 3 vertices silently and reports parse errors without a line:
+    // a scan of our own names the line first. It runs beside tobj's parse (a third of a 1M-face
+    // load before), and its finding wins over whatever tobj made of the file.
+    // The struct update keeps this compiling when another crate turns on tobj's optional fields.
+    #[allow(clippy::needless_update)]
+    let options = tobj::LoadOptions {
+        single_index: false,
+        triangulate: false,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    // Materials come from the scene file unless `obj_materials` asks for the OBJ's own libraries.
+    let own = obj.obj_materials.as_ref().is_some_and(|b| *b.get_ref());
+    let obj_dir = path.parent().map_or_else(|| ctx.dir.to_path_buf(), |d| d.to_path_buf());
+    let mtl_problem: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+    let set_problem = |why: String| *mtl_problem.lock().unwrap_or_else(|e| e.into_inner()) = Some(why);
+    let (problem, parsed) = rayon::join(
+        || obj_first_problem(&bytes),
+        || {
+            tobj::load_obj_buf(&mut bytes.as_slice(), &options, |lib| {
+                if !own {
+                    return Err(tobj::LoadError::GenericFailure);
+                }
+                let lib_path = obj_dir.join(lib);
+                match super::read_input(&lib_path, super::MAX_SCENE_BYTES) {
+                    Ok(text) => tobj::load_mtl_buf(&mut text.as_slice()).inspect_err(|e| {
+                        set_problem(format!("cannot parse material library `{}`: {e}", lib_path.display()));
+                    }),
+                    Err(e) => {
+                        set_problem(format!("cannot read material library `{}`: {e}", lib_path.display()));
+                        Err(tobj::LoadError::OpenFileFailed)
+                    }
+                }
+            })
+        },
+    );
+    if let Some((line, why)) = problem {
+        return Err(obj_err(format!("OBJ file `{}` line {line}: {why}", path.display())));
+    }
+    let (models, mtl) =
+        parsed.map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
+    let own_materials = if own {
+        if let Some(why) = mtl_problem.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            return Err(obj_err(format!("OBJ file `{}` (`obj_materials = true`): {why}", path.display())));
+        }
+        let mtl = mtl.unwrap_or_default();
+        let file_name = file.get_ref();
+        mtl.iter().map(|m| mtl_material(m, file_name).map_err(&obj_err)).collect::<Result<Vec<_>, _>>()?
+    } else {
+        Vec::new()
+    };
+    let mut vertices = Vec::new();
+    let mut faces = Vec::new();
+    for model in &models {
+        let m = &model.mesh;
+        let base = vertices.len();
+        if let Some(k) = m.positions.iter().position(|v| !v.is_finite()) {
+            return Err(obj_err(format!(
+                "OBJ file `{}`: vertex {} of object `{}` has a coordinate that is not a finite number ({})",
+                path.display(),
+                vertices.len() + k / 3 + 1,
+                model.name,
+                m.positions[k]
+            )));
+        }
+        vertices
+            .extend(m.positions.chunks_exact(3).map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)));
+        let nv = m.positions.len() / 3;
+        let arities: Vec<usize> = if m.face_arities.is_empty() {
+            vec![3; m.indices.len() / 3]
+        } else {
+            m.face_arities.iter().map(|&a| a as usize).collect()
+        };
+        if faces.len() + arities.len() > MAX_FACES {
+            return Err(ctx.err(
+                SceneErrorKind::TooManyFaces,
+                element,
+                Some(file.span()),
+                format!(
+                    "OBJ file `{}` has more than {MAX_FACES} faces; beamseg refuses scenes that large \
+                     (their GPU tables would exceed the per-buffer limit)",
+                    path.display()
+                ),
+            ));
+        }
+        let mut at = 0;
+        for arity in arities {
+            let Some(ids) = m.indices.get(at..at + arity) else {
+                return Err(obj_err(format!("OBJ file `{}` has a truncated face list", path.display())));
+            };
+            at += arity;
+            let fi = faces.len();
+            if arity < 3 {
+                return Err(ctx.err(
+                    SceneErrorKind::BadIndex,
+                    &format!("{element} face {fi}"),
+                    Some(file.span()),
+                    format!("OBJ file `{}`: face with {arity} vertices", path.display()),
+                ));
+            }
+            if let Some(bad) = ids.iter().find(|&&i| i as usize >= nv) {
+                return Err(ctx.err(
+                    SceneErrorKind::BadIndex,
+                    &format!("{element} face {fi}"),
+                    Some(file.span()),
+                    format!("OBJ file `{}`: vertex index {bad} out of range ({nv} vertices)", path.display()),
+                ));
+            }
+            faces.push(MeshFace {
+                idx: ids.iter().map(|&i| base + i as usize).collect(),
+                material: match m.material_id {
+                    Some(k) if k < own_materials.len() => OWN_MATERIAL + k,
+                    _ => material,
+                },
+                label: Label::Index(fi),
+                span: None,
+            });
+        }
+    }
+    Ok(Mesh { vertices, faces, closure: Closure::IfClosed, own_materials })
+}
+
+/// A beamseg material from an MTL material (`obj_materials = true`): `Kd` is the diffuse colour;
+/// `illum` 3, 5 or 7, or `Ks` with `Ns` ≥ 1000, makes a mirror with `ks` = the largest component of
+/// `Ks` and `tint` = `Ks` / `ks` (a zero `Ks` stays diffuse). Named `NAME (FILE)`.
+fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material, String> {
+    let name = format!("{} ({file})", m.name);
+    let unit = |what: &str, v: [f32; 3]| -> Result<DVec3, String> {
+        let d = DVec3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]));
+        if d.is_finite() && d.min_element() >= 0.0 && d.max_element() <= 1.0 {
+            Ok(d)
+        } else {
+            Err(format!("material `{}` in its MTL: `{what}` {d} must be in [0, 1]", m.name))
+        }
+    };
+    let color = match m.diffuse {
+        Some(kd) => unit("Kd", kd)?,
+        None => DVec3::splat(0.8),
+    };
+    let specular = m.specular.map(|ks| unit("Ks", ks)).transpose()?.unwrap_or(DVec3::ZERO);
+    let shiny = m.shininess.is_some_and(|ns| ns >= 1000.0);
+    let mirror_illum = matches!(m.illumination_model, Some(3 | 5 | 7));
+    let ks = specular.max_element();
+    if (mirror_illum || shiny) && ks > 0.0 {
+        Ok(crate::scene::Material { name, color, kd: 1.0, ks, tint: specular / ks, fresnel: false })
+    } else {
+        Ok(crate::scene::Material { name, color, kd: 1.0, ks: 0.0, tint: DVec3::ONE, fresnel: false })
+    }
+}
+
+/// The first line of an OBJ file that beamseg cannot take, and why: a vertex without three
+/// numbers, a face with fewer than three vertices, or a face index that is not a nonzero integer.
+fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
+    for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = String::from_utf8_lossy(raw);
+        let line = line.split('#').next().unwrap_or("").trim();
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                let nums: Vec<&str> = words.collect();
+                if nums.len() < 3 || nums[..3].iter().any(|w| w.parse::<f64>().is_err()) {
+                    return Some((k + 1, format!("vertex `{line}` does not have three numbers")));
+                }
+            }
+            Some("f") => {
+                let refs: Vec<&str> = words.collect();
+                if refs.len() < 3 {
+                    return Some((
+                        k + 1,
+                        format!("face `{line}` has {} vertices (at least 3 are needed)", refs.len()),
+                    ));
+                }
+                if let Some(bad) = refs
+                    .iter()
+                    .find(|r| r.split('/').next().and_then(|i| i.parse::<i64>().ok()).is_none_or(|i| i == 0))
+                {
+                    return Some((k + 1, format!("face vertex `{bad}` is not a vertex index")));
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
