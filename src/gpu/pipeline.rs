@@ -64,6 +64,10 @@ pub struct ComputePipeline {
 }
 
 impl ComputePipeline {
+    /// Reflects `spirv`, checks the specialisation constants by name, and creates the set
+    /// layout, pipeline layout and pipeline.
+    // One sequence on purpose: each Vulkan object is created only once the ones before it exist,
+    // and a failure destroys exactly those, in reverse.
     pub(crate) fn new(
         device: Arc<DeviceShared>,
         name: &str,

@@ -262,6 +262,9 @@ impl ClosedFormPlan {
 /// per-level arithmetic. The others take the per-pixel route: the span pass writes piece ids and
 /// `shade_exact.comp` shades every pixel. Either way the walk pass then reshades the pieces with a
 /// shadow test left to the BVH, the tracer the traced leaves, and `exact-aa` supersamples edges.
+// Longer than most: every pass borrows its pipeline and buffers until the one `gpu.run`, so they
+// are all made here, in the order the passes run. The shared targets, the closed-form work lists
+// and the read-back are parts of their own.
 pub fn render_exact(
     ctx: &FrameContext<'_>,
     regions: &GpuRegions,

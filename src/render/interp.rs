@@ -54,6 +54,8 @@ pub fn piece_samples(tree: &RegionTree, regions: &GpuRegions) -> (Vec<GpuSample>
 }
 
 /// Shades the sample points, then interpolates across every piece in one span pass.
+// Longer than most for the reason `render_exact` is: the passes borrow what they bind until the
+// one `gpu.run`.
 pub fn render_interp(
     ctx: &FrameContext<'_>,
     tree: &RegionTree,

@@ -344,24 +344,7 @@ impl<'a> Builder<'a> {
         element: &str,
     ) -> Result<(), SceneError> {
         let oi = asm.objects.len();
-        // An object's own materials (an OBJ's MTL, a glTF's) join the scene's, numbered after them.
-        if !mesh.own_materials.is_empty() {
-            if asm.materials.len() + mesh.own_materials.len() > MAX_MATERIALS {
-                return Err(self.ctx.err(
-                    SceneErrorKind::TooManyFaces,
-                    element,
-                    span,
-                    format!("more than {MAX_MATERIALS} materials with this object's own"),
-                ));
-            }
-            let base = asm.materials.len();
-            asm.materials.append(&mut mesh.own_materials);
-            for f in &mut mesh.faces {
-                if f.material >= objects::OWN_MATERIAL {
-                    f.material = base + (f.material - objects::OWN_MATERIAL);
-                }
-            }
-        }
+        self.join_materials(asm, &mut mesh, element, span.clone())?;
         let closed = winding::check_winding(&self.ctx, &mesh, element, span.clone())?;
         let first_face = asm.faces.len();
         // Faces are cleaned on all cores (a million-face mesh spent most of its load here), then
@@ -390,7 +373,6 @@ impl<'a> Builder<'a> {
                     ),
                 ));
             };
-            let face_el = || format!("{element} face {}", f.label);
             match outcome {
                 Ok(c) => asm.faces.extend(c.pieces.into_iter().map(|vertices| Face {
                     plane: Plane { normal: c.normal, d: c.normal.dot(vertices[0]) },
@@ -398,40 +380,9 @@ impl<'a> Builder<'a> {
                     material: f.material,
                     object: oi,
                 })),
-                Err(polygon::FaceIssue::Degenerate(why)) => {
-                    asm.warnings.push(self.ctx.warning(
-                        &face_el(),
-                        span,
-                        &format!("dropped degenerate face: {why}"),
-                    ));
-                }
-                Err(polygon::FaceIssue::NonPlanar { deviation, tolerance }) => {
-                    return Err(self.ctx.err(
-                        SceneErrorKind::NonPlanarFace,
-                        &face_el(),
-                        span,
-                        format!(
-                            "face is not planar: a vertex lies {deviation:.3e} from the face's plane \
-                             (tolerance {tolerance:.3e} = {:e} x face diameter)",
-                            polygon::PLANAR_REL
-                        ),
-                    ));
-                }
-                Err(polygon::FaceIssue::SelfIntersecting(why)) => {
-                    return Err(self.ctx.err(
-                        SceneErrorKind::SelfIntersectingFace,
-                        &face_el(),
-                        span,
-                        format!("face boundary is not a simple polygon: {why}"),
-                    ));
-                }
-                Err(polygon::FaceIssue::NonFinite) => {
-                    return Err(self.ctx.err(
-                        SceneErrorKind::InvalidNumber,
-                        &face_el(),
-                        span,
-                        "vertex coordinates are too large to compute with (they overflow f64)",
-                    ));
+                Err(issue) => {
+                    let face_el = format!("{element} face {}", f.label);
+                    asm.warnings.push(self.face_issue(issue, &face_el, span)?);
                 }
             }
         }
@@ -455,6 +406,67 @@ impl<'a> Builder<'a> {
             convex_solid,
         });
         Ok(())
+    }
+
+    /// An object's own materials (an OBJ's MTL, a glTF's) join the scene's, numbered after them.
+    fn join_materials(
+        &self,
+        asm: &mut Assembly,
+        mesh: &mut objects::Mesh,
+        element: &str,
+        span: Option<Range<usize>>,
+    ) -> Result<(), SceneError> {
+        if mesh.own_materials.is_empty() {
+            return Ok(());
+        }
+        if asm.materials.len() + mesh.own_materials.len() > MAX_MATERIALS {
+            return Err(self.ctx.err(
+                SceneErrorKind::TooManyFaces,
+                element,
+                span,
+                format!("more than {MAX_MATERIALS} materials with this object's own"),
+            ));
+        }
+        let base = asm.materials.len();
+        asm.materials.append(&mut mesh.own_materials);
+        for f in &mut mesh.faces {
+            if f.material >= objects::OWN_MATERIAL {
+                f.material = base + (f.material - objects::OWN_MATERIAL);
+            }
+        }
+        Ok(())
+    }
+
+    /// What a face that cannot be taken as it is means: a degenerate one is dropped with the
+    /// warning returned, the others are errors naming the face.
+    fn face_issue(
+        &self,
+        issue: polygon::FaceIssue,
+        face_el: &str,
+        span: Option<Range<usize>>,
+    ) -> Result<String, SceneError> {
+        let (kind, message) = match issue {
+            polygon::FaceIssue::Degenerate(why) => {
+                return Ok(self.ctx.warning(face_el, span, &format!("dropped degenerate face: {why}")))
+            }
+            polygon::FaceIssue::NonPlanar { deviation, tolerance } => (
+                SceneErrorKind::NonPlanarFace,
+                format!(
+                    "face is not planar: a vertex lies {deviation:.3e} from the face's plane \
+                     (tolerance {tolerance:.3e} = {:e} x face diameter)",
+                    polygon::PLANAR_REL
+                ),
+            ),
+            polygon::FaceIssue::SelfIntersecting(why) => (
+                SceneErrorKind::SelfIntersectingFace,
+                format!("face boundary is not a simple polygon: {why}"),
+            ),
+            polygon::FaceIssue::NonFinite => (
+                SceneErrorKind::InvalidNumber,
+                "vertex coordinates are too large to compute with (they overflow f64)".to_owned(),
+            ),
+        };
+        Err(self.ctx.err(kind, face_el, span, message))
     }
 
     /// The checks on the whole scene (some face, the `f32` range) and the [`Scene`]; its sources

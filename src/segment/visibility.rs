@@ -172,26 +172,9 @@ impl BspVisitor for Step<'_> {
         let FaceLines::Lines(lines) = self.beam.face_lines(self.scene, frag) else {
             return ControlFlow::Continue(());
         };
-        // The face's screen region within the open set's box: a cheap overlap filter. Faces below
-        // the threshold still count: their refused overlaps are kept (see the module docs).
-        let mut region = std::mem::take(&mut self.region);
-        let mut other = std::mem::take(&mut self.scratch);
-        region.clear();
-        region.extend_from_slice(&polygon::rect(self.bounds.0, self.bounds.1));
-        for (l, s) in &lines {
-            polygon::clip_into(&region, l, *s, &mut other);
-            std::mem::swap(&mut region, &mut other);
-            if region.is_empty() {
-                break;
-            }
-        }
-        let fb = polygon::bbox(&region);
-        let seen = area(&region) > 0.0;
-        self.region = region;
-        self.scratch = other;
-        if !seen {
+        let Some(fb) = self.screen_box(&lines) else {
             return ControlFlow::Continue(());
-        }
+        };
         let mut given: Vec<(FaceId, usize)> = Vec::new();
         let mut reopened: Vec<usize> = Vec::new();
         let mut candidates = std::mem::take(&mut self.candidates);
@@ -262,6 +245,28 @@ impl BspVisitor for Step<'_> {
 }
 
 impl Step<'_> {
+    /// The box of the face's screen region within the open set's box, `None` where that region
+    /// is empty: a cheap overlap filter. Faces below the threshold still count: their refused
+    /// overlaps are kept (see the module docs).
+    fn screen_box(&mut self, lines: &[(CutLine, bool)]) -> Option<(DVec2, DVec2)> {
+        let mut region = std::mem::take(&mut self.region);
+        let mut other = std::mem::take(&mut self.scratch);
+        region.clear();
+        region.extend_from_slice(&polygon::rect(self.bounds.0, self.bounds.1));
+        for (l, s) in lines {
+            polygon::clip_into(&region, l, *s, &mut other);
+            std::mem::swap(&mut region, &mut other);
+            if region.is_empty() {
+                break;
+            }
+        }
+        let fb = polygon::bbox(&region);
+        let seen = area(&region) > 0.0;
+        self.region = region;
+        self.scratch = other;
+        seen.then_some(fb)
+    }
+
     /// Puts piece `q` (open, undecided) into the open set, or into the traced pieces if it is below
     /// the floor.
     fn reopen(&mut self, q: usize) {

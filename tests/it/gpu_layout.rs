@@ -4,7 +4,7 @@
 use beamseg::geometry::CutLine;
 use beamseg::gpu::{shader_spirv, ShaderInfo};
 use beamseg::render::layout::{GpuBvhNode, GpuCounters, GpuFace, GpuFrame, GpuLight, GpuMaterial};
-use beamseg::segment::tables::{GpuLeaf, GpuPiece};
+use beamseg::segment::tables::{GpuLeaf, GpuNode, GpuPiece};
 use std::mem::{offset_of, size_of};
 
 /// Checks one Rust struct against the GLSL struct `glsl` in `shader`: same size, and each listed
@@ -151,6 +151,17 @@ fn region_tables_match_the_raster_and_shading_shaders() {
             ("path_hash", offset_of!(GpuLeaf, path_hash)),
             ("pad", offset_of!(GpuLeaf, _pad)),
             ("interior", offset_of!(GpuLeaf, interior)),
+        ],
+    );
+    check(
+        "aa_boundary",
+        "CutNode",
+        size_of::<GpuNode>(),
+        &[
+            ("line", offset_of!(GpuNode, line)),
+            ("child_false", offset_of!(GpuNode, child_false)),
+            ("child_true", offset_of!(GpuNode, child_true)),
+            ("pad", offset_of!(GpuNode, _pad)),
         ],
     );
 }

@@ -6,6 +6,7 @@ use super::raw::RawObject;
 use super::FileContext;
 use crate::scene::{SceneError, SceneErrorKind, MAX_FACES};
 use glam::DVec3;
+use std::path::{Path, PathBuf};
 
 /// A Wavefront OBJ file, polygons kept as polygons.
 pub(super) fn obj_mesh(
@@ -18,60 +19,9 @@ pub(super) fn obj_mesh(
     let file = require(ctx, &obj.file, "file", kind, element, obj)?;
     let path = ctx.dir.join(file.get_ref());
     let obj_err = |msg: String| ctx.err(SceneErrorKind::ObjFile, element, Some(file.span()), msg);
-    let bytes = super::read_input(&path, super::MAX_MESH_BYTES)
-        .map_err(|e| obj_err(format!("cannot read OBJ file `{}`: {e}", path.display())))?;
-    // tobj drops faces of fewer than 3 vertices silently and reports parse errors without a line:
-    // a scan of our own names the line first. It runs beside tobj's parse (a third of a 1M-face
-    // load before), and its finding wins over whatever tobj made of the file.
-    // The struct update keeps this compiling when another crate turns on tobj's optional fields.
-    #[allow(clippy::needless_update)]
-    let options = tobj::LoadOptions {
-        single_index: false,
-        triangulate: false,
-        ignore_points: true,
-        ignore_lines: true,
-        ..Default::default()
-    };
     // Materials come from the scene file unless `obj_materials` asks for the OBJ's own libraries.
     let own = obj.obj_materials.as_ref().is_some_and(|b| *b.get_ref());
-    let obj_dir = path.parent().map_or_else(|| ctx.dir.to_path_buf(), |d| d.to_path_buf());
-    let mtl_problem: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
-    let set_problem = |why: String| *mtl_problem.lock().unwrap_or_else(|e| e.into_inner()) = Some(why);
-    let (problem, parsed) = rayon::join(
-        || obj_first_problem(&bytes),
-        || {
-            tobj::load_obj_buf(&mut bytes.as_slice(), &options, |lib| {
-                if !own {
-                    return Err(tobj::LoadError::GenericFailure);
-                }
-                let lib_path = obj_dir.join(lib);
-                match super::read_input(&lib_path, super::MAX_SCENE_BYTES) {
-                    Ok(text) => tobj::load_mtl_buf(&mut text.as_slice()).inspect_err(|e| {
-                        set_problem(format!("cannot parse material library `{}`: {e}", lib_path.display()));
-                    }),
-                    Err(e) => {
-                        set_problem(format!("cannot read material library `{}`: {e}", lib_path.display()));
-                        Err(tobj::LoadError::OpenFileFailed)
-                    }
-                }
-            })
-        },
-    );
-    if let Some((line, why)) = problem {
-        return Err(obj_err(format!("OBJ file `{}` line {line}: {why}", path.display())));
-    }
-    let (models, mtl) =
-        parsed.map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
-    let own_materials = if own {
-        if let Some(why) = mtl_problem.into_inner().unwrap_or_else(|e| e.into_inner()) {
-            return Err(obj_err(format!("OBJ file `{}` (`obj_materials = true`): {why}", path.display())));
-        }
-        let mtl = mtl.unwrap_or_default();
-        let file_name = file.get_ref();
-        mtl.iter().map(|m| mtl_material(m, file_name).map_err(&obj_err)).collect::<Result<Vec<_>, _>>()?
-    } else {
-        Vec::new()
-    };
+    let (models, own_materials) = read_obj(&path, file.get_ref(), own, &obj_err)?;
     let mut vertices = Vec::new();
     let mut faces = Vec::new();
     for model in &models {
@@ -141,6 +91,68 @@ pub(super) fn obj_mesh(
         }
     }
     Ok(Mesh { vertices, faces, closure: Closure::IfClosed, own_materials })
+}
+
+/// Reads and parses an OBJ file (and, with `own`, its material libraries as beamseg materials).
+/// `obj_err` makes an error at the object's `file` key.
+fn read_obj(
+    path: &Path,
+    file_name: &str,
+    own: bool,
+    obj_err: &dyn Fn(String) -> SceneError,
+) -> Result<(Vec<tobj::Model>, Vec<crate::scene::Material>), SceneError> {
+    let bytes = super::read_input(path, super::MAX_MESH_BYTES)
+        .map_err(|e| obj_err(format!("cannot read OBJ file `{}`: {e}", path.display())))?;
+    // tobj drops faces of fewer than 3 vertices silently and reports parse errors without a line:
+    // a scan of our own names the line first. It runs beside tobj's parse (a third of a 1M-face
+    // load before), and its finding wins over whatever tobj made of the file.
+    // The struct update keeps this compiling when another crate turns on tobj's optional fields.
+    #[allow(clippy::needless_update)]
+    let options = tobj::LoadOptions {
+        single_index: false,
+        triangulate: false,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let obj_dir = path.parent().map_or_else(|| PathBuf::from("."), |d| d.to_path_buf());
+    let mtl_problem: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+    let set_problem = |why: String| *mtl_problem.lock().unwrap_or_else(|e| e.into_inner()) = Some(why);
+    let (problem, parsed) = rayon::join(
+        || obj_first_problem(&bytes),
+        || {
+            tobj::load_obj_buf(&mut bytes.as_slice(), &options, |lib| {
+                if !own {
+                    return Err(tobj::LoadError::GenericFailure);
+                }
+                let lib_path = obj_dir.join(lib);
+                match super::read_input(&lib_path, super::MAX_SCENE_BYTES) {
+                    Ok(text) => tobj::load_mtl_buf(&mut text.as_slice()).inspect_err(|e| {
+                        set_problem(format!("cannot parse material library `{}`: {e}", lib_path.display()));
+                    }),
+                    Err(e) => {
+                        set_problem(format!("cannot read material library `{}`: {e}", lib_path.display()));
+                        Err(tobj::LoadError::OpenFileFailed)
+                    }
+                }
+            })
+        },
+    );
+    if let Some((line, why)) = problem {
+        return Err(obj_err(format!("OBJ file `{}` line {line}: {why}", path.display())));
+    }
+    let (models, mtl) =
+        parsed.map_err(|e| obj_err(format!("cannot parse OBJ file `{}`: {e}", path.display())))?;
+    let own_materials = if own {
+        if let Some(why) = mtl_problem.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            return Err(obj_err(format!("OBJ file `{}` (`obj_materials = true`): {why}", path.display())));
+        }
+        let mtl = mtl.unwrap_or_default();
+        mtl.iter().map(|m| mtl_material(m, file_name).map_err(obj_err)).collect::<Result<Vec<_>, _>>()?
+    } else {
+        Vec::new()
+    };
+    Ok((models, own_materials))
 }
 
 /// A beamseg material from an MTL material (`obj_materials = true`): `Kd` is the diffuse colour;

@@ -11,6 +11,8 @@ use std::ops::Range;
 
 /// For closed solids: every edge traversed once in each direction and positive volume. Returns
 /// whether the mesh is a closed, outward solid.
+// One function on purpose: the edge list and the volume come from the same welded loops in one
+// pass over the faces (a second pass cost more on a million faces than the length costs here).
 pub(super) fn check_winding(
     ctx: &FileContext<'_>,
     mesh: &Mesh,
