@@ -121,18 +121,24 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
         }
     }
     bar.finish_and_clear();
+    write_report(&report, &args.out)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The tables (CSV, JSON, Markdown, and the peer's), printed and written to `out`, and the plots.
+fn write_report(report: &beamseg::bench::BenchReport, out: &Path) -> Result<()> {
     let mut md = report.to_markdown();
     let peer_md = report.to_peer_markdown();
     if !peer_md.is_empty() {
         md.push('\n');
         md.push_str(&peer_md);
-        atomic_write_bytes(&args.out.join("peer.md"), peer_md.as_bytes())?;
+        atomic_write_bytes(&out.join("peer.md"), peer_md.as_bytes())?;
     }
-    atomic_write_bytes(&args.out.join("bench.csv"), report.to_csv().as_bytes())?;
-    atomic_write_bytes(&args.out.join("bench.json"), serde_json::to_string_pretty(&report)?.as_bytes())?;
-    atomic_write_bytes(&args.out.join("bench.md"), md.as_bytes())?;
-    let plots = super::plot::write_plots(&report, &args.out).map_err(anyhow::Error::msg)?;
+    atomic_write_bytes(&out.join("bench.csv"), report.to_csv().as_bytes())?;
+    atomic_write_bytes(&out.join("bench.json"), serde_json::to_string_pretty(report)?.as_bytes())?;
+    atomic_write_bytes(&out.join("bench.md"), md.as_bytes())?;
+    let plots = super::plot::write_plots(report, out).map_err(anyhow::Error::msg)?;
     println!("{md}");
-    eprintln!("wrote bench.csv, bench.json, bench.md and {} plots to {}", plots.len(), args.out.display());
-    Ok(ExitCode::SUCCESS)
+    eprintln!("wrote bench.csv, bench.json, bench.md and {} plots to {}", plots.len(), out.display());
+    Ok(())
 }

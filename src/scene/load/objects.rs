@@ -1,7 +1,7 @@
 //! Object kinds → indexed polygon meshes in world space, plus the orientation check of closed solids.
 
 use super::gltf::GltfExtras;
-use super::raw::{RawObject, RawScale, V3};
+use super::raw::{Exact, RawObject, RawScale, V3};
 use super::FileContext;
 use crate::scene::{SceneError, SceneErrorKind};
 use glam::{DMat3, DVec3};
@@ -362,7 +362,53 @@ fn prism(
             format!("prism `height` = {h} must be > 0"),
         ));
     }
-    // Repeated points would only make zero-area side walls.
+    let pts = prism_base(ctx, base, element)?;
+    let n = pts.len();
+    let side = match &obj.side_material {
+        Some(s) => ctx.material(s, element)?,
+        None => material,
+    };
+    let cap = match &obj.cap_material {
+        Some(s) => ctx.material(s, element)?,
+        None => material,
+    };
+    let mut vertices: Vec<DVec3> = pts.iter().map(|p| DVec3::new(p[0], 0.0, p[1])).collect();
+    vertices.extend(pts.iter().map(|p| DVec3::new(p[0], h, p[1])));
+    let mut faces = vec![
+        MeshFace {
+            idx: (n..2 * n).collect(),
+            material: cap,
+            label: Label::Text("top".into()),
+            span: Some(base.span()),
+        },
+        MeshFace {
+            idx: (0..n).rev().collect(),
+            material: cap,
+            label: Label::Text("bottom".into()),
+            span: Some(base.span()),
+        },
+    ];
+    for i in 0..n {
+        let j = (i + 1) % n;
+        // Bottom edge i → j runs counter-clockwise seen from above, so (b_i, b_j, t_j, t_i)
+        // has the outward normal edge × up.
+        faces.push(MeshFace {
+            idx: vec![i, j, n + j, n + i],
+            material: side,
+            label: Label::Text(format!("side {i}")),
+            span: Some(base.span()),
+        });
+    }
+    Ok(Mesh { vertices, faces, closure: Closure::Solid, own_materials: Vec::new() })
+}
+
+/// A prism's base polygon: repeated points dropped (they would only make zero-area side walls),
+/// at least 3 left, counter-clockwise seen from +y.
+fn prism_base(
+    ctx: &FileContext<'_>,
+    base: &Spanned<Vec<Spanned<Exact<2>>>>,
+    element: &str,
+) -> Result<Vec<[f64; 2]>, SceneError> {
     let mut pts: Vec<[f64; 2]> = Vec::new();
     for p in base.get_ref() {
         if pts.last() != Some(p.get_ref()) {
@@ -400,42 +446,7 @@ fn prism(
     if ny < 0.0 {
         pts.reverse();
     }
-    let side = match &obj.side_material {
-        Some(s) => ctx.material(s, element)?,
-        None => material,
-    };
-    let cap = match &obj.cap_material {
-        Some(s) => ctx.material(s, element)?,
-        None => material,
-    };
-    let mut vertices: Vec<DVec3> = pts.iter().map(|p| DVec3::new(p[0], 0.0, p[1])).collect();
-    vertices.extend(pts.iter().map(|p| DVec3::new(p[0], h, p[1])));
-    let mut faces = vec![
-        MeshFace {
-            idx: (n..2 * n).collect(),
-            material: cap,
-            label: Label::Text("top".into()),
-            span: Some(base.span()),
-        },
-        MeshFace {
-            idx: (0..n).rev().collect(),
-            material: cap,
-            label: Label::Text("bottom".into()),
-            span: Some(base.span()),
-        },
-    ];
-    for i in 0..n {
-        let j = (i + 1) % n;
-        // Bottom edge i → j runs counter-clockwise seen from above, so (b_i, b_j, t_j, t_i)
-        // has the outward normal edge × up.
-        faces.push(MeshFace {
-            idx: vec![i, j, n + j, n + i],
-            material: side,
-            label: Label::Text(format!("side {i}")),
-            span: Some(base.span()),
-        });
-    }
-    Ok(Mesh { vertices, faces, closure: Closure::Solid, own_materials: Vec::new() })
+    Ok(pts)
 }
 
 /// Inline vertices and index faces.

@@ -373,6 +373,29 @@ impl Reader<'_> {
     /// a cycle or a node with two parents is an error (the latter could make exponentially many
     /// instances out of a small file).
     fn instances(&self, doc: &gltf::Document) -> Result<Vec<Instance>, SceneError> {
+        let parent = self.parents(doc)?;
+        let roots = self.roots(doc, &parent)?;
+        let nodes: Vec<gltf::Node> = doc.nodes().collect();
+        let mut out = Vec::new();
+        let mut stack: Vec<(usize, DMat4)> = roots.iter().rev().map(|&r| (r, DMat4::IDENTITY)).collect();
+        while let Some((i, parent_world)) = stack.pop() {
+            let world = parent_world * self.local(&nodes[i])?;
+            if !world.is_finite() {
+                return Err(self.err(
+                    SceneErrorKind::InvalidNumber,
+                    &format!("nodes[{i}]"),
+                    "its transform, composed with its parents', is not finite",
+                ));
+            }
+            out.push(Instance { node: i, world });
+            stack.extend(nodes[i].children().collect::<Vec<_>>().iter().rev().map(|c| (c.index(), world)));
+        }
+        Ok(out)
+    }
+
+    /// Each node's parent, once the hierarchy is checked to be a tree: no node with two parents,
+    /// no cycle.
+    fn parents(&self, doc: &gltf::Document) -> Result<Vec<Option<usize>>, SceneError> {
         let n = doc.nodes().len();
         let mut parent: Vec<Option<usize>> = vec![None; n];
         for node in doc.nodes() {
@@ -419,6 +442,13 @@ impl Reader<'_> {
                 state[c] = 2;
             }
         }
+        Ok(parent)
+    }
+
+    /// The root nodes of the scene shown (the default one, else the first; with none, every
+    /// parentless node), each listed once and parentless.
+    fn roots(&self, doc: &gltf::Document, parent: &[Option<usize>]) -> Result<Vec<usize>, SceneError> {
+        let n = doc.nodes().len();
         let roots: Vec<usize> = match doc.default_scene().or_else(|| doc.scenes().next()) {
             Some(s) => {
                 let el = format!("scenes[{}]", s.index());
@@ -445,22 +475,7 @@ impl Reader<'_> {
             }
             None => (0..n).filter(|&i| parent[i].is_none()).collect(),
         };
-        let nodes: Vec<gltf::Node> = doc.nodes().collect();
-        let mut out = Vec::new();
-        let mut stack: Vec<(usize, DMat4)> = roots.iter().rev().map(|&r| (r, DMat4::IDENTITY)).collect();
-        while let Some((i, parent_world)) = stack.pop() {
-            let world = parent_world * self.local(&nodes[i])?;
-            if !world.is_finite() {
-                return Err(self.err(
-                    SceneErrorKind::InvalidNumber,
-                    &format!("nodes[{i}]"),
-                    "its transform, composed with its parents', is not finite",
-                ));
-            }
-            out.push(Instance { node: i, world });
-            stack.extend(nodes[i].children().collect::<Vec<_>>().iter().rev().map(|c| (c.index(), world)));
-        }
-        Ok(out)
+        Ok(roots)
     }
 
     /// A node's own transform, in f64.
