@@ -10,7 +10,7 @@ use super::reference::SAMPLES_PER_BAND;
 use super::segmented::{GpuRegions, SpanPass};
 use super::spans::{span_threads, JOBS_PER_ROW};
 use super::walk::{chunk_jobs_of, traced_pieces, traced_rays, WalkPass, SPEC_TRACE_TAIL};
-use super::{check_size, spec_constants, FrameContext, GpuScene, RayCounts, RenderError, Shaded};
+use super::{check_size, FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::closed_form;
 use crate::gpu::{Binding, Buffer, Gpu, Pass, SpecValue};
 use crate::occluders::{self, OccluderLists};
@@ -277,7 +277,7 @@ pub fn render_exact(
     let closed = forms.is_some();
     let tables = &regions.tables;
     let t = Targets::new(ctx, closed)?;
-    let spec = spec_constants(scene, effects);
+    let spec = ctx.spec_constants();
     let mut shade_spec = spec.clone();
     shade_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
 
@@ -420,7 +420,6 @@ fn read_back(
     Shaded {
         colors: colors[..pixels as usize].to_vec(),
         ids: ids[..pixels as usize].to_vec(),
-        supersampled,
         rays: RayCounts {
             primary: pixels + supersampled * u64::from(n * n),
             reflection: u64::from(c.reflection) + traced.reflection,

@@ -132,8 +132,6 @@ pub struct Shaded {
     pub rays: RayCounts,
     /// Rays of the traced leaves' pixels (primary: their pixels), part of `rays`.
     pub traced: RayCounts,
-    /// Pixels supersampled on region and shadow edges (`exact-aa`; 0 otherwise).
-    pub supersampled: u64,
     /// GPU time per pass.
     pub passes: Vec<PassTiming>,
 }

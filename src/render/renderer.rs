@@ -418,12 +418,11 @@ impl<'a> Renderer<'a> {
         } else {
             None
         };
-        let effects = self.effects.clone();
         let ctx = FrameContext {
             gpu: self.gpu,
             gscene: &self.gscene,
             scene: self.scene,
-            effects: &effects,
+            effects: &self.effects,
             width,
             height,
         };
@@ -581,7 +580,7 @@ impl Segmented {
 /// The output of any mode: its image, and its rays and pass times in the statistics (the span
 /// pass is rasterization; every other pass is shading).
 fn finish(shaded: Shaded, mut stats: RenderStats, width: u32, height: u32, start: Instant) -> Output {
-    let Shaded { colors, rgba8, ids, coverage, rays, traced, supersampled: _, passes } = shaded;
+    let Shaded { colors, rgba8, ids, coverage, rays, traced, passes } = shaded;
     stats.rays = rays;
     let is_raster = |p: &&PassTiming| p.name == SPAN_PASS;
     stats.raster_ms = passes.iter().filter(is_raster).map(|p| p.ms).sum();

@@ -107,8 +107,9 @@ pub(super) fn read(path: &Path, fallback: Option<usize>) -> Result<(Mesh, GltfEx
     }
     mesh.own_materials = materials;
     // Directional lights stand in as far point lights, placed from the geometry's extent.
-    let crate::geometry::Aabb { lo, hi } = crate::geometry::Aabb::of_points(&mesh.vertices);
-    if lo.x <= hi.x {
+    let bounds = crate::geometry::Aabb::of_points(&mesh.vertices);
+    if !bounds.is_empty() {
+        let crate::geometry::Aabb { lo, hi } = bounds;
         let centre = 0.5 * (lo + hi);
         let far = DIRECTIONAL_DISTANCE * (0.5 * (hi - lo).length()).max(1.0);
         for (l, dir) in extras.lights.iter_mut().zip(&directional_dirs(&doc, &instances)) {
