@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Proves that a change leaves every image bit for bit as it was: renders every shipped and
-# stability scene in every mode at a small size and compares the SHA-256 of each PNG with the
-# committed manifest (tests/image-hashes.txt).
+# stability scene in every mode at a small size and compares the SHA-256 of each PNG's decoded
+# pixels (size and RGBA bytes, so that a change of encoder settings does not count) with the
+# committed manifest (tests/image-hashes.txt). Needs python3 with Pillow to decode.
 #
 #   scripts/image-hashes.sh check [BEAMSEG]   # exit 1 and list the images that differ
 #   scripts/image-hashes.sh write [BEAMSEG]   # rewrite the manifest (after an intended change)
@@ -19,12 +20,18 @@ modes="reference flat regions interp exact exact-aa reference-aa"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 out="$tmp/hashes.txt"
+pixel_hash() {
+  python3 -c 'import hashlib, sys
+from PIL import Image
+im = Image.open(sys.argv[1]).convert("RGBA")
+print(hashlib.sha256(("%dx%d:" % im.size).encode() + im.tobytes()).hexdigest())' "$1"
+}
 for scene in scenes/*.toml scenes/mesh/*.toml tests/scenes/*.toml; do
   for mode in $modes; do
     png="$tmp/img.png"
     "$bin" render "$scene" --mode "$mode" --size "$size" --out "$png" >/dev/null 2>"$tmp/err" || {
       echo "render failed: $scene $mode" >&2; cat "$tmp/err" >&2; exit 2; }
-    printf '%s  %s %s\n' "$(sha256sum "$png" | cut -d' ' -f1)" "$scene" "$mode" >>"$out"
+    printf '%s  %s %s\n' "$(pixel_hash "$png")" "$scene" "$mode" >>"$out"
   done
 done
 case "$what" in

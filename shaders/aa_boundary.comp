@@ -33,15 +33,17 @@ layout(std430, set = 0, binding = 18) readonly buffer OccluderTestAt { uint occl
 layout(std430, set = 0, binding = 19) readonly buffer OccluderTests { vec4 occluder_tests[]; };
 layout(std430, set = 0, binding = 20) buffer Partial { vec4 partial[]; };  // sums of earlier bands
 
-// One dispatch shades the sample rows [row_first, row_first + row_count) of every edge pixel:
-// with traced leaves a sample may walk the BVH, and on lavapipe a loop of more than about 64
-// traced samples per invocation loses its tail (render::reference::SAMPLES_PER_BAND), so those
-// renders go in bands whose sums meet in `partial`; the last band writes the mean.
+// One dispatch shades the samples [first, first + count) (row-major) of every edge pixel: on
+// lavapipe an invocation's loops stop after 65,535 iterations in all, so deep levels (and traced
+// leaves, whose samples may walk the BVH) go in bands (render::reference::samples_per_band) whose
+// sums meet in `partial`; the last band writes the mean.
 layout(push_constant) uniform Push {
     uint root;      // node index, or LEAF_BIT | piece
     uint samples;   // n: n x n samples per boundary pixel
-    uint row_first;
-    uint row_count;
+    uint first;
+    uint count;
+    uvec2 core_lo;  // the pixels this tile outputs, [core_lo, core_hi) of the image: the tile
+    uvec2 core_hi;  // holds a pixel of halo beyond them where the image goes on (render::tile)
 } pc;
 
 const uint LEAF_BIT = 0x80000000u;
@@ -77,52 +79,52 @@ void main() {
         wg_pixels = 0u;
     }
     barrier();
-    uvec2 px = gl_GlobalInvocationID.xy;
-    uint w = frame.width;
-    uint h = frame.height;
-    if (px.x < w && px.y < h) {
-        uint index = px.y * w + px.x;
+    uvec2 px;
+    bool in_tile = tile_pixel(gl_GlobalInvocationID.xy, px);
+    if (in_tile && all(greaterThanEqual(px, pc.core_lo)) && all(lessThan(px, pc.core_hi))) {
+        // The neighbours within the tile: a core pixel's are all there, but at the image's border.
+        uvec2 t = gl_GlobalInvocationID.xy;
+        uint w = frame.tile_w;
+        uint index = t.y * w + t.x;
         uint id = ids[index];
         uint mask = masks[index];
         bool edge = false;
-        if (px.x > 0u) { edge = edge || ids[index - 1u] != id || masks[index - 1u] != mask; }
-        if (px.x + 1u < w) { edge = edge || ids[index + 1u] != id || masks[index + 1u] != mask; }
-        if (px.y > 0u) { edge = edge || ids[index - w] != id || masks[index - w] != mask; }
-        if (px.y + 1u < h) { edge = edge || ids[index + w] != id || masks[index + w] != mask; }
+        if (t.x > 0u) { edge = edge || ids[index - 1u] != id || masks[index - 1u] != mask; }
+        if (t.x + 1u < w) { edge = edge || ids[index + 1u] != id || masks[index + 1u] != mask; }
+        if (t.y > 0u) { edge = edge || ids[index - w] != id || masks[index - w] != mask; }
+        if (t.y + 1u < frame.tile_h) { edge = edge || ids[index + w] != id || masks[index + w] != mask; }
         if (edge) {
             uint n = pc.samples;
             vec3 sum = vec3(0.0);
             uint reflection_rays = 0u;
             uint shadow_rays = 0u;
-            uint row_end = min(n, pc.row_first + pc.row_count);
-            for (uint sy = pc.row_first; sy < row_end; ++sy) {
-                for (uint sx = 0u; sx < n; ++sx) {
-                    vec2 q = sample_ndc(px, sx, sy, n);
-                    uint piece = classify(q);
-                    shading_at(piece, q);
-                    Leaf leaf = leaves[pieces[piece].leaf];
-                    PathResult r;
-                    if (TRACE_TAIL) {
-                        r = shade_or_trace(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
-                    } else {
-                        r = shade_along_path(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
-                    }
-                    sum += r.color;
-                    reflection_rays += r.reflection_rays;
-                    shadow_rays += r.shadow_rays;
+            uint end = min(n * n, pc.first + pc.count);
+            for (uint k = pc.first; k < end; ++k) {
+                vec2 q = sample_ndc(px, k % n, k / n, n);
+                uint piece = classify(q);
+                shading_at(piece, q);
+                Leaf leaf = leaves[pieces[piece].leaf];
+                PathResult r;
+                if (TRACE_TAIL) {
+                    r = shade_or_trace(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
+                } else {
+                    r = shade_along_path(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
                 }
+                sum += r.color;
+                reflection_rays += r.reflection_rays;
+                shadow_rays += r.shadow_rays;
             }
-            if (pc.row_first > 0u) {
+            if (pc.first > 0u) {
                 sum += partial[index].rgb;
             }
-            if (row_end == n) {
+            if (end == n * n) {
                 colors[index] = vec4(sum / float(n * n), 1.0);
             } else {
                 partial[index] = vec4(sum, 1.0);
             }
             atomicAdd(wg_reflection, reflection_rays);
             atomicAdd(wg_shadow, shadow_rays);
-            if (pc.row_first == 0u) {
+            if (pc.first == 0u) {
                 atomicAdd(wg_pixels, 1u);
             }
         }

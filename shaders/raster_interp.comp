@@ -31,6 +31,10 @@ layout(push_constant) uniform Push {
     float inv_height;
     uint job_count;
     uint jobs_per_row;
+    uint tile_x;        // the tile the buffers hold, as in raster_regions.comp
+    uint tile_y;
+    uint tile_w;
+    uint tile_h;
 } pc;
 
 #include "spans.glsl"
@@ -51,7 +55,8 @@ void main() {
     Piece piece = pieces[p];
     int lo;
     int hi;
-    find_span(piece, row, int(pc.width), pc.inv_width, int(pc.height), pc.inv_height, lo, hi);
+    find_span(piece, row, int(pc.width), pc.inv_width, int(pc.height), pc.inv_height,
+              int(pc.tile_x), int(pc.tile_x + pc.tile_w), lo, hi);
     if (lo >= hi) {
         return;
     }
@@ -67,7 +72,7 @@ void main() {
         vc[k] = sample_colors[ps.x + 1u + k].rgb;
     }
     float y = span_pixel_y(row, int(pc.height), pc.inv_height);
-    uint base = uint(row) * pc.width;
+    uint base = uint((row - int(pc.tile_y)) * int(pc.tile_w) - int(pc.tile_x));
     for (int i = lo; i < hi; ++i) {
         vec2 q = vec2(span_pixel_x(i, int(pc.width), pc.inv_width), y) - c;
         vec3 color = cc;

@@ -25,6 +25,10 @@ layout(push_constant) uniform Push {
     float inv_height;
     uint job_count;
     uint jobs_per_row;  // dispatch width in invocations (jobs are laid out in rows of this many)
+    uint tile_x;        // the tile the buffers hold (render::tile): columns [tile_x, tile_x + tile_w)
+    uint tile_y;        // and rows [tile_y, ...), row-major from (tile_x, tile_y)
+    uint tile_w;
+    uint tile_h;
 } pc;
 
 #include "spans.glsl"
@@ -44,8 +48,9 @@ void main() {
     Piece piece = pieces[p];
     int lo;
     int hi;
-    find_span(piece, row, int(pc.width), pc.inv_width, int(pc.height), pc.inv_height, lo, hi);
-    uint base = uint(row) * pc.width;
+    find_span(piece, row, int(pc.width), pc.inv_width, int(pc.height), pc.inv_height,
+              int(pc.tile_x), int(pc.tile_x + pc.tile_w), lo, hi);
+    uint base = uint((row - int(pc.tile_y)) * int(pc.tile_w) - int(pc.tile_x));
     uint id = piece.leaf;
     if (WRITE_PIECE) {
         id = p;

@@ -41,9 +41,9 @@ void main() {
         wg_shadow = 0u;
     }
     barrier();
-    uvec2 px = gl_GlobalInvocationID.xy;
-    if (px.x < frame.width && px.y < frame.height) {
-        uint index = px.y * frame.width + px.x;
+    uvec2 px;
+    if (tile_pixel(gl_GlobalInvocationID.xy, px)) {
+        uint index = tile_index(int(px.x), int(px.y));
         uint piece = piece_ids[index];
         uint slot = pieces[piece].leaf;
         Leaf leaf = leaves[slot];

@@ -48,11 +48,12 @@ void main() {
     Piece piece = pieces[p];
     int lo;
     int hi;
-    find_span(piece, row, int(frame.width), frame.inv_width, int(frame.height), frame.inv_height, lo, hi);
+    find_span(piece, row, int(frame.width), frame.inv_width, int(frame.height), frame.inv_height,
+              int(frame.tile_x), int(frame.tile_x + frame.tile_w), lo, hi);
     lo = max(lo, chunk * WALK_CHUNK);
     hi = min(hi, (chunk + 1) * WALK_CHUNK);
     Leaf leaf = leaves[piece.leaf];
-    uint base = uint(row) * frame.width;
+    uint base = tile_index(0, row);
     uint reflection_rays = 0u;
     uint shadow_rays = 0u;
     for (int i = lo; i < hi; ++i) {

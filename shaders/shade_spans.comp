@@ -76,14 +76,14 @@ void main() {
     int lo;
     int hi;
     span_window(piece, width, lo, hi);
-    lo = max(lo, chunk * CF_CHUNK);
-    hi = min(hi, (chunk + 1) * CF_CHUNK);
+    lo = max(lo, max(chunk * CF_CHUNK, int(frame.tile_x)));
+    hi = min(hi, min((chunk + 1) * CF_CHUNK, int(frame.tile_x + frame.tile_w)));
     narrow_span(piece, width, frame.inv_width, span_pixel_y(row, int(frame.height), frame.inv_height), lo, hi);
     if (lo >= hi) {
         // Most jobs of a piece whose box it fills badly: nothing to load.
         return;
     }
-    uint base = uint(row) * frame.width;
+    uint base = tile_index(0, row);
     uint slot = piece.leaf;
     uvec4 form = leaf_forms[slot];
     if ((form.z & SKIP) != 0u || piece_skip[p] != 0u) {

@@ -107,11 +107,17 @@ struct Planned {
     mode: Option<u32>,
 }
 
-/// A written temporary awaiting its rename.
+/// A temporary being written, or written and awaiting its rename.
 #[derive(Debug)]
 struct Staged {
     tmp: PathBuf,
     target: PathBuf,
+    /// The output as named.
+    named: PathBuf,
+    /// Permission bits to give it.
+    mode: Option<u32>,
+    /// Written and checked ([`Outputs::finish`]).
+    done: bool,
 }
 
 /// The outputs of one run: planned up front, staged as they are produced, committed together.
@@ -164,42 +170,81 @@ impl Outputs {
         path: &Path,
         write: impl FnOnce(&Path) -> Result<(), E>,
     ) -> Result<(), OutputError> {
+        let tmp = self.begin(path)?;
+        match write(&tmp) {
+            Ok(()) => self.finish(path),
+            Err(e) => {
+                self.abandon(path);
+                Err(err(path, e.to_string()))
+            }
+        }
+    }
+
+    /// Starts output `path` (planned before, or planned now) for a writer that takes a while (a
+    /// tiled render streaming its image): returns the temporary to write, which is removed unless
+    /// [`finish`](Self::finish) and [`commit`](Self::commit) follow.
+    pub fn begin(&mut self, path: &Path) -> Result<PathBuf, OutputError> {
         if !self.planned.iter().any(|p| p.named == path) {
             self.plan(path)?;
         }
         let planned = self.planned.iter().find(|p| p.named == path).expect("planned just above");
-        let target = planned.target.clone();
-        let mode = planned.mode;
+        let (target, mode) = (planned.target.clone(), planned.mode);
         let tmp = create_temp(path, &target)?;
-        let result = write(&tmp).map_err(|e| err(path, e.to_string())).and_then(|()| {
-            // Nothing written (a writer that silently did nothing) is an error, not an empty file.
-            match std::fs::metadata(&tmp) {
-                Ok(m) if m.len() > 0 => Ok(()),
-                Ok(_) => Err(err(path, "the writer produced an empty file")),
-                Err(e) => Err(err(path, format!("the writer left no file: {e}"))),
-            }
-        });
-        let result = result.and_then(|()| match mode {
+        self.staged.push(Staged { tmp: tmp.clone(), target, named: path.to_owned(), mode, done: false });
+        Ok(tmp)
+    }
+
+    /// Ends output `path` once its temporary is written: checks that the writer wrote something
+    /// and gives the file the replaced one's mode.
+    pub fn finish(&mut self, path: &Path) -> Result<(), OutputError> {
+        let Some(s) = self.staged.iter_mut().find(|s| s.named == path && !s.done) else {
+            return Err(err(path, "was not begun"));
+        };
+        // Nothing written (a writer that silently did nothing) is an error, not an empty file.
+        let result = match std::fs::metadata(&s.tmp) {
+            Ok(m) if m.len() > 0 => Ok(()),
+            Ok(_) => Err(err(path, "the writer produced an empty file")),
+            Err(e) => Err(err(path, format!("the writer left no file: {e}"))),
+        };
+        let result = result.and_then(|()| match s.mode {
             Some(bits) => {
                 use std::os::unix::fs::PermissionsExt;
-                std::fs::set_permissions(&tmp, std::fs::Permissions::from_mode(bits))
+                std::fs::set_permissions(&s.tmp, std::fs::Permissions::from_mode(bits))
                     .map_err(|e| err(path, format!("cannot keep the file's mode: {e}")))
             }
             None => Ok(()),
         });
-        if let Err(e) = result {
-            let _ = std::fs::remove_file(&tmp);
-            untrack(&tmp);
-            return Err(e);
+        match result {
+            Ok(()) => {
+                s.done = true;
+                Ok(())
+            }
+            Err(e) => {
+                self.abandon(path);
+                Err(e)
+            }
         }
-        self.staged.push(Staged { tmp, target });
-        Ok(())
+    }
+
+    /// Removes output `path`'s unfinished temporary.
+    fn abandon(&mut self, path: &Path) {
+        self.staged.retain(|s| {
+            let keep = s.named != path || s.done;
+            if !keep {
+                let _ = std::fs::remove_file(&s.tmp);
+                untrack(&s.tmp);
+            }
+            keep
+        });
     }
 
     /// Renames every staged output into place.
     pub fn commit(mut self) -> Result<(), OutputError> {
         let staged = std::mem::take(&mut self.staged);
-        let mut result = Ok(());
+        let mut result = match staged.iter().find(|s| !s.done) {
+            Some(s) => Err(err(&s.named, "was begun but not finished")),
+            None => Ok(()),
+        };
         for s in &staged {
             if result.is_ok() {
                 result = std::fs::rename(&s.tmp, &s.target).map_err(|e| err(&s.target, e.to_string()));

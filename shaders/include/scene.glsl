@@ -3,8 +3,8 @@
 #ifndef SCENE_GLSL
 #define SCENE_GLSL
 
-// Per-render constants. std140 and std430 agree: the vectors are 16-byte ones, and the eight
-// scalars after them fill two 16-byte rows.
+// Per-render constants. std140 and std430 agree: the vectors are 16-byte ones, and the twelve
+// scalars after them fill three 16-byte rows.
 struct Frame {
     vec4 eye;         // xyz: eye position
     vec4 right;       // xyz: camera right scaled by the screen half-width tan(fov/2)*aspect
@@ -20,6 +20,10 @@ struct Frame {
     float inv_height;
     float shadow_eps; // shadow rays start this far along (SHADOW_EPS)
     float unused;
+    uint tile_x;      // the pass's tile: pixels [tile_x, tile_x + tile_w) x [tile_y, tile_y + tile_h)
+    uint tile_y;      // of the image, stored row-major from its corner in the per-pixel buffers
+    uint tile_w;      // (render::tile); pixel centres stay the whole image's
+    uint tile_h;
 };
 
 // A convex face: plane (xyz normal, w offset: n·x = w) and its vertex range; flags: FACE_*.
@@ -89,6 +93,17 @@ vec2 sample_ndc(uvec2 px, uint sx, uint sy, uint n) {
     precise float x = (float(int(2u * px.x + 1u) - int(frame.width)) + ox) * frame.inv_width;
     precise float y = (float(int(frame.height) - int(2u * px.y + 1u)) - oy) * frame.inv_height;
     return vec2(x, y);
+}
+
+// The image pixel of invocation `id` of a per-pixel pass over the tile, and whether it is one.
+bool tile_pixel(uvec2 id, out uvec2 px) {
+    px = id + uvec2(frame.tile_x, frame.tile_y);
+    return id.x < frame.tile_w && id.y < frame.tile_h;
+}
+
+// Where image pixel (i, row) is stored in the tile's per-pixel buffers.
+uint tile_index(int i, int row) {
+    return uint((row - int(frame.tile_y)) * int(frame.tile_w) + (i - int(frame.tile_x)));
 }
 
 vec3 primary_dir(vec2 ndc) {

@@ -69,10 +69,13 @@ void span_window(Piece piece, int width, out int lo, out int hi) {
                    int(floor((piece.bbox.z + SPAN_WINDOW + 1.0) * 0.5 * fw - 0.5)) + 1), 0, width);
 }
 
-// Pixel range [lo, hi) of `row` whose centres lie in `piece`.
+// Pixel range [lo, hi) of `row` whose centres lie in `piece`, within the columns
+// [first, end) (a tile's; narrowing a sub-range of the window gives its part of the span).
 void find_span(Piece piece, int row, int width, float inv_width, int height, float inv_height,
-               out int lo, out int hi) {
+               int first, int end, out int lo, out int hi) {
     span_window(piece, width, lo, hi);
+    lo = max(lo, first);
+    hi = min(hi, end);
     narrow_span(piece, width, inv_width, span_pixel_y(row, height, inv_height), lo, hi);
 }
 

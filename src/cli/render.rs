@@ -3,8 +3,9 @@
 use crate::{level_of, load, open_gpu, parse_min_piece_px, parse_size, EffectsChoice};
 use anyhow::{bail, Context, Result};
 use beamseg::output::{ImageFormat, Outputs};
-use beamseg::render::image::{id_color, stage_color_image, stage_rgba8};
+use beamseg::render::image::id_color;
 use beamseg::render::renderer::{Mode, Output, RenderOptions, RenderStats, Renderer};
+use beamseg::render::stream::ImageStream;
 use beamseg::scene::Scene;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -65,6 +66,11 @@ pub struct RenderArgs {
     /// asked for) are not cut further but traced per pixel (0: no floor).
     #[arg(long, default_value_t = beamseg::segment::DEFAULT_MIN_PIECE_PX, value_parser = parse_min_piece_px)]
     min_piece_px: f64,
+    /// Render in tiles of WIDTHxHEIGHT (default: the whole image up to 4 megapixels, else bands
+    /// of the full width, at most 8192 wide, of about 4 megapixels). The image is the same
+    /// whatever the tiles; the output is written as they finish.
+    #[arg(long, value_parser = parse_size)]
+    tile: Option<(u32, u32)>,
 }
 
 /// `out` for one of several sizes: `NAME-WxH.EXT`; the name itself for a single size.
@@ -80,7 +86,8 @@ pub fn sized_path(out: &Path, w: u32, h: u32, several: bool) -> PathBuf {
     out.with_file_name(name)
 }
 
-/// Renders every size asked for and writes the images (and stats) together at the end.
+/// Renders every size asked for, streaming each image to its temporary as its tiles finish; the
+/// images (and stats) replace their targets together at the end.
 pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     let start = Instant::now();
     let scene = load(&args.scene)?;
@@ -92,11 +99,15 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     if args.path_ids.is_some() && mode != Mode::Reference {
         bail!("--path-ids is written by the reference tracer; use --mode regions for the region map");
     }
+    for &(width, height) in &args.size {
+        beamseg::render::check_image(width, height).with_context(|| format!("--size {width}x{height}"))?;
+    }
     let mut outputs = plan_outputs(&args, &scene)?;
     let gpu = open_gpu(device)?;
-    for &(width, height) in &args.size {
-        beamseg::render::check_size(&gpu, width, height, mode.bytes_per_pixel())
-            .with_context(|| format!("--size {width}x{height}"))?;
+    if let Some((w, h)) = args.tile {
+        // A tile of the exact-aa and regions modes carries a pixel of halo on every side.
+        beamseg::render::check_size(&gpu, w + 2, h + 2, mode.bytes_per_pixel())
+            .with_context(|| format!("--tile {w}x{h}"))?;
     }
     let effects = args.effects.effects(&scene, level);
     let mut renderer = Renderer::new(&gpu, &scene, effects).context("uploading the scene")?;
@@ -106,31 +117,25 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     renderer.set_floor(args.min_piece_px, largest);
     let mut all_stats = Vec::new();
     for &(width, height) in &args.size {
-        let out = renderer
-            .render(
-                mode,
-                width,
-                height,
-                &RenderOptions {
-                    check_coverage: args.check_coverage,
-                    aa: args.aa,
-                    allow_fallback: !args.no_fallback && !args.check_coverage,
-                    exact_route: args.exact_route,
-                },
-            )
-            .with_context(|| format!("rendering {} at {width}x{height}", args.scene.display()))?;
-        if let Some(why) = &out.stats.fallback {
+        let options = RenderOptions {
+            check_coverage: args.check_coverage,
+            aa: args.aa,
+            allow_fallback: !args.no_fallback && !args.check_coverage,
+            exact_route: args.exact_route,
+            tile: args.tile,
+        };
+        let (path, stats, whole) =
+            stream_images(&args, &mut outputs, &mut renderer, (width, height), &options)
+                .with_context(|| format!("rendering {} at {width}x{height}", args.scene.display()))?;
+        if let Some(why) = &stats.fallback {
             eprintln!("note: {why} (--no-fallback segments anyway)");
         }
-        let path = stage_images(&args, &mut outputs, &out, (width, height))?;
-        let st = &out.stats;
-        print_summary(mode, st, (width, height), &path);
-        let comparison = if args.compare_reference && mode.ground_truth() != mode {
-            Some(compare_with_truth(&args, &mut renderer, &out, (width, height))?)
-        } else {
-            None
+        print_summary(mode, &stats, (width, height), &path);
+        let comparison = match &whole {
+            Some(out) => Some(compare_with_truth(&args, &mut renderer, out, &stats, (width, height))?),
+            None => None,
         };
-        all_stats.push((out.stats, comparison));
+        all_stats.push((stats, comparison));
     }
     if let Some(p) = &args.stats {
         stage_stats(&args, &mut outputs, p, &all_stats, start)?;
@@ -147,7 +152,9 @@ fn plan_outputs(args: &RenderArgs, scene: &Scene) -> Result<Outputs> {
     for &(width, height) in &args.size {
         let path = sized_path(&args.out, width, height, several);
         outputs.plan(&path)?;
-        ImageFormat::of(&path)?;
+        if ImageFormat::of(&path)? == ImageFormat::Jpeg && (width > 65535 || height > 65535) {
+            bail!("{}: JPEG images are at most 65535x65535 pixels, not {width}x{height}", path.display());
+        }
         if let Some(p) = &args.path_ids {
             let q = sized_path(p, width, height, several);
             outputs.plan(&q)?;
@@ -162,36 +169,76 @@ fn plan_outputs(args: &RenderArgs, scene: &Scene) -> Result<Outputs> {
     Ok(outputs)
 }
 
-/// Stages the image of one size (and its path-id map), and checks its coverage if asked.
-fn stage_images(
+/// Renders one size tile by tile into its image (and path-id map), written as the tiles come,
+/// with a progress bar by tiles on a terminal; checks the coverage if asked. With
+/// `--compare-reference` the image is also kept whole, for the comparison.
+fn stream_images(
     args: &RenderArgs,
     outputs: &mut Outputs,
-    out: &Output,
+    renderer: &mut Renderer,
     (width, height): (u32, u32),
-) -> Result<PathBuf> {
+    options: &RenderOptions,
+) -> Result<(PathBuf, RenderStats, Option<Output>)> {
     let several = args.size.len() > 1;
     let mode = args.mode;
     let path = sized_path(&args.out, width, height, several);
-    match mode {
-        Mode::Regions => stage_rgba8(outputs, &path, width, height, out.rgba8.clone())?,
-        Mode::Flat if !out.rgba8.is_empty() && ImageFormat::of(&path)? == ImageFormat::Png => {
-            stage_rgba8(outputs, &path, width, height, out.rgba8.clone())?
+    let mut image = ImageStream::create(&path, &outputs.begin(&path)?, width, height)?;
+    let ids_path = args.path_ids.as_ref().map(|p| sized_path(p, width, height, several));
+    let mut ids = match &ids_path {
+        Some(p) => Some(ImageStream::create(p, &outputs.begin(p)?, width, height)?),
+        None => None,
+    };
+    // The GPU's own 8-bit colours where it wrote them and the file takes them.
+    let gpu_rgba8 =
+        mode == Mode::Regions || (mode == Mode::Flat && ImageFormat::of(&path)? == ImageFormat::Png);
+    let mut whole = args.compare_reference.then(|| Output::blank(width, height));
+    let (mut never, mut twice, mut counted) = (0usize, 0usize, 0usize);
+    let bar = indicatif::ProgressBar::hidden();
+    let stats = renderer.render_tiles(mode, width, height, options, &mut |t| {
+        if t.index == 0 && t.count > 1 {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            bar.set_length(t.count as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} tiles {elapsed_precise} eta {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
         }
-        _ => stage_color_image(outputs, &path, width, height, &out.colors)?,
+        if gpu_rgba8 && !t.rgba8.is_empty() {
+            image.add_rgba8(&t.tile, &t.rgba8)?;
+        } else {
+            image.add_linear(&t.tile, &t.colors)?;
+        }
+        if let Some(s) = &mut ids {
+            let rgba: Vec<u8> = t.ids.iter().flat_map(|&i| id_color(i)).collect();
+            s.add_rgba8(&t.tile, &rgba)?;
+        }
+        if let Some(c) = &t.coverage {
+            never += c.iter().filter(|&&c| c == 0).count();
+            twice += c.iter().filter(|&&c| c > 1).count();
+            counted += c.len();
+        }
+        if let Some(w) = &mut whole {
+            w.place(&t);
+        }
+        bar.inc(1);
+        Ok(())
+    })?;
+    bar.finish_and_clear();
+    image.finish()?;
+    outputs.finish(&path)?;
+    if let (Some(s), Some(p)) = (ids, &ids_path) {
+        s.finish()?;
+        outputs.finish(p)?;
     }
-    if let Some(p) = &args.path_ids {
-        let ids: Vec<u8> = out.ids.iter().flat_map(|&i| id_color(i)).collect();
-        stage_rgba8(outputs, &sized_path(p, width, height, several), width, height, ids)?;
-    }
-    if let Some(cov) = &out.coverage {
-        let never = cov.iter().filter(|&&c| c == 0).count();
-        let twice = cov.iter().filter(|&&c| c > 1).count();
+    if args.check_coverage {
         if never + twice > 0 {
             bail!("coverage check failed at {width}x{height}: {never} pixels never written, {twice} written more than once");
         }
-        eprintln!("coverage check: all {} pixels written exactly once", cov.len());
+        eprintln!("coverage check: all {counted} pixels written exactly once");
     }
-    Ok(path)
+    Ok((path, stats, whole))
 }
 
 /// The one-line summary of a render on stderr.
@@ -227,15 +274,17 @@ fn compare_with_truth(
     args: &RenderArgs,
     renderer: &mut Renderer,
     out: &Output,
+    st: &RenderStats,
     (width, height): (u32, u32),
 ) -> Result<serde_json::Value> {
-    let (mode, st) = (args.mode, &out.stats);
+    let mode = args.mode;
     let truth = mode.ground_truth();
     let opts = RenderOptions {
         check_coverage: false,
         aa: args.aa,
         allow_fallback: false,
         exact_route: args.exact_route,
+        tile: args.tile,
     };
     let r = renderer
         .render(truth, width, height, &opts)

@@ -3,6 +3,7 @@
 
 use crate::geometry::{side, CutLine};
 use crate::render::spans::span_jobs;
+use crate::render::tile::Tile;
 use crate::segment::tables::{GpuTables, SPAN_WINDOW};
 
 /// Leaf id per pixel (row-major from the top) and the number of writes each pixel received.
@@ -14,7 +15,7 @@ pub fn raster_regions(t: &GpuTables, width: u32, height: u32) -> (Vec<u32>, Vec<
     let inv_h = 1.0f32 / height as f32;
     let w = width as i32;
     let pixel_x = |i: i32| (2 * i + 1 - w) as f32 * inv_w;
-    for [p, row] in span_jobs(&t.pieces, height) {
+    for [p, row] in span_jobs(&t.pieces, (width, height), &Tile::whole(width, height)) {
         let piece = &t.pieces[p as usize];
         let y = (height as i32 - (2 * row as i32 + 1)) as f32 * inv_h;
         let (fw, win) = (w as f32, SPAN_WINDOW as f32);

@@ -6,7 +6,7 @@
 //! exactly from the ID buffer) and shadow edges.
 
 use super::layout::{gpu_origin, GpuCounters};
-use super::reference::SAMPLES_PER_BAND;
+use super::reference::{sample_bands, samples_per_band};
 use super::segmented::{GpuRegions, SpanPass};
 use super::spans::{span_threads, JOBS_PER_ROW};
 use super::walk::{chunk_jobs_of, traced_pieces, traced_rays, WalkPass, SPEC_TRACE_TAIL};
@@ -182,7 +182,7 @@ struct Targets {
 impl Targets {
     /// Allocates them for `ctx`'s size (piece ids only on the per-pixel route).
     fn new(ctx: &FrameContext<'_>, closed: bool) -> Result<Self, RenderError> {
-        let (gpu, pixels) = (ctx.gpu, ctx.pixels());
+        let (gpu, pixels) = (ctx.gpu, ctx.tile.pixels());
         Ok(Targets {
             frame: ctx.upload_frame()?,
             piece_ids: gpu.buffer("piece ids", if closed { 0 } else { 4 * pixels })?,
@@ -249,7 +249,7 @@ impl ClosedFormPlan {
             .filter(|&p| skip[p as usize] != 0 || fallback[tables.pieces[p as usize].leaf as usize])
             .collect();
         let all: Vec<u32> = (0..tables.pieces.len() as u32).collect();
-        let jobs = chunk_jobs_of(&tables.pieces, &all, ctx.width, ctx.height, chunk);
+        let jobs = chunk_jobs_of(&tables.pieces, &all, (ctx.width, ctx.height), &ctx.tile, chunk);
         ClosedFormPlan { skip, walk_pieces, jobs, chunk }
     }
 }
@@ -272,8 +272,8 @@ pub fn render_exact(
     forms: Option<&GpuForms>,
     aa: Option<u32>,
 ) -> Result<Shaded, RenderError> {
-    let FrameContext { gpu, gscene, scene, effects, width, height } = *ctx;
-    check_size(gpu, width, height, 16)?;
+    let FrameContext { gpu, gscene, effects, width, height, tile, .. } = *ctx;
+    check_size(gpu, tile.width, tile.height, 16)?;
     let closed = forms.is_some();
     let tables = &regions.tables;
     let t = Targets::new(ctx, closed)?;
@@ -282,7 +282,8 @@ pub fn render_exact(
     shade_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
 
     // The per-pixel route: span pass (piece ids), then shade_exact.
-    let span = if closed { None } else { Some(SpanPass::new(gpu, regions, width, height, false, true)?) };
+    let span =
+        if closed { None } else { Some(SpanPass::new(gpu, regions, (width, height), &tile, false, true)?) };
     let span_buffers = span.as_ref().map(|s| s.buffers(regions, &t.piece_ids, &t.unused));
     let exact = if closed { None } else { Some(gpu.pipeline("shade_exact", &shade_spec)?) };
     let exact_buffers = t.bind(
@@ -327,11 +328,11 @@ pub fn render_exact(
         ],
     );
 
-    let walk = WalkPass::new(gpu, scene, effects, tables, &plan.walk_pieces, (width, height), false)?;
+    let walk = WalkPass::new(ctx, tables, &plan.walk_pieces, false)?;
     let walk_buffers =
         walk.as_ref().map(|w| w.buffers(gscene, &t.frame, regions, &t.colors, &t.masks, &t.counters));
     let traced = traced_pieces(tables);
-    let tracer = WalkPass::new(gpu, scene, effects, tables, &traced, (width, height), true)?;
+    let tracer = WalkPass::new(ctx, tables, &traced, true)?;
     let tracer_buffers = tracer
         .as_ref()
         .map(|w| w.buffers(gscene, &t.frame, regions, &t.colors, &t.masks, &t.traced_counters));
@@ -344,10 +345,18 @@ pub fn render_exact(
         None => None,
     };
     let n = aa.unwrap_or(1).max(1);
-    let rows = if traced.is_empty() { n } else { (SAMPLES_PER_BAND / n).max(1) };
-    let push_aa: Vec<[u32; 4]> =
-        (0..n).step_by(rows as usize).map(|first| [tables.root, n, first, rows]).collect();
-    let partial = gpu.buffer("aa partial sums", if rows < n { 16 * ctx.pixels() } else { 0 })?;
+    // Samples along known paths walk no BVH: all in one band unless the levels are deep.
+    let per_band =
+        if traced.is_empty() && effects.level <= 8 { n * n } else { samples_per_band(effects.level) };
+    let bands = sample_bands(n, per_band);
+    let core = ctx.core;
+    let push_aa: Vec<[u32; 8]> = bands
+        .iter()
+        .map(|&[first, count]| {
+            [tables.root, n, first, count, core.x, core.y, core.x + core.width, core.y + core.height]
+        })
+        .collect();
+    let partial = gpu.buffer("aa partial sums", if bands.len() > 1 { 16 * tile.pixels() } else { 0 })?;
     let aa_buffers = t.bind(
         gscene,
         occluders,
@@ -369,7 +378,7 @@ pub fn render_exact(
             pipeline: exact,
             buffers: &exact_buffers,
             push: &[],
-            threads: [width, height, 1],
+            threads: [tile.width, tile.height, 1],
         });
     }
     if let Some(p) = &spans {
@@ -392,28 +401,31 @@ pub fn render_exact(
             pipeline: push.0,
             buffers: &aa_buffers,
             push: bytemuck::cast_slice(push.1),
-            threads: [width, height, 1],
+            threads: [tile.width, tile.height, 1],
         });
     }
     let timings = gpu.run(&passes)?;
-    Ok(read_back(&t, tables, !traced.is_empty(), ctx.pixels(), n, timings))
+    Ok(read_back(ctx, &t, tables, !traced.is_empty(), n, timings))
 }
 
-/// The image and ray counts of an exact render, once its passes have run.
+/// The image and ray counts of an exact render of `ctx`'s tile, once its passes have run (the
+/// traced leaves' primary rays counted on the core: the halo's pixels are another tile's).
 fn read_back(
+    ctx: &FrameContext<'_>,
     t: &Targets,
     tables: &GpuTables,
     has_traced: bool,
-    pixels: u64,
     n: u32,
     passes: Vec<crate::gpu::PassTiming>,
 ) -> Shaded {
+    let pixels = ctx.tile.pixels();
     let c = GpuCounters::read(&t.counters);
     let supersampled = u64::from(c.supersampled);
     let colors: Vec<[f32; 4]> = t.colors.read();
     let ids: Vec<u32> = t.ids.read();
     let traced = if has_traced {
-        traced_rays(tables, &ids[..pixels as usize], &GpuCounters::read(&t.traced_counters))
+        let core_ids = ctx.tile.crop(&ctx.core, &ids, 1);
+        traced_rays(tables, &core_ids, &GpuCounters::read(&t.traced_counters))
     } else {
         RayCounts::default()
     };

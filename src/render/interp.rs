@@ -53,7 +53,8 @@ pub fn piece_samples(tree: &RegionTree, regions: &GpuRegions) -> (Vec<GpuSample>
     (samples, ranges)
 }
 
-/// Shades the sample points, then interpolates across every piece in one span pass.
+/// Shades the sample points, then interpolates across every piece in one span pass over the
+/// frame's tile.
 // Longer than most for the reason `render_exact` is: the passes borrow what they bind until the
 // one `gpu.run`.
 pub fn render_interp(
@@ -61,16 +62,16 @@ pub fn render_interp(
     tree: &RegionTree,
     regions: &GpuRegions,
 ) -> Result<Shaded, RenderError> {
-    let FrameContext { gpu, gscene, scene, effects, width, height } = *ctx;
-    check_size(gpu, width, height, 16)?;
-    let pixels = ctx.pixels();
+    let FrameContext { gpu, gscene, width, height, tile, .. } = *ctx;
+    check_size(gpu, tile.width, tile.height, 16)?;
+    let pixels = tile.pixels();
     let frame = ctx.upload_frame()?;
     let (samples, ranges) = piece_samples(tree, regions);
     let sample_buf = gpu.upload("samples", &samples)?;
     let range_buf = gpu.upload("piece samples", &ranges)?;
     let sample_colors = gpu.buffer("sample colors", 16 * samples.len() as u64)?;
     let counters = GpuCounters::buffer(gpu, "counters")?;
-    let jobs = span_jobs(&regions.tables.pieces, height);
+    let jobs = span_jobs(&regions.tables.pieces, (width, height), &tile);
     let job_buf = gpu.upload("span jobs", &jobs)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
@@ -100,10 +101,10 @@ pub fn render_interp(
     let n = samples.len() as u32;
     let job_count = jobs.len() as u32;
     let push_shade = [n];
-    let push_raster = span_push(width, height, job_count);
+    let push_raster = span_push(width, height, &tile, job_count);
     // The traced leaves' pixels are traced over what the interpolation wrote there.
     let traced = traced_pieces(&regions.tables);
-    let tracer = WalkPass::new(gpu, scene, effects, &regions.tables, &traced, (width, height), true)?;
+    let tracer = WalkPass::new(ctx, &regions.tables, &traced, true)?;
     let masks = gpu.buffer("traced masks", if tracer.is_some() { 4 * pixels } else { 0 })?;
     let traced_counters = GpuCounters::buffer(gpu, "traced counters")?;
     let tracer_buffers =

@@ -7,6 +7,7 @@
 
 use crate::bvh::Bvh;
 use crate::gpu::{Buffer, Gpu, GpuError};
+use crate::render::tile::Tile;
 use crate::scene::{Scene, View};
 use bytemuck::{Pod, Zeroable};
 
@@ -50,6 +51,14 @@ pub struct GpuFrame {
     pub shadow_eps: f32,
     /// Padding to a 16-byte row.
     pub unused: f32,
+    /// First column of the pass's tile (see [`crate::render::tile`]).
+    pub tile_x: u32,
+    /// First row of the tile.
+    pub tile_y: u32,
+    /// Columns of the tile.
+    pub tile_w: u32,
+    /// Rows of the tile.
+    pub tile_h: u32,
 }
 
 /// A convex face (`Face` in scene.glsl).
@@ -228,7 +237,16 @@ impl GpuFrame {
             inv_height: 1.0 / height as f32,
             shadow_eps: SHADOW_EPS,
             unused: 0.0,
+            tile_x: 0,
+            tile_y: 0,
+            tile_w: width,
+            tile_h: height,
         }
+    }
+
+    /// The same constants for the passes over `tile` of the image.
+    pub fn with_tile(self, tile: &Tile) -> Self {
+        Self { tile_x: tile.x, tile_y: tile.y, tile_w: tile.width, tile_h: tile.height, ..self }
     }
 }
 

@@ -8,6 +8,9 @@ pub mod reference;
 pub mod renderer;
 pub mod segmented;
 pub mod spans;
+pub mod stream;
+pub mod tile;
+pub mod tiled;
 pub mod walk;
 
 use crate::bvh::Bvh;
@@ -15,6 +18,7 @@ use crate::gpu::{Binding, Buffer, Gpu, GpuError, PassTiming, Spec, SpecValue};
 use crate::scene::{Effects, Scene};
 use layout::SceneTables;
 use std::path::PathBuf;
+use tile::Tile;
 
 /// The scene tables uploaded once and bound at bindings 1..=6 of every tracing shader.
 pub struct GpuScene {
@@ -76,7 +80,7 @@ impl GpuScene {
 }
 
 /// One frame to render, as every mode's passes take it: the device, the scene and its tables on
-/// it, the effects simulated and the image size.
+/// it, the effects simulated, the image size and the tile of it that the passes render.
 #[derive(Clone, Copy)]
 pub struct FrameContext<'a> {
     /// The device.
@@ -91,10 +95,27 @@ pub struct FrameContext<'a> {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
+    /// The pixels the passes render (and their per-pixel buffers hold).
+    pub tile: Tile,
+    /// The pixels of `tile` that the render outputs: all of them, or all but a pixel of halo
+    /// that passes comparing neighbours need (`exact-aa` supersamples only these).
+    pub core: Tile,
 }
 
-impl FrameContext<'_> {
-    /// Pixels of the image.
+impl<'a> FrameContext<'a> {
+    /// The whole of a `width` x `height` image.
+    pub fn new(
+        gpu: &'a Gpu,
+        gscene: &'a GpuScene,
+        scene: &'a Scene,
+        effects: &'a Effects,
+        (width, height): (u32, u32),
+    ) -> Self {
+        let tile = Tile::whole(width, height);
+        Self { gpu, gscene, scene, effects, width, height, tile, core: tile }
+    }
+
+    /// Pixels of the whole image (not the tile's: see `tile.pixels()`).
     pub fn pixels(&self) -> u64 {
         u64::from(self.width) * u64::from(self.height)
     }
@@ -107,7 +128,8 @@ impl FrameContext<'_> {
     /// The frame block of the tracing shaders (camera, size, level), uploaded.
     pub fn upload_frame(&self) -> Result<Buffer, RenderError> {
         let view = self.scene.camera.view(self.aspect());
-        let frame = layout::GpuFrame::new(self.scene, &view, self.width, self.height, self.effects.level);
+        let frame = layout::GpuFrame::new(self.scene, &view, self.width, self.height, self.effects.level)
+            .with_tile(&self.tile);
         Ok(self.gpu.upload("frame", &[frame])?)
     }
 
@@ -179,8 +201,21 @@ pub enum RenderError {
     },
 }
 
-/// Checks that a `width` x `height` image with `bytes_per_pixel` bytes in its largest per-pixel
-/// buffer fits the device, before anything is allocated.
+/// Checks that a `width` x `height` image is one that beamseg renders (in tiles if need be):
+/// at least 1 and at most [`tile::MAX_SIDE`] pixels a side.
+pub fn check_image(width: u32, height: u32) -> Result<(), RenderError> {
+    let bad = |reason: String| RenderError::BadSize { width, height, reason };
+    if width == 0 || height == 0 {
+        return Err(bad("width and height must be at least 1".into()));
+    }
+    if width > tile::MAX_SIDE || height > tile::MAX_SIDE {
+        return Err(bad(format!("beamseg renders at most {0}x{0} pixels", tile::MAX_SIDE)));
+    }
+    Ok(())
+}
+
+/// Checks that a `width` x `height` tile (or untiled image) with `bytes_per_pixel` bytes in its
+/// largest per-pixel buffer fits the device, before anything is allocated.
 pub fn check_size(gpu: &Gpu, width: u32, height: u32, bytes_per_pixel: u64) -> Result<(), RenderError> {
     let bad = |reason: String| RenderError::BadSize { width, height, reason };
     if width == 0 || height == 0 {
@@ -190,7 +225,7 @@ pub fn check_size(gpu: &Gpu, width: u32, height: u32, bytes_per_pixel: u64) -> R
     let need = u64::from(width) * u64::from(height) * bytes_per_pixel;
     if need > limit {
         return Err(bad(format!(
-            "needs a {} MiB buffer, more than the device's {} MiB limit per buffer",
+            "needs a {} MiB buffer, more than the device's {} MiB limit per buffer (use smaller --tile)",
             need >> 20,
             limit >> 20
         )));
@@ -205,6 +240,13 @@ pub fn check_size(gpu: &Gpu, width: u32, height: u32, bytes_per_pixel: u64) -> R
         )));
     }
     Ok(())
+}
+
+/// Most pixels of one tile on `gpu` for a mode whose largest per-pixel buffer has
+/// `bytes_per_pixel` bytes: the device's limit per buffer, and the dispatch limits' rows.
+pub fn max_tile_pixels(gpu: &Gpu, bytes_per_pixel: u64) -> u64 {
+    let limit = u64::from(gpu.info().max_storage_buffer_range).min(gpu.info().max_memory_allocation_size);
+    limit / bytes_per_pixel.max(1)
 }
 
 /// Specialisation constant of the light count in the tracing shaders (scene.glsl).

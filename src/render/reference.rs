@@ -9,13 +9,33 @@ use crate::gpu::Pass;
 /// few shadow rays: 29% of boxes-40's pixels wrong at `--aa 16`); 64 (8 x 8) was measured right.
 pub const SAMPLES_PER_BAND: u32 = 64;
 
-/// Renders the frame with `samples` x `samples` rays per pixel (1: one ray through the centre);
+/// Sample-levels one invocation traces per dispatch: llvmpipe stops an invocation's loops after
+/// 65,535 iterations in all, and every level of a sample walks the BVH. Measured on the level-64
+/// mirror box (`stab-mirror-box`, `--aa 4`): bands of 16 samples lost 1,331 of its 2,007,033 rays
+/// (18 pixels wrong, and which ones depended on how pixels were grouped into SIMD lanes: a tiled
+/// render differed from an untiled one); bands of 8 lost none.
+pub const SAMPLE_LEVELS_PER_BAND: u32 = 512;
+
+/// Samples per pixel that one dispatch traces at `level`: [`SAMPLES_PER_BAND`] down to level 8,
+/// fewer below, at least 1.
+pub fn samples_per_band(level: u32) -> u32 {
+    (SAMPLE_LEVELS_PER_BAND / level.max(1)).clamp(1, SAMPLES_PER_BAND)
+}
+
+/// The bands of an n x n sample grid, `per_band` samples at most in each, as `[first, count]` of
+/// the samples in row-major order; bands hold whole rows of samples where a row fits.
+pub fn sample_bands(n: u32, per_band: u32) -> Vec<[u32; 2]> {
+    let per_band = if per_band >= n { per_band / n * n } else { per_band.max(1) };
+    (0..n * n).step_by(per_band as usize).map(|first| [first, per_band.min(n * n - first)]).collect()
+}
+
+/// Renders the frame's tile with `samples` x `samples` rays per pixel (1: one ray through the centre);
 /// its `ids` are the path hashes.
 pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, RenderError> {
-    let FrameContext { gpu, gscene, width, height, .. } = *ctx;
-    check_size(gpu, width, height, 16)?;
+    let FrameContext { gpu, gscene, tile, .. } = *ctx;
+    check_size(gpu, tile.width, tile.height, 16)?;
     let frame = ctx.upload_frame()?;
-    let pixels = ctx.pixels();
+    let pixels = tile.pixels();
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let path_ids = gpu.buffer("path ids", 4 * pixels)?;
     let counters = GpuCounters::buffer(gpu, "counters")?;
@@ -23,9 +43,10 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
     let buffers =
         gscene.bind(&frame, &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters)]);
     let n = samples.max(1);
-    // Bands of sample rows, each at most SAMPLES_PER_BAND samples per pixel.
-    let rows = (SAMPLES_PER_BAND / n).max(1);
-    let pushes: Vec<[u32; 3]> = (0..n).step_by(rows as usize).map(|first| [n, first, rows]).collect();
+    let pushes: Vec<[u32; 3]> = sample_bands(n, samples_per_band(ctx.effects.level))
+        .into_iter()
+        .map(|[first, count]| [n, first, count])
+        .collect();
     let bands: Vec<Pass> = pushes
         .iter()
         .map(|push| Pass {
@@ -33,7 +54,7 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
             pipeline: &pipeline,
             buffers: &buffers,
             push: bytemuck::cast_slice(push),
-            threads: [width, height, 1],
+            threads: [tile.width, tile.height, 1],
         })
         .collect();
     let passes = gpu.run(&bands)?;
@@ -49,4 +70,28 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
         passes,
         ..Shaded::default()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bands_cover_every_sample_once_in_whole_rows_where_they_fit() {
+        let cases: [(u32, u32, &[[u32; 2]]); 4] = [
+            (4, 64, &[[0, 16]]),
+            (16, 64, &[[0, 64], [64, 64], [128, 64], [192, 64]]),
+            (4, 8, &[[0, 8], [8, 8]]),
+            (3, 8, &[[0, 6], [6, 3]]),
+        ];
+        for (n, per, want) in cases {
+            let bands = sample_bands(n, per);
+            assert_eq!(bands, want, "n = {n}, {per} a band");
+        }
+        let bands = sample_bands(16, 5);
+        let covered: Vec<u32> = bands.iter().flat_map(|&[f, c]| f..f + c).collect();
+        assert_eq!(covered, (0..256).collect::<Vec<_>>(), "16 x 16 in bands of 5: {bands:?}");
+        assert_eq!(samples_per_band(3), 64);
+        assert_eq!(samples_per_band(64), 8);
+    }
 }

@@ -8,6 +8,8 @@ use super::image::to_srgb8;
 use super::interp::render_interp;
 use super::reference::render_reference;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
+use super::tile;
+pub use super::tiled::TileImage;
 use super::walk::{is_traced_slot, trace_leaves, TRACED_PASS};
 use super::{FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::gpu::{Gpu, PassTiming};
@@ -50,11 +52,13 @@ pub struct RenderOptions {
     pub allow_fallback: bool,
     /// How `exact` and `exact-aa` shade (see [`ExactRoute`]).
     pub exact_route: ExactRoute,
+    /// The tile size (`None`: chosen from the device's limits, see [`tile::default_size`]).
+    pub tile: Option<(u32, u32)>,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        Self { check_coverage: false, aa: 4, allow_fallback: true, exact_route: ExactRoute::Auto }
+        Self { check_coverage: false, aa: 4, allow_fallback: true, exact_route: ExactRoute::Auto, tile: None }
     }
 }
 
@@ -177,7 +181,7 @@ impl Mode {
 }
 
 /// Statistics of one render, as written to `stats.json`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct RenderStats {
     /// Mode name.
     pub mode: &'static str,
@@ -233,6 +237,10 @@ pub struct RenderStats {
     pub traced_rays: RayCounts,
     /// The segmentation's floor in pixels of its largest size (0: none).
     pub min_piece_px: f64,
+    /// Size of the tiles (the first; those at the right and bottom edges may be smaller).
+    pub tile: [u32; 2],
+    /// Number of tiles.
+    pub tiles: usize,
 }
 
 /// A finished image.
@@ -283,6 +291,8 @@ impl RenderStats {
             traced_share: 0.0,
             traced_rays: RayCounts::default(),
             min_piece_px: 0.0,
+            tile: [width, height],
+            tiles: 1,
         }
     }
 }
@@ -389,7 +399,8 @@ impl<'a> Renderer<'a> {
         Ok(key)
     }
 
-    /// Renders a `width` x `height` image in `mode`.
+    /// Renders a `width` x `height` image in `mode`, whole in memory (in tiles on the device when
+    /// it is larger than one: see [`Renderer::render_tiles`]).
     pub fn render(
         &mut self,
         mode: Mode,
@@ -397,7 +408,29 @@ impl<'a> Renderer<'a> {
         height: u32,
         options: &RenderOptions,
     ) -> Result<Output, RenderError> {
+        let mut whole = Output::blank(width, height);
+        let stats = self.render_tiles(mode, width, height, options, &mut |t| {
+            whole.place(&t);
+            Ok(())
+        })?;
+        whole.stats = stats;
+        Ok(whole)
+    }
+
+    /// Renders a `width` x `height` image in `mode` tile by tile (`options.tile`, or a size
+    /// chosen from the device's limits), handing each finished tile to `sink` in row-major order,
+    /// so that no more than a tile is held at a time. The segmentation, occluder lists and closed
+    /// forms are made once for all tiles. An error from `sink` stops the render and is returned.
+    pub fn render_tiles(
+        &mut self,
+        mode: Mode,
+        width: u32,
+        height: u32,
+        options: &RenderOptions,
+        sink: &mut dyn FnMut(TileImage) -> Result<(), RenderError>,
+    ) -> Result<RenderStats, RenderError> {
         let start = Instant::now();
+        super::check_image(width, height)?;
         let mut stats = RenderStats::new(mode, width, height, &self.effects, self.gpu.info().name.clone());
         let aspect = f64::from(width) / f64::from(height);
         // The coverage check counts the span pass's writes: it needs the segmented pass itself.
@@ -418,36 +451,50 @@ impl<'a> Renderer<'a> {
         } else {
             None
         };
-        let ctx = FrameContext {
-            gpu: self.gpu,
-            gscene: &self.gscene,
-            scene: self.scene,
-            effects: &self.effects,
-            width,
-            height,
-        };
-        let seg = key.and_then(|k| self.segmented.get_mut(&k));
-        let shaded = match (mode, seg) {
-            (Mode::Interp, Some(seg)) => {
-                seg.charge(&mut stats);
-                render_interp(&ctx, &seg.tree, &seg.regions)?
-            }
-            (Mode::Exact | Mode::ExactAa, Some(seg)) => {
-                seg.charge(&mut stats);
-                let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
-                seg.render_exact(&ctx, aa, options.exact_route, &mut stats)?
-            }
-            (Mode::Flat | Mode::Regions, Some(seg)) => {
-                let first_use = seg.charge(&mut stats);
-                seg.render_raster(&ctx, mode == Mode::Flat, options.check_coverage, first_use)?
-            }
-            // The ground truths, and every mode that traces instead of segmenting.
-            _ => {
-                let samples = if mode.ground_truth() == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
-                render_reference(&ctx, samples)?
-            }
-        };
-        Ok(finish(shaded, stats, width, height, start))
+        // Passes that compare a pixel with its neighbours render a pixel of halo around a tile.
+        let halo = u32::from(key.is_some() && matches!(mode, Mode::ExactAa | Mode::Regions));
+        let size = options.tile.unwrap_or_else(|| {
+            tile::default_size(width, height, tile::TILE_PIXELS.min(super::max_tile_pixels(self.gpu, 16)))
+        });
+        let tiles = tile::grid(width, height, size);
+        // Every tile fits if the first (the largest, with its halo) does: checked before any work.
+        let first = tiles[0].grown(halo, width, height);
+        super::check_size(self.gpu, first.width, first.height, mode.bytes_per_pixel())?;
+        stats.tile = [tiles[0].width, tiles[0].height];
+        stats.tiles = tiles.len();
+        let mut total = Shaded::default();
+        for (index, &core) in tiles.iter().enumerate() {
+            let ctx = FrameContext {
+                tile: core.grown(halo, width, height),
+                core,
+                ..FrameContext::new(self.gpu, &self.gscene, self.scene, &self.effects, (width, height))
+            };
+            let seg = key.and_then(|k| self.segmented.get_mut(&k));
+            let shaded = match (mode, seg) {
+                (Mode::Interp, Some(seg)) => {
+                    seg.charge(&mut stats);
+                    render_interp(&ctx, &seg.tree, &seg.regions)?
+                }
+                (Mode::Exact | Mode::ExactAa, Some(seg)) => {
+                    seg.charge(&mut stats);
+                    let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
+                    seg.render_exact(&ctx, aa, options.exact_route, &mut stats)?
+                }
+                (Mode::Flat | Mode::Regions, Some(seg)) => {
+                    let first_use = seg.charge(&mut stats);
+                    seg.render_raster(&ctx, mode == Mode::Flat, options.check_coverage, first_use)?
+                }
+                // The ground truths, and every mode that traces instead of segmenting.
+                _ => {
+                    let samples =
+                        if mode.ground_truth() == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
+                    render_reference(&ctx, samples)?
+                }
+            };
+            sink(TileImage::cut(&ctx, index, tiles.len(), &shaded))?;
+            total.add(shaded);
+        }
+        Ok(finish(total, stats, start))
     }
 
     /// Why `mode` should trace every pixel instead of segmenting at this size, if it should:
@@ -540,24 +587,25 @@ impl Segmented {
         check_coverage: bool,
         first_use: bool,
     ) -> Result<Shaded, RenderError> {
-        let FrameContext { gpu, gscene, scene, effects, width, height } = *ctx;
+        let FrameContext { gpu, width, height, tile, .. } = *ctx;
         let mut out = Shaded::default();
         if first_use {
             out.rays = self.shading.rays;
             out.passes.push(PassTiming { name: "shade_leaves".into(), ms: self.shading.ms });
         }
         let shading = flat.then_some(&self.shading);
-        let r = raster_regions(gpu, &self.regions, shading, width, height, RasterOptions { check_coverage })?;
+        let options = RasterOptions { check_coverage, tile: Some(tile) };
+        let r = raster_regions(gpu, &self.regions, shading, width, height, options)?;
         out.passes.push(PassTiming { name: SPAN_PASS.into(), ms: r.ms });
         if !flat {
-            out.rgba8 = region_map(&self.tree, &self.regions, &r.ids, width, height);
+            out.rgba8 = region_map(&self.tree, &self.regions, &r.ids, tile.width, tile.height);
             (out.ids, out.coverage) = (r.ids, r.coverage);
             return Ok(out);
         }
         out.colors = r.ids.iter().map(|&l| self.shading.colors[l as usize]).collect();
         out.rgba8 = r.rgba8;
         // The traced leaves' pixels get the per-pixel trace instead of a flat colour.
-        if let Some(t) = trace_leaves(gpu, gscene, scene, &self.regions, width, height, effects)? {
+        if let Some(t) = trace_leaves(ctx, &self.regions)? {
             let mut n = 0u64;
             for (i, &slot) in r.ids.iter().enumerate() {
                 if is_traced_slot(&self.regions.tables, slot) {
@@ -577,10 +625,10 @@ impl Segmented {
     }
 }
 
-/// The output of any mode: its image, and its rays and pass times in the statistics (the span
-/// pass is rasterization; every other pass is shading).
-fn finish(shaded: Shaded, mut stats: RenderStats, width: u32, height: u32, start: Instant) -> Output {
-    let Shaded { colors, rgba8, ids, coverage, rays, traced, passes } = shaded;
+/// The statistics of a render whose tiles' rays and pass times add up to `total` (the span pass
+/// is rasterization; every other pass is shading).
+fn finish(total: Shaded, mut stats: RenderStats, start: Instant) -> RenderStats {
+    let Shaded { rays, traced, passes, .. } = total;
     stats.rays = rays;
     let is_raster = |p: &&PassTiming| p.name == SPAN_PASS;
     stats.raster_ms = passes.iter().filter(is_raster).map(|p| p.ms).sum();
@@ -588,9 +636,10 @@ fn finish(shaded: Shaded, mut stats: RenderStats, width: u32, height: u32, start
     stats.passes = passes;
     stats.traced_rays = traced;
     stats.traced_pixels = traced.primary;
-    stats.traced_share = traced.primary as f64 / (u64::from(width) * u64::from(height)).max(1) as f64;
+    stats.traced_share =
+        traced.primary as f64 / (u64::from(stats.width) * u64::from(stats.height)).max(1) as f64;
     stats.total_ms = start.elapsed().as_secs_f64() * 1e3;
-    Output { width, height, colors, rgba8, ids, coverage, stats }
+    stats
 }
 
 /// False colours per leaf region, darkened where the right or lower neighbour is another leaf.

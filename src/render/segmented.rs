@@ -5,6 +5,7 @@
 
 use super::layout::{GpuCounters, GpuFrame};
 use super::spans::{span_jobs, span_push, span_threads};
+use super::tile::Tile;
 use super::{check_size, spec_constants, GpuScene, RayCounts, RenderError};
 use crate::gpu::{Binding, Buffer, ComputePipeline, Gpu, Pass, SpecValue};
 use crate::scene::{Effects, Scene};
@@ -134,21 +135,21 @@ pub(crate) struct SpanPass {
     pipeline: Arc<ComputePipeline>,
     jobs: Buffer,
     job_count: u32,
-    push: [u32; 6],
+    push: [u32; 10],
 }
 
 impl SpanPass {
-    /// The pass for a `width` x `height` image: counting writes per pixel (`check_coverage`),
-    /// writing piece indices instead of leaf slots (`write_piece`).
+    /// The pass for `tile` of a `width` x `height` image: counting writes per pixel
+    /// (`check_coverage`), writing piece indices instead of leaf slots (`write_piece`).
     pub(crate) fn new(
         gpu: &Gpu,
         regions: &GpuRegions,
-        width: u32,
-        height: u32,
+        (width, height): (u32, u32),
+        tile: &Tile,
         check_coverage: bool,
         write_piece: bool,
     ) -> Result<Self, RenderError> {
-        let jobs = span_jobs(&regions.tables.pieces, height);
+        let jobs = span_jobs(&regions.tables.pieces, (width, height), tile);
         let spec = [
             (SPEC_CHECK_COVERAGE, SpecValue::Bool(check_coverage)),
             (SPEC_WRITE_PIECE, SpecValue::Bool(write_piece)),
@@ -158,7 +159,7 @@ impl SpanPass {
             pipeline: gpu.pipeline(SPAN_PASS, &spec)?,
             jobs: gpu.upload("span jobs", &jobs)?,
             job_count,
-            push: span_push(width, height, job_count),
+            push: span_push(width, height, tile, job_count),
         })
     }
 
@@ -192,13 +193,15 @@ impl SpanPass {
     }
 }
 
-/// What the span pass wrote for one image size.
+/// What the span pass wrote for one image size (or one tile of it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rasterized {
     /// Width in pixels.
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
+    /// The pixels below: the whole image, or the tile asked for.
+    pub tile: Tile,
     /// Leaf slot per pixel (index into the packed leaves).
     pub ids: Vec<u32>,
     /// 8-bit sRGB RGBA per pixel (flat colour; zero when colour was not written).
@@ -216,10 +219,12 @@ pub struct Rasterized {
 pub struct RasterOptions {
     /// Count writes per pixel (the `--check-coverage` build).
     pub check_coverage: bool,
+    /// Rasterize only this tile of the image (`None`: all of it).
+    pub tile: Option<Tile>,
 }
 
-/// Rasterizes every leaf piece into a `width` x `height` ID buffer, with the flat colour of each
-/// leaf when `shading` is given.
+/// Rasterizes every leaf piece into a `width` x `height` ID buffer (or its `options.tile`), with
+/// the flat colour of each leaf when `shading` is given.
 pub fn raster_regions(
     gpu: &Gpu,
     regions: &GpuRegions,
@@ -228,11 +233,12 @@ pub fn raster_regions(
     height: u32,
     options: RasterOptions,
 ) -> Result<Rasterized, RenderError> {
-    check_size(gpu, width, height, 4)?;
-    let pixels = u64::from(width) * u64::from(height);
+    let tile = options.tile.unwrap_or(Tile::whole(width, height));
+    check_size(gpu, tile.width, tile.height, 4)?;
+    let pixels = tile.pixels();
     let ids = gpu.buffer("ids", 4 * pixels)?;
     let coverage = gpu.buffer("coverage", if options.check_coverage { 4 * pixels } else { 0 })?;
-    let span = SpanPass::new(gpu, regions, width, height, options.check_coverage, false)?;
+    let span = SpanPass::new(gpu, regions, (width, height), &tile, options.check_coverage, false)?;
     let buffers = span.buffers(regions, &ids, &coverage);
     let t = gpu.run(&[span.pass(&buffers)])?;
     let mut ids_v: Vec<u32> = ids.read();
@@ -248,6 +254,7 @@ pub fn raster_regions(
     Ok(Rasterized {
         width,
         height,
+        tile,
         ids: ids_v,
         rgba8,
         coverage: options.check_coverage.then(|| coverage.read::<u32>()[..pixels as usize].to_vec()),

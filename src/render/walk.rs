@@ -4,13 +4,14 @@
 //! (`segment::Region::is_traced`) are traced from where their known path ends, as the reference
 //! does.
 
-use super::layout::{GpuCounters, GpuFrame};
+use super::layout::GpuCounters;
 use super::segmented::GpuRegions;
-use super::spans::{span_jobs_of, span_threads, JOBS_PER_ROW};
-use super::{spec_constants, GpuScene, RayCounts, RenderError};
-use crate::gpu::{Binding, Buffer, ComputePipeline, Gpu, Pass, SpecValue};
+use super::spans::{piece_columns, span_jobs_of, span_threads, JOBS_PER_ROW};
+use super::tile::Tile;
+use super::FrameContext;
+use super::{GpuScene, RayCounts, RenderError};
+use crate::gpu::{Binding, Buffer, ComputePipeline, Pass, SpecValue};
 use crate::path::TRACED;
-use crate::scene::{Effects, Scene};
 use crate::segment::tables::{GpuPiece, GpuTables};
 
 /// Name of the walk pass's shader.
@@ -29,30 +30,29 @@ pub const SPEC_TRACE_TAIL: &str = "TRACE_TAIL";
 /// before it went per pixel; short chunks keep every loop short.
 pub const WALK_CHUNK: u32 = 16;
 
-/// Jobs of a walk pass: for every piece in `walk` and pixel row its box meets, one job per
-/// [`WALK_CHUNK`] columns its box meets, as `[piece, row | chunk << 16]` (heights and chunk counts
-/// stay below 65536: the image size limits of `render`).
-pub fn walk_jobs_of(pieces: &[GpuPiece], walk: &[u32], width: u32, height: u32) -> Vec<[u32; 2]> {
-    chunk_jobs_of(pieces, walk, width, height, WALK_CHUNK)
+/// Jobs of a walk pass: for every piece in `walk` and pixel row of `tile` its box meets, one job
+/// per [`WALK_CHUNK`] columns its box meets, as `[piece, row | chunk << 16]` (rows and chunk
+/// counts stay below 65536: `tile::MAX_SIDE`).
+pub fn walk_jobs_of(pieces: &[GpuPiece], walk: &[u32], size: (u32, u32), tile: &Tile) -> Vec<[u32; 2]> {
+    chunk_jobs_of(pieces, walk, size, tile, WALK_CHUNK)
 }
 
-/// Jobs for the pieces `which`: one per pixel row and `chunk` columns that each piece's box meets
-/// (with a pixel of margin), as `[piece, row | chunk index << 16]`.
+/// Jobs for the pieces `which`: one per pixel row of `tile` and `chunk` columns that each piece's
+/// box meets (with a pixel of margin) within the tile, as `[piece, row | chunk index << 16]`
+/// (chunks counted from the image's first column).
 pub fn chunk_jobs_of(
     pieces: &[GpuPiece],
     which: &[u32],
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
+    tile: &Tile,
     chunk: u32,
 ) -> Vec<[u32; 2]> {
-    let (walk, w) = (which, f64::from(width));
+    let columns = tile.columns();
     let mut jobs = Vec::new();
-    for [p, row] in span_jobs_of(pieces, walk.iter().copied(), height) {
-        let piece = &pieces[p as usize];
-        // Column i has its centre at x = (2i + 1) / w - 1.
-        let (x0, x1) = (f64::from(piece.bbox[0]), f64::from(piece.bbox[2]));
-        let first = (((x0 + 1.0) * w * 0.5 - 0.5).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
-        let last = (((x1 + 1.0) * w * 0.5 - 0.5).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
+    for [p, row] in span_jobs_of(pieces, which.iter().copied(), (width, height), tile) {
+        let (first, last) = piece_columns(&pieces[p as usize], width);
+        let first = first.clamp(i64::from(columns.start), i64::from(columns.end) - 1) as u32;
+        let last = last.clamp(i64::from(columns.start), i64::from(columns.end) - 1) as u32;
         jobs.extend((first / chunk..=last / chunk).map(|c| [p, row | (c << 16)]));
     }
     jobs
@@ -87,28 +87,25 @@ pub(crate) struct WalkPass {
 }
 
 impl WalkPass {
-    /// The pass over `pieces` for an image of `(width, height)`: the BVH shadow walk, or with
-    /// `trace_tail` the traced leaves' tracing. `None` without pieces.
+    /// The pass over `pieces` for `ctx`'s tile: the BVH shadow walk, or with `trace_tail` the
+    /// traced leaves' tracing. `None` without pieces.
     pub(crate) fn new(
-        gpu: &Gpu,
-        scene: &Scene,
-        effects: &Effects,
+        ctx: &FrameContext<'_>,
         tables: &GpuTables,
         pieces: &[u32],
-        (width, height): (u32, u32),
         trace_tail: bool,
     ) -> Result<Option<Self>, RenderError> {
         if pieces.is_empty() {
             return Ok(None);
         }
-        let jobs = walk_jobs_of(&tables.pieces, pieces, width, height);
+        let jobs = walk_jobs_of(&tables.pieces, pieces, (ctx.width, ctx.height), &ctx.tile);
         let count = jobs.len() as u32;
-        let mut spec = spec_constants(scene, effects);
+        let mut spec = ctx.spec_constants();
         spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(trace_tail)));
         Ok(Some(Self {
             name: if trace_tail { TRACED_PASS } else { WALK_SHADER },
-            pipeline: gpu.pipeline(WALK_SHADER, &spec)?,
-            jobs: gpu.upload("walk jobs", &jobs)?,
+            pipeline: ctx.gpu.pipeline(WALK_SHADER, &spec)?,
+            jobs: ctx.gpu.upload("walk jobs", &jobs)?,
             push: [count, JOBS_PER_ROW],
             count,
         }))
@@ -152,9 +149,9 @@ impl WalkPass {
     }
 }
 
-/// What tracing the traced leaves of one image gave.
+/// What tracing the traced leaves of one tile gave.
 pub struct TracedPixels {
-    /// Linear colour per pixel (meaningful at the traced leaves' pixels only).
+    /// Linear colour per pixel of the tile (meaningful at the traced leaves' pixels only).
     pub colors: Vec<[f32; 4]>,
     /// Rays: one primary per traced pixel, and the reflected and shadow rays of their paths.
     pub rays: RayCounts,
@@ -162,30 +159,24 @@ pub struct TracedPixels {
     pub ms: f64,
 }
 
-/// Traces the pixels of the traced leaves of `regions` alone (for `flat`, whose own pass writes no
-/// linear colour buffer); `None` when there are none. `exact` and `interp` record the same pass
-/// behind their own.
+/// Traces the pixels of `ctx`'s tile in the traced leaves of `regions` alone (for `flat`, whose
+/// own pass writes no linear colour buffer); `None` when there are none. `exact` and `interp`
+/// record the same pass behind their own.
 pub fn trace_leaves(
-    gpu: &Gpu,
-    gscene: &GpuScene,
-    scene: &Scene,
+    ctx: &FrameContext<'_>,
     regions: &GpuRegions,
-    width: u32,
-    height: u32,
-    effects: &Effects,
 ) -> Result<Option<TracedPixels>, RenderError> {
+    let gpu = ctx.gpu;
     let pieces = traced_pieces(&regions.tables);
-    let Some(walk) = WalkPass::new(gpu, scene, effects, &regions.tables, &pieces, (width, height), true)?
-    else {
+    let Some(walk) = WalkPass::new(ctx, &regions.tables, &pieces, true)? else {
         return Ok(None);
     };
-    let pixels = u64::from(width) * u64::from(height);
-    let view = scene.camera.view(f64::from(width) / f64::from(height));
-    let frame = gpu.upload("frame", &[GpuFrame::new(scene, &view, width, height, effects.level)])?;
+    let pixels = ctx.tile.pixels();
+    let frame = ctx.upload_frame()?;
     let colors = gpu.buffer("traced colors", 16 * pixels)?;
     let masks = gpu.buffer("traced masks", 4 * pixels)?;
     let counters = GpuCounters::buffer(gpu, "traced counters")?;
-    let buffers = walk.buffers(gscene, &frame, regions, &colors, &masks, &counters);
+    let buffers = walk.buffers(ctx.gscene, &frame, regions, &colors, &masks, &counters);
     let t = gpu.run(&[walk.pass(&buffers)])?;
     let c = GpuCounters::read(&counters);
     let colors: Vec<[f32; 4]> = colors.read();

@@ -26,11 +26,16 @@ fn bad_invocations_fail_clearly_without_partial_files() {
     let out_s = out.to_str().unwrap();
     let cases: &[Case] = &[
         (&["render", SCENE, "--size", "0x0", "--out", out_s], &[], "at least 1"),
-        (&["render", SCENE, "--size", "100000x100000", "--out", out_s], &[], "MiB limit per buffer"),
+        (&["render", SCENE, "--size", "100000x100000", "--out", out_s], &[], "at most 65536x65536 pixels"),
         (
-            &["render", SCENE, "--mode", "flat", "--size", "100000x100000", "--out", out_s],
+            &["render", SCENE, "--mode", "flat", "--size", "65537x16", "--out", out_s],
             &[],
-            "MiB limit per buffer",
+            "--size 65537x16: image size 65537x16: beamseg renders at most 65536x65536 pixels",
+        ),
+        (
+            &["render", SCENE, "--tile", "20000x20000", "--out", out_s],
+            &[],
+            "MiB limit per buffer (use smaller --tile)",
         ),
         (&["render", SCENE, "--level", "0", "--out", out_s], &[], "between 1"),
         (&["render", SCENE, "--level", "1000", "--out", out_s], &[], "between 1"),

@@ -281,14 +281,7 @@ fn node_transforms_compose_parent_to_child_like_the_toml_transform() {
 fn image(gpu: &beamseg::gpu::Gpu, scene: &Scene) -> Vec<u8> {
     let effects = beamseg::scene::Effects::of(scene, scene.settings.max_level);
     let gscene = beamseg::render::GpuScene::upload(gpu, scene).unwrap();
-    let ctx = beamseg::render::FrameContext {
-        gpu,
-        gscene: &gscene,
-        scene,
-        effects: &effects,
-        width: 64,
-        height: 48,
-    };
+    let ctx = beamseg::render::FrameContext::new(gpu, &gscene, scene, &effects, (64, 48));
     let r = beamseg::render::reference::render_reference(&ctx, 1).unwrap();
     beamseg::render::image::to_srgb8(&r.colors)
 }

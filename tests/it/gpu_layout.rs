@@ -75,6 +75,10 @@ fn scene_tables_match_the_tracer_shaders() {
                 ("inv_height", offset_of!(GpuFrame, inv_height)),
                 ("shadow_eps", offset_of!(GpuFrame, shadow_eps)),
                 ("unused", offset_of!(GpuFrame, unused)),
+                ("tile_x", offset_of!(GpuFrame, tile_x)),
+                ("tile_y", offset_of!(GpuFrame, tile_y)),
+                ("tile_w", offset_of!(GpuFrame, tile_w)),
+                ("tile_h", offset_of!(GpuFrame, tile_h)),
             ],
         );
         check(

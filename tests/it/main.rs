@@ -28,5 +28,6 @@ mod segment_paths;
 mod segment_robustness;
 mod segmented_render;
 mod stability;
+mod tiles;
 mod trace_fallback;
 mod traced_leaves;

@@ -19,7 +19,7 @@ use std::path::Path;
 fn render(gpu: &Gpu, scene: &Scene, w: u32, h: u32, level: u32) -> Shaded {
     let gscene = GpuScene::upload(gpu, scene).expect("upload");
     let effects = Effects::all(level);
-    let ctx = FrameContext { gpu, gscene: &gscene, scene, effects: &effects, width: w, height: h };
+    let ctx = FrameContext::new(gpu, &gscene, scene, &effects, (w, h));
     render_reference(&ctx, 1).expect("render")
 }
 

@@ -30,8 +30,15 @@ fn span_raster_covers_every_pixel_once_and_matches_cpu() {
             for (w, h) in [(256u32, 256u32), (200, 120)] {
                 let (tree, _) = segment_for(&scene, w, h, scene.settings.max_level);
                 let regions = GpuRegions::upload(gpu, &tree).unwrap();
-                let r = raster_regions(gpu, &regions, None, w, h, RasterOptions { check_coverage: true })
-                    .unwrap();
+                let r = raster_regions(
+                    gpu,
+                    &regions,
+                    None,
+                    w,
+                    h,
+                    RasterOptions { check_coverage: true, tile: None },
+                )
+                .unwrap();
                 let cov = r.coverage.as_ref().unwrap();
                 let zero = cov.iter().filter(|&&c| c == 0).count();
                 let many = cov.iter().filter(|&&c| c > 1).count();
@@ -116,14 +123,7 @@ fn flat_equals_reference_where_flat_shading_is_exact() {
                 let shading = shade_leaves(gpu, &gscene, &scene, &regions, 1.0, &effects).unwrap();
                 let flat =
                     raster_regions(gpu, &regions, Some(&shading), W, H, RasterOptions::default()).unwrap();
-                let ctx = FrameContext {
-                    gpu,
-                    gscene: &gscene,
-                    scene: &scene,
-                    effects: &effects,
-                    width: W,
-                    height: H,
-                };
+                let ctx = FrameContext::new(gpu, &gscene, &scene, &effects, (W, H));
                 let reference = render_reference(&ctx, 1).unwrap();
                 let want = to_srgb8(&reference.colors);
                 let n = (W * H) as usize;

@@ -1,0 +1,102 @@
+//! What a tiled render hands out per tile, and how tiles add up: into a whole image in memory
+//! ([`Output::place`]), and into one set of ray counts and pass times ([`Shaded::add`]).
+
+use super::renderer::Output;
+use super::tile::Tile;
+use super::{FrameContext, Shaded};
+use crate::gpu::PassTiming;
+
+/// One finished tile of a render: the pixels of `tile`, row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TileImage {
+    /// Where the pixels are in the image.
+    pub tile: Tile,
+    /// Its place among the render's tiles (row-major), from 0.
+    pub index: usize,
+    /// The render's number of tiles.
+    pub count: usize,
+    /// Linear RGBA per pixel (empty for `regions`).
+    pub colors: Vec<[f32; 4]>,
+    /// 8-bit sRGB RGBA per pixel as the GPU wrote it (flat and regions), else empty.
+    pub rgba8: Vec<u8>,
+    /// Path hash (reference modes) or leaf slot (segmented modes) per pixel.
+    pub ids: Vec<u32>,
+    /// Writes per pixel of the span pass, when the coverage check was asked for.
+    pub coverage: Option<Vec<u32>>,
+}
+
+impl TileImage {
+    /// The output pixels (`ctx.core`) of what the passes made of `ctx.tile`.
+    pub(crate) fn cut(ctx: &FrameContext<'_>, index: usize, count: usize, shaded: &Shaded) -> TileImage {
+        let (tile, core) = (&ctx.tile, &ctx.core);
+        let crop = |per: usize, n: usize| n > 0 && n >= tile.pixels() as usize * per;
+        TileImage {
+            tile: *core,
+            index,
+            count,
+            colors: if crop(1, shaded.colors.len()) {
+                tile.crop(core, &shaded.colors, 1)
+            } else {
+                Vec::new()
+            },
+            rgba8: if crop(4, shaded.rgba8.len()) { tile.crop(core, &shaded.rgba8, 4) } else { Vec::new() },
+            ids: if crop(1, shaded.ids.len()) { tile.crop(core, &shaded.ids, 1) } else { Vec::new() },
+            coverage: shaded.coverage.as_ref().map(|c| tile.crop(core, c, 1)),
+        }
+    }
+}
+
+impl Output {
+    /// An image of no pixels yet, with blank statistics, to [`place`](Self::place) tiles in.
+    pub fn blank(width: u32, height: u32) -> Output {
+        Output {
+            width,
+            height,
+            colors: Vec::new(),
+            rgba8: Vec::new(),
+            ids: Vec::new(),
+            coverage: None,
+            stats: Default::default(),
+        }
+    }
+
+    /// Copies `t`'s pixels into place (a buffer the tile carries is allocated for the whole
+    /// image on the first tile that has it).
+    pub fn place(&mut self, t: &TileImage) {
+        let (w, pixels) = (self.width as usize, self.width as usize * self.height as usize);
+        fn put<T: Copy + Default>(whole: &mut Vec<T>, part: &[T], per: usize, w: usize, n: usize, t: &Tile) {
+            if part.is_empty() {
+                return;
+            }
+            whole.resize(n * per, T::default());
+            let tw = t.width as usize * per;
+            for (row, src) in part.chunks_exact(tw).enumerate() {
+                let at = ((t.y as usize + row) * w + t.x as usize) * per;
+                whole[at..at + tw].copy_from_slice(src);
+            }
+        }
+        put(&mut self.colors, &t.colors, 1, w, pixels, &t.tile);
+        put(&mut self.rgba8, &t.rgba8, 4, w, pixels, &t.tile);
+        put(&mut self.ids, &t.ids, 1, w, pixels, &t.tile);
+        if let Some(c) = &t.coverage {
+            put(self.coverage.get_or_insert_with(Vec::new), c, 1, w, pixels, &t.tile);
+        }
+    }
+}
+
+impl Shaded {
+    /// Adds `other`'s rays and pass times to these (passes of one name summed into one).
+    pub(crate) fn add(&mut self, other: Shaded) {
+        for (a, b) in [(&mut self.rays, other.rays), (&mut self.traced, other.traced)] {
+            a.primary += b.primary;
+            a.reflection += b.reflection;
+            a.shadow += b.shadow;
+        }
+        for p in other.passes {
+            match self.passes.iter_mut().find(|q| q.name == p.name) {
+                Some(q) => q.ms += p.ms,
+                None => self.passes.push(PassTiming { name: p.name, ms: p.ms }),
+            }
+        }
+    }
+}
