@@ -245,11 +245,12 @@ fn stream_images(
 fn print_summary(mode: Mode, st: &RenderStats, (width, height): (u32, u32), path: &Path) {
     let gpu_ms: f64 = st.passes.iter().map(|p| p.ms).sum();
     eprintln!(
-        "{} {width}x{height} level {}/{}: {gpu_ms:.1} ms GPU, {:.1} ms total{} -> {}",
+        "{} {width}x{height} level {}/{}: {gpu_ms:.1} ms GPU, {:.1} ms total{}{}{} -> {}",
         st.mode,
         st.level_used,
         st.level,
         st.total_ms,
+        if st.tiles > 1 { format!(" in {} tiles of {}x{}", st.tiles, st.tile[0], st.tile[1]) } else { String::new() },
         if mode.is_segmented() && st.fallback.is_none() {
             format!(
                 " (segmentation {:.1} ms), {} regions, {} leaves, {} pieces, {:.2}% of the pixels in traced \
@@ -264,6 +265,7 @@ fn print_summary(mode: Mode, st: &RenderStats, (width, height): (u32, u32), path
         } else {
             format!(", {} rays", st.rays.primary + st.rays.reflection + st.rays.shadow)
         },
+        if st.output_ms > 0.0 { format!(", {:.1} ms writing", st.output_ms) } else { String::new() },
         path.display()
     );
 }

@@ -223,8 +223,11 @@ pub struct RenderStats {
     pub pieces: usize,
     /// Leaves whose representative ray took a different path than the leaf's.
     pub representative_mismatches: usize,
-    /// Wall milliseconds of this render call (segmentation, upload, passes, readback).
+    /// Wall milliseconds of this render call (segmentation, upload, passes, readback), less
+    /// `output_ms`.
     pub total_ms: f64,
+    /// Wall milliseconds the caller spent on the finished tiles (encoding and writing the image).
+    pub output_ms: f64,
     /// Why this segmented mode traced every pixel instead (see [`trace_fallback`]), if it did.
     pub fallback: Option<String>,
     /// Traced leaves of the segmentation (pieces below its floor, see `--min-piece-px`).
@@ -285,6 +288,7 @@ impl RenderStats {
             pieces: 0,
             representative_mismatches: 0,
             total_ms: 0.0,
+            output_ms: 0.0,
             fallback: None,
             traced_leaves: 0,
             traced_pixels: 0,
@@ -491,7 +495,10 @@ impl<'a> Renderer<'a> {
                     render_reference(&ctx, samples)?
                 }
             };
-            sink(TileImage::cut(&ctx, index, tiles.len(), &shaded))?;
+            let image = TileImage::cut(&ctx, index, tiles.len(), &shaded);
+            let handed = Instant::now();
+            sink(image)?;
+            stats.output_ms += handed.elapsed().as_secs_f64() * 1e3;
             total.add(shaded);
         }
         Ok(finish(total, stats, start))
@@ -638,7 +645,7 @@ fn finish(total: Shaded, mut stats: RenderStats, start: Instant) -> RenderStats 
     stats.traced_pixels = traced.primary;
     stats.traced_share =
         traced.primary as f64 / (u64::from(stats.width) * u64::from(stats.height)).max(1) as f64;
-    stats.total_ms = start.elapsed().as_secs_f64() * 1e3;
+    stats.total_ms = start.elapsed().as_secs_f64() * 1e3 - stats.output_ms;
     stats
 }
 
