@@ -53,12 +53,12 @@ fn a_large_image_in_small_tiles_stays_within_a_bound_of_the_tile() {
         before >> 10,
         tile_bytes >> 10
     );
-    assert_eq!(stats.tiles, 128, "bands of 32 rows");
     assert!(
         growth < 32 << 10,
         "peak resident memory grew by {} MiB for a {w}x{h} image in {tile:?} tiles",
         growth >> 10
     );
+    assert_eq!(stats.tiles, 128, "bands of 32 rows");
     let decoded = image::open(dir.path().join(format!("{w}x{h}.png"))).expect("the streamed PNG decodes");
     assert_eq!((decoded.width(), decoded.height()), (w, h));
 }

@@ -250,7 +250,11 @@ fn print_summary(mode: Mode, st: &RenderStats, (width, height): (u32, u32), path
         st.level_used,
         st.level,
         st.total_ms,
-        if st.tiles > 1 { format!(" in {} tiles of {}x{}", st.tiles, st.tile[0], st.tile[1]) } else { String::new() },
+        if st.tiles > 1 {
+            format!(" in {} tiles of {}x{}", st.tiles, st.tile[0], st.tile[1])
+        } else {
+            String::new()
+        },
         if mode.is_segmented() && st.fallback.is_none() {
             format!(
                 " (segmentation {:.1} ms), {} regions, {} leaves, {} pieces, {:.2}% of the pixels in traced \

@@ -461,9 +461,10 @@ impl<'a> Renderer<'a> {
             tile::default_size(width, height, tile::TILE_PIXELS.min(super::max_tile_pixels(self.gpu, 16)))
         });
         let tiles = tile::grid(width, height, size);
-        // Every tile fits if the first (the largest, with its halo) does: checked before any work.
-        let first = tiles[0].grown(halo, width, height);
-        super::check_size(self.gpu, first.width, first.height, mode.bytes_per_pixel())?;
+        // Every tile fits if the largest does (the first's size, with a halo on every side):
+        // checked before any work.
+        let (tw, th) = (tiles[0].width + 2 * halo, tiles[0].height + 2 * halo);
+        super::check_size(self.gpu, tw.min(width), th.min(height), mode.bytes_per_pixel())?;
         stats.tile = [tiles[0].width, tiles[0].height];
         stats.tiles = tiles.len();
         let mut total = Shaded::default();
