@@ -58,6 +58,8 @@ enum Command {
     },
     /// Render a scene to an image.
     Render(cli::render::RenderArgs),
+    /// Render a scene's frames (keyframes, or a camera orbit) to DIR/frame-NNNN.png.
+    Animate(cli::animate::AnimateArgs),
     /// Segment the screen into regions (CPU only) and export the region map.
     Segment(cli::segment::SegmentArgs),
     /// Time every mode against its ground truth: bench.csv, bench.json, bench.md and plots.
@@ -213,6 +215,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Check { scene, json, level } => check(&scene, json, level),
         Command::Render(args) => cli::render::render(&cli.device, args),
+        Command::Animate(args) => cli::animate::animate(&cli.device, args),
         Command::Segment(args) => cli::segment::segment_command(args),
         Command::Bench(args) => cli::bench::bench_command(&cli.device, args),
         Command::Mesh(args) => mesh_command(args),

@@ -1,6 +1,7 @@
 //! Parts of the command-line front end that are not one command's handler: argument parsers for
 //! the library's enums, and the benchmark plots.
 
+pub mod animate;
 pub mod bench;
 pub mod plot;
 pub mod render;

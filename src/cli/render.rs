@@ -220,7 +220,7 @@ fn stream_images(
             counted += c.len();
         }
         if let Some(w) = &mut whole {
-            w.place(&t);
+            w.place(t);
         }
         bar.inc(1);
         Ok(())

@@ -414,7 +414,7 @@ impl<'a> Renderer<'a> {
     ) -> Result<Output, RenderError> {
         let mut whole = Output::blank(width, height);
         let stats = self.render_tiles(mode, width, height, options, &mut |t| {
-            whole.place(&t);
+            whole.place(t);
             Ok(())
         })?;
         whole.stats = stats;
@@ -496,7 +496,8 @@ impl<'a> Renderer<'a> {
                     render_reference(&ctx, samples)?
                 }
             };
-            let image = TileImage::cut(&ctx, index, tiles.len(), &shaded);
+            let mut shaded = shaded;
+            let image = TileImage::cut(&ctx, index, tiles.len(), &mut shaded);
             let handed = Instant::now();
             sink(image)?;
             stats.output_ms += handed.elapsed().as_secs_f64() * 1e3;

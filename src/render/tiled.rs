@@ -26,22 +26,31 @@ pub struct TileImage {
 }
 
 impl TileImage {
-    /// The output pixels (`ctx.core`) of what the passes made of `ctx.tile`.
-    pub(crate) fn cut(ctx: &FrameContext<'_>, index: usize, count: usize, shaded: &Shaded) -> TileImage {
+    /// The output pixels (`ctx.core`) of what the passes made of `ctx.tile`, taken out of
+    /// `shaded` (moved, not copied, when the tile has no halo).
+    pub(crate) fn cut(ctx: &FrameContext<'_>, index: usize, count: usize, shaded: &mut Shaded) -> TileImage {
         let (tile, core) = (&ctx.tile, &ctx.core);
-        let crop = |per: usize, n: usize| n > 0 && n >= tile.pixels() as usize * per;
+        let n = tile.pixels() as usize;
+        fn take<T: Copy>(v: &mut Vec<T>, per: usize, n: usize, tile: &Tile, core: &Tile) -> Vec<T> {
+            if v.len() < n * per || v.is_empty() {
+                return Vec::new();
+            }
+            let mut v = std::mem::take(v);
+            if tile == core {
+                v.truncate(n * per);
+                v
+            } else {
+                tile.crop(core, &v, per)
+            }
+        }
         TileImage {
             tile: *core,
             index,
             count,
-            colors: if crop(1, shaded.colors.len()) {
-                tile.crop(core, &shaded.colors, 1)
-            } else {
-                Vec::new()
-            },
-            rgba8: if crop(4, shaded.rgba8.len()) { tile.crop(core, &shaded.rgba8, 4) } else { Vec::new() },
-            ids: if crop(1, shaded.ids.len()) { tile.crop(core, &shaded.ids, 1) } else { Vec::new() },
-            coverage: shaded.coverage.as_ref().map(|c| tile.crop(core, c, 1)),
+            colors: take(&mut shaded.colors, 1, n, tile, core),
+            rgba8: take(&mut shaded.rgba8, 4, n, tile, core),
+            ids: take(&mut shaded.ids, 1, n, tile, core),
+            coverage: shaded.coverage.as_mut().map(|c| take(c, 1, n, tile, core)),
         }
     }
 }
@@ -60,9 +69,13 @@ impl Output {
         }
     }
 
-    /// Copies `t`'s pixels into place (a buffer the tile carries is allocated for the whole
-    /// image on the first tile that has it).
-    pub fn place(&mut self, t: &TileImage) {
+    /// Puts `t`'s pixels into place (a buffer the tile carries is allocated for the whole image
+    /// on the first tile that has it; a tile that is the whole image is moved in).
+    pub fn place(&mut self, t: TileImage) {
+        if t.tile == Tile::whole(self.width, self.height) {
+            (self.colors, self.rgba8, self.ids, self.coverage) = (t.colors, t.rgba8, t.ids, t.coverage);
+            return;
+        }
         let (w, pixels) = (self.width as usize, self.width as usize * self.height as usize);
         fn put<T: Copy + Default>(whole: &mut Vec<T>, part: &[T], per: usize, w: usize, n: usize, t: &Tile) {
             if part.is_empty() {

@@ -5,6 +5,7 @@
 //! validation that builds the scene and points at the offending value on failure.
 
 mod gltf;
+mod keyframes;
 mod locate;
 mod obj;
 mod objects;
@@ -26,10 +27,20 @@ use std::path::{Path, PathBuf};
 /// resolved against its directory), or a bare glTF 2.0 file (`.gltf`, `.glb`) with the defaults
 /// of docs/scene-format.md.
 pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
-    if matches!(ext.as_deref(), Some("gltf" | "glb")) {
+    if is_gltf(path) {
         return Builder::new("", path).build_gltf();
     }
+    parse_scene(&read_scene_text(path)?, path)
+}
+
+/// Whether `path` names a bare glTF file (`.gltf`, `.glb`).
+fn is_gltf(path: &Path) -> bool {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    matches!(ext.as_deref(), Some("gltf" | "glb"))
+}
+
+/// The text of the TOML scene file at `path` (a regular file of at most `MAX_SCENE_BYTES`).
+fn read_scene_text(path: &Path) -> Result<String, SceneError> {
     let bytes = read_input(path, MAX_SCENE_BYTES).map_err(|e| {
         SceneError::new(path, SceneErrorKind::Io, format!("cannot read scene file `{}`: {e}", path.display()))
     })?;
@@ -40,7 +51,56 @@ pub fn load_scene(path: &Path) -> Result<Scene, SceneError> {
             format!("scene file `{}` is not UTF-8 text: {e}", path.display()),
         )
     })?;
-    parse_scene(&text, path)
+    Ok(text)
+}
+
+/// A scene file as an animation (its `[[keyframe]]`s, see `docs/scene-format.md`): parsed and
+/// checked once, built for any frame exactly as a still scene with the frame's values written in.
+/// A glTF file, or a scene without keyframes, is the same scene at every frame.
+pub struct Animation {
+    file: PathBuf,
+    text: String,
+    raw: Option<RawScene>,
+    still: Option<Scene>,
+}
+
+impl Animation {
+    /// Reads and checks the scene file at `path`.
+    pub fn load(path: &Path) -> Result<Animation, SceneError> {
+        if is_gltf(path) {
+            let still = load_scene(path)?;
+            return Ok(Animation {
+                file: path.to_owned(),
+                text: String::new(),
+                raw: None,
+                still: Some(still),
+            });
+        }
+        let text = read_scene_text(path)?;
+        let raw = parse_raw(&text, path)?;
+        Ok(Animation { file: path.to_owned(), text, raw: Some(raw), still: None })
+    }
+
+    /// Number of keyframes.
+    pub fn keyframes(&self) -> usize {
+        self.raw.as_ref().map_or(0, |r| r.keyframe.len())
+    }
+
+    /// Frame of the last keyframe (0 without keyframes).
+    pub fn last_keyframe(&self) -> u32 {
+        self.raw.as_ref().map_or(0, keyframes::last_frame)
+    }
+
+    /// The scene at `frame`.
+    pub fn scene_at(&self, frame: u32) -> Result<Scene, SceneError> {
+        match (&self.raw, &self.still) {
+            (Some(raw), _) => {
+                Builder::new(&self.text, &self.file).build(&keyframes::apply(raw, f64::from(frame)))
+            }
+            (None, Some(still)) => Ok(still.clone()),
+            (None, None) => unreachable!("an animation holds a parsed file or a built scene"),
+        }
+    }
 }
 
 /// Most vertices one face may have: the loader's convex splitting and the segmentation's clipping
@@ -87,8 +147,15 @@ pub(crate) fn read_input(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
     Ok(bytes)
 }
 
-/// Parses scene text; `file` names it in messages and anchors relative OBJ paths.
+/// Parses scene text; `file` names it in messages and anchors relative OBJ paths. A scene with
+/// `[[keyframe]]`s is built at frame 0 (see [`Animation`]).
 pub fn parse_scene(text: &str, file: &Path) -> Result<Scene, SceneError> {
+    let raw = parse_raw(text, file)?;
+    Builder::new(text, file).build(&keyframes::apply(&raw, 0.0))
+}
+
+/// Parses and checks scene text into the file's structs, keyframes included.
+fn parse_raw(text: &str, file: &Path) -> Result<RawScene, SceneError> {
     let doc = toml::de::DeTable::parse(text).map_err(|e| {
         let mut msg = e.message().trim().to_string();
         // toml says "duplicate key" without the key: name it from the text it points at.
@@ -144,7 +211,8 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Scene, SceneError> {
             ));
         }
     }
-    Builder::new(text, file).build(&raw)
+    keyframes::check(&raw, text, file)?;
+    Ok(raw)
 }
 
 /// Most `[[object]]`s a scene file may have (each costs kilobytes to build; meshes hold faces).

@@ -16,7 +16,7 @@ pub use crate::geometry::{line::pixel_ndc, Aabb, Plane};
 pub use effects::Effects;
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{
-    load_scene, parse_scene, MAX_COORD, MAX_FACE_VERTICES, MAX_FOV, MAX_MATERIALS, MAX_MESH_BYTES,
+    load_scene, parse_scene, Animation, MAX_COORD, MAX_FACE_VERTICES, MAX_FOV, MAX_MATERIALS, MAX_MESH_BYTES,
     MAX_OBJECTS, MAX_SCENE_BYTES, MIN_REL_FACE,
 };
 

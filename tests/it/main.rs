@@ -7,6 +7,7 @@ mod common;
 mod gpu_common;
 
 mod accuracy_modes;
+mod animation;
 mod bench;
 mod cli;
 mod closed_form;

@@ -49,7 +49,7 @@ pub(super) type Str = Spanned<String>;
 pub(super) type IndexFaces = Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>;
 
 /// The whole file.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawScene {
     // Optional only for scenes whose glTF object brings a camera; checked by the builder.
@@ -63,10 +63,53 @@ pub(super) struct RawScene {
     pub material: BTreeMap<Str, RawMaterial>,
     #[serde(default)]
     pub object: Vec<RawObject>,
+    #[serde(default)]
+    pub keyframe: Vec<RawKeyframe>,
+}
+
+/// One `[[keyframe]]`: the keyed values at `frame` (see `keyframes.rs`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawKeyframe {
+    // Signed so that a negative frame is reported as out of range, not as a type error.
+    pub frame: Spanned<i64>,
+    pub interpolation: Option<Str>,
+    pub camera: Option<Spanned<RawCameraKeys>>,
+    #[serde(default)]
+    pub objects: BTreeMap<Str, Spanned<RawObjectKeys>>,
+    #[serde(default)]
+    pub lights: BTreeMap<Str, Spanned<RawLightKeys>>,
+}
+
+/// The camera keys a keyframe may set.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCameraKeys {
+    pub eye: Option<V3>,
+    pub look_at: Option<V3>,
+    pub up: Option<V3>,
+    pub fov: Option<Spanned<f64>>,
+}
+
+/// The transform keys of an object a keyframe may set.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawObjectKeys {
+    pub translate: Option<V3>,
+    pub rotate: Option<V3>,
+    pub scale: Option<Spanned<RawScale>>,
+}
+
+/// The light keys a keyframe may set.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLightKeys {
+    pub position: Option<V3>,
+    pub intensity: Option<V3>,
 }
 
 /// `[camera]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawCamera {
     pub eye: V3,
@@ -76,7 +119,7 @@ pub(super) struct RawCamera {
 }
 
 /// `[render]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawRender {
     // Signed so that a negative level is reported as out of range, not as a type error.
@@ -86,7 +129,7 @@ pub(super) struct RawRender {
 }
 
 /// One `[[light]]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawLight {
     pub position: V3,
@@ -96,7 +139,7 @@ pub(super) struct RawLight {
 }
 
 /// One `[material.NAME]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawMaterial {
     #[serde(rename = "type")]
@@ -117,7 +160,7 @@ pub(super) enum RawScale {
 }
 
 /// One `[[object]]`: the union of every kind's keys; which are allowed is checked per kind.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawObject {
     #[serde(rename = "type")]

@@ -1,0 +1,196 @@
+//! `beamseg animate`: a scene's frames (its keyframes, and an optional camera orbit), each
+//! segmented and rendered like a still and written atomically as `DIR/frame-NNNN.png`.
+
+use crate::{level_of, open_gpu, parse_size};
+use anyhow::{bail, Context, Result};
+use beamseg::output::Outputs;
+use beamseg::render::renderer::{Mode, RenderOptions, RenderStats, Renderer};
+use beamseg::render::stream::ImageStream;
+use beamseg::scene::{Animation, Camera, Effects, Scene};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct AnimateArgs {
+    /// Scene file (TOML, with `[[keyframe]]`s or not; or glTF).
+    scene: PathBuf,
+    /// Render mode.
+    #[arg(long, value_parser = super::mode_parser(), default_value = "exact")]
+    mode: Mode,
+    /// Image size WIDTHxHEIGHT.
+    #[arg(long, default_value = "512x512", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Number of frames (default: up to the last keyframe).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    frames: Option<u32>,
+    /// Output directory: frame-0000.png, frame-0001.png, ... (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Turn the camera about its look-at point, around the up axis, by this many degrees over
+    /// the frames (frame i at i/N of it, so that 360 loops).
+    #[arg(long, allow_negative_numbers = true)]
+    orbit: Option<f64>,
+    /// Write per-frame statistics, the totals and fps as JSON here.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+    /// Deepest ray-tree level; default: the scene's max_level.
+    #[arg(long)]
+    level: Option<u32>,
+    /// Samples per pixel side for the -aa modes (N x N).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
+    aa: u32,
+}
+
+/// One frame's figures in `--stats`.
+#[derive(Serialize)]
+struct FrameStats {
+    frame: u32,
+    /// Building the frame's scene from the parsed file (keyframes applied, faces built).
+    scene_ms: f64,
+    /// Uploading its tables and building the BVH (0 when the previous frame's were reused).
+    upload_ms: f64,
+    segment_ms: f64,
+    occluders_ms: f64,
+    gpu_ms: f64,
+    /// The render call, segmentation and passes included, encoding excluded.
+    render_ms: f64,
+    encode_ms: f64,
+    regions: usize,
+    pieces: usize,
+    /// What was not rebuilt: "none", or "everything" (the scene equals the previous frame's, so
+    /// its tables, segmentation, lists and shaded leaves were reused).
+    reused: &'static str,
+}
+
+/// The camera turned by `degrees` about its look-at point, around its up axis.
+pub fn orbit(camera: &Camera, degrees: f64) -> Camera {
+    let axis = camera.up.normalize_or_zero();
+    let turn = glam::DQuat::from_axis_angle(axis, degrees.to_radians());
+    Camera { eye: camera.look_at + turn * (camera.eye - camera.look_at), ..*camera }
+}
+
+/// Renders and writes every frame.
+pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
+    let start = Instant::now();
+    let animation = Animation::load(&args.scene).map_err(anyhow::Error::new)?;
+    let frames = match args.frames {
+        Some(n) => n,
+        None if animation.keyframes() > 0 => animation.last_keyframe() + 1,
+        None => bail!("--frames N: the scene has no keyframes to count frames from"),
+    };
+    beamseg::render::check_image(args.size.0, args.size.1)
+        .with_context(|| format!("--size {}x{}", args.size.0, args.size.1))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create --out {}", args.out.display()))?;
+    if let Some(p) = &args.stats {
+        Outputs::new(&[&args.scene]).plan(p)?;
+    }
+    let gpu = open_gpu(device)?;
+    let bar = indicatif::ProgressBar::new(u64::from(frames));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames {elapsed_precise} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut all = Vec::with_capacity(frames as usize);
+    let build = |f: u32| -> Result<(Scene, f64)> {
+        let t = Instant::now();
+        let mut scene = animation.scene_at(f).with_context(|| format!("frame {f}"))?;
+        if let Some(deg) = args.orbit {
+            scene.camera = orbit(&scene.camera, deg * f64::from(f) / f64::from(frames));
+        }
+        Ok((scene, t.elapsed().as_secs_f64() * 1e3))
+    };
+    // A run of frames with equal scenes shares one renderer: its tables, segmentation, occluder
+    // lists and shaded leaves.
+    let mut next = Some(build(0)?);
+    let mut f = 0;
+    while let Some((scene, mut scene_ms)) = next.take() {
+        let t = Instant::now();
+        let level = level_of(&scene, args.level)?;
+        let effects = Effects::of(&scene, level);
+        let mut r = Renderer::new(&gpu, &scene, effects).with_context(|| format!("frame {f}: uploading"))?;
+        let mut upload_ms = t.elapsed().as_secs_f64() * 1e3;
+        let mut reused = "none";
+        loop {
+            let path = args.out.join(format!("frame-{f:04}.png"));
+            let st = write_frame(&mut r, &args, &path).with_context(|| format!("frame {f}"))?;
+            all.push(FrameStats {
+                frame: f,
+                scene_ms,
+                upload_ms,
+                segment_ms: st.segment_ms,
+                occluders_ms: st.occluders_ms,
+                gpu_ms: st.passes.iter().map(|p| p.ms).sum(),
+                render_ms: st.total_ms,
+                encode_ms: st.output_ms,
+                regions: st.regions,
+                pieces: st.pieces,
+                reused,
+            });
+            bar.inc(1);
+            f += 1;
+            if f == frames {
+                break;
+            }
+            let (s, ms) = build(f)?;
+            if s != scene {
+                next = Some((s, ms));
+                break;
+            }
+            (scene_ms, upload_ms, reused) = (ms, 0.0, "everything");
+        }
+    }
+    bar.finish_and_clear();
+    let busy: f64 = all.iter().map(|s| s.scene_ms + s.upload_ms + s.render_ms).sum();
+    let fps = f64::from(frames) / (busy / 1e3).max(1e-9);
+    eprintln!(
+        "{} frames of {}x{} {}: {fps:.1} fps of rendering ({:.1} ms a frame; encoding {:.1} ms a frame) -> {}",
+        frames,
+        args.size.0,
+        args.size.1,
+        args.mode.name(),
+        busy / f64::from(frames),
+        all.iter().map(|s| s.encode_ms).sum::<f64>() / f64::from(frames),
+        args.out.display()
+    );
+    if let Some(p) = &args.stats {
+        let v = serde_json::json!({
+            "scene": args.scene.display().to_string(),
+            "mode": args.mode.name(),
+            "width": args.size.0,
+            "height": args.size.1,
+            "frames": frames,
+            "orbit_degrees": args.orbit,
+            "fps": fps,
+            "render_ms": busy,
+            "encode_ms": all.iter().map(|s| s.encode_ms).sum::<f64>(),
+            "total_ms": start.elapsed().as_secs_f64() * 1e3,
+            "per_frame": all,
+        });
+        let text = serde_json::to_string_pretty(&v)?;
+        beamseg::output::write_file(p, &[&args.scene], |tmp| std::fs::write(tmp, &text))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Renders one frame into `path`, written atomically.
+fn write_frame(r: &mut Renderer<'_>, args: &AnimateArgs, path: &Path) -> Result<RenderStats> {
+    let (w, h) = args.size;
+    let mut outputs = Outputs::new(&[&args.scene]);
+    let mut image = ImageStream::create(path, &outputs.begin(path)?, w, h)?;
+    let options = RenderOptions { aa: args.aa, ..RenderOptions::default() };
+    let rgba8 = matches!(args.mode, Mode::Regions | Mode::Flat);
+    let st = r.render_tiles(args.mode, w, h, &options, &mut |t| {
+        if rgba8 && !t.rgba8.is_empty() {
+            image.add_rgba8(&t.tile, &t.rgba8)
+        } else {
+            image.add_linear(&t.tile, &t.colors)
+        }
+    })?;
+    image.finish()?;
+    outputs.finish(path)?;
+    outputs.commit()?;
+    Ok(st)
+}

@@ -1,0 +1,289 @@
+//! Moving scenes: `[[keyframe]]`s interpolate to the hand-computed transforms, a frame is built
+//! exactly as the still scene with those values written in, malformed keyframes are refused with
+//! their line, and `beamseg animate` writes frame 0 as `beamseg render` does and reuses everything
+//! across frames of a scene that does not move.
+
+use beamseg::scene::{parse_scene, Animation};
+use std::path::Path;
+
+/// The default scene's cube, keyed from z = -1.5 (frame 0) to z = 1.5 with a quarter turn
+/// (frame 20), smoothly to frame 30 back to the start; the light moves too.
+const KEYED: &str = r#"
+[camera]
+eye = [6.5, 3.6, 4.0]
+look_at = [-1.1, 1.1, 0.2]
+fov = 35.0
+
+[[light]]
+position = [5.0, 8.0, 4.0]
+intensity = [90.0, 90.0, 90.0]
+
+[material.orange]
+type = "diffuse"
+color = [0.85, 0.45, 0.15]
+
+[material.silver]
+type = "mirror"
+ks = 0.9
+
+[[object]]
+type = "box"
+name = "cube"
+material = "orange"
+min = [-1.0, 0.0, -1.0]
+max = [1.0, 2.0, 1.0]
+
+[[object]]
+type = "box"
+material = "silver"
+min = [-3.4, -0.3, -2.5]
+max = [-3.0, 2.8, 2.2]
+
+[[keyframe]]
+frame = 0
+objects = { cube = { translate = [0.0, 0.0, -1.5], rotate = [0.0, 0.0, 0.0] } }
+lights = { 0 = { position = [5.0, 8.0, 4.0] } }
+
+[[keyframe]]
+frame = 20
+interpolation = "smooth"
+objects = { cube = { translate = [0.0, 0.0, 1.5], rotate = [0.0, 90.0, 0.0] } }
+lights = { 0 = { position = [1.0, 8.0, 4.0] } }
+
+[[keyframe]]
+frame = 30
+objects = { cube = { translate = [0.0, 0.0, -1.5] } }
+"#;
+
+/// The still of `KEYED` with the keyed values `translate`, `rotate` and the light's x written in.
+fn still(translate: [f64; 3], rotate: [f64; 3], light_x: f64) -> String {
+    let start = KEYED.find("[[keyframe]]").unwrap();
+    KEYED[..start]
+        .replace(
+            "name = \"cube\"\n",
+            &format!("name = \"cube\"\ntranslate = {translate:?}\nrotate = {rotate:?}\n"),
+        )
+        .replace("position = [5.0, 8.0, 4.0]", &format!("position = [{light_x:?}, 8.0, 4.0]"))
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Claim: frame 5 is a quarter of the way (linear), frame 25 half way from frame 20 to 30 eased
+/// (t = 0.5 stays 0.5; frame 22.5 would ease 0.25 to 0.15625), frame 40 holds the last keyframe,
+/// and each equals the still scene written with those values, face for face.
+#[test]
+fn keyframes_interpolate_to_the_hand_computed_transforms() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "keyed.toml", KEYED);
+    let anim = Animation::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((anim.keyframes(), anim.last_keyframe()), (3, 30));
+    // Rotation keyed only at 0 and 20: it holds 90 after frame 20.
+    let cases: [(u32, [f64; 3], [f64; 3], f64); 5] = [
+        (0, [0.0, 0.0, -1.5], [0.0, 0.0, 0.0], 5.0),
+        (5, [0.0, 0.0, -0.75], [0.0, 22.5, 0.0], 4.0),
+        (20, [0.0, 0.0, 1.5], [0.0, 90.0, 0.0], 1.0),
+        (25, [0.0, 0.0, 0.0], [0.0, 90.0, 0.0], 1.0),
+        (40, [0.0, 0.0, -1.5], [0.0, 90.0, 0.0], 1.0),
+    ];
+    for (frame, t, r, lx) in cases {
+        let got = anim.scene_at(frame).unwrap_or_else(|e| panic!("frame {frame}: {e}"));
+        let want =
+            parse_scene(&still(t, r, lx), &path).unwrap_or_else(|e| panic!("still of frame {frame}: {e}"));
+        assert_eq!(
+            got.faces, want.faces,
+            "frame {frame}: faces differ from the still with translate {t:?}, rotate {r:?}"
+        );
+        assert_eq!(got.lights, want.lights, "frame {frame}: lights");
+        assert_eq!(got.camera, want.camera, "frame {frame}: camera");
+    }
+    // Smooth from frame 20 to 30: frame 22.5 is not a frame, but frame 22 is t = 0.2 → 0.104.
+    let got = anim.scene_at(22).unwrap();
+    let z = 1.5 + (-1.5 - 1.5) * (0.2f64 * 0.2 * (3.0 - 2.0 * 0.2));
+    let want = parse_scene(&still([0.0, 0.0, z], [0.0, 90.0, 0.0], 1.0), &path).unwrap();
+    assert_eq!(got.faces, want.faces, "frame 22 (eased): translate z = {z}");
+    // The file as a still is frame 0.
+    assert_eq!(parse_scene(KEYED, &path).unwrap().faces, anim.scene_at(0).unwrap().faces);
+}
+
+/// Claim: each malformed keyframe is refused with its line and what is wrong.
+#[test]
+fn malformed_keyframes_are_refused_with_their_line() {
+    let cases: [(&str, &str, &str); 6] = [
+        (
+            "objects = { cube = { translate = [0.0, 0.0, -1.5], rotate = [0.0, 0.0, 0.0] } }",
+            "objects = { ball = { translate = [0.0, 0.0, -1.5] } }",
+            "no object is named `ball`",
+        ),
+        (
+            "objects = { cube = { translate = [0.0, 0.0, -1.5], rotate = [0.0, 0.0, 0.0] } }",
+            "objects = { cube = { spin = 3.0 } }",
+            "unknown field `spin`",
+        ),
+        ("frame = 20\n", "frame = -2\n", "frame -2 is not a frame number"),
+        ("frame = 30\n", "frame = 10\n", "frame 10 is out of order"),
+        (
+            "lights = { 0 = { position = [5.0, 8.0, 4.0] } }",
+            "lights = { 3 = { position = [5.0, 8.0, 4.0] } }",
+            "`3` is not a light",
+        ),
+        ("interpolation = \"smooth\"", "interpolation = \"cubic\"", "interpolation `cubic`"),
+    ];
+    for (from, to, want) in cases {
+        assert!(KEYED.contains(from), "the case's text {from:?} is not in the scene");
+        let text = KEYED.replacen(from, to, 1);
+        let line = text[..text.find(to).unwrap()].matches('\n').count() + 1;
+        let e = parse_scene(&text, Path::new("keyed.toml")).expect_err(want).to_string();
+        assert!(e.contains(want), "{to:?}: the message does not say {want:?}: {e}");
+        assert!(e.starts_with(&format!("keyed.toml:{line}:")), "{to:?}: not located at line {line}: {e}");
+    }
+}
+
+fn beamseg(args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_beamseg"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+fn pixels(p: &Path) -> Vec<u8> {
+    image::open(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())).to_rgba8().into_raw()
+}
+
+/// `beamseg animate` of the default scene without keyframes or orbit, in exact and flat.
+/// Claim: frame 0 is `beamseg render`'s image bit for bit; all frames are equal; every frame
+/// after the first reused everything.
+#[test]
+fn a_still_scene_animates_into_identical_frames_that_reuse_everything() {
+    let dir = tempfile::tempdir().unwrap();
+    for mode in ["exact", "flat"] {
+        let (out, still, stats) = (
+            dir.path().join(mode),
+            dir.path().join(format!("{mode}.png")),
+            dir.path().join(format!("{mode}.json")),
+        );
+        let s = |p: &Path| p.to_string_lossy().into_owned();
+        let (code, err) = beamseg(&[
+            "render",
+            "scenes/cube-mirror.toml",
+            "--mode",
+            mode,
+            "--size",
+            "96x64",
+            "--out",
+            &s(&still),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let (code, err) = beamseg(&[
+            "animate",
+            "scenes/cube-mirror.toml",
+            "--mode",
+            mode,
+            "--size",
+            "96x64",
+            "--frames",
+            "3",
+            "--out",
+            &s(&out),
+            "--stats",
+            &s(&stats),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let first = pixels(&out.join("frame-0000.png"));
+        assert!(first == pixels(&still), "{mode}: frame 0 differs from `beamseg render`");
+        for f in 1..3 {
+            assert!(
+                pixels(&out.join(format!("frame-{f:04}.png"))) == first,
+                "{mode}: frame {f} differs from frame 0"
+            );
+        }
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let reused: Vec<&str> =
+            v["per_frame"].as_array().unwrap().iter().map(|f| f["reused"].as_str().unwrap()).collect();
+        assert_eq!(reused, ["none", "everything", "everything"], "{mode}");
+        assert!(v["fps"].as_f64().unwrap() > 0.0, "{mode}: fps {}", v["fps"]);
+    }
+}
+
+/// The keyed scene animated to frame 5, and its still written as a plain scene. Claim: the
+/// frame's image is the still's bit for bit, and frames that move differ.
+#[test]
+fn a_moving_objects_frames_are_the_stills_at_its_transforms() {
+    let dir = tempfile::tempdir().unwrap();
+    let keyed = write(dir.path(), "keyed.toml", KEYED);
+    let still_scene = write(dir.path(), "still.toml", &still([0.0, 0.0, -0.75], [0.0, 22.5, 0.0], 4.0));
+    let s = |p: &Path| p.to_string_lossy().into_owned();
+    let out = dir.path().join("frames");
+    let (code, err) = beamseg(&[
+        "animate",
+        &s(&keyed),
+        "--mode",
+        "exact",
+        "--size",
+        "80x60",
+        "--frames",
+        "6",
+        "--out",
+        &s(&out),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let still_png = dir.path().join("still.png");
+    let (code, err) =
+        beamseg(&["render", &s(&still_scene), "--mode", "exact", "--size", "80x60", "--out", &s(&still_png)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(pixels(&out.join("frame-0005.png")) == pixels(&still_png), "frame 5 differs from its still");
+    assert!(
+        pixels(&out.join("frame-0000.png")) != pixels(&out.join("frame-0005.png")),
+        "the cube did not move"
+    );
+}
+
+/// The default scene's camera turned by 0.1° about its look-at point (under half a pixel at
+/// 128 x 128), segmented before and after. Claim: the segmentation moves continuously: some
+/// pixels change path, and each of them is next to a region boundary of the first frame.
+#[test]
+fn a_tiny_camera_move_changes_paths_only_next_to_boundaries() {
+    use beamseg::geometry::pixel_centre_f32;
+    use beamseg::segment::{segment, SegmentParams};
+    let scene = crate::common::shipped_scene("cube-mirror");
+    let mut moved = scene.clone();
+    let c = &scene.camera;
+    let turn = glam::DQuat::from_axis_angle(c.up.normalize(), 0.1f64.to_radians());
+    moved.camera.eye = c.look_at + turn * (c.eye - c.look_at);
+    let (w, h) = (128u32, 128u32);
+    let paths = |s: &beamseg::scene::Scene| {
+        let tree = segment(s, &SegmentParams::for_scene(s, 1.0));
+        (0..h * w)
+            .map(|k| {
+                let (x, y) = pixel_centre_f32(k % w, k / w, w, h);
+                tree.path(tree.leaf_at(x, y)).to_vec()
+            })
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (paths(&scene), paths(&moved));
+    let at = |i: i64, j: i64| {
+        (i >= 0 && j >= 0 && i < w as i64 && j < h as i64).then(|| &a[(j * w as i64 + i) as usize])
+    };
+    let mut changed = 0;
+    for k in 0..(w * h) as usize {
+        if a[k] == b[k] {
+            continue;
+        }
+        changed += 1;
+        let (i, j) = ((k as u32 % w) as i64, (k as u32 / w) as i64);
+        let near_boundary =
+            (-1..=1).any(|dj| (-1..=1).any(|di| at(i + di, j + dj).is_some_and(|p| *p != a[k])));
+        assert!(
+            near_boundary,
+            "pixel ({i}, {j}) changed path from {:?} to {:?} away from any boundary",
+            a[k], b[k]
+        );
+    }
+    assert!(changed > 0, "a 0.1° turn changed no pixel's path: the test compares nothing");
+    assert!(changed < (w * h / 20) as usize, "{changed} of {} pixels changed path", w * h);
+}
