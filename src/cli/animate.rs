@@ -4,6 +4,7 @@
 use crate::{level_of, open_gpu, parse_size};
 use anyhow::{bail, Context, Result};
 use beamseg::output::Outputs;
+use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{Mode, RenderOptions, RenderStats, Renderer};
 use beamseg::render::stream::ImageStream;
 use beamseg::scene::{Animation, Camera, Effects, Scene};
@@ -41,6 +42,29 @@ pub struct AnimateArgs {
     /// Samples per pixel side for the -aa modes (N x N).
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
     aa: u32,
+    /// Also write the frames as one animated PNG (APNG, looping, 24 frames a second) here.
+    #[arg(long)]
+    apng: Option<PathBuf>,
+}
+
+/// Frames a second of the `--apng` file.
+const APNG_FPS: u16 = 24;
+
+/// The `--apng` file, written frame by frame to its temporary.
+struct Apng {
+    writer: png::Writer<std::io::BufWriter<std::fs::File>>,
+}
+
+impl Apng {
+    fn create(tmp: &Path, (w, h): (u32, u32), frames: u32) -> Result<Apng> {
+        let file = std::fs::File::create(tmp)?;
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_animated(frames, 0)?;
+        enc.set_frame_delay(1, APNG_FPS)?;
+        Ok(Apng { writer: enc.write_header()? })
+    }
 }
 
 /// One frame's figures in `--stats`.
@@ -87,6 +111,11 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     if let Some(p) = &args.stats {
         Outputs::new(&[&args.scene]).plan(p)?;
     }
+    let mut apng_outputs = Outputs::new(&[&args.scene]);
+    let mut apng = match &args.apng {
+        Some(p) => Some(Apng::create(&apng_outputs.begin(p)?, args.size, frames)?),
+        None => None,
+    };
     let gpu = open_gpu(device)?;
     let bar = indicatif::ProgressBar::new(u64::from(frames));
     bar.set_style(
@@ -115,7 +144,8 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         let mut reused = "none";
         loop {
             let path = args.out.join(format!("frame-{f:04}.png"));
-            let st = write_frame(&mut r, &args, &path).with_context(|| format!("frame {f}"))?;
+            let st =
+                write_frame(&mut r, &args, &path, apng.as_mut()).with_context(|| format!("frame {f}"))?;
             all.push(FrameStats {
                 frame: f,
                 scene_ms,
@@ -143,6 +173,11 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         }
     }
     bar.finish_and_clear();
+    if let (Some(a), Some(p)) = (apng, &args.apng) {
+        a.writer.finish().with_context(|| format!("--apng {}", p.display()))?;
+        apng_outputs.finish(p)?;
+        apng_outputs.commit()?;
+    }
     let busy: f64 = all.iter().map(|s| s.scene_ms + s.upload_ms + s.render_ms).sum();
     let fps = f64::from(frames) / (busy / 1e3).max(1e-9);
     eprintln!(
@@ -175,22 +210,35 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Renders one frame into `path`, written atomically.
-fn write_frame(r: &mut Renderer<'_>, args: &AnimateArgs, path: &Path) -> Result<RenderStats> {
+/// Renders one frame into `path`, written atomically, and as the next frame of `apng`.
+fn write_frame(
+    r: &mut Renderer<'_>,
+    args: &AnimateArgs,
+    path: &Path,
+    apng: Option<&mut Apng>,
+) -> Result<RenderStats> {
     let (w, h) = args.size;
     let mut outputs = Outputs::new(&[&args.scene]);
     let mut image = ImageStream::create(path, &outputs.begin(path)?, w, h)?;
     let options = RenderOptions { aa: args.aa, ..RenderOptions::default() };
     let rgba8 = matches!(args.mode, Mode::Regions | Mode::Flat);
+    let mut whole = apng.as_ref().map(|_| vec![0u8; 4 * w as usize * h as usize]);
     let st = r.render_tiles(args.mode, w, h, &options, &mut |t| {
-        if rgba8 && !t.rgba8.is_empty() {
-            image.add_rgba8(&t.tile, &t.rgba8)
-        } else {
-            image.add_linear(&t.tile, &t.colors)
+        let bytes = if rgba8 && !t.rgba8.is_empty() { t.rgba8.clone() } else { to_srgb8(&t.colors) };
+        if let Some(all) = &mut whole {
+            let tw = 4 * t.tile.width as usize;
+            for (row, src) in bytes.chunks_exact(tw).enumerate() {
+                let at = 4 * ((t.tile.y as usize + row) * w as usize + t.tile.x as usize);
+                all[at..at + tw].copy_from_slice(src);
+            }
         }
+        image.add_rgba8(&t.tile, &bytes)
     })?;
     image.finish()?;
     outputs.finish(path)?;
     outputs.commit()?;
+    if let (Some(a), Some(all)) = (apng, whole) {
+        a.writer.write_image_data(&all).context("--apng")?;
+    }
     Ok(st)
 }

@@ -287,3 +287,39 @@ fn a_tiny_camera_move_changes_paths_only_next_to_boundaries() {
     assert!(changed > 0, "a 0.1° turn changed no pixel's path: the test compares nothing");
     assert!(changed < (w * h / 20) as usize, "{changed} of {} pixels changed path", w * h);
 }
+
+/// `--apng` beside the frames, for three frames of an orbit. Claim: the file is an animated PNG
+/// of three frames, each the matching `frame-NNNN.png`.
+#[test]
+fn the_animated_png_holds_every_frame() {
+    use image::AnimationDecoder;
+    let dir = tempfile::tempdir().unwrap();
+    let s = |p: &Path| p.to_string_lossy().into_owned();
+    let (out, apng) = (dir.path().join("frames"), dir.path().join("orbit.png"));
+    let (code, err) = beamseg(&[
+        "animate",
+        "scenes/cube-mirror.toml",
+        "--mode",
+        "flat",
+        "--size",
+        "64x48",
+        "--frames",
+        "3",
+        "--orbit",
+        "90",
+        "--out",
+        &s(&out),
+        "--apng",
+        &s(&apng),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let file = std::io::BufReader::new(std::fs::File::open(&apng).unwrap());
+    let decoder = image::codecs::png::PngDecoder::new(file).unwrap().apng().unwrap();
+    let frames: Vec<_> = decoder.into_frames().collect::<Result<_, _>>().unwrap();
+    assert_eq!(frames.len(), 3, "frames in the APNG");
+    for (f, frame) in frames.iter().enumerate() {
+        let want = pixels(&out.join(format!("frame-{f:04}.png")));
+        assert!(frame.buffer().as_raw() == &want, "APNG frame {f} differs from frame-{f:04}.png");
+    }
+    assert!(frames[0].buffer().as_raw() != frames[2].buffer().as_raw(), "the orbit did not move the camera");
+}
