@@ -151,6 +151,9 @@ pub(crate) fn read_input(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
 /// `[[keyframe]]`s is built at frame 0 (see [`Animation`]).
 pub fn parse_scene(text: &str, file: &Path) -> Result<Scene, SceneError> {
     let raw = parse_raw(text, file)?;
+    if raw.keyframe.is_empty() {
+        return Builder::new(text, file).build(&raw);
+    }
     Builder::new(text, file).build(&keyframes::apply(&raw, 0.0))
 }
 

@@ -3,6 +3,7 @@
 //! their line, and `beamseg animate` writes frame 0 as `beamseg render` does and reuses everything
 //! across frames of a scene that does not move.
 
+use crate::common::beamseg;
 use beamseg::scene::{parse_scene, Animation};
 use std::path::Path;
 
@@ -140,15 +141,6 @@ fn malformed_keyframes_are_refused_with_their_line() {
         assert!(e.contains(want), "{to:?}: the message does not say {want:?}: {e}");
         assert!(e.starts_with(&format!("keyed.toml:{line}:")), "{to:?}: not located at line {line}: {e}");
     }
-}
-
-fn beamseg(args: &[&str]) -> (i32, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_beamseg"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 fn pixels(p: &Path) -> Vec<u8> {

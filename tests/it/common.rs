@@ -328,3 +328,13 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
     }
     Ok(())
 }
+
+/// Runs the `beamseg` binary with `args` in the repository root: its exit code and stderr.
+pub fn beamseg(args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_beamseg"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}

@@ -3,21 +3,12 @@
 //! with one name; checks every output before rendering and commits all or nothing; concurrent
 //! writers never mix; and no temporary file is ever left behind.
 
+use crate::common::beamseg;
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 const SCENE: &str = "scenes/cube-mirror.toml";
-
-/// Runs beamseg from the repository root: (exit code, stderr).
-fn beamseg(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_beamseg"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
-}
 
 /// A fast render to `out` with extra arguments.
 fn render(out: &Path, extra: &[&str]) -> (i32, String) {

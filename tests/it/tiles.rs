@@ -3,7 +3,7 @@
 //! every mode and on both exact routes; a render stopped between tiles leaves no partial file and
 //! keeps the existing one; sizes beyond the limits are refused before any GPU work.
 
-use crate::common::shipped_scene;
+use crate::common::{beamseg, shipped_scene};
 use crate::gpu_common::with_gpu;
 
 use beamseg::output::Outputs;
@@ -187,15 +187,6 @@ fn streamed_images_decode_to_the_rendered_pixels() {
             }
         }
     });
-}
-
-fn beamseg(args: &[&str]) -> (i32, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_beamseg"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 /// `beamseg render --tile`: two sizes from one segmentation, in tiles of 50 x 30. Claim: each

@@ -159,9 +159,6 @@ fn set3(slot: &mut Option<V3>, keys: &[(f64, Ease, [f64; 3])], frame: f64, span:
 pub(super) fn apply(raw: &RawScene, frame: f64) -> RawScene {
     let mut out = raw.clone();
     let k = &raw.keyframe;
-    if k.is_empty() {
-        return out;
-    }
     if let Some(cam) = out.camera.as_mut() {
         let span = cam.span();
         let c = cam.get_mut();
