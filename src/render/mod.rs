@@ -4,6 +4,7 @@ pub mod exact;
 pub mod image;
 pub mod interp;
 pub mod layout;
+pub mod mode;
 pub mod reference;
 pub mod renderer;
 pub mod segmented;

@@ -1,5 +1,5 @@
 //! What a tiled render hands out per tile, and how tiles add up: into a whole image in memory
-//! ([`Output::place`]), and into one set of ray counts and pass times ([`Shaded::add`]).
+//! ([`Output::place`]), and into one set of ray counts and pass times (`Shaded::add`).
 
 use super::renderer::Output;
 use super::tile::Tile;
