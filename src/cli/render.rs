@@ -66,6 +66,9 @@ pub struct RenderArgs {
     /// asked for) are not cut further but traced per pixel (0: no floor).
     #[arg(long, default_value_t = beamseg::segment::DEFAULT_MIN_PIECE_PX, value_parser = parse_min_piece_px)]
     min_piece_px: f64,
+    /// Render frame N of the scene's keyframes (see `beamseg animate`); default: frame 0.
+    #[arg(long, default_value_t = 0)]
+    frame: u32,
     /// Render in tiles of WIDTHxHEIGHT (default: the whole image up to 4 megapixels, else bands
     /// of the full width, at most 8192 wide, of about 4 megapixels). The image is the same
     /// whatever the tiles; the output is written as they finish.
@@ -90,7 +93,16 @@ pub fn sized_path(out: &Path, w: u32, h: u32, several: bool) -> PathBuf {
 /// images (and stats) replace their targets together at the end.
 pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     let start = Instant::now();
-    let scene = load(&args.scene)?;
+    let scene = if args.frame == 0 {
+        load(&args.scene)?
+    } else {
+        let animation = beamseg::scene::Animation::load(&args.scene).map_err(anyhow::Error::new)?;
+        let scene = animation.scene_at(args.frame).with_context(|| format!("--frame {}", args.frame))?;
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
+        scene
+    };
     let level = level_of(&scene, args.level)?;
     let mode = args.mode;
     if args.check_coverage && !matches!(mode, Mode::Flat | Mode::Regions) {

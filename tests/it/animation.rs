@@ -229,6 +229,21 @@ fn a_moving_objects_frames_are_the_stills_at_its_transforms() {
         beamseg(&["render", &s(&still_scene), "--mode", "exact", "--size", "80x60", "--out", &s(&still_png)]);
     assert_eq!(code, 0, "{err}");
     assert!(pixels(&out.join("frame-0005.png")) == pixels(&still_png), "frame 5 differs from its still");
+    let framed = dir.path().join("frame5.png");
+    let (code, err) = beamseg(&[
+        "render",
+        &s(&keyed),
+        "--frame",
+        "5",
+        "--mode",
+        "exact",
+        "--size",
+        "80x60",
+        "--out",
+        &s(&framed),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(pixels(&framed) == pixels(&still_png), "`render --frame 5` differs from the still");
     assert!(
         pixels(&out.join("frame-0000.png")) != pixels(&out.join("frame-0005.png")),
         "the cube did not move"
