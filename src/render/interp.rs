@@ -8,7 +8,7 @@ use super::segmented::GpuRegions;
 use super::spans::{span_jobs, span_push, span_threads};
 use super::walk::{traced_pieces, traced_rays, WalkPass};
 use super::{check_size, FrameContext, RayCounts, RenderError, Shaded};
-use crate::gpu::{Binding, Pass};
+use crate::gpu::{Binding, Buffer, Pass};
 use crate::segment::RegionTree;
 use bytemuck::{Pod, Zeroable};
 
@@ -53,54 +53,97 @@ pub fn piece_samples(tree: &RegionTree, regions: &GpuRegions) -> (Vec<GpuSample>
     (samples, ranges)
 }
 
-/// Shades the sample points, then interpolates across every piece in one span pass over the
-/// frame's tile.
+/// The sample points of one segmentation, shaded once along their leaves' paths and kept on the
+/// device for every tile and size that interpolates them.
+pub struct ShadedSamples {
+    samples: Buffer,
+    ranges: Buffer,
+    colors: Buffer,
+    /// Rays the shading traced (one primary per sample).
+    pub rays: RayCounts,
+    /// GPU milliseconds of the shading pass.
+    pub ms: f64,
+}
+
+impl ShadedSamples {
+    /// Places and shades the samples of every piece of `tree` (`shade_samples.comp`).
+    pub fn shade(
+        ctx: &FrameContext<'_>,
+        tree: &RegionTree,
+        regions: &GpuRegions,
+    ) -> Result<Self, RenderError> {
+        let FrameContext { gpu, gscene, .. } = *ctx;
+        let frame = ctx.upload_frame()?;
+        let (samples, ranges) = piece_samples(tree, regions);
+        let sample_buf = gpu.upload("samples", &samples)?;
+        let range_buf = gpu.upload("piece samples", &ranges)?;
+        let colors = gpu.buffer("sample colors", 16 * samples.len() as u64)?;
+        let counters = GpuCounters::buffer(gpu, "counters")?;
+        let shade = gpu.pipeline("shade_samples", &ctx.spec_constants())?;
+        let buffers = gscene.bind(
+            &frame,
+            &[
+                ("Leaves", &regions.leaves),
+                ("Paths", &regions.paths),
+                ("Samples", &sample_buf),
+                ("SampleColors", &colors),
+                ("Counters", &counters),
+            ],
+        );
+        let n = samples.len() as u32;
+        let push = [n];
+        let t = gpu.run(&[Pass {
+            name: "shade_samples",
+            pipeline: &shade,
+            buffers: &buffers,
+            push: bytemuck::cast_slice(&push),
+            threads: [n, 1, 1],
+        }])?;
+        let c = GpuCounters::read(&counters);
+        Ok(ShadedSamples {
+            samples: sample_buf,
+            ranges: range_buf,
+            colors,
+            rays: RayCounts {
+                primary: u64::from(n),
+                reflection: u64::from(c.reflection),
+                shadow: u64::from(c.shadow),
+            },
+            ms: t[0].ms,
+        })
+    }
+}
+
+/// Interpolates the shaded samples across every piece in one span pass over the frame's tile,
+/// then traces the traced leaves' pixels there.
 // Longer than most for the reason `render_exact` is: the passes borrow what they bind until the
 // one `gpu.run`.
 pub fn render_interp(
     ctx: &FrameContext<'_>,
-    tree: &RegionTree,
     regions: &GpuRegions,
+    samples: &ShadedSamples,
 ) -> Result<Shaded, RenderError> {
     let FrameContext { gpu, gscene, width, height, tile, .. } = *ctx;
     check_size(gpu, tile.width, tile.height, 16)?;
     let pixels = tile.pixels();
     let frame = ctx.upload_frame()?;
-    let (samples, ranges) = piece_samples(tree, regions);
-    let sample_buf = gpu.upload("samples", &samples)?;
-    let range_buf = gpu.upload("piece samples", &ranges)?;
-    let sample_colors = gpu.buffer("sample colors", 16 * samples.len() as u64)?;
-    let counters = GpuCounters::buffer(gpu, "counters")?;
     let jobs = span_jobs(&regions.tables.pieces, (width, height), &tile);
     let job_buf = gpu.upload("span jobs", &jobs)?;
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
-    let shade = gpu.pipeline("shade_samples", &ctx.spec_constants())?;
     let raster = gpu.pipeline("raster_interp", &[])?;
-    let shade_buffers = gscene.bind(
-        &frame,
-        &[
-            ("Leaves", &regions.leaves),
-            ("Paths", &regions.paths),
-            ("Samples", &sample_buf),
-            ("SampleColors", &sample_colors),
-            ("Counters", &counters),
-        ],
-    );
     let raster_buffers: [Binding<'_>; 9] = [
         ("Lines", &regions.lines),
         ("Pieces", &regions.pieces),
         ("Constraints", &regions.constraints),
         ("Jobs", &job_buf),
-        ("PieceSamples", &range_buf),
-        ("Samples", &sample_buf),
-        ("SampleColors", &sample_colors),
+        ("PieceSamples", &samples.ranges),
+        ("Samples", &samples.samples),
+        ("SampleColors", &samples.colors),
         ("Colors", &colors),
         ("Ids", &ids),
     ];
-    let n = samples.len() as u32;
     let job_count = jobs.len() as u32;
-    let push_shade = [n];
     let push_raster = span_push(width, height, &tile, job_count);
     // The traced leaves' pixels are traced over what the interpolation wrote there.
     let traced = traced_pieces(&regions.tables);
@@ -109,27 +152,17 @@ pub fn render_interp(
     let traced_counters = GpuCounters::buffer(gpu, "traced counters")?;
     let tracer_buffers =
         tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
-    let mut passes = vec![
-        Pass {
-            name: "shade_samples",
-            pipeline: &shade,
-            buffers: &shade_buffers,
-            push: bytemuck::cast_slice(&push_shade),
-            threads: [n, 1, 1],
-        },
-        Pass {
-            name: "raster_interp",
-            pipeline: &raster,
-            buffers: &raster_buffers,
-            push: bytemuck::cast_slice(&push_raster),
-            threads: span_threads(job_count),
-        },
-    ];
+    let mut passes = vec![Pass {
+        name: "raster_interp",
+        pipeline: &raster,
+        buffers: &raster_buffers,
+        push: bytemuck::cast_slice(&push_raster),
+        threads: span_threads(job_count),
+    }];
     if let (Some(w), Some(b)) = (&tracer, &tracer_buffers) {
         passes.push(w.pass(b));
     }
     let passes = gpu.run(&passes)?;
-    let c = GpuCounters::read(&counters);
     let colors: Vec<[f32; 4]> = colors.read();
     let ids: Vec<u32> = ids.read();
     let ids = ids[..pixels as usize].to_vec();
@@ -141,11 +174,7 @@ pub fn render_interp(
     Ok(Shaded {
         colors: colors[..pixels as usize].to_vec(),
         ids,
-        rays: RayCounts {
-            primary: u64::from(n) + traced.primary,
-            reflection: u64::from(c.reflection) + traced.reflection,
-            shadow: u64::from(c.shadow) + traced.shadow,
-        },
+        rays: traced,
         traced,
         passes,
         ..Shaded::default()

@@ -5,7 +5,7 @@
 pub use super::exact::ExactRoute;
 use super::exact::{render_exact, takes_closed_form, GpuForms, GpuOccluders};
 use super::image::to_srgb8;
-use super::interp::render_interp;
+use super::interp::{render_interp, ShadedSamples};
 pub use super::mode::Mode;
 use super::reference::render_reference;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
@@ -226,6 +226,8 @@ struct Segmented {
     occluders: Option<GpuOccluders>,
     /// Built on the first `exact` render that takes the closed-form route.
     forms: Option<GpuForms>,
+    /// Built on the first `interp` render.
+    samples: Option<ShadedSamples>,
 }
 
 /// Renders one scene in any mode and size, reusing work across calls.
@@ -310,6 +312,7 @@ impl<'a> Renderer<'a> {
                     used: false,
                     occluders: None,
                     forms: None,
+                    samples: None,
                 },
             );
         }
@@ -391,7 +394,7 @@ impl<'a> Renderer<'a> {
             let shaded = match (mode, seg) {
                 (Mode::Interp, Some(seg)) => {
                     seg.charge(&mut stats);
-                    render_interp(&ctx, &seg.tree, &seg.regions)?
+                    seg.render_interp(&ctx)?
                 }
                 (Mode::Exact | Mode::ExactAa, Some(seg)) => {
                     seg.charge(&mut stats);
@@ -497,6 +500,25 @@ impl Segmented {
         let occluders = self.occluders.as_ref().expect("built just above");
         stats.occluders = Some(occluders.lists.stats);
         render_exact(ctx, &self.regions, occluders, forms, aa)
+    }
+
+    /// `interp`: shades the sample points on first need (their rays and time go to that render,
+    /// like the segmentation's), then interpolates them over the frame's tile.
+    fn render_interp(&mut self, ctx: &FrameContext<'_>) -> Result<Shaded, RenderError> {
+        let mut first = None;
+        if self.samples.is_none() {
+            let s = ShadedSamples::shade(ctx, &self.tree, &self.regions)?;
+            first = Some((s.rays, PassTiming { name: "shade_samples".into(), ms: s.ms }));
+            self.samples = Some(s);
+        }
+        let mut out = render_interp(ctx, &self.regions, self.samples.as_ref().expect("shaded just above"))?;
+        if let Some((rays, pass)) = first {
+            out.rays.primary += rays.primary;
+            out.rays.reflection += rays.reflection;
+            out.rays.shadow += rays.shadow;
+            out.passes.insert(0, pass);
+        }
+        Ok(out)
     }
 
     /// `flat` (one colour per leaf; the traced leaves' pixels traced) or `regions` (false colours):
