@@ -224,13 +224,10 @@ fn write_frame(
     let rgba8 = matches!(args.mode, Mode::Regions | Mode::Flat);
     let mut whole = apng.as_ref().map(|_| vec![0u8; 4 * w as usize * h as usize]);
     let st = r.render_tiles(args.mode, w, h, &options, &mut |t| {
-        let bytes = if rgba8 && !t.rgba8.is_empty() { t.rgba8.clone() } else { to_srgb8(&t.colors) };
+        let bytes: std::borrow::Cow<'_, [u8]> =
+            if rgba8 && !t.rgba8.is_empty() { (&t.rgba8[..]).into() } else { to_srgb8(&t.colors).into() };
         if let Some(all) = &mut whole {
-            let tw = 4 * t.tile.width as usize;
-            for (row, src) in bytes.chunks_exact(tw).enumerate() {
-                let at = 4 * ((t.tile.y as usize + row) * w as usize + t.tile.x as usize);
-                all[at..at + tw].copy_from_slice(src);
-            }
+            t.tile.paste(&bytes, all, w, 0, 4);
         }
         image.add_rgba8(&t.tile, &bytes)
     })?;

@@ -92,20 +92,18 @@ pub fn stage_rgba8(
             .map_err(output_error)
         }
         ImageFormat::Exr => {
-            let colors: Vec<[f32; 4]> = rgba
-                .chunks_exact(4)
-                .map(|c| {
-                    [
-                        srgb_to_linear(c[0]),
-                        srgb_to_linear(c[1]),
-                        srgb_to_linear(c[2]),
-                        f32::from(c[3]) / 255.0,
-                    ]
-                })
-                .collect();
+            let colors = rgba8_to_linear(&rgba);
             stage_color_image(out, path, width, height, &colors)
         }
     }
+}
+
+/// Linear RGBA of 8-bit sRGB RGBA bytes (alpha scaled, not converted): the inverse of
+/// [`to_srgb8`] up to its rounding.
+pub fn rgba8_to_linear(rgba: &[u8]) -> Vec<[f32; 4]> {
+    rgba.chunks_exact(4)
+        .map(|c| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), f32::from(c[3]) / 255.0])
+        .collect()
 }
 
 /// The linear value of an 8-bit sRGB value.

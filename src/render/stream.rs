@@ -5,7 +5,7 @@
 //! image, keeps every band until the end. The file is a temporary of [`crate::output::Outputs`]:
 //! a render that fails leaves nothing behind.
 
-use super::image::{srgb_to_linear, to_srgb8};
+use super::image::{rgba8_to_linear, to_srgb8};
 use super::tile::Tile;
 use super::RenderError;
 use crate::output::ImageFormat;
@@ -104,18 +104,7 @@ impl ImageStream {
     /// Adds a tile of 8-bit sRGB RGBA bytes.
     pub fn add_rgba8(&mut self, tile: &Tile, rgba: &[u8]) -> Result<(), RenderError> {
         if matches!(self.sink, Sink::Exr { .. }) {
-            let flat: Vec<f32> = rgba
-                .chunks_exact(4)
-                .flat_map(|c| {
-                    [
-                        srgb_to_linear(c[0]),
-                        srgb_to_linear(c[1]),
-                        srgb_to_linear(c[2]),
-                        f32::from(c[3]) / 255.0,
-                    ]
-                })
-                .collect();
-            self.add(tile, &[], &flat)
+            self.add_linear(tile, &rgba8_to_linear(rgba))
         } else {
             self.add(tile, rgba, &[])
         }
@@ -145,14 +134,10 @@ impl ImageStream {
         } else if tile.y != self.band.0 || tile.height != self.band.1 {
             return Err(self.fail("a tile of another band came before this band was whole"));
         }
-        let (w, tw) = (self.width as usize * 4, tile.width as usize * 4);
-        for row in 0..tile.height as usize {
-            let at = row * w + tile.x as usize * 4;
-            if floats.is_empty() {
-                self.band8[at..at + tw].copy_from_slice(&bytes[row * tw..(row + 1) * tw]);
-            } else {
-                self.bandf[at..at + tw].copy_from_slice(&floats[row * tw..(row + 1) * tw]);
-            }
+        if floats.is_empty() {
+            tile.paste(bytes, &mut self.band8, self.width, self.band.0, 4);
+        } else {
+            tile.paste(floats, &mut self.bandf, self.width, self.band.0, 4);
         }
         self.filled += tile.pixels();
         if self.filled == u64::from(self.width) * u64::from(self.band.1) {

@@ -76,6 +76,16 @@ impl Tile {
         }
         out
     }
+    /// Copies this tile's row-major `part` (`per` values a pixel) into `whole`, the row-major
+    /// values of rows `first_row..` of an image `width` pixels wide: the inverse of
+    /// [`Tile::crop`].
+    pub fn paste<T: Copy>(&self, part: &[T], whole: &mut [T], width: u32, first_row: u32, per: usize) {
+        let (tw, w) = (self.width as usize * per, width as usize * per);
+        for (row, src) in part.chunks_exact(tw).enumerate() {
+            let at = ((self.y - first_row) as usize + row) * w + self.x as usize * per;
+            whole[at..at + tw].copy_from_slice(src);
+        }
+    }
 }
 
 /// The tiles of a `width` x `height` image, `tile_w` x `tile_h` each (smaller at the right and
@@ -132,6 +142,11 @@ mod tests {
         let c = g.crop(&t, &data, 1);
         assert_eq!(c.len(), 20);
         assert_eq!(&c[..5], &[6, 7, 8, 9, 10], "the first row of the core is the grown tile's second");
+        let mut back = vec![u32::MAX; g.pixels() as usize];
+        t.paste(&c, &mut back, g.width, g.y, 1);
+        let kept: Vec<u32> = back.iter().copied().filter(|&v| v != u32::MAX).collect();
+        assert_eq!(kept, c, "paste puts back what crop took");
+        assert_eq!(back[6], 6, "at the same place");
     }
 
     #[test]

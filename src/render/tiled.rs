@@ -76,17 +76,13 @@ impl Output {
             (self.colors, self.rgba8, self.ids, self.coverage) = (t.colors, t.rgba8, t.ids, t.coverage);
             return;
         }
-        let (w, pixels) = (self.width as usize, self.width as usize * self.height as usize);
-        fn put<T: Copy + Default>(whole: &mut Vec<T>, part: &[T], per: usize, w: usize, n: usize, t: &Tile) {
+        let (w, pixels) = (self.width, self.width as usize * self.height as usize);
+        fn put<T: Copy + Default>(whole: &mut Vec<T>, part: &[T], per: usize, w: u32, n: usize, t: &Tile) {
             if part.is_empty() {
                 return;
             }
             whole.resize(n * per, T::default());
-            let tw = t.width as usize * per;
-            for (row, src) in part.chunks_exact(tw).enumerate() {
-                let at = ((t.y as usize + row) * w + t.x as usize) * per;
-                whole[at..at + tw].copy_from_slice(src);
-            }
+            t.paste(part, whole, w, 0, per);
         }
         put(&mut self.colors, &t.colors, 1, w, pixels, &t.tile);
         put(&mut self.rgba8, &t.rgba8, 4, w, pixels, &t.tile);
