@@ -2,11 +2,13 @@
 #extension GL_GOOGLE_include_directive : require
 #include "counters.glsl"
 // Reference tracer: one ray per pixel centre, full BVH search at every level. Ground truth for
-// every faster mode. Writes linear colour, the path hash, and ray counts (per workgroup, then one
-// global atomic, since per-ray global atomics would serialise on lavapipe).
+// every faster mode. Each invocation traces the 2 x 2 pixels of its block as one packet
+// (packet.glsl), which gives every ray the answer of its own walk. Writes linear colour, the path
+// hash, and ray counts (per workgroup, then one global atomic, since per-ray global atomics would
+// serialise on lavapipe).
 layout(local_size_x = 8, local_size_y = 8) in;
 
-#include "trace.glsl"
+#include "packet.glsl"
 
 layout(std430, set = 0, binding = 7) buffer Colors { vec4 colors[]; };
 layout(std430, set = 0, binding = 8) writeonly buffer PathIds { uint path_ids[]; };
@@ -33,30 +35,57 @@ void main() {
         wg_shadow = 0u;
     }
     barrier();
-    uvec2 px;
-    if (tile_pixel(gl_GlobalInvocationID.xy, px)) {
+    // Ray r of the packet is pixel 2 * block + (r & 1, r >> 1) of the tile; ray 0 is in the tile
+    // whenever the block is.
+    uvec2 block = gl_GlobalInvocationID.xy;
+    uvec2 px[PACKET];
+    uint inside = 0u;
+    [[unroll]] for (int r = 0; r < PACKET; ++r) {
+        if (tile_pixel(block * 2u + uvec2(r & 1, r >> 1), px[r])) {
+            inside |= 1u << r;
+        }
+    }
+    if (inside != 0u) {
         uint n = pc.samples;
-        vec3 sum = vec3(0.0);
-        uint first_hash = 0u;
+        vec3 sum[PACKET];
+        uint first_hash[PACKET];
         uint reflection_rays = 0u;
         uint shadow_rays = 0u;
+        [[unroll]] for (int r = 0; r < PACKET; ++r) {
+            sum[r] = vec3(0.0);
+            first_hash[r] = 0u;
+        }
         uint end = min(n * n, pc.first + pc.count);
         for (uint k = pc.first; k < end; ++k) {
-            PathResult r = trace_path(frame.eye.xyz, primary_dir(sample_ndc(px, k % n, k / n, n)), frame.max_level);
-            sum += r.color;
-            if (k == 0u) {
-                first_hash = r.hash;
+            vec3 o[PACKET];
+            vec3 d[PACKET];
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                o[r] = frame.eye.xyz;
+                d[r] = primary_dir(sample_ndc(px[r], k % n, k / n, n));
             }
-            reflection_rays += r.reflection_rays;
-            shadow_rays += r.shadow_rays;
+            PathResult res[PACKET];
+            trace_packet(o, d, inside, frame.max_level, res);
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                sum[r] += res[r].color;
+                if (k == 0u) {
+                    first_hash[r] = res[r].hash;
+                }
+                reflection_rays += res[r].reflection_rays;
+                shadow_rays += res[r].shadow_rays;
+            }
         }
-        uint index = tile_index(int(px.x), int(px.y));
-        if (pc.first > 0u) {
-            sum += colors[index].rgb;
-        } else {
-            path_ids[index] = first_hash;
+        [[unroll]] for (int r = 0; r < PACKET; ++r) {
+            if ((inside & (1u << r)) != 0u) {
+                uint index = tile_index(int(px[r].x), int(px[r].y));
+                vec3 s = sum[r];
+                if (pc.first > 0u) {
+                    s += colors[index].rgb;
+                } else {
+                    path_ids[index] = first_hash[r];
+                }
+                colors[index] = vec4(end == n * n ? s / float(n * n) : s, 1.0);
+            }
         }
-        colors[index] = vec4(end == n * n ? sum / float(n * n) : sum, 1.0);
         atomicAdd(wg_reflection, reflection_rays);
         atomicAdd(wg_shadow, shadow_rays);
     }

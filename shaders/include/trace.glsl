@@ -105,9 +105,28 @@ bool bvh_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout
     return occluded(p, l, from);
 }
 
+// The shadow_mask bit of light i at the level-th face of a path.
+uint shadow_bit(uint i, uint level) {
+    return 1u << ((i + level * 5u) & 31u);
+}
+
 #ifndef LIGHT_OCCLUDED
 #define LIGHT_OCCLUDED bvh_light_occluded
 #endif
+
+// The Lambert cosine at point p (normal n) towards `light`, with the segment l from p to the light
+// and its squared length; not positive where the face turns away from the light.
+float light_cosine(vec3 n, vec3 p, Light light, out vec3 l, out float dist2) {
+    l = light.position - p;
+    dist2 = dot(l, l);
+    return dot(n, l) * inversesqrt(dist2);
+}
+
+// What an unshadowed light adds to a point of base colour `base` (material kd), at the given
+// cosine and squared distance.
+vec3 light_term(vec3 base, float kd, Light light, float cosine, float dist2) {
+    return base * light.intensity.rgb * (kd * cosine / dist2);
+}
 
 // Ambient plus Lambert from every light (shadow-tested where the light asks) at point p of face f,
 // the level-th face of the path (from 1). Sets bit (light index + 5 * level) of shadow_mask for
@@ -119,32 +138,29 @@ vec3 shade_local(uint f, vec3 p, uint level, inout uint shadow_rays, inout uint 
     vec3 base = m.color_kd.rgb;
     vec3 c = frame.ambient.rgb * base;
     if (EFFECT_LAMBERT && m.color_kd.a > 0.0) {
-        vec3 n = face.plane.xyz;
         for (uint i = 0u; i < LIGHT_COUNT; ++i) {
             Light light = lights[i];
-            vec3 l = light.position - p;
-            float dist2 = dot(l, l);
-            float cosine = dot(n, l) * inversesqrt(dist2);
+            vec3 l;
+            float dist2;
+            float cosine = light_cosine(face.plane.xyz, p, light, l, dist2);
             if (cosine <= 0.0) {
                 continue;
             }
             if (EFFECT_SHADOWS && light.shadows != 0u) {
                 if (LIGHT_OCCLUDED(p, l, f, level, i, shadow_rays)) {
-                    shadow_mask |= 1u << ((i + level * 5u) & 31u);
+                    shadow_mask |= shadow_bit(i, level);
                     continue;
                 }
             }
-            c += base * light.intensity.rgb * (m.color_kd.a * cosine / dist2);
+            c += light_term(base, m.color_kd.a, light, cosine, dist2);
         }
     }
     return c;
 }
 
-// Reflection weight of face f for a ray arriving along d: ks * tint, with Schlick's Fresnel
-// (F0 = ks) where the material asks for it.
-vec3 reflection_weight(uint f, vec3 d) {
-    Face face = faces[f];
-    Material m = materials[face.material];
+// Reflection weight of a face (material m) for a ray arriving along d: ks * tint, with Schlick's
+// Fresnel (F0 = ks) where the material asks for it.
+vec3 reflection_weight_of(Face face, Material m, vec3 d) {
     float k = m.tint_ks.a;
     if (EFFECT_FRESNEL && (face.flags & FACE_FRESNEL) != 0u) {
         float c = clamp(-dot(face.plane.xyz, d), 0.0, 1.0);
@@ -152,6 +168,22 @@ vec3 reflection_weight(uint f, vec3 d) {
         k = k + (1.0 - k) * (x * x) * (x * x) * x;
     }
     return m.tint_ks.rgb * k;
+}
+
+// reflection_weight_of face f.
+vec3 reflection_weight(uint f, vec3 d) {
+    Face face = faces[f];
+    return reflection_weight_of(face, materials[face.material], d);
+}
+
+// Whether a path that reaches `face` at `level` goes on by reflection.
+bool reflects_on(Face face, uint level, uint max_level) {
+    // Spec constants are tested on their own: naga cannot read OpSpecConstantOp (e.g. a `!`).
+    bool reflects = false;
+    if (EFFECT_REFLECTION) {
+        reflects = (face.flags & FACE_MIRROR) != 0u && level < max_level;
+    }
+    return reflects;
 }
 
 struct PathResult {
@@ -190,12 +222,7 @@ void trace_on(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, uin
         vec3 p = o + d * t;
         r.color += weight * shade_local(f, p, level, r.shadow_rays, r.shadow_mask);
         Face face = faces[f];
-        // Spec constants are tested on their own: naga cannot read OpSpecConstantOp (e.g. a `!`).
-        bool reflects = false;
-        if (EFFECT_REFLECTION) {
-            reflects = (face.flags & FACE_MIRROR) != 0u && level < max_level;
-        }
-        if (!reflects) {
+        if (!reflects_on(face, level, max_level)) {
             break;
         }
         weight *= reflection_weight(f, d);

@@ -4,6 +4,11 @@ use super::layout::GpuCounters;
 use super::{check_size, FrameContext, RayCounts, RenderError, Shaded};
 use crate::gpu::Pass;
 
+/// Side of the square of pixels one invocation of the tracer traces as a packet (`PACKET` =
+/// 2 x 2 rays in `shaders/include/packet.glsl`): on lavapipe, loading a BVH node or a face once
+/// for four coherent rays made the reference 1.9–3.1x faster at 1024², with the same images.
+pub const PACKET_SIDE: u32 = 2;
+
 /// Most samples one invocation of the tracer traces per pixel in one dispatch: on lavapipe a
 /// longer loop of traced samples lost its tail (`reference-aa` at `--aa 9` and above rendered too
 /// few shadow rays: 29% of boxes-40's pixels wrong at `--aa 16`); 64 (8 x 8) was measured right.
@@ -54,7 +59,7 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
             pipeline: &pipeline,
             buffers: &buffers,
             push: bytemuck::cast_slice(push),
-            threads: [tile.width, tile.height, 1],
+            threads: [tile.width.div_ceil(PACKET_SIDE), tile.height.div_ceil(PACKET_SIDE), 1],
         })
         .collect();
     let passes = gpu.run(&bands)?;
@@ -75,6 +80,18 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_tracer_packs_the_pixels_the_dispatch_gives_it() {
+        let glsl = include_str!("../../shaders/include/packet.glsl");
+        let want = format!("const int PACKET = {};", PACKET_SIDE * PACKET_SIDE);
+        assert!(glsl.contains(&want), "packet.glsl must declare `{want}`");
+        let main = include_str!("../../shaders/trace_reference.comp");
+        assert!(
+            main.contains("block * 2u + uvec2(r & 1, r >> 1)"),
+            "trace_reference maps a packet to 2 x 2 pixels"
+        );
+    }
 
     #[test]
     fn bands_cover_every_sample_once_in_whole_rows_where_they_fit() {
