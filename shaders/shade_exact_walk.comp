@@ -30,7 +30,7 @@ layout(push_constant) uniform Push {
 } pc;
 
 #include "spans.glsl"
-#include "exact.glsl"
+#include "exact_packet.glsl"
 
 // The jobs are traced leaves' (render::traced).
 layout(constant_id = 14) const bool TRACE_TAIL = false;
@@ -56,20 +56,42 @@ void main() {
     uint base = tile_index(0, row);
     uint reflection_rays = 0u;
     uint shadow_rays = 0u;
-    for (int i = lo; i < hi; ++i) {
-        vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
-        PathResult r;
-        if (TRACE_TAIL) {
-            r = shade_or_trace(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
-        } else {
-            r = shade_along_path(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
+    if (TRACE_TAIL) {
+        // A traced leaf is below the segmentation's floor, so its spans are a pixel or two:
+        // one ray at a time (a packet's tests would cost four rays for one).
+        for (int i = lo; i < hi; ++i) {
+            vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
+            PathResult r = shade_or_trace(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
+            colors[base + uint(i)] = vec4(r.color, 1.0);
+            // The mask also carries the path: the ID buffer holds one slot for the whole traced
+            // leaf, so exact-aa finds the edges inside it from these masks.
+            masks[base + uint(i)] = r.shadow_mask ^ r.hash;
+            reflection_rays += r.reflection_rays;
+            shadow_rays += r.shadow_rays;
         }
-        colors[base + uint(i)] = vec4(r.color, 1.0);
-        // For traced pixels the mask also carries the path: the ID buffer holds one slot for the
-        // whole traced leaf, so exact-aa finds the edges inside it from these masks.
-        masks[base + uint(i)] = TRACE_TAIL ? (r.shadow_mask ^ r.hash) : r.shadow_mask;
-        reflection_rays += r.reflection_rays;
-        shadow_rays += r.shadow_rays;
+    } else {
+        // PACKET neighbouring pixels of the row at a time: they share the piece's path, so its
+        // faces are loaded once for them, and their shadow rays walk the BVH as one packet.
+        for (int i = lo; i < hi; i += PACKET) {
+            vec3 d[PACKET];
+            uint live = 0u;
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                d[r] = primary_dir(pixel_ndc(uvec2(uint(i + r), uint(row))));
+                if (i + r < hi) {
+                    live |= 1u << r;
+                }
+            }
+            PathResult res[PACKET];
+            shade_along_path_packet(frame.eye.xyz, d, live, leaf.path_offset, leaf.path_len, res);
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                if ((live & (1u << r)) != 0u) {
+                    colors[base + uint(i + r)] = vec4(res[r].color, 1.0);
+                    masks[base + uint(i + r)] = res[r].shadow_mask;
+                    reflection_rays += res[r].reflection_rays;
+                    shadow_rays += res[r].shadow_rays;
+                }
+            }
+        }
     }
     if (hi > lo) {
         atomicAdd(counters.reflection, reflection_rays);

@@ -18,6 +18,12 @@ struct Tail {
     uint level;
 };
 
+// Where the ray (o, d) meets the plane of `face`, with intersect_face's arithmetic.
+vec3 path_point(Face face, vec3 o, vec3 d) {
+    precise float denom = dot(face.plane.xyz, d);
+    return o + d * plane_hit(face.plane, o, denom);
+}
+
 // Shades along the path at `offset` (length `len`); a path ending in TRACED stops there, with
 // the ray to trace on in `tail` (the hash then holds only the known mirrors).
 PathResult follow_path(vec3 o, vec3 d, uint offset, uint len, out Tail tail) {
@@ -38,9 +44,7 @@ PathResult follow_path(vec3 o, vec3 d, uint offset, uint len, out Tail tail) {
             break;
         }
         Face face = faces[f];
-        precise float denom = dot(face.plane.xyz, d);
-        precise float t = (face.plane.w - dot(face.plane.xyz, o)) / denom;
-        vec3 p = o + d * t;
+        vec3 p = path_point(face, o, d);
         r.color += weight * shade_local(f, p, k + 1u, r.shadow_rays, r.shadow_mask);
         if (k + 1u < len) {
             weight *= reflection_weight(f, d);

@@ -145,18 +145,54 @@ uint packet_occluded(vec3 p[PACKET], vec3 l[PACKET], uint from[PACKET], uint nee
     return packet_walk(p, l, from, need, true, frame.shadow_eps, t_max, blocker);
 }
 
-// trace_path for the rays of mask `live` from o[r] along unit d[r]: res[r] gets what trace_path
-// gives for ray r, with shade_local's arithmetic (the same helpers, lights in the same order) and
-// its shadow rays traced as packets.
-void trace_packet(vec3 o[PACKET], vec3 d[PACKET], uint live, uint max_level, out PathResult res[PACKET]) {
-    vec3 weight[PACKET];
-    uint exclude[PACKET];
+// shade_local for the rays of mask `live`, ray r at point p[r] of face f[r] (record face[r],
+// material m[r]), the level-th face of its path: the same helpers with the lights in the same
+// order, the shadow rays of each light traced as one packet. Adds to res[r]'s shadow rays and
+// mask; c[r] is what shade_local returns.
+void shade_packet(Face face[PACKET], Material m[PACKET], uint f[PACKET], vec3 p[PACKET], uint level, uint live,
+                  inout PathResult res[PACKET], out vec3 c[PACKET]) {
+    uint lit = 0u;
     [[unroll]] for (int r = 0; r < PACKET; ++r) {
-        res[r] = empty_result();
-        weight[r] = vec3(1.0);
-        exclude[r] = NO_FACE;
+        c[r] = frame.ambient.rgb * m[r].color_kd.rgb;
+        if ((live & (1u << r)) != 0u && EFFECT_LAMBERT && m[r].color_kd.a > 0.0) {
+            lit |= 1u << r;
+        }
     }
-    for (uint level = 1u; level <= max_level && live != 0u; ++level) {
+    // Spec constants are tested on their own: naga cannot read OpSpecConstantOp (e.g. a `!`).
+    for (uint i = 0u; EFFECT_LAMBERT && i < LIGHT_COUNT; ++i) {
+        Light light = lights[i];
+        vec3 l[PACKET];
+        float dist2[PACKET];
+        float cosine[PACKET];
+        uint need = 0u;
+        [[unroll]] for (int r = 0; r < PACKET; ++r) {
+            cosine[r] = light_cosine(face[r].plane.xyz, p[r], light, l[r], dist2[r]);
+            if ((lit & (1u << r)) != 0u && cosine[r] > 0.0 && EFFECT_SHADOWS && light.shadows != 0u) {
+                need |= 1u << r;
+            }
+        }
+        uint blocked = packet_occluded(p, l, f, need);
+        [[unroll]] for (int r = 0; r < PACKET; ++r) {
+            uint bit = 1u << r;
+            if ((lit & bit) != 0u && cosine[r] > 0.0) {
+                if ((need & bit) != 0u) {
+                    res[r].shadow_rays += 1u;
+                }
+                if ((blocked & bit) != 0u) {
+                    res[r].shadow_mask |= shadow_bit(i, level);
+                } else {
+                    c[r] += light_term(m[r].color_kd.rgb, m[r].color_kd.a, light, cosine[r], dist2[r]);
+                }
+            }
+        }
+    }
+}
+
+// trace_on for the rays of mask `live`: ray r from o[r] along unit d[r], arriving at first_level
+// with weight[r] and exclude[r], down to max_level, adding to res[r] what trace_on adds.
+void trace_packet_on(inout PathResult res[PACKET], vec3 o[PACKET], vec3 d[PACKET], vec3 weight[PACKET],
+                     uint exclude[PACKET], uint live, uint first_level, uint max_level) {
+    for (uint level = first_level; level <= max_level && live != 0u; ++level) {
         float t[PACKET];
         uint f[PACKET];
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
@@ -164,57 +200,24 @@ void trace_packet(vec3 o[PACKET], vec3 d[PACKET], uint live, uint max_level, out
         }
         uint hit = packet_walk(o, d, exclude, live, false, 0.0, t, f) & live;
         vec3 p[PACKET];
-        vec3 c[PACKET];
         Face face[PACKET];
         Material m[PACKET];
-        uint lit = 0u;
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             uint bit = 1u << r;
             if ((live & bit) != 0u && (hit & bit) == 0u) {
                 res[r].color += weight[r] * frame.background.rgb;
                 res[r].hash = path_hash_push(res[r].hash, BACKGROUND);
             }
+            if ((hit & bit) != 0u) {
+                res[r].hash = path_hash_push(res[r].hash, f[r]);
+            }
             face[r] = faces[(hit & bit) != 0u ? f[r] : 0u];
             m[r] = materials[face[r].material];
             p[r] = o[r] + d[r] * t[r];
-            c[r] = frame.ambient.rgb * m[r].color_kd.rgb;
-            if ((hit & bit) != 0u) {
-                res[r].hash = path_hash_push(res[r].hash, f[r]);
-                if (EFFECT_LAMBERT && m[r].color_kd.a > 0.0) {
-                    lit |= bit;
-                }
-            }
         }
         live = hit;
-        if (EFFECT_LAMBERT) {
-            for (uint i = 0u; i < LIGHT_COUNT; ++i) {
-                Light light = lights[i];
-                vec3 l[PACKET];
-                float dist2[PACKET];
-                float cosine[PACKET];
-                uint need = 0u;
-                [[unroll]] for (int r = 0; r < PACKET; ++r) {
-                    cosine[r] = light_cosine(face[r].plane.xyz, p[r], light, l[r], dist2[r]);
-                    if ((lit & (1u << r)) != 0u && cosine[r] > 0.0 && EFFECT_SHADOWS && light.shadows != 0u) {
-                        need |= 1u << r;
-                    }
-                }
-                uint blocked = packet_occluded(p, l, f, need);
-                [[unroll]] for (int r = 0; r < PACKET; ++r) {
-                    uint bit = 1u << r;
-                    if ((lit & bit) != 0u && cosine[r] > 0.0) {
-                        if ((need & bit) != 0u) {
-                            res[r].shadow_rays += 1u;
-                        }
-                        if ((blocked & bit) != 0u) {
-                            res[r].shadow_mask |= shadow_bit(i, level);
-                        } else {
-                            c[r] += light_term(m[r].color_kd.rgb, m[r].color_kd.a, light, cosine[r], dist2[r]);
-                        }
-                    }
-                }
-            }
-        }
+        vec3 c[PACKET];
+        shade_packet(face, m, f, p, level, live, res, c);
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             uint bit = 1u << r;
             if ((live & bit) != 0u) {
@@ -231,6 +234,19 @@ void trace_packet(vec3 o[PACKET], vec3 d[PACKET], uint live, uint max_level, out
             }
         }
     }
+}
+
+// trace_path for the rays of mask `live` from o[r] along unit d[r]: res[r] is what trace_path
+// gives for ray r.
+void trace_packet(vec3 o[PACKET], vec3 d[PACKET], uint live, uint max_level, out PathResult res[PACKET]) {
+    vec3 weight[PACKET];
+    uint exclude[PACKET];
+    [[unroll]] for (int r = 0; r < PACKET; ++r) {
+        res[r] = empty_result();
+        weight[r] = vec3(1.0);
+        exclude[r] = NO_FACE;
+    }
+    trace_packet_on(res, o, d, weight, exclude, live, 1u, max_level);
 }
 
 #endif
