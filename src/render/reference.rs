@@ -27,6 +27,13 @@ pub fn samples_per_band(level: u32) -> u32 {
     (SAMPLE_LEVELS_PER_BAND / level.max(1)).clamp(1, SAMPLES_PER_BAND)
 }
 
+/// Samples per pixel that one dispatch of the packet tracer traces at `level`: a packet walks for
+/// all its rays, so its loops may run up to [`PACKET_SIDE`]² times a ray's (boxes-40 at `--aa 16`
+/// lost 5% of its shadow rays with bands of [`samples_per_band`]); a quarter of that, at least 1.
+pub fn packet_samples_per_band(level: u32) -> u32 {
+    (samples_per_band(level) / (PACKET_SIDE * PACKET_SIDE)).max(1)
+}
+
 /// The bands of an n x n sample grid, `per_band` samples at most in each, as `[first, count]` of
 /// the samples in row-major order; bands hold whole rows of samples where a row fits.
 pub fn sample_bands(n: u32, per_band: u32) -> Vec<[u32; 2]> {
@@ -48,7 +55,7 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
     let buffers =
         gscene.bind(&frame, &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters)]);
     let n = samples.max(1);
-    let pushes: Vec<[u32; 3]> = sample_bands(n, samples_per_band(ctx.effects.level))
+    let pushes: Vec<[u32; 3]> = sample_bands(n, packet_samples_per_band(ctx.effects.level))
         .into_iter()
         .map(|[first, count]| [n, first, count])
         .collect();
@@ -110,5 +117,7 @@ mod tests {
         assert_eq!(covered, (0..256).collect::<Vec<_>>(), "16 x 16 in bands of 5: {bands:?}");
         assert_eq!(samples_per_band(3), 64);
         assert_eq!(samples_per_band(64), 8);
+        assert_eq!(packet_samples_per_band(3), 16);
+        assert_eq!(packet_samples_per_band(64), 2);
     }
 }

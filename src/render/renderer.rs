@@ -67,15 +67,15 @@ pub fn too_large_to_segment(faces: usize, max_pieces: usize) -> Option<String> {
 
 /// Why `mode` should trace every pixel instead of segmenting, if it should: when the leaf pieces
 /// (`pieces`, or `3 x faces` before segmenting) are at least [`FALLBACK_MIN_PIECES`] and more than
-/// a mode-specific share of the pixels. Measured on lavapipe (a 9,800-triangle sphere beside a
-/// mirror, 29,049 pieces): `exact` costs about 0.4 ms per thousand pieces beyond its per-pixel
-/// work and broke even with the reference at about one piece per 16 pixels; `flat`, `interp` and
-/// `regions`' span pass at about one piece per 6 pixels (about 4.8 µs of segmentation per piece
-/// against 0.85 µs of tracing per pixel).
+/// a mode-specific share of the pixels. Measured on lavapipe with the packet reference tracer
+/// (generated spheres of 5k-80k triangles beside a mirror, 1024x1024, whole render times):
+/// `exact` took 0.85x the reference's time at 81 pixels per piece and 1.1-1.2x at 44, so it
+/// traces from one piece per 64 pixels; `flat` took 0.8-0.97x at 13 pixels per piece and 1.3x at
+/// 7, so `flat` and `interp` trace from one piece per 12.
 pub fn trace_fallback(mode: Mode, pieces: usize, pixels: u64, predicted: bool) -> Option<String> {
     let per_piece: u64 = match mode {
-        Mode::Exact | Mode::ExactAa => 16,
-        Mode::Flat | Mode::Interp => 6,
+        Mode::Exact | Mode::ExactAa => 64,
+        Mode::Flat | Mode::Interp => 12,
         Mode::Regions | Mode::Reference | Mode::ReferenceAa => return None,
     };
     if pieces < FALLBACK_MIN_PIECES || (pieces as u64) * per_piece <= pixels {

@@ -22,9 +22,9 @@ fn sphere_scene(triangles: usize) -> Scene {
 fn the_rule_weighs_pieces_against_pixels_per_mode() {
     let small = FALLBACK_MIN_PIECES - 1;
     assert_eq!(trace_fallback(Mode::Exact, small, 16, false), None, "below the minimum nothing falls back");
-    let n = 100_000;
+    let n = 70_000;
     let px = 1024 * 1024;
-    // 100k pieces on 1M pixels: one per 10.5 pixels, above exact's 1/16 and below flat's 1/4.
+    // 70k pieces on 1M pixels: one per 15 pixels, above exact's 1/64 and below flat's 1/12.
     assert!(trace_fallback(Mode::Exact, n, px, false).is_some());
     assert!(trace_fallback(Mode::ExactAa, n, px, false).is_some());
     assert_eq!(trace_fallback(Mode::Flat, n, px, false), None);
