@@ -1,11 +1,14 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "counters.glsl"
-// `exact` mode: every pixel shaded along its leaf's known path. One invocation per pixel, in rows
-// of 64, so that neighbouring lanes almost always share a piece and its path (their loads hit the
-// same addresses and their loops run alike); the piece comes from the span pass's ID buffer.
-// Shadow rays test only the piece's occluder list (occluders.glsl). Writes colour, leaf id and
-// the shadow mask that the anti-aliasing pass uses to find shadow edges.
+// `exact` mode: every pixel shaded along its leaf's known path. One invocation per 2 x 2 pixels,
+// in rows of 64, so that neighbouring lanes almost always share a piece and its path (their loads
+// hit the same addresses and their loops run alike); the piece comes from the span pass's ID
+// buffer. The pixels of a block that share a piece and an occluder cell are shaded as one packet
+// (exact_packet.glsl), each face of the path and each shadow test loaded once for them; a block
+// on a boundary takes one packet per piece. Shadow rays test only the piece's occluder list
+// (occluders_packet.glsl). Writes colour, leaf id and the shadow mask that the anti-aliasing pass
+// uses to find shadow edges.
 layout(local_size_x = 64) in;
 
 #include "cut.glsl"
@@ -26,8 +29,10 @@ layout(std430, set = 0, binding = 18) buffer Counters { RayCounters counters; };
 
 #define LIGHT_OCCLUDED piece_light_occluded
 bool piece_light_occluded(vec3 p, vec3 l, uint from, uint level, uint light, inout uint shadow_rays);
-#include "exact.glsl"
+#define PACKET_OCCLUDED packet_list_occluded
+#include "exact_packet.glsl"
 #include "occluders.glsl"
+#include "occluders_packet.glsl"
 
 // Writes the shadow masks (only the anti-aliasing pass reads them).
 layout(constant_id = 13) const bool WRITE_MASKS = true;
@@ -41,26 +46,68 @@ void main() {
         wg_shadow = 0u;
     }
     barrier();
-    uvec2 px;
-    if (tile_pixel(gl_GlobalInvocationID.xy, px)) {
-        uint index = tile_index(int(px.x), int(px.y));
-        uint piece = piece_ids[index];
-        uint slot = pieces[piece].leaf;
+    // Pixel r of the block is 2 * block + (r & 1, r >> 1) of the tile (as in trace_reference).
+    uvec2 block = gl_GlobalInvocationID.xy;
+    uvec2 px[PACKET];
+    uint index[PACKET];
+    uint piece[PACKET];
+    uint pairs[PACKET];
+    vec3 d[PACKET];
+    uint remaining = 0u;
+    [[unroll]] for (int r = 0; r < PACKET; ++r) {
+        bool inside = tile_pixel(block * 2u + uvec2(r & 1, r >> 1), px[r]);
+        index[r] = inside ? tile_index(int(px[r].x), int(px[r].y)) : 0u;
+        piece[r] = inside ? piece_ids[index[r]] : 0u;
+        vec2 q = pixel_ndc(px[r]);
+        shading_at(piece[r], q);
+        pairs[r] = shading_pairs;
+        d[r] = primary_dir(q);
+        if (inside) {
+            remaining |= 1u << r;
+        }
+    }
+    uint reflection_rays = 0u;
+    uint shadow_rays = 0u;
+    while (remaining != 0u) {
+        // The first remaining pixel's piece and cell, and every remaining pixel that shares them.
+        uint lead = uint(findLSB(remaining));
+        uint lead_piece = 0u;
+        uint lead_pairs = 0u;
+        [[unroll]] for (int r = 0; r < PACKET; ++r) {
+            if (uint(r) == lead) {
+                lead_piece = piece[r];
+                lead_pairs = pairs[r];
+            }
+        }
+        uint live = 0u;
+        [[unroll]] for (int r = 0; r < PACKET; ++r) {
+            if ((remaining & (1u << r)) != 0u && piece[r] == lead_piece && pairs[r] == lead_pairs) {
+                live |= 1u << r;
+            }
+        }
+        remaining &= ~live;
+        shading_pairs = lead_pairs;
+        uint slot = pieces[lead_piece].leaf;
         Leaf leaf = leaves[slot];
-        vec2 q = pixel_ndc(px);
-        shading_at(piece, q);
-        PathResult r = shade_along_path(frame.eye.xyz, primary_dir(q), leaf.path_offset, leaf.path_len);
-        colors[index] = vec4(r.color, 1.0);
-        ids[index] = slot;
-        if (WRITE_MASKS) {
-            masks[index] = r.shadow_mask;
+        PathResult res[PACKET];
+        shade_along_path_packet(frame.eye.xyz, d, live, leaf.path_offset, leaf.path_len, res);
+        [[unroll]] for (int r = 0; r < PACKET; ++r) {
+            if ((live & (1u << r)) != 0u) {
+                colors[index[r]] = vec4(res[r].color, 1.0);
+                ids[index[r]] = slot;
+                if (WRITE_MASKS) {
+                    masks[index[r]] = res[r].shadow_mask;
+                }
+                reflection_rays += res[r].reflection_rays;
+                shadow_rays += res[r].shadow_rays;
+            }
         }
-        if (r.reflection_rays > 0u) {
-            atomicAdd(wg_reflection, r.reflection_rays);
-        }
-        if (r.shadow_rays > 0u) {
-            atomicAdd(wg_shadow, r.shadow_rays);
-        }
+    }
+    if (reflection_rays > 0u) {
+        atomicAdd(wg_reflection, reflection_rays);
+    }
+    if (shadow_rays > 0u) {
+        atomicAdd(wg_shadow, shadow_rays);
     }
     barrier();
     if (gl_LocalInvocationIndex == 0u) {

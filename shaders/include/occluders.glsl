@@ -40,19 +40,29 @@ void shading_at(uint piece, vec2 q) {
     shading_at_info(occluder_pieces[piece], q);
 }
 
+// Whether the segment from p to the light crosses the plane of a shadow test (plane, info: its
+// first two rows) strictly between the shadow epsilons of its ends.
+bool crosses_occluder_plane(vec4 plane, vec4 info, vec3 p, float eps) {
+    precise float dp = dot(plane.xyz, p) - plane.w;
+    precise float t = dp / (dp - info.x);
+    return t > eps && t < 1.0 - eps;
+}
+
+// Whether p is on the inner side of an edge plane m of a shadow test.
+bool inside_occluder_edge(vec4 m, vec3 p) {
+    precise float s = dot(m.xyz, p) - m.w;
+    return s <= 0.0;
+}
+
 // Whether the segment p -> p + l (l = light - p) crosses the face of the shadow test at `at`
 // strictly between the shadow epsilons of its ends (see occluders::shadow_test).
 bool shadow_test_blocks(uint at, vec3 p, float eps) {
     vec4 plane = occluder_tests[at];
     vec4 info = occluder_tests[at + 1u];
-    precise float dp = dot(plane.xyz, p) - plane.w;
-    precise float t = dp / (dp - info.x);
-    bool hit = t > eps && t < 1.0 - eps;
+    bool hit = crosses_occluder_plane(plane, info, p, eps);
     uint edges = floatBitsToUint(info.y);
     for (uint e = 0u; e < edges; ++e) {
-        vec4 m = occluder_tests[at + 2u + e];
-        precise float s = dot(m.xyz, p) - m.w;
-        hit = hit && s <= 0.0;
+        hit = hit && inside_occluder_edge(occluder_tests[at + 2u + e], p);
     }
     return hit;
 }

@@ -145,6 +145,23 @@ uint packet_occluded(vec3 p[PACKET], vec3 l[PACKET], uint from[PACKET], uint nee
     return packet_walk(p, l, from, need, true, frame.shadow_eps, t_max, blocker);
 }
 
+// The shadow test of shade_packet: the BVH any-hit walk, the rays of `need` as one packet (all
+// of them traced). An includer may define PACKET_OCCLUDED to a function with this signature that
+// answers the same question from what it knows (exact: the occluder lists, occluders_packet.glsl),
+// setting `traced` to the rays it tested.
+uint packet_bvh_occluded(vec3 p[PACKET], vec3 l[PACKET], uint from[PACKET], uint need, uint level, uint light,
+                         out uint traced) {
+    traced = need;
+    return packet_occluded(p, l, from, need);
+}
+
+#ifdef PACKET_OCCLUDED
+uint PACKET_OCCLUDED(vec3 p[PACKET], vec3 l[PACKET], uint from[PACKET], uint need, uint level, uint light,
+                     out uint traced);
+#else
+#define PACKET_OCCLUDED packet_bvh_occluded
+#endif
+
 // shade_local for the rays of mask `live`, ray r at point p[r] of face f[r] (record face[r],
 // material m[r]), the level-th face of its path: the same helpers with the lights in the same
 // order, the shadow rays of each light traced as one packet. Adds to res[r]'s shadow rays and
@@ -171,11 +188,12 @@ void shade_packet(Face face[PACKET], Material m[PACKET], uint f[PACKET], vec3 p[
                 need |= 1u << r;
             }
         }
-        uint blocked = packet_occluded(p, l, f, need);
+        uint traced = 0u;
+        uint blocked = PACKET_OCCLUDED(p, l, f, need, level, i, traced);
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             uint bit = 1u << r;
             if ((lit & bit) != 0u && cosine[r] > 0.0) {
-                if ((need & bit) != 0u) {
+                if ((traced & bit) != 0u) {
                     res[r].shadow_rays += 1u;
                 }
                 if ((blocked & bit) != 0u) {

@@ -6,7 +6,7 @@
 //! exactly from the ID buffer) and shadow edges.
 
 use super::layout::{gpu_origin, GpuCounters};
-use super::reference::{sample_bands, samples_per_band};
+use super::reference::{sample_bands, samples_per_band, PACKET_SIDE};
 use super::segmented::{GpuRegions, SpanPass};
 use super::spans::{span_threads, JOBS_PER_ROW};
 use super::walk::{chunk_jobs_of, traced_pieces, traced_rays, WalkPass, SPEC_TRACE_TAIL};
@@ -378,7 +378,8 @@ pub fn render_exact(
             pipeline: exact,
             buffers: &exact_buffers,
             push: &[],
-            threads: [tile.width, tile.height, 1],
+            // 2 x 2 pixels per invocation, as the reference (shade_exact.comp).
+            threads: [tile.width.div_ceil(PACKET_SIDE), tile.height.div_ceil(PACKET_SIDE), 1],
         });
     }
     if let Some(p) = &spans {
