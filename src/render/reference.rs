@@ -93,11 +93,15 @@ mod tests {
         let glsl = include_str!("../../shaders/include/packet.glsl");
         let want = format!("const int PACKET = {};", PACKET_SIDE * PACKET_SIDE);
         assert!(glsl.contains(&want), "packet.glsl must declare `{want}`");
-        let main = include_str!("../../shaders/trace_reference.comp");
-        assert!(
-            main.contains("block * 2u + uvec2(r & 1, r >> 1)"),
-            "trace_reference maps a packet to 2 x 2 pixels"
-        );
+        for (name, main) in [
+            ("trace_reference", include_str!("../../shaders/trace_reference.comp")),
+            ("shade_exact", include_str!("../../shaders/shade_exact.comp")),
+        ] {
+            assert!(
+                main.contains("block * 2u + uvec2(r & 1, r >> 1)"),
+                "{name} maps a packet to 2 x 2 pixels"
+            );
+        }
     }
 
     #[test]
