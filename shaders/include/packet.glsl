@@ -1,11 +1,11 @@
-// Packet tracing for the reference: an invocation traces the rays of PACKET neighbouring pixels
-// together, so that each BVH node and face is loaded once for all of them. On llvmpipe a
-// storage-buffer load at a per-lane offset costs a loop over the SIMD lanes per component, about
-// 8 comps' worth for a node, and dominates a one-ray walk; here those loads are shared by the
-// packet while the tests stay per ray. Every ray gets the very answer of its one-ray query
-// (trace.glsl): it tests a node's faces only where it entered the node's box and all its
-// ancestors', with its own arithmetic (the same helper functions), and the nearest hit and its
-// ties do not depend on the order of the walk.
+// Packet tracing (the reference tracer, exact's passes): an invocation traces the rays of
+// PACKET neighbouring pixels together, so that each BVH node and face is loaded once for all of
+// them. On llvmpipe a storage-buffer load at a per-lane offset is a loop over the SIMD lanes for
+// every component, and those loads dominate a one-ray walk (docs/lavapipe.md); here they are
+// shared by the packet while the tests stay per ray. Every ray gets the very answer of its
+// one-ray query (trace.glsl): it tests a node's faces only where it entered the node's box and
+// all its ancestors', with its own arithmetic (the same helper functions), and the nearest hit
+// and its ties do not depend on the order of the walk.
 #ifndef PACKET_GLSL
 #define PACKET_GLSL
 #extension GL_EXT_control_flow_attributes : require
@@ -14,7 +14,6 @@
 
 // Rays per packet (2 x 2 pixels). Stack entries keep the packet's mask in their top bits.
 const int PACKET = 4;
-const uint PACKET_ALL = (1u << PACKET) - 1u;
 const int PACKET_SHIFT = 32 - PACKET;
 const uint PACKET_NODE = (1u << PACKET_SHIFT) - 1u;
 
