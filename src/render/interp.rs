@@ -4,6 +4,7 @@
 //! colour interpolates the Fresnel-weighted reflection with it.
 
 use super::layout::GpuCounters;
+use super::reference::PACKET_SIDE;
 use super::segmented::GpuRegions;
 use super::spans::{span_jobs, span_push, span_threads};
 use super::walk::{traced_pieces, traced_rays, WalkPass};
@@ -97,7 +98,8 @@ impl ShadedSamples {
             pipeline: &shade,
             buffers: &buffers,
             push: bytemuck::cast_slice(&push),
-            threads: [n, 1, 1],
+            // Packets of 2 x 2 = 4 consecutive samples per invocation (shade_samples.comp).
+            threads: [n.div_ceil(PACKET_SIDE * PACKET_SIDE), 1, 1],
         }])?;
         let c = GpuCounters::read(&counters);
         Ok(ShadedSamples {
