@@ -70,21 +70,9 @@ void main() {
     uint shadow_rays = 0u;
     while (remaining != 0u) {
         // The first remaining pixel's piece and cell, and every remaining pixel that shares them.
-        uint lead = uint(findLSB(remaining));
-        uint lead_piece = 0u;
-        uint lead_pairs = 0u;
-        [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            if (uint(r) == lead) {
-                lead_piece = piece[r];
-                lead_pairs = pairs[r];
-            }
-        }
-        uint live = 0u;
-        [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            if ((remaining & (1u << r)) != 0u && piece[r] == lead_piece && pairs[r] == lead_pairs) {
-                live |= 1u << r;
-            }
-        }
+        uint lead_piece;
+        uint lead_pairs;
+        uint live = packet_group(remaining, piece, pairs, lead_piece, lead_pairs);
         remaining &= ~live;
         shading_pairs = lead_pairs;
         uint slot = pieces[lead_piece].leaf;

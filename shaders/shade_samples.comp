@@ -44,19 +44,10 @@ void main() {
     uint reflection_rays = 0u;
     uint shadow_rays = 0u;
     while (remaining != 0u) {
-        uint lead = uint(findLSB(remaining));
-        uint lead_leaf = 0u;
-        [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            if (uint(r) == lead) {
-                lead_leaf = leaf_of[r];
-            }
-        }
-        uint live = 0u;
-        [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            if ((remaining & (1u << r)) != 0u && leaf_of[r] == lead_leaf) {
-                live |= 1u << r;
-            }
-        }
+        // The first remaining sample's leaf (one key, given twice), and every sample of it.
+        uint lead_leaf;
+        uint same;
+        uint live = packet_group(remaining, leaf_of, leaf_of, lead_leaf, same);
         remaining &= ~live;
         Leaf leaf = leaves[lead_leaf];
         PathResult res[PACKET];

@@ -144,6 +144,29 @@ uint packet_occluded(vec3 p[PACKET], vec3 l[PACKET], uint from[PACKET], uint nee
     return packet_walk(p, l, from, need, true, frame.shadow_eps, t_max, blocker);
 }
 
+// The rays of `remaining` that share the first one's keys (key_a[r], key_b[r]: e.g. a piece and
+// an occluder cell), and those keys: a pass whose packet may span several pieces shades one
+// group at a time, taking groups until none remains.
+uint packet_group(uint remaining, uint key_a[PACKET], uint key_b[PACKET], out uint lead_a, out uint lead_b) {
+    uint lead = uint(findLSB(remaining));
+    lead_a = 0u;
+    lead_b = 0u;
+    // Constant indices only: a dynamic one would put the arrays in per-lane memory.
+    [[unroll]] for (int r = 0; r < PACKET; ++r) {
+        if (uint(r) == lead) {
+            lead_a = key_a[r];
+            lead_b = key_b[r];
+        }
+    }
+    uint group = 0u;
+    [[unroll]] for (int r = 0; r < PACKET; ++r) {
+        if ((remaining & (1u << r)) != 0u && key_a[r] == lead_a && key_b[r] == lead_b) {
+            group |= 1u << r;
+        }
+    }
+    return group;
+}
+
 // The shadow test of shade_packet: the BVH any-hit walk, the rays of `need` as one packet (all
 // of them traced). An includer may define PACKET_OCCLUDED to a function with this signature that
 // answers the same question from what it knows (exact: the occluder lists, occluders_packet.glsl),
