@@ -66,6 +66,48 @@ impl Bvh {
         bvh
     }
 
+    /// The same hierarchy over `scene`, whose faces may have moved since (same ids), with every
+    /// box recomputed bottom-up relative to `origin`: the partial rebuild of an animation's
+    /// frames. Each box bounds its faces again (rounded outwards as in [`Bvh::build`]), so every
+    /// walk finds what it would in a fresh build; only its cost grows as moved faces leave their
+    /// old neighbours (see [`Bvh::cost`]). `None` if the face count changed.
+    pub fn refit(&self, scene: &Scene, origin: DVec3) -> Option<Bvh> {
+        if self.order.len() != scene.faces.len() {
+            return None;
+        }
+        let mut nodes = self.nodes.clone();
+        // Children follow their parent in depth-first order: fill the boxes from the back.
+        for i in (0..nodes.len()).rev() {
+            let n = nodes[i];
+            let (lo, hi) = if n.count > 0 {
+                let first = n.right_or_first as usize;
+                let faces = &self.order[first..first + n.count as usize];
+                let b = faces
+                    .iter()
+                    .fold(Aabb::EMPTY, |b, &f| b.union(scene.faces[f as usize].bounds().relative_to(origin)));
+                (round_down(b.lo), round_up(b.hi))
+            } else {
+                let (l, r) = (nodes[i + 1], nodes[n.right_or_first as usize]);
+                (l.lo.min(r.lo), l.hi.max(r.hi))
+            };
+            nodes[i].lo = lo;
+            nodes[i].hi = hi;
+        }
+        Some(Bvh { nodes, order: self.order.clone(), depth: self.depth })
+    }
+
+    /// The expected cost of a walk, in the units of the SAH build: the boxes' half areas over
+    /// the root's, each inner box weighted by one traversal and each leaf by its face count.
+    pub fn cost(&self) -> f64 {
+        let half = |n: &BvhNode| {
+            let e = (n.hi - n.lo).max(Vec3::ZERO).as_dvec3();
+            e.x * e.y + e.y * e.z + e.z * e.x
+        };
+        let Some(root) = self.nodes.first() else { return 0.0 };
+        let r = half(root).max(f64::MIN_POSITIVE);
+        self.nodes.iter().map(|n| half(n) / r * f64::from(n.count.max(1))).sum()
+    }
+
     /// Walks the hierarchy on the CPU, in the GPU's layout and stored order (left child first):
     /// `enter(node)` decides whether to descend into a node's box, `visit(face)` is called for
     /// each face of an entered leaf and may stop the walk with `Break`. The one CPU walk of the
@@ -210,5 +252,55 @@ mod tests {
             assert!(f64::from(next_down(x)) <= x);
             assert!(f64::from(round_up(DVec3::splat(x)).x) >= x);
         }
+    }
+
+    /// Whether every face below node `i` lies in its box (relative to `origin`); returns the faces.
+    fn faces_below(bvh: &Bvh, scene: &Scene, origin: DVec3, i: usize) -> Vec<u32> {
+        let n = bvh.nodes[i];
+        let faces = if n.count > 0 {
+            let first = n.right_or_first as usize;
+            bvh.order[first..first + n.count as usize].to_vec()
+        } else {
+            let mut f = faces_below(bvh, scene, origin, i + 1);
+            f.extend(faces_below(bvh, scene, origin, n.right_or_first as usize));
+            f
+        };
+        for &f in &faces {
+            let b = scene.faces[f as usize].bounds().relative_to(origin);
+            let inside = b.lo.cmpge(n.lo.as_dvec3()).all() && b.hi.cmple(n.hi.as_dvec3()).all();
+            assert!(inside, "face {f} ({b:?}) is outside node {i}'s box {:?} .. {:?}", n.lo, n.hi);
+        }
+        faces
+    }
+
+    /// A random boxes scene whose last box moves by 3 along x. Claim: the refitted BVH keeps
+    /// the tree and the face order, every box holds the faces below it again, and an unmoved
+    /// scene refits to the built leaf boxes.
+    #[test]
+    fn a_refitted_bvh_bounds_the_moved_faces() {
+        let scene = crate::segment::testing::boxes_scene(3, 12, 3);
+        let origin = scene.camera.eye;
+        let bvh = Bvh::build(&scene, origin);
+        let same = bvh.refit(&scene, origin).expect("same faces");
+        let leaves =
+            |b: &Bvh| b.nodes.iter().filter(|n| n.count > 0).map(|n| (n.lo, n.hi)).collect::<Vec<_>>();
+        assert_eq!(leaves(&same), leaves(&bvh), "an unmoved scene refits to other leaf boxes");
+        let mut moved = scene.clone();
+        let o = scene.objects.iter().rfind(|o| o.face_count == 6).expect("a box");
+        let t = DVec3::new(3.0, 0.0, 0.0);
+        for f in &mut moved.faces[o.first_face..o.first_face + o.face_count] {
+            f.vertices.iter_mut().for_each(|v| *v += t);
+        }
+        let refit = bvh.refit(&moved, origin).expect("same faces");
+        assert_eq!(
+            (refit.order.clone(), refit.depth, refit.nodes.len()),
+            (bvh.order.clone(), bvh.depth, bvh.nodes.len())
+        );
+        let mut all = faces_below(&refit, &moved, origin, 0);
+        all.sort_unstable();
+        assert_eq!(all, (0..moved.faces.len() as u32).collect::<Vec<_>>(), "the tree lost or doubled faces");
+        let mut fewer = moved.clone();
+        fewer.faces.pop();
+        assert!(bvh.refit(&fewer, origin).is_none(), "a refit over other faces");
     }
 }

@@ -71,6 +71,9 @@ pub struct OccluderLists {
     pub walk_pieces: Vec<u32>,
     /// What was found.
     pub stats: OccluderStats,
+    /// What was found per piece, `[lists, empty, walk_bvh, shadowed, faces]` as in `stats` (not
+    /// uploaded: a later frame copying a piece's lists adds these).
+    pub piece_stats: Vec<[u32; 5]>,
 }
 
 /// Counts over the lists that a shadow test can read (shaded faces and shadow-casting lights).
@@ -86,7 +89,14 @@ pub struct OccluderStats {
     pub shadowed: usize,
     /// Faces in all lists together.
     pub faces: usize,
+    /// Lists (of those counted in `lists`) copied from the previous frame's (see [`Previous`])
+    /// instead of found again.
+    pub reused: usize,
 }
+
+/// How much wider than a piece's own beam the beam is that [`Reuse`] checks for a whole piece:
+/// room for the margins of its cells' beams, which are estimated from the cells' own corners.
+const WIDEN: f64 = 4.0;
 
 /// A half-space bound of the shadow beam: `normal · x - offset > margin` is outside.
 #[derive(Clone, Copy, Debug)]
@@ -147,6 +157,19 @@ impl ShadowPyramid {
         }
         let m = DVec3::splat(margin);
         Some(ShadowPyramid { light, base, bounds, lo: lo - m, hi: hi + m, margin })
+    }
+
+    /// The same pyramid with `factor` times the margin.
+    fn widened(&self, factor: f64) -> ShadowPyramid {
+        let grow = DVec3::splat((factor - 1.0) * self.margin);
+        ShadowPyramid {
+            light: self.light,
+            base: self.base.clone(),
+            bounds: self.bounds.clone(),
+            lo: self.lo - grow,
+            hi: self.hi + grow,
+            margin: factor * self.margin,
+        }
     }
 
     fn meets_box(&self, lo: DVec3, hi: DVec3) -> bool {
@@ -357,14 +380,193 @@ pub fn build(
     origin: DVec3,
     effects: &Effects,
 ) -> OccluderLists {
+    build_reusing(scene, tree, view, bvh, origin, effects, None)
+}
+
+/// The lists of the previous frame of an animation, and what they were built from.
+///
+/// [`build_reusing`] copies a list from them, instead of finding it again, when nothing it
+/// depends on changed:
+/// * the piece is the same: the same path and polygon, bit for bit, so its grid cells and its
+///   shadow beams are the same;
+/// * the camera, lights, materials, objects, effects, GPU origin and error scale are the same,
+///   and no face of the piece's path moved;
+/// * no face that moved, where it was or where it is now, may meet the cell's beam (the test
+///   that admits a face to a list). A face that may not was in neither list, and every other
+///   face is where it was, so the list, its order and its covering face are the ones a fresh
+///   search finds.
+///
+/// The lists are then bit for bit those of [`build`]; only `stats.reused` differs.
+pub struct Previous<'a> {
+    /// The previous frame's scene.
+    pub scene: &'a Scene,
+    /// Its segmentation.
+    pub tree: &'a RegionTree,
+    /// The view its lists were built for.
+    pub view: View,
+    /// Their GPU origin.
+    pub origin: DVec3,
+    /// The effects they were built for.
+    pub effects: &'a Effects,
+    /// The lists.
+    pub lists: &'a OccluderLists,
+}
+
+/// What a frame may take from [`Previous`]: its pieces by path and polygon, and the faces that
+/// moved since, as they were and as they are.
+struct Reuse<'a> {
+    prev: &'a Previous<'a>,
+    pieces: rustc_hash::FxHashMap<u64, usize>,
+    moved: Vec<bool>,
+    /// Per moved object: its box then and now, and its faces then and now.
+    movers: Vec<((DVec3, DVec3), Vec<&'a Face>)>,
+}
+
+impl<'a> Reuse<'a> {
+    /// `None` when anything but face positions changed, or nothing reusable would be found.
+    fn new(prev: &'a Previous<'a>, ctx: &ListInputs<'a>) -> Option<Reuse<'a>> {
+        let (old, new) = (prev.scene, ctx.scene);
+        let same = old.lights == new.lights
+            && old.materials == new.materials
+            && old.objects == new.objects
+            && old.faces.len() == new.faces.len()
+            && prev.view == *ctx.view
+            && prev.origin == ctx.origin
+            && prev.effects == ctx.effects
+            && scale_of(old, prev.origin).to_bits() == ctx.scale.to_bits()
+            && prev.lists.pieces.len() == prev.tree.pieces.len()
+            && prev.lists.piece_stats.len() == prev.tree.pieces.len();
+        if !same {
+            return None;
+        }
+        let moved: Vec<bool> = old.faces.iter().zip(&new.faces).map(|(a, b)| a != b).collect();
+        let mut movers = Vec::new();
+        for o in &new.objects {
+            let range = o.first_face..o.first_face + o.face_count;
+            if !moved[range.clone()].iter().any(|&m| m) {
+                continue;
+            }
+            let faces: Vec<&Face> = old.faces[range.clone()].iter().chain(&new.faces[range]).collect();
+            let b = faces.iter().fold(crate::geometry::Aabb::EMPTY, |b, f| b.union(f.bounds()));
+            movers.push(((b.lo, b.hi), faces));
+        }
+        let pieces = (0..prev.tree.pieces.len()).map(|p| (piece_key(prev.tree, p), p)).collect();
+        Some(Reuse { prev, pieces, moved, movers })
+    }
+
+    /// The previous frame's piece equal to piece `p` of `tree`, if its lists may be reused.
+    fn piece(&self, tree: &RegionTree, p: usize) -> Option<usize> {
+        let q = *self.pieces.get(&piece_key(tree, p))?;
+        let (a, b) = (&tree.pieces[p], &self.prev.tree.pieces[q]);
+        let path = &tree.regions[a.region].path;
+        let same = a.polygon == b.polygon
+            && *path == self.prev.tree.regions[b.region].path
+            && !path.iter().any(|&f| f != BACKGROUND && f != crate::path::TRACED && self.moved[f as usize]);
+        same.then_some(q)
+    }
+
+    /// Whether no moved face, then or now, may meet `beam`.
+    fn clear(&self, beam: &ShadowPyramid) -> bool {
+        self.movers
+            .iter()
+            .all(|((lo, hi), faces)| !beam.meets_box(*lo, *hi) || faces.iter().all(|f| !beam.may_meet(f)))
+    }
+
+    /// Appends piece `q`'s lists of the previous frame to `out`, as piece `pi`'s (its row in
+    /// `out.pieces` is there already), with the shadow tests of this frame's faces.
+    fn copy_piece(
+        &self,
+        q: usize,
+        out: &mut OccluderLists,
+        test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+        pi: usize,
+    ) {
+        let (lists, scene) = (self.prev.lists, self.prev.scene);
+        let light_count = scene.lights.len();
+        let [first, _, size, stride] = lists.pieces[q];
+        let n = ((size & 0xffff) * (size >> 16) * stride) as usize;
+        for (i, &[f, c]) in lists.pairs[first as usize..first as usize + n].iter().enumerate() {
+            if c == 0 || c >= SHADOWED {
+                out.pairs.push([f, c]);
+                continue;
+            }
+            out.pairs.push([out.faces.len() as u32, c]);
+            let light = i % stride as usize % light_count;
+            for &g in &lists.faces[f as usize..(f + c) as usize] {
+                let at = *test_of.entry((g, light)).or_insert_with(|| {
+                    let at = out.tests.len() as u32;
+                    // The face did not move: its test is the same in this frame.
+                    out.tests.extend(shadow_test(scene, g, scene.lights[light].position, self.prev.origin));
+                    at
+                });
+                out.faces.push(g);
+                out.test_at.push(at);
+            }
+        }
+        let [l, e, w, sh, fa] = lists.piece_stats[q];
+        let st = &mut out.stats;
+        (st.lists, st.empty, st.walk_bvh, st.shadowed, st.faces) = (
+            st.lists + l as usize,
+            st.empty + e as usize,
+            st.walk_bvh + w as usize,
+            st.shadowed + sh as usize,
+            st.faces + fa as usize,
+        );
+        st.reused += l as usize;
+        if w > 0 {
+            out.walk_pieces.push(pi as u32);
+        }
+    }
+
+    /// What pair `at` of the previous lists says.
+    fn pair(&self, at: usize) -> Option<Blockers> {
+        let lists = self.prev.lists;
+        match lists.pairs[at] {
+            [_, WALK_BVH] => None,
+            [_, SHADOWED] => Some(Blockers::Covered),
+            [first, count] => {
+                Some(Blockers::List(lists.faces[first as usize..(first + count) as usize].to_vec()))
+            }
+        }
+    }
+}
+
+/// A hash of piece `p`'s path and polygon bits.
+fn piece_key(tree: &RegionTree, p: usize) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = rustc_hash::FxHasher::default();
+    let piece = &tree.pieces[p];
+    tree.regions[piece.region].path.hash(&mut h);
+    for v in &piece.polygon {
+        (v.x.to_bits(), v.y.to_bits()).hash(&mut h);
+    }
+    h.finish()
+}
+
+/// The length unit of the error bounds: the scene's extent, or the farthest light from `origin`.
+fn scale_of(scene: &Scene, origin: DVec3) -> f64 {
+    scene.lights.iter().fold(scene.extent(), |s, l| s.max((l.position - origin).length()))
+}
+
+/// [`build`], copying from `previous` the lists whose inputs did not change (see [`Previous`]).
+pub fn build_reusing(
+    scene: &Scene,
+    tree: &RegionTree,
+    view: &View,
+    bvh: &Bvh,
+    origin: DVec3,
+    effects: &Effects,
+    previous: Option<&Previous<'_>>,
+) -> OccluderLists {
     if !(effects.shadows && effects.lambert && scene.lights.iter().any(|l| l.shadows)) {
         // No shadow test will be asked for (no shadow-casting light, or the shaders compile the
         // test out): no lists, and every piece covers no cell.
         return OccluderLists { pieces: vec![[0; 4]; tree.pieces.len()], ..OccluderLists::default() };
     }
-    let scale = scene.lights.iter().fold(scene.extent(), |s, l| s.max((l.position - origin).length()));
+    let scale = scale_of(scene, origin);
     let exits = exit_faces_suffice(scene, scale);
-    let ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits };
+    let mut ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits, reuse: None };
+    ctx.reuse = previous.and_then(|p| Reuse::new(p, &ctx));
     // The pieces are independent: the pool's cores take chunks of 32 (their costs vary a lot),
     // then the tables are joined in piece order.
     let n = tree.pieces.len();
@@ -379,18 +581,21 @@ pub fn build(
         let (pairs0, faces0, tests0) =
             (out.pairs.len() as u32, out.faces.len() as u32, out.tests.len() as u32);
         out.pieces.extend(part.pieces.iter().map(|p| [p[0] + pairs0, p[1], p[2], p[3]]));
-        out.pairs
-            .extend(part.pairs.iter().map(|&[f, c]| if c < SHADOWED { [f + faces0, c] } else { [f, c] }));
+        out.pairs.extend(
+            part.pairs.iter().map(|&[f, c]| if c > 0 && c < SHADOWED { [f + faces0, c] } else { [f, c] }),
+        );
         out.faces.extend_from_slice(&part.faces);
         out.test_at.extend(part.test_at.iter().map(|&t| t + tests0));
         out.tests.extend_from_slice(&part.tests);
         out.walk_pieces.extend_from_slice(&part.walk_pieces);
+        out.piece_stats.extend_from_slice(&part.piece_stats);
         let (a, b) = (&mut out.stats, part.stats);
         a.lists += b.lists;
         a.empty += b.empty;
         a.walk_bvh += b.walk_bvh;
         a.shadowed += b.shadowed;
         a.faces += b.faces;
+        a.reused += b.reused;
     }
     out
 }
@@ -405,96 +610,154 @@ struct ListInputs<'a> {
     effects: &'a Effects,
     scale: f64,
     exits: Vec<Vec<bool>>,
+    reuse: Option<Reuse<'a>>,
 }
 
 /// The lists of pieces `range` (indices into the tables it returns start at 0; `walk_pieces`
 /// holds absolute piece indices).
 fn build_pieces(ctx: &ListInputs<'_>, range: std::ops::Range<usize>) -> OccluderLists {
-    let ListInputs { scene, tree, bvh, origin, ref exits, .. } = *ctx;
-    let light_count = scene.lights.len();
     let mut out = OccluderLists::default();
     let mut test_of: rustc_hash::FxHashMap<(u32, usize), u32> = rustc_hash::FxHashMap::default();
     for pi in range {
-        let piece = &tree.pieces[pi];
-        if tree.regions[piece.region].is_traced() {
-            // Traced per pixel (render::walk): no cell, so every shadow ray of it walks the BVH.
-            out.pieces.push([out.pairs.len() as u32, 0, 0, 0]);
-            continue;
-        }
-        let mut walks = false;
-        let path = &tree.regions[piece.region].path;
-        let grown = grow(&piece.polygon, PIECE_SLACK);
-        let (lo, hi) = bbox(&grown);
-        let (x0, x1) = (cell_of(lo.x - CELL_SLACK), cell_of(hi.x + CELL_SLACK));
-        let (y0, y1) = (cell_of(lo.y - CELL_SLACK), cell_of(hi.y + CELL_SLACK));
-        let stride = (path.len() * light_count) as u32;
-        out.pieces.push([
-            out.pairs.len() as u32,
-            x0 | (y0 << 16),
-            (x1 - x0 + 1) | ((y1 - y0 + 1) << 16),
-            stride,
+        let before = out.stats;
+        piece_lists(ctx, pi, &mut out, &mut test_of);
+        let s = out.stats;
+        let d = |a: usize, b: usize| (a - b) as u32;
+        out.piece_stats.push([
+            d(s.lists, before.lists),
+            d(s.empty, before.empty),
+            d(s.walk_bvh, before.walk_bvh),
+            d(s.shadowed, before.shadowed),
+            d(s.faces, before.faces),
         ]);
-        // The whole piece's beams, walked through the BVH once: each cell then only filters
-        // these candidates (where the piece's margin covers the cell's).
-        let whole: Vec<Option<(f64, Vec<u32>)>> = beams(ctx, path, &grown)
-            .into_iter()
+    }
+    out
+}
+
+/// Appends the lists of piece `pi` to `out` (`test_of`: where each (face, light)'s shadow test
+/// already is in `out.tests`).
+fn piece_lists(
+    ctx: &ListInputs<'_>,
+    pi: usize,
+    out: &mut OccluderLists,
+    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+) {
+    let ListInputs { scene, tree, bvh, origin, ref exits, ref reuse, .. } = *ctx;
+    let light_count = scene.lights.len();
+    let piece = &tree.pieces[pi];
+    if tree.regions[piece.region].is_traced() {
+        // Traced per pixel (render::walk): no cell, so every shadow ray of it walks the BVH.
+        out.pieces.push([out.pairs.len() as u32, 0, 0, 0]);
+        return;
+    }
+    let mut walks = false;
+    let path = &tree.regions[piece.region].path;
+    let grown = grow(&piece.polygon, PIECE_SLACK);
+    let (lo, hi) = bbox(&grown);
+    let (x0, x1) = (cell_of(lo.x - CELL_SLACK), cell_of(hi.x + CELL_SLACK));
+    let (y0, y1) = (cell_of(lo.y - CELL_SLACK), cell_of(hi.y + CELL_SLACK));
+    let stride = (path.len() * light_count) as u32;
+    out.pieces.push([out.pairs.len() as u32, x0 | (y0 << 16), (x1 - x0 + 1) | ((y1 - y0 + 1) << 16), stride]);
+    // The whole piece's beams, walked through the BVH once (on first need): each cell then
+    // only filters these candidates (where the piece's margin covers the cell's).
+    let whole_beams = beams(ctx, path, &grown);
+    let whole_of = || -> Vec<Option<(f64, Vec<u32>)>> {
+        whole_beams
+            .iter()
             .map(|(slot, f, beam)| {
-                let beam = beam?;
+                let beam = beam.as_ref()?;
                 let light = slot % light_count;
-                let found = candidates(scene, bvh, origin, &beam, f, &exits[light], PIECE_CANDIDATES)?;
+                let found = candidates(scene, bvh, origin, beam, *f, &exits[light], PIECE_CANDIDATES)?;
                 Some((beam.margin, found))
             })
-            .collect();
-        for cy in y0..=y1 {
-            for cx in x0..=x1 {
-                let ((ax, bx), (ay, by)) = (cell_range(cx), cell_range(cy));
-                let part = clip_rect(&grown, DVec2::new(ax, ay), DVec2::new(bx, by));
-                let first = out.pairs.len();
-                out.pairs.extend(std::iter::repeat_n([0, WALK_BVH], stride as usize));
-                if part.len() >= 3 {
-                    for ((slot, f, beam), whole) in beams(ctx, path, &part).into_iter().zip(&whole) {
-                        let list =
-                            beam.and_then(|beam| cell_blockers(ctx, &beam, f, slot % light_count, whole));
-                        out.stats.lists += 1;
-                        match list {
-                            Some(Blockers::Covered) => {
-                                out.stats.shadowed += 1;
-                                out.pairs[first + slot] = [0, SHADOWED];
+            .collect()
+    };
+    let mut whole = None;
+    // The previous frame's twin of this piece, and whether no mover reaches any of its
+    // beams (then every list is copied without looking at its cell's beam).
+    let before = reuse.as_ref().and_then(|r| Some((r, r.piece(tree, pi)?)));
+    let all_clear = before.is_some_and(|(r, _)| {
+        whole_beams.iter().all(|(_, _, b)| b.as_ref().is_some_and(|b| r.clear(&b.widened(WIDEN))))
+    });
+    if let Some((r, q)) = before.filter(|_| all_clear) {
+        r.copy_piece(q, out, test_of, pi);
+        return;
+    }
+    for cy in y0..=y1 {
+        for cx in x0..=x1 {
+            let ((ax, bx), (ay, by)) = (cell_range(cx), cell_range(cy));
+            let part = clip_rect(&grown, DVec2::new(ax, ay), DVec2::new(bx, by));
+            let first = out.pairs.len();
+            out.pairs.extend(std::iter::repeat_n([0, WALK_BVH], stride as usize));
+            if part.len() < 3 {
+                // No pixel of the piece can be in this cell (the part is empty even with
+                // the slack), so nothing reads these pairs; an empty list keeps them harmless.
+                out.pairs[first..first + stride as usize].fill([0, 0]);
+                continue;
+            }
+            let old_pair = |r: &Reuse<'_>, q: usize, slot: usize| {
+                let cell = (cy - y0) * (x1 - x0 + 1) + (cx - x0);
+                r.pair((r.prev.lists.pieces[q][0] + cell * stride) as usize + slot)
+            };
+            let found: Vec<(usize, Option<Blockers>)> = match before {
+                Some((r, q)) if all_clear => {
+                    out.stats.reused += whole_beams.len();
+                    whole_beams.iter().map(|&(slot, _, _)| (slot, old_pair(r, q, slot))).collect()
+                }
+                _ => beams(ctx, path, &part)
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, (slot, f, beam))| {
+                        let list = beam.and_then(|beam| match before {
+                            Some((r, q)) if r.clear(&beam) => {
+                                out.stats.reused += 1;
+                                old_pair(r, q, slot)
                             }
-                            Some(Blockers::List(list)) => {
-                                out.stats.empty += usize::from(list.is_empty());
-                                out.stats.faces += list.len();
-                                out.pairs[first + slot] = [out.faces.len() as u32, list.len() as u32];
-                                let light = slot % light_count;
-                                for f in list {
-                                    let at = *test_of.entry((f, light)).or_insert_with(|| {
-                                        let at = out.tests.len() as u32;
-                                        let position = scene.lights[light].position;
-                                        out.tests.extend(shadow_test(scene, f, position, origin));
-                                        at
-                                    });
-                                    out.faces.push(f);
-                                    out.test_at.push(at);
-                                }
+                            _ => {
+                                let whole = whole.get_or_insert_with(whole_of);
+                                cell_blockers(ctx, &beam, f, slot % light_count, &whole[i])
                             }
-                            None => {
-                                out.stats.walk_bvh += 1;
-                                walks = true;
-                            }
+                        });
+                        (slot, list)
+                    })
+                    .collect(),
+            };
+            for (slot, list) in found {
+                let light = slot % light_count;
+                out.stats.lists += 1;
+                match list {
+                    Some(Blockers::Covered) => {
+                        out.stats.shadowed += 1;
+                        out.pairs[first + slot] = [0, SHADOWED];
+                    }
+                    Some(Blockers::List(list)) => {
+                        out.stats.empty += usize::from(list.is_empty());
+                        out.stats.faces += list.len();
+                        // An empty list points nowhere, like a cell the piece does not reach.
+                        let at = if list.is_empty() { 0 } else { out.faces.len() as u32 };
+                        out.pairs[first + slot] = [at, list.len() as u32];
+                        for f in list {
+                            let at = *test_of.entry((f, light)).or_insert_with(|| {
+                                let at = out.tests.len() as u32;
+                                let position = scene.lights[light].position;
+                                out.tests.extend(shadow_test(scene, f, position, origin));
+                                at
+                            });
+                            out.faces.push(f);
+                            out.test_at.push(at);
                         }
                     }
-                } else {
-                    // No pixel of the piece can be in this cell (the part is empty even with
-                    // the slack), so nothing reads these pairs; an empty list keeps them harmless.
-                    out.pairs[first..first + stride as usize].fill([0, 0]);
+                    None => {
+                        out.stats.walk_bvh += 1;
+                        walks = true;
+                    }
                 }
             }
         }
-        if walks {
-            out.walk_pieces.push(pi as u32);
-        }
     }
-    out
+    if walks {
+        out.walk_pieces.push(pi as u32);
+    }
 }
 
 /// The blockers of a cell's `beam` (from face `f` to light `light`): the piece's candidates

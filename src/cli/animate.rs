@@ -5,7 +5,7 @@ use crate::{level_of, open_gpu, parse_size};
 use anyhow::{bail, Context, Result};
 use beamseg::output::Outputs;
 use beamseg::render::image::to_srgb8;
-use beamseg::render::renderer::{Mode, RenderOptions, RenderStats, Renderer};
+use beamseg::render::renderer::{Carry, Mode, RenderOptions, RenderStats, Renderer};
 use beamseg::render::stream::ImageStream;
 use beamseg::scene::{Animation, Camera, Effects, Scene};
 use serde::Serialize;
@@ -45,6 +45,10 @@ pub struct AnimateArgs {
     /// Also write the frames as one animated PNG (APNG, looping, 24 frames a second) here.
     #[arg(long)]
     apng: Option<PathBuf>,
+    /// Rebuild everything for every frame whose scene changed, copying nothing from the frame
+    /// before (to measure what reuse saves; the frames are the same).
+    #[arg(long)]
+    no_reuse: bool,
 }
 
 /// Frames a second of the `--apng` file.
@@ -83,9 +87,15 @@ struct FrameStats {
     encode_ms: f64,
     regions: usize,
     pieces: usize,
-    /// What was not rebuilt: "none", or "everything" (the scene equals the previous frame's, so
-    /// its tables, segmentation, lists and shaded leaves were reused).
+    /// What was not rebuilt: "everything" (the scene equals the previous frame's, so its tables,
+    /// segmentation, lists and shaded leaves were reused), "lists" (some occluder lists were
+    /// copied from the previous frame's, see `lists_reused`), or "none".
     reused: &'static str,
+    /// Occluder lists made (`exact`), and how many of them were copied from the previous frame.
+    lists: usize,
+    lists_reused: usize,
+    /// Whether the BVH was refitted from the previous frame's instead of built.
+    bvh_refitted: bool,
 }
 
 /// The camera turned by `degrees` about its look-at point, around its up axis.
@@ -133,19 +143,31 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     };
     // A run of frames with equal scenes shares one renderer: its tables, segmentation, occluder
     // lists and shaded leaves.
+    // A changed frame gets a new renderer, which copies from the previous frame's what did not
+    // change (`Renderer::reusing`).
     let mut next = Some(build(0)?);
+    let mut carry: Option<Carry> = None;
     let mut f = 0;
     while let Some((scene, mut scene_ms)) = next.take() {
         let t = Instant::now();
         let level = level_of(&scene, args.level)?;
         let effects = Effects::of(&scene, level);
-        let mut r = Renderer::new(&gpu, &scene, effects).with_context(|| format!("frame {f}: uploading"))?;
+        let mut r = match carry.take().filter(|_| !args.no_reuse) {
+            Some(c) => Renderer::after(&gpu, &scene, effects, c),
+            None => Renderer::new(&gpu, &scene, effects),
+        }
+        .with_context(|| format!("frame {f}: uploading"))?;
+        let bvh_refitted = r.bvh_refitted();
         let mut upload_ms = t.elapsed().as_secs_f64() * 1e3;
         let mut reused = "none";
         loop {
             let path = args.out.join(format!("frame-{f:04}.png"));
             let st =
                 write_frame(&mut r, &args, &path, apng.as_mut()).with_context(|| format!("frame {f}"))?;
+            let (lists, lists_reused) = st.occluders.map_or((0, 0), |o| (o.lists, o.reused));
+            if reused == "none" && lists_reused > 0 {
+                reused = "lists";
+            }
             all.push(FrameStats {
                 frame: f,
                 scene_ms,
@@ -158,6 +180,9 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
                 regions: st.regions,
                 pieces: st.pieces,
                 reused,
+                lists,
+                lists_reused,
+                bvh_refitted,
             });
             bar.inc(1);
             f += 1;
@@ -171,6 +196,8 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
             }
             (scene_ms, upload_ms, reused) = (ms, 0.0, "everything");
         }
+        let kept = r.keep();
+        carry = Some(Carry::new(scene, kept));
     }
     bar.finish_and_clear();
     if let (Some(a), Some(p)) = (apng, &args.apng) {

@@ -64,7 +64,8 @@ impl GpuOccluders {
         ]
     }
 
-    /// Builds the lists of every piece of `tree` (for images of the given aspect) and uploads them.
+    /// Builds the lists of every piece of `tree` (for images of the given aspect), copying those
+    /// of `previous` that did not change (see [`occluders::Previous`]), and uploads them.
     pub fn build(
         gpu: &Gpu,
         gscene: &GpuScene,
@@ -72,10 +73,12 @@ impl GpuOccluders {
         tree: &RegionTree,
         aspect: f64,
         effects: &Effects,
+        previous: Option<&occluders::Previous<'_>>,
     ) -> Result<Self, RenderError> {
         let start = Instant::now();
         let view = scene.camera.view(aspect);
-        let lists = occluders::build(scene, tree, &view, &gscene.bvh, gpu_origin(scene), effects);
+        let origin = gpu_origin(scene);
+        let lists = occluders::build_reusing(scene, tree, &view, &gscene.bvh, origin, effects, previous);
         let ms = start.elapsed().as_secs_f64() * 1e3;
         Ok(Self {
             pieces: gpu.upload("occluder pieces", &lists.pieces)?,

@@ -39,7 +39,15 @@ pub struct GpuScene {
     pub bvh_depth: u32,
     /// The BVH itself, for CPU queries on the same boxes (occluder lists).
     pub bvh: Bvh,
+    /// [`Bvh::cost`] of the BVH when it was last built rather than refitted.
+    pub built_cost: f64,
+    /// Whether the BVH was refitted from the previous frame's ([`GpuScene::upload_after`]).
+    pub refitted: bool,
 }
+
+/// How much dearer than when it was built (see [`Bvh::cost`]) a refitted BVH may grow before
+/// an animation's frame builds a new one.
+pub const REFIT_LIMIT: f64 = 1.25;
 
 /// Deepest BVH the GPU traversal stack (`STACK_SIZE` in trace.glsl) can walk without loss.
 pub const MAX_BVH_DEPTH: u32 = 64;
@@ -48,6 +56,25 @@ impl GpuScene {
     /// Builds the BVH and uploads every table.
     pub fn upload(gpu: &Gpu, scene: &Scene) -> Result<Self, RenderError> {
         let bvh = Bvh::build(scene, layout::gpu_origin(scene));
+        let cost = bvh.cost();
+        Self::upload_with(gpu, scene, bvh, cost)
+    }
+
+    /// Uploads every table of `scene`, a later frame of `previous`'s animation, refitting
+    /// `previous`'s BVH to the faces that moved instead of building one, unless that made it
+    /// [`REFIT_LIMIT`] times dearer than the BVH built last (or the faces changed).
+    pub fn upload_after(gpu: &Gpu, scene: &Scene, previous: &GpuScene) -> Result<Self, RenderError> {
+        match previous.bvh.refit(scene, layout::gpu_origin(scene)) {
+            Some(bvh) if bvh.cost() <= REFIT_LIMIT * previous.built_cost => {
+                let mut g = Self::upload_with(gpu, scene, bvh, previous.built_cost)?;
+                g.refitted = true;
+                Ok(g)
+            }
+            _ => Self::upload(gpu, scene),
+        }
+    }
+
+    fn upload_with(gpu: &Gpu, scene: &Scene, bvh: Bvh, built_cost: f64) -> Result<Self, RenderError> {
         if bvh.depth > MAX_BVH_DEPTH {
             return Err(RenderError::BvhTooDeep(bvh.depth));
         }
@@ -61,6 +88,8 @@ impl GpuScene {
             face_order: gpu.upload("face order", &t.face_order)?,
             bvh_depth: bvh.depth,
             bvh,
+            built_cost,
+            refitted: false,
         })
     }
 

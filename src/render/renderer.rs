@@ -14,7 +14,7 @@ pub use super::tiled::TileImage;
 use super::walk::{is_traced_slot, trace_leaves, TRACED_PASS};
 use super::{FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::gpu::{Gpu, PassTiming};
-use crate::occluders::OccluderStats;
+use crate::occluders::{OccluderLists, OccluderStats, Previous};
 use crate::scene::{Effects, Scene};
 use crate::segment::{segment, RegionTree, SegmentParams};
 use serde::Serialize;
@@ -240,21 +240,98 @@ pub struct Renderer<'a> {
     max_pieces: usize,
     min_piece_px: f64,
     largest: Option<(u32, u32)>,
+    /// The previous frame's, when this renderer makes the next frame of an animation.
+    carry: Option<Carry>,
+}
+
+/// What a renderer leaves for the next frame's ([`Renderer::keep`]): per aspect, its
+/// segmentation and occluder lists.
+pub struct Kept {
+    effects: Effects,
+    segmentations: Vec<(u64, RegionTree, Option<OccluderLists>)>,
+    gscene: GpuScene,
+}
+
+/// A previous frame: [`Kept`] with the scene it was rendered from. A renderer given one
+/// ([`Renderer::reusing`]) copies from it the occluder lists whose inputs did not change.
+pub struct Carry {
+    scene: Scene,
+    kept: Kept,
+}
+
+impl Carry {
+    /// The previous frame's scene and what its renderer kept.
+    pub fn new(scene: Scene, kept: Kept) -> Carry {
+        Carry { scene, kept }
+    }
+
+    /// The scene of that frame.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Its lists for images of `aspect` (cache key `key`), if it made any.
+    fn previous(&self, key: u64, aspect: f64) -> Option<Previous<'_>> {
+        let (_, tree, lists) = self.kept.segmentations.iter().find(|(k, _, _)| *k == key)?;
+        Some(Previous {
+            scene: &self.scene,
+            tree,
+            view: self.scene.camera.view(aspect),
+            origin: super::layout::gpu_origin(&self.scene),
+            effects: &self.kept.effects,
+            lists: lists.as_ref()?,
+        })
+    }
 }
 
 impl<'a> Renderer<'a> {
     /// Uploads `scene`; `effects` says what to simulate and to which level.
     pub fn new(gpu: &'a Gpu, scene: &'a Scene, effects: Effects) -> Result<Self, RenderError> {
-        Ok(Self {
+        Ok(Self::with_scene(gpu, scene, effects, GpuScene::upload(gpu, scene)?, None))
+    }
+
+    fn with_scene(
+        gpu: &'a Gpu,
+        scene: &'a Scene,
+        effects: Effects,
+        gscene: GpuScene,
+        carry: Option<Carry>,
+    ) -> Self {
+        Self {
             gpu,
             scene,
-            gscene: GpuScene::upload(gpu, scene)?,
+            gscene,
             effects,
             segmented: HashMap::new(),
             max_pieces: crate::segment::DEFAULT_MAX_PIECES,
             min_piece_px: crate::segment::DEFAULT_MIN_PIECE_PX,
             largest: None,
-        })
+            carry,
+        }
+    }
+
+    /// Uploads `scene`, the frame after `carry`'s: its BVH is refitted from that frame's where
+    /// that stays cheap, and occluder lists that did not change are copied from it.
+    pub fn after(
+        gpu: &'a Gpu,
+        scene: &'a Scene,
+        effects: Effects,
+        carry: Carry,
+    ) -> Result<Self, RenderError> {
+        let gscene = GpuScene::upload_after(gpu, scene, &carry.kept.gscene)?;
+        Ok(Self::with_scene(gpu, scene, effects, gscene, Some(carry)))
+    }
+
+    /// Ends the renderer, keeping what the next frame's may reuse (see [`Carry`]).
+    pub fn keep(self) -> Kept {
+        let segmentations =
+            self.segmented.into_iter().map(|(k, s)| (k, s.tree, s.occluders.map(|o| o.lists))).collect();
+        Kept { effects: self.effects, segmentations, gscene: self.gscene }
+    }
+
+    /// Whether this renderer's BVH was refitted from the previous frame's (see [`Renderer::after`]).
+    pub fn bvh_refitted(&self) -> bool {
+        self.gscene.refitted
     }
 
     /// Sets the floor of the segmentations made from now on: open pieces below `min_piece_px`
@@ -384,6 +461,7 @@ impl<'a> Renderer<'a> {
         stats.tile = [tiles[0].width, tiles[0].height];
         stats.tiles = tiles.len();
         let mut total = Shaded::default();
+        let previous = key.and_then(|k| self.carry.as_ref()?.previous(k, aspect));
         for (index, &core) in tiles.iter().enumerate() {
             let ctx = FrameContext {
                 tile: core.grown(halo, width, height),
@@ -399,7 +477,7 @@ impl<'a> Renderer<'a> {
                 (Mode::Exact | Mode::ExactAa, Some(seg)) => {
                     seg.charge(&mut stats);
                     let aa = (mode == Mode::ExactAa).then_some(options.aa.max(1));
-                    seg.render_exact(&ctx, aa, options.exact_route, &mut stats)?
+                    seg.render_exact(&ctx, aa, options.exact_route, &mut stats, previous.as_ref())?
                 }
                 (Mode::Flat | Mode::Regions, Some(seg)) => {
                     let first_use = seg.charge(&mut stats);
@@ -475,18 +553,20 @@ impl Segmented {
         first_use
     }
 
-    /// `exact` (`aa: None`) or `exact-aa`: builds the occluder lists, and the closed forms where
-    /// that route is taken, on first need (charged, like the segmentation, to that render).
+    /// `exact` (`aa: None`) or `exact-aa`: builds the occluder lists (copying what did not change
+    /// from `previous`), and the closed forms where that route is taken, on first need (charged,
+    /// like the segmentation, to that render).
     fn render_exact(
         &mut self,
         ctx: &FrameContext<'_>,
         aa: Option<u32>,
         route: ExactRoute,
         stats: &mut RenderStats,
+        previous: Option<&Previous<'_>>,
     ) -> Result<Shaded, RenderError> {
         let FrameContext { gpu, gscene, scene, effects, .. } = *ctx;
         if self.occluders.is_none() {
-            let o = GpuOccluders::build(gpu, gscene, scene, &self.tree, ctx.aspect(), effects)?;
+            let o = GpuOccluders::build(gpu, gscene, scene, &self.tree, ctx.aspect(), effects, previous)?;
             stats.occluders_ms = o.ms;
             self.occluders = Some(o);
         }

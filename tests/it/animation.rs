@@ -330,3 +330,107 @@ fn the_animated_png_holds_every_frame() {
     }
     assert!(frames[0].buffer().as_raw() != frames[2].buffer().as_raw(), "the orbit did not move the camera");
 }
+
+/// A floor and a post seen from above; a box off the screen's left edge, between a low light and
+/// the floor, casts its shadow across the view and moves along z (so the segmentation stays and
+/// the shadow moves).
+const OFF_SCREEN_CASTER: &str = r#"
+[camera]
+eye = [0.0, 8.0, 6.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+
+[[light]]
+position = [-20.0, 6.0, 0.0]
+intensity = [400.0, 400.0, 400.0]
+shadows = true
+
+[material.grey]
+type = "diffuse"
+color = [0.6, 0.6, 0.6]
+
+[material.chrome]
+type = "mirror"
+ks = 0.8
+
+[[object]]
+type = "box"
+name = "floor"
+material = "grey"
+min = [-20.0, -0.5, -20.0]
+max = [20.0, 0.0, 20.0]
+
+[[object]]
+type = "box"
+name = "post"
+material = "chrome"
+min = [1.0, 0.0, -0.5]
+max = [1.5, 2.0, 0.5]
+
+[[object]]
+type = "box"
+name = "caster"
+material = "grey"
+min = [-9.5, 1.0, -1.35]
+max = [-9.0, 3.0, -0.15]
+
+[[keyframe]]
+frame = 0
+objects = { caster = { translate = [0.0, 0.0, 0.0] } }
+
+[[keyframe]]
+frame = 2
+objects = { caster = { translate = [0.0, 0.0, 1.5] } }
+"#;
+
+/// The off-screen caster animated over 3 frames in `exact`, with reuse and with `--no-reuse`
+/// (every frame built as a still). Claim: the frames are the same bit for bit; with reuse the
+/// moving frames refit the BVH and copy some occluder lists but not all; without, nothing.
+#[test]
+fn frames_that_reuse_the_previous_frames_work_equal_frames_built_from_scratch() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "caster.toml", OFF_SCREEN_CASTER);
+    let s = |p: &Path| p.to_string_lossy().into_owned();
+    let mut runs = Vec::new();
+    for reuse in [true, false] {
+        let (out, stats) =
+            (dir.path().join(format!("frames-{reuse}")), dir.path().join(format!("{reuse}.json")));
+        let mut args = vec!["animate".to_string(), s(&scene)];
+        args.extend(["--mode", "exact", "--size", "96x72", "--out"].map(String::from));
+        args.extend([s(&out), "--stats".into(), s(&stats)]);
+        if !reuse {
+            args.push("--no-reuse".into());
+        }
+        let (code, err) = beamseg(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        runs.push((out, v));
+    }
+    for f in 0..3 {
+        let name = format!("frame-{f:04}.png");
+        assert!(
+            pixels(&runs[0].0.join(&name)) == pixels(&runs[1].0.join(&name)),
+            "{name}: reuse changed the image"
+        );
+    }
+    assert!(
+        pixels(&runs[0].0.join("frame-0000.png")) != pixels(&runs[0].0.join("frame-0002.png")),
+        "the shadow did not move"
+    );
+    for (reuse, (_, v)) in [true, false].iter().zip(&runs) {
+        for frame in &v["per_frame"].as_array().unwrap()[1..] {
+            let (lists, copied) = (frame["lists"].as_u64().unwrap(), frame["lists_reused"].as_u64().unwrap());
+            let refitted = frame["bvh_refitted"].as_bool().unwrap();
+            if *reuse {
+                assert!(
+                    copied > 0 && copied < lists,
+                    "frame {}: {copied} of {lists} lists copied",
+                    frame["frame"]
+                );
+                assert!(refitted && frame["reused"] == "lists", "frame {}: {frame}", frame["frame"]);
+            } else {
+                assert!(copied == 0 && !refitted && frame["reused"] == "none", "--no-reuse reused: {frame}");
+            }
+        }
+    }
+}

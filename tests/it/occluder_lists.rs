@@ -7,7 +7,7 @@
 
 use beamseg::bvh::Bvh;
 use beamseg::cpu::trace_reference::occluded;
-use beamseg::occluders::{self, OccluderLists, GRID, SHADOWED, WALK_BVH};
+use beamseg::occluders::{self, OccluderLists, Previous, GRID, SHADOWED, WALK_BVH};
 use beamseg::path::BACKGROUND;
 use beamseg::scene::{load_scene, Effects, Light, Scene};
 use beamseg::segment::{segment, testing, RegionTree, SegmentParams};
@@ -68,6 +68,18 @@ fn check(name: &str, scene: &Scene, level: u32, per_piece: usize) -> Tally {
     let origin = scene.camera.eye;
     let bvh = Bvh::build(scene, origin);
     let lists: OccluderLists = occluders::build(scene, &tree, &view, &bvh, origin, &effects);
+    check_lists(name, scene, &tree, &lists, per_piece)
+}
+
+/// [`check`] of given lists for `tree` (aspect 1).
+fn check_lists(
+    name: &str,
+    scene: &Scene,
+    tree: &RegionTree,
+    lists: &OccluderLists,
+    per_piece: usize,
+) -> Tally {
+    let view = scene.camera.view(1.0);
     let lights = scene.lights.len();
     let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
     let mut tally = Tally::default();
@@ -167,6 +179,92 @@ fn lists_answer_as_the_whole_scene_on_shadow_scenes() {
         total.empty > 0 && total.shadowed > 0 && total.listed > 0 && total.walked > 0,
         "some kind of answer never occurred: {total:?}"
     );
+}
+
+/// A floor with a post on it, seen from above, and a box off the screen's left edge between a low
+/// light and the floor, whose shadow falls across the middle of the view; `z` places the box.
+fn off_screen_caster(z: f64) -> Scene {
+    let text = format!(
+        r#"
+[camera]
+eye = [0.0, 8.0, 6.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+
+[render]
+max_level = 1
+
+[[light]]
+position = [-20.0, 6.0, 0.0]
+intensity = [400.0, 400.0, 400.0]
+shadows = true
+
+[material.grey]
+type = "diffuse"
+color = [0.6, 0.6, 0.6]
+
+[[object]]
+type = "box"
+name = "floor"
+material = "grey"
+min = [-20.0, -0.5, -20.0]
+max = [20.0, 0.0, 20.0]
+
+[[object]]
+type = "box"
+name = "post"
+material = "grey"
+min = [1.0, 0.0, -0.5]
+max = [1.5, 2.0, 0.5]
+
+[[object]]
+type = "box"
+name = "caster"
+material = "grey"
+min = [-9.5, 1.0, {lo}]
+max = [-9.0, 3.0, {hi}]
+"#,
+        lo = z - 0.6,
+        hi = z + 0.6
+    );
+    beamseg::scene::parse_scene(&text, std::path::Path::new("caster.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Two frames of a still camera and light; between them a box that casts a shadow into the view
+/// from off the screen moves by 1.5 along z, so the segmentation stays the same and only the
+/// shadow moves. Claim: the second frame's lists, copied from the first frame's wherever the
+/// box (then or now) cannot meet a beam, answer as the whole scene does; many are copied and
+/// some are found again; and a frame copying from an unchanged one copies every list, bit for
+/// bit what a fresh build finds.
+#[test]
+fn lists_copied_from_the_frame_before_answer_as_the_whole_scene() {
+    let level = 1;
+    let effects = Effects::all(level);
+    let (first, second) = (off_screen_caster(-0.75), off_screen_caster(0.75));
+    let params = SegmentParams::new(1.0, level);
+    let origin = first.camera.eye;
+    let view = first.camera.view(1.0);
+    let (tree0, tree1) = (segment(&first, &params), segment(&second, &params));
+    assert_eq!(tree0.pieces, tree1.pieces, "the box is off the screen: the segmentation should not change");
+    let (bvh0, bvh1) = (Bvh::build(&first, origin), Bvh::build(&second, origin));
+    let lists0 = occluders::build(&first, &tree0, &view, &bvh0, origin, &effects);
+    let prev = Previous { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
+    let lists1 = occluders::build_reusing(&second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
+    let st = lists1.stats;
+    assert!(
+        st.reused > st.lists / 4 && st.reused < st.lists,
+        "{} of {} lists copied: expected many but not all (the shadow moved)",
+        st.reused,
+        st.lists
+    );
+    let t = check_lists("off-screen caster moved", &second, &tree1, &lists1, 64);
+    assert!(t.shadowed + t.listed > 100, "too few shadowed queries to see the shadow move: {t:?}");
+
+    let again = occluders::build_reusing(&first, &tree0, &view, &bvh0, origin, &effects, Some(&prev));
+    assert_eq!(again.stats.reused, again.stats.lists, "an unchanged frame copies every list");
+    let mut copied = again;
+    copied.stats.reused = 0;
+    assert!(copied == lists0, "lists copied from an unchanged frame differ from the fresh ones");
 }
 
 /// Seeded random scenes (boxes, mirrors, a floor; the builders' faces are not marked as convex
