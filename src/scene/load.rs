@@ -103,6 +103,9 @@ impl Animation {
     }
 }
 
+/// Objects with at least this many faces are checked and cleaned on all cores.
+pub(crate) const PARALLEL_FACES: usize = 1024;
+
 /// Most vertices one face may have: the loader's convex splitting and the segmentation's clipping
 /// cost grows with it (a 10,000-vertex quad took 1 GB and a concave one over a minute).
 pub const MAX_FACE_VERTICES: usize = 4096;
@@ -419,17 +422,21 @@ impl<'a> Builder<'a> {
         let closed = winding::check_winding(&self.ctx, &mesh, element, span.clone())?;
         let first_face = asm.faces.len();
         // Faces are cleaned on all cores (a million-face mesh spent most of its load here), then
-        // taken in order, so that the first bad face is the one reported.
-        let cleaned: Vec<Option<Result<polygon::Cleaned, polygon::FaceIssue>>> = mesh
-            .faces
-            .par_iter()
-            .map(|f| {
-                (f.idx.len() <= MAX_FACE_VERTICES).then(|| {
-                    let pts: Vec<DVec3> = f.idx.iter().map(|&i| mesh.vertices[i]).collect();
-                    polygon::clean_face(&pts)
-                })
+        // taken in order, so that the first bad face is the one reported. A small object stays on
+        // this thread: handing six faces to the pool cost more than cleaning them (a box scene's
+        // frames spent most of their scene build waking the pool).
+        let clean = |f: &objects::MeshFace| {
+            (f.idx.len() <= MAX_FACE_VERTICES).then(|| {
+                let pts: Vec<DVec3> = f.idx.iter().map(|&i| mesh.vertices[i]).collect();
+                polygon::clean_face(&pts)
             })
-            .collect();
+        };
+        let cleaned: Vec<Option<Result<polygon::Cleaned, polygon::FaceIssue>>> =
+            if mesh.faces.len() >= PARALLEL_FACES {
+                mesh.faces.par_iter().map(clean).collect()
+            } else {
+                mesh.faces.iter().map(clean).collect()
+            };
         for (f, outcome) in mesh.faces.iter().zip(cleaned) {
             let span = f.span.clone().or_else(|| span.clone());
             let Some(outcome) = outcome else {

@@ -23,6 +23,9 @@ use std::time::Instant;
 /// does not leave the others idle; few enough that the memory bound is checked often).
 const BATCH_STEPS: usize = 64;
 
+/// Levels with at least this many regions find their interior points on all cores.
+const PARALLEL_REGIONS: usize = 256;
+
 /// One visibility step still to do.
 struct Task {
     /// The mirror region it looks through (`None` for level 1).
@@ -100,8 +103,13 @@ impl<'a> Built<'a> {
         // pieces, which no later task of the level cuts (a task cuts only its parent's pieces),
         // and the next level has not started.
         let made = self.regions.len() - n_regions..self.regions.len();
-        let points: Vec<(DVec2, bool)> =
-            made.clone().into_par_iter().map(|r| interior_point(cuts, &self.region_pieces[r])).collect();
+        let point = |r: usize| interior_point(cuts, &self.region_pieces[r]);
+        let points: Vec<(DVec2, bool)> = if made.len() >= PARALLEL_REGIONS {
+            made.clone().into_par_iter().map(point).collect()
+        } else {
+            // Waking the pool for a few regions cost more than their points.
+            made.clone().map(point).collect()
+        };
         for (r, (interior, confirmed)) in made.zip(points) {
             self.regions[r].interior = interior;
             self.stats.unconfirmed_interiors += usize::from(!confirmed);

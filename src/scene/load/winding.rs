@@ -74,7 +74,11 @@ pub(super) fn check_winding(
             edges.push(pack(a.min(b), a.max(b), a < b, fi));
         }
     }
-    edges.par_sort_unstable();
+    if mesh.faces.len() >= super::PARALLEL_FACES {
+        edges.par_sort_unstable();
+    } else {
+        edges.sort_unstable();
+    }
     // Closed: every edge used exactly twice. Then consistent: never twice in one direction; the
     // reported pair is the one with the least directed edge (from, to), its faces in face order.
     let mut closed = true;
