@@ -94,6 +94,10 @@ pub struct OccluderStats {
     pub reused: usize,
 }
 
+/// Distance (NDC) by which a piece's corner may lie outside a previous piece said to hold it:
+/// rounding of the edges both have, far below the lists' own margins.
+const CONTAIN_SLACK: f64 = 1e-12;
+
 /// How much wider than a piece's own beam the beam is that [`Reuse`] checks for a whole piece:
 /// room for the margins of its cells' beams, which are estimated from the cells' own corners.
 const WIDEN: f64 = 4.0;
@@ -385,18 +389,22 @@ pub fn build(
 
 /// The lists of the previous frame of an animation, and what they were built from.
 ///
-/// [`build_reusing`] copies a list from them, instead of finding it again, when nothing it
-/// depends on changed:
-/// * the piece is the same: the same path and polygon, bit for bit, so its grid cells and its
-///   shadow beams are the same;
-/// * the camera, lights, materials, objects, effects, GPU origin and error scale are the same,
-///   and no face of the piece's path moved;
-/// * no face that moved, where it was or where it is now, may meet the cell's beam (the test
-///   that admits a face to a list). A face that may not was in neither list, and every other
-///   face is where it was, so the list, its order and its covering face are the ones a fresh
-///   search finds.
+/// [`build_reusing`] copies a piece's lists from them, instead of finding them again, when
+/// nothing they depend on changed:
+/// * the camera, lights, materials, objects, effects, GPU origin and error scale are the same;
+/// * the previous frame has a piece of the same path that is the same (path and polygon, bit
+///   for bit: the same grid cells and shadow beams) or, failing that, one that holds the new
+///   piece (under its centroid in the previous cut BSP; every corner of the new grown polygon in
+///   the old one), so each of its beams holds the new piece's beam of the same cell;
+/// * no face of the path moved, and no face that moved, where it was or where it is now, may
+///   meet the old beam (the test that admits a face to a list; for a whole piece, the beam with
+///   [`WIDEN`] times its margin, room for its cells' own margins).
 ///
-/// The lists are then bit for bit those of [`build`]; only `stats.reused` differs.
+/// The old list then holds every face that can block a ray of the new beam, an old covering face
+/// still covers it, and an empty list stays empty. A copy differs from a fresh search only in
+/// faces that cannot block (which candidates survive depends on the BVH's boxes and on the
+/// beam's size), so the image is the same. Copying from an unchanged frame gives exactly the
+/// fresh lists.
 pub struct Previous<'a> {
     /// The previous frame's scene.
     pub scene: &'a Scene,
@@ -461,8 +469,37 @@ impl<'a> Reuse<'a> {
         let path = &tree.regions[a.region].path;
         let same = a.polygon == b.polygon
             && *path == self.prev.tree.regions[b.region].path
-            && !path.iter().any(|&f| f != BACKGROUND && f != crate::path::TRACED && self.moved[f as usize]);
+            && !self.path_moved(path);
         same.then_some(q)
+    }
+
+    /// The previous frame's piece that holds piece `p` of `tree` (grown to `grown`), on the same
+    /// path, none of whose faces moved, with its grown polygon: the one under `p`'s centroid in
+    /// the previous cut BSP, if every corner of `grown` lies in its own grown polygon.
+    fn container(&self, tree: &RegionTree, p: usize, grown: &[DVec2]) -> Option<(usize, Vec<DVec2>)> {
+        let piece = &tree.pieces[p];
+        let c = crate::geometry::polygon::centroid(&piece.polygon);
+        let old = self.prev.tree;
+        let q = old.classify(c.x as f32, c.y as f32);
+        let path = &tree.regions[piece.region].path;
+        let o = &old.pieces[q];
+        if old.regions[o.region].path != *path || old.regions[o.region].is_traced() || self.path_moved(path) {
+            return None;
+        }
+        let outer = grow(&o.polygon, PIECE_SLACK);
+        // A hair of slack: edges the two share are computed twice.
+        let inside = |v: DVec2| {
+            (0..outer.len()).all(|i| {
+                let (a, b) = (outer[i], outer[(i + 1) % outer.len()]);
+                (b - a).perp_dot(v - a) >= -CONTAIN_SLACK * (b - a).length()
+            })
+        };
+        grown.iter().all(|&v| inside(v)).then_some((q, outer))
+    }
+
+    /// Whether a face of `path` moved.
+    fn path_moved(&self, path: &[u32]) -> bool {
+        path.iter().any(|&f| f != BACKGROUND && f != crate::path::TRACED && self.moved[f as usize])
     }
 
     /// Whether no moved face, then or now, may meet `beam`.
@@ -683,6 +720,18 @@ fn piece_lists(
         r.copy_piece(q, out, test_of, pi);
         return;
     }
+    // Else a previous piece of the same path that holds this one: its lists hold every face that
+    // can block a beam of this piece, since each of its beams holds this piece's.
+    let within = match before {
+        Some(_) => None,
+        None => reuse.as_ref().and_then(|r| {
+            let (q, old) = r.container(tree, pi, &grown)?;
+            let old_beams = beams(ctx, path, &old);
+            let clear =
+                old_beams.iter().all(|(_, _, b)| b.as_ref().is_some_and(|b| r.clear(&b.widened(WIDEN))));
+            Some((r, q, old, clear))
+        }),
+    };
     for cy in y0..=y1 {
         for cx in x0..=x1 {
             let ((ax, bx), (ay, by)) = (cell_range(cx), cell_range(cy));
@@ -695,32 +744,53 @@ fn piece_lists(
                 out.pairs[first..first + stride as usize].fill([0, 0]);
                 continue;
             }
+            // Pair `slot` of this cell in the previous piece `q`'s lists.
             let old_pair = |r: &Reuse<'_>, q: usize, slot: usize| {
-                let cell = (cy - y0) * (x1 - x0 + 1) + (cx - x0);
-                r.pair((r.prev.lists.pieces[q][0] + cell * stride) as usize + slot)
+                let [first, origin, size, stride] = r.prev.lists.pieces[q];
+                let (dx, dy) = (cx.checked_sub(origin & 0xffff)?, cy.checked_sub(origin >> 16)?);
+                let (across, down) = (size & 0xffff, size >> 16);
+                (dx < across && dy < down)
+                    .then(|| r.pair((first + (dy * across + dx) * stride) as usize + slot))?
             };
-            let found: Vec<(usize, Option<Blockers>)> = match before {
-                Some((r, q)) if all_clear => {
+            let found: Vec<(usize, Option<Blockers>)> = match (before, &within) {
+                (_, Some((r, q, _, true))) => {
                     out.stats.reused += whole_beams.len();
-                    whole_beams.iter().map(|&(slot, _, _)| (slot, old_pair(r, q, slot))).collect()
+                    whole_beams.iter().map(|&(slot, _, _)| (slot, old_pair(r, *q, slot))).collect()
                 }
-                _ => beams(ctx, path, &part)
-                    .into_iter()
-                    .enumerate()
-                    .map(|(i, (slot, f, beam))| {
-                        let list = beam.and_then(|beam| match before {
-                            Some((r, q)) if r.clear(&beam) => {
-                                out.stats.reused += 1;
-                                old_pair(r, q, slot)
-                            }
-                            _ => {
-                                let whole = whole.get_or_insert_with(whole_of);
-                                cell_blockers(ctx, &beam, f, slot % light_count, &whole[i])
-                            }
-                        });
-                        (slot, list)
-                    })
-                    .collect(),
+                _ => {
+                    // The beams the previous piece's lists were found for, where it holds this one.
+                    let old_part = within.as_ref().map(|(r, q, old, _)| {
+                        (*r, *q, beams(ctx, path, &clip_rect(old, DVec2::new(ax, ay), DVec2::new(bx, by))))
+                    });
+                    beams(ctx, path, &part)
+                        .into_iter()
+                        .enumerate()
+                        .map(|(i, (slot, f, beam))| {
+                            let list = beam.and_then(|beam| {
+                                let copied = match (before, &old_part) {
+                                    (Some((r, q)), _) if r.clear(&beam) => Some((r, q)),
+                                    (_, Some((r, q, old)))
+                                        if old[i].2.as_ref().is_some_and(|b| r.clear(b)) =>
+                                    {
+                                        Some((*r, *q))
+                                    }
+                                    _ => None,
+                                };
+                                match copied {
+                                    Some((r, q)) => {
+                                        out.stats.reused += 1;
+                                        old_pair(r, q, slot)
+                                    }
+                                    None => {
+                                        let whole = whole.get_or_insert_with(whole_of);
+                                        cell_blockers(ctx, &beam, f, slot % light_count, &whole[i])
+                                    }
+                                }
+                            });
+                            (slot, list)
+                        })
+                        .collect()
+                }
             };
             for (slot, list) in found {
                 let light = slot % light_count;

@@ -79,74 +79,92 @@ fn check_lists(
     lists: &OccluderLists,
     per_piece: usize,
 ) -> Tally {
-    let view = scene.camera.view(1.0);
-    let lights = scene.lights.len();
     let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
     let mut tally = Tally::default();
     for (pi, piece) in tree.pieces.iter().enumerate() {
-        let path = &tree.regions[piece.region].path;
-        let [first, origin_cell, size, stride] = lists.pieces[pi];
-        let (x0, y0) = (i64::from(origin_cell & 0xffff), i64::from(origin_cell >> 16));
-        let (across, down) = (i64::from(size & 0xffff), i64::from(size >> 16));
+        if tree.regions[piece.region].is_traced() {
+            // Traced per pixel: every shadow ray of it walks the BVH, no list to check.
+            continue;
+        }
         for q in samples(&piece.polygon, &mut rng, per_piece) {
-            let (cx, cy) = cell(q);
-            let (dx, dy) = (cx - x0, cy - y0);
-            assert!(
-                (0..across).contains(&dx) && (0..down).contains(&dy),
-                "{name}: point {q} of piece {pi} is in cell ({cx}, {cy}), outside the piece's cells \
-                 ({x0}, {y0}) + ({across}, {down})"
-            );
-            let base = first as usize + ((dy * across + dx) as usize) * stride as usize;
-            let mut o = view.eye;
-            let mut d = view.ray_dir(q).normalize();
-            for (k, &f) in path.iter().enumerate() {
-                if f == BACKGROUND {
-                    break;
-                }
-                let face = &scene.faces[f as usize];
-                let t = (face.plane.d - face.plane.normal.dot(o)) / face.plane.normal.dot(d);
-                let p = o + d * t;
-                if scene.materials[face.material].kd > 0.0 {
-                    for (i, light) in scene.lights.iter().enumerate() {
-                        if !light.shadows || face.plane.normal.dot(light.position - p) <= 0.0 {
-                            continue;
-                        }
-                        let [at, count] = lists.pairs[base + k * lights + i];
-                        let whole = occluded(scene, p, light.position, f);
-                        let (got, kind) = match count {
-                            // Not compared here: counted apart, so "compared" means compared.
-                            WALK_BVH => {
-                                tally.walked += 1;
-                                continue;
-                            }
-                            SHADOWED => {
-                                tally.shadowed += 1;
-                                (true, "fully shadowed pair")
-                            }
-                            0 => {
-                                tally.empty += 1;
-                                (false, "empty list")
-                            }
-                            n => {
-                                tally.listed += 1;
-                                let list = &lists.faces[at as usize..(at + n) as usize];
-                                (list.iter().any(|&g| blocks(scene, g, p, light.position)), "list")
-                            }
-                        };
-                        tally.queries += 1;
-                        assert_eq!(
-                            got, whole,
-                            "{name}: piece {pi} (path {path:?}) at NDC {q}, depth {k}, light {i}: the {kind} says \
-                             blocked = {got}, the whole scene says {whole} (hit point {p})"
-                        );
-                    }
-                }
-                o = p;
-                d = face.plane.reflect_dir(d);
-            }
+            check_point(name, scene, tree, lists, pi, q, &mut tally);
         }
     }
     tally
+}
+
+/// Compares the lists of piece `pi` at NDC point `q` with the whole scene, adding to `tally`;
+/// panics with the numbers on a disagreement.
+fn check_point(
+    name: &str,
+    scene: &Scene,
+    tree: &RegionTree,
+    lists: &OccluderLists,
+    pi: usize,
+    q: DVec2,
+    tally: &mut Tally,
+) {
+    let view = scene.camera.view(1.0);
+    let lights = scene.lights.len();
+    let path = &tree.regions[tree.pieces[pi].region].path;
+    let [first, origin_cell, size, stride] = lists.pieces[pi];
+    let (x0, y0) = (i64::from(origin_cell & 0xffff), i64::from(origin_cell >> 16));
+    let (across, down) = (i64::from(size & 0xffff), i64::from(size >> 16));
+    let (cx, cy) = cell(q);
+    let (dx, dy) = (cx - x0, cy - y0);
+    assert!(
+        (0..across).contains(&dx) && (0..down).contains(&dy),
+        "{name}: point {q} of piece {pi} is in cell ({cx}, {cy}), outside the piece's cells \
+         ({x0}, {y0}) + ({across}, {down})"
+    );
+    let base = first as usize + ((dy * across + dx) as usize) * stride as usize;
+    let mut o = view.eye;
+    let mut d = view.ray_dir(q).normalize();
+    for (k, &f) in path.iter().enumerate() {
+        if f == BACKGROUND {
+            break;
+        }
+        let face = &scene.faces[f as usize];
+        let t = (face.plane.d - face.plane.normal.dot(o)) / face.plane.normal.dot(d);
+        let p = o + d * t;
+        if scene.materials[face.material].kd > 0.0 {
+            for (i, light) in scene.lights.iter().enumerate() {
+                if !light.shadows || face.plane.normal.dot(light.position - p) <= 0.0 {
+                    continue;
+                }
+                let [at, count] = lists.pairs[base + k * lights + i];
+                let whole = occluded(scene, p, light.position, f);
+                let (got, kind) = match count {
+                    // Not compared here: counted apart, so "compared" means compared.
+                    WALK_BVH => {
+                        tally.walked += 1;
+                        continue;
+                    }
+                    SHADOWED => {
+                        tally.shadowed += 1;
+                        (true, "fully shadowed pair")
+                    }
+                    0 => {
+                        tally.empty += 1;
+                        (false, "empty list")
+                    }
+                    n => {
+                        tally.listed += 1;
+                        let list = &lists.faces[at as usize..(at + n) as usize];
+                        (list.iter().any(|&g| blocks(scene, g, p, light.position)), "list")
+                    }
+                };
+                tally.queries += 1;
+                assert_eq!(
+                    got, whole,
+                    "{name}: piece {pi} (path {path:?}) at NDC {q}, depth {k}, light {i}: the {kind} says \
+                     blocked = {got}, the whole scene says {whole} (hit point {p})"
+                );
+            }
+        }
+        o = p;
+        d = face.plane.reflect_dir(d);
+    }
 }
 
 fn scene_file(dir: &str, file: &str) -> Scene {
@@ -182,8 +200,9 @@ fn lists_answer_as_the_whole_scene_on_shadow_scenes() {
 }
 
 /// A floor with a post on it, seen from above, and a box off the screen's left edge between a low
-/// light and the floor, whose shadow falls across the middle of the view; `z` places the box.
-fn off_screen_caster(z: f64) -> Scene {
+/// light and the floor, whose shadow falls across the middle of the view; `z` places the box, and
+/// `x` a low slab on the floor in view (whose outline cuts the floor's pieces).
+fn off_screen_caster(z: f64, x: f64) -> Scene {
     let text = format!(
         r#"
 [camera]
@@ -223,9 +242,18 @@ name = "caster"
 material = "grey"
 min = [-9.5, 1.0, {lo}]
 max = [-9.0, 3.0, {hi}]
+
+[[object]]
+type = "box"
+name = "slab"
+material = "grey"
+min = [{x0}, 0.0, 1.5]
+max = [{x1}, 0.1, 2.0]
 "#,
         lo = z - 0.6,
-        hi = z + 0.6
+        hi = z + 0.6,
+        x0 = x,
+        x1 = x + 0.4
     );
     beamseg::scene::parse_scene(&text, std::path::Path::new("caster.toml")).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -240,7 +268,7 @@ max = [-9.0, 3.0, {hi}]
 fn lists_copied_from_the_frame_before_answer_as_the_whole_scene() {
     let level = 1;
     let effects = Effects::all(level);
-    let (first, second) = (off_screen_caster(-0.75), off_screen_caster(0.75));
+    let (first, second) = (off_screen_caster(-0.75, 2.0), off_screen_caster(0.75, 2.0));
     let params = SegmentParams::new(1.0, level);
     let origin = first.camera.eye;
     let view = first.camera.view(1.0);
@@ -265,6 +293,71 @@ fn lists_copied_from_the_frame_before_answer_as_the_whole_scene() {
     let mut copied = again;
     copied.stats.reused = 0;
     assert!(copied == lists0, "lists copied from an unchanged frame differ from the fresh ones");
+}
+
+/// The off-screen caster moves as above, and a slab on the floor in view moves too, so that the
+/// floor's pieces are cut anew. Claim: lists copied from previous pieces that hold the new ones
+/// (not the same pieces) answer as the whole scene does, where the shadow moved across them.
+#[test]
+fn lists_copied_from_pieces_that_hold_the_new_ones_answer_as_the_whole_scene() {
+    let level = 1;
+    let effects = Effects::all(level);
+    let (first, second) = (off_screen_caster(-0.75, 2.0), off_screen_caster(0.75, 2.3));
+    let params = SegmentParams::new(1.0, level);
+    let origin = first.camera.eye;
+    let view = first.camera.view(1.0);
+    let (tree0, tree1) = (segment(&first, &params), segment(&second, &params));
+    let changed =
+        tree1.pieces.iter().filter(|p| !tree0.pieces.iter().any(|q| q.polygon == p.polygon)).count();
+    assert!(changed > 0, "the slab's move cut no piece anew");
+    let (bvh0, bvh1) = (Bvh::build(&first, origin), Bvh::build(&second, origin));
+    let lists0 = occluders::build(&first, &tree0, &view, &bvh0, origin, &effects);
+    let prev = Previous { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
+    let lists1 = occluders::build_reusing(&second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
+    let st = lists1.stats;
+    eprintln!("{changed} of {} pieces cut anew; {st:?}", tree1.pieces.len());
+    assert!(st.reused > 0 && st.reused < st.lists, "{} of {} lists copied", st.reused, st.lists);
+    let t = check_lists("off-screen caster and slab moved", &second, &tree1, &lists1, 64);
+    assert!(t.shadowed + t.listed > 100, "too few shadowed queries to see the shadow move: {t:?}");
+}
+
+/// boxes-40 with `box-02` (a mirror box) moved by `dz` along z: its faces and planes.
+fn with_box_moved(scene: &Scene, dz: f64) -> Scene {
+    let mut moved = scene.clone();
+    let o = scene.objects.iter().find(|o| o.name == "box-02").expect("boxes-40 has box-02");
+    let t = DVec3::new(0.0, 0.0, dz);
+    for f in &mut moved.faces[o.first_face..o.first_face + o.face_count] {
+        f.vertices.iter_mut().for_each(|v| *v += t);
+        f.plane.d += f.plane.normal.dot(t);
+    }
+    moved
+}
+
+/// Two frames of boxes-40, the mirror box `box-02` moved by 0.3 between them: the segmentation
+/// changes around the box and in every mirror that shows it. Claim: the second frame's lists,
+/// copied from the first frame's for pieces that are the same or that lie in a previous piece of
+/// the same path, answer as the whole scene does.
+#[test]
+fn lists_copied_into_a_changed_segmentation_answer_as_the_whole_scene() {
+    let level = 3;
+    let effects = Effects::all(level);
+    let first = scene_file("scenes", "boxes-40.toml");
+    let second = with_box_moved(&first, 0.3);
+    let params = SegmentParams::new(1.0, level);
+    let origin = first.camera.eye;
+    let view = first.camera.view(1.0);
+    let (tree0, tree1) = (segment(&first, &params), segment(&second, &params));
+    let (bvh0, bvh1) = (Bvh::build(&first, origin), Bvh::build(&second, origin));
+    let lists0 = occluders::build(&first, &tree0, &view, &bvh0, origin, &effects);
+    let prev = Previous { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
+    let lists1 = occluders::build_reusing(&second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
+    let same = tree1.pieces.iter().filter(|p| tree0.pieces.iter().any(|q| q.polygon == p.polygon)).count();
+    let st = lists1.stats;
+    eprintln!("{same} of {} pieces unchanged; {st:?}", tree1.pieces.len());
+    assert!(same < tree1.pieces.len(), "the segmentation did not change: nothing but copies is checked");
+    assert!(st.reused > st.lists / 2 && st.reused < st.lists, "{} of {} lists copied", st.reused, st.lists);
+    let t = check_lists("boxes-40, box-02 moved", &second, &tree1, &lists1, 24);
+    assert!(t.queries > 500, "only {} shadow queries were compared", t.queries);
 }
 
 /// Seeded random scenes (boxes, mirrors, a floor; the builders' faces are not marked as convex
