@@ -529,11 +529,15 @@ impl<'a> Reuse<'a> {
             }
             out.pairs.push([out.faces.len() as u32, c]);
             let light = i % stride as usize % light_count;
-            for &g in &lists.faces[f as usize..(f + c) as usize] {
+            for k in f as usize..(f + c) as usize {
+                let g = lists.faces[k];
                 let at = *test_of.entry((g, light)).or_insert_with(|| {
                     let at = out.tests.len() as u32;
-                    // The face did not move: its test is the same in this frame.
-                    out.tests.extend(shadow_test(scene, g, scene.lights[light].position, self.prev.origin));
+                    // The face did not move and the light and origin are the same: its test is the
+                    // previous frame's, rows `[n, w]`, `[d, count]` and one per edge.
+                    let rows = lists.test_at[k] as usize
+                        ..lists.test_at[k] as usize + 2 + scene.faces[g as usize].vertices.len();
+                    out.tests.extend_from_slice(&lists.tests[rows]);
                     at
                 });
                 out.faces.push(g);
