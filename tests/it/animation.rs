@@ -3,7 +3,7 @@
 //! their line, and `beamseg animate` writes frame 0 as `beamseg render` does and reuses everything
 //! across frames of a scene that does not move.
 
-use crate::common::beamseg;
+use crate::common::{beamseg, OFF_SCREEN_CASTER};
 use beamseg::scene::{parse_scene, Animation};
 use std::path::Path;
 
@@ -331,57 +331,21 @@ fn the_animated_png_holds_every_frame() {
     assert!(frames[0].buffer().as_raw() != frames[2].buffer().as_raw(), "the orbit did not move the camera");
 }
 
-/// A floor and a post seen from above; a box off the screen's left edge, between a low light and
-/// the floor, casts its shadow across the view and moves along z (so the segmentation stays and
-/// the shadow moves).
-const OFF_SCREEN_CASTER: &str = r#"
-[camera]
-eye = [0.0, 8.0, 6.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 40.0
-
-[[light]]
-position = [-20.0, 6.0, 0.0]
-intensity = [400.0, 400.0, 400.0]
-shadows = true
-
-[material.grey]
-type = "diffuse"
-color = [0.6, 0.6, 0.6]
-
-[material.chrome]
-type = "mirror"
-ks = 0.8
-
-[[object]]
-type = "box"
-name = "floor"
-material = "grey"
-min = [-20.0, -0.5, -20.0]
-max = [20.0, 0.0, 20.0]
-
-[[object]]
-type = "box"
-name = "post"
-material = "chrome"
-min = [1.0, 0.0, -0.5]
-max = [1.5, 2.0, 0.5]
-
-[[object]]
-type = "box"
-name = "caster"
-material = "grey"
-min = [-9.5, 1.0, -1.35]
-max = [-9.0, 3.0, -0.15]
-
+/// The off-screen caster (`common::OFF_SCREEN_CASTER`) with its caster keyed to move 1.5 along
+/// z over frames 0 to 2 (the segmentation stays and the shadow moves).
+fn keyed_caster() -> String {
+    format!(
+        "{OFF_SCREEN_CASTER}
 [[keyframe]]
 frame = 0
-objects = { caster = { translate = [0.0, 0.0, 0.0] } }
+objects = {{ caster = {{ translate = [0.0, 0.0, 0.0] }} }}
 
 [[keyframe]]
 frame = 2
-objects = { caster = { translate = [0.0, 0.0, 1.5] } }
-"#;
+objects = {{ caster = {{ translate = [0.0, 0.0, 1.5] }} }}
+"
+    )
+}
 
 /// The off-screen caster animated over 3 frames in `exact`, with reuse and with `--no-reuse`
 /// (every frame built as a still). Claim: the frames are the same bit for bit; with reuse the
@@ -389,7 +353,7 @@ objects = { caster = { translate = [0.0, 0.0, 1.5] } }
 #[test]
 fn frames_that_reuse_the_previous_frames_work_equal_frames_built_from_scratch() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = write(dir.path(), "caster.toml", OFF_SCREEN_CASTER);
+    let scene = write(dir.path(), "caster.toml", &keyed_caster());
     let s = |p: &Path| p.to_string_lossy().into_owned();
     let mut runs = Vec::new();
     for reuse in [true, false] {

@@ -210,6 +210,72 @@ pub fn transformed(scene: &Scene, s: f64, t: glam::DVec3) -> Scene {
     out
 }
 
+/// A floor with a mirror post on it, seen from above, a low slab on the floor in view, and a box
+/// (`caster`) off the screen's left edge between a low shadow-casting light and the floor, whose
+/// shadow falls across the middle of the view: moving the caster moves only a shadow, moving the
+/// slab cuts the floor's pieces anew.
+pub const OFF_SCREEN_CASTER: &str = r#"
+[camera]
+eye = [0.0, 8.0, 6.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+
+[render]
+max_level = 2
+
+[[light]]
+position = [-20.0, 6.0, 0.0]
+intensity = [400.0, 400.0, 400.0]
+shadows = true
+
+[material.grey]
+type = "diffuse"
+color = [0.6, 0.6, 0.6]
+
+[material.chrome]
+type = "mirror"
+ks = 0.8
+
+[[object]]
+type = "box"
+name = "floor"
+material = "grey"
+min = [-20.0, -0.5, -20.0]
+max = [20.0, 0.0, 20.0]
+
+[[object]]
+type = "box"
+name = "post"
+material = "chrome"
+min = [1.0, 0.0, -0.5]
+max = [1.5, 2.0, 0.5]
+
+[[object]]
+type = "box"
+name = "caster"
+material = "grey"
+min = [-9.5, 1.0, -1.35]
+max = [-9.0, 3.0, -0.15]
+
+[[object]]
+type = "box"
+name = "slab"
+material = "grey"
+min = [2.0, 0.0, 1.5]
+max = [2.4, 0.1, 2.0]
+"#;
+
+/// `scene` with the faces of the object named `name` moved by `t`.
+pub fn moved(scene: &Scene, name: &str, t: glam::DVec3) -> Scene {
+    let mut out = scene.clone();
+    let o = scene.objects.iter().find(|o| o.name == name).unwrap_or_else(|| panic!("no object {name}"));
+    for f in &mut out.faces[o.first_face..o.first_face + o.face_count] {
+        f.vertices.iter_mut().for_each(|v| *v += t);
+        f.plane.d += f.plane.normal.dot(t);
+    }
+    out
+}
+
 /// Structural invariants of a region tree; returns the first violation.
 pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> {
     use beamseg::segment::Unfold;

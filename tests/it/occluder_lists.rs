@@ -5,6 +5,7 @@
 //! per-face shadow tests the GPU evaluates decide as the reference's ray/face intersection does,
 //! watertight along shared edges.
 
+use crate::common::{moved, OFF_SCREEN_CASTER};
 use beamseg::bvh::Bvh;
 use beamseg::cpu::trace_reference::occluded;
 use beamseg::occluders::{self, OccluderLists, Previous, GRID, SHADOWED, WALK_BVH};
@@ -199,63 +200,27 @@ fn lists_answer_as_the_whole_scene_on_shadow_scenes() {
     );
 }
 
-/// A floor with a post on it, seen from above, and a box off the screen's left edge between a low
-/// light and the floor, whose shadow falls across the middle of the view; `z` places the box, and
-/// `x` a low slab on the floor in view (whose outline cuts the floor's pieces).
-fn off_screen_caster(z: f64, x: f64) -> Scene {
-    let text = format!(
-        r#"
-[camera]
-eye = [0.0, 8.0, 6.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 40.0
+/// The off-screen caster scene (`common::OFF_SCREEN_CASTER`) with the caster moved by `dz`
+/// along z and the slab by `dx` along x.
+fn off_screen_caster(dz: f64, dx: f64) -> Scene {
+    let scene = beamseg::scene::parse_scene(OFF_SCREEN_CASTER, std::path::Path::new("caster.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    moved(&moved(&scene, "caster", DVec3::new(0.0, 0.0, dz)), "slab", DVec3::new(dx, 0.0, 0.0))
+}
 
-[render]
-max_level = 1
-
-[[light]]
-position = [-20.0, 6.0, 0.0]
-intensity = [400.0, 400.0, 400.0]
-shadows = true
-
-[material.grey]
-type = "diffuse"
-color = [0.6, 0.6, 0.6]
-
-[[object]]
-type = "box"
-name = "floor"
-material = "grey"
-min = [-20.0, -0.5, -20.0]
-max = [20.0, 0.0, 20.0]
-
-[[object]]
-type = "box"
-name = "post"
-material = "grey"
-min = [1.0, 0.0, -0.5]
-max = [1.5, 2.0, 0.5]
-
-[[object]]
-type = "box"
-name = "caster"
-material = "grey"
-min = [-9.5, 1.0, {lo}]
-max = [-9.0, 3.0, {hi}]
-
-[[object]]
-type = "box"
-name = "slab"
-material = "grey"
-min = [{x0}, 0.0, 1.5]
-max = [{x1}, 0.1, 2.0]
-"#,
-        lo = z - 0.6,
-        hi = z + 0.6,
-        x0 = x,
-        x1 = x + 0.4
-    );
-    beamseg::scene::parse_scene(&text, std::path::Path::new("caster.toml")).unwrap_or_else(|e| panic!("{e}"))
+/// The trees of two frames of one camera at `level`, the lists of the first, and those of the
+/// second copied from the first's where they may be.
+fn two_frames(first: &Scene, second: &Scene, level: u32) -> [(RegionTree, OccluderLists); 2] {
+    let effects = Effects::all(level);
+    let params = SegmentParams::new(1.0, level);
+    let origin = first.camera.eye;
+    let view = first.camera.view(1.0);
+    let (tree0, tree1) = (segment(first, &params), segment(second, &params));
+    let (bvh0, bvh1) = (Bvh::build(first, origin), Bvh::build(second, origin));
+    let lists0 = occluders::build(first, &tree0, &view, &bvh0, origin, &effects);
+    let prev = Previous { scene: first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
+    let lists1 = occluders::build_reusing(second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
+    [(tree0, lists0), (tree1, lists1)]
 }
 
 /// Two frames of a still camera and light; between them a box that casts a shadow into the view
@@ -266,18 +231,9 @@ max = [{x1}, 0.1, 2.0]
 /// bit what a fresh build finds.
 #[test]
 fn lists_copied_from_the_frame_before_answer_as_the_whole_scene() {
-    let level = 1;
-    let effects = Effects::all(level);
-    let (first, second) = (off_screen_caster(-0.75, 2.0), off_screen_caster(0.75, 2.0));
-    let params = SegmentParams::new(1.0, level);
-    let origin = first.camera.eye;
-    let view = first.camera.view(1.0);
-    let (tree0, tree1) = (segment(&first, &params), segment(&second, &params));
+    let (first, second) = (off_screen_caster(0.0, 0.0), off_screen_caster(1.5, 0.0));
+    let [(tree0, lists0), (tree1, lists1)] = two_frames(&first, &second, 1);
     assert_eq!(tree0.pieces, tree1.pieces, "the box is off the screen: the segmentation should not change");
-    let (bvh0, bvh1) = (Bvh::build(&first, origin), Bvh::build(&second, origin));
-    let lists0 = occluders::build(&first, &tree0, &view, &bvh0, origin, &effects);
-    let prev = Previous { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
-    let lists1 = occluders::build_reusing(&second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
     let st = lists1.stats;
     assert!(
         st.reused > st.lists / 4 && st.reused < st.lists,
@@ -288,7 +244,7 @@ fn lists_copied_from_the_frame_before_answer_as_the_whole_scene() {
     let t = check_lists("off-screen caster moved", &second, &tree1, &lists1, 64);
     assert!(t.shadowed + t.listed > 100, "too few shadowed queries to see the shadow move: {t:?}");
 
-    let again = occluders::build_reusing(&first, &tree0, &view, &bvh0, origin, &effects, Some(&prev));
+    let [_, (_, again)] = two_frames(&first, &first, 1);
     assert_eq!(again.stats.reused, again.stats.lists, "an unchanged frame copies every list");
     let mut copied = again;
     copied.stats.reused = 0;
@@ -300,37 +256,16 @@ fn lists_copied_from_the_frame_before_answer_as_the_whole_scene() {
 /// (not the same pieces) answer as the whole scene does, where the shadow moved across them.
 #[test]
 fn lists_copied_from_pieces_that_hold_the_new_ones_answer_as_the_whole_scene() {
-    let level = 1;
-    let effects = Effects::all(level);
-    let (first, second) = (off_screen_caster(-0.75, 2.0), off_screen_caster(0.75, 2.3));
-    let params = SegmentParams::new(1.0, level);
-    let origin = first.camera.eye;
-    let view = first.camera.view(1.0);
-    let (tree0, tree1) = (segment(&first, &params), segment(&second, &params));
+    let (first, second) = (off_screen_caster(0.0, 0.0), off_screen_caster(1.5, 0.3));
+    let [(tree0, _), (tree1, lists1)] = two_frames(&first, &second, 1);
     let changed =
         tree1.pieces.iter().filter(|p| !tree0.pieces.iter().any(|q| q.polygon == p.polygon)).count();
     assert!(changed > 0, "the slab's move cut no piece anew");
-    let (bvh0, bvh1) = (Bvh::build(&first, origin), Bvh::build(&second, origin));
-    let lists0 = occluders::build(&first, &tree0, &view, &bvh0, origin, &effects);
-    let prev = Previous { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
-    let lists1 = occluders::build_reusing(&second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
     let st = lists1.stats;
     eprintln!("{changed} of {} pieces cut anew; {st:?}", tree1.pieces.len());
     assert!(st.reused > 0 && st.reused < st.lists, "{} of {} lists copied", st.reused, st.lists);
     let t = check_lists("off-screen caster and slab moved", &second, &tree1, &lists1, 64);
     assert!(t.shadowed + t.listed > 100, "too few shadowed queries to see the shadow move: {t:?}");
-}
-
-/// boxes-40 with `box-02` (a mirror box) moved by `dz` along z: its faces and planes.
-fn with_box_moved(scene: &Scene, dz: f64) -> Scene {
-    let mut moved = scene.clone();
-    let o = scene.objects.iter().find(|o| o.name == "box-02").expect("boxes-40 has box-02");
-    let t = DVec3::new(0.0, 0.0, dz);
-    for f in &mut moved.faces[o.first_face..o.first_face + o.face_count] {
-        f.vertices.iter_mut().for_each(|v| *v += t);
-        f.plane.d += f.plane.normal.dot(t);
-    }
-    moved
 }
 
 /// Two frames of boxes-40, the mirror box `box-02` moved by 0.3 between them: the segmentation
@@ -339,18 +274,9 @@ fn with_box_moved(scene: &Scene, dz: f64) -> Scene {
 /// the same path, answer as the whole scene does.
 #[test]
 fn lists_copied_into_a_changed_segmentation_answer_as_the_whole_scene() {
-    let level = 3;
-    let effects = Effects::all(level);
     let first = scene_file("scenes", "boxes-40.toml");
-    let second = with_box_moved(&first, 0.3);
-    let params = SegmentParams::new(1.0, level);
-    let origin = first.camera.eye;
-    let view = first.camera.view(1.0);
-    let (tree0, tree1) = (segment(&first, &params), segment(&second, &params));
-    let (bvh0, bvh1) = (Bvh::build(&first, origin), Bvh::build(&second, origin));
-    let lists0 = occluders::build(&first, &tree0, &view, &bvh0, origin, &effects);
-    let prev = Previous { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
-    let lists1 = occluders::build_reusing(&second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
+    let second = moved(&first, "box-02", DVec3::new(0.0, 0.0, 0.3));
+    let [(tree0, _), (tree1, lists1)] = two_frames(&first, &second, 3);
     let same = tree1.pieces.iter().filter(|p| tree0.pieces.iter().any(|q| q.polygon == p.polygon)).count();
     let st = lists1.stats;
     eprintln!("{same} of {} pieces unchanged; {st:?}", tree1.pieces.len());
