@@ -205,12 +205,12 @@ impl Arena {
 /// Large sets split at the root by an axis plane build their two subtrees in parallel; the
 /// result is the one the sequential build gives (same numbering, same fragment order).
 fn build_tree(items: Vec<Item>, tol: f64, max_depth: usize) -> (Vec<BspNode>, Vec<Fragment>) {
-    let threads = rayon::current_num_threads();
     let n = items.len();
     let quick = n >= PARALLEL_MIN;
     let mut arena = Arena { items };
     let all: Vec<u32> = (0..n as u32).collect();
-    if n < PARALLEL_MIN || threads < 2 {
+    // A small scene never asks the pool (asking starts it: a cold process paid that here).
+    if n < PARALLEL_MIN || rayon::current_num_threads() < 2 {
         return build_sequential(arena, all, tol, max_depth, 0, quick);
     }
     let Some(plane) = choose_axis_split(&arena, &all, tol) else {
