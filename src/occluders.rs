@@ -431,7 +431,7 @@ struct Reuse<'a> {
 }
 
 impl<'a> Reuse<'a> {
-    /// `None` when anything but face positions changed, or nothing reusable would be found.
+    /// `None` when anything but face positions changed (then every list is found afresh).
     fn new(prev: &'a Previous<'a>, ctx: &ListInputs<'a>) -> Option<Reuse<'a>> {
         let (old, new) = (prev.scene, ctx.scene);
         let same = old.lights == new.lights

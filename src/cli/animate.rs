@@ -144,7 +144,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     // A run of frames with equal scenes shares one renderer: its tables, segmentation, occluder
     // lists and shaded leaves.
     // A changed frame gets a new renderer, which copies from the previous frame's what did not
-    // change (`Renderer::reusing`).
+    // change (`Renderer::after`).
     let mut next = Some(build(0)?);
     let mut carry: Option<Carry> = None;
     let mut f = 0;

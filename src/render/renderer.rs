@@ -252,8 +252,8 @@ pub struct Kept {
     gscene: GpuScene,
 }
 
-/// A previous frame: [`Kept`] with the scene it was rendered from. A renderer given one
-/// ([`Renderer::reusing`]) copies from it the occluder lists whose inputs did not change.
+/// A previous frame: [`Kept`] with the scene it was rendered from. A renderer made from one
+/// ([`Renderer::after`]) refits its BVH and copies the occluder lists whose inputs did not change.
 pub struct Carry {
     scene: Scene,
     kept: Kept,
