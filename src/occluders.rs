@@ -398,7 +398,7 @@ pub fn build(
 ///   the old one), so each of its beams holds the new piece's beam of the same cell;
 /// * no face of the path moved, and no face that moved, where it was or where it is now, may
 ///   meet the old beam (the test that admits a face to a list; for a whole piece, the beam with
-///   [`WIDEN`] times its margin, room for its cells' own margins).
+///   `WIDEN` (4) times its margin, room for its cells' own margins).
 ///
 /// The old list then holds every face that can block a ray of the new beam, an old covering face
 /// still covers it, and an empty list stays empty. A copy differs from a fresh search only in
