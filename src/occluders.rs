@@ -74,7 +74,26 @@ pub struct OccluderLists {
     /// What was found per piece, `[lists, empty, walk_bvh, shadowed, faces]` as in `stats` (not
     /// uploaded: a later frame copying a piece's lists adds these).
     pub piece_stats: Vec<[u32; 5]>,
+    /// Per piece, its shadow beams as a whole (not uploaded: a later frame whose piece is the
+    /// same, or lies in this one, checks the movers against them instead of tracing them again);
+    /// empty for a segmentation of more than [`KEEP_BEAMS`] pieces.
+    pub piece_beams: Vec<PieceBeams>,
 }
+
+/// The shadow beams of one whole piece, as [`beams`] finds them: per shaded depth and
+/// shadow-casting light, its slot, the face and the beam (`None` without a trusted margin).
+/// Shared, so that a frame copying a piece's lists keeps them for the next at no cost.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PieceBeams(std::sync::Arc<[Slot]>);
+
+/// Most pieces whose beams are kept in [`OccluderLists::piece_beams`] (about 0.5 KB a piece): a
+/// larger segmentation is a mesh's, where a still image is the likely use, and a next frame
+/// traces them again.
+pub const KEEP_BEAMS: usize = 1 << 16;
+
+/// One shadow beam of a piece: its slot (depth x light count + light), the face at that depth,
+/// and the beam.
+type Slot = (usize, u32, Option<ShadowPyramid>);
 
 /// Counts over the lists that a shadow test can read (shaded faces and shadow-casting lights).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -103,7 +122,7 @@ const CONTAIN_SLACK: f64 = 1e-12;
 const WIDEN: f64 = 4.0;
 
 /// A half-space bound of the shadow beam: `normal · x - offset > margin` is outside.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Bound {
     normal: DVec3,
     offset: f64,
@@ -116,6 +135,7 @@ impl Bound {
 }
 
 /// The pyramid from a light through a convex polygon, grown by a margin.
+#[derive(Clone, Debug, PartialEq)]
 struct ShadowPyramid {
     light: DVec3,
     base: Vec<DVec3>,
@@ -163,30 +183,29 @@ impl ShadowPyramid {
         Some(ShadowPyramid { light, base, bounds, lo: lo - m, hi: hi + m, margin })
     }
 
-    /// The same pyramid with `factor` times the margin.
-    fn widened(&self, factor: f64) -> ShadowPyramid {
-        let grow = DVec3::splat((factor - 1.0) * self.margin);
-        ShadowPyramid {
-            light: self.light,
-            base: self.base.clone(),
-            bounds: self.bounds.clone(),
-            lo: self.lo - grow,
-            hi: self.hi + grow,
-            margin: factor * self.margin,
-        }
+    /// False only when a plane separates the box from the grown beam.
+    fn meets_box(&self, lo: DVec3, hi: DVec3) -> bool {
+        self.meets_box_within(lo, hi, 1.0)
     }
 
-    fn meets_box(&self, lo: DVec3, hi: DVec3) -> bool {
-        if lo.cmpgt(self.hi).any() || hi.cmplt(self.lo).any() {
+    /// [`Self::meets_box`] for the beam grown by `factor` times its margin.
+    fn meets_box_within(&self, lo: DVec3, hi: DVec3, factor: f64) -> bool {
+        let (m, grow) = (factor * self.margin, DVec3::splat((factor - 1.0) * self.margin));
+        if lo.cmpgt(self.hi + grow).any() || hi.cmplt(self.lo - grow).any() {
             return false;
         }
         let (c, e) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
-        self.bounds.iter().all(|b| b.normal.dot(c) - b.offset - e.dot(b.normal.abs()) <= self.margin)
+        self.bounds.iter().all(|b| b.normal.dot(c) - b.offset - e.dot(b.normal.abs()) <= m)
     }
 
     /// False only when a plane separates `face` from the grown beam.
     fn may_meet(&self, face: &Face) -> bool {
-        let m = self.margin;
+        self.may_meet_within(face, 1.0)
+    }
+
+    /// [`Self::may_meet`] for the beam grown by `factor` times its margin.
+    fn may_meet_within(&self, face: &Face, factor: f64) -> bool {
+        let m = factor * self.margin;
         let beam_points = || std::iter::once(self.light).chain(self.base.iter().copied());
         if beam_points().all(|x| face.plane.distance(x) > m)
             || beam_points().all(|x| face.plane.distance(x) < -m)
@@ -502,15 +521,30 @@ impl<'a> Reuse<'a> {
         path.iter().any(|&f| f != BACKGROUND && f != crate::path::TRACED && self.moved[f as usize])
     }
 
-    /// Whether no moved face, then or now, may meet `beam`.
-    fn clear(&self, beam: &ShadowPyramid) -> bool {
-        self.movers
-            .iter()
-            .all(|((lo, hi), faces)| !beam.meets_box(*lo, *hi) || faces.iter().all(|f| !beam.may_meet(f)))
+    /// Whether no moved face, then or now, may meet `beam` grown by `factor` times its margin.
+    fn clear(&self, beam: &ShadowPyramid, factor: f64) -> bool {
+        self.movers.iter().all(|((lo, hi), faces)| {
+            !beam.meets_box_within(*lo, *hi, factor) || faces.iter().all(|f| !beam.may_meet_within(f, factor))
+        })
     }
 
-    /// Appends piece `q`'s lists of the previous frame to `out`, as piece `pi`'s (its row in
-    /// `out.pieces` is there already), with the shadow tests of this frame's faces.
+    /// Whether every beam of a whole piece has a margin and, `WIDEN` times as wide, meets no
+    /// moved face: then neither does any beam of its cells.
+    fn all_clear(&self, beams: &[Slot]) -> bool {
+        beams.iter().all(|(_, _, b)| b.as_ref().is_some_and(|b| self.clear(b, WIDEN)))
+    }
+
+    /// The whole beams of the previous frame's piece `q`, if that frame kept them.
+    fn beams_of(&self, q: usize) -> Option<&PieceBeams> {
+        self.prev
+            .lists
+            .piece_beams
+            .get(q)
+            .filter(|_| self.prev.lists.piece_beams.len() == self.prev.tree.pieces.len())
+    }
+
+    /// Appends piece `q`'s lists of the previous frame to `out`, as piece `pi`'s (the same piece:
+    /// the same cells), with the shadow tests of this frame's faces.
     fn copy_piece(
         &self,
         q: usize,
@@ -520,7 +554,8 @@ impl<'a> Reuse<'a> {
     ) {
         let (lists, scene) = (self.prev.lists, self.prev.scene);
         let light_count = scene.lights.len();
-        let [first, _, size, stride] = lists.pieces[q];
+        let [first, cells, size, stride] = lists.pieces[q];
+        out.pieces.push([out.pairs.len() as u32, cells, size, stride]);
         let n = ((size & 0xffff) * (size >> 16) * stride) as usize;
         for (i, &[f, c]) in lists.pairs[first as usize..first as usize + n].iter().enumerate() {
             if c == 0 || c >= SHADOWED {
@@ -606,7 +641,8 @@ pub fn build_reusing(
     }
     let scale = scale_of(scene, origin);
     let exits = exit_faces_suffice(scene, scale);
-    let mut ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits, reuse: None };
+    let keep = tree.pieces.len() <= KEEP_BEAMS;
+    let mut ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits, keep, reuse: None };
     ctx.reuse = previous.and_then(|p| Reuse::new(p, &ctx));
     // The pieces are independent: the pool's cores take chunks of 32 (their costs vary a lot),
     // then the tables are joined in piece order.
@@ -630,6 +666,7 @@ pub fn build_reusing(
         out.tests.extend_from_slice(&part.tests);
         out.walk_pieces.extend_from_slice(&part.walk_pieces);
         out.piece_stats.extend_from_slice(&part.piece_stats);
+        out.piece_beams.extend(part.piece_beams);
         let (a, b) = (&mut out.stats, part.stats);
         a.lists += b.lists;
         a.empty += b.empty;
@@ -651,6 +688,8 @@ struct ListInputs<'a> {
     effects: &'a Effects,
     scale: f64,
     exits: Vec<Vec<bool>>,
+    /// Whether to keep each piece's beams for the next frame (see [`KEEP_BEAMS`]).
+    keep: bool,
     reuse: Option<Reuse<'a>>,
 }
 
@@ -689,10 +728,24 @@ fn piece_lists(
     if tree.regions[piece.region].is_traced() {
         // Traced per pixel (render::walk): no cell, so every shadow ray of it walks the BVH.
         out.pieces.push([out.pairs.len() as u32, 0, 0, 0]);
+        keep_beams(ctx, out, PieceBeams::default());
+        return;
+    }
+    let path = &tree.regions[piece.region].path;
+    // The previous frame's twin of this piece, its whole beams (the same: so are their inputs),
+    // and whether no mover reaches any of them (then every list is copied without looking at
+    // its cells' beams).
+    let before = reuse.as_ref().and_then(|r| Some((r, r.piece(tree, pi)?)));
+    let whole_beams = match before.and_then(|(r, q)| r.beams_of(q)) {
+        Some(kept) => kept.clone(),
+        None => PieceBeams(beams(ctx, path, &grow(&piece.polygon, PIECE_SLACK)).into()),
+    };
+    if let Some((r, q)) = before.filter(|(r, _)| r.all_clear(&whole_beams.0)) {
+        r.copy_piece(q, out, test_of, pi);
+        keep_beams(ctx, out, whole_beams);
         return;
     }
     let mut walks = false;
-    let path = &tree.regions[piece.region].path;
     let grown = grow(&piece.polygon, PIECE_SLACK);
     let (lo, hi) = bbox(&grown);
     let (x0, x1) = (cell_of(lo.x - CELL_SLACK), cell_of(hi.x + CELL_SLACK));
@@ -701,9 +754,9 @@ fn piece_lists(
     out.pieces.push([out.pairs.len() as u32, x0 | (y0 << 16), (x1 - x0 + 1) | ((y1 - y0 + 1) << 16), stride]);
     // The whole piece's beams, walked through the BVH once (on first need): each cell then
     // only filters these candidates (where the piece's margin covers the cell's).
-    let whole_beams = beams(ctx, path, &grown);
     let whole_of = || -> Vec<Option<(f64, Vec<u32>)>> {
         whole_beams
+            .0
             .iter()
             .map(|(slot, f, beam)| {
                 let beam = beam.as_ref()?;
@@ -714,25 +767,17 @@ fn piece_lists(
             .collect()
     };
     let mut whole = None;
-    // The previous frame's twin of this piece, and whether no mover reaches any of its
-    // beams (then every list is copied without looking at its cell's beam).
-    let before = reuse.as_ref().and_then(|r| Some((r, r.piece(tree, pi)?)));
-    let all_clear = before.is_some_and(|(r, _)| {
-        whole_beams.iter().all(|(_, _, b)| b.as_ref().is_some_and(|b| r.clear(&b.widened(WIDEN))))
-    });
-    if let Some((r, q)) = before.filter(|_| all_clear) {
-        r.copy_piece(q, out, test_of, pi);
-        return;
-    }
     // Else a previous piece of the same path that holds this one: its lists hold every face that
     // can block a beam of this piece, since each of its beams holds this piece's.
     let within = match before {
         Some(_) => None,
         None => reuse.as_ref().and_then(|r| {
             let (q, old) = r.container(tree, pi, &grown)?;
-            let old_beams = beams(ctx, path, &old);
-            let clear =
-                old_beams.iter().all(|(_, _, b)| b.as_ref().is_some_and(|b| r.clear(&b.widened(WIDEN))));
+            // The old piece's whole beams: kept, or traced again from its grown polygon.
+            let clear = match r.beams_of(q) {
+                Some(kept) => r.all_clear(&kept.0),
+                None => r.all_clear(&beams(ctx, path, &old)),
+            };
             Some((r, q, old, clear))
         }),
     };
@@ -758,8 +803,8 @@ fn piece_lists(
             };
             let found: Vec<(usize, Option<Blockers>)> = match (before, &within) {
                 (_, Some((r, q, _, true))) => {
-                    out.stats.reused += whole_beams.len();
-                    whole_beams.iter().map(|&(slot, _, _)| (slot, old_pair(r, *q, slot))).collect()
+                    out.stats.reused += whole_beams.0.len();
+                    whole_beams.0.iter().map(|&(slot, _, _)| (slot, old_pair(r, *q, slot))).collect()
                 }
                 _ => {
                     // The beams the previous piece's lists were found for, where it holds this one.
@@ -772,9 +817,9 @@ fn piece_lists(
                         .map(|(i, (slot, f, beam))| {
                             let list = beam.and_then(|beam| {
                                 let copied = match (before, &old_part) {
-                                    (Some((r, q)), _) if r.clear(&beam) => Some((r, q)),
+                                    (Some((r, q)), _) if r.clear(&beam, 1.0) => Some((r, q)),
                                     (_, Some((r, q, old)))
-                                        if old[i].2.as_ref().is_some_and(|b| r.clear(b)) =>
+                                        if old[i].2.as_ref().is_some_and(|b| r.clear(b, 1.0)) =>
                                     {
                                         Some((*r, *q))
                                     }
@@ -831,6 +876,14 @@ fn piece_lists(
     }
     if walks {
         out.walk_pieces.push(pi as u32);
+    }
+    keep_beams(ctx, out, whole_beams);
+}
+
+/// Keeps a piece's whole beams in `out` for the next frame, if `ctx` says so.
+fn keep_beams(ctx: &ListInputs<'_>, out: &mut OccluderLists, beams: PieceBeams) {
+    if ctx.keep {
+        out.piece_beams.push(beams);
     }
 }
 

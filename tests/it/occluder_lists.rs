@@ -284,6 +284,22 @@ fn lists_copied_into_a_changed_segmentation_answer_as_the_whole_scene() {
     assert!(st.reused > st.lists / 2 && st.reused < st.lists, "{} of {} lists copied", st.reused, st.lists);
     let t = check_lists("boxes-40, box-02 moved", &second, &tree1, &lists1, 24);
     assert!(t.queries > 500, "only {} shadow queries were compared", t.queries);
+
+    // The first frame kept each piece's beams, which the second checked the movers against; a
+    // first frame without them (as a segmentation over `KEEP_BEAMS` pieces keeps) has them
+    // traced again, to the same lists.
+    let effects = Effects::all(3);
+    let (origin, view) = (first.camera.eye, first.camera.view(1.0));
+    let (bvh0, bvh1) = (Bvh::build(&first, origin), Bvh::build(&second, origin));
+    let mut lists0 = occluders::build(&first, &tree0, &view, &bvh0, origin, &effects);
+    assert_eq!(lists0.piece_beams.len(), tree0.pieces.len(), "every piece's beams are kept");
+    lists0.piece_beams.clear();
+    let prev = Previous { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
+    let traced = occluders::build_reusing(&second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
+    assert!(
+        traced == lists1,
+        "lists copied with beams traced again differ from those copied with kept beams"
+    );
 }
 
 /// Seeded random scenes (boxes, mirrors, a floor; the builders' faces are not marked as convex
