@@ -85,34 +85,127 @@ pub const REL_TOL_3D: f64 = 1e-8;
 impl WorldBsp {
     /// Builds the tree of all faces of `scene`.
     pub fn build(scene: &Scene) -> WorldBsp {
+        Self::build_of(scene, 0..scene.faces.len() as FaceId)
+    }
+
+    /// Builds the tree of the faces `faces` of `scene` (in increasing order).
+    pub fn build_of(scene: &Scene, faces: impl ExactSizeIterator<Item = FaceId>) -> WorldBsp {
         let tol = REL_TOL_3D * scene.extent();
-        let mut items: Vec<Item> = Vec::with_capacity(Arena::capacity(scene.faces.len()));
-        items.extend(
-            scene
-                .faces
-                .iter()
-                .enumerate()
-                .map(|(i, f)| Item::new(i as FaceId, f.plane, Poly3::new(f.vertices.clone()))),
-        );
+        let mut items: Vec<Item> = Vec::with_capacity(Arena::capacity(faces.len()));
+        items.extend(faces.map(|i| item_of(scene, i)));
         let mut bsp = WorldBsp { nodes: Vec::new(), fragments: Vec::new(), tol };
         if items.is_empty() {
             return bsp;
         }
         let max_depth = kd_depth_limit(items.len());
         (bsp.nodes, bsp.fragments) = build_tree(items, tol, max_depth);
-        // Children always come after their parent: accumulate bounds bottom-up.
-        for i in (0..bsp.nodes.len()).rev() {
-            let n = &bsp.nodes[i];
-            let mut b = n.bounds;
-            for f in &bsp.fragments[n.frags.0 as usize..n.frags.1 as usize] {
+        bsp.bound();
+        bsp
+    }
+
+    /// This tree (of some of `scene`'s faces) with the faces `faces` (in increasing order) put
+    /// in: each is pushed down from the root, split by the planes it spans, stored at a node
+    /// whose plane it lies in, and where it reaches an empty subtree the faces that arrive there
+    /// get a tree of their own. The fragments already in the tree stay as they are, so a
+    /// static scene's tree serves every frame of its moving objects; the order is exact from
+    /// any eye as in a built tree (a node's plane still separates its subtrees), and the
+    /// fragments of a node stay in face order (coplanar ties go to the lowest face id).
+    pub fn with_faces(&self, scene: &Scene, faces: impl IntoIterator<Item = FaceId>) -> WorldBsp {
+        let tol = REL_TOL_3D * scene.extent();
+        // Per node, the new fragments in its plane; per empty subtree (parent, front side),
+        // the items that reach it.
+        let mut at_node: Vec<Vec<Fragment>> = vec![Vec::new(); self.nodes.len()];
+        let mut at_leaf: std::collections::BTreeMap<(Option<u32>, bool), Vec<Item>> = Default::default();
+        let mut work = Vec::new();
+        for f in faces {
+            let item = item_of(scene, f);
+            if self.nodes.is_empty() {
+                at_leaf.entry((None, true)).or_default().push(item);
+                continue;
+            }
+            work.push((0u32, item));
+            while let Some((n, item)) = work.pop() {
+                let node = &self.nodes[n as usize];
+                let mut down = |front: bool, item: Item, work: &mut Vec<(u32, Item)>| match if front {
+                    node.front
+                } else {
+                    node.back
+                } {
+                    Some(c) => work.push((c, item)),
+                    None => at_leaf.entry((Some(n), front)).or_default().push(item),
+                };
+                match clip3d::plane_side(&item.poly.verts, &node.plane, tol) {
+                    PlaneSide::Coplanar => {
+                        at_node[n as usize].push(Fragment { face: item.face, poly: item.poly })
+                    }
+                    PlaneSide::Front => down(true, item, &mut work),
+                    PlaneSide::Back => down(false, item, &mut work),
+                    PlaneSide::Spanning => {
+                        let (front, back) = clip3d::split(&item.poly, &node.plane, tol);
+                        // The back part is pushed first so that the front part is placed first:
+                        // either order gives a valid tree, this one a fixed one.
+                        if let Some(poly) = back {
+                            down(false, Item::new(item.face, item.plane, poly), &mut work);
+                        }
+                        if let Some(poly) = front {
+                            down(true, Item::new(item.face, item.plane, poly), &mut work);
+                        }
+                    }
+                }
+            }
+        }
+        let mut nodes = self.nodes.clone();
+        let mut fragments =
+            Vec::with_capacity(self.fragments.len() + at_node.iter().map(Vec::len).sum::<usize>());
+        for (node, extra) in nodes.iter_mut().zip(at_node) {
+            let first = fragments.len();
+            fragments.extend_from_slice(self.node_fragments(node));
+            if !extra.is_empty() {
+                fragments.extend(extra);
+                // Stable: parts of one face keep their order.
+                fragments[first..].sort_by_key(|f| f.face);
+            }
+            node.frags = (first as u32, fragments.len() as u32);
+        }
+        for ((parent, front), mut items) in at_leaf {
+            // Items arrive in face order per face, but parts of a spanning face may arrive
+            // after later faces' parts: sorted (stably) so that the subtree is built in face order.
+            items.sort_by_key(|it| it.face);
+            let all = (0..items.len() as u32).collect();
+            let max_depth = kd_depth_limit(items.len());
+            let (sub, sub_frags) = build_sequential(Arena { items }, all, tol, max_depth, 0, false);
+            let (at, f0) = (nodes.len() as u32, fragments.len() as u32);
+            nodes.extend(sub.into_iter().map(|mut n| {
+                n.frags = (n.frags.0 + f0, n.frags.1 + f0);
+                n.front = n.front.map(|c| c + at);
+                n.back = n.back.map(|c| c + at);
+                n
+            }));
+            fragments.extend(sub_frags);
+            match (parent, front) {
+                (None, _) => {}
+                (Some(p), true) => nodes[p as usize].front = Some(at),
+                (Some(p), false) => nodes[p as usize].back = Some(at),
+            }
+        }
+        let mut bsp = WorldBsp { nodes, fragments, tol };
+        bsp.bound();
+        bsp
+    }
+
+    /// Sets every node's bounds to its subtree's (children always come after their parent).
+    fn bound(&mut self) {
+        for i in (0..self.nodes.len()).rev() {
+            let n = &self.nodes[i];
+            let mut b = Aabb::EMPTY;
+            for f in &self.fragments[n.frags.0 as usize..n.frags.1 as usize] {
                 b = b.union(f.poly.bounds());
             }
             for c in [n.front, n.back].into_iter().flatten() {
-                b = b.union(bsp.nodes[c as usize].bounds);
+                b = b.union(self.nodes[c as usize].bounds);
             }
-            bsp.nodes[i].bounds = b;
+            self.nodes[i].bounds = b;
         }
-        bsp
     }
 
     /// Fragments stored at node `n`.
@@ -320,6 +413,12 @@ struct Item {
     poly: Poly3,
     /// Bounding box of `poly`.
     bounds: Aabb,
+}
+
+/// Face `i` of `scene` as a whole item.
+fn item_of(scene: &Scene, i: FaceId) -> Item {
+    let f = &scene.faces[i as usize];
+    Item::new(i, f.plane, Poly3::new(f.vertices.clone()))
 }
 
 impl Item {

@@ -62,6 +62,44 @@ fn mesh_order_is_exact_across_axis_splits_from_any_eye() {
     }
 }
 
+/// A tree of some faces with the others put in (every third face, all of them, or none), for
+/// box scenes seen from their eyes. Claim: every face is in it with its whole area, the order is
+/// exact, and putting in nothing gives the tree itself.
+#[test]
+fn faces_put_into_a_built_tree_keep_it_exact() {
+    let mut checked = 0;
+    for seed in [3, 7, 11] {
+        let scene = testing::boxes_scene(seed, 8, 2);
+        let n = scene.faces.len() as FaceId;
+        for every in [3, 1] {
+            let (kept, moved): (Vec<FaceId>, Vec<FaceId>) = (0..n).partition(|f| f % every != 0);
+            let bsp = WorldBsp::build_of(&scene, kept.into_iter()).with_faces(&scene, moved);
+            let mut area = vec![0.0; scene.faces.len()];
+            for fr in &bsp.fragments {
+                let f = crate::scene::Face {
+                    vertices: fr.poly.verts.clone(),
+                    plane: scene.faces[fr.face as usize].plane,
+                    material: 0,
+                    object: 0,
+                };
+                area[fr.face as usize] += f.area();
+            }
+            for (i, f) in scene.faces.iter().enumerate() {
+                let want = f.area();
+                assert!(
+                    (area[i] - want).abs() <= 1e-9 * want,
+                    "seed {seed}, every {every}: face {i}: fragments {} vs face {want}",
+                    area[i]
+                );
+            }
+            checked += check_order(&scene, &bsp);
+        }
+        let whole = WorldBsp::build(&scene);
+        assert!(whole.with_faces(&scene, []) == whole, "seed {seed}: putting in no face changed the tree");
+    }
+    assert!(checked > 300, "only {checked} overlapping pairs checked");
+}
+
 /// The two-thread build gives exactly the tree of the one-thread build (a 10k-triangle torus).
 #[test]
 fn the_parallel_build_equals_the_sequential_one() {
