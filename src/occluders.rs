@@ -544,15 +544,23 @@ impl<'a> Reuse<'a> {
     }
 
     /// Appends piece `q`'s lists of the previous frame to `out`, as piece `pi`'s (the same piece:
-    /// the same cells), with the shadow tests of this frame's faces.
+    /// the same cells), with the shadow tests of this frame's faces (of `scene`, relative to
+    /// `origin`).
+    ///
+    /// A list may hold a face that moved: one that its beam's test admitted but that cannot meet
+    /// it, then or now (else the piece would not be copied). It stays in the list, harmless, but
+    /// with its test of now: `test_of` is shared with the lists found afresh, where the same face
+    /// may block.
     fn copy_piece(
         &self,
+        scene: &Scene,
+        origin: DVec3,
         q: usize,
         out: &mut OccluderLists,
         test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
         pi: usize,
     ) {
-        let (lists, scene) = (self.prev.lists, self.prev.scene);
+        let lists = self.prev.lists;
         let light_count = scene.lights.len();
         let [first, cells, size, stride] = lists.pieces[q];
         out.pieces.push([out.pairs.len() as u32, cells, size, stride]);
@@ -568,11 +576,15 @@ impl<'a> Reuse<'a> {
                 let g = lists.faces[k];
                 let at = *test_of.entry((g, light)).or_insert_with(|| {
                     let at = out.tests.len() as u32;
-                    // The face did not move and the light and origin are the same: its test is the
-                    // previous frame's, rows `[n, w]`, `[d, count]` and one per edge.
-                    let rows = lists.test_at[k] as usize
-                        ..lists.test_at[k] as usize + 2 + scene.faces[g as usize].vertices.len();
-                    out.tests.extend_from_slice(&lists.tests[rows]);
+                    if self.moved[g as usize] {
+                        out.tests.extend(shadow_test(scene, g, scene.lights[light].position, origin));
+                    } else {
+                        // The face, the light and the origin are the same: its test is the
+                        // previous frame's, rows `[n, w]`, `[d, count]` and one per edge.
+                        let rows = lists.test_at[k] as usize
+                            ..lists.test_at[k] as usize + 2 + scene.faces[g as usize].vertices.len();
+                        out.tests.extend_from_slice(&lists.tests[rows]);
+                    }
                     at
                 });
                 out.faces.push(g);
@@ -741,7 +753,7 @@ fn piece_lists(
         None => PieceBeams(beams(ctx, path, &grow(&piece.polygon, PIECE_SLACK)).into()),
     };
     if let Some((r, q)) = before.filter(|(r, _)| r.all_clear(&whole_beams.0)) {
-        r.copy_piece(q, out, test_of, pi);
+        r.copy_piece(scene, origin, q, out, test_of, pi);
         keep_beams(ctx, out, whole_beams);
         return;
     }

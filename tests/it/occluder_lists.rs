@@ -11,7 +11,8 @@ use beamseg::cpu::trace_reference::occluded;
 use beamseg::occluders::{self, OccluderLists, Previous, GRID, SHADOWED, WALK_BVH};
 use beamseg::path::BACKGROUND;
 use beamseg::scene::{load_scene, Effects, Light, Scene};
-use beamseg::segment::{segment, testing, RegionTree, SegmentParams};
+use beamseg::segment::bsp::WorldBsp;
+use beamseg::segment::{segment, segment_with_bsp, testing, RegionTree, SegmentParams};
 use beamseg::trace::SHADOW_EPS;
 use beamseg::trace::{intersect_face, Ray};
 use glam::{DVec2, DVec3};
@@ -80,6 +81,7 @@ fn check_lists(
     lists: &OccluderLists,
     per_piece: usize,
 ) -> Tally {
+    check_tests(name, scene, lists);
     let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
     let mut tally = Tally::default();
     for (pi, piece) in tree.pieces.iter().enumerate() {
@@ -92,6 +94,32 @@ fn check_lists(
         }
     }
     tally
+}
+
+/// Checks that every face of every list has the shadow test that the GPU must run for it: that
+/// of the face where it is now, for the pair's light, relative to the GPU origin (the eye).
+fn check_tests(name: &str, scene: &Scene, lists: &OccluderLists) {
+    let origin = scene.camera.eye;
+    for (pi, &[first, _, size, stride]) in lists.pieces.iter().enumerate() {
+        let n = ((size & 0xffff) * (size >> 16) * stride) as usize;
+        for (i, &[at, count]) in lists.pairs[first as usize..first as usize + n].iter().enumerate() {
+            if count == 0 || count >= SHADOWED {
+                continue;
+            }
+            let light = i % stride as usize % scene.lights.len();
+            for k in at as usize..(at + count) as usize {
+                let face = lists.faces[k];
+                let want = occluders::shadow_test(scene, face, scene.lights[light].position, origin);
+                let from = lists.test_at[k] as usize;
+                assert!(
+                    lists.tests.get(from..from + want.len()) == Some(&want[..]),
+                    "{name}: piece {pi}, pair {i}: face {face}'s shadow test for light {light} is not its \
+                     test now: {:?} instead of {want:?}",
+                    lists.tests.get(from..from + want.len())
+                );
+            }
+        }
+    }
 }
 
 /// Compares the lists of piece `pi` at NDC point `q` with the whole scene, adding to `tally`;
@@ -209,13 +237,21 @@ fn off_screen_caster(dz: f64, dx: f64) -> Scene {
 }
 
 /// The trees of two frames of one camera at `level`, the lists of the first, and those of the
-/// second copied from the first's where they may be.
+/// second copied from the first's where they may be. Both are segmented as an animation's
+/// frames are: with the world BSP of the objects that do not move, their faces put in.
 fn two_frames(first: &Scene, second: &Scene, level: u32) -> [(RegionTree, OccluderLists); 2] {
     let effects = Effects::all(level);
     let params = SegmentParams::new(1.0, level);
     let origin = first.camera.eye;
     let view = first.camera.view(1.0);
-    let (tree0, tree1) = (segment(first, &params), segment(second, &params));
+    let range = |o: &beamseg::scene::ObjectInfo| o.first_face as u32..(o.first_face + o.face_count) as u32;
+    let stays = |o: &beamseg::scene::ObjectInfo| {
+        range(o).all(|f| first.faces[f as usize] == second.faces[f as usize])
+    };
+    let faces = |still: bool| first.objects.iter().filter(move |o| stays(o) == still).flat_map(range);
+    let still = WorldBsp::build_of(first, faces(true).collect::<Vec<_>>().into_iter());
+    let tree0 = segment_with_bsp(first, &still.with_faces(first, faces(false)), &params);
+    let tree1 = segment_with_bsp(second, &still.with_faces(second, faces(false)), &params);
     let (bvh0, bvh1) = (Bvh::build(first, origin), Bvh::build(second, origin));
     let lists0 = occluders::build(first, &tree0, &view, &bvh0, origin, &effects);
     let prev = Previous { scene: first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
@@ -396,4 +432,51 @@ fn shadow_tests_match_the_intersection_and_are_watertight() {
         }
     }
     assert!(shared > 100, "only {shared} shared edges checked");
+}
+
+/// boxes-40 with its mirror box `box-02` keyed to slide 1.5 along z over 30 frames, frames 0 to
+/// 3 segmented as `animate` segments them (the world BSP of the other objects, built at frame 1,
+/// with the box's faces put in) and each frame's lists copied from the frame before. Claim: every
+/// list's faces carry their shadow test of now, also a moved face that a copied list keeps (one
+/// that its old beam's test admitted though it cannot meet the beam), and the lists answer as
+/// the whole scene does.
+#[test]
+fn lists_copied_along_an_animation_test_each_face_where_it_is_now() {
+    let dir = tempfile::tempdir().unwrap();
+    let text =
+        std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/boxes-40.toml"))
+            .unwrap();
+    let keyed = dir.path().join("boxes-40-moving.toml");
+    let keys = "\n[[keyframe]]\nframe = 0\nobjects = { box-02 = { translate = [0.0, 0.0, 0.0] } }\n\n\
+                [[keyframe]]\nframe = 29\nobjects = { box-02 = { translate = [0.0, 0.0, 1.5] } }\n";
+    std::fs::write(&keyed, text + keys).unwrap();
+    let anim = beamseg::scene::Animation::load(&keyed).unwrap_or_else(|e| panic!("{e}"));
+    let frames: Vec<Scene> = (0..4).map(|f| anim.scene_at(f).unwrap()).collect();
+    let effects = Effects::of(&frames[0], 3);
+    let params = SegmentParams::new(1.0, 3).with_floor(1.0, 512, 512);
+    let (origin, view) = (frames[0].camera.eye, frames[0].camera.view(1.0));
+    let o = frames[0].objects.iter().find(|o| o.name == "box-02").unwrap();
+    let mover = o.first_face as u32..(o.first_face + o.face_count) as u32;
+    let others: Vec<u32> = (0..frames[0].faces.len() as u32).filter(|f| !mover.contains(f)).collect();
+    let still = WorldBsp::build_of(&frames[1], others.into_iter());
+    let mut prev: Option<(RegionTree, OccluderLists)> = None;
+    for (k, s) in frames.iter().enumerate() {
+        let tree = segment_with_bsp(s, &still.with_faces(s, mover.clone()), &params);
+        let bvh = Bvh::build(s, origin);
+        let lists = match &prev {
+            None => occluders::build(s, &tree, &view, &bvh, origin, &effects),
+            Some((pt, pl)) => {
+                let p =
+                    Previous { scene: &frames[k - 1], tree: pt, view, origin, effects: &effects, lists: pl };
+                occluders::build_reusing(s, &tree, &view, &bvh, origin, &effects, Some(&p))
+            }
+        };
+        let t = check_lists(&format!("boxes-40 moving, frame {k}"), s, &tree, &lists, 8);
+        assert!(t.queries > 500, "frame {k}: only {} shadow queries were compared", t.queries);
+        if k > 0 {
+            let st = lists.stats;
+            assert!(st.reused > st.lists / 2, "frame {k}: {} of {} lists copied", st.reused, st.lists);
+        }
+        prev = Some((tree, lists));
+    }
 }
