@@ -5,7 +5,7 @@ use crate::{level_of, open_gpu, parse_size};
 use anyhow::{bail, Context, Result};
 use beamseg::output::Outputs;
 use beamseg::render::image::to_srgb8;
-use beamseg::render::renderer::{Carry, Mode, RenderOptions, RenderStats, Renderer};
+use beamseg::render::renderer::{BspSource, Carry, Mode, RenderOptions, RenderStats, Renderer};
 use beamseg::render::stream::ImageStream;
 use beamseg::scene::{Animation, Camera, Effects, Scene};
 use serde::Serialize;
@@ -96,6 +96,10 @@ struct FrameStats {
     lists_reused: usize,
     /// Whether the BVH was refitted from the previous frame's instead of built.
     bvh_refitted: bool,
+    /// Where the world BSP came from: "built" whole, or the tree of the objects that did not
+    /// move, "static_built" for this frame or "static_kept" from the previous one, with the
+    /// moving objects' faces put in.
+    bsp: BspSource,
 }
 
 /// The camera turned by `degrees` about its look-at point, around its up axis.
@@ -183,6 +187,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
                 lists,
                 lists_reused,
                 bvh_refitted,
+                bsp: r.bsp_source(),
             });
             bar.inc(1);
             f += 1;

@@ -16,7 +16,8 @@ use super::{FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::gpu::{Gpu, PassTiming};
 use crate::occluders::{OccluderLists, OccluderStats, Previous};
 use crate::scene::{Effects, Scene};
-use crate::segment::{segment, RegionTree, SegmentParams};
+use crate::segment::bsp::WorldBsp;
+use crate::segment::{segment, segment_with_bsp, RegionTree, SegmentParams};
 use serde::Serialize;
 use std::collections::HashMap;
 use std::time::Instant;
@@ -242,6 +243,37 @@ pub struct Renderer<'a> {
     largest: Option<(u32, u32)>,
     /// The previous frame's, when this renderer makes the next frame of an animation.
     carry: Option<Carry>,
+    /// The world BSP of the objects that did not move (with a previous frame only).
+    static_bsp: Option<StaticBsp>,
+    /// Where the world BSP of its segmentations came from.
+    bsp_source: BspSource,
+}
+
+/// Most moving faces put into a kept static world BSP (see [`StaticBsp`]): more are placed by
+/// one thread in a tree of their own, where a whole build would use every core.
+const MAX_PUT_IN: usize = 4096;
+
+/// Where a renderer's world BSP came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BspSource {
+    /// Built from every face (a still, or the first frame).
+    Built,
+    /// The tree of the objects that did not move since the previous frame was built, and the
+    /// faces of the others were put in (`WorldBsp::with_faces`).
+    StaticBuilt,
+    /// The tree of the objects that did not move was the previous frame's, and the faces of
+    /// the others were put in.
+    StaticKept,
+}
+
+/// The world BSP of the objects of an animation that have not moved since it was built, kept
+/// from frame to frame: a frame's tree is it with the other objects' faces put in, so that a
+/// static scene's tree is built once and only the moving objects' faces are placed per frame.
+struct StaticBsp {
+    /// Per object, whether it is in the tree.
+    still: Vec<bool>,
+    bsp: WorldBsp,
 }
 
 /// What a renderer leaves for the next frame's ([`Renderer::keep`]): per aspect, its
@@ -250,6 +282,7 @@ pub struct Kept {
     effects: Effects,
     segmentations: Vec<(u64, RegionTree, Option<OccluderLists>)>,
     gscene: GpuScene,
+    static_bsp: Option<StaticBsp>,
 }
 
 /// A previous frame: [`Kept`] with the scene it was rendered from. A renderer made from one
@@ -307,6 +340,8 @@ impl<'a> Renderer<'a> {
             min_piece_px: crate::segment::DEFAULT_MIN_PIECE_PX,
             largest: None,
             carry,
+            static_bsp: None,
+            bsp_source: BspSource::Built,
         }
     }
 
@@ -326,7 +361,54 @@ impl<'a> Renderer<'a> {
     pub fn keep(self) -> Kept {
         let segmentations =
             self.segmented.into_iter().map(|(k, s)| (k, s.tree, s.occluders.map(|o| o.lists))).collect();
-        Kept { effects: self.effects, segmentations, gscene: self.gscene }
+        Kept { effects: self.effects, segmentations, gscene: self.gscene, static_bsp: self.static_bsp }
+    }
+
+    /// Where the world BSP of this renderer's segmentations came from (see [`BspSource`]).
+    pub fn bsp_source(&self) -> BspSource {
+        self.bsp_source
+    }
+
+    /// The world BSP of a frame after the previous one: the tree of the objects that did not
+    /// move (the previous frame's if all of its objects stayed, else built anew from those
+    /// that did not move since that frame) with the other objects' faces put in. `None`
+    /// without a previous frame, when the objects or face counts differ, or when the moving
+    /// faces are the larger part or many (a whole build is then as cheap, and a large one runs
+    /// on all cores).
+    fn frame_bsp(&mut self) -> Option<WorldBsp> {
+        let carry = self.carry.as_mut()?;
+        let (old, new) = (&carry.scene, self.scene);
+        let same_layout = old.faces.len() == new.faces.len()
+            && old.objects.len() == new.objects.len()
+            && old
+                .objects
+                .iter()
+                .zip(&new.objects)
+                .all(|(a, b)| (a.first_face, a.face_count) == (b.first_face, b.face_count));
+        if !same_layout {
+            return None;
+        }
+        let range = |o: &crate::scene::ObjectInfo| o.first_face..o.first_face + o.face_count;
+        if self.static_bsp.is_none() {
+            let stayed: Vec<bool> =
+                new.objects.iter().map(|o| old.faces[range(o)] == new.faces[range(o)]).collect();
+            let moving: usize =
+                new.objects.iter().zip(&stayed).filter(|(_, &t)| !t).map(|(o, _)| o.face_count).sum();
+            if 2 * moving > new.faces.len() || moving >= MAX_PUT_IN {
+                return None;
+            }
+            let kept =
+                carry.kept.static_bsp.take().filter(|s| s.still.iter().zip(&stayed).all(|(&s, &t)| !s || t));
+            self.bsp_source = if kept.is_some() { BspSource::StaticKept } else { BspSource::StaticBuilt };
+            self.static_bsp = Some(kept.unwrap_or_else(|| {
+                let faces = new.objects.iter().zip(&stayed).filter(|(_, &t)| t).flat_map(|(o, _)| range(o));
+                let faces: Vec<u32> = faces.map(|f| f as u32).collect();
+                StaticBsp { bsp: WorldBsp::build_of(new, faces.into_iter()), still: stayed }
+            }));
+        }
+        let s = self.static_bsp.as_ref()?;
+        let moving = new.objects.iter().zip(&s.still).filter(|(_, &t)| !t).flat_map(|(o, _)| range(o));
+        Some(s.bsp.with_faces(new, moving.map(|f| f as u32)))
     }
 
     /// Whether this renderer's BVH was refitted from the previous frame's (see [`Renderer::after`]).
@@ -374,7 +456,16 @@ impl<'a> Renderer<'a> {
                 ..SegmentParams::new(aspect, self.effects.level)
             }
             .with_floor(self.min_piece_px, w, h);
-            let tree = segment(self.scene, &params);
+            let tree = match self.frame_bsp() {
+                Some(bsp) => {
+                    let bsp_ms = start.elapsed().as_secs_f64() * 1e3;
+                    let mut tree = segment_with_bsp(self.scene, &bsp, &params);
+                    tree.stats.bsp_ms = bsp_ms;
+                    tree.stats.total_ms += bsp_ms;
+                    tree
+                }
+                None => segment(self.scene, &params),
+            };
             let segment_ms = start.elapsed().as_secs_f64() * 1e3;
             let regions = GpuRegions::upload(self.gpu, &tree)?;
             let shading = shade_leaves(self.gpu, &self.gscene, self.scene, &regions, aspect, &self.effects)?;
