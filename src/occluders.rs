@@ -565,31 +565,10 @@ impl<'a> Reuse<'a> {
         let [first, cells, size, stride] = lists.pieces[q];
         out.pieces.push([out.pairs.len() as u32, cells, size, stride]);
         let n = ((size & 0xffff) * (size >> 16) * stride) as usize;
-        for (i, &[f, c]) in lists.pairs[first as usize..first as usize + n].iter().enumerate() {
-            if c == 0 || c >= SHADOWED {
-                out.pairs.push([f, c]);
-                continue;
-            }
-            out.pairs.push([out.faces.len() as u32, c]);
+        for i in 0..n {
             let light = i % stride as usize % light_count;
-            for k in f as usize..(f + c) as usize {
-                let g = lists.faces[k];
-                let at = *test_of.entry((g, light)).or_insert_with(|| {
-                    let at = out.tests.len() as u32;
-                    if self.moved[g as usize] {
-                        out.tests.extend(shadow_test(scene, g, scene.lights[light].position, origin));
-                    } else {
-                        // The face, the light and the origin are the same: its test is the
-                        // previous frame's, rows `[n, w]`, `[d, count]` and one per edge.
-                        let rows = lists.test_at[k] as usize
-                            ..lists.test_at[k] as usize + 2 + scene.faces[g as usize].vertices.len();
-                        out.tests.extend_from_slice(&lists.tests[rows]);
-                    }
-                    at
-                });
-                out.faces.push(g);
-                out.test_at.push(at);
-            }
+            let pair = self.copy_pair(scene, origin, first as usize + i, light, out, test_of);
+            out.pairs.push(pair);
         }
         let [l, e, w, sh, fa] = lists.piece_stats[q];
         let st = &mut out.stats;
@@ -604,6 +583,44 @@ impl<'a> Reuse<'a> {
         if w > 0 {
             out.walk_pieces.push(pi as u32);
         }
+    }
+
+    /// Copies pair `at` of the previous lists (for light `light`) into `out`: its faces, with
+    /// their shadow tests of now (see [`Reuse::copy_piece`]); returns the pair.
+    fn copy_pair(
+        &self,
+        scene: &Scene,
+        origin: DVec3,
+        at: usize,
+        light: usize,
+        out: &mut OccluderLists,
+        test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+    ) -> [u32; 2] {
+        let lists = self.prev.lists;
+        let [f, c] = lists.pairs[at];
+        if c == 0 || c >= SHADOWED {
+            return [f, c];
+        }
+        let pair = [out.faces.len() as u32, c];
+        for k in f as usize..(f + c) as usize {
+            let g = lists.faces[k];
+            let at = *test_of.entry((g, light)).or_insert_with(|| {
+                let at = out.tests.len() as u32;
+                if self.moved[g as usize] {
+                    out.tests.extend(shadow_test(scene, g, scene.lights[light].position, origin));
+                } else {
+                    // The face, the light and the origin are the same: its test is the
+                    // previous frame's, rows `[n, w]`, `[d, count]` and one per edge.
+                    let rows = lists.test_at[k] as usize
+                        ..lists.test_at[k] as usize + 2 + scene.faces[g as usize].vertices.len();
+                    out.tests.extend_from_slice(&lists.tests[rows]);
+                }
+                at
+            });
+            out.faces.push(g);
+            out.test_at.push(at);
+        }
+        pair
     }
 
     /// What pair `at` of the previous lists says.
@@ -805,53 +822,73 @@ fn piece_lists(
                 out.pairs[first..first + stride as usize].fill([0, 0]);
                 continue;
             }
-            // Pair `slot` of this cell in the previous piece `q`'s lists.
-            let old_pair = |r: &Reuse<'_>, q: usize, slot: usize| {
+            // Where pair `slot` of this cell is in the previous piece `q`'s lists.
+            let old_at = |r: &Reuse<'_>, q: usize, slot: usize| {
                 let [first, origin, size, stride] = r.prev.lists.pieces[q];
                 let (dx, dy) = (cx.checked_sub(origin & 0xffff)?, cy.checked_sub(origin >> 16)?);
                 let (across, down) = (size & 0xffff, size >> 16);
-                (dx < across && dy < down)
-                    .then(|| r.pair((first + (dy * across + dx) * stride) as usize + slot))?
+                (dx < across && dy < down).then_some((first + (dy * across + dx) * stride) as usize + slot)
             };
-            let found: Vec<(usize, Option<Blockers>)> = match (before, &within) {
-                (_, Some((r, q, _, true))) => {
-                    out.stats.reused += whole_beams.0.len();
-                    whole_beams.0.iter().map(|&(slot, _, _)| (slot, old_pair(r, *q, slot))).collect()
+            let old_pair = |r: &Reuse<'_>, q: usize, slot: usize| r.pair(old_at(r, q, slot)?);
+            if let Some((r, q, _, true)) = &within {
+                // Every beam of the previous piece that holds this one is clear: each pair of
+                // this cell is the previous piece's of the same cell (outside its cells: walk).
+                for &(slot, _, _) in whole_beams.0.iter() {
+                    let st = &mut out.stats;
+                    (st.lists, st.reused) = (st.lists + 1, st.reused + 1);
+                    let Some(at) = old_at(r, *q, slot) else {
+                        st.walk_bvh += 1;
+                        walks = true;
+                        continue;
+                    };
+                    let pair = r.copy_pair(scene, origin, at, slot % light_count, out, test_of);
+                    let st = &mut out.stats;
+                    match pair[1] {
+                        WALK_BVH => {
+                            st.walk_bvh += 1;
+                            walks = true;
+                        }
+                        SHADOWED => st.shadowed += 1,
+                        0 => st.empty += 1,
+                        n => st.faces += n as usize,
+                    }
+                    out.pairs[first + slot] = pair;
                 }
-                _ => {
-                    // The beams the previous piece's lists were found for, where it holds this one.
-                    let old_part = within.as_ref().map(|(r, q, old, _)| {
-                        (*r, *q, beams(ctx, path, &clip_rect(old, DVec2::new(ax, ay), DVec2::new(bx, by))))
-                    });
-                    beams(ctx, path, &part)
-                        .into_iter()
-                        .enumerate()
-                        .map(|(i, (slot, f, beam))| {
-                            let list = beam.and_then(|beam| {
-                                let copied = match (before, &old_part) {
-                                    (Some((r, q)), _) if r.clear(&beam, 1.0) => Some((r, q)),
-                                    (_, Some((r, q, old)))
-                                        if old[i].2.as_ref().is_some_and(|b| r.clear(b, 1.0)) =>
-                                    {
-                                        Some((*r, *q))
-                                    }
-                                    _ => None,
-                                };
-                                match copied {
-                                    Some((r, q)) => {
-                                        out.stats.reused += 1;
-                                        old_pair(r, q, slot)
-                                    }
-                                    None => {
-                                        let whole = whole.get_or_insert_with(whole_of);
-                                        cell_blockers(ctx, &beam, f, slot % light_count, &whole[i])
-                                    }
+                continue;
+            }
+            let found: Vec<(usize, Option<Blockers>)> = {
+                // The beams the previous piece's lists were found for, where it holds this one.
+                let old_part = within.as_ref().map(|(r, q, old, _)| {
+                    (*r, *q, beams(ctx, path, &clip_rect(old, DVec2::new(ax, ay), DVec2::new(bx, by))))
+                });
+                beams(ctx, path, &part)
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, (slot, f, beam))| {
+                        let list = beam.and_then(|beam| {
+                            let copied = match (before, &old_part) {
+                                (Some((r, q)), _) if r.clear(&beam, 1.0) => Some((r, q)),
+                                (_, Some((r, q, old)))
+                                    if old[i].2.as_ref().is_some_and(|b| r.clear(b, 1.0)) =>
+                                {
+                                    Some((*r, *q))
                                 }
-                            });
-                            (slot, list)
-                        })
-                        .collect()
-                }
+                                _ => None,
+                            };
+                            match copied {
+                                Some((r, q)) => {
+                                    out.stats.reused += 1;
+                                    old_pair(r, q, slot)
+                                }
+                                None => {
+                                    let whole = whole.get_or_insert_with(whole_of);
+                                    cell_blockers(ctx, &beam, f, slot % light_count, &whole[i])
+                                }
+                            }
+                        });
+                        (slot, list)
+                    })
+                    .collect()
             };
             for (slot, list) in found {
                 let light = slot % light_count;
