@@ -28,6 +28,14 @@
 //! and traversal use explicit stacks (no recursion depth limit). Each node stores
 //! the bounding box of its subtree for culling during traversal.
 //!
+//! **Putting faces in.** `with_faces` adds faces to a built tree without touching what is in it:
+//! each new face is pushed down from the root, split by the planes it spans, stored at a node
+//! whose plane it lies in (in face order with the node's own), and the faces that reach an empty
+//! subtree get a tree of their own there. Every node's plane still separates its subtrees, so
+//! the order stays exact from any eye. An animation builds the tree of its objects that do not
+//! move once and puts the moving ones in per frame: the static faces keep their fragments, so
+//! they cut the screen the same way from frame to frame.
+//!
 //! The build works on indices: items stay in an arena and a node's lists name them, so sorting by
 //! a plane moves 4 bytes per item, not the item.
 //!
