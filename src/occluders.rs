@@ -80,7 +80,7 @@ pub struct OccluderLists {
     pub piece_beams: Vec<PieceBeams>,
 }
 
-/// The shadow beams of one whole piece, as [`beams`] finds them: per shaded depth and
+/// The shadow beams of one whole piece, as the lists trace them: per shaded depth and
 /// shadow-casting light, its slot, the face and the beam (`None` without a trusted margin).
 /// Shared, so that a frame copying a piece's lists keeps them for the next at no cost.
 #[derive(Clone, Debug, Default, PartialEq)]
