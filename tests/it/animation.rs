@@ -349,7 +349,8 @@ objects = {{ caster = {{ translate = [0.0, 0.0, 1.5] }} }}
 
 /// The off-screen caster animated over 3 frames in `exact`, with reuse and with `--no-reuse`
 /// (every frame built as a still). Claim: the frames are the same bit for bit; with reuse the
-/// moving frames refit the BVH and copy some occluder lists but not all; without, nothing.
+/// moving frames refit the BVH, copy some occluder lists but not all, and put the caster into
+/// the world BSP of the objects that stay (built at frame 1, kept at frame 2); without, nothing.
 #[test]
 fn frames_that_reuse_the_previous_frames_work_equal_frames_built_from_scratch() {
     let dir = tempfile::tempdir().unwrap();
@@ -392,8 +393,17 @@ fn frames_that_reuse_the_previous_frames_work_equal_frames_built_from_scratch() 
                     frame["frame"]
                 );
                 assert!(refitted && frame["reused"] == "lists", "frame {}: {frame}", frame["frame"]);
+                // The tree of the objects that stay is built at frame 1 and kept at frame 2.
+                let bsp = if frame["frame"] == 1 { "static_built" } else { "static_kept" };
+                assert!(
+                    frame["bsp"] == bsp,
+                    "frame {}: world BSP {} instead of {bsp}",
+                    frame["frame"],
+                    frame["bsp"]
+                );
             } else {
                 assert!(copied == 0 && !refitted && frame["reused"] == "none", "--no-reuse reused: {frame}");
+                assert!(frame["bsp"] == "built", "--no-reuse: world BSP {}", frame["bsp"]);
             }
         }
     }
