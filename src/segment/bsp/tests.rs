@@ -6,7 +6,11 @@ use crate::segment::testing;
 #[test]
 fn every_face_is_in_the_tree_with_its_whole_area() {
     let scene = testing::boxes_scene(7, 6, 2);
-    let bsp = WorldBsp::build(&scene);
+    assert_whole_areas("boxes", &scene, &WorldBsp::build(&scene));
+}
+
+/// Asserts that the fragments of every face of `scene` in `bsp` add up to its area.
+fn assert_whole_areas(what: &str, scene: &crate::scene::Scene, bsp: &WorldBsp) {
     let mut area = vec![0.0; scene.faces.len()];
     for fr in &bsp.fragments {
         let f = crate::scene::Face {
@@ -19,7 +23,11 @@ fn every_face_is_in_the_tree_with_its_whole_area() {
     }
     for (i, f) in scene.faces.iter().enumerate() {
         let want = f.area();
-        assert!((area[i] - want).abs() <= 1e-9 * want, "face {i}: fragments {} vs face {want}", area[i]);
+        assert!(
+            (area[i] - want).abs() <= 1e-9 * want,
+            "{what}: face {i}: fragments {} vs face {want}",
+            area[i]
+        );
     }
 }
 
@@ -74,24 +82,7 @@ fn faces_put_into_a_built_tree_keep_it_exact() {
         for every in [3, 1] {
             let (kept, moved): (Vec<FaceId>, Vec<FaceId>) = (0..n).partition(|f| f % every != 0);
             let bsp = WorldBsp::build_of(&scene, kept.into_iter()).with_faces(&scene, moved);
-            let mut area = vec![0.0; scene.faces.len()];
-            for fr in &bsp.fragments {
-                let f = crate::scene::Face {
-                    vertices: fr.poly.verts.clone(),
-                    plane: scene.faces[fr.face as usize].plane,
-                    material: 0,
-                    object: 0,
-                };
-                area[fr.face as usize] += f.area();
-            }
-            for (i, f) in scene.faces.iter().enumerate() {
-                let want = f.area();
-                assert!(
-                    (area[i] - want).abs() <= 1e-9 * want,
-                    "seed {seed}, every {every}: face {i}: fragments {} vs face {want}",
-                    area[i]
-                );
-            }
+            assert_whole_areas(&format!("seed {seed}, every {every}"), &scene, &bsp);
             checked += check_order(&scene, &bsp);
         }
         let whole = WorldBsp::build(&scene);
