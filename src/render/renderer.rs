@@ -460,6 +460,7 @@ impl<'a> Renderer<'a> {
                 Some(bsp) => {
                     let bsp_ms = start.elapsed().as_secs_f64() * 1e3;
                     let mut tree = segment_with_bsp(self.scene, &bsp, &params);
+                    crate::segment::free_aside(bsp);
                     tree.stats.bsp_ms = bsp_ms;
                     tree.stats.total_ms += bsp_ms;
                     tree

@@ -190,10 +190,7 @@ pub fn segment(scene: &Scene, params: &SegmentParams) -> RegionTree {
     let bsp = WorldBsp::build(scene);
     let bsp_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut tree = recursion::build(scene, &bsp, params);
-    // Freeing a large BSP (1.4M fragments of a 1M-face mesh: 0.2 s) need not hold up the caller.
-    if bsp.fragments.len() >= FREE_ASIDE_FRAGMENTS {
-        rayon::spawn(move || drop(bsp));
-    }
+    free_aside(bsp);
     tree.stats.bsp_ms = bsp_ms;
     tree.stats.total_ms += bsp_ms;
     tree
@@ -201,6 +198,14 @@ pub fn segment(scene: &Scene, params: &SegmentParams) -> RegionTree {
 
 /// A BSP of at least this many fragments is freed on the thread pool, not by the caller.
 const FREE_ASIDE_FRAGMENTS: usize = 100_000;
+
+/// Drops `bsp`, on the thread pool if it is large: freeing 1.4M fragments (a 1M-face mesh) takes
+/// 0.2 s, which need not hold up the caller.
+pub fn free_aside(bsp: WorldBsp) {
+    if bsp.fragments.len() >= FREE_ASIDE_FRAGMENTS {
+        rayon::spawn(move || drop(bsp));
+    }
+}
 
 /// [`segment`] with a world BSP built beforehand by `WorldBsp::build(scene)` (the BSP depends on
 /// the faces only, not on the camera: build it once per scene and segment any number of views).
