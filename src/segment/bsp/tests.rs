@@ -91,6 +91,38 @@ fn faces_put_into_a_built_tree_keep_it_exact() {
     assert!(checked > 300, "only {checked} overlapping pairs checked");
 }
 
+/// The sphere-and-boxes mesh scene above (an axis-aligned top with clipped fragments), its
+/// sphere put into the tree of the boxes and, the other way round, the boxes into the sphere's.
+/// Claim: whole areas and exact order from outside and from between the boxes.
+#[test]
+fn mesh_faces_put_in_across_axis_splits_keep_the_order_exact() {
+    use crate::meshgen::{Mesh, Shape};
+    use crate::scene::Camera;
+    for eye in [DVec3::new(4.0, 2.5, 3.5), DVec3::new(0.75, 0.1, 3.0)] {
+        let cam = Camera { eye, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 70.0 };
+        let mut scene = testing::empty_scene(cam);
+        let gap = DVec3::splat(0.75);
+        for (shape, n, scale, at) in
+            [(Shape::Sphere, 2_000, 0.2, gap), (Shape::Boxes, 4_000, 2.0, DVec3::ZERO)]
+        {
+            let m = Mesh::generate(shape, n);
+            for t in &m.triangles {
+                let v = t.iter().map(|&i| m.vertices[i as usize] * scale + at).collect();
+                scene.faces.push(testing::face(v, 0));
+            }
+        }
+        let sphere = Mesh::generate(Shape::Sphere, 2_000).triangles.len() as FaceId;
+        let n = scene.faces.len() as FaceId;
+        for (built, put) in [(sphere..n, 0..sphere), (0..sphere, sphere..n)] {
+            let bsp = WorldBsp::build_of(&scene, built.clone()).with_faces(&scene, put.clone());
+            let what = format!("eye {eye}, faces {put:?} put into the tree of {built:?}");
+            assert_whole_areas(&what, &scene, &bsp);
+            let checked = check_order(&scene, &bsp);
+            assert!(checked > 500, "{what}: only {checked} overlapping pairs checked");
+        }
+    }
+}
+
 /// The two-thread build gives exactly the tree of the one-thread build (a 10k-triangle torus).
 #[test]
 fn the_parallel_build_equals_the_sequential_one() {
