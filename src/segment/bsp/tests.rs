@@ -42,22 +42,9 @@ fn front_to_back_order_never_visits_an_occluder_after_what_it_hides() {
 /// top of the tree splits and clips them), seen from outside and from between the boxes.
 #[test]
 fn mesh_order_is_exact_across_axis_splits_from_any_eye() {
-    use crate::meshgen::{Mesh, Shape};
-    use crate::scene::Camera;
     // Boxes of side 1 at pitch 1.5 about the origin; x = 0.75 or y = -0.75 lies in a gap.
     for eye in [DVec3::new(4.0, 2.5, 3.5), DVec3::new(0.75, 0.1, 3.0), DVec3::new(-0.75, -0.75, -0.4)] {
-        let cam = Camera { eye, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 70.0 };
-        let mut scene = testing::empty_scene(cam);
-        let gap = DVec3::splat(0.75);
-        for (shape, n, scale, at) in
-            [(Shape::Sphere, 2_000, 0.2, gap), (Shape::Boxes, 4_000, 2.0, DVec3::ZERO)]
-        {
-            let m = Mesh::generate(shape, n);
-            for t in &m.triangles {
-                let v = t.iter().map(|&i| m.vertices[i as usize] * scale + at).collect();
-                scene.faces.push(testing::face(v, 0));
-            }
-        }
+        let scene = sphere_and_boxes(eye);
         let bsp = WorldBsp::build(&scene);
         let axis_nodes = bsp
             .nodes
@@ -91,26 +78,32 @@ fn faces_put_into_a_built_tree_keep_it_exact() {
     assert!(checked > 300, "only {checked} overlapping pairs checked");
 }
 
+/// A sphere of 2,000 triangles (radius 0.2 at (0.75, 0.75, 0.75), in a gap) among 4,000
+/// triangles of tessellated boxes (side 1 at pitch 1.5 about the origin), seen from `eye`; the
+/// sphere's faces come first.
+fn sphere_and_boxes(eye: DVec3) -> crate::scene::Scene {
+    use crate::meshgen::{Mesh, Shape};
+    let cam = crate::scene::Camera { eye, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 70.0 };
+    let mut scene = testing::empty_scene(cam);
+    let gap = DVec3::splat(0.75);
+    for (shape, n, scale, at) in [(Shape::Sphere, 2_000, 0.2, gap), (Shape::Boxes, 4_000, 2.0, DVec3::ZERO)] {
+        let m = Mesh::generate(shape, n);
+        for t in &m.triangles {
+            let v = t.iter().map(|&i| m.vertices[i as usize] * scale + at).collect();
+            scene.faces.push(testing::face(v, 0));
+        }
+    }
+    scene
+}
+
 /// The sphere-and-boxes mesh scene above (an axis-aligned top with clipped fragments), its
 /// sphere put into the tree of the boxes and, the other way round, the boxes into the sphere's.
 /// Claim: whole areas and exact order from outside and from between the boxes.
 #[test]
 fn mesh_faces_put_in_across_axis_splits_keep_the_order_exact() {
     use crate::meshgen::{Mesh, Shape};
-    use crate::scene::Camera;
     for eye in [DVec3::new(4.0, 2.5, 3.5), DVec3::new(0.75, 0.1, 3.0)] {
-        let cam = Camera { eye, look_at: DVec3::ZERO, up: DVec3::Y, fov_y_deg: 70.0 };
-        let mut scene = testing::empty_scene(cam);
-        let gap = DVec3::splat(0.75);
-        for (shape, n, scale, at) in
-            [(Shape::Sphere, 2_000, 0.2, gap), (Shape::Boxes, 4_000, 2.0, DVec3::ZERO)]
-        {
-            let m = Mesh::generate(shape, n);
-            for t in &m.triangles {
-                let v = t.iter().map(|&i| m.vertices[i as usize] * scale + at).collect();
-                scene.faces.push(testing::face(v, 0));
-            }
-        }
+        let scene = sphere_and_boxes(eye);
         let sphere = Mesh::generate(Shape::Sphere, 2_000).triangles.len() as FaceId;
         let n = scene.faces.len() as FaceId;
         for (built, put) in [(sphere..n, 0..sphere), (0..sphere, sphere..n)] {
