@@ -765,9 +765,11 @@ fn piece_lists(
     // and whether no mover reaches any of them (then every list is copied without looking at
     // its cells' beams).
     let before = reuse.as_ref().and_then(|r| Some((r, r.piece(tree, pi)?)));
+    // The grown polygon, made here only when the beams are traced (a copied piece needs none).
+    let mut grown = None;
     let whole_beams = match before.and_then(|(r, q)| r.beams_of(q)) {
         Some(kept) => kept.clone(),
-        None => PieceBeams(beams(ctx, path, &grow(&piece.polygon, PIECE_SLACK)).into()),
+        None => PieceBeams(beams(ctx, path, grown.insert(grow(&piece.polygon, PIECE_SLACK))).into()),
     };
     if let Some((r, q)) = before.filter(|(r, _)| r.all_clear(&whole_beams.0)) {
         r.copy_piece(scene, origin, q, out, test_of, pi);
@@ -775,7 +777,7 @@ fn piece_lists(
         return;
     }
     let mut walks = false;
-    let grown = grow(&piece.polygon, PIECE_SLACK);
+    let grown = grown.unwrap_or_else(|| grow(&piece.polygon, PIECE_SLACK));
     let (lo, hi) = bbox(&grown);
     let (x0, x1) = (cell_of(lo.x - CELL_SLACK), cell_of(hi.x + CELL_SLACK));
     let (y0, y1) = (cell_of(lo.y - CELL_SLACK), cell_of(hi.y + CELL_SLACK));
