@@ -1,6 +1,6 @@
 //! Physical-device choice, the logical device and queue, and the submission of compute passes.
 
-use super::buffer::Buffer;
+use super::buffer::{Buffer, BufferPool};
 use super::device::choose_device;
 use super::error::{GpuError, VkContext};
 use super::instance::{Instance, MessageLog};
@@ -62,6 +62,8 @@ pub(crate) struct DeviceShared {
     memory: vk::PhysicalDeviceMemoryProperties,
     pub max_buffer_size: u64,
     debug: Option<ash::ext::debug_utils::Device>,
+    /// Allocations of dropped buffers, for reuse.
+    pub pool: std::sync::Mutex<BufferPool>,
     // Dropped after `device` is destroyed in `Drop`, so the instance outlives the device.
     instance: Instance,
 }
@@ -91,6 +93,9 @@ impl DeviceShared {
 
 impl Drop for DeviceShared {
     fn drop(&mut self) {
+        if let Ok(mut pool) = self.pool.lock() {
+            pool.free_all(&self.device);
+        }
         // SAFETY: every buffer and pipeline holds an Arc of this, so none is left.
         unsafe {
             let _ = self.device.device_wait_idle();
@@ -166,7 +171,7 @@ impl Gpu {
         // SAFETY: valid physical device.
         let memory = unsafe { inst.get_physical_device_memory_properties(chosen.physical) };
         let max_buffer_size = u64::from(info.max_storage_buffer_range).min(info.max_memory_allocation_size);
-        let shared = Arc::new(DeviceShared { device, queue, memory, max_buffer_size, debug, instance });
+        let shared = Arc::new(DeviceShared { device, queue, memory, max_buffer_size, debug, pool: Default::default(), instance });
         let timestamp_period_ns = info.timestamp_period_ns;
         let d = &shared.device;
         // SAFETY: valid device; the pools are destroyed in Drop.
@@ -220,6 +225,11 @@ impl Gpu {
     /// Takes the validation warnings and errors collected so far.
     pub fn take_messages(&self) -> Vec<String> {
         self.shared.instance.log.lock().map(|mut v| std::mem::take(&mut *v)).unwrap_or_default()
+    }
+
+    /// Bytes of dropped buffers' allocations kept for reuse by the next buffers of their sizes.
+    pub fn pooled_bytes(&self) -> u64 {
+        self.shared.pool.lock().map(|p| p.bytes()).unwrap_or(0)
     }
 
     /// Creates a zero-filled buffer of `size` bytes.

@@ -425,8 +425,8 @@ fn read_back(
     let pixels = ctx.tile.pixels();
     let c = GpuCounters::read(&t.counters);
     let supersampled = u64::from(c.supersampled);
-    let colors: Vec<[f32; 4]> = t.colors.read();
-    let ids: Vec<u32> = t.ids.read();
+    let colors: Vec<[f32; 4]> = t.colors.read_first(pixels as usize);
+    let ids: Vec<u32> = t.ids.read_first(pixels as usize);
     let traced = if has_traced {
         let core_ids = ctx.tile.crop(&ctx.core, &ids, 1);
         traced_rays(tables, &core_ids, &GpuCounters::read(&t.traced_counters))
@@ -434,8 +434,8 @@ fn read_back(
         RayCounts::default()
     };
     Shaded {
-        colors: colors[..pixels as usize].to_vec(),
-        ids: ids[..pixels as usize].to_vec(),
+        colors,
+        ids,
         rays: RayCounts {
             primary: pixels + supersampled * u64::from(n * n),
             reflection: u64::from(c.reflection) + traced.reflection,

@@ -165,16 +165,15 @@ pub fn render_interp(
         passes.push(w.pass(b));
     }
     let passes = gpu.run(&passes)?;
-    let colors: Vec<[f32; 4]> = colors.read();
-    let ids: Vec<u32> = ids.read();
-    let ids = ids[..pixels as usize].to_vec();
+    let colors: Vec<[f32; 4]> = colors.read_first(pixels as usize);
+    let ids: Vec<u32> = ids.read_first(pixels as usize);
     let traced = if traced.is_empty() {
         RayCounts::default()
     } else {
         traced_rays(&regions.tables, &ids, &GpuCounters::read(&traced_counters))
     };
     Ok(Shaded {
-        colors: colors[..pixels as usize].to_vec(),
+        colors,
         ids,
         rays: traced,
         traced,

@@ -102,8 +102,7 @@ pub fn shade_leaves(
         push: bytemuck::cast_slice(&push),
         threads: [n as u32, 1, 1],
     }])?;
-    let traced_hashes: Vec<u32> = hashes.read();
-    let traced_hashes = traced_hashes[..n as usize].to_vec();
+    let traced_hashes: Vec<u32> = hashes.read_first(n as usize);
     // A traced leaf's path is unknown below its mirrors: its pixels are traced, not represented.
     let mismatches = regions
         .tables
@@ -113,15 +112,15 @@ pub fn shade_leaves(
         .filter(|(l, h)| l.face != crate::path::TRACED && l.path_hash != **h)
         .count();
     let c = GpuCounters::read(&counters);
-    let colors: Vec<[f32; 4]> = color.read();
-    let rgba8: Vec<u32> = rgba8.read();
+    let colors: Vec<[f32; 4]> = color.read_first(n as usize);
+    let rgba8: Vec<u32> = rgba8.read_first(n as usize);
     Ok(LeafShading {
-        colors: colors[..n as usize].to_vec(),
+        colors,
         traced_hashes,
         mismatches,
         rays: RayCounts { primary: n, reflection: u64::from(c.reflection), shadow: u64::from(c.shadow) },
         ms: t[0].ms,
-        rgba8: rgba8[..n as usize].to_vec(),
+        rgba8,
     })
 }
 
@@ -241,8 +240,7 @@ pub fn raster_regions(
     let span = SpanPass::new(gpu, regions, (width, height), &tile, options.check_coverage, false)?;
     let buffers = span.buffers(regions, &ids, &coverage);
     let t = gpu.run(&[span.pass(&buffers)])?;
-    let mut ids_v: Vec<u32> = ids.read();
-    ids_v.truncate(pixels as usize);
+    let ids_v: Vec<u32> = ids.read_first(pixels as usize);
     // The flat colour per pixel, gathered here from the leaf table: on llvmpipe a second store
     // per pixel in the span pass cost 2-5x the pass itself (see `raster_regions.comp`).
     let rgba8 = match shading {
@@ -257,7 +255,7 @@ pub fn raster_regions(
         tile,
         ids: ids_v,
         rgba8,
-        coverage: options.check_coverage.then(|| coverage.read::<u32>()[..pixels as usize].to_vec()),
+        coverage: options.check_coverage.then(|| coverage.read_first::<u32>(pixels as usize)),
         jobs: span.job_count as usize,
         ms: t[0].ms,
     })

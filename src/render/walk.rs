@@ -179,9 +179,9 @@ pub fn trace_leaves(
     let buffers = walk.buffers(ctx.gscene, &frame, regions, &colors, &masks, &counters);
     let t = gpu.run(&[walk.pass(&buffers)])?;
     let c = GpuCounters::read(&counters);
-    let colors: Vec<[f32; 4]> = colors.read();
+    let colors: Vec<[f32; 4]> = colors.read_first(pixels as usize);
     Ok(Some(TracedPixels {
-        colors: colors[..pixels as usize].to_vec(),
+        colors,
         rays: RayCounts { primary: 0, reflection: u64::from(c.reflection), shadow: u64::from(c.shadow) },
         ms: t[0].ms,
     }))

@@ -268,3 +268,30 @@ fn gpu_intersection_matches_cpu_twin() {
         eprintln!("{total} rays, {edge_aims} aimed at edges/vertices, {parallel} parallel, {banded} banded disagreements ({banded_interior} not edge-aimed)");
     });
 }
+
+/// A dropped buffer's allocation is kept for the next buffer of its size (a render's targets are
+/// made again for every frame and tile), and a buffer made on a recycled allocation is still
+/// zero-filled and reads back what is written to it; small buffers are not kept.
+#[test]
+fn dropped_buffers_are_reused_and_a_reused_buffer_starts_cleared() {
+    with_gpu(|gpu| {
+        let n = 1 << 18; // 1 MiB of u32
+        let pattern: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761) | 1).collect();
+        let before = gpu.pooled_bytes();
+        drop(gpu.upload("pattern", &pattern).expect("upload"));
+        let kept = gpu.pooled_bytes() - before;
+        assert_eq!(kept, 4 * n as u64, "the dropped 1 MiB buffer's allocation is kept ({kept} bytes)");
+        let cleared = gpu.buffer("cleared", 4 * n as u64).expect("buffer");
+        assert_eq!(gpu.pooled_bytes(), before, "the next buffer of that size takes it");
+        let v: Vec<u32> = cleared.read();
+        let nonzero = v.iter().filter(|&&x| x != 0).count();
+        assert_eq!(nonzero, 0, "{nonzero} of {n} words of a recycled buffer were not cleared");
+        let half: Vec<u32> = pattern[..n / 2].to_vec();
+        cleared.write(&half);
+        let back: Vec<u32> = cleared.read_first(n / 2);
+        assert_eq!(back, half, "a recycled buffer reads back what was written");
+        drop(cleared);
+        drop(gpu.buffer("small", 1024).expect("buffer"));
+        assert_eq!(gpu.pooled_bytes(), before + 4 * n as u64, "a 1 KiB buffer is freed, not kept");
+    });
+}
