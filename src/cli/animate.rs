@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 use beamseg::output::Outputs;
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{BspSource, Carry, Mode, RenderOptions, RenderStats, Renderer};
-use beamseg::render::stream::ImageStream;
+use beamseg::render::stream::{ImageStream, PngEncoding};
 use beamseg::scene::{Animation, Camera, Effects, Scene};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -251,7 +251,9 @@ fn write_frame(
 ) -> Result<RenderStats> {
     let (w, h) = args.size;
     let mut outputs = Outputs::new(&[&args.scene]);
-    let mut image = ImageStream::create(path, &outputs.begin(path)?, w, h)?;
+    // Frames are encoded fast: at the balanced level a 1024 x 1024 frame takes about as long to
+    // compress as to render.
+    let mut image = ImageStream::create_with(path, &outputs.begin(path)?, w, h, PngEncoding::Fast)?;
     let options = RenderOptions { aa: args.aa, ..RenderOptions::default() };
     let rgba8 = matches!(args.mode, Mode::Regions | Mode::Flat);
     let mut whole = apng.as_ref().map(|_| vec![0u8; 4 * w as usize * h as usize]);

@@ -112,8 +112,14 @@ impl Buffer {
         };
         if let Some(a) = recycled {
             device.set_name(a.raw, name);
-            let buffer =
-                Self { device, raw: a.raw, memory: a.memory, ptr: a.ptr as *mut u8, size, name: name.to_owned() };
+            let buffer = Self {
+                device,
+                raw: a.raw,
+                memory: a.memory,
+                ptr: a.ptr as *mut u8,
+                size,
+                name: name.to_owned(),
+            };
             return Ok(buffer);
         }
         let info = vk::BufferCreateInfo::default()
@@ -211,7 +217,11 @@ impl Buffer {
         // SAFETY: as in `write`; the copy fills exactly the `n` elements reserved, which are Pod
         // (any bytes are a valid value), before the length is set.
         unsafe {
-            std::ptr::copy_nonoverlapping(self.ptr, out.as_mut_ptr().cast::<u8>(), n * std::mem::size_of::<T>());
+            std::ptr::copy_nonoverlapping(
+                self.ptr,
+                out.as_mut_ptr().cast::<u8>(),
+                n * std::mem::size_of::<T>(),
+            );
             out.set_len(n);
         }
         out
@@ -221,7 +231,12 @@ impl Buffer {
 impl Drop for Buffer {
     fn drop(&mut self) {
         // All submissions are waited for before `run` returns, so the GPU no longer uses it.
-        let a = Allocation { raw: self.raw, memory: self.memory, ptr: self.ptr as usize, size: self.bound_size() };
+        let a = Allocation {
+            raw: self.raw,
+            memory: self.memory,
+            ptr: self.ptr as usize,
+            size: self.bound_size(),
+        };
         let dropped = match self.device.pool.lock() {
             Ok(mut pool) if a.size >= POOL_MIN_SIZE => pool.give(a),
             _ => vec![a],

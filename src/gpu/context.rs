@@ -171,7 +171,15 @@ impl Gpu {
         // SAFETY: valid physical device.
         let memory = unsafe { inst.get_physical_device_memory_properties(chosen.physical) };
         let max_buffer_size = u64::from(info.max_storage_buffer_range).min(info.max_memory_allocation_size);
-        let shared = Arc::new(DeviceShared { device, queue, memory, max_buffer_size, debug, pool: Default::default(), instance });
+        let shared = Arc::new(DeviceShared {
+            device,
+            queue,
+            memory,
+            max_buffer_size,
+            debug,
+            pool: Default::default(),
+            instance,
+        });
         let timestamp_period_ns = info.timestamp_period_ns;
         let d = &shared.device;
         // SAFETY: valid device; the pools are destroyed in Drop.

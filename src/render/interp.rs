@@ -172,12 +172,5 @@ pub fn render_interp(
     } else {
         traced_rays(&regions.tables, &ids, &GpuCounters::read(&traced_counters))
     };
-    Ok(Shaded {
-        colors,
-        ids,
-        rays: traced,
-        traced,
-        passes,
-        ..Shaded::default()
-    })
+    Ok(Shaded { colors, ids, rays: traced, traced, passes, ..Shaded::default() })
 }

@@ -18,6 +18,18 @@ use std::thread::JoinHandle;
 /// Rows of one EXR scanline block with ZIP compression.
 const EXR_BLOCK_ROWS: u32 = 16;
 
+/// How hard a PNG is compressed (the pixels are the same either way).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PngEncoding {
+    /// zlib-style deflate: the smaller file (a 1024 x 1024 `exact` frame of boxes-40: 170 KB in
+    /// 125 ms on the 2-core development machine).
+    #[default]
+    Balanced,
+    /// The fast deflate: about 1.5x the bytes in less than half the time (259 KB in 50 ms), for
+    /// animations, where encoding every frame would otherwise cost nearly as much as rendering it.
+    Fast,
+}
+
 /// An image file being written from tiles (see the module docs).
 pub struct ImageStream {
     named: PathBuf,
@@ -45,6 +57,17 @@ impl ImageStream {
     /// Starts writing a `width` x `height` image to `tmp`, in the format of `named` (the output
     /// as the user named it, for messages).
     pub fn create(named: &Path, tmp: &Path, width: u32, height: u32) -> Result<ImageStream, RenderError> {
+        Self::create_with(named, tmp, width, height, PngEncoding::Balanced)
+    }
+
+    /// [`Self::create`], a PNG compressed as `png` says.
+    pub fn create_with(
+        named: &Path,
+        tmp: &Path,
+        width: u32,
+        height: u32,
+        png: PngEncoding,
+    ) -> Result<ImageStream, RenderError> {
         let fail = |m: String| RenderError::Output { path: named.to_owned(), message: m };
         let format = ImageFormat::of(named).map_err(|e| fail(e.message))?;
         let sink = match format {
@@ -53,7 +76,10 @@ impl ImageStream {
                 let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
                 enc.set_color(png::ColorType::Rgba);
                 enc.set_depth(png::BitDepth::Eight);
-                enc.set_compression(png::Compression::Balanced);
+                enc.set_compression(match png {
+                    PngEncoding::Balanced => png::Compression::Balanced,
+                    PngEncoding::Fast => png::Compression::Fast,
+                });
                 enc.set_filter(png::Filter::Adaptive);
                 let writer = enc.write_header().map_err(|e| fail(e.to_string()))?;
                 Sink::Png(Box::new(writer.into_stream_writer().map_err(|e| fail(e.to_string()))?))
