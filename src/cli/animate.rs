@@ -251,7 +251,7 @@ fn write_frame(
 ) -> Result<RenderStats> {
     let (w, h) = args.size;
     let mut outputs = Outputs::new(&[&args.scene]);
-    // Frames are encoded fast: at the balanced level a 1024 x 1024 frame takes about as long to
+    // Frames are encoded fast: at the balanced level a 1024 x 1024 frame took half as long to
     // compress as to render.
     let mut image = ImageStream::create_with(path, &outputs.begin(path)?, w, h, PngEncoding::Fast)?;
     let options = RenderOptions { aa: args.aa, ..RenderOptions::default() };

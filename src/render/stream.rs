@@ -21,12 +21,12 @@ const EXR_BLOCK_ROWS: u32 = 16;
 /// How hard a PNG is compressed (the pixels are the same either way).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PngEncoding {
-    /// zlib-style deflate: the smaller file (a 1024 x 1024 `exact` frame of boxes-40: 170 KB in
-    /// 125 ms on the 2-core development machine).
+    /// zlib-style deflate: the smaller file (a 1024 x 1024 `exact` frame of boxes-40: 170 KB,
+    /// written in about 100 ms on the 2-core development machine).
     #[default]
     Balanced,
-    /// The fast deflate: about 1.5x the bytes in less than half the time (259 KB in 50 ms), for
-    /// animations, where encoding every frame would otherwise cost nearly as much as rendering it.
+    /// The fast deflate: about 1.5x the bytes in a quarter of the time (259 KB in 25 ms), for
+    /// animations, where encoding every frame would otherwise cost half as much as rendering it.
     Fast,
 }
 
