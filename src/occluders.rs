@@ -863,13 +863,23 @@ fn piece_lists(
                 let old_part = within.as_ref().map(|(r, q, old, _)| {
                     (*r, *q, beams(ctx, path, &clip_rect(old, DVec2::new(ax, ay), DVec2::new(bx, by))))
                 });
-                beams(ctx, path, &part)
-                    .into_iter()
+                // A piece inside one cell (most of a fine mesh's) is its own part there: the
+                // part's beams are the whole piece's, bit for bit, and so are its candidates.
+                let whole_part = part == grown;
+                let traced;
+                let cell_beams: &[Slot] = if whole_part {
+                    &whole_beams.0
+                } else {
+                    traced = beams(ctx, path, &part);
+                    &traced
+                };
+                cell_beams
+                    .iter()
                     .enumerate()
-                    .map(|(i, (slot, f, beam))| {
-                        let list = beam.and_then(|beam| {
+                    .map(|(i, &(slot, f, ref beam))| {
+                        let list = beam.as_ref().and_then(|beam| {
                             let copied = match (before, &old_part) {
-                                (Some((r, q)), _) if r.clear(&beam, 1.0) => Some((r, q)),
+                                (Some((r, q)), _) if r.clear(beam, 1.0) => Some((r, q)),
                                 (_, Some((r, q, old)))
                                     if old[i].2.as_ref().is_some_and(|b| r.clear(b, 1.0)) =>
                                 {
@@ -884,7 +894,7 @@ fn piece_lists(
                                 }
                                 None => {
                                     let whole = whole.get_or_insert_with(whole_of);
-                                    cell_blockers(ctx, &beam, f, slot % light_count, &whole[i])
+                                    cell_blockers(ctx, beam, f, slot % light_count, &whole[i], whole_part)
                                 }
                             }
                         });
@@ -940,16 +950,19 @@ fn keep_beams(ctx: &ListInputs<'_>, out: &mut OccluderLists, beams: PieceBeams) 
 
 /// The blockers of a cell's `beam` (from face `f` to light `light`): the piece's candidates
 /// filtered where the piece's beam was walked with a margin at least the cell's, else a BVH walk
-/// of its own; `None` where more than [`MAX_LIST`] may block it.
+/// of its own; `None` where more than [`MAX_LIST`] may block it. `is_whole`: the beam is the
+/// piece's own, so its candidates need no filtering (they passed the same test).
 fn cell_blockers(
     ctx: &ListInputs<'_>,
     beam: &ShadowPyramid,
     f: u32,
     light: usize,
     whole: &Option<(f64, Vec<u32>)>,
+    is_whole: bool,
 ) -> Option<Blockers> {
     let (scene, exits) = (ctx.scene, &ctx.exits[light]);
     let found = match whole {
+        Some((_, found)) if is_whole => (found.len() <= MAX_LIST).then(|| found.clone())?,
         Some((margin, found)) if *margin >= beam.margin => {
             let found: Vec<u32> = found
                 .iter()
