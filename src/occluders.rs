@@ -126,9 +126,15 @@ const WIDEN: f64 = 4.0;
 struct Bound {
     normal: DVec3,
     offset: f64,
+    /// `normal.abs()`, for box tests (made once: the BVH walks test thousands of boxes a beam).
+    abs_normal: DVec3,
 }
 
 impl Bound {
+    fn new(normal: DVec3, offset: f64) -> Bound {
+        Bound { normal, offset, abs_normal: normal.abs() }
+    }
+
     fn outside(&self, x: DVec3, m: f64) -> bool {
         self.normal.dot(x) - self.offset > m
     }
@@ -154,7 +160,7 @@ impl ShadowPyramid {
         }
         // Behind the face, on the side away from the light.
         let s = side.signum();
-        let mut bounds = vec![Bound { normal: -s * face.plane.normal, offset: -s * face.plane.d }];
+        let mut bounds = vec![Bound::new(-s * face.plane.normal, -s * face.plane.d)];
         let centre = base.iter().copied().sum::<DVec3>() / base.len() as f64;
         for (i, &a) in base.iter().enumerate() {
             let b = base[(i + 1) % base.len()];
@@ -172,7 +178,7 @@ impl ShadowPyramid {
             if inner > 0.0 {
                 n = -n;
             }
-            bounds.push(Bound { normal: n, offset: n.dot(light) });
+            bounds.push(Bound::new(n, n.dot(light)));
         }
         let (mut lo, mut hi) = (light, light);
         for &p in &base {
@@ -195,7 +201,7 @@ impl ShadowPyramid {
             return false;
         }
         let (c, e) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
-        self.bounds.iter().all(|b| b.normal.dot(c) - b.offset - e.dot(b.normal.abs()) <= m)
+        self.bounds.iter().all(|b| b.normal.dot(c) - b.offset - e.dot(b.abs_normal) <= m)
     }
 
     /// False only when a plane separates `face` from the grown beam.
@@ -206,10 +212,17 @@ impl ShadowPyramid {
     /// [`Self::may_meet`] for the beam grown by `factor` times its margin.
     fn may_meet_within(&self, face: &Face, factor: f64) -> bool {
         let m = factor * self.margin;
-        let beam_points = || std::iter::once(self.light).chain(self.base.iter().copied());
-        if beam_points().all(|x| face.plane.distance(x) > m)
-            || beam_points().all(|x| face.plane.distance(x) < -m)
-        {
+        // One pass over the beam's points: is every one beyond the face's plane, on one side?
+        let (mut above, mut below) = (true, true);
+        for x in std::iter::once(self.light).chain(self.base.iter().copied()) {
+            let d = face.plane.distance(x);
+            above &= d > m;
+            below &= d < -m;
+            if !above && !below {
+                break;
+            }
+        }
+        if above || below {
             return false;
         }
         !self.bounds.iter().any(|b| face.vertices.iter().all(|&v| b.outside(v, m)))
