@@ -87,12 +87,17 @@ pub fn srgb8_fast(v: f32) -> u8 {
     srgb8_table().level(v)
 }
 
+/// The 8-bit sRGB RGBA bytes of one linear pixel (opaque).
+pub fn srgb8_pixel(c: [f32; 4]) -> [u8; 4] {
+    let t = srgb8_table();
+    [t.level(c[0]), t.level(c[1]), t.level(c[2]), 255]
+}
+
 /// 8-bit sRGB RGBA bytes of a linear image.
 pub fn to_srgb8(colors: &[[f32; 4]]) -> Vec<u8> {
-    let t = srgb8_table();
     let mut out = Vec::with_capacity(4 * colors.len());
-    for c in colors {
-        out.extend_from_slice(&[t.level(c[0]), t.level(c[1]), t.level(c[2]), 255]);
+    for &c in colors {
+        out.extend_from_slice(&srgb8_pixel(c));
     }
     out
 }
@@ -227,9 +232,9 @@ pub fn atomic_write_bytes(path: &Path, bytes: &[u8]) -> Result<(), RenderError> 
 mod tests {
     use super::*;
 
-    /// The threshold search gives `srgb8_of`'s byte: on every 61st float of [0, 1], on every
-    /// float within 256 of each threshold, and on the special values; and `srgb8_of` never
-    /// decreases along those floats (what makes the thresholds exact).
+    /// The table gives `srgb8_of`'s byte: on every 61st float of [0, 1], on every float within
+    /// 256 of each threshold, and on the special values; and `srgb8_of` never decreases along
+    /// the every-61st floats (what makes the thresholds exact).
     #[test]
     fn the_threshold_search_gives_the_powf_byte() {
         let one = 1.0f32.to_bits();

@@ -4,7 +4,7 @@
 
 pub use super::exact::ExactRoute;
 use super::exact::{render_exact, takes_closed_form, GpuForms, GpuOccluders};
-use super::image::to_srgb8;
+use super::image::srgb8_pixel;
 use super::interp::{render_interp, ShadedSamples};
 pub use super::mode::Mode;
 use super::reference::render_reference;
@@ -726,7 +726,7 @@ impl Segmented {
             for (i, &slot) in r.ids.iter().enumerate() {
                 if is_traced_slot(&self.regions.tables, slot) {
                     out.colors[i] = t.colors[i];
-                    out.rgba8[4 * i..4 * i + 4].copy_from_slice(&to_srgb8(&t.colors[i..=i]));
+                    out.rgba8[4 * i..4 * i + 4].copy_from_slice(&srgb8_pixel(t.colors[i]));
                     n += 1;
                 }
             }
