@@ -4,11 +4,25 @@
 //! Every piece is a leaf of the BSP and records the `(line, side)` pairs on its way from the root,
 //! so coverage is exactly-once by construction: a point goes left or right at every node.
 
-use super::tables::keeps_constraint;
+use super::tables::KeepTest;
 use super::tree::{CutNode, LEAF};
 use crate::geometry::polygon::{area, bbox};
 use crate::geometry::{CutLine, LineTable};
 use glam::DVec2;
+use rayon::prelude::*;
+
+/// Cut BSPs with at least this many nodes find their leaves' lists on all cores.
+const PARALLEL_NODES: usize = 16384;
+
+/// Subtrees a large cut BSP's lists are found in, in parallel (many more than the cores: their
+/// sizes differ a lot).
+const PARALLEL_SUBTREES: usize = 256;
+
+/// A cut `(line, side)`: the side of the line a piece lies on.
+type Constraint = (u32, bool);
+
+/// A subtree, its parent's list, and the cut leading to it.
+type Entry = (u32, Vec<Constraint>, Option<Constraint>);
 
 /// A piece under construction.
 #[derive(Clone, Debug)]
@@ -179,52 +193,121 @@ impl Cuts {
     }
 
     /// For every piece, the cuts from the root that pass near it (root first): the pairs of
-    /// [`Self::constraints_of`] that [`keeps_constraint`] keeps for the piece's bounding box.
+    /// [`Self::constraints_of`] that [`super::tables::keeps_constraint`] keeps for the piece's bounding box.
     ///
     /// One walk down the BSP instead of one walk up per piece: a node's cut is tested against
     /// the bounding box of its whole subtree, and a cut that box leaves clear is clear for every
     /// smaller box below it (the line's least value on a smaller box is no lower, the rounding
     /// allowance no larger), so it is dropped there once for all the pieces below. On a
-    /// 160k-triangle sphere that is 74 cuts per piece on the way up but 15 kept.
+    /// 160k-triangle sphere that is 74 cuts per piece on the way up but 15 kept. A large BSP's
+    /// subtrees are walked on all cores (the 160k sphere's lists: 107–143 → 62–101 ms).
     pub fn leaf_constraints(&self) -> Vec<Vec<(u32, bool)>> {
         let empty = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
         let mut node_box = vec![empty; self.nodes.len()];
-        let child_box = |r: u32, node_box: &[(DVec2, DVec2)]| {
-            if r & LEAF != 0 {
-                self.pieces[(r & !LEAF) as usize].bbox
-            } else {
-                node_box[r as usize]
-            }
-        };
         // A child node is always made after its parent: fill the boxes bottom-up.
         for i in (0..self.nodes.len()).rev() {
-            let [a, b] = self.nodes[i].children.map(|c| child_box(c, &node_box));
+            let [a, b] = self.nodes[i].children.map(|c| self.subtree_box(c, &node_box));
             node_box[i] = (a.0.min(b.0), a.1.max(b.1));
         }
-        let lines = &self.lines.lines;
         let mut out = vec![Vec::new(); self.pieces.len()];
+        if self.nodes.len() < PARALLEL_NODES {
+            self.constraints_below(&node_box, (self.root, &[], None), &mut |p, list| out[p] = list);
+            return out;
+        }
+        // A large tree (a cut BSP is deep and lopsided: a cut often takes a sliver off a large
+        // piece): down to subtrees of at most 1/PARALLEL_SUBTREES of the leaves, each with the
+        // list its parent hands it, then the subtrees on all cores. An entry's list is the same
+        // whichever walk computes it, so the lists do not depend on the split.
+        let mut leaves = vec![0u32; self.nodes.len()];
+        for i in (0..self.nodes.len()).rev() {
+            leaves[i] = self.nodes[i]
+                .children
+                .iter()
+                .map(|&c| if c & LEAF != 0 { 1 } else { leaves[c as usize] })
+                .sum();
+        }
+        let limit = (self.pieces.len() / PARALLEL_SUBTREES).max(1) as u32;
+        let mut frontier: Vec<Entry> = Vec::new();
+        let mut split: Vec<Entry> = vec![(self.root, Vec::new(), None)];
+        while let Some((r, parent, cut)) = split.pop() {
+            if r & LEAF != 0 || leaves[r as usize] <= limit {
+                frontier.push((r, parent, cut));
+                continue;
+            }
+            let own = self.kept_below(&node_box, r, &parent, cut);
+            let n = &self.nodes[r as usize];
+            for side in [true, false] {
+                split.push((n.children[side as usize], own.clone(), Some((n.line, side))));
+            }
+        }
+        let found: Vec<Vec<(usize, Vec<Constraint>)>> = frontier
+            .into_par_iter()
+            .map(|(r, parent, cut)| {
+                let mut found = Vec::new();
+                self.constraints_below(&node_box, (r, &parent, cut), &mut |p, list| found.push((p, list)));
+                found
+            })
+            .collect();
+        for (p, list) in found.into_iter().flatten() {
+            out[p] = list;
+        }
+        out
+    }
+
+    /// The bounding box of subtree `r` (a leaf reference or a node), `node_box` holding the nodes'.
+    fn subtree_box(&self, r: u32, node_box: &[(DVec2, DVec2)]) -> (DVec2, DVec2) {
+        if r & LEAF != 0 {
+            self.pieces[(r & !LEAF) as usize].bbox
+        } else {
+            node_box[r as usize]
+        }
+    }
+
+    /// The list of subtree `r`: the cuts of `parent` (its parent's list), then the `cut` leading
+    /// to it, that [`super::tables::keeps_constraint`] keeps for its box.
+    fn kept_below(
+        &self,
+        node_box: &[(DVec2, DVec2)],
+        r: u32,
+        parent: &[(u32, bool)],
+        cut: Option<(u32, bool)>,
+    ) -> Vec<(u32, bool)> {
+        let lines = &self.lines.lines;
+        let test = KeepTest::new(&self.subtree_box(r, node_box));
+        let keeps = |c: &(u32, bool)| test.keeps(&lines[c.0 as usize], c.1);
+        parent.iter().copied().chain(cut).filter(keeps).collect()
+    }
+
+    /// Hands every piece under subtree `top.0` (with its parent's list `top.1` and the cut
+    /// leading to it `top.2`) its list to `found`, depth first.
+    fn constraints_below(
+        &self,
+        node_box: &[(DVec2, DVec2)],
+        top: (u32, &[Constraint], Option<Constraint>),
+        found: &mut impl FnMut(usize, Vec<(u32, bool)>),
+    ) {
+        let lines = &self.lines.lines;
         // The lists on the way down, stacked in `live`: an entry's parent list is
         // `live[from..to]`, its own list is the kept part of that plus its own cut, appended at
         // `to`. Depth first, whatever lies above `to` when an entry is taken belongs to entries
         // already done, so it is dropped then.
-        let mut live: Vec<(u32, bool)> = Vec::new();
+        let mut live: Vec<(u32, bool)> = top.1.to_vec();
         // (subtree, its parent's list as `live[from..to]`, the cut leading to it)
-        type Entry = (u32, usize, usize, Option<(u32, bool)>);
-        let mut work: Vec<Entry> = vec![(self.root, 0, 0, None)];
+        let mut work: Vec<(u32, usize, usize, Option<Constraint>)> = vec![(top.0, 0, live.len(), top.2)];
         while let Some((r, from, to, cut)) = work.pop() {
             live.truncate(to);
-            let bbox = child_box(r, &node_box);
+            let test = KeepTest::new(&self.subtree_box(r, node_box));
             for k in from..to {
                 let c = live[k];
-                if keeps_constraint(&lines[c.0 as usize], c.1, &bbox) {
+                if test.keeps(&lines[c.0 as usize], c.1) {
                     live.push(c);
                 }
             }
-            if let Some(c) = cut.filter(|c| keeps_constraint(&lines[c.0 as usize], c.1, &bbox)) {
+            if let Some(c) = cut.filter(|c| test.keeps(&lines[c.0 as usize], c.1)) {
                 live.push(c);
             }
             if r & LEAF != 0 {
-                out[(r & !LEAF) as usize] = live[to..].to_vec();
+                found((r & !LEAF) as usize, live[to..].to_vec());
                 continue;
             }
             let n = &self.nodes[r as usize];
@@ -233,7 +316,6 @@ impl Cuts {
                 work.push((n.children[side as usize], to, end, Some((n.line, side))));
             }
         }
-        out
     }
 
     /// Cuts piece `p` by `line`: `p` keeps the part on side `keep` (polygon `kept`), a new piece gets
@@ -275,5 +357,61 @@ impl Cuts {
             hint: None,
         });
         q
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::polygon::{centroid, split};
+    use crate::segment::tables::keeps_constraint;
+
+    /// The screen cut `n` times, each time a piece (chosen by a fixed pseudo-random sequence)
+    /// through its centroid at a pseudo-random angle.
+    fn cut_screen(n: usize) -> Cuts {
+        let mut cuts = Cuts::new(0.0);
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        while cuts.nodes.len() < n {
+            let p = (next() % cuts.pieces.len() as u64) as usize;
+            let c = centroid(&cuts.pieces[p].polygon);
+            let angle = (next() % 10_000) as f64 * std::f64::consts::PI / 10_000.0;
+            let (a, b) = (angle.cos() as f32, angle.sin() as f32);
+            let line = CutLine { a, b, c: -(a as f64 * c.x + b as f64 * c.y) as f32 };
+            let s = split(&cuts.pieces[p].polygon, &line);
+            if area(&s.pos) > 1e-12 && area(&s.neg) > 1e-12 {
+                cuts.cut(p, line, true, s.pos, s.neg);
+            }
+        }
+        cuts
+    }
+
+    #[test]
+    fn leaf_lists_are_the_cuts_above_each_piece_that_pass_near_it() {
+        // Small trees are walked on one core, large ones in subtrees on all: both must give each
+        // piece exactly the cuts on its way from the root that its own box keeps, in root order.
+        for n in [500, PARALLEL_NODES + 500] {
+            let cuts = cut_screen(n);
+            let lists = cuts.leaf_constraints();
+            let lines = &cuts.lines.lines;
+            let mut kept = 0;
+            for (p, list) in lists.iter().enumerate() {
+                let bbox = cuts.pieces[p].bbox;
+                let expected: Vec<(u32, bool)> = cuts
+                    .constraints_of(p)
+                    .into_iter()
+                    .filter(|c| keeps_constraint(&lines[c.0 as usize], c.1, &bbox))
+                    .collect();
+                assert_eq!(*list, expected, "{n} cuts: piece {p} of {}", cuts.pieces.len());
+                kept += list.len();
+            }
+            let above: usize = (0..cuts.pieces.len()).map(|p| cuts.pieces[p].depth as usize).sum();
+            assert!(kept > 0 && kept < above, "{n} cuts: {kept} kept of {above} above the pieces");
+        }
     }
 }

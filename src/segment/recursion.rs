@@ -146,8 +146,10 @@ impl<'a> Built<'a> {
         let params = *self.params;
         let Built { mut regions, region_pieces, region_bytes, mut stats, .. } = self;
         // Leaf pieces, numbered leaf region by leaf region; the BSP's leaf references follow.
-        let mut leaves = Vec::new();
-        let mut pieces = Vec::new();
+        let leaf_regions = || region_pieces.iter().enumerate().filter(|&(r, _)| regions[r].is_leaf());
+        let mut leaves = Vec::with_capacity(leaf_regions().count());
+        // Sized at once: growing by doubling copied a mesh's 280,000 pieces twice over.
+        let mut pieces = Vec::with_capacity(leaf_regions().map(|(_, wp)| wp.len()).sum());
         let mut final_of_work = vec![u32::MAX; cuts.pieces.len()];
         let mut kept = cuts.leaf_constraints();
         for (r, wp) in region_pieces.iter().enumerate() {

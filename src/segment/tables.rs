@@ -105,18 +105,44 @@ pub const SPAN_WINDOW: f64 = 1.0 / 256.0;
 /// when every point of the box widened by `2 * SPAN_WINDOW` is on side `s` of `l` by more than
 /// `side`'s `f32` rounding error, so that `side` says `s` everywhere a span pass looks.
 pub fn keeps_constraint(l: &CutLine, s: bool, bbox: &(DVec2, DVec2)) -> bool {
-    let w = 2.0 * SPAN_WINDOW + BBOX_MARGIN;
-    let (lo, hi) = (bbox.0 - DVec2::splat(w), bbox.1 + DVec2::splat(w));
-    let (a, b, c) = (l.a as f64, l.b as f64, l.c as f64);
-    // On the box the line's value lies within `reach` of its value at the centre.
-    let (centre, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
-    let v = a * centre.x + b * centre.y + c;
-    let reach = a.abs() * half.x + b.abs() * half.y;
-    // Three f32 roundings of terms bounded on the box: a generous multiple of 2^-24 of their sum.
-    let scale = a.abs() * lo.x.abs().max(hi.x.abs()) + b.abs() * lo.y.abs().max(hi.y.abs()) + c.abs();
-    let err = 1e-6 * scale;
-    let clear = if s { v - reach > err } else { v + reach < -err };
-    !(clear && err.is_finite())
+    KeepTest::new(bbox).keeps(l, s)
+}
+
+/// [`keeps_constraint`] for one box and many cuts: the box's part of the test computed once.
+#[derive(Clone, Copy, Debug)]
+pub struct KeepTest {
+    /// Centre of the widened box.
+    centre: DVec2,
+    /// Its half extent.
+    half: DVec2,
+    /// Largest |x| and |y| on it.
+    reach: DVec2,
+}
+
+impl KeepTest {
+    /// The test for pieces with box `bbox`.
+    pub fn new(bbox: &(DVec2, DVec2)) -> KeepTest {
+        let w = 2.0 * SPAN_WINDOW + BBOX_MARGIN;
+        let (lo, hi) = (bbox.0 - DVec2::splat(w), bbox.1 + DVec2::splat(w));
+        KeepTest {
+            centre: (lo + hi) * 0.5,
+            half: (hi - lo) * 0.5,
+            reach: DVec2::new(lo.x.abs().max(hi.x.abs()), lo.y.abs().max(hi.y.abs())),
+        }
+    }
+
+    /// Whether the cut `(l, s)` must stay in the list (see [`keeps_constraint`]).
+    pub fn keeps(&self, l: &CutLine, s: bool) -> bool {
+        let (a, b, c) = (l.a as f64, l.b as f64, l.c as f64);
+        // On the box the line's value lies within `reach` of its value at the centre.
+        let v = a * self.centre.x + b * self.centre.y + c;
+        let reach = a.abs() * self.half.x + b.abs() * self.half.y;
+        // Three f32 roundings of terms bounded on the box: a generous multiple of 2^-24 of their sum.
+        let scale = a.abs() * self.reach.x + b.abs() * self.reach.y + c.abs();
+        let err = 1e-6 * scale;
+        let clear = if s { v - reach > err } else { v + reach < -err };
+        !(clear && err.is_finite())
+    }
 }
 
 /// `v` rounded to an `f32` not above it.
