@@ -14,6 +14,31 @@ mod cli;
 /// thread-local free lists make that about a third cheaper than glibc's allocator.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+/// `mi_option_purge_delay` in the `mimalloc.h` of [`MIMALLOC_VERSION`] (`libmimalloc-sys` names
+/// no constant for it).
+const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+/// The mimalloc (3.3.2, built by `libmimalloc-sys` 0.1.49) whose option numbers these are.
+const MIMALLOC_VERSION: i32 = 30302;
+
+/// Keeps freed memory for reuse instead of returning it to the OS (unless `MIMALLOC_PURGE_DELAY`
+/// says otherwise): a process here runs one job and ends, and memory handed back was faulted in
+/// and zeroed by the kernel again on its next use. On a 160k-triangle segmentation that was a
+/// fifth of the run (system time 0.3–0.7 → 0.1–0.3 s, `total_ms` 1.21–1.48 → 0.95–1.41 s).
+/// The process then holds its peak until it ends, which it reaches anyway.
+fn keep_freed_memory() {
+    if std::env::var_os("MIMALLOC_PURGE_DELAY").is_some() {
+        return;
+    }
+    // SAFETY: two calls that take and return plain integers; the option is only set for the
+    // mimalloc whose header gave its number.
+    unsafe {
+        if libmimalloc_sys::mi_version() == MIMALLOC_VERSION {
+            libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, -1);
+        }
+    }
+}
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -147,6 +172,7 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 fn main() -> ExitCode {
+    keep_freed_memory();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn,naga=error")).init();
     let cli = Cli::parse();
     install_signal_cleanup();
@@ -374,4 +400,28 @@ fn export_command(args: ExportArgs) -> Result<ExitCode> {
         args.format
     );
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn freed_memory_is_kept_by_the_mimalloc_whose_option_numbers_are_known() {
+        // SAFETY: plain integer calls into the linked mimalloc.
+        let (version, before) =
+            unsafe { (libmimalloc_sys::mi_version(), libmimalloc_sys::mi_option_get(MI_OPTION_PURGE_DELAY)) };
+        assert_eq!(
+            version, MIMALLOC_VERSION,
+            "mimalloc {version} is linked: check MI_OPTION_PURGE_DELAY against its mimalloc.h"
+        );
+        if std::env::var_os("MIMALLOC_PURGE_DELAY").is_none() {
+            // mimalloc 3's default purge delay (options.c): the number names that option.
+            assert_eq!(before, 1000, "option {MI_OPTION_PURGE_DELAY} is not the purge delay");
+            keep_freed_memory();
+            // SAFETY: as above.
+            let after = unsafe { libmimalloc_sys::mi_option_get(MI_OPTION_PURGE_DELAY) };
+            assert_eq!(after, -1, "the purge delay after keep_freed_memory");
+        }
+    }
 }
