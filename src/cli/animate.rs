@@ -7,6 +7,7 @@ use beamseg::output::Outputs;
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{BspSource, Carry, Mode, RenderOptions, RenderStats, Renderer};
 use beamseg::render::stream::{ImageStream, PngEncoding};
+use beamseg::render::Stopwatch;
 use beamseg::scene::{Animation, Camera, Effects, Scene};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -81,6 +82,9 @@ struct FrameStats {
     upload_ms: f64,
     segment_ms: f64,
     occluders_ms: f64,
+    /// CPU time of the frame's own CPU work (scene, upload, segmentation and occluder lists),
+    /// summed over the cores: what reuse saves shows here, whatever the phases' parallelism.
+    cpu_ms: f64,
     gpu_ms: f64,
     /// The render call, segmentation and passes included, encoding excluded.
     render_ms: f64,
@@ -137,13 +141,14 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut all = Vec::with_capacity(frames as usize);
-    let build = |f: u32| -> Result<(Scene, f64)> {
-        let t = Instant::now();
+    // The scene, and its build's wall and CPU milliseconds.
+    let build = |f: u32| -> Result<(Scene, (f64, f64))> {
+        let t = Stopwatch::start();
         let mut scene = animation.scene_at(f).with_context(|| format!("frame {f}"))?;
         if let Some(deg) = args.orbit {
             scene.camera = orbit(&scene.camera, deg * f64::from(f) / f64::from(frames));
         }
-        Ok((scene, t.elapsed().as_secs_f64() * 1e3))
+        Ok((scene, t.ms()))
     };
     // A run of frames with equal scenes shares one renderer: its tables, segmentation, occluder
     // lists and shaded leaves.
@@ -153,7 +158,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     let mut carry: Option<Carry> = None;
     let mut f = 0;
     while let Some((scene, mut scene_ms)) = next.take() {
-        let t = Instant::now();
+        let t = Stopwatch::start();
         let level = level_of(&scene, args.level)?;
         let effects = Effects::of(&scene, level);
         let mut r = match carry.take().filter(|_| !args.no_reuse) {
@@ -162,7 +167,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         }
         .with_context(|| format!("frame {f}: uploading"))?;
         let bvh_refitted = r.bvh_refitted();
-        let mut upload_ms = t.elapsed().as_secs_f64() * 1e3;
+        let mut upload_ms = t.ms();
         let mut reused = "none";
         loop {
             let path = args.out.join(format!("frame-{f:04}.png"));
@@ -174,10 +179,11 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
             }
             all.push(FrameStats {
                 frame: f,
-                scene_ms,
-                upload_ms,
+                scene_ms: scene_ms.0,
+                upload_ms: upload_ms.0,
                 segment_ms: st.segment_ms,
                 occluders_ms: st.occluders_ms,
+                cpu_ms: scene_ms.1 + upload_ms.1 + st.segment_cpu_ms + st.occluders_cpu_ms,
                 gpu_ms: st.passes.iter().map(|p| p.ms).sum(),
                 render_ms: st.total_ms,
                 encode_ms: st.output_ms,
@@ -199,7 +205,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
                 next = Some((s, ms));
                 break;
             }
-            (scene_ms, upload_ms, reused) = (ms, 0.0, "everything");
+            (scene_ms, upload_ms, reused) = (ms, (0.0, 0.0), "everything");
         }
         let kept = r.keep();
         carry = Some(Carry::new(scene, kept));

@@ -17,7 +17,6 @@ use crate::occluders::{self, OccluderLists};
 use crate::scene::{Effects, Scene};
 use crate::segment::tables::GpuTables;
 use crate::segment::RegionTree;
-use std::time::Instant;
 
 /// Specialisation constant of `shade_exact.comp` and `shade_spans.comp`: write the shadow masks
 /// (for `exact-aa`).
@@ -44,8 +43,10 @@ pub fn cf_chunk(shadow_lists: bool) -> u32 {
 pub struct GpuOccluders {
     /// The lists (kept for their statistics).
     pub lists: OccluderLists,
-    /// CPU milliseconds spent building them.
+    /// Milliseconds spent building them.
     pub ms: f64,
+    /// CPU milliseconds spent building them, on all cores.
+    pub cpu_ms: f64,
     pieces: Buffer,
     pairs: Buffer,
     test_at: Buffer,
@@ -75,11 +76,11 @@ impl GpuOccluders {
         effects: &Effects,
         previous: Option<&occluders::Previous<'_>>,
     ) -> Result<Self, RenderError> {
-        let start = Instant::now();
+        let start = super::Stopwatch::start();
         let view = scene.camera.view(aspect);
         let origin = gpu_origin(scene);
         let lists = occluders::build_reusing(scene, tree, &view, &gscene.bvh, origin, effects, previous);
-        let ms = start.elapsed().as_secs_f64() * 1e3;
+        let (ms, cpu_ms) = start.ms();
         Ok(Self {
             pieces: gpu.upload("occluder pieces", &lists.pieces)?,
             pairs: gpu.upload("occluder pairs", &lists.pairs)?,
@@ -87,6 +88,7 @@ impl GpuOccluders {
             tests: gpu.upload("occluder tests", &lists.tests)?,
             lists,
             ms,
+            cpu_ms,
         })
     }
 }
@@ -96,8 +98,10 @@ impl GpuOccluders {
 pub struct GpuForms {
     /// The constants (kept for the fallback list).
     pub forms: closed_form::Forms,
-    /// CPU milliseconds spent building them.
+    /// Milliseconds spent building them.
     pub ms: f64,
+    /// CPU milliseconds spent building them, on all cores.
+    pub cpu_ms: f64,
     leaves: Buffer,
     data: Buffer,
 }
@@ -111,14 +115,11 @@ impl GpuForms {
         aspect: f64,
         effects: &Effects,
     ) -> Result<Self, RenderError> {
-        let start = Instant::now();
+        let start = super::Stopwatch::start();
         let forms = closed_form::build(scene, tree, &scene.camera.view(aspect), gpu_origin(scene), effects);
-        Ok(Self {
-            leaves: gpu.upload("leaf forms", &forms.leaves)?,
-            data: gpu.upload("forms", &forms.forms)?,
-            ms: start.elapsed().as_secs_f64() * 1e3,
-            forms,
-        })
+        let (leaves, data) = (gpu.upload("leaf forms", &forms.leaves)?, gpu.upload("forms", &forms.forms)?);
+        let (ms, cpu_ms) = start.ms();
+        Ok(Self { leaves, data, ms, cpu_ms, forms })
     }
 }
 

@@ -14,6 +14,28 @@ pub mod tile;
 pub mod tiled;
 pub mod walk;
 
+/// Wall-clock and process CPU time since a start: CPU work on all cores (the segmentation runs on
+/// one, the occluder lists on all), which the wall clock alone does not show.
+#[derive(Clone, Copy, Debug)]
+pub struct Stopwatch {
+    wall: std::time::Instant,
+    cpu: Option<cpu_time::ProcessTime>,
+}
+
+impl Stopwatch {
+    /// Starts both clocks.
+    pub fn start() -> Stopwatch {
+        Stopwatch { wall: std::time::Instant::now(), cpu: cpu_time::ProcessTime::try_now().ok() }
+    }
+
+    /// Milliseconds since the start: `(wall, cpu)`; the CPU time is that of every thread of the
+    /// process (0 where the system cannot tell).
+    pub fn ms(&self) -> (f64, f64) {
+        let cpu = self.cpu.and_then(|c| c.try_elapsed().ok()).map_or(0.0, |d| d.as_secs_f64() * 1e3);
+        (self.wall.elapsed().as_secs_f64() * 1e3, cpu)
+    }
+}
+
 use crate::bvh::Bvh;
 use crate::gpu::{Binding, Buffer, Gpu, GpuError, PassTiming, Spec, SpecValue};
 use crate::scene::{Effects, Scene};

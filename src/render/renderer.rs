@@ -121,6 +121,10 @@ pub struct RenderStats {
     pub segment_ms: f64,
     /// CPU milliseconds spent on occluder lists for this render (`exact` modes; 0 when reused).
     pub occluders_ms: f64,
+    /// [`Self::segment_ms`] as CPU time, summed over the cores.
+    pub segment_cpu_ms: f64,
+    /// [`Self::occluders_ms`] as CPU time, summed over the cores.
+    pub occluders_cpu_ms: f64,
     /// The occluder lists used (`exact` modes).
     pub occluders: Option<OccluderStats>,
     /// GPU milliseconds of the span pass.
@@ -193,6 +197,8 @@ impl RenderStats {
             passes: Vec::new(),
             segment_ms: 0.0,
             occluders_ms: 0.0,
+            segment_cpu_ms: 0.0,
+            occluders_cpu_ms: 0.0,
             occluders: None,
             raster_ms: 0.0,
             shade_ms: 0.0,
@@ -221,6 +227,7 @@ struct Segmented {
     regions: GpuRegions,
     shading: LeafShading,
     segment_ms: f64,
+    segment_cpu_ms: f64,
     min_piece_px: f64,
     used: bool,
     /// Built on the first `exact` render.
@@ -449,7 +456,7 @@ impl<'a> Renderer<'a> {
             if let Some(why) = too_large_to_segment(self.scene.faces.len(), self.max_pieces) {
                 return Err(RenderError::TooLarge(why));
             }
-            let start = Instant::now();
+            let start = super::Stopwatch::start();
             let (w, h) = self.largest.unwrap_or((width, height));
             let params = SegmentParams {
                 max_pieces: self.max_pieces,
@@ -458,7 +465,7 @@ impl<'a> Renderer<'a> {
             .with_floor(self.min_piece_px, w, h);
             let tree = match self.frame_bsp() {
                 Some(bsp) => {
-                    let bsp_ms = start.elapsed().as_secs_f64() * 1e3;
+                    let (bsp_ms, _) = start.ms();
                     let mut tree = segment_with_bsp(self.scene, &bsp, &params);
                     crate::segment::free_aside(bsp);
                     tree.stats.bsp_ms = bsp_ms;
@@ -467,7 +474,7 @@ impl<'a> Renderer<'a> {
                 }
                 None => segment(self.scene, &params),
             };
-            let segment_ms = start.elapsed().as_secs_f64() * 1e3;
+            let (segment_ms, segment_cpu_ms) = start.ms();
             let regions = GpuRegions::upload(self.gpu, &tree)?;
             let shading = shade_leaves(self.gpu, &self.gscene, self.scene, &regions, aspect, &self.effects)?;
             self.segmented.insert(
@@ -477,6 +484,7 @@ impl<'a> Renderer<'a> {
                     regions,
                     shading,
                     segment_ms,
+                    segment_cpu_ms,
                     min_piece_px: self.min_piece_px,
                     used: false,
                     occluders: None,
@@ -531,6 +539,7 @@ impl<'a> Renderer<'a> {
                     if !seg.used {
                         seg.used = true;
                         stats.segment_ms = seg.segment_ms;
+                        stats.segment_cpu_ms = seg.segment_cpu_ms;
                     }
                 }
             }
@@ -641,6 +650,7 @@ impl Segmented {
         self.used = true;
         if first_use {
             stats.segment_ms = self.segment_ms;
+            stats.segment_cpu_ms = self.segment_cpu_ms;
         }
         first_use
     }
@@ -659,13 +669,14 @@ impl Segmented {
         let FrameContext { gpu, gscene, scene, effects, .. } = *ctx;
         if self.occluders.is_none() {
             let o = GpuOccluders::build(gpu, gscene, scene, &self.tree, ctx.aspect(), effects, previous)?;
-            stats.occluders_ms = o.ms;
+            (stats.occluders_ms, stats.occluders_cpu_ms) = (o.ms, o.cpu_ms);
             self.occluders = Some(o);
         }
         let closed = takes_closed_form(route, scene, self.regions.tables.pieces.len(), ctx.pixels());
         if closed && self.forms.is_none() {
             let f = GpuForms::build(gpu, scene, &self.tree, ctx.aspect(), effects)?;
             stats.occluders_ms += f.ms;
+            stats.occluders_cpu_ms += f.cpu_ms;
             self.forms = Some(f);
         }
         let forms = if closed { self.forms.as_ref() } else { None };

@@ -149,7 +149,7 @@ fn pixels(p: &Path) -> Vec<u8> {
 
 /// `beamseg animate` of the default scene without keyframes or orbit, in exact and flat.
 /// Claim: frame 0 is `beamseg render`'s image bit for bit; all frames are equal; every frame
-/// after the first reused everything.
+/// after the first reused everything, and its CPU work is less than frame 0's.
 #[test]
 fn a_still_scene_animates_into_identical_frames_that_reuse_everything() {
     let dir = tempfile::tempdir().unwrap();
@@ -199,6 +199,13 @@ fn a_still_scene_animates_into_identical_frames_that_reuse_everything() {
             v["per_frame"].as_array().unwrap().iter().map(|f| f["reused"].as_str().unwrap()).collect();
         assert_eq!(reused, ["none", "everything", "everything"], "{mode}");
         assert!(v["fps"].as_f64().unwrap() > 0.0, "{mode}: fps {}", v["fps"]);
+        // CPU work: frame 0 builds, uploads and segments; the others only build their scene.
+        let cpu: Vec<f64> =
+            v["per_frame"].as_array().unwrap().iter().map(|f| f["cpu_ms"].as_f64().unwrap()).collect();
+        assert!(
+            cpu.iter().all(|c| c.is_finite() && *c >= 0.0) && cpu[1..].iter().all(|&c| c < cpu[0]),
+            "{mode}: CPU ms per frame {cpu:?}"
+        );
     }
 }
 
