@@ -47,7 +47,7 @@ pub struct AnimateArgs {
     #[arg(long)]
     apng: Option<PathBuf>,
     /// Rebuild everything for every frame whose scene changed, copying nothing from the frame
-    /// before (to measure what reuse saves; the frames are the same).
+    /// before, every object built anew (to measure what reuse saves; the frames are the same).
     #[arg(long)]
     no_reuse: bool,
 }
@@ -144,7 +144,8 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     // The scene, and its build's wall and CPU milliseconds.
     let build = |f: u32| -> Result<(Scene, (f64, f64))> {
         let t = Stopwatch::start();
-        let mut scene = animation.scene_at(f).with_context(|| format!("frame {f}"))?;
+        let scene = if args.no_reuse { animation.scene_at_from_scratch(f) } else { animation.scene_at(f) };
+        let mut scene = scene.with_context(|| format!("frame {f}"))?;
         if let Some(deg) = args.orbit {
             scene.camera = orbit(&scene.camera, deg * f64::from(f) / f64::from(frames));
         }

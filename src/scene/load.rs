@@ -62,6 +62,61 @@ pub struct Animation {
     text: String,
     raw: Option<RawScene>,
     still: Option<Scene>,
+    /// The objects no keyframe names, as the first frame built them.
+    objects: ObjectCache,
+}
+
+/// What building one object added to the scene, kept for the frames that build it the same.
+#[derive(Clone, Debug)]
+struct BuiltObject {
+    /// Materials the scene had before the object's own joined them.
+    materials_before: usize,
+    /// The object's own materials (an OBJ's MTL, a glTF's).
+    own_materials: Vec<Material>,
+    /// Its clean convex faces.
+    faces: Vec<Face>,
+    /// The findings its build added (a glTF's, dropped faces).
+    warnings: Vec<String>,
+    /// Its entry (`first_face` is set where it is added).
+    info: ObjectInfo,
+    /// A glTF object's camera, lights and files.
+    extras: Option<gltf::GltfExtras>,
+}
+
+/// The objects of an animation that no keyframe names: the same in every frame, so built once.
+#[derive(Debug, Default)]
+struct ObjectCache {
+    /// Per object: whether it may be kept (no keyframe names it).
+    still: Vec<bool>,
+    /// Per object: its build, once made.
+    built: std::sync::Mutex<Vec<Option<std::sync::Arc<BuiltObject>>>>,
+}
+
+impl ObjectCache {
+    /// A cache for the objects of `raw` that no keyframe names.
+    fn new(raw: &RawScene) -> ObjectCache {
+        let still: Vec<bool> = keyframes::keyed_objects(raw).into_iter().map(|k| !k).collect();
+        let built = std::sync::Mutex::new(vec![None; still.len()]);
+        ObjectCache { still, built }
+    }
+
+    /// The build of object `oi`, if kept.
+    fn get(&self, oi: usize) -> Option<std::sync::Arc<BuiltObject>> {
+        self.built.lock().unwrap_or_else(|e| e.into_inner()).get(oi)?.clone()
+    }
+
+    /// Keeps the build of object `oi`, if it may be kept.
+    fn keep(&self, oi: usize, built: impl FnOnce() -> BuiltObject) {
+        if self.still.get(oi) == Some(&true) {
+            let mut all = self.built.lock().unwrap_or_else(|e| e.into_inner());
+            all[oi] = Some(std::sync::Arc::new(built()));
+        }
+    }
+
+    /// How many objects are kept.
+    fn kept(&self) -> usize {
+        self.built.lock().unwrap_or_else(|e| e.into_inner()).iter().filter(|b| b.is_some()).count()
+    }
 }
 
 impl Animation {
@@ -74,11 +129,13 @@ impl Animation {
                 text: String::new(),
                 raw: None,
                 still: Some(still),
+                objects: ObjectCache::default(),
             });
         }
         let text = read_scene_text(path)?;
         let raw = parse_raw(&text, path)?;
-        Ok(Animation { file: path.to_owned(), text, raw: Some(raw), still: None })
+        let objects = ObjectCache::new(&raw);
+        Ok(Animation { file: path.to_owned(), text, raw: Some(raw), still: None, objects })
     }
 
     /// Number of keyframes.
@@ -91,11 +148,28 @@ impl Animation {
         self.raw.as_ref().map_or(0, keyframes::last_frame)
     }
 
-    /// The scene at `frame`.
+    /// The scene at `frame`. The objects no keyframe names are built once, by the first frame
+    /// built, and copied into the others: they are the same in every frame.
     pub fn scene_at(&self, frame: u32) -> Result<Scene, SceneError> {
+        self.scene_with(frame, Some(&self.objects))
+    }
+
+    /// The scene at `frame`, every object built anew (as [`Animation::scene_at`] gives it).
+    pub fn scene_at_from_scratch(&self, frame: u32) -> Result<Scene, SceneError> {
+        self.scene_with(frame, None)
+    }
+
+    /// How many objects [`Animation::scene_at`] has built once and keeps.
+    pub fn kept_objects(&self) -> usize {
+        self.objects.kept()
+    }
+
+    fn scene_with(&self, frame: u32, cache: Option<&ObjectCache>) -> Result<Scene, SceneError> {
         match (&self.raw, &self.still) {
             (Some(raw), _) => {
-                Builder::new(&self.text, &self.file).build(&keyframes::apply(raw, f64::from(frame)))
+                let mut builder = Builder::new(&self.text, &self.file);
+                builder.cache = cache;
+                builder.build(&keyframes::apply(raw, f64::from(frame)))
             }
             (None, Some(still)) => Ok(still.clone()),
             (None, None) => unreachable!("an animation holds a parsed file or a built scene"),
@@ -299,13 +373,15 @@ struct Assembly {
 struct Builder<'a> {
     /// Shared context.
     ctx: FileContext<'a>,
+    /// Objects built by an earlier frame of an animation, and where to keep this frame's.
+    cache: Option<&'a ObjectCache>,
 }
 
 impl<'a> Builder<'a> {
     /// A builder for `text` read from `file`.
     fn new(text: &'a str, file: &'a Path) -> Self {
         let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
-        Builder { ctx: FileContext { file, text, dir, materials: HashMap::new() } }
+        Builder { ctx: FileContext { file, text, dir, materials: HashMap::new() }, cache: None }
     }
 
     /// Runs every check and builds the scene.
@@ -336,17 +412,46 @@ impl<'a> Builder<'a> {
             let kind = obj.kind.get_ref().clone();
             let name = obj.name.as_ref().map_or_else(|| format!("{kind}#{oi}"), |n| n.get_ref().clone());
             let element = locate::object_element(Some(&name), None, oi);
-            let (mesh, extras) = objects::build(&self.ctx, obj, &element)?;
-            if let Some(x) = extras {
+            let kept =
+                self.cache.and_then(|c| c.get(oi)).filter(|b| b.materials_before == asm.materials.len());
+            let (x, before) = match kept {
+                Some(b) => {
+                    let first_face = asm.faces.len();
+                    asm.materials.extend(b.own_materials.iter().cloned());
+                    asm.warnings.extend(b.warnings.iter().cloned());
+                    asm.faces.extend(b.faces.iter().cloned());
+                    self.check_face_count(&asm, &element)?;
+                    asm.objects.push(ObjectInfo { first_face, ..b.info.clone() });
+                    (b.extras.clone(), None)
+                }
+                None => {
+                    let before = (asm.materials.len(), asm.faces.len(), asm.warnings.len());
+                    let (mesh, extras) = objects::build(&self.ctx, obj, &element)?;
+                    if let Some(x) = &extras {
+                        asm.warnings.extend(x.warnings.iter().cloned());
+                    }
+                    self.add_object(&mut asm, mesh, name, kind, Some(obj.kind.span()), &element)?;
+                    (extras, Some(before))
+                }
+            };
+            if let (Some(cache), Some((materials, faces, warnings))) = (self.cache, before) {
+                cache.keep(oi, || BuiltObject {
+                    materials_before: materials,
+                    own_materials: asm.materials[materials..].to_vec(),
+                    faces: asm.faces[faces..].to_vec(),
+                    warnings: asm.warnings[warnings..].to_vec(),
+                    info: asm.objects[oi].clone(),
+                    extras: x.clone(),
+                });
+            }
+            if let Some(x) = x {
                 // The TOML's own camera and lights win; a glTF object's fill in where it has none.
                 if gltf_camera.is_none() {
                     gltf_camera = x.camera;
                 }
                 gltf_lights.extend(x.lights);
-                asm.warnings.extend(x.warnings);
                 extra_sources.extend(x.files);
             }
-            self.add_object(&mut asm, mesh, name, kind, Some(obj.kind.span()), &element)?;
         }
         let camera =
             match toml_camera.or(gltf_camera) {
@@ -464,6 +569,20 @@ impl<'a> Builder<'a> {
                 }
             }
         }
+        self.check_face_count(asm, element)?;
+        let convex_solid = closed && is_convex_solid(&asm.faces[first_face..]);
+        asm.objects.push(ObjectInfo {
+            name,
+            kind,
+            first_face,
+            face_count: asm.faces.len() - first_face,
+            convex_solid,
+        });
+        Ok(())
+    }
+
+    /// The error for a scene of more than [`MAX_FACES`] faces once `element` is in.
+    fn check_face_count(&self, asm: &Assembly, element: &str) -> Result<(), SceneError> {
         if asm.faces.len() > MAX_FACES {
             return Err(self.ctx.err(
                 SceneErrorKind::TooManyFaces,
@@ -475,14 +594,6 @@ impl<'a> Builder<'a> {
                 ),
             ));
         }
-        let convex_solid = closed && is_convex_solid(&asm.faces[first_face..]);
-        asm.objects.push(ObjectInfo {
-            name,
-            kind,
-            first_face,
-            face_count: asm.faces.len() - first_face,
-            convex_solid,
-        });
         Ok(())
     }
 

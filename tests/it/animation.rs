@@ -415,3 +415,28 @@ fn frames_that_reuse_the_previous_frames_work_equal_frames_built_from_scratch() 
         }
     }
 }
+
+/// `KEYED` plus the shipped torus mesh, which no keyframe names. Claim: every frame built with
+/// the objects that no keyframe names kept from the first frame built is the scene built from
+/// scratch, exactly those two objects (the mirror box and the torus) are kept, and the keyed
+/// cube still moves.
+#[test]
+fn objects_no_keyframe_names_are_built_once_and_the_frames_stay_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    let torus = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/mesh/torus-20k.obj");
+    let text = format!(
+        "{KEYED}\n[[object]]\ntype = \"mesh\"\nname = \"torus\"\nfile = \"{torus}\"\nmaterial = \"orange\"\n\
+         scale = 0.5\ntranslate = [0.0, 3.0, 0.0]\n"
+    );
+    let anim = Animation::load(&write(dir.path(), "keyed-mesh.toml", &text)).unwrap();
+    assert_eq!(anim.kept_objects(), 0, "nothing is kept before a frame is built");
+    let mut cubes = Vec::new();
+    for f in [0, 7, 20, 25, 7] {
+        let (kept, fresh) = (anim.scene_at(f).unwrap(), anim.scene_at_from_scratch(f).unwrap());
+        assert!(kept == fresh, "frame {f}: the scene with kept objects differs from the one built anew");
+        assert_eq!(anim.kept_objects(), 2, "frame {f}: objects kept");
+        assert!(kept.faces.len() > 20_000, "frame {f}: {} faces", kept.faces.len());
+        cubes.push(kept.faces[0].vertices.clone());
+    }
+    assert!(cubes[0] != cubes[1] && cubes[1] == cubes[4], "the keyed cube does not follow its keys");
+}

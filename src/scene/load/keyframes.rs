@@ -106,6 +106,14 @@ fn object_names(raw: &RawScene) -> Vec<String> {
         .collect()
 }
 
+/// Per object: whether some keyframe names it (only those change from frame to frame).
+pub(super) fn keyed_objects(raw: &RawScene) -> Vec<bool> {
+    object_names(raw)
+        .iter()
+        .map(|name| raw.keyframe.iter().any(|kf| kf.objects.iter().any(|(n, _)| n.get_ref() == name)))
+        .collect()
+}
+
 /// Frame of the last keyframe (0 without keyframes).
 pub(super) fn last_frame(raw: &RawScene) -> u32 {
     raw.keyframe.last().map_or(0, |k| *k.frame.get_ref() as u32)

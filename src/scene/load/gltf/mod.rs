@@ -32,7 +32,7 @@ const MIRROR_METALLIC: f32 = 0.9;
 const MIRROR_ROUGHNESS: f32 = 0.05;
 
 /// Camera, lights and bookkeeping of a glTF file, besides its geometry.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub(super) struct GltfExtras {
     /// The first perspective camera of the default scene, in world space.
     pub camera: Option<Camera>,
