@@ -15,6 +15,9 @@ mod cli;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
 /// `mi_option_purge_delay` in the `mimalloc.h` of [`MIMALLOC_VERSION`] (`libmimalloc-sys` names
 /// no constant for it).
 const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
@@ -24,9 +27,10 @@ const MIMALLOC_VERSION: i32 = 30302;
 
 /// Keeps freed memory for reuse instead of returning it to the OS (unless `MIMALLOC_PURGE_DELAY`
 /// says otherwise): a process here runs one job and ends, and memory handed back was faulted in
-/// and zeroed by the kernel again on its next use. On a 160k-triangle segmentation that was a
-/// fifth of the run (system time 0.3–0.7 → 0.1–0.3 s, `total_ms` 1.21–1.48 → 0.95–1.41 s).
-/// The process then holds its peak until it ends, which it reaches anyway.
+/// and zeroed by the kernel again on its next use. On a 160k-triangle segmentation: system time
+/// 0.3–0.7 → 0.05–0.3 s, minor page faults 2,600–6,600 → about 430, median `total_ms` over 8
+/// alternating runs 1,194 → 1,102 ms. The process then holds its peak until it ends, which it
+/// reaches anyway.
 fn keep_freed_memory() {
     if std::env::var_os("MIMALLOC_PURGE_DELAY").is_some() {
         return;
@@ -39,8 +43,6 @@ fn keep_freed_memory() {
         }
     }
 }
-use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 
 /// Largest region map `segment --png` makes (CPU memory: 4 bytes a pixel plus the ids): 8k x 8k.
 const MAX_REGION_MAP_PIXELS: u64 = 8192 * 8192;
