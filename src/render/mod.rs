@@ -14,6 +14,13 @@ pub mod tile;
 pub mod tiled;
 pub mod walk;
 
+use crate::bvh::Bvh;
+use crate::gpu::{Binding, Buffer, Gpu, GpuError, PassTiming, Spec, SpecValue};
+use crate::scene::{Effects, Scene};
+use layout::SceneTables;
+use std::path::PathBuf;
+use tile::Tile;
+
 /// Wall-clock and process CPU time since a start: CPU work on all cores (the segmentation runs on
 /// one, the occluder lists on all), which the wall clock alone does not show.
 #[derive(Clone, Copy, Debug)]
@@ -35,13 +42,6 @@ impl Stopwatch {
         (self.wall.elapsed().as_secs_f64() * 1e3, cpu)
     }
 }
-
-use crate::bvh::Bvh;
-use crate::gpu::{Binding, Buffer, Gpu, GpuError, PassTiming, Spec, SpecValue};
-use crate::scene::{Effects, Scene};
-use layout::SceneTables;
-use std::path::PathBuf;
-use tile::Tile;
 
 /// The scene tables uploaded once and bound at bindings 1..=6 of every tracing shader.
 pub struct GpuScene {

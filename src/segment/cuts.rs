@@ -201,7 +201,7 @@ impl Cuts {
     /// allowance no larger), so it is dropped there once for all the pieces below. On a
     /// 160k-triangle sphere that is 74 cuts per piece on the way up but 15 kept. A large BSP's
     /// subtrees are walked on all cores (the 160k sphere's lists: 107–143 → 62–101 ms).
-    pub fn leaf_constraints(&self) -> Vec<Vec<(u32, bool)>> {
+    pub fn leaf_constraints(&self) -> Vec<Vec<Constraint>> {
         let empty = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
         let mut node_box = vec![empty; self.nodes.len()];
         // A child node is always made after its parent: fill the boxes bottom-up.
@@ -269,12 +269,12 @@ impl Cuts {
         &self,
         node_box: &[(DVec2, DVec2)],
         r: u32,
-        parent: &[(u32, bool)],
-        cut: Option<(u32, bool)>,
-    ) -> Vec<(u32, bool)> {
+        parent: &[Constraint],
+        cut: Option<Constraint>,
+    ) -> Vec<Constraint> {
         let lines = &self.lines.lines;
         let test = KeepTest::new(&self.subtree_box(r, node_box));
-        let keeps = |c: &(u32, bool)| test.keeps(&lines[c.0 as usize], c.1);
+        let keeps = |c: &Constraint| test.keeps(&lines[c.0 as usize], c.1);
         parent.iter().copied().chain(cut).filter(keeps).collect()
     }
 
@@ -284,14 +284,14 @@ impl Cuts {
         &self,
         node_box: &[(DVec2, DVec2)],
         top: (u32, &[Constraint], Option<Constraint>),
-        found: &mut impl FnMut(usize, Vec<(u32, bool)>),
+        found: &mut impl FnMut(usize, Vec<Constraint>),
     ) {
         let lines = &self.lines.lines;
         // The lists on the way down, stacked in `live`: an entry's parent list is
         // `live[from..to]`, its own list is the kept part of that plus its own cut, appended at
         // `to`. Depth first, whatever lies above `to` when an entry is taken belongs to entries
         // already done, so it is dropped then.
-        let mut live: Vec<(u32, bool)> = top.1.to_vec();
+        let mut live: Vec<Constraint> = top.1.to_vec();
         // (subtree, its parent's list as `live[from..to]`, the cut leading to it)
         let mut work: Vec<(u32, usize, usize, Option<Constraint>)> = vec![(top.0, 0, live.len(), top.2)];
         while let Some((r, from, to, cut)) = work.pop() {

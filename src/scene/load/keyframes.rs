@@ -187,13 +187,13 @@ pub(super) fn apply(raw: &RawScene, frame: f64) -> RawScene {
         }
     }
     let names = object_names(raw);
-    for (o, name) in out.object.iter_mut().zip(&names) {
+    for ((o, name), is_keyed) in out.object.iter_mut().zip(&names).zip(keyed_objects(raw)) {
+        if !is_keyed {
+            continue;
+        }
         let keyed = |kf: &RawKeyframe| {
             kf.objects.iter().find(|(n, _)| n.get_ref() == name).map(|(_, v)| v.get_ref().clone())
         };
-        if !k.iter().any(|kf| keyed(kf).is_some()) {
-            continue;
-        }
         let span = o.kind.span();
         let translate = track(k, |kf| keyed(kf).and_then(|v| v.translate).map(|v| v.get_ref().0));
         set3(&mut o.translate, &translate, frame, span.clone());
