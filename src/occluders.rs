@@ -32,8 +32,18 @@ pub const WALK_BVH: u32 = u32::MAX;
 /// `count` of a pair whose pixels are all in one face's shadow: occluded, no ray needed.
 pub const SHADOWED: u32 = u32::MAX - 1;
 
-/// Longest list kept: a longer one costs more per pixel than the BVH walk it replaces.
+/// Longest list always kept: a list this short costs less per pixel than any BVH walk.
 pub const MAX_LIST: usize = 32;
+
+/// Longest list ever kept. One between [`MAX_LIST`] and this is kept only where it costs less
+/// than the BVH walk it replaces ([`walk_cost`]): behind a fine mesh's silhouette a shadow ray
+/// passes near many small faces, and the walk then costs more than a long list, while inside
+/// a concave mesh's self-shadow the walk stops at its first blocker.
+pub const LONGEST_LIST: usize = 160;
+
+/// GPU cost of testing one list entry (its plane, light distance and edge rows), in the units
+/// of [`walk_cost`].
+const ENTRY_COST: f64 = 0.7;
 
 /// Most candidates kept for a whole piece's beam (its cells filter them); beyond, each cell
 /// walks the BVH itself.
@@ -69,6 +79,9 @@ pub struct OccluderLists {
     pub tests: Vec<[f32; 4]>,
     /// Pieces with a pair left to the BVH walk: the GPU reshades their pixels with it.
     pub walk_pieces: Vec<u32>,
+    /// The grid cells of those pieces where a pair that the shading reads is left to the BVH
+    /// walk, as `[piece, cx | cy << 16]` in piece order: only their pixels need the walk.
+    pub walk_cells: Vec<[u32; 2]>,
     /// What was found.
     pub stats: OccluderStats,
     /// What was found per piece, `[lists, empty, walk_bvh, shadowed, faces]` as in `stats` (not
@@ -146,18 +159,61 @@ struct ShadowPyramid {
     light: DVec3,
     base: Vec<DVec3>,
     bounds: Vec<Bound>,
+    /// Where its rays start, if that is clear of the base's plane (see [`StartCap`]).
+    cap: Option<StartCap>,
     lo: DVec3,
     hi: DVec3,
     margin: f64,
 }
 
+/// The plane parallel to a beam's base beyond which its shadow rays start: a ray from a point
+/// within `slack` of the base's plane reaches `SHADOW_EPS * side - slack` from it at its first
+/// counted point (`side`: the light's distance from the plane), so a face wholly nearer than
+/// that, or behind the plane (a mesh face's neighbours, the rest of a convex solid), cannot
+/// block it, in the GPU's test or the reference's. Unlike the pyramid's sides this needs no
+/// room for the hits' slide along the plane (their large error at grazing angles), only for
+/// their rounding off it, so it holds where the margin is far wider than the rays' start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StartCap {
+    /// `normal · x - offset > 0`: nearer to the base's plane (or behind it) than the rays start.
+    bound: Bound,
+    /// The error bound it leaves room for: a beam grown by `factor` leaves `factor` times it.
+    slack: f64,
+}
+
+impl StartCap {
+    /// The cap of rays from within `slack` of `face`'s plane to a light `side` from it
+    /// (signed), if the rays start clear of the plane by more than twice that.
+    fn new(face: &Face, side: f64, slack: f64) -> Option<StartCap> {
+        let (s, reach) = (side.signum(), SHADOW_EPS * side.abs());
+        (reach > 2.0 * slack).then(|| StartCap {
+            bound: Bound::new(-s * face.plane.normal, -(s * face.plane.d + reach - slack)),
+            slack,
+        })
+    }
+
+    /// Whether every point of `face` lies short of the cap, with `factor` times its slack.
+    fn clears(&self, face: &Face, factor: f64) -> bool {
+        let m = (factor - 1.0) * self.slack;
+        face.vertices.iter().all(|&v| self.bound.outside(v, m))
+    }
+
+    /// Whether the box lies short of the cap, with `factor` times its slack.
+    fn clears_box(&self, c: DVec3, e: DVec3, factor: f64) -> bool {
+        let b = &self.bound;
+        b.normal.dot(c) - b.offset - e.dot(b.abs_normal) > (factor - 1.0) * self.slack
+    }
+}
+
 impl ShadowPyramid {
-    /// `None` when the light lies (within the margin) in the polygon's plane.
-    fn new(light: DVec3, base: Vec<DVec3>, face: &Face, margin: f64) -> Option<ShadowPyramid> {
+    /// `None` when the light lies (within the margin) in the polygon's plane. `off_plane`
+    /// bounds how far the rays' starts may lie off the face's plane (see [`StartCap`]).
+    fn new(light: DVec3, base: Vec<DVec3>, face: &Face, margin: f64, off_plane: f64) -> Option<ShadowPyramid> {
         let side = face.plane.distance(light);
         if side.abs() <= margin {
             return None;
         }
+        let cap = StartCap::new(face, side, off_plane);
         // Behind the face, on the side away from the light.
         let s = side.signum();
         let mut bounds = vec![Bound::new(-s * face.plane.normal, -s * face.plane.d)];
@@ -186,7 +242,7 @@ impl ShadowPyramid {
             hi = hi.max(p);
         }
         let m = DVec3::splat(margin);
-        Some(ShadowPyramid { light, base, bounds, lo: lo - m, hi: hi + m, margin })
+        Some(ShadowPyramid { light, base, bounds, cap, lo: lo - m, hi: hi + m, margin })
     }
 
     /// False only when a plane separates the box from the grown beam.
@@ -201,6 +257,9 @@ impl ShadowPyramid {
             return false;
         }
         let (c, e) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+        if self.cap.is_some_and(|cap| cap.clears_box(c, e, factor)) {
+            return false;
+        }
         self.bounds.iter().all(|b| b.normal.dot(c) - b.offset - e.dot(b.abs_normal) <= m)
     }
 
@@ -222,7 +281,7 @@ impl ShadowPyramid {
                 break;
             }
         }
-        if above || below {
+        if above || below || self.cap.is_some_and(|cap| cap.clears(face, factor)) {
             return false;
         }
         !self.bounds.iter().any(|b| face.vertices.iter().all(|&v| b.outside(v, m)))
@@ -395,7 +454,7 @@ const CELL_SLACK: f64 = 1e-5;
 const PIECE_SLACK: f64 = 2e-6;
 
 /// The grid cell of NDC coordinate `x` (as the shader computes it).
-fn cell_of(x: f64) -> u32 {
+pub fn cell_of(x: f64) -> u32 {
     ((x + 1.0) * 0.5 * f64::from(GRID)).floor().clamp(0.0, f64::from(GRID - 1)) as u32
 }
 
@@ -707,6 +766,7 @@ pub fn build_reusing(
         out.test_at.extend(part.test_at.iter().map(|&t| t + tests0));
         out.tests.extend_from_slice(&part.tests);
         out.walk_pieces.extend_from_slice(&part.walk_pieces);
+        out.walk_cells.extend_from_slice(&part.walk_cells);
         out.piece_stats.extend_from_slice(&part.piece_stats);
         out.piece_beams.extend(part.piece_beams);
         let (a, b) = (&mut out.stats, part.stats);
@@ -786,6 +846,7 @@ fn piece_lists(
     };
     if let Some((r, q)) = before.filter(|(r, _)| r.all_clear(&whole_beams.0)) {
         r.copy_piece(scene, origin, q, out, test_of, pi);
+        note_walk_cells(out, pi, &whole_beams.0);
         keep_beams(ctx, out, whole_beams);
         return;
     }
@@ -951,7 +1012,25 @@ fn piece_lists(
     if walks {
         out.walk_pieces.push(pi as u32);
     }
+    note_walk_cells(out, pi, &whole_beams.0);
     keep_beams(ctx, out, whole_beams);
+}
+
+/// Records in `out.walk_cells` the cells of piece `pi` (the last in `out.pieces`) where a pair of
+/// one of its `slots` (those the shading reads: its beams') walks the BVH, if it is a walk piece.
+fn note_walk_cells(out: &mut OccluderLists, pi: usize, slots: &[Slot]) {
+    if out.walk_pieces.last() != Some(&(pi as u32)) {
+        return;
+    }
+    let [first, origin, size, stride] = out.pieces[out.pieces.len() - 1];
+    let across = size & 0xffff;
+    for cell in 0..across * (size >> 16) {
+        let at = (first + cell * stride) as usize;
+        if slots.iter().any(|&(slot, _, _)| out.pairs[at + slot][1] == WALK_BVH) {
+            let (cx, cy) = ((origin & 0xffff) + cell % across, (origin >> 16) + cell / across);
+            out.walk_cells.push([pi as u32, cx | (cy << 16)]);
+        }
+    }
 }
 
 /// Keeps a piece's whole beams in `out` for the next frame, if `ctx` says so.
@@ -975,7 +1054,7 @@ fn cell_blockers(
 ) -> Option<Blockers> {
     let (scene, exits) = (ctx.scene, &ctx.exits[light]);
     let found = match whole {
-        Some((_, found)) if is_whole => (found.len() <= MAX_LIST).then(|| found.clone())?,
+        Some((_, found)) if is_whole => (found.len() <= LONGEST_LIST).then(|| found.clone())?,
         Some((margin, found)) if *margin >= beam.margin => {
             let found: Vec<u32> = found
                 .iter()
@@ -985,11 +1064,46 @@ fn cell_blockers(
                     !skipped_exit(face, beam, exits) && beam.may_meet(face)
                 })
                 .collect();
-            (found.len() <= MAX_LIST).then_some(found)?
+            (found.len() <= LONGEST_LIST).then_some(found)?
         }
-        _ => candidates(scene, ctx.bvh, ctx.origin, beam, f, exits, MAX_LIST)?,
+        _ => candidates(scene, ctx.bvh, ctx.origin, beam, f, exits, LONGEST_LIST)?,
     };
+    let walked = || walk_cost(ctx.bvh, ctx.origin, beam, f);
+    if found.len() > MAX_LIST && found.len() as f64 * ENTRY_COST > walked() {
+        return None;
+    }
     Some(blockers(scene, beam, found))
+}
+
+/// GPU cost of the reference's BVH shadow walk for a beam's rays (from face `from`), estimated
+/// from the rays of its base's vertices and centre, each walked to the light without stopping
+/// at a blocker (a lit pixel's walk): box tests plus face tests, in list entries (a box test
+/// loads two rows against an entry's five; a face, its three vertices).
+fn walk_cost(bvh: &Bvh, origin: DVec3, beam: &ShadowPyramid, from: u32) -> f64 {
+    const BOX_COST: f64 = 0.4;
+    const FACE_COST: f64 = 0.7;
+    let centre = beam.base.iter().copied().sum::<DVec3>() / beam.base.len() as f64;
+    let starts: Vec<DVec3> = beam.base.iter().copied().chain(std::iter::once(centre)).collect();
+    let mut total = 0.0;
+    for &p in &starts {
+        let (o, d) = (p - origin, beam.light - p);
+        let inv = d.recip();
+        let (mut boxes, mut faces) = (0usize, 0usize);
+        bvh.walk(
+            |n| {
+                boxes += 1;
+                let (a, b) = ((n.lo.as_dvec3() - o) * inv, (n.hi.as_dvec3() - o) * inv);
+                let (near, far) = (a.min(b).max_element().max(0.0), a.max(b).min_element().min(1.0));
+                near <= far
+            },
+            |f| {
+                faces += usize::from(f != from);
+                ControlFlow::Continue(())
+            },
+        );
+        total += boxes as f64 * BOX_COST + faces as f64 * FACE_COST;
+    }
+    total / starts.len() as f64
 }
 
 /// The shadow beams of one screen polygon whose rays follow `path`: for every shaded depth k and
@@ -1010,7 +1124,7 @@ fn beams(ctx: &ListInputs<'_>, path: &[u32], polygon: &[DVec2]) -> Vec<(usize, u
         let face = &scene.faces[f as usize];
         let mut hits = Vec::with_capacity(n);
         let mut trusted = true;
-        let mut worst = 0.0f64;
+        let (mut worst, mut worst_off) = (0.0f64, 0.0f64);
         for v in 0..n {
             let (o, d) = (origins[v], dirs[v]);
             let cos = face.plane.normal.dot(d);
@@ -1021,6 +1135,10 @@ fn beams(ctx: &ListInputs<'_>, path: &[u32], polygon: &[DVec2]) -> Vec<(usize, u
             // parameter's rounding and the direction's (about F32_ERR per step of the path).
             let along = errors[v] + F32_ERR * ((k + 1) as f64 * t.abs() + rel(o) + rel(p));
             errors[v] = along / cos.abs().max(1e-300) + F32_ERR * rel(p);
+            // Off the plane only the hit's own rounding counts: however wrong the ray, its hit
+            // is computed on the plane (or on the triangle, whose vertices lie within the
+            // scale's rounding of it).
+            worst_off = worst_off.max(along + F32_ERR * rel(p));
             trusted &= cos.abs() >= MIN_COS && t.is_finite() && errors[v].is_finite();
             worst = worst.max(errors[v]);
             hits.push(p);
@@ -1032,12 +1150,13 @@ fn beams(ctx: &ListInputs<'_>, path: &[u32], polygon: &[DVec2]) -> Vec<(usize, u
             continue;
         }
         let margin = SAFETY * worst + F32_ERR * scale;
+        let off_plane = 2.0 * (worst_off + F32_ERR * scale);
         for (i, light) in scene.lights.iter().enumerate() {
             if !light.shadows {
                 continue;
             }
             let beam = if trusted && margin < 0.05 * scale {
-                ShadowPyramid::new(light.position, hits.clone(), face, margin)
+                ShadowPyramid::new(light.position, hits.clone(), face, margin, off_plane)
             } else {
                 None
             };

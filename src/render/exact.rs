@@ -9,11 +9,11 @@ use super::layout::{gpu_origin, GpuCounters};
 use super::reference::{sample_bands, samples_per_band, PACKET_SIDE};
 use super::segmented::{GpuRegions, SpanPass};
 use super::spans::{span_threads, JOBS_PER_ROW};
-use super::walk::{chunk_jobs_of, traced_pieces, traced_rays, WalkPass, SPEC_TRACE_TAIL};
+use super::walk::{chunk_jobs_of, traced_pieces, traced_rays, walk_jobs_of, WalkPass, SPEC_TRACE_TAIL, WALK_CHUNK};
 use super::{check_size, FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::closed_form;
 use crate::gpu::{Binding, Buffer, Gpu, Pass, SpecValue};
-use crate::occluders::{self, OccluderLists};
+use crate::occluders::{self, cell_of, OccluderLists};
 use crate::scene::{Effects, Scene};
 use crate::segment::tables::GpuTables;
 use crate::segment::RegionTree;
@@ -222,14 +222,14 @@ impl Targets {
 /// the walk pass shades (those, and the leaves the closed form cannot shade), and the span jobs.
 struct ClosedFormPlan {
     skip: Vec<u32>,
-    walk_pieces: Vec<u32>,
+    walk_jobs: Vec<[u32; 2]>,
     jobs: Vec<[u32; 2]>,
     chunk: u32,
 }
 
 impl ClosedFormPlan {
     /// On the per-pixel route (`forms` is `None`) nothing is skipped, there are no span jobs,
-    /// and the walk pass shades the pieces with a shadow test left to the BVH.
+    /// and the walk pass reshades the pixels where a shadow test is left to the BVH.
     fn new(
         ctx: &FrameContext<'_>,
         tables: &GpuTables,
@@ -237,25 +237,51 @@ impl ClosedFormPlan {
         forms: Option<&GpuForms>,
     ) -> Self {
         let chunk = cf_chunk(!occluders.lists.pairs.is_empty());
-        let walk_pieces = occluders.lists.walk_pieces.clone();
+        let lists = &occluders.lists;
+        let size = (ctx.width, ctx.height);
         let Some(forms) = forms else {
-            return ClosedFormPlan { skip: Vec::new(), walk_pieces, jobs: Vec::new(), chunk };
+            let jobs = walk_jobs_of(&tables.pieces, &lists.walk_pieces, size, &ctx.tile);
+            let walk_jobs = jobs_in_walk_cells(jobs, &lists.walk_cells, size);
+            return ClosedFormPlan { skip: Vec::new(), walk_jobs, jobs: Vec::new(), chunk };
         };
         let mut skip = vec![0u32; tables.pieces.len()];
-        for &p in &walk_pieces {
+        for &p in &lists.walk_pieces {
             skip[p as usize] = 1;
         }
         let mut fallback = vec![false; tables.leaves.len()];
         for &slot in &forms.forms.fallback {
             fallback[slot as usize] = true;
         }
-        let walk_pieces = (0..tables.pieces.len() as u32)
+        // The span pass leaves these pieces out entirely: the walk pass shades all their pixels.
+        let walk_pieces: Vec<u32> = (0..tables.pieces.len() as u32)
             .filter(|&p| skip[p as usize] != 0 || fallback[tables.pieces[p as usize].leaf as usize])
             .collect();
+        let walk_jobs = walk_jobs_of(&tables.pieces, &walk_pieces, size, &ctx.tile);
         let all: Vec<u32> = (0..tables.pieces.len() as u32).collect();
-        let jobs = chunk_jobs_of(&tables.pieces, &all, (ctx.width, ctx.height), &ctx.tile, chunk);
-        ClosedFormPlan { skip, walk_pieces, jobs, chunk }
+        let jobs = chunk_jobs_of(&tables.pieces, &all, size, &ctx.tile, chunk);
+        ClosedFormPlan { skip, walk_jobs, jobs, chunk }
     }
+}
+
+/// The walk jobs (see [`walk_jobs_of`]) whose pixels may lie in one of `cells` (of
+/// `OccluderLists::walk_cells`) of their piece. `shade_exact.comp` shades every other pixel
+/// right: its lists answer every shadow test there. Two pixels of slack on each side cover the
+/// GPU's `f32` cell index.
+fn jobs_in_walk_cells(jobs: Vec<[u32; 2]>, cells: &[[u32; 2]], (width, height): (u32, u32)) -> Vec<[u32; 2]> {
+    let cells: rustc_hash::FxHashSet<[u32; 2]> = cells.iter().copied().collect();
+    let (w, h) = (f64::from(width), f64::from(height));
+    let ndc_x = |column: f64| (2.0 * column + 1.0) / w - 1.0;
+    jobs.into_iter()
+        .filter(|&[p, packed]| {
+            let (row, chunk) = (f64::from(packed & 0xffff), f64::from(packed >> 16));
+            let first = chunk * f64::from(WALK_CHUNK);
+            let (x0, x1) = (ndc_x(first) - 4.0 / w, ndc_x(first + f64::from(WALK_CHUNK) - 1.0) + 4.0 / w);
+            let y = 1.0 - (2.0 * row + 1.0) / h;
+            let (y0, y1) = (y - 4.0 / h, y + 4.0 / h);
+            (cell_of(y0)..=cell_of(y1))
+                .any(|cy| (cell_of(x0)..=cell_of(x1)).any(|cx| cells.contains(&[p, cx | (cy << 16)])))
+        })
+        .collect()
 }
 
 /// Shades every pixel along its leaf's path; with `aa = Some(n)`, supersamples edge pixels n x n.
@@ -332,7 +358,7 @@ pub fn render_exact(
         ],
     );
 
-    let walk = WalkPass::new(ctx, tables, &plan.walk_pieces, false)?;
+    let walk = WalkPass::with_jobs(ctx, &plan.walk_jobs, false)?;
     let walk_buffers =
         walk.as_ref().map(|w| w.buffers(gscene, &t.frame, regions, &t.colors, &t.masks, &t.counters));
     let traced = traced_pieces(tables);

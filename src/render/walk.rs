@@ -99,13 +99,25 @@ impl WalkPass {
             return Ok(None);
         }
         let jobs = walk_jobs_of(&tables.pieces, pieces, (ctx.width, ctx.height), &ctx.tile);
+        Self::with_jobs(ctx, &jobs, trace_tail)
+    }
+
+    /// The pass over `jobs` (as [`walk_jobs_of`] makes them, or some of them); `None` without.
+    pub(crate) fn with_jobs(
+        ctx: &FrameContext<'_>,
+        jobs: &[[u32; 2]],
+        trace_tail: bool,
+    ) -> Result<Option<Self>, RenderError> {
+        if jobs.is_empty() {
+            return Ok(None);
+        }
         let count = jobs.len() as u32;
         let mut spec = ctx.spec_constants();
         spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(trace_tail)));
         Ok(Some(Self {
             name: if trace_tail { TRACED_PASS } else { WALK_SHADER },
             pipeline: ctx.gpu.pipeline(WALK_SHADER, &spec)?,
-            jobs: ctx.gpu.upload("walk jobs", &jobs)?,
+            jobs: ctx.gpu.upload("walk jobs", jobs)?,
             push: [count, JOBS_PER_ROW],
             count,
         }))
