@@ -480,3 +480,76 @@ fn lists_copied_along_an_animation_test_each_face_where_it_is_now() {
         prev = Some((tree, lists));
     }
 }
+
+/// A generated 4,000-triangle sphere on a floor beside a mirror, one shadow light (the mesh
+/// benchmarks' scene). Claims:
+/// * every compared query agrees with the whole scene, lists longer than `MAX_LIST` included;
+/// * a lit sphere face lists none of its neighbours where the light stands well above its plane
+///   (the shadow rays start clear of them), so most of the sphere's lists are empty (without
+///   that cap, 3% of them are: every other list holds the neighbours);
+/// * `walk_cells` holds exactly the cells of each walk piece where a pair the shading reads
+///   walks the BVH.
+#[test]
+fn a_fine_sphere_lists_no_neighbours_and_its_walk_cells_are_those_that_walk() {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let path = beamseg::meshgen::write_scene(dir.path(), beamseg::meshgen::Shape::Sphere, 4000)
+        .expect("write the mesh scene");
+    let scene = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let level = 2;
+    let effects = Effects::all(level);
+    let tree: RegionTree = segment(&scene, &SegmentParams::new(1.0, level));
+    let origin = scene.camera.eye;
+    let bvh = Bvh::build(&scene, origin);
+    let lists = occluders::build(&scene, &tree, &scene.camera.view(1.0), &bvh, origin, &effects);
+    let t = check_lists("sphere 4k", &scene, &tree, &lists, 3);
+    eprintln!("sphere 4k: {t:?}, {:?}", lists.stats);
+    assert!(t.queries > 5000 && t.listed > 0, "too few queries compared: {t:?}");
+
+    let lights = scene.lights.len();
+    let (mut own, mut faces, mut sphere_lists, mut sphere_empty, mut long) = (0, 0, 0, 0, 0);
+    let mut walking = Vec::new();
+    for (pi, &[first, cell0, size, stride]) in lists.pieces.iter().enumerate() {
+        let path = &tree.regions[tree.pieces[pi].region].path;
+        let across = size & 0xffff;
+        for cell in 0..across * (size >> 16) {
+            let mut walks = false;
+            for (k, &f) in path.iter().enumerate().take_while(|&(_, &f)| f != BACKGROUND) {
+                let face = &scene.faces[f as usize];
+                if scene.materials[face.material].kd <= 0.0 {
+                    continue;
+                }
+                for i in 0..lights {
+                    let [at, count] = lists.pairs[(first + cell * stride) as usize + k * lights + i];
+                    walks |= count == WALK_BVH;
+                    if count >= SHADOWED {
+                        continue;
+                    }
+                    let list = &lists.faces[at as usize..(at + count) as usize];
+                    own += list.iter().filter(|&&g| scene.faces[g as usize].object == face.object).count();
+                    faces += list.len();
+                    long += usize::from(list.len() > occluders::MAX_LIST);
+                    if face.object == 0 {
+                        sphere_lists += 1;
+                        sphere_empty += usize::from(list.is_empty());
+                    }
+                }
+            }
+            if walks {
+                let (cx, cy) = ((cell0 & 0xffff) + cell % across, (cell0 >> 16) + cell / across);
+                walking.push([pi as u32, cx | (cy << 16)]);
+            }
+        }
+    }
+    eprintln!(
+        "sphere 4k: {sphere_empty} of {sphere_lists} sphere lists empty, {own} of {faces} listed faces \
+         the shaded face's object's, {long} lists longer than {}",
+        occluders::MAX_LIST
+    );
+    assert!(
+        2 * sphere_empty > sphere_lists,
+        "only {sphere_empty} of the sphere's {sphere_lists} lists are empty: its faces list their neighbours"
+    );
+    assert!(long > 0, "no list is longer than MAX_LIST: the long lists were not checked");
+    assert!(!walking.is_empty(), "no cell walks the BVH: the check below checks nothing");
+    assert_eq!(lists.walk_cells, walking, "walk_cells are not the cells whose read pairs walk");
+}
