@@ -208,7 +208,13 @@ impl StartCap {
 impl ShadowPyramid {
     /// `None` when the light lies (within the margin) in the polygon's plane. `off_plane`
     /// bounds how far the rays' starts may lie off the face's plane (see [`StartCap`]).
-    fn new(light: DVec3, base: Vec<DVec3>, face: &Face, margin: f64, off_plane: f64) -> Option<ShadowPyramid> {
+    fn new(
+        light: DVec3,
+        base: Vec<DVec3>,
+        face: &Face,
+        margin: f64,
+        off_plane: f64,
+    ) -> Option<ShadowPyramid> {
         let side = face.plane.distance(light);
         if side.abs() <= margin {
             return None;

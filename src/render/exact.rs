@@ -9,7 +9,9 @@ use super::layout::{gpu_origin, GpuCounters};
 use super::reference::{sample_bands, samples_per_band, PACKET_SIDE};
 use super::segmented::{GpuRegions, SpanPass};
 use super::spans::{span_threads, JOBS_PER_ROW};
-use super::walk::{chunk_jobs_of, traced_pieces, traced_rays, walk_jobs_of, WalkPass, SPEC_TRACE_TAIL, WALK_CHUNK};
+use super::walk::{
+    chunk_jobs_of, traced_pieces, traced_rays, walk_jobs_of, WalkPass, SPEC_TRACE_TAIL, WALK_CHUNK,
+};
 use super::{check_size, FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::closed_form;
 use crate::gpu::{Binding, Buffer, Gpu, Pass, SpecValue};

@@ -10,6 +10,8 @@ use super::spans::{piece_columns, span_jobs_of, span_threads, JOBS_PER_ROW};
 use super::tile::Tile;
 use super::FrameContext;
 use super::{GpuScene, RayCounts, RenderError};
+use crate::geometry::line::pixel_centre_f32;
+use crate::geometry::side;
 use crate::gpu::{Binding, Buffer, ComputePipeline, Pass, SpecValue};
 use crate::path::TRACED;
 use crate::segment::tables::{GpuPiece, GpuTables};
@@ -58,6 +60,25 @@ pub fn chunk_jobs_of(
     jobs
 }
 
+/// Whether a pixel centre of walk job `[piece, row | chunk << 16]` satisfies every constraint of
+/// its piece, by the GPU's own `f32` side function: the pixels the job's span may hold are among
+/// them (the span's window only narrows them further). A traced leaf's pieces are below a pixel,
+/// so most of their jobs (the rows and columns of margin around each) hold none; leaving those out
+/// spares the pass most of its invocations.
+fn job_has_pixel(tables: &GpuTables, [p, packed]: [u32; 2], (width, height): (u32, u32)) -> bool {
+    let piece = &tables.pieces[p as usize];
+    let (row, chunk) = (packed & 0xffff, packed >> 16);
+    let (first, last) = piece_columns(piece, width);
+    let columns = (i64::from(chunk * WALK_CHUNK)).max(first).max(0)
+        ..=(i64::from((chunk + 1) * WALK_CHUNK) - 1).min(last).min(i64::from(width) - 1);
+    let constraints = &tables.constraints
+        [piece.first_constraint as usize..(piece.first_constraint + piece.constraint_count) as usize];
+    columns.into_iter().any(|i| {
+        let (x, y) = pixel_centre_f32(i as u32, row, width, height);
+        constraints.iter().all(|&c| side(&tables.lines[(c >> 1) as usize], x, y) == (c & 1 != 0))
+    })
+}
+
 /// Whether leaf slot `slot` of `tables` is a traced leaf.
 pub fn is_traced_slot(tables: &GpuTables, slot: u32) -> bool {
     tables.leaves[slot as usize].face == TRACED
@@ -98,7 +119,11 @@ impl WalkPass {
         if pieces.is_empty() {
             return Ok(None);
         }
-        let jobs = walk_jobs_of(&tables.pieces, pieces, (ctx.width, ctx.height), &ctx.tile);
+        let size = (ctx.width, ctx.height);
+        let mut jobs = walk_jobs_of(&tables.pieces, pieces, size, &ctx.tile);
+        if trace_tail {
+            jobs.retain(|&job| job_has_pixel(tables, job, size));
+        }
         Self::with_jobs(ctx, &jobs, trace_tail)
     }
 
