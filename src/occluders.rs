@@ -4,15 +4,18 @@
 //! the CPU (all cores), by walking the BVH with the shadow beam: the pyramid from the light
 //! through the polygon where the part's rays hit the face (its vertex rays traced along the path;
 //! the hits of a convex screen polygon on a plane are the convex hull of its vertices' hits, and
-//! reflection keeps that true at every depth).
+//! reflection keeps that true at every depth). The beam starts where the shadow rays start
+//! counting ([`SHADOW_EPS`] of the way to the light; see `StartCap`), so the faces next to a
+//! mesh face are not in its lists.
 //!
 //! Every test is conservative by a margin that bounds the GPU's `f32` error (its hit points and
 //! the pixels the side function gives the piece), so the per-pixel shadow test against a list
 //! gives the reference tracer's answer: an empty list means lit with no ray at all, a face that
 //! covers the whole beam with room to spare means in shadow with no ray at all ([`SHADOWED`]), a
 //! short list replaces the BVH walk (each face with its [`shadow_test`]), and where no margin can
-//! be trusted (grazing hits, a light in the face's plane) or the list would be long, the pair says
-//! [`WALK_BVH`] and the pixel walks the BVH.
+//! be trusted (grazing hits, a light in the face's plane) or the list would be long (beyond
+//! [`MAX_LIST`] where the BVH walk is estimated cheaper, beyond [`LONGEST_LIST`] always), the
+//! pair says [`WALK_BVH`] and the pixel walks the BVH.
 
 use crate::bvh::Bvh;
 use crate::geometry::polygon::{bbox, clip_rect, grow};
@@ -36,7 +39,7 @@ pub const SHADOWED: u32 = u32::MAX - 1;
 pub const MAX_LIST: usize = 32;
 
 /// Longest list ever kept. One between [`MAX_LIST`] and this is kept only where it costs less
-/// than the BVH walk it replaces ([`walk_cost`]): behind a fine mesh's silhouette a shadow ray
+/// than the BVH walk it replaces (`walk_cost`): behind a fine mesh's silhouette a shadow ray
 /// passes near many small faces, and the walk then costs more than a long list, while inside
 /// a concave mesh's self-shadow the walk stops at its first blocker.
 pub const LONGEST_LIST: usize = 160;
