@@ -1092,9 +1092,8 @@ fn walk_cost(bvh: &Bvh, origin: DVec3, beam: &ShadowPyramid, from: u32) -> f64 {
     const BOX_COST: f64 = 0.4;
     const FACE_COST: f64 = 0.7;
     let centre = beam.base.iter().copied().sum::<DVec3>() / beam.base.len() as f64;
-    let starts: Vec<DVec3> = beam.base.iter().copied().chain(std::iter::once(centre)).collect();
     let mut total = 0.0;
-    for &p in &starts {
+    for p in beam.base.iter().copied().chain(std::iter::once(centre)) {
         let (o, d) = (p - origin, beam.light - p);
         let inv = d.recip();
         let (mut boxes, mut faces) = (0usize, 0usize);
@@ -1112,7 +1111,7 @@ fn walk_cost(bvh: &Bvh, origin: DVec3, beam: &ShadowPyramid, from: u32) -> f64 {
         );
         total += boxes as f64 * BOX_COST + faces as f64 * FACE_COST;
     }
-    total / starts.len() as f64
+    total / (beam.base.len() + 1) as f64
 }
 
 /// The shadow beams of one screen polygon whose rays follow `path`: for every shaded depth k and

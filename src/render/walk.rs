@@ -109,16 +109,13 @@ pub(crate) struct WalkPass {
 
 impl WalkPass {
     /// The pass over `pieces` for `ctx`'s tile: the BVH shadow walk, or with `trace_tail` the
-    /// traced leaves' tracing. `None` without pieces.
+    /// traced leaves' tracing. `None` without jobs (no pieces, or no traced job with a pixel).
     pub(crate) fn new(
         ctx: &FrameContext<'_>,
         tables: &GpuTables,
         pieces: &[u32],
         trace_tail: bool,
     ) -> Result<Option<Self>, RenderError> {
-        if pieces.is_empty() {
-            return Ok(None);
-        }
         let size = (ctx.width, ctx.height);
         let mut jobs = walk_jobs_of(&tables.pieces, pieces, size, &ctx.tile);
         if trace_tail {
