@@ -383,13 +383,13 @@ fn export_command(args: ExportArgs) -> Result<ExitCode> {
         for m in &meshes {
             outputs.plan(&dir.join(&m.name))?;
         }
-        outputs.stage(&args.out, |tmp| std::fs::write(tmp, &xml))?;
+        outputs.stage(&args.out, |tmp| beamseg::output::write_temp(tmp, &xml))?;
         for m in &meshes {
-            outputs.stage(&dir.join(&m.name), |tmp| std::fs::write(tmp, &m.text))?;
+            outputs.stage(&dir.join(&m.name), |tmp| beamseg::output::write_temp(tmp, &m.text))?;
         }
     } else {
         let text = beamseg::scene::json::to_json(&scene, &effects);
-        outputs.stage(&args.out, |tmp| std::fs::write(tmp, &text))?;
+        outputs.stage(&args.out, |tmp| beamseg::output::write_temp(tmp, &text))?;
     }
     outputs.commit()?;
     println!(

@@ -70,32 +70,42 @@ impl ImageFormat {
     }
 }
 
-/// Temporaries alive in this process, removed by the signal handler.
+/// Temporaries alive in this process, removed by the signal handler. Creating a temporary and
+/// listing it happen under this lock, and the handler keeps it until the process is gone, so no
+/// temporary is made after the handler's sweep or between its creation and its listing.
 static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
 
 /// Installs a SIGINT/SIGTERM handler that removes this process's temporary output files and exits
 /// with status 130. Call once, early, from the binary; a second call is a no-op.
 pub fn install_signal_cleanup() {
     let _ = ctrlc::set_handler(|| {
-        if let Ok(live) = LIVE.lock() {
-            for p in live.iter() {
-                let _ = std::fs::remove_file(p);
-            }
+        // Held through `exit`: any other thread that would make a temporary waits for the end.
+        let live = live();
+        for p in live.iter() {
+            let _ = std::fs::remove_file(p);
         }
         std::process::exit(130);
     });
 }
 
-fn track(p: &Path) {
-    if let Ok(mut live) = LIVE.lock() {
-        live.push(p.to_owned());
-    }
+fn untrack(p: &Path) {
+    live().retain(|q| q != p);
 }
 
-fn untrack(p: &Path) {
-    if let Ok(mut live) = LIVE.lock() {
-        live.retain(|q| q != p);
-    }
+/// Opens a temporary that [`Outputs::stage`] or [`Outputs::begin`] made, for writing. It never
+/// creates the file: one that the signal handler removed stays removed (the open fails).
+pub fn open_temp(tmp: &Path) -> std::io::Result<std::fs::File> {
+    std::fs::OpenOptions::new().write(true).truncate(true).open(tmp)
+}
+
+/// Writes `bytes` into a temporary, as [`open_temp`] opens it.
+pub fn write_temp(tmp: &Path, bytes: impl AsRef<[u8]>) -> std::io::Result<()> {
+    use std::io::Write;
+    open_temp(tmp)?.write_all(bytes.as_ref())
 }
 
 /// A planned output: as named, and the file that will really be replaced.
@@ -333,9 +343,10 @@ fn create_temp(named: &Path, target: &Path) -> Result<PathBuf, OutputError> {
             std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos()),
         );
         let tmp = dir.join(format!(".{name}.tmp-{}-{:016x}", std::process::id(), h.finish()));
+        let mut live = live();
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Ok(_) => {
-                track(&tmp);
+                live.push(tmp.clone());
                 return Ok(tmp);
             }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
@@ -372,5 +383,18 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "old");
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(names.len(), 1, "a temporary was left: {names:?}");
+    }
+
+    #[test]
+    fn a_temporary_removed_under_its_writer_is_not_made_again() {
+        // What the signal handler does between `begin` and the writer's open.
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.png");
+        let mut out = Outputs::new::<&Path>(&[]);
+        let tmp = out.begin(&p).unwrap();
+        std::fs::remove_file(&tmp).unwrap();
+        assert!(write_temp(&tmp, b"late").is_err(), "the writer made `{}` again", tmp.display());
+        assert!(open_temp(&tmp).is_err());
+        assert!(!tmp.exists() && !p.exists());
     }
 }

@@ -62,7 +62,7 @@ struct Apng {
 
 impl Apng {
     fn create(tmp: &Path, (w, h): (u32, u32), frames: u32) -> Result<Apng> {
-        let file = std::fs::File::create(tmp)?;
+        let file = beamseg::output::open_temp(tmp)?;
         let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
@@ -244,7 +244,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
             "per_frame": all,
         });
         let text = serde_json::to_string_pretty(&v)?;
-        beamseg::output::write_file(p, &[&args.scene], |tmp| std::fs::write(tmp, &text))?;
+        beamseg::output::write_file(p, &[&args.scene], |tmp| beamseg::output::write_temp(tmp, &text))?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -348,6 +348,6 @@ fn stage_stats(
         v["renders"] = serde_json::Value::Array(all_stats.iter().map(one).collect::<Result<_, _>>()?);
     }
     let text = serde_json::to_string_pretty(&v)?;
-    outputs.stage(p, |tmp| std::fs::write(tmp, &text))?;
+    outputs.stage(p, |tmp| beamseg::output::write_temp(tmp, &text))?;
     Ok(())
 }

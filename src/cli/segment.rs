@@ -73,7 +73,7 @@ pub fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
     if let Some(p) = &args.svg {
         let mut svg = Vec::new();
         write_svg(&tree, &mut svg).with_context(|| format!("writing {}", p.display()))?;
-        outputs.stage(p, |tmp| std::fs::write(tmp, &svg))?;
+        outputs.stage(p, |tmp| beamseg::output::write_temp(tmp, &svg))?;
     }
     if let Some(p) = &args.png {
         stage_rgba8(&mut outputs, p, width, height, region_map_rgba(&tree, width, height))?;
@@ -88,7 +88,7 @@ pub fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
         v["min_piece_px"] = json!(args.min_piece_px);
         v["faces"] = json!(scene.faces.len());
         let text = serde_json::to_string_pretty(&v)?;
-        outputs.stage(p, |tmp| std::fs::write(tmp, &text))?;
+        outputs.stage(p, |tmp| beamseg::output::write_temp(tmp, &text))?;
     }
     outputs.commit()?;
     println!(

@@ -133,7 +133,7 @@ pub fn stage_color_image(
         ImageFormat::Exr => {
             let flat: Vec<f32> = colors.iter().flatten().copied().collect();
             let img = image::Rgba32FImage::from_raw(width, height, flat).ok_or_else(|| size_error(path))?;
-            out.stage(path, |tmp| img.save_with_format(tmp, image::ImageFormat::OpenExr))
+            out.stage(path, |tmp| save_to(tmp, |w| img.write_to(w, image::ImageFormat::OpenExr)))
                 .map_err(output_error)
         }
         ImageFormat::Png | ImageFormat::Jpeg => stage_rgba8(out, path, width, height, to_srgb8(colors)),
@@ -152,14 +152,15 @@ pub fn stage_rgba8(
     match ImageFormat::of(path).map_err(output_error)? {
         ImageFormat::Png => {
             let img = image::RgbaImage::from_raw(width, height, rgba).ok_or_else(|| size_error(path))?;
-            out.stage(path, |tmp| img.save_with_format(tmp, image::ImageFormat::Png)).map_err(output_error)
+            out.stage(path, |tmp| save_to(tmp, |w| img.write_to(w, image::ImageFormat::Png)))
+                .map_err(output_error)
         }
         ImageFormat::Jpeg => {
             // JPEG has no alpha channel: the opaque RGB, at quality 95.
             let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect();
             let img = image::RgbImage::from_raw(width, height, rgb).ok_or_else(|| size_error(path))?;
             out.stage(path, |tmp| {
-                let file = std::fs::File::create(tmp).map_err(image::ImageError::IoError)?;
+                let file = crate::output::open_temp(tmp).map_err(image::ImageError::IoError)?;
                 let mut enc =
                     image::codecs::jpeg::JpegEncoder::new_with_quality(std::io::BufWriter::new(file), 95);
                 enc.encode_image(&img)
@@ -189,6 +190,17 @@ pub fn srgb_to_linear(v: u8) -> f32 {
     } else {
         ((x + 0.055) / 1.055).powf(2.4)
     }
+}
+
+/// Encodes into temporary `tmp` through a buffered writer.
+fn save_to(
+    tmp: &Path,
+    encode: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<(), image::ImageError>,
+) -> Result<(), image::ImageError> {
+    use std::io::Write;
+    let mut w = std::io::BufWriter::new(crate::output::open_temp(tmp).map_err(image::ImageError::IoError)?);
+    encode(&mut w)?;
+    w.flush().map_err(image::ImageError::IoError)
 }
 
 fn output_error(e: crate::output::OutputError) -> RenderError {
@@ -225,7 +237,7 @@ pub fn atomic_write(
 
 /// Writes bytes atomically (for JSON statistics and SVG).
 pub fn atomic_write_bytes(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
-    atomic_write(path, |tmp| std::fs::write(tmp, bytes).map_err(image::ImageError::IoError))
+    atomic_write(path, |tmp| crate::output::write_temp(tmp, bytes).map_err(image::ImageError::IoError))
 }
 
 #[cfg(test)]

@@ -72,7 +72,7 @@ impl ImageStream {
         let format = ImageFormat::of(named).map_err(|e| fail(e.message))?;
         let sink = match format {
             ImageFormat::Png => {
-                let file = File::create(tmp).map_err(|e| fail(e.to_string()))?;
+                let file = crate::output::open_temp(tmp).map_err(|e| fail(e.to_string()))?;
                 let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
                 enc.set_color(png::ColorType::Rgba);
                 enc.set_depth(png::BitDepth::Eight);
@@ -85,7 +85,7 @@ impl ImageStream {
                 Sink::Png(Box::new(writer.into_stream_writer().map_err(|e| fail(e.to_string()))?))
             }
             ImageFormat::Exr => {
-                let file = File::create(tmp).map_err(|e| fail(e.to_string()))?;
+                let file = crate::output::open_temp(tmp).map_err(|e| fail(e.to_string()))?;
                 let (queue, bands) = sync_channel::<Vec<f32>>(1);
                 let writer =
                     std::thread::spawn(move || write_exr(BufWriter::new(file), width, height, bands));
@@ -233,7 +233,7 @@ impl ImageStream {
                 let img = image::RgbImage::from_raw(self.width, self.height, rgb)
                     .ok_or_else(|| self.fail("pixel buffer does not match the image size"))?;
                 let write = || -> Result<(), image::ImageError> {
-                    let f = File::create(&file).map_err(image::ImageError::IoError)?;
+                    let f = crate::output::open_temp(&file).map_err(image::ImageError::IoError)?;
                     let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(BufWriter::new(f), 95);
                     enc.encode_image(&img)
                 };

@@ -73,12 +73,13 @@ pub fn write_svg<W: Write>(tree: &RegionTree, mut w: W) -> io::Result<()> {
     writeln!(w, "</svg>")
 }
 
-/// [`write_svg`] into a file.
-pub fn write_svg_file(tree: &RegionTree, path: &Path) -> io::Result<()> {
-    let f = std::fs::File::create(path)?;
-    let mut bw = io::BufWriter::new(f);
-    write_svg(tree, &mut bw)?;
-    bw.flush()
+/// [`write_svg`] into a file, written safely (see [`crate::output`]).
+pub fn write_svg_file(tree: &RegionTree, path: &Path) -> Result<(), crate::output::OutputError> {
+    crate::output::write_file(path, &[], |tmp| -> io::Result<()> {
+        let mut bw = io::BufWriter::new(crate::output::open_temp(tmp)?);
+        write_svg(tree, &mut bw)?;
+        bw.flush()
+    })
 }
 
 /// Leaf region of every pixel centre of a `w` x `h` image, row-major from the top.

@@ -187,12 +187,15 @@ fn concurrent_writers_never_mix_and_leave_no_temporary() {
 #[test]
 fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
     // Two sizes: the first image is staged (a complete temporary) while the second renders, so
-    // the poll below finds the run mid-write. Killed at a few fixed delays, and once then.
+    // the poll below finds the run mid-write. Killed every 8 ms through the start (where the
+    // outputs' probes are made and removed: a kill between a temporary's creation and its listing
+    // once left it behind, about 1 run in 100), at two later delays, and once mid-write.
     let dir = tempfile::tempdir().unwrap();
     let named = dir.path().join("big.png");
     let out = dir.path().join("big-512x512.png");
     let mut caught_mid_write = false;
-    for delay_ms in [Some(50u64), Some(200), Some(400), None] {
+    let delays = (0..16u64).map(|i| Some(5 + 8 * i)).chain([Some(200), Some(400), None]);
+    for delay_ms in delays {
         std::fs::write(&out, b"old").unwrap();
         let mut child = Command::new(env!("CARGO_BIN_EXE_beamseg"))
             .args([
