@@ -1,5 +1,5 @@
 //! Occluder lists for `exact` shading: for every leaf piece, every cell of a screen grid it covers
-//! ([`GRID`]), every face on its path and every shadow-casting light, the faces that can block a
+//! ([`GRID`], finer where a list would be long: [`MAX_GRID_SHIFT`]), every face on its path and every shadow-casting light, the faces that can block a
 //! shadow ray from that part of the face to the light. They are found once per segmentation, on
 //! the CPU (all cores), by walking the BVH with the shadow beam: the pyramid from the light
 //! through the polygon where the part's rays hit the face (its vertex rays traced along the path;
@@ -67,10 +67,11 @@ const MIN_COS: f64 = 1e-4;
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct OccluderLists {
     /// Per piece (in `RegionTree::pieces` order): `[first pair, x0 | y0 << 16, across | down << 16,
-    /// stride]`: the piece covers grid cells x0 .. x0 + across, y0 .. y0 + down (y up, as NDC),
-    /// and the pair of cell (cx, cy), depth k (0 = the path's first face) and light i is
-    /// `first + ((cy - y0) * across + (cx - x0)) * stride + k * light_count + i`, with stride =
-    /// path length x light count.
+    /// stride | shift << 24]`: the piece covers cells x0 .. x0 + across, y0 .. y0 + down (y up,
+    /// as NDC) of the grid of `GRID << shift` cells per axis, and the pair of cell (cx, cy),
+    /// depth k (0 = the path's first face) and light i is `first + ((cy - y0) * across + (cx -
+    /// x0)) * stride + k * light_count + i`, with stride = path length x light count (see
+    /// [`PieceCells`]).
     pub pieces: Vec<[u32; 4]>,
     /// `[first, count]` into `faces`, or `[0, SHADOWED]`, or `[0, WALK_BVH]`.
     pub pairs: Vec<[u32; 2]>,
@@ -83,7 +84,8 @@ pub struct OccluderLists {
     /// Pieces with a pair left to the BVH walk: the GPU reshades their pixels with it.
     pub walk_pieces: Vec<u32>,
     /// The grid cells of those pieces where a pair that the shading reads is left to the BVH
-    /// walk, as `[piece, cx | cy << 16]` in piece order: only their pixels need the walk.
+    /// walk, as `[piece, cx | cy << 16]` (in the piece's own grid) in piece order: only their
+    /// pixels need the walk.
     pub walk_cells: Vec<[u32; 2]>,
     /// What was found.
     pub stats: OccluderStats,
@@ -455,6 +457,82 @@ pub fn shadow_test(scene: &Scene, f: u32, light: DVec3, origin: DVec3) -> Vec<[f
 /// The grid is in NDC, so the lists do not depend on the image size.
 pub const GRID: u32 = 32;
 
+/// Finest grid of a piece's cells: `GRID << MAX_GRID_SHIFT` per axis. A cell whose list would be
+/// too long (its pixels walk the BVH: behind a fine mesh's silhouette, where shadow rays pass
+/// near many small faces) is split into four of the next finer grid, each with its own list, a
+/// shorter one; the piece's other cells keep their lists in each of their quarters.
+pub const MAX_GRID_SHIFT: u32 = 2;
+
+/// Bits of an [`OccluderLists::pieces`] entry's last word that hold the stride (the top byte
+/// holds the grid shift).
+const STRIDE_BITS: u32 = 0x00ff_ffff;
+
+/// An entry of [`OccluderLists::pieces`], unpacked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PieceCells {
+    /// Index of its first pair.
+    pub first: u32,
+    /// Its first cell's column.
+    pub x0: u32,
+    /// Its first cell's row.
+    pub y0: u32,
+    /// Its cells per row.
+    pub across: u32,
+    /// Its rows of cells.
+    pub down: u32,
+    /// Pairs per cell: path length x light count.
+    pub stride: u32,
+    /// Cells per screen axis of its grid: `GRID << shift`.
+    pub grid: u32,
+}
+
+impl PieceCells {
+    /// The entry `e` unpacked.
+    pub fn of(e: [u32; 4]) -> PieceCells {
+        PieceCells {
+            first: e[0],
+            x0: e[1] & 0xffff,
+            y0: e[1] >> 16,
+            across: e[2] & 0xffff,
+            down: e[2] >> 16,
+            stride: e[3] & STRIDE_BITS,
+            grid: GRID << (e[3] >> 24),
+        }
+    }
+
+    /// Its grid's shift from [`GRID`].
+    pub fn shift(&self) -> u32 {
+        (self.grid / GRID).trailing_zeros()
+    }
+
+    /// The packed entry.
+    fn entry(&self) -> [u32; 4] {
+        [
+            self.first,
+            self.x0 | (self.y0 << 16),
+            self.across | (self.down << 16),
+            self.stride | (self.shift() << 24),
+        ]
+    }
+
+    /// How many cells it covers.
+    pub fn cells(&self) -> u32 {
+        self.across * self.down
+    }
+
+    /// Column and row of its `i`-th cell (row by row from `(x0, y0)`).
+    pub fn cell(&self, i: u32) -> (u32, u32) {
+        (self.x0 + i % self.across, self.y0 + i / self.across)
+    }
+
+    /// Index of the first pair of cell `(cx, cy)` of its grid, if it covers that cell.
+    pub fn pairs_of(&self, cx: u32, cy: u32) -> Option<usize> {
+        let (dx, dy) = (cx.checked_sub(self.x0)?, cy.checked_sub(self.y0)?);
+        (dx < self.across && dy < self.down)
+            .then(|| self.first as usize + ((dy * self.across + dx) * self.stride) as usize)
+    }
+}
+
 /// Slack (NDC) around a cell: the GPU's `f32` cell index may round across a cell's edge.
 const CELL_SLACK: f64 = 1e-5;
 
@@ -462,15 +540,16 @@ const CELL_SLACK: f64 = 1e-5;
 /// (see `segment::tables::BBOX_MARGIN`).
 const PIECE_SLACK: f64 = 2e-6;
 
-/// The grid cell of NDC coordinate `x` (as the shader computes it).
-pub fn cell_of(x: f64) -> u32 {
-    ((x + 1.0) * 0.5 * f64::from(GRID)).floor().clamp(0.0, f64::from(GRID - 1)) as u32
+/// The cell of NDC coordinate `x` in a grid of `grid` cells per axis (as the shader computes it).
+pub fn cell_of(x: f64, grid: u32) -> u32 {
+    ((x + 1.0) * 0.5 * f64::from(grid)).floor().clamp(0.0, f64::from(grid - 1)) as u32
 }
 
-/// NDC range of cell `c` with slack; the outer cells reach past the screen edge.
-fn cell_range(c: u32) -> (f64, f64) {
-    let lo = if c == 0 { -2.0 } else { f64::from(c) * 2.0 / f64::from(GRID) - 1.0 };
-    let hi = if c + 1 == GRID { 2.0 } else { f64::from(c + 1) * 2.0 / f64::from(GRID) - 1.0 };
+/// NDC range of cell `c` of a grid of `grid` cells, with slack; the outer cells reach past the
+/// screen edge.
+fn cell_range(c: u32, grid: u32) -> (f64, f64) {
+    let lo = if c == 0 { -2.0 } else { f64::from(c) * 2.0 / f64::from(grid) - 1.0 };
+    let hi = if c + 1 == grid { 2.0 } else { f64::from(c + 1) * 2.0 / f64::from(grid) - 1.0 };
     (lo - CELL_SLACK, hi + CELL_SLACK)
 }
 
@@ -583,7 +662,11 @@ impl<'a> Reuse<'a> {
         let q = old.classify(c.x as f32, c.y as f32);
         let path = &tree.regions[piece.region].path;
         let o = &old.pieces[q];
-        if old.regions[o.region].path != *path || old.regions[o.region].is_traced() || self.path_moved(path) {
+        if old.regions[o.region].path != *path
+            || old.regions[o.region].is_traced()
+            || self.path_moved(path)
+            || !self.on_grid(q)
+        {
             return None;
         }
         let outer = grow(&o.polygon, PIECE_SLACK);
@@ -595,6 +678,12 @@ impl<'a> Reuse<'a> {
             })
         };
         grown.iter().all(|&v| inside(v)).then_some((q, outer))
+    }
+
+    /// Whether the previous piece `q`'s cells are those of [`GRID`] (not split finer), so that a
+    /// new piece's cell is one of them.
+    fn on_grid(&self, q: usize) -> bool {
+        PieceCells::of(self.prev.lists.pieces[q]).grid == GRID
     }
 
     /// Whether a face of `path` moved.
@@ -643,10 +732,10 @@ impl<'a> Reuse<'a> {
     ) {
         let lists = self.prev.lists;
         let light_count = scene.lights.len();
-        let [first, cells, size, stride] = lists.pieces[q];
-        out.pieces.push([out.pairs.len() as u32, cells, size, stride]);
-        let n = ((size & 0xffff) * (size >> 16) * stride) as usize;
-        for i in 0..n {
+        let old = PieceCells::of(lists.pieces[q]);
+        out.pieces.push(PieceCells { first: out.pairs.len() as u32, ..old }.entry());
+        let (first, stride) = (old.first, old.stride);
+        for i in 0..(old.cells() * stride) as usize {
             let light = i % stride as usize % light_count;
             let pair = self.copy_pair(scene, origin, first as usize + i, light, out, test_of);
             out.pairs.push(pair);
@@ -859,11 +948,12 @@ fn piece_lists(
         keep_beams(ctx, out, whole_beams);
         return;
     }
-    let mut walks = false;
+    let (mut walks, mut long_lists) = (false, false);
     let grown = grown.unwrap_or_else(|| grow(&piece.polygon, PIECE_SLACK));
     let (lo, hi) = bbox(&grown);
-    let (x0, x1) = (cell_of(lo.x - CELL_SLACK), cell_of(hi.x + CELL_SLACK));
-    let (y0, y1) = (cell_of(lo.y - CELL_SLACK), cell_of(hi.y + CELL_SLACK));
+    let grid = GRID;
+    let (x0, x1) = (cell_of(lo.x - CELL_SLACK, grid), cell_of(hi.x + CELL_SLACK, grid));
+    let (y0, y1) = (cell_of(lo.y - CELL_SLACK, grid), cell_of(hi.y + CELL_SLACK, grid));
     let stride = (path.len() * light_count) as u32;
     out.pieces.push([out.pairs.len() as u32, x0 | (y0 << 16), (x1 - x0 + 1) | ((y1 - y0 + 1) << 16), stride]);
     // The whole piece's beams, walked through the BVH once (on first need): each cell then
@@ -897,7 +987,7 @@ fn piece_lists(
     };
     for cy in y0..=y1 {
         for cx in x0..=x1 {
-            let ((ax, bx), (ay, by)) = (cell_range(cx), cell_range(cy));
+            let ((ax, bx), (ay, by)) = (cell_range(cx, grid), cell_range(cy, grid));
             let part = clip_rect(&grown, DVec2::new(ax, ay), DVec2::new(bx, by));
             let first = out.pairs.len();
             out.pairs.extend(std::iter::repeat_n([0, WALK_BVH], stride as usize));
@@ -907,12 +997,10 @@ fn piece_lists(
                 out.pairs[first..first + stride as usize].fill([0, 0]);
                 continue;
             }
-            // Where pair `slot` of this cell is in the previous piece `q`'s lists.
+            // Where pair `slot` of this cell is in the previous piece `q`'s lists (one on the
+            // same grid: see `Reuse::on_grid`).
             let old_at = |r: &Reuse<'_>, q: usize, slot: usize| {
-                let [first, origin, size, stride] = r.prev.lists.pieces[q];
-                let (dx, dy) = (cx.checked_sub(origin & 0xffff)?, cy.checked_sub(origin >> 16)?);
-                let (across, down) = (size & 0xffff, size >> 16);
-                (dx < across && dy < down).then_some((first + (dy * across + dx) * stride) as usize + slot)
+                Some(PieceCells::of(r.prev.lists.pieces[q]).pairs_of(cx, cy)? + slot)
             };
             let old_pair = |r: &Reuse<'_>, q: usize, slot: usize| r.pair(old_at(r, q, slot)?);
             if let Some((r, q, _, true)) = &within {
@@ -941,7 +1029,8 @@ fn piece_lists(
                 }
                 continue;
             }
-            let found: Vec<(usize, Option<Blockers>)> = {
+            // Per slot: what blocks it, and whether it walks because its list was too long.
+            let found: Vec<(usize, Option<Blockers>, bool)> = {
                 // The beams the previous piece's lists were found for, where it holds this one.
                 let old_part = within.as_ref().map(|(r, q, old, _)| {
                     (*r, *q, beams(ctx, path, &clip_rect(old, DVec2::new(ax, ay), DVec2::new(bx, by))))
@@ -960,63 +1049,42 @@ fn piece_lists(
                     .iter()
                     .enumerate()
                     .map(|(i, &(slot, f, ref beam))| {
-                        let list = beam.as_ref().and_then(|beam| {
-                            let copied = match (before, &old_part) {
-                                (Some((r, q)), _) if r.clear(beam, 1.0) => Some((r, q)),
-                                (_, Some((r, q, old)))
-                                    if old[i].2.as_ref().is_some_and(|b| r.clear(b, 1.0)) =>
-                                {
-                                    Some((*r, *q))
-                                }
-                                _ => None,
-                            };
-                            match copied {
-                                Some((r, q)) => {
-                                    out.stats.reused += 1;
-                                    old_pair(r, q, slot)
-                                }
-                                None => {
-                                    let whole = whole.get_or_insert_with(whole_of);
-                                    cell_blockers(ctx, beam, f, slot % light_count, &whole[i], whole_part)
-                                }
+                        let Some(beam) = beam.as_ref() else { return (slot, None, false) };
+                        let copied = match (before, &old_part) {
+                            (Some((r, q)), _) if r.on_grid(q) && r.clear(beam, 1.0) => Some((r, q)),
+                            (_, Some((r, q, old))) if old[i].2.as_ref().is_some_and(|b| r.clear(b, 1.0)) => {
+                                Some((*r, *q))
                             }
-                        });
-                        (slot, list)
+                            _ => None,
+                        };
+                        match copied {
+                            Some((r, q)) => {
+                                out.stats.reused += 1;
+                                (slot, old_pair(r, q, slot), false)
+                            }
+                            None => {
+                                let whole = whole.get_or_insert_with(whole_of);
+                                let list =
+                                    cell_blockers(ctx, beam, f, slot % light_count, &whole[i], whole_part);
+                                let long = list.is_none();
+                                (slot, list, long)
+                            }
+                        }
                     })
                     .collect()
             };
-            for (slot, list) in found {
-                let light = slot % light_count;
+            for (slot, list, long) in found {
                 out.stats.lists += 1;
-                match list {
-                    Some(Blockers::Covered) => {
-                        out.stats.shadowed += 1;
-                        out.pairs[first + slot] = [0, SHADOWED];
-                    }
-                    Some(Blockers::List(list)) => {
-                        out.stats.empty += usize::from(list.is_empty());
-                        out.stats.faces += list.len();
-                        // An empty list points nowhere, like a cell the piece does not reach.
-                        let at = if list.is_empty() { 0 } else { out.faces.len() as u32 };
-                        out.pairs[first + slot] = [at, list.len() as u32];
-                        for f in list {
-                            let at = *test_of.entry((f, light)).or_insert_with(|| {
-                                let at = out.tests.len() as u32;
-                                let position = scene.lights[light].position;
-                                out.tests.extend(shadow_test(scene, f, position, origin));
-                                at
-                            });
-                            out.faces.push(f);
-                            out.test_at.push(at);
-                        }
-                    }
-                    None => {
-                        out.stats.walk_bvh += 1;
-                        walks = true;
-                    }
-                }
+                long_lists |= long;
+                walks |= put_pair(ctx, out, test_of, first + slot, slot % light_count, list);
             }
         }
+    }
+    // Finer cells where a list was too long, unless lists were copied from a previous frame
+    // (whose cells must then be this grid's: see `Reuse::on_grid`).
+    if long_lists && reuse.is_none() {
+        let whole = whole.get_or_insert_with(whole_of);
+        walks = refine(ctx, path, &grown, &whole_beams.0, whole, out, test_of);
     }
     if walks {
         out.walk_pieces.push(pi as u32);
@@ -1025,18 +1093,167 @@ fn piece_lists(
     keep_beams(ctx, out, whole_beams);
 }
 
+/// Writes pair `at` of `out` (for light `light`) as `list` says, with the faces and their shadow
+/// tests, and counts it in `out.stats`; returns whether it walks the BVH.
+fn put_pair(
+    ctx: &ListInputs<'_>,
+    out: &mut OccluderLists,
+    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+    at: usize,
+    light: usize,
+    list: Option<Blockers>,
+) -> bool {
+    let (scene, origin) = (ctx.scene, ctx.origin);
+    match list {
+        Some(Blockers::Covered) => {
+            out.stats.shadowed += 1;
+            out.pairs[at] = [0, SHADOWED];
+        }
+        Some(Blockers::List(list)) => {
+            out.stats.empty += usize::from(list.is_empty());
+            out.stats.faces += list.len();
+            // An empty list points nowhere, like a cell the piece does not reach.
+            let first = if list.is_empty() { 0 } else { out.faces.len() as u32 };
+            out.pairs[at] = [first, list.len() as u32];
+            for f in list {
+                let test = *test_of.entry((f, light)).or_insert_with(|| {
+                    let test = out.tests.len() as u32;
+                    out.tests.extend(shadow_test(scene, f, scene.lights[light].position, origin));
+                    test
+                });
+                out.faces.push(f);
+                out.test_at.push(test);
+            }
+        }
+        None => {
+            out.stats.walk_bvh += 1;
+            return true;
+        }
+    }
+    false
+}
+
+/// Splits the cells of the last piece in `out` (one of `path`, polygon `grown`, beams `slots`,
+/// whole candidates `whole`) where a list was too long into the four cells of the next finer
+/// grid, each with lists of its own, and again where one is still too long, down to
+/// [`MAX_GRID_SHIFT`]. Its other cells keep their lists in each quarter: a cell's list holds
+/// every face that can block a ray from any part of it. Returns whether a pair still walks.
+fn refine(
+    ctx: &ListInputs<'_>,
+    path: &[u32],
+    grown: &[DVec2],
+    slots: &[Slot],
+    whole: &[Option<(f64, Vec<u32>)>],
+    out: &mut OccluderLists,
+    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+) -> bool {
+    let light_count = ctx.scene.lights.len();
+    let reaches = |cx: u32, cy: u32, grid: u32| {
+        let ((ax, bx), (ay, by)) = (cell_range(cx, grid), cell_range(cy, grid));
+        clip_rect(grown, DVec2::new(ax, ay), DVec2::new(bx, by))
+    };
+    // Takes the counts of a piece's table out of (or back into) `out.stats`.
+    let count = |out: &mut OccluderLists, cells: PieceCells, sign: isize| {
+        let mut st = out.stats;
+        let add = |n: &mut usize, by: usize| *n = n.wrapping_add_signed(sign * by as isize);
+        for cell in 0..cells.cells() {
+            let (cx, cy) = cells.cell(cell);
+            if reaches(cx, cy, cells.grid).len() < 3 {
+                continue;
+            }
+            for &(slot, _, _) in slots {
+                let [_, n] = out.pairs[(cells.first + cell * cells.stride) as usize + slot];
+                add(&mut st.lists, 1);
+                match n {
+                    WALK_BVH => add(&mut st.walk_bvh, 1),
+                    SHADOWED => add(&mut st.shadowed, 1),
+                    0 => add(&mut st.empty, 1),
+                    n => add(&mut st.faces, n as usize),
+                }
+            }
+        }
+        out.stats = st;
+    };
+    let (lo, hi) = bbox(grown);
+    let mut walks = true;
+    let mut long = true;
+    while long && PieceCells::of(out.pieces[out.pieces.len() - 1]).shift() < MAX_GRID_SHIFT {
+        let coarse = PieceCells::of(out.pieces.pop().expect("the piece being refined"));
+        count(out, coarse, -1);
+        let grid = coarse.grid * 2;
+        let (x0, x1) = (cell_of(lo.x - CELL_SLACK, grid), cell_of(hi.x + CELL_SLACK, grid));
+        let (y0, y1) = (cell_of(lo.y - CELL_SLACK, grid), cell_of(hi.y + CELL_SLACK, grid));
+        let stride = coarse.stride as usize;
+        // The coarse table, then the fine one in its place.
+        let old: Vec<[u32; 2]> = out.pairs.drain(coarse.first as usize..).collect();
+        let fine = PieceCells {
+            first: out.pairs.len() as u32,
+            x0,
+            y0,
+            across: x1 - x0 + 1,
+            down: y1 - y0 + 1,
+            stride: coarse.stride,
+            grid,
+        };
+        (walks, long) = (false, false);
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                let first = out.pairs.len();
+                // The grids nest: this cell lies in cell (cx / 2, cy / 2) of the coarse one.
+                let parent = coarse.pairs_of(cx / 2, cy / 2).map(|at| at - coarse.first as usize);
+                match parent {
+                    Some(at) => out.pairs.extend_from_slice(&old[at..at + stride]),
+                    None => out.pairs.extend(std::iter::repeat_n([0, 0], stride)),
+                }
+                let part = reaches(cx, cy, grid);
+                if part.len() < 3 {
+                    // As in the coarse table: no pixel of the piece is here.
+                    out.pairs[first..first + stride].fill([0, 0]);
+                    continue;
+                }
+                if !slots.iter().any(|&(slot, _, _)| out.pairs[first + slot][1] == WALK_BVH) {
+                    continue;
+                }
+                let whole_part = part == grown;
+                let traced;
+                let cell_beams: &[Slot] = if whole_part {
+                    slots
+                } else {
+                    traced = beams(ctx, path, &part);
+                    &traced
+                };
+                for (i, &(slot, f, ref beam)) in cell_beams.iter().enumerate() {
+                    if out.pairs[first + slot][1] != WALK_BVH {
+                        continue;
+                    }
+                    let Some(beam) = beam.as_ref() else { continue };
+                    let list = cell_blockers(ctx, beam, f, slot % light_count, &whole[i], whole_part);
+                    long |= list.is_none();
+                    // Counted again with the whole table below.
+                    let st = out.stats;
+                    walks |= put_pair(ctx, out, test_of, first + slot, slot % light_count, list);
+                    out.stats = st;
+                }
+                walks |= slots.iter().any(|&(slot, _, _)| out.pairs[first + slot][1] == WALK_BVH);
+            }
+        }
+        out.pieces.push(fine.entry());
+        count(out, fine, 1);
+    }
+    walks
+}
+
 /// Records in `out.walk_cells` the cells of piece `pi` (the last in `out.pieces`) where a pair of
 /// one of its `slots` (those the shading reads: its beams') walks the BVH, if it is a walk piece.
 fn note_walk_cells(out: &mut OccluderLists, pi: usize, slots: &[Slot]) {
     if out.walk_pieces.last() != Some(&(pi as u32)) {
         return;
     }
-    let [first, origin, size, stride] = out.pieces[out.pieces.len() - 1];
-    let across = size & 0xffff;
-    for cell in 0..across * (size >> 16) {
-        let at = (first + cell * stride) as usize;
+    let cells = PieceCells::of(out.pieces[out.pieces.len() - 1]);
+    for cell in 0..cells.cells() {
+        let at = (cells.first + cell * cells.stride) as usize;
         if slots.iter().any(|&(slot, _, _)| out.pairs[at + slot][1] == WALK_BVH) {
-            let (cx, cy) = ((origin & 0xffff) + cell % across, (origin >> 16) + cell / across);
+            let (cx, cy) = cells.cell(cell);
             out.walk_cells.push([pi as u32, cx | (cy << 16)]);
         }
     }

@@ -18,21 +18,24 @@
 
 const uint WALK_BVH = 0xffffffffu;  // occluders::WALK_BVH
 const uint SHADOWED = 0xfffffffeu;  // occluders::SHADOWED: in one face's shadow, no ray needed
-const float OCCLUDER_GRID = 32.0;    // occluders::GRID
+const float OCCLUDER_GRID = 32.0;    // occluders::GRID, cells per axis of a piece of grid shift 0
 
 // The first pair of the cell of the sample being shaded, or WALK_BVH (set by shading_at).
 uint shading_pairs;
 
 // Selects the lists of the piece whose `occluder_pieces` entry is `info` at NDC point q (for
-// passes that load the entry once for many pixels).
+// passes that load the entry once for many pixels). The entry's last word is the stride and, in
+// its top byte, the piece's grid shift: its cells are those of a grid of OCCLUDER_GRID << shift
+// per axis (a power of two, so `0.5 * grid` is exact, as in occluders::cell_of).
 void shading_at_info(uvec4 info, vec2 q) {
-    ivec2 cell = clamp(ivec2(floor((q + 1.0) * (0.5 * OCCLUDER_GRID))), ivec2(0), ivec2(int(OCCLUDER_GRID) - 1));
+    float grid = OCCLUDER_GRID * float(1u << (info.w >> 24));
+    ivec2 cell = clamp(ivec2(floor((q + 1.0) * (0.5 * grid))), ivec2(0), ivec2(int(grid) - 1));
     ivec2 c = cell - ivec2(info.y & 0xffffu, info.y >> 16);
     ivec2 n = ivec2(info.z & 0xffffu, info.z >> 16);
     // A sample of the piece is always in one of its cells; walking the BVH would stay right even
     // if it were not.
     bool inside = all(greaterThanEqual(c, ivec2(0))) && all(lessThan(c, n));
-    shading_pairs = inside ? info.x + uint(c.y * n.x + c.x) * info.w : WALK_BVH;
+    shading_pairs = inside ? info.x + uint(c.y * n.x + c.x) * (info.w & 0xffffffu) : WALK_BVH;
 }
 
 // Selects the lists of piece `piece` at NDC point q for the shading that follows.

@@ -15,7 +15,7 @@ use super::walk::{
 use super::{check_size, FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::closed_form;
 use crate::gpu::{Binding, Buffer, Gpu, Pass, SpecValue};
-use crate::occluders::{self, cell_of, OccluderLists};
+use crate::occluders::{self, cell_of, OccluderLists, PieceCells};
 use crate::scene::{Effects, Scene};
 use crate::segment::tables::GpuTables;
 use crate::segment::RegionTree;
@@ -243,7 +243,7 @@ impl ClosedFormPlan {
         let size = (ctx.width, ctx.height);
         let Some(forms) = forms else {
             let jobs = walk_jobs_of(&tables.pieces, &lists.walk_pieces, size, &ctx.tile);
-            let walk_jobs = jobs_in_walk_cells(jobs, &lists.walk_cells, size);
+            let walk_jobs = jobs_in_walk_cells(jobs, lists, size);
             return ClosedFormPlan { skip: Vec::new(), walk_jobs, jobs: Vec::new(), chunk };
         };
         let mut skip = vec![0u32; tables.pieces.len()];
@@ -265,12 +265,16 @@ impl ClosedFormPlan {
     }
 }
 
-/// The walk jobs (see [`walk_jobs_of`]) whose pixels may lie in one of `cells` (of
-/// `OccluderLists::walk_cells`) of their piece. `shade_exact.comp` shades every other pixel
+/// The walk jobs (see [`walk_jobs_of`]) whose pixels may lie in one of the walk cells of their
+/// piece (`OccluderLists::walk_cells`, in the piece's grid). `shade_exact.comp` shades every other pixel
 /// right: its lists answer every shadow test there. Two pixels of slack on each side cover the
 /// GPU's `f32` cell index.
-fn jobs_in_walk_cells(jobs: Vec<[u32; 2]>, cells: &[[u32; 2]], (width, height): (u32, u32)) -> Vec<[u32; 2]> {
-    let cells: rustc_hash::FxHashSet<[u32; 2]> = cells.iter().copied().collect();
+fn jobs_in_walk_cells(
+    jobs: Vec<[u32; 2]>,
+    lists: &OccluderLists,
+    (width, height): (u32, u32),
+) -> Vec<[u32; 2]> {
+    let cells: rustc_hash::FxHashSet<[u32; 2]> = lists.walk_cells.iter().copied().collect();
     let (w, h) = (f64::from(width), f64::from(height));
     let ndc_x = |column: f64| (2.0 * column + 1.0) / w - 1.0;
     jobs.into_iter()
@@ -280,8 +284,9 @@ fn jobs_in_walk_cells(jobs: Vec<[u32; 2]>, cells: &[[u32; 2]], (width, height): 
             let (x0, x1) = (ndc_x(first) - 4.0 / w, ndc_x(first + f64::from(WALK_CHUNK) - 1.0) + 4.0 / w);
             let y = 1.0 - (2.0 * row + 1.0) / h;
             let (y0, y1) = (y - 4.0 / h, y + 4.0 / h);
-            (cell_of(y0)..=cell_of(y1))
-                .any(|cy| (cell_of(x0)..=cell_of(x1)).any(|cx| cells.contains(&[p, cx | (cy << 16)])))
+            let grid = PieceCells::of(lists.pieces[p as usize]).grid;
+            let cells_of = |a, b| cell_of(a, grid)..=cell_of(b, grid);
+            cells_of(y0, y1).any(|cy| cells_of(x0, x1).any(|cx| cells.contains(&[p, cx | (cy << 16)])))
         })
         .collect()
 }

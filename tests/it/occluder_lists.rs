@@ -8,7 +8,7 @@
 use crate::common::{moved, OFF_SCREEN_CASTER};
 use beamseg::bvh::Bvh;
 use beamseg::cpu::trace_reference::occluded;
-use beamseg::occluders::{self, OccluderLists, Previous, GRID, SHADOWED, WALK_BVH};
+use beamseg::occluders::{self, OccluderLists, PieceCells, Previous, SHADOWED, WALK_BVH};
 use beamseg::path::BACKGROUND;
 use beamseg::scene::{load_scene, Effects, Light, Scene};
 use beamseg::segment::bsp::WorldBsp;
@@ -40,10 +40,11 @@ fn blocks(scene: &Scene, g: u32, p: DVec3, light: DVec3) -> bool {
         .is_some_and(|h| h.t > SHADOW_EPS && h.t < 1.0 - SHADOW_EPS)
 }
 
-/// The grid cell of an NDC point, computed in f32 as shaders/include/occluders.glsl does.
-fn cell(q: DVec2) -> (i64, i64) {
-    let g = GRID as f32;
-    let c = |x: f64| (((x as f32 + 1.0) * (0.5 * g)).floor() as i64).clamp(0, GRID as i64 - 1);
+/// The cell of an NDC point in a grid of `grid` cells per axis, computed in f32 as
+/// shaders/include/occluders.glsl does.
+fn cell(q: DVec2, grid: u32) -> (i64, i64) {
+    let g = grid as f32;
+    let c = |x: f64| (((x as f32 + 1.0) * (0.5 * g)).floor() as i64).clamp(0, i64::from(grid) - 1);
     (c(q.x), c(q.y))
 }
 
@@ -100,8 +101,9 @@ fn check_lists(
 /// of the face where it is now, for the pair's light, relative to the GPU origin (the eye).
 fn check_tests(name: &str, scene: &Scene, lists: &OccluderLists) {
     let origin = scene.camera.eye;
-    for (pi, &[first, _, size, stride]) in lists.pieces.iter().enumerate() {
-        let n = ((size & 0xffff) * (size >> 16) * stride) as usize;
+    for (pi, &entry) in lists.pieces.iter().enumerate() {
+        let PieceCells { first, stride, .. } = PieceCells::of(entry);
+        let n = (PieceCells::of(entry).cells() * stride) as usize;
         for (i, &[at, count]) in lists.pairs[first as usize..first as usize + n].iter().enumerate() {
             if count == 0 || count >= SHADOWED {
                 continue;
@@ -136,10 +138,11 @@ fn check_point(
     let view = scene.camera.view(1.0);
     let lights = scene.lights.len();
     let path = &tree.regions[tree.pieces[pi].region].path;
-    let [first, origin_cell, size, stride] = lists.pieces[pi];
-    let (x0, y0) = (i64::from(origin_cell & 0xffff), i64::from(origin_cell >> 16));
-    let (across, down) = (i64::from(size & 0xffff), i64::from(size >> 16));
-    let (cx, cy) = cell(q);
+    let cells = PieceCells::of(lists.pieces[pi]);
+    let (first, stride) = (cells.first, cells.stride);
+    let (x0, y0) = (i64::from(cells.x0), i64::from(cells.y0));
+    let (across, down) = (i64::from(cells.across), i64::from(cells.down));
+    let (cx, cy) = cell(q, cells.grid);
     let (dx, dy) = (cx - x0, cy - y0);
     assert!(
         (0..across).contains(&dx) && (0..down).contains(&dy),
@@ -488,7 +491,9 @@ fn lists_copied_along_an_animation_test_each_face_where_it_is_now() {
 ///   (the shadow rays start clear of them), so most of the sphere's lists are empty (without
 ///   that cap, 3% of them are: every other list holds the neighbours);
 /// * `walk_cells` holds exactly the cells of each walk piece where a pair the shading reads
-///   walks the BVH.
+///   walks the BVH;
+/// * cells whose lists would be long are split into finer ones, down to the finest grid, and the
+///   comparison with the whole scene covers those too.
 #[test]
 fn a_fine_sphere_lists_no_neighbours_and_its_walk_cells_are_those_that_walk() {
     let dir = tempfile::tempdir().expect("temporary directory");
@@ -502,16 +507,21 @@ fn a_fine_sphere_lists_no_neighbours_and_its_walk_cells_are_those_that_walk() {
     let bvh = Bvh::build(&scene, origin);
     let lists = occluders::build(&scene, &tree, &scene.camera.view(1.0), &bvh, origin, &effects);
     let t = check_lists("sphere 4k", &scene, &tree, &lists, 3);
-    eprintln!("sphere 4k: {t:?}, {:?}", lists.stats);
+    let shifts: Vec<u32> = lists.pieces.iter().map(|&e| PieceCells::of(e).shift()).collect();
+    let refined = shifts.iter().filter(|&&s| s > 0).count();
+    let finest = shifts.iter().filter(|&&s| s == occluders::MAX_GRID_SHIFT).count();
+    eprintln!("sphere 4k: {t:?}, {:?}; {refined} pieces on finer cells, {finest} on the finest", lists.stats);
+    assert!(refined > 0 && finest > 0, "{refined} pieces refined, {finest} to the finest grid: not checked");
     assert!(t.queries > 5000 && t.listed > 0, "too few queries compared: {t:?}");
 
     let lights = scene.lights.len();
     let (mut own, mut faces, mut sphere_lists, mut sphere_empty, mut long) = (0, 0, 0, 0, 0);
     let mut walking = Vec::new();
-    for (pi, &[first, cell0, size, stride]) in lists.pieces.iter().enumerate() {
+    for (pi, &entry) in lists.pieces.iter().enumerate() {
         let path = &tree.regions[tree.pieces[pi].region].path;
-        let across = size & 0xffff;
-        for cell in 0..across * (size >> 16) {
+        let cells = PieceCells::of(entry);
+        let (first, stride) = (cells.first, cells.stride);
+        for cell in 0..cells.cells() {
             let mut walks = false;
             for (k, &f) in path.iter().enumerate().take_while(|&(_, &f)| f != BACKGROUND) {
                 let face = &scene.faces[f as usize];
@@ -535,7 +545,7 @@ fn a_fine_sphere_lists_no_neighbours_and_its_walk_cells_are_those_that_walk() {
                 }
             }
             if walks {
-                let (cx, cy) = ((cell0 & 0xffff) + cell % across, (cell0 >> 16) + cell / across);
+                let (cx, cy) = cells.cell(cell);
                 walking.push([pi as u32, cx | (cy << 16)]);
             }
         }
