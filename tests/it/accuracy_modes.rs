@@ -136,7 +136,8 @@ fn exact_writes_every_pixel_of_long_spans() {
 /// the tail of long spans the same way, leaving those pixels lit: 2,118 wrong pixels in the
 /// shadow of the shipped 20k-triangle torus at 1024x1024, until its jobs were cut into chunks of
 /// `WALK_CHUNK` columns. Claim: there, exact equals the reference within 1/255 on 99.9% of the
-/// pixels, and the walk pass ran.
+/// pixels, and the walk pass ran; on both routes, so that the closed-form span pass also reads
+/// the lists of pieces whose cells were split finer (the torus's shadow edge has such pieces).
 #[test]
 fn exact_walk_pass_shades_every_pixel_of_long_spans_on_a_mesh() {
     const W: u32 = 1024;
@@ -145,20 +146,22 @@ fn exact_walk_pass_shades_every_pixel_of_long_spans_on_a_mesh() {
     with_gpu(|gpu| {
         let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).unwrap();
         let opts = RenderOptions { allow_fallback: false, ..RenderOptions::default() };
-        let exact = r.render(Mode::Exact, W, W, &opts).unwrap();
-        assert!(
-            exact.stats.passes.iter().any(|p| p.name == "shade_exact_walk"),
-            "the torus's shadow must need the walk pass: {:?}",
-            exact.stats.passes
-        );
         let reference = r.render(Mode::Reference, W, W, &opts).unwrap();
-        let e = beamseg::bench::image_error(&exact.colors, &reference.colors);
-        assert!(
-            e.frac_off <= 1e-3,
-            "torus: exact differs from reference by more than 1/255 on {:.4}% of pixels ({:.0} px)",
-            100.0 * e.frac_off,
-            e.frac_off * f64::from(W * W)
-        );
+        for route in [ExactRoute::PerPixel, ExactRoute::ClosedForm] {
+            let exact = r.render(Mode::Exact, W, W, &RenderOptions { exact_route: route, ..opts }).unwrap();
+            assert!(
+                exact.stats.passes.iter().any(|p| p.name == "shade_exact_walk"),
+                "{route:?}: the torus's shadow must need the walk pass: {:?}",
+                exact.stats.passes
+            );
+            let e = beamseg::bench::image_error(&exact.colors, &reference.colors);
+            assert!(
+                e.frac_off <= 1e-3,
+                "torus, {route:?}: exact differs from reference by more than 1/255 on {:.4}% of pixels ({:.0} px)",
+                100.0 * e.frac_off,
+                e.frac_off * f64::from(W * W)
+            );
+        }
     });
 }
 
