@@ -60,6 +60,13 @@ const F32_ERR: f64 = 1e-6;
 /// than the vertices' own bound, and the bound is an estimate, not a proof.
 const SAFETY: f64 = 8.0;
 
+/// How far (relative to the scene's scale) a light must lie behind a face's plane for its
+/// shading to ask no shadow test: the GPU's cosine is `n · (light - p)` at a hit `p` that lies
+/// off the plane by its `f32` rounding only (a few `F32_ERR` of the scale, however grazing the
+/// ray: the ray parameter's error moves the hit along the ray, whose distance from the plane it
+/// scales by exactly as much as it scales the parameter), so this leaves a hundredfold room.
+const BEHIND: f64 = 1e-4;
+
 /// A hit more grazing than this (|cos| of the incidence) has no trustworthy margin.
 const MIN_COS: f64 = 1e-4;
 
@@ -990,11 +997,12 @@ fn piece_lists(
             let ((ax, bx), (ay, by)) = (cell_range(cx, grid), cell_range(cy, grid));
             let part = clip_rect(&grown, DVec2::new(ax, ay), DVec2::new(bx, by));
             let first = out.pairs.len();
-            out.pairs.extend(std::iter::repeat_n([0, WALK_BVH], stride as usize));
+            // Pairs that no shading reads (a depth without diffuse shading, a light that casts
+            // no shadow or lies behind the face) keep an empty list; the others are set below.
+            out.pairs.extend(std::iter::repeat_n([0, 0], stride as usize));
             if part.len() < 3 {
                 // No pixel of the piece can be in this cell (the part is empty even with
-                // the slack), so nothing reads these pairs; an empty list keeps them harmless.
-                out.pairs[first..first + stride as usize].fill([0, 0]);
+                // the slack), so nothing reads these pairs either.
                 continue;
             }
             // Where pair `slot` of this cell is in the previous piece `q`'s lists (one on the
@@ -1012,6 +1020,7 @@ fn piece_lists(
                     let Some(at) = old_at(r, *q, slot) else {
                         st.walk_bvh += 1;
                         walks = true;
+                        out.pairs[first + slot] = [0, WALK_BVH];
                         continue;
                     };
                     let pair = r.copy_pair(scene, origin, at, slot % light_count, out, test_of);
@@ -1127,6 +1136,7 @@ fn put_pair(
         }
         None => {
             out.stats.walk_bvh += 1;
+            out.pairs[at] = [0, WALK_BVH];
             return true;
         }
     }
@@ -1377,7 +1387,11 @@ fn beams(ctx: &ListInputs<'_>, path: &[u32], polygon: &[DVec2]) -> Vec<(usize, u
         let margin = SAFETY * worst + F32_ERR * scale;
         let off_plane = 2.0 * (worst_off + F32_ERR * scale);
         for (i, light) in scene.lights.iter().enumerate() {
-            if !light.shadows {
+            // A light behind the face's plane gives every pixel a cosine below zero, so no shadow
+            // test is asked (see `BEHIND`). The same for every polygon of the face, so that a
+            // piece's parts have the slots of the whole.
+            let behind = face.plane.distance(light.position) < -BEHIND * scale;
+            if !light.shadows || behind {
                 continue;
             }
             let beam = if trusted && margin < 0.05 * scale {

@@ -492,6 +492,8 @@ fn lists_copied_along_an_animation_test_each_face_where_it_is_now() {
 ///   that cap, 3% of them are: every other list holds the neighbours);
 /// * `walk_cells` holds exactly the cells of each walk piece where a pair the shading reads
 ///   walks the BVH;
+/// * a face turned away from the light (no pixel of it asks for a shadow ray) gets no list for
+///   it: on the sphere's dark side those were long ones, through the sphere;
 /// * cells whose lists would be long are split into finer ones, down to the finest grid, and the
 ///   comparison with the whole scene covers those too.
 #[test]
@@ -516,6 +518,7 @@ fn a_fine_sphere_lists_no_neighbours_and_its_walk_cells_are_those_that_walk() {
 
     let lights = scene.lights.len();
     let (mut own, mut faces, mut sphere_lists, mut sphere_empty, mut long) = (0, 0, 0, 0, 0);
+    let (mut behind, mut behind_listed) = (0, 0);
     let mut walking = Vec::new();
     for (pi, &entry) in lists.pieces.iter().enumerate() {
         let path = &tree.regions[tree.pieces[pi].region].path;
@@ -530,6 +533,12 @@ fn a_fine_sphere_lists_no_neighbours_and_its_walk_cells_are_those_that_walk() {
                 }
                 for i in 0..lights {
                     let [at, count] = lists.pairs[(first + cell * stride) as usize + k * lights + i];
+                    if face.plane.distance(scene.lights[i].position) < -1e-3 * scene.extent() {
+                        // Turned away from the light: no pixel asks, so no list is made.
+                        behind += 1;
+                        behind_listed += usize::from([at, count] != [0, 0]);
+                        continue;
+                    }
                     walks |= count == WALK_BVH;
                     if count >= SHADOWED {
                         continue;
@@ -560,6 +569,10 @@ fn a_fine_sphere_lists_no_neighbours_and_its_walk_cells_are_those_that_walk() {
         "only {sphere_empty} of the sphere's {sphere_lists} lists are empty: its faces list their neighbours"
     );
     assert!(long > 0, "no list is longer than MAX_LIST: the long lists were not checked");
+    assert!(
+        behind > 1000 && behind_listed == 0,
+        "{behind_listed} of {behind} pairs of faces turned away from the light hold a list or a walk"
+    );
     assert!(!walking.is_empty(), "no cell walks the BVH: the check below checks nothing");
     assert_eq!(lists.walk_cells, walking, "walk_cells are not the cells whose read pairs walk");
 }
