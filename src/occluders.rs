@@ -1,6 +1,7 @@
 //! Occluder lists for `exact` shading: for every leaf piece, every cell of a screen grid it covers
-//! ([`GRID`], finer where a list would be long: [`MAX_GRID_SHIFT`]), every face on its path and every shadow-casting light, the faces that can block a
-//! shadow ray from that part of the face to the light. They are found once per segmentation, on
+//! ([`GRID`], finer where a list would be long: [`MAX_GRID_SHIFT`]), every face on its path and
+//! every shadow-casting light in front of that face (one behind it lights no pixel of it, so no
+//! pixel asks), the faces that can block a shadow ray from that part of the face to the light. They are found once per segmentation, on
 //! the CPU (all cores), by walking the BVH with the shadow beam: the pyramid from the light
 //! through the polygon where the part's rays hit the face (its vertex rays traced along the path;
 //! the hits of a convex screen polygon on a plane are the convex hull of its vertices' hits, and

@@ -70,13 +70,13 @@ pub fn too_large_to_segment(faces: usize, max_pieces: usize) -> Option<String> {
 /// (`pieces`, or `3 x faces` before segmenting) are at least [`FALLBACK_MIN_PIECES`] and more than
 /// a mode-specific share of the pixels. Measured on lavapipe with the packet reference tracer
 /// (generated spheres of 5k-80k triangles beside a mirror, 1024x1024, whole render times):
-/// `exact` took 0.90x the reference's whole render time at 44 pixels per piece, 1.0x at 22 and
-/// 1.4x at 13 (0.63x, 0.78x and 1.21x in GPU plus CPU time, as `bench` counts), so it traces
-/// from one piece per 32 pixels; `flat` took 0.8-0.97x at 13 pixels per piece and 1.3x at
-/// 7, so `flat` and `interp` trace from one piece per 12.
+/// `exact` took 0.86x the reference's whole render time at 22 pixels per piece, 0.97x at 15 and
+/// 1.07x at 13 (0.57x, 0.66x and 0.75x in GPU plus CPU time, as `bench` counts), and the shipped
+/// torus 1.04x at 18, so it traces from one piece per 20 pixels; `flat` took 0.8-0.97x at 13
+/// pixels per piece and 1.3x at 7, so `flat` and `interp` trace from one piece per 12.
 pub fn trace_fallback(mode: Mode, pieces: usize, pixels: u64, predicted: bool) -> Option<String> {
     let per_piece: u64 = match mode {
-        Mode::Exact | Mode::ExactAa => 32,
+        Mode::Exact | Mode::ExactAa => 20,
         Mode::Flat | Mode::Interp => 12,
         Mode::Regions | Mode::Reference | Mode::ReferenceAa => return None,
     };

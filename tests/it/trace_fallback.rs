@@ -24,7 +24,7 @@ fn the_rule_weighs_pieces_against_pixels_per_mode() {
     assert_eq!(trace_fallback(Mode::Exact, small, 16, false), None, "below the minimum nothing falls back");
     let n = 70_000;
     let px = 1024 * 1024;
-    // 70k pieces on 1M pixels: one per 15 pixels, above exact's 1/32 and below flat's 1/12.
+    // 70k pieces on 1M pixels: one per 15 pixels, above exact's 1/20 and below flat's 1/12.
     assert!(trace_fallback(Mode::Exact, n, px, false).is_some());
     assert!(trace_fallback(Mode::ExactAa, n, px, false).is_some());
     assert_eq!(trace_fallback(Mode::Flat, n, px, false), None);
