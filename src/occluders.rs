@@ -1,13 +1,13 @@
 //! Occluder lists for `exact` shading: for every leaf piece, every cell of a screen grid it covers
 //! ([`GRID`], finer where a list would be long: [`MAX_GRID_SHIFT`]), every face on its path and
 //! every shadow-casting light in front of that face (one behind it lights no pixel of it, so no
-//! pixel asks), the faces that can block a shadow ray from that part of the face to the light. They are found once per segmentation, on
-//! the CPU (all cores), by walking the BVH with the shadow beam: the pyramid from the light
-//! through the polygon where the part's rays hit the face (its vertex rays traced along the path;
-//! the hits of a convex screen polygon on a plane are the convex hull of its vertices' hits, and
-//! reflection keeps that true at every depth). The beam starts where the shadow rays start
-//! counting ([`SHADOW_EPS`] of the way to the light; see `StartCap`), so the faces next to a
-//! mesh face are not in its lists.
+//! pixel asks), the faces that can block a shadow ray from that part of the face to the light.
+//! They are found once per segmentation, on the CPU (all cores), by walking the BVH with the
+//! shadow beam: the pyramid from the light through the polygon where the part's rays hit the face
+//! (its vertex rays traced along the path; the hits of a convex screen polygon on a plane are the
+//! convex hull of its vertices' hits, and reflection keeps that true at every depth). The beam
+//! starts where the shadow rays start counting ([`SHADOW_EPS`] of the way to the light; see
+//! `StartCap`), so the faces next to a mesh face are not in its lists.
 //!
 //! Every test is conservative by a margin that bounds the GPU's `f32` error (its hit points and
 //! the pixels the side function gives the piece), so the per-pixel shadow test against a list
@@ -963,7 +963,8 @@ fn piece_lists(
     let (x0, x1) = (cell_of(lo.x - CELL_SLACK, grid), cell_of(hi.x + CELL_SLACK, grid));
     let (y0, y1) = (cell_of(lo.y - CELL_SLACK, grid), cell_of(hi.y + CELL_SLACK, grid));
     let stride = (path.len() * light_count) as u32;
-    out.pieces.push([out.pairs.len() as u32, x0 | (y0 << 16), (x1 - x0 + 1) | ((y1 - y0 + 1) << 16), stride]);
+    let (across, down) = (x1 - x0 + 1, y1 - y0 + 1);
+    out.pieces.push(PieceCells { first: out.pairs.len() as u32, x0, y0, across, down, stride, grid }.entry());
     // The whole piece's beams, walked through the BVH once (on first need): each cell then
     // only filters these candidates (where the piece's margin covers the cell's).
     let whole_of = || -> Vec<Option<(f64, Vec<u32>)>> {
