@@ -139,6 +139,19 @@ pub struct OccluderStats {
     pub reused: usize,
 }
 
+impl OccluderStats {
+    /// Counts one pair that a shadow test can read.
+    fn tally(&mut self, [_, count]: [u32; 2]) {
+        self.lists += 1;
+        match count {
+            WALK_BVH => self.walk_bvh += 1,
+            SHADOWED => self.shadowed += 1,
+            0 => self.empty += 1,
+            n => self.faces += n as usize,
+        }
+    }
+}
+
 /// Distance (NDC) by which a piece's corner may lie outside a previous piece said to hold it:
 /// rounding of the edges both have, far below the lists' own margins.
 const CONTAIN_SLACK: f64 = 1e-12;
@@ -957,6 +970,8 @@ fn piece_lists(
         return;
     }
     let (mut walks, mut long_lists) = (false, false);
+    // The counts before this piece: refining its cells counts them again.
+    let stats_before = out.stats;
     let grown = grown.unwrap_or_else(|| grow(&piece.polygon, PIECE_SLACK));
     let (lo, hi) = bbox(&grown);
     let grid = GRID;
@@ -1017,26 +1032,14 @@ fn piece_lists(
                 // Every beam of the previous piece that holds this one is clear: each pair of
                 // this cell is the previous piece's of the same cell (outside its cells: walk).
                 for &(slot, _, _) in whole_beams.0.iter() {
-                    let st = &mut out.stats;
-                    (st.lists, st.reused) = (st.lists + 1, st.reused + 1);
-                    let Some(at) = old_at(r, *q, slot) else {
-                        st.walk_bvh += 1;
-                        walks = true;
-                        out.pairs[first + slot] = [0, WALK_BVH];
-                        continue;
+                    let pair = match old_at(r, *q, slot) {
+                        Some(at) => r.copy_pair(scene, origin, at, slot % light_count, out, test_of),
+                        None => [0, WALK_BVH],
                     };
-                    let pair = r.copy_pair(scene, origin, at, slot % light_count, out, test_of);
-                    let st = &mut out.stats;
-                    match pair[1] {
-                        WALK_BVH => {
-                            st.walk_bvh += 1;
-                            walks = true;
-                        }
-                        SHADOWED => st.shadowed += 1,
-                        0 => st.empty += 1,
-                        n => st.faces += n as usize,
-                    }
                     out.pairs[first + slot] = pair;
+                    out.stats.reused += 1;
+                    out.stats.tally(pair);
+                    walks |= pair[1] == WALK_BVH;
                 }
                 continue;
             }
@@ -1085,9 +1088,9 @@ fn piece_lists(
                     .collect()
             };
             for (slot, list, long) in found {
-                out.stats.lists += 1;
                 long_lists |= long;
                 walks |= put_pair(ctx, out, test_of, first + slot, slot % light_count, list);
+                out.stats.tally(out.pairs[first + slot]);
             }
         }
     }
@@ -1095,7 +1098,7 @@ fn piece_lists(
     // (whose cells must then be this grid's: see `Reuse::on_grid`).
     if long_lists && reuse.is_none() {
         let whole = whole.get_or_insert_with(whole_of);
-        walks = refine(ctx, path, &grown, &whole_beams.0, whole, out, test_of);
+        walks = refine(ctx, path, &grown, &whole_beams.0, whole, stats_before, out, test_of);
     }
     if walks {
         out.walk_pieces.push(pi as u32);
@@ -1105,7 +1108,7 @@ fn piece_lists(
 }
 
 /// Writes pair `at` of `out` (for light `light`) as `list` says, with the faces and their shadow
-/// tests, and counts it in `out.stats`; returns whether it walks the BVH.
+/// tests; returns whether it walks the BVH.
 fn put_pair(
     ctx: &ListInputs<'_>,
     out: &mut OccluderLists,
@@ -1116,13 +1119,8 @@ fn put_pair(
 ) -> bool {
     let (scene, origin) = (ctx.scene, ctx.origin);
     match list {
-        Some(Blockers::Covered) => {
-            out.stats.shadowed += 1;
-            out.pairs[at] = [0, SHADOWED];
-        }
+        Some(Blockers::Covered) => out.pairs[at] = [0, SHADOWED],
         Some(Blockers::List(list)) => {
-            out.stats.empty += usize::from(list.is_empty());
-            out.stats.faces += list.len();
             // An empty list points nowhere, like a cell the piece does not reach.
             let first = if list.is_empty() { 0 } else { out.faces.len() as u32 };
             out.pairs[at] = [first, list.len() as u32];
@@ -1137,7 +1135,6 @@ fn put_pair(
             }
         }
         None => {
-            out.stats.walk_bvh += 1;
             out.pairs[at] = [0, WALK_BVH];
             return true;
         }
@@ -1149,49 +1146,25 @@ fn put_pair(
 /// whole candidates `whole`) where a list was too long into the four cells of the next finer
 /// grid, each with lists of its own, and again where one is still too long, down to
 /// [`MAX_GRID_SHIFT`]. Its other cells keep their lists in each quarter: a cell's list holds
-/// every face that can block a ray from any part of it. Returns whether a pair still walks.
+/// every face that can block a ray from any part of it. `out.stats` then counts the finest table
+/// on top of `before`, the counts before the piece. Returns whether a pair still walks.
+#[allow(clippy::too_many_arguments)]
 fn refine(
     ctx: &ListInputs<'_>,
     path: &[u32],
     grown: &[DVec2],
     slots: &[Slot],
     whole: &[Option<(f64, Vec<u32>)>],
+    before: OccluderStats,
     out: &mut OccluderLists,
     test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
 ) -> bool {
-    let light_count = ctx.scene.lights.len();
-    let reaches = |cx: u32, cy: u32, grid: u32| {
-        let ((ax, bx), (ay, by)) = (cell_range(cx, grid), cell_range(cy, grid));
-        clip_rect(grown, DVec2::new(ax, ay), DVec2::new(bx, by))
-    };
-    // Takes the counts of a piece's table out of (or back into) `out.stats`.
-    let count = |out: &mut OccluderLists, cells: PieceCells, sign: isize| {
-        let mut st = out.stats;
-        let add = |n: &mut usize, by: usize| *n = n.wrapping_add_signed(sign * by as isize);
-        for cell in 0..cells.cells() {
-            let (cx, cy) = cells.cell(cell);
-            if reaches(cx, cy, cells.grid).len() < 3 {
-                continue;
-            }
-            for &(slot, _, _) in slots {
-                let [_, n] = out.pairs[(cells.first + cell * cells.stride) as usize + slot];
-                add(&mut st.lists, 1);
-                match n {
-                    WALK_BVH => add(&mut st.walk_bvh, 1),
-                    SHADOWED => add(&mut st.shadowed, 1),
-                    0 => add(&mut st.empty, 1),
-                    n => add(&mut st.faces, n as usize),
-                }
-            }
-        }
-        out.stats = st;
-    };
     let (lo, hi) = bbox(grown);
     let mut walks = true;
     let mut long = true;
     while long && PieceCells::of(out.pieces[out.pieces.len() - 1]).shift() < MAX_GRID_SHIFT {
         let coarse = PieceCells::of(out.pieces.pop().expect("the piece being refined"));
-        count(out, coarse, -1);
+        out.stats = before;
         let grid = coarse.grid * 2;
         let (x0, x1) = (cell_of(lo.x - CELL_SLACK, grid), cell_of(hi.x + CELL_SLACK, grid));
         let (y0, y1) = (cell_of(lo.y - CELL_SLACK, grid), cell_of(hi.y + CELL_SLACK, grid));
@@ -1217,42 +1190,64 @@ fn refine(
                     Some(at) => out.pairs.extend_from_slice(&old[at..at + stride]),
                     None => out.pairs.extend(std::iter::repeat_n([0, 0], stride)),
                 }
-                let part = reaches(cx, cy, grid);
+                let ((ax, bx), (ay, by)) = (cell_range(cx, grid), cell_range(cy, grid));
+                let part = clip_rect(grown, DVec2::new(ax, ay), DVec2::new(bx, by));
                 if part.len() < 3 {
                     // As in the coarse table: no pixel of the piece is here.
                     out.pairs[first..first + stride].fill([0, 0]);
                     continue;
                 }
-                if !slots.iter().any(|&(slot, _, _)| out.pairs[first + slot][1] == WALK_BVH) {
-                    continue;
-                }
-                let whole_part = part == grown;
-                let traced;
-                let cell_beams: &[Slot] = if whole_part {
-                    slots
-                } else {
-                    traced = beams(ctx, path, &part);
-                    &traced
+                let walk_slot = |out: &OccluderLists| {
+                    slots.iter().any(|&(slot, _, _)| out.pairs[first + slot][1] == WALK_BVH)
                 };
-                for (i, &(slot, f, ref beam)) in cell_beams.iter().enumerate() {
-                    if out.pairs[first + slot][1] != WALK_BVH {
-                        continue;
-                    }
-                    let Some(beam) = beam.as_ref() else { continue };
-                    let list = cell_blockers(ctx, beam, f, slot % light_count, &whole[i], whole_part);
-                    long |= list.is_none();
-                    // Counted again with the whole table below.
-                    let st = out.stats;
-                    walks |= put_pair(ctx, out, test_of, first + slot, slot % light_count, list);
-                    out.stats = st;
+                if walk_slot(out) {
+                    long |= refine_cell(ctx, path, grown, &part, slots, whole, first, out, test_of);
                 }
-                walks |= slots.iter().any(|&(slot, _, _)| out.pairs[first + slot][1] == WALK_BVH);
+                walks |= walk_slot(out);
+                for &(slot, _, _) in slots {
+                    out.stats.tally(out.pairs[first + slot]);
+                }
             }
         }
         out.pieces.push(fine.entry());
-        count(out, fine, 1);
     }
     walks
+}
+
+/// The lists of one finer cell (`part` of the piece, its pairs from `first`, copied from the
+/// coarser cell) for each of `slots` that walks there; returns whether one is still too long.
+#[allow(clippy::too_many_arguments)]
+fn refine_cell(
+    ctx: &ListInputs<'_>,
+    path: &[u32],
+    grown: &[DVec2],
+    part: &[DVec2],
+    slots: &[Slot],
+    whole: &[Option<(f64, Vec<u32>)>],
+    first: usize,
+    out: &mut OccluderLists,
+    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+) -> bool {
+    let light_count = ctx.scene.lights.len();
+    let mut long = false;
+    let whole_part = part == grown;
+    let traced;
+    let cell_beams: &[Slot] = if whole_part {
+        slots
+    } else {
+        traced = beams(ctx, path, part);
+        &traced
+    };
+    for (i, &(slot, f, ref beam)) in cell_beams.iter().enumerate() {
+        if out.pairs[first + slot][1] != WALK_BVH {
+            continue;
+        }
+        let Some(beam) = beam.as_ref() else { continue };
+        let list = cell_blockers(ctx, beam, f, slot % light_count, &whole[i], whole_part);
+        long |= list.is_none();
+        put_pair(ctx, out, test_of, first + slot, slot % light_count, list);
+    }
+    long
 }
 
 /// Records in `out.walk_cells` the cells of piece `pi` (the last in `out.pieces`) where a pair of
