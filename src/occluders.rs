@@ -106,6 +106,61 @@ pub struct OccluderLists {
     pub piece_beams: Vec<PieceBeams>,
 }
 
+/// Bits per depth in a piece's light mask ([`OccluderLists::light_mask`]): bit `k * MASK_LIGHTS +
+/// j` is light `j` at depth `k` (`MASK_LIGHTS` in `shade_spans.comp`).
+pub const MASK_LIGHTS: u32 = 4;
+
+/// Per light of `scene`: whether it casts shadows in a render of `effects` (the lights whose
+/// lists the shading reads).
+pub fn shadow_casters(scene: &Scene, effects: &Effects) -> Vec<bool> {
+    scene.lights.iter().map(|l| effects.shadows && effects.lambert && l.shadows).collect()
+}
+
+impl OccluderLists {
+    /// [`Self::light_mask`] of every piece.
+    pub fn light_masks(&self, casts: &[bool]) -> Vec<Option<u32>> {
+        (0..self.pieces.len()).map(|p| self.light_mask(p, casts)).collect()
+    }
+
+    /// The lights that every pixel of piece `p` sees, if they are the same for all of them: bit
+    /// `k * MASK_LIGHTS + j` is set where the piece lies wholly in light `j`'s shadow at depth `k`
+    /// ([`SHADOWED`] in every one of its cells) and clear where it is wholly lit (every list
+    /// empty). `None` where a cell holds faces to test or leaves the test to the BVH walk, where
+    /// its cells disagree, or where the path is deeper than a mask holds. `casts[j]`: whether
+    /// light `j` casts shadows here; the pairs of the others are never read, so they count as lit.
+    pub fn light_mask(&self, p: usize, casts: &[bool]) -> Option<u32> {
+        if !casts.contains(&true) {
+            return Some(0);
+        }
+        let cells = PieceCells::of(*self.pieces.get(p)?);
+        let lights = casts.len() as u32;
+        if cells.stride == 0 {
+            return Some(0);
+        }
+        let depths = cells.stride / lights;
+        if depths * MASK_LIGHTS > 32 || lights > MASK_LIGHTS {
+            return None;
+        }
+        let (mut shadowed, mut lit) = (0u32, 0u32);
+        for cell in 0..cells.cells() {
+            let first = (cells.first + cell * cells.stride) as usize;
+            for (i, &[_, count]) in self.pairs[first..first + cells.stride as usize].iter().enumerate() {
+                let (k, j) = (i as u32 / lights, i as u32 % lights);
+                if !casts[j as usize] {
+                    continue;
+                }
+                let bit = 1 << (k * MASK_LIGHTS + j);
+                match count {
+                    0 => lit |= bit,
+                    SHADOWED => shadowed |= bit,
+                    _ => return None,
+                }
+            }
+        }
+        (shadowed & lit == 0).then_some(shadowed)
+    }
+}
+
 /// The shadow beams of one whole piece, as the lists trace them: per shaded depth and
 /// shadow-casting light, its slot, the face and the beam (`None` without a trusted margin).
 /// Shared, so that a frame copying a piece's lists keeps them for the next at no cost.

@@ -33,6 +33,8 @@ pub struct BenchConfig {
     pub min_piece_px: f64,
     /// A peer renderer to time beside the modes (`--peer`), with a folder for its files.
     pub peer: Option<(peer::Peer, std::path::PathBuf)>,
+    /// How `exact` and `exact-aa` shade (`--exact-route`).
+    pub exact_route: crate::render::renderer::ExactRoute,
 }
 
 /// Error of an image against a ground truth, on 8-bit sRGB values.
@@ -174,17 +176,18 @@ fn render_once(
     effects: &Effects,
     mode: Mode,
     size: (u32, u32),
-    aa: u32,
-    min_piece_px: f64,
+    config: &BenchConfig,
 ) -> Result<Output, RenderError> {
     let mut r = Renderer::new(gpu, scene, effects.clone())?;
-    r.set_floor(min_piece_px, None);
-    r.render(
-        mode,
-        size.0,
-        size.1,
-        &RenderOptions { check_coverage: false, aa, allow_fallback: true, ..RenderOptions::default() },
-    )
+    r.set_floor(config.min_piece_px, None);
+    let options = RenderOptions {
+        check_coverage: false,
+        aa: config.aa,
+        allow_fallback: true,
+        exact_route: config.exact_route,
+        ..RenderOptions::default()
+    };
+    r.render(mode, size.0, size.1, &options)
 }
 
 /// Runs the benchmark; `progress` is called after every render with a short description.
@@ -286,19 +289,24 @@ fn time_mode(
 ) -> Result<(BenchRecord, Output), RenderError> {
     let Cell { name, scene, level, size, effects } = *cell;
     let label = &format!("{name} L{level} {}x{} {}", size.0, size.1, mode.name());
-    render_once(gpu, scene, effects, mode, size, config.aa, config.min_piece_px)?;
+    render_once(gpu, scene, effects, mode, size, config)?;
     progress(label);
     let (mut gpu_ms, mut cpu_ms, mut time_ms) = (Vec::new(), Vec::new(), Vec::new());
     let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut last = None;
     for _ in 0..config.repeat.max(1) {
-        let out = render_once(gpu, scene, effects, mode, size, config.aa, config.min_piece_px)?;
+        let out = render_once(gpu, scene, effects, mode, size, config)?;
         let g: f64 = out.stats.passes.iter().map(|p| p.ms).sum();
         gpu_ms.push(g);
         cpu_ms.push(out.stats.segment_ms + out.stats.occluders_ms);
         time_ms.push(g + out.stats.segment_ms + out.stats.occluders_ms);
+        // A pass may run as several dispatches (tiles, groups of jobs): its time is their sum.
+        let mut sums: BTreeMap<&str, f64> = BTreeMap::new();
         for p in &out.stats.passes {
-            passes.entry(p.name.clone()).or_default().push(p.ms);
+            *sums.entry(&p.name).or_default() += p.ms;
+        }
+        for (name, ms) in sums {
+            passes.entry(name.to_owned()).or_default().push(ms);
         }
         last = Some(out);
         progress(label);

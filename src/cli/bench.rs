@@ -38,6 +38,9 @@ pub struct BenchArgs {
     /// The segmentation's floor: open pieces smaller than this many pixels (of each size) are not cut further but traced per pixel (0: no floor).
     #[arg(long, default_value_t = beamseg::segment::DEFAULT_MIN_PIECE_PX, value_parser = parse_min_piece_px)]
     min_piece_px: f64,
+    /// How `exact` and `exact-aa` shade (see `beamseg render --exact-route`).
+    #[arg(long, value_parser = super::exact_route_parser(), default_value = "auto")]
+    exact_route: beamseg::render::renderer::ExactRoute,
     /// Also time a peer renderer on the same scenes in beamseg's shading model and score it
     /// against the reference: `mitsuba` (Mitsuba 3 through bench/peers/mitsuba_whitted.py; needs
     /// Python with `mitsuba` and `numpy`, else the bench says so and goes on without it).
@@ -100,6 +103,7 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
             all_effects: args.effects == EffectsChoice::All,
             min_piece_px: args.min_piece_px,
             peer: peer.clone(),
+            exact_route: args.exact_route,
         };
         let one = beamseg::bench::run(&gpu, &[(name.clone(), scene.clone())], &config, |msg| {
             bar.set_message(msg.to_owned());

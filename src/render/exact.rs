@@ -24,13 +24,22 @@ use crate::segment::RegionTree;
 /// (for `exact-aa`).
 const SPEC_WRITE_MASKS: &str = "WRITE_MASKS";
 
-/// Specialisation constant of `shade_spans.comp`: the levels it unrolls.
+/// Specialisation constant of `shade_spans_listed.comp`: the levels it unrolls.
 const SPEC_CF_LEVELS: &str = "CF_LEVELS";
 
-/// Specialisation constant of `shade_spans.comp`: its columns per job.
+/// Specialisation constant of `shade_spans_listed.comp`: its columns per job.
 const SPEC_CF_CHUNK: &str = "CF_CHUNK";
 
-/// Pixel columns per job of `shade_spans.comp`: llvmpipe stops an invocation's loops after 65,535
+/// Specialisation constant of `shade_spans.comp`: the faces on the paths of a dispatch's leaves.
+const SPEC_HITS: &str = "HITS";
+
+/// Specialisation constant of `shade_spans.comp`: write only the leaf slots.
+const SPEC_IDS_ONLY: &str = "IDS_ONLY";
+
+/// Specialisation constant of `shade_spans.comp`: its columns per job ([`LEAN_CHUNK`]).
+const SPEC_CHUNK: &str = "CHUNK";
+
+/// Pixel columns per job of `shade_spans_listed.comp`: llvmpipe stops an invocation's loops after 65,535
 /// iterations in all, and with shadow lists a job loops over the lists of its levels and lights,
 /// their edges and its pixels (up to 6 x 4 lists of 32 faces), so 16 columns then; 64 without.
 pub fn cf_chunk(shadow_lists: bool) -> u32 {
@@ -49,6 +58,9 @@ pub struct GpuOccluders {
     pub ms: f64,
     /// CPU milliseconds spent building them, on all cores.
     pub cpu_ms: f64,
+    /// Per piece, its light mask where its lights are the same for all its pixels
+    /// ([`OccluderLists::light_mask`]); `None` for the listed pieces, whose pixels test lists.
+    pub masks: Vec<Option<u32>>,
     pieces: Buffer,
     pairs: Buffer,
     test_at: Buffer,
@@ -67,6 +79,11 @@ impl GpuOccluders {
         ]
     }
 
+    /// How many pieces test lists per pixel (no light mask).
+    pub fn listed_pieces(&self) -> usize {
+        self.masks.iter().filter(|m| m.is_none()).count()
+    }
+
     /// Builds the lists of every piece of `tree` (for images of the given aspect), copying those
     /// of `previous` that did not change (see [`occluders::Previous`]), and uploads them.
     pub fn build(
@@ -82,6 +99,7 @@ impl GpuOccluders {
         let view = scene.camera.view(aspect);
         let origin = gpu_origin(scene);
         let lists = occluders::build_reusing(scene, tree, &view, &gscene.bvh, origin, effects, previous);
+        let masks = lists.light_masks(&occluders::shadow_casters(scene, effects));
         let (ms, cpu_ms) = start.ms();
         Ok(Self {
             pieces: gpu.upload("occluder pieces", &lists.pieces)?,
@@ -91,6 +109,7 @@ impl GpuOccluders {
             lists,
             ms,
             cpu_ms,
+            masks,
         })
     }
 }
@@ -125,12 +144,18 @@ impl GpuForms {
     }
 }
 
-/// Whether `exact` takes the closed-form route for `scene` segmented into `pieces` leaf pieces at
-/// `pixels` pixels (see [`ExactRoute`]).
-pub fn takes_closed_form(route: ExactRoute, scene: &Scene, pieces: usize, pixels: u64) -> bool {
+/// Whether `exact` takes the closed-form route for `scene` segmented into `pieces` leaf pieces, of
+/// which `listed` test occluder lists per pixel, at `pixels` pixels (see [`ExactRoute`]).
+pub fn takes_closed_form(
+    route: ExactRoute,
+    scene: &Scene,
+    pieces: usize,
+    listed: usize,
+    pixels: u64,
+) -> bool {
     scene.lights.len() <= closed_form::MAX_LIGHTS
         && match route {
-            ExactRoute::Auto => closed_form::suits(pieces, pixels),
+            ExactRoute::Auto => listed == 0 || closed_form::suits(pieces, pixels),
             ExactRoute::ClosedForm => true,
             ExactRoute::PerPixel => false,
         }
@@ -139,8 +164,8 @@ pub fn takes_closed_form(route: ExactRoute, scene: &Scene, pieces: usize, pixels
 /// How `exact` shades its pixels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub enum ExactRoute {
-    /// The closed form where the pieces are large enough and the scene has at most 4 lights, else
-    /// per pixel.
+    /// The closed form where the scene has at most 4 lights and either every piece's lights are
+    /// decided as a whole or the pieces are large enough, else per pixel.
     #[default]
     Auto,
     /// The closed-form span pass (`shade_spans.comp`) for every scene of at most 4 lights.
@@ -165,7 +190,7 @@ impl ExactRoute {
     /// One line on the route, for `--exact-route` help.
     pub fn summary(self) -> &'static str {
         match self {
-            ExactRoute::Auto => "The closed form where the pieces are large enough and the scene has at most 4 lights, else per pixel",
+            ExactRoute::Auto => "The closed form where the scene has at most 4 lights and every piece's lights are decided as a whole or the pieces are large, else per pixel",
             ExactRoute::ClosedForm => "The closed-form span pass for every scene of at most 4 lights",
             ExactRoute::PerPixel => "The span pass of piece ids, then a shading pass over every pixel",
         }
@@ -220,14 +245,33 @@ impl Targets {
     }
 }
 
-/// The closed-form route's work lists: which pieces its span pass leaves out (`skip`), which
-/// the walk pass shades (those, and the leaves the closed form cannot shade), and the span jobs.
+/// The closed-form route's work lists: which pieces the listed span pass leaves out (`skip`), which
+/// the walk pass shades (those, and the leaves the closed form cannot shade), and the span jobs:
+/// the lean pass's (`lean`, one group per path length, see [`LeanGroup`]) for the pieces whose
+/// lights are decided as a whole (`masks`), the listed pass's (`listed_jobs`) for the others.
 struct ClosedFormPlan {
     skip: Vec<u32>,
     walk_jobs: Vec<[u32; 2]>,
-    jobs: Vec<[u32; 2]>,
+    masks: Vec<u32>,
+    lean_jobs: Vec<[u32; 2]>,
+    lean: Vec<LeanGroup>,
+    listed_jobs: Vec<[u32; 2]>,
     chunk: u32,
 }
+
+/// The jobs of one dispatch of `shade_spans.comp`: `lean_jobs[first .. first + count]`, all of
+/// leaves with `hits` faces on their path (`None`: pieces whose pixels other passes shade, of
+/// which it writes only the leaf slots).
+#[derive(Clone, Copy, Debug)]
+struct LeanGroup {
+    hits: Option<u32>,
+    first: u32,
+    count: u32,
+}
+
+/// Pixel columns per job of `shade_spans.comp`: a whole row of any image up to this width, and
+/// llvmpipe's limit of 65,535 loop iterations per invocation is far off.
+pub const LEAN_CHUNK: u32 = 4096;
 
 impl ClosedFormPlan {
     /// On the per-pixel route (`forms` is `None`) nothing is skipped, there are no span jobs,
@@ -244,7 +288,15 @@ impl ClosedFormPlan {
         let Some(forms) = forms else {
             let jobs = walk_jobs_of(&tables.pieces, &lists.walk_pieces, size, &ctx.tile);
             let walk_jobs = jobs_in_walk_cells(jobs, lists, size);
-            return ClosedFormPlan { skip: Vec::new(), walk_jobs, jobs: Vec::new(), chunk };
+            return ClosedFormPlan {
+                skip: Vec::new(),
+                walk_jobs,
+                masks: Vec::new(),
+                lean_jobs: Vec::new(),
+                lean: Vec::new(),
+                listed_jobs: Vec::new(),
+                chunk,
+            };
         };
         let mut skip = vec![0u32; tables.pieces.len()];
         for &p in &lists.walk_pieces {
@@ -254,14 +306,43 @@ impl ClosedFormPlan {
         for &slot in &forms.forms.fallback {
             fallback[slot as usize] = true;
         }
-        // The span pass leaves these pieces out entirely: the walk pass shades all their pixels.
+        // The span passes leave these pieces out entirely: the walk pass shades all their pixels.
         let walk_pieces: Vec<u32> = (0..tables.pieces.len() as u32)
             .filter(|&p| skip[p as usize] != 0 || fallback[tables.pieces[p as usize].leaf as usize])
             .collect();
         let walk_jobs = walk_jobs_of(&tables.pieces, &walk_pieces, size, &ctx.tile);
-        let all: Vec<u32> = (0..tables.pieces.len() as u32).collect();
-        let jobs = chunk_jobs_of(&tables.pieces, &all, size, &ctx.tile, chunk);
-        ClosedFormPlan { skip, walk_jobs, jobs, chunk }
+        // Each piece to the lean pass of its path length where its lights are decided as a
+        // whole, else to the listed pass; the pieces other passes shade to the lean pass's
+        // group that writes only their leaf slots (the last).
+        let mut masks = vec![0u32; tables.pieces.len()];
+        let ids_only = closed_form::MAX_LEVELS + 1;
+        let mut by_hits: Vec<Vec<u32>> = vec![Vec::new(); ids_only + 1];
+        let mut listed = Vec::new();
+        for (p, piece) in tables.pieces.iter().enumerate() {
+            let [_, hits, flags, _] = forms.forms.leaves[piece.leaf as usize];
+            if flags & closed_form::SKIP != 0 || skip[p] != 0 {
+                by_hits[ids_only].push(p as u32);
+                continue;
+            }
+            match occluders.masks[p] {
+                Some(mask) => {
+                    masks[p] = mask;
+                    by_hits[hits as usize].push(p as u32);
+                }
+                None => listed.push(p as u32),
+            }
+        }
+        let (mut lean_jobs, mut lean) = (Vec::new(), Vec::new());
+        for (hits, pieces) in by_hits.iter().enumerate().filter(|(_, p)| !p.is_empty()) {
+            let first = lean_jobs.len() as u32;
+            lean_jobs.extend(chunk_jobs_of(&tables.pieces, pieces, size, &ctx.tile, LEAN_CHUNK));
+            let count = lean_jobs.len() as u32 - first;
+            if count > 0 {
+                lean.push(LeanGroup { hits: (hits < ids_only).then_some(hits as u32), first, count });
+            }
+        }
+        let listed_jobs = chunk_jobs_of(&tables.pieces, &listed, size, &ctx.tile, chunk);
+        ClosedFormPlan { skip, walk_jobs, masks, lean_jobs, lean, listed_jobs, chunk }
     }
 }
 
@@ -334,31 +415,62 @@ pub fn render_exact(
         ],
     );
 
-    // The closed-form route: one span pass that writes ids and shades; pieces it leaves out go to
-    // the walk pass with those of a shadow test left to the BVH.
+    // The closed-form route: the lean span pass (one dispatch per path length) and the listed
+    // one write ids and shade; pieces they leave out go to the walk pass with those of a shadow
+    // test left to the BVH.
     let plan = ClosedFormPlan::new(ctx, tables, occluders, forms);
-    let push_spans = [plan.jobs.len() as u32, JOBS_PER_ROW];
-    let jobs_buffer = gpu.upload("closed-form jobs", &plan.jobs)?;
-    let piece_skip = gpu.upload("piece skip", &plan.skip)?;
     let empty = gpu.buffer("no forms", 0)?;
     let (leaf_forms, form_data) = forms.map_or((&empty, &empty), |f| (&f.leaves, &f.data));
-    let spans = if closed {
+    let lean_jobs = gpu.upload("lean span jobs", &plan.lean_jobs)?;
+    let piece_masks = gpu.upload("piece light masks", &plan.masks)?;
+    let lean_push: Vec<[u32; 3]> = plan.lean.iter().map(|g| [g.first, g.count, JOBS_PER_ROW]).collect();
+    let lean_pipelines = plan
+        .lean
+        .iter()
+        .map(|g| {
+            let mut spec = shade_spec.clone();
+            spec.push((SPEC_HITS, SpecValue::U32(g.hits.unwrap_or(0))));
+            spec.push((SPEC_IDS_ONLY, SpecValue::Bool(g.hits.is_none())));
+            spec.push((SPEC_CHUNK, SpecValue::U32(LEAN_CHUNK)));
+            gpu.pipeline("shade_spans", &spec)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let lean_buffers = gscene.bind(
+        &t.frame,
+        &[
+            ("Lines", &regions.lines),
+            ("Pieces", &regions.pieces),
+            ("Constraints", &regions.constraints),
+            ("Jobs", &lean_jobs),
+            ("LeafForms", leaf_forms),
+            ("Forms", form_data),
+            ("PieceMasks", &piece_masks),
+            ("Colors", &t.colors),
+            ("Ids", &t.ids),
+            ("Masks", &t.masks),
+            ("Counters", &t.counters),
+        ],
+    );
+    let push_listed = [plan.listed_jobs.len() as u32, JOBS_PER_ROW];
+    let listed_jobs = gpu.upload("listed span jobs", &plan.listed_jobs)?;
+    let piece_skip = gpu.upload("piece skip", &plan.skip)?;
+    let listed = if closed && !plan.listed_jobs.is_empty() {
         let mut spec = shade_spec.clone();
         let levels = effects.level.clamp(1, closed_form::MAX_LEVELS as u32);
         spec.push((SPEC_CF_LEVELS, SpecValue::U32(levels)));
         spec.push((SPEC_CF_CHUNK, SpecValue::U32(plan.chunk)));
-        Some(gpu.pipeline("shade_spans", &spec)?)
+        Some(gpu.pipeline("shade_spans_listed", &spec)?)
     } else {
         None
     };
-    let spans_buffers = t.bind(
+    let listed_buffers = t.bind(
         gscene,
         occluders,
         &[
             ("Lines", &regions.lines),
             ("Pieces", &regions.pieces),
             ("Constraints", &regions.constraints),
-            ("Jobs", &jobs_buffer),
+            ("Jobs", &listed_jobs),
             ("LeafForms", leaf_forms),
             ("Forms", form_data),
             ("PieceSkip", &piece_skip),
@@ -419,13 +531,22 @@ pub fn render_exact(
             threads: [tile.width.div_ceil(PACKET_SIDE), tile.height.div_ceil(PACKET_SIDE), 1],
         });
     }
-    if let Some(p) = &spans {
+    for ((pipeline, push), group) in lean_pipelines.iter().zip(&lean_push).zip(&plan.lean) {
         passes.push(Pass {
             name: "shade_spans",
+            pipeline,
+            buffers: &lean_buffers,
+            push: bytemuck::cast_slice(push),
+            threads: span_threads(group.count),
+        });
+    }
+    if let Some(p) = &listed {
+        passes.push(Pass {
+            name: "shade_spans_listed",
             pipeline: p,
-            buffers: &spans_buffers,
-            push: bytemuck::cast_slice(&push_spans),
-            threads: span_threads(push_spans[0]),
+            buffers: &listed_buffers,
+            push: bytemuck::cast_slice(&push_listed),
+            threads: span_threads(push_listed[0]),
         });
     }
     for (w, b) in [(&walk, &walk_buffers), (&tracer, &tracer_buffers)] {

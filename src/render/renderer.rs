@@ -128,6 +128,9 @@ pub struct RenderStats {
     pub occluders_cpu_ms: f64,
     /// The occluder lists used (`exact` modes).
     pub occluders: Option<OccluderStats>,
+    /// `exact` modes: leaf pieces whose pixels do not all see the same lights, and so test
+    /// occluder lists per pixel (the others are shaded with one light mask each).
+    pub listed_pieces: usize,
     /// GPU milliseconds of the span pass.
     pub raster_ms: f64,
     /// GPU milliseconds of shading (representative rays, or the whole reference trace).
@@ -201,6 +204,7 @@ impl RenderStats {
             segment_cpu_ms: 0.0,
             occluders_cpu_ms: 0.0,
             occluders: None,
+            listed_pieces: 0,
             raster_ms: 0.0,
             shade_ms: 0.0,
             resolve_ms: 0.0,
@@ -673,7 +677,9 @@ impl Segmented {
             (stats.occluders_ms, stats.occluders_cpu_ms) = (o.ms, o.cpu_ms);
             self.occluders = Some(o);
         }
-        let closed = takes_closed_form(route, scene, self.regions.tables.pieces.len(), ctx.pixels());
+        let listed = self.occluders.as_ref().expect("built just above").listed_pieces();
+        stats.listed_pieces = listed;
+        let closed = takes_closed_form(route, scene, self.regions.tables.pieces.len(), listed, ctx.pixels());
         if closed && self.forms.is_none() {
             let f = GpuForms::build(gpu, scene, &self.tree, ctx.aspect(), effects)?;
             stats.occluders_ms += f.ms;

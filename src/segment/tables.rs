@@ -165,6 +165,17 @@ fn f32_up(v: f64) -> f32 {
     }
 }
 
+/// The uploaded box of a piece whose polygon has bounding box `bbox`: widened by [`BBOX_MARGIN`]
+/// and rounded outwards to `f32` (min x, min y, max x, max y).
+pub fn piece_box(bbox: &(DVec2, DVec2)) -> [f32; 4] {
+    [
+        f32_down(bbox.0.x - BBOX_MARGIN),
+        f32_down(bbox.0.y - BBOX_MARGIN),
+        f32_up(bbox.1.x + BBOX_MARGIN),
+        f32_up(bbox.1.y + BBOX_MARGIN),
+    ]
+}
+
 /// Packs the leaves of `tree`.
 pub fn pack(tree: &RegionTree) -> GpuTables {
     let mut t = GpuTables {
@@ -198,12 +209,7 @@ pub fn pack(tree: &RegionTree) -> GpuTables {
             first_constraint: t.constraints.len() as u32,
             constraint_count: p.constraints.len() as u32,
             _pad: 0,
-            bbox: [
-                f32_down(p.bbox.0.x - BBOX_MARGIN),
-                f32_down(p.bbox.0.y - BBOX_MARGIN),
-                f32_up(p.bbox.1.x + BBOX_MARGIN),
-                f32_up(p.bbox.1.y + BBOX_MARGIN),
-            ],
+            bbox: piece_box(&p.bbox),
         });
         t.constraints.extend(p.constraints.iter().map(|&(l, s)| (l << 1) | s as u32));
     }

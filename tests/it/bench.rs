@@ -20,6 +20,7 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
         all_effects: false,
         min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
         peer: None,
+        exact_route: Default::default(),
     };
     let report = with_gpu(|gpu| {
         let mut calls = 0;
@@ -155,6 +156,7 @@ fn bench_renders_the_ground_truths_it_was_not_asked_for() {
         all_effects: false,
         min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
         peer: None,
+        exact_route: Default::default(),
     };
     let report = with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene)], &config, |_| {}).unwrap());
     let mut modes: Vec<&str> = report.records.iter().map(|r| r.mode).collect();
@@ -200,6 +202,7 @@ fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
             all_effects: false,
             min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
             peer: Some((peer, dir.path().to_path_buf())),
+            exact_route: Default::default(),
         };
         let report =
             with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene.clone())], &config, |_| {}).unwrap());

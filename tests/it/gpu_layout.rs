@@ -200,7 +200,7 @@ fn occluder_tables_match_the_exact_shaders() {
     let want =
         [element(&lists.pieces), element(&lists.pairs), element(&lists.test_at), element(&lists.tests)];
     let blocks = ["OccluderPieces", "OccluderPairs", "OccluderTestAt", "OccluderTests"];
-    for shader in ["shade_exact", "aa_boundary", "shade_spans"] {
+    for shader in ["shade_exact", "aa_boundary", "shade_spans_listed"] {
         let info = ShaderInfo::reflect(shader, shader_spirv(shader).unwrap()).unwrap();
         for (block, size) in blocks.into_iter().zip(want) {
             let b = info
@@ -217,30 +217,33 @@ fn occluder_tables_match_the_exact_shaders() {
     }
 }
 
-/// The closed-form tables (`closed_form::Forms`: leaf forms, forms, then the per-piece skip
-/// flags) hold elements of exactly the Rust element's size in `shade_spans.comp`.
+/// The closed-form tables (`closed_form::Forms`: leaf forms, forms), the per-piece light masks
+/// of the lean span pass and the per-piece skip flags of the listed one hold elements of exactly
+/// the Rust element's size in both span shaders.
 #[test]
-fn closed_form_tables_match_the_span_shader() {
+fn closed_form_tables_match_the_span_shaders() {
     use beamseg::closed_form::Forms;
     fn element<T>(_: &[T]) -> usize {
         size_of::<T>()
     }
     let forms = Forms::default();
-    let info = ShaderInfo::reflect("shade_spans", shader_spirv("shade_spans").unwrap()).unwrap();
-    for (block, size) in [
-        ("LeafForms", element(&forms.leaves)),
-        ("Forms", element(&forms.forms)),
-        ("PieceSkip", size_of::<u32>()),
-    ] {
-        let b = info
-            .bindings
-            .iter()
-            .find(|b| b.name == block)
-            .unwrap_or_else(|| panic!("shade_spans has no block {block}"));
-        assert_eq!(
-            b.min_size as usize, size,
-            "shade_spans {block} (binding {}): GLSL {} bytes vs Rust {size}",
-            b.binding, b.min_size
-        );
+    for (shader, per_piece) in [("shade_spans", "PieceMasks"), ("shade_spans_listed", "PieceSkip")] {
+        let info = ShaderInfo::reflect(shader, shader_spirv(shader).unwrap()).unwrap();
+        for (block, size) in [
+            ("LeafForms", element(&forms.leaves)),
+            ("Forms", element(&forms.forms)),
+            (per_piece, size_of::<u32>()),
+        ] {
+            let b = info
+                .bindings
+                .iter()
+                .find(|b| b.name == block)
+                .unwrap_or_else(|| panic!("{shader} has no block {block}"));
+            assert_eq!(
+                b.min_size as usize, size,
+                "{shader} {block} (binding {}): GLSL {} bytes vs Rust {size}",
+                b.binding, b.min_size
+            );
+        }
     }
 }
