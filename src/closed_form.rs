@@ -19,8 +19,8 @@
 //! - unfolded distances over `MAX_UNFOLDED` scene extents (a long corridor of mirrors), where
 //!   the `f32` rounding of `P'_k` grows with the distance, not with the last bounce.
 //!
-//! Scenes with more than [`MAX_LIGHTS`] lights, or with small pieces ([`suits`]), do not use this
-//! pass at all (`render::exact`).
+//! Scenes with more than [`MAX_LIGHTS`] lights, or with small pieces ([`suits`], [`suits_lean`]),
+//! do not use this pass at all (`render::exact`).
 //! Traced leaves are left to the tracer, whose pass shades their pixels.
 
 use crate::path::{BACKGROUND, TRACED};
@@ -40,20 +40,34 @@ pub const MIN_COS: f64 = 1e-3;
 /// Largest unfolded distance, in scene extents, for the closed form.
 pub const MAX_UNFOLDED: f64 = 100.0;
 
-/// Fewest pixels per leaf piece, on average, for the closed-form route (see [`suits`]).
+/// Fewest pixels per leaf piece, on average, for the closed-form route whatever the share of
+/// listed pieces (see [`suits`]).
 pub const MIN_PIXELS_PER_PIECE: f64 = 2048.0;
 
+/// Fewest pixels per leaf piece, on average, for the closed-form route where few pixels are in
+/// listed pieces, and for cutting shadow pieces at all (see [`suits_lean`]).
+pub const MIN_PIXELS_PER_LEAN_PIECE: f64 = 256.0;
+
 /// Whether `exact` in `auto` takes the closed-form pass for a segmentation of `pieces` leaf pieces
-/// at `pixels` pixels: pieces of at least [`MIN_PIXELS_PER_PIECE`] pixels on average (the light
-/// count, at most [`MAX_LIGHTS`], is checked by `render::exact::takes_closed_form` for every
-/// route). A job costs its span search and the loads of its leaf's constants and lists whatever
-/// its length, and every pixel pays for all the levels the pass unrolls, so small pieces favour
-/// the per-pixel pass. Measured in one run at 1024² (ms, per-pixel route → closed form):
+/// at `pixels` pixels however many of them are listed: pieces of at least
+/// [`MIN_PIXELS_PER_PIECE`] pixels on average (the light count, at most [`MAX_LIGHTS`], is checked
+/// by `render::exact::takes_closed_form` for every route). A listed piece's job costs its span
+/// search and the loads of its leaf's constants and lists whatever its length, and every pixel
+/// pays for all the levels the listed pass unrolls, so small listed pieces favour the per-pixel
+/// pass. Measured in one run at 1024² (ms, per-pixel route → closed form, before the lean pass):
 /// concave-mirror 160 → 73, corner-reflector 187 → 91, diffuse-only 154 → 84 (44 pieces and
 /// fewer than 1,000), but boxes-40 (955 pieces, two shadow lights) 321 → 381, and the
 /// 10k-triangle sphere (26,743 pieces) 1,000 → 1,842.
 pub fn suits(pieces: usize, pixels: u64) -> bool {
     pixels as f64 >= MIN_PIXELS_PER_PIECE * pieces.max(1) as f64
+}
+
+/// Whether pieces are large enough on average for the lean span pass to pay (one job per piece
+/// and row): at least [`MIN_PIXELS_PER_LEAN_PIECE`] pixels. Measured at 1024² (`beamseg bench
+/// --exact-route`): boxes-40 (1,100 pixels a piece) 25 ms per pixel → 10 ms in closed form with
+/// shadow pieces; the 10k-triangle sphere (44 pixels a piece) 55 → 67 ms.
+pub fn suits_lean(pieces: usize, pixels: u64) -> bool {
+    pixels as f64 >= MIN_PIXELS_PER_LEAN_PIECE * pieces.max(1) as f64
 }
 
 /// `vec4`s per level in [`Forms::forms`] for `lights` lights.

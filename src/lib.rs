@@ -18,4 +18,5 @@ pub mod path;
 pub mod render;
 pub mod scene;
 pub mod segment;
+pub mod shadow;
 pub mod trace;

@@ -17,8 +17,9 @@ use crate::closed_form;
 use crate::gpu::{Binding, Buffer, Gpu, Pass, SpecValue};
 use crate::occluders::{self, cell_of, OccluderLists, PieceCells};
 use crate::scene::{Effects, Scene};
-use crate::segment::tables::GpuTables;
+use crate::segment::tables::{GpuPiece, GpuTables};
 use crate::segment::RegionTree;
+use crate::shadow::{self, ShadowPieces};
 
 /// Specialisation constant of `shade_exact.comp` and `shade_spans.comp`: write the shadow masks
 /// (for `exact-aa`).
@@ -79,9 +80,10 @@ impl GpuOccluders {
         ]
     }
 
-    /// How many pieces test lists per pixel (no light mask).
-    pub fn listed_pieces(&self) -> usize {
-        self.masks.iter().filter(|m| m.is_none()).count()
+    /// The pieces that test lists per pixel (no light mask), unless `cut` into shadow pieces.
+    pub fn listed<'a>(&'a self, cut: Option<&'a [bool]>) -> impl Iterator<Item = usize> + 'a {
+        let cut = move |p: usize| cut.is_some_and(|c| c[p]);
+        (0..self.masks.len()).filter(move |&p| self.masks[p].is_none() && !cut(p))
     }
 
     /// Builds the lists of every piece of `tree` (for images of the given aspect), copying those
@@ -144,18 +146,92 @@ impl GpuForms {
     }
 }
 
-/// Whether `exact` takes the closed-form route for `scene` segmented into `pieces` leaf pieces, of
-/// which `listed` test occluder lists per pixel, at `pixels` pixels (see [`ExactRoute`]).
+/// The shadow pieces of one segmentation (`shadow`), uploaded: the span tables (lines, pieces,
+/// constraints) with the shadow cuts and pieces appended, which the lean span pass reads instead
+/// of the segmentation's own. Built only for a render that may take the closed-form route.
+pub struct GpuShadowPieces {
+    /// The shadow pieces (kept for their masks, statistics and the plan's jobs).
+    pub pieces: ShadowPieces,
+    /// Milliseconds spent building them.
+    pub ms: f64,
+    /// CPU milliseconds spent building them, on all cores.
+    pub cpu_ms: f64,
+    lines: Buffer,
+    table: Buffer,
+    constraints: Buffer,
+}
+
+impl GpuShadowPieces {
+    /// Cuts the listed pieces of `tree` (those `occluders` gives no light mask) for images of
+    /// `width` x `height`, and uploads the extended tables.
+    pub fn build(
+        gpu: &Gpu,
+        scene: &Scene,
+        tree: &RegionTree,
+        tables: &GpuTables,
+        occluders: &GpuOccluders,
+        effects: &Effects,
+        (width, height): (u32, u32),
+    ) -> Result<Self, RenderError> {
+        let start = super::Stopwatch::start();
+        let view = scene.camera.view(f64::from(width) / f64::from(height));
+        let casts = occluders::shadow_casters(scene, effects);
+        let inputs = shadow::Inputs {
+            scene,
+            tree,
+            tables,
+            view: &view,
+            lists: &occluders.lists,
+            casts: &casts,
+            pixels: f64::from(width) * f64::from(height),
+        };
+        let pieces = shadow::build(&inputs, &occluders.masks);
+        let (ms, cpu_ms) = start.ms();
+        Ok(Self {
+            lines: gpu.upload("shadow cut lines", &pieces.lines)?,
+            table: gpu.upload("shadow pieces", &pieces.pieces)?,
+            constraints: gpu.upload("shadow constraints", &pieces.constraints)?,
+            pieces,
+            ms,
+            cpu_ms,
+        })
+    }
+
+    /// How many pieces of the segmentation were cut.
+    pub fn pieces_cut(&self) -> usize {
+        self.pieces.cut.iter().filter(|&&c| c).count()
+    }
+}
+
+/// Largest share of the screen (by area) that listed pieces may cover for `exact` in `auto` to
+/// take the closed-form route whatever the pieces' sizes: their pixels cost the listed pass's
+/// per-pixel shadow tests in 16-column jobs, dearer than the per-pixel route's (boxes-40 at 1024²
+/// with every listed piece in the listed pass: 54 ms, against 24 ms per pixel).
+pub const MAX_LISTED_SHARE: f64 = 0.05;
+
+/// Whether `exact` takes the closed-form route for `scene` segmented into `pieces` leaf pieces at
+/// `pixels` pixels, where the listed pieces (neither lit alike nor cut into shadow pieces: they
+/// test occluder lists per pixel) cover `listed_share` of the screen (see [`ExactRoute`]).
 pub fn takes_closed_form(
     route: ExactRoute,
     scene: &Scene,
     pieces: usize,
-    listed: usize,
+    listed_share: f64,
     pixels: u64,
 ) -> bool {
+    may_take_closed_form(route, scene, pieces, pixels)
+        && (route == ExactRoute::ClosedForm
+            || listed_share <= MAX_LISTED_SHARE
+            || closed_form::suits(pieces, pixels))
+}
+
+/// Whether `exact` may take the closed-form route at all (and so cuts its listed pieces into
+/// shadow pieces): at most [`closed_form::MAX_LIGHTS`] lights, and in `auto` pieces large enough
+/// for the lean span pass ([`closed_form::suits_lean`]).
+pub fn may_take_closed_form(route: ExactRoute, scene: &Scene, pieces: usize, pixels: u64) -> bool {
     scene.lights.len() <= closed_form::MAX_LIGHTS
         && match route {
-            ExactRoute::Auto => listed == 0 || closed_form::suits(pieces, pixels),
+            ExactRoute::Auto => closed_form::suits_lean(pieces, pixels),
             ExactRoute::ClosedForm => true,
             ExactRoute::PerPixel => false,
         }
@@ -164,8 +240,9 @@ pub fn takes_closed_form(
 /// How `exact` shades its pixels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub enum ExactRoute {
-    /// The closed form where the scene has at most 4 lights and either every piece's lights are
-    /// decided as a whole or the pieces are large enough, else per pixel.
+    /// The closed form where the scene has at most 4 lights, and the pieces are large enough
+    /// ([`closed_form::suits`]), or large enough for the lean pass ([`closed_form::suits_lean`])
+    /// with the listed pieces on at most [`MAX_LISTED_SHARE`] of the screen; else per pixel.
     #[default]
     Auto,
     /// The closed-form span pass (`shade_spans.comp`) for every scene of at most 4 lights.
@@ -190,7 +267,7 @@ impl ExactRoute {
     /// One line on the route, for `--exact-route` help.
     pub fn summary(self) -> &'static str {
         match self {
-            ExactRoute::Auto => "The closed form where the scene has at most 4 lights and every piece's lights are decided as a whole or the pieces are large, else per pixel",
+            ExactRoute::Auto => "The closed form where the scene has at most 4 lights and few pixels test shadow lists or the pieces are large, else per pixel",
             ExactRoute::ClosedForm => "The closed-form span pass for every scene of at most 4 lights",
             ExactRoute::PerPixel => "The span pass of piece ids, then a shading pass over every pixel",
         }
@@ -281,6 +358,7 @@ impl ClosedFormPlan {
         tables: &GpuTables,
         occluders: &GpuOccluders,
         forms: Option<&GpuForms>,
+        shadow: Option<&ShadowPieces>,
     ) -> Self {
         let chunk = cf_chunk(!occluders.lists.pairs.is_empty());
         let lists = &occluders.lists;
@@ -314,12 +392,16 @@ impl ClosedFormPlan {
         // Each piece to the lean pass of its path length where its lights are decided as a
         // whole, else to the listed pass; the pieces other passes shade to the lean pass's
         // group that writes only their leaf slots (the last).
-        let mut masks = vec![0u32; tables.pieces.len()];
+        // The lean pass reads the tables with the shadow pieces appended, where there are any.
+        let shadow = shadow.filter(|s| !s.is_empty());
+        let lean_pieces: &[GpuPiece] = shadow.map_or(&tables.pieces, |s| &s.pieces);
+        let mut masks = vec![0u32; lean_pieces.len()];
         let ids_only = closed_form::MAX_LEVELS + 1;
         let mut by_hits: Vec<Vec<u32>> = vec![Vec::new(); ids_only + 1];
         let mut listed = Vec::new();
+        let hits_of = |p: &GpuPiece| forms.forms.leaves[p.leaf as usize][1] as usize;
         for (p, piece) in tables.pieces.iter().enumerate() {
-            let [_, hits, flags, _] = forms.forms.leaves[piece.leaf as usize];
+            let [_, _, flags, _] = forms.forms.leaves[piece.leaf as usize];
             if flags & closed_form::SKIP != 0 || skip[p] != 0 {
                 by_hits[ids_only].push(p as u32);
                 continue;
@@ -327,15 +409,24 @@ impl ClosedFormPlan {
             match occluders.masks[p] {
                 Some(mask) => {
                     masks[p] = mask;
-                    by_hits[hits as usize].push(p as u32);
+                    by_hits[hits_of(piece)].push(p as u32);
                 }
+                // Its shadow pieces take its place (below).
+                None if shadow.is_some_and(|s| s.cut[p]) => {}
                 None => listed.push(p as u32),
+            }
+        }
+        if let Some(s) = shadow {
+            let first = tables.pieces.len();
+            for (i, &mask) in s.masks.iter().enumerate() {
+                masks[first + i] = mask;
+                by_hits[hits_of(&s.pieces[first + i])].push((first + i) as u32);
             }
         }
         let (mut lean_jobs, mut lean) = (Vec::new(), Vec::new());
         for (hits, pieces) in by_hits.iter().enumerate().filter(|(_, p)| !p.is_empty()) {
             let first = lean_jobs.len() as u32;
-            lean_jobs.extend(chunk_jobs_of(&tables.pieces, pieces, size, &ctx.tile, LEAN_CHUNK));
+            lean_jobs.extend(chunk_jobs_of(lean_pieces, pieces, size, &ctx.tile, LEAN_CHUNK));
             let count = lean_jobs.len() as u32 - first;
             if count > 0 {
                 lean.push(LeanGroup { hits: (hits < ids_only).then_some(hits as u32), first, count });
@@ -388,6 +479,7 @@ pub fn render_exact(
     regions: &GpuRegions,
     occluders: &GpuOccluders,
     forms: Option<&GpuForms>,
+    shadow: Option<&GpuShadowPieces>,
     aa: Option<u32>,
 ) -> Result<Shaded, RenderError> {
     let FrameContext { gpu, gscene, effects, width, height, tile, .. } = *ctx;
@@ -418,7 +510,12 @@ pub fn render_exact(
     // The closed-form route: the lean span pass (one dispatch per path length) and the listed
     // one write ids and shade; pieces they leave out go to the walk pass with those of a shadow
     // test left to the BVH.
-    let plan = ClosedFormPlan::new(ctx, tables, occluders, forms);
+    let plan = ClosedFormPlan::new(ctx, tables, occluders, forms, shadow.map(|s| &s.pieces));
+    let cut = shadow.filter(|s| !s.pieces.is_empty());
+    let (lean_lines, lean_pieces, lean_constraints) = match cut {
+        Some(s) => (&s.lines, &s.table, &s.constraints),
+        None => (&regions.lines, &regions.pieces, &regions.constraints),
+    };
     let empty = gpu.buffer("no forms", 0)?;
     let (leaf_forms, form_data) = forms.map_or((&empty, &empty), |f| (&f.leaves, &f.data));
     let lean_jobs = gpu.upload("lean span jobs", &plan.lean_jobs)?;
@@ -438,9 +535,9 @@ pub fn render_exact(
     let lean_buffers = gscene.bind(
         &t.frame,
         &[
-            ("Lines", &regions.lines),
-            ("Pieces", &regions.pieces),
-            ("Constraints", &regions.constraints),
+            ("Lines", lean_lines),
+            ("Pieces", lean_pieces),
+            ("Constraints", lean_constraints),
             ("Jobs", &lean_jobs),
             ("LeafForms", leaf_forms),
             ("Forms", form_data),

@@ -3,7 +3,9 @@
 //! several modes) segments and shades only once.
 
 pub use super::exact::ExactRoute;
-use super::exact::{render_exact, takes_closed_form, GpuForms, GpuOccluders};
+use super::exact::{
+    may_take_closed_form, render_exact, takes_closed_form, GpuForms, GpuOccluders, GpuShadowPieces,
+};
 use super::image::srgb8_pixel;
 use super::interp::{render_interp, ShadedSamples};
 pub use super::mode::Mode;
@@ -131,6 +133,9 @@ pub struct RenderStats {
     /// `exact` modes: leaf pieces whose pixels do not all see the same lights, and so test
     /// occluder lists per pixel (the others are shaded with one light mask each).
     pub listed_pieces: usize,
+    /// `exact` modes on the closed-form route: the shadow pieces that listed pieces were cut into
+    /// (each sees the same lights at every pixel; see `shadow`).
+    pub shadow_pieces: usize,
     /// GPU milliseconds of the span pass.
     pub raster_ms: f64,
     /// GPU milliseconds of shading (representative rays, or the whole reference trace).
@@ -205,6 +210,7 @@ impl RenderStats {
             occluders_cpu_ms: 0.0,
             occluders: None,
             listed_pieces: 0,
+            shadow_pieces: 0,
             raster_ms: 0.0,
             shade_ms: 0.0,
             resolve_ms: 0.0,
@@ -239,6 +245,8 @@ struct Segmented {
     occluders: Option<GpuOccluders>,
     /// Built on the first `exact` render that takes the closed-form route.
     forms: Option<GpuForms>,
+    /// Built on the first `exact` render that may take the closed-form route and has listed pieces.
+    shadow: Option<GpuShadowPieces>,
     /// Built on the first `interp` render.
     samples: Option<ShadedSamples>,
 }
@@ -494,6 +502,7 @@ impl<'a> Renderer<'a> {
                     used: false,
                     occluders: None,
                     forms: None,
+                    shadow: None,
                     samples: None,
                 },
             );
@@ -677,9 +686,35 @@ impl Segmented {
             (stats.occluders_ms, stats.occluders_cpu_ms) = (o.ms, o.cpu_ms);
             self.occluders = Some(o);
         }
-        let listed = self.occluders.as_ref().expect("built just above").listed_pieces();
+        let occluders = self.occluders.as_ref().expect("built just above");
+        // The listed pieces cut into shadow pieces where the closed form may be taken.
+        let pieces = self.regions.tables.pieces.len();
+        let may_close = may_take_closed_form(route, scene, pieces, ctx.pixels());
+        if may_close && occluders.listed(None).next().is_some() && self.shadow.is_none() {
+            let s = GpuShadowPieces::build(
+                gpu,
+                scene,
+                &self.tree,
+                &self.regions.tables,
+                occluders,
+                effects,
+                (ctx.width, ctx.height),
+            )?;
+            stats.occluders_ms += s.ms;
+            stats.occluders_cpu_ms += s.cpu_ms;
+            self.shadow = Some(s);
+        }
+        let shadow = self.shadow.as_ref().filter(|_| may_close);
+        stats.shadow_pieces = shadow.map_or(0, |s| s.pieces.len());
+        let (mut listed, mut listed_area) = (0, 0.0);
+        for p in occluders.listed(shadow.map(|s| s.pieces.cut.as_slice())) {
+            listed += 1;
+            listed_area += self.tree.pieces[p].area;
+        }
         stats.listed_pieces = listed;
-        let closed = takes_closed_form(route, scene, self.regions.tables.pieces.len(), listed, ctx.pixels());
+        // NDC areas: the screen's is 4.
+        let share = listed_area / 4.0;
+        let closed = takes_closed_form(route, scene, pieces, share, ctx.pixels());
         if closed && self.forms.is_none() {
             let f = GpuForms::build(gpu, scene, &self.tree, ctx.aspect(), effects)?;
             stats.occluders_ms += f.ms;
@@ -689,7 +724,8 @@ impl Segmented {
         let forms = if closed { self.forms.as_ref() } else { None };
         let occluders = self.occluders.as_ref().expect("built just above");
         stats.occluders = Some(occluders.lists.stats);
-        render_exact(ctx, &self.regions, occluders, forms, aa)
+        let shadow = if closed { self.shadow.as_ref() } else { None };
+        render_exact(ctx, &self.regions, occluders, forms, shadow, aa)
     }
 
     /// `interp`: shades the sample points on first need (their rays and time go to that render,

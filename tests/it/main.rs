@@ -28,6 +28,7 @@ mod segment_meshes;
 mod segment_paths;
 mod segment_robustness;
 mod segmented_render;
+mod shadow_pieces;
 mod stability;
 mod tiles;
 mod trace_fallback;
