@@ -237,3 +237,52 @@ fn exact_aa_at_16_samples_matches_reference_aa() {
         assert!(p >= 40.0, "exact-aa at --aa 16 is only {p:.1} dB from reference-aa");
     });
 }
+
+/// The scenes with shadow-casting lights (boxes-40, diffuse-only, the shadow stability scene) at
+/// 512x512 on the closed-form route: the listed pieces are cut into shadow pieces, shaded with no
+/// per-pixel shadow test, and `exact` still equals the reference within 1/255 on at least 99.9%
+/// of the pixels (the pixels a shadow cut decides otherwise than the reference's `f32` shadow ray
+/// lie next to a shadow edge: counted and printed). On the two shipped scenes `auto` takes that
+/// route too (the listed pieces left cover little of the screen).
+#[test]
+fn exact_with_shadow_pieces_equals_reference() {
+    const W: u32 = 512;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    with_gpu(|gpu| {
+        for (file, level, auto_closes) in [
+            ("scenes/boxes-40.toml", 3, true),
+            ("scenes/diffuse-only.toml", 1, true),
+            ("tests/scenes/stab-shadows.toml", 2, false),
+        ] {
+            let scene = beamseg::scene::load_scene(&root.join(file)).unwrap_or_else(|e| panic!("{e}"));
+            let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, level)).unwrap();
+            let reference = r.render(Mode::Reference, W, W, &RenderOptions::default()).unwrap();
+            let closed = RenderOptions { exact_route: ExactRoute::ClosedForm, ..RenderOptions::default() };
+            let routes = if auto_closes { vec![RenderOptions::default(), closed] } else { vec![closed] };
+            for opts in routes {
+                let exact = r.render(Mode::Exact, W, W, &opts).unwrap();
+                let st = &exact.stats;
+                let names: Vec<&str> = st.passes.iter().map(|p| p.name.as_str()).collect();
+                assert!(
+                    st.shadow_pieces > 0 && names.contains(&"shade_spans") && !names.contains(&"shade_exact"),
+                    "{file} ({:?}): expected the closed-form route with shadow pieces, got {} shadow pieces, \
+                     {} listed, passes {names:?}",
+                    opts.exact_route,
+                    st.shadow_pieces,
+                    st.listed_pieces
+                );
+                let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
+                let n = (W * W) as usize;
+                let off = (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).count();
+                eprintln!(
+                    "{file} ({:?}): {} shadow pieces, {} listed pieces; {off} of {n} pixels off by more than 1/255",
+                    opts.exact_route, st.shadow_pieces, st.listed_pieces
+                );
+                assert!(
+                    off * 1000 <= n,
+                    "{file}: exact differs from reference by more than 1/255 at {off} of {n} pixels"
+                );
+            }
+        }
+    });
+}
