@@ -254,6 +254,44 @@ impl Gpu {
         Ok(b)
     }
 
+    /// Creates the pipelines of `requests` (shader name, specialisation constants) that are not
+    /// cached yet, on as many threads as there are requests, and caches them: a driver that
+    /// compiles at creation (lavapipe compiles each variant with LLVM, 6-30 ms) then uses every
+    /// core, and the [`Gpu::pipeline`] calls that follow find them made.
+    pub fn prepare(&self, requests: &[(&'static str, Vec<Spec>)]) -> Result<(), GpuError> {
+        let mut missing: Vec<&(&'static str, Vec<Spec>)> = Vec::new();
+        {
+            let cached = self.pipelines.borrow();
+            for r in requests {
+                let key = (r.0.to_owned(), r.1.clone());
+                if !cached.contains_key(&key) && !missing.iter().any(|m| m.0 == r.0 && m.1 == r.1) {
+                    missing.push(r);
+                }
+            }
+        }
+        if missing.len() < 2 {
+            return missing.iter().try_for_each(|(name, spec)| self.pipeline(name, spec).map(|_| ()));
+        }
+        let made: Vec<Result<ComputePipeline, GpuError>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = missing
+                .iter()
+                .map(|&(name, spec)| {
+                    let shared = self.shared.clone();
+                    scope.spawn(move || ComputePipeline::new(shared, name, shader_spirv(name)?, spec))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+                .collect()
+        });
+        let mut cached = self.pipelines.borrow_mut();
+        for (&(name, spec), p) in missing.iter().zip(made) {
+            cached.insert(((*name).to_owned(), spec.clone()), Arc::new(p?));
+        }
+        Ok(())
+    }
+
     /// The pipeline of shader `name` with the given specialisation constants (cached by both).
     pub fn pipeline(&self, name: &str, spec: &[Spec]) -> Result<Arc<ComputePipeline>, GpuError> {
         let key = (name.to_owned(), spec.to_vec());

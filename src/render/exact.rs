@@ -14,7 +14,7 @@ use super::walk::{
 };
 use super::{check_size, FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::closed_form;
-use crate::gpu::{Binding, Buffer, Gpu, Pass, SpecValue};
+use crate::gpu::{Binding, Buffer, Gpu, Pass, Spec, SpecValue};
 use crate::occluders::{self, cell_of, OccluderLists, PieceCells};
 use crate::scene::{Effects, Scene};
 use crate::segment::tables::{GpuPiece, GpuTables};
@@ -490,6 +490,47 @@ pub fn render_exact(
     let spec = ctx.spec_constants();
     let mut shade_spec = spec.clone();
     shade_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
+    let plan = ClosedFormPlan::new(ctx, tables, occluders, forms, shadow.map(|s| &s.pieces));
+    let traced = traced_pieces(tables);
+
+    // Every pipeline the passes below take, made at once on all cores (each is a compile on
+    // lavapipe), then found in the cache.
+    let lean_specs: Vec<Vec<Spec>> = plan
+        .lean
+        .iter()
+        .map(|g| {
+            let mut spec = shade_spec.clone();
+            spec.push((SPEC_HITS, SpecValue::U32(g.hits.unwrap_or(0))));
+            spec.push((SPEC_IDS_ONLY, SpecValue::Bool(g.hits.is_none())));
+            spec.push((SPEC_CHUNK, SpecValue::U32(LEAN_CHUNK)));
+            spec
+        })
+        .collect();
+    let listed_spec = (closed && !plan.listed_jobs.is_empty()).then(|| {
+        let mut spec = shade_spec.clone();
+        let levels = effects.level.clamp(1, closed_form::MAX_LEVELS as u32);
+        spec.push((SPEC_CF_LEVELS, SpecValue::U32(levels)));
+        spec.push((SPEC_CF_CHUNK, SpecValue::U32(plan.chunk)));
+        spec
+    });
+    let mut aa_spec = spec.clone();
+    aa_spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(!traced.is_empty())));
+    let mut requests: Vec<(&'static str, Vec<Spec>)> =
+        lean_specs.iter().map(|s| ("shade_spans", s.clone())).collect();
+    requests.extend(listed_spec.clone().map(|s| ("shade_spans_listed", s)));
+    if !closed {
+        requests.push(("shade_exact", shade_spec.clone()));
+    }
+    if !plan.walk_jobs.is_empty() {
+        requests.push(WalkPass::pipeline_request(ctx, false));
+    }
+    if !traced.is_empty() {
+        requests.push(WalkPass::pipeline_request(ctx, true));
+    }
+    if aa.is_some() {
+        requests.push(("aa_boundary", aa_spec.clone()));
+    }
+    gpu.prepare(&requests)?;
 
     // The per-pixel route: span pass (piece ids), then shade_exact.
     let span =
@@ -510,7 +551,6 @@ pub fn render_exact(
     // The closed-form route: the lean span pass (one dispatch per path length) and the listed
     // one write ids and shade; pieces they leave out go to the walk pass with those of a shadow
     // test left to the BVH.
-    let plan = ClosedFormPlan::new(ctx, tables, occluders, forms, shadow.map(|s| &s.pieces));
     let cut = shadow.filter(|s| !s.pieces.is_empty());
     let (lean_lines, lean_pieces, lean_constraints) = match cut {
         Some(s) => (&s.lines, &s.table, &s.constraints),
@@ -521,17 +561,8 @@ pub fn render_exact(
     let lean_jobs = gpu.upload("lean span jobs", &plan.lean_jobs)?;
     let piece_masks = gpu.upload("piece light masks", &plan.masks)?;
     let lean_push: Vec<[u32; 3]> = plan.lean.iter().map(|g| [g.first, g.count, JOBS_PER_ROW]).collect();
-    let lean_pipelines = plan
-        .lean
-        .iter()
-        .map(|g| {
-            let mut spec = shade_spec.clone();
-            spec.push((SPEC_HITS, SpecValue::U32(g.hits.unwrap_or(0))));
-            spec.push((SPEC_IDS_ONLY, SpecValue::Bool(g.hits.is_none())));
-            spec.push((SPEC_CHUNK, SpecValue::U32(LEAN_CHUNK)));
-            gpu.pipeline("shade_spans", &spec)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let lean_pipelines =
+        lean_specs.iter().map(|spec| gpu.pipeline("shade_spans", spec)).collect::<Result<Vec<_>, _>>()?;
     let lean_buffers = gscene.bind(
         &t.frame,
         &[
@@ -551,15 +582,7 @@ pub fn render_exact(
     let push_listed = [plan.listed_jobs.len() as u32, JOBS_PER_ROW];
     let listed_jobs = gpu.upload("listed span jobs", &plan.listed_jobs)?;
     let piece_skip = gpu.upload("piece skip", &plan.skip)?;
-    let listed = if closed && !plan.listed_jobs.is_empty() {
-        let mut spec = shade_spec.clone();
-        let levels = effects.level.clamp(1, closed_form::MAX_LEVELS as u32);
-        spec.push((SPEC_CF_LEVELS, SpecValue::U32(levels)));
-        spec.push((SPEC_CF_CHUNK, SpecValue::U32(plan.chunk)));
-        Some(gpu.pipeline("shade_spans_listed", &spec)?)
-    } else {
-        None
-    };
+    let listed = listed_spec.map(|spec| gpu.pipeline("shade_spans_listed", &spec)).transpose()?;
     let listed_buffers = t.bind(
         gscene,
         occluders,
@@ -577,15 +600,12 @@ pub fn render_exact(
     let walk = WalkPass::with_jobs(ctx, &plan.walk_jobs, false)?;
     let walk_buffers =
         walk.as_ref().map(|w| w.buffers(gscene, &t.frame, regions, &t.colors, &t.masks, &t.counters));
-    let traced = traced_pieces(tables);
     let tracer = WalkPass::new(ctx, tables, &traced, true)?;
     let tracer_buffers = tracer
         .as_ref()
         .map(|w| w.buffers(gscene, &t.frame, regions, &t.colors, &t.masks, &t.traced_counters));
 
     // exact-aa: supersampling of edge pixels, in bands where a sample may walk the BVH.
-    let mut aa_spec = spec.clone();
-    aa_spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(!traced.is_empty())));
     let aa_pipeline = match aa {
         Some(_) => Some(gpu.pipeline("aa_boundary", &aa_spec)?),
         None => None,

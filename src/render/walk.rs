@@ -12,7 +12,7 @@ use super::FrameContext;
 use super::{GpuScene, RayCounts, RenderError};
 use crate::geometry::line::pixel_centre_f32;
 use crate::geometry::side;
-use crate::gpu::{Binding, Buffer, ComputePipeline, Pass, SpecValue};
+use crate::gpu::{Binding, Buffer, ComputePipeline, Pass, Spec, SpecValue};
 use crate::path::TRACED;
 use crate::segment::tables::{GpuPiece, GpuTables};
 
@@ -124,6 +124,13 @@ impl WalkPass {
         Self::with_jobs(ctx, &jobs, trace_tail)
     }
 
+    /// The shader and specialisation constants of the pass's pipeline (for `Gpu::prepare`).
+    pub(crate) fn pipeline_request(ctx: &FrameContext<'_>, trace_tail: bool) -> (&'static str, Vec<Spec>) {
+        let mut spec = ctx.spec_constants();
+        spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(trace_tail)));
+        (WALK_SHADER, spec)
+    }
+
     /// The pass over `jobs` (as [`walk_jobs_of`] makes them, or some of them); `None` without.
     pub(crate) fn with_jobs(
         ctx: &FrameContext<'_>,
@@ -134,11 +141,10 @@ impl WalkPass {
             return Ok(None);
         }
         let count = jobs.len() as u32;
-        let mut spec = ctx.spec_constants();
-        spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(trace_tail)));
+        let (shader, spec) = Self::pipeline_request(ctx, trace_tail);
         Ok(Some(Self {
             name: if trace_tail { TRACED_PASS } else { WALK_SHADER },
-            pipeline: ctx.gpu.pipeline(WALK_SHADER, &spec)?,
+            pipeline: ctx.gpu.pipeline(shader, &spec)?,
             jobs: ctx.gpu.upload("walk jobs", jobs)?,
             push: [count, JOBS_PER_ROW],
             count,
