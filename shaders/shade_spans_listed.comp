@@ -1,15 +1,15 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "counters.glsl"
-// `exact` mode in one pass: one invocation per (piece, pixel row, chunk of CF_CHUNK columns)
+// `exact`'s closed form for the *listed* pieces, whose pixels do not all see the same lights (the
+// others are shaded by shade_spans.comp with one light mask each, or cut into shadow pieces that
+// are: src/shadow.rs). One invocation per (piece, pixel row, chunk of CF_CHUNK columns)
 // finds the piece's exact span on its row (spans.glsl), writes the leaf slot of every pixel and
 // shades it in closed form from its leaf's constants (src/closed_form.rs), which it loads once:
 // per level a dot product and a division give the hit in the path's unfolded space, Lambert and
 // Schlick are dot products there, and the shadow tests use the piece's occluder lists with the
 // world point. On llvmpipe loads from per-lane addresses are what a pass pays for, so per pixel
 // this loads only the occluder pairs of shadow-casting lights (docs/lavapipe.md).
-// Leaves marked SKIP (traced leaves, and those the closed form does not suit) get only their ids
-// here: the walk passes shade them. So do pieces of `walk` (a shadow test left to the BVH).
 // With WRITE_MASKS it also writes the shadow masks that exact-aa's edge pass reads.
 layout(local_size_x = 64) in;
 

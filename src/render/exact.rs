@@ -1,9 +1,11 @@
-//! `exact` and `exact-aa` modes: the span pass writes each pixel's piece, then every pixel is
-//! shaded along its leaf's known path (no BVH search; shadow rays, only for lights that cast them,
-//! test the piece's occluder list); the few pieces whose lists left a test to the BVH are
-//! reshaded with it, and the pixels of traced leaves are traced (`walk`); for `exact-aa` a last
-//! pass supersamples the pixels on region edges (known
-//! exactly from the ID buffer) and shadow edges.
+//! `exact` and `exact-aa` modes: every pixel is shaded along its leaf's known path (no BVH
+//! search). On the closed-form route the lean span pass shades the pieces whose lights are decided
+//! as a whole (a light mask, from the occluder lists or from shadow pieces: `shadow`) and the
+//! listed pass the others (shadow rays tested against the piece's occluder list); on the
+//! per-pixel route a span pass writes each pixel's piece and a per-pixel pass shades it. The few
+//! pieces whose lists left a test to the BVH are reshaded with it, and the pixels of traced leaves
+//! are traced (`walk`); for `exact-aa` a last pass supersamples the pixels on region edges (known
+//! exactly from the ID buffer) and shadow edges (from the masks the shading passes write).
 
 use super::layout::{gpu_origin, GpuCounters};
 use super::reference::{sample_bands, samples_per_band, PACKET_SIDE};
@@ -465,10 +467,11 @@ fn jobs_in_walk_cells(
 
 /// Shades every pixel along its leaf's path; with `aa = Some(n)`, supersamples edge pixels n x n.
 ///
-/// With `forms` (see [`takes_closed_form`]) it takes the closed-form route: one span pass
-/// (`shade_spans.comp`) writes every pixel's leaf slot and shades the leaves in closed form, and
-/// the walk pass shades the pieces it leaves out (see `closed_form`) with the reference's
-/// per-level arithmetic. The others take the per-pixel route: the span pass writes piece ids and
+/// With `forms` (see [`takes_closed_form`]) it takes the closed-form route: the lean span pass
+/// (`shade_spans.comp`, one dispatch per path length, over the pieces with a light mask and the
+/// shadow pieces of `shadow`) and the listed one (`shade_spans_listed.comp`) write every pixel's
+/// leaf slot and shade the leaves in closed form, and the walk pass shades the pieces they leave
+/// out (see `closed_form`) with the reference's per-level arithmetic. The others take the per-pixel route: the span pass writes piece ids and
 /// `shade_exact.comp` shades every pixel. Either way the walk pass then reshades the pieces with a
 /// shadow test left to the BVH, the tracer the traced leaves, and `exact-aa` supersamples edges.
 // Longer than most: every pass borrows its pipeline and buffers until the one `gpu.run`, so they
