@@ -107,3 +107,32 @@ fn a_missing_material_library_is_reported() {
     assert!(err.contains("looks.mtl") && err.contains("material library"), "{err}");
     assert!(scene_with(dir.path(), None, None).is_ok());
 }
+
+/// MTL lines that tobj panics on (a colour with fewer than three numbers, even the ignored `Ka`)
+/// or refuses without saying where. Claim: each is an error naming the library and its line, and
+/// the same material written with tabs between the numbers loads.
+#[test]
+fn bad_mtl_lines_are_errors_that_name_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    for (bad, what) in [
+        ("Kd 0.5", "`Kd` needs three numbers"),
+        ("Kd 0.5 0.5", "`Kd` needs three numbers"),
+        ("Ks 0.9", "`Ks` needs three numbers"),
+        ("Ka 1", "`Ka` needs three numbers"),
+        ("Ke 1 x 1", "`Ke` needs three numbers"),
+        ("Ns", "`Ns` needs a number"),
+        ("d half", "`d` needs a number"),
+        ("illum three", "`illum` needs a whole number"),
+    ] {
+        let mtl = format!("newmtl red\nKd 0.9 0.1 0.1\n{bad}\nnewmtl chrome\nKs 0.8 0.4 0.2\nillum 3\n");
+        let err = scene_with(dir.path(), Some(true), Some(&mtl)).unwrap_err();
+        assert!(
+            err.contains("looks.mtl") && err.contains("line 3") && err.contains(what),
+            "`{bad}`: expected an error at looks.mtl line 3 saying {what}, got: {err}"
+        );
+    }
+    let tabs = "newmtl red\nKd\t0.9\t0.1\t0.1\nnewmtl chrome\nKs\t0.8\t0.4\t0.2\nillum\t3\n";
+    let s =
+        scene_with(dir.path(), Some(true), Some(tabs)).unwrap_or_else(|e| panic!("tab-separated MTL: {e}"));
+    assert!(s.materials.iter().any(|m| m.name.starts_with("red") && (m.color.x - 0.9).abs() < 1e-6));
+}

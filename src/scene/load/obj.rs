@@ -127,9 +127,23 @@ fn read_obj(
                 }
                 let lib_path = obj_dir.join(lib);
                 match super::read_input(&lib_path, super::MAX_SCENE_BYTES) {
-                    Ok(text) => tobj::load_mtl_buf(&mut text.as_slice()).inspect_err(|e| {
-                        set_problem(format!("cannot parse material library `{}`: {e}", lib_path.display()));
-                    }),
+                    // tobj panics on a colour line of fewer than three numbers and names no line
+                    // in its errors: our scan names the line first.
+                    Ok(text) => match mtl_first_problem(&text) {
+                        Some((line, why)) => {
+                            set_problem(format!(
+                                "material library `{}` line {line}: {why}",
+                                lib_path.display()
+                            ));
+                            Err(tobj::LoadError::MaterialParseError)
+                        }
+                        None => tobj::load_mtl_buf(&mut text.as_slice()).inspect_err(|e| {
+                            set_problem(format!(
+                                "cannot parse material library `{}`: {e}",
+                                lib_path.display()
+                            ));
+                        }),
+                    },
                     Err(e) => {
                         set_problem(format!("cannot read material library `{}`: {e}", lib_path.display()));
                         Err(tobj::LoadError::OpenFileFailed)
@@ -185,6 +199,37 @@ fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material
 
 /// The first line of an OBJ file that beamseg cannot take, and why: a vertex without three
 /// numbers, a face with fewer than three vertices, or a face index that is not a nonzero integer.
+/// The first line of an MTL file that tobj would refuse or panic on, and why: a colour (`Ka`,
+/// `Kd`, `Ks`, `Ke`) without three numbers, a scalar (`Ns`, `Ni`, `d`) without a number, an
+/// `illum` that is not a whole number, a `newmtl` without a name, or text that is not UTF-8.
+fn mtl_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
+    for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let Ok(line) = std::str::from_utf8(raw) else {
+            return Some((k + 1, "the line is not UTF-8 text".to_owned()));
+        };
+        let line = line.trim();
+        let mut words = line.split_whitespace();
+        let key = words.next();
+        let numbers = |n: usize| {
+            let w: Vec<&str> = words.clone().take(n).collect();
+            w.len() == n && w.iter().all(|x| x.parse::<f32>().is_ok())
+        };
+        let why = match key {
+            Some(c @ ("Ka" | "Kd" | "Ks" | "Ke")) if !numbers(3) => {
+                format!("`{c}` needs three numbers (red, green, blue): `{line}`")
+            }
+            Some(c @ ("Ns" | "Ni" | "d")) if !numbers(1) => format!("`{c}` needs a number: `{line}`"),
+            Some("illum") if words.next().is_none_or(|w| w.parse::<u8>().is_err()) => {
+                format!("`illum` needs a whole number from 0 to 255: `{line}`")
+            }
+            Some("newmtl") if words.next().is_none() => format!("`newmtl` needs a name: `{line}`"),
+            _ => continue,
+        };
+        return Some((k + 1, why));
+    }
+    None
+}
+
 fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
     for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line = String::from_utf8_lossy(raw);
