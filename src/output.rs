@@ -79,16 +79,26 @@ fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     LIVE.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// Installs a SIGINT/SIGTERM handler that removes this process's temporary output files and exits
-/// with status 130. Call once, early, from the binary; a second call is a no-op.
+/// Installs a SIGINT/SIGTERM/SIGHUP handler that removes this process's temporary output files
+/// and exits with the shell's status for that signal, 128 + its number (130 for SIGINT, 143 for
+/// SIGTERM). Call once, early, from the binary; a second call is a no-op.
 pub fn install_signal_cleanup() {
-    let _ = ctrlc::set_handler(|| {
-        // Held through `exit`: any other thread that would make a temporary waits for the end.
-        let live = live();
-        for p in live.iter() {
-            let _ = std::fs::remove_file(p);
-        }
-        std::process::exit(130);
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    static INSTALLED: std::sync::Once = std::sync::Once::new();
+    INSTALLED.call_once(|| {
+        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+            return;
+        };
+        std::thread::spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                // Held through `exit`: any other thread that would make a temporary waits for the end.
+                let live = live();
+                for p in live.iter() {
+                    let _ = std::fs::remove_file(p);
+                }
+                std::process::exit(128 + signal);
+            }
+        });
     });
 }
 

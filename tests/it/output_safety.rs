@@ -234,10 +234,32 @@ fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
         let _ = Command::new("sh").args(["-c", &format!("kill -TERM {}", child.id())]).status();
         let status = child.wait().unwrap();
         let content = std::fs::read(&out).unwrap();
+        let second = dir.path().join("big-1024x1024.png");
         assert!(
             content == b"old" || is_png(&out) == Some((512, 512)),
             "after SIGTERM ({delay_ms:?} ms, {status}): neither the old file nor a whole image"
         );
+        if status.success() {
+            // The run finished before the signal: both images are whole.
+            assert_eq!(is_png(&second), Some((1024, 1024)), "finished before SIGTERM ({delay_ms:?} ms)");
+        } else {
+            use std::os::unix::process::ExitStatusExt;
+            // The handler exits with the shell's status for SIGTERM; only a kill before it is
+            // installed (the first milliseconds) ends the process by the signal itself.
+            assert!(
+                status.code() == Some(143)
+                    || (status.signal() == Some(15) && delay_ms.is_some_and(|ms| ms < 100)),
+                "after SIGTERM ({delay_ms:?} ms): status {status}, expected exit code 143"
+            );
+            assert!(
+                !second.exists() || is_png(&second) == Some((1024, 1024)),
+                "after SIGTERM ({delay_ms:?} ms): the second image is neither absent nor whole"
+            );
+        }
+        if delay_ms.is_none() && caught_mid_write {
+            assert_eq!(status.code(), Some(143), "killed mid-write: the handler must have run");
+            assert!(!second.exists(), "killed while the first image was staged, the second was committed");
+        }
         assert!(
             temporaries(dir.path()).is_empty(),
             "after SIGTERM ({delay_ms:?} ms): {:?}",
