@@ -397,10 +397,16 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
 
 /// Runs the `beamseg` binary with `args` in the repository root: its exit code and stderr.
 pub fn beamseg(args: &[&str]) -> (i32, String) {
+    // With the validation layer on, as every test runs the device: its messages reach stderr
+    // through the binary's log, and any of them fails the test.
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_beamseg"))
         .args(args)
+        .env("BEAMSEG_VALIDATION", "1")
+        .env("RUST_LOG", "warn,naga=error")
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("the binary runs");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!stderr.contains("] vulkan: "), "beamseg {args:?}: validation messages on stderr:\n{stderr}");
+    (out.status.code().unwrap_or(-1), stderr)
 }
