@@ -3,14 +3,21 @@
 use std::path::Path;
 use std::process::Command;
 
+/// Runs the binary with the validation layer on (unless `env` says otherwise) and fails on any
+/// validation message it logs; returns its exit code and stderr.
 fn beamseg(args: &[&str], env: &[(&str, &str)]) -> (i32, String) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_beamseg"));
-    cmd.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
+    cmd.args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("BEAMSEG_VALIDATION", "1")
+        .env("RUST_LOG", "warn,naga=error");
     for (k, v) in env {
         cmd.env(k, v);
     }
     let out = cmd.output().expect("the binary runs");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!stderr.contains("] vulkan: "), "beamseg {args:?}: validation messages on stderr:\n{stderr}");
+    (out.status.code().unwrap_or(-1), stderr)
 }
 
 const SCENE: &str = "scenes/cube-mirror.toml";
