@@ -3,8 +3,9 @@
 use std::path::Path;
 use std::process::Command;
 
-/// Runs the binary with the validation layer on (unless `env` says otherwise) and fails on any
-/// validation message it logs; returns its exit code and stderr.
+/// Runs the binary with the validation layer on and fails on any validation message it logs
+/// (except where `env` points the loader at a broken driver on purpose: the loader's own complaints
+/// are then the point); returns its exit code and stderr.
 fn beamseg(args: &[&str], env: &[(&str, &str)]) -> (i32, String) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_beamseg"));
     cmd.args(args)
@@ -16,7 +17,11 @@ fn beamseg(args: &[&str], env: &[(&str, &str)]) -> (i32, String) {
     }
     let out = cmd.output().expect("the binary runs");
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!stderr.contains("] vulkan: "), "beamseg {args:?}: validation messages on stderr:\n{stderr}");
+    let broken_driver = env.iter().any(|(k, _)| *k == "VK_ICD_FILENAMES");
+    assert!(
+        broken_driver || !stderr.contains("] vulkan: "),
+        "beamseg {args:?}: validation messages on stderr:\n{stderr}"
+    );
     (out.status.code().unwrap_or(-1), stderr)
 }
 
