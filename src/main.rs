@@ -161,6 +161,16 @@ fn parse_min_piece_px(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+/// A number that must be finite (`NaN` and `inf` are refused: they would make every frame's camera
+/// undefined).
+fn parse_finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|e| format!("{s:?} is not a number ({e})"))?;
+    if !v.is_finite() {
+        return Err(format!("{s:?} is not a finite number"));
+    }
+    Ok(v)
+}
+
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("size {s:?} is not WIDTHxHEIGHT"))?;
     let parse = |v: &str| {

@@ -32,7 +32,7 @@ pub struct AnimateArgs {
     out: PathBuf,
     /// Turn the camera about its look-at point, around the up axis, by this many degrees over
     /// the frames (frame i at i/N of it, so that 360 loops).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::parse_finite)]
     orbit: Option<f64>,
     /// Write per-frame statistics, the totals and fps as JSON here.
     #[arg(long)]

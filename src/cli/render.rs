@@ -309,11 +309,16 @@ fn compare_with_truth(
         .with_context(|| format!("rendering {} at {width}x{height} for --compare-reference", truth.name()))?;
     let (ms, truth_ms) = (st.total_ms, r.stats.total_ms);
     let error = beamseg::bench::image_error(&out.colors, &r.colors);
+    let ratio = truth_ms / ms.max(1e-9);
+    let speed = if ratio >= 1.0 {
+        format!("{ratio:.1}x faster")
+    } else {
+        format!("{:.1}x slower", 1.0 / ratio.max(1e-9))
+    };
     eprintln!(
-        "{} {width}x{height}: {truth_ms:.1} ms; {} is {:.1}x faster, {:.3}% of the pixels off by more than 1/255",
+        "{} {width}x{height}: {truth_ms:.1} ms; {} is {speed}, {:.3}% of the pixels off by more than 1/255",
         truth.name(),
         st.mode,
-        truth_ms / ms.max(1e-9),
         100.0 * error.frac_off
     );
     Ok(json!({

@@ -67,6 +67,10 @@ fn bad_invocations_fail_clearly_without_partial_files() {
             &[],
             "no-such-gpu",
         ),
+        // A camera orbit of NaN or infinite degrees would render frames of the background only.
+        (&["animate", SCENE, "--out", out_s, "--orbit", "NaN"], &[], "\"NaN\" is not a finite number"),
+        (&["animate", SCENE, "--out", out_s, "--orbit", "inf"], &[], "\"inf\" is not a finite number"),
+        (&["animate", SCENE, "--out", out_s, "--orbit=-inf"], &[], "\"-inf\" is not a finite number"),
     ];
     for (args, env, want) in cases {
         let (code, stderr) = beamseg(args, env);
@@ -174,8 +178,49 @@ fn the_readme_first_command_renders_with_the_method() {
     argv.push("--compare-reference");
     let (code, err) = beamseg(&argv, &[]);
     assert_eq!(code, 0, "{err}");
-    assert!(
-        err.lines().any(|l| l.starts_with("reference ") && l.contains("faster")),
-        "no comparison in {err:?}"
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("reference ") && (l.contains("x faster") || l.contains("x slower")))
+        .unwrap_or_else(|| panic!("no comparison in {err:?}"));
+    // "N.Nx faster" or "N.Nx slower", N at least 1: a factor below 1 is said the other way round.
+    let factor: f64 = line
+        .split(" is ")
+        .nth(1)
+        .and_then(|rest| rest.split('x').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no factor in {line:?}"));
+    assert!(factor >= 1.0, "the comparison says a factor below 1: {line:?}");
+}
+
+/// `--compare-reference` says "slower" where the mode is slower than its ground truth: a 16x16
+/// `exact` render in a fresh process (its segmentation, lists and pipelines against one reference
+/// pass) is, and so it must not read "0.3x faster".
+#[test]
+fn compare_reference_says_slower_where_it_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tiny.png");
+    let (code, err) = beamseg(
+        &[
+            "render",
+            "scenes/boxes-40.toml",
+            "--size",
+            "16x16",
+            "--compare-reference",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[],
     );
+    assert_eq!(code, 0, "{err}");
+    let line = err.lines().find(|l| l.starts_with("reference ")).unwrap_or_else(|| panic!("{err}"));
+    let (exact_ms, truth_ms) = {
+        let summary = err.lines().find(|l| l.starts_with("exact ")).unwrap_or_else(|| panic!("{err}"));
+        let ms = |text: &str, after: &str| -> f64 {
+            let t = text.split(after).next().unwrap();
+            t.rsplit(' ').next().unwrap().parse().unwrap_or_else(|_| panic!("no time in {text:?}"))
+        };
+        (ms(summary, " ms total"), ms(line.split(';').next().unwrap(), " ms"))
+    };
+    let want = if truth_ms >= exact_ms { "faster" } else { "slower" };
+    assert!(line.contains(want), "exact {exact_ms} ms, reference {truth_ms} ms, but: {line:?}");
 }
