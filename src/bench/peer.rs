@@ -62,6 +62,9 @@ pub enum PeerError {
     Failed(String),
 }
 
+/// Longest time a peer may report for one render (an hour), in milliseconds.
+pub const MAX_PEER_MS: f64 = 3.6e6;
+
 /// Renders `scene` with `effects` at `width` x `height`, `repeat` timed times, with `peer`; the
 /// scene and image go through files in `dir`.
 pub fn run(
@@ -110,12 +113,20 @@ pub fn run(
     if times_ms.is_empty() {
         return Err(PeerError::Failed(format!("peer {}: no times in its report {line:?}", peer.name)));
     }
+    // A time must be a real duration: the tables and plots divide by it and scale axes to it.
+    if let Some(t) = times_ms.iter().find(|t| !(t.is_finite() && **t > 0.0 && **t <= MAX_PEER_MS)) {
+        return Err(PeerError::Failed(format!(
+            "peer {}: time {t} ms in its report is not a duration above 0 and at most {MAX_PEER_MS} ms",
+            peer.name
+        )));
+    }
     let about = format!("{} {} ({}, {} threads)", peer.name, v["version"], v["variant"], v["threads"])
         .replace('"', "");
-    let bytes = std::fs::read(&image_path).map_err(|e| {
+    // Read no more than the image can be: a link to a device or a huge file is refused, not read.
+    let pixels = width as usize * height as usize;
+    let bytes = crate::scene::read_input(&image_path, 12 * pixels as u64).map_err(|e| {
         PeerError::Failed(format!("peer {}: reading {}: {e}", peer.name, image_path.display()))
     })?;
-    let pixels = width as usize * height as usize;
     if bytes.len() != 12 * pixels {
         return Err(PeerError::Failed(format!(
             "peer {}: image of {} bytes, {} expected for {width}x{height} RGB f32",

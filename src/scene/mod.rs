@@ -10,6 +10,7 @@ mod effects;
 mod error;
 pub mod json;
 mod load;
+pub(crate) use load::read_input;
 pub mod mitsuba;
 
 pub use crate::geometry::{line::pixel_ndc, Aabb, Plane};

@@ -233,3 +233,62 @@ fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
         }
     }
 }
+
+/// Peers that misbehave: times that are no durations (1e308, negative, zero) and images that are
+/// no image (a link to /dev/zero, a file larger than the image can be). Claim: each is refused
+/// with a note naming the problem, quickly (the image is never read past its size), and the
+/// bench's own modes are still measured.
+#[test]
+fn a_misbehaving_peer_is_refused_with_a_note() {
+    use beamseg::bench::peer::Peer;
+    let scene = load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cube-mirror.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let image = "w=${3%x*}; h=${3#*x}; head -c $((w * h * 12)) /dev/zero > \"$7\"\n";
+    let report = |times: &str| {
+        format!("echo '{{\"peer\": \"bad\", \"version\": \"0\", \"variant\": \"sh\", \"threads\": 1, \"times_ms\": [{times}]}}'\n")
+    };
+    let cases = [
+        (format!("{image}{}", report("1e308")), "not a duration"),
+        (format!("{image}{}", report("-4.0, 6.0")), "not a duration"),
+        (format!("{image}{}", report("0")), "not a duration"),
+        (format!("ln -sf /dev/zero \"$7\"\n{}", report("4.0")), "not a regular file"),
+        (
+            format!(
+                "w=${{3%x*}}; h=${{3#*x}}; head -c $((w * h * 24)) /dev/zero > \"$7\"\n{}",
+                report("4.0")
+            ),
+            "more than the limit",
+        ),
+    ];
+    for (i, (body, want)) in cases.iter().enumerate() {
+        let script = dir.path().join(format!("peer{i}.sh"));
+        std::fs::write(&script, format!("rm -f \"$7\"\n{body}")).unwrap();
+        let peer = Peer { name: "bad", script, python: "/bin/sh".into() };
+        let config = BenchConfig {
+            modes: vec![Mode::Flat],
+            sizes: vec![(32, 32)],
+            levels: vec![2],
+            repeat: 1,
+            aa: 2,
+            all_effects: false,
+            min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
+            peer: Some((peer, dir.path().to_path_buf())),
+            exact_route: Default::default(),
+        };
+        let t0 = std::time::Instant::now();
+        let report =
+            with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene.clone())], &config, |_| {}).unwrap());
+        assert!(t0.elapsed().as_secs() < 60, "case {i}: the bench took {:?}", t0.elapsed());
+        assert!(
+            report.records.iter().all(|r| !r.peer),
+            "case {i}: a peer row was made: {:?}",
+            report.records
+        );
+        assert!(report.records.iter().any(|r| r.mode == "flat"), "case {i}: the modes are measured");
+        assert!(
+            report.peer_notes.iter().any(|n| n.contains(want) && n.contains("goes on without it")),
+            "case {i}: no note saying {want:?}: {:?}",
+            report.peer_notes
+        );
+    }
+}
