@@ -25,7 +25,7 @@ pub struct AnimateArgs {
     #[arg(long, default_value = "512x512", value_parser = parse_size)]
     size: (u32, u32),
     /// Number of frames (default: up to the last keyframe).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_FRAMES)))]
     frames: Option<u32>,
     /// Output directory: frame-0000.png, frame-0001.png, ... (created if missing).
     #[arg(long)]
@@ -113,13 +113,28 @@ pub fn orbit(camera: &Camera, degrees: f64) -> Camera {
     Camera { eye: camera.look_at + turn * (camera.eye - camera.look_at), ..*camera }
 }
 
+/// Most frames one `animate` run renders, given or counted from the keyframes.
+pub const MAX_FRAMES: u32 = 100_000;
+
 /// Renders and writes every frame.
 pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     let start = Instant::now();
     let animation = Animation::load(&args.scene).map_err(anyhow::Error::new)?;
     let frames = match args.frames {
         Some(n) => n,
-        None if animation.keyframes() > 0 => animation.last_keyframe() + 1,
+        None if animation.keyframes() > 0 => {
+            // In u64: a keyframe at frame u32::MAX must not wrap to 0 frames.
+            let count = u64::from(animation.last_keyframe()) + 1;
+            if count > u64::from(MAX_FRAMES) {
+                bail!(
+                    "{}: the last keyframe is at frame {}, so the default of one frame per frame up to it \
+                     would be {count} frames, more than the limit of {MAX_FRAMES}; give --frames N",
+                    args.scene.display(),
+                    animation.last_keyframe()
+                );
+            }
+            count as u32
+        }
         None => bail!("--frames N: the scene has no keyframes to count frames from"),
     };
     beamseg::render::check_image(args.size.0, args.size.1)

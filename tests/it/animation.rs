@@ -440,3 +440,39 @@ fn objects_no_keyframe_names_are_built_once_and_the_frames_stay_the_same() {
     }
     assert!(cubes[0] != cubes[1] && cubes[1] == cubes[4], "the keyed cube does not follow its keys");
 }
+
+/// A keyframe far out (frame 1e9, and u32::MAX, where one more frame would wrap to none): the
+/// default count of frames (up to the last keyframe) is bounded like `--frames`, so `animate`
+/// refuses at once, naming the keyframe and `--frames`, and writes no frame; `--frames 2` renders.
+#[test]
+fn a_far_keyframe_does_not_make_the_default_frame_count_unbounded() {
+    let dir = tempfile::tempdir().unwrap();
+    for far in ["1000000000", "4294967295"] {
+        let text = KEYED.replacen("frame = 30", &format!("frame = {far}"), 1);
+        let scene = dir.path().join("far.toml");
+        std::fs::write(&scene, text).unwrap();
+        let out = dir.path().join(format!("frames-{far}"));
+        let t0 = std::time::Instant::now();
+        let (code, err) =
+            beamseg(&["animate", scene.to_str().unwrap(), "--size", "16x16", "--out", out.to_str().unwrap()]);
+        assert_ne!(code, 0, "keyframe at {far}: animate ran");
+        assert!(t0.elapsed().as_secs() < 30, "keyframe at {far}: refused only after {:?}", t0.elapsed());
+        assert!(
+            err.contains(&format!("frame {far}")) && err.contains("--frames") && err.contains("100000"),
+            "keyframe at {far}: {err}"
+        );
+        let written = std::fs::read_dir(&out).map_or(0, |d| d.count());
+        assert_eq!(written, 0, "keyframe at {far}: {written} files written");
+        let (code, err) = beamseg(&[
+            "animate",
+            scene.to_str().unwrap(),
+            "--size",
+            "16x16",
+            "--frames",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "keyframe at {far} with --frames 2: {err}");
+    }
+}
