@@ -566,7 +566,13 @@ impl<'a> Renderer<'a> {
         // Passes that compare a pixel with its neighbours render a pixel of halo around a tile.
         let halo = u32::from(key.is_some() && matches!(mode, Mode::ExactAa | Mode::Regions));
         let size = options.tile.unwrap_or_else(|| {
-            tile::default_size(width, height, tile::TILE_PIXELS.min(super::max_tile_pixels(self.gpu, 16)))
+            let rows = self.gpu.info().max_compute_work_group_count[1];
+            tile::default_size(
+                width,
+                height,
+                tile::TILE_PIXELS.min(super::max_tile_pixels(self.gpu, 16)),
+                rows,
+            )
         });
         let tiles = tile::grid(width, height, size);
         // Every tile fits if the largest does (the first's size, with a halo on every side):

@@ -102,14 +102,17 @@ pub fn grid(width: u32, height: u32, (tile_w, tile_h): (u32, u32)) -> Vec<Tile> 
 }
 
 /// The tile size for a `width` x `height` image when none is forced: the whole image if it has
-/// at most `max_pixels` pixels, else bands of the full width (or of `MAX_TILE_WIDTH` columns)
-/// and as many rows as keep a tile, with its halo, within `max_pixels`.
-pub fn default_size(width: u32, height: u32, max_pixels: u64) -> (u32, u32) {
-    if u64::from(width) * u64::from(height) <= max_pixels {
+/// at most `max_pixels` pixels and `max_rows` rows, else bands of the full width (or of
+/// `MAX_TILE_WIDTH` columns) and as many rows as keep a tile, with its halo, within `max_pixels`
+/// and `max_rows` (the device's dispatch limit: a pass dispatches a workgroup row per pixel row).
+pub fn default_size(width: u32, height: u32, max_pixels: u64, max_rows: u32) -> (u32, u32) {
+    if u64::from(width) * u64::from(height) <= max_pixels && height <= max_rows {
         return (width, height);
     }
-    let w = width.min(MAX_TILE_WIDTH);
+    let w =
+        if u64::from(width) * u64::from(height) <= max_pixels { width } else { width.min(MAX_TILE_WIDTH) };
     let rows = (max_pixels / u64::from(w + 2)).saturating_sub(2).max(1);
+    let rows = rows.min(u64::from(max_rows.saturating_sub(2).max(1)));
     (w, rows.min(u64::from(height)) as u32)
 }
 
@@ -151,10 +154,13 @@ mod tests {
 
     #[test]
     fn default_tiles_keep_small_images_whole_and_bound_large_ones() {
-        assert_eq!(default_size(2048, 2048, TILE_PIXELS), (2048, 2048));
-        let (w, h) = default_size(16384, 16384, TILE_PIXELS);
+        assert_eq!(default_size(2048, 2048, TILE_PIXELS, 65535), (2048, 2048));
+        let (w, h) = default_size(16384, 16384, TILE_PIXELS, 65535);
         assert_eq!(w, MAX_TILE_WIDTH);
         assert!(u64::from(w + 2) * u64::from(h + 2) <= TILE_PIXELS, "{w}x{h} with its halo");
-        assert_eq!(default_size(65536, 3, 1000), (8192, 1));
+        assert_eq!(default_size(65536, 3, 1000, 65535), (8192, 1));
+        // A tall image within the pixel budget but past the dispatch limit's rows: bands of
+        // the full width, each (with its halo) within the rows the device can dispatch.
+        assert_eq!(default_size(16, 65536, TILE_PIXELS, 65535), (16, 65533));
     }
 }

@@ -216,3 +216,30 @@ fn the_command_line_streams_tiles_into_the_same_images() {
         assert_eq!(renders[1]["tiles"], 3 * 4, "{mode}: tiles of 128x96");
     }
 }
+
+/// A documented size past the dispatch limit's rows (lavapipe dispatches at most 65,535
+/// workgroup rows): `render --size 16x65536` is cut into bands by default, as `--tile 16x1024`
+/// would be, and its image is whole. It was refused ("exceeds the device's dispatch limit").
+#[test]
+fn an_image_taller_than_the_dispatch_limit_renders_in_bands_by_default() {
+    let dir = tempfile::tempdir().unwrap();
+    for mode in ["flat", "exact-aa"] {
+        let out = dir.path().join(format!("tall-{mode}.png"));
+        let (code, err) = beamseg(&[
+            "render",
+            "scenes/cube-mirror.toml",
+            "--mode",
+            mode,
+            "--aa",
+            "2",
+            "--size",
+            "16x65536",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{mode} at 16x65536: {err}");
+        assert!(err.contains("in 2 tiles"), "{mode}: expected two bands: {err}");
+        let img = image::open(&out).unwrap_or_else(|e| panic!("{mode}: {e}"));
+        assert_eq!((img.width(), img.height()), (16, 65536), "{mode}");
+    }
+}
