@@ -1102,6 +1102,12 @@ fn duplicate_keys_bowties_and_obj_lines_are_named() {
         ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n", "line 5: face `f 1 2` has 2 vertices"),
         ("v 0 0 0\nv 1 0 0\nv 0 1 0\n# a comment\nf 1 2 x\n", "line 5: face vertex `x`"),
         ("v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n", "line 2: vertex `v 1 0`"),
+        // tobj says "face vertex index out of bounds" without a line.
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", "line 4: face vertex `4` is out of bounds: 3 vertices"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n", "line 4: face vertex `-4` is out of bounds"),
+        ("v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n", "line 2: face vertex `2` is out of bounds: 1 vertices"),
+        // Lone-CR line endings made one line of the whole file (named as a material library).
+        ("mtllib x.mtl\rv 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r", "line 1: the line holds a carriage return"),
     ] {
         std::fs::write(dir.path().join("m.obj"), obj).unwrap();
         let scene = dir.path().join("s.toml");
@@ -1112,6 +1118,23 @@ fn duplicate_keys_bowties_and_obj_lines_are_named() {
         .unwrap();
         let e = load_scene(&scene).unwrap_err().to_string();
         assert!(e.contains(want), "want {want:?} in: {e}");
+    }
+    // A UTF-16 file (little-endian, with its mark), as Windows tools write one.
+    let utf16: Vec<u8> =
+        [0xff, 0xfe].into_iter().chain("v 0 0 0\n".encode_utf16().flat_map(u16::to_le_bytes)).collect();
+    std::fs::write(dir.path().join("m.obj"), utf16).unwrap();
+    let e = load_scene(&dir.path().join("s.toml")).unwrap_err().to_string();
+    assert!(e.contains("UTF-16") && e.contains("line 1"), "{e}");
+    // Valid OBJ that tobj refused: a texture coordinate of one number, CRLF line endings.
+    // And a UTF-8 byte-order mark, which hid the first line's vertex from tobj.
+    for obj in [
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5\nvt 0.25 # u only\nf 1/1 2/2 3/1\n",
+        "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nvt 0.5\r\nf 1/1 2/1 3/1\r\n",
+        "\u{feff}v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    ] {
+        std::fs::write(dir.path().join("m.obj"), obj).unwrap();
+        let s = load_scene(&dir.path().join("s.toml")).unwrap_or_else(|e| panic!("{obj:?}: {e}"));
+        assert_eq!(s.faces.len(), 1, "{obj:?}");
     }
 }
 

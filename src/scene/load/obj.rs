@@ -118,6 +118,12 @@ fn read_obj(
     let obj_dir = path.parent().map_or_else(|| PathBuf::from("."), |d| d.to_path_buf());
     let mtl_problem: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
     let set_problem = |why: String| *mtl_problem.lock().unwrap_or_else(|e| e.into_inner()) = Some(why);
+    // A UTF-8 byte-order mark would be read as part of the first line's keyword.
+    let bytes = match bytes.strip_prefix(&[0xef, 0xbb, 0xbf]) {
+        Some(rest) => rest.to_vec(),
+        None => bytes,
+    };
+    let bytes = with_full_texcoords(bytes);
     let (problem, parsed) = rayon::join(
         || obj_first_problem(&bytes),
         || {
@@ -199,6 +205,39 @@ fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material
 
 /// The first line of an OBJ file that beamseg cannot take, and why: a vertex without three
 /// numbers, a face with fewer than three vertices, or a face index that is not a nonzero integer.
+/// `bytes` with every texture coordinate of one number (`vt u`, valid OBJ) given a second (`vt u
+/// 0`), which tobj requires; beamseg reads no texture coordinates. The bytes as they are where
+/// none is short.
+fn with_full_texcoords(bytes: Vec<u8>) -> Vec<u8> {
+    let short = |line: &[u8]| {
+        // Most lines are vertices and faces: only `vt` lines are looked at closer.
+        if !line.trim_ascii_start().starts_with(b"vt") {
+            return false;
+        }
+        let text = String::from_utf8_lossy(line);
+        let text = text.split('#').next().unwrap_or("");
+        let mut w = text.split_whitespace();
+        w.next() == Some("vt") && w.clone().count() == 1
+    };
+    if !bytes.split(|&b| b == b'\n').any(short) {
+        return bytes;
+    }
+    let mut out = Vec::with_capacity(bytes.len() + 64);
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        if i > 0 {
+            out.push(b'\n');
+        }
+        if short(line) {
+            let text = String::from_utf8_lossy(line);
+            let u = text.split('#').next().unwrap_or("").split_whitespace().nth(1).unwrap_or("0");
+            out.extend_from_slice(format!("vt {u} 0").as_bytes());
+        } else {
+            out.extend_from_slice(line);
+        }
+    }
+    out
+}
+
 /// The first line of an MTL file that tobj would refuse or panic on, and why: a colour (`Ka`,
 /// `Kd`, `Ks`, `Ke`) without three numbers, a scalar (`Ns`, `Ni`, `d`) without a number, an
 /// `illum` that is not a whole number, a `newmtl` without a name, or text that is not UTF-8.
@@ -230,9 +269,28 @@ fn mtl_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
     None
 }
 
+/// The first line of an OBJ file that tobj would mis-read, refuse without a line, or drop, and
+/// why: text that is not UTF-8 (UTF-16 named as such), line endings of a lone carriage return,
+/// a short vertex, a face of fewer than 3 vertices, a face vertex that is no index or refers to a
+/// vertex not yet defined.
 fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
+    if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) || bytes.contains(&0) {
+        return Some((1, "the file is UTF-16 (or binary), not UTF-8 text: save it as UTF-8".to_owned()));
+    }
+    let mut vertices: i64 = 0;
     for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
-        let line = String::from_utf8_lossy(raw);
+        let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
+        if raw.contains(&b'\r') {
+            return Some((
+                k + 1,
+                "the line holds a carriage return: the file's lines end in a lone CR (old Mac \
+                 style); save it with LF or CRLF line endings"
+                    .to_owned(),
+            ));
+        }
+        let Ok(line) = std::str::from_utf8(raw) else {
+            return Some((k + 1, "the line is not UTF-8 text".to_owned()));
+        };
         let line = line.split('#').next().unwrap_or("").trim();
         let mut words = line.split_whitespace();
         match words.next() {
@@ -241,6 +299,7 @@ fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
                 if nums.len() < 3 || nums[..3].iter().any(|w| w.parse::<f64>().is_err()) {
                     return Some((k + 1, format!("vertex `{line}` does not have three numbers")));
                 }
+                vertices += 1;
             }
             Some("f") => {
                 let refs: Vec<&str> = words.collect();
@@ -255,6 +314,18 @@ fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
                     .find(|r| r.split('/').next().and_then(|i| i.parse::<i64>().ok()).is_none_or(|i| i == 0))
                 {
                     return Some((k + 1, format!("face vertex `{bad}` is not a vertex index")));
+                }
+                // An index counts the vertices defined before the face (negative: back from it).
+                if let Some(bad) = refs.iter().find(|r| {
+                    let i: i64 = r.split('/').next().and_then(|i| i.parse().ok()).unwrap_or(0);
+                    i.unsigned_abs() > vertices.unsigned_abs()
+                }) {
+                    return Some((
+                        k + 1,
+                        format!(
+                            "face vertex `{bad}` is out of bounds: {vertices} vertices are defined before it"
+                        ),
+                    ));
                 }
             }
             _ => {}
