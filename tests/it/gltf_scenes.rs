@@ -539,6 +539,21 @@ fn bad_error(dir: &Path, b: &Bad) -> (PathBuf, SceneError) {
 }
 
 const BAD: &[Bad] = &[
+    // glTF 1.0 and a future 3.0 parsed and were read as 2.0.
+    Bad {
+        name: "version-1",
+        make: |d| d.json["asset"]["version"] = json!("1.0"),
+        glb: false,
+        kind: SceneErrorKind::InvalidValue,
+        names: "asset.version",
+    },
+    Bad {
+        name: "version-3",
+        make: |d| d.json["asset"]["version"] = json!("3.0"),
+        glb: false,
+        kind: SceneErrorKind::InvalidValue,
+        names: "asset.version",
+    },
     Bad {
         name: "accessor-past-view",
         make: |d| d.json["accessors"][0]["count"] = json!(1000),

@@ -235,6 +235,18 @@ impl Reader<'_> {
     /// The validated document.
     fn parse(&self, json: &[u8], plain: bool) -> Result<gltf::Document, SceneError> {
         let root = gltf::json::Root::from_slice(json).map_err(|e| self.not_gltf(e, plain))?;
+        // glTF 2.0 §3.2: a reader refuses an asset of another major version (1.0 and 3.0 parse
+        // here, and would be read as 2.0).
+        let version = &root.asset.version;
+        let major = version.split('.').next().unwrap_or("");
+        if major != "2" || !version.split('.').all(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit()))
+        {
+            return Err(self.err(
+                SceneErrorKind::InvalidValue,
+                "asset.version",
+                format!("glTF version {version:?}: beamseg reads glTF 2.x"),
+            ));
+        }
         // gltf-json 1.4.1's validation indexes `accessors` with a primitive's POSITION before
         // checking the index (a panic found by fuzzing): check those first.
         self.check_attribute_accessors(&root)?;
