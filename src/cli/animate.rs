@@ -2,13 +2,13 @@
 //! segmented and rendered like a still and written atomically as `DIR/frame-NNNN.png`.
 
 use crate::{level_of, open_gpu, parse_size};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use beamseg::output::Outputs;
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{BspSource, Carry, Mode, RenderOptions, RenderStats, Renderer};
 use beamseg::render::stream::{ImageStream, PngEncoding};
 use beamseg::render::Stopwatch;
-use beamseg::scene::{Animation, Camera, Effects, Scene};
+use beamseg::scene::{Animation, Effects, Scene};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -25,7 +25,7 @@ pub struct AnimateArgs {
     #[arg(long, default_value = "512x512", value_parser = parse_size)]
     size: (u32, u32),
     /// Number of frames (default: up to the last keyframe).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_FRAMES)))]
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(beamseg::scene::MAX_FRAMES)))]
     frames: Option<u32>,
     /// Output directory: frame-0000.png, frame-0001.png, ... (created if missing).
     #[arg(long)]
@@ -106,37 +106,11 @@ struct FrameStats {
     bsp: BspSource,
 }
 
-/// The camera turned by `degrees` about its look-at point, around its up axis.
-pub fn orbit(camera: &Camera, degrees: f64) -> Camera {
-    let axis = camera.up.normalize_or_zero();
-    let turn = glam::DQuat::from_axis_angle(axis, degrees.to_radians());
-    Camera { eye: camera.look_at + turn * (camera.eye - camera.look_at), ..*camera }
-}
-
-/// Most frames one `animate` run renders, given or counted from the keyframes.
-pub const MAX_FRAMES: u32 = 100_000;
-
 /// Renders and writes every frame.
 pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     let start = Instant::now();
     let animation = Animation::load(&args.scene).map_err(anyhow::Error::new)?;
-    let frames = match args.frames {
-        Some(n) => n,
-        None if animation.keyframes() > 0 => {
-            // In u64: a keyframe at frame u32::MAX must not wrap to 0 frames.
-            let count = u64::from(animation.last_keyframe()) + 1;
-            if count > u64::from(MAX_FRAMES) {
-                bail!(
-                    "{}: the last keyframe is at frame {}, so the default of one frame per frame up to it \
-                     would be {count} frames, more than the limit of {MAX_FRAMES}; give --frames N",
-                    args.scene.display(),
-                    animation.last_keyframe()
-                );
-            }
-            count as u32
-        }
-        None => bail!("--frames N: the scene has no keyframes to count frames from"),
-    };
+    let frames = animation.frame_count(args.frames).map_err(anyhow::Error::msg)?;
     beamseg::render::check_image(args.size.0, args.size.1)
         .with_context(|| format!("--size {}x{}", args.size.0, args.size.1))?;
     std::fs::create_dir_all(&args.out)
@@ -162,7 +136,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         let scene = if args.no_reuse { animation.scene_at_from_scratch(f) } else { animation.scene_at(f) };
         let mut scene = scene.with_context(|| format!("frame {f}"))?;
         if let Some(deg) = args.orbit {
-            scene.camera = orbit(&scene.camera, deg * f64::from(f) / f64::from(frames));
+            scene.camera = scene.camera.orbited(deg * f64::from(f) / f64::from(frames));
         }
         Ok((scene, t.ms()))
     };

@@ -54,6 +54,9 @@ fn read_scene_text(path: &Path) -> Result<String, SceneError> {
     Ok(text)
 }
 
+/// Most frames one animation run renders, given or counted from the keyframes.
+pub const MAX_FRAMES: u32 = 100_000;
+
 /// A scene file as an animation (its `[[keyframe]]`s, see `docs/scene-format.md`): parsed and
 /// checked once, built for any frame exactly as a still scene with the frame's values written in.
 /// A glTF file, or a scene without keyframes, is the same scene at every frame.
@@ -136,6 +139,29 @@ impl Animation {
         let raw = parse_raw(&text, path)?;
         let objects = ObjectCache::new(&raw);
         Ok(Animation { file: path.to_owned(), text, raw: Some(raw), still: None, objects })
+    }
+
+    /// How many frames a run renders: `given` (at most [`MAX_FRAMES`]), else one per frame up to
+    /// the last keyframe; counted in `u64`, so a keyframe at `u32::MAX` does not wrap to none. The
+    /// error says why in words for the command line.
+    pub fn frame_count(&self, given: Option<u32>) -> Result<u32, String> {
+        match given {
+            Some(n) if (1..=MAX_FRAMES).contains(&n) => Ok(n),
+            Some(n) => Err(format!("--frames {n}: give 1 to {MAX_FRAMES} frames")),
+            None if self.keyframes() > 0 => {
+                let count = u64::from(self.last_keyframe()) + 1;
+                if count > u64::from(MAX_FRAMES) {
+                    return Err(format!(
+                        "{}: the last keyframe is at frame {}, so the default of one frame per frame up \
+                         to it would be {count} frames, more than the limit of {MAX_FRAMES}; give --frames N",
+                        self.file.display(),
+                        self.last_keyframe()
+                    ));
+                }
+                Ok(count as u32)
+            }
+            None => Err("--frames N: the scene has no keyframes to count frames from".to_owned()),
+        }
     }
 
     /// Number of keyframes.

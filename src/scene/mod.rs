@@ -17,8 +17,8 @@ pub use crate::geometry::{line::pixel_ndc, Aabb, Plane};
 pub use effects::Effects;
 pub use error::{SceneError, SceneErrorKind};
 pub use load::{
-    load_scene, parse_scene, Animation, MAX_COORD, MAX_FACE_VERTICES, MAX_FOV, MAX_MATERIALS, MAX_MESH_BYTES,
-    MAX_OBJECTS, MAX_SCENE_BYTES, MIN_REL_FACE,
+    load_scene, parse_scene, Animation, MAX_COORD, MAX_FACE_VERTICES, MAX_FOV, MAX_FRAMES, MAX_MATERIALS,
+    MAX_MESH_BYTES, MAX_OBJECTS, MAX_SCENE_BYTES, MIN_REL_FACE,
 };
 
 use glam::{DVec2, DVec3};
@@ -62,6 +62,13 @@ pub struct View {
 }
 
 impl Camera {
+    /// The camera turned by `degrees` about its look-at point, around its up axis.
+    pub fn orbited(&self, degrees: f64) -> Camera {
+        let axis = self.up.normalize_or_zero();
+        let turn = glam::DQuat::from_axis_angle(axis, degrees.to_radians());
+        Camera { eye: self.look_at + turn * (self.eye - self.look_at), ..*self }
+    }
+
     /// The camera frame for an image of the given aspect ratio (width / height).
     pub fn view(&self, aspect: f64) -> View {
         let forward = (self.look_at - self.eye).normalize();
