@@ -193,17 +193,7 @@ fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
     let fake = Peer { name: "fake", script, python: "/bin/sh".into() };
     let missing = Peer { name: "gone", script: dir.path().join("nothing.py"), python: "/bin/sh".into() };
     for (peer, works) in [(fake, true), (missing, false)] {
-        let config = BenchConfig {
-            modes: vec![Mode::Exact],
-            sizes: vec![(32, 32)],
-            levels: vec![2],
-            repeat: 1,
-            aa: 2,
-            all_effects: false,
-            min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
-            peer: Some((peer, dir.path().to_path_buf())),
-            exact_route: Default::default(),
-        };
+        let config = peer_config(Mode::Exact, peer, dir.path());
         let report =
             with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene.clone())], &config, |_| {}).unwrap());
         let rows: Vec<_> = report.records.iter().filter(|r| r.peer).collect();
@@ -231,6 +221,21 @@ fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
             );
             assert!(report.to_peer_markdown().is_empty());
         }
+    }
+}
+
+/// A one-repeat bench of `mode` on cube-mirror at 32x32, level 2, beside `peer` (its files in `dir`).
+fn peer_config(mode: Mode, peer: beamseg::bench::peer::Peer, dir: &Path) -> BenchConfig {
+    BenchConfig {
+        modes: vec![mode],
+        sizes: vec![(32, 32)],
+        levels: vec![2],
+        repeat: 1,
+        aa: 2,
+        all_effects: false,
+        min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
+        peer: Some((peer, dir.to_path_buf())),
+        exact_route: Default::default(),
     }
 }
 
@@ -264,17 +269,7 @@ fn a_misbehaving_peer_is_refused_with_a_note() {
         let script = dir.path().join(format!("peer{i}.sh"));
         std::fs::write(&script, format!("rm -f \"$7\"\n{body}")).unwrap();
         let peer = Peer { name: "bad", script, python: "/bin/sh".into() };
-        let config = BenchConfig {
-            modes: vec![Mode::Flat],
-            sizes: vec![(32, 32)],
-            levels: vec![2],
-            repeat: 1,
-            aa: 2,
-            all_effects: false,
-            min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
-            peer: Some((peer, dir.path().to_path_buf())),
-            exact_route: Default::default(),
-        };
+        let config = peer_config(Mode::Flat, peer, dir.path());
         let t0 = std::time::Instant::now();
         let report =
             with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene.clone())], &config, |_| {}).unwrap());

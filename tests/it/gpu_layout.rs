@@ -187,6 +187,20 @@ fn interp_samples_match_both_interp_shaders() {
     }
 }
 
+/// That `shader` (reflected as `info`) has a block `block` whose array elements are `size` bytes.
+fn assert_block_element(info: &ShaderInfo, shader: &str, block: &str, size: usize) {
+    let b = info
+        .bindings
+        .iter()
+        .find(|b| b.name == block)
+        .unwrap_or_else(|| panic!("{shader} has no block {block}"));
+    assert_eq!(
+        b.min_size as usize, size,
+        "{shader} {block} (binding {}): GLSL element {} bytes vs Rust {size}",
+        b.binding, b.min_size
+    );
+}
+
 /// The occluder tables (`occluders::OccluderLists`) are arrays of plain elements; the four
 /// blocks that read them (pieces, pairs, test offsets, tests), wherever each shader puts them,
 /// hold elements of exactly the Rust element's size, in every shader that reads them.
@@ -203,16 +217,7 @@ fn occluder_tables_match_the_exact_shaders() {
     for shader in ["shade_exact", "aa_boundary", "shade_spans_listed"] {
         let info = ShaderInfo::reflect(shader, shader_spirv(shader).unwrap()).unwrap();
         for (block, size) in blocks.into_iter().zip(want) {
-            let b = info
-                .bindings
-                .iter()
-                .find(|b| b.name == block)
-                .unwrap_or_else(|| panic!("{shader} has no block {block}"));
-            assert_eq!(
-                b.min_size as usize, size,
-                "{shader} {block} (binding {}): GLSL element {} bytes vs Rust {size}",
-                b.binding, b.min_size
-            );
+            assert_block_element(&info, shader, block, size);
         }
     }
 }
@@ -234,16 +239,7 @@ fn closed_form_tables_match_the_span_shaders() {
             ("Forms", element(&forms.forms)),
             (per_piece, size_of::<u32>()),
         ] {
-            let b = info
-                .bindings
-                .iter()
-                .find(|b| b.name == block)
-                .unwrap_or_else(|| panic!("{shader} has no block {block}"));
-            assert_eq!(
-                b.min_size as usize, size,
-                "{shader} {block} (binding {}): GLSL {} bytes vs Rust {size}",
-                b.binding, b.min_size
-            );
+            assert_block_element(&info, shader, block, size);
         }
     }
 }
