@@ -234,7 +234,7 @@ fn levels_of(scene: &Scene, view: &View, path: &[u32], polygon: &[DVec2]) -> Opt
         let mut preimage = Vec::with_capacity(polygon.len());
         for (o, d) in origins.iter_mut().zip(dirs.iter_mut()) {
             let cos = plane.normal.dot(*d);
-            if !(cos.abs() >= MIN_COS) {
+            if cos.is_nan() || cos.abs() < MIN_COS {
                 return None;
             }
             let t = (plane.d - plane.normal.dot(*o)) / cos;
@@ -265,7 +265,7 @@ fn shadow_polygon(
 ) -> Result<Option<Vec<DVec2>>, Left> {
     let (n, w) = (level.plane.normal, level.plane.d);
     let height = n.dot(light) - w;
-    if !(height > 0.0) {
+    if height.is_nan() || height <= 0.0 {
         // The light is behind or on the face's plane: no pixel asks (its cosine is not positive).
         return Ok(None);
     }
@@ -304,7 +304,7 @@ fn shadow_polygon(
     let mut out = Vec::with_capacity(poly.verts.len());
     for &v in &poly.verts {
         let below = height - (n.dot(v) - w);
-        if !(below > 1e-9 * height) {
+        if below.is_nan() || below <= 1e-9 * height {
             // At the light's own height: its shadow runs off to infinity.
             return Err(Left::Untrusted);
         }
@@ -374,7 +374,7 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
     }
     let lights = casts.len() as u32;
     let cells = PieceCells::of(*lists.pieces.get(p).ok_or(Left::Walks)?);
-    let depths = if lights == 0 { 0 } else { cells.stride / lights };
+    let depths = cells.stride.checked_div(lights).unwrap_or(0);
     if depths as usize > closed_form::MAX_LEVELS || lights > MASK_LIGHTS || cells.cells() == 0 {
         return Err(Left::Walks);
     }
