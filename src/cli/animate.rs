@@ -2,7 +2,7 @@
 //! segmented and rendered like a still and written atomically as `DIR/frame-NNNN.png`.
 
 use crate::{level_of, open_gpu, parse_size};
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use beamseg::output::Outputs;
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{BspSource, Carry, Mode, RenderOptions, RenderStats, Renderer};
@@ -106,6 +106,40 @@ struct FrameStats {
     bsp: BspSource,
 }
 
+/// Refuses a `--stats` or `--apng` file that is one of this run's frames (`DIR/frame-NNNN.png`
+/// for a frame it renders) or the other one: the run would replace its own output.
+fn check_named_once(args: &AnimateArgs, frames: u32) -> Result<()> {
+    let dir = std::fs::canonicalize(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
+    let canonical = |p: &Path| -> Option<PathBuf> {
+        let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        Some(std::fs::canonicalize(parent).ok()?.join(p.file_name()?))
+    };
+    let named = [("--stats", &args.stats), ("--apng", &args.apng)];
+    for (flag, path) in named.iter().filter_map(|(f, p)| Some((*f, p.as_ref()?))) {
+        let Some(target) = canonical(path) else { continue };
+        let frame = target
+            .strip_prefix(&dir)
+            .ok()
+            .and_then(|rest| rest.to_str())
+            .and_then(|name| name.strip_prefix("frame-")?.strip_suffix(".png"))
+            .and_then(|digits| digits.parse::<u32>().ok().filter(|n| format!("{n:04}") == digits))
+            .filter(|&n| n < frames);
+        if let Some(n) = frame {
+            bail!(
+                "{flag} {}: is frame {n} of this run (--out {}); name another file",
+                path.display(),
+                args.out.display()
+            );
+        }
+    }
+    if let (Some(a), Some(b)) = (&args.stats, &args.apng) {
+        if canonical(a).is_some_and(|t| Some(t) == canonical(b)) {
+            bail!("--stats and --apng name the same file {}", a.display());
+        }
+    }
+    Ok(())
+}
+
 /// Renders and writes every frame.
 pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     let start = Instant::now();
@@ -115,6 +149,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         .with_context(|| format!("--size {}x{}", args.size.0, args.size.1))?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create --out {}", args.out.display()))?;
+    check_named_once(&args, frames)?;
     if let Some(p) = &args.stats {
         Outputs::new(&[&args.scene]).plan(p)?;
     }

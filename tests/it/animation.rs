@@ -476,3 +476,48 @@ fn a_far_keyframe_does_not_make_the_default_frame_count_unbounded() {
         assert_eq!(code, 0, "keyframe at {far} with --frames 2: {err}");
     }
 }
+
+/// One `animate` run may not name a file twice: `--apng` or `--stats` onto one of the frames it
+/// writes (`DIR/frame-0002.png`), or both onto one file. Claim: refused before anything is
+/// written, naming the flag and the frame, and the frame of an earlier run is left as it was; a
+/// name past the run's frames, or not spelled as a frame, is fine.
+#[test]
+fn an_animate_run_names_no_file_twice() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("keyed.toml");
+    std::fs::write(&scene, KEYED).unwrap();
+    let out = dir.path().join("frames");
+    std::fs::create_dir_all(&out).unwrap();
+    let frame2 = out.join("frame-0002.png");
+    std::fs::write(&frame2, b"earlier run").unwrap();
+    let base = [
+        "animate",
+        scene.to_str().unwrap(),
+        "--size",
+        "16x16",
+        "--frames",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let stats = dir.path().join("s.json");
+    for (extra, want) in [
+        (vec!["--apng", frame2.to_str().unwrap()], "--apng"),
+        (vec!["--stats", frame2.to_str().unwrap()], "--stats"),
+        (vec!["--stats", stats.to_str().unwrap(), "--apng", stats.to_str().unwrap()], "the same file"),
+    ] {
+        let args: Vec<&str> = base.iter().copied().chain(extra.iter().copied()).collect();
+        let (code, err) = beamseg(&args);
+        assert_ne!(code, 0, "{extra:?}: animate ran");
+        assert!(err.contains(want), "{extra:?}: {err}");
+        assert_eq!(std::fs::read(&frame2).unwrap(), b"earlier run", "{extra:?}: frame 2 was replaced");
+        assert!(!out.join("frame-0000.png").exists(), "{extra:?}: frames were written");
+    }
+    // Frame 7 is not one of 4 frames, and `frame-2.png` is not how a frame is named.
+    for other in ["frame-0007.png", "frame-2.png"] {
+        let apng = out.join(other);
+        let args: Vec<&str> = base.iter().copied().chain(["--apng", apng.to_str().unwrap()]).collect();
+        let (code, err) = beamseg(&args);
+        assert_eq!(code, 0, "--apng {other}: {err}");
+    }
+}
