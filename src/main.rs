@@ -161,12 +161,16 @@ fn parse_min_piece_px(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-/// A number that must be finite (`NaN` and `inf` are refused: they would make every frame's camera
-/// undefined).
-fn parse_finite(s: &str) -> Result<f64, String> {
+/// `--orbit`: a finite number of degrees, at most [`MAX_ORBIT_DEGREES`] either way (`NaN`, `inf`
+/// or a huge angle would make a frame's camera undefined).
+fn parse_orbit(s: &str) -> Result<f64, String> {
+    use beamseg::scene::MAX_ORBIT_DEGREES;
     let v: f64 = s.trim().parse().map_err(|e| format!("{s:?} is not a number ({e})"))?;
     if !v.is_finite() {
         return Err(format!("{s:?} is not a finite number"));
+    }
+    if v.abs() > MAX_ORBIT_DEGREES {
+        return Err(format!("{s:?}: an orbit of at most {MAX_ORBIT_DEGREES} degrees either way"));
     }
     Ok(v)
 }

@@ -1,12 +1,13 @@
 //! A scene's `[[keyframe]]`s and `animate`'s arguments from arbitrary bytes: the first 12 bytes
 //! give `--frames` (absent when the high bit of the first byte is clear) and `--orbit` (an `f64`,
-//! as `animate` takes it only when finite), the rest is keyframe TOML appended to a fixed scene.
+//! applied as `animate` takes it: finite and within `MAX_ORBIT_DEGREES`), the rest is keyframe
+//! TOML appended to a fixed scene.
 //! The animation is loaded, its frame count found as `animate` finds it, and a few frames built
 //! with the orbit applied: `Ok` or `Err`, never a panic; a count is within 1..=MAX_FRAMES, and a
 //! built frame's vertices, lights and camera are finite.
 #![no_main]
 
-use beamseg::scene::{Animation, MAX_COORD, MAX_FRAMES};
+use beamseg::scene::{Animation, MAX_COORD, MAX_FRAMES, MAX_ORBIT_DEGREES};
 use libfuzzer_sys::fuzz_target;
 
 const SCENE: &str = "[camera]\neye = [6.5, 3.6, 4.0]\nlook_at = [-1.1, 1.1, 0.2]\nfov = 35.0\n\
@@ -42,8 +43,8 @@ fuzz_target!(|data: &[u8]| {
         let Ok(mut scene) = animation.scene_at(f) else {
             continue;
         };
-        if orbit.is_finite() {
-            scene.camera = scene.camera.orbited(orbit * f64::from(f) / f64::from(frames));
+        if orbit.is_finite() && orbit.abs() <= MAX_ORBIT_DEGREES {
+            scene.camera = scene.camera.orbited(orbit * (f64::from(f) / f64::from(frames)));
         }
         let c = &scene.camera;
         assert!(c.eye.is_finite() && c.look_at.is_finite() && c.up.is_finite(), "frame {f}: camera {c:?}");

@@ -32,7 +32,7 @@ pub struct AnimateArgs {
     out: PathBuf,
     /// Turn the camera about its look-at point, around the up axis, by this many degrees over
     /// the frames (frame i at i/N of it, so that 360 loops).
-    #[arg(long, allow_negative_numbers = true, value_parser = crate::parse_finite)]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::parse_orbit)]
     orbit: Option<f64>,
     /// Write per-frame statistics, the totals and fps as JSON here.
     #[arg(long)]
@@ -171,7 +171,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         let scene = if args.no_reuse { animation.scene_at_from_scratch(f) } else { animation.scene_at(f) };
         let mut scene = scene.with_context(|| format!("frame {f}"))?;
         if let Some(deg) = args.orbit {
-            scene.camera = scene.camera.orbited(deg * f64::from(f) / f64::from(frames));
+            scene.camera = scene.camera.orbited(deg * (f64::from(f) / f64::from(frames)));
         }
         Ok((scene, t.ms()))
     };

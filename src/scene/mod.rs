@@ -61,6 +61,10 @@ pub struct View {
     pub half_h: f64,
 }
 
+/// Largest camera orbit, in degrees, that `animate --orbit` takes (far past any use; the bound
+/// keeps every frame's share of it finite).
+pub const MAX_ORBIT_DEGREES: f64 = 1e6;
+
 impl Camera {
     /// The camera turned by `degrees` about its look-at point, around its up axis.
     pub fn orbited(&self, degrees: f64) -> Camera {

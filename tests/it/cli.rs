@@ -71,6 +71,8 @@ fn bad_invocations_fail_clearly_without_partial_files() {
         (&["animate", SCENE, "--out", out_s, "--orbit", "NaN"], &[], "\"NaN\" is not a finite number"),
         (&["animate", SCENE, "--out", out_s, "--orbit", "inf"], &[], "\"inf\" is not a finite number"),
         (&["animate", SCENE, "--out", out_s, "--orbit=-inf"], &[], "\"-inf\" is not a finite number"),
+        // Found by fuzzing: a finite but huge orbit overflowed to a NaN camera in later frames.
+        (&["animate", SCENE, "--out", out_s, "--orbit=-1.7e308"], &[], "an orbit of at most 1000000 degrees"),
     ];
     for (args, env, want) in cases {
         let (code, stderr) = beamseg(args, env);
