@@ -150,10 +150,13 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create --out {}", args.out.display()))?;
     check_named_once(&args, frames)?;
+    // Every file frame 0 is read from (the scene, its meshes, their material libraries, a glTF's
+    // buffers): no output of the run may replace one.
+    let inputs = animation.scene_at(0).map_err(anyhow::Error::new).context("frame 0")?.sources;
     if let Some(p) = &args.stats {
-        Outputs::new(&[&args.scene]).plan(p)?;
+        Outputs::new(&inputs).plan(p)?;
     }
-    let mut apng_outputs = Outputs::new(&[&args.scene]);
+    let mut apng_outputs = Outputs::new(&inputs);
     let mut apng = match &args.apng {
         Some(p) => Some(Apng::create(&apng_outputs.begin(p)?, args.size, frames)?),
         None => None,
@@ -196,8 +199,8 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         let mut reused = "none";
         loop {
             let path = args.out.join(format!("frame-{f:04}.png"));
-            let st =
-                write_frame(&mut r, &args, &path, apng.as_mut()).with_context(|| format!("frame {f}"))?;
+            let st = write_frame(&mut r, &args, &inputs, &path, apng.as_mut())
+                .with_context(|| format!("frame {f}"))?;
             let (lists, lists_reused) = st.occluders.map_or((0, 0), |o| (o.lists, o.reused));
             if reused == "none" && lists_reused > 0 {
                 reused = "lists";
@@ -268,7 +271,8 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
             "per_frame": all,
         });
         let text = serde_json::to_string_pretty(&v)?;
-        beamseg::output::write_file(p, &[&args.scene], |tmp| beamseg::output::write_temp(tmp, &text))?;
+        let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+        beamseg::output::write_file(p, &inputs, |tmp| beamseg::output::write_temp(tmp, &text))?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -277,11 +281,12 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
 fn write_frame(
     r: &mut Renderer<'_>,
     args: &AnimateArgs,
+    inputs: &[PathBuf],
     path: &Path,
     apng: Option<&mut Apng>,
 ) -> Result<RenderStats> {
     let (w, h) = args.size;
-    let mut outputs = Outputs::new(&[&args.scene]);
+    let mut outputs = Outputs::new(inputs);
     // Frames are encoded fast: at the balanced level a 1024 x 1024 frame took half as long to
     // compress as to render.
     let mut image = ImageStream::create_with(path, &outputs.begin(path)?, w, h, PngEncoding::Fast)?;

@@ -337,6 +337,9 @@ struct FileContext<'a> {
     dir: PathBuf,
     /// Material name → index into the scene's materials.
     materials: HashMap<String, usize>,
+    /// Files its objects name beyond their own `file` (an OBJ's `mtllib` libraries, read or not):
+    /// inputs that no output may replace, added to the scene's sources.
+    named_files: std::cell::RefCell<Vec<PathBuf>>,
 }
 
 impl FileContext<'_> {
@@ -407,7 +410,10 @@ impl<'a> Builder<'a> {
     /// A builder for `text` read from `file`.
     fn new(text: &'a str, file: &'a Path) -> Self {
         let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
-        Builder { ctx: FileContext { file, text, dir, materials: HashMap::new() }, cache: None }
+        Builder {
+            ctx: FileContext { file, text, dir, materials: HashMap::new(), named_files: Default::default() },
+            cache: None,
+        }
     }
 
     /// Runs every check and builds the scene.
@@ -497,6 +503,7 @@ impl<'a> Builder<'a> {
             raw.object.iter().filter_map(|o| o.file.as_ref().map(|f| self.ctx.dir.join(f.get_ref()))),
         );
         scene.sources.extend(extra_sources);
+        scene.sources.extend(self.ctx.named_files.take());
         Ok(scene)
     }
 

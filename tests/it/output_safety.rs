@@ -268,3 +268,75 @@ fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
     }
     assert!(caught_mid_write, "the poll never saw the staged first image");
 }
+
+/// A scene whose mesh names a material library (`mtllib looks.mtl`, read with `obj_materials =
+/// true` or not): the OBJ and the MTL are inputs of every command, and `animate` refuses its
+/// `--stats` or `--apng` onto the scene's OBJ or MTL too. Claim: each refused naming the input,
+/// every input byte for byte as it was.
+#[test]
+fn meshes_and_their_material_libraries_are_inputs_of_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = "mtllib looks.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl red\nf 1 2 3 4\n";
+    let mtl = "newmtl red\nKd 0.9 0.1 0.1\n";
+    std::fs::write(dir.path().join("m.obj"), obj).unwrap();
+    std::fs::write(dir.path().join("looks.mtl"), mtl).unwrap();
+    for own in [false, true] {
+        let scene = dir.path().join(format!("s-{own}.toml"));
+        std::fs::write(
+            &scene,
+            format!(
+                "[camera]\neye = [0.5, 0.5, 3.0]\nlook_at = [0.5, 0.5, 0.0]\nfov = 60.0\n\
+                 [[light]]\nposition = [0.5, 2.0, 2.0]\nintensity = [10.0, 10.0, 10.0]\n\
+                 [material.grey]\ntype = \"diffuse\"\ncolor = [0.5, 0.5, 0.5]\n\
+                 [[object]]\ntype = \"mesh\"\nmaterial = \"grey\"\nfile = \"m.obj\"\nobj_materials = {own}\n"
+            ),
+        )
+        .unwrap();
+        let s = scene.to_str().unwrap();
+        let frames = dir.path().join("frames");
+        for input in ["m.obj", "looks.mtl"] {
+            let target = dir.path().join(input);
+            let t = target.to_str().unwrap();
+            let png = dir.path().join("x.png");
+            let p = png.to_str().unwrap();
+            for args in [
+                vec!["render", s, "--size", "16x16", "--out", t],
+                vec!["render", s, "--size", "16x16", "--out", p, "--stats", t],
+                vec!["segment", s, "--svg", t],
+                vec!["export", s, "--out", t],
+                vec![
+                    "animate",
+                    s,
+                    "--size",
+                    "16x16",
+                    "--frames",
+                    "1",
+                    "--out",
+                    frames.to_str().unwrap(),
+                    "--stats",
+                    t,
+                ],
+                vec![
+                    "animate",
+                    s,
+                    "--size",
+                    "16x16",
+                    "--frames",
+                    "1",
+                    "--out",
+                    frames.to_str().unwrap(),
+                    "--apng",
+                    t,
+                ],
+            ] {
+                let (code, err) = beamseg(&args);
+                assert!(
+                    code != 0 && err.contains("input of this run"),
+                    "obj_materials = {own}, {args:?}: {err}"
+                );
+                assert_eq!(std::fs::read_to_string(dir.path().join("m.obj")).unwrap(), obj, "{args:?}");
+                assert_eq!(std::fs::read_to_string(dir.path().join("looks.mtl")).unwrap(), mtl, "{args:?}");
+            }
+        }
+    }
+}

@@ -21,7 +21,7 @@ pub(super) fn obj_mesh(
     let obj_err = |msg: String| ctx.err(SceneErrorKind::ObjFile, element, Some(file.span()), msg);
     // Materials come from the scene file unless `obj_materials` asks for the OBJ's own libraries.
     let own = obj.obj_materials.as_ref().is_some_and(|b| *b.get_ref());
-    let (models, own_materials) = read_obj(&path, file.get_ref(), own, &obj_err)?;
+    let (models, own_materials) = read_obj(&path, file.get_ref(), own, &obj_err, &ctx.named_files)?;
     let mut vertices = Vec::new();
     let mut faces = Vec::new();
     for model in &models {
@@ -95,11 +95,13 @@ pub(super) fn obj_mesh(
 
 /// Reads and parses an OBJ file (and, with `own`, its material libraries as beamseg materials).
 /// `obj_err` makes an error at the object's `file` key.
+/// Every material library the OBJ names is added to `named` (read or not: outputs must not replace it).
 fn read_obj(
     path: &Path,
     file_name: &str,
     own: bool,
     obj_err: &dyn Fn(String) -> SceneError,
+    named: &std::cell::RefCell<Vec<PathBuf>>,
 ) -> Result<(Vec<tobj::Model>, Vec<crate::scene::Material>), SceneError> {
     let bytes = super::read_input(path, super::MAX_MESH_BYTES)
         .map_err(|e| obj_err(format!("cannot read OBJ file `{}`: {e}", path.display())))?;
@@ -117,6 +119,7 @@ fn read_obj(
     };
     let obj_dir = path.parent().map_or_else(|| PathBuf::from("."), |d| d.to_path_buf());
     let mtl_problem: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+    let libraries: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
     let set_problem = |why: String| *mtl_problem.lock().unwrap_or_else(|e| e.into_inner()) = Some(why);
     // A UTF-8 byte-order mark would be read as part of the first line's keyword.
     let bytes = match bytes.strip_prefix(&[0xef, 0xbb, 0xbf]) {
@@ -128,10 +131,11 @@ fn read_obj(
         || obj_first_problem(&bytes),
         || {
             tobj::load_obj_buf(&mut bytes.as_slice(), &options, |lib| {
+                let lib_path = obj_dir.join(lib);
+                libraries.lock().unwrap_or_else(|e| e.into_inner()).push(lib_path.clone());
                 if !own {
                     return Err(tobj::LoadError::GenericFailure);
                 }
-                let lib_path = obj_dir.join(lib);
                 match super::read_input(&lib_path, super::MAX_SCENE_BYTES) {
                     // tobj panics on a colour line of fewer than three numbers and names no line
                     // in its errors: our scan names the line first.
@@ -158,6 +162,7 @@ fn read_obj(
             })
         },
     );
+    named.borrow_mut().extend(libraries.into_inner().unwrap_or_else(|e| e.into_inner()));
     if let Some((line, why)) = problem {
         return Err(obj_err(format!("OBJ file `{}` line {line}: {why}", path.display())));
     }
