@@ -50,10 +50,19 @@ pub struct ImageError {
     pub frac_off: f64,
 }
 
-/// Compares two linear images after 8-bit sRGB encoding.
+/// Compares two linear images after 8-bit sRGB encoding. Images of different lengths compare
+/// over the longer: every pixel one of them lacks counts as off by 255 in each channel (a short or
+/// empty image must not score as a perfect one).
 pub fn image_error(image: &[[f32; 4]], truth: &[[f32; 4]]) -> ImageError {
     let (a, b) = (to_srgb8(image), to_srgb8(truth));
+    let missing = image.len().abs_diff(truth.len());
     let (mut se, mut sa, mut max, mut off) = (0.0f64, 0.0f64, 0u8, 0usize);
+    if missing > 0 {
+        se += 3.0 * 255.0 * 255.0 * missing as f64;
+        sa += 3.0 * 255.0 * missing as f64;
+        max = 255;
+        off += missing;
+    }
     for (pa, pb) in a.chunks(4).zip(b.chunks(4)) {
         let mut pixel_off = false;
         for k in 0..3 {
@@ -65,7 +74,7 @@ pub fn image_error(image: &[[f32; 4]], truth: &[[f32; 4]]) -> ImageError {
         }
         off += usize::from(pixel_off);
     }
-    let pixels = (a.len() / 4).max(1) as f64;
+    let pixels = image.len().max(truth.len()).max(1) as f64;
     let mse = se / (3.0 * pixels);
     ImageError {
         psnr_db: (mse > 0.0).then(|| 10.0 * (255.0 * 255.0 / mse).log10()),
@@ -557,5 +566,24 @@ impl BenchReport {
             );
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::image_error;
+
+    /// A short or empty image is far from its ground truth, not equal to it: the pixels it lacks
+    /// count as off by 255 (zipping the two scored a short image by its first pixels only).
+    #[test]
+    fn a_short_or_empty_image_is_off_where_it_has_no_pixels() {
+        let grey = [[0.5f32, 0.5, 0.5, 1.0]; 8];
+        let same = image_error(&grey, &grey);
+        assert_eq!((same.frac_off, same.max_abs, same.psnr_db), (0.0, 0, None));
+        let short = image_error(&grey[..6], &grey);
+        assert_eq!((short.frac_off, short.max_abs), (0.25, 255), "{short:?}");
+        let empty = image_error(&[], &grey);
+        assert_eq!((empty.frac_off, empty.max_abs, empty.mean_abs), (1.0, 255, 255.0), "{empty:?}");
+        assert_eq!(image_error(&grey, &[]).frac_off, 1.0, "an empty ground truth");
     }
 }

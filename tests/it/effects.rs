@@ -18,7 +18,10 @@ fn render_96(gpu: &Gpu, s: &Scene, effects: Effects, mode: Mode) -> Output {
     Renderer::new(gpu, s, effects).unwrap().render(mode, 96, 96, &RenderOptions::default()).unwrap()
 }
 
+/// The largest difference of a colour channel between two images of one size (of 96 x 96
+/// pixels: a short or empty image fails here, instead of comparing as equal).
 fn max_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    assert!(a.len() == b.len() && a.len() == 96 * 96, "images of {} and {} pixels", a.len(), b.len());
     a.iter().zip(b).flat_map(|(x, y)| (0..3).map(move |k| (x[k] - y[k]).abs())).fold(0.0, f32::max)
 }
 
