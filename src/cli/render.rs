@@ -53,8 +53,9 @@ pub struct RenderArgs {
     /// default such renders trace, and say so on stderr and in the stats' `fallback`).
     #[arg(long)]
     no_fallback: bool,
-    /// How `exact` and `exact-aa` shade: `auto` takes the closed-form span pass where the pieces
-    /// are large (at least 2,048 pixels on average) and the scene has at most 4 lights, else the
+    /// How `exact` and `exact-aa` shade: `auto` takes the closed-form span passes where the scene
+    /// has at most 4 lights and the pieces average at least 256 pixels with few pixels left to
+    /// per-pixel shadow lists (at most 5% of the screen), or at least 2,048 pixels; else the
     /// per-pixel pass.
     #[arg(long, value_parser = super::exact_route_parser(), default_value = "auto")]
     exact_route: beamseg::render::renderer::ExactRoute,
