@@ -82,7 +82,7 @@ fn exact_aa_is_within_40_db_of_reference_aa() {
 
 /// On every shipped scene with point lights, at 128x128, `interp` (several rays per piece,
 /// interpolated) is at most half as far from the reference as `flat` (one ray per region), by
-/// mean absolute error of 8-bit sRGB values (measured: 2.6 to 27 times closer), so an `interp`
+/// mean absolute error of 8-bit sRGB values (measured: 2.2 (boxes-40) to 27 times closer), so an `interp`
 /// that degrades to flat colours fails.
 #[test]
 fn interp_is_no_worse_than_flat() {
