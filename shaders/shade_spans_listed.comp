@@ -22,7 +22,6 @@ layout(std430, set = 0, binding = 9) readonly buffer Constraints { uint constrai
 layout(std430, set = 0, binding = 10) readonly buffer Jobs { uvec2 jobs[]; };  // piece, row | chunk << 16
 layout(std430, set = 0, binding = 11) readonly buffer LeafForms { uvec4 leaf_forms[]; };
 layout(std430, set = 0, binding = 12) readonly buffer Forms { vec4 forms[]; };
-layout(std430, set = 0, binding = 13) readonly buffer PieceSkip { uint piece_skip[]; };
 layout(std430, set = 0, binding = 14) readonly buffer OccluderPieces { uvec4 occluder_pieces[]; };
 layout(std430, set = 0, binding = 15) readonly buffer OccluderPairs { uvec2 occluder_pairs[]; };
 layout(std430, set = 0, binding = 16) readonly buffer OccluderTestAt { uint occluder_test_at[]; };
@@ -50,7 +49,6 @@ const uint CF_MAX_LEVELS = 6u;  // closed_form::MAX_LEVELS
 const uint CF_MAX_LIGHTS = 4u;  // closed_form::MAX_LIGHTS
 const uint CF_SLOTS = 6u + 2u * CF_MAX_LIGHTS;
 const uint ENDS_IN_BACKGROUND = 1u;  // closed_form::ENDS_IN_BACKGROUND
-const uint SKIP = 2u;                // closed_form::SKIP
 // Levels unrolled: min(max level, CF_MAX_LEVELS), so shallow scenes pay for their own depth.
 layout(constant_id = 15) const uint CF_LEVELS = 6u;
 // Writes the shadow masks (for exact-aa, whose edge pass reads them), as shade_local sets them.
@@ -85,13 +83,9 @@ void main() {
     }
     uint base = tile_index(0, row);
     uint slot = piece.leaf;
+    // Its jobs are of listed pieces only: traced leaves, the leaves the closed form does not suit
+    // and the pieces of the walk pass get their ids from shade_spans.comp (IDS_ONLY).
     uvec4 form = leaf_forms[slot];
-    if ((form.z & SKIP) != 0u || piece_skip[p] != 0u) {
-        for (int i = lo; i < hi; ++i) {
-            ids[base + uint(i)] = slot;
-        }
-        return;
-    }
     uint hits = form.y;
     bool background = (form.z & ENDS_IN_BACKGROUND) != 0u;
     // From the frame, not LIGHT_COUNT: naga reads no spec-constant arithmetic.

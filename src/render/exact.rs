@@ -198,11 +198,6 @@ impl GpuShadowPieces {
             cpu_ms,
         })
     }
-
-    /// How many pieces of the segmentation were cut.
-    pub fn pieces_cut(&self) -> usize {
-        self.pieces.cut.iter().filter(|&&c| c).count()
-    }
 }
 
 /// Largest share of the screen (by area) that listed pieces may cover for `exact` in `auto` to
@@ -324,12 +319,11 @@ impl Targets {
     }
 }
 
-/// The closed-form route's work lists: which pieces the listed span pass leaves out (`skip`), which
-/// the walk pass shades (those, and the leaves the closed form cannot shade), and the span jobs:
+/// The closed-form route's work lists: which pieces the walk pass shades (those with a shadow test
+/// left to the BVH, and the leaves the closed form cannot shade), and the span jobs:
 /// the lean pass's (`lean`, one group per path length, see [`LeanGroup`]) for the pieces whose
 /// lights are decided as a whole (`masks`), the listed pass's (`listed_jobs`) for the others.
 struct ClosedFormPlan {
-    skip: Vec<u32>,
     walk_jobs: Vec<[u32; 2]>,
     masks: Vec<u32>,
     lean_jobs: Vec<[u32; 2]>,
@@ -369,7 +363,6 @@ impl ClosedFormPlan {
             let jobs = walk_jobs_of(&tables.pieces, &lists.walk_pieces, size, &ctx.tile);
             let walk_jobs = jobs_in_walk_cells(jobs, lists, size);
             return ClosedFormPlan {
-                skip: Vec::new(),
                 walk_jobs,
                 masks: Vec::new(),
                 lean_jobs: Vec::new(),
@@ -378,9 +371,10 @@ impl ClosedFormPlan {
                 chunk,
             };
         };
-        let mut skip = vec![0u32; tables.pieces.len()];
+        // Pieces with a shadow test left to the BVH: the walk pass shades them whole.
+        let mut walks = vec![false; tables.pieces.len()];
         for &p in &lists.walk_pieces {
-            skip[p as usize] = 1;
+            walks[p as usize] = true;
         }
         let mut fallback = vec![false; tables.leaves.len()];
         for &slot in &forms.forms.fallback {
@@ -388,7 +382,7 @@ impl ClosedFormPlan {
         }
         // The span passes leave these pieces out entirely: the walk pass shades all their pixels.
         let walk_pieces: Vec<u32> = (0..tables.pieces.len() as u32)
-            .filter(|&p| skip[p as usize] != 0 || fallback[tables.pieces[p as usize].leaf as usize])
+            .filter(|&p| walks[p as usize] || fallback[tables.pieces[p as usize].leaf as usize])
             .collect();
         let walk_jobs = walk_jobs_of(&tables.pieces, &walk_pieces, size, &ctx.tile);
         // Each piece to the lean pass of its path length where its lights are decided as a
@@ -404,7 +398,7 @@ impl ClosedFormPlan {
         let hits_of = |p: &GpuPiece| forms.forms.leaves[p.leaf as usize][1] as usize;
         for (p, piece) in tables.pieces.iter().enumerate() {
             let [_, _, flags, _] = forms.forms.leaves[piece.leaf as usize];
-            if flags & closed_form::SKIP != 0 || skip[p] != 0 {
+            if flags & closed_form::SKIP != 0 || walks[p] {
                 by_hits[ids_only].push(p as u32);
                 continue;
             }
@@ -435,7 +429,7 @@ impl ClosedFormPlan {
             }
         }
         let listed_jobs = chunk_jobs_of(&tables.pieces, &listed, size, &ctx.tile, chunk);
-        ClosedFormPlan { skip, walk_jobs, masks, lean_jobs, lean, listed_jobs, chunk }
+        ClosedFormPlan { walk_jobs, masks, lean_jobs, lean, listed_jobs, chunk }
     }
 }
 
@@ -584,7 +578,6 @@ pub fn render_exact(
     );
     let push_listed = [plan.listed_jobs.len() as u32, JOBS_PER_ROW];
     let listed_jobs = gpu.upload("listed span jobs", &plan.listed_jobs)?;
-    let piece_skip = gpu.upload("piece skip", &plan.skip)?;
     let listed = listed_spec.map(|spec| gpu.pipeline("shade_spans_listed", &spec)).transpose()?;
     let listed_buffers = t.bind(
         gscene,
@@ -596,7 +589,6 @@ pub fn render_exact(
             ("Jobs", &listed_jobs),
             ("LeafForms", leaf_forms),
             ("Forms", form_data),
-            ("PieceSkip", &piece_skip),
         ],
     );
 

@@ -222,9 +222,8 @@ fn occluder_tables_match_the_exact_shaders() {
     }
 }
 
-/// The closed-form tables (`closed_form::Forms`: leaf forms, forms), the per-piece light masks
-/// of the lean span pass and the per-piece skip flags of the listed one hold elements of exactly
-/// the Rust element's size in both span shaders.
+/// The closed-form tables (`closed_form::Forms`: leaf forms, forms) hold elements of exactly the
+/// Rust element's size in both span shaders, and so do the lean pass's per-piece light masks.
 #[test]
 fn closed_form_tables_match_the_span_shaders() {
     use beamseg::closed_form::Forms;
@@ -232,14 +231,13 @@ fn closed_form_tables_match_the_span_shaders() {
         size_of::<T>()
     }
     let forms = Forms::default();
-    for (shader, per_piece) in [("shade_spans", "PieceMasks"), ("shade_spans_listed", "PieceSkip")] {
+    for shader in ["shade_spans", "shade_spans_listed"] {
         let info = ShaderInfo::reflect(shader, shader_spirv(shader).unwrap()).unwrap();
-        for (block, size) in [
-            ("LeafForms", element(&forms.leaves)),
-            ("Forms", element(&forms.forms)),
-            (per_piece, size_of::<u32>()),
-        ] {
+        for (block, size) in [("LeafForms", element(&forms.leaves)), ("Forms", element(&forms.forms))] {
             assert_block_element(&info, shader, block, size);
+        }
+        if shader == "shade_spans" {
+            assert_block_element(&info, shader, "PieceMasks", size_of::<u32>());
         }
     }
 }
