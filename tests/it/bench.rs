@@ -6,7 +6,7 @@ use beamseg::bench::{run, BenchConfig};
 use beamseg::render::renderer::Mode;
 use beamseg::scene::load_scene;
 use gpu_common::with_gpu;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 #[test]
 fn tiny_bench_writes_consistent_csv_json_and_plots() {
@@ -147,17 +147,7 @@ fn bench_command_writes_tables_and_plots() {
 #[test]
 fn bench_renders_the_ground_truths_it_was_not_asked_for() {
     let scene = load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cube-mirror.toml")).unwrap();
-    let config = BenchConfig {
-        modes: vec![Mode::Exact, Mode::ExactAa],
-        sizes: vec![(32, 32)],
-        levels: vec![2],
-        repeat: 1,
-        aa: 2,
-        all_effects: false,
-        min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
-        peer: None,
-        exact_route: Default::default(),
-    };
+    let config = small_config(vec![Mode::Exact, Mode::ExactAa], None);
     let report = with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene)], &config, |_| {}).unwrap());
     let mut modes: Vec<&str> = report.records.iter().map(|r| r.mode).collect();
     modes.sort();
@@ -193,7 +183,7 @@ fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
     let fake = Peer { name: "fake", script, python: "/bin/sh".into() };
     let missing = Peer { name: "gone", script: dir.path().join("nothing.py"), python: "/bin/sh".into() };
     for (peer, works) in [(fake, true), (missing, false)] {
-        let config = peer_config(Mode::Exact, peer, dir.path());
+        let config = small_config(vec![Mode::Exact], Some((peer, dir.path().to_path_buf())));
         let report =
             with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene.clone())], &config, |_| {}).unwrap());
         let rows: Vec<_> = report.records.iter().filter(|r| r.peer).collect();
@@ -224,17 +214,17 @@ fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
     }
 }
 
-/// A one-repeat bench of `mode` on cube-mirror at 32x32, level 2, beside `peer` (its files in `dir`).
-fn peer_config(mode: Mode, peer: beamseg::bench::peer::Peer, dir: &Path) -> BenchConfig {
+/// A one-repeat bench of `modes` at 32x32, level 2, `--aa 2`, beside `peer` (and its folder) if any.
+fn small_config(modes: Vec<Mode>, peer: Option<(beamseg::bench::peer::Peer, PathBuf)>) -> BenchConfig {
     BenchConfig {
-        modes: vec![mode],
+        modes,
         sizes: vec![(32, 32)],
         levels: vec![2],
         repeat: 1,
         aa: 2,
         all_effects: false,
         min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
-        peer: Some((peer, dir.to_path_buf())),
+        peer,
         exact_route: Default::default(),
     }
 }
@@ -269,7 +259,7 @@ fn a_misbehaving_peer_is_refused_with_a_note() {
         let script = dir.path().join(format!("peer{i}.sh"));
         std::fs::write(&script, format!("rm -f \"$7\"\n{body}")).unwrap();
         let peer = Peer { name: "bad", script, python: "/bin/sh".into() };
-        let config = peer_config(Mode::Flat, peer, dir.path());
+        let config = small_config(vec![Mode::Flat], Some((peer, dir.path().to_path_buf())));
         let t0 = std::time::Instant::now();
         let report =
             with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene.clone())], &config, |_| {}).unwrap());

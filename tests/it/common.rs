@@ -410,3 +410,40 @@ pub fn beamseg(args: &[&str]) -> (i32, String) {
     assert!(!stderr.contains("] vulkan: "), "beamseg {args:?}: validation messages on stderr:\n{stderr}");
     (out.status.code().unwrap_or(-1), stderr)
 }
+
+/// One shadow ray the shading asks for along a pixel's path: at the path's `depth`-th face
+/// `face`, from its hit `point`, towards light `light`.
+pub struct ShadowQuery {
+    pub depth: usize,
+    pub face: u32,
+    pub point: glam::DVec3,
+    pub light: usize,
+}
+
+/// The shadow rays of the pixel at NDC `q` along `path` in `f64` (hits level by level from the
+/// eye, reflected at each face): at every diffuse face, one per shadow-casting light in front of
+/// it (a light behind the face gives a negative cosine, and no ray is asked).
+pub fn shadow_queries(
+    scene: &Scene,
+    view: &beamseg::scene::View,
+    path: &[u32],
+    q: glam::DVec2,
+) -> Vec<ShadowQuery> {
+    let (mut o, mut d) = (view.eye, view.ray_dir(q).normalize());
+    let mut out = Vec::new();
+    for (depth, &f) in path.iter().take_while(|&&f| f != beamseg::path::BACKGROUND).enumerate() {
+        let face = &scene.faces[f as usize];
+        let t = (face.plane.d - face.plane.normal.dot(o)) / face.plane.normal.dot(d);
+        let point = o + d * t;
+        if scene.materials[face.material].kd > 0.0 {
+            for (light, l) in scene.lights.iter().enumerate() {
+                if l.shadows && face.plane.normal.dot(l.position - point) > 0.0 {
+                    out.push(ShadowQuery { depth, face: f, point, light });
+                }
+            }
+        }
+        o = point;
+        d = face.plane.reflect_dir(d);
+    }
+    out
+}

@@ -5,7 +5,7 @@
 //! per-face shadow tests the GPU evaluates decide as the reference's ray/face intersection does,
 //! watertight along shared edges.
 
-use crate::common::{moved, OFF_SCREEN_CASTER};
+use crate::common::{moved, shadow_queries, ShadowQuery, OFF_SCREEN_CASTER};
 use beamseg::bvh::Bvh;
 use beamseg::cpu::trace_reference::occluded;
 use beamseg::occluders::{self, OccluderLists, PieceCells, Previous, SHADOWED, WALK_BVH};
@@ -150,52 +150,36 @@ fn check_point(
          ({x0}, {y0}) + ({across}, {down})"
     );
     let base = first as usize + ((dy * across + dx) as usize) * stride as usize;
-    let mut o = view.eye;
-    let mut d = view.ray_dir(q).normalize();
-    for (k, &f) in path.iter().enumerate() {
-        if f == BACKGROUND {
-            break;
-        }
-        let face = &scene.faces[f as usize];
-        let t = (face.plane.d - face.plane.normal.dot(o)) / face.plane.normal.dot(d);
-        let p = o + d * t;
-        if scene.materials[face.material].kd > 0.0 {
-            for (i, light) in scene.lights.iter().enumerate() {
-                if !light.shadows || face.plane.normal.dot(light.position - p) <= 0.0 {
-                    continue;
-                }
-                let [at, count] = lists.pairs[base + k * lights + i];
-                let whole = occluded(scene, p, light.position, f);
-                let (got, kind) = match count {
-                    // Not compared here: counted apart, so "compared" means compared.
-                    WALK_BVH => {
-                        tally.walked += 1;
-                        continue;
-                    }
-                    SHADOWED => {
-                        tally.shadowed += 1;
-                        (true, "fully shadowed pair")
-                    }
-                    0 => {
-                        tally.empty += 1;
-                        (false, "empty list")
-                    }
-                    n => {
-                        tally.listed += 1;
-                        let list = &lists.faces[at as usize..(at + n) as usize];
-                        (list.iter().any(|&g| blocks(scene, g, p, light.position)), "list")
-                    }
-                };
-                tally.queries += 1;
-                assert_eq!(
-                    got, whole,
-                    "{name}: piece {pi} (path {path:?}) at NDC {q}, depth {k}, light {i}: the {kind} says \
-                     blocked = {got}, the whole scene says {whole} (hit point {p})"
-                );
+    for ShadowQuery { depth: k, face: f, point: p, light: i } in shadow_queries(scene, &view, path, q) {
+        let light = &scene.lights[i];
+        let [at, count] = lists.pairs[base + k * lights + i];
+        let whole = occluded(scene, p, light.position, f);
+        let (got, kind) = match count {
+            // Not compared here: counted apart, so "compared" means compared.
+            WALK_BVH => {
+                tally.walked += 1;
+                continue;
             }
-        }
-        o = p;
-        d = face.plane.reflect_dir(d);
+            SHADOWED => {
+                tally.shadowed += 1;
+                (true, "fully shadowed pair")
+            }
+            0 => {
+                tally.empty += 1;
+                (false, "empty list")
+            }
+            n => {
+                tally.listed += 1;
+                let list = &lists.faces[at as usize..(at + n) as usize];
+                (list.iter().any(|&g| blocks(scene, g, p, light.position)), "list")
+            }
+        };
+        tally.queries += 1;
+        assert_eq!(
+            got, whole,
+            "{name}: piece {pi} (path {path:?}) at NDC {q}, depth {k}, light {i}: the {kind} says \
+             blocked = {got}, the whole scene says {whole} (hit point {p})"
+        );
     }
 }
 

@@ -299,35 +299,15 @@ fn meshes_and_their_material_libraries_are_inputs_of_every_command() {
             let t = target.to_str().unwrap();
             let png = dir.path().join("x.png");
             let p = png.to_str().unwrap();
+            let f = frames.to_str().unwrap();
+            let animate = |flag| vec!["animate", s, "--size", "16x16", "--frames", "1", "--out", f, flag, t];
             for args in [
                 vec!["render", s, "--size", "16x16", "--out", t],
                 vec!["render", s, "--size", "16x16", "--out", p, "--stats", t],
                 vec!["segment", s, "--svg", t],
                 vec!["export", s, "--out", t],
-                vec![
-                    "animate",
-                    s,
-                    "--size",
-                    "16x16",
-                    "--frames",
-                    "1",
-                    "--out",
-                    frames.to_str().unwrap(),
-                    "--stats",
-                    t,
-                ],
-                vec![
-                    "animate",
-                    s,
-                    "--size",
-                    "16x16",
-                    "--frames",
-                    "1",
-                    "--out",
-                    frames.to_str().unwrap(),
-                    "--apng",
-                    t,
-                ],
+                animate("--stats"),
+                animate("--apng"),
             ] {
                 let (code, err) = beamseg(&args);
                 assert!(

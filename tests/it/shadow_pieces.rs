@@ -3,11 +3,11 @@
 //! pixel of a shadow piece can be, its light mask answers "is the light blocked?" at every shaded
 //! level of its path as an `f64` shadow ray against the whole scene does.
 
+use crate::common::{shadow_queries, ShadowQuery};
 use beamseg::bvh::Bvh;
 use beamseg::cpu::trace_reference::occluded;
 use beamseg::geometry::{pixel_centre_f32, side};
 use beamseg::occluders::{self, MASK_LIGHTS};
-use beamseg::path::BACKGROUND;
 use beamseg::scene::{load_scene, Effects, Scene};
 use beamseg::segment::tables::{pack, GpuTables};
 use beamseg::segment::{segment, testing, RegionTree, SegmentParams};
@@ -118,34 +118,20 @@ fn check_masks(name: &str, scene: &Scene, c: &Cut, per_piece: usize, seed: u64) 
                 tally.near_edge += 1;
                 continue;
             }
-            let (mut o, mut d) = (view.eye, view.ray_dir(q).normalize());
-            for (k, &f) in path.iter().enumerate() {
-                if f == BACKGROUND {
-                    break;
-                }
-                let face = &scene.faces[f as usize];
-                let t = (face.plane.d - face.plane.normal.dot(o)) / face.plane.normal.dot(d);
-                let p = o + d * t;
-                if scene.materials[face.material].kd > 0.0 {
-                    for (j, light) in scene.lights.iter().enumerate() {
-                        if !light.shadows || face.plane.normal.dot(light.position - p) <= 0.0 {
-                            continue;
-                        }
-                        let want = occluded(scene, p, light.position, f);
-                        let got = mask & (1 << (k as u32 * MASK_LIGHTS + j as u32)) != 0;
-                        tally.queries += 1;
-                        tally.blocked += usize::from(want);
-                        assert_eq!(
-                            got, want,
-                            "{name}: shadow piece {i} of piece {parent} (path {path:?}) at NDC {q}, depth {k}, \
-                             light {j}: its mask says blocked = {got}, the whole scene says {want} (hit point {p}, \
-                             {:.2e} from its nearest edge)",
-                            edge_distance(poly, q)
-                        );
-                    }
-                }
-                o = p;
-                d = face.plane.reflect_dir(d);
+            for ShadowQuery { depth: k, face: f, point: p, light: j } in shadow_queries(scene, &view, path, q)
+            {
+                let want = occluded(scene, p, scene.lights[j].position, f);
+                let got = mask & (1 << (k as u32 * MASK_LIGHTS + j as u32)) != 0;
+                tally.queries += 1;
+                tally.blocked += usize::from(want);
+                assert_eq!(
+                    got,
+                    want,
+                    "{name}: shadow piece {i} of piece {parent} (path {path:?}) at NDC {q}, depth {k}, \
+                     light {j}: its mask says blocked = {got}, the whole scene says {want} (hit point {p}, \
+                     {:.2e} from its nearest edge)",
+                    edge_distance(poly, q)
+                );
             }
         }
     }
