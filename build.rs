@@ -1,4 +1,8 @@
-//! Compiles every `shaders/*.comp` to SPIR-V 1.3 with glslangValidator and embeds the modules.
+//! Compiles every `shaders/*.comp` to SPIR-V 1.3 with glslangValidator, twice, and embeds both
+//! modules: as written (naga validates and reflects it) and optimised for size with glslang's
+//! `-Os` (the driver compiles it). The optimised module is about half the size, and lavapipe,
+//! which translates every pipeline variant from SPIR-V anew, creates its pipelines in about half
+//! the time; naga's validator rejects some of the optimiser's output, hence the two.
 //!
 //! SPIR-V 1.3 (`--target-env vulkan1.1`) on purpose: naga's SPIR-V reader, which reflects the
 //! bindings, rejects the `OpCopyLogical` glslang emits for struct copies from SPIR-V 1.4 on.
@@ -24,7 +28,8 @@ fn main() {
 
     let glslang = env::var("GLSLANG_VALIDATOR").unwrap_or_else(|_| "glslangValidator".into());
     let mut table = String::from(
-        "/// Compiled compute shaders: (name, SPIR-V bytes).\npub static SHADERS: &[(&str, &[u8])] = &[\n",
+        "/// Compiled compute shaders: (name, SPIR-V as written, SPIR-V optimised for size).\n\
+         pub static SHADERS: &[(&str, &[u8], &[u8])] = &[\n",
     );
     let mut failures = Vec::new();
     for src in read_sorted(&shader_dir) {
@@ -34,14 +39,20 @@ fn main() {
         println!("cargo:rerun-if-changed={}", src.display());
         let name = src.file_stem().and_then(|s| s.to_str()).expect("shader names are UTF-8").to_owned();
         let spv = out.join(format!("{name}.spv"));
-        let result = Command::new(&glslang)
-            .arg("--target-env")
-            .arg("vulkan1.1")
-            .arg("-I".to_owned() + &include_dir.display().to_string())
-            .arg("-o")
-            .arg(&spv)
-            .arg(&src)
-            .output();
+        let opt = out.join(format!("{name}.opt.spv"));
+        let compile = |flags: &[&str], to: &Path| {
+            Command::new(&glslang)
+                .args(flags)
+                .arg("--target-env")
+                .arg("vulkan1.1")
+                .arg("-I".to_owned() + &include_dir.display().to_string())
+                .arg("-o")
+                .arg(to)
+                .arg(&src)
+                .output()
+        };
+        let result =
+            compile(&[], &spv).and_then(|o| if o.status.success() { compile(&["-Os"], &opt) } else { Ok(o) });
         match result {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 panic!(
@@ -60,7 +71,8 @@ fn main() {
                 ));
             }
             Ok(_) => {
-                writeln!(table, "    ({name:?}, include_bytes!({:?})),", spv.display().to_string())
+                let (spv, opt) = (spv.display().to_string(), opt.display().to_string());
+                writeln!(table, "    ({name:?}, include_bytes!({spv:?}), include_bytes!({opt:?})),")
                     .expect("writing to a String cannot fail");
             }
         }

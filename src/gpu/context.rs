@@ -5,7 +5,6 @@ use super::device::choose_device;
 use super::error::{GpuError, VkContext};
 use super::instance::{Instance, MessageLog};
 use super::pipeline::{ComputePipeline, Spec};
-use super::shader::shader_spirv;
 use ash::vk;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -277,7 +276,7 @@ impl Gpu {
                 .iter()
                 .map(|&(name, spec)| {
                     let shared = self.shared.clone();
-                    scope.spawn(move || ComputePipeline::new(shared, name, shader_spirv(name)?, spec))
+                    scope.spawn(move || ComputePipeline::new(shared, name, spec))
                 })
                 .collect();
             handles
@@ -298,7 +297,7 @@ impl Gpu {
         if let Some(p) = self.pipelines.borrow().get(&key) {
             return Ok(p.clone());
         }
-        let p = Arc::new(ComputePipeline::new(self.shared.clone(), name, shader_spirv(name)?, spec)?);
+        let p = Arc::new(ComputePipeline::new(self.shared.clone(), name, spec)?);
         self.pipelines.borrow_mut().insert(key, p.clone());
         Ok(p)
     }

@@ -28,7 +28,7 @@ pub use buffer::Buffer;
 pub use context::{Binding, DeviceInfo, Gpu, GpuOptions, Pass, PassTiming};
 pub use error::GpuError;
 pub use pipeline::{ComputePipeline, Spec, SpecValue};
-pub use shader::{shader_spirv, BindingInfo, BindingKind, ShaderInfo, SpecConstant, SHADERS};
+pub use shader::{shader_code, shader_spirv, BindingInfo, BindingKind, ShaderInfo, SpecConstant, SHADERS};
 
 /// Runs a single compute shader once on the given buffers and returns the GPU time in
 /// milliseconds: the shader test harness, for comparing shader functions with their CPU twins.

@@ -2,7 +2,7 @@
 
 use super::context::DeviceShared;
 use super::error::{GpuError, VkContext};
-use super::shader::{BindingKind, ShaderInfo};
+use super::shader::{shader_code, shader_spirv, BindingKind, ShaderInfo};
 use ash::vk;
 use std::sync::Arc;
 
@@ -64,17 +64,12 @@ pub struct ComputePipeline {
 }
 
 impl ComputePipeline {
-    /// Reflects `spirv`, checks the specialisation constants by name, and creates the set
-    /// layout, pipeline layout and pipeline.
+    /// Reflects shader `name` (its plain module), checks the specialisation constants by name,
+    /// and creates the set layout, pipeline layout and pipeline (from its optimised module).
     // One sequence on purpose: each Vulkan object is created only once the ones before it exist,
     // and a failure destroys exactly those, in reverse.
-    pub(crate) fn new(
-        device: Arc<DeviceShared>,
-        name: &str,
-        spirv: &[u8],
-        spec: &[Spec],
-    ) -> Result<Self, GpuError> {
-        let info = ShaderInfo::reflect(name, spirv)?;
+    pub(crate) fn new(device: Arc<DeviceShared>, name: &str, spec: &[Spec]) -> Result<Self, GpuError> {
+        let info = ShaderInfo::reflect(name, shader_spirv(name)?)?;
         if let Some(b) = info.bindings.iter().find(|b| b.set != 0) {
             return Err(GpuError::Reflection {
                 shader: name.to_owned(),
@@ -93,7 +88,7 @@ impl ComputePipeline {
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
             .collect();
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(shader_code(name)?)).map_err(|e| {
             GpuError::Reflection { shader: name.to_owned(), message: format!("not SPIR-V words: {e}") }
         })?;
         let push_ranges = [vk::PushConstantRange::default()

@@ -5,13 +5,21 @@ use naga::{AddressSpace, StorageAccess, TypeInner};
 
 include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 
-/// SPIR-V bytes of the compiled shader `name` (the file stem of `shaders/NAME.comp`).
+/// SPIR-V bytes of the compiled shader `name` (the file stem of `shaders/NAME.comp`), as
+/// glslang wrote it: the module naga validates and reflects.
 pub fn shader_spirv(name: &str) -> Result<&'static [u8], GpuError> {
-    SHADERS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, b)| *b)
-        .ok_or_else(|| GpuError::UnknownShader(name.to_owned()))
+    find(name).map(|(_, plain, _)| *plain)
+}
+
+/// The same shader optimised for size: the module the driver is given. Its interface is a part
+/// of the plain module's (the optimiser may drop bindings and specialisation constants a shader
+/// never reads), so the plain module's reflection describes it.
+pub fn shader_code(name: &str) -> Result<&'static [u8], GpuError> {
+    find(name).map(|(_, _, optimised)| *optimised)
+}
+
+fn find(name: &str) -> Result<&'static (&'static str, &'static [u8], &'static [u8]), GpuError> {
+    SHADERS.iter().find(|(n, ..)| *n == name).ok_or_else(|| GpuError::UnknownShader(name.to_owned()))
 }
 
 /// How a descriptor binding is accessed.

@@ -2,7 +2,7 @@
 
 use crate::gpu_common;
 
-use beamseg::gpu::{run_shader, ShaderInfo, SHADERS};
+use beamseg::gpu::{run_shader, BindingKind, ShaderInfo, SHADERS};
 use beamseg::trace::{intersect_face, Ray};
 use glam::{DVec3, Vec3};
 use gpu_common::with_gpu;
@@ -13,13 +13,70 @@ use rand_chacha::ChaCha8Rng;
 #[test]
 fn every_shader_validates_with_naga() {
     assert!(!SHADERS.is_empty(), "no shaders were embedded");
-    for (name, spirv) in SHADERS {
+    for (name, spirv, _) in SHADERS {
         let info = ShaderInfo::reflect(name, spirv).unwrap_or_else(|e| panic!("{e}"));
         assert!(
             info.workgroup_size.iter().all(|&n| n > 0),
             "{name}: workgroup size {:?}",
             info.workgroup_size
         );
+    }
+}
+
+/// The module the driver gets (optimised for size) asks nothing the plain module's reflection
+/// does not describe: each of its bindings is one of the plain module's, of the same kind (and
+/// read-only where that one is), each specialisation constant id is one of the plain module's,
+/// and the workgroup size is the same. The pipeline layout and the specialisation data are made
+/// from the plain module's reflection, so this is what makes them right for the optimised one.
+#[test]
+fn optimised_modules_ask_only_what_the_plain_reflection_describes() {
+    use naga::{AddressSpace, StorageAccess};
+    for (name, plain, optimised) in SHADERS {
+        let info = ShaderInfo::reflect(name, plain).unwrap_or_else(|e| panic!("{e}"));
+        let module = naga::front::spv::parse_u8_slice(optimised, &naga::front::spv::Options::default())
+            .unwrap_or_else(|e| panic!("{name}: naga cannot parse the optimised module: {e}"));
+        assert!(
+            optimised.len() < plain.len(),
+            "{name}: optimised {} bytes, plain {}",
+            optimised.len(),
+            plain.len()
+        );
+        for (_, var) in module.global_variables.iter() {
+            let (Some(rb), true) =
+                (&var.binding, matches!(var.space, AddressSpace::Uniform | AddressSpace::Storage { .. }))
+            else {
+                continue;
+            };
+            let b = info
+                .bindings
+                .iter()
+                .find(|b| (b.set, b.binding) == (rb.group, rb.binding))
+                .unwrap_or_else(|| {
+                    panic!("{name}: optimised binding {}.{} is not in the plain module", rb.group, rb.binding)
+                });
+            match (var.space, b.kind) {
+                (AddressSpace::Uniform, BindingKind::Uniform) => {}
+                (AddressSpace::Storage { access }, BindingKind::Storage { read_only }) => assert!(
+                    !read_only || !access.contains(StorageAccess::STORE),
+                    "{name}: binding {} ({}) is written in the optimised module, read-only in the plain one",
+                    rb.binding,
+                    b.name
+                ),
+                (space, kind) => {
+                    panic!("{name}: binding {} is {space:?} optimised, {kind:?} plain", rb.binding)
+                }
+            }
+        }
+        for (_, o) in module.overrides.iter() {
+            let id = o.id.map(u32::from);
+            assert!(
+                info.spec_constants.iter().any(|c| Some(c.id) == id),
+                "{name}: optimised specialisation constant {:?} (id {id:?}) is not in the plain module",
+                o.name
+            );
+        }
+        let entry = &module.entry_points[0];
+        assert_eq!(entry.workgroup_size, info.workgroup_size, "{name}: workgroup size");
     }
 }
 

@@ -31,7 +31,7 @@ fn check(shader: &str, glsl: &str, size: usize, members: &[(&str, usize)]) {
 fn ray_counters_match_every_counting_shader() {
     let counting: Vec<&str> = beamseg::gpu::SHADERS
         .iter()
-        .map(|(name, _)| *name)
+        .map(|(name, ..)| *name)
         .filter(|name| {
             let info = ShaderInfo::reflect(name, shader_spirv(name).unwrap()).unwrap();
             info.bindings.iter().any(|b| b.name == "Counters")
