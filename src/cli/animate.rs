@@ -1,5 +1,7 @@
 //! `beamseg animate`: a scene's frames (its keyframes, and an optional camera orbit), each
-//! segmented and rendered like a still and written atomically as `DIR/frame-NNNN.png`.
+//! segmented and rendered like a still into `DIR/frame-NNNN.png`. Every frame's scene is built
+//! before the first is rendered, and the frames, `--stats` and `--apng` are put in place together
+//! once all are written: a run that fails leaves DIR as it was.
 
 use crate::{level_of, open_gpu, parse_size};
 use anyhow::{bail, Context, Result};
@@ -140,7 +142,19 @@ fn check_named_once(args: &AnimateArgs, frames: u32) -> Result<()> {
     Ok(())
 }
 
-/// Renders and writes every frame.
+/// Builds every frame's scene (and checks its level) before the GPU is opened: a keyframe that
+/// makes frame 400 invalid fails the run before a frame is rendered. Frames of a scene without
+/// keyframes are all frame 0's, checked by the caller.
+fn check_frames(animation: &Animation, args: &AnimateArgs, frames: u32) -> Result<()> {
+    let count = if animation.keyframes() > 0 { frames } else { 1 };
+    for f in 0..count {
+        let scene = animation.scene_at(f).map_err(anyhow::Error::new).with_context(|| format!("frame {f}"))?;
+        level_of(&scene, args.level).with_context(|| format!("frame {f}"))?;
+    }
+    Ok(())
+}
+
+/// Renders every frame, then puts the frames, `--stats` and `--apng` in place together.
 pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     let start = Instant::now();
     let animation = Animation::load(&args.scene).map_err(anyhow::Error::new)?;
@@ -153,12 +167,15 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     // Every file frame 0 is read from (the scene, its meshes, their material libraries, a glTF's
     // buffers): no output of the run may replace one.
     let inputs = animation.scene_at(0).map_err(anyhow::Error::new).context("frame 0")?.sources;
+    check_frames(&animation, &args, frames)?;
+    // All of the run's files are staged here and put in place together once every frame is
+    // written: a run that fails leaves DIR as it was.
+    let mut outputs = Outputs::new(&inputs);
     if let Some(p) = &args.stats {
-        Outputs::new(&inputs).plan(p)?;
+        outputs.plan(p)?;
     }
-    let mut apng_outputs = Outputs::new(&inputs);
     let mut apng = match &args.apng {
-        Some(p) => Some(Apng::create(&apng_outputs.begin(p)?, args.size, frames)?),
+        Some(p) => Some(Apng::create(&outputs.begin(p)?, args.size, frames)?),
         None => None,
     };
     let gpu = open_gpu(device)?;
@@ -199,7 +216,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         let mut reused = "none";
         loop {
             let path = args.out.join(format!("frame-{f:04}.png"));
-            let st = write_frame(&mut r, &args, &inputs, &path, apng.as_mut())
+            let st = write_frame(&mut r, &args, &mut outputs, &path, apng.as_mut())
                 .with_context(|| format!("frame {f}"))?;
             let (lists, lists_reused) = st.occluders.map_or((0, 0), |o| (o.lists, o.reused));
             if reused == "none" && lists_reused > 0 {
@@ -241,8 +258,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     bar.finish_and_clear();
     if let (Some(a), Some(p)) = (apng, &args.apng) {
         a.writer.finish().with_context(|| format!("--apng {}", p.display()))?;
-        apng_outputs.finish(p)?;
-        apng_outputs.commit()?;
+        outputs.finish(p)?;
     }
     let busy: f64 = all.iter().map(|s| s.scene_ms + s.upload_ms + s.render_ms).sum();
     let fps = f64::from(frames) / (busy / 1e3).max(1e-9);
@@ -271,22 +287,22 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
             "per_frame": all,
         });
         let text = serde_json::to_string_pretty(&v)?;
-        let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-        beamseg::output::write_file(p, &inputs, |tmp| beamseg::output::write_temp(tmp, &text))?;
+        outputs.stage(p, |tmp| beamseg::output::write_temp(tmp, &text))?;
     }
+    outputs.commit()?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// Renders one frame into `path`, written atomically, and as the next frame of `apng`.
+/// Renders one frame into `path`, staged in `outputs` (put in place with the run's other files),
+/// and as the next frame of `apng`.
 fn write_frame(
     r: &mut Renderer<'_>,
     args: &AnimateArgs,
-    inputs: &[PathBuf],
+    outputs: &mut Outputs,
     path: &Path,
     apng: Option<&mut Apng>,
 ) -> Result<RenderStats> {
     let (w, h) = args.size;
-    let mut outputs = Outputs::new(inputs);
     // Frames are encoded fast: at the balanced level a 1024 x 1024 frame took half as long to
     // compress as to render.
     let mut image = ImageStream::create_with(path, &outputs.begin(path)?, w, h, PngEncoding::Fast)?;
@@ -303,7 +319,6 @@ fn write_frame(
     })?;
     image.finish()?;
     outputs.finish(path)?;
-    outputs.commit()?;
     if let (Some(a), Some(all)) = (apng, whole) {
         a.writer.write_image_data(&all).context("--apng")?;
     }

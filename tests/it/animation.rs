@@ -521,3 +521,67 @@ fn an_animate_run_names_no_file_twice() {
         assert_eq!(code, 0, "--apng {other}: {err}");
     }
 }
+
+/// `animate` is all or nothing. An earlier run left frames 0-5 in DIR. Claim: a run whose
+/// keyframes make frame 4 invalid (fov 200 degrees) is refused before a frame is rendered, naming
+/// frame 4 and the fov; and a run that fails while writing (frame 3's name is taken by a
+/// directory) puts none of the frames it wrote before in place. Either way every frame of the
+/// earlier run is left as it was, and no temporary is left behind.
+#[test]
+fn a_failing_animate_run_leaves_the_directory_as_it_was() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("frames");
+    std::fs::create_dir_all(&out).unwrap();
+    let earlier: Vec<std::path::PathBuf> = (0..6).map(|f| out.join(format!("frame-{f:04}.png"))).collect();
+    for (f, p) in earlier.iter().enumerate() {
+        std::fs::write(p, format!("earlier run, frame {f}")).unwrap();
+    }
+    let unchanged = |case: &str| {
+        for (f, p) in earlier.iter().enumerate() {
+            let text = std::fs::read_to_string(p).unwrap_or_else(|e| format!("unreadable: {e}"));
+            assert_eq!(text, format!("earlier run, frame {f}"), "{case}: frame {f} was replaced");
+        }
+        let names: Vec<String> =
+            std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        assert!(names.iter().all(|n| n.starts_with("frame-")), "{case}: left behind {names:?}");
+    };
+    let fov = KEYED.replacen(
+        "[[keyframe]]\nframe = 20",
+        "[[keyframe]]\nframe = 3\ncamera = { fov = 35.0 }\n\n[[keyframe]]\nframe = 4\ncamera = { fov = 200.0 }\n\n[[keyframe]]\nframe = 20",
+        1,
+    );
+    assert_ne!(fov, KEYED, "the fov keyframes were not put in");
+    let scene = write(dir.path(), "fov.toml", &fov);
+    let stats = dir.path().join("stats.json");
+    let run = |scene: &Path| {
+        beamseg(&[
+            "animate",
+            scene.to_str().unwrap(),
+            "--size",
+            "16x16",
+            "--frames",
+            "6",
+            "--out",
+            out.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ])
+    };
+    let (code, err) = run(&scene);
+    assert_ne!(code, 0, "a frame with fov 200 rendered");
+    assert!(err.contains("frame 4") && err.contains("fov"), "the error names neither frame 4 nor the fov: {err}");
+    unchanged("fov 200 at frame 4");
+    assert!(!stats.exists(), "fov 200 at frame 4: --stats was written");
+
+    // Frames 0-2 render and are staged; frame 3 cannot be.
+    std::fs::remove_file(&earlier[3]).unwrap();
+    std::fs::create_dir(&earlier[3]).unwrap();
+    let scene = write(dir.path(), "keyed.toml", KEYED);
+    let (code, err) = run(&scene);
+    assert_ne!(code, 0, "frame 3 was written over a directory");
+    assert!(err.contains("frame 3"), "the error does not name frame 3: {err}");
+    std::fs::remove_dir(&earlier[3]).unwrap();
+    std::fs::write(&earlier[3], "earlier run, frame 3").unwrap();
+    unchanged("frame 3 not writable");
+    assert!(!stats.exists(), "frame 3 not writable: --stats was written");
+}
