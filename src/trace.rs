@@ -16,6 +16,26 @@ use glam::DVec3;
 /// large enough for the GPU's f32 hits on faces that touch the shaded point, shared with it.
 pub const SHADOW_EPS: f64 = 1e-4;
 
+/// How far a ray leaving a mirror must rise above the mirror's plane before a hit counts, as a
+/// share of the size of its coordinates (f64: 2^-40, past the rounding of a hit point and of a
+/// reversed twin face's plane). The segmentation clips a reflected beam to the open half-space in
+/// front of the mirror; this is the tracer's form of that rule, so that a face lying in the
+/// mirror's plane (the reversed twin of a double-sided face) is not hit at t ~ 0.
+pub const LEAVE_TOLERANCE: f64 = 1.0 / 1_099_511_627_776.0;
+
+/// The least `t` a hit of `ray` may have when the ray leaves a mirror on `plane` from a point on
+/// it (see [`LEAVE_TOLERANCE`]): 0 for a ray that does not rise above the plane.
+pub fn leave_t_min(ray: &Ray, plane: &crate::geometry::Plane) -> f64 {
+    let rise = ray.dir.dot(plane.normal);
+    let o = ray.origin.abs();
+    let size = o.x.max(o.y).max(o.z).max(plane.d.abs());
+    if rise > 0.0 {
+        LEAVE_TOLERANCE * size / rise
+    } else {
+        0.0
+    }
+}
+
 /// Schlick's approximation of the Fresnel reflectance with normal-incidence reflectance `f0`.
 pub fn schlick(f0: f64, cos_theta: f64) -> f64 {
     f0 + (1.0 - f0) * (1.0 - cos_theta.clamp(0.0, 1.0)).powi(5)

@@ -51,17 +51,19 @@ void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], 
 }
 
 // bvh_walk for the rays of mask `live`, ray r ignoring face exclude[r]. Without any_hit: best[r]
-// is ray r's nearest front-facing hit below best_t[r] (NO_FACE: none), the nearer child first by
+// is ray r's nearest front-facing hit below best_t[r] and past leave_t_min (NO_FACE: none), the nearer child first by
 // ray 0's direction. With any_hit: best[r] is a face blocking the open segment (eps, 1 - eps).
 // Returns the mask of the rays that found a face.
 uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live, bool any_hit,
                  float eps, inout float best_t[PACKET], out uint best[PACKET]) {
     vec3 inv_d[PACKET];
     Shear shear[PACKET];
+    float lo[PACKET];
     [[unroll]] for (int r = 0; r < PACKET; ++r) {
         inv_d[r] = safe_inverse(d[r]);
         shear[r] = ray_shear(d[r]);
         best[r] = NO_FACE;
+        lo[r] = any_hit ? eps : leave_t_min(o[r], d[r], exclude[r]);
     }
     uint found = 0u;
     uint stack[STACK_SIZE];
@@ -99,11 +101,11 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
                 intersect_face_packet(o, d, shear, m, faces[f], !any_hit, t);
                 [[unroll]] for (int r = 0; r < PACKET; ++r) {
                     if (any_hit) {
-                        if (t[r] > eps && t[r] < 1.0 - eps) {
+                        if (t[r] > lo[r] && t[r] < 1.0 - eps) {
                             found |= 1u << r;
                             best[r] = f;
                         }
-                    } else if (t[r] > 0.0 && (t[r] < best_t[r] || (t[r] == best_t[r] && f < best[r]))) {
+                    } else if (t[r] > lo[r] && (t[r] < best_t[r] || (t[r] == best_t[r] && f < best[r]))) {
                         best_t[r] = t[r];
                         best[r] = f;
                         found |= 1u << r;

@@ -19,7 +19,7 @@ struct Frame {
     float inv_width;  // 1/width and 1/height (f32, rounded on the CPU)
     float inv_height;
     float shadow_eps; // shadow rays start this far along (SHADOW_EPS)
-    float unused;
+    float leave_tolerance; // a ray leaving a mirror hits only past this relative rise (LEAVE_TOLERANCE)
     uint tile_x;      // the pass's tile: pixels [tile_x, tile_x + tile_w) x [tile_y, tile_y + tile_h)
     uint tile_y;      // of the image, stored row-major from its corner in the per-pixel buffers
     uint tile_w;      // (render::tile); pixel centres stay the whole image's

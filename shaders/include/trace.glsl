@@ -31,14 +31,32 @@ vec3 safe_inverse(vec3 d) {
     return 1.0 / s;
 }
 
+// How far along a ray that leaves mirror `exclude` (from o, on its plane) a hit must be: past
+// the point where the ray has risen frame.leave_tolerance times the size of o's coordinates above
+// the mirror's plane. The segmentation clips a reflected beam to the open half-space in front of
+// the mirror; this is that rule with room for f32 rounding, so a face lying in the mirror's plane
+// (the reversed twin of a double-sided face, which faces the reflected ray) is not hit at t ~ 0.
+// 0 for a ray that leaves no face.
+float leave_t_min(vec3 o, vec3 d, uint exclude) {
+    if (exclude == NO_FACE) {
+        return 0.0;
+    }
+    vec4 plane = faces[exclude].plane;
+    float rise = dot(d, plane.xyz);
+    float size = max(max(abs(o.x), abs(o.y)), max(abs(o.z), abs(plane.w)));
+    return rise > 0.0 ? frame.leave_tolerance * size / rise : 0.0;
+}
+
 // The one BVH walk of both ray queries, ignoring face `exclude`. With any_hit: the first face
 // found that blocks the open segment (eps, 1 - eps) of o + t * d (two-sided: solids block both
-// ways), children in stored order. Without: the nearest front-facing hit below best_t, the
+// ways), children in stored order. Without: the nearest front-facing hit below best_t and past
+// leave_t_min, the
 // nearer child first so that best_t shrinks early and culls the farther one, exact ties to the
 // lowest face id. NO_FACE when there is none. Every call passes a constant any_hit, so each
 // inlined copy keeps only its own branch.
 uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float best_t) {
     vec3 inv_d = safe_inverse(d);
+    float lo = any_hit ? eps : leave_t_min(o, d, exclude);
     uint best = NO_FACE;
     uint stack[STACK_SIZE];
     int sp = 0;
@@ -63,10 +81,10 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
                 Face face = faces[f];
                 float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, !any_hit);
                 if (any_hit) {
-                    if (t > eps && t < 1.0 - eps) {
+                    if (t > lo && t < 1.0 - eps) {
                         return f;
                     }
-                } else if (t > 0.0 && (t < best_t || (t == best_t && f < best))) {
+                } else if (t > lo && (t < best_t || (t == best_t && f < best))) {
                     // Exact ties (coplanar overlapping faces) go to the lowest face id, as in
                     // the segmentation and the CPU twin, whatever the BVH order.
                     best_t = t;

@@ -148,7 +148,8 @@ fn check_named_once(args: &AnimateArgs, frames: u32) -> Result<()> {
 fn check_frames(animation: &Animation, args: &AnimateArgs, frames: u32) -> Result<()> {
     let count = if animation.keyframes() > 0 { frames } else { 1 };
     for f in 0..count {
-        let scene = animation.scene_at(f).map_err(anyhow::Error::new).with_context(|| format!("frame {f}"))?;
+        let scene =
+            animation.scene_at(f).map_err(anyhow::Error::new).with_context(|| format!("frame {f}"))?;
         level_of(&scene, args.level).with_context(|| format!("frame {f}"))?;
     }
     Ok(())

@@ -7,7 +7,7 @@
 
 use crate::path::BACKGROUND;
 use crate::scene::{pixel_ndc, FaceId, Scene, View};
-use crate::trace::{intersect_face, schlick, Ray, SHADOW_EPS};
+use crate::trace::{intersect_face, leave_t_min, schlick, Ray, SHADOW_EPS};
 use glam::{DVec2, DVec3};
 
 /// Colour and path of one traced pixel ray.
@@ -21,14 +21,16 @@ pub struct TraceResult {
     pub shadow_rays: u32,
 }
 
-/// Nearest front-facing hit along `ray`, ignoring face `exclude`.
+/// Nearest front-facing hit along `ray`, ignoring face `exclude`: the mirror the ray leaves from
+/// a point on its plane, past which a hit must rise by [`leave_t_min`].
 pub fn nearest_hit(scene: &Scene, ray: &Ray, exclude: Option<FaceId>) -> Option<(FaceId, f64)> {
     let mut best: Option<(FaceId, f64)> = None;
+    let lo = exclude.map_or(0.0, |e| leave_t_min(ray, &scene.faces[e as usize].plane));
     for (i, f) in scene.faces.iter().enumerate() {
         if Some(i as FaceId) == exclude {
             continue;
         }
-        if let Some(h) = intersect_face(ray, &f.vertices, f.plane.normal, true) {
+        if let Some(h) = intersect_face(ray, &f.vertices, f.plane.normal, true).filter(|h| h.t > lo) {
             if best.is_none_or(|(_, t)| h.t < t) {
                 best = Some((i as FaceId, h.t));
             }

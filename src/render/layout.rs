@@ -14,6 +14,12 @@ use bytemuck::{Pod, Zeroable};
 /// Shadow-ray margin (fraction of the segment to the light), the same as the CPU twin's.
 pub const SHADOW_EPS: f32 = crate::trace::SHADOW_EPS as f32;
 
+/// How far a ray leaving a mirror must rise above the mirror's plane before a hit counts, as a
+/// share of the size of its (f32) coordinates: 2^-18, 32 units in the last place, past the
+/// rounding of a hit point and of a reversed twin face's plane (see `leave_t_min` in trace.glsl;
+/// the CPU twin's is [`crate::trace::LEAVE_TOLERANCE`]).
+pub const LEAVE_TOLERANCE: f32 = 1.0 / 262_144.0;
+
 /// Face flag: the material reflects.
 pub const FACE_MIRROR: u32 = 1;
 /// Face flag: the reflection uses Schlick's Fresnel.
@@ -49,8 +55,9 @@ pub struct GpuFrame {
     pub inv_height: f32,
     /// How far along a shadow ray starts ([`SHADOW_EPS`]).
     pub shadow_eps: f32,
-    /// Padding to a 16-byte row.
-    pub unused: f32,
+    /// How far above its mirror's plane, relative to the size of its coordinates, a reflected
+    /// ray's first hit must be ([`LEAVE_TOLERANCE`]).
+    pub leave_tolerance: f32,
     /// First column of the pass's tile (see [`crate::render::tile`]).
     pub tile_x: u32,
     /// First row of the tile.
@@ -236,7 +243,7 @@ impl GpuFrame {
             inv_width: 1.0 / width as f32,
             inv_height: 1.0 / height as f32,
             shadow_eps: SHADOW_EPS,
-            unused: 0.0,
+            leave_tolerance: LEAVE_TOLERANCE,
             tile_x: 0,
             tile_y: 0,
             tile_w: width,

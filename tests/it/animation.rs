@@ -541,8 +541,10 @@ fn a_failing_animate_run_leaves_the_directory_as_it_was() {
             let text = std::fs::read_to_string(p).unwrap_or_else(|e| format!("unreadable: {e}"));
             assert_eq!(text, format!("earlier run, frame {f}"), "{case}: frame {f} was replaced");
         }
-        let names: Vec<String> =
-            std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let names: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
         assert!(names.iter().all(|n| n.starts_with("frame-")), "{case}: left behind {names:?}");
     };
     let fov = KEYED.replacen(
@@ -569,7 +571,10 @@ fn a_failing_animate_run_leaves_the_directory_as_it_was() {
     };
     let (code, err) = run(&scene);
     assert_ne!(code, 0, "a frame with fov 200 rendered");
-    assert!(err.contains("frame 4") && err.contains("fov"), "the error names neither frame 4 nor the fov: {err}");
+    assert!(
+        err.contains("frame 4") && err.contains("fov"),
+        "the error names neither frame 4 nor the fov: {err}"
+    );
     unchanged("fov 200 at frame 4");
     assert!(!stats.exists(), "fov 200 at frame 4: --stats was written");
 

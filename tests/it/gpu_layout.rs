@@ -74,7 +74,7 @@ fn scene_tables_match_the_tracer_shaders() {
                 ("inv_width", offset_of!(GpuFrame, inv_width)),
                 ("inv_height", offset_of!(GpuFrame, inv_height)),
                 ("shadow_eps", offset_of!(GpuFrame, shadow_eps)),
-                ("unused", offset_of!(GpuFrame, unused)),
+                ("leave_tolerance", offset_of!(GpuFrame, leave_tolerance)),
                 ("tile_x", offset_of!(GpuFrame, tile_x)),
                 ("tile_y", offset_of!(GpuFrame, tile_y)),
                 ("tile_w", offset_of!(GpuFrame, tile_w)),

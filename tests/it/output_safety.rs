@@ -230,6 +230,12 @@ fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
                 }
             }
         }
+        // Whether the process catches SIGTERM yet (bit 15 of /proc's SigCgt mask): once it does,
+        // only the handler may end it. Load on the machine decides how early that is.
+        let caught = std::fs::read_to_string(format!("/proc/{}/status", child.id())).ok().and_then(|s| {
+            let mask = s.lines().find_map(|l| l.strip_prefix("SigCgt:"))?;
+            Some(u64::from_str_radix(mask.trim(), 16).ok()? & (1 << (15 - 1)) != 0)
+        });
         // The shell's builtin kill: present wherever sh is, unlike /bin/kill.
         let _ = Command::new("sh").args(["-c", &format!("kill -TERM {}", child.id())]).status();
         let status = child.wait().unwrap();
@@ -245,11 +251,12 @@ fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
         } else {
             use std::os::unix::process::ExitStatusExt;
             // The handler exits with the shell's status for SIGTERM; only a kill before it is
-            // installed (the first milliseconds) ends the process by the signal itself.
+            // installed ends the process by the signal itself. Where /proc cannot say, that is
+            // taken to be the first 100 ms.
+            let early = caught.map_or(delay_ms.is_some_and(|ms| ms < 100), |c| !c);
             assert!(
-                status.code() == Some(143)
-                    || (status.signal() == Some(15) && delay_ms.is_some_and(|ms| ms < 100)),
-                "after SIGTERM ({delay_ms:?} ms): status {status}, expected exit code 143"
+                status.code() == Some(143) || (status.signal() == Some(15) && early),
+                "after SIGTERM ({delay_ms:?} ms, SIGTERM caught: {caught:?}): status {status}, expected exit code 143"
             );
             assert!(
                 !second.exists() || is_png(&second) == Some((1024, 1024)),

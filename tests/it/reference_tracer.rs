@@ -358,3 +358,71 @@ translate = [2.0, 0.0, 0.0]
         );
     });
 }
+
+/// A mirror floor on a tilted plane (its f32 plane is rounded), under a box, seen from above; the
+/// same floor with its reversed twin (a double-sided mirror, as a glTF `doubleSided` primitive
+/// loads). The twin faces down, into the rays the floor reflects, from the floor's own plane.
+/// Claim: a ray leaving the floor never hits the twin at t ~ 0, so the twin changes no pixel: in
+/// the GPU tracer and in its CPU twin, every path id equals the single-sided floor's, and every
+/// colour is the same. (Before a reflected ray had to rise off the mirror's plane, 1.2% of the
+/// pixels at 128x128 hit the twin and went dark.)
+#[test]
+fn a_double_sided_mirror_reflects_as_a_single_sided_one() {
+    const FLOOR: &str = r#"
+[camera]
+eye = [0.0, 2.5, 6.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 45.0
+[[light]]
+position = [2.0, 4.0, 3.0]
+intensity = [30.0, 30.0, 30.0]
+[material.orange]
+type = "diffuse"
+color = [0.8, 0.4, 0.1]
+[material.chrome]
+type = "mirror"
+ks = 0.9
+[[object]]
+type = "box"
+material = "orange"
+min = [-0.5, 0.3, -0.5]
+max = [0.5, 1.3, 0.5]
+[[object]]
+type = "quad"
+material = "chrome"
+vertices = [[-3.0, -1.2, -3.0], [-3.0, 0.0, 3.0], [3.0, 0.6, 3.0], [3.0, -0.6, -3.0]]
+"#;
+    const TWIN: &str = r#"
+[[object]]
+type = "quad"
+material = "chrome"
+vertices = [[-3.0, -1.2, -3.0], [3.0, -0.6, -3.0], [3.0, 0.6, 3.0], [-3.0, 0.0, 3.0]]
+"#;
+    const W: u32 = 128;
+    let parse = |text: &str| parse_scene(text, Path::new("floor.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let single = parse(FLOOR);
+    let double = parse(&format!("{FLOOR}{TWIN}"));
+    assert_eq!(double.faces.len(), single.faces.len() + 1, "the twin is one more face");
+    with_gpu(|gpu| {
+        let (a, b) = (render(gpu, &single, W, W, 3), render(gpu, &double, W, W, 3));
+        let paths_off = a.ids.iter().zip(&b.ids).filter(|(x, y)| x != y).count();
+        let colours_off = a.colors.iter().zip(&b.colors).filter(|(x, y)| x != y).count();
+        let mirrored = a.ids.iter().filter(|&&h| h != a.ids[0]).count();
+        assert!(mirrored > 1000, "only {mirrored} pixels see anything but the background");
+        assert_eq!(
+            (paths_off, colours_off),
+            (0, 0),
+            "GPU: of {} pixels, the twin changed {paths_off} paths and {colours_off} colours",
+            a.ids.len()
+        );
+    });
+    let (a, b) = (trace_image(&single, 64, 64, 3), trace_image(&double, 64, 64, 3));
+    let twin = (double.faces.len() - 1) as u32;
+    let through_twin = b.pixels.iter().filter(|p| p.path.contains(&twin)).count();
+    let paths_off = a.pixels.iter().zip(&b.pixels).filter(|(x, y)| x.path != y.path).count();
+    assert_eq!(
+        (through_twin, paths_off),
+        (0, 0),
+        "CPU twin: {through_twin} paths meet the twin, {paths_off} differ"
+    );
+}
