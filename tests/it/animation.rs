@@ -590,3 +590,74 @@ fn a_failing_animate_run_leaves_the_directory_as_it_was() {
     unchanged("frame 3 not writable");
     assert!(!stats.exists(), "frame 3 not writable: --stats was written");
 }
+
+/// The off-screen caster's scene, then the same scene with one thing changed that the occluder
+/// lists depend on but the segmentation's pieces may not show: the shadow light moved 3 units
+/// along z; or, with only the floor in view (one piece, the whole screen, in both frames), the
+/// camera turned 4 degrees about its look-at point, or widened from a fov of 40 to 50 degrees
+/// (each screen cell then sees more of the floor than the cell's old list was found for).
+/// Claim: `exact` of the changed
+/// frame rendered after the first (its renderer made with `Renderer::after`, which copies the
+/// lists it may) equals, f32 for f32, the changed frame rendered as a still; and the change is
+/// visible (the images of the two frames differ). A copy of lists made for the old light or the
+/// old view would miss the new shadow's blockers.
+#[test]
+fn lists_are_not_copied_across_a_moved_light_or_camera() {
+    use crate::gpu_common::with_gpu;
+    use beamseg::render::renderer::{Carry, Mode, RenderOptions, Renderer};
+    use beamseg::scene::Effects;
+    let caster = parse_scene(OFF_SCREEN_CASTER, Path::new("caster.toml")).unwrap();
+    let mut light = caster.clone();
+    light.lights[0].position.z += 3.0;
+    // The floor, wider, and the caster: nothing else is in view.
+    let start = OFF_SCREEN_CASTER.find("[[object]]\ntype = \"box\"\nname = \"post\"").unwrap();
+    let end = OFF_SCREEN_CASTER.find("[[object]]\ntype = \"box\"\nname = \"caster\"").unwrap();
+    let slab = OFF_SCREEN_CASTER.find("[[object]]\ntype = \"box\"\nname = \"slab\"").unwrap();
+    let floor_only = format!("{}{}", &OFF_SCREEN_CASTER[..start], &OFF_SCREEN_CASTER[end..slab]).replace(
+        "min = [-20.0, -0.5, -20.0]\nmax = [20.0, 0.0, 20.0]",
+        "min = [-50.0, -0.5, -50.0]\nmax = [50.0, 0.0, 50.0]",
+    );
+    let floor = parse_scene(&floor_only, Path::new("floor.toml")).unwrap();
+    assert_eq!(floor.objects.len(), 2, "floor and caster only");
+    let mut orbit = floor.clone();
+    orbit.camera = orbit.camera.orbited(4.0);
+    // From the same eye, so that nothing but the view changes (the lists' error scale is the eye's).
+    let mut zoom = floor.clone();
+    zoom.camera.fov_y_deg = 50.0;
+    let (w, h) = (96, 72);
+    let options = RenderOptions { allow_fallback: false, ..RenderOptions::default() };
+    with_gpu(|gpu| {
+        let level = caster.settings.max_level;
+        let cases = [
+            ("light moved", &caster, &light),
+            ("camera turned", &floor, &orbit),
+            ("camera zoomed", &floor, &zoom),
+        ];
+        for (what, first, next) in cases {
+            let mut r = Renderer::new(gpu, first, Effects::of(first, level)).unwrap();
+            let before = r.render(Mode::Exact, w, h, &options).unwrap();
+            let carry = Carry::new(first.clone(), r.keep());
+            let mut after = Renderer::after(gpu, next, Effects::of(next, level), carry).unwrap();
+            let reused = after.render(Mode::Exact, w, h, &options).unwrap();
+            let fresh = Renderer::new(gpu, next, Effects::of(next, level))
+                .unwrap()
+                .render(Mode::Exact, w, h, &options)
+                .unwrap();
+            let changed = before.colors.iter().zip(&fresh.colors).filter(|(a, b)| a != b).count();
+            assert!(changed > 100, "{what}: only {changed} pixels changed, the test shows nothing");
+            let off: Vec<usize> =
+                (0..fresh.colors.len()).filter(|&i| reused.colors[i] != fresh.colors[i]).collect();
+            assert!(
+                off.is_empty(),
+                "{what}: rendered after the first frame, {} of {} pixels differ from the still \
+                 (first at {:?}: {:?} instead of {:?}; {} lists copied)",
+                off.len(),
+                fresh.colors.len(),
+                off.first().map(|&i| (i as u32 % w, i as u32 / w)),
+                off.first().map(|&i| reused.colors[i]),
+                off.first().map(|&i| fresh.colors[i]),
+                reused.stats.occluders.map_or(0, |o| o.reused)
+            );
+        }
+    });
+}
