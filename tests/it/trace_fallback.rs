@@ -16,6 +16,29 @@ fn sphere_scene(triangles: usize) -> Scene {
     load_scene(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The rule at its edges, as documented: a segmented mode traces from more than one leaf piece
+/// per 20 pixels (`exact`, `exact-aa`) or per 12 (`flat`, `interp`), and only from
+/// `FALLBACK_MIN_PIECES` pieces on. Claim: at exactly one piece per 20 (12) pixels it segments,
+/// one pixel fewer and it traces; one piece below the minimum it segments at any density. So
+/// neither threshold nor the minimum can move without this failing.
+#[test]
+fn the_thresholds_are_one_piece_per_20_and_per_12_pixels_from_the_minimum_on() {
+    let n = FALLBACK_MIN_PIECES + 1_000;
+    for (mode, per_piece) in [(Mode::Exact, 20u64), (Mode::ExactAa, 20), (Mode::Flat, 12), (Mode::Interp, 12)] {
+        let edge = n as u64 * per_piece;
+        assert_eq!(trace_fallback(mode, n, edge, false), None, "{mode:?}: {n} pieces on {edge} pixels traced");
+        let why = trace_fallback(mode, n, edge - 1, false);
+        assert!(
+            why.as_deref().is_some_and(|w| w.contains(&format!("one per {per_piece}"))),
+            "{mode:?}: {n} pieces on {} pixels: {why:?}",
+            edge - 1
+        );
+        let few = FALLBACK_MIN_PIECES - 1;
+        assert_eq!(trace_fallback(mode, few, 1, false), None, "{mode:?}: {few} pieces on one pixel traced");
+        assert!(trace_fallback(mode, FALLBACK_MIN_PIECES, 1, false).is_some(), "{mode:?}: the minimum itself");
+    }
+}
+
 /// The rule: few pieces never fall back whatever the size; many pieces per pixel do, `exact` at
 /// a lower density than `flat`; the reference and the region map never do.
 #[test]
