@@ -82,14 +82,27 @@ fn exact_aa_is_within_40_db_of_reference_aa() {
 
 /// On every shipped scene with point lights, at 128x128, `interp` (several rays per piece,
 /// interpolated) is at most half as far from the reference as `flat` (one ray per region), by
-/// mean absolute error of 8-bit sRGB values (measured: 2.2 (boxes-40) to 27 times closer), so an `interp`
-/// that degrades to flat colours fails.
+/// mean absolute error of 8-bit sRGB values, and within a quarter (plus 0.005/255) of its measured
+/// error on each scene: 4.607/255 on boxes-40, 0.596 on concave-mirror, 0.004 on
+/// corner-reflector, 0.118 on cube-mirror, 6.325 on diffuse-only, 2.851 on two-mirrors (2.2 to 27
+/// times closer than flat). So an `interp` that degrades towards flat colours on any scene fails,
+/// not only one that reaches them.
 #[test]
 fn interp_is_no_worse_than_flat() {
     use beamseg::bench::image_error;
     const W: u32 = 128;
+    let measured = |name: &str| match name {
+        "boxes-40" => 4.607,
+        "concave-mirror" => 0.596,
+        "corner-reflector" => 0.004,
+        "cube-mirror" => 0.118,
+        "diffuse-only" => 6.325,
+        "two-mirrors" => 2.851,
+        other => panic!("{other}: no measured interp error; render it and add it here"),
+    };
     with_gpu(|gpu| {
         for (name, scene) in shipped_scenes().into_iter().filter(|(_, s)| !s.lights.is_empty()) {
+            let bound = 1.25 * measured(&name) + 0.005;
             let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, scene.settings.max_level)).unwrap();
             let opts = RenderOptions::default();
             let reference = r.render(Mode::Reference, W, W, &opts).unwrap();
@@ -104,6 +117,12 @@ fn interp_is_no_worse_than_flat() {
                 "{name}: interp error {:.3}/255 is not at most half the flat error {:.3}/255",
                 ei.mean_abs,
                 ef.mean_abs
+            );
+            assert!(
+                ei.mean_abs <= bound,
+                "{name}: interp error {:.3}/255 is above {bound:.3}/255 (measured {:.3}/255)",
+                ei.mean_abs,
+                measured(&name)
             );
         }
     });
