@@ -277,6 +277,74 @@ fn node_transforms_compose_parent_to_child_like_the_toml_transform() {
     assert!(orange(&gltf) && orange(&by_hand), "every face is orange in both");
 }
 
+/// The largest distance between a face's corners and a set of points, both ways: from each
+/// corner to its nearest point, and from each point to its nearest corner.
+fn corner_error(face: &Face, points: &[DVec3]) -> f64 {
+    let nearest = |p: DVec3, to: &[DVec3]| to.iter().map(|q| p.distance(*q)).fold(f64::INFINITY, f64::min);
+    let there = face.vertices.iter().map(|&v| nearest(v, points)).fold(0.0, f64::max);
+    let back = points.iter().map(|&p| nearest(p, &face.vertices)).fold(0.0, f64::max);
+    there.max(back)
+}
+
+/// A parent node carrying the cube (translation (1, -0.5, 2), 50° about the axis (1, 1, 0), scale
+/// (2, 0.5, 1.5)), a child carrying it too (translation (0.5, 1, -1), -35° about x, scale
+/// (1, 3, 0.5)), and a second child with the child's transform given as a `matrix`. Neither the
+/// rotations nor the scales commute, so T·S·R instead of T·R·S, or child · parent instead of
+/// parent · child, moves corners by tenths of a unit. Claim: each cube's world-space corners are
+/// the cube's corners under the parent's T·R·S, and for the children under parent · child, as
+/// glam composes them from separate translation, rotation and scale matrices (to 1e-5: the file
+/// holds f32).
+#[test]
+fn node_transforms_are_t_r_s_composed_parent_to_child() {
+    use glam::{DMat4, DQuat};
+    let dir = tempfile::tempdir().unwrap();
+    let trs = |t: DVec3, q: DQuat, s: DVec3| {
+        DMat4::from_translation(t) * DMat4::from_quat(q) * DMat4::from_scale(s)
+    };
+    let (tp, qp, sp) = (
+        DVec3::new(1.0, -0.5, 2.0),
+        DQuat::from_axis_angle(DVec3::new(1.0, 1.0, 0.0).normalize(), 50f64.to_radians()),
+        DVec3::new(2.0, 0.5, 1.5),
+    );
+    let (tc, qc, sc) =
+        (DVec3::new(0.5, 1.0, -1.0), DQuat::from_rotation_x(-35f64.to_radians()), DVec3::new(1.0, 3.0, 0.5));
+    let (parent, child) = (trs(tp, qp, sp), trs(tc, qc, sc));
+    let v3 = |v: DVec3| json!([v.x, v.y, v.z]);
+    let q4 = |q: DQuat| json!([q.x, q.y, q.z, q.w]);
+    let mut d = Doc::base();
+    d.json["nodes"] = json!([
+        {"name": "parent", "mesh": 0, "translation": v3(tp), "rotation": q4(qp), "scale": v3(sp), "children": [3, 4]},
+        {"name": "camera", "camera": 0, "translation": [0.0, 1.0, 12.0]},
+        {"name": "lamp", "translation": [2.0, 4.0, 3.0], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+        {"name": "child", "mesh": 0, "translation": v3(tc), "rotation": q4(qc), "scale": v3(sc)},
+        {"name": "child-matrix", "mesh": 0, "matrix": child.to_cols_array()}
+    ]);
+    let s = load(&d.write_gltf(dir.path(), "hierarchy"));
+    assert_eq!(s.faces.len(), 36, "three cubes of 12 triangles");
+    let cube = cube_positions();
+    // Triangle k of a cube instance: cube triangle k's corners under the world matrix `m`.
+    let expected = |m: DMat4, k: usize| -> Vec<DVec3> {
+        let p = |i: u16| cube[i as usize].map(f64::from);
+        cube_triangles()[k].iter().map(|&i| m.transform_point3(DVec3::from_array(p(i)))).collect()
+    };
+    // Depth-first node order: the parent's cube, then the child's, then the matrix child's.
+    for (what, first, m) in [
+        ("parent (T·R·S)", 0, parent),
+        ("child (parent · child)", 12, parent * child),
+        ("matrix child (parent · matrix)", 24, parent * child),
+    ] {
+        for k in 0..12 {
+            let err = corner_error(&s.faces[first + k], &expected(m, k));
+            assert!(
+                err < 1e-5,
+                "the {what} cube's triangle {k} is {err:e} from the expected corners {:?}: {:?}",
+                expected(m, k),
+                s.faces[first + k].vertices
+            );
+        }
+    }
+}
+
 /// The reference tracer's 64x48 image of a scene, as 8-bit sRGB.
 fn image(gpu: &beamseg::gpu::Gpu, scene: &Scene) -> Vec<u8> {
     let effects = beamseg::scene::Effects::of(scene, scene.settings.max_level);
@@ -594,6 +662,48 @@ const BAD: &[Bad] = &[
         glb: false,
         kind: SceneErrorKind::InvalidValue,
         names: "accessors[1]",
+    },
+    // FLOAT indices were blamed on the bufferView's size (36 floats do not fit in 72 bytes).
+    Bad {
+        name: "indices-of-floats-beyond-the-view",
+        make: |d| d.json["accessors"][1]["componentType"] = json!(5126),
+        glb: false,
+        kind: SceneErrorKind::InvalidValue,
+        names:
+            "meshes[0].primitives[0] indices accessors[1]: indices must be SCALAR of UNSIGNED_BYTE (5121), \
+                UNSIGNED_SHORT (5123) or UNSIGNED_INT (5125), not Scalar of F32 (5126)",
+    },
+    // A node matrix with TRS beside it, a projective one and a shearing one were read silently
+    // (the gltf crate takes the matrix and drops the TRS).
+    Bad {
+        name: "matrix-and-trs",
+        make: |d| d.json["nodes"][0]["matrix"] = json!([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 1, 0.5, 0, 1]),
+        glb: false,
+        kind: SceneErrorKind::InvalidValue,
+        names: "nodes[0] \"cube\": has both `matrix` and `translation`",
+    },
+    Bad {
+        name: "projective-matrix",
+        make: |d| {
+            let node = d.json["nodes"][0].as_object_mut().unwrap();
+            node.remove("translation");
+            node.insert("matrix".into(), json!([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0.5, 1, 0.5, 0, 1]));
+        },
+        glb: false,
+        kind: SceneErrorKind::InvalidValue,
+        names: "nodes[0] \"cube\": its `matrix` has the last row (0, 0, 0.5, 1), not (0, 0, 0, 1)",
+    },
+    Bad {
+        name: "shearing-matrix",
+        make: |d| {
+            let node = d.json["nodes"][0].as_object_mut().unwrap();
+            node.remove("translation");
+            node.remove("name");
+            node.insert("matrix".into(), json!([1, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 0, 1, 0.5, 0, 1]));
+        },
+        glb: false,
+        kind: SceneErrorKind::InvalidValue,
+        names: "nodes[0]: its `matrix` has columns 0 and 1 at 45.0000°, not 90°",
     },
     Bad {
         name: "nan-position",

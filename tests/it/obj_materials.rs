@@ -2,7 +2,8 @@
 //! the OBJ's own material library (`Kd` diffuse; `illum` 3/5/7, or `Ks` with `Ns` ≥ 1000, a mirror
 //! with `ks` = max `Ks` and `tint` = `Ks` / `ks`); faces without one keep the object's material.
 
-use beamseg::scene::{load_scene, Effects, Scene};
+use beamseg::scene::{load_scene, Effects, Material, Scene};
+use glam::DVec3;
 use std::path::Path;
 
 /// Three quads facing +z: the first before any `usemtl` (no material), then `red`, then `chrome`.
@@ -41,7 +42,12 @@ illum 3
 ";
 
 fn scene_with(dir: &Path, obj_materials: Option<bool>, mtl: Option<&str>) -> Result<Scene, String> {
-    std::fs::write(dir.join("m.obj"), OBJ).unwrap();
+    scene_of(dir, OBJ, obj_materials, mtl)
+}
+
+/// [`scene_with`] for another OBJ text.
+fn scene_of(dir: &Path, obj: &str, obj_materials: Option<bool>, mtl: Option<&str>) -> Result<Scene, String> {
+    std::fs::write(dir.join("m.obj"), obj).unwrap();
     if let Some(m) = mtl {
         std::fs::write(dir.join("looks.mtl"), m).unwrap();
     }
@@ -135,4 +141,91 @@ fn bad_mtl_lines_are_errors_that_name_the_line() {
     let s =
         scene_with(dir.path(), Some(true), Some(tabs)).unwrap_or_else(|e| panic!("tab-separated MTL: {e}"));
     assert!(s.materials.iter().any(|m| m.name.starts_with("red") && (m.color.x - 0.9).abs() < 1e-6));
+}
+
+/// The material the red quad (face 1) gets with `obj_materials = true` when the MTL's `red` is
+/// `body` (and `chrome` a plain mirror).
+fn red_with(dir: &Path, body: &str) -> Material {
+    let mtl = format!("newmtl red\n{body}\nnewmtl chrome\nKs 1 1 1\nillum 3\n");
+    let s = scene_with(dir, Some(true), Some(&mtl)).unwrap_or_else(|e| panic!("`{body}`: {e}"));
+    s.materials[s.faces[1].material].clone()
+}
+
+/// `red` with `Kd` (0.2, 0.4, 0.6), `Ks` (0.6, 0.3, 0.15) and a low `Ns`, for each `illum` from 0
+/// to 10. Claim: 3, 5 and 7 (the ray-traced reflection models) make a mirror with ks 0.6 (the
+/// largest `Ks`) and tint `Ks` / 0.6 = (1, 0.5, 0.25), keeping `Kd` as its colour with kd 1; every
+/// other model is diffuse of colour `Kd` (ks 0). Fresnel is off in all.
+#[test]
+fn each_illum_model_maps_to_mirror_or_diffuse() {
+    let dir = tempfile::tempdir().unwrap();
+    let kd = DVec3::new(0.2, 0.4, 0.6);
+    for illum in 0..=10 {
+        let m = red_with(dir.path(), &format!("Kd 0.2 0.4 0.6\nKs 0.6 0.3 0.15\nNs 10\nillum {illum}"));
+        let mirror = matches!(illum, 3 | 5 | 7);
+        let (ks, tint) = if mirror { (0.6, DVec3::new(1.0, 0.5, 0.25)) } else { (0.0, DVec3::ONE) };
+        assert_eq!(m.is_mirror(), mirror, "illum {illum}: mirror should be {mirror}: {m:?}");
+        assert!(
+            (m.color - kd).length() < 1e-6 && m.kd == 1.0 && !m.fresnel,
+            "illum {illum}: colour {} kd {} (want {kd}, 1)",
+            m.color,
+            m.kd
+        );
+        assert!(
+            (m.ks - ks).abs() < 1e-6 && (m.tint - tint).length() < 1e-6,
+            "illum {illum}: ks {} tint {} (want {ks}, {tint})",
+            m.ks,
+            m.tint
+        );
+    }
+}
+
+/// The keys besides `illum`. Claim: `Ks` with `Ns` ≥ 1000 and no `illum` is a mirror of `Ks`
+/// (`Ns` 999.9 is not); without `Kd` the colour is 0.8 grey; `Ks` alone, whatever its size, is
+/// diffuse; `Ka`, `Ke` (emission), `d`, `Tr`, `Ni`, `Tf` and textures change nothing.
+#[test]
+fn shininess_default_colour_and_ignored_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = red_with(dir.path(), "Kd 0.5 0.5 0.5\nKs 0.4 0.8 0.2\nNs 1000");
+    assert!(
+        (m.ks - 0.8).abs() < 1e-6 && (m.tint - DVec3::new(0.5, 1.0, 0.25)).length() < 1e-6,
+        "Ns 1000: ks {} tint {} (want 0.8, (0.5, 1, 0.25))",
+        m.ks,
+        m.tint
+    );
+    let m = red_with(dir.path(), "Kd 0.5 0.5 0.5\nKs 0.4 0.8 0.2\nNs 999.9");
+    assert!(!m.is_mirror(), "Ns 999.9 is diffuse: ks {}", m.ks);
+    let m = red_with(dir.path(), "Ks 1 1 1");
+    assert!(!m.is_mirror(), "Ks alone is diffuse: ks {}", m.ks);
+    assert!((m.color - DVec3::splat(0.8)).length() < 1e-6, "no Kd: colour {} (want 0.8 grey)", m.color);
+    let plain = red_with(dir.path(), "Kd 0.3 0.6 0.9\nillum 2");
+    let noisy = red_with(
+        dir.path(),
+        "Kd 0.3 0.6 0.9\nillum 2\nKa 1 1 1\nKe 1 0.5 0\nd 0.5\nTr 0.5\nNi 1.5\nTf 1 1 1\nmap_Kd wood.png",
+    );
+    let values = |m: &Material| (m.color, m.kd, m.ks, m.tint, m.fresnel);
+    assert_eq!(values(&noisy), values(&plain), "the ignored keys changed the material");
+}
+
+/// The OBJ and MTL of the first test with every blank a tab and every line indented by a space and
+/// a tab (OBJ and MTL allow any blanks between words; tobj split `usemtl`, `mtllib`, `o` and `g`
+/// at the first space, so `usemtl<TAB>red` was "material parse error" without a line and an
+/// indented `usemtl red` asked for the material `usemtl red`). Claim: the same faces and
+/// materials as with single spaces.
+#[test]
+fn tabs_and_indentation_are_blanks_in_obj_and_mtl() {
+    let dir = tempfile::tempdir().unwrap();
+    let materials = |s: &Scene| -> Vec<(String, DVec3, f64, DVec3)> {
+        s.faces
+            .iter()
+            .map(|f| &s.materials[f.material])
+            .map(|m| (m.name.clone(), m.color, m.ks, m.tint))
+            .collect()
+    };
+    let plain = materials(&scene_with(dir.path(), Some(true), Some(MTL)).unwrap());
+    let blanks =
+        |text: &str| -> String { text.lines().map(|l| format!(" \t{}\n", l.replace(' ', "\t"))).collect() };
+    let tabbed = scene_of(dir.path(), &blanks(OBJ), Some(true), Some(&blanks(MTL)))
+        .unwrap_or_else(|e| panic!("tabs and indentation: {e}"));
+    assert_eq!(materials(&tabbed), plain, "tab-separated, indented OBJ and MTL");
+    assert_eq!(tabbed.faces.len(), 3);
 }

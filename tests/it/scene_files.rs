@@ -1138,6 +1138,50 @@ fn duplicate_keys_bowties_and_obj_lines_are_named() {
     }
 }
 
+/// OBJ lines tobj refused naming no line ("normal parse error", "texcoord parse error", "face
+/// parse error", "material parse error"), or read wrong. Claims: each bad line is an error naming
+/// its line; blanks between words may be tabs or runs of spaces and lines may be indented, in
+/// name lines too (`usemtl<TAB>red` was "material parse error", `mtllib<TAB>x.mtl` asked for a
+/// library named ""); a line element `l` of three or more vertices adds no face (tobj made it a
+/// polygon).
+#[test]
+fn obj_lines_tobj_refuses_are_named_and_blanks_may_be_tabs() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.toml");
+    std::fs::write(
+        &scene,
+        format!("{PRELUDE}\n[[object]]\ntype = \"mesh\"\nmaterial = \"red\"\nfile = \"m.obj\"\n"),
+    )
+    .unwrap();
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    for (obj, want) in [
+        (format!("{tri}vn 0 1\nf 1 2 3\n"), "line 4: normal `vn 0 1` does not have three numbers"),
+        (format!("{tri}vt\nf 1 2 3\n"), "line 4: texture coordinate `vt` needs one to three numbers"),
+        (format!("{tri}vt u v\nf 1 2 3\n"), "line 4: texture coordinate `vt u v` needs one to three"),
+        (format!("{tri}vt 0 0\nf 1/x 2/1 3/1\n"), "line 5: face vertex `1/x` is not a vertex index"),
+        (format!("{tri}f 1//y 2 3\n"), "line 4: face vertex `1//y` is not a vertex index"),
+        (format!("{tri}f 1/1/1/1 2 3\n"), "line 4: face vertex `1/1/1/1` is not a vertex index"),
+        (format!("{tri}usemtl\nf 1 2 3\n"), "line 4: `usemtl` needs a material name"),
+        (format!("mtllib \t\n{tri}f 1 2 3\n"), "line 1: `mtllib` needs a material library file"),
+    ] {
+        std::fs::write(dir.path().join("m.obj"), &obj).unwrap();
+        let e = load_scene(&scene).expect_err(&obj).to_string();
+        assert!(e.contains("m.obj") && e.contains(want), "{obj:?}: want {want:?} in: {e}");
+    }
+    for (obj, what) in [
+        (
+            "mtllib\tnone.mtl\n\tv\t0\t0\t0\n  v  1  0  0\nv 0 1 0\t\no\tpart\ng \t side\n usemtl\tred\n\tf\t1\t2\t3\n",
+            "tabs and indentation",
+        ),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nl 1 2 4 3\nl 2 4\nl 1 2 4\n", "polylines"),
+    ] {
+        std::fs::write(dir.path().join("m.obj"), obj).unwrap();
+        let s = load_scene(&scene).unwrap_or_else(|e| panic!("{what}: {e}"));
+        let corners: Vec<_> = s.faces.iter().map(|f| &f.vertices).collect();
+        assert_eq!(s.faces.len(), 1, "{what}: faces {corners:?}");
+    }
+}
+
 /// Large TOML stays bounded: more objects or materials than the limits are refused with the
 /// count and the limit (700,000 one-quad objects took 4.6 GB to check).
 #[test]

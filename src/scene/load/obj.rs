@@ -126,7 +126,7 @@ fn read_obj(
         Some(rest) => rest.to_vec(),
         None => bytes,
     };
-    let bytes = with_full_texcoords(bytes);
+    let bytes = normalised_obj(bytes);
     let (problem, parsed) = rayon::join(
         || obj_first_problem(&bytes),
         || {
@@ -208,23 +208,63 @@ fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material
     }
 }
 
-/// The first line of an OBJ file that beamseg cannot take, and why: a vertex without three
-/// numbers, a face with fewer than three vertices, or a face index that is not a nonzero integer.
-/// `bytes` with every texture coordinate of one number (`vt u`, valid OBJ) given a second (`vt u
-/// 0`), which tobj requires; beamseg reads no texture coordinates. The bytes as they are where
-/// none is short.
-fn with_full_texcoords(bytes: Vec<u8>) -> Vec<u8> {
-    let short = |line: &[u8]| {
-        // Most lines are vertices and faces: only `vt` lines are looked at closer.
-        if !line.trim_ascii_start().starts_with(b"vt") {
-            return false;
-        }
-        let text = String::from_utf8_lossy(line);
-        let text = text.split('#').next().unwrap_or("");
-        let mut w = text.split_whitespace();
-        w.next() == Some("vt") && w.clone().count() == 1
+/// The keywords whose argument tobj reads as the rest of the line after the first space (a name:
+/// a library file, a material, an object or a group).
+const NAME_KEYWORDS: [&str; 4] = ["mtllib", "usemtl", "o", "g"];
+
+/// A line rewritten for tobj, or `None` where tobj reads it as it is:
+/// - a texture coordinate of one number (`vt u`, valid OBJ) is given a second (`vt u 0`), which
+///   tobj requires (beamseg reads no texture coordinates);
+/// - a name line (`mtllib`, `usemtl`, `o`, `g`) indented or with a tab (or other whitespace than
+///   one space) after its keyword becomes `KEY NAME`: tobj splits those at the first space, so
+///   `usemtl<TAB>red` was a "material parse error" and `  usemtl red` asked for the material
+///   `usemtl red`. OBJ allows any blanks between words;
+/// - a line element (`l`) becomes an empty line: tobj reads one of three or more vertices as a
+///   face (a polyline `l 1 2 3` was a triangle), and beamseg renders no lines.
+fn normalised_line(line: &[u8]) -> Option<Vec<u8>> {
+    // Most lines are vertices and faces: only lines that can be one of these are looked at closer.
+    let start = line.trim_ascii_start();
+    let candidate = match start.first() {
+        Some(b'v') => start.starts_with(b"vt"),
+        Some(b'm' | b'u' | b'o' | b'g' | b'l') => true,
+        _ => false,
     };
-    if !bytes.split(|&b| b == b'\n').any(short) {
+    if !candidate {
+        return None;
+    }
+    let (body, cr) = match line.strip_suffix(b"\r") {
+        Some(body) => (body, &b"\r"[..]),
+        None => (line, &b""[..]),
+    };
+    // Text that is not UTF-8 is left for the line scan to name.
+    let text = std::str::from_utf8(body).ok()?;
+    let key = text.split_whitespace().next()?;
+    let rest = text.trim_start()[key.len()..].trim();
+    let rewritten = if key == "vt" {
+        let mut w = text.split('#').next().unwrap_or("").split_whitespace().skip(1);
+        match (w.next(), w.next()) {
+            (Some(u), None) => format!("vt {u} 0"),
+            _ => return None,
+        }
+    } else if key == "l" {
+        String::new()
+    } else if NAME_KEYWORDS.contains(&key) {
+        let canonical = format!("{key} {rest}");
+        if canonical == text {
+            return None;
+        }
+        canonical
+    } else {
+        return None;
+    };
+    Some([rewritten.as_bytes(), cr].concat())
+}
+
+/// `bytes` with every line that tobj would mis-read rewritten ([`normalised_line`]), one line for
+/// one line, so that line numbers stay those of the file. The bytes as they are where no line
+/// needs it.
+fn normalised_obj(bytes: Vec<u8>) -> Vec<u8> {
+    if !bytes.split(|&b| b == b'\n').any(|l| normalised_line(l).is_some()) {
         return bytes;
     }
     let mut out = Vec::with_capacity(bytes.len() + 64);
@@ -232,12 +272,9 @@ fn with_full_texcoords(bytes: Vec<u8>) -> Vec<u8> {
         if i > 0 {
             out.push(b'\n');
         }
-        if short(line) {
-            let text = String::from_utf8_lossy(line);
-            let u = text.split('#').next().unwrap_or("").split_whitespace().nth(1).unwrap_or("0");
-            out.extend_from_slice(format!("vt {u} 0").as_bytes());
-        } else {
-            out.extend_from_slice(line);
+        match normalised_line(line) {
+            Some(new) => out.extend_from_slice(&new),
+            None => out.extend_from_slice(line),
         }
     }
     out
@@ -276,8 +313,10 @@ fn mtl_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
 
 /// The first line of an OBJ file that tobj would mis-read, refuse without a line, or drop, and
 /// why: text that is not UTF-8 (UTF-16 named as such), line endings of a lone carriage return,
-/// a short vertex, a face of fewer than 3 vertices, a face vertex that is no index or refers to a
-/// vertex not yet defined.
+/// a short vertex, normal or texture coordinate, a face of fewer than 3 vertices, a face vertex
+/// that is no index (or has a texture or normal part that is none) or refers to a vertex not yet
+/// defined, an `mtllib` or `usemtl` without a name.
+/// It reads the lines as [`normalised_obj`] leaves them (one for one: the numbers are the file's).
 fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
     if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) || bytes.contains(&0) {
         return Some((1, "the file is UTF-16 (or binary), not UTF-8 text: save it as UTF-8".to_owned()));
@@ -306,6 +345,25 @@ fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
                 }
                 vertices += 1;
             }
+            Some("vn") => {
+                let nums: Vec<&str> = words.collect();
+                if nums.len() < 3 || nums[..3].iter().any(|w| w.parse::<f32>().is_err()) {
+                    return Some((k + 1, format!("normal `{line}` does not have three numbers")));
+                }
+            }
+            Some("vt") => {
+                let nums: Vec<&str> = words.collect();
+                if nums.is_empty() || nums.iter().take(3).any(|w| w.parse::<f32>().is_err()) {
+                    return Some((
+                        k + 1,
+                        format!("texture coordinate `{line}` needs one to three numbers (u [v [w]])"),
+                    ));
+                }
+            }
+            Some(key @ ("mtllib" | "usemtl")) if words.next().is_none() => {
+                let what = if key == "mtllib" { "a material library file" } else { "a material name" };
+                return Some((k + 1, format!("`{key}` needs {what}")));
+            }
             Some("f") => {
                 let refs: Vec<&str> = words.collect();
                 if refs.len() < 3 {
@@ -314,11 +372,14 @@ fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
                         format!("face `{line}` has {} vertices (at least 3 are needed)", refs.len()),
                     ));
                 }
-                if let Some(bad) = refs
-                    .iter()
-                    .find(|r| r.split('/').next().and_then(|i| i.parse::<i64>().ok()).is_none_or(|i| i == 0))
-                {
-                    return Some((k + 1, format!("face vertex `{bad}` is not a vertex index")));
+                if let Some(bad) = refs.iter().find(|r| !is_vertex_ref(r)) {
+                    return Some((
+                        k + 1,
+                        format!(
+                            "face vertex `{bad}` is not a vertex index (V, V/T, V//N or V/T/N, each a \
+                             nonzero whole number)"
+                        ),
+                    ));
                 }
                 // An index counts the vertices defined before the face (negative: back from it).
                 if let Some(bad) = refs.iter().find(|r| {
@@ -337,4 +398,12 @@ fn obj_first_problem(bytes: &[u8]) -> Option<(usize, String)> {
         }
     }
     None
+}
+
+/// Whether a face vertex is `V`, `V/T`, `V//N` or `V/T/N`, each a nonzero whole number
+/// (negative: counted back from the last one defined) as tobj reads them.
+fn is_vertex_ref(r: &str) -> bool {
+    let index = |w: &str| w.parse::<i64>().is_ok_and(|i| i != 0 && isize::try_from(i).is_ok());
+    let parts: Vec<&str> = r.split('/').collect();
+    parts.len() <= 3 && index(parts[0]) && parts[1..].iter().all(|p| p.is_empty() || index(p))
 }

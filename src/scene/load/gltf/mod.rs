@@ -25,6 +25,11 @@ pub(super) const MAX_GLTF_VERTICES: usize = 3 * MAX_FACES;
 /// far enough that its rays are parallel to a thousandth of a radian across the scene.
 const DIRECTIONAL_DISTANCE: f64 = 1000.0;
 
+/// How far a node matrix's last row may be from (0, 0, 0, 1), and the cosine between two of its
+/// first three columns from 0, for the matrix to count as translation · rotation · scale: matrices
+/// composed in f32 and written with a few decimals are off by about 1e-6.
+const MATRIX_TOLERANCE: f64 = 1e-4;
+
 /// metallic ≥ this and roughness ≤ [`MIRROR_ROUGHNESS`] makes a glTF material a mirror.
 const MIRROR_METALLIC: f32 = 0.9;
 
@@ -392,7 +397,7 @@ impl Reader<'_> {
         let mut out = Vec::new();
         let mut stack: Vec<(usize, DMat4)> = roots.iter().rev().map(|&r| (r, DMat4::IDENTITY)).collect();
         while let Some((i, parent_world)) = stack.pop() {
-            let world = parent_world * self.local(&nodes[i])?;
+            let world = parent_world * self.local(doc, &nodes[i])?;
             if !world.is_finite() {
                 return Err(self.err(
                     SceneErrorKind::InvalidNumber,
@@ -491,12 +496,42 @@ impl Reader<'_> {
         Ok(roots)
     }
 
-    /// A node's own transform, in f64.
-    fn local(&self, node: &gltf::Node) -> Result<DMat4, SceneError> {
+    /// A node's own transform, in f64. A `matrix` must not come with `translation`, `rotation` or
+    /// `scale`, and must decompose into them (glTF 2.0, "Transformations", and its node schema):
+    /// no projection, no shear. The `gltf` crate would take the matrix and drop the rest silently.
+    fn local(&self, doc: &gltf::Document, node: &gltf::Node) -> Result<DMat4, SceneError> {
         let f = |v: [f32; 3]| DVec3::new(v[0].into(), v[1].into(), v[2].into());
+        let el = match node.name() {
+            Some(name) => format!("nodes[{}] {name:?}", node.index()),
+            None => format!("nodes[{}]", node.index()),
+        };
+        let json = &doc.as_json().nodes[node.index()];
+        if json.matrix.is_some() {
+            let trs: Vec<&str> = [
+                ("translation", json.translation.is_some()),
+                ("rotation", json.rotation.is_some()),
+                ("scale", json.scale.is_some()),
+            ]
+            .iter()
+            .filter_map(|&(key, given)| given.then_some(key))
+            .collect();
+            if !trs.is_empty() {
+                return Err(self.err(
+                    SceneErrorKind::InvalidValue,
+                    &el,
+                    format!(
+                        "has both `matrix` and `{}`: a glTF node gives its transform as a matrix or as \
+                         translation, rotation and scale, not both",
+                        trs.join("`, `")
+                    ),
+                ));
+            }
+        }
         match node.transform() {
             gltf::scene::Transform::Matrix { matrix } => {
-                Ok(DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from))))
+                let m = DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from)));
+                self.check_trs_matrix(&m, &el)?;
+                Ok(m)
             }
             gltf::scene::Transform::Decomposed { translation, rotation, scale } => {
                 let q = DQuat::from_xyzw(
@@ -515,6 +550,43 @@ impl Reader<'_> {
                 Ok(DMat4::from_scale_rotation_translation(f(scale), q.normalize(), f(translation)))
             }
         }
+    }
+
+    /// A node matrix decomposes into translation, rotation and scale: its last row is (0, 0, 0, 1)
+    /// (no projection) and its first three columns are orthogonal (no shear), to
+    /// [`MATRIX_TOLERANCE`]. `el` names the node.
+    fn check_trs_matrix(&self, m: &DMat4, el: &str) -> Result<(), SceneError> {
+        let last = m.row(3);
+        // Written so that a NaN is refused too.
+        let off = (last - glam::DVec4::W).abs().max_element();
+        if off.is_nan() || off > MATRIX_TOLERANCE {
+            return Err(self.err(
+                SceneErrorKind::InvalidValue,
+                el,
+                format!(
+                    "its `matrix` has the last row ({}, {}, {}, {}), not (0, 0, 0, 1): it is projective; \
+                     a node matrix must decompose into translation, rotation and scale",
+                    last.x, last.y, last.z, last.w
+                ),
+            ));
+        }
+        let cols = [m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate()];
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            let (a, b) = (cols[i], cols[j]);
+            // A zero column (scale 0) is orthogonal to anything.
+            if a.dot(b).abs() > MATRIX_TOLERANCE * a.length() * b.length() {
+                let angle = a.angle_between(b).to_degrees();
+                return Err(self.err(
+                    SceneErrorKind::InvalidValue,
+                    el,
+                    format!(
+                        "its `matrix` has columns {i} and {j} at {angle:.4}°, not 90°: it shears; a \
+                         node matrix must decompose into translation, rotation and scale"
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Refuses files beyond the face or vertex limit from the accessor counts, before any

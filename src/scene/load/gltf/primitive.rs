@@ -146,8 +146,9 @@ impl Reader<'_> {
         count: usize,
     ) -> Result<Vec<usize>, SceneError> {
         let idx_el = format!("{el} indices accessors[{}]", ia.index());
-        let e = self.elements(ia, buffers, &idx_el)?;
-        let size = match (ia.dimensions(), e.ty) {
+        // The type first: an accessor of another type is refused for what it is, not for the
+        // bytes its elements would take.
+        let size = match (ia.dimensions(), ia.data_type()) {
             (Dimensions::Scalar, DataType::U8) => 1,
             (Dimensions::Scalar, DataType::U16) => 2,
             (Dimensions::Scalar, DataType::U32) => 4,
@@ -155,10 +156,15 @@ impl Reader<'_> {
                 return Err(self.err(
                     SceneErrorKind::InvalidValue,
                     &idx_el,
-                    format!("indices must be SCALAR of UNSIGNED_BYTE, _SHORT or _INT, not {d:?} of {t:?}"),
+                    format!(
+                        "indices must be SCALAR of UNSIGNED_BYTE (5121), UNSIGNED_SHORT (5123) or \
+                         UNSIGNED_INT (5125), not {d:?} of {t:?} ({})",
+                        t.as_gl_enum()
+                    ),
                 ))
             }
         };
+        let e = self.elements(ia, buffers, &idx_el)?;
         let mut out = Vec::with_capacity(e.count);
         for i in 0..e.count {
             let b = e.component(i, 0, size);
