@@ -103,7 +103,9 @@ struct ExportArgs {
     /// Scene file (TOML).
     scene: PathBuf,
     /// Output format: json (beamseg's model, for `bench --peer`), or mitsuba (a Mitsuba 3 XML
-    /// scene with one OBJ per material next to it, named OUT-STEM-K.obj).
+    /// scene with one OBJ per material next to it, named STEM-K.obj for --out STEM.xml; an
+    /// existing STEM-K.obj is replaced only if an earlier export to STEM.xml wrote it, else the
+    /// export is refused and nothing is written).
     #[arg(long, value_parser = ["json", "mitsuba"], default_value = "json")]
     format: String,
     /// Output file.
@@ -389,13 +391,20 @@ fn export_command(args: ExportArgs) -> Result<ExitCode> {
     let mut outputs = Outputs::new(&scene.sources);
     outputs.plan(&args.out)?;
     if args.format == "mitsuba" {
-        let stem =
-            args.out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        use beamseg::scene::mitsuba::{mesh_stamp, to_mitsuba};
+        let name = args
+            .out
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene.xml".into());
         let dir = args.out.parent().map(Path::to_path_buf).unwrap_or_default();
         let (width, height) = args.size;
-        let (xml, meshes) = beamseg::scene::mitsuba::to_mitsuba(&scene, &effects, width, height, &stem);
+        let (xml, meshes) = to_mitsuba(&scene, &effects, width, height, &name);
+        // The mesh files were not named on the command line: an existing one is replaced only if
+        // an earlier export to this XML's name wrote it (see scene::mitsuba).
+        let stamp = mesh_stamp(&name);
         for m in &meshes {
-            outputs.plan(&dir.join(&m.name))?;
+            outputs.plan_implied(&dir.join(&m.name), &stamp)?;
         }
         outputs.stage(&args.out, |tmp| beamseg::output::write_temp(tmp, &xml))?;
         for m in &meshes {

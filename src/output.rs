@@ -7,6 +7,10 @@
 //! * **Never an input.** A run names its inputs (scene, meshes); a target that is one of them, by
 //!   canonical path or by device and inode (hard links), is refused.
 //! * **One name, one output.** Two outputs of one run that resolve to the same file are refused.
+//! * **Only what was named.** An output the user did not name, but one they named implies (the
+//!   mesh files beside `export --format mitsuba`'s XML), replaces an existing file only if that
+//!   file begins with the line its writer stamps first, i.e. is one the same command wrote
+//!   before ([`Outputs::plan_implied`]); any other file there is refused, never replaced.
 //! * **All or nothing.** Every target is checked before any work ([`Outputs::plan`]); each output
 //!   is written to a temporary file beside its target ([`Outputs::stage`]), and only when all
 //!   were written are they renamed into place ([`Outputs::commit`]). A failed run leaves every
@@ -181,6 +185,45 @@ impl Outputs {
         untrack(&probe);
         self.planned.push(Planned { named: path.to_owned(), target, mode });
         Ok(())
+    }
+
+    /// Checks that `path`, an output the user did not name but that a named one implies (the mesh
+    /// files beside a Mitsuba XML), may be written: as [`plan`](Self::plan), and if a file is
+    /// there, it must begin with `stamp`, the line this output's writer puts first, i.e. be a file
+    /// that this writer made before for the same named output. Anything else there (a file of the
+    /// user's, of another output, an empty one) is refused and never replaced. Reads at most
+    /// `stamp.len()` bytes of it.
+    pub fn plan_implied(&mut self, path: &Path, stamp: &str) -> Result<(), OutputError> {
+        self.plan(path)?;
+        let target = &self.planned.last().expect("planned just above").target;
+        let made_by_us = match std::fs::File::open(target) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => true,
+            Err(e) => return Err(self.unplan(path, format!("cannot read it to see what it is: {e}"))),
+            Ok(file) => {
+                use std::io::Read;
+                let mut head = Vec::with_capacity(stamp.len());
+                let read = file.take(stamp.len() as u64).read_to_end(&mut head);
+                read.is_ok() && !stamp.is_empty() && head == stamp.as_bytes()
+            }
+        };
+        if !made_by_us {
+            return Err(self.unplan(
+                path,
+                format!(
+                    "exists, was not named on the command line, and is not a file this command \
+                     wrote before (its first line is not {:?}): refusing to replace it; move it \
+                     away, or give the output it goes with another name",
+                    stamp.trim_end()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Forgets planned output `path` (planned last), and returns the error `message` about it.
+    fn unplan(&mut self, path: &Path, message: String) -> OutputError {
+        self.planned.retain(|p| p.named != path);
+        err(path, message)
     }
 
     /// Writes output `path` (planned before, or planned now) with `write`, which gets the
@@ -393,6 +436,39 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "old");
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(names.len(), 1, "a temporary was left: {names:?}");
+    }
+
+    #[test]
+    fn an_implied_output_replaces_only_a_file_that_begins_with_its_stamp() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("y-0.obj");
+        let stamp = "# made by x for y\n";
+        for (there, replaced) in [
+            (None, true),
+            (Some(format!("{stamp}v 0 0 0\n")), true),
+            (Some(String::new()), false),
+            (Some("# made by x for y".into()), false),
+            (Some("# made by x for y2\n".into()), false),
+            (Some("v 0 0 0\n".into()), false),
+        ] {
+            let _ = std::fs::remove_file(&p);
+            if let Some(text) = &there {
+                std::fs::write(&p, text).unwrap();
+            }
+            let mut out = Outputs::new::<&Path>(&[]);
+            let r = out.plan_implied(&p, stamp);
+            assert_eq!(r.is_ok(), replaced, "{there:?}: {r:?}");
+            if replaced {
+                out.stage(&p, |tmp| write_temp(tmp, format!("{stamp}new\n"))).unwrap();
+                out.commit().unwrap();
+                assert_eq!(std::fs::read_to_string(&p).unwrap(), format!("{stamp}new\n"));
+            } else {
+                let e = r.unwrap_err().to_string();
+                assert!(e.contains("y-0.obj") && e.contains("refusing to replace it"), "{e}");
+                assert_eq!(std::fs::read_to_string(&p).ok(), there, "{there:?}: changed");
+            }
+        }
+        assert!(Outputs::default().plan_implied(&p, "").is_err(), "an empty stamp matches nothing");
     }
 
     #[test]

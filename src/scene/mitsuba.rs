@@ -9,6 +9,11 @@
 //!   is `color * kd * intensity * cos / d²` with no 1/π, and Mitsuba's diffuse BSDF divides by π;
 //! - background: a `constant` emitter of that radiance.
 //!
+//! The mesh files of `X.xml` are `X-K.obj` beside it, K the material's index. Each begins with
+//! [`mesh_stamp`]`("X.xml")`, a line that names the XML, and the command replaces an existing
+//! `X-K.obj` only if it begins with that line, i.e. if an earlier export to `X.xml` wrote it; any
+//! other file of that name is refused with an error naming it, since the user never named it.
+//!
 //! What does not: Mitsuba path-traces (`path`, `max_depth` = level + 1), so it adds diffuse
 //! interreflection that beamseg's Whitted model leaves out; beamseg's ambient term has no
 //! counterpart; a mirror's diffuse part (`kd * color` beside `ks`) is dropped, since Mitsuba blends
@@ -43,15 +48,32 @@ fn rgb(c: DVec3) -> String {
     format!("{:?} {:?} {:?}", c.x, c.y, c.z)
 }
 
-/// The XML of `scene` for a `width` x `height` image at `effects.level`, and its mesh files, named
-/// `{stem}-{k}.obj` (one per material that has faces).
+/// The first line of every mesh file of the export named `xml_name` (its file name, e.g.
+/// `y.xml`): what shows that an existing `y-K.obj` is one an export to `y.xml` wrote, and so may be
+/// replaced by the next. Control characters of the name are written as `?`.
+pub fn mesh_stamp(xml_name: &str) -> String {
+    let name: String = xml_name.chars().map(|c| if c.is_control() { '?' } else { c }).collect();
+    format!("# beamseg export --format mitsuba: a mesh of {name}\n")
+}
+
+/// The stem of the mesh files of the export named `xml_name`: its file stem (`y` for `y.xml`).
+fn stem_of(xml_name: &str) -> String {
+    std::path::Path::new(xml_name)
+        .file_stem()
+        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The XML of `scene` for a `width` x `height` image at `effects.level`, to be written as the file
+/// `xml_name` (`y.xml`), and its mesh files, named `{stem}-{k}.obj` (`y-0.obj`; one per material
+/// that has faces), each beginning with [`mesh_stamp`]`(xml_name)`.
 pub fn to_mitsuba(
     scene: &Scene,
     effects: &Effects,
     width: u32,
     height: u32,
-    stem: &str,
+    xml_name: &str,
 ) -> (String, Vec<MeshFile>) {
+    let stem = stem_of(xml_name);
     let c = &scene.camera;
     let mut x = String::from("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n");
     let _ = writeln!(
@@ -91,7 +113,8 @@ pub fn to_mitsuba(
         if faces.is_empty() {
             continue;
         }
-        let mut obj = format!("# beamseg export: material `{}`\n", m.name);
+        let mut obj = mesh_stamp(xml_name);
+        let _ = writeln!(obj, "# material `{}`", m.name.replace(['\n', '\r'], " "));
         let mut base = 1;
         for f in &faces {
             for p in &f.vertices {

@@ -164,20 +164,43 @@ fn bench_renders_the_ground_truths_it_was_not_asked_for() {
 }
 
 /// A peer renderer through the `--peer` protocol, played by a shell script that reports two times
-/// and writes a black image; and a peer whose script is missing. Claim: the first gives a `peer`
-/// row with its median time, its error against the reference (black is far off) and every mode's
-/// speed-up over it; the second is left out with a note, and the modes are still measured.
+/// and writes, as the protocol says (f32 RGB rows, the top row first), beamseg's own reference
+/// image of the cell, rendered here beforehand; and a peer whose script is missing. Claim: the
+/// first gives a `peer` row with its median time, an error of zero against the reference (so the
+/// bench reads the rows in the protocol's order: the same image upside down is far off, as checked
+/// here too), and every mode's speed-up over it; the second is left out with a note, and the modes
+/// are still measured.
 #[test]
 fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
-    use beamseg::bench::peer::Peer;
+    use beamseg::bench::{image_error, peer::Peer};
+    use beamseg::render::renderer::{RenderOptions, Renderer};
     let scene = load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cube-mirror.toml")).unwrap();
     let dir = tempfile::tempdir().unwrap();
+    // The reference of small_config's one cell: 32x32 at level 2.
+    let (w, h) = (32usize, 32usize);
+    let effects = beamseg::scene::Effects::of(&scene, 2);
+    let reference = with_gpu(|gpu| {
+        let mut r = Renderer::new(gpu, &scene, effects).unwrap();
+        r.render(Mode::Reference, w as u32, h as u32, &RenderOptions { aa: 2, ..RenderOptions::default() })
+            .unwrap()
+            .colors
+    });
+    let flipped: Vec<[f32; 4]> = reference.chunks(w).rev().flatten().copied().collect();
+    let upside_down = image_error(&flipped, &reference);
+    assert!(upside_down.frac_off > 0.2, "the reference looks alike upside down: {upside_down:?}");
+    let image = dir.path().join("reference.f32");
+    let bytes: Vec<u8> = reference.iter().flat_map(|c| c[..3].iter().flat_map(|x| x.to_le_bytes())).collect();
+    assert_eq!(bytes.len(), w * h * 12);
+    std::fs::write(&image, bytes).unwrap();
     let script = dir.path().join("peer.sh");
     // Arguments: SCENE --size WxH --repeat N --out IMAGE.
     std::fs::write(
         &script,
-        "w=${3%x*}; h=${3#*x}; head -c $((w * h * 12)) /dev/zero > \"$7\"\n\
-         echo '{\"peer\": \"fake\", \"version\": \"0\", \"variant\": \"sh\", \"threads\": 1, \"times_ms\": [4.0, 6.0]}'\n",
+        format!(
+            "cp '{}' \"$7\"\n\
+             echo '{{\"peer\": \"fake\", \"version\": \"0\", \"variant\": \"sh\", \"threads\": 1, \"times_ms\": [4.0, 6.0]}}'\n",
+            image.display()
+        ),
     )
     .unwrap();
     let fake = Peer { name: "fake", script, python: "/bin/sh".into() };
@@ -193,7 +216,10 @@ fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
             let p = rows[0];
             assert_eq!((p.mode, p.time_ms.median, p.repeats), ("fake", 5.0, 2));
             let e = p.error.expect("scored against the reference");
-            assert!(e.frac_off > 0.5, "a black image is far from the reference: {e:?}");
+            assert!(
+                e.frac_off == 0.0 && e.max_abs <= 1,
+                "the peer's image is the reference, top row first, but scores {e:?} (upside down: {upside_down:?})"
+            );
             let exact = report.records.iter().find(|r| r.mode == "exact").unwrap();
             let want = 5.0 / exact.time_ms.median;
             assert!(
@@ -210,6 +236,35 @@ fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
                 report.peer_notes
             );
             assert!(report.to_peer_markdown().is_empty());
+        }
+    }
+}
+
+/// A peer that exits with [`EXIT_MISSING`](beamseg::bench::peer::EXIT_MISSING) (3: its
+/// dependencies are missing, as the Mitsuba script does without `mitsuba` or `numpy`), beside one
+/// that fails otherwise (exit 1). Claim: the first is unavailable, reported with what it said on
+/// stderr (`bench` goes on without it); the second is a failure naming its exit status.
+#[test]
+fn a_peer_missing_its_dependencies_is_unavailable_and_one_that_fails_is_a_failure() {
+    use beamseg::bench::peer::{self, Peer, PeerError};
+    let scene = load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cube-mirror.toml")).unwrap();
+    let effects = beamseg::scene::Effects::of(&scene, 2);
+    let dir = tempfile::tempdir().unwrap();
+    let said = "mitsuba_whitted: mitsuba is not installed (No module named 'mitsuba')";
+    for (code, unavailable) in [(peer::EXIT_MISSING, true), (1, false)] {
+        let script = dir.path().join(format!("exit{code}.sh"));
+        std::fs::write(&script, format!("echo \"{said}\" >&2\nexit {code}\n")).unwrap();
+        let p = Peer { name: "fake", script, python: "/bin/sh".into() };
+        let e = peer::run(&p, &scene, &effects, 8, 8, 1, dir.path()).expect_err("the peer gave no image");
+        let msg = e.to_string();
+        match (unavailable, &e) {
+            (true, PeerError::Unavailable(_)) => {
+                assert_eq!(msg, format!("peer fake: {said}"), "exit {code}: the message")
+            }
+            (false, PeerError::Failed(_)) => {
+                assert!(msg.contains("exit status: 1") && msg.contains(said), "exit {code}: {msg}")
+            }
+            _ => panic!("exit {code}: want unavailable = {unavailable}, got {e:?}"),
         }
     }
 }

@@ -226,3 +226,83 @@ fn compare_reference_says_slower_where_it_is() {
     let want = if truth_ms >= exact_ms { "faster" } else { "slower" };
     assert!(line.contains(want), "exact {exact_ms} ms, reference {truth_ms} ms, but: {line:?}");
 }
+
+/// Names in `dir`, sorted.
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// `export --format mitsuba --out y.xml` writes its meshes as `y-K.obj` beside the XML, files the
+/// user never named. The rule: an existing `y-K.obj` is replaced only if an export to `y.xml`
+/// wrote it (its first line is the stamp that names `y.xml`). Claim: a user's own `y-0.obj`, an
+/// export's mesh for another XML (`z.xml`'s, renamed), and the scene's own OBJ input of that name
+/// are each refused with a message naming the file, before anything is written (no `y.xml`, no
+/// temporary, every file byte for byte as it was); a second export to `y.xml` replaces the first
+/// one's meshes.
+#[test]
+fn the_mitsuba_export_replaces_no_mesh_file_it_did_not_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let xml = dir.path().join("y.xml");
+    let mesh = dir.path().join("y-0.obj");
+    let export = |scene: &str, out: &Path| {
+        beamseg(&["export", scene, "--format", "mitsuba", "--out", out.to_str().unwrap()], &[])
+    };
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cube-mirror.toml");
+
+    // A file of the user's.
+    let mine = "# my own mesh\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    std::fs::write(&mesh, mine).unwrap();
+    let (code, err) = export(scene, &xml);
+    assert_ne!(code, 0, "the export replaced {}", mesh.display());
+    assert!(
+        err.contains(&format!("output `{}`", mesh.display())) && err.contains("refusing to replace it"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&mesh).unwrap(), mine, "{} was changed", mesh.display());
+    assert_eq!(names_in(dir.path()), ["y-0.obj"], "the refused export wrote something");
+
+    // A mesh another export wrote, for z.xml, renamed to y-0.obj.
+    std::fs::remove_file(&mesh).unwrap();
+    let (code, err) = export(scene, &dir.path().join("z.xml"));
+    assert_eq!(code, 0, "{err}");
+    let z0 = std::fs::read_to_string(dir.path().join("z-0.obj")).unwrap();
+    std::fs::rename(dir.path().join("z-0.obj"), &mesh).unwrap();
+    let (code, err) = export(scene, &xml);
+    assert!(code != 0 && err.contains(&format!("output `{}`", mesh.display())), "{err}");
+    assert_eq!(std::fs::read_to_string(&mesh).unwrap(), z0, "{} was changed", mesh.display());
+    assert!(!xml.exists(), "the refused export wrote {}", xml.display());
+
+    // Its own meshes: the second export to y.xml replaces the first's.
+    std::fs::remove_file(&mesh).unwrap();
+    let (code, err) = export(scene, &xml);
+    assert_eq!(code, 0, "{err}");
+    let first = std::fs::read_to_string(&mesh).unwrap();
+    assert!(first.starts_with("# beamseg export --format mitsuba: a mesh of y.xml\n"), "{first}");
+    std::fs::write(&mesh, first.replace("\nv ", "\n# edited\nv ")).unwrap();
+    let (code, err) = export(scene, &xml);
+    assert_eq!(code, 0, "the export refused its own mesh: {err}");
+    assert_eq!(std::fs::read_to_string(&mesh).unwrap(), first, "y-0.obj was not replaced");
+    assert!(!names_in(dir.path()).iter().any(|n| n.contains(".tmp")), "{:?}", names_in(dir.path()));
+
+    // The scene's own mesh, of the name the export would give its material 0.
+    let input = tempfile::tempdir().unwrap();
+    let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
+    std::fs::write(input.path().join("s-0.obj"), obj).unwrap();
+    let s = input.path().join("s.toml");
+    std::fs::write(
+        &s,
+        "[camera]\neye = [0.5, 0.5, 3.0]\nlook_at = [0.5, 0.5, 0.0]\nfov = 60.0\n\
+         [material.grey]\ntype = \"diffuse\"\n\
+         [[object]]\ntype = \"mesh\"\nmaterial = \"grey\"\nfile = \"s-0.obj\"\n",
+    )
+    .unwrap();
+    let (code, err) = export(s.to_str().unwrap(), &input.path().join("s.xml"));
+    assert!(code != 0 && err.contains("s-0.obj") && err.contains("input of this run"), "{err}");
+    assert_eq!(std::fs::read_to_string(input.path().join("s-0.obj")).unwrap(), obj);
+    assert_eq!(names_in(input.path()), ["s-0.obj", "s.toml"]);
+}
