@@ -1,13 +1,20 @@
-//! Memory is bounded by the tile, not the image: a 4096 x 4096 `flat` render in bands of 32 rows
-//! streamed to a PNG, with this process's peak resident memory read from /proc. Untiled, the
-//! image's buffers alone (ids, 8-bit and linear colours: 24 bytes a pixel) would take 384 MiB.
-//! Alone in its test binary, so that no other test's memory is counted.
+//! Memory is bounded by the tile, not the image: large renders in bands of 32 rows streamed to
+//! their files, `flat` into a PNG and `exact` into a linear EXR, with this process's peak
+//! resident memory read from /proc and reset between them (they take turns). Untiled, a 4096 x
+//! 4096 `flat` image's buffers alone (ids, 8-bit and linear colours: 24 bytes a pixel) would take
+//! 384 MiB, a 2048 x 2048 `exact` one's (linear colours on the device and read back, ids, masks:
+//! 40 bytes a pixel) 160 MiB. Alone in its test binary, so that no other test's memory is
+//! counted; where /proc cannot be read or reset, the tests fail.
 
 use beamseg::gpu::{Gpu, GpuOptions};
 use beamseg::output::Outputs;
 use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
 use beamseg::render::stream::ImageStream;
 use beamseg::scene::{load_scene, Effects};
+use std::sync::Mutex;
+
+/// One test at a time: they share the process's peak.
+static TURN: Mutex<()> = Mutex::new(());
 
 /// Peak resident memory of this process (`VmHWM`) in KiB.
 fn peak_rss_kib() -> u64 {
@@ -16,49 +23,81 @@ fn peak_rss_kib() -> u64 {
     line.split_whitespace().nth(1).and_then(|v| v.parse().ok()).expect("a number")
 }
 
-#[test]
-fn a_large_image_in_small_tiles_stays_within_a_bound_of_the_tile() {
+/// Resets the peak to the current resident memory (Linux's `clear_refs` value 5) and returns it.
+fn reset_peak() -> u64 {
+    std::fs::write("/proc/self/clear_refs", "5").expect("reset the peak through /proc/self/clear_refs");
+    peak_rss_kib()
+}
+
+/// Renders cube-mirror in `mode` at `size` in `tile`s to `name` (PNG or EXR by its extension),
+/// after a small render of the same mode (pipelines, segmentation, a tile's buffers); returns the
+/// growth of the peak in KiB over that, and the tile count.
+fn streamed_growth(mode: Mode, (w, h): (u32, u32), tile: (u32, u32), name: &str) -> (u64, usize) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cube-mirror.toml");
     let scene = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
     let gpu = Gpu::new(&GpuOptions { validation: true, ..GpuOptions::from_env() }).expect("a device");
-    let effects = Effects::of(&scene, scene.settings.max_level);
-    let mut r = Renderer::new(&gpu, &scene, effects).expect("upload");
+    let mut r = Renderer::new(&gpu, &scene, Effects::of(&scene, scene.settings.max_level)).expect("upload");
     let dir = tempfile::tempdir().unwrap();
-    let (w, h, tile) = (4096u32, 4096u32, (4096u32, 32u32));
-    let mut render = |size: (u32, u32)| {
-        let out = dir.path().join(format!("{}x{}.png", size.0, size.1));
+    let mut render = |(w, h): (u32, u32), name: &str| {
+        let out = dir.path().join(name);
         let mut outputs = Outputs::new(&[&path]);
         let tmp = outputs.begin(&out).unwrap();
-        let mut image = ImageStream::create(&out, &tmp, size.0, size.1).unwrap();
+        let mut image = ImageStream::create(&out, &tmp, w, h).unwrap();
         let opts = RenderOptions { tile: Some(tile), ..RenderOptions::default() };
         let stats = r
-            .render_tiles(Mode::Flat, size.0, size.1, &opts, &mut |t| image.add_rgba8(&t.tile, &t.rgba8))
+            .render_tiles(mode, w, h, &opts, &mut |t| {
+                if t.rgba8.is_empty() {
+                    image.add_linear(&t.tile, &t.colors)
+                } else {
+                    image.add_rgba8(&t.tile, &t.rgba8)
+                }
+            })
             .unwrap_or_else(|e| panic!("{e}"));
         image.finish().unwrap();
         outputs.finish(&out).unwrap();
         outputs.commit().unwrap();
         stats
     };
-    // The pipelines, the segmentation and a tile's buffers, once.
-    render((256, 256));
-    let before = peak_rss_kib();
-    let stats = render((w, h));
+    render((256, 256), &format!("small-{name}"));
+    let before = reset_peak();
+    let stats = render((w, h), name);
     let growth = peak_rss_kib().saturating_sub(before);
-    let tile_bytes = u64::from(tile.0 * tile.1) * 24;
+    // Decoded after the peak is read: the decoded image is the whole image.
+    let decoded = image::open(dir.path().join(name)).expect("the streamed image decodes");
+    assert_eq!((decoded.width(), decoded.height()), (w, h), "{name}");
     eprintln!(
-        "{} tiles of {:?}: peak grew by {} MiB over {} MiB (a tile's buffers: {} KiB)",
+        "{mode:?} {w}x{h} in {} tiles of {:?}: peak grew by {} MiB",
         stats.tiles,
         stats.tile,
-        growth >> 10,
-        before >> 10,
-        tile_bytes >> 10
-    );
-    assert!(
-        growth < 32 << 10,
-        "peak resident memory grew by {} MiB for a {w}x{h} image in {tile:?} tiles",
         growth >> 10
     );
-    assert_eq!(stats.tiles, 128, "bands of 32 rows");
-    let decoded = image::open(dir.path().join(format!("{w}x{h}.png"))).expect("the streamed PNG decodes");
-    assert_eq!((decoded.width(), decoded.height()), (w, h));
+    (growth, stats.tiles)
+}
+
+/// `flat` at 4096 x 4096 in 4096 x 32 tiles into a PNG. Claim: 128 bands, and the peak grows by
+/// under 16 MiB (measured 3) (the image's buffers would be 384 MiB).
+#[test]
+fn a_large_flat_png_in_small_tiles_stays_within_a_bound_of_the_tile() {
+    let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let (growth, tiles) = streamed_growth(Mode::Flat, (4096, 4096), (4096, 32), "flat.png");
+    assert_eq!(tiles, 128, "bands of 32 rows");
+    assert!(
+        growth < 16 << 10,
+        "peak resident memory grew by {} MiB for 4096x4096 in 32-row tiles",
+        growth >> 10
+    );
+}
+
+/// `exact` at 2048 x 2048 in 2048 x 32 tiles into a linear EXR (f32 colours all the way). Claim:
+/// 64 bands, and the peak grows by under 16 MiB (measured 8) (the image's buffers would be 160 MiB).
+#[test]
+fn a_large_exact_exr_in_small_tiles_stays_within_a_bound_of_the_tile() {
+    let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let (growth, tiles) = streamed_growth(Mode::Exact, (2048, 2048), (2048, 32), "exact.exr");
+    assert_eq!(tiles, 64, "bands of 32 rows");
+    assert!(
+        growth < 16 << 10,
+        "peak resident memory grew by {} MiB for 2048x2048 in 32-row tiles",
+        growth >> 10
+    );
 }

@@ -1010,13 +1010,6 @@ fn table_bytes(t: &tables::GpuTables) -> usize {
         + t.paths.len() * 4
 }
 
-/// Peak resident memory of this test process (`VmHWM`), in KiB, where Linux reports it.
-fn peak_rss_kib() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
-
 /// Loads the case-12 torus scene; the load time in milliseconds.
 fn torus_scene() -> (Scene, f64) {
     let text = torus_scene_text();
@@ -1029,12 +1022,13 @@ fn torus_scene() -> (Scene, f64) {
 }
 
 /// Case 12a — a generated 10,000-face torus (one closed polyhedron) on a floor between two facing
-/// mirrors, at level 3: time and memory. Claim: the segmentation (through the renderer, with a
-/// coverage-checked flat render) takes under 60 s, the region tree and its GPU tables stay under
-/// 256 MiB each, the process's peak resident memory under 4 GiB, coverage is exactly once and the
-/// tree holds no NaN (all printed).
+/// mirrors, at level 3: size. Claim: through the renderer, with a coverage-checked flat render,
+/// the region tree stays under 24 MiB and its GPU tables under 8 MiB (measured 9.4 and 2.9 MiB),
+/// coverage is exactly once and the tree holds no NaN (all printed, times too). Its time is
+/// `cargo bench`'s to measure, and the process's peak memory is checked alone in its own binary
+/// (tests/memory_bounds.rs), where no other test's memory counts.
 #[test]
-fn case12a_ten_thousand_face_mesh_time_and_memory() {
+fn case12a_ten_thousand_face_mesh_size() {
     let (scene, load_ms) = torus_scene();
     with_gpu(|gpu| {
         let t0 = Instant::now();
@@ -1056,13 +1050,12 @@ fn case12a_ten_thousand_face_mesh_time_and_memory() {
         let tree = r.tree(1.0).expect("tree");
         let st = &tree.stats;
         let (tb, gb) = (tree_bytes(tree), table_bytes(&tables::pack(tree)));
-        let rss = peak_rss_kib();
         let cov = flat.coverage.as_ref().expect("coverage");
         let bad_cov = cov.iter().filter(|&&c| c != 1).count();
         eprintln!(
             "[stability] case 12a: {} faces loaded in {load_ms:.0} ms; segmentation {:.0} ms (BSP {:.0} ms, {} fragments; per level {:.0?} ms); \
              upload + shade + raster + segmentation {wall_ms:.0} ms; regions {:?}, leaves {}, pieces {}, lines {}; \
-             tree ~{:.2} MiB, GPU tables {:.2} MiB, peak RSS {:?} MiB; coverage off at {bad_cov} px",
+             tree ~{:.2} MiB, GPU tables {:.2} MiB; coverage off at {bad_cov} px",
             scene.faces.len(),
             st.total_ms,
             st.bsp_ms,
@@ -1074,15 +1067,10 @@ fn case12a_ten_thousand_face_mesh_time_and_memory() {
             tree.lines.len(),
             tb as f64 / 1048576.0,
             gb as f64 / 1048576.0,
-            rss.map(|k| k / 1024),
         );
         assert_eq!(r.effects().level, 3, "case 12a: two facing mirrors reach level 3");
-        assert!(st.total_ms < 60_000.0, "case 12a: segmentation took {:.0} ms (bound 60 s)", st.total_ms);
-        assert!(tb < 256 << 20, "case 12a: region tree holds ~{tb} bytes (bound 256 MiB)");
-        assert!(gb < 256 << 20, "case 12a: GPU tables hold {gb} bytes (bound 256 MiB)");
-        if let Some(k) = rss {
-            assert!(k < 4 << 20, "case 12a: peak resident memory {} MiB (bound 4 GiB)", k / 1024);
-        }
+        assert!(tb < 24 << 20, "case 12a: region tree holds ~{tb} bytes (bound 24 MiB)");
+        assert!(gb < 8 << 20, "case 12a: GPU tables hold {gb} bytes (bound 8 MiB)");
         assert_eq!(bad_cov, 0, "case 12a: {bad_cov} pixels not written exactly once");
         if let Some(bad) = tree_nan(tree) {
             panic!("case 12a: non-finite number in the region tree: {bad}");
