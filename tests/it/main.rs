@@ -15,6 +15,7 @@ mod effects;
 mod gltf_scenes;
 mod gpu_harness;
 mod gpu_layout;
+mod image_hashes;
 mod obj_materials;
 mod occluder_lists;
 mod output_safety;

@@ -24,9 +24,14 @@ fn sphere_scene(triangles: usize) -> Scene {
 #[test]
 fn the_thresholds_are_one_piece_per_20_and_per_12_pixels_from_the_minimum_on() {
     let n = FALLBACK_MIN_PIECES + 1_000;
-    for (mode, per_piece) in [(Mode::Exact, 20u64), (Mode::ExactAa, 20), (Mode::Flat, 12), (Mode::Interp, 12)] {
+    for (mode, per_piece) in [(Mode::Exact, 20u64), (Mode::ExactAa, 20), (Mode::Flat, 12), (Mode::Interp, 12)]
+    {
         let edge = n as u64 * per_piece;
-        assert_eq!(trace_fallback(mode, n, edge, false), None, "{mode:?}: {n} pieces on {edge} pixels traced");
+        assert_eq!(
+            trace_fallback(mode, n, edge, false),
+            None,
+            "{mode:?}: {n} pieces on {edge} pixels traced"
+        );
         let why = trace_fallback(mode, n, edge - 1, false);
         assert!(
             why.as_deref().is_some_and(|w| w.contains(&format!("one per {per_piece}"))),
@@ -35,7 +40,10 @@ fn the_thresholds_are_one_piece_per_20_and_per_12_pixels_from_the_minimum_on() {
         );
         let few = FALLBACK_MIN_PIECES - 1;
         assert_eq!(trace_fallback(mode, few, 1, false), None, "{mode:?}: {few} pieces on one pixel traced");
-        assert!(trace_fallback(mode, FALLBACK_MIN_PIECES, 1, false).is_some(), "{mode:?}: the minimum itself");
+        assert!(
+            trace_fallback(mode, FALLBACK_MIN_PIECES, 1, false).is_some(),
+            "{mode:?}: the minimum itself"
+        );
     }
 }
 
