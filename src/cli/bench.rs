@@ -2,7 +2,7 @@
 
 use crate::{load, open_gpu, parse_min_piece_px, parse_size, EffectsChoice, MAX_LEVEL};
 use anyhow::{bail, Context, Result};
-use beamseg::render::image::atomic_write_bytes;
+use beamseg::output::Outputs;
 use beamseg::render::renderer::Mode;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -57,12 +57,20 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
         let name = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         scenes.push((name, load(p)?));
     }
+    // Every file a scene was read from: no table or plot of the run may replace one, and the
+    // fixed tables are checked before any work.
+    let inputs: Vec<PathBuf> =
+        scenes.iter().flat_map(|(_, s): &(String, beamseg::scene::Scene)| s.sources.clone()).collect();
+    let mut outputs = Outputs::new(&inputs);
     for &l in &args.levels {
         if l == 0 || l > MAX_LEVEL {
             bail!("--levels {l}: levels must be between 1 and {MAX_LEVEL}");
         }
     }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    for name in ["bench.csv", "bench.json", "bench.md"] {
+        outputs.plan(&args.out.join(name))?;
+    }
     let gpu = open_gpu(device)?;
     let mut report = beamseg::bench::BenchReport {
         device: String::new(),
@@ -125,23 +133,29 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
         }
     }
     bar.finish_and_clear();
-    write_report(&report, &args.out)?;
+    write_report(&report, &args.out, outputs)?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// The tables (CSV, JSON, Markdown, and the peer's), printed and written to `out`, and the plots.
-fn write_report(report: &beamseg::bench::BenchReport, out: &Path) -> Result<()> {
+/// The tables (CSV, JSON, Markdown, and the peer's), printed and written to `out`, and the plots,
+/// staged in `outputs` and put in place together.
+fn write_report(report: &beamseg::bench::BenchReport, out: &Path, mut outputs: Outputs) -> Result<()> {
     let mut md = report.to_markdown();
     let peer_md = report.to_peer_markdown();
+    let text = |s: &str| {
+        let bytes = s.as_bytes().to_vec();
+        move |tmp: &Path| beamseg::output::write_temp(tmp, bytes)
+    };
     if !peer_md.is_empty() {
         md.push('\n');
         md.push_str(&peer_md);
-        atomic_write_bytes(&out.join("peer.md"), peer_md.as_bytes())?;
+        outputs.stage(&out.join("peer.md"), text(&peer_md))?;
     }
-    atomic_write_bytes(&out.join("bench.csv"), report.to_csv().as_bytes())?;
-    atomic_write_bytes(&out.join("bench.json"), serde_json::to_string_pretty(report)?.as_bytes())?;
-    atomic_write_bytes(&out.join("bench.md"), md.as_bytes())?;
-    let plots = super::plot::write_plots(report, out).map_err(anyhow::Error::msg)?;
+    outputs.stage(&out.join("bench.csv"), text(&report.to_csv()))?;
+    outputs.stage(&out.join("bench.json"), text(&serde_json::to_string_pretty(report)?))?;
+    outputs.stage(&out.join("bench.md"), text(&md))?;
+    let plots = super::plot::write_plots(report, out, &mut outputs).map_err(anyhow::Error::msg)?;
+    outputs.commit()?;
     println!("{md}");
     eprintln!("wrote bench.csv, bench.json, bench.md and {} plots to {}", plots.len(), out.display());
     Ok(())

@@ -2,6 +2,7 @@
 //! error against time per scene with the Pareto front drawn through the best trade-offs.
 
 use beamseg::bench::{BenchRecord, BenchReport};
+use beamseg::output::Outputs;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -41,8 +42,33 @@ fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
-/// Writes every plot of `report` into `dir`; returns the files written.
-pub fn write_plots(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>, String> {
+/// Width and height of a plot in pixels.
+const SIZE: (u32, u32) = (900, 600);
+
+/// Draws a plot with `draw` into an RGB buffer and stages it as the PNG `path` of `outputs`.
+fn stage_plot(
+    outputs: &mut Outputs,
+    path: &Path,
+    draw: impl FnOnce(&mut [u8]) -> Result<(), String>,
+) -> Result<(), String> {
+    let mut buf = vec![0u8; 3 * SIZE.0 as usize * SIZE.1 as usize];
+    draw(&mut buf)?;
+    outputs
+        .stage(path, |tmp| {
+            image::save_buffer_with_format(
+                tmp,
+                &buf,
+                SIZE.0,
+                SIZE.1,
+                image::ColorType::Rgb8,
+                image::ImageFormat::Png,
+            )
+        })
+        .map_err(err)
+}
+
+/// Stages every plot of `report` into `dir` in `outputs`; returns the files staged.
+pub fn write_plots(report: &BenchReport, dir: &Path, outputs: &mut Outputs) -> Result<Vec<PathBuf>, String> {
     ensure_font()?;
     let mut files = Vec::new();
     let mut groups: BTreeMap<(String, u32), Vec<&BenchRecord>> = BTreeMap::new();
@@ -58,12 +84,8 @@ pub fn write_plots(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>, Str
         };
         if sizes.len() > 1 {
             let path = dir.join(format!("time-vs-size-{scene}-L{level}.png"));
-            time_vs_size(
-                &path,
-                &format!("{scene}, level {level}: time vs resolution"),
-                recs,
-                &report.device,
-            )?;
+            let title = format!("{scene}, level {level}: time vs resolution");
+            stage_plot(outputs, &path, |buf| time_vs_size(buf, &title, recs, &report.device))?;
             files.push(path);
         }
         let largest = *sizes.last().unwrap_or(&0);
@@ -72,15 +94,16 @@ pub fn write_plots(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>, Str
         if at.iter().any(|r| r.error_vs_best.is_some()) {
             let (w, h) = (at[0].width, at[0].height);
             let path = dir.join(format!("error-vs-time-{scene}-L{level}-{w}x{h}.png"));
-            error_vs_time(&path, &format!("{scene}, level {level}, {w}x{h}: error vs time"), &at)?;
+            let title = format!("{scene}, level {level}, {w}x{h}: error vs time");
+            stage_plot(outputs, &path, |buf| error_vs_time(buf, &title, &at))?;
             files.push(path);
         }
     }
     Ok(files)
 }
 
-fn time_vs_size(path: &Path, title: &str, recs: &[&BenchRecord], device: &str) -> Result<(), String> {
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+fn time_vs_size(buf: &mut [u8], title: &str, recs: &[&BenchRecord], device: &str) -> Result<(), String> {
+    let root = BitMapBackend::with_buffer(buf, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let px = |r: &BenchRecord| f64::from(r.width) * f64::from(r.height);
     let (xmin, xmax) = recs.iter().fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(px(r)), b.max(px(r))));
@@ -128,8 +151,8 @@ fn time_vs_size(path: &Path, title: &str, recs: &[&BenchRecord], device: &str) -
     root.present().map_err(err)
 }
 
-fn error_vs_time(path: &Path, title: &str, recs: &[&BenchRecord]) -> Result<(), String> {
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+fn error_vs_time(buf: &mut [u8], title: &str, recs: &[&BenchRecord]) -> Result<(), String> {
+    let root = BitMapBackend::with_buffer(buf, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let pts: Vec<(&str, f64, f64)> = recs
         .iter()

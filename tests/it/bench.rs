@@ -142,6 +142,51 @@ fn bench_command_writes_tables_and_plots() {
     }
 }
 
+/// `beamseg bench` whose output directory holds one of its scene's inputs under a table's name
+/// (an OBJ mesh saved as `bench.csv`). Claim: it is refused before any work, naming the file as an
+/// input, and the mesh is left as it was; with another `--out` the same run writes its tables.
+#[test]
+fn bench_replaces_no_input_of_its_scenes() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    std::fs::write(dir.path().join("bench.csv"), mesh).unwrap();
+    let scene = dir.path().join("scene.toml");
+    let cube =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cube-mirror.toml")).unwrap();
+    std::fs::write(
+        &scene,
+        format!(
+            "{cube}\n[[object]]\ntype = \"mesh\"\nfile = \"bench.csv\"\nmaterial = \"{}\"\n",
+            first_material(&cube)
+        ),
+    )
+    .unwrap();
+    let run = |out: &std::path::Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_beamseg"))
+            .arg("bench")
+            .arg(&scene)
+            .args(["--modes", "flat", "--sizes", "16x16", "--repeat", "1", "--out"])
+            .arg(out)
+            .output()
+            .expect("the binary runs")
+    };
+    let out = run(dir.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "bench wrote over its scene's mesh");
+    assert!(err.contains("bench.csv") && err.contains("input"), "the error does not name the input: {err}");
+    assert_eq!(std::fs::read_to_string(dir.path().join("bench.csv")).unwrap(), mesh, "the mesh was replaced");
+    let other = dir.path().join("out");
+    let out = run(&other);
+    assert!(out.status.success(), "bench into another directory: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(other.join("bench.csv").is_file(), "no table written");
+}
+
+/// The name of the first `[material.NAME]` of a scene's text.
+fn first_material(text: &str) -> &str {
+    let start = text.find("[material.").expect("a material") + "[material.".len();
+    &text[start..start + text[start..].find(']').unwrap()]
+}
+
 /// Modes whose ground truths were not asked for. Claim: bench renders the truths anyway (rows of
 /// their own), so every mode is scored: no missing errors, no 0.0x speed-ups.
 #[test]
