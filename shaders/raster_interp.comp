@@ -22,6 +22,8 @@ layout(std430, set = 0, binding = 4) readonly buffer PieceSamples { uvec2 piece_
 layout(std430, set = 0, binding = 5) readonly buffer Samples { Sample samples[]; };
 layout(std430, set = 0, binding = 6) readonly buffer SampleColors { vec4 sample_colors[]; };
 layout(std430, set = 0, binding = 7) writeonly buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 30) writeonly buffer Rgba8 { uint rgba8[]; };
+#include "store.glsl"
 layout(std430, set = 0, binding = 8) writeonly buffer Ids { uint ids[]; };
 
 layout(push_constant) uniform Push {
@@ -90,7 +92,7 @@ void main() {
                 break;
             }
         }
-        colors[base + uint(i)] = vec4(max(color, vec3(0.0)), 1.0);
+        store_color(base + uint(i), max(color, vec3(0.0)));
         ids[base + uint(i)] = piece.leaf;
     }
 }

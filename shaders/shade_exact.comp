@@ -23,6 +23,8 @@ layout(std430, set = 0, binding = 12) readonly buffer OccluderPairs { uvec2 occl
 layout(std430, set = 0, binding = 13) readonly buffer OccluderTestAt { uint occluder_test_at[]; };
 layout(std430, set = 0, binding = 14) readonly buffer OccluderTests { vec4 occluder_tests[]; };
 layout(std430, set = 0, binding = 15) writeonly buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 30) writeonly buffer Rgba8 { uint rgba8[]; };
+#include "store.glsl"
 layout(std430, set = 0, binding = 16) writeonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 17) writeonly buffer Masks { uint masks[]; };
 layout(std430, set = 0, binding = 18) buffer Counters { RayCounters counters; };
@@ -81,7 +83,7 @@ void main() {
         shade_along_path_packet(frame.eye.xyz, d, live, leaf.path_offset, leaf.path_len, res);
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             if ((live & (1u << r)) != 0u) {
-                colors[index[r]] = vec4(res[r].color, 1.0);
+                store_color(index[r], res[r].color);
                 ids[index[r]] = slot;
                 if (WRITE_MASKS) {
                     masks[index[r]] = res[r].shadow_mask;

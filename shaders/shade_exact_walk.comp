@@ -21,6 +21,8 @@ layout(std430, set = 0, binding = 10) readonly buffer Jobs { uvec2 jobs[]; };  /
 layout(std430, set = 0, binding = 11) readonly buffer Leaves { Leaf leaves[]; };
 layout(std430, set = 0, binding = 12) readonly buffer Paths { uint paths[]; };
 layout(std430, set = 0, binding = 13) writeonly buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 30) writeonly buffer Rgba8 { uint rgba8[]; };
+#include "store.glsl"
 layout(std430, set = 0, binding = 14) writeonly buffer Masks { uint masks[]; };
 layout(std430, set = 0, binding = 15) buffer Counters { RayCounters counters; };
 
@@ -62,7 +64,7 @@ void main() {
         for (int i = lo; i < hi; ++i) {
             vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
             PathResult r = shade_or_trace(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
-            colors[base + uint(i)] = vec4(r.color, 1.0);
+            store_color(base + uint(i), r.color);
             // The mask also carries the path: the ID buffer holds one slot for the whole traced
             // leaf, so exact-aa finds the edges inside it from these masks.
             masks[base + uint(i)] = r.shadow_mask ^ r.hash;
@@ -85,7 +87,7 @@ void main() {
             shade_along_path_packet(frame.eye.xyz, d, live, leaf.path_offset, leaf.path_len, res);
             [[unroll]] for (int r = 0; r < PACKET; ++r) {
                 if ((live & (1u << r)) != 0u) {
-                    colors[base + uint(i + r)] = vec4(res[r].color, 1.0);
+                    store_color(base + uint(i + r), res[r].color);
                     masks[base + uint(i + r)] = res[r].shadow_mask;
                     reflection_rays += res[r].reflection_rays;
                     shadow_rays += res[r].shadow_rays;

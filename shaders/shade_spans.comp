@@ -26,6 +26,8 @@ layout(std430, set = 0, binding = 11) readonly buffer LeafForms { uvec4 leaf_for
 layout(std430, set = 0, binding = 12) readonly buffer Forms { vec4 forms[]; };
 layout(std430, set = 0, binding = 13) readonly buffer PieceMasks { uint piece_masks[]; };
 layout(std430, set = 0, binding = 18) writeonly buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 30) writeonly buffer Rgba8 { uint rgba8[]; };
+#include "store.glsl"
 layout(std430, set = 0, binding = 19) writeonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 20) buffer Counters { RayCounters counters; };
 layout(std430, set = 0, binding = 21) writeonly buffer Masks { uint masks[]; };
@@ -161,7 +163,7 @@ void main() {
         if (background) {
             color += weight * back;
         }
-        colors[base + uint(i)] = vec4(color, 1.0);
+        store_color(base + uint(i), color);
         ids[base + uint(i)] = slot;
         if (WRITE_MASKS) {
             masks[base + uint(i)] = shadow_mask;

@@ -27,6 +27,8 @@ layout(std430, set = 0, binding = 15) readonly buffer OccluderPairs { uvec2 occl
 layout(std430, set = 0, binding = 16) readonly buffer OccluderTestAt { uint occluder_test_at[]; };
 layout(std430, set = 0, binding = 17) readonly buffer OccluderTests { vec4 occluder_tests[]; };
 layout(std430, set = 0, binding = 18) writeonly buffer Colors { vec4 colors[]; };
+layout(std430, set = 0, binding = 30) writeonly buffer Rgba8 { uint rgba8[]; };
+#include "store.glsl"
 layout(std430, set = 0, binding = 19) writeonly buffer Ids { uint ids[]; };
 layout(std430, set = 0, binding = 20) buffer Counters { RayCounters counters; };
 layout(std430, set = 0, binding = 21) writeonly buffer Masks { uint masks[]; };
@@ -228,7 +230,7 @@ void main() {
             if (background) {
                 color += weight * frame.background.rgb;
             }
-            colors[base + uint(i)] = vec4(color, 1.0);
+            store_color(base + uint(i), color);
             ids[base + uint(i)] = slot;
             if (WRITE_MASKS) {
                 masks[base + uint(i)] = shadow_mask;

@@ -307,12 +307,12 @@ fn write_frame(
     // Frames are encoded fast: at the balanced level a 1024 x 1024 frame took half as long to
     // compress as to render.
     let mut image = ImageStream::create_with(path, &outputs.begin(path)?, w, h, PngEncoding::Fast)?;
-    let options = RenderOptions { aa: args.aa, ..RenderOptions::default() };
-    let rgba8 = matches!(args.mode, Mode::Regions | Mode::Flat);
+    // Frames are 8-bit PNGs: the passes' packed colours where a mode makes them.
+    let options = RenderOptions { aa: args.aa, rgba8: true, ..RenderOptions::default() };
     let mut whole = apng.as_ref().map(|_| vec![0u8; 4 * w as usize * h as usize]);
     let st = r.render_tiles(args.mode, w, h, &options, &mut |t| {
         let bytes: std::borrow::Cow<'_, [u8]> =
-            if rgba8 && !t.rgba8.is_empty() { (&t.rgba8[..]).into() } else { to_srgb8(&t.colors).into() };
+            if !t.rgba8.is_empty() { (&t.rgba8[..]).into() } else { to_srgb8(&t.colors).into() };
         if let Some(all) = &mut whole {
             t.tile.paste(&bytes, all, w, 0, 4);
         }

@@ -130,12 +130,16 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     renderer.set_floor(args.min_piece_px, largest);
     let mut all_stats = Vec::new();
     for &(width, height) in &args.size {
+        // An 8-bit file takes the passes' packed colours, unless the comparison needs linear ones.
+        let eight_bit =
+            ImageFormat::of(&sized_path(&args.out, width, height, args.size.len() > 1))? != ImageFormat::Exr;
         let options = RenderOptions {
             check_coverage: args.check_coverage,
             aa: args.aa,
             allow_fallback: !args.no_fallback && !args.check_coverage,
             exact_route: args.exact_route,
             tile: args.tile,
+            rgba8: eight_bit && !args.compare_reference,
         };
         let (path, stats, whole) =
             stream_images(&args, &mut outputs, &mut renderer, (width, height), &options)
@@ -201,9 +205,9 @@ fn stream_images(
         Some(p) => Some(ImageStream::create(p, &outputs.begin(p)?, width, height)?),
         None => None,
     };
-    // The GPU's own 8-bit colours where it wrote them and the file takes them.
-    let gpu_rgba8 =
-        mode == Mode::Regions || (mode == Mode::Flat && ImageFormat::of(&path)? == ImageFormat::Png);
+    // The GPU's own 8-bit colours where it wrote them and the file is 8-bit, or where they are
+    // all there is (the region map).
+    let exr = ImageFormat::of(&path)? == ImageFormat::Exr;
     let mut whole = args.compare_reference.then(|| Output::blank(width, height));
     let (mut never, mut twice, mut counted) = (0usize, 0usize, 0usize);
     let bar = indicatif::ProgressBar::hidden();
@@ -218,7 +222,7 @@ fn stream_images(
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
         }
-        if gpu_rgba8 && !t.rgba8.is_empty() {
+        if !t.rgba8.is_empty() && (!exr || t.colors.is_empty()) {
             image.add_rgba8(&t.tile, &t.rgba8)?;
         } else {
             image.add_linear(&t.tile, &t.colors)?;
@@ -304,6 +308,7 @@ fn compare_with_truth(
         allow_fallback: false,
         exact_route: args.exact_route,
         tile: args.tile,
+        rgba8: false,
     };
     let r = renderer
         .render(truth, width, height, &opts)

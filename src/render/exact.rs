@@ -14,7 +14,7 @@ use super::spans::{span_threads, JOBS_PER_ROW};
 use super::walk::{
     chunk_jobs_of, traced_pieces, traced_rays, walk_jobs_of, WalkPass, SPEC_TRACE_TAIL, WALK_CHUNK,
 };
-use super::{check_size, FrameContext, GpuScene, RayCounts, RenderError, Shaded};
+use super::{check_size, FrameContext, GpuScene, RayCounts, RenderError, Shaded, SPEC_STORE_RGBA8};
 use crate::closed_form;
 use crate::gpu::{Binding, Buffer, Gpu, Pass, Spec, SpecValue};
 use crate::occluders::{self, cell_of, OccluderLists, PieceCells};
@@ -271,13 +271,16 @@ impl ExactRoute {
     }
 }
 
-/// The buffers that every pass of one exact render shares: the frame block, the image (colours,
-/// leaf slots, shadow masks) and the ray counters.
+/// The buffers that every pass of one exact render shares: the frame block, the image (linear
+/// colours or packed 8-bit ones, leaf slots, shadow masks) and the ray counters.
 struct Targets {
     frame: Buffer,
     piece_ids: Buffer,
     unused: Buffer,
+    /// Whether the passes store packed 8-bit sRGB (`rgba8`) instead of linear colours (`colors`).
+    packed: bool,
     colors: Buffer,
+    rgba8: Buffer,
     ids: Buffer,
     masks: Buffer,
     counters: Buffer,
@@ -285,14 +288,17 @@ struct Targets {
 }
 
 impl Targets {
-    /// Allocates them for `ctx`'s size (piece ids only on the per-pixel route).
-    fn new(ctx: &FrameContext<'_>, closed: bool) -> Result<Self, RenderError> {
+    /// Allocates them for `ctx`'s size (piece ids only on the per-pixel route, the colours
+    /// packed where `packed`).
+    fn new(ctx: &FrameContext<'_>, closed: bool, packed: bool) -> Result<Self, RenderError> {
         let (gpu, pixels) = (ctx.gpu, ctx.tile.pixels());
         Ok(Targets {
             frame: ctx.upload_frame()?,
             piece_ids: gpu.buffer("piece ids", if closed { 0 } else { 4 * pixels })?,
             unused: gpu.buffer("unused", 0)?,
-            colors: gpu.buffer("colors", 16 * pixels)?,
+            packed,
+            colors: gpu.buffer("colors", if packed { 0 } else { 16 * pixels })?,
+            rgba8: gpu.buffer("rgba8 colours", if packed { 4 * pixels } else { 0 })?,
             ids: gpu.buffer("ids", 4 * pixels)?,
             masks: gpu.buffer("shadow masks", 4 * pixels)?,
             counters: GpuCounters::buffer(gpu, "counters")?,
@@ -300,13 +306,15 @@ impl Targets {
         })
     }
 
-    /// The bindings of a shading pass (shade_exact, shade_spans, aa_boundary): the scene, the
-    /// pass's own buffers, the shared image and counters, and the occluder tables.
+    /// The bindings of a shading pass (shade_exact, shade_spans_listed, aa_boundary): the
+    /// scene, the pass's own buffers, the shared image and counters, and the occluder tables;
+    /// `Rgba8` for the passes that store a final colour (`store`: all but aa_boundary).
     fn bind<'a>(
         &'a self,
         gscene: &'a GpuScene,
         occluders: &'a GpuOccluders,
         own: &[Binding<'a>],
+        store: bool,
     ) -> Vec<Binding<'a>> {
         let shared = [
             ("Colors", &self.colors),
@@ -314,7 +322,9 @@ impl Targets {
             ("Masks", &self.masks),
             ("Counters", &self.counters),
         ];
-        let rest: Vec<Binding<'a>> = own.iter().copied().chain(shared).chain(occluders.bindings()).collect();
+        let rgba8 = store.then_some(("Rgba8", &self.rgba8));
+        let rest: Vec<Binding<'a>> =
+            own.iter().copied().chain(shared).chain(rgba8).chain(occluders.bindings()).collect();
         gscene.bind(&self.frame, &rest)
     }
 }
@@ -483,10 +493,13 @@ pub fn render_exact(
     check_size(gpu, tile.width, tile.height, 16)?;
     let closed = forms.is_some();
     let tables = &regions.tables;
-    let t = Targets::new(ctx, closed)?;
+    // exact-aa's edge pass reads and averages linear colours: only plain exact packs them.
+    let packed = ctx.rgba8 && aa.is_none();
+    let t = Targets::new(ctx, closed, packed)?;
     let spec = ctx.spec_constants();
     let mut shade_spec = spec.clone();
     shade_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
+    shade_spec.push((SPEC_STORE_RGBA8, SpecValue::Bool(packed)));
     let plan = ClosedFormPlan::new(ctx, tables, occluders, forms, shadow.map(|s| &s.pieces));
     let traced = traced_pieces(tables);
 
@@ -519,10 +532,10 @@ pub fn render_exact(
         requests.push(("shade_exact", shade_spec.clone()));
     }
     if !plan.walk_jobs.is_empty() {
-        requests.push(WalkPass::pipeline_request(ctx, false));
+        requests.push(WalkPass::pipeline_request(ctx, false, packed));
     }
     if !traced.is_empty() {
-        requests.push(WalkPass::pipeline_request(ctx, true));
+        requests.push(WalkPass::pipeline_request(ctx, true, packed));
     }
     if aa.is_some() {
         requests.push(("aa_boundary", aa_spec.clone()));
@@ -543,6 +556,7 @@ pub fn render_exact(
             ("Paths", &regions.paths),
             ("PieceIds", &t.piece_ids),
         ],
+        true,
     );
 
     // The closed-form route: the lean span pass (one dispatch per path length) and the listed
@@ -571,6 +585,7 @@ pub fn render_exact(
             ("Forms", form_data),
             ("PieceMasks", &piece_masks),
             ("Colors", &t.colors),
+            ("Rgba8", &t.rgba8),
             ("Ids", &t.ids),
             ("Masks", &t.masks),
             ("Counters", &t.counters),
@@ -590,15 +605,16 @@ pub fn render_exact(
             ("LeafForms", leaf_forms),
             ("Forms", form_data),
         ],
+        true,
     );
 
-    let walk = WalkPass::with_jobs(ctx, &plan.walk_jobs, false)?;
+    let walk = WalkPass::with_jobs(ctx, &plan.walk_jobs, false, packed)?;
+    let image = (&t.colors, &t.rgba8);
     let walk_buffers =
-        walk.as_ref().map(|w| w.buffers(gscene, &t.frame, regions, &t.colors, &t.masks, &t.counters));
-    let tracer = WalkPass::new(ctx, tables, &traced, true)?;
-    let tracer_buffers = tracer
-        .as_ref()
-        .map(|w| w.buffers(gscene, &t.frame, regions, &t.colors, &t.masks, &t.traced_counters));
+        walk.as_ref().map(|w| w.buffers(gscene, &t.frame, regions, image, &t.masks, &t.counters));
+    let tracer = WalkPass::new(ctx, tables, &traced, true, packed)?;
+    let tracer_buffers =
+        tracer.as_ref().map(|w| w.buffers(gscene, &t.frame, regions, image, &t.masks, &t.traced_counters));
 
     // exact-aa: supersampling of edge pixels, in bands where a sample may walk the BVH.
     let aa_pipeline = match aa {
@@ -629,6 +645,7 @@ pub fn render_exact(
             ("Paths", &regions.paths),
             ("Partial", &partial),
         ],
+        false,
     );
 
     let mut passes = Vec::new();
@@ -692,7 +709,11 @@ fn read_back(
     let pixels = ctx.tile.pixels();
     let c = GpuCounters::read(&t.counters);
     let supersampled = u64::from(c.supersampled);
-    let colors: Vec<[f32; 4]> = t.colors.read_first(pixels as usize);
+    let (colors, rgba8): (Vec<[f32; 4]>, Vec<u8>) = if t.packed {
+        (Vec::new(), bytemuck::cast_slice(&t.rgba8.read_first::<u32>(pixels as usize)).to_vec())
+    } else {
+        (t.colors.read_first(pixels as usize), Vec::new())
+    };
     let ids: Vec<u32> = t.ids.read_first(pixels as usize);
     let traced = if has_traced {
         let core_ids = ctx.tile.crop(&ctx.core, &ids, 1);
@@ -702,6 +723,7 @@ fn read_back(
     };
     Shaded {
         colors,
+        rgba8,
         ids,
         rays: RayCounts {
             primary: pixels + supersampled * u64::from(n * n),

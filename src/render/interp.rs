@@ -8,8 +8,8 @@ use super::reference::PACKET_SIDE;
 use super::segmented::GpuRegions;
 use super::spans::{span_jobs, span_push, span_threads};
 use super::walk::{traced_pieces, traced_rays, WalkPass};
-use super::{check_size, FrameContext, RayCounts, RenderError, Shaded};
-use crate::gpu::{Binding, Buffer, Pass};
+use super::{check_size, FrameContext, RayCounts, RenderError, Shaded, SPEC_STORE_RGBA8};
+use crate::gpu::{Binding, Buffer, Pass, SpecValue};
 use crate::segment::RegionTree;
 use bytemuck::{Pod, Zeroable};
 
@@ -131,10 +131,12 @@ pub fn render_interp(
     let frame = ctx.upload_frame()?;
     let jobs = span_jobs(&regions.tables.pieces, (width, height), &tile);
     let job_buf = gpu.upload("span jobs", &jobs)?;
-    let colors = gpu.buffer("colors", 16 * pixels)?;
+    let packed = ctx.rgba8;
+    let colors = gpu.buffer("colors", if packed { 0 } else { 16 * pixels })?;
+    let rgba8 = gpu.buffer("rgba8 colours", if packed { 4 * pixels } else { 0 })?;
     let ids = gpu.buffer("ids", 4 * pixels)?;
-    let raster = gpu.pipeline("raster_interp", &[])?;
-    let raster_buffers: [Binding<'_>; 9] = [
+    let raster = gpu.pipeline("raster_interp", &[(SPEC_STORE_RGBA8, SpecValue::Bool(packed))])?;
+    let raster_buffers: [Binding<'_>; 10] = [
         ("Lines", &regions.lines),
         ("Pieces", &regions.pieces),
         ("Constraints", &regions.constraints),
@@ -143,17 +145,19 @@ pub fn render_interp(
         ("Samples", &samples.samples),
         ("SampleColors", &samples.colors),
         ("Colors", &colors),
+        ("Rgba8", &rgba8),
         ("Ids", &ids),
     ];
     let job_count = jobs.len() as u32;
     let push_raster = span_push(width, height, &tile, job_count);
     // The traced leaves' pixels are traced over what the interpolation wrote there.
     let traced = traced_pieces(&regions.tables);
-    let tracer = WalkPass::new(ctx, &regions.tables, &traced, true)?;
+    let tracer = WalkPass::new(ctx, &regions.tables, &traced, true, packed)?;
     let masks = gpu.buffer("traced masks", if tracer.is_some() { 4 * pixels } else { 0 })?;
     let traced_counters = GpuCounters::buffer(gpu, "traced counters")?;
-    let tracer_buffers =
-        tracer.as_ref().map(|w| w.buffers(gscene, &frame, regions, &colors, &masks, &traced_counters));
+    let tracer_buffers = tracer
+        .as_ref()
+        .map(|w| w.buffers(gscene, &frame, regions, (&colors, &rgba8), &masks, &traced_counters));
     let mut passes = vec![Pass {
         name: "raster_interp",
         pipeline: &raster,
@@ -165,12 +169,16 @@ pub fn render_interp(
         passes.push(w.pass(b));
     }
     let passes = gpu.run(&passes)?;
-    let colors: Vec<[f32; 4]> = colors.read_first(pixels as usize);
+    let (colors, rgba8): (Vec<[f32; 4]>, Vec<u8>) = if packed {
+        (Vec::new(), bytemuck::cast_slice(&rgba8.read_first::<u32>(pixels as usize)).to_vec())
+    } else {
+        (colors.read_first(pixels as usize), Vec::new())
+    };
     let ids: Vec<u32> = ids.read_first(pixels as usize);
     let traced = if traced.is_empty() {
         RayCounts::default()
     } else {
         traced_rays(&regions.tables, &ids, &GpuCounters::read(&traced_counters))
     };
-    Ok(Shaded { colors, ids, rays: traced, traced, passes, ..Shaded::default() })
+    Ok(Shaded { colors, rgba8, ids, rays: traced, traced, passes, ..Shaded::default() })
 }

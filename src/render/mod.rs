@@ -152,6 +152,11 @@ pub struct FrameContext<'a> {
     /// The pixels of `tile` that the render outputs: all of them, or all but a pixel of halo
     /// that passes comparing neighbours need (`exact-aa` supersamples only these).
     pub core: Tile,
+    /// Only 8-bit sRGB colours are wanted (see [`RenderOptions::rgba8`]): the passes that store
+    /// final colours pack them, and [`Shaded::rgba8`] holds them instead of `colors`.
+    ///
+    /// [`RenderOptions::rgba8`]: renderer::RenderOptions::rgba8
+    pub rgba8: bool,
 }
 
 impl<'a> FrameContext<'a> {
@@ -164,7 +169,7 @@ impl<'a> FrameContext<'a> {
         (width, height): (u32, u32),
     ) -> Self {
         let tile = Tile::whole(width, height);
-        Self { gpu, gscene, scene, effects, width, height, tile, core: tile }
+        Self { gpu, gscene, scene, effects, width, height, tile, core: tile, rgba8: false }
     }
 
     /// Pixels of the whole image (not the tile's: see `tile.pixels()`).
@@ -303,6 +308,10 @@ pub fn max_tile_pixels(gpu: &Gpu, bytes_per_pixel: u64) -> u64 {
 
 /// Specialisation constant of the light count in the tracing shaders (scene.glsl).
 pub const SPEC_LIGHT_COUNT: &str = "LIGHT_COUNT";
+
+/// The specialisation constant of the colour passes that stores packed 8-bit sRGB instead of
+/// linear colours (`shaders/include/store.glsl`).
+pub const SPEC_STORE_RGBA8: &str = "STORE_RGBA8";
 
 /// The effects, and the scene's light count, as specialisation constants of the tracing shaders.
 /// A constant light count lets the compiler unroll the light loop, and on llvmpipe the loads of

@@ -38,11 +38,23 @@ pub struct RenderOptions {
     pub exact_route: ExactRoute,
     /// The tile size (`None`: chosen from the device's limits, see [`tile::default_size`]).
     pub tile: Option<(u32, u32)>,
+    /// Only 8-bit sRGB colours are wanted (the output is a PNG or a JPEG): `exact` and `interp`
+    /// store packed 8-bit colours from their passes and `flat` resolves no linear ones, so their
+    /// tiles' `rgba8` hold the image and `colors` stay empty. The ground truths, `exact-aa` and
+    /// `regions` are as without it. Off: every mode gives linear colours (EXR, comparisons).
+    pub rgba8: bool,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        Self { check_coverage: false, aa: 4, allow_fallback: true, exact_route: ExactRoute::Auto, tile: None }
+        Self {
+            check_coverage: false,
+            aa: 4,
+            allow_fallback: true,
+            exact_route: ExactRoute::Auto,
+            tile: None,
+            rgba8: false,
+        }
     }
 }
 
@@ -587,6 +599,7 @@ impl<'a> Renderer<'a> {
             let ctx = FrameContext {
                 tile: core.grown(halo, width, height),
                 core,
+                rgba8: options.rgba8,
                 ..FrameContext::new(self.gpu, &self.gscene, self.scene, &self.effects, (width, height))
             };
             let seg = key.and_then(|k| self.segmented.get_mut(&k));
@@ -778,14 +791,19 @@ impl Segmented {
             (out.ids, out.coverage) = (r.ids, r.coverage);
             return Ok(out);
         }
-        out.colors = r.ids.iter().map(|&l| self.shading.colors[l as usize]).collect();
+        // The linear colours only where they are wanted: 16 bytes a pixel resolved on the CPU.
+        if !ctx.rgba8 {
+            out.colors = r.ids.iter().map(|&l| self.shading.colors[l as usize]).collect();
+        }
         out.rgba8 = r.rgba8;
         // The traced leaves' pixels get the per-pixel trace instead of a flat colour.
         if let Some(t) = trace_leaves(ctx, &self.regions)? {
             let mut n = 0u64;
             for (i, &slot) in r.ids.iter().enumerate() {
                 if is_traced_slot(&self.regions.tables, slot) {
-                    out.colors[i] = t.colors[i];
+                    if let Some(c) = out.colors.get_mut(i) {
+                        *c = t.colors[i];
+                    }
                     out.rgba8[4 * i..4 * i + 4].copy_from_slice(&srgb8_pixel(t.colors[i]));
                     n += 1;
                 }

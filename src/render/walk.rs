@@ -115,19 +115,25 @@ impl WalkPass {
         tables: &GpuTables,
         pieces: &[u32],
         trace_tail: bool,
+        packed: bool,
     ) -> Result<Option<Self>, RenderError> {
         let size = (ctx.width, ctx.height);
         let mut jobs = walk_jobs_of(&tables.pieces, pieces, size, &ctx.tile);
         if trace_tail {
             jobs.retain(|&job| job_has_pixel(tables, job, size));
         }
-        Self::with_jobs(ctx, &jobs, trace_tail)
+        Self::with_jobs(ctx, &jobs, trace_tail, packed)
     }
 
     /// The shader and specialisation constants of the pass's pipeline (for `Gpu::prepare`).
-    pub(crate) fn pipeline_request(ctx: &FrameContext<'_>, trace_tail: bool) -> (&'static str, Vec<Spec>) {
+    pub(crate) fn pipeline_request(
+        ctx: &FrameContext<'_>,
+        trace_tail: bool,
+        packed: bool,
+    ) -> (&'static str, Vec<Spec>) {
         let mut spec = ctx.spec_constants();
         spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(trace_tail)));
+        spec.push((super::SPEC_STORE_RGBA8, SpecValue::Bool(packed)));
         (WALK_SHADER, spec)
     }
 
@@ -136,12 +142,13 @@ impl WalkPass {
         ctx: &FrameContext<'_>,
         jobs: &[[u32; 2]],
         trace_tail: bool,
+        packed: bool,
     ) -> Result<Option<Self>, RenderError> {
         if jobs.is_empty() {
             return Ok(None);
         }
         let count = jobs.len() as u32;
-        let (shader, spec) = Self::pipeline_request(ctx, trace_tail);
+        let (shader, spec) = Self::pipeline_request(ctx, trace_tail, packed);
         Ok(Some(Self {
             name: if trace_tail { TRACED_PASS } else { WALK_SHADER },
             pipeline: ctx.gpu.pipeline(shader, &spec)?,
@@ -157,7 +164,7 @@ impl WalkPass {
         gscene: &'a GpuScene,
         frame: &'a Buffer,
         regions: &'a GpuRegions,
-        colors: &'a Buffer,
+        (colors, rgba8): (&'a Buffer, &'a Buffer),
         masks: &'a Buffer,
         counters: &'a Buffer,
     ) -> Vec<Binding<'a>> {
@@ -171,6 +178,7 @@ impl WalkPass {
                 ("Leaves", &regions.leaves),
                 ("Paths", &regions.paths),
                 ("Colors", colors),
+                ("Rgba8", rgba8),
                 ("Masks", masks),
                 ("Counters", counters),
             ],
@@ -208,15 +216,16 @@ pub fn trace_leaves(
 ) -> Result<Option<TracedPixels>, RenderError> {
     let gpu = ctx.gpu;
     let pieces = traced_pieces(&regions.tables);
-    let Some(walk) = WalkPass::new(ctx, &regions.tables, &pieces, true)? else {
+    let Some(walk) = WalkPass::new(ctx, &regions.tables, &pieces, true, false)? else {
         return Ok(None);
     };
     let pixels = ctx.tile.pixels();
     let frame = ctx.upload_frame()?;
     let colors = gpu.buffer("traced colors", 16 * pixels)?;
+    let unpacked = gpu.buffer("no rgba8 colours", 0)?;
     let masks = gpu.buffer("traced masks", 4 * pixels)?;
     let counters = GpuCounters::buffer(gpu, "traced counters")?;
-    let buffers = walk.buffers(ctx.gscene, &frame, regions, &colors, &masks, &counters);
+    let buffers = walk.buffers(ctx.gscene, &frame, regions, (&colors, &unpacked), &masks, &counters);
     let t = gpu.run(&[walk.pass(&buffers)])?;
     let c = GpuCounters::read(&counters);
     let colors: Vec<[f32; 4]> = colors.read_first(pixels as usize);

@@ -305,3 +305,60 @@ fn exact_with_shadow_pieces_equals_reference() {
         }
     });
 }
+
+/// `RenderOptions::rgba8`, what `render` asks for a PNG or a JPEG: `exact` (both routes) and
+/// `interp` store packed 8-bit sRGB from their passes, `flat` resolves no linear colours. On every
+/// shipped scene and a 2,000-triangle sphere beside a mirror (traced leaves, and the per-pixel
+/// tracer's own store), at 96x80. Claim: the packed image holds every pixel and no linear ones;
+/// it is the 8-bit encoding of the linear render within one level on every channel (the GPU's
+/// `pow` against the CPU's), differing in at most 0.1% of the channels (`flat`: any share, since
+/// one leaf's colour, encoded once, fills its region); and rendered in 13x7 tiles it is the
+/// untiled one bit for bit.
+#[test]
+fn packed_8_bit_colours_are_the_linear_ones_encoded() {
+    use beamseg::meshgen::{self, Shape};
+    const W: u32 = 96;
+    const H: u32 = 80;
+    let dir = tempfile::tempdir().unwrap();
+    let sphere = meshgen::write_scene(dir.path(), Shape::Sphere, 2_000).expect("write the mesh scene");
+    let mut scenes = shipped_scenes();
+    scenes.push(("sphere-2k".into(), beamseg::scene::load_scene(&sphere).unwrap_or_else(|e| panic!("{e}"))));
+    with_gpu(|gpu| {
+        let mut traced_seen = false;
+        for (name, scene) in &scenes {
+            let mut r = Renderer::new(gpu, scene, Effects::of(scene, scene.settings.max_level)).unwrap();
+            let cases = [
+                (Mode::Exact, ExactRoute::ClosedForm),
+                (Mode::Exact, ExactRoute::PerPixel),
+                (Mode::Interp, ExactRoute::Auto),
+                (Mode::Flat, ExactRoute::Auto),
+            ];
+            for (mode, route) in cases {
+                let linear =
+                    RenderOptions { allow_fallback: false, exact_route: route, ..RenderOptions::default() };
+                let packed = RenderOptions { rgba8: true, ..linear };
+                let want = r.render(mode, W, H, &linear).unwrap();
+                let got = r.render(mode, W, H, &packed).unwrap();
+                traced_seen |= got.stats.traced_pixels > 0;
+                let case = format!("{name} {mode:?} {route:?}");
+                assert!(got.colors.is_empty(), "{case}: packed, yet {} linear colours", got.colors.len());
+                assert_eq!(got.rgba8.len(), 4 * (W * H) as usize, "{case}: packed bytes");
+                let encoded = to_srgb8(&want.colors);
+                let off: Vec<usize> = (0..encoded.len()).filter(|&i| encoded[i] != got.rgba8[i]).collect();
+                let worst =
+                    off.iter().map(|&i| (i32::from(encoded[i]) - i32::from(got.rgba8[i])).abs()).max();
+                assert!(
+                    worst.unwrap_or(0) <= 1 && (mode == Mode::Flat || off.len() * 1000 <= encoded.len()),
+                    "{case}: {} of {} channels differ from the encoded linear image, by up to {worst:?} \
+                     (first at byte {:?})",
+                    off.len(),
+                    encoded.len(),
+                    off.first()
+                );
+                let tiled = r.render(mode, W, H, &RenderOptions { tile: Some((13, 7)), ..packed }).unwrap();
+                assert!(tiled.rgba8 == got.rgba8, "{case}: the packed image in 13x7 tiles differs");
+            }
+        }
+        assert!(traced_seen, "no scene had traced leaves: the tracer's store went untested");
+    });
+}
