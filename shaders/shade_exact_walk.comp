@@ -9,7 +9,7 @@
 // traced from where their known path ends (also for `flat` and `interp`).
 layout(local_size_x = 64) in;
 
-const int WALK_CHUNK = 16;  // render::exact::WALK_CHUNK
+const int WALK_CHUNK = 16;  // render::walk::WALK_CHUNK
 
 #include "cut.glsl"
 #include "scene.glsl"
@@ -44,7 +44,7 @@ void main() {
     }
     uint p = jobs[job].x;
     int row = int(jobs[job].y & 0xffffu);
-    // Only the job's chunk of WALK_CHUNK columns (render::exact::WALK_CHUNK): long loops of BVH
+    // Only the job's chunk of WALK_CHUNK columns (render::walk::WALK_CHUNK): long loops of BVH
     // walks lose their tail on lavapipe.
     int chunk = int(jobs[job].y >> 16);
     Piece piece = pieces[p];

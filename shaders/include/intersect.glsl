@@ -1,4 +1,4 @@
-// Ray / convex-face intersection, twin of src/cpu/intersect.rs (see there for why it is watertight).
+// Ray / convex-face intersection, twin of `intersect_face` in src/trace.rs (see there for why it is watertight).
 // Needs, before inclusion: a readonly buffer array `vertices` of vec4 (xyz used).
 #ifndef INTERSECT_GLSL
 #define INTERSECT_GLSL

@@ -29,6 +29,7 @@ mod segment_meshes;
 mod segment_paths;
 mod segment_robustness;
 mod segmented_render;
+mod shader_constants;
 mod shadow_pieces;
 mod stability;
 mod tiles;
