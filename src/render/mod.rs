@@ -1,6 +1,8 @@
 //! The render passes of every mode, on top of the `gpu` module's safe API, and what they output.
 
+mod carry;
 pub mod exact;
+mod fallback;
 pub mod image;
 pub mod interp;
 pub mod layout;
@@ -9,6 +11,7 @@ pub mod reference;
 pub mod renderer;
 pub mod segmented;
 pub mod spans;
+mod stats;
 pub mod stream;
 pub mod tile;
 pub mod tiled;

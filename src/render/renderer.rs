@@ -2,21 +2,26 @@
 //! segmentation with its uploaded tables and shaded leaves, so that rendering several sizes (or
 //! several modes) segments and shades only once.
 
+use super::carry::StaticBsp;
+pub use super::carry::{Carry, Kept};
 pub use super::exact::ExactRoute;
 use super::exact::{
     may_take_closed_form, render_exact, takes_closed_form, GpuForms, GpuOccluders, GpuShadowPieces,
 };
+pub use super::fallback::{too_large_to_segment, trace_fallback, FALLBACK_MIN_PIECES, PIECES_PER_FACE};
 use super::image::srgb8_pixel;
 use super::interp::{render_interp, ShadedSamples};
 pub use super::mode::Mode;
 use super::reference::render_reference;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
+use super::stats::finish;
+pub use super::stats::RenderStats;
 use super::tile;
-pub use super::tiled::TileImage;
+pub use super::tiled::{Output, TileImage};
 use super::walk::{is_traced_slot, trace_leaves, TRACED_PASS};
 use super::{FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::gpu::{Gpu, PassTiming};
-use crate::occluders::{OccluderLists, OccluderStats, Previous};
+use crate::occluders::Previous;
 use crate::scene::{Effects, Scene};
 use crate::segment::bsp::WorldBsp;
 use crate::segment::{segment, segment_with_bsp, RegionTree, SegmentParams};
@@ -54,192 +59,6 @@ impl Default for RenderOptions {
             exact_route: ExactRoute::Auto,
             tile: None,
             rgba8: false,
-        }
-    }
-}
-
-/// Fewest leaf pieces (or predicted pieces) for which a segmented mode falls back to tracing: below
-/// this the segmentation costs tens of milliseconds at most, whatever the image size.
-pub const FALLBACK_MIN_PIECES: usize = 8192;
-
-/// Leaf pieces predicted per scene face before segmenting (measured: 2.4-3.0 on generated
-/// spheres, tori and box grids with a mirror, at level 3).
-pub const PIECES_PER_FACE: usize = 3;
-
-/// Why a scene of `faces` faces is refused for segmentation under a limit of `max_pieces`: the
-/// predicted pieces (3 a face at the first level alone, which the limit cannot cut short) exceed
-/// it. `None` when it may be segmented.
-pub fn too_large_to_segment(faces: usize, max_pieces: usize) -> Option<String> {
-    let predicted = PIECES_PER_FACE.saturating_mul(faces);
-    (predicted > max_pieces).then(|| {
-        format!(
-            "{faces} faces would make about {predicted} pieces (about {} MiB) at the first level alone, more \
-             than the limit of {max_pieces} pieces (--max-pieces)",
-            predicted.saturating_mul(2600) >> 20
-        )
-    })
-}
-
-/// Why `mode` should trace every pixel instead of segmenting, if it should: when the leaf pieces
-/// (`pieces`, or `3 x faces` before segmenting) are at least [`FALLBACK_MIN_PIECES`] and more than
-/// a mode-specific share of the pixels. Measured on lavapipe with the packet reference tracer
-/// (generated spheres of 5k-80k triangles beside a mirror, 1024x1024, whole render times):
-/// `exact` took 0.86x the reference's whole render time at 22 pixels per piece, 0.97x at 15 and
-/// 1.07x at 13 (0.57x, 0.66x and 0.75x in GPU plus CPU time, as `bench` counts), and the shipped
-/// torus 1.04x at 18, so it traces from one piece per 20 pixels; `flat` took 0.8-0.97x at 13
-/// pixels per piece and 1.3x at 7, so `flat` and `interp` trace from one piece per 12.
-pub fn trace_fallback(mode: Mode, pieces: usize, pixels: u64, predicted: bool) -> Option<String> {
-    let per_piece: u64 = match mode {
-        Mode::Exact | Mode::ExactAa => 20,
-        Mode::Flat | Mode::Interp => 12,
-        Mode::Regions | Mode::Reference | Mode::ReferenceAa => return None,
-    };
-    if pieces < FALLBACK_MIN_PIECES || (pieces as u64) * per_piece <= pixels {
-        return None;
-    }
-    let count = if predicted {
-        format!("about {pieces} leaf pieces (predicted)")
-    } else {
-        format!("{pieces} leaf pieces")
-    };
-    Some(format!(
-        "{count} for {pixels} pixels, more than one per {per_piece}: segmenting would cost more than tracing, \
-         so every pixel is traced as in {} mode",
-        mode.ground_truth().name()
-    ))
-}
-
-/// Statistics of one render, as written to `stats.json`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct RenderStats {
-    /// Mode name.
-    pub mode: &'static str,
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Level asked for.
-    pub level: u32,
-    /// Level actually simulated (the reachable one, unless all effects are forced).
-    pub level_used: u32,
-    /// Effects that ran.
-    pub effects: Vec<&'static str>,
-    /// Device name.
-    pub device: String,
-    /// Rays traced for this image (for segmented modes: the representative rays, counted once
-    /// per segmentation, on the render that shaded them).
-    pub rays: RayCounts,
-    /// GPU time per pass.
-    pub passes: Vec<PassTiming>,
-    /// CPU segmentation milliseconds spent for this render (0 when an earlier render's
-    /// segmentation was reused).
-    pub segment_ms: f64,
-    /// CPU milliseconds spent on occluder lists for this render (`exact` modes; 0 when reused).
-    pub occluders_ms: f64,
-    /// [`Self::segment_ms`] as CPU time, summed over the cores.
-    pub segment_cpu_ms: f64,
-    /// [`Self::occluders_ms`] as CPU time, summed over the cores.
-    pub occluders_cpu_ms: f64,
-    /// The occluder lists used (`exact` modes).
-    pub occluders: Option<OccluderStats>,
-    /// `exact` modes: leaf pieces whose pixels do not all see the same lights, and so test
-    /// occluder lists per pixel (the others are shaded with one light mask each).
-    pub listed_pieces: usize,
-    /// `exact` modes on the closed-form route: the shadow pieces that listed pieces were cut into
-    /// (each sees the same lights at every pixel; see `shadow`).
-    pub shadow_pieces: usize,
-    /// GPU milliseconds of the span pass.
-    pub raster_ms: f64,
-    /// GPU milliseconds of shading (representative rays, or the whole reference trace).
-    pub shade_ms: f64,
-    /// GPU milliseconds of the resolve: 0, the span pass writes the colour itself.
-    pub resolve_ms: f64,
-    /// Regions of the segmentation (all levels), leaves and leaf pieces.
-    pub regions: usize,
-    /// Leaf regions.
-    pub leaves: usize,
-    /// Leaf pieces.
-    pub pieces: usize,
-    /// Leaves whose representative ray took a different path than the leaf's.
-    pub representative_mismatches: usize,
-    /// Wall milliseconds of this render call (segmentation, upload, passes, readback), less
-    /// `output_ms`.
-    pub total_ms: f64,
-    /// Wall milliseconds the caller spent on the finished tiles (encoding and writing the image).
-    pub output_ms: f64,
-    /// Why this segmented mode traced every pixel instead (see [`trace_fallback`]), if it did.
-    pub fallback: Option<String>,
-    /// Traced leaves of the segmentation (pieces below its floor, see `--min-piece-px`).
-    pub traced_leaves: usize,
-    /// Pixels of this image in traced leaves, traced per pixel from where their path ends.
-    pub traced_pixels: u64,
-    /// Their share of the image's pixels.
-    pub traced_share: f64,
-    /// The rays of the traced pixels (primary: one per pixel), part of `rays`.
-    pub traced_rays: RayCounts,
-    /// The segmentation's floor in pixels of its largest size (0: none).
-    pub min_piece_px: f64,
-    /// Size of the tiles (the first; those at the right and bottom edges may be smaller).
-    pub tile: [u32; 2],
-    /// Number of tiles.
-    pub tiles: usize,
-}
-
-/// A finished image.
-pub struct Output {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Linear colour per pixel (reference and flat).
-    pub colors: Vec<[f32; 4]>,
-    /// 8-bit sRGB RGBA per pixel as the GPU wrote it (flat and regions), else empty.
-    pub rgba8: Vec<u8>,
-    /// Path hash per pixel (reference) or leaf slot per pixel (segmented modes).
-    pub ids: Vec<u32>,
-    /// Writes per pixel of the span pass, with `RasterOptions::check_coverage`.
-    pub coverage: Option<Vec<u32>>,
-    /// Statistics.
-    pub stats: RenderStats,
-}
-
-impl RenderStats {
-    /// The statistics of a render not yet made: what was asked for, every figure zero.
-    fn new(mode: Mode, width: u32, height: u32, effects: &Effects, device: String) -> Self {
-        RenderStats {
-            mode: mode.name(),
-            width,
-            height,
-            level: effects.requested_level,
-            level_used: effects.level,
-            effects: effects.enabled(),
-            device,
-            rays: RayCounts::default(),
-            passes: Vec::new(),
-            segment_ms: 0.0,
-            occluders_ms: 0.0,
-            segment_cpu_ms: 0.0,
-            occluders_cpu_ms: 0.0,
-            occluders: None,
-            listed_pieces: 0,
-            shadow_pieces: 0,
-            raster_ms: 0.0,
-            shade_ms: 0.0,
-            resolve_ms: 0.0,
-            regions: 0,
-            leaves: 0,
-            pieces: 0,
-            representative_mismatches: 0,
-            total_ms: 0.0,
-            output_ms: 0.0,
-            fallback: None,
-            traced_leaves: 0,
-            traced_pixels: 0,
-            traced_share: 0.0,
-            traced_rays: RayCounts::default(),
-            min_piece_px: 0.0,
-            tile: [width, height],
-            tiles: 1,
         }
     }
 }
@@ -297,56 +116,6 @@ pub enum BspSource {
     /// The tree of the objects that did not move was the previous frame's, and the faces of
     /// the others were put in.
     StaticKept,
-}
-
-/// The world BSP of the objects of an animation that have not moved since it was built, kept
-/// from frame to frame: a frame's tree is it with the other objects' faces put in, so that a
-/// static scene's tree is built once and only the moving objects' faces are placed per frame.
-struct StaticBsp {
-    /// Per object, whether it is in the tree.
-    still: Vec<bool>,
-    bsp: WorldBsp,
-}
-
-/// What a renderer leaves for the next frame's ([`Renderer::keep`]): per aspect, its
-/// segmentation and occluder lists.
-pub struct Kept {
-    effects: Effects,
-    segmentations: Vec<(u64, RegionTree, Option<OccluderLists>)>,
-    gscene: GpuScene,
-    static_bsp: Option<StaticBsp>,
-}
-
-/// A previous frame: [`Kept`] with the scene it was rendered from. A renderer made from one
-/// ([`Renderer::after`]) refits its BVH and copies the occluder lists whose inputs did not change.
-pub struct Carry {
-    scene: Scene,
-    kept: Kept,
-}
-
-impl Carry {
-    /// The previous frame's scene and what its renderer kept.
-    pub fn new(scene: Scene, kept: Kept) -> Carry {
-        Carry { scene, kept }
-    }
-
-    /// The scene of that frame.
-    pub fn scene(&self) -> &Scene {
-        &self.scene
-    }
-
-    /// Its lists for images of `aspect` (cache key `key`), if it made any.
-    fn previous(&self, key: u64, aspect: f64) -> Option<Previous<'_>> {
-        let (_, tree, lists) = self.kept.segmentations.iter().find(|(k, _, _)| *k == key)?;
-        Some(Previous {
-            scene: &self.scene,
-            tree,
-            view: self.scene.camera.view(aspect),
-            origin: super::layout::gpu_origin(&self.scene),
-            effects: &self.kept.effects,
-            lists: lists.as_ref()?,
-        })
-    }
 }
 
 impl<'a> Renderer<'a> {
@@ -817,23 +586,6 @@ impl Segmented {
         (out.ids, out.coverage) = (r.ids, r.coverage);
         Ok(out)
     }
-}
-
-/// The statistics of a render whose tiles' rays and pass times add up to `total` (the span pass
-/// is rasterization; every other pass is shading).
-fn finish(total: Shaded, mut stats: RenderStats, start: Instant) -> RenderStats {
-    let Shaded { rays, traced, passes, .. } = total;
-    stats.rays = rays;
-    let is_raster = |p: &&PassTiming| p.name == SPAN_PASS;
-    stats.raster_ms = passes.iter().filter(is_raster).map(|p| p.ms).sum();
-    stats.shade_ms = passes.iter().filter(|p| !is_raster(p)).map(|p| p.ms).sum();
-    stats.passes = passes;
-    stats.traced_rays = traced;
-    stats.traced_pixels = traced.primary;
-    stats.traced_share =
-        traced.primary as f64 / (u64::from(stats.width) * u64::from(stats.height)).max(1) as f64;
-    stats.total_ms = start.elapsed().as_secs_f64() * 1e3 - stats.output_ms;
-    stats
 }
 
 /// False colours per leaf region, darkened where the right or lower neighbour is another leaf.

@@ -1,10 +1,29 @@
 //! What a tiled render hands out per tile, and how tiles add up: into a whole image in memory
 //! ([`Output::place`]), and into one set of ray counts and pass times (`Shaded::add`).
 
-use super::renderer::Output;
+use super::renderer::RenderStats;
 use super::tile::Tile;
 use super::{FrameContext, Shaded};
 use crate::gpu::PassTiming;
+
+/// A finished image.
+pub struct Output {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear colour per pixel (reference and flat).
+    pub colors: Vec<[f32; 4]>,
+    /// 8-bit sRGB RGBA per pixel as the GPU wrote it (flat and regions; exact and interp with
+    /// `RenderOptions::rgba8`), else empty.
+    pub rgba8: Vec<u8>,
+    /// Path hash per pixel (reference) or leaf slot per pixel (segmented modes).
+    pub ids: Vec<u32>,
+    /// Writes per pixel of the span pass, with `RasterOptions::check_coverage`.
+    pub coverage: Option<Vec<u32>>,
+    /// Statistics.
+    pub stats: RenderStats,
+}
 
 /// One finished tile of a render: the pixels of `tile`, row-major.
 #[derive(Clone, Debug, PartialEq)]
@@ -17,7 +36,8 @@ pub struct TileImage {
     pub count: usize,
     /// Linear RGBA per pixel (empty for `regions`).
     pub colors: Vec<[f32; 4]>,
-    /// 8-bit sRGB RGBA per pixel as the GPU wrote it (flat and regions), else empty.
+    /// 8-bit sRGB RGBA per pixel as the GPU wrote it (flat and regions; exact and interp with
+    /// `RenderOptions::rgba8`), else empty.
     pub rgba8: Vec<u8>,
     /// Path hash (reference modes) or leaf slot (segmented modes) per pixel.
     pub ids: Vec<u32>,
