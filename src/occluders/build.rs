@@ -1,0 +1,514 @@
+//! List building: per piece of a segmentation, per grid cell it covers, per shaded depth and
+//! shadow-casting light, the faces that may block its shadow rays, found afresh or copied from
+//! the previous frame.
+
+use super::grid::{cell_of, cell_range, PieceCells, CELL_SLACK, GRID, MAX_GRID_SHIFT, PIECE_SLACK};
+use super::pyramid::{
+    self, blockers, candidates, exit_faces_suffice, scale_of, skipped_exit, walk_cost, Blockers,
+    ShadowPyramid,
+};
+use super::reuse::{Previous, Reuse};
+use super::{
+    shadow_test, OccluderLists, OccluderStats, PieceBeams, Slot, KEEP_BEAMS, LONGEST_LIST, MAX_LIST,
+    SHADOWED, WALK_BVH,
+};
+use crate::bvh::Bvh;
+use crate::geometry::polygon::{bbox, clip_rect, grow};
+use crate::scene::{Effects, Scene, View};
+use crate::segment::RegionTree;
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+
+/// GPU cost of testing one list entry (its plane, light distance and edge rows), in the units
+/// of [`walk_cost`].
+const ENTRY_COST: f64 = 0.7;
+
+/// Most candidates kept for a whole piece's beam (its cells filter them); beyond, each cell
+/// walks the BVH itself.
+const PIECE_CANDIDATES: usize = 512;
+
+/// Builds the lists for every piece of `tree` seen through `view`, for a BVH built relative to
+/// `origin` (the GPU's coordinate origin; errors are bounded in those coordinates).
+pub fn build(
+    scene: &Scene,
+    tree: &RegionTree,
+    view: &View,
+    bvh: &Bvh,
+    origin: DVec3,
+    effects: &Effects,
+) -> OccluderLists {
+    build_reusing(scene, tree, view, bvh, origin, effects, None)
+}
+
+/// [`build`], copying from `previous` the lists whose inputs did not change (see [`Previous`]).
+pub fn build_reusing(
+    scene: &Scene,
+    tree: &RegionTree,
+    view: &View,
+    bvh: &Bvh,
+    origin: DVec3,
+    effects: &Effects,
+    previous: Option<&Previous<'_>>,
+) -> OccluderLists {
+    if !(effects.shadows && effects.lambert && scene.lights.iter().any(|l| l.shadows)) {
+        // No shadow test will be asked for (no shadow-casting light, or the shaders compile the
+        // test out): no lists, and every piece covers no cell.
+        return OccluderLists { pieces: vec![[0; 4]; tree.pieces.len()], ..OccluderLists::default() };
+    }
+    let scale = scale_of(scene, origin);
+    let exits = exit_faces_suffice(scene, scale);
+    let keep = tree.pieces.len() <= KEEP_BEAMS;
+    let reuse = previous.and_then(|p| Reuse::new(p, scene, view, origin, effects, scale));
+    let ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits, keep, reuse };
+    // The pieces are independent: the pool's cores take chunks of 32 (their costs vary a lot),
+    // then the tables are joined in piece order.
+    let n = tree.pieces.len();
+    let chunk = 32;
+    let parts: Vec<OccluderLists> = (0..n.div_ceil(chunk))
+        .into_par_iter()
+        .with_max_len(1)
+        .map(|c| build_pieces(&ctx, c * chunk..((c + 1) * chunk).min(n)))
+        .collect();
+    let mut out = OccluderLists::default();
+    for part in parts {
+        let (pairs0, faces0, tests0) =
+            (out.pairs.len() as u32, out.faces.len() as u32, out.tests.len() as u32);
+        out.pieces.extend(part.pieces.iter().map(|p| [p[0] + pairs0, p[1], p[2], p[3]]));
+        out.pairs.extend(
+            part.pairs.iter().map(|&[f, c]| if c > 0 && c < SHADOWED { [f + faces0, c] } else { [f, c] }),
+        );
+        out.faces.extend_from_slice(&part.faces);
+        out.test_at.extend(part.test_at.iter().map(|&t| t + tests0));
+        out.tests.extend_from_slice(&part.tests);
+        out.walk_pieces.extend_from_slice(&part.walk_pieces);
+        out.walk_cells.extend_from_slice(&part.walk_cells);
+        out.piece_stats.extend_from_slice(&part.piece_stats);
+        out.piece_beams.extend(part.piece_beams);
+        let (a, b) = (&mut out.stats, part.stats);
+        a.lists += b.lists;
+        a.empty += b.empty;
+        a.walk_bvh += b.walk_bvh;
+        a.shadowed += b.shadowed;
+        a.faces += b.faces;
+        a.reused += b.reused;
+    }
+    out
+}
+
+/// What every piece's lists are built from.
+struct ListInputs<'a> {
+    scene: &'a Scene,
+    tree: &'a RegionTree,
+    view: &'a View,
+    bvh: &'a Bvh,
+    origin: DVec3,
+    effects: &'a Effects,
+    scale: f64,
+    exits: Vec<Vec<bool>>,
+    /// Whether to keep each piece's beams for the next frame (see [`KEEP_BEAMS`]).
+    keep: bool,
+    reuse: Option<Reuse<'a>>,
+}
+
+impl ListInputs<'_> {
+    /// The shadow beams of `polygon`, whose rays follow `path` (see [`pyramid::beams`]).
+    fn beams(&self, path: &[u32], polygon: &[DVec2]) -> Vec<Slot> {
+        pyramid::beams(self.scene, self.view, self.origin, self.effects, self.scale, path, polygon)
+    }
+}
+
+/// The lists of pieces `range` (indices into the tables it returns start at 0; `walk_pieces`
+/// holds absolute piece indices).
+fn build_pieces(ctx: &ListInputs<'_>, range: std::ops::Range<usize>) -> OccluderLists {
+    let mut out = OccluderLists::default();
+    let mut test_of: rustc_hash::FxHashMap<(u32, usize), u32> = rustc_hash::FxHashMap::default();
+    for pi in range {
+        let before = out.stats;
+        piece_lists(ctx, pi, &mut out, &mut test_of);
+        let s = out.stats;
+        let d = |a: usize, b: usize| (a - b) as u32;
+        out.piece_stats.push([
+            d(s.lists, before.lists),
+            d(s.empty, before.empty),
+            d(s.walk_bvh, before.walk_bvh),
+            d(s.shadowed, before.shadowed),
+            d(s.faces, before.faces),
+        ]);
+    }
+    out
+}
+
+/// Appends the lists of piece `pi` to `out` (`test_of`: where each (face, light)'s shadow test
+/// already is in `out.tests`).
+fn piece_lists(
+    ctx: &ListInputs<'_>,
+    pi: usize,
+    out: &mut OccluderLists,
+    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+) {
+    let ListInputs { scene, tree, bvh, origin, ref exits, ref reuse, .. } = *ctx;
+    let light_count = scene.lights.len();
+    let piece = &tree.pieces[pi];
+    if tree.regions[piece.region].is_traced() {
+        // Traced per pixel (render::walk): no cell, so every shadow ray of it walks the BVH.
+        out.pieces.push([out.pairs.len() as u32, 0, 0, 0]);
+        keep_beams(ctx, out, PieceBeams::default());
+        return;
+    }
+    let path = &tree.regions[piece.region].path;
+    // The previous frame's twin of this piece, its whole beams (the same: so are their inputs),
+    // and whether no mover reaches any of them (then every list is copied without looking at
+    // its cells' beams).
+    let before = reuse.as_ref().and_then(|r| Some((r, r.piece(tree, pi)?)));
+    // The grown polygon, made here only when the beams are traced (a copied piece needs none).
+    let mut grown = None;
+    let whole_beams = match before.and_then(|(r, q)| r.beams_of(q)) {
+        Some(kept) => kept.clone(),
+        None => PieceBeams(ctx.beams(path, grown.insert(grow(&piece.polygon, PIECE_SLACK))).into()),
+    };
+    if let Some((r, q)) = before.filter(|(r, _)| r.all_clear(&whole_beams.0)) {
+        r.copy_piece(scene, origin, q, out, test_of, pi);
+        note_walk_cells(out, pi, &whole_beams.0);
+        keep_beams(ctx, out, whole_beams);
+        return;
+    }
+    let (mut walks, mut long_lists) = (false, false);
+    // The counts before this piece: refining its cells counts them again.
+    let stats_before = out.stats;
+    let grown = grown.unwrap_or_else(|| grow(&piece.polygon, PIECE_SLACK));
+    let (lo, hi) = bbox(&grown);
+    let grid = GRID;
+    let (x0, x1) = (cell_of(lo.x - CELL_SLACK, grid), cell_of(hi.x + CELL_SLACK, grid));
+    let (y0, y1) = (cell_of(lo.y - CELL_SLACK, grid), cell_of(hi.y + CELL_SLACK, grid));
+    let stride = (path.len() * light_count) as u32;
+    let (across, down) = (x1 - x0 + 1, y1 - y0 + 1);
+    out.pieces.push(PieceCells { first: out.pairs.len() as u32, x0, y0, across, down, stride, grid }.entry());
+    // The whole piece's beams, walked through the BVH once (on first need): each cell then
+    // only filters these candidates (where the piece's margin covers the cell's).
+    let whole_of = || -> Vec<Option<(f64, Vec<u32>)>> {
+        whole_beams
+            .0
+            .iter()
+            .map(|slot| {
+                let beam = slot.beam.as_ref()?;
+                let found =
+                    candidates(scene, bvh, origin, beam, slot.face, &exits[slot.light], PIECE_CANDIDATES)?;
+                Some((beam.margin, found))
+            })
+            .collect()
+    };
+    let mut whole = None;
+    // Else a previous piece of the same path that holds this one: its lists hold every face that
+    // can block a beam of this piece, since each of its beams holds this piece's.
+    let within = match before {
+        Some(_) => None,
+        None => reuse.as_ref().and_then(|r| {
+            let (q, old) = r.container(tree, pi, &grown)?;
+            // The old piece's whole beams: kept, or traced again from its grown polygon.
+            let clear = match r.beams_of(q) {
+                Some(kept) => r.all_clear(&kept.0),
+                None => r.all_clear(&ctx.beams(path, &old)),
+            };
+            Some((r, q, old, clear))
+        }),
+    };
+    for cy in y0..=y1 {
+        for cx in x0..=x1 {
+            let ((ax, bx), (ay, by)) = (cell_range(cx, grid), cell_range(cy, grid));
+            let part = clip_rect(&grown, DVec2::new(ax, ay), DVec2::new(bx, by));
+            let first = out.pairs.len();
+            // Pairs that no shading reads (a depth without diffuse shading, a light that casts
+            // no shadow or lies behind the face) keep an empty list; the others are set below.
+            out.pairs.extend(std::iter::repeat_n([0, 0], stride as usize));
+            if part.len() < 3 {
+                // No pixel of the piece can be in this cell (the part is empty even with
+                // the slack), so nothing reads these pairs either.
+                continue;
+            }
+            // Where pair `slot` of this cell is in the previous piece `q`'s lists (one on the
+            // same grid: see `Reuse::on_grid`).
+            let old_at = |r: &Reuse<'_>, q: usize, slot: usize| {
+                Some(PieceCells::of(r.prev.lists.pieces[q]).pairs_of(cx, cy)? + slot)
+            };
+            let old_pair = |r: &Reuse<'_>, q: usize, slot: usize| r.pair(old_at(r, q, slot)?);
+            if let Some((r, q, _, true)) = &within {
+                // Every beam of the previous piece that holds this one is clear: each pair of
+                // this cell is the previous piece's of the same cell (outside its cells: walk).
+                for slot in whole_beams.0.iter() {
+                    let pair = match old_at(r, *q, slot.pair) {
+                        Some(at) => r.copy_pair(scene, origin, at, slot.light, out, test_of),
+                        None => [0, WALK_BVH],
+                    };
+                    out.pairs[first + slot.pair] = pair;
+                    out.stats.reused += 1;
+                    out.stats.tally(pair);
+                    walks |= pair[1] == WALK_BVH;
+                }
+                continue;
+            }
+            // Per slot (its pair and light): what blocks it, and whether it walks because its
+            // list was too long.
+            let found: Vec<(usize, usize, Option<Blockers>, bool)> = {
+                // The beams the previous piece's lists were found for, where it holds this one.
+                let old_part = within.as_ref().map(|(r, q, old, _)| {
+                    (*r, *q, ctx.beams(path, &clip_rect(old, DVec2::new(ax, ay), DVec2::new(bx, by))))
+                });
+                // A piece inside one cell (most of a fine mesh's) is its own part there: the
+                // part's beams are the whole piece's, bit for bit, and so are its candidates.
+                let whole_part = part == grown;
+                let traced;
+                let cell_beams: &[Slot] = if whole_part {
+                    &whole_beams.0
+                } else {
+                    traced = ctx.beams(path, &part);
+                    &traced
+                };
+                cell_beams
+                    .iter()
+                    .enumerate()
+                    .map(|(i, slot)| {
+                        let (pair, light) = (slot.pair, slot.light);
+                        let Some(beam) = slot.beam.as_ref() else { return (pair, light, None, false) };
+                        let copied = match (before, &old_part) {
+                            (Some((r, q)), _) if r.on_grid(q) && r.clear(beam, 1.0) => Some((r, q)),
+                            (_, Some((r, q, old)))
+                                if old[i].beam.as_ref().is_some_and(|b| r.clear(b, 1.0)) =>
+                            {
+                                Some((*r, *q))
+                            }
+                            _ => None,
+                        };
+                        match copied {
+                            Some((r, q)) => {
+                                out.stats.reused += 1;
+                                (pair, light, old_pair(r, q, pair), false)
+                            }
+                            None => {
+                                let whole = whole.get_or_insert_with(whole_of);
+                                let list = cell_blockers(ctx, beam, slot.face, light, &whole[i], whole_part);
+                                let long = list.is_none();
+                                (pair, light, list, long)
+                            }
+                        }
+                    })
+                    .collect()
+            };
+            for (pair, light, list, long) in found {
+                long_lists |= long;
+                walks |= put_pair(ctx, out, test_of, first + pair, light, list);
+                out.stats.tally(out.pairs[first + pair]);
+            }
+        }
+    }
+    // Finer cells where a list was too long, unless lists were copied from a previous frame
+    // (whose cells must then be this grid's: see `Reuse::on_grid`).
+    if long_lists && reuse.is_none() {
+        let whole = whole.get_or_insert_with(whole_of);
+        walks = refine(ctx, path, &grown, &whole_beams.0, whole, stats_before, out, test_of);
+    }
+    if walks {
+        out.walk_pieces.push(pi as u32);
+    }
+    note_walk_cells(out, pi, &whole_beams.0);
+    keep_beams(ctx, out, whole_beams);
+}
+
+/// Writes pair `at` of `out` (for light `light`) as `list` says, with the faces and their shadow
+/// tests; returns whether it walks the BVH.
+fn put_pair(
+    ctx: &ListInputs<'_>,
+    out: &mut OccluderLists,
+    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+    at: usize,
+    light: usize,
+    list: Option<Blockers>,
+) -> bool {
+    let (scene, origin) = (ctx.scene, ctx.origin);
+    match list {
+        Some(Blockers::Covered) => out.pairs[at] = [0, SHADOWED],
+        Some(Blockers::List(list)) => {
+            // An empty list points nowhere, like a cell the piece does not reach.
+            let first = if list.is_empty() { 0 } else { out.faces.len() as u32 };
+            out.pairs[at] = [first, list.len() as u32];
+            for f in list {
+                let test = *test_of.entry((f, light)).or_insert_with(|| {
+                    let test = out.tests.len() as u32;
+                    out.tests.extend(shadow_test(scene, f, scene.lights[light].position, origin));
+                    test
+                });
+                out.faces.push(f);
+                out.test_at.push(test);
+            }
+        }
+        None => {
+            out.pairs[at] = [0, WALK_BVH];
+            return true;
+        }
+    }
+    false
+}
+
+/// Splits the cells of the last piece in `out` (one of `path`, polygon `grown`, beams `slots`,
+/// whole candidates `whole`) where a list was too long into the four cells of the next finer
+/// grid, each with lists of its own, and again where one is still too long, down to
+/// [`MAX_GRID_SHIFT`]. Its other cells keep their lists in each quarter: a cell's list holds
+/// every face that can block a ray from any part of it. `out.stats` then counts the finest table
+/// on top of `before`, the counts before the piece. Returns whether a pair still walks.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    ctx: &ListInputs<'_>,
+    path: &[u32],
+    grown: &[DVec2],
+    slots: &[Slot],
+    whole: &[Option<(f64, Vec<u32>)>],
+    before: OccluderStats,
+    out: &mut OccluderLists,
+    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+) -> bool {
+    let (lo, hi) = bbox(grown);
+    let mut walks = true;
+    let mut long = true;
+    while long && PieceCells::of(out.pieces[out.pieces.len() - 1]).shift() < MAX_GRID_SHIFT {
+        let coarse = PieceCells::of(out.pieces.pop().expect("the piece being refined"));
+        out.stats = before;
+        let grid = coarse.grid * 2;
+        let (x0, x1) = (cell_of(lo.x - CELL_SLACK, grid), cell_of(hi.x + CELL_SLACK, grid));
+        let (y0, y1) = (cell_of(lo.y - CELL_SLACK, grid), cell_of(hi.y + CELL_SLACK, grid));
+        let stride = coarse.stride as usize;
+        // The coarse table, then the fine one in its place.
+        let old: Vec<[u32; 2]> = out.pairs.drain(coarse.first as usize..).collect();
+        let fine = PieceCells {
+            first: out.pairs.len() as u32,
+            x0,
+            y0,
+            across: x1 - x0 + 1,
+            down: y1 - y0 + 1,
+            stride: coarse.stride,
+            grid,
+        };
+        (walks, long) = (false, false);
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                let first = out.pairs.len();
+                // The grids nest: this cell lies in cell (cx / 2, cy / 2) of the coarse one.
+                let parent = coarse.pairs_of(cx / 2, cy / 2).map(|at| at - coarse.first as usize);
+                match parent {
+                    Some(at) => out.pairs.extend_from_slice(&old[at..at + stride]),
+                    None => out.pairs.extend(std::iter::repeat_n([0, 0], stride)),
+                }
+                let ((ax, bx), (ay, by)) = (cell_range(cx, grid), cell_range(cy, grid));
+                let part = clip_rect(grown, DVec2::new(ax, ay), DVec2::new(bx, by));
+                if part.len() < 3 {
+                    // As in the coarse table: no pixel of the piece is here.
+                    out.pairs[first..first + stride].fill([0, 0]);
+                    continue;
+                }
+                let walk_slot = |out: &OccluderLists| {
+                    slots.iter().any(|slot| out.pairs[first + slot.pair][1] == WALK_BVH)
+                };
+                if walk_slot(out) {
+                    long |= refine_cell(ctx, path, grown, &part, slots, whole, first, out, test_of);
+                }
+                walks |= walk_slot(out);
+                for slot in slots {
+                    out.stats.tally(out.pairs[first + slot.pair]);
+                }
+            }
+        }
+        out.pieces.push(fine.entry());
+    }
+    walks
+}
+
+/// The lists of one finer cell (`part` of the piece, its pairs from `first`, copied from the
+/// coarser cell) for each of `slots` that walks there; returns whether one is still too long.
+#[allow(clippy::too_many_arguments)]
+fn refine_cell(
+    ctx: &ListInputs<'_>,
+    path: &[u32],
+    grown: &[DVec2],
+    part: &[DVec2],
+    slots: &[Slot],
+    whole: &[Option<(f64, Vec<u32>)>],
+    first: usize,
+    out: &mut OccluderLists,
+    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
+) -> bool {
+    let mut long = false;
+    let whole_part = part == grown;
+    let traced;
+    let cell_beams: &[Slot] = if whole_part {
+        slots
+    } else {
+        traced = ctx.beams(path, part);
+        &traced
+    };
+    for (i, slot) in cell_beams.iter().enumerate() {
+        if out.pairs[first + slot.pair][1] != WALK_BVH {
+            continue;
+        }
+        let Some(beam) = slot.beam.as_ref() else { continue };
+        let list = cell_blockers(ctx, beam, slot.face, slot.light, &whole[i], whole_part);
+        long |= list.is_none();
+        put_pair(ctx, out, test_of, first + slot.pair, slot.light, list);
+    }
+    long
+}
+
+/// Records in `out.walk_cells` the cells of piece `pi` (the last in `out.pieces`) where a pair of
+/// one of its `slots` (those the shading reads: its beams') walks the BVH, if it is a walk piece.
+fn note_walk_cells(out: &mut OccluderLists, pi: usize, slots: &[Slot]) {
+    if out.walk_pieces.last() != Some(&(pi as u32)) {
+        return;
+    }
+    let cells = PieceCells::of(out.pieces[out.pieces.len() - 1]);
+    for cell in 0..cells.cells() {
+        let at = (cells.first + cell * cells.stride) as usize;
+        if slots.iter().any(|slot| out.pairs[at + slot.pair][1] == WALK_BVH) {
+            let (cx, cy) = cells.cell(cell);
+            out.walk_cells.push([pi as u32, cx | (cy << 16)]);
+        }
+    }
+}
+
+/// Keeps a piece's whole beams in `out` for the next frame, if `ctx` says so.
+fn keep_beams(ctx: &ListInputs<'_>, out: &mut OccluderLists, beams: PieceBeams) {
+    if ctx.keep {
+        out.piece_beams.push(beams);
+    }
+}
+
+/// The blockers of a cell's `beam` (from face `f` to light `light`): the piece's candidates
+/// filtered where the piece's beam was walked with a margin at least the cell's, else a BVH walk
+/// of its own; `None` where more than [`MAX_LIST`] may block it. `is_whole`: the beam is the
+/// piece's own, so its candidates need no filtering (they passed the same test).
+fn cell_blockers(
+    ctx: &ListInputs<'_>,
+    beam: &ShadowPyramid,
+    f: u32,
+    light: usize,
+    whole: &Option<(f64, Vec<u32>)>,
+    is_whole: bool,
+) -> Option<Blockers> {
+    let (scene, exits) = (ctx.scene, &ctx.exits[light]);
+    let found = match whole {
+        Some((_, found)) if is_whole => (found.len() <= LONGEST_LIST).then(|| found.clone())?,
+        Some((margin, found)) if *margin >= beam.margin => {
+            let found: Vec<u32> = found
+                .iter()
+                .copied()
+                .filter(|&g| {
+                    let face = &scene.faces[g as usize];
+                    !skipped_exit(face, beam, exits) && beam.may_meet(face)
+                })
+                .collect();
+            (found.len() <= LONGEST_LIST).then_some(found)?
+        }
+        _ => candidates(scene, ctx.bvh, ctx.origin, beam, f, exits, LONGEST_LIST)?,
+    };
+    let walked = || walk_cost(ctx.bvh, ctx.origin, beam, f);
+    if found.len() > MAX_LIST && found.len() as f64 * ENTRY_COST > walked() {
+        return None;
+    }
+    Some(blockers(scene, beam, found))
+}
