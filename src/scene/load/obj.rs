@@ -1,9 +1,9 @@
 //! Wavefront OBJ meshes (and their MTL materials) as scene objects: tobj parses, a line scan
 //! of our own names the first line tobj would mis-read.
 
-use super::objects::{require, Closure, Label, Mesh, MeshFace, OWN_MATERIAL};
+use super::context::{require, FileContext};
+use super::mesh::{Closure, Label, Mesh, MeshFace, OWN_MATERIAL};
 use super::raw::RawObject;
-use super::FileContext;
 use crate::scene::{SceneError, SceneErrorKind, MAX_FACES};
 use glam::DVec3;
 use std::path::{Path, PathBuf};

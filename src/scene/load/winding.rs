@@ -1,8 +1,8 @@
 //! The closed-solid check of objects that must bound a solid: every edge traversed once in
 //! each direction, and a positive volume.
 
-use super::objects::{Closure, Mesh};
-use super::FileContext;
+use super::context::FileContext;
+use super::mesh::{Closure, Mesh};
 use crate::scene::{SceneError, SceneErrorKind};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -74,7 +74,7 @@ pub(super) fn check_winding(
             edges.push(pack(a.min(b), a.max(b), a < b, fi));
         }
     }
-    if mesh.faces.len() >= super::PARALLEL_FACES {
+    if mesh.faces.len() >= super::limits::PARALLEL_FACES {
         edges.par_sort_unstable();
     } else {
         edges.sort_unstable();

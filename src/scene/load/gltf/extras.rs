@@ -1,9 +1,8 @@
 //! A glTF file's materials (metallic-roughness mapped to diffuse or mirror), its camera and its
 //! punctual lights, as beamseg's.
 
-use super::{
-    file_name, GltfExtras, Instance, Reader, DIRECTIONAL_DISTANCE, MIRROR_METALLIC, MIRROR_ROUGHNESS,
-};
+use super::nodes::Instance;
+use super::{file_name, GltfExtras, Reader, DIRECTIONAL_DISTANCE, MIRROR_METALLIC, MIRROR_ROUGHNESS};
 use crate::scene::{Camera, Light, Material, SceneError, SceneErrorKind};
 use glam::DVec3;
 

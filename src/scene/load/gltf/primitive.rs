@@ -2,8 +2,9 @@
 //! buffers, of the types beamseg takes), its positions moved to world space, its index list
 //! turned into counter-clockwise triangles.
 
-use super::{Instance, Reader};
-use crate::scene::load::objects::{Label, Mesh, MeshFace};
+use super::nodes::Instance;
+use super::Reader;
+use crate::scene::load::mesh::{Label, Mesh, MeshFace};
 use crate::scene::{SceneError, SceneErrorKind};
 use glam::{DVec3, DVec4};
 use gltf::accessor::{DataType, Dimensions};
