@@ -1,7 +1,9 @@
-//! Physical-device choice, the logical device and queue, and the submission of compute passes.
+//! The [`Gpu`]: the device in use with its command and timestamp pools and its pipeline cache,
+//! and the buffers and pipelines made on it (`device.rs` chooses and opens the device,
+//! `submit.rs` runs the passes).
 
-use super::buffer::{Buffer, BufferPool};
-use super::device::choose_device;
+use super::buffer::Buffer;
+use super::device::{DeviceInfo, DeviceShared};
 use super::error::{GpuError, VkContext};
 use super::instance::{Instance, MessageLog};
 use super::pipeline::{ComputePipeline, Spec};
@@ -25,80 +27,6 @@ impl GpuOptions {
         Self {
             validation: std::env::var("BEAMSEG_VALIDATION").is_ok_and(|v| v == "1"),
             device: std::env::var("BEAMSEG_DEVICE").ok().filter(|s| !s.is_empty()),
-        }
-    }
-}
-
-/// What `beamseg info` reports about the device in use.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct DeviceInfo {
-    /// Device name, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
-    pub name: String,
-    /// Device type: discrete, integrated, virtual, cpu or other.
-    pub device_type: String,
-    /// Driver name and info string.
-    pub driver: String,
-    /// Vulkan API version the device supports.
-    pub api_version: String,
-    /// maxStorageBufferRange.
-    pub max_storage_buffer_range: u32,
-    /// maxMemoryAllocationSize (Vulkan 1.1).
-    pub max_memory_allocation_size: u64,
-    /// maxComputeWorkGroupCount.
-    pub max_compute_work_group_count: [u32; 3],
-    /// maxPushConstantsSize.
-    pub max_push_constants_size: u32,
-    /// Nanoseconds per timestamp tick; `None` when the queue has no timestamps.
-    pub timestamp_period_ns: Option<f32>,
-    /// Whether the validation layer is on.
-    pub validation: bool,
-}
-
-/// The device and everything that must outlive every buffer and pipeline.
-pub(crate) struct DeviceShared {
-    pub device: ash::Device,
-    pub queue: vk::Queue,
-    memory: vk::PhysicalDeviceMemoryProperties,
-    pub max_buffer_size: u64,
-    debug: Option<ash::ext::debug_utils::Device>,
-    /// Allocations of dropped buffers, for reuse.
-    pub pool: std::sync::Mutex<BufferPool>,
-    // Dropped after `device` is destroyed in `Drop`, so the instance outlives the device.
-    instance: Instance,
-}
-
-impl DeviceShared {
-    /// A host-visible, coherent memory type allowed by `bits`, device-local if there is one.
-    pub fn host_memory_type(&self, bits: u32) -> Option<u32> {
-        let want = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
-        let types = &self.memory.memory_types[..self.memory.memory_type_count as usize];
-        let ok = |i: usize, flags: vk::MemoryPropertyFlags| {
-            bits & (1 << i) != 0 && types[i].property_flags.contains(flags)
-        };
-        (0..types.len())
-            .find(|&i| ok(i, want | vk::MemoryPropertyFlags::DEVICE_LOCAL))
-            .or_else(|| (0..types.len()).find(|&i| ok(i, want)))
-            .map(|i| i as u32)
-    }
-
-    /// Gives a Vulkan object a debug name (only when validating; names show up in messages).
-    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
-        let (Some(debug), Ok(cname)) = (&self.debug, std::ffi::CString::new(name)) else { return };
-        let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&cname);
-        // SAFETY: valid handle of this device; naming failure is harmless.
-        let _ = unsafe { debug.set_debug_utils_object_name(&info) };
-    }
-}
-
-impl Drop for DeviceShared {
-    fn drop(&mut self) {
-        if let Ok(mut pool) = self.pool.lock() {
-            pool.free_all(&self.device);
-        }
-        // SAFETY: every buffer and pipeline holds an Arc of this, so none is left.
-        unsafe {
-            let _ = self.device.device_wait_idle();
-            self.device.destroy_device(None);
         }
     }
 }
@@ -153,32 +81,8 @@ impl Gpu {
     /// (lavapipe); `options.device` picks by name instead.
     pub fn new(options: &GpuOptions) -> Result<Self, GpuError> {
         let instance = Instance::new(options.validation)?;
-        let chosen = choose_device(&instance.raw, options.device.as_deref())?;
-        let inst = &instance.raw;
-        let family = chosen.family;
-        let priorities = [1.0f32];
-        let queue_info =
-            [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
-        let device_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
-        // SAFETY: valid physical device and create info.
-        let device =
-            unsafe { inst.create_device(chosen.physical, &device_info, None) }.vk("vkCreateDevice")?;
-        // SAFETY: family 0 queue 0 was requested above.
-        let queue = unsafe { device.get_device_queue(family, 0) };
-        let debug = options.validation.then(|| ash::ext::debug_utils::Device::new(inst, &device));
-        let info = chosen.info(inst, options.validation);
-        // SAFETY: valid physical device.
-        let memory = unsafe { inst.get_physical_device_memory_properties(chosen.physical) };
-        let max_buffer_size = u64::from(info.max_storage_buffer_range).min(info.max_memory_allocation_size);
-        let shared = Arc::new(DeviceShared {
-            device,
-            queue,
-            memory,
-            max_buffer_size,
-            debug,
-            pool: Default::default(),
-            instance,
-        });
+        let (shared, info, family) =
+            DeviceShared::open(instance, options.device.as_deref(), options.validation)?;
         let timestamp_period_ns = info.timestamp_period_ns;
         let d = &shared.device;
         // SAFETY: valid device; the pools are destroyed in Drop.

@@ -1,11 +1,126 @@
-//! Which physical device to use, and what `beamseg info` says about it.
+//! Which physical device to use, the logical device opened on it (the handle every buffer and
+//! pipeline keeps), and what `beamseg info` says about it.
 
-use super::context::DeviceInfo;
 use super::error::{GpuError, VkContext};
+use super::instance::Instance;
+use super::pool::BufferPool;
 use ash::vk;
+use std::sync::Arc;
+
+/// What `beamseg info` reports about the device in use.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct DeviceInfo {
+    /// Device name, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
+    pub name: String,
+    /// Device type: discrete, integrated, virtual, cpu or other.
+    pub device_type: String,
+    /// Driver name and info string.
+    pub driver: String,
+    /// Vulkan API version the device supports.
+    pub api_version: String,
+    /// maxStorageBufferRange.
+    pub max_storage_buffer_range: u32,
+    /// maxMemoryAllocationSize (Vulkan 1.1).
+    pub max_memory_allocation_size: u64,
+    /// maxComputeWorkGroupCount.
+    pub max_compute_work_group_count: [u32; 3],
+    /// maxPushConstantsSize.
+    pub max_push_constants_size: u32,
+    /// Nanoseconds per timestamp tick; `None` when the queue has no timestamps.
+    pub timestamp_period_ns: Option<f32>,
+    /// Whether the validation layer is on.
+    pub validation: bool,
+}
+
+/// The device and everything that must outlive every buffer and pipeline.
+pub(crate) struct DeviceShared {
+    pub device: ash::Device,
+    pub queue: vk::Queue,
+    memory: vk::PhysicalDeviceMemoryProperties,
+    pub max_buffer_size: u64,
+    debug: Option<ash::ext::debug_utils::Device>,
+    /// Allocations of dropped buffers, for reuse.
+    pub pool: std::sync::Mutex<BufferPool>,
+    // Dropped after `device` is destroyed in `Drop`, so the instance outlives the device.
+    pub(super) instance: Instance,
+}
+
+impl DeviceShared {
+    /// A host-visible, coherent memory type allowed by `bits`, device-local if there is one.
+    pub fn host_memory_type(&self, bits: u32) -> Option<u32> {
+        let want = vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
+        let types = &self.memory.memory_types[..self.memory.memory_type_count as usize];
+        let ok = |i: usize, flags: vk::MemoryPropertyFlags| {
+            bits & (1 << i) != 0 && types[i].property_flags.contains(flags)
+        };
+        (0..types.len())
+            .find(|&i| ok(i, want | vk::MemoryPropertyFlags::DEVICE_LOCAL))
+            .or_else(|| (0..types.len()).find(|&i| ok(i, want)))
+            .map(|i| i as u32)
+    }
+
+    /// Gives a Vulkan object a debug name (only when validating; names show up in messages).
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let (Some(debug), Ok(cname)) = (&self.debug, std::ffi::CString::new(name)) else { return };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&cname);
+        // SAFETY: valid handle of this device; naming failure is harmless.
+        let _ = unsafe { debug.set_debug_utils_object_name(&info) };
+    }
+}
+
+impl Drop for DeviceShared {
+    fn drop(&mut self) {
+        if let Ok(mut pool) = self.pool.lock() {
+            pool.free_all(&self.device);
+        }
+        // SAFETY: every buffer and pipeline holds an Arc of this, so none is left.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            self.device.destroy_device(None);
+        }
+    }
+}
+
+impl DeviceShared {
+    /// Opens the device that `want` names (see [`choose_device`]) on `instance`, with one compute
+    /// queue: the device, what it is, and the queue's family.
+    pub(crate) fn open(
+        instance: Instance,
+        want: Option<&str>,
+        validation: bool,
+    ) -> Result<(Arc<DeviceShared>, DeviceInfo, u32), GpuError> {
+        let chosen = choose_device(&instance.raw, want)?;
+        let inst = &instance.raw;
+        let family = chosen.family;
+        let priorities = [1.0f32];
+        let queue_info =
+            [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
+        let device_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
+        // SAFETY: valid physical device and create info.
+        let device =
+            unsafe { inst.create_device(chosen.physical, &device_info, None) }.vk("vkCreateDevice")?;
+        // SAFETY: family 0 queue 0 was requested above.
+        let queue = unsafe { device.get_device_queue(family, 0) };
+        let debug = validation.then(|| ash::ext::debug_utils::Device::new(inst, &device));
+        let info = chosen.info(inst, validation);
+        // SAFETY: valid physical device.
+        let memory = unsafe { inst.get_physical_device_memory_properties(chosen.physical) };
+        let max_buffer_size = u64::from(info.max_storage_buffer_range).min(info.max_memory_allocation_size);
+        let shared = Arc::new(DeviceShared {
+            device,
+            queue,
+            memory,
+            max_buffer_size,
+            debug,
+            pool: Default::default(),
+            instance,
+        });
+        Ok((shared, info, family))
+    }
+}
 
 /// A physical device with a compute queue family.
-pub(crate) struct Candidate {
+struct Candidate {
     /// The device.
     pub physical: vk::PhysicalDevice,
     props: vk::PhysicalDeviceProperties,
@@ -18,7 +133,7 @@ pub(crate) struct Candidate {
 /// The device named by `want` (a case-insensitive substring), else a discrete GPU, an integrated
 /// one, a virtual one, then a CPU device such as lavapipe, in that order. Devices below Vulkan 1.1
 /// or without a compute queue are not candidates.
-pub(crate) fn choose_device(inst: &ash::Instance, want: Option<&str>) -> Result<Candidate, GpuError> {
+fn choose_device(inst: &ash::Instance, want: Option<&str>) -> Result<Candidate, GpuError> {
     // SAFETY: valid instance.
     let physicals = unsafe { inst.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     let mut candidates = Vec::new();

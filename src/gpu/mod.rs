@@ -1,7 +1,8 @@
 //! The only module that touches Vulkan (`ash`): `instance.rs` (instance, validation messages),
-//! `device.rs` (which device, what it can do), `context.rs` (the `Gpu`: device, queue, pools,
-//! pipeline cache), `submit.rs` (running passes), `buffer.rs`, `pipeline.rs`, `shader.rs`
-//! (naga's reflection of the SPIR-V).
+//! `device.rs` (which device, what it can do, the open device that buffers and pipelines keep),
+//! `context.rs` (the `Gpu`: the device with its pools and pipeline cache), `submit.rs` (running
+//! passes), `buffer.rs`, `pool.rs` (dropped buffers' allocations kept for reuse), `pipeline.rs`,
+//! `shader.rs` (naga's reflection of the SPIR-V).
 //!
 //! Design choices:
 //! - Compute only, one queue, one submission per batch of passes, waited on with a fence: the
@@ -21,11 +22,13 @@ mod device;
 mod error;
 mod instance;
 mod pipeline;
+mod pool;
 pub mod shader;
 mod submit;
 
 pub use buffer::Buffer;
-pub use context::{Binding, DeviceInfo, Gpu, GpuOptions, Pass, PassTiming};
+pub use context::{Binding, Gpu, GpuOptions, Pass, PassTiming};
+pub use device::DeviceInfo;
 pub use error::GpuError;
 pub use pipeline::{ComputePipeline, Spec, SpecValue};
 pub use shader::{shader_code, shader_spirv, BindingInfo, BindingKind, ShaderInfo, SpecConstant, SHADERS};

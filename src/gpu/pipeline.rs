@@ -1,6 +1,6 @@
 //! Compute pipelines whose layouts come from naga's reflection of the SPIR-V.
 
-use super::context::DeviceShared;
+use super::device::DeviceShared;
 use super::error::{GpuError, VkContext};
 use super::shader::{shader_code, shader_spirv, BindingKind, ShaderInfo};
 use ash::vk;

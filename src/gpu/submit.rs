@@ -2,7 +2,8 @@
 //! barriers between passes, timestamps, one fence wait.
 
 use super::buffer::Buffer;
-use super::context::{DeviceInfo, Gpu, Pass, PassTiming, MAX_TIMED_PASSES};
+use super::context::{Gpu, Pass, PassTiming, MAX_TIMED_PASSES};
+use super::device::DeviceInfo;
 use super::error::{GpuError, VkContext};
 use super::pipeline::descriptor_type;
 use super::shader::BindingKind;
