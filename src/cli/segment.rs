@@ -1,10 +1,10 @@
 //! `beamseg segment`: the segmentation alone (CPU only), its statistics and region maps.
 
 use crate::{level_of, load, parse_min_piece_px, parse_size, EffectsChoice, MAX_REGION_MAP_PIXELS};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use beamseg::output::{ImageFormat, Outputs};
 use beamseg::render::image::stage_rgba8;
-use beamseg::segment::export::{region_map_rgba, write_svg};
+use beamseg::segment::export::{region_map_rgba, svg};
 use beamseg::segment::{segment, SegmentParams};
 use serde_json::json;
 use std::path::PathBuf;
@@ -71,8 +71,7 @@ pub fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
         eprintln!("warning: the segmentation {why} (--max-pieces)");
     }
     if let Some(p) = &args.svg {
-        let mut svg = Vec::new();
-        write_svg(&tree, &mut svg).with_context(|| format!("writing {}", p.display()))?;
+        let svg = svg(&tree);
         outputs.stage(p, |tmp| beamseg::output::write_temp(tmp, &svg))?;
     }
     if let Some(p) = &args.png {

@@ -4,7 +4,8 @@
 use crate::geometry::{side, CutLine};
 use crate::render::spans::span_jobs;
 use crate::render::tile::Tile;
-use crate::segment::tables::{GpuTables, SPAN_WINDOW};
+use crate::segment::tables::GpuTables;
+use crate::segment::window::SPAN_WINDOW;
 
 /// Leaf id per pixel (row-major from the top) and the number of writes each pixel received.
 pub fn raster_regions(t: &GpuTables, width: u32, height: u32) -> (Vec<u32>, Vec<u32>) {

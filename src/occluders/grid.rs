@@ -86,7 +86,7 @@ impl PieceCells {
 pub(super) const CELL_SLACK: f64 = 1e-5;
 
 /// Growth (NDC) of a piece's polygon: a pixel can be given to a piece up to about 1e-6 outside it
-/// (see `segment::tables::BBOX_MARGIN`).
+/// (see `segment::window::BBOX_MARGIN`).
 pub(super) const PIECE_SLACK: f64 = 2e-6;
 
 /// The cell of NDC coordinate `x` in a grid of `grid` cells per axis (as the shader computes it).

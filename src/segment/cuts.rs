@@ -4,8 +4,8 @@
 //! Every piece is a leaf of the BSP and records the `(line, side)` pairs on its way from the root,
 //! so coverage is exactly-once by construction: a point goes left or right at every node.
 
-use super::tables::KeepTest;
 use super::tree::{CutNode, LEAF};
+use super::window::KeepTest;
 use crate::geometry::polygon::{area, bbox};
 use crate::geometry::{CutLine, LineTable};
 use glam::DVec2;
@@ -193,7 +193,7 @@ impl Cuts {
     }
 
     /// For every piece, the cuts from the root that pass near it (root first): the pairs of
-    /// [`Self::constraints_of`] that [`super::tables::keeps_constraint`] keeps for the piece's bounding box.
+    /// [`Self::constraints_of`] that [`super::window::keeps_constraint`] keeps for the piece's bounding box.
     ///
     /// One walk down the BSP instead of one walk up per piece: a node's cut is tested against
     /// the bounding box of its whole subtree, and a cut that box leaves clear is clear for every
@@ -264,7 +264,7 @@ impl Cuts {
     }
 
     /// The list of subtree `r`: the cuts of `parent` (its parent's list), then the `cut` leading
-    /// to it, that [`super::tables::keeps_constraint`] keeps for its box.
+    /// to it, that [`super::window::keeps_constraint`] keeps for its box.
     fn kept_below(
         &self,
         node_box: &[(DVec2, DVec2)],
@@ -364,7 +364,7 @@ impl Cuts {
 mod tests {
     use super::*;
     use crate::geometry::polygon::{centroid, split};
-    use crate::segment::tables::keeps_constraint;
+    use crate::segment::window::keeps_constraint;
 
     /// The screen cut `n` times, each time a piece (chosen by a fixed pseudo-random sequence)
     /// through its centroid at a pseudo-random angle.

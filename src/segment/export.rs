@@ -6,8 +6,7 @@
 use super::tree::RegionTree;
 use crate::geometry::pixel_centre_f32;
 use crate::path::path_hash;
-use std::io::{self, Write};
-use std::path::Path;
+use std::fmt::{self, Write};
 
 /// False colour of region `r` (RGB): hue, saturation and value from its path hash; background
 /// leaves are drawn in greys.
@@ -36,10 +35,19 @@ pub fn region_colour(tree: &RegionTree, r: usize) -> [u8; 3] {
     [q(r1), q(g1), q(b1)]
 }
 
-/// Writes the leaf pieces as SVG polygons in NDC scaled by the aspect ratio: the view box is
-/// `[-aspect, aspect] x [-1, 1]` with y pointing up in NDC (flipped for SVG), one polygon per
-/// piece filled with its region's colour and stroked thinly so the cuts show.
-pub fn write_svg<W: Write>(tree: &RegionTree, mut w: W) -> io::Result<()> {
+/// The leaf pieces as an SVG document of polygons in NDC scaled by the aspect ratio: the view box
+/// is `[-aspect, aspect] x [-1, 1]` with y pointing up in NDC (flipped for SVG), one polygon per
+/// piece filled with its region's colour and stroked thinly so the cuts show. The caller writes
+/// it where it goes (the segmentation writes no files).
+pub fn svg(tree: &RegionTree) -> String {
+    let mut out = String::new();
+    // Writing into a String cannot fail.
+    let _ = write_svg(tree, &mut out);
+    out
+}
+
+/// [`svg`] into `w`.
+fn write_svg(tree: &RegionTree, w: &mut impl Write) -> fmt::Result {
     let a = tree.params.aspect;
     writeln!(
         w,
@@ -71,15 +79,6 @@ pub fn write_svg<W: Write>(tree: &RegionTree, mut w: W) -> io::Result<()> {
         )?;
     }
     writeln!(w, "</svg>")
-}
-
-/// [`write_svg`] into a file, written safely (see [`crate::output`]).
-pub fn write_svg_file(tree: &RegionTree, path: &Path) -> Result<(), crate::output::OutputError> {
-    crate::output::write_file(path, &[], |tmp| -> io::Result<()> {
-        let mut bw = io::BufWriter::new(crate::output::open_temp(tmp)?);
-        write_svg(tree, &mut bw)?;
-        bw.flush()
-    })
 }
 
 /// Leaf region of every pixel centre of a `w` x `h` image, row-major from the top.

@@ -62,6 +62,7 @@ pub mod tables;
 pub mod testing;
 pub mod tree;
 pub mod visibility;
+pub mod window;
 
 pub use stats::SegmentStats;
 pub use tree::{CutNode, Piece, Region, RegionTree, Unfold, LEAF};

@@ -161,7 +161,7 @@ impl<'a> Built<'a> {
                 final_of_work[w] = pieces.len() as u32;
                 regions[r].pieces.push(pieces.len());
                 // Each work piece ends in at most one leaf: move its polygon out. It keeps only the
-                // cuts that pass near it (see `tables::SPAN_WINDOW`).
+                // cuts that pass near it (see `window::SPAN_WINDOW`).
                 let constraints = std::mem::take(&mut kept[w]);
                 stats.leaf_depth += cuts.pieces[w].depth as usize;
                 stats.leaf_constraints += constraints.len();

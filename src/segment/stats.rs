@@ -36,7 +36,7 @@ pub struct SegmentStats {
     pub bsp_ms: f64,
     /// Distinct cut lines.
     pub lines: usize,
-    /// Constraints the leaf pieces list (the cuts near each piece; see `tables::SPAN_WINDOW`).
+    /// Constraints the leaf pieces list (the cuts near each piece; see `window::SPAN_WINDOW`).
     pub leaf_constraints: usize,
     /// Cuts above the leaf pieces in the BSP, summed (what the lists would hold without the window).
     pub leaf_depth: usize,

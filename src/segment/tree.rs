@@ -110,7 +110,7 @@ pub struct Piece {
     /// The cuts on the way from the screen root that pass near the piece: `(line index, side)`. A
     /// point is in the piece iff it lies within `SPAN_WINDOW` of the piece's box and
     /// `side(lines[l], p) == s` for every pair (the cuts left out hold on all of that window; see
-    /// `tables::SPAN_WINDOW`). The screen boundary is not a constraint.
+    /// `window::SPAN_WINDOW`). The screen boundary is not a constraint.
     pub constraints: Vec<(u32, bool)>,
     /// Counter-clockwise polygon in NDC (`f64`, following the `f32` lines up to `f64` rounding).
     pub polygon: Vec<DVec2>,
@@ -175,7 +175,7 @@ impl RegionTree {
     /// Whether `(x, y)` lies in the window of piece `p` and satisfies every constraint it lists.
     pub fn piece_contains(&self, p: usize, x: f32, y: f32) -> bool {
         let piece = &self.pieces[p];
-        let w = super::tables::SPAN_WINDOW;
+        let w = super::window::SPAN_WINDOW;
         let (xd, yd) = (x as f64, y as f64);
         let (lo, hi) = piece.bbox;
         xd >= lo.x - w

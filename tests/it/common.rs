@@ -74,7 +74,7 @@ pub fn check_coverage(tree: &RegionTree, w: u32, h: u32, n_random: usize, seed: 
             return Err(format!("point #{k} ({x}, {y}) is in no piece"));
         };
         let (lo, hi) = tree.pieces[p].bbox;
-        let m = beamseg::segment::tables::BBOX_MARGIN;
+        let m = beamseg::segment::window::BBOX_MARGIN;
         let (xd, yd) = (x as f64, y as f64);
         if xd < lo.x - m || xd > hi.x + m || yd < lo.y - m || yd > hi.y + m {
             return Err(format!(

@@ -162,9 +162,7 @@ fn the_gpu_tables_classify_like_the_tree() {
 fn exports_draw_every_piece_and_every_pixel() {
     let scene = testing::cube_mirror();
     let tree = segment(&scene, &SegmentParams::new(4.0 / 3.0, 2));
-    let mut svg = Vec::new();
-    export::write_svg(&tree, &mut svg).unwrap();
-    let svg = String::from_utf8(svg).unwrap();
+    let svg = export::svg(&tree);
     assert_eq!(svg.matches("<polygon").count(), tree.pieces.len());
     assert!(svg.contains(r#"viewBox="-1.3333333333333333 -1 2.6666666666666665 2""#), "{}", &svg[..200]);
     let rgba = export::region_map_rgba(&tree, 64, 48);
