@@ -1,7 +1,8 @@
 //! Decoding fuzzer bytes into a small valid scene, and the invariants a segmentation must meet.
 //!
-//! Shared by `segment_small.rs` and by `tests/fuzz_regressions.rs` (which includes this file with
-//! `#[path]`), so a minimised input replays bit-identically as a plain test. Uses only `beamseg` and
+//! Shared by `segment_small.rs` and by the regression tests made from minimised inputs (none yet:
+//! see fuzz/README.md; they include this file with `#[path]`), so an input replays bit-identically
+//! as a plain test. Uses only `beamseg` and
 //! `glam`.
 //!
 //! Layout (bytes past the end read as 0):
@@ -57,7 +58,7 @@ impl Reader<'_> {
     }
 }
 
-/// The camera checks of the scene loader (`scene/load.rs`), so that only loadable cameras are used.
+/// The camera checks of the scene loader (`scene/load/tables.rs`), so that only loadable cameras are used.
 fn camera_ok(c: &Camera) -> bool {
     let dir = c.look_at - c.eye;
     let scale = c.eye.abs().max_element().max(c.look_at.abs().max_element());

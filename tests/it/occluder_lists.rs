@@ -1,4 +1,4 @@
-//! The occluder lists of `exact` (src/occluders.rs), checked on the CPU in f64 against the whole
+//! The occluder lists of `exact` (src/occluders/), checked on the CPU in f64 against the whole
 //! scene: wherever a pixel of a piece can be, at every shaded face of its path and for every
 //! shadow-casting light, the list of the pixel's grid cell answers "is the light blocked?" as the
 //! full scene does (an empty list: never blocked; a fully shadowed pair: always blocked). And the

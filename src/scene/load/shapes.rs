@@ -8,7 +8,7 @@ use crate::scene::{SceneError, SceneErrorKind};
 use glam::DVec3;
 use toml::Spanned;
 
-/// Box face labels in the order [`box_faces`] produces them.
+/// Box face labels in the order [`box_mesh`] produces them.
 const BOX_LABELS: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
 
 /// A `box` object: six faces, `face_materials` by face label.
