@@ -195,6 +195,20 @@ impl Gpu {
         Ok(())
     }
 
+    /// The pipeline of a compute shader that is not one of beamseg's: `spirv` is its SPIR-V
+    /// module (one compute entry point `main`, descriptor set 0, as glslang writes it for
+    /// `--target-env vulkan1.1`), `name` names it in messages and timings. It is reflected with
+    /// naga like the embedded shaders, its specialisation constants are set by their GLSL names,
+    /// and a [`Pass`] binds its buffers by block name. Not cached: the caller keeps it.
+    pub fn pipeline_from_spirv(
+        &self,
+        name: &str,
+        spirv: &[u8],
+        spec: &[Spec],
+    ) -> Result<ComputePipeline, GpuError> {
+        ComputePipeline::from_modules(self.shared.clone(), name, spirv, spirv, spec)
+    }
+
     /// The pipeline of shader `name` with the given specialisation constants (cached by both).
     pub fn pipeline(&self, name: &str, spec: &[Spec]) -> Result<Arc<ComputePipeline>, GpuError> {
         let key = (name.to_owned(), spec.to_vec());

@@ -37,7 +37,9 @@ pub use shader::{shader_code, shader_spirv, BindingInfo, BindingKind, ShaderInfo
 /// milliseconds: the shader test harness, for comparing shader functions with their CPU twins.
 ///
 /// `buffers` are bound by block name; `threads` is divided by the reflected workgroup size,
-/// rounding up, so shaders must bound-check their invocation ids.
+/// rounding up, so shaders must bound-check their invocation ids. A shader that is not one of
+/// beamseg's runs through [`Gpu::pipeline_from_spirv`] and [`Gpu::run`] (see
+/// `examples/shader_check.rs`).
 pub fn run_shader(
     gpu: &Gpu,
     shader: &str,

@@ -64,12 +64,25 @@ pub struct ComputePipeline {
 }
 
 impl ComputePipeline {
-    /// Reflects shader `name` (its plain module), checks the specialisation constants by name,
-    /// and creates the set layout, pipeline layout and pipeline (from its optimised module).
+    /// The pipeline of the embedded shader `name`: reflected from its plain module, created from
+    /// its optimised one (see [`shader_code`]).
+    pub(crate) fn new(device: Arc<DeviceShared>, name: &str, spec: &[Spec]) -> Result<Self, GpuError> {
+        Self::from_modules(device, name, shader_spirv(name)?, shader_code(name)?, spec)
+    }
+
+    /// Reflects `plain`, checks the specialisation constants by name, and creates the set layout,
+    /// pipeline layout and pipeline from `code` (a module whose interface is a part of `plain`'s:
+    /// `plain` itself, or its optimised twin); `name` names it in messages.
     // One sequence on purpose: each Vulkan object is created only once the ones before it exist,
     // and a failure destroys exactly those, in reverse.
-    pub(crate) fn new(device: Arc<DeviceShared>, name: &str, spec: &[Spec]) -> Result<Self, GpuError> {
-        let info = ShaderInfo::reflect(name, shader_spirv(name)?)?;
+    pub(crate) fn from_modules(
+        device: Arc<DeviceShared>,
+        name: &str,
+        plain: &[u8],
+        code: &[u8],
+        spec: &[Spec],
+    ) -> Result<Self, GpuError> {
+        let info = ShaderInfo::reflect(name, plain)?;
         if let Some(b) = info.bindings.iter().find(|b| b.set != 0) {
             return Err(GpuError::Reflection {
                 shader: name.to_owned(),
@@ -88,7 +101,7 @@ impl ComputePipeline {
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
             .collect();
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(shader_code(name)?)).map_err(|e| {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(code)).map_err(|e| {
             GpuError::Reflection { shader: name.to_owned(), message: format!("not SPIR-V words: {e}") }
         })?;
         let push_ranges = [vk::PushConstantRange::default()

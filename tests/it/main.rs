@@ -13,6 +13,7 @@ mod cli;
 mod closed_form;
 mod comment_refs;
 mod effects;
+mod examples;
 mod gltf_scenes;
 mod gpu_harness;
 mod gpu_layout;
