@@ -95,12 +95,16 @@ pub fn install_signal_cleanup() {
         };
         std::thread::spawn(move || {
             if let Some(signal) = signals.forever().next() {
-                // Held through `exit`: any other thread that would make a temporary waits for the end.
+                // Held through the exit: any other thread that would make a temporary waits for
+                // the end.
                 let live = live();
                 for p in live.iter() {
                     let _ = std::fs::remove_file(p);
                 }
-                std::process::exit(128 + signal);
+                // `_exit`, not `exit`: the other threads are still in the driver, and the
+                // process's exit handlers (Mesa's among them) tearing it down under them once
+                // ended a run with SIGABRT instead of this status.
+                signal_hook::low_level::exit(128 + signal);
             }
         });
     });

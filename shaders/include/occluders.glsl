@@ -1,6 +1,6 @@
 // The shadow test of `exact` and `exact-aa` (LIGHT_OCCLUDED = piece_light_occluded): the pixel's
 // piece has, per grid cell it covers, face of its path and light, the list of faces that can
-// block its shadow rays (src/occluders.rs, built on the CPU with margins for f32 rounding), each
+// block its shadow rays (src/occluders/, built on the CPU with margins for f32 rounding), each
 // with its shadow test: the face's plane and the planes through the light and its edges, built so
 // that faces sharing an edge get exactly opposite planes (watertight, like the reference's edge
 // functions). It decides what the reference's intersect_face decides, up to rounding for

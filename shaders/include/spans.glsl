@@ -19,7 +19,7 @@ float span_pixel_y(int row, int height, float inv_height) {
 }
 
 // How far beyond its box a piece's pixels are looked for, at most (NDC): a piece lists only the
-// cuts that cross its box widened by twice this. Rust: segment::tables::SPAN_WINDOW.
+// cuts that cross its box widened by twice this. Rust: segment::window::SPAN_WINDOW.
 const float SPAN_WINDOW = 0.00390625;
 
 // Narrows the pixel range [lo, hi) of `row` (at NDC height y) to the centres that lie in

@@ -1,7 +1,8 @@
 //! The (piece, row) jobs of the span raster pass, computed on the CPU per image size and tile.
 
 use super::tile::Tile;
-use crate::segment::tables::{GpuPiece, SPAN_WINDOW};
+use crate::segment::tables::GpuPiece;
+use crate::segment::window::SPAN_WINDOW;
 
 /// One job per pixel row of `tile` that each piece's bounding box can touch, plus a row of margin
 /// on either side (but not past `SPAN_WINDOW`) (the span pass's exact side tests drop rows the

@@ -17,9 +17,8 @@ use crate::geometry::CutLine;
 use crate::path::{path_hash, BACKGROUND, TRACED};
 use glam::DVec2;
 
-// The box margin and the span window are the segmentation's rules (`window`): the boxes are
-// widened by the one here, and the span passes name the other from here.
-pub use super::window::{BBOX_MARGIN, SPAN_WINDOW};
+// The box margin is the segmentation's rule (`window`); the boxes are widened by it here.
+use super::window::BBOX_MARGIN;
 
 /// An inner node of the BSP of cuts.
 #[repr(C)]

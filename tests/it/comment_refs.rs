@@ -5,16 +5,12 @@
 //! paths and are skipped: a `*` or `{` in the word, or a name in capitals that is not there
 //! (`shaders/*.comp`, `scenes/{name}.toml`, `scenes/NAME.toml`).
 //!
-//! `shaders/` is not scanned yet: three of its comments name files that are gone (line 1 of
-//! `include/intersect.glsl` names `cpu/intersect.rs`, now src/trace.rs; line 1 of
-//! `include/path.glsl` names `cpu/path.rs`, now src/path.rs; line 3 of `include/occluders.glsl`
-//! names the one-file `occluders.rs`, now src/occluders/). Take it out of [`NOT_SCANNED`] once
-//! they are fixed.
+//! Every folder is scanned, `shaders/` included.
 
 use std::path::{Path, PathBuf};
 
-/// Top-level folders whose files are not scanned (see the module's note).
-const NOT_SCANNED: &[&str] = &["shaders"];
+/// Top-level folders whose files are not scanned (none: every comment is checked).
+const NOT_SCANNED: &[&str] = &[];
 
 /// The repository's root.
 fn root() -> PathBuf {

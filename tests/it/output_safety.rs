@@ -195,8 +195,11 @@ fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
     let out = dir.path().join("big-512x512.png");
     let mut caught_mid_write = false;
     let delays = (0..16u64).map(|i| Some(5 + 8 * i)).chain([Some(200), Some(400), None]);
+    let second = dir.path().join("big-1024x1024.png");
     for delay_ms in delays {
         std::fs::write(&out, b"old").unwrap();
+        // A run that finished before its kill wrote the second image: each run starts without it.
+        let _ = std::fs::remove_file(&second);
         let mut child = Command::new(env!("CARGO_BIN_EXE_beamseg"))
             .args([
                 "render",
@@ -240,7 +243,6 @@ fn sigterm_leaves_no_temporary_and_keeps_the_old_file() {
         let _ = Command::new("sh").args(["-c", &format!("kill -TERM {}", child.id())]).status();
         let status = child.wait().unwrap();
         let content = std::fs::read(&out).unwrap();
-        let second = dir.path().join("big-1024x1024.png");
         assert!(
             content == b"old" || is_png(&out) == Some((512, 512)),
             "after SIGTERM ({delay_ms:?} ms, {status}): neither the old file nor a whole image"
