@@ -7,7 +7,13 @@
 //! are traced (`walk`); for `exact-aa` a last pass supersamples the pixels on region edges (known
 //! exactly from the ID buffer) and shadow edges (from the masks the shading passes write).
 
-use super::layout::{gpu_origin, GpuCounters};
+mod route;
+mod tables;
+
+pub use route::{may_take_closed_form, takes_closed_form, ExactRoute, MAX_LISTED_SHARE};
+pub use tables::{cf_chunk, GpuForms, GpuOccluders, GpuShadowPieces};
+
+use super::layout::GpuCounters;
 use super::reference::{sample_bands, samples_per_band, PACKET_SIDE};
 use super::segmented::{GpuRegions, SpanPass};
 use super::spans::{span_threads, JOBS_PER_ROW};
@@ -16,12 +22,10 @@ use super::walk::{
 };
 use super::{check_size, FrameContext, GpuScene, RayCounts, RenderError, Shaded, SPEC_STORE_RGBA8};
 use crate::closed_form;
-use crate::gpu::{Binding, Buffer, Gpu, Pass, Spec, SpecValue};
-use crate::occluders::{self, cell_of, OccluderLists, PieceCells};
-use crate::scene::{Effects, Scene};
+use crate::gpu::{Binding, Buffer, Pass, Spec, SpecValue};
+use crate::occluders::{cell_of, OccluderLists, PieceCells};
 use crate::segment::tables::{GpuPiece, GpuTables};
-use crate::segment::RegionTree;
-use crate::shadow::{self, ShadowPieces};
+use crate::shadow::ShadowPieces;
 
 /// Specialisation constant of `shade_exact.comp` and `shade_spans.comp`: write the shadow masks
 /// (for `exact-aa`).
@@ -41,235 +45,6 @@ const SPEC_IDS_ONLY: &str = "IDS_ONLY";
 
 /// Specialisation constant of `shade_spans.comp`: its columns per job ([`LEAN_CHUNK`]).
 const SPEC_CHUNK: &str = "CHUNK";
-
-/// Pixel columns per job of `shade_spans_listed.comp`: llvmpipe stops an invocation's loops after 65,535
-/// iterations in all, and with shadow lists a job loops over the lists of its levels and lights,
-/// their edges and its pixels (up to 6 x 4 lists of 32 faces), so 16 columns then; 64 without.
-pub fn cf_chunk(shadow_lists: bool) -> u32 {
-    if shadow_lists {
-        16
-    } else {
-        64
-    }
-}
-
-/// The occluder lists of one segmentation, uploaded.
-pub struct GpuOccluders {
-    /// The lists (kept for their statistics).
-    pub lists: OccluderLists,
-    /// Milliseconds spent building them.
-    pub ms: f64,
-    /// CPU milliseconds spent building them, on all cores.
-    pub cpu_ms: f64,
-    /// Per piece, its light mask where its lights are the same for all its pixels
-    /// ([`OccluderLists::light_mask`]); `None` for the listed pieces, whose pixels test lists.
-    pub masks: Vec<Option<u32>>,
-    pieces: Buffer,
-    pairs: Buffer,
-    test_at: Buffer,
-    tests: Buffer,
-}
-
-impl GpuOccluders {
-    /// The four tables, by the block names of every shader that tests shadows from them
-    /// (`shade_exact`, `shade_spans`, `aa_boundary`).
-    fn bindings(&self) -> [Binding<'_>; 4] {
-        [
-            ("OccluderPieces", &self.pieces),
-            ("OccluderPairs", &self.pairs),
-            ("OccluderTestAt", &self.test_at),
-            ("OccluderTests", &self.tests),
-        ]
-    }
-
-    /// The pieces that test lists per pixel (no light mask), unless `cut` into shadow pieces.
-    pub fn listed<'a>(&'a self, cut: Option<&'a [bool]>) -> impl Iterator<Item = usize> + 'a {
-        let cut = move |p: usize| cut.is_some_and(|c| c[p]);
-        (0..self.masks.len()).filter(move |&p| self.masks[p].is_none() && !cut(p))
-    }
-
-    /// Builds the lists of every piece of `tree` (for images of the given aspect), copying those
-    /// of `previous` that did not change (see [`occluders::Previous`]), and uploads them.
-    pub fn build(
-        gpu: &Gpu,
-        gscene: &GpuScene,
-        scene: &Scene,
-        tree: &RegionTree,
-        aspect: f64,
-        effects: &Effects,
-        previous: Option<&occluders::Previous<'_>>,
-    ) -> Result<Self, RenderError> {
-        let start = super::Stopwatch::start();
-        let view = scene.camera.view(aspect);
-        let origin = gpu_origin(scene);
-        let lists = occluders::build_reusing(scene, tree, &view, &gscene.bvh, origin, effects, previous);
-        let masks = lists.light_masks(&occluders::shadow_casters(scene, effects));
-        let (ms, cpu_ms) = start.ms();
-        Ok(Self {
-            pieces: gpu.upload("occluder pieces", &lists.pieces)?,
-            pairs: gpu.upload("occluder pairs", &lists.pairs)?,
-            test_at: gpu.upload("occluder test offsets", &lists.test_at)?,
-            tests: gpu.upload("occluder tests", &lists.tests)?,
-            lists,
-            ms,
-            cpu_ms,
-            masks,
-        })
-    }
-}
-
-/// The closed-form constants of one segmentation (`closed_form`), uploaded: built only for a
-/// render that takes the closed-form route.
-pub struct GpuForms {
-    /// The constants (kept for the fallback list).
-    pub forms: closed_form::Forms,
-    /// Milliseconds spent building them.
-    pub ms: f64,
-    /// CPU milliseconds spent building them, on all cores.
-    pub cpu_ms: f64,
-    leaves: Buffer,
-    data: Buffer,
-}
-
-impl GpuForms {
-    /// Builds the constants of every leaf of `tree` (for images of the given aspect) and uploads them.
-    pub fn build(
-        gpu: &Gpu,
-        scene: &Scene,
-        tree: &RegionTree,
-        aspect: f64,
-        effects: &Effects,
-    ) -> Result<Self, RenderError> {
-        let start = super::Stopwatch::start();
-        let forms = closed_form::build(scene, tree, &scene.camera.view(aspect), gpu_origin(scene), effects);
-        let (leaves, data) = (gpu.upload("leaf forms", &forms.leaves)?, gpu.upload("forms", &forms.forms)?);
-        let (ms, cpu_ms) = start.ms();
-        Ok(Self { leaves, data, ms, cpu_ms, forms })
-    }
-}
-
-/// The shadow pieces of one segmentation (`shadow`), uploaded: the span tables (lines, pieces,
-/// constraints) with the shadow cuts and pieces appended, which the lean span pass reads instead
-/// of the segmentation's own. Built only for a render that may take the closed-form route.
-pub struct GpuShadowPieces {
-    /// The shadow pieces (kept for their masks, statistics and the plan's jobs).
-    pub pieces: ShadowPieces,
-    /// Milliseconds spent building them.
-    pub ms: f64,
-    /// CPU milliseconds spent building them, on all cores.
-    pub cpu_ms: f64,
-    lines: Buffer,
-    table: Buffer,
-    constraints: Buffer,
-}
-
-impl GpuShadowPieces {
-    /// Cuts the listed pieces of `tree` (those `occluders` gives no light mask) for images of
-    /// `width` x `height`, and uploads the extended tables.
-    pub fn build(
-        gpu: &Gpu,
-        scene: &Scene,
-        tree: &RegionTree,
-        tables: &GpuTables,
-        occluders: &GpuOccluders,
-        effects: &Effects,
-        (width, height): (u32, u32),
-    ) -> Result<Self, RenderError> {
-        let start = super::Stopwatch::start();
-        let view = scene.camera.view(f64::from(width) / f64::from(height));
-        let casts = occluders::shadow_casters(scene, effects);
-        let inputs = shadow::Inputs {
-            scene,
-            tree,
-            tables,
-            view: &view,
-            lists: &occluders.lists,
-            casts: &casts,
-            pixels: f64::from(width) * f64::from(height),
-        };
-        let pieces = shadow::build(&inputs, &occluders.masks);
-        let (ms, cpu_ms) = start.ms();
-        Ok(Self {
-            lines: gpu.upload("shadow cut lines", &pieces.lines)?,
-            table: gpu.upload("shadow pieces", &pieces.pieces)?,
-            constraints: gpu.upload("shadow constraints", &pieces.constraints)?,
-            pieces,
-            ms,
-            cpu_ms,
-        })
-    }
-}
-
-/// Largest share of the screen (by area) that listed pieces may cover for `exact` in `auto` to
-/// take the closed-form route whatever the pieces' sizes: their pixels cost the listed pass's
-/// per-pixel shadow tests in 16-column jobs, dearer than the per-pixel route's (boxes-40 at 1024²
-/// with every listed piece in the listed pass: 54 ms, against 24 ms per pixel).
-pub const MAX_LISTED_SHARE: f64 = 0.05;
-
-/// Whether `exact` takes the closed-form route for `scene` segmented into `pieces` leaf pieces at
-/// `pixels` pixels, where the listed pieces (neither lit alike nor cut into shadow pieces: they
-/// test occluder lists per pixel) cover `listed_share` of the screen (see [`ExactRoute`]).
-pub fn takes_closed_form(
-    route: ExactRoute,
-    scene: &Scene,
-    pieces: usize,
-    listed_share: f64,
-    pixels: u64,
-) -> bool {
-    may_take_closed_form(route, scene, pieces, pixels)
-        && (route == ExactRoute::ClosedForm
-            || listed_share <= MAX_LISTED_SHARE
-            || closed_form::suits(pieces, pixels))
-}
-
-/// Whether `exact` may take the closed-form route at all (and so cuts its listed pieces into
-/// shadow pieces): at most [`closed_form::MAX_LIGHTS`] lights, and in `auto` pieces large enough
-/// for the lean span pass ([`closed_form::suits_lean`]).
-pub fn may_take_closed_form(route: ExactRoute, scene: &Scene, pieces: usize, pixels: u64) -> bool {
-    scene.lights.len() <= closed_form::MAX_LIGHTS
-        && match route {
-            ExactRoute::Auto => closed_form::suits_lean(pieces, pixels),
-            ExactRoute::ClosedForm => true,
-            ExactRoute::PerPixel => false,
-        }
-}
-
-/// How `exact` shades its pixels.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
-pub enum ExactRoute {
-    /// The closed form where the scene has at most 4 lights, and the pieces are large enough
-    /// ([`closed_form::suits`]), or large enough for the lean pass ([`closed_form::suits_lean`])
-    /// with the listed pieces on at most [`MAX_LISTED_SHARE`] of the screen; else per pixel.
-    #[default]
-    Auto,
-    /// The closed-form span pass (`shade_spans.comp`) for every scene of at most 4 lights.
-    ClosedForm,
-    /// The span pass of piece ids, then `shade_exact.comp` over every pixel.
-    PerPixel,
-}
-
-impl ExactRoute {
-    /// Every route.
-    pub const ALL: [ExactRoute; 3] = [ExactRoute::Auto, ExactRoute::ClosedForm, ExactRoute::PerPixel];
-
-    /// The route's name on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            ExactRoute::Auto => "auto",
-            ExactRoute::ClosedForm => "closed-form",
-            ExactRoute::PerPixel => "per-pixel",
-        }
-    }
-
-    /// One line on the route, for `--exact-route` help.
-    pub fn summary(self) -> &'static str {
-        match self {
-            ExactRoute::Auto => "The closed form where the scene has at most 4 lights and few pixels test shadow lists or the pieces are large, else per pixel",
-            ExactRoute::ClosedForm => "The closed-form span pass for every scene of at most 4 lights",
-            ExactRoute::PerPixel => "The span pass of piece ids, then a shading pass over every pixel",
-        }
-    }
-}
 
 /// The buffers that every pass of one exact render shares: the frame block, the image (linear
 /// colours or packed 8-bit ones, leaf slots, shadow masks) and the ray counters.
