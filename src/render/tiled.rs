@@ -1,7 +1,7 @@
 //! What a tiled render hands out per tile, and how tiles add up: into a whole image in memory
 //! ([`Output::place`]), and into one set of ray counts and pass times (`Shaded::add`).
 
-use super::renderer::RenderStats;
+use super::stats::RenderStats;
 use super::tile::Tile;
 use super::{FrameContext, Shaded};
 use crate::gpu::PassTiming;
