@@ -47,9 +47,7 @@ PathResult follow_path(vec3 o, vec3 d, uint offset, uint len, out Tail tail) {
         vec3 p = path_point(face, o, d);
         r.color += weight * shade_local(f, p, k + 1u, r.shadow_rays, r.shadow_mask);
         if (k + 1u < len) {
-            weight *= reflection_weight(f, d);
-            d = reflect(d, face.plane.xyz);
-            o = p;
+            reflect_step(face, materials[face.material], p, o, d, weight);
             tail.exclude = f;
             r.reflection_rays += 1u;
         }

@@ -48,9 +48,7 @@ void shade_along_path_packet(vec3 o, vec3 d[PACKET], uint live, uint offset, uin
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             res[r].color += weight[r] * c[r];
             if (k + 1u < len) {
-                weight[r] *= reflection_weight_of(face, m, d[r]);
-                d[r] = reflect(d[r], face.plane.xyz);
-                from[r] = p[r];
+                reflect_step(face, m, p[r], from[r], d[r], weight[r]);
                 res[r].reflection_rays += 1u;
             }
         }

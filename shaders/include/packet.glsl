@@ -105,7 +105,7 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
                             found |= 1u << r;
                             best[r] = f;
                         }
-                    } else if (t[r] > lo[r] && (t[r] < best_t[r] || (t[r] == best_t[r] && f < best[r]))) {
+                    } else if (t[r] > lo[r] && nearer(t[r], f, best_t[r], best[r])) {
                         best_t[r] = t[r];
                         best[r] = f;
                         found |= 1u << r;
@@ -267,9 +267,7 @@ void trace_packet_on(inout PathResult res[PACKET], vec3 o[PACKET], vec3 d[PACKET
                 if (!reflects_on(face[r], level, max_level)) {
                     live &= ~bit;
                 } else {
-                    weight[r] *= reflection_weight_of(face[r], m[r], d[r]);
-                    d[r] = reflect(d[r], face[r].plane.xyz);
-                    o[r] = p[r];
+                    reflect_step(face[r], m[r], p[r], o[r], d[r], weight[r]);
                     exclude[r] = f[r];
                     res[r].reflection_rays += 1u;
                 }

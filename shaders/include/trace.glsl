@@ -31,6 +31,14 @@ vec3 safe_inverse(vec3 d) {
     return 1.0 / s;
 }
 
+// The tie rule of the nearest-hit walks: a hit at t by face f is nearer than the best so far
+// (best_t, by face best) when it is closer, or as close by a lower face id, so that exact ties
+// (coplanar overlapping faces) go to the lowest id whatever the BVH's order, as in the
+// segmentation and the CPU twin.
+bool nearer(float t, uint f, float best_t, uint best) {
+    return t < best_t || (t == best_t && f < best);
+}
+
 // How far along a ray that leaves mirror `exclude` (from o, on its plane) a hit must be: past
 // the point where the ray has risen frame.leave_tolerance times the size of o's coordinates above
 // the mirror's plane. The segmentation clips a reflected beam to the open half-space in front of
@@ -84,9 +92,7 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
                     if (t > lo && t < 1.0 - eps) {
                         return f;
                     }
-                } else if (t > lo && (t < best_t || (t == best_t && f < best))) {
-                    // Exact ties (coplanar overlapping faces) go to the lowest face id, as in
-                    // the segmentation and the CPU twin, whatever the BVH order.
+                } else if (t > lo && nearer(t, f, best_t, best)) {
                     best_t = t;
                     best = f;
                 }
@@ -194,6 +200,17 @@ vec3 reflection_weight(uint f, vec3 d) {
     return reflection_weight_of(face, materials[face.material], d);
 }
 
+// The reflection step of every path loop (the one-ray tracer's, the packets', the known paths'):
+// at mirror `face` (material m), hit at p, the ray's weight takes the reflectance, its direction
+// the mirror law and its origin the hit. The one-ray and packet loops stay twins around it, since
+// GLSL has no generics over a ray and an array of rays.
+void reflect_step(Face face, Material m, vec3 p, inout vec3 o, inout vec3 d, inout vec3 weight) {
+    weight *= reflection_weight_of(face, m, d);
+    d = reflect(d, face.plane.xyz);
+    o = p;
+}
+
+
 // Whether a path that reaches `face` at `level` goes on by reflection.
 bool reflects_on(Face face, uint level, uint max_level) {
     // Spec constants are tested on their own: naga cannot read OpSpecConstantOp (e.g. a `!`).
@@ -243,9 +260,7 @@ void trace_on(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, uin
         if (!reflects_on(face, level, max_level)) {
             break;
         }
-        weight *= reflection_weight(f, d);
-        d = reflect(d, face.plane.xyz);
-        o = p;
+        reflect_step(face, materials[face.material], p, o, d, weight);
         exclude = f;
         r.reflection_rays += 1u;
     }
