@@ -106,11 +106,7 @@ impl ShadedSamples {
             samples: sample_buf,
             ranges: range_buf,
             colors,
-            rays: RayCounts {
-                primary: u64::from(n),
-                reflection: u64::from(c.reflection),
-                shadow: u64::from(c.shadow),
-            },
+            rays: c.rays(u64::from(n)),
             ms: t[0].ms,
         })
     }

@@ -144,6 +144,12 @@ impl GpuCounters {
     pub fn read(buffer: &Buffer) -> GpuCounters {
         buffer.read::<GpuCounters>()[0]
     }
+
+    /// These counts as the render's ray counts, with `primary` primary rays (which the passes do
+    /// not count: the CPU knows them).
+    pub fn rays(self, primary: u64) -> super::RayCounts {
+        super::RayCounts { primary, reflection: u64::from(self.reflection), shadow: u64::from(self.shadow) }
+    }
 }
 
 /// `GpuBvhNode::count` of an inner node, plus its split axis (`INNER_NODE` in `scene.glsl`).

@@ -229,6 +229,23 @@ pub struct RayCounts {
     pub shadow: u64,
 }
 
+impl std::ops::AddAssign for RayCounts {
+    fn add_assign(&mut self, other: RayCounts) {
+        self.primary += other.primary;
+        self.reflection += other.reflection;
+        self.shadow += other.shadow;
+    }
+}
+
+impl std::iter::Sum for RayCounts {
+    fn sum<I: Iterator<Item = RayCounts>>(iter: I) -> RayCounts {
+        iter.fold(RayCounts::default(), |mut a, b| {
+            a += b;
+            a
+        })
+    }
+}
+
 /// Why a render could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {

@@ -1,7 +1,7 @@
 //! `reference` mode: the per-pixel compute ray tracer (`shaders/trace_reference.comp`).
 
 use super::layout::GpuCounters;
-use super::{check_size, FrameContext, RayCounts, RenderError, Shaded};
+use super::{check_size, FrameContext, RenderError, Shaded};
 use crate::gpu::Pass;
 
 /// Side of the square of pixels one invocation of the tracer traces as a packet (`PACKET` =
@@ -74,11 +74,7 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
     Ok(Shaded {
         colors: colors.read(),
         ids: path_ids.read(),
-        rays: RayCounts {
-            primary: pixels * u64::from(samples.max(1)).pow(2),
-            reflection: u64::from(c.reflection),
-            shadow: u64::from(c.shadow),
-        },
+        rays: c.rays(pixels * u64::from(samples.max(1)).pow(2)),
         passes,
         ..Shaded::default()
     })

@@ -527,9 +527,7 @@ impl Segmented {
         }
         let mut out = render_interp(ctx, &self.regions, self.samples.as_ref().expect("shaded just above"))?;
         if let Some((rays, pass)) = first {
-            out.rays.primary += rays.primary;
-            out.rays.reflection += rays.reflection;
-            out.rays.shadow += rays.shadow;
+            out.rays += rays;
             out.passes.insert(0, pass);
         }
         Ok(out)
@@ -578,9 +576,7 @@ impl Segmented {
                 }
             }
             out.traced = RayCounts { primary: n, ..t.rays };
-            out.rays.primary += n;
-            out.rays.reflection += t.rays.reflection;
-            out.rays.shadow += t.rays.shadow;
+            out.rays += out.traced;
             out.passes.push(PassTiming { name: TRACED_PASS.into(), ms: t.ms });
         }
         (out.ids, out.coverage) = (r.ids, r.coverage);

@@ -114,14 +114,7 @@ pub fn shade_leaves(
     let c = GpuCounters::read(&counters);
     let colors: Vec<[f32; 4]> = color.read_first(n as usize);
     let rgba8: Vec<u32> = rgba8.read_first(n as usize);
-    Ok(LeafShading {
-        colors,
-        traced_hashes,
-        mismatches,
-        rays: RayCounts { primary: n, reflection: u64::from(c.reflection), shadow: u64::from(c.shadow) },
-        ms: t[0].ms,
-        rgba8,
-    })
+    Ok(LeafShading { colors, traced_hashes, mismatches, rays: c.rays(n), ms: t[0].ms, rgba8 })
 }
 
 /// Name of the span pass (its shader and its timings).

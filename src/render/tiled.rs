@@ -116,11 +116,8 @@ impl Output {
 impl Shaded {
     /// Adds `other`'s rays and pass times to these (passes of one name summed into one).
     pub(crate) fn add(&mut self, other: Shaded) {
-        for (a, b) in [(&mut self.rays, other.rays), (&mut self.traced, other.traced)] {
-            a.primary += b.primary;
-            a.reflection += b.reflection;
-            a.shadow += b.shadow;
-        }
+        self.rays += other.rays;
+        self.traced += other.traced;
         for p in other.passes {
             match self.passes.iter_mut().find(|q| q.name == p.name) {
                 Some(q) => q.ms += p.ms,

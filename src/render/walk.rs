@@ -88,7 +88,7 @@ pub fn is_traced_slot(tables: &GpuTables, slot: u32) -> bool {
 /// is a traced leaf, and the reflected and shadow rays the traced pass counted (`counters`).
 pub fn traced_rays(tables: &GpuTables, ids: &[u32], counters: &GpuCounters) -> RayCounts {
     let primary = ids.iter().filter(|&&slot| is_traced_slot(tables, slot)).count() as u64;
-    RayCounts { primary, reflection: u64::from(counters.reflection), shadow: u64::from(counters.shadow) }
+    counters.rays(primary)
 }
 
 /// Pieces of the traced leaves.
@@ -229,9 +229,5 @@ pub fn trace_leaves(
     let t = gpu.run(&[walk.pass(&buffers)])?;
     let c = GpuCounters::read(&counters);
     let colors: Vec<[f32; 4]> = colors.read_first(pixels as usize);
-    Ok(Some(TracedPixels {
-        colors,
-        rays: RayCounts { primary: 0, reflection: u64::from(c.reflection), shadow: u64::from(c.shadow) },
-        ms: t[0].ms,
-    }))
+    Ok(Some(TracedPixels { colors, rays: c.rays(0), ms: t[0].ms }))
 }

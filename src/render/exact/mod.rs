@@ -500,10 +500,10 @@ fn read_back(
         colors,
         rgba8,
         ids,
-        rays: RayCounts {
-            primary: pixels + supersampled * u64::from(n * n),
-            reflection: u64::from(c.reflection) + traced.reflection,
-            shadow: u64::from(c.shadow) + traced.shadow,
+        rays: {
+            let mut rays = c.rays(pixels + supersampled * u64::from(n * n));
+            rays += RayCounts { primary: 0, ..traced };
+            rays
         },
         traced,
         passes,
