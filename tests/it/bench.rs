@@ -106,7 +106,7 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
 }
 
 /// `beamseg bench` on two sizes: the binary writes the tables and the two plots (time against
-/// size, error against time) that the README shows, each a readable PNG.
+/// size, error against time) that docs/performance.md shows, each a readable PNG.
 #[test]
 fn bench_command_writes_tables_and_plots() {
     let dir = tempfile::tempdir().unwrap();
