@@ -166,7 +166,7 @@ pub fn render_interp(
     }
     let passes = gpu.run(&passes)?;
     let (colors, rgba8): (Vec<[f32; 4]>, Vec<u8>) = if packed {
-        (Vec::new(), bytemuck::cast_slice(&rgba8.read_first::<u32>(pixels as usize)).to_vec())
+        (Vec::new(), rgba8.read_first::<u8>(4 * pixels as usize))
     } else {
         (colors.read_first(pixels as usize), Vec::new())
     };

@@ -485,7 +485,7 @@ fn read_back(
     let c = GpuCounters::read(&t.counters);
     let supersampled = u64::from(c.supersampled);
     let (colors, rgba8): (Vec<[f32; 4]>, Vec<u8>) = if t.packed {
-        (Vec::new(), bytemuck::cast_slice(&t.rgba8.read_first::<u32>(pixels as usize)).to_vec())
+        (Vec::new(), t.rgba8.read_first::<u8>(4 * pixels as usize))
     } else {
         (t.colors.read_first(pixels as usize), Vec::new())
     };
