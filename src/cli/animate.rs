@@ -142,12 +142,14 @@ fn check_named_once(args: &AnimateArgs, frames: u32) -> Result<()> {
     Ok(())
 }
 
-/// Builds every frame's scene (and checks its level) before the GPU is opened: a keyframe that
-/// makes frame 400 invalid fails the run before a frame is rendered. Frames of a scene without
-/// keyframes are all frame 0's, checked by the caller.
-fn check_frames(animation: &Animation, args: &AnimateArgs, frames: u32) -> Result<()> {
+/// Checks every frame's scene (its build and its level) before the GPU is opened: a keyframe that
+/// makes frame 400 invalid fails the run before a frame is rendered. `first` is frame 0's,
+/// already built; the others are built here (a scene without keyframes has no others: all its
+/// frames are frame 0's).
+fn check_frames(animation: &Animation, args: &AnimateArgs, first: &Scene, frames: u32) -> Result<()> {
+    level_of(first, args.level).context("frame 0")?;
     let count = if animation.keyframes() > 0 { frames } else { 1 };
-    for f in 0..count {
+    for f in 1..count {
         let scene =
             animation.scene_at(f).map_err(anyhow::Error::new).with_context(|| format!("frame {f}"))?;
         level_of(&scene, args.level).with_context(|| format!("frame {f}"))?;
@@ -167,8 +169,9 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     check_named_once(&args, frames)?;
     // Every file frame 0 is read from (the scene, its meshes, their material libraries, a glTF's
     // buffers): no output of the run may replace one.
-    let inputs = animation.scene_at(0).map_err(anyhow::Error::new).context("frame 0")?.sources;
-    check_frames(&animation, &args, frames)?;
+    let first = animation.scene_at(0).map_err(anyhow::Error::new).context("frame 0")?;
+    check_frames(&animation, &args, &first, frames)?;
+    let inputs = first.sources;
     // All of the run's files are staged here and put in place together once every frame is
     // written: a run that fails leaves DIR as it was.
     let mut outputs = Outputs::new(&inputs);

@@ -130,16 +130,13 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     renderer.set_floor(args.min_piece_px, largest);
     let mut all_stats = Vec::new();
     for &(width, height) in &args.size {
-        // An 8-bit file takes the passes' packed colours, unless the comparison needs linear ones.
-        let eight_bit =
-            ImageFormat::of(&sized_path(&args.out, width, height, args.size.len() > 1))? != ImageFormat::Exr;
         let options = RenderOptions {
             check_coverage: args.check_coverage,
             aa: args.aa,
             allow_fallback: !args.no_fallback && !args.check_coverage,
             exact_route: args.exact_route,
             tile: args.tile,
-            rgba8: eight_bit && !args.compare_reference,
+            rgba8: false,
         };
         let (path, stats, whole) =
             stream_images(&args, &mut outputs, &mut renderer, (width, height), &options)
@@ -208,6 +205,8 @@ fn stream_images(
     // The GPU's own 8-bit colours where it wrote them and the file is 8-bit, or where they are
     // all there is (the region map).
     let exr = ImageFormat::of(&path)? == ImageFormat::Exr;
+    // An 8-bit file takes the passes' packed colours, unless the comparison needs linear ones.
+    let options = &RenderOptions { rgba8: !exr && !args.compare_reference, ..*options };
     let mut whole = args.compare_reference.then(|| Output::blank(width, height));
     let (mut never, mut twice, mut counted) = (0usize, 0usize, 0usize);
     let bar = indicatif::ProgressBar::hidden();
