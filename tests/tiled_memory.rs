@@ -16,18 +16,9 @@ use std::sync::Mutex;
 /// One test at a time: they share the process's peak.
 static TURN: Mutex<()> = Mutex::new(());
 
-/// Peak resident memory of this process (`VmHWM`) in KiB.
-fn peak_rss_kib() -> u64 {
-    let s = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
-    let line = s.lines().find(|l| l.starts_with("VmHWM:")).expect("VmHWM");
-    line.split_whitespace().nth(1).and_then(|v| v.parse().ok()).expect("a number")
-}
-
-/// Resets the peak to the current resident memory (Linux's `clear_refs` value 5) and returns it.
-fn reset_peak() -> u64 {
-    std::fs::write("/proc/self/clear_refs", "5").expect("reset the peak through /proc/self/clear_refs");
-    peak_rss_kib()
-}
+#[path = "support/peak_memory.rs"]
+mod peak_memory;
+use peak_memory::{peak_rss_kib, reset_peak};
 
 /// Renders cube-mirror in `mode` at `size` in `tile`s to `name` (PNG or EXR by its extension),
 /// after a small render of the same mode (pipelines, segmentation, a tile's buffers); returns the
