@@ -6,12 +6,19 @@
 //!
 //! SPIR-V 1.3 (`--target-env vulkan1.1`) on purpose: naga's SPIR-V reader, which reflects the
 //! bindings, rejects the `OpCopyLogical` glslang emits for struct copies from SPIR-V 1.4 on.
+//!
+//! First it writes `constants.glsl`, the shaders' copy of `src/glsl_constants.rs`, into OUT_DIR/glsl.
 
 use std::env;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+/// The shared constants (the crate compiles the same file as `beamseg::glsl_constants`).
+#[allow(dead_code)]
+#[path = "src/glsl_constants.rs"]
+mod glsl_constants;
 
 fn main() {
     let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
@@ -25,6 +32,13 @@ fn main() {
             println!("cargo:rerun-if-changed={}", entry.display());
         }
     }
+
+    // The header of shared constants, generated here so that no shader states them itself.
+    println!("cargo:rerun-if-changed={}", root.join("src/glsl_constants.rs").display());
+    let generated_dir = out.join("glsl");
+    fs::create_dir_all(&generated_dir).expect("OUT_DIR is writable");
+    fs::write(generated_dir.join("constants.glsl"), glsl_constants::glsl_header())
+        .expect("OUT_DIR is writable");
 
     let glslang = env::var("GLSLANG_VALIDATOR").unwrap_or_else(|_| "glslangValidator".into());
     let mut table = String::from(
@@ -46,6 +60,7 @@ fn main() {
                 .arg("--target-env")
                 .arg("vulkan1.1")
                 .arg("-I".to_owned() + &include_dir.display().to_string())
+                .arg("-I".to_owned() + &generated_dir.display().to_string())
                 .arg("-o")
                 .arg(to)
                 .arg(&src)

@@ -29,10 +29,12 @@ use crate::segment::{RegionTree, Unfold};
 use glam::{DVec2, DVec3, Vec3};
 
 /// Most faces on a path shaded in closed form (`CF_MAX_LEVELS` in `shade_spans.comp`).
-pub const MAX_LEVELS: usize = 6;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::MAX_LEVELS;
 
 /// Most lights the closed-form pass takes (`CF_MAX_LIGHTS` in `shade_spans.comp`).
-pub const MAX_LIGHTS: usize = 4;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::MAX_LIGHTS;
 
 /// Least `|cos|` of the incidence on any face of the path for the closed form.
 pub const MIN_COS: f64 = 1e-3;
@@ -76,7 +78,8 @@ pub fn stride(lights: usize) -> usize {
 }
 
 /// `LeafForm` flag: the path ends in the background after its last hit.
-pub const ENDS_IN_BACKGROUND: u32 = 1;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::ENDS_IN_BACKGROUND;
 /// `LeafForm` flag: not shaded by the closed-form pass (fallback or traced leaf).
 pub const SKIP: u32 = 2;
 

@@ -10,6 +10,7 @@ pub mod closed_form;
 #[cfg(any(test, feature = "testing"))]
 pub mod cpu;
 pub mod geometry;
+pub mod glsl_constants;
 pub mod gpu;
 pub mod meshgen;
 pub mod occluders;

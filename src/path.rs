@@ -7,17 +7,16 @@
 use crate::scene::FaceId;
 
 /// Path entry for a ray that hits nothing.
-pub const BACKGROUND: FaceId = u32::MAX;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::BACKGROUND;
 
 /// Last entry of the path of a *traced* leaf region (see `segment::SegmentParams::min_piece_area`):
 /// the mirrors before it are known, and from this level on every pixel is traced. Never the
 /// entry of a ray's own path.
-pub const TRACED: FaceId = u32::MAX - 1;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::TRACED;
 
-/// FNV-1a offset basis.
-const FNV_OFFSET: u32 = 2_166_136_261;
-/// FNV-1a prime.
-const FNV_PRIME: u32 = 16_777_619;
+use crate::glsl_constants::{FNV_OFFSET, FNV_PRIME};
 
 /// Start value of an incremental path hash (the hash of the empty path).
 pub fn path_hash_start() -> u32 {

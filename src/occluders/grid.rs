@@ -4,7 +4,8 @@
 /// Cells per screen axis of the occluder grid. Each piece gets its lists per grid cell it covers:
 /// the beams from a cell-sized part of a piece are narrow, so most lists are empty or short.
 /// The grid is in NDC, so the lists do not depend on the image size.
-pub const GRID: u32 = 32;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::GRID;
 
 /// Finest grid of a piece's cells: `GRID << MAX_GRID_SHIFT` per axis. A cell whose list would be
 /// too long (its pixels walk the BVH: behind a fine mesh's silhouette, where shadow rays pass

@@ -36,10 +36,12 @@ use pyramid::ShadowPyramid;
 use serde::Serialize;
 
 /// `count` of a pair whose pixels walk the BVH instead of testing a list.
-pub const WALK_BVH: u32 = u32::MAX;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::WALK_BVH;
 
 /// `count` of a pair whose pixels are all in one face's shadow: occluded, no ray needed.
-pub const SHADOWED: u32 = u32::MAX - 1;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::SHADOWED;
 
 /// Longest list always kept: a list this short costs less per pixel than any BVH walk.
 pub const MAX_LIST: usize = 32;

@@ -18,7 +18,8 @@ use bytemuck::{Pod, Zeroable};
 pub const PULL: f64 = 0.01;
 
 /// Most vertex samples per piece the interpolation pass uses (`MAX_FAN` in raster_interp.comp).
-pub const MAX_FAN: usize = 16;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::MAX_FAN;
 
 /// One sample point (`Sample` in shade_samples.comp and raster_interp.comp).
 #[repr(C)]

@@ -20,10 +20,12 @@ pub const SHADOW_EPS: f32 = crate::trace::SHADOW_EPS as f32;
 /// the CPU twin's is [`crate::trace::LEAVE_TOLERANCE`]).
 pub const LEAVE_TOLERANCE: f32 = 1.0 / 262_144.0;
 
-/// Face flag: the material reflects.
-pub const FACE_MIRROR: u32 = 1;
 /// Face flag: the reflection uses Schlick's Fresnel.
-pub const FACE_FRESNEL: u32 = 2;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::FACE_FRESNEL;
+/// Face flag: the material reflects.
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::FACE_MIRROR;
 
 /// Per-render constants (`Frame` in scene.glsl).
 #[repr(C)]
@@ -153,7 +155,8 @@ impl GpuCounters {
 }
 
 /// `GpuBvhNode::count` of an inner node, plus its split axis (`INNER_NODE` in `scene.glsl`).
-pub const INNER_NODE: u32 = 0x8000_0000;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::INNER_NODE;
 
 /// All scene tables, ready to upload (bindings 1..=6 of every tracing shader).
 #[derive(Clone, Debug, PartialEq)]
@@ -269,9 +272,6 @@ mod tests {
 
     #[test]
     fn the_traversal_reads_inner_nodes_as_they_are_written() {
-        let glsl = include_str!("../../shaders/include/scene.glsl");
-        let want = format!("const uint INNER_NODE = 0x{INNER_NODE:08x}u;");
-        assert!(glsl.contains(&want), "scene.glsl must declare `{want}`");
         // Every inner node carries its axis; no leaf count reaches the flag.
         let scene = crate::segment::testing::boxes_scene(2, 6, 3);
         let bvh = crate::bvh::Bvh::build(&scene, gpu_origin(&scene));

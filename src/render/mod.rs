@@ -75,7 +75,8 @@ pub struct GpuScene {
 pub const REFIT_LIMIT: f64 = 1.25;
 
 /// Deepest BVH the GPU traversal stack (`STACK_SIZE` in trace.glsl) can walk without loss.
-pub const MAX_BVH_DEPTH: u32 = 64;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::MAX_BVH_DEPTH;
 
 impl GpuScene {
     /// Builds the BVH and uploads every table.

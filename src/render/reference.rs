@@ -7,7 +7,8 @@ use crate::gpu::Pass;
 /// Side of the square of pixels one invocation of the tracer traces as a packet (`PACKET` =
 /// 2 x 2 rays in `shaders/include/packet.glsl`): on lavapipe, loading a BVH node or a face once
 /// for four coherent rays made the reference 1.9–3.1x faster at 1024², with the same images.
-pub const PACKET_SIDE: u32 = 2;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::PACKET_SIDE;
 
 /// Most samples one invocation of the tracer traces per pixel in one dispatch: on lavapipe a
 /// longer loop of traced samples lost its tail (`reference-aa` at `--aa 9` and above rendered too
@@ -86,9 +87,7 @@ mod tests {
 
     #[test]
     fn the_tracer_packs_the_pixels_the_dispatch_gives_it() {
-        let glsl = include_str!("../../shaders/include/packet.glsl");
-        let want = format!("const int PACKET = {};", PACKET_SIDE * PACKET_SIDE);
-        assert!(glsl.contains(&want), "packet.glsl must declare `{want}`");
+        assert_eq!(PACKET_SIDE, 2, "the shaders below map a packet to 2 x 2 pixels");
         for (name, main) in [
             ("trace_reference", include_str!("../../shaders/trace_reference.comp")),
             ("shade_exact", include_str!("../../shaders/shade_exact.comp")),

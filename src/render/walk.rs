@@ -30,7 +30,8 @@ pub const SPEC_TRACE_TAIL: &str = "TRACE_TAIL";
 /// BVH lost the tail of long spans (the pixels kept the lit placeholder of the first pass: 2,118
 /// wrong pixels of the shipped torus scene's shadow at 1024x1024), as the first exact pass did
 /// before it went per pixel; short chunks keep every loop short.
-pub const WALK_CHUNK: u32 = 16;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::WALK_CHUNK;
 
 /// Jobs of a walk pass: for every piece in `walk` and pixel row of `tile` its box meets, one job
 /// per [`WALK_CHUNK`] columns its box meets, as `[piece, row | chunk << 16]` (rows and chunk

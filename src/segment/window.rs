@@ -17,7 +17,8 @@ pub const BBOX_MARGIN: f64 = 1e-6;
 /// others hold on the whole window, so dropping them changes no pixel. On a mesh a piece lies
 /// ~90 cuts deep in the BSP but only a handful pass near it: the tables shrink tenfold and every
 /// span pass tests that many fewer lines per row.
-pub const SPAN_WINDOW: f64 = 1.0 / 256.0;
+/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::SPAN_WINDOW;
 
 /// Whether the cut `(l, s)` must stay in the constraint list of a piece with box `bbox`: `false`
 /// when every point of the box widened by `2 * SPAN_WINDOW` is on side `s` of `l` by more than
@@ -66,13 +67,6 @@ impl KeepTest {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_span_shaders_use_the_same_window() {
-        let glsl = include_str!("../../shaders/include/spans.glsl");
-        let want = format!("const float SPAN_WINDOW = {};", SPAN_WINDOW);
-        assert!(glsl.contains(&want), "spans.glsl must declare `{want}`");
-    }
 
     #[test]
     fn a_cut_is_dropped_only_where_it_holds_on_the_whole_window() {

@@ -1,65 +1,124 @@
-//! Constants from one source: a shader constant that copies a Rust one says so in a comment
-//! (`const uint TRACED = 0xfffffffeu;  // path::TRACED`). Claim: every such copy in shaders/ has the
-//! value of the Rust item it names, every item named is one this test knows, and there are such
-//! copies to check. So a Rust constant changed without its shader copies, or a copy edited on its
-//! own, fails here.
+//! Constants from one source: the values the shaders share with the Rust side live in
+//! `src/glsl_constants.rs`, and `build.rs` writes the shaders' copy, `constants.glsl`, from it.
+//! Claims: the header the shaders were compiled with is the one the Rust constants give; no
+//! shader declares one of its names itself, or spells out one of its distinctive values; and
+//! every name in it is used by some shader, so the table holds no dead entry.
 
-use std::path::Path;
+use beamseg::glsl_constants::{glsl_header, GlslValue, GLSL};
+use std::path::{Path, PathBuf};
 
-/// The Rust constants that shaders copy, by the path their comments name.
-fn rust_value(item: &str) -> Option<f64> {
-    Some(match item {
-        "path::TRACED" => f64::from(beamseg::path::TRACED),
-        "closed_form::MAX_LEVELS" => beamseg::closed_form::MAX_LEVELS as f64,
-        "closed_form::MAX_LIGHTS" => beamseg::closed_form::MAX_LIGHTS as f64,
-        "closed_form::ENDS_IN_BACKGROUND" => f64::from(beamseg::closed_form::ENDS_IN_BACKGROUND),
-        "occluders::WALK_BVH" => f64::from(beamseg::occluders::WALK_BVH),
-        "occluders::SHADOWED" => f64::from(beamseg::occluders::SHADOWED),
-        "occluders::GRID" => f64::from(beamseg::occluders::GRID),
-        "render::walk::WALK_CHUNK" => f64::from(beamseg::render::walk::WALK_CHUNK),
-        _ => return None,
-    })
+/// The header `build.rs` generated for this build.
+const GENERATED: &str = include_str!(concat!(env!("OUT_DIR"), "/glsl/constants.glsl"));
+
+/// Every `.comp` and `.glsl` file under shaders/, with its text.
+fn shaders() -> Vec<(PathBuf, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut files: Vec<_> = std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().path()).collect();
+    files.extend(std::fs::read_dir(root.join("include")).unwrap().map(|e| e.unwrap().path()));
+    files.sort();
+    files
+        .into_iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "comp" || e == "glsl"))
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).unwrap();
+            (p, text)
+        })
+        .collect()
 }
 
-/// A GLSL literal as a number: decimal or hex, with an optional `u` suffix, or a float.
-fn glsl_value(text: &str) -> Option<f64> {
-    let t = text.trim().trim_end_matches('u');
-    match t.strip_prefix("0x") {
-        Some(hex) => u64::from_str_radix(hex, 16).ok().map(|v| v as f64),
-        None => t.parse().ok(),
+/// The code of a GLSL line, without its `//` comment.
+fn code(line: &str) -> &str {
+    line.split_once("//").map_or(line, |(c, _)| c)
+}
+
+/// The name a line declares, for `const TYPE NAME = …` and `#define NAME …`.
+fn declared(line: &str) -> Option<&str> {
+    let line = code(line).trim_start();
+    let rest = if let Some(r) = line.strip_prefix("const ") {
+        r.split_once('=')?.0.split_whitespace().last()?
+    } else {
+        line.strip_prefix("#define ")?.split(|c: char| !(c.is_alphanumeric() || c == '_')).next()?
+    };
+    Some(rest)
+}
+
+#[test]
+fn the_shaders_were_compiled_with_the_header_the_rust_constants_give() {
+    assert_eq!(GENERATED, glsl_header(), "build.rs wrote a header other than glsl_header()");
+    for (name, _) in GLSL {
+        assert_eq!(
+            GENERATED.matches(&format!(" {name} = ")).count(),
+            1,
+            "{name} is declared once in the header"
+        );
     }
 }
 
 #[test]
-fn shader_copies_of_rust_constants_have_their_values() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    let mut files: Vec<_> = std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().path()).collect();
-    files.extend(std::fs::read_dir(root.join("include")).unwrap().map(|e| e.unwrap().path()));
-    let (mut checked, mut wrong) = (0, Vec::new());
-    for file in files.iter().filter(|p| p.extension().is_some_and(|e| e == "comp" || e == "glsl")) {
-        let text = std::fs::read_to_string(file).unwrap();
+fn no_shader_declares_a_shared_constant_itself() {
+    let mut wrong = Vec::new();
+    for (path, text) in shaders() {
         for (n, line) in text.lines().enumerate() {
-            // `const TYPE NAME = VALUE;  // a::b::ITEM...`
-            let Some(rest) = line.trim_start().strip_prefix("const ") else { continue };
-            let Some((decl, comment)) = rest.split_once("//") else { continue };
-            let item: String = comment
-                .trim_start()
-                .chars()
-                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
-                .collect();
-            let item = item.trim_end_matches(':').to_owned();
-            if !item.contains("::") {
-                continue;
-            }
-            let value = decl.split_once('=').and_then(|(_, v)| glsl_value(v.trim().trim_end_matches(';')));
-            let at = format!("{}:{}", file.strip_prefix(&root).unwrap().display(), n + 1);
-            match (rust_value(&item), value) {
-                (Some(r), Some(v)) if r == v => checked += 1,
-                (Some(r), v) => wrong.push(format!("{at}: {item} is {r}, the shader says {v:?}")),
-                (None, _) => wrong.push(format!("{at}: names {item}, which this test does not know: add it")),
+            if let Some(name) = declared(line).filter(|d| GLSL.iter().any(|(g, _)| g == d)) {
+                wrong.push(format!(
+                    "{}:{}: declares {name}, which comes from constants.glsl",
+                    path.display(),
+                    n + 1
+                ));
             }
         }
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
-    assert!(checked >= 10, "only {checked} shader copies of Rust constants found");
+}
+
+#[test]
+fn no_shader_spells_out_a_distinctive_shared_value() {
+    // Values too common to be telling (0xffffffff is also "no face", 0x80000000 a leaf bit) are
+    // left out; the FNV constants and the span window are not.
+    let mut literals = Vec::new();
+    for (name, value) in GLSL {
+        match *value {
+            GlslValue::Uint(v) if v >= 0x1_0000 && ![u32::MAX, u32::MAX - 1, 0x8000_0000].contains(&v) => {
+                literals.push((*name, v.to_string()));
+                literals.push((*name, format!("0x{v:x}")));
+            }
+            GlslValue::Float(v) if v.fract() != 0.0 => literals.push((*name, format!("{v:?}"))),
+            _ => {}
+        }
+    }
+    assert!(literals.len() >= 5, "only {} distinctive values to look for", literals.len());
+    let mut wrong = Vec::new();
+    for (path, text) in shaders() {
+        for (n, line) in text.lines().enumerate() {
+            let code = code(line).to_ascii_lowercase();
+            for (name, lit) in &literals {
+                if code.contains(lit.as_str()) {
+                    wrong.push(format!(
+                        "{}:{}: spells out {lit}, the value of {name}",
+                        path.display(),
+                        n + 1
+                    ));
+                }
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+#[test]
+fn every_shared_constant_is_used_by_a_shader() {
+    let all: String = shaders().into_iter().map(|(_, t)| t).collect();
+    let is_word = |c: char| c.is_alphanumeric() || c == '_';
+    let unused: Vec<&str> = GLSL
+        .iter()
+        .map(|(name, _)| *name)
+        .filter(|name| {
+            !all.match_indices(name).any(|(i, _)| {
+                let before = all[..i].chars().next_back().is_some_and(is_word);
+                let after = all[i + name.len()..].chars().next().is_some_and(is_word);
+                !before && !after
+            })
+        })
+        .collect();
+    assert!(unused.is_empty(), "glsl_constants::GLSL names constants no shader uses: {unused:?}");
 }
