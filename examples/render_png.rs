@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let image = renderer.render(Mode::Exact, 640, 480, &RenderOptions::default())?;
     // Written whole or not at all, and never over one of the files the scene was read from.
     let mut outputs = Outputs::new(scene.sources.as_slice());
-    stage_color_image(&mut outputs, png, image.width, image.height, &image.colors)?;
+    stage_color_image(&mut outputs, png, image.width, image.height, &image.pixels.colors)?;
     outputs.commit()?;
     println!("{}: {}x{} in exact, {:.1} ms", png.display(), image.width, image.height, image.stats.total_ms);
     Ok(())

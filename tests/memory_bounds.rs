@@ -76,7 +76,7 @@ fn a_ten_thousand_face_mesh_segments_and_renders_in_bounded_memory() {
     let pieces = flat.stats.pieces;
     eprintln!("{} faces, {pieces} pieces: peak grew by {} MiB", scene.faces.len(), growth >> 20);
     assert!(pieces > 5_000, "only {pieces} pieces: the mesh was not segmented");
-    let cov = flat.coverage.as_ref().expect("coverage");
+    let cov = flat.pixels.coverage.as_ref().expect("coverage");
     let off = cov.iter().filter(|&&c| c != 1).count();
     assert_eq!(off, 0, "{off} pixels not written exactly once");
     assert!(growth < 256 << 20, "peak resident memory grew by {} MiB", growth >> 20);

@@ -37,10 +37,10 @@ fn streamed_growth(mode: Mode, (w, h): (u32, u32), tile: (u32, u32), name: &str)
         let opts = RenderOptions { tile: Some(tile), ..RenderOptions::default() };
         let stats = r
             .render_tiles(mode, w, h, &opts, &mut |t| {
-                if t.rgba8.is_empty() {
-                    image.add_linear(&t.tile, &t.colors)
+                if t.pixels.rgba8.is_empty() {
+                    image.add_linear(&t.tile, &t.pixels.colors)
                 } else {
-                    image.add_rgba8(&t.tile, &t.rgba8)
+                    image.add_rgba8(&t.tile, &t.pixels.rgba8)
                 }
             })
             .unwrap_or_else(|e| panic!("{e}"));

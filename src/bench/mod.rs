@@ -357,8 +357,8 @@ fn score(
     best: Option<&str>,
 ) -> BenchRecord {
     let colors = match out {
-        Some(o) => &o.colors,
-        None => &truths[record.mode].0.colors,
+        Some(o) => &o.pixels.colors,
+        None => &truths[record.mode].0.pixels.colors,
     };
     match out {
         None => {
@@ -369,12 +369,12 @@ fn score(
             let (truth, truth_ms) = &truths[record.ground_truth];
             record.speedup = truth_ms / record.time_ms.median.max(1e-9);
             if record.mode != "regions" {
-                record.error = Some(image_error(colors, &truth.colors));
+                record.error = Some(image_error(colors, &truth.pixels.colors));
             }
         }
     }
     if record.mode != "regions" {
-        record.error_vs_best = best.map(|b| image_error(colors, &truths[b].0.colors));
+        record.error_vs_best = best.map(|b| image_error(colors, &truths[b].0.pixels.colors));
     }
     record
 }
@@ -408,8 +408,8 @@ fn peer_record(
         traced: false,
         traced_share: 0.0,
         ground_truth: "reference",
-        error: Some(image_error(&run.colors, &truth.colors)),
-        error_vs_best: best.map(|b| image_error(&run.colors, &truths[b].0.colors)),
+        error: Some(image_error(&run.colors, &truth.pixels.colors)),
+        error_vs_best: best.map(|b| image_error(&run.colors, &truths[b].0.pixels.colors)),
         speedup: truth_ms / time.median.max(1e-9),
         speedup_vs_peer: Some(1.0),
         peer: true,

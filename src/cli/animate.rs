@@ -314,8 +314,11 @@ fn write_frame(
     let options = RenderOptions { aa: args.aa, rgba8: true, ..RenderOptions::default() };
     let mut whole = apng.as_ref().map(|_| vec![0u8; 4 * w as usize * h as usize]);
     let st = r.render_tiles(args.mode, w, h, &options, &mut |t| {
-        let bytes: std::borrow::Cow<'_, [u8]> =
-            if !t.rgba8.is_empty() { (&t.rgba8[..]).into() } else { to_srgb8(&t.colors).into() };
+        let bytes: std::borrow::Cow<'_, [u8]> = if !t.pixels.rgba8.is_empty() {
+            (&t.pixels.rgba8[..]).into()
+        } else {
+            to_srgb8(&t.pixels.colors).into()
+        };
         if let Some(all) = &mut whole {
             t.tile.paste(&bytes, all, w, 0, 4);
         }

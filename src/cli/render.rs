@@ -221,16 +221,16 @@ fn stream_images(
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
         }
-        if !t.rgba8.is_empty() && (!exr || t.colors.is_empty()) {
-            image.add_rgba8(&t.tile, &t.rgba8)?;
+        if !t.pixels.rgba8.is_empty() && (!exr || t.pixels.colors.is_empty()) {
+            image.add_rgba8(&t.tile, &t.pixels.rgba8)?;
         } else {
-            image.add_linear(&t.tile, &t.colors)?;
+            image.add_linear(&t.tile, &t.pixels.colors)?;
         }
         if let Some(s) = &mut ids {
-            let rgba: Vec<u8> = t.ids.iter().flat_map(|&i| id_color(i)).collect();
+            let rgba: Vec<u8> = t.pixels.ids.iter().flat_map(|&i| id_color(i)).collect();
             s.add_rgba8(&t.tile, &rgba)?;
         }
-        if let Some(c) = &t.coverage {
+        if let Some(c) = &t.pixels.coverage {
             never += c.iter().filter(|&&c| c == 0).count();
             twice += c.iter().filter(|&&c| c > 1).count();
             counted += c.len();
@@ -313,7 +313,7 @@ fn compare_with_truth(
         .render(truth, width, height, &opts)
         .with_context(|| format!("rendering {} at {width}x{height} for --compare-reference", truth.name()))?;
     let (ms, truth_ms) = (st.total_ms, r.stats.total_ms);
-    let error = beamseg::bench::image_error(&out.colors, &r.colors);
+    let error = beamseg::bench::image_error(&out.pixels.colors, &r.pixels.colors);
     let ratio = truth_ms / ms.max(1e-9);
     let speed = if ratio >= 1.0 {
         format!("{ratio:.1}x faster")

@@ -8,7 +8,7 @@ use super::reference::PACKET_SIDE;
 use super::segmented::GpuRegions;
 use super::spans::{span_jobs, span_push, span_threads};
 use super::walk::{traced_pieces, traced_rays, WalkPass};
-use super::{check_size, FrameContext, RayCounts, RenderError, Shaded, SPEC_STORE_RGBA8};
+use super::{check_size, FrameContext, Pixels, RayCounts, RenderError, Shaded, SPEC_STORE_RGBA8};
 use crate::gpu::{Binding, Buffer, Pass, SpecValue};
 use crate::segment::RegionTree;
 use bytemuck::{Pod, Zeroable};
@@ -177,5 +177,10 @@ pub fn render_interp(
     } else {
         traced_rays(&regions.tables, &ids, &GpuCounters::read(&traced_counters))
     };
-    Ok(Shaded { colors, rgba8, ids, rays: traced, traced, passes, ..Shaded::default() })
+    Ok(Shaded {
+        pixels: Pixels { colors, rgba8, ids, coverage: None },
+        rays: traced,
+        traced,
+        passes,
+    })
 }

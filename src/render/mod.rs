@@ -7,6 +7,7 @@ pub mod image;
 pub mod interp;
 pub mod layout;
 pub mod mode;
+pub mod pixels;
 pub mod reference;
 pub mod renderer;
 pub mod segmented;
@@ -21,6 +22,7 @@ use crate::bvh::Bvh;
 use crate::gpu::{Binding, Buffer, Gpu, GpuError, PassTiming, Spec, SpecValue};
 use crate::scene::{Effects, Scene};
 use layout::SceneTables;
+pub use pixels::Pixels;
 use std::path::PathBuf;
 use tile::Tile;
 
@@ -203,14 +205,8 @@ impl<'a> FrameContext<'a> {
 /// What a mode's passes make of one frame: one type for every mode.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Shaded {
-    /// Linear RGBA per pixel, row-major from the top (empty for `regions`).
-    pub colors: Vec<[f32; 4]>,
-    /// 8-bit sRGB RGBA per pixel as the GPU wrote it (flat and regions), else empty.
-    pub rgba8: Vec<u8>,
-    /// Per pixel: the path hash (reference modes) or the leaf slot (segmented modes).
-    pub ids: Vec<u32>,
-    /// Writes per pixel of the span pass, when the coverage check was asked for.
-    pub coverage: Option<Vec<u32>>,
+    /// The frame's (or tile's) pixels.
+    pub pixels: Pixels,
     /// Rays traced, the traced leaves' included.
     pub rays: RayCounts,
     /// Rays of the traced leaves' pixels (primary: their pixels), part of `rays`.

@@ -1,7 +1,7 @@
 //! `reference` mode: the per-pixel compute ray tracer (`shaders/trace_reference.comp`).
 
 use super::layout::GpuCounters;
-use super::{check_size, FrameContext, RenderError, Shaded};
+use super::{check_size, FrameContext, Pixels, RenderError, Shaded};
 use crate::gpu::Pass;
 
 /// Side of the square of pixels one invocation of the tracer traces as a packet (`PACKET` =
@@ -73,8 +73,7 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
     let passes = gpu.run(&bands)?;
     let c = GpuCounters::read(&counters);
     Ok(Shaded {
-        colors: colors.read(),
-        ids: path_ids.read(),
+        pixels: Pixels { colors: colors.read(), ids: path_ids.read(), ..Pixels::default() },
         rays: c.rays(pixels * u64::from(samples.max(1)).pow(2)),
         passes,
         ..Shaded::default()

@@ -554,24 +554,24 @@ impl Segmented {
         let r = raster_regions(gpu, &self.regions, shading, width, height, options)?;
         out.passes.push(PassTiming { name: SPAN_PASS.into(), ms: r.ms });
         if !flat {
-            out.rgba8 = region_map(&self.tree, &self.regions, &r.ids, tile.width, tile.height);
-            (out.ids, out.coverage) = (r.ids, r.coverage);
+            out.pixels.rgba8 = region_map(&self.tree, &self.regions, &r.ids, tile.width, tile.height);
+            (out.pixels.ids, out.pixels.coverage) = (r.ids, r.coverage);
             return Ok(out);
         }
         // The linear colours only where they are wanted: 16 bytes a pixel resolved on the CPU.
         if !ctx.rgba8 {
-            out.colors = r.ids.iter().map(|&l| self.shading.colors[l as usize]).collect();
+            out.pixels.colors = r.ids.iter().map(|&l| self.shading.colors[l as usize]).collect();
         }
-        out.rgba8 = r.rgba8;
+        out.pixels.rgba8 = r.rgba8;
         // The traced leaves' pixels get the per-pixel trace instead of a flat colour.
         if let Some(t) = trace_leaves(ctx, &self.regions)? {
             let mut n = 0u64;
             for (i, &slot) in r.ids.iter().enumerate() {
                 if is_traced_slot(&self.regions.tables, slot) {
-                    if let Some(c) = out.colors.get_mut(i) {
+                    if let Some(c) = out.pixels.colors.get_mut(i) {
                         *c = t.colors[i];
                     }
-                    out.rgba8[4 * i..4 * i + 4].copy_from_slice(&srgb8_pixel(t.colors[i]));
+                    out.pixels.rgba8[4 * i..4 * i + 4].copy_from_slice(&srgb8_pixel(t.colors[i]));
                     n += 1;
                 }
             }
@@ -579,7 +579,7 @@ impl Segmented {
             out.rays += out.traced;
             out.passes.push(PassTiming { name: TRACED_PASS.into(), ms: t.ms });
         }
-        (out.ids, out.coverage) = (r.ids, r.coverage);
+        (out.pixels.ids, out.pixels.coverage) = (r.ids, r.coverage);
         Ok(out)
     }
 }

@@ -42,16 +42,16 @@ fn exact_equals_reference() {
                 for route in [ExactRoute::ClosedForm, ExactRoute::PerPixel] {
                     let opts = RenderOptions { exact_route: route, ..RenderOptions::default() };
                     let exact = r.render(Mode::Exact, W, W, &opts).unwrap();
-                    let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
+                    let (a, b) = (to_srgb8(&exact.pixels.colors), to_srgb8(&reference.pixels.colors));
                     let n = (W * W) as usize;
                     let off =
                         (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).count();
                     assert!(
-                        exact.colors.iter().flatten().all(|v| v.is_finite()),
+                        exact.pixels.colors.iter().flatten().all(|v| v.is_finite()),
                         "{name}: NaN in exact ({route:?})"
                     );
                     assert!(off * 1000 <= n, "{name} level {level}, {route:?}: exact differs from reference by more than 1/255 at {off} of {n} pixels");
-                    ids.push(exact.ids.clone());
+                    ids.push(exact.pixels.ids.clone());
                 }
                 assert!(ids[0] == ids[1], "{name} level {level}: the two routes give different leaf ids");
             }
@@ -72,7 +72,7 @@ fn exact_aa_is_within_40_db_of_reference_aa() {
             for route in [ExactRoute::ClosedForm, ExactRoute::PerPixel] {
                 let aa =
                     r.render(Mode::ExactAa, W, W, &RenderOptions { exact_route: route, ..opts }).unwrap();
-                let p = psnr(&aa.colors, &truth.colors);
+                let p = psnr(&aa.pixels.colors, &truth.pixels.colors);
                 eprintln!("{name}: exact-aa ({route:?}) vs reference-aa {p:.1} dB");
                 assert!(p >= 40.0, "{name}: exact-aa ({route:?}) is only {p:.1} dB from reference-aa");
             }
@@ -108,9 +108,9 @@ fn interp_is_no_worse_than_flat() {
             let reference = r.render(Mode::Reference, W, W, &opts).unwrap();
             let flat = r.render(Mode::Flat, W, W, &opts).unwrap();
             let interp = r.render(Mode::Interp, W, W, &opts).unwrap();
-            assert!(interp.colors.iter().flatten().all(|v| v.is_finite()), "{name}: NaN in interp");
-            let ef = image_error(&flat.colors, &reference.colors);
-            let ei = image_error(&interp.colors, &reference.colors);
+            assert!(interp.pixels.colors.iter().flatten().all(|v| v.is_finite()), "{name}: NaN in interp");
+            let ef = image_error(&flat.pixels.colors, &reference.pixels.colors);
+            let ei = image_error(&interp.pixels.colors, &reference.pixels.colors);
             eprintln!("{name}: mean error flat {:.3}/255, interp {:.3}/255", ef.mean_abs, ei.mean_abs);
             assert!(
                 ef.mean_abs > 0.0 && 2.0 * ei.mean_abs <= ef.mean_abs,
@@ -139,10 +139,10 @@ fn exact_writes_every_pixel_of_long_spans() {
     with_gpu(|gpu| {
         let mut r = Renderer::new(gpu, &scene, Effects::of(&scene, 3)).unwrap();
         let exact = r.render(Mode::Exact, W, W, &RenderOptions::default()).unwrap();
-        let unwritten = exact.colors.iter().filter(|c| c[3] != 1.0).count();
+        let unwritten = exact.pixels.colors.iter().filter(|c| c[3] != 1.0).count();
         assert_eq!(unwritten, 0, "{name}: {unwritten} pixels never shaded by the exact pass");
         let reference = r.render(Mode::Reference, W, W, &RenderOptions::default()).unwrap();
-        let e = beamseg::bench::image_error(&exact.colors, &reference.colors);
+        let e = beamseg::bench::image_error(&exact.pixels.colors, &reference.pixels.colors);
         assert!(
             e.frac_off <= 1e-3,
             "{name}: exact differs from reference by more than 1/255 on {:.4}% of pixels",
@@ -173,7 +173,7 @@ fn exact_walk_pass_shades_every_pixel_of_long_spans_on_a_mesh() {
                 "{route:?}: the torus's shadow must need the walk pass: {:?}",
                 exact.stats.passes
             );
-            let e = beamseg::bench::image_error(&exact.colors, &reference.colors);
+            let e = beamseg::bench::image_error(&exact.pixels.colors, &reference.pixels.colors);
             assert!(
                 e.frac_off <= 1e-3,
                 "torus, {route:?}: exact differs from reference by more than 1/255 on {:.4}% of pixels ({:.0} px)",
@@ -210,14 +210,14 @@ fn reference_aa_agrees_with_half_the_samples_at_twice_the_size() {
             let (mut worst, mut off) = (0.0f32, 0);
             for j in 0..w as usize {
                 for i in 0..w as usize {
-                    let at = |x: usize, y: usize| half.colors[y * 2 * w as usize + x];
+                    let at = |x: usize, y: usize| half.pixels.colors[y * 2 * w as usize + x];
                     let (a, b, c, d) = (
                         at(2 * i, 2 * j),
                         at(2 * i + 1, 2 * j),
                         at(2 * i, 2 * j + 1),
                         at(2 * i + 1, 2 * j + 1),
                     );
-                    let got = fine.colors[j * w as usize + i];
+                    let got = fine.pixels.colors[j * w as usize + i];
                     for k in 0..3 {
                         let avg = (a[k] + b[k] + c[k] + d[k]) / 4.0;
                         let e = (avg - got[k]).abs();
@@ -251,7 +251,7 @@ fn exact_aa_at_16_samples_matches_reference_aa() {
         let opts = RenderOptions { aa: 16, ..RenderOptions::default() };
         let aa = r.render(Mode::ExactAa, W, W, &opts).unwrap();
         let truth = r.render(Mode::ReferenceAa, W, W, &opts).unwrap();
-        let p = psnr(&aa.colors, &truth.colors);
+        let p = psnr(&aa.pixels.colors, &truth.pixels.colors);
         eprintln!("boxes-40 at --aa 16: exact-aa vs reference-aa {p:.1} dB");
         assert!(p >= 40.0, "exact-aa at --aa 16 is only {p:.1} dB from reference-aa");
     });
@@ -290,7 +290,7 @@ fn exact_with_shadow_pieces_equals_reference() {
                     st.shadow_pieces,
                     st.listed_pieces
                 );
-                let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
+                let (a, b) = (to_srgb8(&exact.pixels.colors), to_srgb8(&reference.pixels.colors));
                 let n = (W * W) as usize;
                 let off = (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).count();
                 eprintln!(
@@ -341,12 +341,17 @@ fn packed_8_bit_colours_are_the_linear_ones_encoded() {
                 let got = r.render(mode, W, H, &packed).unwrap();
                 traced_seen |= got.stats.traced_pixels > 0;
                 let case = format!("{name} {mode:?} {route:?}");
-                assert!(got.colors.is_empty(), "{case}: packed, yet {} linear colours", got.colors.len());
-                assert_eq!(got.rgba8.len(), 4 * (W * H) as usize, "{case}: packed bytes");
-                let encoded = to_srgb8(&want.colors);
-                let off: Vec<usize> = (0..encoded.len()).filter(|&i| encoded[i] != got.rgba8[i]).collect();
+                assert!(
+                    got.pixels.colors.is_empty(),
+                    "{case}: packed, yet {} linear colours",
+                    got.pixels.colors.len()
+                );
+                assert_eq!(got.pixels.rgba8.len(), 4 * (W * H) as usize, "{case}: packed bytes");
+                let encoded = to_srgb8(&want.pixels.colors);
+                let off: Vec<usize> =
+                    (0..encoded.len()).filter(|&i| encoded[i] != got.pixels.rgba8[i]).collect();
                 let worst =
-                    off.iter().map(|&i| (i32::from(encoded[i]) - i32::from(got.rgba8[i])).abs()).max();
+                    off.iter().map(|&i| (i32::from(encoded[i]) - i32::from(got.pixels.rgba8[i])).abs()).max();
                 assert!(
                     worst.unwrap_or(0) <= 1 && (mode == Mode::Flat || off.len() * 1000 <= encoded.len()),
                     "{case}: {} of {} channels differ from the encoded linear image, by up to {worst:?} \
@@ -356,7 +361,10 @@ fn packed_8_bit_colours_are_the_linear_ones_encoded() {
                     off.first()
                 );
                 let tiled = r.render(mode, W, H, &RenderOptions { tile: Some((13, 7)), ..packed }).unwrap();
-                assert!(tiled.rgba8 == got.rgba8, "{case}: the packed image in 13x7 tiles differs");
+                assert!(
+                    tiled.pixels.rgba8 == got.pixels.rgba8,
+                    "{case}: the packed image in 13x7 tiles differs"
+                );
             }
         }
         assert!(traced_seen, "no scene had traced leaves: the tracer's store went untested");

@@ -643,19 +643,21 @@ fn lists_are_not_copied_across_a_moved_light_or_camera() {
                 .unwrap()
                 .render(Mode::Exact, w, h, &options)
                 .unwrap();
-            let changed = before.colors.iter().zip(&fresh.colors).filter(|(a, b)| a != b).count();
+            let changed =
+                before.pixels.colors.iter().zip(&fresh.pixels.colors).filter(|(a, b)| a != b).count();
             assert!(changed > 100, "{what}: only {changed} pixels changed, the test shows nothing");
-            let off: Vec<usize> =
-                (0..fresh.colors.len()).filter(|&i| reused.colors[i] != fresh.colors[i]).collect();
+            let off: Vec<usize> = (0..fresh.pixels.colors.len())
+                .filter(|&i| reused.pixels.colors[i] != fresh.pixels.colors[i])
+                .collect();
             assert!(
                 off.is_empty(),
                 "{what}: rendered after the first frame, {} of {} pixels differ from the still \
                  (first at {:?}: {:?} instead of {:?}; {} lists copied)",
                 off.len(),
-                fresh.colors.len(),
+                fresh.pixels.colors.len(),
                 off.first().map(|&i| (i as u32 % w, i as u32 / w)),
-                off.first().map(|&i| reused.colors[i]),
-                off.first().map(|&i| fresh.colors[i]),
+                off.first().map(|&i| reused.pixels.colors[i]),
+                off.first().map(|&i| fresh.pixels.colors[i]),
                 reused.stats.occluders.map_or(0, |o| o.reused)
             );
         }

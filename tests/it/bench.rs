@@ -228,6 +228,7 @@ fn a_peer_renderer_is_timed_and_scored_and_a_missing_one_is_left_out() {
         let mut r = Renderer::new(gpu, &scene, effects).unwrap();
         r.render(Mode::Reference, w as u32, h as u32, &RenderOptions { aa: 2, ..RenderOptions::default() })
             .unwrap()
+            .pixels
             .colors
     });
     let flipped: Vec<[f32; 4]> = reference.chunks(w).rev().flatten().copied().collect();

@@ -37,7 +37,7 @@ fn diffuse_only_runs_no_reflection_and_matches_all_effects() {
             let a = render_96(gpu, &s, auto.clone(), mode);
             let b = render_96(gpu, &s, Effects::all(s.settings.max_level), mode);
             assert_eq!(a.stats.rays.reflection, 0, "{}: reflection rays traced", mode.name());
-            let d = max_diff(&a.colors, &b.colors);
+            let d = max_diff(&a.pixels.colors, &b.pixels.colors);
             assert!(d == 0.0, "{}: automatic effects differ from --effects all by {d}", mode.name());
         }
     });
@@ -54,7 +54,7 @@ fn one_plane_mirror_needs_only_level_two() {
         let a = render_96(gpu, &s, auto, Mode::Reference);
         let b = render_96(gpu, &s, Effects::all(8), Mode::Reference);
         assert_eq!(a.stats.level_used, 2);
-        let d = max_diff(&a.colors, &b.colors);
+        let d = max_diff(&a.pixels.colors, &b.pixels.colors);
         assert!(d == 0.0, "level-2 image differs from the level-8 reference by {d}");
     });
 }
@@ -87,14 +87,14 @@ fn no_shadow_rays_without_shadow_casting_lights() {
                 "{}: --effects all traced shadow rays for lights without shadows",
                 mode.name()
             );
-            assert!(!a.colors.is_empty() && a.colors.len() == b.colors.len());
-            let differ = a.colors.iter().zip(&b.colors).filter(|(x, y)| x != y).count();
+            assert!(!a.pixels.colors.is_empty() && a.pixels.colors.len() == b.pixels.colors.len());
+            let differ = a.pixels.colors.iter().zip(&b.pixels.colors).filter(|(x, y)| x != y).count();
             assert_eq!(
                 differ,
                 0,
                 "{}: --effects all changes {differ} of {} pixels",
                 mode.name(),
-                a.colors.len()
+                a.pixels.colors.len()
             );
         }
     });

@@ -351,7 +351,7 @@ fn image(gpu: &beamseg::gpu::Gpu, scene: &Scene) -> Vec<u8> {
     let gscene = beamseg::render::GpuScene::upload(gpu, scene).unwrap();
     let ctx = beamseg::render::FrameContext::new(gpu, &gscene, scene, &effects, (64, 48));
     let r = beamseg::render::reference::render_reference(&ctx, 1).unwrap();
-    beamseg::render::image::to_srgb8(&r.colors)
+    beamseg::render::image::to_srgb8(&r.pixels.colors)
 }
 
 /// Claim (GPU): the glTF node scene renders like its TOML twin (at most 1% of the pixels differ

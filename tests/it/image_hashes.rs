@@ -97,16 +97,16 @@ fn render_all(gpu: &Gpu, root: &Path, dir: &Path) -> BTreeMap<String, String> {
                 let file = dir.join(format!("{}-{}.{ext}", name.replace('/', "_"), mode.name()));
                 // What `render --out` writes: the GPU's own 8-bit colours where it made them and
                 // the file is a PNG, else the linear colours (sRGB-encoded for PNG and JPEG).
-                if ext == "png" && !image.rgba8.is_empty() {
-                    write_rgba8(&file, w, h, image.rgba8.clone()).unwrap();
+                if ext == "png" && !image.pixels.rgba8.is_empty() {
+                    write_rgba8(&file, w, h, image.pixels.rgba8.clone()).unwrap();
                 } else {
-                    write_color_image(&file, w, h, &image.colors).unwrap();
+                    write_color_image(&file, w, h, &image.pixels.colors).unwrap();
                 }
                 out.insert(format!("{name} {} {ext}", mode.name()), file_hash(&file));
             }
             if mode == Mode::Exact {
                 // The PNG is the 8-bit encoding of the colours: one check of the decode above.
-                let bytes = to_srgb8(&image.colors);
+                let bytes = to_srgb8(&image.pixels.colors);
                 assert_eq!(out[&format!("{name} exact png")], hash(w, h, &bytes), "{name}: PNG round trip");
             }
         }

@@ -44,13 +44,13 @@ fn gpu_tracer_matches_cpu_twin_on_every_scene() {
             for i in 0..n {
                 let cp = &c.pixels[i];
                 let d = (0..3)
-                    .map(|k| (srgb8(f64::from(g.colors[i][k])) - srgb8(cp.color[k])).abs())
+                    .map(|k| (srgb8(f64::from(g.pixels.colors[i][k])) - srgb8(cp.color[k])).abs())
                     .max()
                     .unwrap();
-                assert!(g.colors[i].iter().all(|v| v.is_finite()), "{}: NaN at pixel {i}", path);
+                assert!(g.pixels.colors[i].iter().all(|v| v.is_finite()), "{}: NaN at pixel {i}", path);
                 worst = worst.max(d);
                 colour_off += usize::from(d > 2);
-                path_off += usize::from(g.ids[i] != path_hash(&cp.path));
+                path_off += usize::from(g.pixels.ids[i] != path_hash(&cp.path));
             }
             eprintln!("{}: colour off {colour_off}/{n} (worst {worst}/255), path off {path_off}/{n}", path);
             assert!(
@@ -336,16 +336,16 @@ translate = [2.0, 0.0, 0.0]
         let under = pixel_of(DVec3::new(2.0, 0.0, 0.0));
         let free = pixel_of(DVec3::new(-2.0, 0.0, 0.0));
         assert!(
-            b.colors[under][0] < 0.5 * a.colors[under][0],
+            b.pixels.colors[under][0] < 0.5 * a.pixels.colors[under][0],
             "shadowed {} vs lit {}",
-            b.colors[under][0],
-            a.colors[under][0]
+            b.pixels.colors[under][0],
+            a.pixels.colors[under][0]
         );
         assert!(
-            (b.colors[free][0] - a.colors[free][0]).abs() < 1e-6,
+            (b.pixels.colors[free][0] - a.pixels.colors[free][0]).abs() < 1e-6,
             "unshadowed pixel changed: {} vs {}",
-            b.colors[free][0],
-            a.colors[free][0]
+            b.pixels.colors[free][0],
+            a.pixels.colors[free][0]
         );
         assert_eq!(a.rays.shadow, 0, "shadows = false must trace no shadow rays");
         assert!(b.rays.shadow > 0);
@@ -405,15 +405,15 @@ vertices = [[-3.0, -1.2, -3.0], [3.0, -0.6, -3.0], [3.0, 0.6, 3.0], [-3.0, 0.0, 
     assert_eq!(double.faces.len(), single.faces.len() + 1, "the twin is one more face");
     with_gpu(|gpu| {
         let (a, b) = (render(gpu, &single, W, W, 3), render(gpu, &double, W, W, 3));
-        let paths_off = a.ids.iter().zip(&b.ids).filter(|(x, y)| x != y).count();
-        let colours_off = a.colors.iter().zip(&b.colors).filter(|(x, y)| x != y).count();
-        let mirrored = a.ids.iter().filter(|&&h| h != a.ids[0]).count();
+        let paths_off = a.pixels.ids.iter().zip(&b.pixels.ids).filter(|(x, y)| x != y).count();
+        let colours_off = a.pixels.colors.iter().zip(&b.pixels.colors).filter(|(x, y)| x != y).count();
+        let mirrored = a.pixels.ids.iter().filter(|&&h| h != a.pixels.ids[0]).count();
         assert!(mirrored > 1000, "only {mirrored} pixels see anything but the background");
         assert_eq!(
             (paths_off, colours_off),
             (0, 0),
             "GPU: of {} pixels, the twin changed {paths_off} paths and {colours_off} colours",
-            a.ids.len()
+            a.pixels.ids.len()
         );
     });
     let (a, b) = (trace_image(&single, 64, 64, 3), trace_image(&double, 64, 64, 3));

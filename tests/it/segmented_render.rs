@@ -125,7 +125,7 @@ fn flat_equals_reference_where_flat_shading_is_exact() {
                     raster_regions(gpu, &regions, Some(&shading), W, H, RasterOptions::default()).unwrap();
                 let ctx = FrameContext::new(gpu, &gscene, &scene, &effects, (W, H));
                 let reference = render_reference(&ctx, 1).unwrap();
-                let want = to_srgb8(&reference.colors);
+                let want = to_srgb8(&reference.pixels.colors);
                 let n = (W * H) as usize;
                 let off = (0..n)
                     .filter(|&i| {

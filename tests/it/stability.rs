@@ -278,7 +278,11 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
     if let Some(bad) = tables_nan(&packed) {
         failures.push(format!("non-finite number in the GPU tables: {bad}"));
     }
-    for (mode, img) in [("flat", &flat.colors), ("exact", &exact.colors), ("reference", &reference.colors)] {
+    for (mode, img) in [
+        ("flat", &flat.pixels.colors),
+        ("exact", &exact.pixels.colors),
+        ("reference", &reference.pixels.colors),
+    ] {
         assert_eq!(img.len(), n, "{ctx}: {mode} image has {} pixels, want {n}", img.len());
         let bad = non_finite(img);
         if bad > 0 {
@@ -287,8 +291,11 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
     }
 
     // Exactly-once coverage.
-    let cov =
-        flat.coverage.as_ref().unwrap_or_else(|| panic!("{ctx}: flat render returned no coverage counts"));
+    let cov = flat
+        .pixels
+        .coverage
+        .as_ref()
+        .unwrap_or_else(|| panic!("{ctx}: flat render returned no coverage counts"));
     let unwritten = cov.iter().filter(|&&c| c == 0).count();
     let multiple = cov.iter().filter(|&&c| c > 1).count();
     if unwritten + multiple > 0 {
@@ -297,7 +304,7 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
             cov.iter().max().unwrap_or(&0)
         ));
     }
-    let slots = flat.ids.clone();
+    let slots = flat.pixels.ids.clone();
     let leaves = packed.leaves.len();
     let invalid = slots.iter().filter(|&&s| s as usize >= leaves).count();
     assert_eq!(invalid, 0, "{ctx}: {invalid} pixels hold a leaf slot >= the {leaves} leaves");
@@ -319,7 +326,7 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
             &classify_off[..classify_off.len().min(5)]
         ));
     }
-    let exact_off = slots.iter().zip(&exact.ids).filter(|(a, b)| a != b).count();
+    let exact_off = slots.iter().zip(&exact.pixels.ids).filter(|(a, b)| a != b).count();
     if exact_off > 0 {
         failures.push(format!("the exact pass's ID buffer differs from the flat one at {exact_off} pixels"));
     }
@@ -336,7 +343,7 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
 
     // Path agreement with the reference.
     let leaf_hashes: Vec<u32> = slots.iter().map(|&s| packed.leaves[s as usize].path_hash).collect();
-    let reference_hashes = reference.ids.clone();
+    let reference_hashes = reference.pixels.ids.clone();
     let mut disagree = 0usize;
     let mut far = Vec::new();
     let view = scene.camera.view(f64::from(W) / f64::from(H));
@@ -387,24 +394,24 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
 
     // The closed-form route against reference, and its ids against the per-pixel route's.
     {
-        let (a, b) = (to_srgb8(&closed.colors), to_srgb8(&reference.colors));
+        let (a, b) = (to_srgb8(&closed.pixels.colors), to_srgb8(&reference.pixels.colors));
         let off = (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).count();
         let matched = 1.0 - off as f64 / n as f64;
-        if matched < MIN_EXACT_MATCH || non_finite(&closed.colors) > 0 {
+        if matched < MIN_EXACT_MATCH || non_finite(&closed.pixels.colors) > 0 {
             failures.push(format!(
                 "exact in closed form is within 1/255 of reference on only {:.4}% of pixels (want >= {:.1}%), {} NaN",
                 100.0 * matched,
                 100.0 * MIN_EXACT_MATCH,
-                non_finite(&closed.colors)
+                non_finite(&closed.pixels.colors)
             ));
         }
-        if closed.ids != exact.ids {
+        if closed.pixels.ids != exact.pixels.ids {
             failures.push("the closed-form and per-pixel routes of exact give different leaf ids".into());
         }
     }
 
     // Exact against reference, 8-bit sRGB.
-    let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
+    let (a, b) = (to_srgb8(&exact.pixels.colors), to_srgb8(&reference.pixels.colors));
     let color_off: Vec<usize> =
         (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).collect();
     let exact_match = 1.0 - color_off.len() as f64 / n as f64;
@@ -1050,7 +1057,7 @@ fn case12a_ten_thousand_face_mesh_size() {
         let tree = r.tree(1.0).expect("tree");
         let st = &tree.stats;
         let (tb, gb) = (tree_bytes(tree), table_bytes(&tables::pack(tree)));
-        let cov = flat.coverage.as_ref().expect("coverage");
+        let cov = flat.pixels.coverage.as_ref().expect("coverage");
         let bad_cov = cov.iter().filter(|&&c| c != 1).count();
         eprintln!(
             "[stability] case 12a: {} faces loaded in {load_ms:.0} ms; segmentation {:.0} ms (BSP {:.0} ms, {} fragments; per level {:.0?} ms); \
@@ -1147,7 +1154,7 @@ fn case13_shadows_for_the_occluder_lists() {
                 "case 13 level {level}: lists {st:?}"
             );
             assert!(walked, "case 13 level {level}: pairs were left to the BVH but no walk pass ran");
-            let (a, b) = (to_srgb8(&exact.colors), to_srgb8(&reference.colors));
+            let (a, b) = (to_srgb8(&exact.pixels.colors), to_srgb8(&reference.pixels.colors));
             let off: Vec<usize> = (0..(W * H) as usize)
                 .filter(|&i| c.leaf_hashes[i] == c.reference_hashes[i])
                 .filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1))

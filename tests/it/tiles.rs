@@ -14,7 +14,7 @@ use beamseg::scene::{Effects, Scene};
 
 /// Where two renders of one image first differ (colour bits, 8-bit colours, ids, coverage).
 fn first_difference(a: &Output, b: &Output) -> Option<String> {
-    let bits = |o: &Output| o.colors.iter().flat_map(|c| c.map(f32::to_bits)).collect::<Vec<u32>>();
+    let bits = |o: &Output| o.pixels.colors.iter().flat_map(|c| c.map(f32::to_bits)).collect::<Vec<u32>>();
     let (ca, cb) = (bits(a), bits(b));
     let w = a.width as usize;
     let at = |i: usize| format!("pixel ({}, {})", i % w, i / w);
@@ -25,20 +25,25 @@ fn first_difference(a: &Output, b: &Output) -> Option<String> {
         let n = ca.iter().zip(&cb).filter(|(x, y)| x != y).count();
         return Some(format!("{n} colour values differ, first at {}", at(i / 4)));
     }
-    if a.rgba8 != b.rgba8 {
-        let i = a.rgba8.iter().zip(&b.rgba8).position(|(x, y)| x != y).unwrap_or(0);
+    if a.pixels.rgba8 != b.pixels.rgba8 {
+        let i = a.pixels.rgba8.iter().zip(&b.pixels.rgba8).position(|(x, y)| x != y).unwrap_or(0);
         return Some(format!(
             "8-bit colours differ ({} against {} bytes), first at {}",
-            a.rgba8.len(),
-            b.rgba8.len(),
+            a.pixels.rgba8.len(),
+            b.pixels.rgba8.len(),
             at(i / 4)
         ));
     }
-    if a.ids != b.ids {
-        let i = a.ids.iter().zip(&b.ids).position(|(x, y)| x != y).unwrap_or(0);
-        return Some(format!("ids differ ({} against {}), first at {}", a.ids.len(), b.ids.len(), at(i)));
+    if a.pixels.ids != b.pixels.ids {
+        let i = a.pixels.ids.iter().zip(&b.pixels.ids).position(|(x, y)| x != y).unwrap_or(0);
+        return Some(format!(
+            "ids differ ({} against {}), first at {}",
+            a.pixels.ids.len(),
+            b.pixels.ids.len(),
+            at(i)
+        ));
     }
-    (a.coverage != b.coverage).then(|| "coverage differs".to_string())
+    (a.pixels.coverage != b.pixels.coverage).then(|| "coverage differs".to_string())
 }
 
 /// Renders `scene` in `mode` whole and in `tile`s, and fails with the first difference.
@@ -131,7 +136,7 @@ fn a_render_stopped_between_tiles_leaves_no_partial_file() {
             let opts = RenderOptions { tile: Some((16, 16)), ..RenderOptions::default() };
             let mut done = 0;
             let result = r.render_tiles(Mode::Exact, 64, 64, &opts, &mut |t| {
-                image.add_linear(&t.tile, &t.colors)?;
+                image.add_linear(&t.tile, &t.pixels.colors)?;
                 done += 1;
                 if done == 3 {
                     return Err(RenderError::Output { path: path.clone(), message: "no space left".into() });
@@ -168,7 +173,8 @@ fn streamed_images_decode_to_the_rendered_pixels() {
             let tmp = outputs.begin(&path).unwrap();
             let mut image = ImageStream::create(&path, &tmp, w, h).unwrap();
             let opts = RenderOptions { tile: Some((33, 20)), ..RenderOptions::default() };
-            r.render_tiles(Mode::Exact, w, h, &opts, &mut |t| image.add_linear(&t.tile, &t.colors)).unwrap();
+            r.render_tiles(Mode::Exact, w, h, &opts, &mut |t| image.add_linear(&t.tile, &t.pixels.colors))
+                .unwrap();
             image.finish().unwrap();
             outputs.finish(&path).unwrap();
             outputs.commit().unwrap();
@@ -177,12 +183,12 @@ fn streamed_images_decode_to_the_rendered_pixels() {
             if ext == "png" {
                 assert_eq!(
                     img.to_rgba8().into_raw(),
-                    beamseg::render::image::to_srgb8(&whole.colors),
+                    beamseg::render::image::to_srgb8(&whole.pixels.colors),
                     "png pixels"
                 );
             } else {
                 let got = img.to_rgba32f().into_raw();
-                let want: Vec<f32> = whole.colors.iter().flatten().copied().collect();
+                let want: Vec<f32> = whole.pixels.colors.iter().flatten().copied().collect();
                 assert!(got == want, "exr pixels differ from the linear colours");
             }
         }

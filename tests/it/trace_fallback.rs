@@ -85,13 +85,16 @@ fn a_dense_mesh_at_a_small_size_is_traced_and_equals_the_reference() {
             assert!(why.contains("leaf pieces"), "{mode:?}: reason {why:?}");
             assert_eq!(out.stats.segment_ms, 0.0, "{mode:?}: predicted, so nothing was segmented");
             assert!(r.tree(1.0).is_none(), "{mode:?}: no segmentation was made");
-            assert!(out.colors == reference.colors, "{mode:?}: the traced image differs from the reference");
+            assert!(
+                out.pixels.colors == reference.pixels.colors,
+                "{mode:?}: the traced image differs from the reference"
+            );
         }
         let opts_aa = RenderOptions { aa: 2, ..RenderOptions::default() };
         let truth = r.render(Mode::ReferenceAa, 64, 64, &opts_aa).expect("reference-aa");
         let aa = r.render(Mode::ExactAa, 64, 64, &opts_aa).expect("exact-aa");
         assert!(aa.stats.fallback.is_some(), "exact-aa falls back too");
-        assert!(aa.colors == truth.colors, "exact-aa traced differs from reference-aa");
+        assert!(aa.pixels.colors == truth.pixels.colors, "exact-aa traced differs from reference-aa");
         let forced = RenderOptions { allow_fallback: false, ..RenderOptions::default() };
         let seg = r.render(Mode::Exact, 64, 64, &forced).expect("exact without fallback");
         assert_eq!(seg.stats.fallback, None);
@@ -142,7 +145,10 @@ fn a_piece_limit_bounds_deep_mirror_recursion_and_the_render_traces() {
         let why = exact.stats.fallback.as_deref().expect("a truncated segmentation is not rendered");
         assert!(why.contains("stopped at level"), "{why}");
         let reference = r.render(Mode::Reference, 48, 48, &RenderOptions::default()).expect("reference");
-        assert!(exact.colors == reference.colors, "the traced image differs from the reference");
+        assert!(
+            exact.pixels.colors == reference.pixels.colors,
+            "the traced image differs from the reference"
+        );
     });
 }
 

@@ -110,26 +110,29 @@ fn every_segmented_mode_shows_the_reference_in_traced_leaves() {
                     // The leaf slots of the tables this render used, as uploaded.
                     let tree = r.tree(1.0).expect("segmented");
                     let tables = beamseg::segment::tables::pack(tree);
-                    out.ids.iter().map(|&s| is_traced_slot(&tables, s)).collect()
+                    out.pixels.ids.iter().map(|&s| is_traced_slot(&tables, s)).collect()
                 };
                 let traced: Vec<usize> = (0..slots.len()).filter(|&i| slots[i]).collect();
                 assert_eq!(traced.len() as u64, st.traced_pixels, "{name} {mode:?}: traced pixel count");
-                let same = traced.iter().filter(|&&i| out.colors[i] == reference.colors[i]).count();
+                let same =
+                    traced.iter().filter(|&&i| out.pixels.colors[i] == reference.pixels.colors[i]).count();
                 assert!(
                     same as f64 >= 0.99 * traced.len() as f64,
                     "{name} {mode:?}: {same} of {} traced pixels equal the reference",
                     traced.len()
                 );
                 if mode == Mode::Exact {
-                    let e = image_error(&out.colors, &reference.colors);
+                    let e = image_error(&out.pixels.colors, &reference.pixels.colors);
                     assert!(e.frac_off <= 0.001, "{name}: exact vs reference {e:?}");
                 }
             }
             let aa = r.render(Mode::ExactAa, w, h, &opts).expect("exact-aa");
             let aa_plain = plain.render(Mode::ExactAa, w, h, &opts).expect("exact-aa without a floor");
             assert_eq!(aa_plain.stats.traced_leaves, 0);
-            let (e, e0) =
-                (image_error(&aa.colors, &truth_aa.colors), image_error(&aa_plain.colors, &truth_aa.colors));
+            let (e, e0) = (
+                image_error(&aa.pixels.colors, &truth_aa.pixels.colors),
+                image_error(&aa_plain.pixels.colors, &truth_aa.pixels.colors),
+            );
             assert!(
                 e.frac_off <= e0.frac_off + 0.001 && e.mean_abs <= e0.mean_abs + 0.05,
                 "{name}: exact-aa with traced leaves {e:?}, without {e0:?}"

@@ -20,7 +20,7 @@ use super::spans::{span_threads, JOBS_PER_ROW};
 use super::walk::{
     chunk_jobs_of, traced_pieces, traced_rays, walk_jobs_of, WalkPass, SPEC_TRACE_TAIL, WALK_CHUNK,
 };
-use super::{check_size, FrameContext, GpuScene, RayCounts, RenderError, Shaded, SPEC_STORE_RGBA8};
+use super::{check_size, FrameContext, GpuScene, Pixels, RayCounts, RenderError, Shaded, SPEC_STORE_RGBA8};
 use crate::closed_form;
 use crate::gpu::{Binding, Buffer, Pass, Spec, SpecValue};
 use crate::occluders::{cell_of, OccluderLists, PieceCells};
@@ -497,9 +497,7 @@ fn read_back(
         RayCounts::default()
     };
     Shaded {
-        colors,
-        rgba8,
-        ids,
+        pixels: Pixels { colors, rgba8, ids, coverage: None },
         rays: {
             let mut rays = c.rays(pixels + supersampled * u64::from(n * n));
             rays += RayCounts { primary: 0, ..traced };
@@ -507,6 +505,5 @@ fn read_back(
         },
         traced,
         passes,
-        ..Shaded::default()
     }
 }
