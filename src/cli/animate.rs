@@ -256,8 +256,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
             }
             (scene_ms, upload_ms, reused) = (ms, (0.0, 0.0), "everything");
         }
-        let kept = r.keep();
-        carry = Some(Carry::new(scene, kept));
+        carry = Some(r.keep().with_scene(scene));
     }
     bar.finish_and_clear();
     if let (Some(a), Some(p)) = (apng, &args.apng) {

@@ -7,7 +7,7 @@ use super::pyramid::{
     self, blockers, candidates, exit_faces_suffice, scale_of, skipped_exit, walk_cost, Blockers,
     ShadowPyramid,
 };
-use super::reuse::{Previous, Reuse};
+use super::reuse::{CarriedLists, CarryIndex};
 use super::{
     shadow_test, OccluderLists, OccluderStats, PieceBeams, Slot, KEEP_BEAMS, LONGEST_LIST, MAX_LIST,
     SHADOWED, WALK_BVH,
@@ -40,7 +40,7 @@ pub fn build(
     build_reusing(scene, tree, view, bvh, origin, effects, None)
 }
 
-/// [`build`], copying from `previous` the lists whose inputs did not change (see [`Previous`]).
+/// [`build`], copying from `previous` the lists whose inputs did not change (see [`CarriedLists`]).
 pub fn build_reusing(
     scene: &Scene,
     tree: &RegionTree,
@@ -48,7 +48,7 @@ pub fn build_reusing(
     bvh: &Bvh,
     origin: DVec3,
     effects: &Effects,
-    previous: Option<&Previous<'_>>,
+    previous: Option<&CarriedLists<'_>>,
 ) -> OccluderLists {
     if !(effects.shadows && effects.lambert && scene.lights.iter().any(|l| l.shadows)) {
         // No shadow test will be asked for (no shadow-casting light, or the shaders compile the
@@ -58,7 +58,7 @@ pub fn build_reusing(
     let scale = scale_of(scene, origin);
     let exits = exit_faces_suffice(scene, scale);
     let keep = tree.pieces.len() <= KEEP_BEAMS;
-    let reuse = previous.and_then(|p| Reuse::new(p, scene, view, origin, effects, scale));
+    let reuse = previous.and_then(|p| CarryIndex::new(p, scene, view, origin, effects, scale));
     let ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits, keep, reuse };
     // The pieces are independent: the pool's cores take chunks of 32 (their costs vary a lot),
     // then the tables are joined in piece order.
@@ -107,7 +107,7 @@ struct ListInputs<'a> {
     exits: Vec<Vec<bool>>,
     /// Whether to keep each piece's beams for the next frame (see [`KEEP_BEAMS`]).
     keep: bool,
-    reuse: Option<Reuse<'a>>,
+    reuse: Option<CarryIndex<'a>>,
 }
 
 impl ListInputs<'_> {
@@ -226,11 +226,11 @@ fn piece_lists(
                 continue;
             }
             // Where pair `slot` of this cell is in the previous piece `q`'s lists (one on the
-            // same grid: see `Reuse::on_grid`).
-            let old_at = |r: &Reuse<'_>, q: usize, slot: usize| {
+            // same grid: see `CarryIndex::on_grid`).
+            let old_at = |r: &CarryIndex<'_>, q: usize, slot: usize| {
                 Some(PieceCells::of(r.prev.lists.pieces[q]).pairs_of(cx, cy)? + slot)
             };
-            let old_pair = |r: &Reuse<'_>, q: usize, slot: usize| r.pair(old_at(r, q, slot)?);
+            let old_pair = |r: &CarryIndex<'_>, q: usize, slot: usize| r.pair(old_at(r, q, slot)?);
             if let Some((r, q, _, true)) = &within {
                 // Every beam of the previous piece that holds this one is clear: each pair of
                 // this cell is the previous piece's of the same cell (outside its cells: walk).
@@ -301,7 +301,7 @@ fn piece_lists(
         }
     }
     // Finer cells where a list was too long, unless lists were copied from a previous frame
-    // (whose cells must then be this grid's: see `Reuse::on_grid`).
+    // (whose cells must then be this grid's: see `CarryIndex::on_grid`).
     if long_lists && reuse.is_none() {
         let whole = whole.get_or_insert_with(whole_of);
         walks = refine(ctx, path, &grown, &whole_beams.0, whole, stats_before, out, test_of);

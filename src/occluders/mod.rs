@@ -28,7 +28,7 @@ mod reuse;
 
 pub use build::{build, build_reusing};
 pub use grid::{cell_of, PieceCells, GRID, MAX_GRID_SHIFT};
-pub use reuse::Previous;
+pub use reuse::CarriedLists;
 
 use crate::scene::{Effects, Scene};
 use glam::DVec3;
@@ -179,7 +179,7 @@ pub struct OccluderStats {
     pub shadowed: usize,
     /// Faces in all lists together.
     pub faces: usize,
-    /// Lists (of those counted in `lists`) copied from the previous frame's (see [`Previous`])
+    /// Lists (of those counted in `lists`) copied from the previous frame's (see [`CarriedLists`])
     /// instead of found again.
     pub reused: usize,
 }

@@ -14,7 +14,7 @@ use glam::{DVec2, DVec3};
 /// rounding of the edges both have, far below the lists' own margins.
 const CONTAIN_SLACK: f64 = 1e-12;
 
-/// How much wider than a piece's own beam the beam is that [`Reuse`] checks for a whole piece:
+/// How much wider than a piece's own beam the beam is that [`CarryIndex`] checks for a whole piece:
 /// room for the margins of its cells' beams, which are estimated from the cells' own corners.
 const WIDEN: f64 = 4.0;
 
@@ -36,7 +36,7 @@ const WIDEN: f64 = 4.0;
 /// faces that cannot block (which candidates survive depends on the BVH's boxes and on the
 /// beam's size), so the image is the same. Copying from an unchanged frame gives exactly the
 /// fresh lists.
-pub struct Previous<'a> {
+pub struct CarriedLists<'a> {
     /// The previous frame's scene.
     pub scene: &'a Scene,
     /// Its segmentation.
@@ -51,28 +51,28 @@ pub struct Previous<'a> {
     pub lists: &'a OccluderLists,
 }
 
-/// What a frame may take from [`Previous`]: its pieces by path and polygon, and the faces that
+/// What a frame may take from [`CarriedLists`]: its pieces by path and polygon, and the faces that
 /// moved since, as they were and as they are.
-pub(super) struct Reuse<'a> {
-    pub(super) prev: &'a Previous<'a>,
+pub(super) struct CarryIndex<'a> {
+    pub(super) prev: &'a CarriedLists<'a>,
     pieces: rustc_hash::FxHashMap<u64, usize>,
     moved: Vec<bool>,
     /// Per moved object: its box then and now, and its faces then and now.
     movers: Vec<((DVec3, DVec3), Vec<&'a Face>)>,
 }
 
-impl<'a> Reuse<'a> {
+impl<'a> CarryIndex<'a> {
     /// The reuse of `prev` for the lists of `new` seen through `view` (GPU origin `origin`,
     /// error scale `scale`), or `None` when anything but face positions changed (then every
     /// list is found afresh).
     pub(super) fn new(
-        prev: &'a Previous<'a>,
+        prev: &'a CarriedLists<'a>,
         new: &'a Scene,
         view: &View,
         origin: DVec3,
         effects: &Effects,
         scale: f64,
-    ) -> Option<Reuse<'a>> {
+    ) -> Option<CarryIndex<'a>> {
         let old = prev.scene;
         let same = old.lights == new.lights
             && old.materials == new.materials
@@ -99,7 +99,7 @@ impl<'a> Reuse<'a> {
             movers.push(((b.lo, b.hi), faces));
         }
         let pieces = (0..prev.tree.pieces.len()).map(|p| (piece_key(prev.tree, p), p)).collect();
-        Some(Reuse { prev, pieces, moved, movers })
+        Some(CarryIndex { prev, pieces, moved, movers })
     }
 
     /// The previous frame's piece equal to piece `p` of `tree`, if its lists may be reused.
@@ -222,7 +222,7 @@ impl<'a> Reuse<'a> {
     }
 
     /// Copies pair `at` of the previous lists (for light `light`) into `out`: its faces, with
-    /// their shadow tests of now (see [`Reuse::copy_piece`]); returns the pair.
+    /// their shadow tests of now (see [`CarryIndex::copy_piece`]); returns the pair.
     pub(super) fn copy_pair(
         &self,
         scene: &Scene,

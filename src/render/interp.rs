@@ -177,10 +177,5 @@ pub fn render_interp(
     } else {
         traced_rays(&regions.tables, &ids, &GpuCounters::read(&traced_counters))
     };
-    Ok(Shaded {
-        pixels: Pixels { colors, rgba8, ids, coverage: None },
-        rays: traced,
-        traced,
-        passes,
-    })
+    Ok(Shaded { pixels: Pixels { colors, rgba8, ids, coverage: None }, rays: traced, traced, passes })
 }

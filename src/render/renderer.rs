@@ -2,8 +2,8 @@
 //! segmentation with its uploaded tables and shaded leaves, so that rendering several sizes (or
 //! several modes) segments and shades only once.
 
-use super::carry::StaticBsp;
-pub use super::carry::{Carry, Kept};
+use super::carry::CarriedBsp;
+pub use super::carry::Carry;
 pub use super::exact::ExactRoute;
 use super::exact::{
     may_take_closed_form, render_exact, takes_closed_form, GpuForms, GpuOccluders, GpuShadowPieces,
@@ -21,7 +21,7 @@ pub use super::tiled::{Output, TileImage};
 use super::walk::{is_traced_slot, trace_leaves, TRACED_PASS};
 use super::{FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::gpu::{Gpu, PassTiming};
-use crate::occluders::Previous;
+use crate::occluders::CarriedLists;
 use crate::scene::{Effects, Scene};
 use crate::segment::bsp::WorldBsp;
 use crate::segment::{segment, segment_with_bsp, RegionTree, SegmentParams};
@@ -95,12 +95,12 @@ pub struct Renderer<'a> {
     /// The previous frame's, when this renderer makes the next frame of an animation.
     carry: Option<Carry>,
     /// The world BSP of the objects that did not move (with a previous frame only).
-    static_bsp: Option<StaticBsp>,
+    static_bsp: Option<CarriedBsp>,
     /// Where the world BSP of its segmentations came from.
     bsp_source: BspSource,
 }
 
-/// Most moving faces put into a kept static world BSP (see [`StaticBsp`]): more are placed by
+/// Most moving faces put into a kept static world BSP (see [`CarriedBsp`]): more are placed by
 /// one thread in a tree of their own, where a whole build would use every core.
 const MAX_PUT_IN: usize = 4096;
 
@@ -154,15 +154,15 @@ impl<'a> Renderer<'a> {
         effects: Effects,
         carry: Carry,
     ) -> Result<Self, RenderError> {
-        let gscene = GpuScene::upload_after(gpu, scene, &carry.kept.gscene)?;
+        let gscene = GpuScene::upload_after(gpu, scene, &carry.gscene)?;
         Ok(Self::with_scene(gpu, scene, effects, gscene, Some(carry)))
     }
 
     /// Ends the renderer, keeping what the next frame's may reuse (see [`Carry`]).
-    pub fn keep(self) -> Kept {
+    pub fn keep(self) -> Carry<()> {
         let segmentations =
             self.segmented.into_iter().map(|(k, s)| (k, s.tree, s.occluders.map(|o| o.lists))).collect();
-        Kept { effects: self.effects, segmentations, gscene: self.gscene, static_bsp: self.static_bsp }
+        Carry { scene: (), effects: self.effects, segmentations, gscene: self.gscene, bsp: self.static_bsp }
     }
 
     /// Where the world BSP of this renderer's segmentations came from (see [`BspSource`]).
@@ -198,13 +198,12 @@ impl<'a> Renderer<'a> {
             if 2 * moving > new.faces.len() || moving >= MAX_PUT_IN {
                 return None;
             }
-            let kept =
-                carry.kept.static_bsp.take().filter(|s| s.still.iter().zip(&stayed).all(|(&s, &t)| !s || t));
+            let kept = carry.bsp.take().filter(|s| s.still.iter().zip(&stayed).all(|(&s, &t)| !s || t));
             self.bsp_source = if kept.is_some() { BspSource::StaticKept } else { BspSource::StaticBuilt };
             self.static_bsp = Some(kept.unwrap_or_else(|| {
                 let faces = new.objects.iter().zip(&stayed).filter(|(_, &t)| t).flat_map(|(o, _)| range(o));
                 let faces: Vec<u32> = faces.map(|f| f as u32).collect();
-                StaticBsp { bsp: WorldBsp::build_of(new, faces.into_iter()), still: stayed }
+                CarriedBsp { bsp: WorldBsp::build_of(new, faces.into_iter()), still: stayed }
             }));
         }
         let s = self.static_bsp.as_ref()?;
@@ -466,7 +465,7 @@ impl Segmented {
         aa: Option<u32>,
         route: ExactRoute,
         stats: &mut RenderStats,
-        previous: Option<&Previous<'_>>,
+        previous: Option<&CarriedLists<'_>>,
     ) -> Result<Shaded, RenderError> {
         let FrameContext { gpu, gscene, scene, effects, .. } = *ctx;
         if self.occluders.is_none() {

@@ -604,7 +604,7 @@ fn a_failing_animate_run_leaves_the_directory_as_it_was() {
 #[test]
 fn lists_are_not_copied_across_a_moved_light_or_camera() {
     use crate::gpu_common::with_gpu;
-    use beamseg::render::renderer::{Carry, Mode, RenderOptions, Renderer};
+    use beamseg::render::renderer::{Mode, RenderOptions, Renderer};
     use beamseg::scene::Effects;
     let caster = parse_scene(OFF_SCREEN_CASTER, Path::new("caster.toml")).unwrap();
     let mut light = caster.clone();
@@ -636,7 +636,7 @@ fn lists_are_not_copied_across_a_moved_light_or_camera() {
         for (what, first, next) in cases {
             let mut r = Renderer::new(gpu, first, Effects::of(first, level)).unwrap();
             let before = r.render(Mode::Exact, w, h, &options).unwrap();
-            let carry = Carry::new(first.clone(), r.keep());
+            let carry = r.keep().with_scene(first.clone());
             let mut after = Renderer::after(gpu, next, Effects::of(next, level), carry).unwrap();
             let reused = after.render(Mode::Exact, w, h, &options).unwrap();
             let fresh = Renderer::new(gpu, next, Effects::of(next, level))

@@ -8,7 +8,7 @@
 use crate::common::{moved, shadow_queries, ShadowQuery, OFF_SCREEN_CASTER};
 use beamseg::bvh::Bvh;
 use beamseg::cpu::trace_reference::occluded;
-use beamseg::occluders::{self, OccluderLists, PieceCells, Previous, SHADOWED, WALK_BVH};
+use beamseg::occluders::{self, CarriedLists, OccluderLists, PieceCells, SHADOWED, WALK_BVH};
 use beamseg::path::BACKGROUND;
 use beamseg::scene::{load_scene, Effects, Light, Scene};
 use beamseg::segment::bsp::WorldBsp;
@@ -241,7 +241,7 @@ fn two_frames(first: &Scene, second: &Scene, level: u32) -> [(RegionTree, Occlud
     let tree1 = segment_with_bsp(second, &still.with_faces(second, faces(false)), &params);
     let (bvh0, bvh1) = (Bvh::build(first, origin), Bvh::build(second, origin));
     let lists0 = occluders::build(first, &tree0, &view, &bvh0, origin, &effects);
-    let prev = Previous { scene: first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
+    let prev = CarriedLists { scene: first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
     let lists1 = occluders::build_reusing(second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
     [(tree0, lists0), (tree1, lists1)]
 }
@@ -317,7 +317,7 @@ fn lists_copied_into_a_changed_segmentation_answer_as_the_whole_scene() {
     let mut lists0 = occluders::build(&first, &tree0, &view, &bvh0, origin, &effects);
     assert_eq!(lists0.piece_beams.len(), tree0.pieces.len(), "every piece's beams are kept");
     lists0.piece_beams.clear();
-    let prev = Previous { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
+    let prev = CarriedLists { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
     let traced = occluders::build_reusing(&second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
     assert!(
         traced == lists1,
@@ -453,8 +453,14 @@ fn lists_copied_along_an_animation_test_each_face_where_it_is_now() {
         let lists = match &prev {
             None => occluders::build(s, &tree, &view, &bvh, origin, &effects),
             Some((pt, pl)) => {
-                let p =
-                    Previous { scene: &frames[k - 1], tree: pt, view, origin, effects: &effects, lists: pl };
+                let p = CarriedLists {
+                    scene: &frames[k - 1],
+                    tree: pt,
+                    view,
+                    origin,
+                    effects: &effects,
+                    lists: pl,
+                };
                 occluders::build_reusing(s, &tree, &view, &bvh, origin, &effects, Some(&p))
             }
         };

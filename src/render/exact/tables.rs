@@ -58,7 +58,7 @@ impl GpuOccluders {
     }
 
     /// Builds the lists of every piece of `tree` (for images of the given aspect), copying those
-    /// of `previous` that did not change (see [`occluders::Previous`]), and uploads them.
+    /// of `previous` that did not change (see [`occluders::CarriedLists`]), and uploads them.
     pub fn build(
         gpu: &Gpu,
         gscene: &GpuScene,
@@ -66,7 +66,7 @@ impl GpuOccluders {
         tree: &RegionTree,
         aspect: f64,
         effects: &Effects,
-        previous: Option<&occluders::Previous<'_>>,
+        previous: Option<&occluders::CarriedLists<'_>>,
     ) -> Result<Self, RenderError> {
         let start = Stopwatch::start();
         let view = scene.camera.view(aspect);
