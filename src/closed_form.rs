@@ -28,11 +28,11 @@ use crate::scene::{Effects, Scene, View};
 use crate::segment::{RegionTree, Unfold};
 use glam::{DVec2, DVec3, Vec3};
 
-/// Most faces on a path shaded in closed form (`CF_MAX_LEVELS` in `shade_spans.comp`).
+/// Most faces on a path shaded in closed form (`CF_MAX_LEVELS` in the shaders).
 /// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
 pub use crate::glsl_constants::MAX_LEVELS;
 
-/// Most lights the closed-form pass takes (`CF_MAX_LIGHTS` in `shade_spans.comp`).
+/// Most lights the closed-form pass takes (`CF_MAX_LIGHTS` in the shaders).
 /// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
 pub use crate::glsl_constants::MAX_LIGHTS;
 

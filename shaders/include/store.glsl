@@ -9,7 +9,7 @@
 
 #include "color.glsl"
 
-// Set by render::STORE_RGBA8 where the render's output is 8-bit.
+// Set through render::SPEC_STORE_RGBA8 where the render's output is 8-bit.
 layout(constant_id = 20) const bool STORE_RGBA8 = false;
 
 void store_color(uint index, vec3 c) {

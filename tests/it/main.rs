@@ -11,6 +11,7 @@ mod animation;
 mod bench;
 mod cli;
 mod closed_form;
+mod comment_items;
 mod comment_refs;
 mod effects;
 mod examples;

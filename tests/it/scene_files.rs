@@ -864,7 +864,7 @@ fn huge_coordinates_give_errors_not_nan() {
         "{PRELUDE}\n[[object]]\ntype = \"quad\"\nname = \"huge\"\nmaterial = \"red\"\n\
          vertices = [[0.0, 0.0, 0.0], [1e200, 0.0, 0.0], [0.0, 1e200, 0.0]]\n"
     ));
-    // Beyond the f32 range the GPU supports (scene::MAX_COORD), before any f64 overflow.
+    // Beyond the f32 range the GPU supports (scene::load::limits::MAX_COORD), before any f64 overflow.
     assert_eq!(err.kind, SceneErrorKind::OutOfRange, "{err}");
     assert_eq!(err.element.as_deref(), Some("object \"huge\""));
     assert!(err.to_string().contains("too far out"), "{err}");

@@ -149,7 +149,7 @@ fn transform(
             }
         }
     }
-    // The f32 range of the GPU (see `scene::MAX_COORD`), checked before anything else is derived
+    // The f32 range of the GPU (see `scene::load::limits::MAX_COORD`), checked before anything else is derived
     // from the vertices (a far-out vertex used to be reported as a solid that is "not closed").
     if let Some(v) =
         mesh.vertices.iter().find(|v| v.is_nan() || v.abs().max_element() > super::limits::MAX_COORD)
