@@ -19,4 +19,5 @@ pub mod render;
 pub mod scene;
 pub mod segment;
 pub mod shadow;
+pub mod shard;
 pub mod trace;

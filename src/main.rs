@@ -87,6 +87,8 @@ enum Command {
     Render(cli::render::RenderArgs),
     /// Render a scene's frames (keyframes, or a camera orbit) to DIR/frame-NNNN.png.
     Animate(cli::animate::AnimateArgs),
+    /// Put the shard files of one render (`render --shard I/N`) together into its image.
+    Merge(cli::shard::MergeArgs),
     /// Segment the screen into regions (CPU only) and export the region map.
     Segment(cli::segment::SegmentArgs),
     /// Time every mode against its ground truth: bench.csv, bench.json, bench.md and plots.
@@ -260,6 +262,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Check { scene, json, level } => check(&scene, json, level),
         Command::Render(args) => cli::render::render(&cli.device, args),
         Command::Animate(args) => cli::animate::animate(&cli.device, args),
+        Command::Merge(args) => cli::shard::merge_command(args),
         Command::Segment(args) => cli::segment::segment_command(args),
         Command::Bench(args) => cli::bench::bench_command(&cli.device, args),
         Command::Mesh(args) => mesh_command(args),

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod plot;
 pub mod render;
 pub mod segment;
+pub mod shard;
 
 use beamseg::render::renderer::{ExactRoute, Mode};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};

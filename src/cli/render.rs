@@ -7,7 +7,10 @@ use beamseg::render::image::id_color;
 use beamseg::render::renderer::{Mode, Output, RenderOptions, RenderStats, Renderer};
 use beamseg::render::stream::ImageStream;
 use beamseg::scene::Scene;
+use beamseg::shard::manifest::{scene_hash, Manifest};
+use beamseg::shard::Shard;
 use serde_json::json;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -75,6 +78,16 @@ pub struct RenderArgs {
     /// whatever the tiles; the output is written as they finish.
     #[arg(long, value_parser = parse_size)]
     tile: Option<(u32, u32)>,
+    #[command(flatten)]
+    shard: super::shard::ShardArgs,
+}
+
+/// A shard's band of the image, and the manifest its file carries.
+struct Band {
+    shard: Shard,
+    rows: Range<u32>,
+    tile_h: u32,
+    manifest: Manifest,
 }
 
 /// `out` for one of several sizes: `NAME-WxH.EXT`; the name itself for a single size.
@@ -115,6 +128,10 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     for &(width, height) in &args.size {
         beamseg::render::check_image(width, height).with_context(|| format!("--size {width}x{height}"))?;
     }
+    let shard = args.shard.resolve()?;
+    if let Some(s) = shard {
+        check_shard(&args, s)?;
+    }
     let mut outputs = plan_outputs(&args, &scene)?;
     let gpu = open_gpu(device)?;
     if let Some((w, h)) = args.tile {
@@ -130,21 +147,32 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     renderer.set_floor(args.min_piece_px, largest);
     let mut all_stats = Vec::new();
     for &(width, height) in &args.size {
+        let band = match shard {
+            Some(s) => Some(band_of(&args, &scene, &renderer, s, (width, height), level)?),
+            None => None,
+        };
         let options = RenderOptions {
             check_coverage: args.check_coverage,
             aa: args.aa,
             allow_fallback: !args.no_fallback && !args.check_coverage,
             exact_route: args.exact_route,
-            tile: args.tile,
+            tile: band
+                .as_ref()
+                .map(|b| (renderer.tile_size(width, height, args.tile).0, b.tile_h))
+                .or(args.tile),
+            rows: band.as_ref().map(|b| (b.rows.start, b.rows.end)),
             rgba8: false,
         };
         let (path, stats, whole) =
-            stream_images(&args, &mut outputs, &mut renderer, (width, height), &options)
+            stream_images(&args, &mut outputs, &mut renderer, (width, height), &options, band.as_ref())
                 .with_context(|| format!("rendering {} at {width}x{height}", args.scene.display()))?;
         if let Some(why) = &stats.fallback {
             eprintln!("note: {why} (--no-fallback segments anyway)");
         }
         print_summary(mode, &stats, (width, height), &path);
+        if let Some(b) = &band {
+            eprintln!("shard {}: rows {}..{} of {height}", b.shard, b.rows.start, b.rows.end);
+        }
         let comparison = match &whole {
             Some(out) => Some(compare_with_truth(&args, &mut renderer, out, &stats, (width, height))?),
             None => None,
@@ -156,6 +184,64 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
     }
     outputs.commit()?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--shard`: one size, a PNG or EXR, no comparison or path ids, and at most one shard a row;
+/// checked before any GPU work.
+fn check_shard(args: &RenderArgs, shard: Shard) -> Result<()> {
+    let [(_, height)] = args.size[..] else {
+        bail!("--shard {shard}: one --size at a time (each size is a render of its own to shard)");
+    };
+    if args.compare_reference || args.path_ids.is_some() {
+        bail!(
+            "--shard {shard}: --compare-reference and --path-ids need the whole image; render it unsharded"
+        );
+    }
+    if ImageFormat::of(&args.out)? == ImageFormat::Jpeg {
+        bail!(
+            "--shard {shard}: --out {}: a shard is a PNG or an EXR (merge writes its format)",
+            args.out.display()
+        );
+    }
+    shard.band(height, height)?;
+    Ok(())
+}
+
+/// Shard `shard`'s band of the `width` x `height` image: whole rows of the tiles the render
+/// takes, and its manifest.
+fn band_of(
+    args: &RenderArgs,
+    scene: &Scene,
+    renderer: &Renderer,
+    shard: Shard,
+    (width, height): (u32, u32),
+    level: u32,
+) -> Result<Band> {
+    let (_, tile_h) = renderer.tile_size(width, height, args.tile);
+    let (rows, tile_h) = shard.band(height, tile_h)?;
+    let effects = renderer.effects();
+    let manifest = Manifest {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        scene_hash: scene_hash(&scene.sources).context("hashing the scene's files")?,
+        width,
+        height,
+        mode: args.mode.name().to_string(),
+        level,
+        effects: format!("{} (level {})", effects.enabled().join(","), effects.level),
+        aa: args.aa,
+        options: format!(
+            "frame {}, exact route {}, floor {} px, at most {} pieces, fallback {}",
+            args.frame,
+            args.exact_route.name(),
+            args.min_piece_px,
+            args.max_pieces,
+            if args.no_fallback { "off" } else { "on" }
+        ),
+        format: if ImageFormat::of(&args.out)? == ImageFormat::Exr { "exr" } else { "png" }.to_string(),
+        rows: [rows.start, rows.end],
+        shard,
+    };
+    Ok(Band { shard, rows, tile_h, manifest })
 }
 
 /// Every output of the run, checked before any GPU work; all are committed together at the end
@@ -192,11 +278,20 @@ fn stream_images(
     renderer: &mut Renderer,
     (width, height): (u32, u32),
     options: &RenderOptions,
+    band: Option<&Band>,
 ) -> Result<(PathBuf, RenderStats, Option<Output>)> {
     let several = args.size.len() > 1;
     let mode = args.mode;
     let path = sized_path(&args.out, width, height, several);
-    let mut image = ImageStream::create(&path, &outputs.begin(&path)?, width, height)?;
+    let tmp = outputs.begin(&path)?;
+    let mut image = match band {
+        Some(b) => {
+            ImageStream::create_shard(&path, &tmp, (width, b.rows.len() as u32), &b.manifest.to_json())?
+        }
+        None => ImageStream::create(&path, &tmp, width, height)?,
+    };
+    // A shard's file holds its band: row 0 of the file is the band's first.
+    let first_row = band.map_or(0, |b| b.rows.start);
     let ids_path = args.path_ids.as_ref().map(|p| sized_path(p, width, height, several));
     let mut ids = match &ids_path {
         Some(p) => Some(ImageStream::create(p, &outputs.begin(p)?, width, height)?),
@@ -210,7 +305,8 @@ fn stream_images(
     let mut whole = args.compare_reference.then(|| Output::blank(width, height));
     let (mut never, mut twice, mut counted) = (0usize, 0usize, 0usize);
     let bar = indicatif::ProgressBar::hidden();
-    let stats = renderer.render_tiles(mode, width, height, options, &mut |t| {
+    let stats = renderer.render_tiles(mode, width, height, options, &mut |mut t| {
+        t.tile.y -= first_row;
         if t.index == 0 && t.count > 1 {
             bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
             bar.set_length(t.count as u64);
@@ -307,6 +403,7 @@ fn compare_with_truth(
         allow_fallback: false,
         exact_route: args.exact_route,
         tile: args.tile,
+        rows: None,
         rgba8: false,
     };
     let r = renderer

@@ -7,6 +7,7 @@ pub mod image;
 pub mod interp;
 pub mod layout;
 pub mod mode;
+mod options;
 pub mod reference;
 pub mod renderer;
 pub mod segmented;

@@ -12,6 +12,7 @@ pub use super::fallback::{too_large_to_segment, trace_fallback, FALLBACK_MIN_PIE
 use super::image::srgb8_pixel;
 use super::interp::{render_interp, ShadedSamples};
 pub use super::mode::Mode;
+pub use super::options::RenderOptions;
 use super::reference::render_reference;
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
 use super::stats::finish;
@@ -28,40 +29,6 @@ use crate::segment::{segment, segment_with_bsp, RegionTree, SegmentParams};
 use serde::Serialize;
 use std::collections::HashMap;
 use std::time::Instant;
-
-/// Options of a render call.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct RenderOptions {
-    /// Count the span pass's writes per pixel (segmented modes).
-    pub check_coverage: bool,
-    /// n for the n x n supersampling of the `-aa` modes.
-    pub aa: u32,
-    /// Let a segmented mode trace every pixel instead where segmenting would cost more than it
-    /// saves (see [`trace_fallback`]); off in tests that check the segmented passes themselves.
-    pub allow_fallback: bool,
-    /// How `exact` and `exact-aa` shade (see [`ExactRoute`]).
-    pub exact_route: ExactRoute,
-    /// The tile size (`None`: chosen from the device's limits, see [`tile::default_size`]).
-    pub tile: Option<(u32, u32)>,
-    /// Only 8-bit sRGB colours are wanted (the output is a PNG or a JPEG): `exact` and `interp`
-    /// store packed 8-bit colours from their passes and `flat` resolves no linear ones, so their
-    /// tiles' `rgba8` hold the image and `colors` stay empty. The ground truths, `exact-aa` and
-    /// `regions` are as without it. Off: every mode gives linear colours (EXR, comparisons).
-    pub rgba8: bool,
-}
-
-impl Default for RenderOptions {
-    fn default() -> Self {
-        Self {
-            check_coverage: false,
-            aa: 4,
-            allow_fallback: true,
-            exact_route: ExactRoute::Auto,
-            tile: None,
-            rgba8: false,
-        }
-    }
-}
 
 /// A segmentation for one aspect ratio, uploaded, with its leaves shaded.
 struct Segmented {
@@ -346,16 +313,13 @@ impl<'a> Renderer<'a> {
         };
         // Passes that compare a pixel with its neighbours render a pixel of halo around a tile.
         let halo = u32::from(key.is_some() && matches!(mode, Mode::ExactAa | Mode::Regions));
-        let size = options.tile.unwrap_or_else(|| {
-            let rows = self.gpu.info().max_compute_work_group_count[1];
-            tile::default_size(
-                width,
-                height,
-                tile::TILE_PIXELS.min(super::max_tile_pixels(self.gpu, 16)),
-                rows,
-            )
-        });
-        let tiles = tile::grid(width, height, size);
+        let size = self.tile_size(width, height, options.tile);
+        let rows = options.rows.map_or(0..height, |(a, b)| a..b);
+        if rows.is_empty() || rows.end > height {
+            let reason = format!("rows {}..{} are not rows of the image", rows.start, rows.end);
+            return Err(RenderError::BadSize { width, height, reason });
+        }
+        let tiles = tile::grid_rows(width, rows, size);
         // Every tile fits if the largest does (the first's size, with a halo on every side):
         // checked before any work.
         let (tw, th) = (tiles[0].width + 2 * halo, tiles[0].height + 2 * halo);
@@ -401,6 +365,16 @@ impl<'a> Renderer<'a> {
             total.add(shaded);
         }
         Ok(finish(total, stats, start))
+    }
+
+    /// The tiles a `width` x `height` render takes: `forced`, or a size chosen from the
+    /// device's limits (see [`tile::default_size`]).
+    pub fn tile_size(&self, width: u32, height: u32, forced: Option<(u32, u32)>) -> (u32, u32) {
+        forced.unwrap_or_else(|| {
+            let rows = self.gpu.info().max_compute_work_group_count[1];
+            let pixels = tile::TILE_PIXELS.min(super::max_tile_pixels(self.gpu, 16));
+            tile::default_size(width, height, pixels, rows)
+        })
     }
 
     /// Why `mode` should trace every pixel instead of segmenting at this size, if it should:

@@ -15,6 +15,10 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, SyncSender};
 use std::thread::JoinHandle;
 
+/// The keyword of the PNG text chunk, and the name of the EXR attribute, that hold a shard's
+/// manifest (`crate::shard::manifest`).
+pub const KEY: &str = "beamseg-shard";
+
 /// Rows of one EXR scanline block with ZIP compression.
 const EXR_BLOCK_ROWS: u32 = 16;
 
@@ -68,6 +72,28 @@ impl ImageStream {
         height: u32,
         png: PngEncoding,
     ) -> Result<ImageStream, RenderError> {
+        Self::open(named, tmp, width, height, png, None)
+    }
+
+    /// [`Self::create`], with `manifest` in the file's header (a shard's, see
+    /// `crate::shard::manifest`): a PNG text chunk or an EXR attribute, named `KEY`.
+    pub fn create_shard(
+        named: &Path,
+        tmp: &Path,
+        (width, height): (u32, u32),
+        manifest: &str,
+    ) -> Result<ImageStream, RenderError> {
+        Self::open(named, tmp, width, height, PngEncoding::Balanced, Some(manifest.to_owned()))
+    }
+
+    fn open(
+        named: &Path,
+        tmp: &Path,
+        width: u32,
+        height: u32,
+        png: PngEncoding,
+        manifest: Option<String>,
+    ) -> Result<ImageStream, RenderError> {
         let fail = |m: String| RenderError::Output { path: named.to_owned(), message: m };
         let format = ImageFormat::of(named).map_err(|e| fail(e.message))?;
         let sink = match format {
@@ -81,17 +107,24 @@ impl ImageStream {
                     PngEncoding::Fast => png::Compression::Fast,
                 });
                 enc.set_filter(png::Filter::Adaptive);
+                if let Some(text) = &manifest {
+                    enc.add_text_chunk(KEY.into(), text.clone()).map_err(|e| fail(e.to_string()))?;
+                }
                 let writer = enc.write_header().map_err(|e| fail(e.to_string()))?;
                 Sink::Png(Box::new(writer.into_stream_writer().map_err(|e| fail(e.to_string()))?))
             }
             ImageFormat::Exr => {
                 let file = crate::output::open_temp(tmp).map_err(|e| fail(e.to_string()))?;
                 let (queue, bands) = sync_channel::<Vec<f32>>(1);
-                let writer =
-                    std::thread::spawn(move || write_exr(BufWriter::new(file), width, height, bands));
+                let writer = std::thread::spawn(move || {
+                    write_exr(BufWriter::new(file), (width, height), manifest, bands)
+                });
                 Sink::Exr { queue: Some(queue), writer: Some(writer) }
             }
             ImageFormat::Jpeg => {
+                if manifest.is_some() {
+                    return Err(fail("a shard is a PNG or an EXR, not a JPEG".into()));
+                }
                 if width > 65535 || height > 65535 {
                     return Err(fail(format!(
                         "JPEG images are at most 65535x65535 pixels, not {width}x{height}"
@@ -247,8 +280,8 @@ impl ImageStream {
 /// received in order.
 fn write_exr(
     file: BufWriter<File>,
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
+    manifest: Option<String>,
     bands: std::sync::mpsc::Receiver<Vec<f32>>,
 ) -> Result<(), String> {
     use exr::error::UnitResult;
@@ -260,8 +293,15 @@ fn write_exr(
         .into_iter()
         .map(|name| ChannelDescription::new(name, SampleType::F32, true))
         .collect::<smallvec::SmallVec<[ChannelDescription; 5]>>();
-    let header = Header::new(Text::from("beamseg"), Vec2(width as usize, height as usize), channels)
+    let mut header = Header::new(Text::from("beamseg"), Vec2(width as usize, height as usize), channels)
         .with_encoding(Compression::ZIP16, BlockDescription::ScanLines, LineOrder::Increasing);
+    if let Some(text) = manifest {
+        let value = Text::new_or_none(text).ok_or("the manifest is not Latin-1 text")?;
+        header
+            .own_attributes
+            .other
+            .insert(Text::from(KEY), exr::meta::attribute::AttributeValue::Text(value));
+    }
     let (w, block_rows) = (width as usize, EXR_BLOCK_ROWS as usize);
     exr::block::write(file, smallvec::smallvec![header], true, |meta, chunks| {
         use exr::block::writer::ChunksWriter;

@@ -90,12 +90,19 @@ impl Tile {
 
 /// The tiles of a `width` x `height` image, `tile_w` x `tile_h` each (smaller at the right and
 /// bottom edges), in row-major order: the tiles of one band of rows come one after another.
-pub fn grid(width: u32, height: u32, (tile_w, tile_h): (u32, u32)) -> Vec<Tile> {
+pub fn grid(width: u32, height: u32, size: (u32, u32)) -> Vec<Tile> {
+    grid_rows(width, 0..height, size)
+}
+
+/// The tiles of rows `rows` of an image `width` pixels wide (a shard's band), cut as [`grid`]
+/// cuts the whole image, from the band's first row.
+pub fn grid_rows(width: u32, rows: Range<u32>, (tile_w, tile_h): (u32, u32)) -> Vec<Tile> {
+    let height = rows.end.saturating_sub(rows.start);
     let (tw, th) = (tile_w.clamp(1, width.max(1)), tile_h.clamp(1, height.max(1)));
     let mut tiles = Vec::new();
-    for y in (0..height).step_by(th as usize) {
+    for y in rows.clone().step_by(th as usize) {
         for x in (0..width).step_by(tw as usize) {
-            tiles.push(Tile { x, y, width: tw.min(width - x), height: th.min(height - y) });
+            tiles.push(Tile { x, y, width: tw.min(width - x), height: th.min(rows.end - y) });
         }
     }
     tiles
