@@ -52,6 +52,8 @@ pub struct AnimateArgs {
     /// before, every object built anew (to measure what reuse saves; the frames are the same).
     #[arg(long)]
     no_reuse: bool,
+    #[command(flatten)]
+    shard: super::shard::ShardArgs,
 }
 
 /// Frames a second of the `--apng` file.
@@ -162,6 +164,15 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     let start = Instant::now();
     let animation = Animation::load(&args.scene).map_err(anyhow::Error::new)?;
     let frames = animation.frame_count(args.frames).map_err(anyhow::Error::msg)?;
+    let shard = args.shard.resolve()?;
+    // The frames this run writes: a shard's block, or all.
+    let block = match shard {
+        Some(s) => s.block(frames)?,
+        None => 0..frames,
+    };
+    if let (Some(s), Some(p)) = (shard, &args.apng) {
+        bail!("--shard {s}: --apng {} needs every frame; make it from the frames of all blocks", p.display());
+    }
     beamseg::render::check_image(args.size.0, args.size.1)
         .with_context(|| format!("--size {}x{}", args.size.0, args.size.1))?;
     std::fs::create_dir_all(&args.out)
@@ -183,7 +194,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         None => None,
     };
     let gpu = open_gpu(device)?;
-    let bar = indicatif::ProgressBar::new(u64::from(frames));
+    let bar = indicatif::ProgressBar::new(block.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames {elapsed_precise} {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
@@ -203,9 +214,12 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     // lists and shaded leaves.
     // A changed frame gets a new renderer, which copies from the previous frame's what did not
     // change (`Renderer::after`).
-    let mut next = Some(build(0)?);
+    // A block after the first starts from what the frames before it leave, as in a run of
+    // all frames: those frames are segmented (and their lists made) but not rendered. Without
+    // reuse nothing is handed on, and the block starts at its first frame.
+    let mut f = if args.no_reuse { block.start } else { 0 };
+    let mut next = Some(build(f)?);
     let mut carry: Option<Carry> = None;
-    let mut f = 0;
     while let Some((scene, mut scene_ms)) = next.take() {
         let t = Stopwatch::start();
         let level = level_of(&scene, args.level)?;
@@ -219,6 +233,17 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         let mut upload_ms = t.ms();
         let mut reused = "none";
         loop {
+            if f < block.start {
+                replay(&mut r, &args).with_context(|| format!("frame {f}, before the block"))?;
+                f += 1;
+                let (s, ms) = build(f)?;
+                if s != scene {
+                    next = Some((s, ms));
+                    break;
+                }
+                (scene_ms, upload_ms, reused) = (ms, (0.0, 0.0), "everything");
+                continue;
+            }
             let path = args.out.join(format!("frame-{f:04}.png"));
             let st = write_frame(&mut r, &args, &mut outputs, &path, apng.as_mut())
                 .with_context(|| format!("frame {f}"))?;
@@ -246,7 +271,7 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
             });
             bar.inc(1);
             f += 1;
-            if f == frames {
+            if f == block.end {
                 break;
             }
             let (s, ms) = build(f)?;
@@ -265,15 +290,17 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
         outputs.finish(p)?;
     }
     let busy: f64 = all.iter().map(|s| s.scene_ms + s.upload_ms + s.render_ms).sum();
-    let fps = f64::from(frames) / (busy / 1e3).max(1e-9);
+    let written = block.len() as u32;
+    let fps = f64::from(written) / (busy / 1e3).max(1e-9);
     eprintln!(
-        "{} frames of {}x{} {}: {fps:.1} fps of rendering ({:.1} ms a frame; encoding {:.1} ms a frame) -> {}",
-        frames,
+        "{} frames{} of {}x{} {}: {fps:.1} fps of rendering ({:.1} ms a frame; encoding {:.1} ms a frame) -> {}",
+        written,
+        shard.map_or(String::new(), |s| format!(" ({}..{}, shard {s})", block.start, block.end)),
         args.size.0,
         args.size.1,
         args.mode.name(),
-        busy / f64::from(frames),
-        all.iter().map(|s| s.encode_ms).sum::<f64>() / f64::from(frames),
+        busy / f64::from(written),
+        all.iter().map(|s| s.encode_ms).sum::<f64>() / f64::from(written),
         args.out.display()
     );
     if let Some(p) = &args.stats {
@@ -282,7 +309,9 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
             "mode": args.mode.name(),
             "width": args.size.0,
             "height": args.size.1,
-            "frames": frames,
+            "frames": written,
+            "first_frame": block.start,
+            "shard": shard.map(|s| s.to_string()),
             "orbit_degrees": args.orbit,
             "fps": fps,
             "render_ms": busy,
@@ -295,6 +324,15 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
     }
     outputs.commit()?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Segments a frame before a shard's block, with its occluder lists, for the frames after it
+/// (one row of it is rendered, and not written: rows do not change what a frame hands on).
+fn replay(r: &mut Renderer<'_>, args: &AnimateArgs) -> Result<()> {
+    let (w, h) = args.size;
+    let options = RenderOptions { aa: args.aa, rgba8: true, rows: Some((0, 1)), ..RenderOptions::default() };
+    r.render_tiles(args.mode, w, h, &options, &mut |_| Ok(()))?;
+    Ok(())
 }
 
 /// Renders one frame into `path`, staged in `outputs` (put in place with the run's other files),
