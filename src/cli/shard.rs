@@ -13,7 +13,7 @@ pub struct ShardArgs {
     /// shard file with its manifest for `beamseg merge`; `animate` a block of consecutive
     /// frames. `auto`: I and N from a Slurm job array (SLURM_ARRAY_TASK_ID,
     /// SLURM_ARRAY_TASK_COUNT) or a Kubernetes Indexed Job (JOB_COMPLETION_INDEX, with --shards).
-    #[arg(long, value_parser = parse_shard)]
+    #[arg(long, value_parser = parse_shard, allow_hyphen_values = true)]
     pub shard: Option<ShardSpec>,
     /// The shard count N of `--shard auto` in a Kubernetes Indexed Job (its completions).
     #[arg(long, requires = "shard")]

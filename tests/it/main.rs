@@ -33,6 +33,7 @@ mod segment_robustness;
 mod segmented_render;
 mod shader_constants;
 mod shadow_pieces;
+mod shards;
 mod source_layout;
 mod stability;
 mod tiles;
