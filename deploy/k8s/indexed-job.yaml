@@ -20,7 +20,8 @@ spec:
   completionMode: Indexed
   completions: 4
   parallelism: 4
-  # A pod that fails is run again for its index only; the others keep their shards.
+  # A pod that fails is run again for its index only; the others keep their shards
+  # (backoffLimitPerIndex: Kubernetes 1.29 or later; drop it for a plain backoffLimit before).
   backoffLimitPerIndex: 2
   template:
     metadata:

@@ -345,3 +345,41 @@ fn merge_refuses_bad_shard_sets_and_writes_nothing() {
         .collect();
     assert!(leftovers.is_empty(), "temporaries left: {leftovers:?}");
 }
+
+/// A shard killed while it writes (SIGTERM, as `scancel` sends) leaves no temporary and the
+/// shard file that was there as it was, so its task can run again.
+#[test]
+fn a_shard_killed_mid_write_leaves_no_partial_file() {
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("shard-1.png");
+    std::fs::write(&out, b"old").unwrap();
+    let args = ["render", "scenes/boxes-40.toml", "--mode", "reference", "--size", "2048x2048"];
+    let mut child = Command::new(env!("CARGO_BIN_EXE_beamseg"))
+        .args(args)
+        .args(["--tile", "2048x128", "--shard", "1/2", "--out", s(&out)])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let written = |d: &Path| {
+        std::fs::read_dir(d).unwrap().filter_map(|e| e.ok()).any(|e| {
+            e.file_name().to_string_lossy().contains(".tmp-") && e.metadata().is_ok_and(|m| m.len() > 0)
+        })
+    };
+    let t0 = std::time::Instant::now();
+    while !written(dir.path()) {
+        assert!(t0.elapsed().as_secs() < 60, "the shard's temporary never appeared");
+        assert!(child.try_wait().unwrap().is_none(), "the shard finished before it could be killed");
+        std::thread::sleep(std::time::Duration::from_micros(200));
+    }
+    let _ = Command::new("sh").args(["-c", &format!("kill -TERM {}", child.id())]).status();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(143), "killed mid-write: {status}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"old", "the shard file there before changed");
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["shard-1.png"], "files left by the killed shard");
+}
