@@ -1,6 +1,7 @@
 //! Memory is bounded by the tile, not the image: large renders in bands of 32 rows streamed to
-//! their files, `flat` into a PNG and `exact` into a linear EXR, with this process's peak
-//! resident memory read from /proc and reset between them (they take turns). Untiled, a 4096 x
+//! their files, `flat` into a PNG and `exact` into a linear EXR, and a merge of shards streamed
+//! the same way (docs/scale-out.md), with this process's peak resident memory read from /proc
+//! and reset between them (they take turns). Untiled, a 4096 x
 //! 4096 `flat` image's buffers alone (ids, 8-bit and linear colours: 24 bytes a pixel) would take
 //! 384 MiB, a 2048 x 2048 `exact` one's (linear colours on the device and read back, ids, masks:
 //! 40 bytes a pixel) 160 MiB. Alone in its test binary, so that no other test's memory is
@@ -91,4 +92,42 @@ fn a_large_exact_exr_in_small_tiles_stays_within_a_bound_of_the_tile() {
         "peak resident memory grew by {} MiB for 2048x2048 in 32-row tiles",
         growth >> 10
     );
+}
+
+/// `beamseg merge`'s streaming: 8 `flat` shards of a 4096 x 4096 PNG (rendered by the binary, in
+/// processes of their own) merged here. Claim: the merge decodes to the unsharded image, and the
+/// peak grows by under 16 MiB while it runs (measured 3; the image is 64 MiB of RGBA).
+#[test]
+fn a_merge_of_large_shards_holds_rows_not_the_image() {
+    let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let render = |out: &std::path::Path, shard: Option<String>| {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_beamseg"));
+        cmd.args(["render", "scenes/cube-mirror.toml", "--mode", "flat", "--size", "4096x4096", "--out"]);
+        cmd.arg(out).current_dir(env!("CARGO_MANIFEST_DIR"));
+        if let Some(s) = shard {
+            cmd.args(["--shard", &s]);
+        }
+        let status = cmd.status().expect("the binary runs");
+        assert!(status.success(), "render {}: {status}", out.display());
+    };
+    let shards: Vec<_> = (0..8).map(|i| dir.path().join(format!("shard-{i}.png"))).collect();
+    for (i, p) in shards.iter().enumerate() {
+        render(p, Some(format!("{i}/8")));
+    }
+    let (whole, merged) = (dir.path().join("whole.png"), dir.path().join("merged.png"));
+    render(&whole, None);
+    let before = reset_peak();
+    let plan = beamseg::shard::merge::plan(&shards).unwrap_or_else(|e| panic!("{e}"));
+    let mut outputs = Outputs::new(&shards);
+    let tmp = outputs.begin(&merged).unwrap();
+    beamseg::shard::merge::write(&plan, &merged, &tmp).unwrap_or_else(|e| panic!("{e}"));
+    outputs.finish(&merged).unwrap();
+    outputs.commit().unwrap();
+    let growth = peak_rss_kib().saturating_sub(before);
+    eprintln!("merge of 8 shards of 4096x4096: peak grew by {} MiB", growth >> 10);
+    // Decoded after the peak is read: the decoded images are whole.
+    let decode = |p: &std::path::Path| image::open(p).expect("decodes").to_rgba8().into_raw();
+    assert!(decode(&merged) == decode(&whole), "the merge differs from the unsharded render");
+    assert!(growth < 16 << 10, "peak resident memory grew by {} MiB in the merge", growth >> 10);
 }
