@@ -84,7 +84,9 @@ void main() {
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             if ((live & (1u << r)) != 0u) {
                 store_color(index[r], res[r].color);
-                ids[index[r]] = slot;
+                if (WRITE_IDS) {
+                    ids[index[r]] = slot;
+                }
                 if (WRITE_MASKS) {
                     masks[index[r]] = res[r].shadow_mask;
                 }

@@ -71,6 +71,9 @@ void main() {
             reflection_rays += r.reflection_rays;
             shadow_rays += r.shadow_rays;
         }
+        if (hi > lo) {
+            atomicAdd(counters.traced_pixels, uint(hi - lo));
+        }
     } else {
         // PACKET neighbouring pixels of the row at a time: they share the piece's path, so its
         // faces are loaded once for them, and their shadow rays walk the BVH as one packet.

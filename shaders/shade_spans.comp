@@ -164,7 +164,9 @@ void main() {
             color += weight * back;
         }
         store_color(base + uint(i), color);
-        ids[base + uint(i)] = slot;
+        if (WRITE_IDS) {
+            ids[base + uint(i)] = slot;
+        }
         if (WRITE_MASKS) {
             masks[base + uint(i)] = shadow_mask;
         }

@@ -8,7 +8,7 @@ struct RayCounters {
     uint reflection;    // reflected rays traced
     uint shadow;        // shadow rays traced
     uint supersampled;  // pixels supersampled (aa_boundary only)
-    uint unused;
+    uint traced_pixels; // pixels of traced leaves traced (shade_exact_walk with TRACE_TAIL only)
 };
 
 #endif

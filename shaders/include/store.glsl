@@ -11,6 +11,9 @@
 
 // Set through render::SPEC_STORE_RGBA8 where the render's output is 8-bit.
 layout(constant_id = 20) const bool STORE_RGBA8 = false;
+// Off through render::SPEC_WRITE_IDS where no one reads the leaf slots: exact's span passes then
+// store the colour alone, one scattered store a pixel fewer.
+layout(constant_id = 21) const bool WRITE_IDS = true;
 
 void store_color(uint index, vec3 c) {
     if (STORE_RGBA8) {

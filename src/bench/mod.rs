@@ -194,6 +194,8 @@ fn render_once(
         aa: config.aa,
         allow_fallback: true,
         exact_route: config.exact_route,
+        // Timed as a render to a file makes it: no per-pixel ids, which only checks read.
+        ids: false,
         ..RenderOptions::default()
     };
     r.render(mode, size.0, size.1, &options)

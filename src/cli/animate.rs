@@ -329,7 +329,13 @@ pub fn animate(device: &Option<String>, args: AnimateArgs) -> Result<ExitCode> {
 /// (one row of it is rendered, and not written: rows do not change what a frame hands on).
 fn replay(r: &mut Renderer<'_>, args: &AnimateArgs) -> Result<()> {
     let (w, h) = args.size;
-    let options = RenderOptions { aa: args.aa, rgba8: true, rows: Some((0, 1)), ..RenderOptions::default() };
+    let options = RenderOptions {
+        aa: args.aa,
+        rgba8: true,
+        ids: false,
+        rows: Some((0, 1)),
+        ..RenderOptions::default()
+    };
     r.render_tiles(args.mode, w, h, &options, &mut |_| Ok(()))?;
     Ok(())
 }
@@ -348,7 +354,7 @@ fn write_frame(
     // compress as to render.
     let mut image = ImageStream::create_with(path, &outputs.begin(path)?, w, h, PngEncoding::Fast)?;
     // Frames are 8-bit PNGs: the passes' packed colours where a mode makes them.
-    let options = RenderOptions { aa: args.aa, rgba8: true, ..RenderOptions::default() };
+    let options = RenderOptions { aa: args.aa, rgba8: true, ids: false, ..RenderOptions::default() };
     let mut whole = apng.as_ref().map(|_| vec![0u8; 4 * w as usize * h as usize]);
     let st = r.render_tiles(args.mode, w, h, &options, &mut |t| {
         let bytes: std::borrow::Cow<'_, [u8]> = if !t.pixels.rgba8.is_empty() {

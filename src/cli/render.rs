@@ -162,6 +162,8 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
                 .or(args.tile),
             rows: band.as_ref().map(|b| (b.rows.start, b.rows.end)),
             rgba8: false,
+            // Only --path-ids writes them (and the modes that need ids make them anyway).
+            ids: args.path_ids.is_some(),
         };
         let (path, stats, whole) =
             stream_images(&args, &mut outputs, &mut renderer, (width, height), &options, band.as_ref())
@@ -405,6 +407,7 @@ fn compare_with_truth(
         tile: args.tile,
         rows: None,
         rgba8: false,
+        ids: false,
     };
     let r = renderer
         .render(truth, width, height, &opts)

@@ -175,7 +175,7 @@ pub fn render_interp(
     let traced = if traced.is_empty() {
         RayCounts::default()
     } else {
-        traced_rays(&regions.tables, &ids, &GpuCounters::read(&traced_counters))
+        traced_rays(&regions.tables, Some(&ids), &GpuCounters::read(&traced_counters))
     };
     Ok(Shaded { pixels: Pixels { colors, rgba8, ids, coverage: None }, rays: traced, traced, passes })
 }

@@ -132,8 +132,8 @@ pub struct GpuCounters {
     pub shadow: u32,
     /// Pixels supersampled (the anti-aliasing edge pass only).
     pub supersampled: u32,
-    /// Padding to 16 bytes.
-    pub unused: u32,
+    /// Pixels of traced leaves traced (the traced leaves' pass only): their primary rays.
+    pub traced_pixels: u32,
 }
 
 impl GpuCounters {

@@ -164,6 +164,10 @@ pub struct FrameContext<'a> {
     ///
     /// [`RenderOptions::rgba8`]: renderer::RenderOptions::rgba8
     pub rgba8: bool,
+    /// Each pixel's id is wanted (see [`RenderOptions::ids`]); off, `exact` writes none.
+    ///
+    /// [`RenderOptions::ids`]: renderer::RenderOptions::ids
+    pub ids: bool,
 }
 
 impl<'a> FrameContext<'a> {
@@ -176,7 +180,7 @@ impl<'a> FrameContext<'a> {
         (width, height): (u32, u32),
     ) -> Self {
         let tile = Tile::whole(width, height);
-        Self { gpu, gscene, scene, effects, width, height, tile, core: tile, rgba8: false }
+        Self { gpu, gscene, scene, effects, width, height, tile, core: tile, rgba8: false, ids: true }
     }
 
     /// Pixels of the whole image (not the tile's: see `tile.pixels()`).
@@ -330,6 +334,10 @@ pub const SPEC_LIGHT_COUNT: &str = "LIGHT_COUNT";
 /// The specialisation constant of the colour passes that stores packed 8-bit sRGB instead of
 /// linear colours (`shaders/include/store.glsl`).
 pub const SPEC_STORE_RGBA8: &str = "STORE_RGBA8";
+
+/// The specialisation constant of `exact`'s span passes that has them store each pixel's leaf
+/// slot (`shaders/include/store.glsl`): off where no one reads the ids.
+pub const SPEC_WRITE_IDS: &str = "WRITE_IDS";
 
 /// The effects, and the scene's light count, as specialisation constants of the tracing shaders.
 /// A constant light count lets the compiler unroll the light loop, and on llvmpipe the loads of

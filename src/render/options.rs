@@ -23,6 +23,12 @@ pub struct RenderOptions {
     /// tiles' `rgba8` hold the image and `colors` stay empty. The ground truths, `exact-aa` and
     /// `regions` are as without it. Off: every mode gives linear colours (EXR, comparisons).
     pub rgba8: bool,
+    /// Each pixel's id is wanted: its path hash or leaf slot (`--path-ids`, the region map,
+    /// checks of paths). Off, `exact` stores none, so its tiles' `ids` stay empty: its span
+    /// passes skip that per-pixel store, which lavapipe scatters lane by lane (a plain `exact`
+    /// render to a file needs no ids). `exact-aa` keeps them for its edge pass; the other modes
+    /// make theirs regardless.
+    pub ids: bool,
 }
 
 impl Default for RenderOptions {
@@ -35,6 +41,7 @@ impl Default for RenderOptions {
             tile: None,
             rows: None,
             rgba8: false,
+            ids: true,
         }
     }
 }

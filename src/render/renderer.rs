@@ -332,6 +332,7 @@ impl<'a> Renderer<'a> {
                 tile: core.grown(halo, width, height),
                 core,
                 rgba8: options.rgba8,
+                ids: options.ids,
                 ..FrameContext::new(self.gpu, &self.gscene, self.scene, &self.effects, (width, height))
             };
             let seg = key.and_then(|k| self.segmented.get_mut(&k));

@@ -86,9 +86,13 @@ pub fn is_traced_slot(tables: &GpuTables, slot: u32) -> bool {
 }
 
 /// The rays of the traced leaves' pixels of an image: one primary per pixel whose slot in `ids`
-/// is a traced leaf, and the reflected and shadow rays the traced pass counted (`counters`).
-pub fn traced_rays(tables: &GpuTables, ids: &[u32], counters: &GpuCounters) -> RayCounts {
-    let primary = ids.iter().filter(|&&slot| is_traced_slot(tables, slot)).count() as u64;
+/// is a traced leaf (without ids: per pixel the traced pass counted), and the reflected and
+/// shadow rays the traced pass counted (`counters`).
+pub fn traced_rays(tables: &GpuTables, ids: Option<&[u32]>, counters: &GpuCounters) -> RayCounts {
+    let primary = match ids {
+        Some(ids) => ids.iter().filter(|&&slot| is_traced_slot(tables, slot)).count() as u64,
+        None => u64::from(counters.traced_pixels),
+    };
     counters.rays(primary)
 }
 

@@ -370,3 +370,59 @@ fn packed_8_bit_colours_are_the_linear_ones_encoded() {
         assert!(traced_seen, "no scene had traced leaves: the tracer's store went untested");
     });
 }
+
+/// Scenes: every shipped scene and a 2k-triangle sphere (traced leaves), at 96x80. Claim: an
+/// `exact` render that asks for no ids (`RenderOptions::ids` off, as `render` to a file and
+/// `bench` do) has the same colours bit for bit and the same ray counts, the traced leaves'
+/// included, on both routes, linear and packed, untiled and in 13x7 tiles; its ids are empty.
+/// `exact-aa` keeps its ids (its edge pass reads them) and its image.
+#[test]
+fn exact_without_ids_shades_the_same_pixels() {
+    use beamseg::meshgen::{self, Shape};
+    const W: u32 = 96;
+    const H: u32 = 80;
+    let dir = tempfile::tempdir().unwrap();
+    let sphere = meshgen::write_scene(dir.path(), Shape::Sphere, 2_000).expect("write the mesh scene");
+    let mut scenes = shipped_scenes();
+    scenes.push(("sphere-2k".into(), beamseg::scene::load_scene(&sphere).unwrap_or_else(|e| panic!("{e}"))));
+    with_gpu(|gpu| {
+        let (mut traced_seen, mut compared) = (false, 0);
+        for (name, scene) in &scenes {
+            let mut r = Renderer::new(gpu, scene, Effects::of(scene, scene.settings.max_level)).unwrap();
+            for route in [ExactRoute::ClosedForm, ExactRoute::PerPixel] {
+                for (rgba8, tile) in [(false, None), (true, None), (true, Some((13, 7)))] {
+                    let with = RenderOptions {
+                        allow_fallback: false,
+                        exact_route: route,
+                        rgba8,
+                        tile,
+                        ..RenderOptions::default()
+                    };
+                    let without = RenderOptions { ids: false, ..with };
+                    let case = format!("{name} {route:?} rgba8 {rgba8} tile {tile:?}");
+                    let want = r.render(Mode::Exact, W, H, &with).unwrap();
+                    let got = r.render(Mode::Exact, W, H, &without).unwrap();
+                    assert_eq!(want.pixels.ids.len(), (W * H) as usize, "{case}: ids asked for");
+                    assert!(
+                        got.pixels.ids.is_empty(),
+                        "{case}: {} ids, none asked for",
+                        got.pixels.ids.len()
+                    );
+                    assert!(
+                        got.pixels.colors == want.pixels.colors && got.pixels.rgba8 == want.pixels.rgba8,
+                        "{case}: the image differs without ids"
+                    );
+                    assert_eq!(got.stats.rays, want.stats.rays, "{case}: ray counts");
+                    assert_eq!(got.stats.traced_rays, want.stats.traced_rays, "{case}: traced leaves' rays");
+                    traced_seen |= got.stats.traced_rays.primary > 0;
+                    compared += 1;
+                }
+            }
+            let aa = RenderOptions { aa: 2, ids: false, ..RenderOptions::default() };
+            let want = r.render(Mode::ExactAa, W, H, &RenderOptions { ids: true, ..aa }).unwrap();
+            let got = r.render(Mode::ExactAa, W, H, &aa).unwrap();
+            assert!(got.pixels.colors == want.pixels.colors, "{name}: exact-aa's image differs without ids");
+        }
+        assert!(traced_seen && compared > 20, "traced leaves seen: {traced_seen}; {compared} cases compared");
+    });
+}

@@ -47,7 +47,7 @@ fn ray_counters_match_every_counting_shader() {
                 ("reflection", offset_of!(GpuCounters, reflection)),
                 ("shadow", offset_of!(GpuCounters, shadow)),
                 ("supersampled", offset_of!(GpuCounters, supersampled)),
-                ("unused", offset_of!(GpuCounters, unused)),
+                ("traced_pixels", offset_of!(GpuCounters, traced_pixels)),
             ],
         );
     }

@@ -20,7 +20,10 @@ use super::spans::{span_threads, JOBS_PER_ROW};
 use super::walk::{
     chunk_jobs_of, traced_pieces, traced_rays, walk_jobs_of, WalkPass, SPEC_TRACE_TAIL, WALK_CHUNK,
 };
-use super::{check_size, FrameContext, GpuScene, Pixels, RayCounts, RenderError, Shaded, SPEC_STORE_RGBA8};
+use super::{
+    check_size, FrameContext, GpuScene, Pixels, RayCounts, RenderError, Shaded, SPEC_STORE_RGBA8,
+    SPEC_WRITE_IDS,
+};
 use crate::closed_form;
 use crate::gpu::{Binding, Buffer, Pass, Spec, SpecValue};
 use crate::occluders::{cell_of, OccluderLists, PieceCells};
@@ -64,8 +67,8 @@ struct Targets {
 
 impl Targets {
     /// Allocates them for `ctx`'s size (piece ids only on the per-pixel route, the colours
-    /// packed where `packed`).
-    fn new(ctx: &FrameContext<'_>, closed: bool, packed: bool) -> Result<Self, RenderError> {
+    /// packed where `packed`, leaf slots only where `ids`).
+    fn new(ctx: &FrameContext<'_>, closed: bool, packed: bool, ids: bool) -> Result<Self, RenderError> {
         let (gpu, pixels) = (ctx.gpu, ctx.tile.pixels());
         Ok(Targets {
             frame: ctx.upload_frame()?,
@@ -74,7 +77,7 @@ impl Targets {
             packed,
             colors: gpu.buffer("colors", if packed { 0 } else { 16 * pixels })?,
             rgba8: gpu.buffer("rgba8 colours", if packed { 4 * pixels } else { 0 })?,
-            ids: gpu.buffer("ids", 4 * pixels)?,
+            ids: gpu.buffer("ids", if ids { 4 * pixels } else { 0 })?,
             masks: gpu.buffer("shadow masks", 4 * pixels)?,
             counters: GpuCounters::buffer(gpu, "counters")?,
             traced_counters: GpuCounters::buffer(gpu, "traced counters")?,
@@ -133,13 +136,15 @@ pub const LEAN_CHUNK: u32 = 4096;
 
 impl ClosedFormPlan {
     /// On the per-pixel route (`forms` is `None`) nothing is skipped, there are no span jobs,
-    /// and the walk pass reshades the pixels where a shadow test is left to the BVH.
+    /// and the walk pass reshades the pixels where a shadow test is left to the BVH. Without
+    /// `ids` the lean pass has no group that writes only leaf slots.
     fn new(
         ctx: &FrameContext<'_>,
         tables: &GpuTables,
         occluders: &GpuOccluders,
         forms: Option<&GpuForms>,
         shadow: Option<&ShadowPieces>,
+        ids: bool,
     ) -> Self {
         let chunk = cf_chunk(!occluders.lists.pairs.is_empty());
         let lists = &occluders.lists;
@@ -205,7 +210,8 @@ impl ClosedFormPlan {
             }
         }
         let (mut lean_jobs, mut lean) = (Vec::new(), Vec::new());
-        for (hits, pieces) in by_hits.iter().enumerate().filter(|(_, p)| !p.is_empty()) {
+        let groups = if ids { ids_only + 1 } else { ids_only };
+        for (hits, pieces) in by_hits[..groups].iter().enumerate().filter(|(_, p)| !p.is_empty()) {
             let first = lean_jobs.len() as u32;
             lean_jobs.extend(chunk_jobs_of(lean_pieces, pieces, size, &ctx.tile, LEAN_CHUNK));
             let count = lean_jobs.len() as u32 - first;
@@ -270,12 +276,15 @@ pub fn render_exact(
     let tables = &regions.tables;
     // exact-aa's edge pass reads and averages linear colours: only plain exact packs them.
     let packed = ctx.rgba8 && aa.is_none();
-    let t = Targets::new(ctx, closed, packed)?;
+    // exact-aa's edge pass finds the edges from the leaf slots: it always has them.
+    let write_ids = ctx.ids || aa.is_some();
+    let t = Targets::new(ctx, closed, packed, write_ids)?;
     let spec = ctx.spec_constants();
     let mut shade_spec = spec.clone();
     shade_spec.push((SPEC_WRITE_MASKS, SpecValue::Bool(aa.is_some())));
     shade_spec.push((SPEC_STORE_RGBA8, SpecValue::Bool(packed)));
-    let plan = ClosedFormPlan::new(ctx, tables, occluders, forms, shadow.map(|s| &s.pieces));
+    shade_spec.push((SPEC_WRITE_IDS, SpecValue::Bool(write_ids)));
+    let plan = ClosedFormPlan::new(ctx, tables, occluders, forms, shadow.map(|s| &s.pieces), write_ids);
     let traced = traced_pieces(tables);
 
     // Every pipeline the passes below take, made at once on all cores (each is a compile on
@@ -489,10 +498,11 @@ fn read_back(
     } else {
         (t.colors.read_first(pixels as usize), Vec::new())
     };
-    let ids: Vec<u32> = t.ids.read_first(pixels as usize);
+    let ids: Vec<u32> = if t.ids.size() > 0 { t.ids.read_first(pixels as usize) } else { Vec::new() };
     let traced = if has_traced {
-        let core_ids = ctx.tile.crop(&ctx.core, &ids, 1);
-        traced_rays(tables, &core_ids, &GpuCounters::read(&t.traced_counters))
+        // Without ids there is no halo to leave out (only exact-aa has one, and it keeps ids).
+        let core_ids = (!ids.is_empty()).then(|| ctx.tile.crop(&ctx.core, &ids, 1));
+        traced_rays(tables, core_ids.as_deref(), &GpuCounters::read(&t.traced_counters))
     } else {
         RayCounts::default()
     };
