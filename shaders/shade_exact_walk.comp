@@ -56,13 +56,15 @@ void main() {
     hi = min(hi, (chunk + 1) * WALK_CHUNK);
     Leaf leaf = leaves[piece.leaf];
     uint base = tile_index(0, row);
+    // The camera in registers: see frame_camera (scene.glsl).
+    Camera camera = frame_camera();
     uint reflection_rays = 0u;
     uint shadow_rays = 0u;
     if (TRACE_TAIL) {
         // A traced leaf is below the segmentation's floor, so its spans are a pixel or two:
         // one ray at a time (a packet's tests would cost four rays for one).
         for (int i = lo; i < hi; ++i) {
-            vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
+            vec3 d = camera_dir(camera, camera_ndc(camera, uvec2(uint(i), uint(row))));
             PathResult r = shade_or_trace(frame.eye.xyz, d, leaf.path_offset, leaf.path_len);
             store_color(base + uint(i), r.color);
             // The mask also carries the path: the ID buffer holds one slot for the whole traced
@@ -81,7 +83,7 @@ void main() {
             vec3 d[PACKET];
             uint live = 0u;
             [[unroll]] for (int r = 0; r < PACKET; ++r) {
-                d[r] = primary_dir(pixel_ndc(uvec2(uint(i + r), uint(row))));
+                d[r] = camera_dir(camera, camera_ndc(camera, uvec2(uint(i + r), uint(row))));
                 if (i + r < hi) {
                     live |= 1u << r;
                 }

@@ -154,8 +154,9 @@ void main() {
     uint reflections = 0u;
     LOAD_LEVEL(0) LOAD_LEVEL(1) LOAD_LEVEL(2) LOAD_LEVEL(3) LOAD_LEVEL(4) LOAD_LEVEL(5)
     vec3 back = frame.background.rgb;
+    Camera camera = frame_camera();
     for (int i = lo; i < hi; ++i) {
-        vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
+        vec3 d = camera_dir(camera, camera_ndc(camera, uvec2(uint(i), uint(row))));
         vec3 color = vec3(0.0);
         vec3 weight = vec3(1.0);
         uint shadow_mask = 0u;

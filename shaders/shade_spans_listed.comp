@@ -105,17 +105,19 @@ void main() {
             cf[k * CF_SLOTS + 7u + 2u * j] = used ? forms[at + 7u + 2u * j] : vec4(0.0);
         }
     }
+    // The camera in registers: see frame_camera (scene.glsl).
+    Camera camera = frame_camera();
     uvec4 occ = occluder_pieces[p];
     float eps = frame.shadow_eps;
     // Runs of pixels that share one occluder cell: per run and (level, light), the list is walked
     // once, each test's planes loaded once for all the run's pixels, and the answers kept as bits.
     int a = lo;
     while (a < hi) {
-        shading_at_info(occ, pixel_ndc(uvec2(uint(a), uint(row))));
+        shading_at_info(occ, camera_ndc(camera, uvec2(uint(a), uint(row))));
         uint cell = shading_pairs;
         int b = a + 1;
         while (b < hi && b - a < CF_RUN) {
-            shading_at_info(occ, pixel_ndc(uvec2(uint(b), uint(row))));
+            shading_at_info(occ, camera_ndc(camera, uvec2(uint(b), uint(row))));
             if (shading_pairs != cell) {
                 break;
             }
@@ -142,7 +144,7 @@ void main() {
                         // The run's world points on this level's face, once for all its tests.
                         vec3 wp[CF_RUN];
                         for (int i = a; i < b; ++i) {
-                            vec3 d = primary_dir(pixel_ndc(uvec2(uint(i), uint(row))));
+                            vec3 d = camera_dir(camera, camera_ndc(camera, uvec2(uint(i), uint(row))));
                             wp[i - a] = WORLD_AT(k, d);
                         }
                         for (uint o = 0u; o < pair.y; ++o) {
@@ -177,8 +179,8 @@ void main() {
             }
         }
         for (int i = a; i < b; ++i) {
-            vec2 q = pixel_ndc(uvec2(uint(i), uint(row)));
-            vec3 d = primary_dir(q);
+            vec2 q = camera_ndc(camera, uvec2(uint(i), uint(row)));
+            vec3 d = camera_dir(camera, q);
             uint bit = 1u << uint(i - a);
             vec3 color = vec3(0.0);
             vec3 weight = vec3(1.0);

@@ -108,4 +108,34 @@ vec3 primary_dir(vec2 ndc) {
     return normalize(frame.forward.xyz + frame.right.xyz * ndc.x + frame.up.xyz * ndc.y);
 }
 
+// The frame's camera in registers, for loops over the pixels of a span. Inside a loop that
+// stores to a storage buffer llvmpipe reads a uniform again on every iteration (the store might
+// have changed it, as far as it knows), and pixel_ndc with primary_dir read ten of them: at 1024²
+// that was half of the span pass. camera_ndc and camera_dir are the same arithmetic as
+// pixel_ndc and primary_dir, so they give the same bits.
+struct Camera {
+    vec3 forward;
+    vec3 right;
+    vec3 up;
+    int width;
+    int height;
+    float inv_width;
+    float inv_height;
+};
+
+Camera frame_camera() {
+    return Camera(frame.forward.xyz, frame.right.xyz, frame.up.xyz, int(frame.width), int(frame.height),
+                  frame.inv_width, frame.inv_height);
+}
+
+vec2 camera_ndc(Camera c, uvec2 px) {
+    precise float x = float(int(2u * px.x + 1u) - c.width) * c.inv_width;
+    precise float y = float(c.height - int(2u * px.y + 1u)) * c.inv_height;
+    return vec2(x, y);
+}
+
+vec3 camera_dir(Camera c, vec2 ndc) {
+    return normalize(c.forward + c.right * ndc.x + c.up * ndc.y);
+}
+
 #endif
