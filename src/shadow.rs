@@ -44,6 +44,7 @@ use crate::segment::tables::{piece_box, GpuPiece, GpuTables};
 use crate::segment::{RegionTree, Unfold};
 use crate::trace::{intersect_face, Ray, SHADOW_EPS};
 use glam::{DVec2, DVec3};
+use rayon::prelude::*;
 
 /// Most shadow pieces one piece is cut into; past it the piece stays listed.
 pub const MAX_PIECES_PER_PIECE: usize = 256;
@@ -135,10 +136,31 @@ pub struct Inputs<'a> {
 pub fn build(inputs: &Inputs<'_>, masks: &[Option<u32>]) -> ShadowPieces {
     let t = inputs.tables;
     let mut out = ShadowPieces { cut: vec![false; t.pieces.len()], ..ShadowPieces::default() };
+    // The pieces are cut on all cores, each with lines of its own, whose table then joins the
+    // whole's in piece order: every line gets the number it would get from cutting the pieces
+    // one after another (a piece's new lines in the order it made them).
+    let listed: Vec<usize> = (0..t.pieces.len()).filter(|&p| masks[p].is_none()).collect();
+    let cut: Vec<(usize, Result<Vec<Sub>, Left>, Vec<CutLine>)> = listed
+        .into_par_iter()
+        .with_max_len(1)
+        .map(|p| {
+            let mut own = NewLines { base: 0, table: LineTable::new() };
+            let subs = cut_piece(inputs, p, &mut own);
+            (p, subs, own.table.lines)
+        })
+        .collect();
     // The shadow cuts' lines, each once, numbered after the tree's.
     let mut lines = NewLines { base: t.lines.len() as u32, table: LineTable::new() };
-    for p in (0..t.pieces.len()).filter(|&p| masks[p].is_none()) {
-        match cut_piece(inputs, p, &mut lines) {
+    for (p, subs, own) in cut {
+        let number: Vec<u32> = own.into_iter().map(|l| lines.insert(l)).collect();
+        match subs.map(|mut subs| {
+            for s in &mut subs {
+                for (l, _) in &mut s.cuts {
+                    *l = number[*l as usize];
+                }
+            }
+            subs
+        }) {
             Ok(subs) => {
                 out.cut[p] = true;
                 for s in subs {
