@@ -140,7 +140,7 @@ pub fn build(inputs: &Inputs<'_>, masks: &[Option<u32>]) -> ShadowPieces {
     // whole's in piece order: every line gets the number it would get from cutting the pieces
     // one after another (a piece's new lines in the order it made them).
     let listed: Vec<usize> = (0..t.pieces.len()).filter(|&p| masks[p].is_none()).collect();
-    let cut: Vec<(usize, Result<Vec<Sub>, Left>, Vec<CutLine>)> = listed
+    let cut: Vec<CutPiece> = listed
         .into_par_iter()
         .with_max_len(1)
         .map(|p| {
@@ -206,6 +206,10 @@ pub fn build(inputs: &Inputs<'_>, masks: &[Option<u32>]) -> ShadowPieces {
     }
     out
 }
+
+/// A listed piece as one core cut it: its index, its shadow pieces (their cuts numbered in
+/// its own lines) or why it stays listed, and those lines.
+type CutPiece = (usize, Result<Vec<Sub>, Left>, Vec<CutLine>);
 
 /// The lines of the shadow cuts, numbered from `base` (after the tree's lines).
 struct NewLines {
