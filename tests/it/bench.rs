@@ -92,7 +92,26 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
             }
         }
         assert!(r.rays[0] > 0, "{}: no primary rays", r.mode);
+        // Rays per second: each kind's count over the render's time, and all three together.
+        let per_s = |n: u64| n as f64 / (r.time_ms.median * 1e3);
+        let want = [per_s(r.rays[0]), per_s(r.rays[1]), per_s(r.rays[2]), per_s(r.rays.iter().sum())];
+        for (k, (got, want)) in r.mrays_per_s.iter().zip(want).enumerate() {
+            assert!(
+                (got - want).abs() <= 1e-9 * want.max(1.0),
+                "{} {}x{}: Mrays/s [{k}] is {got}, rays over time give {want}",
+                r.mode,
+                r.width,
+                r.height
+            );
+        }
     }
+    let rays_table = report.to_rays_markdown();
+    let truths = report.records.iter().filter(|r| r.mode.starts_with("reference")).count();
+    assert_eq!(
+        rays_table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| scene")).count(),
+        truths,
+        "{rays_table}"
+    );
     let csv = report.to_csv();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 1 + report.records.len());
