@@ -4,7 +4,7 @@ use crate::gpu_common;
 
 use beamseg::render::image::to_srgb8;
 use beamseg::render::renderer::{ExactRoute, Mode, RenderOptions, Renderer};
-use beamseg::scene::Effects;
+use beamseg::scene::{Effects, Scene};
 use gpu_common::{shipped_scenes, with_gpu};
 
 /// PSNR in dB of two linear images after 8-bit sRGB encoding (what a viewer sees).
@@ -306,6 +306,16 @@ fn exact_with_shadow_pieces_equals_reference() {
     });
 }
 
+/// Every shipped scene and a 2,000-triangle sphere beside a mirror (whose small pieces make
+/// traced leaves), written into `dir`.
+fn shipped_scenes_and_a_sphere(dir: &std::path::Path) -> Vec<(String, Scene)> {
+    use beamseg::meshgen::{self, Shape};
+    let sphere = meshgen::write_scene(dir, Shape::Sphere, 2_000).expect("write the mesh scene");
+    let mut scenes = shipped_scenes();
+    scenes.push(("sphere-2k".into(), beamseg::scene::load_scene(&sphere).unwrap_or_else(|e| panic!("{e}"))));
+    scenes
+}
+
 /// `RenderOptions::rgba8`, what `render` asks for a PNG or a JPEG: `exact` (both routes) and
 /// `interp` store packed 8-bit sRGB from their passes, `flat` resolves no linear colours. On every
 /// shipped scene and a 2,000-triangle sphere beside a mirror (traced leaves, and the per-pixel
@@ -316,13 +326,10 @@ fn exact_with_shadow_pieces_equals_reference() {
 /// untiled one bit for bit.
 #[test]
 fn packed_8_bit_colours_are_the_linear_ones_encoded() {
-    use beamseg::meshgen::{self, Shape};
     const W: u32 = 96;
     const H: u32 = 80;
     let dir = tempfile::tempdir().unwrap();
-    let sphere = meshgen::write_scene(dir.path(), Shape::Sphere, 2_000).expect("write the mesh scene");
-    let mut scenes = shipped_scenes();
-    scenes.push(("sphere-2k".into(), beamseg::scene::load_scene(&sphere).unwrap_or_else(|e| panic!("{e}"))));
+    let scenes = shipped_scenes_and_a_sphere(dir.path());
     with_gpu(|gpu| {
         let mut traced_seen = false;
         for (name, scene) in &scenes {
@@ -378,13 +385,10 @@ fn packed_8_bit_colours_are_the_linear_ones_encoded() {
 /// `exact-aa` keeps its ids (its edge pass reads them) and its image.
 #[test]
 fn exact_without_ids_shades_the_same_pixels() {
-    use beamseg::meshgen::{self, Shape};
     const W: u32 = 96;
     const H: u32 = 80;
     let dir = tempfile::tempdir().unwrap();
-    let sphere = meshgen::write_scene(dir.path(), Shape::Sphere, 2_000).expect("write the mesh scene");
-    let mut scenes = shipped_scenes();
-    scenes.push(("sphere-2k".into(), beamseg::scene::load_scene(&sphere).unwrap_or_else(|e| panic!("{e}"))));
+    let scenes = shipped_scenes_and_a_sphere(dir.path());
     with_gpu(|gpu| {
         let (mut traced_seen, mut compared) = (false, 0);
         for (name, scene) in &scenes {
