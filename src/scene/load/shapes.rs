@@ -8,6 +8,31 @@ use crate::scene::{SceneError, SceneErrorKind};
 use glam::DVec3;
 use toml::Spanned;
 
+/// The value of `what` (a field of `element`), which must be > 0.
+fn positive(ctx: &FileContext<'_>, element: &str, what: &str, v: &Spanned<f64>) -> Result<f64, SceneError> {
+    let value = *v.get_ref();
+    if value <= 0.0 {
+        return Err(ctx.err(
+            SceneErrorKind::OutOfRange,
+            element,
+            Some(v.span()),
+            format!("{what} = {value} must be > 0"),
+        ));
+    }
+    Ok(value)
+}
+
+/// The material named by an optional field of `element` (`side_material`, `cap_material`), else
+/// the object's own `material`.
+fn material_or(
+    ctx: &FileContext<'_>,
+    name: &Option<super::raw::Str>,
+    element: &str,
+    material: usize,
+) -> Result<usize, SceneError> {
+    name.as_ref().map_or(Ok(material), |s| ctx.material(s, element))
+}
+
 /// Box face labels in the order [`box_mesh`] produces them.
 const BOX_LABELS: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
 
@@ -99,19 +124,8 @@ pub(super) fn plate_object(
     let (hw, hd) = (0.5 * w, 0.5 * d);
     Ok(match &obj.thickness {
         Some(t) => {
-            let t_val = *t.get_ref();
-            if t_val <= 0.0 {
-                return Err(ctx.err(
-                    SceneErrorKind::OutOfRange,
-                    element,
-                    Some(t.span()),
-                    format!("plate `thickness` = {t_val} must be > 0"),
-                ));
-            }
-            let side = match &obj.side_material {
-                Some(s) => ctx.material(s, element)?,
-                None => material,
-            };
+            let t_val = positive(ctx, element, "plate `thickness`", t)?;
+            let side = material_or(ctx, &obj.side_material, element, material)?;
             let mut mats = [side; 6];
             mats[2] = material;
             box_mesh(DVec3::new(-hw, -t_val, -hd), DVec3::new(hw, 0.0, hd), mats)
@@ -190,25 +204,11 @@ pub(super) fn prism(
 ) -> Result<Mesh, SceneError> {
     let base = require(ctx, &obj.base, "base", kind, element, obj)?;
     let height = require(ctx, &obj.height, "height", kind, element, obj)?;
-    let h = *height.get_ref();
-    if h <= 0.0 {
-        return Err(ctx.err(
-            SceneErrorKind::OutOfRange,
-            element,
-            Some(height.span()),
-            format!("prism `height` = {h} must be > 0"),
-        ));
-    }
+    let h = positive(ctx, element, "prism `height`", height)?;
     let pts = prism_base(ctx, base, element)?;
     let n = pts.len();
-    let side = match &obj.side_material {
-        Some(s) => ctx.material(s, element)?,
-        None => material,
-    };
-    let cap = match &obj.cap_material {
-        Some(s) => ctx.material(s, element)?,
-        None => material,
-    };
+    let side = material_or(ctx, &obj.side_material, element, material)?;
+    let cap = material_or(ctx, &obj.cap_material, element, material)?;
     let mut vertices: Vec<DVec3> = pts.iter().map(|p| DVec3::new(p[0], 0.0, p[1])).collect();
     vertices.extend(pts.iter().map(|p| DVec3::new(p[0], h, p[1])));
     let mut faces = vec![
