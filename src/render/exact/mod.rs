@@ -57,6 +57,8 @@ struct Targets {
     unused: Buffer,
     /// Whether the passes store packed 8-bit sRGB (`rgba8`) instead of linear colours (`colors`).
     packed: bool,
+    /// Whether the span passes store each pixel's leaf slot in `ids` (else it is empty).
+    has_ids: bool,
     colors: Buffer,
     rgba8: Buffer,
     ids: Buffer,
@@ -75,6 +77,7 @@ impl Targets {
             piece_ids: gpu.buffer("piece ids", if closed { 0 } else { 4 * pixels })?,
             unused: gpu.buffer("unused", 0)?,
             packed,
+            has_ids: ids,
             colors: gpu.buffer("colors", if packed { 0 } else { 16 * pixels })?,
             rgba8: gpu.buffer("rgba8 colours", if packed { 4 * pixels } else { 0 })?,
             ids: gpu.buffer("ids", if ids { 4 * pixels } else { 0 })?,
@@ -498,7 +501,7 @@ fn read_back(
     } else {
         (t.colors.read_first(pixels as usize), Vec::new())
     };
-    let ids: Vec<u32> = if t.ids.size() > 0 { t.ids.read_first(pixels as usize) } else { Vec::new() };
+    let ids: Vec<u32> = if t.has_ids { t.ids.read_first(pixels as usize) } else { Vec::new() };
     let traced = if has_traced {
         // Without ids there is no halo to leave out (only exact-aa has one, and it keeps ids).
         let core_ids = (!ids.is_empty()).then(|| ctx.tile.crop(&ctx.core, &ids, 1));
