@@ -47,6 +47,38 @@ float cross2(vec2 a, vec2 b) {
     return a.x * b.y - a.y * b.x;
 }
 
+// The fan's vertex K (relative to the centre) and its colour, in named variables: a dynamically
+// indexed local array lives in memory on llvmpipe, with a load per lane at every use.
+#define LOAD_FAN(K)                                                                         \
+    vec2 v##K = vec2(0.0);                                                                  \
+    vec3 vc##K = vec3(0.0);                                                                 \
+    if (uint(K) < m) {                                                                      \
+        v##K = samples[ps.x + 1u + uint(K)].ndc - c;                                        \
+        vc##K = sample_colors[ps.x + 1u + uint(K)].rgb;                                     \
+    }
+// Wedge K's far vertex (K + 1, the last closing on vertex 0), its colour and the wedge's
+// doubled area, once per span.
+#define LOAD_WEDGE(K, K1)                                                                   \
+    bool last##K = uint(K) + 1u == m;                                                       \
+    vec2 b##K = last##K ? v0 : v##K1;                                                       \
+    vec3 bc##K = last##K ? vc0 : vc##K1;                                                    \
+    float area##K = cross2(v##K, b##K);
+// Wedge K: where the first wedge in order that holds q is, the blend of its triangle, as a loop
+// over the wedges would.
+#define WEDGE(K)                                                                            \
+    if (!found && uint(K) < m) {                                                            \
+        float sa = cross2(v##K, q);                                                         \
+        float sb = cross2(q, b##K);                                                         \
+        if (sa >= 0.0 && sb >= 0.0) {                                                       \
+            found = true;                                                                   \
+            if (area##K > 0.0) {                                                            \
+                float wa = sb / area##K;                                                    \
+                float wb = sa / area##K;                                                    \
+                color = cc * (1.0 - wa - wb) + vc##K * wa + bc##K * wb;                     \
+            }                                                                               \
+        }                                                                                   \
+    }
+
 void main() {
     uint job = gl_GlobalInvocationID.y * pc.jobs_per_row + gl_GlobalInvocationID.x;
     if (gl_GlobalInvocationID.x >= pc.jobs_per_row || job >= pc.job_count) {
@@ -67,31 +99,23 @@ void main() {
     uint m = min(ps.y - 1u, MAX_FAN);
     vec2 c = samples[ps.x].ndc;
     vec3 cc = sample_colors[ps.x].rgb;
-    vec2 v[MAX_FAN];
-    vec3 vc[MAX_FAN];
-    for (uint k = 0u; k < m; ++k) {
-        v[k] = samples[ps.x + 1u + k].ndc - c;
-        vc[k] = sample_colors[ps.x + 1u + k].rgb;
-    }
+    LOAD_FAN(0) LOAD_FAN(1) LOAD_FAN(2) LOAD_FAN(3) LOAD_FAN(4) LOAD_FAN(5) LOAD_FAN(6) LOAD_FAN(7)
+    LOAD_FAN(8) LOAD_FAN(9) LOAD_FAN(10) LOAD_FAN(11) LOAD_FAN(12) LOAD_FAN(13) LOAD_FAN(14) LOAD_FAN(15)
+    LOAD_WEDGE(0, 1) LOAD_WEDGE(1, 2) LOAD_WEDGE(2, 3) LOAD_WEDGE(3, 4) LOAD_WEDGE(4, 5) LOAD_WEDGE(5, 6)
+    LOAD_WEDGE(6, 7) LOAD_WEDGE(7, 8) LOAD_WEDGE(8, 9) LOAD_WEDGE(9, 10) LOAD_WEDGE(10, 11)
+    LOAD_WEDGE(11, 12) LOAD_WEDGE(12, 13) LOAD_WEDGE(13, 14) LOAD_WEDGE(14, 15) LOAD_WEDGE(15, 0)
     float y = span_pixel_y(row, int(pc.height), pc.inv_height);
     uint base = uint((row - int(pc.tile_y)) * int(pc.tile_w) - int(pc.tile_x));
+    // In registers: inside a loop that stores, llvmpipe reads push constants again every time.
+    int width = int(pc.width);
+    float inv_width = pc.inv_width;
     for (int i = lo; i < hi; ++i) {
-        vec2 q = vec2(span_pixel_x(i, int(pc.width), pc.inv_width), y) - c;
+        vec2 q = vec2(span_pixel_x(i, width, inv_width), y) - c;
         vec3 color = cc;
-        for (uint k = 0u; k < m; ++k) {
-            vec2 a = v[k];
-            vec2 b = v[(k + 1u) % m];
-            // q in the wedge between a and b (counter-clockwise), then barycentric weights.
-            if (cross2(a, q) >= 0.0 && cross2(q, b) >= 0.0) {
-                float area = cross2(a, b);
-                if (area > 0.0) {
-                    float wa = cross2(q, b) / area;
-                    float wb = cross2(a, q) / area;
-                    color = cc * (1.0 - wa - wb) + vc[k] * wa + vc[(k + 1u) % m] * wb;
-                }
-                break;
-            }
-        }
+        // q in the wedge between a and b (counter-clockwise), then barycentric weights.
+        bool found = false;
+        WEDGE(0) WEDGE(1) WEDGE(2) WEDGE(3) WEDGE(4) WEDGE(5) WEDGE(6) WEDGE(7)
+        WEDGE(8) WEDGE(9) WEDGE(10) WEDGE(11) WEDGE(12) WEDGE(13) WEDGE(14) WEDGE(15)
         store_color(base + uint(i), max(color, vec3(0.0)));
         ids[base + uint(i)] = piece.leaf;
     }

@@ -21,6 +21,9 @@ pub const PULL: f64 = 0.01;
 /// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
 pub use crate::glsl_constants::MAX_FAN;
 
+// raster_interp.comp unrolls the fan by hand, vertex by vertex (LOAD_FAN, WEDGE): sixteen.
+const _: () = assert!(MAX_FAN == 16, "raster_interp.comp unrolls 16 fan vertices: unroll as many as MAX_FAN");
+
 /// One sample point (`Sample` in shade_samples.comp and raster_interp.comp).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
