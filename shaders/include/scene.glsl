@@ -75,12 +75,40 @@ layout(constant_id = 3) const bool EFFECT_FRESNEL = true;
 // The scene's light count (= frame.light_count), constant so that light loops unroll.
 layout(constant_id = 4) const uint LIGHT_COUNT = 1u;
 
+// The frame's camera in registers, for loops over the pixels of a span. Inside a loop that
+// stores to a storage buffer llvmpipe reads a uniform again on every iteration (the store might
+// have changed it, as far as it knows), and pixel_ndc with primary_dir read ten of them: at 1024²
+// that was half of the span pass. pixel_ndc and primary_dir are camera_ndc and camera_dir of the
+// frame's camera, so a loop that reads the camera once gets the same bits.
+struct Camera {
+    vec3 forward;
+    vec3 right;
+    vec3 up;
+    int width;
+    int height;
+    float inv_width;
+    float inv_height;
+};
+
+Camera frame_camera() {
+    return Camera(frame.forward.xyz, frame.right.xyz, frame.up.xyz, int(frame.width), int(frame.height),
+                  frame.inv_width, frame.inv_height);
+}
+
 // NDC of the centre of pixel (i, j): integer arithmetic, then one multiply by the CPU-rounded
 // reciprocal, so the CPU (geometry::pixel_centre_f32) gets bit-identical coordinates.
-vec2 pixel_ndc(uvec2 px) {
-    precise float x = float(int(2u * px.x + 1u) - int(frame.width)) * frame.inv_width;
-    precise float y = float(int(frame.height) - int(2u * px.y + 1u)) * frame.inv_height;
+vec2 camera_ndc(Camera c, uvec2 px) {
+    precise float x = float(int(2u * px.x + 1u) - c.width) * c.inv_width;
+    precise float y = float(c.height - int(2u * px.y + 1u)) * c.inv_height;
     return vec2(x, y);
+}
+
+vec3 camera_dir(Camera c, vec2 ndc) {
+    return normalize(c.forward + c.right * ndc.x + c.up * ndc.y);
+}
+
+vec2 pixel_ndc(uvec2 px) {
+    return camera_ndc(frame_camera(), px);
 }
 
 // NDC of sub-sample (sx, sy) of an n x n stratified grid in pixel px; for n = 1 it is exactly
@@ -105,37 +133,7 @@ uint tile_index(int i, int row) {
 }
 
 vec3 primary_dir(vec2 ndc) {
-    return normalize(frame.forward.xyz + frame.right.xyz * ndc.x + frame.up.xyz * ndc.y);
-}
-
-// The frame's camera in registers, for loops over the pixels of a span. Inside a loop that
-// stores to a storage buffer llvmpipe reads a uniform again on every iteration (the store might
-// have changed it, as far as it knows), and pixel_ndc with primary_dir read ten of them: at 1024²
-// that was half of the span pass. camera_ndc and camera_dir are the same arithmetic as
-// pixel_ndc and primary_dir, so they give the same bits.
-struct Camera {
-    vec3 forward;
-    vec3 right;
-    vec3 up;
-    int width;
-    int height;
-    float inv_width;
-    float inv_height;
-};
-
-Camera frame_camera() {
-    return Camera(frame.forward.xyz, frame.right.xyz, frame.up.xyz, int(frame.width), int(frame.height),
-                  frame.inv_width, frame.inv_height);
-}
-
-vec2 camera_ndc(Camera c, uvec2 px) {
-    precise float x = float(int(2u * px.x + 1u) - c.width) * c.inv_width;
-    precise float y = float(c.height - int(2u * px.y + 1u)) * c.inv_height;
-    return vec2(x, y);
-}
-
-vec3 camera_dir(Camera c, vec2 ndc) {
-    return normalize(c.forward + c.right * ndc.x + c.up * ndc.y);
+    return camera_dir(frame_camera(), ndc);
 }
 
 #endif
