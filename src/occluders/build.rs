@@ -60,10 +60,12 @@ pub fn build_reusing(
     let keep = tree.pieces.len() <= KEEP_BEAMS;
     let reuse = previous.and_then(|p| CarryIndex::new(p, scene, view, origin, effects, scale));
     let ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits, keep, reuse };
-    // The pieces are independent: the pool's cores take chunks of 32 (their costs vary a lot),
-    // then the tables are joined in piece order.
+    // The pieces are independent: the pool's cores take chunks of at most 32 (their costs vary
+    // a lot), at least four per core so that a scene of few pieces is shared too (44 pieces in
+    // two chunks of 32 and 12 kept one core busy for most of the time), then the tables are
+    // joined in piece order.
     let n = tree.pieces.len();
-    let chunk = 32;
+    let chunk = (n / (4 * rayon::current_num_threads())).clamp(1, 32);
     let parts: Vec<OccluderLists> = (0..n.div_ceil(chunk))
         .into_par_iter()
         .with_max_len(1)
