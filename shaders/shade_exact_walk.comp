@@ -60,6 +60,8 @@ void main() {
     Camera camera = frame_camera();
     uint reflection_rays = 0u;
     uint shadow_rays = 0u;
+    uint refraction_rays = 0u;
+    uint glass_pixels = 0u;
     if (TRACE_TAIL) {
         // A traced leaf is below the segmentation's floor, so its spans are a pixel or two:
         // one ray at a time (a packet's tests would cost four rays for one).
@@ -72,9 +74,15 @@ void main() {
             masks[base + uint(i)] = r.shadow_mask ^ r.hash;
             reflection_rays += r.reflection_rays;
             shadow_rays += r.shadow_rays;
+            refraction_rays += r.refraction_rays;
+            glass_pixels += r.glass_hits > 0u ? 1u : 0u;
         }
         if (hi > lo) {
             atomicAdd(counters.traced_pixels, uint(hi - lo));
+        }
+        if (EFFECT_REFRACTION && glass_pixels > 0u) {
+            atomicAdd(counters.refraction, refraction_rays);
+            atomicAdd(counters.glass_pixels, glass_pixels);
         }
     } else {
         // PACKET neighbouring pixels of the row at a time: they share the piece's path, so its

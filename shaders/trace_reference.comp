@@ -28,11 +28,15 @@ layout(push_constant) uniform Push {
 
 shared uint wg_reflection;
 shared uint wg_shadow;
+shared uint wg_refraction;
+shared uint wg_glass;
 
 void main() {
     if (gl_LocalInvocationIndex == 0u) {
         wg_reflection = 0u;
         wg_shadow = 0u;
+        wg_refraction = 0u;
+        wg_glass = 0u;
     }
     barrier();
     // Ray r of the packet is pixel 2 * block + (r & 1, r >> 1) of the tile; ray 0 is in the tile
@@ -51,6 +55,8 @@ void main() {
         uint first_hash[PACKET];
         uint reflection_rays = 0u;
         uint shadow_rays = 0u;
+        uint refraction_rays = 0u;
+        uint glass_pixels = 0u;
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             sum[r] = vec3(0.0);
             first_hash[r] = 0u;
@@ -72,6 +78,8 @@ void main() {
                 }
                 reflection_rays += res[r].reflection_rays;
                 shadow_rays += res[r].shadow_rays;
+                refraction_rays += res[r].refraction_rays;
+                glass_pixels += res[r].glass_hits > 0u ? 1u : 0u;
             }
         }
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
@@ -88,10 +96,18 @@ void main() {
         }
         atomicAdd(wg_reflection, reflection_rays);
         atomicAdd(wg_shadow, shadow_rays);
+        if (EFFECT_REFRACTION) {
+            atomicAdd(wg_refraction, refraction_rays);
+            atomicAdd(wg_glass, glass_pixels);
+        }
     }
     barrier();
     if (gl_LocalInvocationIndex == 0u) {
         atomicAdd(counters.reflection, wg_reflection);
         atomicAdd(counters.shadow, wg_shadow);
+        if (EFFECT_REFRACTION) {
+            atomicAdd(counters.refraction, wg_refraction);
+            atomicAdd(counters.glass_pixels, wg_glass);
+        }
     }
 }

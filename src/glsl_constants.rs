@@ -56,6 +56,18 @@ pub const FACE_MIRROR: u32 = 1;
 /// Face flag: the reflection uses Schlick's Fresnel.
 pub const FACE_FRESNEL: u32 = 2;
 
+/// Face flag: the material is glass (two-sided; rays split into reflected and refracted ones).
+pub const FACE_GLASS: u32 = 4;
+
+/// Most refracted branches of one ray tree waiting to be traced at once (`trace_on`'s stack in
+/// trace.glsl, `cpu::trace_reference`): a split that finds them all taken drops its refracted
+/// branch (docs/glass.md).
+pub const GLASS_STACK: u32 = 8;
+
+/// Weight (largest component, of the pixel's 1) below which a glass split's branch is dropped:
+/// half of an 8-bit step of a channel at full weight, so that no step is lost to the cut.
+pub const GLASS_CUTOFF: f64 = 1.0 / 512.0;
+
 /// `GpuBvhNode::count` of an inner node, plus its split axis.
 pub const INNER_NODE: u32 = 0x8000_0000;
 
@@ -99,6 +111,9 @@ pub const GLSL: &[(&str, GlslValue)] = &[
     ("STACK_SIZE", GlslValue::Int(MAX_BVH_DEPTH as i32)),
     ("FACE_MIRROR", GlslValue::Uint(FACE_MIRROR)),
     ("FACE_FRESNEL", GlslValue::Uint(FACE_FRESNEL)),
+    ("FACE_GLASS", GlslValue::Uint(FACE_GLASS)),
+    ("GLASS_STACK", GlslValue::Int(GLASS_STACK as i32)),
+    ("GLASS_CUTOFF", GlslValue::Float(GLASS_CUTOFF as f32)),
     ("INNER_NODE", GlslValue::Uint(INNER_NODE)),
     ("MAX_FAN", GlslValue::Uint(MAX_FAN as u32)),
     ("SPAN_WINDOW", GlslValue::Float(SPAN_WINDOW as f32)),

@@ -29,6 +29,9 @@ pub fn leave_t_min(ray: &Ray, plane: &crate::geometry::Plane) -> f64 {
     let rise = ray.dir.dot(plane.normal);
     let o = ray.origin.abs();
     let size = o.x.max(o.y).max(o.z).max(plane.d.abs());
+    // A refracted or internally reflected ray leaves a glass face to its back: |rise|. A ray that
+    // leaves a mirror always rises (it reflects off the front).
+    let rise = rise.abs();
     if rise > 0.0 {
         LEAVE_TOLERANCE * size / rise
     } else {
@@ -39,6 +42,28 @@ pub fn leave_t_min(ray: &Ray, plane: &crate::geometry::Plane) -> f64 {
 /// Schlick's approximation of the Fresnel reflectance with normal-incidence reflectance `f0`.
 pub fn schlick(f0: f64, cos_theta: f64) -> f64 {
     f0 + (1.0 - f0) * (1.0 - cos_theta.clamp(0.0, 1.0)).powi(5)
+}
+
+/// The exact unpolarised Fresnel split of unit direction `d` at a glass face of unit normal `n`
+/// and index `ior` (twin of `glass_split` in trace.glsl): the reflectance `R` and, unless the
+/// reflection is total, the refracted unit direction (its weight share is `1 - R`). A ray
+/// arriving at the front enters (`eta = 1 / ior`), one from behind leaves (`eta = ior`).
+pub fn glass_split(n: DVec3, d: DVec3, ior: f64) -> (f64, Option<DVec3>) {
+    let mut c = -n.dot(d);
+    let (mut eta, mut nn) = (1.0 / ior, n);
+    if c < 0.0 {
+        c = -c;
+        eta = ior;
+        nn = -n;
+    }
+    let sin2_t = eta * eta * (1.0 - c * c);
+    if sin2_t >= 1.0 {
+        return (1.0, None);
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let rs = (eta * c - cos_t) / (eta * c + cos_t);
+    let rp = (c - eta * cos_t) / (c + eta * cos_t);
+    (0.5 * (rs * rs + rp * rp), Some(eta * d + (eta * c - cos_t) * nn))
 }
 
 /// A ray `origin + t * dir`, `t > 0`.

@@ -9,6 +9,8 @@ struct RayCounters {
     uint shadow;        // shadow rays traced
     uint supersampled;  // pixels supersampled (aa_boundary only)
     uint traced_pixels; // pixels of traced leaves traced (shade_exact_walk with TRACE_TAIL only)
+    uint refraction;    // refracted rays traced (glass)
+    uint glass_pixels;  // pixels (primary rays) whose ray tree met glass
 };
 
 #endif

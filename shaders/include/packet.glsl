@@ -279,6 +279,16 @@ void trace_packet_on(inout PathResult res[PACKET], vec3 o[PACKET], vec3 d[PACKET
 // trace_path for the rays of mask `live` from o[r] along unit d[r]: res[r] is what trace_path
 // gives for ray r.
 void trace_packet(vec3 o[PACKET], vec3 d[PACKET], uint live, uint max_level, out PathResult res[PACKET]) {
+    if (EFFECT_REFRACTION) {
+        // A ray tree that branches at glass is traced ray by ray (trace_path's own stack).
+        [[unroll]] for (int r = 0; r < PACKET; ++r) {
+            res[r] = empty_result();
+            if ((live & (1u << r)) != 0u) {
+                res[r] = trace_path(o[r], d[r], max_level);
+            }
+        }
+        return;
+    }
     vec3 weight[PACKET];
     uint exclude[PACKET];
     [[unroll]] for (int r = 0; r < PACKET; ++r) {

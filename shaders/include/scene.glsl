@@ -39,7 +39,7 @@ struct Face {
 
 struct Material {
     vec4 color_kd;    // rgb: base colour, a: kd
-    vec4 tint_ks;     // rgb: reflection tint, a: ks
+    vec4 tint_ks;     // rgb: reflection tint, a: ks; glass (FACE_GLASS): transmittance, ior
 };
 
 struct Light {
@@ -72,6 +72,8 @@ layout(constant_id = 0) const bool EFFECT_LAMBERT = true;
 layout(constant_id = 1) const bool EFFECT_SHADOWS = true;
 layout(constant_id = 2) const bool EFFECT_REFLECTION = true;
 layout(constant_id = 3) const bool EFFECT_FRESNEL = true;
+// Glass faces are seen from both sides and split rays (scene::Effects::refraction).
+layout(constant_id = 5) const bool EFFECT_REFRACTION = true;
 // The scene's light count (= frame.light_count), constant so that light loops unroll.
 layout(constant_id = 4) const uint LIGHT_COUNT = 1u;
 

@@ -10,6 +10,16 @@
 
 const uint NO_FACE = 0xffffffffu;
 
+// Whether a face is glass, and so seen from both sides (a ray inside the solid meets the backs of
+// its faces); never where the scene has no glass, so other scenes keep their code.
+bool is_glass(Face face) {
+    bool glass = false;
+    if (EFFECT_REFRACTION) {
+        glass = (face.flags & FACE_GLASS) != 0u;
+    }
+    return glass;
+}
+
 bool box_hit(BvhNode n, vec3 o, vec3 inv_d, float t_max) {
     vec3 t0 = (n.lo - o) * inv_d;
     vec3 t1 = (n.hi - o) * inv_d;
@@ -51,6 +61,10 @@ float leave_t_min(vec3 o, vec3 d, uint exclude) {
     }
     vec4 plane = faces[exclude].plane;
     float rise = dot(d, plane.xyz);
+    if (EFFECT_REFRACTION) {
+        // A refracted or internally reflected ray leaves a glass face to its back.
+        rise = abs(rise);
+    }
     float size = max(max(abs(o.x), abs(o.y)), max(abs(o.z), abs(plane.w)));
     return rise > 0.0 ? frame.leave_tolerance * size / rise : 0.0;
 }
@@ -87,7 +101,8 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
                     continue;
                 }
                 Face face = faces[f];
-                float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, !any_hit);
+                bool two_sided = any_hit || is_glass(face);
+                float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, !two_sided);
                 if (any_hit) {
                     if (t > lo && t < 1.0 - eps) {
                         return f;
@@ -221,12 +236,49 @@ bool reflects_on(Face face, uint level, uint max_level) {
     return reflects;
 }
 
+// Whether a path that reaches `face` at `level` splits there into a reflected and a refracted ray.
+bool refracts_on(Face face, uint level, uint max_level) {
+    return is_glass(face) && level < max_level;
+}
+
+// The exact unpolarised Fresnel split of unit ray d at a glass face of unit normal n and index
+// ior (twin: trace::glass_split): returns the reflectance R and sets t to the refracted unit
+// direction. A ray arriving at the front enters (eta = 1/ior), one from behind leaves (eta =
+// ior); past the critical angle R = 1 and t is zero (total internal reflection).
+float glass_split(vec3 n, vec3 d, float ior, out vec3 t) {
+    float c = -dot(n, d);
+    float eta = 1.0 / ior;
+    vec3 nn = n;
+    if (c < 0.0) {
+        c = -c;
+        eta = ior;
+        nn = -n;
+    }
+    float sin2_t = eta * eta * (1.0 - c * c);
+    t = vec3(0.0);
+    if (sin2_t >= 1.0) {
+        return 1.0;
+    }
+    float cos_t = sqrt(1.0 - sin2_t);
+    float rs = (eta * c - cos_t) / (eta * c + cos_t);
+    float rp = (c - eta * cos_t) / (c + eta * cos_t);
+    t = eta * d + (eta * c - cos_t) * nn;
+    return 0.5 * (rs * rs + rp * rp);
+}
+
+// The largest component of a ray weight: what the glass branches' cut-off compares.
+float weight_max(vec3 w) {
+    return max(w.x, max(w.y, w.z));
+}
+
 struct PathResult {
     vec3 color;
     uint hash;
     uint reflection_rays;
     uint shadow_rays;
     uint shadow_mask;
+    uint refraction_rays; // refracted rays traced (glass)
+    uint glass_hits;      // glass faces met (splits and total internal reflections)
 };
 
 PathResult empty_result() {
@@ -236,33 +288,88 @@ PathResult empty_result() {
     r.reflection_rays = 0u;
     r.shadow_rays = 0u;
     r.shadow_mask = 0u;
+    r.refraction_rays = 0u;
+    r.glass_hits = 0u;
     return r;
 }
+
+// A branch of the ray tree waiting to be traced: the refracted ray of a glass split.
+struct Branch {
+    vec3 o;
+    vec3 d;
+    vec3 weight;
+    uint exclude;
+    uint level;
+};
 
 // Traces a ray from o along unit d, arriving at level first_level with the weight `weight` of
 // the mirrors before it (exclude: the last of them, or NO_FACE), down to max_level, adding to r:
 // ambient + Lambert at every hit, plus the reflected ray's radiance weighted by reflection_weight
 // at mirrors (a loop carrying the weight). trace_path starts it at level 1; the traced leaves of
 // the segmented modes start it where their known path ends.
+// At glass the ray tree branches (docs/glass.md): the reflected ray goes on in the loop and the
+// refracted one waits in `pending`, depth first; a branch whose weight falls below GLASS_CUTOFF
+// (of the pixel's weight, 1), or finds the GLASS_STACK entries full, is dropped. Each reflection or
+// refraction is one level. The hash pushes the faces in the order they are traced.
 void trace_on(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, uint first_level, uint max_level) {
-    for (uint level = first_level; level <= max_level; ++level) {
+    if (first_level > max_level) {
+        return;
+    }
+    Branch pending[GLASS_STACK];
+    uint sp = 0u;
+    // Of the pixel's weight, which is 1: a traced leaf that starts after mirrors cuts where the
+    // reference does.
+    const float cutoff = GLASS_CUTOFF;
+    uint level = first_level;
+    while (true) {
+        bool go_on = false;
         float t;
         uint f = nearest_hit(o, d, exclude, t);
         if (f == NO_FACE) {
             r.color += weight * frame.background.rgb;
             r.hash = path_hash_push(r.hash, BACKGROUND);
+        } else {
+            r.hash = path_hash_push(r.hash, f);
+            vec3 p = o + d * t;
+            r.color += weight * shade_local(f, p, level, r.shadow_rays, r.shadow_mask);
+            Face face = faces[f];
+            if (reflects_on(face, level, max_level)) {
+                reflect_step(face, materials[face.material], p, o, d, weight);
+                exclude = f;
+                r.reflection_rays += 1u;
+                go_on = true;
+            } else if (refracts_on(face, level, max_level)) {
+                Material m = materials[face.material];
+                vec3 td;
+                float R = glass_split(face.plane.xyz, d, m.tint_ks.a, td);
+                vec3 wt = weight * ((1.0 - R) * m.tint_ks.rgb);
+                r.glass_hits += 1u;
+                if (R < 1.0 && weight_max(wt) >= cutoff && sp < GLASS_STACK) {
+                    pending[sp++] = Branch(p, td, wt, f, level + 1u);
+                }
+                weight *= R;
+                if (weight_max(weight) >= cutoff) {
+                    d = reflect(d, face.plane.xyz);
+                    o = p;
+                    exclude = f;
+                    r.reflection_rays += 1u;
+                    go_on = true;
+                }
+            }
+        }
+        if (go_on) {
+            level += 1u;
+        } else if (EFFECT_REFRACTION && sp > 0u) {
+            Branch b = pending[--sp];
+            o = b.o;
+            d = b.d;
+            weight = b.weight;
+            exclude = b.exclude;
+            level = b.level;
+            r.refraction_rays += 1u;
+        } else {
             break;
         }
-        r.hash = path_hash_push(r.hash, f);
-        vec3 p = o + d * t;
-        r.color += weight * shade_local(f, p, level, r.shadow_rays, r.shadow_mask);
-        Face face = faces[f];
-        if (!reflects_on(face, level, max_level)) {
-            break;
-        }
-        reflect_step(face, materials[face.material], p, o, d, weight);
-        exclude = f;
-        r.reflection_rays += 1u;
     }
 }
 

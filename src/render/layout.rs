@@ -23,6 +23,8 @@ pub const LEAVE_TOLERANCE: f32 = 1.0 / 262_144.0;
 /// Face flag: the reflection uses Schlick's Fresnel.
 /// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
 pub use crate::glsl_constants::FACE_FRESNEL;
+/// Face flag: glass (`FACE_GLASS` in scene.glsl).
+pub use crate::glsl_constants::FACE_GLASS;
 /// Face flag: the material reflects.
 /// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
 pub use crate::glsl_constants::FACE_MIRROR;
@@ -82,7 +84,7 @@ pub struct GpuFace {
     pub vertex_count: u32,
     /// Material index.
     pub material: u32,
-    /// `FACE_MIRROR | FACE_FRESNEL`.
+    /// `FACE_MIRROR | FACE_FRESNEL | FACE_GLASS`.
     pub flags: u32,
 }
 
@@ -92,7 +94,7 @@ pub struct GpuFace {
 pub struct GpuMaterial {
     /// Base colour and kd.
     pub color_kd: [f32; 4],
-    /// Reflection tint and ks.
+    /// Reflection tint and ks; for glass, the transmittance and the index of refraction.
     pub tint_ks: [f32; 4],
 }
 
@@ -134,6 +136,10 @@ pub struct GpuCounters {
     pub supersampled: u32,
     /// Pixels of traced leaves traced (the traced leaves' pass only): their primary rays.
     pub traced_pixels: u32,
+    /// Refracted rays traced (glass).
+    pub refraction: u32,
+    /// Pixels (primary rays) whose ray tree met glass.
+    pub glass_pixels: u32,
 }
 
 impl GpuCounters {
@@ -150,7 +156,13 @@ impl GpuCounters {
     /// These counts as the render's ray counts, with `primary` primary rays (which the passes do
     /// not count: the CPU knows them).
     pub fn rays(self, primary: u64) -> super::RayCounts {
-        super::RayCounts { primary, reflection: u64::from(self.reflection), shadow: u64::from(self.shadow) }
+        super::RayCounts {
+            primary,
+            reflection: u64::from(self.reflection),
+            shadow: u64::from(self.shadow),
+            refraction: u64::from(self.refraction),
+            glass_pixels: u64::from(self.glass_pixels),
+        }
     }
 }
 
@@ -196,8 +208,9 @@ impl SceneTables {
                 let first = vertices.len() as u32;
                 vertices.extend(f.vertices.iter().map(|v| v4(*v - origin, 1.0)));
                 let m = &scene.materials[f.material];
-                let flags =
-                    if m.is_mirror() { FACE_MIRROR } else { 0 } | if m.fresnel { FACE_FRESNEL } else { 0 };
+                let flags = if m.is_mirror() { FACE_MIRROR } else { 0 }
+                    | if m.fresnel { FACE_FRESNEL } else { 0 }
+                    | if m.is_glass() { FACE_GLASS } else { 0 };
                 GpuFace {
                     plane: v4(f.plane.normal, (f.plane.d - f.plane.normal.dot(origin)) as f32),
                     first_vertex: first,
@@ -210,7 +223,12 @@ impl SceneTables {
         let materials = scene
             .materials
             .iter()
-            .map(|m| GpuMaterial { color_kd: v4(m.color, m.kd as f32), tint_ks: v4(m.tint, m.ks as f32) })
+            .map(|m| match m.glass {
+                Some(g) => {
+                    GpuMaterial { color_kd: v4(m.color, m.kd as f32), tint_ks: v4(g.tint, g.ior as f32) }
+                }
+                None => GpuMaterial { color_kd: v4(m.color, m.kd as f32), tint_ks: v4(m.tint, m.ks as f32) },
+            })
             .collect();
         let lights = scene
             .lights

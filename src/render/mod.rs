@@ -229,6 +229,11 @@ pub struct RayCounts {
     pub reflection: u64,
     /// Shadow rays.
     pub shadow: u64,
+    /// Refracted rays (glass).
+    pub refraction: u64,
+    /// Pixels whose ray tree met glass (counted where per-pixel tracers trace: the reference and
+    /// traced leaves).
+    pub glass_pixels: u64,
 }
 
 impl std::ops::AddAssign for RayCounts {
@@ -236,6 +241,8 @@ impl std::ops::AddAssign for RayCounts {
         self.primary += other.primary;
         self.reflection += other.reflection;
         self.shadow += other.shadow;
+        self.refraction += other.refraction;
+        self.glass_pixels += other.glass_pixels;
     }
 }
 

@@ -22,6 +22,21 @@ pub const SAMPLES_PER_BAND: u32 = 64;
 /// render differed from an untiled one); bands of 8 lost none.
 pub const SAMPLE_LEVELS_PER_BAND: u32 = 512;
 
+/// Rays of one glass ray tree that [`sample_levels`] counts per level: a split spawns two rays,
+/// but the weight cut ends most branches within a level or two (the periscope traces about 2 rays
+/// per level); 4 leaves room.
+pub const GLASS_RAYS_PER_LEVEL: u32 = 4;
+
+/// The levels one sample may walk the BVH for, for sizing sample bands: the level, or with glass
+/// [`GLASS_RAYS_PER_LEVEL`] rays of its tree per level.
+pub fn sample_levels(effects: &crate::scene::Effects) -> u32 {
+    if effects.refraction {
+        effects.level.saturating_mul(GLASS_RAYS_PER_LEVEL)
+    } else {
+        effects.level
+    }
+}
+
 /// Samples per pixel that one dispatch traces at `level`: [`SAMPLES_PER_BAND`] down to level 8,
 /// fewer below, at least 1.
 pub fn samples_per_band(level: u32) -> u32 {
@@ -56,7 +71,7 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
     let buffers =
         gscene.bind(&frame, &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters)]);
     let n = samples.max(1);
-    let pushes: Vec<[u32; 3]> = sample_bands(n, packet_samples_per_band(ctx.effects.level))
+    let pushes: Vec<[u32; 3]> = sample_bands(n, packet_samples_per_band(sample_levels(ctx.effects)))
         .into_iter()
         .map(|[first, count]| [n, first, count])
         .collect();

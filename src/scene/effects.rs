@@ -19,6 +19,8 @@ pub struct Effects {
     pub fresnel: bool,
     /// Evaluate Lambert terms (there are lights and diffuse surfaces).
     pub lambert: bool,
+    /// Split rays at glass faces (a glass face faces the eye, or mirrors may show one).
+    pub refraction: bool,
     /// The deepest level that can occur: min(requested, 1 + longest chain of mirrors).
     pub level: u32,
     /// The level that was asked for.
@@ -35,6 +37,7 @@ impl Effects {
             shadows: true,
             fresnel: true,
             lambert: true,
+            refraction: true,
             level: requested_level,
             requested_level,
             reasons: vec!["all effects forced on (--effects all)".into()],
@@ -56,8 +59,15 @@ impl Effects {
             }
             Chain::Length(n) => n,
         };
-        let level = requested_level.min(chain.saturating_add(1)).max(1);
-        let reflection = level > 1;
+        let glass: Vec<FaceId> =
+            (0..scene.faces.len() as FaceId).filter(|&f| scene.material_of(f).is_glass()).collect();
+        let glass_seen = glass.iter().any(|&g| scene.faces[g as usize].plane.distance(eye) > 0.0);
+        // Mirrors that can be reached may show glass that the eye does not face.
+        let refraction = !glass.is_empty() && (glass_seen || (!seen.is_empty() && requested_level > 1));
+        let mirror_level = requested_level.min(chain.saturating_add(1)).max(1);
+        let reflection = mirror_level > 1;
+        // Refracted and internally reflected rays can go on level after level inside a solid.
+        let level = if refraction { requested_level } else { mirror_level };
         if mirrors.is_empty() {
             reasons.push("reflection off: the scene has no mirrors".into());
         } else if seen.is_empty() {
@@ -72,6 +82,20 @@ impl Effects {
             ));
         } else {
             reasons.push(format!("reflection on: {} mirror face(s) face the eye", seen.len()));
+        }
+        if glass.is_empty() {
+            reasons.push("refraction off: the scene has no glass".into());
+        } else if refraction {
+            reasons.push(format!(
+                "refraction on: {} glass face(s){}; rays split at glass and can go on to any level",
+                glass.len(),
+                if glass_seen { " and one faces the eye" } else { ", which mirrors may show" }
+            ));
+        } else {
+            reasons.push(format!(
+                "refraction off: none of the {} glass faces faces the eye, and no mirror can show one",
+                glass.len()
+            ));
         }
         reasons.push(format!("level: {level} used of {requested_level} requested"));
 
@@ -116,17 +140,18 @@ impl Effects {
         } else {
             "fresnel off: no reachable mirror asks for it".into()
         });
-        Self { reflection, shadows, fresnel, lambert: lit, level, requested_level, reasons }
+        Self { reflection, shadows, fresnel, lambert: lit, refraction, level, requested_level, reasons }
     }
 
     /// The effects as the specialisation constants of the tracing shaders, by their names in
     /// scene.glsl.
-    pub fn spec_constants(&self) -> [(&'static str, bool); 4] {
+    pub fn spec_constants(&self) -> [(&'static str, bool); 5] {
         [
             ("EFFECT_LAMBERT", self.lambert),
             ("EFFECT_SHADOWS", self.shadows),
             ("EFFECT_REFLECTION", self.reflection),
             ("EFFECT_FRESNEL", self.fresnel),
+            ("EFFECT_REFRACTION", self.refraction),
         ]
     }
 
@@ -137,6 +162,7 @@ impl Effects {
             ("shadows", self.shadows),
             ("fresnel", self.fresnel),
             ("lambert", self.lambert),
+            ("refraction", self.refraction),
         ]
         .into_iter()
         .filter_map(|(n, on)| on.then_some(n))

@@ -39,6 +39,9 @@ pub enum SceneErrorKind {
     WindingInconsistent,
     /// More faces than beamseg handles ([`crate::scene::MAX_FACES`]).
     TooManyFaces,
+    /// A glass object that is not a closed solid, lies inside another glass solid, or holds the
+    /// camera.
+    Glass,
 }
 
 /// A scene loading error: `FILE:LINE:COL: ELEMENT: message`, with absent parts left out.

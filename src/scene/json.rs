@@ -12,6 +12,8 @@
 //! shadow_eps`; at a mirror (`ks > 0`) above the last level the reflected ray's radiance is added,
 //! weighted by `ks * tint`, with Schlick's `ks + (1 - ks)(1 - cos_i)^5` for `fresnel` materials;
 //! a ray that hits nothing adds `background`. Colours are linear; images are written as 8-bit sRGB.
+//! Glass materials carry `ior` and `transmittance` (absent otherwise); the model text says how
+//! the tracers split rays at them.
 
 use super::{Camera, Effects, Face, Light, Material, ObjectInfo, Plane, Scene, Settings};
 use glam::DVec3;
@@ -30,7 +32,13 @@ lights with shadows=true (and effects.shadows), blocked by any other face from e
 shadow_eps < t < 1-shadow_eps along p + t(L-p); mirrors (ks > 0) below max_level add the reflected \
 radiance times ks*tint (Schlick ks + (1-ks)(1-cos)^5 where fresnel); misses add background; primary \
 rays through pixel centres, dir = right*x*half_w + up*y*half_h + forward for NDC (x, y) in [-1, 1], \
-y up; linear RGB, written as 8-bit sRGB";
+y up; linear RGB, written as 8-bit sRGB. Glass (materials with ior; only when effects.refraction): \
+faces two-sided, no local term; at a hit with cos_i = |n.d|, entering when n.d < 0 (eta = 1/ior) \
+else leaving (eta = ior), the unpolarised Fresnel R = (rs^2 + rp^2)/2 with rs = (eta cos_i - \
+cos_t)/(eta cos_i + cos_t), rp = (cos_i - eta cos_t)/(cos_i + eta cos_t), cos_t = sqrt(1 - eta^2 \
+(1 - cos_i^2)) (R = 1 past the critical angle); below max_level the reflected ray (weight R) and \
+the refracted ray (weight (1-R)*transmittance) each go on one level down; a branch whose weight \
+(max component) falls below 1/512 is dropped; glass blocks shadow rays like any face";
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -75,6 +83,9 @@ struct JsonEffects {
     shadows: bool,
     reflection: bool,
     fresnel: bool,
+    /// Absent in files of scenes without glass, which read as before.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    refraction: bool,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -94,6 +105,12 @@ struct JsonMaterial {
     ks: f64,
     tint: [f64; 3],
     fresnel: bool,
+    /// Glass only (then color, kd and ks are 0): the index of refraction.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    ior: Option<f64>,
+    /// Glass only: the transmittance per crossing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    transmittance: Option<[f64; 3]>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -144,6 +161,7 @@ pub fn to_json(scene: &Scene, effects: &Effects) -> String {
                 shadows: effects.shadows,
                 reflection: effects.reflection,
                 fresnel: effects.fresnel,
+                refraction: effects.refraction,
             },
         },
         lights: scene
@@ -161,6 +179,8 @@ pub fn to_json(scene: &Scene, effects: &Effects) -> String {
                 ks: m.ks,
                 tint: v3(m.tint),
                 fresnel: m.fresnel,
+                ior: m.glass.map(|g| g.ior),
+                transmittance: m.glass.map(|g| v3(g.tint)),
             })
             .collect(),
         objects: scene
@@ -212,8 +232,16 @@ pub fn from_json(text: &str) -> Result<(Scene, u32), String> {
             ks: m.ks,
             tint: d3(m.tint),
             fresnel: m.fresnel,
+            glass: m.ior.map(|ior| super::Glass { ior, tint: d3(m.transmittance.unwrap_or([1.0; 3])) }),
         })
         .collect();
+    for (i, m) in materials.iter().enumerate() {
+        if let Some(g) = m.glass {
+            if !(g.ior > 1.0 && g.ior <= super::MAX_IOR) {
+                return Err(format!("materials[{i}]: ior {} must be in (1, {}]", g.ior, super::MAX_IOR));
+            }
+        }
+    }
     let objects: Vec<ObjectInfo> = file
         .objects
         .into_iter()

@@ -14,6 +14,7 @@ mod animation;
 mod builder;
 mod cache;
 mod context;
+mod glass;
 mod gltf;
 mod keyframes;
 mod limits;

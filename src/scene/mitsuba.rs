@@ -5,6 +5,8 @@
 //! - camera: a `perspective` sensor with the same eye, target, up and vertical field of view;
 //! - diffuse materials: `diffuse` with reflectance `kd * color`;
 //! - mirrors: a perfect `conductor` (`material = none`) with specular reflectance `ks * tint`;
+//! - glass: a `dielectric` with `int_ior` = its ior against `ext_ior` 1 and
+//!   `specular_transmittance` = its tint (per crossing in both renderers);
 //! - point lights: `point` emitters with intensity `π * intensity`, since beamseg's Lambert term
 //!   is `color * kd * intensity * cos / d²` with no 1/π, and Mitsuba's diffuse BSDF divides by π;
 //! - background: a `constant` emitter of that radiance.
@@ -126,7 +128,13 @@ pub fn to_mitsuba(
             base += f.vertices.len();
         }
         let name = format!("{stem}-{k}.obj");
-        let bsdf = if m.is_mirror() && effects.reflection {
+        let bsdf = if let (Some(g), true) = (m.glass, effects.refraction) {
+            format!(
+                "<bsdf type=\"dielectric\">\n            <float name=\"int_ior\" value=\"{:?}\"/>\n            <float name=\"ext_ior\" value=\"1.0\"/>\n            <rgb name=\"specular_transmittance\" value=\"{}\"/>\n        </bsdf>",
+                g.ior,
+                rgb(g.tint)
+            )
+        } else if m.is_mirror() && effects.reflection {
             format!(
                 "<bsdf type=\"conductor\">\n            <string name=\"material\" value=\"none\"/>\n            <rgb name=\"specular_reflectance\" value=\"{}\"/>\n        </bsdf>",
                 rgb(m.tint * m.ks)

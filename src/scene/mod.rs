@@ -28,6 +28,13 @@ use glam::{DVec2, DVec3};
 /// minutes, so the loader refuses such scenes up front, before building them.
 pub const MAX_FACES: usize = 2_000_000;
 
+/// Largest index of refraction a glass material may have (diamond is 2.42; past 10 no real
+/// dielectric exists, and such a value is a typo).
+pub const MAX_IOR: f64 = 10.0;
+
+/// Index of refraction of a glass material that names none (window glass).
+pub const DEFAULT_IOR: f64 = 1.5;
+
 /// Index of a face in [`Scene::faces`]; the id the path hashes are built from.
 pub type FaceId = u32;
 
@@ -138,12 +145,30 @@ pub struct Material {
     pub tint: DVec3,
     /// Use Schlick's Fresnel approximation with F0 = `ks` for the reflection coefficient.
     pub fresnel: bool,
+    /// A dielectric (`type = "glass"`): no diffuse or mirror part, both sides of its faces seen.
+    pub glass: Option<Glass>,
+}
+
+/// A dielectric: rays split at its faces into a reflected and a refracted ray, by the exact
+/// unpolarised Fresnel equations (total internal reflection past the critical angle).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Glass {
+    /// Index of refraction against the air (vacuum) around it, in (1, 10].
+    pub ior: f64,
+    /// Transmittance per crossing (linear RGB in [0, 1]): every refraction, entering or leaving,
+    /// multiplies the refracted ray's weight by it, so a ray through a solid is filtered twice.
+    pub tint: DVec3,
 }
 
 impl Material {
     /// A material reflects (and so spawns reflection levels) when its `ks` is positive.
     pub fn is_mirror(&self) -> bool {
         self.ks > 0.0
+    }
+
+    /// Whether the material is glass (rays split at its faces, seen from both sides).
+    pub fn is_glass(&self) -> bool {
+        self.glass.is_some()
     }
 }
 
@@ -240,6 +265,11 @@ impl Scene {
     pub fn extent(&self) -> f64 {
         let b = self.bounds().grow(self.camera.eye);
         (b.hi - b.lo).length().max(f64::MIN_POSITIVE)
+    }
+
+    /// Number of faces whose material is glass.
+    pub fn glass_count(&self) -> usize {
+        self.faces.iter().filter(|f| self.materials[f.material].is_glass()).count()
     }
 
     /// Number of faces whose material is a mirror.

@@ -227,7 +227,10 @@ impl Built<'_> {
         for claim in claims {
             let idx = regions.len();
             let mut path = task.parent.map_or_else(Vec::new, |p| regions[p].path.clone());
-            path.push(match (claim.traced, claim.face) {
+            // A region of glass is traced per pixel from its level on: refraction is not a
+            // projective map, so its rays share no beam (docs/glass.md).
+            let glass = claim.face.is_some_and(|f| scene.material_of(f).is_glass());
+            path.push(match (claim.traced || glass, claim.face) {
                 (true, _) => TRACED,
                 (false, f) => f.unwrap_or(BACKGROUND),
             });
@@ -241,7 +244,11 @@ impl Built<'_> {
             }
             n_regions += 1;
             n_pieces += claim.pieces.len();
-            if claim.traced {
+            if glass {
+                self.stats.glass_leaves += 1;
+                self.stats.glass_area += area / super::SCREEN_AREA;
+            }
+            if claim.traced || glass {
                 self.stats.traced_leaves += 1;
                 self.stats.traced_pieces += claim.pieces.len();
                 self.stats.traced_area += area / super::SCREEN_AREA;

@@ -13,8 +13,13 @@ pub struct SegmentStats {
     pub leaves: usize,
     /// Leaf pieces (the tiles of the screen).
     pub leaf_pieces: usize,
-    /// Traced leaf regions (see `SegmentParams::min_piece_area`): at most one per beam.
+    /// Traced leaf regions: the pieces below the floor (see `SegmentParams::min_piece_area`), at
+    /// most one per beam, and the regions of glass faces.
     pub traced_leaves: usize,
+    /// Regions of glass faces, traced per pixel from their level on (part of `traced_leaves`).
+    pub glass_leaves: usize,
+    /// Screen area of the glass regions, as a fraction of the screen (part of `traced_area`).
+    pub glass_area: f64,
     /// Pieces of the traced leaves.
     pub traced_pieces: usize,
     /// Screen area of the traced leaves, as a fraction of the screen.

@@ -73,6 +73,7 @@ pub fn empty_scene(camera: Camera) -> Scene {
         ks: 0.0,
         tint: DVec3::ONE,
         fresnel: false,
+        glass: None,
     };
     Scene {
         camera,
@@ -91,6 +92,7 @@ pub fn empty_scene(camera: Camera) -> Scene {
                 ks: 0.9,
                 tint: DVec3::ONE,
                 fresnel: false,
+                glass: None,
             },
             diffuse("red", DVec3::new(0.8, 0.1, 0.1)),
             diffuse("blue", DVec3::new(0.1, 0.2, 0.8)),

@@ -62,7 +62,8 @@ impl Unfold {
 pub struct Region {
     /// Ray-tree level (1 = primary rays); equals `path.len()`.
     pub level: u32,
-    /// The face this region shows at its level, `None` for the background and for a traced leaf.
+    /// The face this region shows at its level, `None` for the background and for a traced leaf
+    /// below the floor (a glass region, traced from its face on, keeps its face).
     pub face: Option<FaceId>,
     /// Faces hit in order, same convention as `crate::path`: the mirrors, then `face` or `BACKGROUND`
     /// (or `TRACED` for a traced leaf, whose face is unknown).

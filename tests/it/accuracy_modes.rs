@@ -84,7 +84,8 @@ fn exact_aa_is_within_40_db_of_reference_aa() {
 /// interpolated) is at most half as far from the reference as `flat` (one ray per region), by
 /// mean absolute error of 8-bit sRGB values, and within a quarter (plus 0.005/255) of its measured
 /// error on each scene: 4.607/255 on boxes-40, 0.596 on concave-mirror, 0.004 on
-/// corner-reflector, 0.118 on cube-mirror, 6.325 on diffuse-only, 2.851 on two-mirrors (2.2 to 27
+/// corner-reflector, 0.118 on cube-mirror, 6.325 on diffuse-only, 2.851 on two-mirrors, 0.716 on
+/// glass-prism, 0.164 on periscope (2.2 to 27
 /// times closer than flat). So an `interp` that degrades towards flat colours on any scene fails,
 /// not only one that reaches them.
 #[test]
@@ -98,6 +99,8 @@ fn interp_is_no_worse_than_flat() {
         "cube-mirror" => 0.118,
         "diffuse-only" => 6.325,
         "two-mirrors" => 2.851,
+        "glass-prism" => 0.716,
+        "periscope" => 0.164,
         other => panic!("{other}: no measured interp error; render it and add it here"),
     };
     with_gpu(|gpu| {

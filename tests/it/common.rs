@@ -297,7 +297,8 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
         } else {
             reg.face.unwrap_or(beamseg::path::BACKGROUND)
         };
-        if reg.is_traced() && reg.face.is_some() {
+        // A traced leaf has no face, unless it is glass (traced from the glass face it shows).
+        if reg.is_traced() && reg.face.is_some_and(|f| !scene.material_of(f).is_glass()) {
             return Err(format!("region {r}: traced, but with face {:?}", reg.face));
         }
         if want_term != term {

@@ -822,3 +822,33 @@ fn malformed_gltf_files_are_refused_naming_the_file_and_element() {
         assert!(shown.contains(b.names), "{}: does not name `{}`: {shown}", b.name, b.names);
     }
 }
+
+/// `KHR_materials_transmission` with a factor of at least 0.5, plus `KHR_materials_ior`, reads as
+/// glass of that index tinted by the base colour; a factor below 0.5 stays diffuse, and no ior
+/// gives glTF's default 1.5.
+#[test]
+fn transmission_with_ior_reads_as_glass() {
+    let dir = tempfile::tempdir().unwrap();
+    for (factor, ior, want) in
+        [(0.9, Some(1.45), Some(1.45)), (0.5, None, Some(1.5)), (0.3, Some(1.45), None)]
+    {
+        let mut d = Doc::base();
+        d.json["extensionsUsed"] =
+            json!(["KHR_lights_punctual", "KHR_materials_transmission", "KHR_materials_ior"]);
+        let mut ext = json!({"KHR_materials_transmission": {"transmissionFactor": factor}});
+        if let Some(ior) = ior {
+            ext["KHR_materials_ior"] = json!({"ior": ior});
+        }
+        d.json["materials"][0]["extensions"] = ext;
+        let s = load(&d.write_gltf(dir.path(), "glass"));
+        let m = s.material_of(0);
+        match want {
+            Some(ior) => {
+                let g = m.glass.unwrap_or_else(|| panic!("factor {factor}: not glass: {m:?}"));
+                assert!((g.ior - ior).abs() < 1e-6, "factor {factor}: ior {}", g.ior);
+                assert!((g.tint - DVec3::new(0.8, 0.4, 0.1)).length() < 1e-6, "tint {}", g.tint);
+            }
+            None => assert!(!m.is_glass() && m.kd == 1.0, "factor {factor}: {m:?}"),
+        }
+    }
+}

@@ -48,6 +48,8 @@ fn ray_counters_match_every_counting_shader() {
                 ("shadow", offset_of!(GpuCounters, shadow)),
                 ("supersampled", offset_of!(GpuCounters, supersampled)),
                 ("traced_pixels", offset_of!(GpuCounters, traced_pixels)),
+                ("refraction", offset_of!(GpuCounters, refraction)),
+                ("glass_pixels", offset_of!(GpuCounters, glass_pixels)),
             ],
         );
     }

@@ -15,6 +15,7 @@ mod comment_items;
 mod comment_refs;
 mod effects;
 mod examples;
+mod glass;
 mod gltf_scenes;
 mod gpu_harness;
 mod gpu_layout;

@@ -199,6 +199,55 @@ struct Bad {
 }
 
 const BAD: &[Bad] = &[
+    Bad {
+        file: "glass-ior-one.toml",
+        kind: SceneErrorKind::OutOfRange,
+        located: true,
+        element: Some("material \"glass\""),
+        mentions: "ior",
+    },
+    Bad {
+        file: "glass-ior-large.toml",
+        kind: SceneErrorKind::OutOfRange,
+        located: true,
+        element: Some("material \"glass\""),
+        mentions: "(1, 10]",
+    },
+    Bad {
+        file: "glass-ior-nan.toml",
+        kind: SceneErrorKind::InvalidNumber,
+        located: true,
+        element: Some("material \"glass\""),
+        mentions: "nan",
+    },
+    Bad {
+        file: "glass-open.toml",
+        kind: SceneErrorKind::Glass,
+        located: true,
+        element: Some("object \"pane\""),
+        mentions: "closed solid",
+    },
+    Bad {
+        file: "glass-nested.toml",
+        kind: SceneErrorKind::Glass,
+        located: false,
+        element: Some("object \"inner\""),
+        mentions: "\"outer\"",
+    },
+    Bad {
+        file: "glass-camera-inside.toml",
+        kind: SceneErrorKind::Glass,
+        located: false,
+        element: Some("object \"block\""),
+        mentions: "camera",
+    },
+    Bad {
+        file: "glass-with-kd.toml",
+        kind: SceneErrorKind::UnknownKey,
+        located: true,
+        element: Some("material \"glass\""),
+        mentions: "kd",
+    },
     Bad { file: "syntax.toml", kind: SceneErrorKind::Syntax, located: true, element: None, mentions: "" },
     Bad {
         file: "unknown-key.toml",

@@ -112,6 +112,11 @@ fn flat_equals_reference_where_flat_shading_is_exact() {
     const H: u32 = 128;
     with_gpu(|gpu| {
         for (name, mut scene) in shipped_scenes() {
+            if scene.glass_count() > 0 {
+                // Glass regions are traced leaves, shaded by the traced-leaf pass this test does
+                // not run (tests/it/glass.rs checks them).
+                continue;
+            }
             scene.lights.clear();
             for m in &mut scene.materials {
                 m.fresnel = false;

@@ -14,7 +14,7 @@ pub use route::{may_take_closed_form, takes_closed_form, ExactRoute, MAX_LISTED_
 pub use tables::{cf_chunk, GpuForms, GpuOccluders, GpuShadowPieces};
 
 use super::layout::GpuCounters;
-use super::reference::{sample_bands, samples_per_band, PACKET_SIDE};
+use super::reference::{sample_bands, sample_levels, samples_per_band, PACKET_SIDE};
 use super::segmented::{GpuRegions, SpanPass};
 use super::spans::{span_threads, JOBS_PER_ROW};
 use super::walk::{
@@ -410,8 +410,11 @@ pub fn render_exact(
     };
     let n = aa.unwrap_or(1).max(1);
     // Samples along known paths walk no BVH: all in one band unless the levels are deep.
-    let per_band =
-        if traced.is_empty() && effects.level <= 8 { n * n } else { samples_per_band(effects.level) };
+    let per_band = if traced.is_empty() && effects.level <= 8 {
+        n * n
+    } else {
+        samples_per_band(sample_levels(effects))
+    };
     let bands = sample_bands(n, per_band);
     let core = ctx.core;
     let push_aa: Vec<[u32; 8]> = bands

@@ -5,7 +5,7 @@ use super::context::FileContext;
 use super::limits::{MAX_COORD, MAX_FACE_VERTICES, MAX_MATERIALS, MIN_REL_FACE, PARALLEL_FACES};
 use super::mesh::{Mesh, MeshFace, OWN_MATERIAL};
 use super::raw::RawScene;
-use super::{gltf, locate, objects, polygon, winding};
+use super::{glass, gltf, locate, objects, polygon, winding};
 use crate::scene::{
     faces_bounds, Camera, Face, Light, Material, ObjectInfo, Plane, Scene, SceneError, SceneErrorKind,
     Settings, MAX_FACES,
@@ -189,6 +189,11 @@ impl<'a> Builder<'a> {
         let oi = asm.objects.len();
         self.join_materials(asm, &mut mesh, element, span.clone())?;
         let closed = winding::check_winding(&self.ctx, &mesh, element, span.clone())?;
+        if !closed && mesh.faces.iter().any(|f| asm.materials[f.material].is_glass()) {
+            if let Some(edge) = glass::open_edge(&mesh) {
+                return Err(glass::not_closed(&self.ctx, element, span, edge));
+            }
+        }
         let first_face = asm.faces.len();
         // Faces are cleaned on all cores (a million-face mesh spent most of its load here), then
         // taken in order, so that the first bad face is the one reported. A small object stays on
@@ -346,6 +351,7 @@ impl<'a> Builder<'a> {
             ));
         }
         self.check_range(&camera, &lights, &faces, &objects)?;
+        glass::check_scene(&self.ctx, &camera, &faces, &objects, &materials)?;
         // The files this scene was read from: outputs must never replace them.
         let sources = vec![self.ctx.file.to_owned()];
         Ok(Scene { camera, settings, lights, materials, faces, objects, warnings, sources })

@@ -182,7 +182,8 @@ fn read_obj(
 
 /// A beamseg material from an MTL material (`obj_materials = true`): `Kd` is the diffuse colour;
 /// `illum` 3, 5 or 7, or `Ks` with `Ns` ≥ 1000, makes a mirror with `ks` = the largest component of
-/// `Ks` and `tint` = `Ks` / `ks` (a zero `Ks` stays diffuse). Named `NAME (FILE)`.
+/// `Ks` and `tint` = `Ks` / `ks` (a zero `Ks` stays diffuse); `illum` 4, 6 or 7 with `Ni` makes
+/// glass of that index (before the mirror rule), tinted by `Tf`. Named `NAME (FILE)`.
 fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material, String> {
     let name = format!("{} ({file})", m.name);
     let unit = |what: &str, v: [f32; 3]| -> Result<DVec3, String> {
@@ -197,14 +198,68 @@ fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material
         Some(kd) => unit("Kd", kd)?,
         None => DVec3::splat(0.8),
     };
+    // Glass: `illum` 4, 6 or 7 (the transparent models) with an index of refraction `Ni`; its
+    // transmittance per crossing is `Tf` where given.
+    if let (Some(4 | 6 | 7), Some(ni)) = (m.illumination_model, m.optical_density) {
+        let ior = f64::from(ni);
+        if !(ior > 1.0 && ior <= crate::scene::MAX_IOR) {
+            return Err(format!(
+                "material `{}` in its MTL: `Ni` {ior} must be in (1, {}] for glass (illum {})",
+                m.name,
+                crate::scene::MAX_IOR,
+                m.illumination_model.unwrap_or(0)
+            ));
+        }
+        let tint = match m.unknown_param.get("Tf") {
+            Some(tf) => {
+                let v: Vec<f32> = tf.split_whitespace().filter_map(|w| w.parse().ok()).collect();
+                match v[..] {
+                    [t] => unit("Tf", [t; 3])?,
+                    [r, g, b] => unit("Tf", [r, g, b])?,
+                    _ => {
+                        return Err(format!(
+                            "material `{}` in its MTL: `Tf` needs 1 or 3 numbers: `{tf}`",
+                            m.name
+                        ))
+                    }
+                }
+            }
+            None => DVec3::ONE,
+        };
+        return Ok(crate::scene::Material {
+            name,
+            color: DVec3::ZERO,
+            kd: 0.0,
+            ks: 0.0,
+            tint: DVec3::ONE,
+            fresnel: false,
+            glass: Some(crate::scene::Glass { ior, tint }),
+        });
+    }
     let specular = m.specular.map(|ks| unit("Ks", ks)).transpose()?.unwrap_or(DVec3::ZERO);
     let shiny = m.shininess.is_some_and(|ns| ns >= 1000.0);
     let mirror_illum = matches!(m.illumination_model, Some(3 | 5 | 7));
     let ks = specular.max_element();
     if (mirror_illum || shiny) && ks > 0.0 {
-        Ok(crate::scene::Material { name, color, kd: 1.0, ks, tint: specular / ks, fresnel: false })
+        Ok(crate::scene::Material {
+            name,
+            color,
+            kd: 1.0,
+            ks,
+            tint: specular / ks,
+            fresnel: false,
+            glass: None,
+        })
     } else {
-        Ok(crate::scene::Material { name, color, kd: 1.0, ks: 0.0, tint: DVec3::ONE, fresnel: false })
+        Ok(crate::scene::Material {
+            name,
+            color,
+            kd: 1.0,
+            ks: 0.0,
+            tint: DVec3::ONE,
+            fresnel: false,
+            glass: None,
+        })
     }
 }
 

@@ -149,6 +149,7 @@ pub(super) struct RawMaterial {
     pub ks: Option<Spanned<f64>>,
     pub tint: Option<V3>,
     pub fresnel: Option<Spanned<bool>>,
+    pub ior: Option<Spanned<f64>>,
 }
 
 /// `scale = 1.5` or `scale = [sx, sy, sz]`.

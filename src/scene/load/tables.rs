@@ -3,7 +3,7 @@
 
 use super::raw::{self, RawMaterial, RawScene, Str, V3};
 use super::{locate, Builder, MAX_FOV};
-use crate::scene::{Camera, Material, SceneError, SceneErrorKind, Settings};
+use crate::scene::{Camera, Material, SceneError, SceneErrorKind, Settings, DEFAULT_IOR, MAX_IOR};
 use glam::DVec3;
 use std::ops::Range;
 use toml::Spanned;
@@ -109,15 +109,24 @@ impl Builder<'_> {
         let mirror = match m.kind.get_ref().as_str() {
             "diffuse" => false,
             "mirror" => true,
+            "glass" => return self.glass(name, m),
             other => {
                 return Err(self.ctx.err(
                     SceneErrorKind::InvalidValue,
                     el,
                     Some(m.kind.span()),
-                    format!("unknown material type `{other}`, expected `diffuse` or `mirror`"),
+                    format!("unknown material type `{other}`, expected `diffuse`, `mirror` or `glass`"),
                 ))
             }
         };
+        if let Some(ior) = &m.ior {
+            return Err(self.ctx.err(
+                SceneErrorKind::UnknownKey,
+                el,
+                Some(ior.span()),
+                "`ior` is only allowed on glass materials",
+            ));
+        }
         if !mirror {
             let only_mirror: [(&str, Option<Range<usize>>); 3] = [
                 ("ks", m.ks.as_ref().map(Spanned::span)),
@@ -182,7 +191,59 @@ impl Builder<'_> {
             None => DVec3::ONE,
         };
         let fresnel = m.fresnel.as_ref().is_some_and(|f| *f.get_ref());
-        Ok(Material { name: name.to_string(), color, kd, ks, tint, fresnel })
+        Ok(Material { name: name.to_string(), color, kd, ks, tint, fresnel, glass: None })
+    }
+
+    /// A glass material: `ior` (default 1.5) and `tint`, its transmittance per crossing (default
+    /// white). Glass has no diffuse or mirror part: the Fresnel equations split its light.
+    fn glass(&self, name: &str, m: &RawMaterial) -> Result<Material, SceneError> {
+        let element = locate::material_element(name);
+        let el = element.as_str();
+        let not_glass: [(&str, Option<Range<usize>>); 4] = [
+            ("color", m.color.as_ref().map(Spanned::span)),
+            ("kd", m.kd.as_ref().map(Spanned::span)),
+            ("ks", m.ks.as_ref().map(Spanned::span)),
+            ("fresnel", m.fresnel.as_ref().map(Spanned::span)),
+        ];
+        if let Some((key, span)) = not_glass.into_iter().find(|(_, s)| s.is_some()) {
+            return Err(self.ctx.err(
+                SceneErrorKind::UnknownKey,
+                el,
+                span,
+                format!(
+                    "`{key}` is not allowed on a glass material (glass has no diffuse or mirror part: \
+                     the Fresnel equations split its light; it takes `ior` and `tint`)"
+                ),
+            ));
+        }
+        let ior = match &m.ior {
+            Some(ior) => {
+                let v = *ior.get_ref();
+                if !(v > 1.0 && v <= MAX_IOR) {
+                    return Err(self.ctx.err(
+                        SceneErrorKind::OutOfRange,
+                        el,
+                        Some(ior.span()),
+                        format!("`ior` = {v} must be in (1, {MAX_IOR}] for glass"),
+                    ));
+                }
+                v
+            }
+            None => DEFAULT_IOR,
+        };
+        let tint = match &m.tint {
+            Some(t) => self.unit3(t, el, "tint")?,
+            None => DVec3::ONE,
+        };
+        Ok(Material {
+            name: name.to_string(),
+            color: DVec3::ZERO,
+            kd: 0.0,
+            ks: 0.0,
+            tint: DVec3::ONE,
+            fresnel: false,
+            glass: Some(crate::scene::Glass { ior, tint }),
+        })
     }
 
     /// A vector whose components must all be at least `lo`.

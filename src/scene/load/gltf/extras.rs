@@ -2,7 +2,10 @@
 //! punctual lights, as beamseg's.
 
 use super::nodes::Instance;
-use super::{file_name, GltfExtras, Reader, DIRECTIONAL_DISTANCE, MIRROR_METALLIC, MIRROR_ROUGHNESS};
+use super::{
+    file_name, GltfExtras, Reader, DIRECTIONAL_DISTANCE, GLASS_TRANSMISSION, MIRROR_METALLIC,
+    MIRROR_ROUGHNESS,
+};
 use crate::scene::{Camera, Light, Material, SceneError, SceneErrorKind};
 use glam::DVec3;
 
@@ -43,6 +46,31 @@ impl Reader<'_> {
                         format!("{color} must be in [0, 1] in every component"),
                     ));
                 }
+                // KHR_materials_transmission with a factor of at least GLASS_TRANSMISSION is glass
+                // of KHR_materials_ior's index (glTF's default 1.5), its base colour the tint.
+                if let Some(t) = m.transmission().filter(|t| t.transmission_factor() >= GLASS_TRANSMISSION) {
+                    let ior = f64::from(m.ior().unwrap_or(1.5));
+                    if !(ior > 1.0 && ior <= crate::scene::MAX_IOR) {
+                        return Err(self.err(
+                            SceneErrorKind::OutOfRange,
+                            &format!("{el}.extensions.KHR_materials_ior.ior"),
+                            format!(
+                                "{ior} must be in (1, {}] for glass (transmissionFactor {})",
+                                crate::scene::MAX_IOR,
+                                t.transmission_factor()
+                            ),
+                        ));
+                    }
+                    return Ok(Material {
+                        name,
+                        color: DVec3::ZERO,
+                        kd: 0.0,
+                        ks: 0.0,
+                        tint: DVec3::ONE,
+                        fresnel: false,
+                        glass: Some(crate::scene::Glass { ior, tint: color }),
+                    });
+                }
                 let mirror =
                     pbr.metallic_factor() >= MIRROR_METALLIC && pbr.roughness_factor() <= MIRROR_ROUGHNESS;
                 let ks = m.specular().map_or(1.0, |s| f64::from(s.specular_factor()));
@@ -55,9 +83,17 @@ impl Reader<'_> {
                 }
                 Ok(if mirror && ks > 0.0 {
                     // A metal has no diffuse part: its base colour filters what it reflects.
-                    Material { name, color: DVec3::ZERO, kd: 0.0, ks, tint: color, fresnel: false }
+                    Material {
+                        name,
+                        color: DVec3::ZERO,
+                        kd: 0.0,
+                        ks,
+                        tint: color,
+                        fresnel: false,
+                        glass: None,
+                    }
                 } else {
-                    Material { name, color, kd: 1.0, ks: 0.0, tint: DVec3::ONE, fresnel: false }
+                    Material { name, color, kd: 1.0, ks: 0.0, tint: DVec3::ONE, fresnel: false, glass: None }
                 })
             })
             .collect()

@@ -33,6 +33,10 @@ const MIRROR_METALLIC: f32 = 0.9;
 /// See [`MIRROR_METALLIC`].
 const MIRROR_ROUGHNESS: f32 = 0.05;
 
+/// `KHR_materials_transmission`'s factor from which a glTF material is glass: at least half of
+/// the light passes, so the surface reads as transparent rather than as a coated diffuse one.
+const GLASS_TRANSMISSION: f32 = 0.5;
+
 /// Camera, lights and bookkeeping of a glTF file, besides its geometry.
 #[derive(Clone, Debug, Default)]
 pub(super) struct GltfExtras {
@@ -133,6 +137,7 @@ fn default_white(path: &Path) -> Material {
         ks: 0.0,
         tint: DVec3::ONE,
         fresnel: false,
+        glass: None,
     }
 }
 
