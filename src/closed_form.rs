@@ -23,7 +23,7 @@
 //! do not use this pass at all (`render::exact`).
 //! Traced leaves are left to the tracer, whose pass shades their pixels.
 
-use crate::path::{BACKGROUND, TRACED};
+use crate::path::BACKGROUND;
 use crate::scene::{Effects, Scene, View};
 use crate::segment::{RegionTree, Unfold};
 use glam::{DVec2, DVec3, Vec3};
@@ -135,7 +135,7 @@ pub fn build(scene: &Scene, tree: &RegionTree, view: &View, origin: DVec3, effec
         let slot = out.leaves.len() as u32;
         let background = path.last() == Some(&BACKGROUND);
         let hits = path.len() - usize::from(background);
-        if path.contains(&TRACED) {
+        if region.is_per_pixel() {
             out.leaves.push([0, 0, SKIP, 0]);
             continue;
         }

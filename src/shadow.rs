@@ -395,7 +395,7 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
     let Inputs { scene, tree, view, lists, casts, pixels, .. } = *inputs;
     let piece = &tree.pieces[p];
     let region = &tree.regions[piece.region];
-    if region.is_traced() {
+    if region.is_per_pixel() {
         return Err(Left::Walks);
     }
     let lights = casts.len() as u32;

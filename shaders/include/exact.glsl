@@ -8,7 +8,8 @@
 #include "trace.glsl"
 
 // Where a traced leaf's known path ends: the ray arriving at level `level` (from 1) after the
-// path's mirrors, their weight, and the last of them (NO_FACE at level 1).
+// path's mirrors, their weight, and the last of them (NO_FACE at level 1); and the refracted
+// rays of the glass faces on the path, still to be traced (`sp` of them on `pending`).
 struct Tail {
     bool traced;
     vec3 o;
@@ -16,6 +17,8 @@ struct Tail {
     vec3 weight;
     uint exclude;
     uint level;
+    Branch pending[GLASS_STACK];
+    uint sp;
 };
 
 // Where the ray (o, d) meets the plane of `face`, with intersect_face's arithmetic.
@@ -31,6 +34,7 @@ PathResult follow_path(vec3 o, vec3 d, uint offset, uint len, out Tail tail) {
     vec3 weight = vec3(1.0);
     tail.traced = false;
     tail.exclude = NO_FACE;
+    tail.sp = 0u;
     for (uint k = 0u; k < len; ++k) {
         uint f = paths[offset + k];
         if (f == TRACED) {
@@ -47,9 +51,17 @@ PathResult follow_path(vec3 o, vec3 d, uint offset, uint len, out Tail tail) {
         vec3 p = path_point(face, o, d);
         r.color += weight * shade_local(f, p, k + 1u, r.shadow_rays, r.shadow_mask);
         if (k + 1u < len) {
-            reflect_step(face, materials[face.material], p, o, d, weight);
-            tail.exclude = f;
-            r.reflection_rays += 1u;
+            if (is_glass(face)) {
+                // The reflected branch is the known path; the refracted one waits in the tail.
+                if (!glass_step(face, p, f, k + 1u, o, d, weight, tail.exclude, tail.pending, tail.sp, r)) {
+                    // Its weight fell below the cut: the reference drops the rest of the path.
+                    break;
+                }
+            } else {
+                reflect_step(face, materials[face.material], p, o, d, weight);
+                tail.exclude = f;
+                r.reflection_rays += 1u;
+            }
         }
     }
     tail.o = o;
@@ -69,8 +81,11 @@ PathResult shade_along_path(vec3 o, vec3 d, uint offset, uint len) {
 PathResult shade_or_trace(vec3 o, vec3 d, uint offset, uint len) {
     Tail tail;
     PathResult r = follow_path(o, d, offset, len, tail);
-    if (tail.traced) {
-        trace_on(r, tail.o, tail.d, tail.weight, tail.exclude, tail.level, frame.max_level);
+    if (tail.traced || (EFFECT_REFRACTION && tail.sp > 0u)) {
+        // The rest of the tree, as the reference traces it: the tail ray first, then the
+        // refracted rays of the path's glass faces, deepest first.
+        trace_tree(r, tail.o, tail.d, tail.weight, tail.exclude, tail.level, frame.max_level, tail.pending,
+                   tail.sp, tail.traced);
     }
     return r;
 }

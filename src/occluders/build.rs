@@ -151,7 +151,7 @@ fn piece_lists(
     let ListInputs { scene, tree, bvh, origin, ref exits, ref reuse, .. } = *ctx;
     let light_count = scene.lights.len();
     let piece = &tree.pieces[pi];
-    if tree.regions[piece.region].is_traced() {
+    if tree.regions[piece.region].is_per_pixel() {
         // Traced per pixel (render::walk): no cell, so every shadow ray of it walks the BVH.
         out.pieces.push([out.pairs.len() as u32, 0, 0, 0]);
         keep_beams(ctx, out, PieceBeams::default());

@@ -129,7 +129,7 @@ impl<'a> CarryIndex<'a> {
         let path = &tree.regions[piece.region].path;
         let o = &old.pieces[q];
         if old.regions[o.region].path != *path
-            || old.regions[o.region].is_traced()
+            || old.regions[o.region].is_per_pixel()
             || self.path_moved(path)
             || !self.on_grid(q)
         {

@@ -227,10 +227,14 @@ impl Built<'_> {
         for claim in claims {
             let idx = regions.len();
             let mut path = task.parent.map_or_else(Vec::new, |p| regions[p].path.clone());
-            // A region of glass is traced per pixel from its level on: refraction is not a
-            // projective map, so its rays share no beam (docs/glass.md).
+            // A region of glass reflects like a mirror, and its beam is segmented; the refracted
+            // rays share no beam (refraction is not a projective map), so the leaves below it are
+            // traced per pixel (docs/glass.md).
             let glass = claim.face.is_some_and(|f| scene.material_of(f).is_glass());
-            path.push(match (claim.traced || glass, claim.face) {
+            let through_glass = task.parent.is_some_and(|p| {
+                regions[p].through_glass || regions[p].face.is_some_and(|f| scene.material_of(f).is_glass())
+            });
+            path.push(match (claim.traced, claim.face) {
                 (true, _) => TRACED,
                 (false, f) => f.unwrap_or(BACKGROUND),
             });
@@ -245,16 +249,16 @@ impl Built<'_> {
             n_regions += 1;
             n_pieces += claim.pieces.len();
             if glass {
-                self.stats.glass_leaves += 1;
+                self.stats.glass_regions += 1;
                 self.stats.glass_area += area / super::SCREEN_AREA;
             }
-            if claim.traced || glass {
+            if claim.traced {
                 self.stats.traced_leaves += 1;
                 self.stats.traced_pieces += claim.pieces.len();
                 self.stats.traced_area += area / super::SCREEN_AREA;
             }
             if let Some(f) = claim.face {
-                if level < params.max_level && scene.material_of(f).is_mirror() {
+                if level < params.max_level && (scene.material_of(f).is_mirror() || glass) {
                     let plane = scene.faces[f as usize].plane;
                     next.push(Task {
                         parent: Some(idx),
@@ -279,6 +283,7 @@ impl Built<'_> {
                 interior: DVec2::ZERO,
                 children: Vec::new(),
                 parent: task.parent,
+                through_glass,
             });
             self.region_pieces.push(claim.pieces);
         }

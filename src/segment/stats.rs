@@ -13,12 +13,12 @@ pub struct SegmentStats {
     pub leaves: usize,
     /// Leaf pieces (the tiles of the screen).
     pub leaf_pieces: usize,
-    /// Traced leaf regions: the pieces below the floor (see `SegmentParams::min_piece_area`), at
-    /// most one per beam, and the regions of glass faces.
+    /// Traced leaf regions (see `SegmentParams::min_piece_area`): at most one per beam.
     pub traced_leaves: usize,
-    /// Regions of glass faces, traced per pixel from their level on (part of `traced_leaves`).
-    pub glass_leaves: usize,
-    /// Screen area of the glass regions, as a fraction of the screen (part of `traced_area`).
+    /// Regions of glass faces (all levels): each reflects a beam, and its pixels also trace
+    /// their refracted rays.
+    pub glass_regions: usize,
+    /// Screen area of the glass regions, as a fraction of the screen.
     pub glass_area: f64,
     /// Pieces of the traced leaves.
     pub traced_pieces: usize,

@@ -60,7 +60,8 @@ pub struct GpuLeaf {
     pub path_offset: u32,
     /// Path length (= level).
     pub path_len: u32,
-    /// Terminal face, or `BACKGROUND`, or `TRACED` for a traced leaf.
+    /// Terminal face, or `BACKGROUND`, or `TRACED` for a leaf traced per pixel (a traced leaf,
+    /// or one whose path reflects off glass: `Region::is_per_pixel`).
     pub face: u32,
     /// `crate::path::path_hash` of the path.
     pub path_hash: u32,
@@ -140,7 +141,7 @@ pub fn pack(tree: &RegionTree) -> GpuTables {
             region: r as u32,
             path_offset: t.paths.len() as u32,
             path_len: reg.path.len() as u32,
-            face: if reg.is_traced() { TRACED } else { reg.face.unwrap_or(BACKGROUND) },
+            face: if reg.is_per_pixel() { TRACED } else { reg.face.unwrap_or(BACKGROUND) },
             path_hash: path_hash(&reg.path),
             _pad: 0,
             interior: [reg.interior.x as f32, reg.interior.y as f32],

@@ -62,8 +62,7 @@ impl Unfold {
 pub struct Region {
     /// Ray-tree level (1 = primary rays); equals `path.len()`.
     pub level: u32,
-    /// The face this region shows at its level, `None` for the background and for a traced leaf
-    /// below the floor (a glass region, traced from its face on, keeps its face).
+    /// The face this region shows at its level, `None` for the background and for a traced leaf.
     pub face: Option<FaceId>,
     /// Faces hit in order, same convention as `crate::path`: the mirrors, then `face` or `BACKGROUND`
     /// (or `TRACED` for a traced leaf, whose face is unknown).
@@ -88,6 +87,10 @@ pub struct Region {
     pub children: Vec<usize>,
     /// Parent region (`None` at level 1).
     pub parent: Option<usize>,
+    /// Whether its path reflects off glass before its last level: each glass face of it also
+    /// sends a refracted ray, which no beam can follow, so its pixels are traced per pixel
+    /// (docs/glass.md).
+    pub through_glass: bool,
 }
 
 impl Region {
@@ -100,6 +103,12 @@ impl Region {
     /// pixels are traced per pixel from its level on (its path ends in `crate::path::TRACED`).
     pub fn is_traced(&self) -> bool {
         self.path.last() == Some(&crate::path::TRACED)
+    }
+
+    /// Whether the pixels of this leaf are traced per pixel: a traced leaf, or one whose path
+    /// reflects off glass (its known path is followed, and the refracted rays traced).
+    pub fn is_per_pixel(&self) -> bool {
+        self.is_traced() || self.through_glass
     }
 }
 

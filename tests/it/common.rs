@@ -134,6 +134,19 @@ pub fn traced_paths(scene: &Scene, aspect: f64, w: u32, h: u32, max_trace: u32) 
     })
 }
 
+/// The index in its path of the first glass face of a leaf that is `through_glass`: where its
+/// ancestors first turn `through_glass`, their parent is that face's region.
+fn first_glass_level(tree: &RegionTree, leaf: usize) -> usize {
+    let mut r = leaf;
+    while let Some(p) = tree.regions[r].parent {
+        if !tree.regions[p].through_glass {
+            return tree.regions[p].path.len() - 1;
+        }
+        r = p;
+    }
+    0
+}
+
 /// Compares leaf paths at pixel centres with `traced` (from [`traced_paths`], truncated to the
 /// tree's max level). A disagreeing pixel is near a boundary if a pixel of its 3x3 neighbourhood
 /// is in another leaf region, or its centre is within 1.5 pixels of one of its piece's lines.
@@ -158,7 +171,15 @@ pub fn check_paths(tree: &RegionTree, traced: &[Vec<FaceId>], w: u32, h: u32) ->
             let traced_prefix = tree.regions[leaf[k]].is_traced()
                 && want.len() >= got.len()
                 && want[..got.len() - 1] == got[..got.len() - 1];
-            if got == want || traced_prefix {
+            // Through glass, the reference traces the known (reflected) path first and the
+            // refracted rays after it; it ends the reflected path early where its weight falls
+            // below the cut. So the ray must follow the path at least past its first glass face.
+            let glass_prefix = tree.regions[leaf[k]].through_glass && {
+                let first_glass = first_glass_level(tree, leaf[k]);
+                let common = want.iter().zip(got).take_while(|(a, b)| a == b).count();
+                want.starts_with(got) || common > first_glass
+            };
+            if got == want || traced_prefix || glass_prefix {
                 continue;
             }
             a.disagree += 1;
@@ -297,16 +318,19 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
         } else {
             reg.face.unwrap_or(beamseg::path::BACKGROUND)
         };
-        // A traced leaf has no face, unless it is glass (traced from the glass face it shows).
-        if reg.is_traced() && reg.face.is_some_and(|f| !scene.material_of(f).is_glass()) {
+        if reg.is_traced() && reg.face.is_some() {
             return Err(format!("region {r}: traced, but with face {:?}", reg.face));
         }
         if want_term != term {
             return Err(format!("region {r}: face {:?} but path ends in {term}", reg.face));
         }
+        let glass_before = reg.path[..reg.path.len() - 1].iter().any(|&f| scene.material_of(f).is_glass());
+        if reg.through_glass != glass_before {
+            return Err(format!("region {r}: through_glass {} for path {:?}", reg.through_glass, reg.path));
+        }
         let mut t = Unfold::IDENTITY;
         for &m in &reg.path[..reg.path.len() - 1] {
-            if !scene.material_of(m).is_mirror() {
+            if !scene.material_of(m).is_mirror() && !scene.material_of(m).is_glass() {
                 return Err(format!("region {r}: path {:?} passes through non-mirror {m}", reg.path));
             }
             t = t.compose(&Unfold::reflection(&scene.faces[m as usize].plane));
@@ -322,7 +346,10 @@ pub fn check_invariants(scene: &Scene, tree: &RegionTree) -> Result<(), String> 
         if (reg.unfold.apply(glam::DVec3::ONE) - t.apply(glam::DVec3::ONE)).length() > 1e-9 * ext.max(1.0) {
             return Err(format!("region {r}: unfold is not the product of the path's reflections"));
         }
-        let recurses = reg.face.is_some_and(|f| scene.material_of(f).is_mirror()) && reg.level < max_level;
+        // Mirrors and glass reflect a beam (glass also refracts, traced per pixel).
+        let recurses =
+            reg.face.is_some_and(|f| scene.material_of(f).is_mirror() || scene.material_of(f).is_glass())
+                && reg.level < max_level;
         if recurses == reg.children.is_empty() {
             return Err(format!(
                 "region {r} (face {:?}, level {}): {} children",

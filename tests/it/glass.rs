@@ -447,3 +447,30 @@ fn exports_carry_glass() {
     assert_eq!(back.materials, s.materials, "materials changed in the JSON round trip");
     assert!(json.contains("\"refraction\":true"), "the effects lose refraction");
 }
+
+/// The reflected branch of glass is segmented like a mirror's: on glass-prism, the prism's
+/// regions have children (the beam reflected off the glass), the leaves below them go through
+/// the glass face and are traced per pixel for their refracted rays, and the stats count them.
+#[test]
+fn the_reflected_branch_of_glass_is_a_segmented_beam() {
+    use beamseg::segment::{segment, SegmentParams};
+    let s = crate::common::shipped_scene("glass-prism");
+    let tree = segment(&s, &SegmentParams::new(4.0 / 3.0, 3));
+    let glass: Vec<usize> = (0..tree.regions.len())
+        .filter(|&r| tree.regions[r].face.is_some_and(|f| s.material_of(f).is_glass()))
+        .collect();
+    assert!(!glass.is_empty(), "no glass region");
+    assert!(
+        glass.iter().all(|&r| !tree.regions[r].children.is_empty()),
+        "a glass region below level 3 has no beam"
+    );
+    let below = tree.leaves.iter().filter(|&&l| tree.regions[l].through_glass).count();
+    assert!(below >= 2, "{below} leaves below glass");
+    assert!(tree.leaves.iter().all(|&l| !tree.regions[l].through_glass || tree.regions[l].is_per_pixel()));
+    assert_eq!(
+        tree.stats.glass_regions,
+        glass.len(),
+        "stats count {} glass regions",
+        tree.stats.glass_regions
+    );
+}
