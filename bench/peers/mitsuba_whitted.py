@@ -13,7 +13,16 @@ work of shaders/include/trace.glsl `trace_path` for every pixel centre:
   shadow rays (effects.shadows and light.shadows) are blocked by any face crossed at
   shadow_eps < t < 1 - shadow_eps along p + t (L - p);
 * mirrors (ks > 0) below render.max_level continue along reflect(d, n) with the weight times
-  tint * ks (Schlick's ks + (1 - ks)(1 - cos)^5 for fresnel materials); a miss adds background.
+  tint * ks (Schlick's ks + (1 - ks)(1 - cos)^5 for fresnel materials); a miss adds background;
+* glass (materials with ior, when effects.refraction): faces hit from either side; below
+  render.max_level the ray splits by Mitsuba's Fresnel formulas (`Peer.fresnel`: mi.fresnel's
+  arithmetic, written with selects that LLVM 15 compiles) and its own `mi.refract` into a reflected
+  ray (weight R) and a refracted one (weight (1 - R) * transmittance), each one level down, and a
+  branch whose weight (largest component) is below 1/512 is dropped. The tree is traced in
+  generations: each `while_loop` follows its rays through mirrors until they end or split, and
+  the children of the splits (compacted with numpy) are the next generation, their colours added
+  to their pixels. Unlike the reference's stack of 8 waiting branches, the generations have no
+  bound on the branches, which the reference reaches in none of the shipped scenes.
 
 Usage:
     python3 bench/peers/mitsuba_whitted.py S.json --size WxH --repeat N --out IMAGE.f32 [--threads T]
@@ -101,15 +110,22 @@ def load_scene(path):
         render = dict(max_level=int(r["max_level"]), ambient=vec3(r["ambient"], "render.ambient"),
                       background=vec3(r["background"], "render.background"), shadow_eps=float(r["shadow_eps"]),
                       lambert=bool(eff["lambert"]), shadows=bool(eff["shadows"]),
-                      reflection=bool(eff["reflection"]), fresnel=bool(eff["fresnel"]))
+                      reflection=bool(eff["reflection"]), fresnel=bool(eff["fresnel"]),
+                      refraction=bool(eff.get("refraction", False)))
         if render["max_level"] < 1:
             raise ValueError("render.max_level must be at least 1")
         lights = [dict(position=vec3(l["position"], f"lights[{i}].position"),
                        intensity=vec3(l["intensity"], f"lights[{i}].intensity"), shadows=bool(l["shadows"]))
                   for i, l in enumerate(data["lights"])]
         materials = [dict(color=vec3(m["color"], f"materials[{i}].color"), kd=float(m["kd"]), ks=float(m["ks"]),
-                          tint=vec3(m["tint"], f"materials[{i}].tint"), fresnel=bool(m["fresnel"]))
+                          tint=vec3(m["tint"], f"materials[{i}].tint"), fresnel=bool(m["fresnel"]),
+                          ior=float(m["ior"]) if "ior" in m else 0.0,
+                          transmittance=vec3(m.get("transmittance", [1.0, 1.0, 1.0]),
+                                             f"materials[{i}].transmittance"))
                      for i, m in enumerate(data["materials"])]
+        for i, m in enumerate(materials):
+            if "ior" in data["materials"][i] and not 1.0 < m["ior"] <= 10.0:
+                raise ValueError(f"materials[{i}].ior {m['ior']} must be in (1, 10]")
         faces = []
         for i, fc in enumerate(data["faces"]):
             verts = [vec3(v, f"faces[{i}].vertices") for v in fc["vertices"]]
@@ -203,6 +219,8 @@ class Peer:
         ks = np.array([m["ks"] for m in mats], dtype=np.float64)[mat]
         tint = np.array([m["tint"] for m in mats], dtype=np.float64)[mat]
         fres = np.array([m["fresnel"] for m in mats], dtype=bool)[mat]
+        ior = np.array([m["ior"] for m in mats], dtype=np.float64)[mat]
+        trans = np.array([m["transmittance"] for m in mats], dtype=np.float64)[mat]
 
         def v3(a, t=mi.Vector3f):
             a = np.ascontiguousarray(a.astype(np.float32).T)
@@ -215,8 +233,10 @@ class Peer:
         self.face_kd = mi.Float(kd.astype(np.float32))
         self.face_ks = mi.Float(ks.astype(np.float32))
         self.face_fresnel = mi.Bool(fres)
+        self.face_ior = mi.Float(ior.astype(np.float32))
+        self.face_trans = v3(trans, mi.Color3f)
         dr.eval(self.tri_face, self.face_normal, self.face_color, self.face_tint, self.face_kd,
-                self.face_ks, self.face_fresnel)
+                self.face_ks, self.face_fresnel, self.face_ior, self.face_trans)
 
         # Camera (Camera::view, GpuFrame::new): right * half_w, up * half_h, forward, in float32.
         eye = origin
@@ -257,19 +277,25 @@ class Peer:
 
         scene = self.scene
         lights = self.lights
+        do_glass = r["refraction"]
 
-        def cond(active, o, d, weight, color, level, exclude, steps):
+        def cond(active, o, d, weight, color, level, exclude, steps, split, sp, sr, st, wr, wt, sf):
             return active
 
-        def body(active, o, d, weight, color, level, exclude, steps):
+        def body(active, o, d, weight, color, level, exclude, steps, split, sp, sr, st, wr, wt, sf):
             pi = scene.ray_intersect_preliminary(mi.Ray3f(o, d), coherent=True, active=active)
             hit = active & pi.is_valid()
             fid = dr.gather(mi.UInt32, self.tri_face, pi.prim_index, hit)
             n = dr.gather(mi.Vector3f, self.face_normal, fid, hit)
             p = o + d * pi.t
             denom = dr.dot(n, d)
-            front = hit & (denom < 0) & (fid != exclude)
-            skip = hit & ~front
+            if do_glass:
+                ior = dr.gather(mi.Float, self.face_ior, fid, hit)
+                glass = hit & (ior > 0) & (fid != exclude)
+            else:
+                glass = mi.Bool(False)
+            front = hit & (denom < 0) & (fid != exclude) & ~glass
+            skip = hit & ~front & ~glass
             miss = active & ~hit
 
             color = dr.select(miss, color + weight * bg, color)
@@ -316,6 +342,21 @@ class Peer:
                 reflects = mi.Bool(False)
                 d_new = d
 
+            # Glass: the lane stops and leaves its two children for the next generation.
+            if do_glass:
+                splits = glass & (level < max_level)
+                wi = -d
+                f_r, cos_t, eta_ti = self.fresnel(dr.dot(n, wi), ior)
+                t_dir = mi.refract(wi, mi.Normal3f(n), cos_t, eta_ti)
+                trans = dr.gather(mi.Color3f, self.face_trans, fid, splits)
+                split = split | splits
+                sp = dr.select(splits, p, sp)
+                sr = dr.select(splits, d - n * (2.0 * denom), sr)
+                st = dr.select(splits, t_dir, st)
+                wr = dr.select(splits, weight * f_r, wr)
+                wt = dr.select(splits, weight * ((1.0 - f_r) * trans), wt)
+                sf = dr.select(splits, fid, sf)
+
             # Pass-through of back faces / the face the ray leaves: move just past the hit.
             ap = dr.abs(p)
             big = dr.select(ap.x > ap.y, ap.x, ap.y)
@@ -327,15 +368,77 @@ class Peer:
             level = dr.select(reflects, level + 1, level)
             steps = steps + 1
             active = (skip | reflects) & (steps < MAX_STEPS)
-            return active, o, d, weight, color, level, exclude, steps
+            return active, o, d, weight, color, level, exclude, steps, split, sp, sr, st, wr, wt, sf
 
-        state = (mi.Bool(dr.full(mi.Bool, True, n_px)), o0, d0, dr.full(mi.Color3f, 1.0, n_px),
-                 dr.zeros(mi.Color3f, n_px), dr.full(mi.UInt32, 1, n_px), dr.full(mi.UInt32, NO_FACE, n_px),
-                 dr.zeros(mi.UInt32, n_px))
-        out = dr.while_loop(state=state, cond=cond, body=body,
-                            labels=("active", "o", "d", "weight", "color", "level", "exclude", "steps"),
-                            label="whitted")
-        return out[4]
+        def generation(o, d, weight, level, exclude):
+            n = dr.width(o)
+            state = (mi.Bool(dr.full(mi.Bool, True, n)), o, d, weight, dr.zeros(mi.Color3f, n), level, exclude,
+                     dr.zeros(mi.UInt32, n), dr.full(mi.Bool, False, n), dr.zeros(mi.Point3f, n),
+                     dr.zeros(mi.Vector3f, n), dr.zeros(mi.Vector3f, n), dr.zeros(mi.Color3f, n),
+                     dr.zeros(mi.Color3f, n), dr.zeros(mi.UInt32, n))
+            return dr.while_loop(state=state, cond=cond, body=body,
+                                 labels=("active", "o", "d", "weight", "color", "level", "exclude", "steps",
+                                         "split", "sp", "sr", "st", "wr", "wt", "sf"),
+                                 label="whitted")
+
+        out = generation(o0, d0, dr.full(mi.Color3f, 1.0, n_px), dr.full(mi.UInt32, 1, n_px),
+                         dr.full(mi.UInt32, NO_FACE, n_px))
+        if not do_glass:
+            return out[4]
+        return self.descend(out, n_px, generation)
+
+    def fresnel(self, cos_i, ior):
+        """mi.fresnel's unpolarised reflectance, cos_theta_t and eta_ti, written with selects:
+        mi.fresnel's own clamps compile to llvm.maximum, which LLVM 15 (lavapipe's) cannot
+        select, so the JIT aborts. Same formulas and conventions as Mitsuba's fresnel()."""
+        dr = self.dr
+        outside = cos_i >= 0
+        eta_it = dr.select(outside, ior, 1.0 / ior)
+        eta_ti = dr.select(outside, 1.0 / ior, ior)
+        cos_t_sqr = 1.0 - eta_ti * eta_ti * (1.0 - cos_i * cos_i)
+        cos_i_abs = dr.abs(cos_i)
+        cos_t_abs = dr.sqrt(dr.select(cos_t_sqr > 0, cos_t_sqr, 0.0))
+        a_s = (cos_i_abs - eta_it * cos_t_abs) / (cos_i_abs + eta_it * cos_t_abs)
+        a_p = (cos_t_abs - eta_it * cos_i_abs) / (cos_t_abs + eta_it * cos_i_abs)
+        r = dr.select(cos_t_sqr <= 0, 1.0, 0.5 * (a_s * a_s + a_p * a_p))
+        cos_t = dr.select(outside, -cos_t_abs, cos_t_abs)
+        return r, cos_t, eta_ti
+
+    def descend(self, out, n_px, generation):
+        """The generations below the first: the children of every split, until none is left;
+        returns the pixels' colours (numpy-compacted between generations)."""
+        np, dr, mi = self.np, self.dr, self.mi
+        cutoff = 1.0 / 512.0
+        total = np.stack([np.asarray(out[4][k]) for k in range(3)], axis=1).astype(np.float64)
+        pix = np.arange(n_px)
+        while True:
+            dr.eval(out)
+            split = np.asarray(out[8])
+            if not split.any():
+                break
+            arr = lambda v: np.stack([np.asarray(v[k]) for k in range(3)], axis=1)[split]  # noqa: E731
+            p, sr, st, wr, wt = arr(out[9]), arr(out[10]), arr(out[11]), arr(out[12]), arr(out[13])
+            level = np.asarray(out[5])[split] + 1
+            fid = np.asarray(out[14])[split]
+            owner = pix[split]
+            keep_r = wr.max(axis=1) >= cutoff
+            keep_t = (wt.max(axis=1) >= cutoff) & (np.abs(st).sum(axis=1) > 0)
+            o = np.concatenate([p[keep_r], p[keep_t]])
+            d = np.concatenate([sr[keep_r], st[keep_t]])
+            w = np.concatenate([wr[keep_r], wt[keep_t]])
+            lv = np.concatenate([level[keep_r], level[keep_t]]).astype(np.uint32)
+            ex = np.concatenate([fid[keep_r], fid[keep_t]]).astype(np.uint32)
+            pix = np.concatenate([owner[keep_r], owner[keep_t]])
+            if len(pix) == 0:
+                break
+            v = lambda a, t: t(*[np.ascontiguousarray(a[:, k], dtype=np.float32) for k in range(3)])  # noqa: E731
+            out = generation(v(o, mi.Point3f), v(d, mi.Vector3f), v(w, mi.Color3f), mi.UInt32(lv),
+                                     mi.UInt32(ex))
+            dr.eval(out[4])
+            c = np.stack([np.asarray(out[4][k]) for k in range(3)], axis=1).astype(np.float64)
+            np.add.at(total, pix, c)
+        img = total.astype(np.float32)
+        return mi.Color3f(*[np.ascontiguousarray(img[:, k]) for k in range(3)])
 
 
 def main(argv):
