@@ -119,13 +119,11 @@ def load_scene(path):
                   for i, l in enumerate(data["lights"])]
         materials = [dict(color=vec3(m["color"], f"materials[{i}].color"), kd=float(m["kd"]), ks=float(m["ks"]),
                           tint=vec3(m["tint"], f"materials[{i}].tint"), fresnel=bool(m["fresnel"]),
-                          ior=float(m["ior"]) if "ior" in m else 0.0,
+                          # Glass only (absent otherwise): 0 marks a face that is not glass.
+                          ior=float(m.get("ior", 0.0)),
                           transmittance=vec3(m.get("transmittance", [1.0, 1.0, 1.0]),
                                              f"materials[{i}].transmittance"))
                      for i, m in enumerate(data["materials"])]
-        for i, m in enumerate(materials):
-            if "ior" in data["materials"][i] and not 1.0 < m["ior"] <= 10.0:
-                raise ValueError(f"materials[{i}].ior {m['ior']} must be in (1, 10]")
         faces = []
         for i, fc in enumerate(data["faces"]):
             verts = [vec3(v, f"faces[{i}].vertices") for v in fc["vertices"]]
@@ -219,7 +217,11 @@ class Peer:
         ks = np.array([m["ks"] for m in mats], dtype=np.float64)[mat]
         tint = np.array([m["tint"] for m in mats], dtype=np.float64)[mat]
         fres = np.array([m["fresnel"] for m in mats], dtype=bool)[mat]
-        ior = np.array([m["ior"] for m in mats], dtype=np.float64)[mat]
+        ior_of = np.array([m["ior"] for m in mats], dtype=np.float64)
+        bad = np.flatnonzero((ior_of != 0.0) & ~((ior_of > 1.0) & (ior_of <= 10.0)))
+        if len(bad):
+            raise ValueError(f"materials[{bad[0]}].ior {ior_of[bad[0]]} must be in (1, 10]")
+        ior = ior_of[mat]
         trans = np.array([m["transmittance"] for m in mats], dtype=np.float64)[mat]
 
         def v3(a, t=mi.Vector3f):

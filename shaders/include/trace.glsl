@@ -302,62 +302,74 @@ struct Branch {
     uint level;
 };
 
-// The glass split of every path loop (the tracer's and the known paths'): at glass `face` (hit
-// by d at p, at `level`), the refracted ray waits on `pending` when its weight reaches the cut
-// and there is room, and the ray goes on reflected with weight * R, if that reaches the cut.
-// Returns whether it goes on.
-bool glass_step(Face face, vec3 p, uint f, uint level, inout vec3 o, inout vec3 d, inout vec3 weight,
-                inout uint exclude, inout Branch pending[GLASS_STACK], inout uint sp, inout PathResult r) {
-    // Of the pixel's weight, which is 1: a traced leaf that starts after mirrors cuts where the
-    // reference does.
-    const float cutoff = GLASS_CUTOFF;
+// The weights of a glass split (the tracer's and the known paths' one arithmetic): ray d of
+// `weight` at glass `face` gives the reflectance R (the reflected weight is weight * R) and the
+// refracted direction td and weight wt.
+float glass_weights(Face face, vec3 d, vec3 weight, out vec3 td, out vec3 wt) {
     Material m = materials[face.material];
-    vec3 td;
     float R = glass_split(face.plane.xyz, d, m.tint_ks.a, td);
-    vec3 wt = weight * ((1.0 - R) * m.tint_ks.rgb);
-    r.glass_hits += 1u;
-    if (R < 1.0 && weight_max(wt) >= cutoff && sp < GLASS_STACK) {
-        pending[sp++] = Branch(p, td, wt, f, level + 1u);
-    }
-    weight *= R;
-    if (weight_max(weight) < cutoff) {
-        return false;
-    }
-    d = reflect(d, face.plane.xyz);
-    o = p;
-    exclude = f;
-    r.reflection_rays += 1u;
-    return true;
+    wt = weight * ((1.0 - R) * m.tint_ks.rgb);
+    return R;
 }
 
-// The tracer's loop (see trace_on), from the ray (o, d) arriving at `level` with `weight`, or,
-// when !live, from the next branch on `pending`; it returns when no branch is left.
-void trace_tree(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, uint level, uint max_level,
-                inout Branch pending[GLASS_STACK], inout uint sp, bool live) {
+// Whether a glass split's refracted ray (weight wt, reflectance R) is traced: it exists, its
+// weight reaches the cut, and one of the `waiting` branches' GLASS_STACK places is free.
+bool refracted_kept(float R, vec3 wt, uint waiting) {
+    return R < 1.0 && weight_max(wt) >= GLASS_CUTOFF && waiting < GLASS_STACK;
+}
+
+// Traces a ray from o along unit d, arriving at level first_level with the weight `weight` of
+// the mirrors before it (exclude: the last of them, or NO_FACE), down to max_level, adding to r:
+// ambient + Lambert at every hit, plus the reflected ray's radiance weighted by reflection_weight
+// at mirrors (a loop carrying the weight). trace_path starts it at level 1; the traced leaves of
+// the segmented modes start it where their known path ends.
+// At glass the ray tree branches (docs/glass.md): the reflected ray goes on in the loop and the
+// refracted one waits in `pending`, depth first; a branch whose weight falls below GLASS_CUTOFF
+// (of the pixel's weight, 1: a traced leaf that starts after mirrors cuts where the reference
+// does), or finds the GLASS_STACK entries full, is dropped. Each reflection or refraction is one
+// level. The hash pushes the faces in the order they are traced.
+void trace_on(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, uint first_level, uint max_level) {
+    if (first_level > max_level) {
+        return;
+    }
+    Branch pending[GLASS_STACK];
+    uint sp = 0u;
+    uint level = first_level;
     while (true) {
         bool go_on = false;
-        if (live) {
-            float t;
-            uint f = nearest_hit(o, d, exclude, t);
-            if (f == NO_FACE) {
-                r.color += weight * frame.background.rgb;
-                r.hash = path_hash_push(r.hash, BACKGROUND);
-            } else {
-                r.hash = path_hash_push(r.hash, f);
-                vec3 p = o + d * t;
-                r.color += weight * shade_local(f, p, level, r.shadow_rays, r.shadow_mask);
-                Face face = faces[f];
-                if (reflects_on(face, level, max_level)) {
-                    reflect_step(face, materials[face.material], p, o, d, weight);
+        float t;
+        uint f = nearest_hit(o, d, exclude, t);
+        if (f == NO_FACE) {
+            r.color += weight * frame.background.rgb;
+            r.hash = path_hash_push(r.hash, BACKGROUND);
+        } else {
+            r.hash = path_hash_push(r.hash, f);
+            vec3 p = o + d * t;
+            r.color += weight * shade_local(f, p, level, r.shadow_rays, r.shadow_mask);
+            Face face = faces[f];
+            if (reflects_on(face, level, max_level)) {
+                reflect_step(face, materials[face.material], p, o, d, weight);
+                exclude = f;
+                r.reflection_rays += 1u;
+                go_on = true;
+            } else if (refracts_on(face, level, max_level)) {
+                vec3 td;
+                vec3 wt;
+                float R = glass_weights(face, d, weight, td, wt);
+                r.glass_hits += 1u;
+                if (refracted_kept(R, wt, sp)) {
+                    pending[sp++] = Branch(p, td, wt, f, level + 1u);
+                }
+                weight *= R;
+                if (weight_max(weight) >= GLASS_CUTOFF) {
+                    d = reflect(d, face.plane.xyz);
+                    o = p;
                     exclude = f;
                     r.reflection_rays += 1u;
                     go_on = true;
-                } else if (refracts_on(face, level, max_level)) {
-                    go_on = glass_step(face, p, f, level, o, d, weight, exclude, pending, sp, r);
                 }
             }
         }
-        live = true;
         if (go_on) {
             level += 1u;
         } else if (EFFECT_REFRACTION && sp > 0u) {
@@ -372,24 +384,6 @@ void trace_tree(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, u
             break;
         }
     }
-}
-
-// Traces a ray from o along unit d, arriving at level first_level with the weight `weight` of
-// the mirrors before it (exclude: the last of them, or NO_FACE), down to max_level, adding to r:
-// ambient + Lambert at every hit, plus the reflected ray's radiance weighted by reflection_weight
-// at mirrors (a loop carrying the weight). trace_path starts it at level 1; the traced leaves of
-// the segmented modes start it where their known path ends.
-// At glass the ray tree branches (docs/glass.md): the reflected ray goes on in the loop and the
-// refracted one waits in `pending`, depth first; a branch whose weight falls below GLASS_CUTOFF
-// (of the pixel's weight, 1), or finds the GLASS_STACK entries full, is dropped. Each reflection
-// or refraction is one level. The hash pushes the faces in the order they are traced.
-void trace_on(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, uint first_level, uint max_level) {
-    if (first_level > max_level) {
-        return;
-    }
-    Branch pending[GLASS_STACK];
-    uint sp = 0u;
-    trace_tree(r, o, d, weight, exclude, first_level, max_level, pending, sp, true);
 }
 
 // Traces a ray from o along unit d down to max_level (see trace_on).

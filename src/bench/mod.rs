@@ -37,12 +37,12 @@ pub struct BenchConfig {
     pub exact_route: crate::render::renderer::ExactRoute,
 }
 
-/// `rays` traced in `ms` milliseconds, in millions per second: primary, reflection, shadow and
-/// all three.
-fn per_second(rays: &crate::render::RayCounts, ms: f64) -> [f64; 4] {
+/// `rays` traced in `ms` milliseconds, in millions per second: primary, reflection, shadow,
+/// refraction and all four.
+fn per_second(rays: &crate::render::RayCounts, ms: f64) -> [f64; 5] {
     let rate = |n: u64| n as f64 / (ms.max(1e-9) * 1e3);
-    let all = rays.primary + rays.reflection + rays.shadow;
-    [rate(rays.primary), rate(rays.reflection), rate(rays.shadow), rate(all)]
+    let all = rays.primary + rays.reflection + rays.shadow + rays.refraction;
+    [rate(rays.primary), rate(rays.reflection), rate(rays.shadow), rate(rays.refraction), rate(all)]
 }
 
 /// Error of an image against a ground truth, on 8-bit sRGB values.
@@ -145,11 +145,12 @@ pub struct BenchRecord {
     pub time_ms: Spread,
     /// Median GPU milliseconds per pass.
     pub passes: BTreeMap<String, f64>,
-    /// Rays traced: primary (pixels, samples or representative rays), reflection, shadow.
-    pub rays: [u64; 3],
+    /// Rays traced: primary (pixels, samples or representative rays), reflection, shadow,
+    /// refraction.
+    pub rays: [u64; 4],
     /// Millions of rays per second of the render's time (`time_ms`): primary, reflection,
-    /// shadow, and all three (0 for the peer, whose rays are not counted).
-    pub mrays_per_s: [f64; 4],
+    /// shadow, refraction, and all four (0 for the peer, whose rays are not counted).
+    pub mrays_per_s: [f64; 5],
     /// Leaf regions (segmented modes).
     pub leaves: usize,
     /// Whether the mode fell back to tracing every pixel (segmenting would have cost more).
@@ -347,7 +348,12 @@ fn time_mode(
         cpu_ms: Spread::of(&cpu_ms),
         time_ms: Spread::of(&time_ms),
         passes: passes.into_iter().map(|(k, v)| (k, Spread::of(&v).median)).collect(),
-        rays: [out.stats.rays.primary, out.stats.rays.reflection, out.stats.rays.shadow],
+        rays: [
+            out.stats.rays.primary,
+            out.stats.rays.reflection,
+            out.stats.rays.shadow,
+            out.stats.rays.refraction,
+        ],
         mrays_per_s: per_second(&out.stats.rays, Spread::of(&time_ms).median),
         leaves: out.stats.leaves,
         traced: out.stats.fallback.is_some(),
@@ -417,8 +423,8 @@ fn peer_record(
         cpu_ms: time,
         time_ms: time,
         passes: BTreeMap::new(),
-        rays: [0; 3],
-        mrays_per_s: [0.0; 4],
+        rays: [0; 4],
+        mrays_per_s: [0.0; 5],
         leaves: 0,
         traced: false,
         traced_share: 0.0,

@@ -60,7 +60,7 @@ impl BenchReport {
     /// The records as CSV (one line per configuration, header first).
     pub fn to_csv(&self) -> String {
         let mut s = String::from(
-            "scene,mode,width,height,level,level_used,effects,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,cpu_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,mrays_per_s,leaves,traced,traced_share,peer,speedup_vs_peer,passes\n",
+            "scene,mode,width,height,level,level_used,effects,repeats,time_ms_median,time_ms_min,time_ms_max,gpu_ms_median,cpu_ms_median,speedup,ground_truth,psnr_db,mean_abs_err,max_abs_err,frac_off_1,rays_primary,rays_reflection,rays_shadow,rays_refraction,mrays_per_s,leaves,traced,traced_share,peer,speedup_vs_peer,passes\n",
         );
         for r in &self.records {
             let (psnr, mean, max, frac) = match r.error {
@@ -75,7 +75,7 @@ impl BenchReport {
             let passes: Vec<String> = r.passes.iter().map(|(k, v)| format!("{k}={v:.3}")).collect();
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.2},{},{},{},{},{},{},{},{},{:.3},{},{},{:.6},{},{},{}",
+                "{},{},{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.2},{},{},{},{},{},{},{},{},{},{:.3},{},{},{:.6},{},{},{}",
                 r.scene,
                 r.mode,
                 r.width,
@@ -98,7 +98,8 @@ impl BenchReport {
                 r.rays[0],
                 r.rays[1],
                 r.rays[2],
-                r.mrays_per_s[3],
+                r.rays[3],
+                r.mrays_per_s[4],
                 r.leaves,
                 r.traced,
                 r.traced_share,
@@ -168,13 +169,13 @@ impl BenchReport {
         }
         let mut s = String::from(
             "\nRays per second of the per-pixel tracer (millions of rays per second of its time):\n\n\
-             | scene | level | size | mode | primary | reflection | shadow | all |\n|---|---|---|---|---|---|---|---|\n",
+             | scene | level | size | mode | primary | reflection | shadow | refraction | all |\n|---|---|---|---|---|---|---|---|---|\n",
         );
         for r in truths {
-            let [p, f, sh, all] = r.mrays_per_s;
+            let [p, f, sh, rf, all] = r.mrays_per_s;
             let _ = writeln!(
                 s,
-                "| {} | {}/{} | {}x{} | {} | {p:.1} | {f:.1} | {sh:.1} | {all:.1} |",
+                "| {} | {}/{} | {}x{} | {} | {p:.1} | {f:.1} | {sh:.1} | {rf:.1} | {all:.1} |",
                 r.scene, r.level_used, r.level, r.width, r.height, r.mode
             );
         }

@@ -77,6 +77,9 @@ pub struct RenderStats {
     pub traced_share: f64,
     /// The rays of the traced pixels (primary: one per pixel), part of `rays`.
     pub traced_rays: RayCounts,
+    /// Share of the image's pixels whose ray tree met glass, as the per-pixel tracers counted
+    /// them (`rays.glass_pixels` over the pixels).
+    pub glass_share: f64,
     /// The segmentation's floor in pixels of its largest size (0: none).
     pub min_piece_px: f64,
     /// Size of the tiles (the first; those at the right and bottom edges may be smaller).
@@ -116,6 +119,8 @@ pub(super) fn finish(total: Shaded, mut stats: RenderStats, start: Instant) -> R
     stats.traced_pixels = traced.primary;
     stats.traced_share =
         traced.primary as f64 / (u64::from(stats.width) * u64::from(stats.height)).max(1) as f64;
+    stats.glass_share =
+        rays.glass_pixels as f64 / (u64::from(stats.width) * u64::from(stats.height)).max(1) as f64;
     stats.total_ms = start.elapsed().as_secs_f64() * 1e3 - stats.output_ms;
     stats
 }

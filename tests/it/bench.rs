@@ -92,9 +92,15 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
             }
         }
         assert!(r.rays[0] > 0, "{}: no primary rays", r.mode);
-        // Rays per second: each kind's count over the render's time, and all three together.
+        // Rays per second: each kind's count over the render's time, and all four together.
         let per_s = |n: u64| n as f64 / (r.time_ms.median * 1e3);
-        let want = [per_s(r.rays[0]), per_s(r.rays[1]), per_s(r.rays[2]), per_s(r.rays.iter().sum())];
+        let want = [
+            per_s(r.rays[0]),
+            per_s(r.rays[1]),
+            per_s(r.rays[2]),
+            per_s(r.rays[3]),
+            per_s(r.rays.iter().sum()),
+        ];
         for (k, (got, want)) in r.mrays_per_s.iter().zip(want).enumerate() {
             assert!(
                 (got - want).abs() <= 1e-9 * want.max(1.0),

@@ -323,6 +323,11 @@ fn exact_equals_the_reference_on_glass_over_a_mirror() {
                         (0..n).filter(|&i| (0..3).any(|k| a[4 * i + k].abs_diff(b[4 * i + k]) > 1)).count();
                     let glass = img.stats.rays.glass_pixels;
                     assert!(level == 1 || glass > 0, "level {level}: no pixel met glass");
+                    assert_eq!(glass, reference.stats.rays.glass_pixels, "level {level}: glass pixels");
+                    assert_eq!(img.stats.glass_share, glass as f64 / n as f64);
+                    if level > 1 {
+                        assert!(img.stats.rays.refraction > 0, "level {level}: no refracted ray counted");
+                    }
                     assert!(
                         off * 1000 <= n,
                         "coplanar {coplanar}, level {level}, {mode:?} {route:?}: {off} of {n} pixels differ by more than 1/255"

@@ -549,14 +549,16 @@ fn quoted(text: &str) -> Option<&str> {
 }
 
 /// Every `NAME["key"]` and `NAME.get("key")` of `code`: (NAME, key, what follows).
-fn subscripts(code: &str) -> Vec<(&str, &str, &str)> {
+fn subscripts(code: &str) -> Vec<(&str, &str, &str, bool)> {
     let mut out = Vec::new();
     for (at, skip) in
         code.match_indices('[').map(|(i, _)| (i, 1)).chain(code.match_indices(".get(").map(|(i, _)| (i, 5)))
     {
         if let (Some(name), Some(key)) = (ident_before(code, at), quoted(&code[at + skip..])) {
             let after = &code[at + skip + key.len() + 2..];
-            out.push((name, key, after.trim_start_matches([']', ')']).trim_start()));
+            // `.get("key", default)`: a field the file may leave out.
+            let optional = skip == 5 && after.starts_with(',');
+            out.push((name, key, after.trim_start_matches([']', ')']).trim_start(), optional));
         }
     }
     out
@@ -568,7 +570,7 @@ fn subscripts(code: &str) -> Vec<(&str, &str, &str)> {
 /// `NAME = BASE["key"]` or by a loop `for [i, ]NAME in [enumerate(]BASE["key"]`; the file's root
 /// is `data`. Every subscript's base must be bound, except the dict the function builds itself
 /// (`render`), so that a new way of reading the file fails here instead of going unchecked.
-fn fields_the_peer_reads() -> Vec<(String, Option<String>)> {
+fn fields_the_peer_reads() -> Vec<(String, Option<String>, bool)> {
     let script =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/bench/peers/mitsuba_whitted.py"))
             .expect("the Mitsuba peer's script");
@@ -582,7 +584,7 @@ fn fields_the_peer_reads() -> Vec<(String, Option<String>)> {
         for line in code.lines() {
             let t = line.trim();
             if let Some((name, rhs)) = t.split_once(" = ") {
-                if let [(base, key, "")] = subscripts(rhs)[..] {
+                if let [(base, key, "", _)] = subscripts(rhs)[..] {
                     if rhs == format!("{base}[\"{key}\"]") {
                         new.push((name, base, key.to_string()));
                     }
@@ -594,7 +596,7 @@ fn fields_the_peer_reads() -> Vec<(String, Option<String>)> {
             let Some((names, iter)) = rest.split_once(" in ") else { continue };
             let name = names.rsplit(',').next().unwrap().trim();
             let iter = iter.strip_prefix("enumerate(").unwrap_or(iter);
-            if let Some(&(base, key, _)) = subscripts(iter).first().filter(|(b, ..)| iter.starts_with(b)) {
+            if let Some(&(base, key, ..)) = subscripts(iter).first().filter(|(b, ..)| iter.starts_with(b)) {
                 new.push((name, base, format!("{key}[]")));
             }
         }
@@ -614,7 +616,7 @@ fn fields_the_peer_reads() -> Vec<(String, Option<String>)> {
         }
     }
     let mut out = Vec::new();
-    for (base, key, after) in subscripts(code) {
+    for (base, key, after, optional) in subscripts(code) {
         let Some(p) = paths.get(base) else {
             assert_eq!(base, "render", "load_scene reads `{base}[{key:?}]`, of no known part of the export");
             continue;
@@ -625,7 +627,7 @@ fn fields_the_peer_reads() -> Vec<(String, Option<String>)> {
             .strip_prefix("!= ")
             .map(|v| v.split([' ', ':']).next().unwrap().to_string())
             .filter(|v| v.starts_with(['"', '\'']) || v.parse::<f64>().is_ok());
-        out.push((path, literal));
+        out.push((path, literal, optional));
     }
     out.sort();
     out.dedup();
@@ -654,12 +656,14 @@ fn at_path<'a>(v: &'a serde_json::Value, path: &str) -> Vec<Option<&'a serde_jso
 
 /// The JSON export against its reader, `bench/peers/mitsuba_whitted.py` (which no test can run
 /// without Mitsuba). Claim: every field the peer's `load_scene` reads is in the export of
-/// cube-mirror (in every light, material and face), and the fields it compares (`format`,
-/// `version`) have the values it wants; renaming a field on either side fails this test.
+/// cube-mirror (in every light, material and face), but for those it reads with a default
+/// (the glass fields), which are in the export of glass-prism (in its glass material, and the
+/// effects); and the fields it compares (`format`, `version`) have the values it wants; renaming
+/// a field on either side fails this test.
 #[test]
 fn the_json_export_has_every_field_the_mitsuba_peer_reads() {
     let read = fields_the_peer_reads();
-    let names: Vec<&str> = read.iter().map(|(p, _)| p.as_str()).collect();
+    let names: Vec<&str> = read.iter().map(|(p, ..)| p.as_str()).collect();
     for must in [
         "format",
         "version",
@@ -676,7 +680,19 @@ fn the_json_export_has_every_field_the_mitsuba_peer_reads() {
     }
     let scene = common::shipped_scene("cube-mirror");
     let export: serde_json::Value = serde_json::from_str(&to_json(&scene, &Effects::of(&scene, 3))).unwrap();
-    for (path, literal) in &read {
+    let glass = common::shipped_scene("glass-prism");
+    let glass_export: serde_json::Value =
+        serde_json::from_str(&to_json(&glass, &Effects::of(&glass, 6))).unwrap();
+    assert!(read.iter().any(|(p, _, optional)| p == "materials[].ior" && *optional), "the peer reads no ior");
+    for (path, literal, optional) in &read {
+        if *optional {
+            let values = at_path(&glass_export, path);
+            assert!(
+                values.iter().any(Option::is_some),
+                "the peer reads `{path}`, which the glass scene's export lacks: {values:?}"
+            );
+            continue;
+        }
         let values = at_path(&export, path);
         assert!(
             !values.is_empty() && values.iter().all(Option::is_some),
