@@ -479,3 +479,89 @@ fn the_reflected_branch_of_glass_is_a_segmented_beam() {
         tree.stats.glass_regions
     );
 }
+
+/// Two glass blocks facing each other before a bright wall: the eye sees block A, whose
+/// reflection shows block B, whose reflection (ior 1.3: weight R² ≈ 0.0003, below the cut) shows the
+/// wall. Claim: `exact` (which follows the known reflected path and traces the refracted rays)
+/// gives the reference's linear colours to 1e-6 on at least 99.9% of the pixels, so it drops the
+/// reflected path where the reference does, though the cut changes an 8-bit value rarely; and
+/// the segmentation does reach the second block's face below the first's.
+#[test]
+fn exact_below_glass_is_the_reference_to_the_last_bits() {
+    let s = scene(
+        r#"
+[camera]
+eye = [0.0, 1.0, 6.0]
+look_at = [0.0, 1.0, 0.0]
+fov = 40.0
+[render]
+max_level = 5
+ambient = [0.05, 0.05, 0.05]
+background = [0.0, 0.0, 0.0]
+[[light]]
+position = [0.0, 5.0, 5.0]
+intensity = [40.0, 40.0, 40.0]
+[material.glass]
+type = "glass"
+ior = 1.3
+[material.white]
+type = "diffuse"
+color = [1.0, 1.0, 1.0]
+[[object]]
+type = "box"
+name = "block-a"
+material = "glass"
+min = [-1.5, 0.0, -0.5]
+max = [1.5, 2.0, 0.5]
+rotate = [0.0, 30.0, 0.0]
+[[object]]
+type = "box"
+name = "block-b"
+material = "glass"
+min = [-1.0, 0.0, -0.5]
+max = [1.0, 2.0, 0.5]
+rotate = [0.0, -20.0, 0.0]
+translate = [3.5, 0.0, 2.5]
+[[object]]
+type = "box"
+name = "wall"
+material = "white"
+min = [-8.0, -1.0, -6.0]
+max = [8.0, 6.0, -5.5]
+[[object]]
+type = "box"
+name = "side-wall"
+material = "white"
+min = [-6.5, -1.0, -5.5]
+max = [-6.0, 6.0, 8.0]
+"#,
+    );
+    let tree = beamseg::segment::segment(&s, &beamseg::segment::SegmentParams::new(1.0, 5));
+    let glass_faces = |r: &beamseg::segment::Region| {
+        r.path.iter().filter(|&&f| (f as usize) < s.faces.len() && s.material_of(f).is_glass()).count()
+    };
+    assert!(
+        tree.leaves.iter().any(|&l| glass_faces(&tree.regions[l]) >= 2),
+        "no leaf path reflects off both blocks"
+    );
+    const W: u32 = 96;
+    with_gpu(|gpu| {
+        let mut r = Renderer::new(gpu, &s, Effects::of(&s, 5)).unwrap();
+        let reference = r.render(Mode::Reference, W, W, &RenderOptions::default()).unwrap();
+        for route in [ExactRoute::ClosedForm, ExactRoute::PerPixel] {
+            let opts = RenderOptions { exact_route: route, ..RenderOptions::default() };
+            let exact = r.render(Mode::Exact, W, W, &opts).unwrap();
+            let n = (W * W) as usize;
+            let off = (0..n)
+                .filter(|&i| {
+                    (0..3).any(|k| (exact.pixels.colors[i][k] - reference.pixels.colors[i][k]).abs() > 1e-6)
+                })
+                .count();
+            eprintln!("{route:?}: off {off}");
+            assert!(
+                off * 1000 <= n,
+                "{route:?}: {off} of {n} pixels differ from the reference by more than 1e-6"
+            );
+        }
+    });
+}
