@@ -1128,6 +1128,26 @@ fn case14_generated_meshes_beside_a_mirror() {
     });
 }
 
+/// Case 15 — `stab-glass-on-mirror.toml`: a glass cube standing on a mirror floor (its bottom face
+/// in the mirror's plane), a glass prism lying on one edge, a mirror wall, a shadow-casting light,
+/// at level 6. Claim: the common contract holds (`exact` = reference, coverage, path agreement
+/// where the leaf's path is known: below glass, the reflected path first), the glass regions
+/// reflect beams at level 2, and leaves below glass exist at every level from 2 to 4.
+#[test]
+fn case15_glass_touching_mirrors() {
+    let scene = load("stab-glass-on-mirror.toml");
+    with_gpu(|gpu| {
+        let c = check_case(gpu, "case 15 glass on mirrors", &scene, 6);
+        assert_eq!(c.level_used, 6, "glass runs the level asked for");
+        for level in 2..=4 {
+            assert!(
+                c.tree.leaves.iter().any(|&l| c.tree.regions[l].through_glass && c.tree.regions[l].level == level),
+                "case 15: no leaf below glass at level {level}"
+            );
+        }
+    });
+}
+
 /// Sanity of the helpers: the 3x3 boundary test and the transform keep planes consistent.
 /// Case 13 — `stab-shadows.toml`: shadows in hard places for `exact`'s occluder lists (blinds of
 /// 40 slats, a stack of 40 strips that overflows the lists, a light exactly in a box's top plane,
