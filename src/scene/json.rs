@@ -237,7 +237,7 @@ pub fn from_json(text: &str) -> Result<(Scene, u32), String> {
         .collect();
     for (i, m) in materials.iter().enumerate() {
         if let Some(g) = m.glass {
-            if !(g.ior > 1.0 && g.ior <= super::MAX_IOR) {
+            if !super::ior_in_range(g.ior) {
                 return Err(format!("materials[{i}]: ior {} must be in (1, {}]", g.ior, super::MAX_IOR));
             }
         }

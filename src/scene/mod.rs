@@ -35,6 +35,12 @@ pub const MAX_IOR: f64 = 10.0;
 /// Index of refraction of a glass material that names none (window glass).
 pub const DEFAULT_IOR: f64 = 1.5;
 
+/// Whether `ior` is an index of refraction a glass material may have: in (1, [`MAX_IOR`]]
+/// (false for NaN).
+pub fn ior_in_range(ior: f64) -> bool {
+    ior > 1.0 && ior <= MAX_IOR
+}
+
 /// Index of a face in [`Scene::faces`]; the id the path hashes are built from.
 pub type FaceId = u32;
 
@@ -169,6 +175,19 @@ impl Material {
     /// Whether the material is glass (rays split at its faces, seen from both sides).
     pub fn is_glass(&self) -> bool {
         self.glass.is_some()
+    }
+
+    /// A glass material: no diffuse or mirror part, only the dielectric `glass`.
+    pub fn glass(name: String, glass: Glass) -> Material {
+        Material {
+            name,
+            color: DVec3::ZERO,
+            kd: 0.0,
+            ks: 0.0,
+            tint: DVec3::ONE,
+            fresnel: false,
+            glass: Some(glass),
+        }
     }
 }
 

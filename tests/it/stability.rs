@@ -1141,7 +1141,10 @@ fn case15_glass_touching_mirrors() {
         assert_eq!(c.level_used, 6, "glass runs the level asked for");
         for level in 2..=4 {
             assert!(
-                c.tree.leaves.iter().any(|&l| c.tree.regions[l].through_glass && c.tree.regions[l].level == level),
+                c.tree
+                    .leaves
+                    .iter()
+                    .any(|&l| c.tree.regions[l].through_glass && c.tree.regions[l].level == level),
                 "case 15: no leaf below glass at level {level}"
             );
         }

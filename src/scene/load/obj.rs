@@ -202,7 +202,7 @@ fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material
     // transmittance per crossing is `Tf` where given.
     if let (Some(4 | 6 | 7), Some(ni)) = (m.illumination_model, m.optical_density) {
         let ior = f64::from(ni);
-        if !(ior > 1.0 && ior <= crate::scene::MAX_IOR) {
+        if !crate::scene::ior_in_range(ior) {
             return Err(format!(
                 "material `{}` in its MTL: `Ni` {ior} must be in (1, {}] for glass (illum {})",
                 m.name,
@@ -226,15 +226,7 @@ fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material
             }
             None => DVec3::ONE,
         };
-        return Ok(crate::scene::Material {
-            name,
-            color: DVec3::ZERO,
-            kd: 0.0,
-            ks: 0.0,
-            tint: DVec3::ONE,
-            fresnel: false,
-            glass: Some(crate::scene::Glass { ior, tint }),
-        });
+        return Ok(crate::scene::Material::glass(name, crate::scene::Glass { ior, tint }));
     }
     let specular = m.specular.map(|ks| unit("Ks", ks)).transpose()?.unwrap_or(DVec3::ZERO);
     let shiny = m.shininess.is_some_and(|ns| ns >= 1000.0);

@@ -3,7 +3,9 @@
 
 use super::raw::{self, RawMaterial, RawScene, Str, V3};
 use super::{locate, Builder, MAX_FOV};
-use crate::scene::{Camera, Material, SceneError, SceneErrorKind, Settings, DEFAULT_IOR, MAX_IOR};
+use crate::scene::{
+    ior_in_range, Camera, Material, SceneError, SceneErrorKind, Settings, DEFAULT_IOR, MAX_IOR,
+};
 use glam::DVec3;
 use std::ops::Range;
 use toml::Spanned;
@@ -219,7 +221,7 @@ impl Builder<'_> {
         let ior = match &m.ior {
             Some(ior) => {
                 let v = *ior.get_ref();
-                if !(v > 1.0 && v <= MAX_IOR) {
+                if !ior_in_range(v) {
                     return Err(self.ctx.err(
                         SceneErrorKind::OutOfRange,
                         el,
@@ -235,15 +237,7 @@ impl Builder<'_> {
             Some(t) => self.unit3(t, el, "tint")?,
             None => DVec3::ONE,
         };
-        Ok(Material {
-            name: name.to_string(),
-            color: DVec3::ZERO,
-            kd: 0.0,
-            ks: 0.0,
-            tint: DVec3::ONE,
-            fresnel: false,
-            glass: Some(crate::scene::Glass { ior, tint }),
-        })
+        Ok(Material::glass(name.to_string(), crate::scene::Glass { ior, tint }))
     }
 
     /// A vector whose components must all be at least `lo`.

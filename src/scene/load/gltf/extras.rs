@@ -50,7 +50,7 @@ impl Reader<'_> {
                 // of KHR_materials_ior's index (glTF's default 1.5), its base colour the tint.
                 if let Some(t) = m.transmission().filter(|t| t.transmission_factor() >= GLASS_TRANSMISSION) {
                     let ior = f64::from(m.ior().unwrap_or(1.5));
-                    if !(ior > 1.0 && ior <= crate::scene::MAX_IOR) {
+                    if !crate::scene::ior_in_range(ior) {
                         return Err(self.err(
                             SceneErrorKind::OutOfRange,
                             &format!("{el}.extensions.KHR_materials_ior.ior"),
@@ -61,15 +61,7 @@ impl Reader<'_> {
                             ),
                         ));
                     }
-                    return Ok(Material {
-                        name,
-                        color: DVec3::ZERO,
-                        kd: 0.0,
-                        ks: 0.0,
-                        tint: DVec3::ONE,
-                        fresnel: false,
-                        glass: Some(crate::scene::Glass { ior, tint: color }),
-                    });
+                    return Ok(Material::glass(name, crate::scene::Glass { ior, tint: color }));
                 }
                 let mirror =
                     pbr.metallic_factor() >= MIRROR_METALLIC && pbr.roughness_factor() <= MIRROR_ROUGHNESS;
