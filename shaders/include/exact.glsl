@@ -30,7 +30,7 @@ vec3 path_point(Face face, vec3 o, vec3 d) {
 // Shades along the path at `offset` (length `len`); a path ending in TRACED stops there, with
 // the ray to trace on in `tail` (the hash then holds only the known mirrors). At a glass face the
 // path goes on reflected (weight * R), as the reference's tree does first, and ends where that
-// weight falls below the cut; the face's refracted ray is marked in tail.glass.
+// weight falls below the cut; the face's refracted ray is marked in tail.glass_lo / glass_hi.
 PathResult follow_path(vec3 o, vec3 d, uint offset, uint len, out Tail tail) {
     PathResult r = empty_result();
     vec3 weight = vec3(1.0);
