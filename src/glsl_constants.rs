@@ -65,7 +65,8 @@ pub const FACE_GLASS: u32 = 4;
 pub const GLASS_STACK: u32 = 8;
 
 /// Weight (largest component, of the pixel's 1) below which a glass split's branch is dropped:
-/// half of an 8-bit step of a channel at full weight, so that no step is lost to the cut.
+/// under half of an 8-bit step of a linear channel (docs/glass.md says what it can cost next to
+/// black, where the sRGB curve is steep).
 pub const GLASS_CUTOFF: f64 = 1.0 / 512.0;
 
 /// `GpuBvhNode::count` of an inner node, plus its split axis.
