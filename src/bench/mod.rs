@@ -155,7 +155,8 @@ pub struct BenchRecord {
     pub leaves: usize,
     /// Whether the mode fell back to tracing every pixel (segmenting would have cost more).
     pub traced: bool,
-    /// Share of the pixels in traced leaves (below the segmentation's floor), traced per pixel.
+    /// Share of the pixels traced per pixel: in traced leaves (below the segmentation's floor),
+    /// or below glass.
     pub traced_share: f64,
     /// The ground-truth mode the error is measured against (for a ground truth itself: the
     /// reference, which its speed-up is measured against).

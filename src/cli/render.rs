@@ -371,8 +371,8 @@ fn print_summary(mode: Mode, st: &RenderStats, (width, height): (u32, u32), path
         },
         if mode.is_segmented() && st.fallback.is_none() {
             format!(
-                " (segmentation {:.1} ms), {} regions, {} leaves, {} pieces, {:.2}% of the pixels in traced \
-                 leaves, {} representative mismatches",
+                " (segmentation {:.1} ms), {} regions, {} leaves, {} pieces, {:.2}% of the pixels traced \
+                 per pixel (traced leaves, glass), {} representative mismatches",
                 st.segment_ms,
                 st.regions,
                 st.leaves,

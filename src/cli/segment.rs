@@ -90,8 +90,17 @@ pub fn segment_command(args: SegmentArgs) -> Result<ExitCode> {
         outputs.stage(p, |tmp| beamseg::output::write_temp(tmp, &text))?;
     }
     outputs.commit()?;
+    let glass = if st.glass_regions > 0 {
+        format!(
+            ", {} glass regions ({:.3}% of the screen, their leaves traced per pixel)",
+            st.glass_regions,
+            100.0 * st.glass_area
+        )
+    } else {
+        String::new()
+    };
     println!(
-        "{}: {} leaves ({} pieces, {} traced leaves of {} pieces, {:.3}% of the screen), regions per level {:?}, max level reached {}, refused splits {} (area {:.3e}), {:.2} ms",
+        "{}: {} leaves ({} pieces, {} traced leaves of {} pieces, {:.3}% of the screen){glass}, regions per level {:?}, max level reached {}, refused splits {} (area {:.3e}), {:.2} ms",
         args.scene.display(),
         st.leaves,
         st.leaf_pieces,

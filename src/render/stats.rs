@@ -71,7 +71,8 @@ pub struct RenderStats {
     pub fallback: Option<String>,
     /// Traced leaves of the segmentation (pieces below its floor, see `--min-piece-px`).
     pub traced_leaves: usize,
-    /// Pixels of this image in traced leaves, traced per pixel from where their path ends.
+    /// Pixels of this image traced per pixel: in traced leaves, from where their path ends, and
+    /// below glass, along their known path with its refracted rays traced.
     pub traced_pixels: u64,
     /// Their share of the image's pixels.
     pub traced_share: f64,
