@@ -41,8 +41,7 @@ pub struct BenchConfig {
 /// refraction and all four.
 fn per_second(rays: &crate::render::RayCounts, ms: f64) -> [f64; 5] {
     let rate = |n: u64| n as f64 / (ms.max(1e-9) * 1e3);
-    let all = rays.primary + rays.reflection + rays.shadow + rays.refraction;
-    [rate(rays.primary), rate(rays.reflection), rate(rays.shadow), rate(rays.refraction), rate(all)]
+    [rate(rays.primary), rate(rays.reflection), rate(rays.shadow), rate(rays.refraction), rate(rays.total())]
 }
 
 /// Error of an image against a ground truth, on 8-bit sRGB values.

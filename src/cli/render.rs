@@ -381,7 +381,7 @@ fn print_summary(mode: Mode, st: &RenderStats, (width, height): (u32, u32), path
                 st.representative_mismatches
             )
         } else {
-            format!(", {} rays", st.rays.primary + st.rays.reflection + st.rays.shadow + st.rays.refraction)
+            format!(", {} rays", st.rays.total())
         },
         if st.output_ms > 0.0 { format!(", {:.1} ms writing", st.output_ms) } else { String::new() },
         path.display()

@@ -223,11 +223,9 @@ impl SceneTables {
         let materials = scene
             .materials
             .iter()
-            .map(|m| match m.glass {
-                Some(g) => {
-                    GpuMaterial { color_kd: v4(m.color, m.kd as f32), tint_ks: v4(g.tint, g.ior as f32) }
-                }
-                None => GpuMaterial { color_kd: v4(m.color, m.kd as f32), tint_ks: v4(m.tint, m.ks as f32) },
+            .map(|m| {
+                let (tint, k) = m.glass.map_or((m.tint, m.ks), |g| (g.tint, g.ior));
+                GpuMaterial { color_kd: v4(m.color, m.kd as f32), tint_ks: v4(tint, k as f32) }
             })
             .collect();
         let lights = scene

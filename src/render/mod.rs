@@ -236,6 +236,13 @@ pub struct RayCounts {
     pub glass_pixels: u64,
 }
 
+impl RayCounts {
+    /// Rays of every kind together (`glass_pixels` counts pixels, not rays).
+    pub fn total(&self) -> u64 {
+        self.primary + self.reflection + self.shadow + self.refraction
+    }
+}
+
 impl std::ops::AddAssign for RayCounts {
     fn add_assign(&mut self, other: RayCounts) {
         self.primary += other.primary;

@@ -565,3 +565,31 @@ max = [-6.0, 6.0, 8.0]
         }
     });
 }
+
+/// One glass face on a solid of another material is no glass solid (a ray entering it would
+/// meet the other faces from behind): refused, naming the object and an open edge of its glass.
+#[test]
+fn a_glass_face_on_a_diffuse_box_is_refused() {
+    let e = parse_scene(
+        r#"
+[camera]
+eye = [4.0, 3.0, 6.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 45.0
+[material.glass]
+type = "glass"
+[material.white]
+type = "diffuse"
+[[object]]
+type = "box"
+name = "half-glass"
+material = "white"
+min = [-1.0, 0.0, -1.0]
+max = [1.0, 2.0, 1.0]
+face_materials = { "+x" = "glass" }
+"#,
+        Path::new("half-glass.toml"),
+    )
+    .expect_err("a box with one glass face was accepted");
+    assert!(e.is(beamseg::scene::SceneErrorKind::Glass) && e.to_string().contains("half-glass"), "{e}");
+}

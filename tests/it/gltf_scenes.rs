@@ -852,3 +852,45 @@ fn transmission_with_ior_reads_as_glass() {
         }
     }
 }
+
+/// A glTF file is one object, so its glass is checked on its glass faces alone: a closed glass
+/// cube beside an open diffuse box (five of its six sides) loads, and the same open box made of
+/// glass is refused, naming an open edge.
+#[test]
+fn glass_in_a_gltf_file_is_closed_by_its_glass_faces_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    for open_glass in [false, true] {
+        let mut d = Doc::base();
+        d.json["extensionsUsed"] = json!(["KHR_lights_punctual", "KHR_materials_transmission"]);
+        d.json["materials"] = json!([
+            {"name": "orange", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.4, 0.1, 1.0], "metallicFactor": 0.0}},
+            {"name": "glass", "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0}}}
+        ]);
+        // Accessor 2: the first 30 indices, five of the cube's six sides.
+        d.json["accessors"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"bufferView": 1, "componentType": 5123, "count": 30, "type": "SCALAR"}));
+        let (open_material, closed_material) = if open_glass { (1, 0) } else { (0, 1) };
+        d.json["meshes"] = json!([
+            {"primitives": [{"attributes": {"POSITION": 0}, "indices": 2, "material": open_material}]},
+            {"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": closed_material}]}
+        ]);
+        d.json["nodes"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"name": "glass-cube", "mesh": 1, "translation": [-2.0, 0.5, 0.0]}));
+        d.json["scenes"][0]["nodes"] = json!([0, 1, 2, 3]);
+        let path = d.write_gltf(dir.path(), "glass-beside-open");
+        match load_scene(&path) {
+            Ok(s) if !open_glass => {
+                assert_eq!(s.glass_count(), 12, "the glass cube's 12 triangles");
+                assert_eq!(s.faces.len(), 22, "10 triangles of the open box beside them");
+            }
+            Err(e) if open_glass => {
+                assert!(e.is(SceneErrorKind::Glass) && e.to_string().contains("edge from"), "{e}")
+            }
+            other => panic!("open glass {open_glass}: {other:?}"),
+        }
+    }
+}

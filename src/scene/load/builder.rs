@@ -188,12 +188,9 @@ impl<'a> Builder<'a> {
     ) -> Result<(), SceneError> {
         let oi = asm.objects.len();
         self.join_materials(asm, &mut mesh, element, span.clone())?;
-        let closed = winding::check_winding(&self.ctx, &mesh, element, span.clone())?;
-        if !closed && mesh.faces.iter().any(|f| asm.materials[f.material].is_glass()) {
-            if let Some(edge) = glass::open_edge(&mesh) {
-                return Err(glass::not_closed(&self.ctx, element, span, edge));
-            }
-        }
+        let closure = winding::check_winding(&self.ctx, &mesh, element, span.clone())?;
+        glass::check_closed(&self.ctx, &mesh, closure, &asm.materials, element, span.clone())?;
+        let closed = closure.is_closed();
         let first_face = asm.faces.len();
         // Faces are cleaned on all cores (a million-face mesh spent most of its load here), then
         // taken in order, so that the first bad face is the one reported. A small object stays on

@@ -9,8 +9,26 @@ use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
 use std::ops::Range;
 
+/// Whether a mesh bounds a solid, as [`check_winding`] found it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Closed {
+    /// Closed and outward.
+    Yes,
+    /// Not closed, or never checked (single faces): an edge (its end points) not shared by exactly
+    /// two faces, the least in vertex order, or for single faces their first edge; `None`
+    /// without faces.
+    No(Option<(DVec3, DVec3)>),
+}
+
+impl Closed {
+    /// Whether the mesh is a closed, outward solid.
+    pub(super) fn is_closed(self) -> bool {
+        self == Closed::Yes
+    }
+}
+
 /// For closed solids: every edge traversed once in each direction and positive volume. Returns
-/// whether the mesh is a closed, outward solid.
+/// whether the mesh is a closed, outward solid, and if not an edge that leaves it open.
 // One function on purpose: the edge list and the volume come from the same welded loops in one
 // pass over the faces (a second pass cost more on a million faces than the length costs here).
 pub(super) fn check_winding(
@@ -18,9 +36,10 @@ pub(super) fn check_winding(
     mesh: &Mesh,
     element: &str,
     span: Option<Range<usize>>,
-) -> Result<bool, SceneError> {
+) -> Result<Closed, SceneError> {
     if mesh.closure == Closure::Open {
-        return Ok(false);
+        let first_edge = mesh.faces.first().map(|f| (mesh.vertices[f.idx[0]], mesh.vertices[f.idx[1]]));
+        return Ok(Closed::No(first_edge));
     }
     // Weld by exact position, so that meshes listing one corner twice still count as closed.
     let mut canon: HashMap<[u64; 3], usize> = HashMap::default();
@@ -81,11 +100,13 @@ pub(super) fn check_winding(
     }
     // Closed: every edge used exactly twice. Then consistent: never twice in one direction; the
     // reported pair is the one with the least directed edge (from, to), its faces in face order.
-    let mut closed = true;
+    let mut open: Option<(DVec3, DVec3)> = None;
     let mut twice: Option<((usize, usize), [usize; 2])> = None;
     for run in edges.chunk_by(|x, y| x >> 64 == y >> 64) {
         if run.len() != 2 {
-            closed = false;
+            let (lo, hi, up, _) = unpack(run[0]);
+            let (from, to) = if up { (lo, hi) } else { (hi, lo) };
+            open = Some((mesh.vertices[from], mesh.vertices[to]));
             break;
         }
         let (e0, e1) = (unpack(run[0]), unpack(run[1]));
@@ -96,7 +117,7 @@ pub(super) fn check_winding(
             }
         }
     }
-    if !closed {
+    if open.is_some() {
         if mesh.closure == Closure::Solid {
             return Err(ctx.err(
                 SceneErrorKind::WindingInconsistent,
@@ -105,7 +126,7 @@ pub(super) fn check_winding(
                 "generated solid is not closed",
             ));
         }
-        return Ok(false);
+        return Ok(Closed::No(open));
     }
     if let Some(((a, b), fs)) = twice {
         let label = |fi: usize| mesh.faces[fi].label.to_string();
@@ -146,5 +167,5 @@ pub(super) fn check_winding(
             ),
         ));
     }
-    Ok(true)
+    Ok(Closed::Yes)
 }
