@@ -34,7 +34,7 @@
 //! are: the sliver stays with the rest of its part and takes its mask.
 
 use crate::closed_form;
-use crate::geometry::clip3d::{clip_front, Poly3};
+use crate::geometry::clip3d::clip_front_points;
 use crate::geometry::polygon::{area, bbox, inscribed_centre, signed_area, split};
 use crate::geometry::{line_through, CutLine, LineTable, Plane};
 use crate::occluders::{cell_of, OccluderLists, PieceCells, MASK_LIGHTS, SHADOWED, WALK_BVH};
@@ -279,56 +279,74 @@ fn to_ndc(view: &View, unfold: &Unfold, x: DVec3) -> DVec2 {
     view.camera_to_ndc(view.to_camera(unfold.apply(x)))
 }
 
+/// The part of space that can shadow a piece's preimage on a level's face from one light: the
+/// pyramid from the light through the preimage's edges, between the face's plane and the light's,
+/// narrowed by the shadow rays' margins (its planes face inwards). The same for every occluder.
+struct CastPyramid {
+    planes: Vec<Plane>,
+    /// The light's height over the face's plane.
+    height: f64,
+    /// The vertices' tolerance against the planes.
+    tol: f64,
+}
+
+impl CastPyramid {
+    /// The pyramid of `level`'s preimage from `light`; `Ok(None)` where the light is behind or on
+    /// the face's plane (no pixel asks: its cosine is not positive), `Err` where an edge of the
+    /// preimage points at the light.
+    fn new(level: &Level, light: DVec3) -> Result<Option<Self>, Left> {
+        let (n, w) = (level.plane.normal, level.plane.d);
+        let height = n.dot(light) - w;
+        if height.is_nan() || height <= 0.0 {
+            return Ok(None);
+        }
+        let scale = height + (level.preimage[0] - light).length();
+        let tol = 1e-12 * scale;
+        let centre = level.preimage.iter().copied().sum::<DVec3>() / level.preimage.len() as f64;
+        let m = level.preimage.len();
+        let mut planes = Vec::with_capacity(m + 2);
+        for i in 0..m {
+            let (a, b) = (level.preimage[i] - light, level.preimage[(i + 1) % m] - light);
+            let normal = a.cross(b);
+            let len = normal.length();
+            if !(len > 0.0 && len.is_finite()) {
+                return Err(Left::Untrusted);
+            }
+            let mut normal = normal / len;
+            if normal.dot(centre - light) < 0.0 {
+                normal = -normal;
+            }
+            planes.push(Plane { normal, d: normal.dot(light) });
+        }
+        // A shadow ray from X on the plane meets a point V at the fraction t = d(V) / height of the
+        // way to the light (d: height over the plane), and counts only for t strictly between the
+        // shadow margins: so only the slab of O between those heights casts.
+        planes.push(Plane { normal: n, d: w + SHADOW_EPS * height });
+        planes.push(Plane { normal: -n, d: -(w + (1.0 - SHADOW_EPS) * height) });
+        Ok(Some(CastPyramid { planes, height, tol }))
+    }
+}
+
 /// The shadow that face `o` casts from `light` on `level`'s face, clipped to the piece's preimage
-/// and mapped to the screen: a counter-clockwise convex polygon, or `None` if `o` casts none on
-/// the piece. `Err` where the projection cannot be trusted.
+/// (`pyramid`, made from this level and light) and mapped to the screen: a counter-clockwise
+/// convex polygon, or `None` if `o` casts none on the piece. `Err` where the projection cannot
+/// be trusted.
 fn shadow_polygon(
     scene: &Scene,
     view: &View,
     level: &Level,
-    light: DVec3,
+    (light, pyramid): (DVec3, &CastPyramid),
     o: u32,
 ) -> Result<Option<Vec<DVec2>>, Left> {
-    let (n, w) = (level.plane.normal, level.plane.d);
-    let height = n.dot(light) - w;
-    if height.is_nan() || height <= 0.0 {
-        // The light is behind or on the face's plane: no pixel asks (its cosine is not positive).
-        return Ok(None);
-    }
-    let scale = height + (level.preimage[0] - light).length();
-    let tol = 1e-12 * scale;
-    let centre = level.preimage.iter().copied().sum::<DVec3>() / level.preimage.len() as f64;
-    let mut poly = Some(Poly3::new(scene.faces[o as usize].vertices.clone()));
-    // The pyramid from the light through the preimage's edges, between the face's plane and the
-    // light's: its planes face inwards.
-    let m = level.preimage.len();
-    let mut planes = Vec::with_capacity(m + 2);
-    for i in 0..m {
-        let (a, b) = (level.preimage[i] - light, level.preimage[(i + 1) % m] - light);
-        let normal = a.cross(b);
-        let len = normal.length();
-        if !(len > 0.0 && len.is_finite()) {
-            return Err(Left::Untrusted);
+    let (n, w, height) = (level.plane.normal, level.plane.d, pyramid.height);
+    let mut verts = scene.faces[o as usize].vertices.clone();
+    for plane in &pyramid.planes {
+        if !clip_front_points(&mut verts, plane, pyramid.tol) {
+            return Ok(None);
         }
-        let mut normal = normal / len;
-        if normal.dot(centre - light) < 0.0 {
-            normal = -normal;
-        }
-        planes.push(Plane { normal, d: normal.dot(light) });
     }
-    // A shadow ray from X on the plane meets a point V at the fraction t = d(V) / height of the
-    // way to the light (d: height over the plane), and counts only for t strictly between the
-    // shadow margins: so only the slab of O between those heights casts.
-    planes.push(Plane { normal: n, d: w + SHADOW_EPS * height });
-    planes.push(Plane { normal: -n, d: -(w + (1.0 - SHADOW_EPS) * height) });
-    for plane in &planes {
-        poly = poly.and_then(|p| clip_front(&p, plane, tol));
-    }
-    let Some(poly) = poly else {
-        return Ok(None);
-    };
-    let mut out = Vec::with_capacity(poly.verts.len());
-    for &v in &poly.verts {
+    let mut out = Vec::with_capacity(verts.len());
+    for &v in &verts {
         let below = height - (n.dot(v) - w);
         if below.is_nan() || below <= 1e-9 * height {
             // At the light's own height: its shadow runs off to infinity.
@@ -418,8 +436,12 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
                 continue;
             }
             let light = scene.lights[j as usize].position;
+            let Some(pyramid) = CastPyramid::new(level, light)? else {
+                listed[slot as usize] = Some(faces);
+                continue;
+            };
             for &o in &faces {
-                let Some(shadow) = shadow_polygon(scene, view, level, light, o)? else {
+                let Some(shadow) = shadow_polygon(scene, view, level, (light, &pyramid), o)? else {
                     continue;
                 };
                 cut_by(&mut subs, &shadow, lines)?;

@@ -119,17 +119,23 @@ pub fn split(poly: &Poly3, plane: &Plane, tol: f64) -> (Option<Poly3>, Option<Po
         PlaneSide::Front => (Some(poly.clone()), None),
         PlaneSide::Back => (None, Some(poly.clone())),
         PlaneSide::Spanning => {
-            let n = poly.verts.len();
             // Crossing points of strictly crossing edges, computed once for both halves.
-            let x: Vec<Option<DVec3>> = (0..n)
-                .map(|i| {
-                    let j = (i + 1) % n;
-                    (s[i] * s[j] < 0).then(|| crossing(poly.verts[i], poly.verts[j], plane))
-                })
-                .collect();
+            let x = crossings(&poly.verts, &s, plane);
             (half(poly, &s, &x, 1), half(poly, &s, &x, -1))
         }
     }
+}
+
+/// The points where the edges `i -> i + 1` of `verts` whose ends lie strictly on opposite sides
+/// (classes `s`) cross `plane`.
+fn crossings(verts: &[DVec3], s: &[i8], plane: &Plane) -> Vec<Option<DVec3>> {
+    let n = verts.len();
+    (0..n)
+        .map(|i| {
+            let j = (i + 1) % n;
+            (s[i] * s[j] < 0).then(|| crossing(verts[i], verts[j], plane))
+        })
+        .collect()
 }
 
 /// The part of `poly` on side `keep` (`+1` front, `-1` back) of the plane, given the vertex
@@ -166,9 +172,41 @@ fn half(poly: &Poly3, s: &[i8], x: &[Option<DVec3>], keep: i8) -> Option<Poly3> 
     Some(Poly3 { verts, supports })
 }
 
-/// The part of `poly` in front of (or on) `plane`: `None` if nothing of it is more than `tol` in front.
+/// The part of `poly` in front of (or on) `plane`: `None` if nothing of it is more than `tol` in
+/// front. The front half of [`split`], without making the back one.
 pub fn clip_front(poly: &Poly3, plane: &Plane, tol: f64) -> Option<Poly3> {
-    split(poly, plane, tol).0
+    let (s, side) = classify_points(&poly.verts, plane, tol);
+    match side {
+        PlaneSide::Coplanar | PlaneSide::Back => None,
+        PlaneSide::Front => Some(poly.clone()),
+        PlaneSide::Spanning => half(poly, &s, &crossings(&poly.verts, &s, plane), 1),
+    }
+}
+
+/// The vertices of [`clip_front`]`(Poly3::new(verts), plane, tol)`, the same points, computed in
+/// place and without the supports, for callers that need no screen lines from the result.
+pub fn clip_front_points(verts: &mut Vec<DVec3>, plane: &Plane, tol: f64) -> bool {
+    let (s, side) = classify_points(verts, plane, tol);
+    match side {
+        PlaneSide::Coplanar | PlaneSide::Back => false,
+        PlaneSide::Front => true,
+        PlaneSide::Spanning => {
+            let n = verts.len();
+            let mut out = Vec::with_capacity(n + 2);
+            // As `half` with keep = +1: kept vertices, and each strict crossing where it falls.
+            for i in 0..n {
+                let j = (i + 1) % n;
+                if s[i] >= 0 {
+                    out.push(verts[i]);
+                }
+                if s[i] * s[j] < 0 {
+                    out.push(crossing(verts[i], verts[j], plane));
+                }
+            }
+            *verts = out;
+            verts.len() >= 3
+        }
+    }
 }
 
 #[cfg(test)]
@@ -216,6 +254,36 @@ mod tests {
         for v in f.verts.iter().chain(&b.verts) {
             assert!(quad().verts.contains(v), "{v} is not an original vertex");
         }
+    }
+
+    #[test]
+    fn clip_front_is_the_front_half_of_split_and_its_points_are_clip_front_points() {
+        // A pentagon cut by planes at every kind of position: through vertices, spanning, one-sided.
+        let poly = Poly3::new(vec![
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(2.0, 0.0, 0.1),
+            DVec3::new(2.5, 1.5, 0.2),
+            DVec3::new(1.0, 2.5, 0.1),
+            DVec3::new(-0.5, 1.2, 0.0),
+        ]);
+        let mut compared = 0;
+        for k in 0..64 {
+            let a = f64::from(k) * 0.37;
+            let normal = DVec3::new(a.cos(), a.sin(), 0.3 * (2.0 * a).sin()).normalize();
+            for d in [-1.0, 0.0, 0.4, 1.0, 1.7, 4.0] {
+                let plane = Plane { normal, d };
+                let front = clip_front(&poly, &plane, 1e-12);
+                assert_eq!(front, split(&poly, &plane, 1e-12).0, "plane {normal} {d}");
+                let mut points = poly.verts.clone();
+                let kept = clip_front_points(&mut points, &plane, 1e-12);
+                assert_eq!(kept, front.is_some(), "plane {normal} {d}");
+                if let Some(f) = front {
+                    assert_eq!(points, f.verts, "plane {normal} {d}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 100, "only {compared} clipped polygons compared");
     }
 
     #[test]
