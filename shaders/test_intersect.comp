@@ -19,6 +19,10 @@ layout(push_constant) uniform Push {
     uint ray_count;
 } pc;
 
+vec3 load_vertex(uint i) {
+    return vertices[i].xyz;
+}
+
 #include "intersect.glsl"
 
 void main() {

@@ -84,6 +84,10 @@ pub const SPAN_WINDOW: f64 = 1.0 / 256.0;
 /// at 1024², with the same images.
 pub const PACKET_SIDE: u32 = 2;
 
+/// Texels per row of the tables read as storage images (`gpu::image`): texel `k` lies at
+/// `(k % TEXEL_ROW, k / TEXEL_ROW)`.
+pub const TEXEL_ROW: u32 = 4096;
+
 /// A constant's value as GLSL states it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GlslValue {
@@ -119,6 +123,7 @@ pub const GLSL: &[(&str, GlslValue)] = &[
     ("MAX_FAN", GlslValue::Uint(MAX_FAN as u32)),
     ("SPAN_WINDOW", GlslValue::Float(SPAN_WINDOW as f32)),
     ("PACKET", GlslValue::Int((PACKET_SIDE * PACKET_SIDE) as i32)),
+    ("TEXEL_ROW", GlslValue::Uint(TEXEL_ROW)),
 ];
 
 /// The text of `constants.glsl`: one `const` per entry of [`GLSL`].

@@ -52,7 +52,7 @@ PathResult follow_path(vec3 o, vec3 d, uint offset, uint len, out Tail tail) {
             r.color += weight * frame.background.rgb;
             break;
         }
-        Face face = faces[f];
+        Face face = load_face(f);
         vec3 p = path_point(face, o, d);
         r.color += weight * shade_local(f, p, k + 1u, r.shadow_rays, r.shadow_mask);
         if (k + 1u < len) {
@@ -101,7 +101,7 @@ PathResult shade_along_path(vec3 o, vec3 d, uint offset, uint len) {
 void refracted_at(vec3 o, vec3 d, uint offset, uint g, out vec3 p, out vec3 td, out vec3 wt) {
     vec3 weight = vec3(1.0);
     for (uint k = 0u; k < g; ++k) {
-        Face face = faces[paths[offset + k]];
+        Face face = load_face(paths[offset + k]);
         vec3 q = path_point(face, o, d);
         if (is_glass(face)) {
             vec3 t_unused;
@@ -113,7 +113,7 @@ void refracted_at(vec3 o, vec3 d, uint offset, uint g, out vec3 p, out vec3 td, 
             reflect_step(face, materials[face.material], q, o, d, weight);
         }
     }
-    Face face = faces[paths[offset + g]];
+    Face face = load_face(paths[offset + g]);
     p = path_point(face, o, d);
     glass_weights(face, d, weight, td, wt);
 }

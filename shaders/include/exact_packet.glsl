@@ -31,7 +31,7 @@ void shade_along_path_packet(vec3 o, vec3 d[PACKET], uint live, uint offset, uin
             }
             break;
         }
-        Face face = faces[f];
+        Face face = load_face(f);
         Material m = materials[face.material];
         Face fs[PACKET];
         Material ms[PACKET];

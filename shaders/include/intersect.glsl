@@ -46,6 +46,7 @@ float edge_function(vec2 p, vec2 q) {
     return e;
 }
 
+// The includer defines `vec3 load_vertex(uint i)`.
 // Ray parameter of the hit with plane (n, w) of ray (o, d), given denom = n·d (not 0).
 float plane_hit(vec4 plane, vec3 o, float denom) {
     precise float t = (plane.w - dot(plane.xyz, o)) / denom;
@@ -58,7 +59,7 @@ bool faces_ray(float denom, bool one_sided) {
     return !(denom == 0.0 || (one_sided && denom > 0.0));
 }
 
-// Ray parameter of the hit of ray (o, d) with the convex polygon vertices[first .. first+count)
+// Ray parameter of the hit of ray (o, d) with the convex polygon of vertices first .. first+count
 // in plane (n, w) (n·x = w), or -1.0 for a miss. one_sided rejects rays arriving from behind.
 float intersect_face(vec3 o, vec3 d, uint first, uint count, vec4 plane, bool one_sided) {
     precise float denom = dot(plane.xyz, d);
@@ -66,11 +67,11 @@ float intersect_face(vec3 o, vec3 d, uint first, uint count, vec4 plane, bool on
         return -1.0;
     }
     Shear s = ray_shear(d);
-    vec2 p = sheared(s, vertices[first + count - 1u].xyz, o);
+    vec2 p = sheared(s, load_vertex(first + count - 1u), o);
     bool has_pos = false;
     bool has_neg = false;
     for (uint i = 0u; i < count; ++i) {
-        vec2 q = sheared(s, vertices[first + i].xyz, o);
+        vec2 q = sheared(s, load_vertex(first + i), o);
         float e = edge_function(p, q);
         has_pos = has_pos || e > 0.0;
         has_neg = has_neg || e < 0.0;

@@ -25,7 +25,7 @@ void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], 
     vec2 p[PACKET];
     bool has_pos[PACKET];
     bool has_neg[PACKET];
-    vec3 last = vertices[face.first_vertex + face.vertex_count - 1u].xyz;
+    vec3 last = load_vertex(face.first_vertex + face.vertex_count - 1u);
     [[unroll]] for (int r = 0; r < PACKET; ++r) {
         precise float dn = dot(face.plane.xyz, d[r]);
         denom[r] = dn;
@@ -34,7 +34,7 @@ void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], 
         has_neg[r] = false;
     }
     for (uint i = 0u; i < face.vertex_count; ++i) {
-        vec3 v = vertices[face.first_vertex + i].xyz;
+        vec3 v = load_vertex(face.first_vertex + i);
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             vec2 q = sheared(shear[r], v, o[r]);
             float e = edge_function(p[r], q);
@@ -71,7 +71,7 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
     uint node = 0u;
     uint mask = live;
     while (true) {
-        BvhNode n = nodes[node];
+        BvhNode n = load_node(node);
         uint entered = 0u;
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             if ((mask & (1u << r)) != 0u && box_hit(n, o[r], inv_d[r], best_t[r])) {
@@ -98,7 +98,7 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
                     }
                 }
                 float t[PACKET];
-                intersect_face_packet(o, d, shear, m, faces[f], !any_hit, t);
+                intersect_face_packet(o, d, shear, m, load_face(f), !any_hit, t);
                 [[unroll]] for (int r = 0; r < PACKET; ++r) {
                     if (any_hit) {
                         if (t[r] > lo[r] && t[r] < 1.0 - eps) {
@@ -253,7 +253,7 @@ void trace_packet_on(inout PathResult res[PACKET], vec3 o[PACKET], vec3 d[PACKET
             if ((hit & bit) != 0u) {
                 res[r].hash = path_hash_push(res[r].hash, f[r]);
             }
-            face[r] = faces[(hit & bit) != 0u ? f[r] : 0u];
+            face[r] = load_face((hit & bit) != 0u ? f[r] : 0u);
             m[r] = materials[face[r].material];
             p[r] = o[r] + d[r] * t[r];
         }

@@ -60,12 +60,38 @@ struct BvhNode {
 };
 
 layout(std140, set = 0, binding = 0) uniform FrameBlock { Frame frame; };
-layout(std430, set = 0, binding = 1) readonly buffer Faces { Face faces[]; };
-layout(std430, set = 0, binding = 2) readonly buffer Vertices { vec4 vertices[]; };
+// Faces, vertices and nodes are storage images (gpu::image): on llvmpipe an image load is a
+// gather, where a storage-buffer load is a loop over the lanes with a branch each.
+layout(set = 0, binding = 1, rgba32ui) uniform readonly uimage2D Faces;
+layout(set = 0, binding = 2, rgba32ui) uniform readonly uimage2D Vertices;
 layout(std430, set = 0, binding = 3) readonly buffer Materials { Material materials[]; };
 layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
-layout(std430, set = 0, binding = 5) readonly buffer BvhNodes { BvhNode nodes[]; };
+layout(set = 0, binding = 5, rgba32ui) uniform readonly uimage2D BvhNodes;
 layout(std430, set = 0, binding = 6) readonly buffer FaceOrder { uint face_order[]; };
+
+// Where texel k of a table lies in its image (rows of TEXEL_ROW texels).
+ivec2 texel_at(uint k) {
+    return ivec2(int(k % TEXEL_ROW), int(k / TEXEL_ROW));
+}
+
+// Node `i` of the BVH: texels 2i and 2i + 1.
+BvhNode load_node(uint i) {
+    uvec4 a = imageLoad(BvhNodes, texel_at(2u * i));
+    uvec4 b = imageLoad(BvhNodes, texel_at(2u * i + 1u));
+    return BvhNode(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w);
+}
+
+// Face `f`: texels 2f and 2f + 1.
+Face load_face(uint f) {
+    uvec4 a = imageLoad(Faces, texel_at(2u * f));
+    uvec4 b = imageLoad(Faces, texel_at(2u * f + 1u));
+    return Face(uintBitsToFloat(a), b.x, b.y, b.z, b.w);
+}
+
+// Vertex `i`: texel i.
+vec3 load_vertex(uint i) {
+    return uintBitsToFloat(imageLoad(Vertices, texel_at(i)).xyz);
+}
 
 // Effects the scene calls for, as specialisation constants so disabled work is compiled out.
 layout(constant_id = 0) const bool EFFECT_LAMBERT = true;

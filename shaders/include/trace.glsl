@@ -59,7 +59,7 @@ float leave_t_min(vec3 o, vec3 d, uint exclude) {
     if (exclude == NO_FACE) {
         return 0.0;
     }
-    vec4 plane = faces[exclude].plane;
+    vec4 plane = load_face(exclude).plane;
     float rise = dot(d, plane.xyz);
     if (EFFECT_REFRACTION) {
         // A refracted or internally reflected ray leaves a glass face to its back.
@@ -84,7 +84,7 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
     int sp = 0;
     uint node = 0u;
     while (true) {
-        BvhNode n = nodes[node];
+        BvhNode n = load_node(node);
         if (box_hit(n, o, inv_d, best_t)) {
             if (n.count >= INNER_NODE) {
                 bool right_first = !any_hit && d[n.count & 3u] < 0.0;
@@ -100,7 +100,7 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
                 if (f == exclude) {
                     continue;
                 }
-                Face face = faces[f];
+                Face face = load_face(f);
                 bool two_sided = any_hit || is_glass(face);
                 float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, !two_sided);
                 if (any_hit) {
@@ -172,7 +172,7 @@ vec3 light_term(vec3 base, float kd, Light light, float cosine, float dist2) {
 // each light found occluded, so that a later pass can tell shadow edges from the ID buffer and
 // these masks alone.
 vec3 shade_local(uint f, vec3 p, uint level, inout uint shadow_rays, inout uint shadow_mask) {
-    Face face = faces[f];
+    Face face = load_face(f);
     Material m = materials[face.material];
     vec3 base = m.color_kd.rgb;
     vec3 c = frame.ambient.rgb * base;
@@ -211,7 +211,7 @@ vec3 reflection_weight_of(Face face, Material m, vec3 d) {
 
 // reflection_weight_of face f.
 vec3 reflection_weight(uint f, vec3 d) {
-    Face face = faces[f];
+    Face face = load_face(f);
     return reflection_weight_of(face, materials[face.material], d);
 }
 
@@ -346,7 +346,7 @@ void trace_on(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, uin
             r.hash = path_hash_push(r.hash, f);
             vec3 p = o + d * t;
             r.color += weight * shade_local(f, p, level, r.shadow_rays, r.shadow_mask);
-            Face face = faces[f];
+            Face face = load_face(f);
             if (reflects_on(face, level, max_level)) {
                 reflect_step(face, materials[face.material], p, o, d, weight);
                 exclude = f;

@@ -2,6 +2,7 @@
 
 use super::device::DeviceShared;
 use super::error::{GpuError, VkContext};
+use super::image::TexelImage;
 use super::pool::{free_allocation, Allocation, POOL_MIN_SIZE};
 use ash::vk;
 use std::sync::Arc;
@@ -17,6 +18,9 @@ pub struct Buffer {
     ptr: *mut u8,
     size: u64,
     name: String,
+    /// The same table as a storage image, for shaders that read it with `imageLoad` (see
+    /// `gpu::image`); such a buffer holds no data of its own.
+    pub(crate) texels: Option<TexelImage>,
 }
 
 impl Buffer {
@@ -42,6 +46,7 @@ impl Buffer {
                 ptr: a.ptr as *mut u8,
                 size,
                 name: name.to_owned(),
+                texels: None,
             };
             return Ok(buffer);
         }
@@ -84,7 +89,7 @@ impl Buffer {
                 }
             };
             device.set_name(raw, name);
-            Ok(Self { device, raw, memory, ptr, size, name: name.to_owned() })
+            Ok(Self { device, raw, memory, ptr, size, name: name.to_owned(), texels: None })
         }
     }
 

@@ -38,6 +38,8 @@ pub(crate) struct DeviceShared {
     pub queue: vk::Queue,
     memory: vk::PhysicalDeviceMemoryProperties,
     pub max_buffer_size: u64,
+    /// Most rows of a 2D image (`maxImageDimension2D`).
+    pub max_image_rows: u32,
     debug: Option<ash::ext::debug_utils::Device>,
     /// Allocations of dropped buffers, for reuse.
     pub pool: std::sync::Mutex<BufferPool>,
@@ -106,11 +108,13 @@ impl DeviceShared {
         // SAFETY: valid physical device.
         let memory = unsafe { inst.get_physical_device_memory_properties(chosen.physical) };
         let max_buffer_size = u64::from(info.max_storage_buffer_range).min(info.max_memory_allocation_size);
+        let max_image_rows = chosen.props.limits.max_image_dimension2_d;
         let shared = Arc::new(DeviceShared {
             device,
             queue,
             memory,
             max_buffer_size,
+            max_image_rows,
             debug,
             pool: Default::default(),
             instance,

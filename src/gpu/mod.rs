@@ -2,7 +2,7 @@
 //! `device.rs` (which device, what it can do, the open device that buffers and pipelines keep),
 //! `context.rs` (the `Gpu`: the device with its pools and pipeline cache), `submit.rs` (running
 //! passes), `buffer.rs`, `pool.rs` (dropped buffers' allocations kept for reuse), `pipeline.rs`,
-//! `shader.rs` (naga's reflection of the SPIR-V).
+//! `shader.rs` (naga's reflection of the SPIR-V), `image.rs` (tables read as storage images).
 //!
 //! Design choices:
 //! - Compute only, one queue, one submission per batch of passes, waited on with a fence: the
@@ -20,6 +20,7 @@ mod buffer;
 mod context;
 mod device;
 mod error;
+mod image;
 mod instance;
 mod pipeline;
 mod pool;

@@ -184,6 +184,7 @@ pub(crate) fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
     match kind {
         BindingKind::Uniform => vk::DescriptorType::UNIFORM_BUFFER,
         BindingKind::Storage { .. } => vk::DescriptorType::STORAGE_BUFFER,
+        BindingKind::TexelImage => vk::DescriptorType::STORAGE_IMAGE,
     }
 }
 

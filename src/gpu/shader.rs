@@ -32,6 +32,8 @@ pub enum BindingKind {
         /// The shader only reads this buffer.
         read_only: bool,
     },
+    /// A storage image read with `imageLoad`: a table made by `upload_texels` in submit.rs.
+    TexelImage,
 }
 
 /// One descriptor binding of a shader.
@@ -137,6 +139,12 @@ impl ShaderInfo {
                     push_constant_size = layouter[var.ty].size;
                     continue;
                 }
+                AddressSpace::Handle => match module.types[var.ty].inner {
+                    TypeInner::Image { class: naga::ImageClass::Storage { .. }, .. } => {
+                        BindingKind::TexelImage
+                    }
+                    _ => return Err(err(format!("{:?}: only storage images are bound", var.name))),
+                },
                 _ => continue,
             };
             let Some(rb) = &var.binding else {
@@ -149,7 +157,7 @@ impl ShaderInfo {
                 binding: rb.binding,
                 kind,
                 name: name.unwrap_or_else(|| format!("binding {}", rb.binding)),
-                min_size: size(),
+                min_size: if kind == BindingKind::TexelImage { 0 } else { size() },
             });
         }
         bindings.sort_by_key(|b| (b.set, b.binding));

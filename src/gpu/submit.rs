@@ -5,6 +5,7 @@ use super::buffer::Buffer;
 use super::context::{Gpu, Pass, PassTiming, MAX_TIMED_PASSES};
 use super::device::DeviceInfo;
 use super::error::{GpuError, VkContext};
+use super::image::TexelImage;
 use super::pipeline::descriptor_type;
 use super::shader::BindingKind;
 use ash::vk;
@@ -38,6 +39,39 @@ impl Gpu {
                 })
                 .collect(),
         }
+    }
+
+    /// A table of `texels` (four 32-bit words each) that shaders read as a storage image with
+    /// `imageLoad` at `(k % TEXEL_ROW, k / TEXEL_ROW)`; bound by name like any buffer, to a block
+    /// declared as an image (see `gpu::image`).
+    pub fn upload_texels(&self, name: &str, texels: &[[u32; 4]]) -> Result<Buffer, GpuError> {
+        let image = TexelImage::new(self.shared.clone(), name, texels)?;
+        let d = &self.shared.device;
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: valid device and pool; the guard frees the command buffer and the fence on every
+        // path, after the fence wait (a null descriptor pool is destroyed as nothing).
+        unsafe {
+            let cmd = d.allocate_command_buffers(&alloc).vk("vkAllocateCommandBuffers")?[0];
+            let pool = vk::DescriptorPool::null();
+            let mut guard =
+                Guard { device: d, pool, command_pool: self.command_pool, cmd, fence: vk::Fence::null() };
+            let begin =
+                vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            d.begin_command_buffer(cmd, &begin).vk("vkBeginCommandBuffer")?;
+            image.layout_commands(cmd);
+            d.end_command_buffer(cmd).vk("vkEndCommandBuffer")?;
+            guard.fence = d.create_fence(&vk::FenceCreateInfo::default(), None).vk("vkCreateFence")?;
+            let cmds = [cmd];
+            let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+            d.queue_submit(self.shared.queue, &submit, guard.fence).vk("vkQueueSubmit")?;
+            d.wait_for_fences(&[guard.fence], true, u64::MAX).vk("vkWaitForFences")?;
+        }
+        let mut b = Buffer::new(self.shared.clone(), name, 0)?;
+        b.texels = Some(image);
+        Ok(b)
     }
 
     fn submit(&self, passes: &[Pass<'_>], queries: Option<vk::QueryPool>) -> Result<Vec<u64>, GpuError> {
@@ -142,6 +176,17 @@ fn check_interface(p: &Pass<'_>, info: &DeviceInfo) -> Result<(), GpuError> {
     let err = |message: String| GpuError::Interface { pass: p.name.to_owned(), message };
     let si = &p.pipeline.info;
     for (b, buf) in si.bindings.iter().zip(bound_in_order(p)?) {
+        let image = b.kind == BindingKind::TexelImage;
+        if image != buf.texels.is_some() {
+            let (want, has) = if image { ("an image", "a buffer") } else { ("a buffer", "an image") };
+            return Err(err(format!(
+                "shader `{}` binding {} (`{}`) reads {want}, and {:?} is {has}",
+                si.name,
+                b.binding,
+                b.name,
+                buf.name()
+            )));
+        }
         if buf.bound_size() < b.min_size {
             return Err(err(format!(
                 "shader `{}` binding {} (block `{}`) needs at least {} bytes, buffer {:?} has {}",
@@ -173,16 +218,21 @@ fn check_interface(p: &Pass<'_>, info: &DeviceInfo) -> Result<(), GpuError> {
 /// A descriptor pool for every set of `passes`: one per submission, freed with it, since the
 /// batch is waited for.
 fn descriptor_pool(d: &ash::Device, passes: &[Pass<'_>]) -> Result<vk::DescriptorPool, GpuError> {
-    let (mut storage, mut uniform) = (0u32, 0u32);
+    let (mut storage, mut uniform, mut images) = (0u32, 0u32, 0u32);
     for p in passes {
         for b in &p.pipeline.info.bindings {
             match b.kind {
                 BindingKind::Uniform => uniform += 1,
                 BindingKind::Storage { .. } => storage += 1,
+                BindingKind::TexelImage => images += 1,
             }
         }
     }
     let mut sizes = Vec::new();
+    if images > 0 {
+        sizes
+            .push(vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_IMAGE, descriptor_count: images });
+    }
     if storage > 0 {
         sizes.push(vk::DescriptorPoolSize {
             ty: vk::DescriptorType::STORAGE_BUFFER,
@@ -213,22 +263,37 @@ fn write_sets(
         let alloc = vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts);
         // SAFETY: the pool was sized for every set of the batch.
         let set = unsafe { d.allocate_descriptor_sets(&alloc) }.vk("vkAllocateDescriptorSets")?[0];
-        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = bound_in_order(p)?
-            .into_iter()
+        let bound = bound_in_order(p)?;
+        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = bound
+            .iter()
             .map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: b.bound_size() }])
+            .collect();
+        let images: Vec<[vk::DescriptorImageInfo; 1]> = bound
+            .iter()
+            .map(|b| {
+                [vk::DescriptorImageInfo {
+                    sampler: vk::Sampler::null(),
+                    image_view: b.texels.as_ref().map_or(vk::ImageView::null(), |t| t.view),
+                    image_layout: vk::ImageLayout::GENERAL,
+                }]
+            })
             .collect();
         let writes: Vec<_> = p
             .pipeline
             .info
             .bindings
             .iter()
-            .zip(&infos)
-            .map(|(b, info)| {
-                vk::WriteDescriptorSet::default()
+            .zip(infos.iter().zip(&images))
+            .map(|(b, (info, image))| {
+                let w = vk::WriteDescriptorSet::default()
                     .dst_set(set)
                     .dst_binding(b.binding)
-                    .descriptor_type(descriptor_type(b.kind))
-                    .buffer_info(info)
+                    .descriptor_type(descriptor_type(b.kind));
+                if b.kind == BindingKind::TexelImage {
+                    w.image_info(image)
+                } else {
+                    w.buffer_info(info)
+                }
             })
             .collect();
         // SAFETY: the set and the buffers are valid; `infos` lives until the call returns.

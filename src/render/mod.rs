@@ -109,11 +109,11 @@ impl GpuScene {
         }
         let t = SceneTables::new(scene, &bvh);
         Ok(Self {
-            faces: gpu.upload("faces", &t.faces)?,
-            vertices: gpu.upload("vertices", &t.vertices)?,
+            faces: gpu.upload_texels("faces", bytemuck::cast_slice(&t.faces))?,
+            vertices: gpu.upload_texels("vertices", bytemuck::cast_slice(&t.vertices))?,
             materials: gpu.upload("materials", &t.materials)?,
             lights: gpu.upload("lights", &t.lights)?,
-            nodes: gpu.upload("bvh nodes", &t.nodes)?,
+            nodes: gpu.upload_texels("bvh nodes", bytemuck::cast_slice(&t.nodes))?,
             face_order: gpu.upload("face order", &t.face_order)?,
             bvh_depth: bvh.depth,
             bvh,

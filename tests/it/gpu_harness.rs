@@ -352,3 +352,50 @@ fn dropped_buffers_are_reused_and_a_reused_buffer_starts_cleared() {
         assert_eq!(gpu.pooled_bytes(), before + 4 * n as u64, "a 1 KiB buffer is freed, not kept");
     });
 }
+
+/// The tracers read the scene's faces, vertices and BVH nodes as storage images (gpu::image):
+/// the reflection says which blocks are images, and a plain buffer bound where an image is read
+/// (or a texel table where a buffer is) is refused with the shader, the block and the buffer
+/// named. (That the tracers read the tables' own bits through them is what the image-hash
+/// manifest and the GPU-against-CPU tests check.)
+#[test]
+fn tables_read_as_images_are_bound_as_images_only() {
+    use beamseg::render::layout::GpuFrame;
+    use beamseg::render::GpuScene;
+    let scene = beamseg::segment::testing::cube_mirror();
+    with_gpu(|gpu| {
+        let info = &gpu.pipeline("test_nearest_hit", &[]).unwrap().info;
+        let images: Vec<&str> = info
+            .bindings
+            .iter()
+            .filter(|b| b.kind == BindingKind::TexelImage)
+            .map(|b| b.name.as_str())
+            .collect();
+        assert_eq!(images, ["Faces", "Vertices", "BvhNodes"], "the image blocks of test_nearest_hit");
+        let gscene = GpuScene::upload(gpu, &scene).unwrap();
+        let frame = gpu.upload("frame", &[GpuFrame::new(&scene, &scene.camera.view(1.0), 1, 1, 1)]).unwrap();
+        let rays = gpu.upload("rays", &[[0.0f32; 8]]).unwrap();
+        let hits = gpu.buffer("hits", 4).unwrap();
+        let plain = gpu.upload("plain nodes", &[0u32; 64]).unwrap();
+        let texels = gpu.upload_texels("texel rays", &[[0u32; 4]; 2]).unwrap();
+        let push = [1u32];
+        let run = |swap: &[beamseg::gpu::Binding<'_>]| {
+            let mut b = gscene.bind(&frame, &[("Rays", &rays), ("Hits", &hits)]);
+            for s in swap {
+                b.retain(|(n, _)| *n != s.0);
+                b.push(*s);
+            }
+            run_shader(gpu, "test_nearest_hit", &b, bytemuck::cast_slice(&push), [1, 1, 1])
+                .map_err(|e| e.to_string())
+        };
+        run(&[]).expect("the scene's own tables bind");
+        let msg = run(&[("BvhNodes", &plain)]).expect_err("a plain buffer for an image block");
+        for w in ["test_nearest_hit", "`BvhNodes`", "plain nodes", "reads an image"] {
+            assert!(msg.contains(w), "the message {msg:?} does not name {w:?}");
+        }
+        let msg = run(&[("Rays", &texels)]).expect_err("a texel table for a buffer block");
+        for w in ["`Rays`", "texel rays", "reads a buffer"] {
+            assert!(msg.contains(w), "the message {msg:?} does not name {w:?}");
+        }
+    });
+}
