@@ -61,6 +61,18 @@ impl DeviceShared {
             .map(|i| i as u32)
     }
 
+    /// A memory type allowed by `bits` for an image the GPU alone uses: device-local if there is
+    /// one, else any.
+    pub fn image_memory_type(&self, bits: u32) -> Option<u32> {
+        let types = &self.memory.memory_types[..self.memory.memory_type_count as usize];
+        let allowed = |i: &usize| bits & (1 << i) != 0;
+        (0..types.len())
+            .filter(allowed)
+            .find(|&i| types[i].property_flags.contains(vk::MemoryPropertyFlags::DEVICE_LOCAL))
+            .or_else(|| (0..types.len()).find(allowed))
+            .map(|i| i as u32)
+    }
+
     /// Gives a Vulkan object a debug name (only when validating; names show up in messages).
     pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
         let (Some(debug), Ok(cname)) = (&self.debug, std::ffi::CString::new(name)) else { return };

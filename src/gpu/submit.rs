@@ -45,14 +45,19 @@ impl Gpu {
     /// `imageLoad` at `(k % TEXEL_ROW, k / TEXEL_ROW)`; bound by name like any buffer, to a block
     /// declared as an image (see `gpu::image`).
     pub fn upload_texels(&self, name: &str, texels: &[[u32; 4]]) -> Result<Buffer, GpuError> {
-        let image = TexelImage::new(self.shared.clone(), name, texels)?;
+        let image = TexelImage::new(self.shared.clone(), name, texels.len())?;
+        // The staging buffer holds whole rows: the copy reads the image's full extent.
+        let staging = Buffer::new(self.shared.clone(), name, 16 * image.capacity() as u64)?;
+        staging.clear();
+        staging.write(texels);
         let d = &self.shared.device;
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(self.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
         // SAFETY: valid device and pool; the guard frees the command buffer and the fence on every
-        // path, after the fence wait (a null descriptor pool is destroyed as nothing).
+        // path, after the fence wait (a null descriptor pool is destroyed as nothing); `staging`
+        // outlives the wait.
         unsafe {
             let cmd = d.allocate_command_buffers(&alloc).vk("vkAllocateCommandBuffers")?[0];
             let pool = vk::DescriptorPool::null();
@@ -61,7 +66,7 @@ impl Gpu {
             let begin =
                 vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
             d.begin_command_buffer(cmd, &begin).vk("vkBeginCommandBuffer")?;
-            image.layout_commands(cmd);
+            image.fill_commands(cmd, staging.raw);
             d.end_command_buffer(cmd).vk("vkEndCommandBuffer")?;
             guard.fence = d.create_fence(&vk::FenceCreateInfo::default(), None).vk("vkCreateFence")?;
             let cmds = [cmd];
@@ -69,6 +74,7 @@ impl Gpu {
             d.queue_submit(self.shared.queue, &submit, guard.fence).vk("vkQueueSubmit")?;
             d.wait_for_fences(&[guard.fence], true, u64::MAX).vk("vkWaitForFences")?;
         }
+        drop(staging);
         let mut b = Buffer::new(self.shared.clone(), name, 0)?;
         b.texels = Some(image);
         Ok(b)
