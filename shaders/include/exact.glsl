@@ -77,7 +77,7 @@ PathResult follow_path(vec3 o, vec3 d, uint offset, uint len, out Tail tail) {
                 d = reflect(d, face.plane.xyz);
                 o = p;
             } else {
-                reflect_step(face, materials[face.material], p, o, d, weight);
+                reflect_step(face, load_material(face.material), p, o, d, weight);
             }
             tail.exclude = f;
             r.reflection_rays += 1u;
@@ -110,7 +110,7 @@ void refracted_at(vec3 o, vec3 d, uint offset, uint g, out vec3 p, out vec3 td, 
             d = reflect(d, face.plane.xyz);
             o = q;
         } else {
-            reflect_step(face, materials[face.material], q, o, d, weight);
+            reflect_step(face, load_material(face.material), q, o, d, weight);
         }
     }
     Face face = load_face(paths[offset + g]);

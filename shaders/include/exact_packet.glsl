@@ -32,7 +32,7 @@ void shade_along_path_packet(vec3 o, vec3 d[PACKET], uint live, uint offset, uin
             break;
         }
         Face face = load_face(f);
-        Material m = materials[face.material];
+        Material m = load_material(face.material);
         Face fs[PACKET];
         Material ms[PACKET];
         uint ids[PACKET];

@@ -201,7 +201,7 @@ void shade_packet(Face face[PACKET], Material m[PACKET], uint f[PACKET], vec3 p[
     }
     // Spec constants are tested on their own: naga cannot read OpSpecConstantOp (e.g. a `!`).
     for (uint i = 0u; EFFECT_LAMBERT && i < LIGHT_COUNT; ++i) {
-        Light light = lights[i];
+        Light light = load_light(i);
         vec3 l[PACKET];
         float dist2[PACKET];
         float cosine[PACKET];
@@ -254,7 +254,7 @@ void trace_packet_on(inout PathResult res[PACKET], vec3 o[PACKET], vec3 d[PACKET
                 res[r].hash = path_hash_push(res[r].hash, f[r]);
             }
             face[r] = load_face((hit & bit) != 0u ? f[r] : 0u);
-            m[r] = materials[face[r].material];
+            m[r] = load_material(face[r].material);
             p[r] = o[r] + d[r] * t[r];
         }
         live = hit;

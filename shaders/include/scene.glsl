@@ -64,8 +64,8 @@ layout(std140, set = 0, binding = 0) uniform FrameBlock { Frame frame; };
 // gather, where a storage-buffer load is a loop over the lanes with a branch each.
 layout(set = 0, binding = 1, rgba32ui) uniform readonly uimage2D Faces;
 layout(set = 0, binding = 2, rgba32ui) uniform readonly uimage2D Vertices;
-layout(std430, set = 0, binding = 3) readonly buffer Materials { Material materials[]; };
-layout(std430, set = 0, binding = 4) readonly buffer Lights { Light lights[]; };
+layout(set = 0, binding = 3, rgba32ui) uniform readonly uimage2D Materials;
+layout(set = 0, binding = 4, rgba32ui) uniform readonly uimage2D Lights;
 layout(set = 0, binding = 5, rgba32ui) uniform readonly uimage2D BvhNodes;
 layout(std430, set = 0, binding = 6) readonly buffer FaceOrder { uint face_order[]; };
 
@@ -86,6 +86,18 @@ Face load_face(uint f) {
     uvec4 a = imageLoad(Faces, texel_at(2u * f));
     uvec4 b = imageLoad(Faces, texel_at(2u * f + 1u));
     return Face(uintBitsToFloat(a), b.x, b.y, b.z, b.w);
+}
+
+// Material `m`: texels 2m and 2m + 1.
+Material load_material(uint m) {
+    return Material(uintBitsToFloat(imageLoad(Materials, texel_at(2u * m))),
+                    uintBitsToFloat(imageLoad(Materials, texel_at(2u * m + 1u))));
+}
+
+// Light `i`: texels 2i and 2i + 1.
+Light load_light(uint i) {
+    uvec4 a = imageLoad(Lights, texel_at(2u * i));
+    return Light(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(imageLoad(Lights, texel_at(2u * i + 1u))));
 }
 
 // Vertex `i`: texel i.

@@ -173,12 +173,12 @@ vec3 light_term(vec3 base, float kd, Light light, float cosine, float dist2) {
 // these masks alone.
 vec3 shade_local(uint f, vec3 p, uint level, inout uint shadow_rays, inout uint shadow_mask) {
     Face face = load_face(f);
-    Material m = materials[face.material];
+    Material m = load_material(face.material);
     vec3 base = m.color_kd.rgb;
     vec3 c = frame.ambient.rgb * base;
     if (EFFECT_LAMBERT && m.color_kd.a > 0.0) {
         for (uint i = 0u; i < LIGHT_COUNT; ++i) {
-            Light light = lights[i];
+            Light light = load_light(i);
             vec3 l;
             float dist2;
             float cosine = light_cosine(face.plane.xyz, p, light, l, dist2);
@@ -212,7 +212,7 @@ vec3 reflection_weight_of(Face face, Material m, vec3 d) {
 // reflection_weight_of face f.
 vec3 reflection_weight(uint f, vec3 d) {
     Face face = load_face(f);
-    return reflection_weight_of(face, materials[face.material], d);
+    return reflection_weight_of(face, load_material(face.material), d);
 }
 
 // The reflection step of every path loop (the one-ray tracer's, the packets', the known paths'):
@@ -306,7 +306,7 @@ struct Branch {
 // `weight` at glass `face` gives the reflectance R (the reflected weight is weight * R) and the
 // refracted direction td and weight wt.
 float glass_weights(Face face, vec3 d, vec3 weight, out vec3 td, out vec3 wt) {
-    Material m = materials[face.material];
+    Material m = load_material(face.material);
     float R = glass_split(face.plane.xyz, d, m.tint_ks.a, td);
     wt = weight * ((1.0 - R) * m.tint_ks.rgb);
     return R;
@@ -348,7 +348,7 @@ void trace_on(inout PathResult r, vec3 o, vec3 d, vec3 weight, uint exclude, uin
             r.color += weight * shade_local(f, p, level, r.shadow_rays, r.shadow_mask);
             Face face = load_face(f);
             if (reflects_on(face, level, max_level)) {
-                reflect_step(face, materials[face.material], p, o, d, weight);
+                reflect_step(face, load_material(face.material), p, o, d, weight);
                 exclude = f;
                 r.reflection_rays += 1u;
                 go_on = true;

@@ -111,8 +111,8 @@ impl GpuScene {
         Ok(Self {
             faces: gpu.upload_texels("faces", bytemuck::cast_slice(&t.faces))?,
             vertices: gpu.upload_texels("vertices", bytemuck::cast_slice(&t.vertices))?,
-            materials: gpu.upload("materials", &t.materials)?,
-            lights: gpu.upload("lights", &t.lights)?,
+            materials: gpu.upload_texels("materials", bytemuck::cast_slice(&t.materials))?,
+            lights: gpu.upload_texels("lights", bytemuck::cast_slice(&t.lights))?,
             nodes: gpu.upload_texels("bvh nodes", bytemuck::cast_slice(&t.nodes))?,
             face_order: gpu.upload("face order", &t.face_order)?,
             bvh_depth: bvh.depth,

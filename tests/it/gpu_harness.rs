@@ -353,7 +353,8 @@ fn dropped_buffers_are_reused_and_a_reused_buffer_starts_cleared() {
     });
 }
 
-/// The tracers read the scene's faces, vertices and BVH nodes as storage images (gpu::image):
+/// The tracers read the scene's faces, vertices, materials, lights and BVH nodes as storage
+/// images (gpu::image):
 /// the reflection says which blocks are images, and a plain buffer bound where an image is read
 /// (or a texel table where a buffer is) is refused with the shader, the block and the buffer
 /// named. (That the tracers read the tables' own bits through them is what the image-hash
@@ -371,7 +372,11 @@ fn tables_read_as_images_are_bound_as_images_only() {
             .filter(|b| b.kind == BindingKind::TexelImage)
             .map(|b| b.name.as_str())
             .collect();
-        assert_eq!(images, ["Faces", "Vertices", "BvhNodes"], "the image blocks of test_nearest_hit");
+        assert_eq!(
+            images,
+            ["Faces", "Vertices", "Materials", "Lights", "BvhNodes"],
+            "the image blocks of test_nearest_hit"
+        );
         let gscene = GpuScene::upload(gpu, &scene).unwrap();
         let frame = gpu.upload("frame", &[GpuFrame::new(&scene, &scene.camera.view(1.0), 1, 1, 1)]).unwrap();
         let rays = gpu.upload("rays", &[[0.0f32; 8]]).unwrap();

@@ -95,22 +95,28 @@ fn scene_tables_match_the_tracer_shaders() {
                 ("flags", offset_of!(GpuFace, flags)),
             ],
         );
-        check(
-            shader,
-            "Material",
-            size_of::<GpuMaterial>(),
-            &[("color_kd", offset_of!(GpuMaterial, color_kd)), ("tint_ks", offset_of!(GpuMaterial, tint_ks))],
-        );
-        check(
-            shader,
-            "Light",
-            size_of::<GpuLight>(),
-            &[
-                ("position", offset_of!(GpuLight, position)),
-                ("shadows", offset_of!(GpuLight, shadows)),
-                ("intensity", offset_of!(GpuLight, intensity)),
-            ],
-        );
+        // The nearest-hit kernel shades nothing: its module has no materials or lights.
+        if shader != "test_nearest_hit" {
+            check(
+                shader,
+                "Material",
+                size_of::<GpuMaterial>(),
+                &[
+                    ("color_kd", offset_of!(GpuMaterial, color_kd)),
+                    ("tint_ks", offset_of!(GpuMaterial, tint_ks)),
+                ],
+            );
+            check(
+                shader,
+                "Light",
+                size_of::<GpuLight>(),
+                &[
+                    ("position", offset_of!(GpuLight, position)),
+                    ("shadows", offset_of!(GpuLight, shadows)),
+                    ("intensity", offset_of!(GpuLight, intensity)),
+                ],
+            );
+        }
         check(
             shader,
             "BvhNode",
