@@ -51,30 +51,15 @@ impl Gpu {
         staging.clear();
         staging.write(texels);
         let d = &self.shared.device;
-        let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(self.command_pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        // SAFETY: valid device and pool; the guard frees the command buffer and the fence on every
-        // path, after the fence wait (a null descriptor pool is destroyed as nothing); `staging`
-        // outlives the wait.
-        unsafe {
-            let cmd = d.allocate_command_buffers(&alloc).vk("vkAllocateCommandBuffers")?[0];
-            let pool = vk::DescriptorPool::null();
-            let mut guard =
-                Guard { device: d, pool, command_pool: self.command_pool, cmd, fence: vk::Fence::null() };
+        self.submit_commands(vk::DescriptorPool::null(), |cmd| {
             let begin =
                 vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            d.begin_command_buffer(cmd, &begin).vk("vkBeginCommandBuffer")?;
+            // SAFETY: a fresh command buffer; the image and `staging` outlive the submission.
+            unsafe { d.begin_command_buffer(cmd, &begin) }.vk("vkBeginCommandBuffer")?;
             image.fill_commands(cmd, staging.raw);
-            d.end_command_buffer(cmd).vk("vkEndCommandBuffer")?;
-            guard.fence = d.create_fence(&vk::FenceCreateInfo::default(), None).vk("vkCreateFence")?;
-            let cmds = [cmd];
-            let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-            d.queue_submit(self.shared.queue, &submit, guard.fence).vk("vkQueueSubmit")?;
-            d.wait_for_fences(&[guard.fence], true, u64::MAX).vk("vkWaitForFences")?;
-        }
-        drop(staging);
+            // SAFETY: as above.
+            unsafe { d.end_command_buffer(cmd) }.vk("vkEndCommandBuffer")
+        })?;
         let mut b = Buffer::new(self.shared.clone(), name, 0)?;
         b.texels = Some(image);
         Ok(b)
@@ -83,6 +68,32 @@ impl Gpu {
     fn submit(&self, passes: &[Pass<'_>], queries: Option<vk::QueryPool>) -> Result<Vec<u64>, GpuError> {
         let d = &self.shared.device;
         let pool = descriptor_pool(d, passes)?;
+        self.submit_commands(pool, |cmd| record(d, cmd, passes, &write_sets(d, pool, passes)?, queries))?;
+        let mut ticks = vec![0u64; 2 * passes.len()];
+        if let Some(q) = queries {
+            // SAFETY: the submission that wrote these queries was waited for.
+            unsafe {
+                d.get_query_pool_results(
+                    q,
+                    0,
+                    &mut ticks,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                )
+            }
+            .vk("vkGetQueryPoolResults")?;
+        }
+        Ok(ticks)
+    }
+
+    /// Allocates a command buffer, has `record` record it (begin to end), submits it and waits
+    /// for it; the command buffer, the fence and `pool` (this submission's descriptor pool, or
+    /// null) are freed on every path out, after the wait.
+    fn submit_commands(
+        &self,
+        pool: vk::DescriptorPool,
+        record: impl FnOnce(vk::CommandBuffer) -> Result<(), GpuError>,
+    ) -> Result<(), GpuError> {
+        let d = &self.shared.device;
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(self.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -91,39 +102,28 @@ impl Gpu {
         let cmd = match unsafe { d.allocate_command_buffers(&alloc) } {
             Ok(c) => c[0],
             Err(result) => {
-                // SAFETY: created above, unused.
+                // SAFETY: created by the caller for this submission, unused (null is nothing).
                 unsafe { d.destroy_descriptor_pool(pool, None) };
                 return Err(GpuError::Vulkan { call: "vkAllocateCommandBuffers", result });
             }
         };
         let mut guard =
             Guard { device: d, pool, command_pool: self.command_pool, cmd, fence: vk::Fence::null() };
-        let sets = write_sets(d, pool, passes)?;
-        record(d, cmd, passes, &sets, queries)?;
-        // SAFETY: the command buffer was recorded above, and every buffer and pipeline it
-        // references is borrowed until this function returns, after the fence wait.
+        record(cmd)?;
+        // SAFETY: the command buffer was recorded above, and everything it references is
+        // borrowed by the caller until after the fence wait.
         unsafe {
             guard.fence = d.create_fence(&vk::FenceCreateInfo::default(), None).vk("vkCreateFence")?;
             let cmds = [cmd];
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
             d.queue_submit(self.shared.queue, &submit, guard.fence).vk("vkQueueSubmit")?;
             d.wait_for_fences(&[guard.fence], true, u64::MAX).vk("vkWaitForFences")?;
-            let mut ticks = vec![0u64; 2 * passes.len()];
-            if let Some(q) = queries {
-                d.get_query_pool_results(
-                    q,
-                    0,
-                    &mut ticks,
-                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
-                )
-                .vk("vkGetQueryPoolResults")?;
-            }
-            Ok(ticks)
         }
+        Ok(())
     }
 }
 
-/// Frees the per-submission objects on every path out of `submit`.
+/// Frees the per-submission objects on every path out of `submit_commands`.
 struct Guard<'a> {
     device: &'a ash::Device,
     pool: vk::DescriptorPool,
