@@ -7,7 +7,7 @@ use beamseg::bvh::Bvh;
 use beamseg::occluders::{self, shadow_casters};
 use beamseg::render::layout::gpu_origin;
 use beamseg::scene::{load_scene, Effects, Scene};
-use beamseg::segment::{segment, tables, RegionTree, SegmentParams};
+use beamseg::segment::{segment, tables, RegionTree, SegmentParams, DEFAULT_MIN_PIECE_PX};
 use beamseg::shadow;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -28,7 +28,9 @@ fn scene(name: &str) -> Scene {
 fn case(c: &mut Criterion, name: &str) {
     let scene = scene(name);
     let effects = Effects::of(&scene, scene.settings.max_level);
-    let tree: RegionTree = segment(&scene, &SegmentParams::new(1.0, effects.level));
+    // As a render segments: with the default floor of tiny pieces at this size.
+    let params = SegmentParams::new(1.0, effects.level).with_floor(DEFAULT_MIN_PIECE_PX, SIZE, SIZE);
+    let tree: RegionTree = segment(&scene, &params);
     let view = scene.camera.view(1.0);
     let origin = gpu_origin(&scene);
     let bvh = Bvh::build(&scene, origin);
@@ -51,7 +53,7 @@ fn case(c: &mut Criterion, name: &str) {
         tree.pieces.len(),
         lists.stats.lists,
         masks.iter().filter(|m| m.is_none()).count(),
-        cut.pieces.len()
+        cut.len()
     );
     let mut g = c.benchmark_group(name);
     g.bench_function("occluder lists", |b| {
