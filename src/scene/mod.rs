@@ -177,6 +177,11 @@ impl Material {
         self.glass.is_some()
     }
 
+    /// A plain diffuse material of base colour `color` (`kd` 1, no mirror part, no glass).
+    pub fn diffuse(name: String, color: DVec3) -> Material {
+        Material { name, color, kd: 1.0, ks: 0.0, tint: DVec3::ONE, fresnel: false, glass: None }
+    }
+
     /// A glass material: no diffuse or mirror part, only the dielectric `glass`.
     pub fn glass(name: String, glass: Glass) -> Material {
         Material {

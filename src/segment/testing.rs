@@ -66,15 +66,7 @@ impl Rng {
 
 /// A scene with no faces yet: grey, mirror, red and blue materials, one light, `max_level` 4.
 pub fn empty_scene(camera: Camera) -> Scene {
-    let diffuse = |name: &str, color: DVec3| Material {
-        name: name.into(),
-        color,
-        kd: 1.0,
-        ks: 0.0,
-        tint: DVec3::ONE,
-        fresnel: false,
-        glass: None,
-    };
+    let diffuse = |name: &str, color: DVec3| Material::diffuse(name.into(), color);
     Scene {
         camera,
         settings: Settings { max_level: 4, ambient: DVec3::splat(0.1), background: DVec3::ZERO },

@@ -232,26 +232,11 @@ fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material
     let shiny = m.shininess.is_some_and(|ns| ns >= 1000.0);
     let mirror_illum = matches!(m.illumination_model, Some(3 | 5 | 7));
     let ks = specular.max_element();
+    let diffuse = crate::scene::Material::diffuse(name, color);
     if (mirror_illum || shiny) && ks > 0.0 {
-        Ok(crate::scene::Material {
-            name,
-            color,
-            kd: 1.0,
-            ks,
-            tint: specular / ks,
-            fresnel: false,
-            glass: None,
-        })
+        Ok(crate::scene::Material { ks, tint: specular / ks, ..diffuse })
     } else {
-        Ok(crate::scene::Material {
-            name,
-            color,
-            kd: 1.0,
-            ks: 0.0,
-            tint: DVec3::ONE,
-            fresnel: false,
-            glass: None,
-        })
+        Ok(diffuse)
     }
 }
 

@@ -130,15 +130,7 @@ pub(super) fn read(path: &Path, fallback: Option<usize>) -> Result<(Mesh, GltfEx
 
 /// glTF's default material: white, metallic 1, roughness 1, so diffuse by beamseg's rule.
 fn default_white(path: &Path) -> Material {
-    Material {
-        name: format!("default ({})", file_name(path)),
-        color: DVec3::ONE,
-        kd: 1.0,
-        ks: 0.0,
-        tint: DVec3::ONE,
-        fresnel: false,
-        glass: None,
-    }
+    Material::diffuse(format!("default ({})", file_name(path)), DVec3::ONE)
 }
 
 /// The last path component, for material names.
