@@ -83,17 +83,19 @@ layout(constant_id = 13) const bool WRITE_MASKS = false;
     if (lights > uint(J)) {                                                                    \
         vec3 l = light_pos##K##J - h;                                                       \
         float dist2 = dot(l, l);                                                            \
-        float cosine = dot(plane##K.xyz, l) * inversesqrt(dist2);                           \
+        float inv_dist = inversesqrt(dist2);                                                \
+        float cosine = dot(plane##K.xyz, l) * inv_dist;                                     \
         if (cosine > 0.0) {                                                                 \
             if (blocked##K##J) {                                                            \
                 shadow_mask |= 1u << ((uint(J) + (uint(K) + 1u) * 5u) & 31u);                     \
             } else {                                                                        \
-                c += light_rgb##K##J * (cosine / dist2);                                    \
+                c += light_rgb##K##J * (cosine * (inv_dist * inv_dist));                    \
             }                                                                               \
         }                                                                                   \
     }
-// Level K of the pixel with unit primary direction d: its hit in the path's unfolded space, its
-// light, and the weight of the reflection that goes on.
+// Level K of the pixel with primary direction d: its hit in the path's unfolded space, its light,
+// and the weight of the reflection that goes on. The hit d * (w / dot(n, d)) does not depend on
+// d's length, so d is a unit vector only where a Fresnel term reads the cosine dot(n, d).
 #define SHADE_LEVEL(K)                                                                      \
     if (hits > uint(K)) {                                                                      \
         float den = dot(plane##K.xyz, d);                                                   \
@@ -156,7 +158,9 @@ void main() {
     vec3 back = frame.background.rgb;
     Camera camera = frame_camera();
     for (int i = lo; i < hi; ++i) {
-        vec3 d = camera_dir(camera, camera_ndc(camera, uvec2(uint(i), uint(row))));
+        vec2 ndc = camera_ndc(camera, uvec2(uint(i), uint(row)));
+        // No normalize (a square root and a division a pixel) where no level has a Fresnel term.
+        vec3 d = EFFECT_FRESNEL ? camera_dir(camera, ndc) : camera_ray(camera, ndc);
         vec3 color = vec3(0.0);
         vec3 weight = vec3(1.0);
         uint shadow_mask = 0u;

@@ -199,7 +199,8 @@ void main() {
                             vec4 light = cf[k * CF_SLOTS + 6u + 2u * j];
                             vec3 l = light.xyz - h;
                             float dist2 = dot(l, l);
-                            float cosine = dot(plane.xyz, l) * inversesqrt(dist2);
+                            float inv_dist = inversesqrt(dist2);
+                            float cosine = dot(plane.xyz, l) * inv_dist;
                             if (cosine <= 0.0) {
                                 continue;
                             }
@@ -210,7 +211,7 @@ void main() {
                                 shadow_mask |= 1u << ((j + (k + 1u) * 5u) & 31u);
                                 continue;
                             }
-                            c += cf[k * CF_SLOTS + 7u + 2u * j].rgb * (cosine / dist2);
+                            c += cf[k * CF_SLOTS + 7u + 2u * j].rgb * (cosine * (inv_dist * inv_dist));
                         }
                     }
                     color += weight * c;

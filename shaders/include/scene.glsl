@@ -147,6 +147,12 @@ vec3 camera_dir(Camera c, vec2 ndc) {
     return normalize(c.forward + c.right * ndc.x + c.up * ndc.y);
 }
 
+// camera_dir before its normalize: for sums that do not depend on the ray's length, such as a
+// hit point d * (w / dot(n, d)).
+vec3 camera_ray(Camera c, vec2 ndc) {
+    return c.forward + c.right * ndc.x + c.up * ndc.y;
+}
+
 vec2 pixel_ndc(uvec2 px) {
     return camera_ndc(frame_camera(), px);
 }

@@ -404,3 +404,57 @@ fn tables_read_as_images_are_bound_as_images_only() {
         }
     });
 }
+
+/// The packed 8-bit store's encoding (`pack_srgb8` in color.glsl, a polynomial with no `pow`),
+/// on 2^20 + 7 linear values: every 2^-20 step of [0, 1], both sides of the linear segment's end,
+/// and values outside [0, 1]. Claim: each channel is the exact sRGB level of its value (in `f64`),
+/// rounded, except where the exact level lies within 0.0005 of a rounding edge, where it is one of
+/// the two levels beside it; and that happens on few channels, so the test sees the encoding's
+/// own accuracy and not one loose bound.
+#[test]
+fn packed_srgb_is_the_exact_encoding_off_rounding_edges() {
+    let exact = |v: f32| {
+        let x = f64::from(v).clamp(0.0, 1.0);
+        255.0 * if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+    };
+    let mut values: Vec<f32> = (0..=1u32 << 20).map(|i| i as f32 / (1u32 << 20) as f32).collect();
+    let edge = 0.003_130_8f32;
+    values.extend([edge.next_down(), edge, edge.next_up(), -0.5, -0.0, 1.5, f32::MAX]);
+    with_gpu(|gpu| {
+        let n = values.len();
+        let input = gpu.upload("values", &values).unwrap();
+        let packed = gpu.buffer("packed", 4 * n as u64).unwrap();
+        let push = [n as u32];
+        run_shader(
+            gpu,
+            "test_srgb",
+            &[("Values", &input), ("Packed", &packed)],
+            bytemuck::cast_slice(&push),
+            [n as u32, 1, 1],
+        )
+        .unwrap();
+        let got: Vec<u32> = packed.read_first(n);
+        let (mut near_edge, mut wrong) = (0, Vec::new());
+        for (i, &word) in got.iter().enumerate() {
+            let channels = [values[i], values[(i + n / 2) % n], values[(i + n / 4) % n]];
+            assert_eq!(word >> 24, 255, "value {}: alpha of {word:#010x}", values[i]);
+            for (k, &v) in channels.iter().enumerate() {
+                let level = exact(v);
+                let byte = f64::from((word >> (8 * k)) & 255);
+                let off_edge = (level.fract() - 0.5).abs() > 0.0005;
+                near_edge += usize::from(!off_edge);
+                let right = if off_edge { byte == level.round() } else { (byte - level).abs() < 1.0 };
+                if !right {
+                    wrong.push((v, level, byte));
+                }
+            }
+        }
+        assert!(
+            wrong.is_empty(),
+            "{} channels off (value, exact level, byte): {:?}",
+            wrong.len(),
+            &wrong[..wrong.len().min(8)]
+        );
+        assert!(near_edge * 200 < 3 * n, "{near_edge} of {} channels lie near a rounding edge", 3 * n);
+    });
+}
