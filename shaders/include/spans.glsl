@@ -43,6 +43,37 @@ void narrow_span(Piece piece, int width, float inv_width, float y, inout int lo,
         bool suffix = (l.a > 0.0) == s;
         int a = lo;
         int b = hi;
+        // First a guess: the pixel centre past the line's crossing of the row, checked with the
+        // side function there and beside it. Each check only narrows [a, b] to where the answer
+        // lies (the predicate is monotone), so a guess that rounding put off by more than a
+        // pixel, or that is not a number, leaves the search below to finish; a right one leaves
+        // it nothing. On llvmpipe the search's divergent loop was most of a job's cost.
+        float fw = float(width);
+        float guess = ceil(((-(l.b * y + l.c) / l.a) * fw + fw - 1.0) * 0.5);
+        if (!(guess >= float(a))) {
+            guess = float(a);  // also where the guess is NaN
+        }
+        if (!(guess <= float(b))) {
+            guess = float(b);
+        }
+        int g = int(guess);
+        if (g == b) {
+            if ((cut_side(l, span_pixel_x(b - 1, width, inv_width), y) == s) == suffix) {
+                b = b - 1;
+            } else {
+                a = b;
+            }
+        } else if ((cut_side(l, span_pixel_x(g, width, inv_width), y) == s) == suffix) {
+            b = g;
+            if (g > a && (cut_side(l, span_pixel_x(g - 1, width, inv_width), y) == s) != suffix) {
+                a = g;
+            }
+        } else {
+            a = g + 1;
+            if (a < b && (cut_side(l, span_pixel_x(a, width, inv_width), y) == s) == suffix) {
+                b = a;
+            }
+        }
         while (a < b) {
             int m = (a + b) >> 1;
             if ((cut_side(l, span_pixel_x(m, width, inv_width), y) == s) == suffix) {

@@ -37,6 +37,7 @@ mod shader_constants;
 mod shadow_pieces;
 mod shards;
 mod source_layout;
+mod span_search;
 mod stability;
 mod tiles;
 mod trace_fallback;
