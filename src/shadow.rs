@@ -41,6 +41,7 @@ use crate::occluders::{cell_of, OccluderLists, PieceCells, MASK_LIGHTS, SHADOWED
 use crate::path::BACKGROUND;
 use crate::scene::{Scene, View};
 use crate::segment::tables::{piece_box, GpuPiece, GpuTables};
+use crate::segment::window::KeepTest;
 use crate::segment::{RegionTree, Unfold};
 use crate::trace::{intersect_face, Ray, SHADOW_EPS};
 use glam::{DVec2, DVec3};
@@ -73,7 +74,8 @@ pub struct ShadowPieces {
     pub lines: Vec<CutLine>,
     /// The tree's pieces, then the shadow pieces (index `tables.pieces.len() + i`).
     pub pieces: Vec<GpuPiece>,
-    /// The tree's constraints, then the shadow pieces' (their piece's, then their own cuts).
+    /// The tree's constraints, then the shadow pieces' (their piece's, then their own cuts, less those
+    /// that hold on the whole span window of the shadow piece's box).
     pub constraints: Vec<u32>,
     /// Per shadow piece: its light mask (bit `k * MASK_LIGHTS + j`: in light `j`'s shadow at depth `k`).
     pub masks: Vec<u32>,
@@ -185,9 +187,6 @@ pub fn build(inputs: &Inputs<'_>, masks: &[Option<u32>]) -> ShadowPieces {
         let parent = t.pieces[out.parents[i] as usize];
         let own = &t.constraints
             [parent.first_constraint as usize..(parent.first_constraint + parent.constraint_count) as usize];
-        let first = out.constraints.len() as u32;
-        out.constraints.extend_from_slice(own);
-        out.constraints.extend(out.cuts[i].iter().map(|&(l, s)| (l << 1) | s as u32));
         // The shadow piece's box, within its piece's (every pixel it holds is one of the piece's).
         let b = piece_box(&bbox(&out.polygons[i]));
         let bbox = [
@@ -196,6 +195,21 @@ pub fn build(inputs: &Inputs<'_>, masks: &[Option<u32>]) -> ShadowPieces {
             b[2].min(parent.bbox[2]),
             b[3].min(parent.bbox[3]),
         ];
+        // Its piece's cuts and its own, less those that hold on the whole window of its smaller
+        // box (as the tree's pieces list theirs): they change no pixel a span pass looks at, and
+        // each costs every job of the piece a search.
+        let keep = KeepTest::new(&(
+            DVec2::new(f64::from(bbox[0]), f64::from(bbox[1])),
+            DVec2::new(f64::from(bbox[2]), f64::from(bbox[3])),
+        ));
+        let first = out.constraints.len() as u32;
+        let kept = own
+            .iter()
+            .copied()
+            .chain(out.cuts[i].iter().map(|&(l, s)| (l << 1) | s as u32))
+            .filter(|&c| keep.keeps(&out.lines[(c >> 1) as usize], c & 1 != 0));
+        let kept: Vec<u32> = kept.collect();
+        out.constraints.extend(kept);
         out.pieces.push(GpuPiece {
             leaf: parent.leaf,
             first_constraint: first,
