@@ -203,13 +203,13 @@ pub fn build(inputs: &Inputs<'_>, masks: &[Option<u32>]) -> ShadowPieces {
             DVec2::new(f64::from(bbox[2]), f64::from(bbox[3])),
         ));
         let first = out.constraints.len() as u32;
-        let kept = own
-            .iter()
-            .copied()
-            .chain(out.cuts[i].iter().map(|&(l, s)| (l << 1) | s as u32))
-            .filter(|&c| keep.keeps(&out.lines[(c >> 1) as usize], c & 1 != 0));
-        let kept: Vec<u32> = kept.collect();
-        out.constraints.extend(kept);
+        let lines = &out.lines;
+        out.constraints.extend(
+            own.iter()
+                .copied()
+                .chain(out.cuts[i].iter().map(|&(l, s)| (l << 1) | s as u32))
+                .filter(|&c| keep.keeps(&lines[(c >> 1) as usize], c & 1 != 0)),
+        );
         out.pieces.push(GpuPiece {
             leaf: parent.leaf,
             first_constraint: first,

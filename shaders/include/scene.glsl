@@ -143,14 +143,14 @@ vec2 camera_ndc(Camera c, uvec2 px) {
     return vec2(x, y);
 }
 
-vec3 camera_dir(Camera c, vec2 ndc) {
-    return normalize(c.forward + c.right * ndc.x + c.up * ndc.y);
-}
-
-// camera_dir before its normalize: for sums that do not depend on the ray's length, such as a
-// hit point d * (w / dot(n, d)).
+// The ray through ndc before its normalize: for sums that do not depend on the ray's length,
+// such as a hit point d * (w / dot(n, d)).
 vec3 camera_ray(Camera c, vec2 ndc) {
     return c.forward + c.right * ndc.x + c.up * ndc.y;
+}
+
+vec3 camera_dir(Camera c, vec2 ndc) {
+    return normalize(camera_ray(c, ndc));
 }
 
 vec2 pixel_ndc(uvec2 px) {
