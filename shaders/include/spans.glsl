@@ -1,6 +1,7 @@
 // The exact span of a piece on a pixel row, shared by every span pass. Each constraint
 // (line, side) is monotone along a row even in f32 (rounding is monotone), so its pixels are a
-// prefix or a suffix of the row, found by binary search with the CPU's side function.
+// prefix or a suffix of the row, found with the CPU's side function: from a guess checked
+// beside it, then by binary search where the guess was wrong (the CPU twin searches only).
 // The includer declares `lines` (CutLine[]) and `constraints` (uint[]).
 // CPU twin: src/cpu/raster_regions.rs.
 #ifndef SPANS_GLSL
