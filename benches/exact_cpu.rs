@@ -4,7 +4,7 @@
 //! Both run once per segmentation of a render, and `bench` charges them to `exact`'s time.
 
 use beamseg::bvh::Bvh;
-use beamseg::occluders::{self, shadow_casters};
+use beamseg::occluders::{self, shadow_casters, Cells};
 use beamseg::render::layout::gpu_origin;
 use beamseg::scene::{load_scene, Effects, Scene};
 use beamseg::segment::{segment, tables, RegionTree, SegmentParams, DEFAULT_MIN_PIECE_PX};
@@ -59,7 +59,28 @@ fn case(c: &mut Criterion, name: &str) {
     g.bench_function("occluder lists", |b| {
         b.iter(|| black_box(occluders::build(&scene, &tree, &view, &bvh, origin, &effects)))
     });
+    g.bench_function("occluder lists, cells where decided", |b| {
+        b.iter(|| {
+            black_box(occluders::build_reusing(
+                &scene,
+                &tree,
+                &view,
+                &bvh,
+                origin,
+                &effects,
+                None,
+                Cells::Decided,
+            ))
+        })
+    });
     g.bench_function("shadow pieces", |b| b.iter(|| black_box(shadow::build(&inputs, &masks))));
+    let decided =
+        occluders::build_reusing(&scene, &tree, &view, &bvh, origin, &effects, None, Cells::Decided);
+    let decided_masks = decided.light_masks(&casts);
+    let decided_inputs = shadow::Inputs { lists: &decided, ..inputs };
+    g.bench_function("shadow pieces, from the whole pieces' lists", |b| {
+        b.iter(|| black_box(shadow::build(&decided_inputs, &decided_masks)))
+    });
     g.finish();
 }
 

@@ -37,7 +37,7 @@ use crate::closed_form;
 use crate::geometry::clip3d::clip_front_points;
 use crate::geometry::polygon::{area, bbox, inscribed_centre, signed_area, split};
 use crate::geometry::{line_through, CutLine, LineTable, Plane};
-use crate::occluders::{cell_of, OccluderLists, PieceCells, MASK_LIGHTS, SHADOWED, WALK_BVH};
+use crate::occluders::{OccluderLists, PieceCells, MASK_LIGHTS, SHADOWED, WALK_BVH};
 use crate::path::BACKGROUND;
 use crate::scene::{Scene, View};
 use crate::segment::tables::{piece_box, GpuPiece, GpuTables};
@@ -469,8 +469,7 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
     // Each shadow piece's mask from one point inside it.
     for sub in &mut subs {
         let (q, _) = inscribed_centre(&sub.polygon).ok_or(Left::Untrusted)?;
-        let (cx, cy) = (cell_of(q.x, cells.grid), cell_of(q.y, cells.grid));
-        let first = cells.pairs_of(cx, cy).ok_or(Left::Untrusted)?;
+        let first = lists.pairs_at(p, q).ok_or(Left::Untrusted)?;
         let points = world_points(view, &levels, q);
         for (k, level) in levels.iter().enumerate().take(depths as usize) {
             for j in (0..lights).filter(|&j| casts[j as usize]) {

@@ -2,15 +2,14 @@
 //! shadow-casting light, the faces that may block its shadow rays, found afresh or copied from
 //! the previous frame.
 
-use super::grid::{cell_of, cell_range, PieceCells, CELL_SLACK, GRID, MAX_GRID_SHIFT, PIECE_SLACK};
+use super::grid::{cell_of, cell_range, PieceCells, CELL_SLACK, GRID, PIECE_SLACK};
 use super::pyramid::{
     self, blockers, candidates, exit_faces_suffice, scale_of, skipped_exit, walk_cost, Blockers,
     ShadowPyramid,
 };
 use super::reuse::{CarriedLists, CarryIndex};
 use super::{
-    shadow_test, OccluderLists, OccluderStats, PieceBeams, Slot, KEEP_BEAMS, LONGEST_LIST, MAX_LIST,
-    SHADOWED, WALK_BVH,
+    shadow_test, OccluderLists, PieceBeams, Slot, KEEP_BEAMS, LONGEST_LIST, MAX_LIST, SHADOWED, WALK_BVH,
 };
 use crate::bvh::Bvh;
 use crate::geometry::polygon::{bbox, clip_rect, grow};
@@ -37,10 +36,24 @@ pub fn build(
     origin: DVec3,
     effects: &Effects,
 ) -> OccluderLists {
-    build_reusing(scene, tree, view, bvh, origin, effects, None)
+    build_reusing(scene, tree, view, bvh, origin, effects, None, Cells::Every)
 }
 
-/// [`build`], copying from `previous` the lists whose inputs did not change (see [`CarriedLists`]).
+/// Which pieces get per-cell lists.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cells {
+    /// Every piece.
+    Every,
+    /// Only those whose lights the whole piece's beams decide (cheaply: no cell traces a beam).
+    /// Each other piece gets one list per pair for the whole piece, in one cell standing for all
+    /// of its pixels ([`OccluderLists::whole`]): what the shadow cuts read, and no pass; [`complete`]
+    /// gives the pieces left listed their cells. Most of a list build's time is in its cells.
+    Decided,
+}
+
+/// [`build`], copying from `previous` the lists whose inputs did not change (see [`CarriedLists`]),
+/// with the cells `cells` says.
+#[allow(clippy::too_many_arguments)]
 pub fn build_reusing(
     scene: &Scene,
     tree: &RegionTree,
@@ -49,6 +62,7 @@ pub fn build_reusing(
     origin: DVec3,
     effects: &Effects,
     previous: Option<&CarriedLists<'_>>,
+    cells: Cells,
 ) -> OccluderLists {
     if !(effects.shadows && effects.lambert && scene.lights.iter().any(|l| l.shadows)) {
         // No shadow test will be asked for (no shadow-casting light, or the shaders compile the
@@ -59,7 +73,8 @@ pub fn build_reusing(
     let exits = exit_faces_suffice(scene, scale);
     let keep = tree.pieces.len() <= KEEP_BEAMS;
     let reuse = previous.and_then(|p| CarryIndex::new(p, scene, view, origin, effects, scale));
-    let ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits, keep, reuse };
+    let whole_first = cells == Cells::Decided;
+    let ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits, keep, reuse, whole_first };
     // The pieces are independent: the pool's cores take chunks of at most 32 (their costs vary
     // a lot), at least four per core so that a scene of few pieces is shared too (44 pieces in
     // two chunks of 32 and 12 kept one core busy for most of the time), then the tables are
@@ -73,18 +88,10 @@ pub fn build_reusing(
         .collect();
     let mut out = OccluderLists::default();
     for part in parts {
-        let (pairs0, faces0, tests0) =
-            (out.pairs.len() as u32, out.faces.len() as u32, out.tests.len() as u32);
-        out.pieces.extend(part.pieces.iter().map(|p| [p[0] + pairs0, p[1], p[2], p[3]]));
-        out.pairs.extend(
-            part.pairs.iter().map(|&[f, c]| if c > 0 && c < SHADOWED { [f + faces0, c] } else { [f, c] }),
-        );
-        out.faces.extend_from_slice(&part.faces);
-        out.test_at.extend(part.test_at.iter().map(|&t| t + tests0));
-        out.tests.extend_from_slice(&part.tests);
-        out.walk_pieces.extend_from_slice(&part.walk_pieces);
-        out.walk_cells.extend_from_slice(&part.walk_cells);
+        let entries = append(&mut out, &part);
+        out.pieces.extend(entries);
         out.piece_stats.extend_from_slice(&part.piece_stats);
+        out.whole.extend_from_slice(&part.whole);
         out.piece_beams.extend(part.piece_beams);
         let (a, b) = (&mut out.stats, part.stats);
         a.lists += b.lists;
@@ -97,8 +104,81 @@ pub fn build_reusing(
     out
 }
 
+/// Appends the tables of `part` (built with indices from 0) to `out`'s: its pairs, faces, tests
+/// and walk lists; returns its piece entries, renumbered for `out`.
+fn append(out: &mut OccluderLists, part: &OccluderLists) -> Vec<[u32; 4]> {
+    let (pairs0, faces0, tests0) = (out.pairs.len() as u32, out.faces.len() as u32, out.tests.len() as u32);
+    out.pairs.extend(
+        part.pairs.iter().map(|&[f, c]| if c > 0 && c < SHADOWED { [f + faces0, c] } else { [f, c] }),
+    );
+    out.faces.extend_from_slice(&part.faces);
+    out.test_at.extend(part.test_at.iter().map(|&t| t + tests0));
+    out.tests.extend_from_slice(&part.tests);
+    out.walk_pieces.extend_from_slice(&part.walk_pieces);
+    out.walk_cells.extend_from_slice(&part.walk_cells);
+    part.pieces.iter().map(|p| [p[0] + pairs0, p[1], p[2], p[3]]).collect()
+}
+
+/// Gives each of `pieces` whose lists a [`Cells::Decided`] build made for the whole piece its
+/// per-cell lists, as [`build`] makes them (the same inputs as that build), in place: the whole
+/// piece's tables are left unreferenced.
+#[allow(clippy::too_many_arguments)]
+pub fn complete(
+    scene: &Scene,
+    tree: &RegionTree,
+    view: &View,
+    bvh: &Bvh,
+    origin: DVec3,
+    effects: &Effects,
+    lists: &mut OccluderLists,
+    pieces: &[usize],
+) {
+    let pieces: Vec<usize> = pieces.iter().copied().filter(|&p| lists.whole.get(p) == Some(&true)).collect();
+    if pieces.is_empty() {
+        return;
+    }
+    let scale = scale_of(scene, origin);
+    let exits = exit_faces_suffice(scene, scale);
+    let ctx = ListInputs {
+        scene,
+        tree,
+        view,
+        bvh,
+        origin,
+        effects,
+        scale,
+        exits,
+        keep: false,
+        reuse: None,
+        whole_first: false,
+    };
+    let chunk = (pieces.len() / (4 * rayon::current_num_threads())).clamp(1, 32);
+    let parts: Vec<(&[usize], OccluderLists)> = pieces
+        .par_chunks(chunk)
+        .with_max_len(1)
+        .map(|ps| (ps, build_each(&ctx, ps.iter().copied())))
+        .collect();
+    for (ps, part) in parts {
+        let entries = append(lists, &part);
+        for ((&p, entry), piece_stats) in ps.iter().zip(entries).zip(&part.piece_stats) {
+            let old = std::mem::replace(&mut lists.piece_stats[p], *piece_stats);
+            let s = &mut lists.stats;
+            s.lists = s.lists + piece_stats[0] as usize - old[0] as usize;
+            s.empty = s.empty + piece_stats[1] as usize - old[1] as usize;
+            s.walk_bvh = s.walk_bvh + piece_stats[2] as usize - old[2] as usize;
+            s.shadowed = s.shadowed + piece_stats[3] as usize - old[3] as usize;
+            s.faces = s.faces + piece_stats[4] as usize - old[4] as usize;
+            lists.pieces[p] = entry;
+            lists.whole[p] = false;
+        }
+    }
+    // In piece order, as a whole build leaves them.
+    lists.walk_pieces.sort_unstable();
+    lists.walk_cells.sort_unstable();
+}
+
 /// What every piece's lists are built from.
-struct ListInputs<'a> {
+pub(super) struct ListInputs<'a> {
     scene: &'a Scene,
     tree: &'a RegionTree,
     view: &'a View,
@@ -110,11 +190,13 @@ struct ListInputs<'a> {
     /// Whether to keep each piece's beams for the next frame (see [`KEEP_BEAMS`]).
     keep: bool,
     reuse: Option<CarryIndex<'a>>,
+    /// Lists for the whole piece where its beams do not decide its lights (see [`Cells::Decided`]).
+    whole_first: bool,
 }
 
 impl ListInputs<'_> {
     /// The shadow beams of `polygon`, whose rays follow `path` (see [`pyramid::beams`]).
-    fn beams(&self, path: &[u32], polygon: &[DVec2]) -> Vec<Slot> {
+    pub(super) fn beams(&self, path: &[u32], polygon: &[DVec2]) -> Vec<Slot> {
         pyramid::beams(self.scene, self.view, self.origin, self.effects, self.scale, path, polygon)
     }
 }
@@ -122,9 +204,16 @@ impl ListInputs<'_> {
 /// The lists of pieces `range` (indices into the tables it returns start at 0; `walk_pieces`
 /// holds absolute piece indices).
 fn build_pieces(ctx: &ListInputs<'_>, range: std::ops::Range<usize>) -> OccluderLists {
+    build_each(ctx, range)
+}
+
+/// The lists of `pieces`, one after another (indices into the tables it returns start at 0;
+/// `walk_pieces` holds absolute piece indices).
+fn build_each(ctx: &ListInputs<'_>, pieces: impl Iterator<Item = usize>) -> OccluderLists {
     let mut out = OccluderLists::default();
     let mut test_of: rustc_hash::FxHashMap<(u32, usize), u32> = rustc_hash::FxHashMap::default();
-    for pi in range {
+    for pi in pieces {
+        let whole_before = out.whole.len();
         let before = out.stats;
         piece_lists(ctx, pi, &mut out, &mut test_of);
         let s = out.stats;
@@ -136,6 +225,10 @@ fn build_pieces(ctx: &ListInputs<'_>, range: std::ops::Range<usize>) -> Occluder
             d(s.shadowed, before.shadowed),
             d(s.faces, before.faces),
         ]);
+        // Per-cell lists, unless the piece's lists were made for it whole (which said so).
+        if out.whole.len() == whole_before {
+            out.whole.push(false);
+        }
     }
     out
 }
@@ -184,7 +277,7 @@ fn piece_lists(
     let (y0, y1) = (cell_of(lo.y - CELL_SLACK, grid), cell_of(hi.y + CELL_SLACK, grid));
     let stride = (path.len() * light_count) as u32;
     let (across, down) = (x1 - x0 + 1, y1 - y0 + 1);
-    out.pieces.push(PieceCells { first: out.pairs.len() as u32, x0, y0, across, down, stride, grid }.entry());
+    let entry = PieceCells { first: out.pairs.len() as u32, x0, y0, across, down, stride, grid }.entry();
     // The whole piece's beams, walked through the BVH once (on first need): each cell then
     // only filters these candidates (where the piece's margin covers the cell's).
     let whole_of = || -> Vec<Option<(f64, Vec<u32>)>> {
@@ -214,6 +307,43 @@ fn piece_lists(
             Some((r, q, old, clear))
         }),
     };
+    // Per slot, the pair every cell gets where the whole piece's beam decides it: lit where
+    // nothing may meet the beam, shadowed where one face covers it (a cell's beam lies inside the
+    // piece's, with its margin). Then no cell traces that slot's beam or filters for it.
+    let uniform: Vec<Option<[u32; 2]>> = if before.is_none() && within.is_none() {
+        let whole = whole.get_or_insert_with(whole_of);
+        whole_beams.0.iter().zip(whole.iter()).map(|(slot, w)| uniform_pair(ctx, slot, w)).collect()
+    } else {
+        Vec::new()
+    };
+    let decided = uniform.len() == whole_beams.0.len();
+    let all_uniform = decided && uniform.iter().all(Option::is_some);
+    if ctx.whole_first && decided && !all_uniform {
+        // One cell for every pixel of the piece, with the whole piece's lists (what its shadow cuts
+        // read): the cells come later, if a pass reads them (`complete`).
+        let whole = whole.as_ref().expect("made for the uniform pairs");
+        out.pieces.push(
+            PieceCells { first: out.pairs.len() as u32, x0: 0, y0: 0, across: 1, down: 1, stride, grid }
+                .entry(),
+        );
+        let first = out.pairs.len();
+        out.pairs.extend(std::iter::repeat_n([0, 0], stride as usize));
+        for (i, slot) in whole_beams.0.iter().enumerate() {
+            match (uniform[i], slot.beam.as_ref()) {
+                (Some(pair), _) => out.pairs[first + slot.pair] = pair,
+                (None, Some(beam)) => {
+                    let list = cell_blockers(ctx, beam, slot.face, slot.light, &whole[i], true);
+                    put_pair(ctx, out, test_of, first + slot.pair, slot.light, list);
+                }
+                (None, None) => out.pairs[first + slot.pair] = [0, WALK_BVH],
+            }
+            out.stats.tally(out.pairs[first + slot.pair]);
+        }
+        out.whole.push(true);
+        keep_beams(ctx, out, whole_beams);
+        return;
+    }
+    out.pieces.push(entry);
     for cy in y0..=y1 {
         for cx in x0..=x1 {
             let ((ax, bx), (ay, by)) = (cell_range(cx, grid), cell_range(cy, grid));
@@ -233,6 +363,14 @@ fn piece_lists(
                 Some(PieceCells::of(r.prev.lists.pieces[q]).pairs_of(cx, cy)? + slot)
             };
             let old_pair = |r: &CarryIndex<'_>, q: usize, slot: usize| r.pair(old_at(r, q, slot)?);
+            if all_uniform {
+                for (slot, pair) in whole_beams.0.iter().zip(&uniform) {
+                    let pair = pair.expect("every slot is uniform");
+                    out.pairs[first + slot.pair] = pair;
+                    out.stats.tally(pair);
+                }
+                continue;
+            }
             if let Some((r, q, _, true)) = &within {
                 // Every beam of the previous piece that holds this one is clear: each pair of
                 // this cell is the previous piece's of the same cell (outside its cells: walk).
@@ -285,6 +423,13 @@ fn piece_lists(
                                 out.stats.reused += 1;
                                 (pair, light, old_pair(r, q, pair), false)
                             }
+                            None if uniform.get(i).copied().flatten().is_some() => {
+                                let list = match uniform[i] {
+                                    Some([_, SHADOWED]) => Blockers::Covered,
+                                    _ => Blockers::List(Vec::new()),
+                                };
+                                (pair, light, Some(list), false)
+                            }
                             None => {
                                 let whole = whole.get_or_insert_with(whole_of);
                                 let list = cell_blockers(ctx, beam, slot.face, light, &whole[i], whole_part);
@@ -306,7 +451,7 @@ fn piece_lists(
     // (whose cells must then be this grid's: see `CarryIndex::on_grid`).
     if long_lists && reuse.is_none() {
         let whole = whole.get_or_insert_with(whole_of);
-        walks = refine(ctx, path, &grown, &whole_beams.0, whole, stats_before, out, test_of);
+        walks = super::refine::refine(ctx, path, &grown, &whole_beams.0, whole, stats_before, out, test_of);
     }
     if walks {
         out.walk_pieces.push(pi as u32);
@@ -317,7 +462,7 @@ fn piece_lists(
 
 /// Writes pair `at` of `out` (for light `light`) as `list` says, with the faces and their shadow
 /// tests; returns whether it walks the BVH.
-fn put_pair(
+pub(super) fn put_pair(
     ctx: &ListInputs<'_>,
     out: &mut OccluderLists,
     test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
@@ -350,113 +495,6 @@ fn put_pair(
     false
 }
 
-/// Splits the cells of the last piece in `out` (one of `path`, polygon `grown`, beams `slots`,
-/// whole candidates `whole`) where a list was too long into the four cells of the next finer
-/// grid, each with lists of its own, and again where one is still too long, down to
-/// [`MAX_GRID_SHIFT`]. Its other cells keep their lists in each quarter: a cell's list holds
-/// every face that can block a ray from any part of it. `out.stats` then counts the finest table
-/// on top of `before`, the counts before the piece. Returns whether a pair still walks.
-#[allow(clippy::too_many_arguments)]
-fn refine(
-    ctx: &ListInputs<'_>,
-    path: &[u32],
-    grown: &[DVec2],
-    slots: &[Slot],
-    whole: &[Option<(f64, Vec<u32>)>],
-    before: OccluderStats,
-    out: &mut OccluderLists,
-    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
-) -> bool {
-    let (lo, hi) = bbox(grown);
-    let mut walks = true;
-    let mut long = true;
-    while long && PieceCells::of(out.pieces[out.pieces.len() - 1]).shift() < MAX_GRID_SHIFT {
-        let coarse = PieceCells::of(out.pieces.pop().expect("the piece being refined"));
-        out.stats = before;
-        let grid = coarse.grid * 2;
-        let (x0, x1) = (cell_of(lo.x - CELL_SLACK, grid), cell_of(hi.x + CELL_SLACK, grid));
-        let (y0, y1) = (cell_of(lo.y - CELL_SLACK, grid), cell_of(hi.y + CELL_SLACK, grid));
-        let stride = coarse.stride as usize;
-        // The coarse table, then the fine one in its place.
-        let old: Vec<[u32; 2]> = out.pairs.drain(coarse.first as usize..).collect();
-        let fine = PieceCells {
-            first: out.pairs.len() as u32,
-            x0,
-            y0,
-            across: x1 - x0 + 1,
-            down: y1 - y0 + 1,
-            stride: coarse.stride,
-            grid,
-        };
-        (walks, long) = (false, false);
-        for cy in y0..=y1 {
-            for cx in x0..=x1 {
-                let first = out.pairs.len();
-                // The grids nest: this cell lies in cell (cx / 2, cy / 2) of the coarse one.
-                let parent = coarse.pairs_of(cx / 2, cy / 2).map(|at| at - coarse.first as usize);
-                match parent {
-                    Some(at) => out.pairs.extend_from_slice(&old[at..at + stride]),
-                    None => out.pairs.extend(std::iter::repeat_n([0, 0], stride)),
-                }
-                let ((ax, bx), (ay, by)) = (cell_range(cx, grid), cell_range(cy, grid));
-                let part = clip_rect(grown, DVec2::new(ax, ay), DVec2::new(bx, by));
-                if part.len() < 3 {
-                    // As in the coarse table: no pixel of the piece is here.
-                    out.pairs[first..first + stride].fill([0, 0]);
-                    continue;
-                }
-                let walk_slot = |out: &OccluderLists| {
-                    slots.iter().any(|slot| out.pairs[first + slot.pair][1] == WALK_BVH)
-                };
-                if walk_slot(out) {
-                    long |= refine_cell(ctx, path, grown, &part, slots, whole, first, out, test_of);
-                }
-                walks |= walk_slot(out);
-                for slot in slots {
-                    out.stats.tally(out.pairs[first + slot.pair]);
-                }
-            }
-        }
-        out.pieces.push(fine.entry());
-    }
-    walks
-}
-
-/// The lists of one finer cell (`part` of the piece, its pairs from `first`, copied from the
-/// coarser cell) for each of `slots` that walks there; returns whether one is still too long.
-#[allow(clippy::too_many_arguments)]
-fn refine_cell(
-    ctx: &ListInputs<'_>,
-    path: &[u32],
-    grown: &[DVec2],
-    part: &[DVec2],
-    slots: &[Slot],
-    whole: &[Option<(f64, Vec<u32>)>],
-    first: usize,
-    out: &mut OccluderLists,
-    test_of: &mut rustc_hash::FxHashMap<(u32, usize), u32>,
-) -> bool {
-    let mut long = false;
-    let whole_part = part == grown;
-    let traced;
-    let cell_beams: &[Slot] = if whole_part {
-        slots
-    } else {
-        traced = ctx.beams(path, part);
-        &traced
-    };
-    for (i, slot) in cell_beams.iter().enumerate() {
-        if out.pairs[first + slot.pair][1] != WALK_BVH {
-            continue;
-        }
-        let Some(beam) = slot.beam.as_ref() else { continue };
-        let list = cell_blockers(ctx, beam, slot.face, slot.light, &whole[i], whole_part);
-        long |= list.is_none();
-        put_pair(ctx, out, test_of, first + slot.pair, slot.light, list);
-    }
-    long
-}
-
 /// Records in `out.walk_cells` the cells of piece `pi` (the last in `out.pieces`) where a pair of
 /// one of its `slots` (those the shading reads: its beams') walks the BVH, if it is a walk piece.
 fn note_walk_cells(out: &mut OccluderLists, pi: usize, slots: &[Slot]) {
@@ -480,11 +518,28 @@ fn keep_beams(ctx: &ListInputs<'_>, out: &mut OccluderLists, beams: PieceBeams) 
     }
 }
 
+/// The pair of every cell of a piece for `slot`, where the piece's whole beam decides it (`whole`:
+/// its candidates): no candidate, lit (`[0, 0]`); one face covering the beam, shadowed.
+fn uniform_pair(ctx: &ListInputs<'_>, slot: &Slot, whole: &Option<(f64, Vec<u32>)>) -> Option<[u32; 2]> {
+    let beam = slot.beam.as_ref()?;
+    let (_, found) = whole.as_ref()?;
+    if found.is_empty() {
+        return Some([0, 0]);
+    }
+    if found.len() > LONGEST_LIST {
+        return None;
+    }
+    match blockers(ctx.scene, beam, found.clone()) {
+        Blockers::Covered => Some([0, SHADOWED]),
+        Blockers::List(_) => None,
+    }
+}
+
 /// The blockers of a cell's `beam` (from face `f` to light `light`): the piece's candidates
 /// filtered where the piece's beam was walked with a margin at least the cell's, else a BVH walk
 /// of its own; `None` where more than [`MAX_LIST`] may block it. `is_whole`: the beam is the
 /// piece's own, so its candidates need no filtering (they passed the same test).
-fn cell_blockers(
+pub(super) fn cell_blockers(
     ctx: &ListInputs<'_>,
     beam: &ShadowPyramid,
     f: u32,

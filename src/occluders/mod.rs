@@ -19,14 +19,16 @@
 //! pair says [`WALK_BVH`] and the pixel walks the BVH.
 //!
 //! This file holds the lists' format and counts; `pyramid` the shadow beams and what they may
-//! meet, `grid` the screen cells, `reuse` the copy from the previous frame, `build` the lists.
+//! meet, `grid` the screen cells, `reuse` the copy from the previous frame, `build` the lists,
+//! `refine` the finer cells where a list would be long.
 
 mod build;
 mod grid;
 mod pyramid;
+mod refine;
 mod reuse;
 
-pub use build::{build, build_reusing};
+pub use build::{build, build_reusing, complete, Cells};
 pub use grid::{cell_of, PieceCells, GRID, MAX_GRID_SHIFT};
 pub use reuse::CarriedLists;
 
@@ -85,6 +87,9 @@ pub struct OccluderLists {
     /// same, or lies in this one, checks the movers against them instead of tracing them again);
     /// empty for a segmentation of more than [`KEEP_BEAMS`] pieces.
     pub piece_beams: Vec<PieceBeams>,
+    /// Per piece: whether its entry is one cell standing for all of its pixels, with the lists of
+    /// the whole piece ([`Cells::Decided`]): read by the shadow cuts, never by a pass.
+    pub whole: Vec<bool>,
 }
 
 /// Bits per depth in a piece's light mask ([`OccluderLists::light_mask`]): bit `k * MASK_LIGHTS +
@@ -98,6 +103,21 @@ pub fn shadow_casters(scene: &Scene, effects: &Effects) -> Vec<bool> {
 }
 
 impl OccluderLists {
+    /// Index of the first pair of the cell of piece `p` that holds NDC point `q`, if the piece
+    /// covers that cell.
+    pub fn pairs_at(&self, p: usize, q: glam::DVec2) -> Option<usize> {
+        let cells = PieceCells::of(*self.pieces.get(p)?);
+        if self.whole.get(p) == Some(&true) {
+            return Some(cells.first as usize);
+        }
+        cells.pairs_of(cell_of(q.x, cells.grid), cell_of(q.y, cells.grid))
+    }
+
+    /// Whether some piece's lists are its whole piece's (see [`Self::whole`]), read by no pass.
+    pub fn has_whole(&self) -> bool {
+        self.whole.contains(&true)
+    }
+
     /// [`Self::light_mask`] of every piece.
     pub fn light_masks(&self, casts: &[bool]) -> Vec<Option<u32>> {
         (0..self.pieces.len()).map(|p| self.light_mask(p, casts)).collect()

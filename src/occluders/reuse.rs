@@ -107,9 +107,11 @@ impl<'a> CarryIndex<'a> {
         let q = *self.pieces.get(&piece_key(tree, p))?;
         let (a, b) = (&tree.pieces[p], &self.prev.tree.pieces[q]);
         let path = &tree.regions[a.region].path;
+        // A piece whose lists were its whole piece's has no cells to copy (see `Cells::Decided`).
         let same = a.polygon == b.polygon
             && *path == self.prev.tree.regions[b.region].path
-            && !self.path_moved(path);
+            && !self.path_moved(path)
+            && !self.prev.lists.whole.get(q).copied().unwrap_or(false);
         same.then_some(q)
     }
 
@@ -150,6 +152,7 @@ impl<'a> CarryIndex<'a> {
     /// new piece's cell is one of them.
     pub(super) fn on_grid(&self, q: usize) -> bool {
         PieceCells::of(self.prev.lists.pieces[q]).grid == GRID
+            && !self.prev.lists.whole.get(q).copied().unwrap_or(false)
     }
 
     /// Whether a face of `path` moved.

@@ -22,7 +22,7 @@ pub use super::tiled::{Output, TileImage};
 use super::walk::{is_traced_slot, trace_leaves, TRACED_PASS};
 use super::{FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::gpu::{Gpu, PassTiming};
-use crate::occluders::CarriedLists;
+use crate::occluders::{CarriedLists, Cells};
 use crate::scene::{Effects, Scene};
 use crate::segment::bsp::WorldBsp;
 use crate::segment::{segment, segment_with_bsp, RegionTree, SegmentParams};
@@ -443,22 +443,26 @@ impl Segmented {
         previous: Option<&CarriedLists<'_>>,
     ) -> Result<Shaded, RenderError> {
         let FrameContext { gpu, gscene, scene, effects, .. } = *ctx;
-        if self.occluders.is_none() {
-            let o = GpuOccluders::build(gpu, gscene, scene, &self.tree, ctx.aspect(), effects, previous)?;
-            (stats.occluders_ms, stats.occluders_cpu_ms) = (o.ms, o.cpu_ms);
-            self.occluders = Some(o);
-        }
-        let occluders = self.occluders.as_ref().expect("built just above");
+        let aspect = ctx.aspect();
         // The listed pieces cut into shadow pieces where the closed form may be taken.
         let pieces = self.regions.tables.pieces.len();
         let may_close = may_take_closed_form(route, scene, pieces, ctx.pixels());
+        if self.occluders.is_none() {
+            // The closed form reads no cell of a piece it cuts (its shadow pieces have masks), so
+            // those of the pieces whose lights the cuts decide are made only where a pass reads them.
+            let cells = if may_close && aa.is_none() { Cells::Decided } else { Cells::Every };
+            let o = GpuOccluders::build(gscene, scene, &self.tree, aspect, effects, previous, cells);
+            (stats.occluders_ms, stats.occluders_cpu_ms) = (o.ms, o.cpu_ms);
+            self.occluders = Some(o);
+        }
+        let occluders = self.occluders.as_mut().expect("built just above");
         if may_close && occluders.listed(None).next().is_some() && self.shadow.is_none() {
             let s = GpuShadowPieces::build(
                 gpu,
                 scene,
                 &self.tree,
                 &self.regions.tables,
-                occluders,
+                (&occluders.lists, &occluders.masks),
                 effects,
                 (ctx.width, ctx.height),
             )?;
@@ -468,15 +472,29 @@ impl Segmented {
         }
         let shadow = self.shadow.as_ref().filter(|_| may_close);
         stats.shadow_pieces = shadow.map_or(0, |s| s.pieces.len());
+        let cut = shadow.map(|s| s.pieces.cut.as_slice());
+        // The pieces left listed test their cells' lists.
+        let left: Vec<usize> = occluders.listed(cut).collect();
+        let mut add = |(ms, cpu_ms): (f64, f64)| {
+            stats.occluders_ms += ms;
+            stats.occluders_cpu_ms += cpu_ms;
+        };
+        add(occluders.complete(gscene, scene, &self.tree, aspect, effects, &left));
         let (mut listed, mut listed_area) = (0, 0.0);
-        for p in occluders.listed(shadow.map(|s| s.pieces.cut.as_slice())) {
+        for p in occluders.listed(cut) {
             listed += 1;
             listed_area += self.tree.pieces[p].area;
         }
-        stats.listed_pieces = listed;
         // NDC areas: the screen's is 4.
         let share = listed_area / 4.0;
         let closed = takes_closed_form(route, scene, pieces, share, ctx.pixels());
+        if !closed || aa.is_some() {
+            // The per-pixel pass and exact-aa's edge pass read every piece's cells.
+            let rest = occluders.whole_pieces();
+            add(occluders.complete(gscene, scene, &self.tree, aspect, effects, &rest));
+        }
+        occluders.upload(gpu)?;
+        stats.listed_pieces = listed;
         if closed && self.forms.is_none() {
             let f = GpuForms::build(gpu, scene, &self.tree, ctx.aspect(), effects)?;
             stats.occluders_ms += f.ms;

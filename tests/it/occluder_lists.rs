@@ -215,6 +215,53 @@ fn lists_answer_as_the_whole_scene_on_shadow_scenes() {
     );
 }
 
+/// A build that makes cells only where the whole piece's beams decide its lights (as `exact`'s
+/// closed-form route does), then completed for every other piece (as the per-pixel route and
+/// exact-aa do): every compared query agrees, as the lists of a whole build do. Some pieces must
+/// have been left whole, so the completion is exercised.
+#[test]
+fn lists_completed_after_a_decided_build_answer_as_the_whole_scene() {
+    let mut scenes: Vec<(String, Scene, u32)> = vec![
+        ("boxes-40".into(), scene_file("scenes", "boxes-40.toml"), 3),
+        ("diffuse-only".into(), scene_file("scenes", "diffuse-only.toml"), 1),
+        ("stab-shadows".into(), scene_file("tests/scenes", "stab-shadows.toml"), 2),
+    ];
+    for seed in 0..4u64 {
+        let mut scene = testing::boxes_scene(seed, 8, 2);
+        scene.lights = vec![
+            Light { position: DVec3::new(3.0, 9.0, 2.0), intensity: DVec3::splat(80.0), shadows: true },
+            Light { position: DVec3::new(-6.0, 2.0, -5.0), intensity: DVec3::splat(40.0), shadows: true },
+        ];
+        scenes.push((format!("random scene {seed}"), scene, 1 + (seed % 3) as u32));
+    }
+    let mut whole = 0;
+    for (name, scene, level) in &scenes {
+        let effects = Effects::all(*level);
+        let tree: RegionTree = segment(scene, &SegmentParams::new(1.0, *level));
+        let view = scene.camera.view(1.0);
+        let origin = scene.camera.eye;
+        let bvh = Bvh::build(scene, origin);
+        let mut lists = occluders::build_reusing(
+            scene,
+            &tree,
+            &view,
+            &bvh,
+            origin,
+            &effects,
+            None,
+            occluders::Cells::Decided,
+        );
+        let left: Vec<usize> = (0..lists.whole.len()).filter(|&p| lists.whole[p]).collect();
+        whole += left.len();
+        occluders::complete(scene, &tree, &view, &bvh, origin, &effects, &mut lists, &left);
+        assert!(!lists.has_whole(), "{name}: pieces left whole after completing them all");
+        let t = check_lists(name, scene, &tree, &lists, 12);
+        eprintln!("{name}: {} pieces completed; {t:?}", left.len());
+        assert!(t.queries > 100, "{name}: only {} shadow queries were compared", t.queries);
+    }
+    assert!(whole > 100, "only {whole} pieces were left whole by the decided builds");
+}
+
 /// The off-screen caster scene (`common::OFF_SCREEN_CASTER`) with the caster moved by `dz`
 /// along z and the slab by `dx` along x.
 fn off_screen_caster(dz: f64, dx: f64) -> Scene {
@@ -242,7 +289,16 @@ fn two_frames(first: &Scene, second: &Scene, level: u32) -> [(RegionTree, Occlud
     let (bvh0, bvh1) = (Bvh::build(first, origin), Bvh::build(second, origin));
     let lists0 = occluders::build(first, &tree0, &view, &bvh0, origin, &effects);
     let prev = CarriedLists { scene: first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
-    let lists1 = occluders::build_reusing(second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
+    let lists1 = occluders::build_reusing(
+        second,
+        &tree1,
+        &view,
+        &bvh1,
+        origin,
+        &effects,
+        Some(&prev),
+        occluders::Cells::Every,
+    );
     [(tree0, lists0), (tree1, lists1)]
 }
 
@@ -318,7 +374,16 @@ fn lists_copied_into_a_changed_segmentation_answer_as_the_whole_scene() {
     assert_eq!(lists0.piece_beams.len(), tree0.pieces.len(), "every piece's beams are kept");
     lists0.piece_beams.clear();
     let prev = CarriedLists { scene: &first, tree: &tree0, view, origin, effects: &effects, lists: &lists0 };
-    let traced = occluders::build_reusing(&second, &tree1, &view, &bvh1, origin, &effects, Some(&prev));
+    let traced = occluders::build_reusing(
+        &second,
+        &tree1,
+        &view,
+        &bvh1,
+        origin,
+        &effects,
+        Some(&prev),
+        occluders::Cells::Every,
+    );
     assert!(
         traced == lists1,
         "lists copied with beams traced again differ from those copied with kept beams"
@@ -461,7 +526,16 @@ fn lists_copied_along_an_animation_test_each_face_where_it_is_now() {
                     effects: &effects,
                     lists: pl,
                 };
-                occluders::build_reusing(s, &tree, &view, &bvh, origin, &effects, Some(&p))
+                occluders::build_reusing(
+                    s,
+                    &tree,
+                    &view,
+                    &bvh,
+                    origin,
+                    &effects,
+                    Some(&p),
+                    occluders::Cells::Every,
+                )
             }
         };
         let t = check_lists(&format!("boxes-40 moving, frame {k}"), s, &tree, &lists, 8);

@@ -39,7 +39,18 @@ fn cut(scene: &Scene, level: u32) -> Cut {
     let view = scene.camera.view(1.0);
     let origin = scene.camera.eye;
     let bvh = Bvh::build(scene, origin);
-    let lists = occluders::build(scene, &tree, &view, &bvh, origin, &effects);
+    // As `exact`'s closed-form route builds them: cells only where the whole piece's beams
+    // decide its lights, the other pieces' lists made for the whole piece.
+    let lists = occluders::build_reusing(
+        scene,
+        &tree,
+        &view,
+        &bvh,
+        origin,
+        &effects,
+        None,
+        occluders::Cells::Decided,
+    );
     let casts = occluders::shadow_casters(scene, &effects);
     let masks = lists.light_masks(&casts);
     let inputs = shadow::Inputs {

@@ -33,21 +33,22 @@ pub struct GpuOccluders {
     /// Per piece, its light mask where its lights are the same for all its pixels
     /// ([`OccluderLists::light_mask`]); `None` for the listed pieces, whose pixels test lists.
     pub masks: Vec<Option<u32>>,
-    pub(super) pieces: Buffer,
-    pub(super) pairs: Buffer,
-    pub(super) test_at: Buffer,
-    pub(super) tests: Buffer,
+    /// The four tables as last uploaded ([`Self::bindings`]); `None` before [`Self::upload`] and
+    /// after [`Self::complete`] changed them.
+    uploaded: Option<[Buffer; 4]>,
 }
 
 impl GpuOccluders {
     /// The four tables, by the block names of every shader that tests shadows from them
     /// (`shade_exact`, `shade_spans`, `aa_boundary`).
     pub(super) fn bindings(&self) -> [Binding<'_>; 4] {
+        let [pieces, pairs, test_at, tests] =
+            self.uploaded.as_ref().expect("uploaded before a pass binds them");
         [
-            ("OccluderPieces", &self.pieces),
-            ("OccluderPairs", &self.pairs),
-            ("OccluderTestAt", &self.test_at),
-            ("OccluderTests", &self.tests),
+            ("OccluderPieces", pieces),
+            ("OccluderPairs", pairs),
+            ("OccluderTestAt", test_at),
+            ("OccluderTests", tests),
         ]
     }
 
@@ -58,32 +59,76 @@ impl GpuOccluders {
     }
 
     /// Builds the lists of every piece of `tree` (for images of the given aspect), copying those
-    /// of `previous` that did not change (see [`occluders::CarriedLists`]), and uploads them.
+    /// of `previous` that did not change (see [`occluders::CarriedLists`]), with the cells `cells`
+    /// says; [`Self::upload`] uploads them.
     pub fn build(
-        gpu: &Gpu,
         gscene: &GpuScene,
         scene: &Scene,
         tree: &RegionTree,
         aspect: f64,
         effects: &Effects,
         previous: Option<&occluders::CarriedLists<'_>>,
-    ) -> Result<Self, RenderError> {
+        cells: occluders::Cells,
+    ) -> Self {
         let start = Stopwatch::start();
         let view = scene.camera.view(aspect);
         let origin = gpu_origin(scene);
-        let lists = occluders::build_reusing(scene, tree, &view, &gscene.bvh, origin, effects, previous);
+        let lists =
+            occluders::build_reusing(scene, tree, &view, &gscene.bvh, origin, effects, previous, cells);
         let masks = lists.light_masks(&occluders::shadow_casters(scene, effects));
         let (ms, cpu_ms) = start.ms();
-        Ok(Self {
-            pieces: gpu.upload("occluder pieces", &lists.pieces)?,
-            pairs: gpu.upload("occluder pairs", &lists.pairs)?,
-            test_at: gpu.upload("occluder test offsets", &lists.test_at)?,
-            tests: gpu.upload("occluder tests", &lists.tests)?,
-            lists,
-            ms,
-            cpu_ms,
-            masks,
-        })
+        Self { lists, ms, cpu_ms, masks, uploaded: None }
+    }
+
+    /// Gives those of `pieces` whose lists are their whole piece's their cells
+    /// ([`occluders::complete`]) and their masks from them; returns the milliseconds it took
+    /// (wall and CPU), also added to the build's.
+    #[allow(clippy::too_many_arguments)]
+    pub fn complete(
+        &mut self,
+        gscene: &GpuScene,
+        scene: &Scene,
+        tree: &RegionTree,
+        aspect: f64,
+        effects: &Effects,
+        pieces: &[usize],
+    ) -> (f64, f64) {
+        let pieces: Vec<usize> = pieces.iter().copied().filter(|&p| self.lists.whole[p]).collect();
+        if pieces.is_empty() {
+            return (0.0, 0.0);
+        }
+        let start = Stopwatch::start();
+        let view = scene.camera.view(aspect);
+        let origin = gpu_origin(scene);
+        occluders::complete(scene, tree, &view, &gscene.bvh, origin, effects, &mut self.lists, &pieces);
+        let casts = occluders::shadow_casters(scene, effects);
+        for p in pieces {
+            self.masks[p] = self.lists.light_mask(p, &casts);
+        }
+        self.uploaded = None;
+        let (ms, cpu_ms) = start.ms();
+        self.ms += ms;
+        self.cpu_ms += cpu_ms;
+        (ms, cpu_ms)
+    }
+
+    /// The pieces whose lists are their whole piece's (read by no pass).
+    pub fn whole_pieces(&self) -> Vec<usize> {
+        (0..self.lists.whole.len()).filter(|&p| self.lists.whole[p]).collect()
+    }
+
+    /// Uploads the tables, unless they are up already.
+    pub fn upload(&mut self, gpu: &Gpu) -> Result<(), RenderError> {
+        if self.uploaded.is_none() {
+            let l = &self.lists;
+            self.uploaded = Some([
+                gpu.upload("occluder pieces", &l.pieces)?,
+                gpu.upload("occluder pairs", &l.pairs)?,
+                gpu.upload("occluder test offsets", &l.test_at)?,
+                gpu.upload("occluder tests", &l.tests)?,
+            ]);
+        }
+        Ok(())
     }
 }
 
@@ -140,7 +185,7 @@ impl GpuShadowPieces {
         scene: &Scene,
         tree: &RegionTree,
         tables: &GpuTables,
-        occluders: &GpuOccluders,
+        (lists, masks): (&OccluderLists, &[Option<u32>]),
         effects: &Effects,
         (width, height): (u32, u32),
     ) -> Result<Self, RenderError> {
@@ -152,11 +197,11 @@ impl GpuShadowPieces {
             tree,
             tables,
             view: &view,
-            lists: &occluders.lists,
+            lists,
             casts: &casts,
             pixels: f64::from(width) * f64::from(height),
         };
-        let pieces = shadow::build(&inputs, &occluders.masks);
+        let pieces = shadow::build(&inputs, masks);
         let (ms, cpu_ms) = start.ms();
         Ok(Self {
             lines: gpu.upload("shadow cut lines", &pieces.lines)?,
