@@ -372,13 +372,14 @@ fn print_summary(mode: Mode, st: &RenderStats, (width, height): (u32, u32), path
         if mode.is_segmented() && st.fallback.is_none() {
             format!(
                 " (segmentation {:.1} ms), {} regions, {} leaves, {} pieces, {:.2}% of the pixels traced \
-                 per pixel (traced leaves, glass), {} representative mismatches",
+                 per pixel (traced leaves, glass){}",
                 st.segment_ms,
                 st.regions,
                 st.leaves,
                 st.pieces,
                 100.0 * st.traced_share,
                 st.representative_mismatches
+                    .map_or(String::new(), |m| format!(", {m} representative mismatches"))
             )
         } else {
             format!(", {} rays", st.rays.total())

@@ -30,11 +30,13 @@ use serde::Serialize;
 use std::collections::HashMap;
 use std::time::Instant;
 
-/// A segmentation for one aspect ratio, uploaded, with its leaves shaded.
+/// A segmentation for one aspect ratio, uploaded.
 struct Segmented {
     tree: RegionTree,
     regions: GpuRegions,
-    shading: LeafShading,
+    /// Its leaves shaded by their representative rays: on the first `flat` or `regions` render
+    /// (the other modes shade every pixel themselves).
+    shading: Option<LeafShading>,
     segment_ms: f64,
     segment_cpu_ms: f64,
     min_piece_px: f64,
@@ -236,13 +238,12 @@ impl<'a> Renderer<'a> {
             };
             let (segment_ms, segment_cpu_ms) = start.ms();
             let regions = GpuRegions::upload(self.gpu, &tree)?;
-            let shading = shade_leaves(self.gpu, &self.gscene, self.scene, &regions, aspect, &self.effects)?;
             self.segmented.insert(
                 key,
                 Segmented {
                     tree,
                     regions,
-                    shading,
+                    shading: None,
                     segment_ms,
                     segment_cpu_ms,
                     min_piece_px: self.min_piece_px,
@@ -347,8 +348,10 @@ impl<'a> Renderer<'a> {
                     seg.render_exact(&ctx, aa, options.exact_route, &mut stats, previous.as_ref())?
                 }
                 (Mode::Flat | Mode::Regions, Some(seg)) => {
-                    let first_use = seg.charge(&mut stats);
-                    seg.render_raster(&ctx, mode == Mode::Flat, options.check_coverage, first_use)?
+                    seg.charge(&mut stats);
+                    let shaded = seg.render_raster(&ctx, mode == Mode::Flat, options.check_coverage)?;
+                    stats.representative_mismatches = seg.shading.as_ref().map(|s| s.mismatches);
+                    shaded
                 }
                 // The ground truths, and every mode that traces instead of segmenting.
                 _ => {
@@ -414,12 +417,12 @@ impl<'a> Renderer<'a> {
 
 impl Segmented {
     /// Copies the segmentation's figures into `stats`, and charges its time to the first render
-    /// that uses it; returns whether this is that render.
-    fn charge(&mut self, stats: &mut RenderStats) -> bool {
+    /// that uses it.
+    fn charge(&mut self, stats: &mut RenderStats) {
         stats.regions = self.tree.regions.len();
         stats.leaves = self.tree.leaves.len();
         stats.pieces = self.tree.pieces.len();
-        stats.representative_mismatches = self.shading.mismatches;
+        stats.representative_mismatches = self.shading.as_ref().map(|s| s.mismatches);
         stats.traced_leaves = self.tree.stats.traced_leaves;
         stats.min_piece_px = self.min_piece_px;
         let first_use = !self.used;
@@ -428,7 +431,6 @@ impl Segmented {
             stats.segment_ms = self.segment_ms;
             stats.segment_cpu_ms = self.segment_cpu_ms;
         }
-        first_use
     }
 
     /// `exact` (`aa: None`) or `exact-aa`: builds the occluder lists (copying what did not change
@@ -527,21 +529,23 @@ impl Segmented {
 
     /// `flat` (one colour per leaf; the traced leaves' pixels traced) or `regions` (false colours):
     /// the span pass of leaf ids, after the representative rays traced once per segmentation
-    /// (their time and rays go to the first render).
+    /// (their time and rays go to the render that traced them).
     fn render_raster(
-        &self,
+        &mut self,
         ctx: &FrameContext<'_>,
         flat: bool,
         check_coverage: bool,
-        first_use: bool,
     ) -> Result<Shaded, RenderError> {
-        let FrameContext { gpu, width, height, tile, .. } = *ctx;
+        let FrameContext { gpu, gscene, scene, effects, width, height, tile, .. } = *ctx;
         let mut out = Shaded::default();
-        if first_use {
-            out.rays = self.shading.rays;
-            out.passes.push(PassTiming { name: "shade_leaves".into(), ms: self.shading.ms });
+        if self.shading.is_none() {
+            let s = shade_leaves(gpu, gscene, scene, &self.regions, ctx.aspect(), effects)?;
+            out.rays = s.rays;
+            out.passes.push(PassTiming { name: "shade_leaves".into(), ms: s.ms });
+            self.shading = Some(s);
         }
-        let shading = flat.then_some(&self.shading);
+        let leaf_shading = self.shading.as_ref().expect("shaded just above");
+        let shading = flat.then_some(leaf_shading);
         let options = RasterOptions { check_coverage, tile: Some(tile) };
         let r = raster_regions(gpu, &self.regions, shading, width, height, options)?;
         out.passes.push(PassTiming { name: SPAN_PASS.into(), ms: r.ms });
@@ -552,7 +556,7 @@ impl Segmented {
         }
         // The linear colours only where they are wanted: 16 bytes a pixel resolved on the CPU.
         if !ctx.rgba8 {
-            out.pixels.colors = r.ids.iter().map(|&l| self.shading.colors[l as usize]).collect();
+            out.pixels.colors = r.ids.iter().map(|&l| leaf_shading.colors[l as usize]).collect();
         }
         out.pixels.rgba8 = r.rgba8;
         // The traced leaves' pixels get the per-pixel trace instead of a flat colour.

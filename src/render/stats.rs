@@ -60,8 +60,9 @@ pub struct RenderStats {
     pub leaves: usize,
     /// Leaf pieces.
     pub pieces: usize,
-    /// Leaves whose representative ray took a different path than the leaf's.
-    pub representative_mismatches: usize,
+    /// Leaves whose representative ray took a different path than the leaf's; `None` where no
+    /// representative ray was traced (the modes that shade every pixel themselves).
+    pub representative_mismatches: Option<usize>,
     /// Wall milliseconds of this render call (segmentation, upload, passes, readback), less
     /// `output_ms`.
     pub total_ms: f64,

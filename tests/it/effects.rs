@@ -127,3 +127,29 @@ max = [1.0, 1.0, 1.0]
     let floored = beamseg::scene::parse_scene(&floor, Path::new("floor.toml")).unwrap();
     assert!(Effects::of(&floored, 3).shadows, "{:?}", Effects::of(&floored, 3).reasons);
 }
+
+/// Representative rays are traced only by the modes that show them: on cube-mirror, `exact` and
+/// `interp` run no `shade_leaves` pass and report no representative mismatches (`None`, not 0);
+/// a `flat` render after them on the same renderer traces them once, charged to it (its pass
+/// and rays), with 0 mismatches, and a second `flat` render traces none again.
+#[test]
+fn only_flat_and_regions_trace_representative_rays() {
+    let s = scene("cube-mirror");
+    with_gpu(|gpu| {
+        let mut r = Renderer::new(gpu, &s, Effects::of(&s, s.settings.max_level)).unwrap();
+        let opts = RenderOptions::default();
+        let leaves_pass = |o: &Output| o.stats.passes.iter().filter(|p| p.name == "shade_leaves").count();
+        for mode in [Mode::Exact, Mode::Interp] {
+            let o = r.render(mode, 96, 96, &opts).unwrap();
+            assert_eq!(leaves_pass(&o), 0, "{}: passes {:?}", mode.name(), o.stats.passes);
+            assert_eq!(o.stats.representative_mismatches, None, "{}", mode.name());
+        }
+        let first = r.render(Mode::Flat, 96, 96, &opts).unwrap();
+        assert_eq!(leaves_pass(&first), 1, "first flat: passes {:?}", first.stats.passes);
+        assert_eq!(first.stats.representative_mismatches, Some(0));
+        assert!(first.stats.rays.primary >= first.stats.leaves as u64, "rays {:?}", first.stats.rays);
+        let again = r.render(Mode::Flat, 96, 96, &opts).unwrap();
+        assert_eq!(leaves_pass(&again), 0, "second flat: passes {:?}", again.stats.passes);
+        assert_eq!(again.stats.representative_mismatches, Some(0));
+    });
+}

@@ -332,7 +332,7 @@ fn check_case(gpu: &Gpu, name: &str, scene: &Scene, level: u32) -> Checked {
     }
 
     // Representative rays.
-    let mismatches = flat.stats.representative_mismatches;
+    let mismatches = flat.stats.representative_mismatches.expect("flat traces the representative rays");
     if mismatches > 0 {
         let why = explain_mismatches(gpu, scene, &tree, &effects);
         failures.push(format!(
