@@ -191,8 +191,20 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
+/// Makes the main thread worker 0 of rayon's global pool, so that the CPU work of a render
+/// (segmentation, occluder lists, shadow pieces) starts on the core that asks for it instead of
+/// waiting for the pool's sleeping workers: on a 2-vCPU VM, right after a GPU pass, both woken
+/// workers often shared one core. boxes-40's occluder lists inside `bench` took 1.2–1.3 ms
+/// (2.2 ms when a core was missing) instead of 2.4–3.0 ms.
+fn use_main_thread_in_pool() {
+    if let Err(e) = rayon::ThreadPoolBuilder::new().use_current_thread().build_global() {
+        log::warn!("the main thread is not in the thread pool: {e}");
+    }
+}
+
 fn main() -> ExitCode {
     keep_freed_memory();
+    use_main_thread_in_pool();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn,naga=error")).init();
     let cli = Cli::parse();
     install_signal_cleanup();
