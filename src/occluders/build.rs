@@ -84,7 +84,7 @@ pub fn build_reusing(
     let parts: Vec<OccluderLists> = (0..n.div_ceil(chunk))
         .into_par_iter()
         .with_max_len(1)
-        .map(|c| build_pieces(&ctx, c * chunk..((c + 1) * chunk).min(n)))
+        .map(|c| build_each(&ctx, c * chunk..((c + 1) * chunk).min(n)))
         .collect();
     let mut out = OccluderLists::default();
     for part in parts {
@@ -199,12 +199,6 @@ impl ListInputs<'_> {
     pub(super) fn beams(&self, path: &[u32], polygon: &[DVec2]) -> Vec<Slot> {
         pyramid::beams(self.scene, self.view, self.origin, self.effects, self.scale, path, polygon)
     }
-}
-
-/// The lists of pieces `range` (indices into the tables it returns start at 0; `walk_pieces`
-/// holds absolute piece indices).
-fn build_pieces(ctx: &ListInputs<'_>, range: std::ops::Range<usize>) -> OccluderLists {
-    build_each(ctx, range)
 }
 
 /// The lists of `pieces`, one after another (indices into the tables it returns start at 0;
