@@ -304,32 +304,34 @@ fn piece_lists(
     // Per slot, the pair every cell gets where the whole piece's beam decides it: lit where
     // nothing may meet the beam, shadowed where one face covers it (a cell's beam lies inside the
     // piece's, with its margin). Then no cell traces that slot's beam or filters for it.
-    let uniform: Vec<Option<[u32; 2]>> = if before.is_none() && within.is_none() {
+    let listed: Vec<Option<Blockers>> = if before.is_none() && within.is_none() {
         let whole = whole.get_or_insert_with(whole_of);
-        whole_beams.0.iter().zip(whole.iter()).map(|(slot, w)| uniform_pair(ctx, slot, w)).collect()
+        whole_beams.0.iter().zip(whole.iter()).map(|(slot, w)| whole_blockers(ctx, slot, w)).collect()
     } else {
         Vec::new()
     };
+    let uniform: Vec<Option<[u32; 2]>> = listed.iter().map(uniform_pair).collect();
     let decided = uniform.len() == whole_beams.0.len();
     let all_uniform = decided && uniform.iter().all(Option::is_some);
     if ctx.whole_first && decided && !all_uniform {
         // One cell for every pixel of the piece, with the whole piece's lists (what its shadow cuts
         // read): the cells come later, if a pass reads them (`complete`).
-        let whole = whole.as_ref().expect("made for the uniform pairs");
         out.pieces.push(
             PieceCells { first: out.pairs.len() as u32, x0: 0, y0: 0, across: 1, down: 1, stride, grid }
                 .entry(),
         );
         let first = out.pairs.len();
         out.pairs.extend(std::iter::repeat_n([0, 0], stride as usize));
-        for (i, slot) in whole_beams.0.iter().enumerate() {
-            match (uniform[i], slot.beam.as_ref()) {
-                (Some(pair), _) => out.pairs[first + slot.pair] = pair,
-                (None, Some(beam)) => {
-                    let list = cell_blockers(ctx, beam, slot.face, slot.light, &whole[i], true);
-                    put_pair(ctx, out, test_of, first + slot.pair, slot.light, list);
+        for ((slot, pair), list) in whole_beams.0.iter().zip(&uniform).zip(listed) {
+            match (pair, list, slot.beam.as_ref()) {
+                (Some(pair), ..) => out.pairs[first + slot.pair] = *pair,
+                // As `cell_blockers` keeps a whole piece's list, without finding it again.
+                (None, Some(Blockers::List(list)), Some(beam))
+                    if !walk_is_cheaper(ctx, beam, slot.face, list.len()) =>
+                {
+                    put_pair(ctx, out, test_of, first + slot.pair, slot.light, Some(Blockers::List(list)));
                 }
-                (None, None) => out.pairs[first + slot.pair] = [0, WALK_BVH],
+                _ => out.pairs[first + slot.pair] = [0, WALK_BVH],
             }
             out.stats.tally(out.pairs[first + slot.pair]);
         }
@@ -512,21 +514,28 @@ fn keep_beams(ctx: &ListInputs<'_>, out: &mut OccluderLists, beams: PieceBeams) 
     }
 }
 
-/// The pair of every cell of a piece for `slot`, where the piece's whole beam decides it (`whole`:
-/// its candidates): no candidate, lit (`[0, 0]`); one face covering the beam, shadowed.
-fn uniform_pair(ctx: &ListInputs<'_>, slot: &Slot, whole: &Option<(f64, Vec<u32>)>) -> Option<[u32; 2]> {
+/// The blockers of the whole piece's beam for `slot` (`whole`: its candidates), where it has a
+/// beam and at most [`LONGEST_LIST`] candidates.
+fn whole_blockers(ctx: &ListInputs<'_>, slot: &Slot, whole: &Option<(f64, Vec<u32>)>) -> Option<Blockers> {
     let beam = slot.beam.as_ref()?;
     let (_, found) = whole.as_ref()?;
-    if found.is_empty() {
-        return Some([0, 0]);
+    (found.len() <= LONGEST_LIST).then(|| blockers(ctx.scene, beam, found.clone()))
+}
+
+/// The pair every cell of a piece gets where its whole beam's blockers decide all its pixels
+/// alike: none, lit (`[0, 0]`); one face covering the beam, shadowed.
+fn uniform_pair(blockers: &Option<Blockers>) -> Option<[u32; 2]> {
+    match blockers {
+        Some(Blockers::List(list)) if list.is_empty() => Some([0, 0]),
+        Some(Blockers::Covered) => Some([0, SHADOWED]),
+        _ => None,
     }
-    if found.len() > LONGEST_LIST {
-        return None;
-    }
-    match blockers(ctx.scene, beam, found.clone()) {
-        Blockers::Covered => Some([0, SHADOWED]),
-        Blockers::List(_) => None,
-    }
+}
+
+/// Whether a list of `n` faces for `beam` (from face `f`) is past [`MAX_LIST`] and would cost
+/// more per pixel than the BVH walk it replaces.
+fn walk_is_cheaper(ctx: &ListInputs<'_>, beam: &ShadowPyramid, f: u32, n: usize) -> bool {
+    n > MAX_LIST && n as f64 * ENTRY_COST > walk_cost(ctx.bvh, ctx.origin, beam, f)
 }
 
 /// The blockers of a cell's `beam` (from face `f` to light `light`): the piece's candidates
@@ -557,8 +566,7 @@ pub(super) fn cell_blockers(
         }
         _ => candidates(scene, ctx.bvh, ctx.origin, beam, f, exits, LONGEST_LIST)?,
     };
-    let walked = || walk_cost(ctx.bvh, ctx.origin, beam, f);
-    if found.len() > MAX_LIST && found.len() as f64 * ENTRY_COST > walked() {
+    if walk_is_cheaper(ctx, beam, f, found.len()) {
         return None;
     }
     Some(blockers(scene, beam, found))
