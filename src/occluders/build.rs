@@ -69,18 +69,16 @@ pub fn build_reusing(
         // test out): no lists, and every piece covers no cell.
         return OccluderLists { pieces: vec![[0; 4]; tree.pieces.len()], ..OccluderLists::default() };
     }
-    let scale = scale_of(scene, origin);
-    let exits = exit_faces_suffice(scene, scale);
-    let keep = tree.pieces.len() <= KEEP_BEAMS;
-    let reuse = previous.and_then(|p| CarryIndex::new(p, scene, view, origin, effects, scale));
-    let whole_first = cells == Cells::Decided;
-    let ctx = ListInputs { scene, tree, view, bvh, origin, effects, scale, exits, keep, reuse, whole_first };
+    let mut ctx = ListInputs::new(scene, tree, view, bvh, origin, effects);
+    ctx.keep = tree.pieces.len() <= KEEP_BEAMS;
+    ctx.reuse = previous.and_then(|p| CarryIndex::new(p, scene, view, origin, effects, ctx.scale));
+    ctx.whole_first = cells == Cells::Decided;
     // The pieces are independent: the pool's cores take chunks of at most 32 (their costs vary
     // a lot), at least four per core so that a scene of few pieces is shared too (44 pieces in
     // two chunks of 32 and 12 kept one core busy for most of the time), then the tables are
     // joined in piece order.
     let n = tree.pieces.len();
-    let chunk = (n / (4 * rayon::current_num_threads())).clamp(1, 32);
+    let chunk = chunk_of(n);
     let parts: Vec<OccluderLists> = (0..n.div_ceil(chunk))
         .into_par_iter()
         .with_max_len(1)
@@ -121,7 +119,7 @@ fn append(out: &mut OccluderLists, part: &OccluderLists) -> Vec<[u32; 4]> {
 
 /// Gives each of `pieces` whose lists a [`Cells::Decided`] build made for the whole piece its
 /// per-cell lists, as [`build`] makes them (the same inputs as that build), in place: the whole
-/// piece's tables are left unreferenced.
+/// piece's tables are left unreferenced. Returns the pieces it completed.
 #[allow(clippy::too_many_arguments)]
 pub fn complete(
     scene: &Scene,
@@ -132,29 +130,14 @@ pub fn complete(
     effects: &Effects,
     lists: &mut OccluderLists,
     pieces: &[usize],
-) {
+) -> Vec<usize> {
     let pieces: Vec<usize> = pieces.iter().copied().filter(|&p| lists.whole.get(p) == Some(&true)).collect();
     if pieces.is_empty() {
-        return;
+        return pieces;
     }
-    let scale = scale_of(scene, origin);
-    let exits = exit_faces_suffice(scene, scale);
-    let ctx = ListInputs {
-        scene,
-        tree,
-        view,
-        bvh,
-        origin,
-        effects,
-        scale,
-        exits,
-        keep: false,
-        reuse: None,
-        whole_first: false,
-    };
-    let chunk = (pieces.len() / (4 * rayon::current_num_threads())).clamp(1, 32);
+    let ctx = ListInputs::new(scene, tree, view, bvh, origin, effects);
     let parts: Vec<(&[usize], OccluderLists)> = pieces
-        .par_chunks(chunk)
+        .par_chunks(chunk_of(pieces.len()))
         .with_max_len(1)
         .map(|ps| (ps, build_each(&ctx, ps.iter().copied())))
         .collect();
@@ -175,6 +158,13 @@ pub fn complete(
     // In piece order, as a whole build leaves them.
     lists.walk_pieces.sort_unstable();
     lists.walk_cells.sort_unstable();
+    pieces
+}
+
+/// Pieces per job of a list build over `n` pieces: at most 32 (their costs vary a lot), at least
+/// four jobs per core, so that a scene of few pieces is shared too.
+fn chunk_of(n: usize) -> usize {
+    (n / (4 * rayon::current_num_threads())).clamp(1, 32)
 }
 
 /// What every piece's lists are built from.
@@ -194,7 +184,33 @@ pub(super) struct ListInputs<'a> {
     whole_first: bool,
 }
 
-impl ListInputs<'_> {
+impl<'a> ListInputs<'a> {
+    /// The inputs of a fresh build: no beams kept, nothing copied, every cell made.
+    fn new(
+        scene: &'a Scene,
+        tree: &'a RegionTree,
+        view: &'a View,
+        bvh: &'a Bvh,
+        origin: DVec3,
+        effects: &'a Effects,
+    ) -> Self {
+        let scale = scale_of(scene, origin);
+        let exits = exit_faces_suffice(scene, scale);
+        ListInputs {
+            scene,
+            tree,
+            view,
+            bvh,
+            origin,
+            effects,
+            scale,
+            exits,
+            keep: false,
+            reuse: None,
+            whole_first: false,
+        }
+    }
+
     /// The shadow beams of `polygon`, whose rays follow `path` (see [`pyramid::beams`]).
     pub(super) fn beams(&self, path: &[u32], polygon: &[DVec2]) -> Vec<Slot> {
         pyramid::beams(self.scene, self.view, self.origin, self.effects, self.scale, path, polygon)
@@ -322,17 +338,9 @@ fn piece_lists(
         );
         let first = out.pairs.len();
         out.pairs.extend(std::iter::repeat_n([0, 0], stride as usize));
-        for ((slot, pair), list) in whole_beams.0.iter().zip(&uniform).zip(listed) {
-            match (pair, list, slot.beam.as_ref()) {
-                (Some(pair), ..) => out.pairs[first + slot.pair] = *pair,
-                // As `cell_blockers` keeps a whole piece's list, without finding it again.
-                (None, Some(Blockers::List(list)), Some(beam))
-                    if !walk_is_cheaper(ctx, beam, slot.face, list.len()) =>
-                {
-                    put_pair(ctx, out, test_of, first + slot.pair, slot.light, Some(Blockers::List(list)));
-                }
-                _ => out.pairs[first + slot.pair] = [0, WALK_BVH],
-            }
+        for (slot, list) in whole_beams.0.iter().zip(&listed) {
+            let list = whole_answer(ctx, slot, list, true).flatten();
+            put_pair(ctx, out, test_of, first + slot.pair, slot.light, list);
             out.stats.tally(out.pairs[first + slot.pair]);
         }
         out.whole.push(true);
@@ -419,16 +427,13 @@ fn piece_lists(
                                 out.stats.reused += 1;
                                 (pair, light, old_pair(r, q, pair), false)
                             }
-                            None if uniform.get(i).copied().flatten().is_some() => {
-                                let list = match uniform[i] {
-                                    Some([_, SHADOWED]) => Blockers::Covered,
-                                    _ => Blockers::List(Vec::new()),
-                                };
-                                (pair, light, Some(list), false)
-                            }
                             None => {
-                                let whole = whole.get_or_insert_with(whole_of);
-                                let list = cell_blockers(ctx, beam, slot.face, light, &whole[i], whole_part);
+                                let given =
+                                    listed.get(i).and_then(|l| whole_answer(ctx, slot, l, whole_part));
+                                let list = given.unwrap_or_else(|| {
+                                    let whole = whole.get_or_insert_with(whole_of);
+                                    cell_blockers(ctx, beam, slot.face, light, &whole[i], whole_part)
+                                });
                                 let long = list.is_none();
                                 (pair, light, list, long)
                             }
@@ -529,6 +534,27 @@ fn uniform_pair(blockers: &Option<Blockers>) -> Option<[u32; 2]> {
         Some(Blockers::List(list)) if list.is_empty() => Some([0, 0]),
         Some(Blockers::Covered) => Some([0, SHADOWED]),
         _ => None,
+    }
+}
+
+/// The answer of the whole piece's `listed` blockers for a cell of `slot`, where they give one, as
+/// [`cell_blockers`] would find it: where they decide every pixel alike (no face, or one face
+/// covering the beam), and where the cell is the whole piece (`whole_part`): its list, or `None`
+/// where the BVH walk is the cheaper.
+fn whole_answer(
+    ctx: &ListInputs<'_>,
+    slot: &Slot,
+    listed: &Option<Blockers>,
+    whole_part: bool,
+) -> Option<Option<Blockers>> {
+    match listed.as_ref()? {
+        Blockers::Covered => Some(Some(Blockers::Covered)),
+        Blockers::List(list) if list.is_empty() => Some(Some(Blockers::List(Vec::new()))),
+        Blockers::List(list) if whole_part => {
+            let beam = slot.beam.as_ref()?;
+            Some((!walk_is_cheaper(ctx, beam, slot.face, list.len())).then(|| Blockers::List(list.clone())))
+        }
+        Blockers::List(_) => None,
     }
 }
 

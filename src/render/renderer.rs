@@ -422,7 +422,6 @@ impl Segmented {
         stats.regions = self.tree.regions.len();
         stats.leaves = self.tree.leaves.len();
         stats.pieces = self.tree.pieces.len();
-        stats.representative_mismatches = self.shading.as_ref().map(|s| s.mismatches);
         stats.traced_leaves = self.tree.stats.traced_leaves;
         stats.min_piece_px = self.min_piece_px;
         let first_use = !self.used;

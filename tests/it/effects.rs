@@ -131,7 +131,8 @@ max = [1.0, 1.0, 1.0]
 /// Representative rays are traced only by the modes that show them: on cube-mirror, `exact` and
 /// `interp` run no `shade_leaves` pass and report no representative mismatches (`None`, not 0);
 /// a `flat` render after them on the same renderer traces them once, charged to it (its pass
-/// and rays), with 0 mismatches, and a second `flat` render traces none again.
+/// and rays), with 0 mismatches, a second `flat` render traces none again, and an `exact` render
+/// after them still reports none.
 #[test]
 fn only_flat_and_regions_trace_representative_rays() {
     let s = scene("cube-mirror");
@@ -151,5 +152,8 @@ fn only_flat_and_regions_trace_representative_rays() {
         let again = r.render(Mode::Flat, 96, 96, &opts).unwrap();
         assert_eq!(leaves_pass(&again), 0, "second flat: passes {:?}", again.stats.passes);
         assert_eq!(again.stats.representative_mismatches, Some(0));
+        // Traced now, but not by exact: it still reports none.
+        let exact = r.render(Mode::Exact, 96, 96, &opts).unwrap();
+        assert_eq!(exact.stats.representative_mismatches, None, "exact after flat");
     });
 }

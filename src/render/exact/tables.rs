@@ -93,14 +93,14 @@ impl GpuOccluders {
         effects: &Effects,
         pieces: &[usize],
     ) -> (f64, f64) {
-        let pieces: Vec<usize> = pieces.iter().copied().filter(|&p| self.lists.whole[p]).collect();
-        if pieces.is_empty() {
+        if !pieces.iter().any(|&p| self.lists.whole[p]) {
             return (0.0, 0.0);
         }
         let start = Stopwatch::start();
         let view = scene.camera.view(aspect);
         let origin = gpu_origin(scene);
-        occluders::complete(scene, tree, &view, &gscene.bvh, origin, effects, &mut self.lists, &pieces);
+        let pieces =
+            occluders::complete(scene, tree, &view, &gscene.bvh, origin, effects, &mut self.lists, pieces);
         let casts = occluders::shadow_casters(scene, effects);
         for p in pieces {
             self.masks[p] = self.lists.light_mask(p, &casts);
