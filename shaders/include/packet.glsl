@@ -70,16 +70,23 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
     int sp = 0;
     uint node = 0u;
     uint mask = live;
+    // While-while (Aila and Laine 2009): the inner loop descends to the next leaf the packet
+    // enters, so that the lanes (packets) of a SIMD group test their leaves' faces together. On
+    // llvmpipe a branch does not skip the code of its masked lanes, so a walk that tests a leaf
+    // in the step that finds it pays a face test at every step.
     while (true) {
-        BvhNode n = load_node(node);
+        BvhNode n;
         uint entered = 0u;
-        [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            if ((mask & (1u << r)) != 0u && box_hit(n, o[r], inv_d[r], best_t[r])) {
-                entered |= 1u << r;
+        bool done = false;
+        while (true) {
+            n = load_node(node);
+            entered = 0u;
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                if ((mask & (1u << r)) != 0u && box_hit(n, o[r], inv_d[r], best_t[r])) {
+                    entered |= 1u << r;
+                }
             }
-        }
-        if (entered != 0u) {
-            if (n.count >= INNER_NODE) {
+            if (entered != 0u && n.count >= INNER_NODE) {
                 bool right_first = !any_hit && d[0][n.count & 3u] < 0.0;
                 uint left = node + 1u;
                 if (sp < STACK_SIZE) {
@@ -89,35 +96,51 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
                 mask = entered;
                 continue;
             }
-            for (uint k = 0u; k < n.count; ++k) {
-                uint f = face_order[n.right_or_first + k];
-                uint m = entered;
-                [[unroll]] for (int r = 0; r < PACKET; ++r) {
-                    if (f == exclude[r]) {
-                        m &= ~(1u << r);
-                    }
-                }
-                float t[PACKET];
-                intersect_face_packet(o, d, shear, m, load_face(f), !any_hit, t);
-                [[unroll]] for (int r = 0; r < PACKET; ++r) {
-                    if (any_hit) {
-                        if (t[r] > lo[r] && t[r] < 1.0 - eps) {
-                            found |= 1u << r;
-                            best[r] = f;
-                        }
-                    } else if (t[r] > lo[r] && nearer(t[r], f, best_t[r], best[r])) {
-                        best_t[r] = t[r];
-                        best[r] = f;
-                        found |= 1u << r;
-                    }
-                }
-                if (any_hit) {
-                    entered &= ~found;
-                }
-            }
-            if (any_hit && (live & ~found) == 0u) {
+            if (entered != 0u) {
                 break;
             }
+            if (sp == 0) {
+                done = true;
+                break;
+            }
+            uint e = stack[--sp];
+            node = e & PACKET_NODE;
+            mask = e >> PACKET_SHIFT;
+            if (any_hit) {
+                mask &= ~found;
+            }
+        }
+        if (done) {
+            break;
+        }
+        for (uint k = 0u; k < n.count; ++k) {
+            uint f = face_order[n.right_or_first + k];
+            uint m = entered;
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                if (f == exclude[r]) {
+                    m &= ~(1u << r);
+                }
+            }
+            float t[PACKET];
+            intersect_face_packet(o, d, shear, m, load_face(f), !any_hit, t);
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                if (any_hit) {
+                    if (t[r] > lo[r] && t[r] < 1.0 - eps) {
+                        found |= 1u << r;
+                        best[r] = f;
+                    }
+                } else if (t[r] > lo[r] && nearer(t[r], f, best_t[r], best[r])) {
+                    best_t[r] = t[r];
+                    best[r] = f;
+                    found |= 1u << r;
+                }
+            }
+            if (any_hit) {
+                entered &= ~found;
+            }
+        }
+        if (any_hit && (live & ~found) == 0u) {
+            break;
         }
         if (sp == 0) {
             break;

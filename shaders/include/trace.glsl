@@ -83,10 +83,14 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
     uint stack[STACK_SIZE];
     int sp = 0;
     uint node = 0u;
+    // While-while, as packet_walk: descend to the next leaf entered, then test its faces.
     while (true) {
-        BvhNode n = load_node(node);
-        if (box_hit(n, o, inv_d, best_t)) {
-            if (n.count >= INNER_NODE) {
+        BvhNode n;
+        bool done = false;
+        while (true) {
+            n = load_node(node);
+            bool entered = box_hit(n, o, inv_d, best_t);
+            if (entered && n.count >= INNER_NODE) {
                 bool right_first = !any_hit && d[n.count & 3u] < 0.0;
                 uint left = node + 1u;
                 if (sp < STACK_SIZE) {
@@ -95,22 +99,33 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
                 node = right_first ? n.right_or_first : left;
                 continue;
             }
-            for (uint k = 0u; k < n.count; ++k) {
-                uint f = face_order[n.right_or_first + k];
-                if (f == exclude) {
-                    continue;
+            if (entered) {
+                break;
+            }
+            if (sp == 0) {
+                done = true;
+                break;
+            }
+            node = stack[--sp];
+        }
+        if (done) {
+            break;
+        }
+        for (uint k = 0u; k < n.count; ++k) {
+            uint f = face_order[n.right_or_first + k];
+            if (f == exclude) {
+                continue;
+            }
+            Face face = load_face(f);
+            bool two_sided = any_hit || is_glass(face);
+            float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, !two_sided);
+            if (any_hit) {
+                if (t > lo && t < 1.0 - eps) {
+                    return f;
                 }
-                Face face = load_face(f);
-                bool two_sided = any_hit || is_glass(face);
-                float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, !two_sided);
-                if (any_hit) {
-                    if (t > lo && t < 1.0 - eps) {
-                        return f;
-                    }
-                } else if (t > lo && nearer(t, f, best_t, best)) {
-                    best_t = t;
-                    best = f;
-                }
+            } else if (t > lo && nearer(t, f, best_t, best)) {
+                best_t = t;
+                best = f;
             }
         }
         if (sp == 0) {
