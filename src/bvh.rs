@@ -1,5 +1,5 @@
-//! Bounding-volume hierarchy over the scene's faces: binned SAH build on the CPU, flattened to
-//! the array layout the GPU traversal (`shaders/include/trace.glsl`) walks.
+//! Bounding-volume hierarchy over the scene's faces: binned SAH build on the CPU, flattened in
+//! depth-first order (`render::layout::gpu_nodes` makes the nodes the GPU walks from it).
 
 use crate::geometry::Aabb;
 use crate::scene::Scene;

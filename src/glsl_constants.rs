@@ -69,8 +69,13 @@ pub const GLASS_STACK: u32 = 8;
 /// black, where the sRGB curve is steep).
 pub const GLASS_CUTOFF: f64 = 1.0 / 512.0;
 
-/// `GpuBvhNode::count` of an inner node, plus its split axis.
-pub const INNER_NODE: u32 = 0x8000_0000;
+/// A child reference of a GPU BVH node (`GpuBvhNode` in src/render/layout.rs) with this bit is
+/// a leaf: its face count above [`BVH_LEAF_SHIFT`], its first face slot below. Without it, the
+/// reference is the child's own node. The top bits stay free for a packet walk's ray mask.
+pub const BVH_LEAF: u32 = 1 << 27;
+
+/// Where a leaf reference keeps its face count (four bits: leaves hold at most 8 faces).
+pub const BVH_LEAF_SHIFT: u32 = 23;
 
 /// Most vertex samples per piece the interpolation pass uses.
 pub const MAX_FAN: usize = 16;
@@ -119,7 +124,8 @@ pub const GLSL: &[(&str, GlslValue)] = &[
     ("FACE_GLASS", GlslValue::Uint(FACE_GLASS)),
     ("GLASS_STACK", GlslValue::Int(GLASS_STACK as i32)),
     ("GLASS_CUTOFF", GlslValue::Float(GLASS_CUTOFF as f32)),
-    ("INNER_NODE", GlslValue::Uint(INNER_NODE)),
+    ("BVH_LEAF", GlslValue::Uint(BVH_LEAF)),
+    ("BVH_LEAF_SHIFT", GlslValue::Uint(BVH_LEAF_SHIFT)),
     ("MAX_FAN", GlslValue::Uint(MAX_FAN as u32)),
     ("SPAN_WINDOW", GlslValue::Float(SPAN_WINDOW as f32)),
     ("PACKET", GlslValue::Int((PACKET_SIDE * PACKET_SIDE) as i32)),

@@ -68,53 +68,62 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
     uint found = 0u;
     uint stack[STACK_SIZE];
     int sp = 0;
-    uint node = 0u;
+    uint ref = 0u;
     uint mask = live;
     // While-while (Aila and Laine 2009): the inner loop descends to the next leaf the packet
     // enters, so that the lanes (packets) of a SIMD group test their leaves' faces together. On
     // llvmpipe a branch does not skip the code of its masked lanes, so a walk that tests a leaf
-    // in the step that finds it pays a face test at every step.
+    // in the step that finds it pays a face test at every step. Each step tests both children of
+    // a node (one load), goes on to the nearer one entered and keeps the other on the stack, so
+    // no step is spent on a child that no ray enters.
     while (true) {
-        BvhNode n;
-        uint entered = 0u;
         bool done = false;
-        while (true) {
-            n = load_node(node);
-            entered = 0u;
+        while ((ref & BVH_LEAF) == 0u) {
+            BvhNode n = load_node(ref);
+            uint ea = 0u;
+            uint eb = 0u;
             [[unroll]] for (int r = 0; r < PACKET; ++r) {
-                if ((mask & (1u << r)) != 0u && box_hit(n, o[r], inv_d[r], best_t[r])) {
-                    entered |= 1u << r;
+                if ((mask & (1u << r)) != 0u) {
+                    if (box_hit(n.lo_a, n.hi_a, o[r], inv_d[r], best_t[r])) {
+                        ea |= 1u << r;
+                    }
+                    if (box_hit(n.lo_b, n.hi_b, o[r], inv_d[r], best_t[r])) {
+                        eb |= 1u << r;
+                    }
                 }
             }
-            if (entered != 0u && n.count >= INNER_NODE) {
-                bool right_first = !any_hit && d[0][n.count & 3u] < 0.0;
-                uint left = node + 1u;
-                if (sp < STACK_SIZE) {
-                    stack[sp++] = (right_first ? left : n.right_or_first) | (entered << PACKET_SHIFT);
+            if ((ea | eb) == 0u) {
+                if (sp == 0) {
+                    done = true;
+                    break;
                 }
-                node = right_first ? n.right_or_first : left;
-                mask = entered;
+                uint e = stack[--sp];
+                ref = e & PACKET_NODE;
+                mask = e >> PACKET_SHIFT;
+                if (any_hit) {
+                    mask &= ~found;
+                }
                 continue;
             }
-            if (entered != 0u) {
-                break;
+            bool b_first = !any_hit && d[0][n.axis] < 0.0;
+            uint near_m = b_first ? eb : ea;
+            uint far_m = b_first ? ea : eb;
+            uint near_ref = b_first ? n.ref_b : n.ref_a;
+            uint far_ref = b_first ? n.ref_a : n.ref_b;
+            if (near_m != 0u && far_m != 0u && sp < STACK_SIZE) {
+                stack[sp++] = far_ref | (far_m << PACKET_SHIFT);
             }
-            if (sp == 0) {
-                done = true;
-                break;
-            }
-            uint e = stack[--sp];
-            node = e & PACKET_NODE;
-            mask = e >> PACKET_SHIFT;
-            if (any_hit) {
-                mask &= ~found;
-            }
+            ref = near_m != 0u ? near_ref : far_ref;
+            mask = near_m != 0u ? near_m : far_m;
         }
         if (done) {
             break;
         }
-        for (uint k = 0u; k < n.count; ++k) {
-            uint f = face_order[n.right_or_first + k];
+        uint entered = mask;
+        uint first = leaf_first(ref);
+        uint count = leaf_count(ref);
+        for (uint k = 0u; k < count; ++k) {
+            uint f = face_order[first + k];
             uint m = entered;
             [[unroll]] for (int r = 0; r < PACKET; ++r) {
                 if (f == exclude[r]) {
@@ -146,7 +155,7 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
             break;
         }
         uint e = stack[--sp];
-        node = e & PACKET_NODE;
+        ref = e & PACKET_NODE;
         mask = e >> PACKET_SHIFT;
         if (any_hit) {
             mask &= ~found;

@@ -48,16 +48,27 @@ struct Light {
     vec4 intensity;   // rgb
 };
 
-// Inner node: count = INNER_NODE + split axis, left child (the lower side) = this + 1, right
-// child = right_or_first.
-// Leaf: faces face_order[right_or_first .. right_or_first + count].
-
+// An inner node of the BVH (GpuBvhNode in src/render/layout.rs): the boxes of its two children
+// (a: the lower side of the split axis, b: the upper) and a reference to each. A reference with
+// BVH_LEAF is a leaf, faces face_order[first .. first + count] (leaf_first, leaf_count); without
+// it, the child's own node. Node 0 is the root.
 struct BvhNode {
-    vec3 lo;
-    uint right_or_first;
-    vec3 hi;
-    uint count;
+    vec3 lo_a;
+    uint ref_a;
+    vec3 hi_a;
+    uint ref_b;
+    vec3 lo_b;
+    uint axis;
+    vec3 hi_b;
 };
+
+uint leaf_first(uint ref) {
+    return ref & ((1u << BVH_LEAF_SHIFT) - 1u);
+}
+
+uint leaf_count(uint ref) {
+    return (ref & ~BVH_LEAF) >> BVH_LEAF_SHIFT;
+}
 
 layout(std140, set = 0, binding = 0) uniform FrameBlock { Frame frame; };
 // Faces, vertices and nodes are storage images (gpu::image): on llvmpipe an image load is a
@@ -76,9 +87,12 @@ ivec2 texel_at(uint k) {
 
 // Node `i` of the BVH: texels 2i and 2i + 1.
 BvhNode load_node(uint i) {
-    uvec4 a = imageLoad(BvhNodes, texel_at(2u * i));
-    uvec4 b = imageLoad(BvhNodes, texel_at(2u * i + 1u));
-    return BvhNode(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w);
+    uvec4 a = imageLoad(BvhNodes, texel_at(4u * i));
+    uvec4 b = imageLoad(BvhNodes, texel_at(4u * i + 1u));
+    uvec4 c = imageLoad(BvhNodes, texel_at(4u * i + 2u));
+    uvec4 d = imageLoad(BvhNodes, texel_at(4u * i + 3u));
+    return BvhNode(uintBitsToFloat(a.xyz), a.w, uintBitsToFloat(b.xyz), b.w, uintBitsToFloat(c.xyz), c.w,
+                   uintBitsToFloat(d.xyz));
 }
 
 // Face `f`: texels 2f and 2f + 1.

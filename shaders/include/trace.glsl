@@ -20,9 +20,9 @@ bool is_glass(Face face) {
     return glass;
 }
 
-bool box_hit(BvhNode n, vec3 o, vec3 inv_d, float t_max) {
-    vec3 t0 = (n.lo - o) * inv_d;
-    vec3 t1 = (n.hi - o) * inv_d;
+bool box_hit(vec3 lo, vec3 hi, vec3 o, vec3 inv_d, float t_max) {
+    vec3 t0 = (lo - o) * inv_d;
+    vec3 t1 = (hi - o) * inv_d;
     vec3 tn = min(t0, t1);
     vec3 tf = max(t0, t1);
     float t_near = max(max(tn.x, tn.y), max(tn.z, 0.0));
@@ -82,37 +82,40 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
     uint best = NO_FACE;
     uint stack[STACK_SIZE];
     int sp = 0;
-    uint node = 0u;
-    // While-while, as packet_walk: descend to the next leaf entered, then test its faces.
+    uint ref = 0u;
+    // While-while (packet_walk says why): descend to the next leaf entered, then test its faces.
+    // Each step tests both children of a node, goes on to the nearer one entered and keeps the
+    // other on the stack.
     while (true) {
-        BvhNode n;
         bool done = false;
-        while (true) {
-            n = load_node(node);
-            bool entered = box_hit(n, o, inv_d, best_t);
-            if (entered && n.count >= INNER_NODE) {
-                bool right_first = !any_hit && d[n.count & 3u] < 0.0;
-                uint left = node + 1u;
-                if (sp < STACK_SIZE) {
-                    stack[sp++] = right_first ? left : n.right_or_first;
+        while ((ref & BVH_LEAF) == 0u) {
+            BvhNode n = load_node(ref);
+            bool a = box_hit(n.lo_a, n.hi_a, o, inv_d, best_t);
+            bool b = box_hit(n.lo_b, n.hi_b, o, inv_d, best_t);
+            if (!a && !b) {
+                if (sp == 0) {
+                    done = true;
+                    break;
                 }
-                node = right_first ? n.right_or_first : left;
+                ref = stack[--sp];
                 continue;
             }
-            if (entered) {
-                break;
+            bool b_first = !any_hit && d[n.axis] < 0.0;
+            bool near_in = b_first ? b : a;
+            uint near_ref = b_first ? n.ref_b : n.ref_a;
+            uint far_ref = b_first ? n.ref_a : n.ref_b;
+            if (a && b && sp < STACK_SIZE) {
+                stack[sp++] = far_ref;
             }
-            if (sp == 0) {
-                done = true;
-                break;
-            }
-            node = stack[--sp];
+            ref = near_in ? near_ref : far_ref;
         }
         if (done) {
             break;
         }
-        for (uint k = 0u; k < n.count; ++k) {
-            uint f = face_order[n.right_or_first + k];
+        uint first = leaf_first(ref);
+        uint count = leaf_count(ref);
+        for (uint k = 0u; k < count; ++k) {
+            uint f = face_order[first + k];
             if (f == exclude) {
                 continue;
             }
@@ -131,7 +134,7 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
         if (sp == 0) {
             break;
         }
-        node = stack[--sp];
+        ref = stack[--sp];
     }
     return best;
 }

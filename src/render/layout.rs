@@ -110,18 +110,78 @@ pub struct GpuLight {
     pub intensity: [f32; 4],
 }
 
-/// A BVH node (`BvhNode` in scene.glsl).
+/// An inner node of the BVH as the GPU walks it (`BvhNode` in scene.glsl): the boxes of its two
+/// children and a reference to each ([`child_ref`]), so that a step tests both children from one
+/// load and goes on to a child already known to be entered. Node 0 is the root.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuBvhNode {
-    /// Box minimum.
-    pub lo: [f32; 3],
-    /// Right child or first face slot.
-    pub right_or_first: u32,
-    /// Box maximum.
-    pub hi: [f32; 3],
-    /// Face count of a leaf, or [`INNER_NODE`] + the split axis (0, 1, 2) of an inner node.
-    pub count: u32,
+    /// First (lower-side) child's box minimum.
+    pub lo_a: [f32; 3],
+    /// First child's reference.
+    pub ref_a: u32,
+    /// First child's box maximum.
+    pub hi_a: [f32; 3],
+    /// Second child's reference.
+    pub ref_b: u32,
+    /// Second child's box minimum.
+    pub lo_b: [f32; 3],
+    /// The node's split axis (0, 1, 2): the walk visits the child nearer along the ray first.
+    pub axis: u32,
+    /// Second child's box maximum.
+    pub hi_b: [f32; 3],
+    /// Unused (keeps the node four texels).
+    pub pad: u32,
+}
+
+/// How a GPU node refers to its child `child` of `bvh`: a leaf by [`BVH_LEAF`], its face count
+/// and first face slot; an inner node by its index among the inner nodes (`inner[child]`).
+pub fn child_ref(bvh: &Bvh, inner: &[u32], child: usize) -> u32 {
+    let n = &bvh.nodes[child];
+    if n.count == 0 {
+        inner[child]
+    } else {
+        BVH_LEAF | n.count << BVH_LEAF_SHIFT | n.right_or_first
+    }
+}
+
+/// The GPU nodes of `bvh`: one per inner node, in its depth-first order. A tree that is a single
+/// leaf (or empty) gets one node with that leaf and an empty one as its children.
+pub fn gpu_nodes(bvh: &Bvh) -> Vec<GpuBvhNode> {
+    let mut inner = vec![u32::MAX; bvh.nodes.len()];
+    let mut count = 0;
+    for (i, n) in bvh.nodes.iter().enumerate() {
+        if n.count == 0 {
+            inner[i] = count;
+            count += 1;
+        }
+    }
+    if count == 0 {
+        let (lo, hi, leaf) = bvh
+            .nodes
+            .first()
+            .map_or(([0.0; 3], [0.0; 3], BVH_LEAF), |n| (n.lo.to_array(), n.hi.to_array(), child_ref(bvh, &inner, 0)));
+        let empty = BVH_LEAF;
+        return vec![GpuBvhNode { lo_a: lo, ref_a: leaf, hi_a: hi, ref_b: empty, lo_b: lo, axis: 0, hi_b: hi, pad: 0 }];
+    }
+    bvh.nodes
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.count == 0)
+        .map(|(i, n)| {
+            let (a, b) = (i + 1, n.right_or_first as usize);
+            GpuBvhNode {
+                lo_a: bvh.nodes[a].lo.to_array(),
+                ref_a: child_ref(bvh, &inner, a),
+                hi_a: bvh.nodes[a].hi.to_array(),
+                ref_b: child_ref(bvh, &inner, b),
+                lo_b: bvh.nodes[b].lo.to_array(),
+                axis: u32::from(n.axis),
+                hi_b: bvh.nodes[b].hi.to_array(),
+                pad: 0,
+            }
+        })
+        .collect()
 }
 
 /// The ray counters a tracing pass adds to (`RayCounters` in counters.glsl).
@@ -166,9 +226,14 @@ impl GpuCounters {
     }
 }
 
-/// `GpuBvhNode::count` of an inner node, plus its split axis (`INNER_NODE` in `scene.glsl`).
-/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
-pub use crate::glsl_constants::INNER_NODE;
+/// The leaf flag of a GPU node's child reference, and where its face count sits. The values are in
+/// [`crate::glsl_constants`], which also writes the shaders' copy.
+pub use crate::glsl_constants::{BVH_LEAF, BVH_LEAF_SHIFT};
+
+// A leaf's first face slot and a node's index fit below the count (there are fewer nodes than
+// faces), and the flag below a packet walk's ray mask (packet.glsl keeps it in the top bits).
+const _: () = assert!(crate::scene::MAX_FACES < 1 << BVH_LEAF_SHIFT);
+const _: () = assert!(BVH_LEAF < 1 << (32 - crate::glsl_constants::PACKET_SIDE * crate::glsl_constants::PACKET_SIDE));
 
 /// All scene tables, ready to upload (bindings 1..=6 of every tracing shader).
 #[derive(Clone, Debug, PartialEq)]
@@ -237,16 +302,7 @@ impl SceneTables {
                 intensity: v4(l.intensity, 0.0),
             })
             .collect();
-        let nodes = bvh
-            .nodes
-            .iter()
-            .map(|n| GpuBvhNode {
-                lo: n.lo.to_array(),
-                right_or_first: n.right_or_first,
-                hi: n.hi.to_array(),
-                count: if n.count == 0 { INNER_NODE | u32::from(n.axis) } else { n.count },
-            })
-            .collect();
+        let nodes = gpu_nodes(bvh);
         Self { faces, vertices, materials, lights, nodes, face_order: bvh.order.clone() }
     }
 }
@@ -287,20 +343,39 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_traversal_reads_inner_nodes_as_they_are_written() {
-        // Every inner node carries its axis; no leaf count reaches the flag.
-        let scene = crate::segment::testing::boxes_scene(2, 6, 3);
-        let bvh = crate::bvh::Bvh::build(&scene, gpu_origin(&scene));
-        let t = SceneTables::new(&scene, &bvh);
-        assert!(
-            t.nodes.iter().any(|n| n.count >= INNER_NODE),
-            "no inner node in a {}-face scene",
-            scene.faces.len()
-        );
-        for (k, (g, n)) in t.nodes.iter().zip(&bvh.nodes).enumerate() {
-            let inner = n.count == 0;
-            assert_eq!(g.count >= INNER_NODE, inner, "node {k}: count {:#x}", g.count);
-            assert!(!inner || g.count & 3 == u32::from(n.axis) && n.axis < 3, "node {k}: axis {}", n.axis);
+    fn every_node_of_the_tree_is_reached_once_from_the_gpu_root() {
+        // Following the GPU references from node 0 must meet every inner node once and every
+        // leaf's faces once, with each child's own box, and each inner node's axis.
+        // No face, a tree that is one leaf, and trees of several levels.
+        for faces in [0, 1, 3, 30, 200] {
+            let mut scene = crate::segment::testing::boxes_scene(7, 40, 3);
+            assert!(scene.faces.len() >= faces, "the test scene has only {} faces", scene.faces.len());
+            scene.faces.truncate(faces);
+            let bvh = crate::bvh::Bvh::build(&scene, gpu_origin(&scene));
+            let nodes = gpu_nodes(&bvh);
+            let mut seen_nodes = vec![0u32; nodes.len()];
+            let mut seen_slots = vec![0u32; bvh.order.len()];
+            let mut todo = vec![0u32];
+            while let Some(k) = todo.pop() {
+                seen_nodes[k as usize] += 1;
+                let n = nodes[k as usize];
+                assert!(n.axis < 3, "node {k}: axis {}", n.axis);
+                for r in [n.ref_a, n.ref_b] {
+                    if r & BVH_LEAF != 0 {
+                        let count = (r & !BVH_LEAF) >> BVH_LEAF_SHIFT;
+                        let first = r & ((1 << BVH_LEAF_SHIFT) - 1);
+                        assert!(count <= 8, "node {k}: a leaf of {count} faces");
+                        for s in first..first + count {
+                            seen_slots[s as usize] += 1;
+                        }
+                    } else {
+                        todo.push(r);
+                    }
+                }
+            }
+            assert!(seen_nodes.iter().all(|&c| c == 1), "{faces} faces: nodes reached {seen_nodes:?}");
+            assert!(seen_slots.iter().all(|&c| c == 1), "{faces} faces: face slots reached {seen_slots:?}");
+            assert_eq!(bvh.order.len(), scene.faces.len(), "{faces} faces");
         }
     }
 }

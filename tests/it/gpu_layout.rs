@@ -122,10 +122,13 @@ fn scene_tables_match_the_tracer_shaders() {
             "BvhNode",
             size_of::<GpuBvhNode>(),
             &[
-                ("lo", offset_of!(GpuBvhNode, lo)),
-                ("right_or_first", offset_of!(GpuBvhNode, right_or_first)),
-                ("hi", offset_of!(GpuBvhNode, hi)),
-                ("count", offset_of!(GpuBvhNode, count)),
+                ("lo_a", offset_of!(GpuBvhNode, lo_a)),
+                ("ref_a", offset_of!(GpuBvhNode, ref_a)),
+                ("hi_a", offset_of!(GpuBvhNode, hi_a)),
+                ("ref_b", offset_of!(GpuBvhNode, ref_b)),
+                ("lo_b", offset_of!(GpuBvhNode, lo_b)),
+                ("axis", offset_of!(GpuBvhNode, axis)),
+                ("hi_b", offset_of!(GpuBvhNode, hi_b)),
             ],
         );
     }

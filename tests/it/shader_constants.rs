@@ -71,6 +71,18 @@ fn no_shader_declares_a_shared_constant_itself() {
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
 
+/// Whether `code` (lower case) holds `lit` as a whole literal, with or without a `u` suffix: not
+/// inside a longer number or name (0x8000000 is not in 0x80000000).
+fn contains_literal(code: &str, lit: &str) -> bool {
+    let word = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '.';
+    code.match_indices(lit).any(|(at, _)| {
+        let before = code[..at].chars().next_back();
+        let rest = &code[at + lit.len()..];
+        let after = rest.strip_prefix('u').unwrap_or(rest).chars().next();
+        !before.is_some_and(word) && !after.is_some_and(word)
+    })
+}
+
 #[test]
 fn no_shader_spells_out_a_distinctive_shared_value() {
     // Values too common to be telling (0xffffffff is also "no face", 0x80000000 a leaf bit) are
@@ -92,7 +104,7 @@ fn no_shader_spells_out_a_distinctive_shared_value() {
         for (n, line) in text.lines().enumerate() {
             let code = code(line).to_ascii_lowercase();
             for (name, lit) in &literals {
-                if code.contains(lit.as_str()) {
+                if contains_literal(&code, lit) {
                     wrong.push(format!(
                         "{}:{}: spells out {lit}, the value of {name}",
                         path.display(),
