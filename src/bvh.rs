@@ -232,14 +232,12 @@ fn round_up(v: DVec3) -> Vec3 {
     -round_down(-v)
 }
 
-/// The largest f32 not above `x`.
+/// An f32 below both `x` and `x` rounded to f32 (the GPU's vertices are the nearest f32s, which
+/// may lie below `x`), strictly: a ray that grazes a face's edge along a box's side, with no
+/// slope across it, then still starts inside the slab instead of on its edge, where the slab
+/// test's zero-times-huge gives no room.
 fn next_down(x: f64) -> f32 {
-    let f = x as f32;
-    if f64::from(f) <= x {
-        f
-    } else {
-        f.next_down()
-    }
+    (x as f32).next_down()
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@ mod gpu_common;
 mod accuracy_modes;
 mod animation;
 mod bench;
+mod bvh_walks;
 mod cli;
 mod closed_form;
 mod comment_items;
