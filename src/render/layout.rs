@@ -157,12 +157,20 @@ pub fn gpu_nodes(bvh: &Bvh) -> Vec<GpuBvhNode> {
         }
     }
     if count == 0 {
-        let (lo, hi, leaf) = bvh
-            .nodes
-            .first()
-            .map_or(([0.0; 3], [0.0; 3], BVH_LEAF), |n| (n.lo.to_array(), n.hi.to_array(), child_ref(bvh, &inner, 0)));
+        let (lo, hi, leaf) = bvh.nodes.first().map_or(([0.0; 3], [0.0; 3], BVH_LEAF), |n| {
+            (n.lo.to_array(), n.hi.to_array(), child_ref(bvh, &inner, 0))
+        });
         let empty = BVH_LEAF;
-        return vec![GpuBvhNode { lo_a: lo, ref_a: leaf, hi_a: hi, ref_b: empty, lo_b: lo, axis: 0, hi_b: hi, pad: 0 }];
+        return vec![GpuBvhNode {
+            lo_a: lo,
+            ref_a: leaf,
+            hi_a: hi,
+            ref_b: empty,
+            lo_b: lo,
+            axis: 0,
+            hi_b: hi,
+            pad: 0,
+        }];
     }
     bvh.nodes
         .iter()
@@ -233,7 +241,8 @@ pub use crate::glsl_constants::{BVH_LEAF, BVH_LEAF_SHIFT};
 // A leaf's first face slot and a node's index fit below the count (there are fewer nodes than
 // faces), and the flag below a packet walk's ray mask (packet.glsl keeps it in the top bits).
 const _: () = assert!(crate::scene::MAX_FACES < 1 << BVH_LEAF_SHIFT);
-const _: () = assert!(BVH_LEAF < 1 << (32 - crate::glsl_constants::PACKET_SIDE * crate::glsl_constants::PACKET_SIDE));
+const _: () =
+    assert!(BVH_LEAF < 1 << (32 - crate::glsl_constants::PACKET_SIDE * crate::glsl_constants::PACKET_SIDE));
 
 /// All scene tables, ready to upload (bindings 1..=6 of every tracing shader).
 #[derive(Clone, Debug, PartialEq)]

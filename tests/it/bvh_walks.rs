@@ -75,7 +75,8 @@ fn bvh_walks_find_what_a_loop_over_every_face_finds() {
             let (w, h) = if scene.faces.len() > 2000 { (12, 10) } else { (32, 24) };
             let rays = rays_of(&scene, w, h);
             let gscene = GpuScene::upload(gpu, &scene).expect("upload");
-            let frame = gpu.upload("frame", &[GpuFrame::new(&scene, &scene.camera.view(1.0), 1, 1, 1)]).unwrap();
+            let frame =
+                gpu.upload("frame", &[GpuFrame::new(&scene, &scene.camera.view(1.0), 1, 1, 1)]).unwrap();
             let ray_buf = gpu.upload("rays", &rays).unwrap();
             // A sentinel in every word, so that a result the shader never writes shows.
             let out = gpu.upload("results", &vec![0xDEAD_BEEFu32; 9 * rays.len()]).unwrap();
@@ -119,6 +120,9 @@ fn bvh_walks_find_what_a_loop_over_every_face_finds() {
         }
         eprintln!("{total} rays: {hits} hits, {blocked} blocked segments");
         // The comparison must not pass empty: a third of the rays hit, and some segments are blocked.
-        assert!(hits * 3 > total && blocked * 20 > total, "{total} rays: only {hits} hits, {blocked} blocked");
+        assert!(
+            hits * 3 > total && blocked * 20 > total,
+            "{total} rays: only {hits} hits, {blocked} blocked"
+        );
     });
 }
