@@ -53,6 +53,8 @@ void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], 
 // bvh_walk for the rays of mask `live`, ray r ignoring face exclude[r]. Without any_hit: best[r]
 // is ray r's nearest front-facing hit below best_t[r] and past leave_t_min (NO_FACE: none), the nearer child first by
 // ray 0's direction. With any_hit: best[r] is a face blocking the open segment (eps, 1 - eps).
+// Faces are one-sided for the nearest hit, glass too: trace_packet uses this walk only in scenes
+// without glass (EFFECT_REFRACTION off).
 // Returns the mask of the rays that found a face.
 uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live, bool any_hit,
                  float eps, inout float best_t[PACKET], out uint best[PACKET]) {

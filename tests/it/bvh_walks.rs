@@ -53,9 +53,10 @@ fn rays_of(scene: &Scene, w: u32, h: u32) -> Vec<TestRay> {
     rays
 }
 
-/// On every shipped, mesh and stability scene: `bvh_walk` (one ray), `packet_walk` (four rays)
-/// and a loop over every face find the same nearest face, with the same `t` bits, and agree on
-/// which shadow segments are blocked, for every ray.
+/// On every shipped, mesh and stability scene: `bvh_walk` (one ray), `packet_walk` (four rays;
+/// its faces one-sided, so only in scenes without glass, the only ones that use it) and a loop
+/// over every face find the same nearest face, with the same `t` bits, and agree on which shadow
+/// segments are blocked, for every ray.
 #[test]
 fn bvh_walks_find_what_a_loop_over_every_face_finds() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -96,11 +97,14 @@ fn bvh_walks_find_what_a_loop_over_every_face_finds() {
                 .unwrap();
             }
             let out: Vec<u32> = out.read();
+            let glass = scene.glass_count() > 0;
             let name = path.strip_prefix(root).unwrap_or(path).display();
             let mut wrong = Vec::new();
             for (k, r) in out.chunks_exact(9).enumerate() {
                 let (walk, packet, all) = ((r[0], r[1]), (r[2], r[3]), (r[4], r[5]));
-                if walk != all || packet != all || r[6] != r[8] || r[7] != r[8] || r[8] > 1 {
+                // The packet walk's faces are one-sided: the tracers use it only without glass.
+                let packet_ok = glass || (packet == all && r[7] == r[8]);
+                if walk != all || !packet_ok || r[6] != r[8] || r[8] > 1 {
                     wrong.push((k, r.to_vec()));
                 }
                 hits += usize::from(all.0 != NO_FACE);
