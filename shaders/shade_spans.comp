@@ -54,14 +54,23 @@ layout(constant_id = 13) const bool WRITE_MASKS = false;
 
 // The constants of level K (0-based) of the job's leaf, and per light J its unfolded position,
 // its colour and whether the piece is in its shadow at that level.
+// The hit h lies on the level's plane (n · h = w), so the Lambert numerator n · (L - h) is
+// n · L - w for every pixel of the job: made once here, with the light's colour folded in, it
+// also decides once whether the light can reach the face (faces_##K##J) and whether its term is
+// added at all (adds##K##J: lit and facing), so a blocked or back-facing light costs a pixel
+// nothing.
 #define LOAD_LIGHT(K, J)                                                                    \
     vec3 light_pos##K##J = vec3(0.0);                                                       \
     vec3 light_rgb##K##J = vec3(0.0);                                                       \
+    float numer##K##J = 0.0;                                                                \
     bool blocked##K##J = ((mask >> (uint(K) * CF_MAX_LIGHTS + uint(J))) & 1u) != 0u;            \
     if (hits > uint(K) && lights > uint(J)) {                                                     \
         light_pos##K##J = forms[at##K + 6u + 2u * uint(J)].xyz;                                \
-        light_rgb##K##J = forms[at##K + 7u + 2u * uint(J)].rgb;                                \
-    }
+        numer##K##J = dot(plane##K.xyz, light_pos##K##J) - plane##K.w;                      \
+        light_rgb##K##J = forms[at##K + 7u + 2u * uint(J)].rgb * numer##K##J;                  \
+    }                                                                                       \
+    bool faces##K##J = lambert##K && numer##K##J > 0.0;                                     \
+    bool adds##K##J = faces##K##J && !blocked##K##J;
 #define LOAD_LEVEL(K)                                                                       \
     uint at##K = form.x + uint(K) * stride;                                                    \
     vec4 plane##K = vec4(0.0, 0.0, -1.0, 1.0);                                              \
@@ -78,19 +87,17 @@ layout(constant_id = 13) const bool WRITE_MASKS = false;
     reflections += (hits > uint(K) && reflects##K) ? 1u : 0u;                                  \
     LOAD_LIGHT(K, 0) LOAD_LIGHT(K, 1) LOAD_LIGHT(K, 2) LOAD_LIGHT(K, 3)
 
-// Lambert from light J at level K's hit h, unless the piece is in its shadow there.
+// Lambert from light J at level K's hit h where the light faces the level and the piece is lit:
+// its colour times (n · L - w) r³, r = 1 / |L - h|.
 #define SHADE_LIGHT(K, J)                                                                   \
     if (lights > uint(J)) {                                                                    \
-        vec3 l = light_pos##K##J - h;                                                       \
-        float dist2 = dot(l, l);                                                            \
-        float inv_dist = inversesqrt(dist2);                                                \
-        float cosine = dot(plane##K.xyz, l) * inv_dist;                                     \
-        if (cosine > 0.0) {                                                                 \
-            if (blocked##K##J) {                                                            \
-                shadow_mask |= 1u << ((uint(J) + (uint(K) + 1u) * 5u) & 31u);                     \
-            } else {                                                                        \
-                c += light_rgb##K##J * (cosine * (inv_dist * inv_dist));                    \
-            }                                                                               \
+        if (adds##K##J) {                                                                   \
+            vec3 l = light_pos##K##J - h;                                                   \
+            float inv_dist = inversesqrt(dot(l, l));                                        \
+            c += light_rgb##K##J * (inv_dist * inv_dist * inv_dist);                        \
+        }                                                                                   \
+        if (WRITE_MASKS && faces##K##J && blocked##K##J) {                                  \
+            shadow_mask |= 1u << ((uint(J) + (uint(K) + 1u) * 5u) & 31u);                         \
         }                                                                                   \
     }
 // Level K of the pixel with primary direction d: its hit in the path's unfolded space, its light,
@@ -101,7 +108,7 @@ layout(constant_id = 13) const bool WRITE_MASKS = false;
         float den = dot(plane##K.xyz, d);                                                   \
         vec3 h = d * (plane##K.w / den);                                                    \
         vec3 c = ambient##K.rgb;                                                            \
-        if (EFFECT_LAMBERT && lambert##K) {                                                 \
+        if (EFFECT_LAMBERT) {                                                               \
             SHADE_LIGHT(K, 0) SHADE_LIGHT(K, 1) SHADE_LIGHT(K, 2) SHADE_LIGHT(K, 3)         \
         }                                                                                   \
         color += weight * c;                                                                \

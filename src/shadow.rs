@@ -47,6 +47,8 @@ use crate::trace::{intersect_face, Ray, SHADOW_EPS};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
+mod silhouette;
+
 /// Most shadow pieces one piece is cut into; past it the piece stays listed.
 pub const MAX_PIECES_PER_PIECE: usize = 256;
 
@@ -250,6 +252,9 @@ struct Sub {
     polygon: Vec<DVec2>,
     cuts: Vec<(u32, bool)>,
     mask: u32,
+    /// The pairs (bit `slot`) in one of whose shadows it lies whole: another shadow of such a
+    /// pair cannot change its mask, so it does not cut it.
+    inside: u64,
 }
 
 /// Level `k` of a piece's path as the cuts see it: the face, its plane, the unfolding that maps
@@ -439,7 +444,7 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
     let levels = levels_of(scene, view, &region.path, &piece.polygon).ok_or(Left::Untrusted)?;
     // The pieces' area is in NDC units, 4 for the whole screen.
     let budget = (piece.area * pixels / 4.0 / MIN_PIXELS_PER_SHADOW_PIECE).min(MAX_PIECES_PER_PIECE as f64);
-    let mut subs = vec![Sub { polygon: piece.polygon.clone(), cuts: Vec::new(), mask: 0 }];
+    let mut subs = vec![Sub { polygon: piece.polygon.clone(), cuts: Vec::new(), mask: 0, inside: 0 }];
     // Per pair: its union list, where it needs one (None: the same answer in every cell).
     let mut listed: Vec<Option<Vec<u32>>> = vec![None; cells.stride as usize];
     for (k, level) in levels.iter().enumerate().take(depths as usize) {
@@ -454,11 +459,15 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
                 listed[slot as usize] = Some(faces);
                 continue;
             };
+            let mut shadows = Vec::with_capacity(faces.len());
             for &o in &faces {
-                let Some(shadow) = shadow_polygon(scene, view, level, (light, &pyramid), o)? else {
-                    continue;
-                };
-                cut_by(&mut subs, &shadow, lines)?;
+                if let Some(shadow) = shadow_polygon(scene, view, level, (light, &pyramid), o)? {
+                    shadows.push((scene.faces[o as usize].object, shadow));
+                }
+            }
+            let solid = |object: usize| scene.objects.get(object).is_some_and(|o| o.convex_solid);
+            for shadow in silhouette::merged(shadows, solid) {
+                cut_by(&mut subs, &shadow, 1u64 << slot, lines)?;
                 if subs.len() as f64 > budget {
                     return Err(Left::OverBudget);
                 }
@@ -495,10 +504,13 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
 /// Cuts the shadow pieces `subs` along the counter-clockwise convex polygon `shadow`: each one
 /// that it overlaps is cut by its edges in turn, the part outside an edge kept as it is and the
 /// inside cut on, so that a line cuts only where it bounds the shadow.
-fn cut_by(subs: &mut Vec<Sub>, shadow: &[DVec2], lines: &mut NewLines) -> Result<(), Left> {
+fn cut_by(subs: &mut Vec<Sub>, shadow: &[DVec2], pair: u64, lines: &mut NewLines) -> Result<(), Left> {
     let (lo, hi) = bbox(shadow);
     let n = subs.len();
     for i in 0..n {
+        if subs[i].inside & pair != 0 {
+            continue;
+        }
         let (a, b) = bbox(&subs[i].polygon);
         if a.x > hi.x || a.y > hi.y || b.x < lo.x || b.y < lo.y {
             continue;
@@ -532,11 +544,13 @@ fn cut_by(subs: &mut Vec<Sub>, shadow: &[DVec2], lines: &mut NewLines) -> Result
         let mut cuts = subs[i].cuts.clone();
         for (line, polygon) in outside {
             let l = lines.insert(line);
-            subs.push(Sub { polygon, cuts: [cuts.as_slice(), &[(l, false)]].concat(), mask: 0 });
+            let outer = [cuts.as_slice(), &[(l, false)]].concat();
+            subs.push(Sub { polygon, cuts: outer, mask: 0, inside: subs[i].inside });
             cuts.push((l, true));
         }
         subs[i].polygon = inside;
         subs[i].cuts = cuts;
+        subs[i].inside |= pair;
     }
     Ok(())
 }

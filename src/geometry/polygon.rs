@@ -425,6 +425,34 @@ fn clip_keep_into(src: &[DVec2], f: impl Fn(DVec2) -> f64, dst: &mut Vec<DVec2>)
     }
 }
 
+/// Convex hull (counter-clockwise, Andrew's monotone chain) of `points`.
+pub fn convex_hull(mut points: Vec<DVec2>) -> Vec<DVec2> {
+    points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    points.dedup();
+    if points.len() < 3 {
+        return points;
+    }
+    let mut hull: Vec<DVec2> = Vec::with_capacity(points.len() + 1);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> =
+            if pass == 0 { Box::new(points.iter()) } else { Box::new(points.iter().rev()) };
+        for &p in iter {
+            while hull.len() >= start + 2 {
+                let (a, b) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+                if (b - a).perp_dot(p - a) <= 0.0 {
+                    hull.pop();
+                } else {
+                    break;
+                }
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
 /// Whether the polygon is convex and counter-clockwise, allowing turns of `-tol * scale²` where
 /// `scale` is the bounding-box diagonal (rounding of nearly collinear vertices).
 pub fn is_convex_ccw(poly: &[DVec2], tol: f64) -> bool {

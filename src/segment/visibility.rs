@@ -298,7 +298,7 @@ impl Step<'_> {
         if big && self.covered(p) >= thr {
             // Cut out the hull of the overlaps: the parts outside it hold none of them.
             let points: Vec<DVec2> = self.hidden[&p].iter().flat_map(|h| h.polygon.iter().copied()).collect();
-            let hull = convex_hull(points);
+            let hull = polygon::convex_hull(points);
             if hull.len() >= 3 {
                 for k in 0..hull.len() {
                     let Some(l) = crate::geometry::line_through(hull[k], hull[(k + 1) % hull.len()]) else {
@@ -506,34 +506,6 @@ fn cut_piece(
     let q = cuts.cut(p, l, keep, kept, other);
     follow_cut(hidden, p, q, &l, keep);
     Some(q)
-}
-
-/// Convex hull (counter-clockwise, Andrew's monotone chain) of `points`.
-fn convex_hull(mut points: Vec<DVec2>) -> Vec<DVec2> {
-    points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    points.dedup();
-    if points.len() < 3 {
-        return points;
-    }
-    let mut hull: Vec<DVec2> = Vec::with_capacity(points.len() + 1);
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &DVec2>> =
-            if pass == 0 { Box::new(points.iter()) } else { Box::new(points.iter().rev()) };
-        for &p in iter {
-            while hull.len() >= start + 2 {
-                let (a, b) = (hull[hull.len() - 2], hull[hull.len() - 1]);
-                if (b - a).perp_dot(p - a) <= 0.0 {
-                    hull.pop();
-                } else {
-                    break;
-                }
-            }
-            hull.push(p);
-        }
-        hull.pop();
-    }
-    hull
 }
 
 #[cfg(test)]
