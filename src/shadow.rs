@@ -14,10 +14,12 @@
 //! 2. That part is projected centrally from `L` onto `π` (its shadow there, inside the preimage),
 //!    and mapped to the screen through the path's unfolding and the camera: plane-to-plane central
 //!    projections keep convex polygons convex.
-//! 3. The piece is cut by the polygon's edges, each an `f32` cut line decided by the one side
-//!    function, as every other cut: inside the shadow polygon, fragment by fragment, so a line
-//!    only cuts where it bounds the shadow. Exactly-once coverage holds by construction (the
-//!    shadow pieces of a piece are the leaves of a BSP rooted at it).
+//! 3. The polygons of one convex solid's faces become their outline where they tile it
+//!    (`silhouette`), and the piece is cut by each polygon's edges, each an `f32` cut line
+//!    decided by the one side function, as every other cut: inside the shadow polygon, fragment
+//!    by fragment, so a line only cuts where it bounds the shadow, and not in a fragment that
+//!    already lies whole in a shadow of the same pair. Exactly-once coverage holds by
+//!    construction (the shadow pieces of a piece are the leaves of a BSP rooted at it).
 //!
 //! Every shadow piece then gets its light mask from one `f64` shadow ray per (level, light), from
 //! its inscribed centre, against the list of the cell that point lies in: the cuts follow every
