@@ -505,7 +505,9 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
 
 /// Cuts the shadow pieces `subs` along the counter-clockwise convex polygon `shadow`: each one
 /// that it overlaps is cut by its edges in turn, the part outside an edge kept as it is and the
-/// inside cut on, so that a line cuts only where it bounds the shadow.
+/// inside cut on, so that a line cuts only where it bounds the shadow. `shadow` is one of pair
+/// `pair`'s (its bit): a piece that already lies whole in another of that pair's shadows is left
+/// as it is, and the inside part is marked so.
 fn cut_by(subs: &mut Vec<Sub>, shadow: &[DVec2], pair: u64, lines: &mut NewLines) -> Result<(), Left> {
     let (lo, hi) = bbox(shadow);
     let n = subs.len();
