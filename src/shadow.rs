@@ -446,6 +446,7 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
     let levels = levels_of(scene, view, &region.path, &piece.polygon).ok_or(Left::Untrusted)?;
     // The pieces' area is in NDC units, 4 for the whole screen.
     let budget = (piece.area * pixels / 4.0 / MIN_PIXELS_PER_SHADOW_PIECE).min(MAX_PIECES_PER_PIECE as f64);
+    let solid = |object: usize| scene.objects.get(object).is_some_and(|o| o.convex_solid);
     let mut subs = vec![Sub { polygon: piece.polygon.clone(), cuts: Vec::new(), mask: 0, inside: 0 }];
     // Per pair: its union list, where it needs one (None: the same answer in every cell).
     let mut listed: Vec<Option<Vec<u32>>> = vec![None; cells.stride as usize];
@@ -467,8 +468,7 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
                     shadows.push((scene.faces[o as usize].object, shadow));
                 }
             }
-            let solid = |object: usize| scene.objects.get(object).is_some_and(|o| o.convex_solid);
-            for shadow in silhouette::merged(shadows, solid) {
+            for shadow in silhouette::merged(shadows, &solid) {
                 cut_by(&mut subs, &shadow, 1u64 << slot, lines)?;
                 if subs.len() as f64 > budget {
                     return Err(Left::OverBudget);
