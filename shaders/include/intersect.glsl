@@ -59,11 +59,30 @@ bool faces_ray(float denom, bool one_sided) {
     return !(denom == 0.0 || (one_sided && denom > 0.0));
 }
 
+// The tie rule of the nearest-hit walks: a hit at t by face f is nearer than the best so far
+// (best_t, by face best) when it is closer, or as close by a lower face id, so that exact ties
+// (coplanar overlapping faces) go to the lowest id whatever the BVH's order, as in the
+// segmentation and the CPU twin.
+bool nearer(float t, uint f, float best_t, uint best) {
+    return t < best_t || (t == best_t && f < best);
+}
+
+// Whether a walk counts a hit at t of face f: past lo, and with any_hit before hi, else nearer
+// than the best so far (hi, by face best). Always where not `windowed`.
+bool hit_counts(float t, bool windowed, bool any_hit, float lo, float hi, uint f, uint best) {
+    return !windowed || (t > lo && (any_hit ? t < hi : nearer(t, f, hi, best)));
+}
+
 // Ray parameter of the hit of ray (o, d) with the convex polygon of vertices first .. first+count
-// in plane (n, w) (n·x = w), or -1.0 for a miss. one_sided rejects rays arriving from behind.
-float intersect_face(vec3 o, vec3 d, uint first, uint count, vec4 plane, bool one_sided) {
+// in plane (n, w) (n·x = w), or -1.0 for a miss. one_sided rejects rays arriving from behind. A
+// walk passes its window (hit_counts): a plane hit it would not count is a miss with no edge
+// tests, the same answer, and where every lane of a SIMD group rejects the face its edge loop
+// runs no further than its first, masked, iteration.
+float intersect_face_in(vec3 o, vec3 d, uint first, uint count, vec4 plane, bool one_sided, bool windowed,
+                        bool any_hit, float lo, float hi, uint f, uint best) {
     precise float denom = dot(plane.xyz, d);
-    if (!faces_ray(denom, one_sided)) {
+    float t = plane_hit(plane, o, denom);
+    if (!faces_ray(denom, one_sided) || !(t > 0.0) || !hit_counts(t, windowed, any_hit, lo, hi, f, best)) {
         return -1.0;
     }
     Shear s = ray_shear(d);
@@ -77,11 +96,13 @@ float intersect_face(vec3 o, vec3 d, uint first, uint count, vec4 plane, bool on
         has_neg = has_neg || e < 0.0;
         p = q;
     }
-    if (has_pos && has_neg) {
-        return -1.0;
-    }
-    float t = plane_hit(plane, o, denom);
-    return t > 0.0 ? t : -1.0;
+    return has_pos && has_neg ? -1.0 : t;
+}
+
+// Ray parameter of the hit of ray (o, d) with the convex polygon of vertices first .. first+count
+// in plane (n, w) (n·x = w), or -1.0 for a miss. one_sided rejects rays arriving from behind.
+float intersect_face(vec3 o, vec3 d, uint first, uint count, vec4 plane, bool one_sided) {
+    return intersect_face_in(o, d, first, count, plane, one_sided, false, false, 0.0, 0.0, 0u, 0u);
 }
 
 #endif

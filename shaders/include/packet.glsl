@@ -17,23 +17,35 @@
 const int PACKET_SHIFT = 32 - PACKET;
 const uint PACKET_NODE = (1u << PACKET_SHIFT) - 1u;
 
-// The hits of the rays of mask m with one face: intersect_face per ray, each vertex loaded once.
-// shear holds ray_shear(d) of every ray; t is -1 where a ray misses or is not in m.
-void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], uint m, Face face,
-                           bool one_sided, out float t[PACKET]) {
-    float denom[PACKET];
+// The hits of the rays of mask m with face f: intersect_face per ray, each vertex loaded once.
+// shear holds ray_shear(d) of every ray; t is -1 where a ray misses or is not in m. A ray whose
+// plane hit its walk would not count (hit_counts with lo[r], hi[r], best[r]) is a miss with no
+// edge tests, the answer its walk would give it, and where no ray of the packet is left the edge
+// loop has no iterations.
+void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], uint m, Face face, uint f,
+                           bool one_sided, bool any_hit, float lo[PACKET], float hi[PACKET],
+                           uint best[PACKET], out float t[PACKET]) {
+    float tr[PACKET];
     vec2 p[PACKET];
     bool has_pos[PACKET];
     bool has_neg[PACKET];
-    vec3 last = load_vertex(face.first_vertex + face.vertex_count - 1u);
+    uint cand = 0u;
     [[unroll]] for (int r = 0; r < PACKET; ++r) {
         precise float dn = dot(face.plane.xyz, d[r]);
-        denom[r] = dn;
-        p[r] = sheared(shear[r], last, o[r]);
+        tr[r] = plane_hit(face.plane, o[r], dn);
+        bool counts = hit_counts(tr[r], true, any_hit, lo[r], hi[r], f, best[r]);
+        if ((m & (1u << r)) != 0u && faces_ray(dn, one_sided) && tr[r] > 0.0 && counts) {
+            cand |= 1u << r;
+        }
         has_pos[r] = false;
         has_neg[r] = false;
     }
-    for (uint i = 0u; i < face.vertex_count; ++i) {
+    uint count = cand != 0u ? face.vertex_count : 0u;
+    vec3 last = load_vertex(face.first_vertex + face.vertex_count - 1u);
+    [[unroll]] for (int r = 0; r < PACKET; ++r) {
+        p[r] = sheared(shear[r], last, o[r]);
+    }
+    for (uint i = 0u; i < count; ++i) {
         vec3 v = load_vertex(face.first_vertex + i);
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             vec2 q = sheared(shear[r], v, o[r]);
@@ -44,9 +56,8 @@ void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], 
         }
     }
     [[unroll]] for (int r = 0; r < PACKET; ++r) {
-        float tr = plane_hit(face.plane, o[r], denom[r]);
-        bool hit = (m & (1u << r)) != 0u && faces_ray(denom[r], one_sided) && !(has_pos[r] && has_neg[r]);
-        t[r] = hit && tr > 0.0 ? tr : -1.0;
+        bool hit = (cand & (1u << r)) != 0u && !(has_pos[r] && has_neg[r]);
+        t[r] = hit ? tr[r] : -1.0;
     }
 }
 
@@ -133,7 +144,11 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
                 }
             }
             float t[PACKET];
-            intersect_face_packet(o, d, shear, m, load_face(f), !any_hit, t);
+            float hi[PACKET];
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                hi[r] = any_hit ? 1.0 - eps : best_t[r];
+            }
+            intersect_face_packet(o, d, shear, m, load_face(f), f, !any_hit, any_hit, lo, hi, best, t);
             [[unroll]] for (int r = 0; r < PACKET; ++r) {
                 if (any_hit) {
                     if (t[r] > lo[r] && t[r] < 1.0 - eps) {

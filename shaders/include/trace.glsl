@@ -41,14 +41,6 @@ vec3 safe_inverse(vec3 d) {
     return 1.0 / s;
 }
 
-// The tie rule of the nearest-hit walks: a hit at t by face f is nearer than the best so far
-// (best_t, by face best) when it is closer, or as close by a lower face id, so that exact ties
-// (coplanar overlapping faces) go to the lowest id whatever the BVH's order, as in the
-// segmentation and the CPU twin.
-bool nearer(float t, uint f, float best_t, uint best) {
-    return t < best_t || (t == best_t && f < best);
-}
-
 // How far along a ray that leaves mirror `exclude` (from o, on its plane) a hit must be: past
 // the point where the ray has risen frame.leave_tolerance times the size of o's coordinates above
 // the mirror's plane. The segmentation clips a reflected beam to the open half-space in front of
@@ -121,7 +113,9 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
             }
             Face face = load_face(f);
             bool two_sided = any_hit || is_glass(face);
-            float t = intersect_face(o, d, face.first_vertex, face.vertex_count, face.plane, !two_sided);
+            float hi = any_hit ? 1.0 - eps : best_t;
+            float t = intersect_face_in(o, d, face.first_vertex, face.vertex_count, face.plane, !two_sided, true,
+                                        any_hit, lo, hi, f, best);
             if (any_hit) {
                 if (t > lo && t < 1.0 - eps) {
                     return f;
