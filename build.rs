@@ -8,6 +8,10 @@
 //! bindings, rejects the `OpCopyLogical` glslang emits for struct copies from SPIR-V 1.4 on.
 //!
 //! First it writes `constants.glsl`, the shaders' copy of `src/glsl_constants.rs`, into OUT_DIR/glsl.
+//! Last it reflects every plain module with naga (`src/gpu/reflect.rs`, the library's own code)
+//! and embeds each interface as JSON, so that no process parses or validates SPIR-V to make a
+//! pipeline: that took 10–30 ms of a cold `exact` render on lavapipe, up to 260 when the host was
+//! busy, on the threads that create its pipelines.
 
 use std::env;
 use std::fmt::Write as _;
@@ -19,6 +23,11 @@ use std::process::Command;
 #[allow(dead_code)]
 #[path = "src/glsl_constants.rs"]
 mod glsl_constants;
+
+/// The shaders' reflection (the crate compiles the same file as `gpu::reflect`).
+#[allow(dead_code)]
+#[path = "src/gpu/reflect.rs"]
+mod reflect;
 
 fn main() {
     let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
@@ -44,6 +53,11 @@ fn main() {
     let mut table = String::from(
         "/// Compiled compute shaders: (name, SPIR-V as written, SPIR-V optimised for size).\n\
          pub static SHADERS: &[(&str, &[u8], &[u8])] = &[\n",
+    );
+    let mut interfaces = String::from(
+        "/// The interface of every compiled compute shader, reflected from its plain module by\n\
+         /// naga at build time: (name, `ShaderInterface` as JSON).\n\
+         pub static INTERFACES: &[(&str, &str)] = &[\n",
     );
     let mut failures = Vec::new();
     for src in read_sorted(&shader_dir) {
@@ -86,6 +100,15 @@ fn main() {
                 ));
             }
             Ok(_) => {
+                let bytes = fs::read(&spv).unwrap_or_else(|e| panic!("cannot read {}: {e}", spv.display()));
+                match reflect::reflect(&name, &bytes) {
+                    Ok((interface, _)) => {
+                        let json = serde_json::to_string(&interface).expect("an interface is plain data");
+                        writeln!(interfaces, "    ({name:?}, {json:?}),")
+                            .expect("writing to a String cannot fail");
+                    }
+                    Err(e) => failures.push(format!("{}: {e}", src.display())),
+                }
                 let (spv, opt) = (spv.display().to_string(), opt.display().to_string());
                 writeln!(table, "    ({name:?}, include_bytes!({spv:?}), include_bytes!({opt:?})),")
                     .expect("writing to a String cannot fail");
@@ -96,6 +119,8 @@ fn main() {
         panic!("shader compilation failed:\n{}", failures.join("\n"));
     }
     table.push_str("];\n");
+    interfaces.push_str("];\n");
+    table.push_str(&interfaces);
     fs::write(out.join("shaders.rs"), table).expect("OUT_DIR is writable");
 }
 

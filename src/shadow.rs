@@ -468,7 +468,7 @@ fn cut_piece(inputs: &Inputs<'_>, p: usize, lines: &mut NewLines) -> Result<Vec<
                     shadows.push((scene.faces[o as usize].object, shadow));
                 }
             }
-            for shadow in silhouette::merged(shadows, &solid) {
+            for shadow in silhouette::merged(shadows, solid) {
                 cut_by(&mut subs, &shadow, 1u64 << slot, lines)?;
                 if subs.len() as f64 > budget {
                     return Err(Left::OverBudget);

@@ -206,7 +206,8 @@ impl Gpu {
         spirv: &[u8],
         spec: &[Spec],
     ) -> Result<ComputePipeline, GpuError> {
-        ComputePipeline::from_modules(self.shared.clone(), name, spirv, spirv, spec)
+        let info = super::shader::ShaderInfo::reflect(name, spirv)?.interface;
+        ComputePipeline::from_modules(self.shared.clone(), info, spirv, spec)
     }
 
     /// The pipeline of shader `name` with the given specialisation constants (cached by both).

@@ -2,7 +2,8 @@
 //! `device.rs` (which device, what it can do, the open device that buffers and pipelines keep),
 //! `context.rs` (the `Gpu`: the device with its pools and pipeline cache), `submit.rs` (running
 //! passes), `buffer.rs`, `pool.rs` (dropped buffers' allocations kept for reuse), `pipeline.rs`,
-//! `shader.rs` (naga's reflection of the SPIR-V), `image.rs` (tables read as storage images).
+//! `shader.rs` (the embedded SPIR-V and its interfaces), `reflect.rs` (naga's reflection of a
+//! module, run by build.rs for the embedded shaders), `image.rs` (tables read as storage images).
 //!
 //! Design choices:
 //! - Compute only, one queue, one submission per batch of passes, waited on with a fence: the
@@ -10,7 +11,8 @@
 //! - Every buffer is host-visible and coherent (device-local too where the device offers it):
 //!   uploads and readbacks are plain memcpy, and on lavapipe all memory is host memory anyway.
 //! - Descriptor set layouts and push-constant ranges come from the SPIR-V via naga reflection
-//!   ([`shader::ShaderInfo`]), never from hand-written lists.
+//!   ([`shader::ShaderInterface`]; for the embedded shaders made at build time), never from
+//!   hand-written lists.
 //! - Objects hold an `Arc` of the device, so drop order is enforced by ownership: every buffer and
 //!   pipeline is destroyed before the device, the device before the instance.
 //! - Validation (`BEAMSEG_VALIDATION=1`, always on in tests) routes every layer message through
@@ -24,6 +26,7 @@ mod image;
 mod instance;
 mod pipeline;
 mod pool;
+mod reflect;
 pub mod shader;
 mod submit;
 
@@ -32,7 +35,10 @@ pub use context::{Binding, Gpu, GpuOptions, Pass, PassTiming};
 pub use device::DeviceInfo;
 pub use error::GpuError;
 pub use pipeline::{ComputePipeline, Spec, SpecValue};
-pub use shader::{shader_code, shader_spirv, BindingInfo, BindingKind, ShaderInfo, SpecConstant, SHADERS};
+pub use shader::{
+    shader_code, shader_interface, shader_spirv, BindingInfo, BindingKind, ShaderInfo, ShaderInterface,
+    SpecConstant, INTERFACES, SHADERS,
+};
 
 /// Runs a single compute shader once on the given buffers and returns the GPU time in
 /// milliseconds: the shader test harness, for comparing shader functions with their CPU twins.

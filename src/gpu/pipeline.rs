@@ -2,7 +2,7 @@
 
 use super::device::DeviceShared;
 use super::error::{GpuError, VkContext};
-use super::shader::{shader_code, shader_spirv, BindingKind, ShaderInfo};
+use super::shader::{shader_code, shader_interface, BindingKind, ShaderInterface};
 use ash::vk;
 use std::sync::Arc;
 
@@ -30,7 +30,7 @@ impl SpecValue {
 
 /// The constant ids of `spec`, looked up by name in the shader's reflection; a name the shader
 /// does not declare, or a value of the wrong type, is an error naming the shader and the constant.
-fn spec_ids(info: &ShaderInfo, spec: &[Spec]) -> Result<Vec<u32>, GpuError> {
+fn spec_ids(info: &ShaderInterface, spec: &[Spec]) -> Result<Vec<u32>, GpuError> {
     let err = |message: String| GpuError::Reflection { shader: info.name.clone(), message };
     spec.iter()
         .map(|(name, value)| {
@@ -57,32 +57,31 @@ fn spec_ids(info: &ShaderInfo, spec: &[Spec]) -> Result<Vec<u32>, GpuError> {
 pub struct ComputePipeline {
     device: Arc<DeviceShared>,
     /// The reflected interface of its shader.
-    pub info: ShaderInfo,
+    pub info: ShaderInterface,
     pub(crate) set_layout: vk::DescriptorSetLayout,
     pub(crate) layout: vk::PipelineLayout,
     pub(crate) raw: vk::Pipeline,
 }
 
 impl ComputePipeline {
-    /// The pipeline of the embedded shader `name`: reflected from its plain module, created from
-    /// its optimised one (see [`shader_code`]).
+    /// The pipeline of the embedded shader `name`: its interface reflected from the plain module
+    /// at build time, created from the optimised one (see [`shader_code`]).
     pub(crate) fn new(device: Arc<DeviceShared>, name: &str, spec: &[Spec]) -> Result<Self, GpuError> {
-        Self::from_modules(device, name, shader_spirv(name)?, shader_code(name)?, spec)
+        Self::from_modules(device, shader_interface(name)?, shader_code(name)?, spec)
     }
 
-    /// Reflects `plain`, checks the specialisation constants by name, and creates the set layout,
-    /// pipeline layout and pipeline from `code` (a module whose interface is a part of `plain`'s:
-    /// `plain` itself, or its optimised twin); `name` names it in messages.
+    /// A pipeline of the module `code`, whose interface is `info` (reflected from that module,
+    /// or from the plain twin it was optimised from).
     // One sequence on purpose: each Vulkan object is created only once the ones before it exist,
     // and a failure destroys exactly those, in reverse.
     pub(crate) fn from_modules(
         device: Arc<DeviceShared>,
-        name: &str,
-        plain: &[u8],
+        info: ShaderInterface,
         code: &[u8],
         spec: &[Spec],
     ) -> Result<Self, GpuError> {
-        let info = ShaderInfo::reflect(name, plain)?;
+        let name = info.name.clone();
+        let name = name.as_str();
         if let Some(b) = info.bindings.iter().find(|b| b.set != 0) {
             return Err(GpuError::Reflection {
                 shader: name.to_owned(),

@@ -2,7 +2,7 @@
 
 use crate::gpu_common;
 
-use beamseg::gpu::{run_shader, BindingKind, ShaderInfo, SHADERS};
+use beamseg::gpu::{run_shader, shader_interface, BindingKind, ShaderInfo, INTERFACES, SHADERS};
 use beamseg::trace::{intersect_face, Ray};
 use glam::{DVec3, Vec3};
 use gpu_common::with_gpu;
@@ -20,6 +20,18 @@ fn every_shader_validates_with_naga() {
             "{name}: workgroup size {:?}",
             info.workgroup_size
         );
+    }
+}
+
+/// The interface a pipeline is made from, reflected at build time (build.rs), is what naga
+/// reflects from the same module now, for every embedded shader.
+#[test]
+fn build_time_interfaces_are_the_reflection_of_the_embedded_modules() {
+    assert_eq!(INTERFACES.len(), SHADERS.len(), "one interface per shader");
+    for (name, plain, _) in SHADERS {
+        let now = ShaderInfo::reflect(name, plain).unwrap_or_else(|e| panic!("{e}"));
+        let built = shader_interface(name).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(built, now.interface, "{name}: build-time interface against naga's reflection now");
     }
 }
 
