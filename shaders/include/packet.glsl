@@ -149,14 +149,12 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
                 hi[r] = any_hit ? 1.0 - eps : best_t[r];
             }
             intersect_face_packet(o, d, shear, m, load_face(f), f, !any_hit, any_hit, lo, hi, best, t);
+            // t[r] is a hit only where it counts (past lo, before the light or nearer).
             [[unroll]] for (int r = 0; r < PACKET; ++r) {
-                if (any_hit) {
-                    if (t[r] > lo[r] && t[r] < 1.0 - eps) {
-                        found |= 1u << r;
-                        best[r] = f;
+                if (t[r] > 0.0) {
+                    if (!any_hit) {
+                        best_t[r] = t[r];
                     }
-                } else if (t[r] > lo[r] && nearer(t[r], f, best_t[r], best[r])) {
-                    best_t[r] = t[r];
                     best[r] = f;
                     found |= 1u << r;
                 }

@@ -113,14 +113,14 @@ uint bvh_walk(vec3 o, vec3 d, uint exclude, bool any_hit, float eps, inout float
             }
             Face face = load_face(f);
             bool two_sided = any_hit || is_glass(face);
+            // A hit is returned only where it counts: past lo, and before the light or nearer.
             float hi = any_hit ? 1.0 - eps : best_t;
             float t = intersect_face_in(o, d, face.first_vertex, face.vertex_count, face.plane, !two_sided, true,
                                         any_hit, lo, hi, f, best);
-            if (any_hit) {
-                if (t > lo && t < 1.0 - eps) {
+            if (t > 0.0) {
+                if (any_hit) {
                     return f;
                 }
-            } else if (t > lo && nearer(t, f, best_t, best)) {
                 best_t = t;
                 best = f;
             }
