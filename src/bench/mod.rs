@@ -3,6 +3,7 @@
 //! measured too), GPU timestamps per pass, rays traced, and the error against the mode's ground
 //! truth. Results go to `bench.csv`, `bench.json`, a Markdown table and plots.
 
+pub mod host;
 pub mod peer;
 mod report;
 
@@ -173,6 +174,9 @@ pub struct BenchRecord {
     pub speedup_vs_peer: Option<f64>,
     /// Whether this row is the peer renderer's (`--peer`), not a beamseg mode's.
     pub peer: bool,
+    /// The share of the machine's CPU time other guests of its hypervisor took during the
+    /// timed repeats (Linux's `steal`; `None` where the system does not say).
+    pub host_steal_share: Option<f64>,
 }
 
 /// Everything `bench` measured.
@@ -188,6 +192,9 @@ pub struct BenchReport {
     pub records: Vec<BenchRecord>,
     /// What the peer renderer was (version, variant, threads), or why it did not run.
     pub peer_notes: Vec<String>,
+    /// The share of the machine's CPU time other guests of its hypervisor took during the whole
+    /// run (see [`host`]; `None` where the system does not say).
+    pub host_steal_share: Option<f64>,
 }
 
 /// Renders once with a fresh renderer (so the segmentation is redone and timed).
@@ -220,6 +227,7 @@ pub fn run(
     config: &BenchConfig,
     mut progress: impl FnMut(&str),
 ) -> Result<BenchReport, RenderError> {
+    let start = host::cpu_ticks();
     let mut records = Vec::new();
     let mut peer_notes = Vec::new();
     let mut peer_ok = true;
@@ -273,6 +281,7 @@ pub fn run(
         aa: config.aa,
         records,
         peer_notes,
+        host_steal_share: host::steal_share(start, host::cpu_ticks()),
     })
 }
 
@@ -317,6 +326,7 @@ fn time_mode(
     let (mut gpu_ms, mut cpu_ms, mut time_ms) = (Vec::new(), Vec::new(), Vec::new());
     let mut passes: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut last = None;
+    let start = host::cpu_ticks();
     for _ in 0..config.repeat.max(1) {
         let out = render_once(gpu, scene, effects, mode, size, config)?;
         let g: f64 = out.stats.passes.iter().map(|p| p.ms).sum();
@@ -364,6 +374,7 @@ fn time_mode(
         speedup: 0.0,
         speedup_vs_peer: None,
         peer: false,
+        host_steal_share: host::steal_share(start, host::cpu_ticks()),
     };
     Ok((record, out))
 }
@@ -434,6 +445,7 @@ fn peer_record(
         speedup: truth_ms / time.median.max(1e-9),
         speedup_vs_peer: Some(1.0),
         peer: true,
+        host_steal_share: run.host_steal_share,
     }
 }
 

@@ -48,6 +48,9 @@ pub struct PeerRun {
     pub times_ms: Vec<f64>,
     /// Version, variant and threads, as the peer reported them.
     pub about: String,
+    /// The share of the machine's CPU time other guests took while the peer ran (see
+    /// [`super::host`]).
+    pub host_steal_share: Option<f64>,
 }
 
 /// Why a peer gave no result.
@@ -87,6 +90,7 @@ pub fn run(
     let image_path = dir.join(format!("{}-image.f32", peer.name));
     std::fs::write(&scene_path, json::to_json(scene, effects))
         .map_err(|e| PeerError::Failed(format!("writing {}: {e}", scene_path.display())))?;
+    let start = super::host::cpu_ticks();
     let out = Command::new(&peer.python)
         .arg(&peer.script)
         .arg(&scene_path)
@@ -137,5 +141,10 @@ pub fn run(
     }
     let f: Vec<f32> = bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
     let colors = f.chunks_exact(3).map(|c| [c[0], c[1], c[2], 1.0]).collect();
-    Ok(PeerRun { colors, times_ms, about })
+    Ok(PeerRun {
+        colors,
+        times_ms,
+        about,
+        host_steal_share: super::host::steal_share(start, super::host::cpu_ticks()),
+    })
 }

@@ -4,7 +4,42 @@
 use super::{BenchRecord, BenchReport};
 use std::fmt::Write as _;
 
+/// A configuration whose repeats lost more than this share of the CPU to other guests is named
+/// in the report's host line.
+const NOTED_STEAL: f64 = 0.05;
+
 impl BenchReport {
+    /// The host line of the Markdown reports: how much CPU time other guests of the hypervisor
+    /// took during the run, and which configurations lost over 5% (their times are inflated and
+    /// noisier than a quiet host's). Empty where the system does not say.
+    pub fn host_note(&self) -> String {
+        let Some(share) = self.host_steal_share else { return String::new() };
+        let mut s = format!(
+            "Host: {:.1}% of the machine's CPU time went to other guests of its hypervisor (steal) during the run",
+            100.0 * share
+        );
+        let noted: Vec<String> = self
+            .records
+            .iter()
+            .filter_map(|r| r.host_steal_share.filter(|&x| x > NOTED_STEAL).map(|x| (r, x)))
+            .map(|(r, x)| {
+                format!("{} L{} {}x{} {} ({:.0}%)", r.scene, r.level, r.width, r.height, r.mode, 100.0 * x)
+            })
+            .collect();
+        if noted.is_empty() {
+            s.push_str(
+                ".
+
+",
+            );
+        } else {
+            let over = 100.0 * NOTED_STEAL;
+            let _ = write!(s, "; over {over:.0}% while timing {}", noted.join(", "));
+            s.push_str(": those times are inflated and noisier than a quiet host's.\n\n");
+        }
+        s
+    }
+
     /// The peer comparison as a Markdown table: per scene, level and size, the peer's time and
     /// error against the reference, and each beamseg mode's time and speed-up over the peer.
     /// Empty without a peer row.
@@ -21,6 +56,7 @@ impl BenchReport {
             m
         };
         let mut s = format!("beamseg vs {} ({}); times in ms (median), speed-up over the peer in brackets; the peer's error is against beamseg's reference.\n\n", first.mode, self.peer_notes.join("; "));
+        s.push_str(&self.host_note());
         let _ = write!(s, "| scene | level | size | {} ms | >1/255 vs reference |", first.mode);
         for m in &modes {
             let _ = write!(s, " {m} |");
@@ -117,6 +153,7 @@ impl BenchReport {
             "Device: {}; median of {} repeats after one warm-up; time = GPU passes + CPU work (segmentation, and for exact modes the occluder lists); error vs the ground truth in 8-bit sRGB.\n\n",
             self.device, self.repeat
         );
+        s.push_str(&self.host_note());
         s.push_str("| scene | level | size | mode | time ms (min–max) | CPU ms | speed-up | vs | PSNR dB | mean err /255 | >1/255 | rays |\n");
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for r in &self.records {

@@ -78,6 +78,7 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
         aa: 0,
         records: Vec::new(),
         peer_notes: Vec::new(),
+        host_steal_share: None,
     };
     // The peer's script is looked for in the current directory's checkout, then in this build's.
     let root = if Path::new("bench/peers").is_dir() {
@@ -99,6 +100,7 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    let start = beamseg::bench::host::cpu_ticks();
     for (name, scene) in &scenes {
         let levels =
             if args.levels.is_empty() { vec![scene.settings.max_level] } else { args.levels.clone() };
@@ -133,6 +135,7 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
         }
     }
     bar.finish_and_clear();
+    report.host_steal_share = beamseg::bench::host::steal_share(start, beamseg::bench::host::cpu_ticks());
     write_report(&report, &args.out, outputs)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -128,6 +128,29 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
     let json: serde_json::Value = serde_json::from_str(&serde_json::to_string(&report).unwrap()).unwrap();
     assert_eq!(json["records"].as_array().map(Vec::len), Some(report.records.len()));
     assert!(report.to_markdown().lines().count() >= 2 + report.records.len());
+    // The host's steal: read from /proc/stat on Linux, a share of the run's CPU time, and named
+    // in the report beside the configurations that lost over 5% of it. A configuration timed
+    // within one tick of the kernel's clock (10 ms) has none.
+    for r in &report.records {
+        assert!(r.host_steal_share.is_none_or(|s| (0.0..=1.0).contains(&s)), "{r:?}");
+    }
+    if cfg!(target_os = "linux") {
+        let share = report.host_steal_share;
+        assert!(share.is_some_and(|s| (0.0..=1.0).contains(&s)), "the run's steal share {share:?}");
+        assert!(report.to_markdown().contains("Host: "), "{}", report.to_markdown());
+    }
+    let mut noisy = report.clone();
+    noisy.host_steal_share = Some(0.03);
+    for r in &mut noisy.records {
+        r.host_steal_share = Some(0.01);
+    }
+    assert!(!noisy.host_note().contains("over 5%"), "{}", noisy.host_note());
+    noisy.records[1].host_steal_share = Some(0.12);
+    let (r, note) = (&noisy.records[1], noisy.host_note());
+    let named = format!("{} L{} {}x{} {} (12%)", r.scene, r.level, r.width, r.height, r.mode);
+    assert!(note.starts_with("Host: 3.0% ") && note.contains(&named), "{note} does not name {named}");
+    noisy.host_steal_share = None;
+    assert_eq!(noisy.host_note(), "", "no host line where the system does not say");
 }
 
 /// `beamseg bench` on two sizes: the binary writes the tables and the two plots (time against
@@ -153,6 +176,10 @@ fn bench_command_writes_tables_and_plots() {
     for table in ["bench.csv", "bench.json", "bench.md"] {
         let len = std::fs::metadata(dir.path().join(table)).map(|m| m.len()).unwrap_or(0);
         assert!(len > 0, "{table} missing or empty");
+    }
+    if cfg!(target_os = "linux") {
+        let md = std::fs::read_to_string(dir.path().join("bench.md")).unwrap();
+        assert!(md.contains("Host: "), "bench.md says nothing of the host's steal:\n{md}");
     }
     let mut plots: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
