@@ -27,11 +27,7 @@ impl BenchReport {
             })
             .collect();
         if noted.is_empty() {
-            s.push_str(
-                ".
-
-",
-            );
+            s.push_str(".\n\n");
         } else {
             let over = 100.0 * NOTED_STEAL;
             let _ = write!(s, "; over {over:.0}% while timing {}", noted.join(", "));
