@@ -17,14 +17,15 @@
 const int PACKET_SHIFT = 32 - PACKET;
 const uint PACKET_NODE = (1u << PACKET_SHIFT) - 1u;
 
-// The hits of the rays of mask m with face f: intersect_face per ray, each vertex loaded once.
-// shear holds ray_shear(d) of every ray; t is -1 where a ray misses or is not in m. A ray whose
-// plane hit its walk would not count (hit_counts with lo[r], hi[r], best[r]) is a miss with no
-// edge tests, the answer its walk would give it, and where no ray of the packet is left the edge
-// loop has no iterations.
+// The hits of the rays of mask m with face f: intersect_face per ray, each vertex loaded once,
+// the face two-sided for any_hit and one-sided otherwise (packet_walk's faces). shear holds
+// ray_shear(d) of every ray; t is -1 where a ray misses or is not in m. A ray whose plane hit
+// its walk would not count (hit_counts past lo[r], before 1 - eps with any_hit, else nearer than
+// (best_t[r], best[r])) is a miss with no edge tests, the answer its walk would give it, and
+// where no ray of the packet is left the edge loop has no iterations.
 void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], uint m, Face face, uint f,
-                           bool one_sided, bool any_hit, float lo[PACKET], float hi[PACKET],
-                           uint best[PACKET], out float t[PACKET]) {
+                           bool any_hit, float eps, float lo[PACKET], float best_t[PACKET], uint best[PACKET],
+                           out float t[PACKET]) {
     float tr[PACKET];
     vec2 p[PACKET];
     bool has_pos[PACKET];
@@ -33,8 +34,9 @@ void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], 
     [[unroll]] for (int r = 0; r < PACKET; ++r) {
         precise float dn = dot(face.plane.xyz, d[r]);
         tr[r] = plane_hit(face.plane, o[r], dn);
-        bool counts = hit_counts(tr[r], true, any_hit, lo[r], hi[r], f, best[r]);
-        if ((m & (1u << r)) != 0u && faces_ray(dn, one_sided) && tr[r] > 0.0 && counts) {
+        float hi = any_hit ? 1.0 - eps : best_t[r];
+        bool counts = hit_counts(tr[r], true, any_hit, lo[r], hi, f, best[r]);
+        if ((m & (1u << r)) != 0u && faces_ray(dn, !any_hit) && tr[r] > 0.0 && counts) {
             cand |= 1u << r;
         }
         has_pos[r] = false;
@@ -144,11 +146,7 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
                 }
             }
             float t[PACKET];
-            float hi[PACKET];
-            [[unroll]] for (int r = 0; r < PACKET; ++r) {
-                hi[r] = any_hit ? 1.0 - eps : best_t[r];
-            }
-            intersect_face_packet(o, d, shear, m, load_face(f), f, !any_hit, any_hit, lo, hi, best, t);
+            intersect_face_packet(o, d, shear, m, load_face(f), f, any_hit, eps, lo, best_t, best, t);
             // t[r] is a hit only where it counts (past lo, before the light or nearer).
             [[unroll]] for (int r = 0; r < PACKET; ++r) {
                 if (t[r] > 0.0) {

@@ -21,9 +21,17 @@ impl BenchReport {
         let noted: Vec<String> = self
             .records
             .iter()
-            .filter_map(|r| r.host_steal_share.filter(|&x| x > NOTED_STEAL).map(|x| (r, x)))
-            .map(|(r, x)| {
-                format!("{} L{} {}x{} {} ({:.0}%)", r.scene, r.level, r.width, r.height, r.mode, 100.0 * x)
+            .filter_map(|r| {
+                let x = r.host_steal_share.filter(|&x| x > NOTED_STEAL)?;
+                Some(format!(
+                    "{} L{} {}x{} {} ({:.0}%)",
+                    r.scene,
+                    r.level,
+                    r.width,
+                    r.height,
+                    r.mode,
+                    100.0 * x
+                ))
             })
             .collect();
         if noted.is_empty() {
