@@ -144,9 +144,49 @@ pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// A number as an error message shows it: as Rust writes it where that is short, in exponent form
+/// where that would run to many digits (`1e300`, not three hundred of them; `1e-30`).
+pub(crate) struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if self.0.is_finite() && a != 0.0 && !(1e-4..1e7).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
+/// A vector as an error message shows it: `[x, y, z]`, each component as [`Num`] shows it.
+pub(crate) struct Vector(pub glam::DVec3);
+
+impl fmt::Display for Vector {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        write!(f, "[{}, {}, {}]", Num(v.x), Num(v.y), Num(v.z))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        let shown = |v: f64| Num(v).to_string();
+        assert_eq!(shown(0.5), "0.5");
+        assert_eq!(shown(-3.75), "-3.75");
+        assert_eq!(shown(0.0), "0");
+        assert_eq!(shown(100000.0), "100000");
+        assert_eq!(shown(1e300), "1e300");
+        assert_eq!(shown(-1e30), "-1e30");
+        assert_eq!(shown(1e-30), "1e-30");
+        assert_eq!(shown(f64::NAN), "NaN");
+        assert_eq!(shown(f64::INFINITY), "inf");
+        assert_eq!(Vector(glam::DVec3::new(-3.75, -0.02, 1e300)).to_string(), "[-3.75, -0.02, 1e300]");
+    }
 
     #[test]
     fn line_column_is_one_based_and_counts_chars() {

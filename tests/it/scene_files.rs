@@ -974,6 +974,36 @@ file = "huge.obj"
     assert!(msg.contains("huge") && msg.contains(&beamseg::scene::MAX_FACES.to_string()), "{msg}");
 }
 
+/// Out-of-range numbers are quoted in the error as short as they are written: a box whose `min`
+/// is 1e300, a light at -1e30 and a camera whose `fov` is 1e30 name the value in exponent form,
+/// not as a run of hundreds of digits.
+#[test]
+fn huge_and_tiny_numbers_are_quoted_short_in_errors() {
+    let bx = |min: &str| {
+        format!("\n[[object]]\ntype = \"box\"\nname = \"b\"\nmaterial = \"red\"\nmin = {min}\nmax = [1.0, 1.0, 1.0]\n")
+    };
+    let cases: Vec<(String, &str)> = vec![
+        (format!("{PRELUDE}{}", bx("[0.0, 0.0, 1e300]")), "`min` [0, 0, 1e300]"),
+        (format!("{PRELUDE}{}", bx("[0.0, 2.0, 1e-30]")), "`min` [0, 2, 1e-30]"),
+        (
+            format!(
+                "{PRELUDE}{}\n[[light]]\nposition = [-1e30, 0.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n",
+                bx("[0.0, 0.0, 0.0]")
+            ),
+            "position [-1e30, 0, 0]",
+        ),
+        (
+            format!("{}{}", PRELUDE.replace("fov = 45.0", "fov = 1e30"), bx("[0.0, 0.0, 0.0]")),
+            "`fov` = 1e30 ",
+        ),
+    ];
+    for (text, want) in &cases {
+        let e = parse_err(text).to_string();
+        assert!(e.contains(want), "want {want:?} in: {e}");
+        assert!(!e.contains("0000000000"), "a run of digits in: {e}");
+    }
+}
+
 /// The dynamic range the f32 GPU arithmetic supports, as families of scenes: coordinates beyond
 /// ±1e12 (vertices after transforms, eye, look_at, lights), faces below 1e-6 of the scene seen
 /// from the eye (a box scaled by 1e-16 beside a floor, a unit box seen from 1e11 away), fields of

@@ -6,6 +6,7 @@ use super::limits::{MAX_COORD, MAX_FACE_VERTICES, MAX_MATERIALS, MIN_REL_FACE, P
 use super::mesh::{Mesh, MeshFace, OWN_MATERIAL};
 use super::raw::RawScene;
 use super::{glass, gltf, locate, objects, polygon, winding};
+use crate::scene::error::Vector;
 use crate::scene::{
     faces_bounds, Camera, Face, Light, Material, ObjectInfo, Plane, Scene, SceneError, SceneErrorKind,
     Settings, MAX_FACES,
@@ -375,14 +376,14 @@ impl<'a> Builder<'a> {
         if far(camera.eye) || far(camera.look_at) {
             return Err(range_err(
                 "camera",
-                format!("eye {} / look_at {} is too far out", camera.eye, camera.look_at),
+                format!("eye {} / look_at {} is too far out", Vector(camera.eye), Vector(camera.look_at)),
             ));
         }
         for (i, l) in lights.iter().enumerate() {
             if far(l.position) {
                 return Err(range_err(
                     &locate::light_element(i),
-                    format!("position {} is too far out", l.position),
+                    format!("position {} is too far out", Vector(l.position)),
                 ));
             }
         }

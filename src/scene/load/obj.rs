@@ -4,6 +4,7 @@
 use super::context::{require, FileContext};
 use super::mesh::{Closure, Label, Mesh, MeshFace, OWN_MATERIAL};
 use super::raw::RawObject;
+use crate::scene::error::Vector;
 use crate::scene::{SceneError, SceneErrorKind, MAX_FACES};
 use glam::DVec3;
 use std::path::{Path, PathBuf};
@@ -191,7 +192,7 @@ fn mtl_material(m: &tobj::Material, file: &str) -> Result<crate::scene::Material
         if d.is_finite() && d.min_element() >= 0.0 && d.max_element() <= 1.0 {
             Ok(d)
         } else {
-            Err(format!("material `{}` in its MTL: `{what}` {d} must be in [0, 1]", m.name))
+            Err(format!("material `{}` in its MTL: `{what}` {} must be in [0, 1]", m.name, Vector(d)))
         }
     };
     let color = match m.diffuse {

@@ -6,6 +6,7 @@ use super::gltf::GltfExtras;
 use super::mesh::Mesh;
 use super::raw::{RawObject, RawScale, V3};
 use super::shapes::{box_object, plate_object, polyhedron, prism, quad_object};
+use crate::scene::error::Vector;
 use crate::scene::{SceneError, SceneErrorKind};
 use glam::{DMat3, DVec3};
 use toml::Spanned;
@@ -105,7 +106,7 @@ fn scale_of(ctx: &FileContext<'_>, s: &Spanned<RawScale>, element: &str) -> Resu
             SceneErrorKind::OutOfRange,
             element,
             Some(s.span()),
-            format!("`scale` {v} must be nonzero in every component"),
+            format!("`scale` {} must be nonzero in every component", Vector(v)),
         ));
     }
     Ok(v)
@@ -159,8 +160,9 @@ fn transform(
             element,
             obj.translate.as_ref().map(|t| t.span()).or_else(|| obj.scale.as_ref().map(|s| s.span())),
             format!(
-                "a vertex lies at {v} after the transform, too far out; beamseg computes in f32 on the GPU \
+                "a vertex lies at {} after the transform, too far out; beamseg computes in f32 on the GPU \
                  and supports coordinates within ±{:e}",
+                Vector(*v),
                 super::limits::MAX_COORD
             ),
         ));

@@ -4,6 +4,7 @@
 use super::context::{require, FileContext};
 use super::mesh::{Closure, Label, Mesh, MeshFace};
 use super::raw::{Exact, RawObject};
+use crate::scene::error::{Num, Vector};
 use crate::scene::{SceneError, SceneErrorKind};
 use glam::DVec3;
 use toml::Spanned;
@@ -52,7 +53,7 @@ pub(super) fn box_object(
             SceneErrorKind::OutOfRange,
             element,
             Some(max.span()),
-            format!("box `max` {hi} must exceed `min` {lo} in every coordinate"),
+            format!("box `max` {} must exceed `min` {} in every coordinate", Vector(hi), Vector(lo)),
         ));
     }
     let mut mats = [material; 6];
@@ -118,7 +119,7 @@ pub(super) fn plate_object(
             SceneErrorKind::OutOfRange,
             element,
             Some(size.span()),
-            format!("plate `size` [{w}, {d}] must be positive"),
+            format!("plate `size` [{}, {}] must be positive", Num(w), Num(d)),
         ));
     }
     let (hw, hd) = (0.5 * w, 0.5 * d);

@@ -3,6 +3,7 @@
 
 use super::raw::{self, RawMaterial, RawScene, Str, V3};
 use super::{locate, Builder, MAX_FOV};
+use crate::scene::error::{Num, Vector};
 use crate::scene::{
     ior_in_range, Camera, Material, SceneError, SceneErrorKind, Settings, DEFAULT_IOR, MAX_IOR,
 };
@@ -22,7 +23,7 @@ impl Builder<'_> {
                 SceneErrorKind::OutOfRange,
                 "camera.fov",
                 Some(c.fov.span()),
-                format!("`fov` = {fov} must be in (0, {MAX_FOV}] degrees"),
+                format!("`fov` = {} must be in (0, {MAX_FOV}] degrees", Num(fov)),
             ));
         }
         let eye = DVec3::from(*c.eye.get_ref());
@@ -33,7 +34,11 @@ impl Builder<'_> {
                 SceneErrorKind::DegenerateCamera,
                 "camera.look_at",
                 Some(c.look_at.span()),
-                format!("`look_at` {look_at} is too far from `eye` {eye} to compute a view direction"),
+                format!(
+                    "`look_at` {} is too far from `eye` {} to compute a view direction",
+                    Vector(look_at),
+                    Vector(eye)
+                ),
             ));
         }
         let scale = eye.abs().max_element().max(look_at.abs().max_element());
@@ -42,7 +47,7 @@ impl Builder<'_> {
                 SceneErrorKind::DegenerateCamera,
                 "camera.look_at",
                 Some(c.look_at.span()),
-                format!("`look_at` {look_at} equals `eye` {eye}: no view direction"),
+                format!("`look_at` {} equals `eye` {}: no view direction", Vector(look_at), Vector(eye)),
             ));
         }
         let (up, up_span) = match &c.up {
@@ -63,7 +68,7 @@ impl Builder<'_> {
                 SceneErrorKind::DegenerateCamera,
                 "camera.up",
                 up_span,
-                format!("`up` {up} is parallel to the view direction {}", dir.normalize()),
+                format!("`up` {} is parallel to the view direction {}", Vector(up), Vector(dir.normalize())),
             ));
         }
         Ok(Camera { eye, look_at, up, fov_y_deg: fov })
@@ -152,7 +157,7 @@ impl Builder<'_> {
                         SceneErrorKind::OutOfRange,
                         el,
                         Some(ks.span()),
-                        format!("`ks` = {v} must be in (0, 1] for a mirror"),
+                        format!("`ks` = {} must be in (0, 1] for a mirror", Num(v)),
                     ));
                 }
                 v
@@ -180,7 +185,7 @@ impl Builder<'_> {
                         SceneErrorKind::OutOfRange,
                         el,
                         Some(kd.span()),
-                        format!("`kd` = {v} must be in [0, 1]"),
+                        format!("`kd` = {} must be in [0, 1]", Num(v)),
                     ));
                 }
                 v
@@ -226,7 +231,7 @@ impl Builder<'_> {
                         SceneErrorKind::OutOfRange,
                         el,
                         Some(ior.span()),
-                        format!("`ior` = {v} must be in (1, {MAX_IOR}] for glass"),
+                        format!("`ior` = {} must be in (1, {MAX_IOR}] for glass", Num(v)),
                     ));
                 }
                 v
@@ -248,7 +253,7 @@ impl Builder<'_> {
                 SceneErrorKind::OutOfRange,
                 element,
                 Some(v.span()),
-                format!("`{key}` {d} must be >= {lo} in every component"),
+                format!("`{key}` {} must be >= {lo} in every component", Vector(d)),
             ));
         }
         Ok(d)
@@ -262,7 +267,7 @@ impl Builder<'_> {
                 SceneErrorKind::OutOfRange,
                 element,
                 Some(v.span()),
-                format!("`{key}` {d} must be in [0, 1] in every component"),
+                format!("`{key}` {} must be in [0, 1] in every component", Vector(d)),
             ));
         }
         Ok(d)

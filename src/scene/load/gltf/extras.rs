@@ -6,6 +6,7 @@ use super::{
     file_name, GltfExtras, Reader, DIRECTIONAL_DISTANCE, GLASS_TRANSMISSION, MIRROR_METALLIC,
     MIRROR_ROUGHNESS,
 };
+use crate::scene::error::{Num, Vector};
 use crate::scene::{Camera, Light, Material, SceneError, SceneErrorKind};
 use glam::DVec3;
 
@@ -43,7 +44,7 @@ impl Reader<'_> {
                     return Err(self.err(
                         SceneErrorKind::OutOfRange,
                         &format!("{el}.pbrMetallicRoughness.baseColorFactor"),
-                        format!("{color} must be in [0, 1] in every component"),
+                        format!("{} must be in [0, 1] in every component", Vector(color)),
                     ));
                 }
                 // KHR_materials_transmission with a factor of at least GLASS_TRANSMISSION is glass
@@ -55,7 +56,8 @@ impl Reader<'_> {
                             SceneErrorKind::OutOfRange,
                             &format!("{el}.extensions.KHR_materials_ior.ior"),
                             format!(
-                                "{ior} must be in (1, {}] for glass (transmissionFactor {})",
+                                "{} must be in (1, {}] for glass (transmissionFactor {})",
+                                Num(ior),
                                 crate::scene::MAX_IOR,
                                 t.transmission_factor()
                             ),
@@ -70,7 +72,7 @@ impl Reader<'_> {
                     return Err(self.err(
                         SceneErrorKind::OutOfRange,
                         &format!("{el}.extensions.KHR_materials_specular.specularFactor"),
-                        format!("{ks} must be in [0, 1]"),
+                        format!("{} must be in [0, 1]", Num(ks)),
                     ));
                 }
                 Ok(if mirror && ks > 0.0 {
@@ -155,7 +157,7 @@ impl Reader<'_> {
             return Err(self.err(
                 SceneErrorKind::OutOfRange,
                 &el,
-                format!("color {color} and intensity {intensity} must be finite and >= 0"),
+                format!("color {} and intensity {} must be finite and >= 0", Vector(color), Num(intensity)),
             ));
         }
         match light.kind() {
