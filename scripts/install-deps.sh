@@ -22,7 +22,7 @@ if [ "$codename" = bookworm ]; then
         uri=$(awk '/^URIs:/ {u = $2} /^Suites:/ && / bookworm( |$)/ && u != "" {print u; exit}' \
             /etc/apt/sources.list.d/*.sources 2>/dev/null || true)
         if [ -z "$uri" ]; then
-            uri=$(awk '$1 == "deb" && $3 == "bookworm" {print $2; exit}' \
+            uri=$(awk '{sub(/\[[^]]*\] */, "")} $1 == "deb" && $3 == "bookworm" {print $2; exit}' \
                 /etc/apt/sources.list /etc/apt/sources.list.d/*.list 2>/dev/null || true)
         fi
         if [ -z "$uri" ]; then
