@@ -27,16 +27,16 @@ pub fn too_large_to_segment(faces: usize, max_pieces: usize) -> Option<String> {
 
 /// Why `mode` should trace every pixel instead of segmenting, if it should: when the leaf pieces
 /// (`pieces`, or `3 x faces` before segmenting) are at least [`FALLBACK_MIN_PIECES`] and more than
-/// a mode-specific share of the pixels. Measured on lavapipe with the packet reference tracer
-/// (generated spheres of 5k-80k triangles beside a mirror, 1024x1024, whole render times):
-/// `exact` took 0.86x the reference's whole render time at 22 pixels per piece, 0.97x at 15 and
-/// 1.07x at 13 (0.57x, 0.66x and 0.75x in GPU plus CPU time, as `bench` counts), and the shipped
-/// torus 1.04x at 18, so it traces from one piece per 20 pixels; `flat` took 0.8-0.97x at 13
-/// pixels per piece and 1.3x at 7, so `flat` and `interp` trace from one piece per 12.
+/// a mode-specific share of the pixels. Measured on lavapipe (Mesa 25.0) against the packet
+/// reference tracer, as whole render times (generated spheres of 2.5k-20k triangles beside a
+/// mirror and the shipped torus, 1024x1024 and 512x512, medians of 5; docs/meshes.md): `exact`
+/// took 0.93-0.99x the reference's time at 41-56 pixels per piece and 1.2-1.4x at 12-30, so it
+/// traces from one piece per 40 pixels; `flat` took 0.95-0.97x at 22, 1.03x at 16 and 1.18x at
+/// 18 (the torus), so `flat` and `interp` trace from one piece per 20.
 pub fn trace_fallback(mode: Mode, pieces: usize, pixels: u64, predicted: bool) -> Option<String> {
     let per_piece: u64 = match mode {
-        Mode::Exact | Mode::ExactAa => 20,
-        Mode::Flat | Mode::Interp => 12,
+        Mode::Exact | Mode::ExactAa => 40,
+        Mode::Flat | Mode::Interp => 20,
         Mode::Regions | Mode::Reference | Mode::ReferenceAa => return None,
     };
     if pieces < FALLBACK_MIN_PIECES || (pieces as u64) * per_piece <= pixels {

@@ -17,14 +17,14 @@ fn sphere_scene(triangles: usize) -> Scene {
 }
 
 /// The rule at its edges, as documented: a segmented mode traces from more than one leaf piece
-/// per 20 pixels (`exact`, `exact-aa`) or per 12 (`flat`, `interp`), and only from
-/// `FALLBACK_MIN_PIECES` pieces on. Claim: at exactly one piece per 20 (12) pixels it segments,
+/// per 40 pixels (`exact`, `exact-aa`) or per 20 (`flat`, `interp`), and only from
+/// `FALLBACK_MIN_PIECES` pieces on. Claim: at exactly one piece per 40 (20) pixels it segments,
 /// one pixel fewer and it traces; one piece below the minimum it segments at any density. So
 /// neither threshold nor the minimum can move without this failing.
 #[test]
-fn the_thresholds_are_one_piece_per_20_and_per_12_pixels_from_the_minimum_on() {
+fn the_thresholds_are_one_piece_per_40_and_per_20_pixels_from_the_minimum_on() {
     let n = FALLBACK_MIN_PIECES + 1_000;
-    for (mode, per_piece) in [(Mode::Exact, 20u64), (Mode::ExactAa, 20), (Mode::Flat, 12), (Mode::Interp, 12)]
+    for (mode, per_piece) in [(Mode::Exact, 40u64), (Mode::ExactAa, 40), (Mode::Flat, 20), (Mode::Interp, 20)]
     {
         let edge = n as u64 * per_piece;
         assert_eq!(
@@ -53,9 +53,9 @@ fn the_thresholds_are_one_piece_per_20_and_per_12_pixels_from_the_minimum_on() {
 fn the_rule_weighs_pieces_against_pixels_per_mode() {
     let small = FALLBACK_MIN_PIECES - 1;
     assert_eq!(trace_fallback(Mode::Exact, small, 16, false), None, "below the minimum nothing falls back");
-    let n = 70_000;
+    let n = 35_000;
     let px = 1024 * 1024;
-    // 70k pieces on 1M pixels: one per 15 pixels, above exact's 1/20 and below flat's 1/12.
+    // 35k pieces on 1M pixels: one per 30 pixels, above exact's 1/40 and below flat's 1/20.
     assert!(trace_fallback(Mode::Exact, n, px, false).is_some());
     assert!(trace_fallback(Mode::ExactAa, n, px, false).is_some());
     assert_eq!(trace_fallback(Mode::Flat, n, px, false), None);
