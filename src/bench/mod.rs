@@ -184,6 +184,8 @@ pub struct BenchRecord {
 pub struct BenchReport {
     /// Device name.
     pub device: String,
+    /// Driver name and version (lavapipe's speed depends on its Mesa release).
+    pub driver: String,
     /// Repeats per configuration.
     pub repeat: usize,
     /// Supersampling n of the -aa modes.
@@ -277,6 +279,7 @@ pub fn run(
     }
     Ok(BenchReport {
         device: gpu.info().name.clone(),
+        driver: gpu.info().driver.clone(),
         repeat: config.repeat,
         aa: config.aa,
         records,

@@ -154,8 +154,8 @@ impl BenchReport {
     /// The records as a Markdown table.
     pub fn to_markdown(&self) -> String {
         let mut s = format!(
-            "Device: {}; median of {} repeats after one warm-up; time = GPU passes + CPU work (segmentation, and for exact modes the occluder lists); error vs the ground truth in 8-bit sRGB.\n\n",
-            self.device, self.repeat
+            "Device: {} ({}); median of {} repeats after one warm-up; time = GPU passes + CPU work (segmentation, and for exact modes the occluder lists); error vs the ground truth in 8-bit sRGB.\n\n",
+            self.device, self.driver, self.repeat
         );
         s.push_str(&self.host_note());
         s.push_str("| scene | level | size | mode | time ms (min–max) | CPU ms | speed-up | vs | PSNR dB | mean err /255 | >1/255 | rays |\n");

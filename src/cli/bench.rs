@@ -74,6 +74,7 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
     let gpu = open_gpu(device)?;
     let mut report = beamseg::bench::BenchReport {
         device: String::new(),
+        driver: String::new(),
         repeat: 0,
         aa: 0,
         records: Vec::new(),
@@ -121,6 +122,7 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
         })
         .with_context(|| format!("benchmarking {name}"))?;
         report.device = one.device;
+        report.driver = one.driver;
         report.repeat = one.repeat;
         report.aa = one.aa;
         report.records.extend(one.records);

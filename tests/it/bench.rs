@@ -181,6 +181,13 @@ fn bench_command_writes_tables_and_plots() {
         let md = std::fs::read_to_string(dir.path().join("bench.md")).unwrap();
         assert!(md.contains("Host: "), "bench.md says nothing of the host's steal:\n{md}");
     }
+    // The figures depend on the driver's release (lavapipe's Mesa): both tables name it.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("bench.json")).unwrap()).unwrap();
+    let driver = json["driver"].as_str().unwrap_or_default();
+    assert!(!driver.is_empty(), "bench.json names no driver: {}", json["device"]);
+    let md = std::fs::read_to_string(dir.path().join("bench.md")).unwrap();
+    assert!(md.contains(&format!("({driver})")), "bench.md does not name the driver {driver:?}:\n{md}");
     let mut plots: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().path())
