@@ -26,11 +26,12 @@ const EXR_BLOCK_ROWS: u32 = 16;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PngEncoding {
     /// zlib-style deflate: the smaller file (a 1024 x 1024 `exact` frame of boxes-40: 170 KB,
-    /// written in about 100 ms on the 2-core development machine).
+    /// written in 46-54 ms on the 2-core development machine).
     #[default]
     Balanced,
-    /// The fast deflate: about 1.5x the bytes in a quarter of the time (259 KB in 25 ms), for
-    /// animations, where encoding every frame would otherwise cost half as much as rendering it.
+    /// The fast deflate: 1.5-2.1x the bytes in a fifth to an eighth of the time (boxes-40: 259
+    /// KB in 5-7 ms), for animations, where encoding every frame would otherwise cost half as
+    /// much as rendering it, and `render --png fast`.
     Fast,
 }
 
@@ -76,14 +77,16 @@ impl ImageStream {
     }
 
     /// [`Self::create`], with `manifest` in the file's header (a shard's, see
-    /// `crate::shard::manifest`): a PNG text chunk or an EXR attribute, named `KEY`.
+    /// `crate::shard::manifest`): a PNG text chunk or an EXR attribute, named `KEY`; a PNG
+    /// compressed as `png` says.
     pub fn create_shard(
         named: &Path,
         tmp: &Path,
         (width, height): (u32, u32),
         manifest: &str,
+        png: PngEncoding,
     ) -> Result<ImageStream, RenderError> {
-        Self::open(named, tmp, width, height, PngEncoding::Balanced, Some(manifest.to_owned()))
+        Self::open(named, tmp, width, height, png, Some(manifest.to_owned()))
     }
 
     fn open(

@@ -116,6 +116,26 @@ fn render_writes_image_and_stats() {
     assert!(v["segment_ms"].as_f64().unwrap() > 0.0);
 }
 
+/// `--png fast` on cube-mirror at 96x64, against the default (`balanced`). Claim: the two files
+/// decode to the same pixels, and they are not the same bytes (the fast deflate was used).
+#[test]
+fn png_fast_writes_the_same_pixels_in_another_encoding() {
+    let dir = tempfile::tempdir().unwrap();
+    let balanced = dir.path().join("balanced.png");
+    let fast = dir.path().join("fast.png");
+    for (out, extra) in [(&balanced, &[][..]), (&fast, &["--png", "fast"][..])] {
+        let mut args = vec!["render", SCENE, "--size", "96x64", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let (code, stderr) = beamseg(&args, &[]);
+        assert_eq!(code, 0, "{args:?}: {stderr}");
+    }
+    let (a, b) = (image::open(&balanced).unwrap().to_rgba8(), image::open(&fast).unwrap().to_rgba8());
+    let differ = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    assert_eq!(differ, 0, "{differ} of {} pixels differ between the encodings", a.pixels().len());
+    let (sa, sb) = (std::fs::read(&balanced).unwrap(), std::fs::read(&fast).unwrap());
+    assert_ne!(sa, sb, "--png fast wrote the balanced file's bytes ({} bytes)", sa.len());
+}
+
 /// `exact` on a scene with shadow-casting lights reports its occluder lists in the statistics:
 /// how long they took on the CPU and how many there are of each kind.
 #[test]
