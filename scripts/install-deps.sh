@@ -2,7 +2,7 @@
 # Installs what beamseg needs on Debian (run as root, or it uses sudo): lavapipe, the Vulkan
 # loader, the Khronos validation layer, glslang and a font for the plots.
 #
-# lavapipe comes from Mesa 25.0 or later: the same shaders run 1.3-1.5x faster on it than on
+# lavapipe comes from Mesa 25.0 or later: the same shaders run 1.1-1.8x faster on it than on
 # Debian 12's Mesa 22.3, with the same images bit for bit (docs/lavapipe.md, "The driver").
 # Debian 13 ships Mesa 25 itself; on Debian 12 the script enables bookworm-backports, with the
 # mirror that the machine's own apt sources already use, and takes Mesa from there.
