@@ -6,6 +6,9 @@
 # Debian 12's Mesa 22.3, with the same images bit for bit (docs/lavapipe.md, "The driver").
 # Debian 13 ships Mesa 25 itself; on Debian 12 the script enables bookworm-backports, with the
 # mirror that the machine's own apt sources already use, and takes Mesa from there.
+# A cold process pays 11-16 ms more on Mesa 25 (its pipelines take longer to create), so one
+# that renders a single small image is a little slower there: BEAMSEG_MESA=distro keeps the
+# release's own Mesa.
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
 SUDO=""
@@ -15,7 +18,7 @@ say() { echo "install-deps: $*" >&2; }
 # shellcheck disable=SC1091
 codename=$(. /etc/os-release && echo "${VERSION_CODENAME:-}")
 mesa_from=()
-if [ "$codename" = bookworm ]; then
+if [ "$codename" = bookworm ] && [ "${BEAMSEG_MESA:-}" != distro ]; then
     list=/etc/apt/sources.list.d/beamseg-backports.list
     if [ ! -f "$list" ] && ! grep -rqs 'bookworm-backports' /etc/apt/sources.list /etc/apt/sources.list.d/; then
         # The first Debian mirror of the main suite, from a deb822 file or a one-line list.
