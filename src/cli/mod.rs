@@ -9,6 +9,7 @@ pub mod segment;
 pub mod shard;
 
 use beamseg::render::renderer::{ExactRoute, Mode};
+use beamseg::render::stream::PngEncoding;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 
 /// A parser for a library enum given its values, names and help lines: the library needs no clap.
@@ -30,4 +31,9 @@ pub fn mode_parser() -> impl TypedValueParser<Value = Mode> {
 /// `--exact-route`.
 pub fn exact_route_parser() -> impl TypedValueParser<Value = ExactRoute> {
     named(&ExactRoute::ALL, ExactRoute::name, ExactRoute::summary)
+}
+
+/// `render --png`.
+pub fn png_encoding_parser() -> impl TypedValueParser<Value = PngEncoding> {
+    named(&PngEncoding::ALL, PngEncoding::name, PngEncoding::summary)
 }

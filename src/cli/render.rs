@@ -36,8 +36,8 @@ pub struct RenderArgs {
     out: PathBuf,
     /// How a PNG is compressed (the pixels are the same): balanced, the smaller file, or fast,
     /// 1.5-2x the bytes written 5-8x faster (a 1024x1024 frame: about 40 ms less).
-    #[arg(long, value_enum, default_value = "balanced")]
-    png: PngChoice,
+    #[arg(long, value_parser = super::png_encoding_parser(), default_value = "balanced")]
+    png: PngEncoding,
     /// Count the span pass's writes per pixel and fail unless every pixel is written exactly once.
     #[arg(long)]
     check_coverage: bool,
@@ -84,25 +84,6 @@ pub struct RenderArgs {
     tile: Option<(u32, u32)>,
     #[command(flatten)]
     shard: super::shard::ShardArgs,
-}
-
-/// `--png`: how hard a PNG output is compressed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum PngChoice {
-    /// zlib-style deflate: the smaller file.
-    Balanced,
-    /// The fast deflate: a larger file, written in a fraction of the time.
-    Fast,
-}
-
-impl PngChoice {
-    /// The library's encoding for this choice.
-    fn encoding(self) -> PngEncoding {
-        match self {
-            PngChoice::Balanced => PngEncoding::Balanced,
-            PngChoice::Fast => PngEncoding::Fast,
-        }
-    }
 }
 
 /// A shard's band of the image, and the manifest its file carries.
@@ -312,15 +293,15 @@ fn stream_images(
     let mut image = match band {
         Some(b) => {
             let size = (width, b.rows.len() as u32);
-            ImageStream::create_shard(&path, &tmp, size, &b.manifest.to_json(), args.png.encoding())?
+            ImageStream::create_shard(&path, &tmp, size, &b.manifest.to_json(), args.png)?
         }
-        None => ImageStream::create_with(&path, &tmp, width, height, args.png.encoding())?,
+        None => ImageStream::create_with(&path, &tmp, width, height, args.png)?,
     };
     // A shard's file holds its band: row 0 of the file is the band's first.
     let first_row = band.map_or(0, |b| b.rows.start);
     let ids_path = args.path_ids.as_ref().map(|p| sized_path(p, width, height, several));
     let mut ids = match &ids_path {
-        Some(p) => Some(ImageStream::create_with(p, &outputs.begin(p)?, width, height, args.png.encoding())?),
+        Some(p) => Some(ImageStream::create_with(p, &outputs.begin(p)?, width, height, args.png)?),
         None => None,
     };
     // The GPU's own 8-bit colours where it wrote them and the file is 8-bit, or where they are

@@ -35,6 +35,27 @@ pub enum PngEncoding {
     Fast,
 }
 
+impl PngEncoding {
+    /// Every encoding, in the order the command line lists them.
+    pub const ALL: [PngEncoding; 2] = [PngEncoding::Balanced, PngEncoding::Fast];
+
+    /// The name the command line uses (`--png NAME`).
+    pub fn name(self) -> &'static str {
+        match self {
+            PngEncoding::Balanced => "balanced",
+            PngEncoding::Fast => "fast",
+        }
+    }
+
+    /// One line of help for the command line.
+    pub fn summary(self) -> &'static str {
+        match self {
+            PngEncoding::Balanced => "zlib-style deflate: the smaller file",
+            PngEncoding::Fast => "the fast deflate: 1.5-2x the bytes, written 5-8x faster",
+        }
+    }
+}
+
 /// An image file being written from tiles (see the module docs).
 pub struct ImageStream {
     named: PathBuf,
