@@ -95,7 +95,9 @@ void main() {
         if (t.y + 1u < frame.tile_h) { edge = edge || ids[index + w] != id || masks[index + w] != mask; }
         if (edge) {
             uint n = pc.samples;
-            vec3 sum = vec3(0.0);
+            // A later band goes on from the sum the bands before it left, adding its samples in
+            // their order (as trace_reference does): the same bits however the samples are banded.
+            vec3 sum = pc.first > 0u ? partial[index].rgb : vec3(0.0);
             uint reflection_rays = 0u;
             uint shadow_rays = 0u;
             uint end = min(n * n, pc.first + pc.count);
@@ -113,9 +115,6 @@ void main() {
                 sum += r.color;
                 reflection_rays += r.reflection_rays;
                 shadow_rays += r.shadow_rays;
-            }
-            if (pc.first > 0u) {
-                sum += partial[index].rgb;
             }
             if (end == n * n) {
                 colors[index] = vec4(sum / float(n * n), 1.0);

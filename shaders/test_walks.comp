@@ -1,14 +1,16 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Harness kernel: each BVH walk of trace.glsl and packet.glsl against a loop over every face with
-// the same tests, for arbitrary rays. Invocation i takes rays 4i .. 4i + 3, as one packet for
-// packet_walk and one by one for bvh_walk and the loop, and writes per ray (face, t bits) of the
-// nearest hit for each of the three (NO_FACE and 0 for none), then whether the segment from the
-// origin to origin + dir is blocked for each of the three. The loop takes the faces
-// [face_first, face_end) per dispatch and goes on from what the last one wrote (llvmpipe ends
-// an invocation's loops after 65,535 iterations), so a scene's faces take several dispatches.
+// the same tests, for arbitrary rays. Invocation i takes rays 8i .. 8i + 7, as one packet of the
+// reference tracer's size for packet_walk and one by one for bvh_walk and the loop, and writes
+// per ray (face, t bits) of the nearest hit for each of the three (NO_FACE and 0 for none), then
+// whether the segment from the origin to origin + dir is blocked for each of the three. The loop
+// takes the faces [face_first, face_end) per dispatch and goes on from what the last one wrote
+// (llvmpipe ends an invocation's loops after 65,535 iterations), so a scene's faces take several
+// dispatches.
 layout(local_size_x = 64) in;
 
+#define PACKET REFERENCE_PACKET_RAYS
 #include "packet.glsl"
 
 // origin.w: the face the ray leaves (as uint bits; NO_FACE for none).

@@ -2,12 +2,14 @@
 #extension GL_GOOGLE_include_directive : require
 #include "counters.glsl"
 // Reference tracer: one ray per pixel centre, full BVH search at every level. Ground truth for
-// every faster mode. Each invocation traces the 2 x 2 pixels of its block as one packet
+// every faster mode. Each invocation traces the 4 x 2 pixels of its block as one packet
 // (packet.glsl), which gives every ray the answer of its own walk. Writes linear colour, the path
 // hash, and ray counts (per workgroup, then one global atomic, since per-ray global atomics would
 // serialise on lavapipe).
 layout(local_size_x = 8, local_size_y = 8) in;
 
+// The 4 x 2 pixels of a block (render::reference::REFERENCE_PACKET).
+#define PACKET REFERENCE_PACKET_RAYS
 #include "packet.glsl"
 
 layout(std430, set = 0, binding = 7) buffer Colors { vec4 colors[]; };
@@ -16,7 +18,7 @@ layout(std430, set = 0, binding = 9) buffer Counters { RayCounters counters; };
 
 // n x n stratified samples per pixel (1: one ray through the centre). With n > 1 (`reference-aa`)
 // the colour is their mean and the path id that of the first sample. One dispatch traces the
-// samples [first, first + count) in row-major order and adds their sum to the pixel's colour (the
+// samples [first, first + count) in row-major order and adds them to the pixel's colour (the
 // first band writes it, the last divides by n x n): on lavapipe an invocation's loops stop after
 // 65,535 iterations in all, so a band holds only as many samples as their levels' BVH walks allow
 // (render::reference::samples_per_band).
@@ -39,13 +41,14 @@ void main() {
         wg_glass = 0u;
     }
     barrier();
-    // Ray r of the packet is pixel 2 * block + (r & 1, r >> 1) of the tile; ray 0 is in the tile
-    // whenever the block is.
+    // Ray r of the packet is pixel (W, H) * block + (r % W, r / W) of the tile, W x H =
+    // REFERENCE_PACKET_WIDTH x (PACKET / W); ray 0 is in the tile whenever the block is.
     uvec2 block = gl_GlobalInvocationID.xy;
     uvec2 px[PACKET];
     uint inside = 0u;
     [[unroll]] for (int r = 0; r < PACKET; ++r) {
-        if (tile_pixel(block * 2u + uvec2(r & 1, r >> 1), px[r])) {
+        const uint w = REFERENCE_PACKET_WIDTH;
+        if (tile_pixel(block * uvec2(w, uint(PACKET) / w) + uvec2(uint(r) % w, uint(r) / w), px[r])) {
             inside |= 1u << r;
         }
     }
@@ -57,9 +60,14 @@ void main() {
         uint shadow_rays = 0u;
         uint refraction_rays = 0u;
         uint glass_pixels = 0u;
+        // A later band goes on from the sum the bands before it left, adding its samples in their
+        // order: the colour is the same bits however the samples are banded.
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
             sum[r] = vec3(0.0);
             first_hash[r] = 0u;
+            if (pc.first > 0u && (inside & (1u << r)) != 0u) {
+                sum[r] = colors[tile_index(int(px[r].x), int(px[r].y))].rgb;
+            }
         }
         uint end = min(n * n, pc.first + pc.count);
         for (uint k = pc.first; k < end; ++k) {
@@ -86,9 +94,7 @@ void main() {
             if ((inside & (1u << r)) != 0u) {
                 uint index = tile_index(int(px[r].x), int(px[r].y));
                 vec3 s = sum[r];
-                if (pc.first > 0u) {
-                    s += colors[index].rgb;
-                } else {
+                if (pc.first == 0u) {
                     path_ids[index] = first_hash[r];
                 }
                 colors[index] = vec4(end == n * n ? s / float(n * n) : s, 1.0);

@@ -84,10 +84,20 @@ pub const MAX_FAN: usize = 16;
 /// `segment::window::SPAN_WINDOW`, which says why).
 pub const SPAN_WINDOW: f64 = 1.0 / 256.0;
 
-/// Side of the square of pixels one invocation of the tracer traces as a packet: on lavapipe,
-/// loading a BVH node or a face once for four coherent rays made the reference 1.9–3.1x faster
-/// at 1024², with the same images.
+/// Side of the square of pixels (or of samples: 4 in a row) one invocation of `exact`'s packet
+/// passes shades as a packet (`shade_exact`, `shade_samples`): on lavapipe, loading a BVH node or
+/// a face once for four coherent rays made the tracer 1.9–3.1x faster at 1024², with the same
+/// images.
 pub const PACKET_SIDE: u32 = 2;
+
+/// Width and height of the block of pixels one invocation of the reference tracer traces as a
+/// packet (`trace_reference`): eight rays share each node and face they load, 10–25% faster than
+/// 2 x 2 at 1024² on lavapipe, the same images; its pipeline takes what the 2 x 2 one took to
+/// create, as the tracer walks from one call site (`packet.glsl`, `trace_packet_on`).
+pub const REFERENCE_PACKET: [u32; 2] = [4, 2];
+
+/// Rays in a packet of the reference tracer: the pixels of [`REFERENCE_PACKET`].
+pub const REFERENCE_PACKET_RAYS: u32 = REFERENCE_PACKET[0] * REFERENCE_PACKET[1];
 
 /// Texels per row of the tables read as storage images (`gpu::image`): texel `k` lies at
 /// `(k % TEXEL_ROW, k / TEXEL_ROW)`.
@@ -128,7 +138,9 @@ pub const GLSL: &[(&str, GlslValue)] = &[
     ("BVH_LEAF_SHIFT", GlslValue::Uint(BVH_LEAF_SHIFT)),
     ("MAX_FAN", GlslValue::Uint(MAX_FAN as u32)),
     ("SPAN_WINDOW", GlslValue::Float(SPAN_WINDOW as f32)),
-    ("PACKET", GlslValue::Int((PACKET_SIDE * PACKET_SIDE) as i32)),
+    ("PACKET_RAYS", GlslValue::Int((PACKET_SIDE * PACKET_SIDE) as i32)),
+    ("REFERENCE_PACKET_RAYS", GlslValue::Int(REFERENCE_PACKET_RAYS as i32)),
+    ("REFERENCE_PACKET_WIDTH", GlslValue::Uint(REFERENCE_PACKET[0])),
     ("TEXEL_ROW", GlslValue::Uint(TEXEL_ROW)),
 ];
 

@@ -13,9 +13,11 @@
 
 #include "trace.glsl"
 
-// Rays per packet (2 x 2 pixels). Stack entries keep the packet's mask in their top bits.
-const int PACKET_SHIFT = 32 - PACKET;
-const uint PACKET_NODE = (1u << PACKET_SHIFT) - 1u;
+// Rays per packet: the 2 x 2 pixels of exact's passes, unless the includer defines PACKET first
+// (trace_reference: its 4 x 2 pixels, REFERENCE_PACKET_RAYS).
+#ifndef PACKET
+#define PACKET PACKET_RAYS
+#endif
 
 // The hits of the rays of mask m with face f: intersect_face per ray, each vertex loaded once,
 // the face two-sided for any_hit and one-sided otherwise (packet_walk's faces). shear holds
@@ -81,7 +83,10 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
         lo[r] = any_hit ? eps : leave_t_min(o[r], d[r], exclude[r]);
     }
     uint found = 0u;
+    // A deferred child and the mask of the rays that entered it (up to 8 bits: beside the node
+    // reference, not above it).
     uint stack[STACK_SIZE];
+    uint stack_mask[STACK_SIZE];
     int sp = 0;
     uint ref = 0u;
     uint mask = live;
@@ -112,9 +117,9 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
                     done = true;
                     break;
                 }
-                uint e = stack[--sp];
-                ref = e & PACKET_NODE;
-                mask = e >> PACKET_SHIFT;
+                --sp;
+                ref = stack[sp];
+                mask = stack_mask[sp];
                 if (any_hit) {
                     mask &= ~found;
                 }
@@ -126,7 +131,9 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
             uint near_ref = b_first ? n.ref_b : n.ref_a;
             uint far_ref = b_first ? n.ref_a : n.ref_b;
             if (near_m != 0u && far_m != 0u && sp < STACK_SIZE) {
-                stack[sp++] = far_ref | (far_m << PACKET_SHIFT);
+                stack[sp] = far_ref;
+                stack_mask[sp] = far_m;
+                ++sp;
             }
             ref = near_m != 0u ? near_ref : far_ref;
             mask = near_m != 0u ? near_m : far_m;
@@ -167,9 +174,9 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
         if (sp == 0) {
             break;
         }
-        uint e = stack[--sp];
-        ref = e & PACKET_NODE;
-        mask = e >> PACKET_SHIFT;
+        --sp;
+        ref = stack[sp];
+        mask = stack_mask[sp];
         if (any_hit) {
             mask &= ~found;
         }
@@ -231,12 +238,9 @@ uint PACKET_OCCLUDED(vec3 p[PACKET], vec3 l[PACKET], uint from[PACKET], uint nee
 #define PACKET_OCCLUDED packet_bvh_occluded
 #endif
 
-// shade_local for the rays of mask `live`, ray r at point p[r] of face f[r] (record face[r],
-// material m[r]), the level-th face of its path: the same helpers with the lights in the same
-// order, the shadow rays of each light traced as one packet. Adds to res[r]'s shadow rays and
-// mask; c[r] is what shade_local returns.
-void shade_packet(Face face[PACKET], Material m[PACKET], uint f[PACKET], vec3 p[PACKET], uint level, uint live,
-                  inout PathResult res[PACKET], out vec3 c[PACKET]) {
+// The ambient light of the rays of mask `live` (material m[r]) in c[r]; returns those that the
+// lights shade (Lambert, kd > 0).
+uint ambient_packet(Material m[PACKET], uint live, out vec3 c[PACKET]) {
     uint lit = 0u;
     [[unroll]] for (int r = 0; r < PACKET; ++r) {
         c[r] = frame.ambient.rgb * m[r].color_kd.rgb;
@@ -244,79 +248,161 @@ void shade_packet(Face face[PACKET], Material m[PACKET], uint f[PACKET], vec3 p[
             lit |= 1u << r;
         }
     }
+    return lit;
+}
+
+// `light` from ray r's point p[r] on face[r]: the segment l[r] to it, its squared length and the
+// Lambert cosine (light_cosine); returns the rays of `lit` that need a shadow ray towards it.
+uint light_rays_packet(Face face[PACKET], vec3 p[PACKET], uint lit, Light light, out vec3 l[PACKET],
+                       out float dist2[PACKET], out float cosine[PACKET]) {
+    uint need = 0u;
+    [[unroll]] for (int r = 0; r < PACKET; ++r) {
+        cosine[r] = light_cosine(face[r].plane.xyz, p[r], light, l[r], dist2[r]);
+        if ((lit & (1u << r)) != 0u && cosine[r] > 0.0 && EFFECT_SHADOWS && light.shadows != 0u) {
+            need |= 1u << r;
+        }
+    }
+    return need;
+}
+
+// What light i (`light`) gives the rays of `lit` that face it, at the level-th face of their
+// paths: its term in c[r] where not `blocked`, else its shadow bit; a shadow ray counted for each
+// of `traced`.
+void add_light_packet(Material m[PACKET], uint lit, Light light, uint i, uint level, float cosine[PACKET],
+                      float dist2[PACKET], uint traced, uint blocked, inout PathResult res[PACKET],
+                      inout vec3 c[PACKET]) {
+    [[unroll]] for (int r = 0; r < PACKET; ++r) {
+        uint bit = 1u << r;
+        if ((lit & bit) != 0u && cosine[r] > 0.0) {
+            if ((traced & bit) != 0u) {
+                res[r].shadow_rays += 1u;
+            }
+            if ((blocked & bit) != 0u) {
+                res[r].shadow_mask |= shadow_bit(i, level);
+            } else {
+                c[r] += light_term(m[r].color_kd.rgb, m[r].color_kd.a, light, cosine[r], dist2[r]);
+            }
+        }
+    }
+}
+
+// shade_local for the rays of mask `live`, ray r at point p[r] of face f[r] (record face[r],
+// material m[r]), the level-th face of its path: the same helpers with the lights in the same
+// order, the shadow rays of each light traced as one packet. Adds to res[r]'s shadow rays and
+// mask; c[r] is what shade_local returns.
+void shade_packet(Face face[PACKET], Material m[PACKET], uint f[PACKET], vec3 p[PACKET], uint level, uint live,
+                  inout PathResult res[PACKET], out vec3 c[PACKET]) {
+    uint lit = ambient_packet(m, live, c);
     // Spec constants are tested on their own: naga cannot read OpSpecConstantOp (e.g. a `!`).
     for (uint i = 0u; EFFECT_LAMBERT && i < LIGHT_COUNT; ++i) {
         Light light = load_light(i);
         vec3 l[PACKET];
         float dist2[PACKET];
         float cosine[PACKET];
-        uint need = 0u;
-        [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            cosine[r] = light_cosine(face[r].plane.xyz, p[r], light, l[r], dist2[r]);
-            if ((lit & (1u << r)) != 0u && cosine[r] > 0.0 && EFFECT_SHADOWS && light.shadows != 0u) {
-                need |= 1u << r;
-            }
-        }
+        uint need = light_rays_packet(face, p, lit, light, l, dist2, cosine);
         uint traced = 0u;
         uint blocked = PACKET_OCCLUDED(p, l, f, need, level, i, traced);
-        [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            uint bit = 1u << r;
-            if ((lit & bit) != 0u && cosine[r] > 0.0) {
-                if ((traced & bit) != 0u) {
-                    res[r].shadow_rays += 1u;
-                }
-                if ((blocked & bit) != 0u) {
-                    res[r].shadow_mask |= shadow_bit(i, level);
-                } else {
-                    c[r] += light_term(m[r].color_kd.rgb, m[r].color_kd.a, light, cosine[r], dist2[r]);
-                }
-            }
-        }
+        add_light_packet(m, lit, light, i, level, cosine, dist2, traced, blocked, res, c);
     }
 }
 
 // trace_on for the rays of mask `live`: ray r from o[r] along unit d[r], arriving at first_level
-// with weight[r] and exclude[r], down to max_level, adding to res[r] what trace_on adds.
+// with weight[r] and exclude[r], down to max_level, adding to res[r] what trace_on adds: the
+// helpers of shade_packet, the lights in the same order, the shadow rays of each light one
+// packet. Every walk, a level's nearest hits and then its shadow rays towards each light, is
+// made from one call site: the driver inlines every call, and the walk inlined twice (here and in
+// shade_packet) made the reference's pipeline take 1.5x as long to create, in every process.
 void trace_packet_on(inout PathResult res[PACKET], vec3 o[PACKET], vec3 d[PACKET], vec3 weight[PACKET],
                      uint exclude[PACKET], uint live, uint first_level, uint max_level) {
-    for (uint level = first_level; level <= max_level && live != 0u; ++level) {
+    // The hits of the level: face f[r] (record face[r], material m[r]) at p[r], what its lights
+    // give so far in c[r], and the rays the lights shade.
+    vec3 p[PACKET];
+    Face face[PACKET];
+    Material m[PACKET];
+    uint f[PACKET];
+    vec3 c[PACKET];
+    uint lit = 0u;
+    // Query 0 of a level walks for its nearest hits; query 1 + i for its shadow rays towards
+    // light i, where the scene simulates shadows (else its lights are added with the hits).
+    uint queries = 1u;
+    if (EFFECT_LAMBERT) {
+        if (EFFECT_SHADOWS) {
+            queries += LIGHT_COUNT;
+        }
+    }
+    uint level = first_level;
+    uint q = 0u;
+    while (level <= max_level && live != 0u) {
+        bool shadow = q != 0u;
+        Light light;
+        vec3 l[PACKET];
+        float dist2[PACKET];
+        float cosine[PACKET];
+        uint need = 0u;
+        if (shadow) {
+            light = load_light(q - 1u);
+            need = light_rays_packet(face, p, lit, light, l, dist2, cosine);
+        }
+        vec3 from[PACKET];
+        vec3 along[PACKET];
+        uint skip[PACKET];
         float t[PACKET];
-        uint f[PACKET];
+        uint hit_f[PACKET];
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            t[r] = 3.0e38;
+            from[r] = shadow ? p[r] : o[r];
+            along[r] = shadow ? l[r] : d[r];
+            skip[r] = shadow ? f[r] : exclude[r];
+            t[r] = shadow ? 1.0 : 3.0e38;
         }
-        uint hit = packet_walk(o, d, exclude, live, false, 0.0, t, f) & live;
-        vec3 p[PACKET];
-        Face face[PACKET];
-        Material m[PACKET];
-        [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            uint bit = 1u << r;
-            if ((live & bit) != 0u && (hit & bit) == 0u) {
-                res[r].color += weight[r] * frame.background.rgb;
-                res[r].hash = path_hash_push(res[r].hash, BACKGROUND);
-            }
-            if ((hit & bit) != 0u) {
-                res[r].hash = path_hash_push(res[r].hash, f[r]);
-            }
-            face[r] = load_face((hit & bit) != 0u ? f[r] : 0u);
-            m[r] = load_material(face[r].material);
-            p[r] = o[r] + d[r] * t[r];
+        uint rays = shadow ? need : live;
+        uint found = 0u;
+        if (rays != 0u) {
+            found = packet_walk(from, along, skip, rays, shadow, shadow ? frame.shadow_eps : 0.0, t, hit_f) & rays;
         }
-        live = hit;
-        vec3 c[PACKET];
-        shade_packet(face, m, f, p, level, live, res, c);
-        [[unroll]] for (int r = 0; r < PACKET; ++r) {
-            uint bit = 1u << r;
-            if ((live & bit) != 0u) {
-                res[r].color += weight[r] * c[r];
-                if (!reflects_on(face[r], level, max_level)) {
-                    live &= ~bit;
-                } else {
-                    reflect_step(face[r], m[r], p[r], o[r], d[r], weight[r]);
-                    exclude[r] = f[r];
-                    res[r].reflection_rays += 1u;
+        if (shadow) {
+            add_light_packet(m, lit, light, q - 1u, level, cosine, dist2, need, found, res, c);
+        } else {
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                uint bit = 1u << r;
+                f[r] = hit_f[r];
+                if ((live & bit) != 0u && (found & bit) == 0u) {
+                    res[r].color += weight[r] * frame.background.rgb;
+                    res[r].hash = path_hash_push(res[r].hash, BACKGROUND);
+                }
+                if ((found & bit) != 0u) {
+                    res[r].hash = path_hash_push(res[r].hash, f[r]);
+                }
+                face[r] = load_face((found & bit) != 0u ? f[r] : 0u);
+                m[r] = load_material(face[r].material);
+                p[r] = o[r] + d[r] * t[r];
+            }
+            live = found;
+            lit = ambient_packet(m, live, c);
+            if (queries == 1u) {
+                for (uint i = 0u; EFFECT_LAMBERT && i < LIGHT_COUNT; ++i) {
+                    Light li = load_light(i);
+                    light_rays_packet(face, p, lit, li, l, dist2, cosine);
+                    add_light_packet(m, lit, li, i, level, cosine, dist2, 0u, 0u, res, c);
                 }
             }
+        }
+        ++q;
+        if (q == queries) {
+            q = 0u;
+            [[unroll]] for (int r = 0; r < PACKET; ++r) {
+                uint bit = 1u << r;
+                if ((live & bit) != 0u) {
+                    res[r].color += weight[r] * c[r];
+                    if (!reflects_on(face[r], level, max_level)) {
+                        live &= ~bit;
+                    } else {
+                        reflect_step(face[r], m[r], p[r], o[r], d[r], weight[r]);
+                        exclude[r] = f[r];
+                        res[r].reflection_rays += 1u;
+                    }
+                }
+            }
+            ++level;
         }
     }
 }

@@ -239,10 +239,8 @@ impl GpuCounters {
 pub use crate::glsl_constants::{BVH_LEAF, BVH_LEAF_SHIFT};
 
 // A leaf's first face slot and a node's index fit below the count (there are fewer nodes than
-// faces), and the flag below a packet walk's ray mask (packet.glsl keeps it in the top bits).
+// faces).
 const _: () = assert!(crate::scene::MAX_FACES < 1 << BVH_LEAF_SHIFT);
-const _: () =
-    assert!(BVH_LEAF < 1 << (32 - crate::glsl_constants::PACKET_SIDE * crate::glsl_constants::PACKET_SIDE));
 
 /// All scene tables, ready to upload (bindings 1..=6 of every tracing shader).
 #[derive(Clone, Debug, PartialEq)]

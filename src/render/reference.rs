@@ -4,11 +4,13 @@ use super::layout::GpuCounters;
 use super::{check_size, FrameContext, Pixels, RenderError, Shaded};
 use crate::gpu::Pass;
 
-/// Side of the square of pixels one invocation of the tracer traces as a packet (`PACKET` =
-/// 2 x 2 rays in `shaders/include/packet.glsl`): on lavapipe, loading a BVH node or a face once
-/// for four coherent rays made the reference 1.9–3.1x faster at 1024², with the same images.
-/// The value is in [`crate::glsl_constants`], which also writes the shaders' copy.
-pub use crate::glsl_constants::PACKET_SIDE;
+/// Width and height of the block of pixels one invocation of the tracer traces as a packet
+/// (`PACKET` = `REFERENCE_PACKET_RAYS` rays in `shaders/include/packet.glsl`), and the side of the
+/// square packets of `exact`'s passes: on lavapipe, loading a BVH node or a face once for the
+/// rays of a packet made the reference 1.9–3.1x faster at 1024² (2 x 2), and 10–25% faster again
+/// (4 x 2), with the same images. The values are in [`crate::glsl_constants`], which also writes
+/// the shaders' copy.
+pub use crate::glsl_constants::{PACKET_SIDE, REFERENCE_PACKET, REFERENCE_PACKET_RAYS};
 
 /// Most samples one invocation of the tracer traces per pixel in one dispatch: on lavapipe a
 /// longer loop of traced samples lost its tail (`reference-aa` at `--aa 9` and above rendered too
@@ -44,10 +46,11 @@ pub fn samples_per_band(level: u32) -> u32 {
 }
 
 /// Samples per pixel that one dispatch of the packet tracer traces at `level`: a packet walks for
-/// all its rays, so its loops may run up to [`PACKET_SIDE`]² times a ray's (boxes-40 at `--aa 16`
-/// lost 5% of its shadow rays with bands of [`samples_per_band`]); a quarter of that, at least 1.
+/// all its rays, so its loops may run up to as many times a ray's as it has rays (boxes-40 at
+/// `--aa 16` lost 5% of its shadow rays with bands of [`samples_per_band`] and packets of four);
+/// that share of it, at least 1.
 pub fn packet_samples_per_band(level: u32) -> u32 {
-    (samples_per_band(level) / (PACKET_SIDE * PACKET_SIDE)).max(1)
+    (samples_per_band(level) / REFERENCE_PACKET_RAYS).max(1)
 }
 
 /// The bands of an n x n sample grid, `per_band` samples at most in each, as `[first, count]` of
@@ -60,6 +63,17 @@ pub fn sample_bands(n: u32, per_band: u32) -> Vec<[u32; 2]> {
 /// Renders the frame's tile with `samples` x `samples` rays per pixel (1: one ray through the centre);
 /// its `ids` are the path hashes.
 pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, RenderError> {
+    render_reference_in_bands(ctx, samples, packet_samples_per_band(sample_levels(ctx.effects)))
+}
+
+/// [`render_reference`] with at most `per_band` samples per pixel in each dispatch (see
+/// [`sample_bands`]): the same image for any `per_band`, as long as the driver runs each band's loops
+/// to their end.
+pub fn render_reference_in_bands(
+    ctx: &FrameContext<'_>,
+    samples: u32,
+    per_band: u32,
+) -> Result<Shaded, RenderError> {
     let FrameContext { gpu, gscene, tile, .. } = *ctx;
     check_size(gpu, tile.width, tile.height, 16)?;
     let frame = ctx.upload_frame()?;
@@ -71,10 +85,8 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
     let buffers =
         gscene.bind(&frame, &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters)]);
     let n = samples.max(1);
-    let pushes: Vec<[u32; 3]> = sample_bands(n, packet_samples_per_band(sample_levels(ctx.effects)))
-        .into_iter()
-        .map(|[first, count]| [n, first, count])
-        .collect();
+    let pushes: Vec<[u32; 3]> =
+        sample_bands(n, per_band).into_iter().map(|[first, count]| [n, first, count]).collect();
     let bands: Vec<Pass> = pushes
         .iter()
         .map(|push| Pass {
@@ -82,7 +94,7 @@ pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, 
             pipeline: &pipeline,
             buffers: &buffers,
             push: bytemuck::cast_slice(push),
-            threads: [tile.width.div_ceil(PACKET_SIDE), tile.height.div_ceil(PACKET_SIDE), 1],
+            threads: [tile.width.div_ceil(REFERENCE_PACKET[0]), tile.height.div_ceil(REFERENCE_PACKET[1]), 1],
         })
         .collect();
     let passes = gpu.run(&bands)?;
@@ -100,17 +112,26 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_tracer_packs_the_pixels_the_dispatch_gives_it() {
-        assert_eq!(PACKET_SIDE, 2, "the shaders below map a packet to 2 x 2 pixels");
-        for (name, main) in [
-            ("trace_reference", include_str!("../../shaders/trace_reference.comp")),
-            ("shade_exact", include_str!("../../shaders/shade_exact.comp")),
+    fn the_tracers_pack_the_pixels_the_dispatch_gives_them() {
+        assert_eq!(PACKET_SIDE, 2, "shade_exact maps a packet to 2 x 2 pixels");
+        let exact = include_str!("../../shaders/shade_exact.comp");
+        assert!(
+            exact.contains("block * 2u + uvec2(r & 1, r >> 1)"),
+            "shade_exact maps a packet to 2 x 2 pixels"
+        );
+        // The reference's block is REFERENCE_PACKET_WIDTH wide, its rows PACKET / that many.
+        let reference = include_str!("../../shaders/trace_reference.comp");
+        for text in [
+            "#define PACKET REFERENCE_PACKET_RAYS",
+            "block * uvec2(w, uint(PACKET) / w) + uvec2(uint(r) % w, uint(r) / w)",
         ] {
-            assert!(
-                main.contains("block * 2u + uvec2(r & 1, r >> 1)"),
-                "{name} maps a packet to 2 x 2 pixels"
-            );
+            assert!(reference.contains(text), "trace_reference maps a packet by `{text}`");
         }
+        let gen = crate::glsl_constants::glsl_header();
+        let [w, h] = REFERENCE_PACKET;
+        assert_eq!(REFERENCE_PACKET_RAYS, w * h);
+        assert!(gen.contains(&format!("const int REFERENCE_PACKET_RAYS = {};", w * h)), "{gen}");
+        assert!(gen.contains(&format!("const uint REFERENCE_PACKET_WIDTH = {w}u;")), "{gen}");
     }
 
     #[test]
@@ -130,7 +151,7 @@ mod tests {
         assert_eq!(covered, (0..256).collect::<Vec<_>>(), "16 x 16 in bands of 5: {bands:?}");
         assert_eq!(samples_per_band(3), 64);
         assert_eq!(samples_per_band(64), 8);
-        assert_eq!(packet_samples_per_band(3), 16);
-        assert_eq!(packet_samples_per_band(64), 2);
+        assert_eq!(packet_samples_per_band(3), 8);
+        assert_eq!(packet_samples_per_band(64), 1);
     }
 }

@@ -4,12 +4,16 @@
 use crate::gpu_common::with_gpu;
 
 use beamseg::cpu::trace_reference::nearest_hit;
+use beamseg::glsl_constants::REFERENCE_PACKET_RAYS;
 use beamseg::gpu::run_shader;
 use beamseg::render::layout::GpuFrame;
 use beamseg::render::GpuScene;
 use beamseg::scene::{load_scene, pixel_ndc, Scene};
 use beamseg::trace::Ray;
 use std::path::Path;
+
+/// Rays per invocation of the harness: one packet of the reference tracer (test_walks.comp).
+const PACKET: usize = REFERENCE_PACKET_RAYS as usize;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -53,10 +57,10 @@ fn rays_of(scene: &Scene, w: u32, h: u32) -> Vec<TestRay> {
     rays
 }
 
-/// On every shipped, mesh and stability scene: `bvh_walk` (one ray), `packet_walk` (four rays;
-/// its faces one-sided, so only in scenes without glass, the only ones that use it) and a loop
-/// over every face find the same nearest face, with the same `t` bits, and agree on which shadow
-/// segments are blocked, for every ray.
+/// On every shipped, mesh and stability scene: `bvh_walk` (one ray), `packet_walk` (the eight
+/// rays of a reference packet; its faces one-sided, so only in scenes without glass, the only ones
+/// that use it) and a loop over every face find the same nearest face, with the same `t` bits, and
+/// agree on which shadow segments are blocked, for every ray.
 #[test]
 fn bvh_walks_find_what_a_loop_over_every_face_finds() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -82,9 +86,9 @@ fn bvh_walks_find_what_a_loop_over_every_face_finds() {
             // A sentinel in every word, so that a result the shader never writes shows.
             let out = gpu.upload("results", &vec![0xDEAD_BEEFu32; 9 * rays.len()]).unwrap();
             // The loop over the faces in parts: llvmpipe ends an invocation's loops after 65,535
-            // iterations, counted over all its loops (eight face loops of four rays, each face's
-            // edges a loop of their own, stay within that at 1,024 faces).
-            let part = 1024;
+            // iterations, counted over all its loops (the face loops of a packet's eight rays,
+            // each face's edges a loop of their own, stay within that at 512 faces).
+            let part = 512;
             for first in (0..scene.faces.len().max(1)).step_by(part) {
                 let push = [rays.len() as u32, first as u32, (first + part).min(scene.faces.len()) as u32];
                 run_shader(
@@ -92,7 +96,7 @@ fn bvh_walks_find_what_a_loop_over_every_face_finds() {
                     "test_walks",
                     &gscene.bind(&frame, &[("Rays", &ray_buf), ("Out", &out)]),
                     bytemuck::cast_slice(&push),
-                    [rays.len().div_ceil(4) as u32, 1, 1],
+                    [rays.len().div_ceil(PACKET) as u32, 1, 1],
                 )
                 .unwrap();
             }

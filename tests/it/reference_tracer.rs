@@ -8,7 +8,7 @@ use beamseg::gpu::Gpu;
 use beamseg::path::path_hash;
 use beamseg::path::BACKGROUND;
 use beamseg::render::image::linear_to_srgb;
-use beamseg::render::reference::render_reference;
+use beamseg::render::reference::{render_reference, render_reference_in_bands};
 use beamseg::render::{FrameContext, GpuScene, Shaded};
 use beamseg::scene::{parse_scene, Effects, Scene};
 use glam::DVec3;
@@ -425,4 +425,34 @@ vertices = [[-3.0, -1.2, -3.0], [3.0, -0.6, -3.0], [3.0, 0.6, 3.0], [-3.0, 0.0, 
         (0, 0),
         "CPU twin: {through_twin} paths meet the twin, {paths_off} differ"
     );
+}
+
+/// `reference-aa`'s colour does not depend on how its samples are banded into dispatches: a band
+/// goes on from the sum the bands before it left, sample by sample. two-mirrors at 4 x 4 samples
+/// (48x40, its level 8), in one band, in bands of 3 samples and of 1: the same `f32` bits on
+/// every pixel.
+#[test]
+fn reference_aa_is_the_same_bits_however_its_samples_are_banded() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/two-mirrors.toml");
+    let scene = beamseg::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let effects = Effects::of(&scene, scene.settings.max_level);
+    with_gpu(|gpu| {
+        let gscene = GpuScene::upload(gpu, &scene).expect("upload");
+        let ctx = FrameContext::new(gpu, &gscene, &scene, &effects, (48, 40));
+        let bits = |per_band: u32| -> Vec<u32> {
+            let shaded = render_reference_in_bands(&ctx, 4, per_band).expect("render");
+            shaded.pixels.colors.iter().flat_map(|c| c.iter().map(|v| v.to_bits())).collect()
+        };
+        let whole = bits(16);
+        for per_band in [3, 1] {
+            let banded = bits(per_band);
+            let differ = whole.iter().zip(&banded).filter(|(a, b)| a != b).count();
+            assert_eq!(
+                differ,
+                0,
+                "bands of {per_band} samples: {differ} of {} colour words differ",
+                whole.len()
+            );
+        }
+    });
 }
