@@ -4,14 +4,17 @@
 //! pixels: RGBA bytes, RGB bytes, or `f32` bits), against the committed manifest
 //! `tests/image-hashes.txt`.
 //!
-//! The hashes depend on the device and driver, and on whether the CPU fuses multiply-adds (which
-//! llvmpipe uses where the CPU has them): the manifest's first line names the device it was
-//! written on. There every hash must match. On another device the hashes are not compared (the
-//! test says so), but the manifest must still list exactly the images rendered, so a scene or a
-//! mode added without regenerating it fails anywhere.
+//! The hashes depend on the device (for llvmpipe its name carries the LLVM version and the vector
+//! width) and on whether the CPU fuses multiply-adds (which llvmpipe uses where the CPU has them):
+//! the manifest's first line names the device it was written on, and there every hash must match.
+//! The driver's version is recorded on the second line but is not part of the key: Mesa 22.3.6 and
+//! 25.0.7 gave the same 216 hashes, and a key that held the package version skipped the comparison
+//! on every driver but the one it was written on, silently. On another device the hashes are not
+//! compared (the test says so), but the manifest must still list exactly the images rendered, so a
+//! scene or a mode added without regenerating it fails anywhere.
 //!
-//! After an intended change of the images, regenerate the manifest on the device it names:
-//! `BEAMSEG_WRITE_HASHES=1 cargo test --release --test it image_hashes`.
+//! After an intended change of the images (or a driver that changes them), regenerate the manifest
+//! on the device it names: `BEAMSEG_WRITE_HASHES=1 cargo test --release --test it image_hashes`.
 
 use crate::gpu_common::with_gpu;
 use beamseg::gpu::Gpu;
@@ -42,7 +45,8 @@ fn scene_files(root: &Path) -> Vec<String> {
     out
 }
 
-/// The device, driver and whether the CPU has fused multiply-add: what the hashes depend on.
+/// The device and whether the CPU has fused multiply-add: what the hashes depend on (the driver is
+/// recorded beside it, see the module docs).
 fn fingerprint(gpu: &Gpu) -> String {
     let fma = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|c| {
         c.lines().find(|l| l.starts_with("flags")).map(|l| l.split_whitespace().any(|f| f == "fma"))
@@ -52,8 +56,11 @@ fn fingerprint(gpu: &Gpu) -> String {
         Some(false) => "no fma",
         None => "fma unknown",
     };
-    format!("{} | {} | {fma}", gpu.info().name, gpu.info().driver)
+    format!("{} | {fma}", gpu.info().name)
 }
+
+/// The manifest's line naming the driver it was written with.
+const DRIVER_PREFIX: &str = "# written with the driver ";
 
 /// FNV-1a 64 of `width`, `height` and `bytes`, as 16 hex digits.
 fn hash(width: u32, height: u32, bytes: &[u8]) -> String {
@@ -120,11 +127,12 @@ fn render_all(gpu: &Gpu, root: &Path, dir: &Path) -> BTreeMap<String, String> {
 fn images_are_bit_for_bit_the_manifests() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
-    let (device, images) = with_gpu(|gpu| (fingerprint(gpu), render_all(gpu, &root, dir.path())));
+    let (device, driver, images) =
+        with_gpu(|gpu| (fingerprint(gpu), gpu.info().driver.clone(), render_all(gpu, &root, dir.path())));
     let path = root.join(MANIFEST);
     if std::env::var_os("BEAMSEG_WRITE_HASHES").is_some() {
         let mut text = format!(
-            "device {device}\n# FNV-1a 64 of each image's size and decoded pixels, {}x{}: scene, mode, format. \
+            "device {device}\n{DRIVER_PREFIX}{driver}\n# FNV-1a 64 of each image's size and decoded pixels, {}x{}: scene, mode, format. \
              Regenerate: BEAMSEG_WRITE_HASHES=1 cargo test --release --test it image_hashes\n",
             SIZE.0, SIZE.1
         );
@@ -137,6 +145,8 @@ fn images_are_bit_for_bit_the_manifests() {
     }
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{MANIFEST}: {e}"));
     let recorded = text.lines().next().and_then(|l| l.strip_prefix("device ")).unwrap_or("").to_owned();
+    let written_with =
+        text.lines().find_map(|l| l.strip_prefix(DRIVER_PREFIX)).unwrap_or("an unnamed driver");
     let manifest: BTreeMap<String, String> = text
         .lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with("device "))
@@ -156,7 +166,8 @@ fn images_are_bit_for_bit_the_manifests() {
     let changed: Vec<&String> = images.keys().filter(|k| images[*k] != manifest[*k]).collect();
     assert!(
         changed.is_empty(),
-        "{} of {} images differ from {MANIFEST}: {changed:?}; if the change is intended, regenerate it",
+        "{} of {} images differ from {MANIFEST} (written with {written_with}, this is {driver}): {changed:?}; \
+         if the change is intended, or only the driver changed them, regenerate it",
         changed.len(),
         images.len()
     );
