@@ -28,6 +28,14 @@ layout(push_constant) uniform Push {
     uint count;
 } pc;
 
+// The block of the workgroup's 8 x 8 that invocation `i` traces: invocations 8g .. 8g + 7 take
+// the 2 x 4 blocks at ((g % 4) * 2, (g / 4) * 4), row by row; every block once.
+uvec2 simd_footprint_block(uint i) {
+    uint g = i / 8u;
+    uint lane = i % 8u;
+    return uvec2((g % 4u) * 2u + lane % 2u, (g / 4u) * 4u + lane / 2u);
+}
+
 shared uint wg_reflection;
 shared uint wg_shadow;
 shared uint wg_refraction;
@@ -41,9 +49,13 @@ void main() {
         wg_glass = 0u;
     }
     barrier();
+    // The workgroup's 8 x 8 blocks, dealt out so that each run of eight invocations (a SIMD
+    // group on llvmpipe, whose lanes walk in lockstep until the last is done) holds 2 x 4 blocks,
+    // 8 x 8 pixels, rather than a row of 8 x 1 blocks, 32 x 2 pixels: the lanes of a squarer
+    // footprint meet the same nodes and leave the walk together more often.
+    uvec2 block = gl_WorkGroupID.xy * gl_WorkGroupSize.xy + simd_footprint_block(gl_LocalInvocationIndex);
     // Ray r of the packet is pixel (W, H) * block + (r % W, r / W) of the tile, W x H =
     // REFERENCE_PACKET_WIDTH x (PACKET / W); ray 0 is in the tile whenever the block is.
-    uvec2 block = gl_GlobalInvocationID.xy;
     uvec2 px[PACKET];
     uint inside = 0u;
     [[unroll]] for (int r = 0; r < PACKET; ++r) {

@@ -456,3 +456,33 @@ fn reference_aa_is_the_same_bits_however_its_samples_are_banded() {
         }
     });
 }
+
+/// The tracer deals a workgroup's blocks of 4 x 2 pixels out to its invocations in 8 x 8-pixel
+/// footprints (trace_reference.comp); every pixel of an image whose sides are no multiple of a
+/// block, a footprint or a workgroup is still traced, once, as its own ray. boxes-40 and
+/// cube-mirror at 45x23 and 70x37: the path ids equal the CPU twin's on all but 0.5% of pixels
+/// (a block dealt twice leaves another one untraced, eight pixels of the image or more).
+#[test]
+fn every_pixel_of_a_ragged_image_is_traced() {
+    with_gpu(|gpu| {
+        for name in ["boxes-40", "cube-mirror"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.toml"));
+            let scene = beamseg::scene::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+            let level = scene.settings.max_level;
+            for (w, h) in [(45, 23), (70, 37)] {
+                let g = render(gpu, &scene, w, h, level);
+                let c = trace_image(&scene, w, h, level);
+                let n = (w * h) as usize;
+                assert_eq!(g.pixels.ids.len(), n, "{name} at {w}x{h}: one path id per pixel");
+                let off: Vec<usize> =
+                    (0..n).filter(|&i| g.pixels.ids[i] != path_hash(&c.pixels[i].path)).collect();
+                assert!(
+                    off.len() * 200 <= n,
+                    "{name} at {w}x{h}: {} of {n} path ids differ from the CPU twin's, e.g. pixels {:?}",
+                    off.len(),
+                    &off[..off.len().min(8)]
+                );
+            }
+        }
+    });
+}
