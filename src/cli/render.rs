@@ -168,6 +168,7 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
             rgba8: false,
             // Only --path-ids writes them (and the modes that need ids make them anyway).
             ids: args.path_ids.is_some(),
+            sample_band: None,
         };
         let (path, stats, whole) =
             stream_images(&args, &mut outputs, &mut renderer, (width, height), &options, band.as_ref())
@@ -414,6 +415,7 @@ fn compare_with_truth(
         rows: None,
         rgba8: false,
         ids: false,
+        sample_band: None,
     };
     let r = renderer
         .render(truth, width, height, &opts)

@@ -180,5 +180,11 @@ pub fn render_interp(
     } else {
         traced_rays(&regions.tables, Some(&ids), &GpuCounters::read(&traced_counters))
     };
-    Ok(Shaded { pixels: Pixels { colors, rgba8, ids, coverage: None }, rays: traced, traced, passes })
+    Ok(Shaded {
+        pixels: Pixels { colors, rgba8, ids, coverage: None },
+        rays: traced,
+        traced,
+        passes,
+        sample_bands: 0,
+    })
 }

@@ -168,6 +168,11 @@ pub struct FrameContext<'a> {
     ///
     /// [`RenderOptions::ids`]: renderer::RenderOptions::ids
     pub ids: bool,
+    /// At most this many samples per pixel in one dispatch of the `-aa` passes (see
+    /// [`RenderOptions::sample_band`]); `None`: the renderer's choice.
+    ///
+    /// [`RenderOptions::sample_band`]: renderer::RenderOptions::sample_band
+    pub sample_band: Option<u32>,
 }
 
 impl<'a> FrameContext<'a> {
@@ -180,7 +185,19 @@ impl<'a> FrameContext<'a> {
         (width, height): (u32, u32),
     ) -> Self {
         let tile = Tile::whole(width, height);
-        Self { gpu, gscene, scene, effects, width, height, tile, core: tile, rgba8: false, ids: true }
+        Self {
+            gpu,
+            gscene,
+            scene,
+            effects,
+            width,
+            height,
+            tile,
+            core: tile,
+            rgba8: false,
+            ids: true,
+            sample_band: None,
+        }
     }
 
     /// Pixels of the whole image (not the tile's: see `tile.pixels()`).
@@ -218,6 +235,9 @@ pub struct Shaded {
     pub traced: RayCounts,
     /// GPU time per pass.
     pub passes: Vec<PassTiming>,
+    /// The dispatches a pixel's samples were traced in (the ground truths, `exact-aa`'s edge
+    /// pass); 0 where a mode takes no samples.
+    pub sample_bands: usize,
 }
 
 /// Ray counts of a render.

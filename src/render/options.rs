@@ -29,6 +29,10 @@ pub struct RenderOptions {
     /// render to a file needs no ids). `exact-aa` keeps them for its edge pass; the other modes
     /// make theirs regardless.
     pub ids: bool,
+    /// At most this many of a pixel's `-aa` samples in one dispatch (`None`: as many as the
+    /// level allows, see `render::reference::samples_per_band`). The image is the same bits for
+    /// any value: a band goes on from the sum the bands before it left.
+    pub sample_band: Option<u32>,
 }
 
 impl Default for RenderOptions {
@@ -42,6 +46,7 @@ impl Default for RenderOptions {
             rows: None,
             rgba8: false,
             ids: true,
+            sample_band: None,
         }
     }
 }

@@ -63,7 +63,8 @@ pub fn sample_bands(n: u32, per_band: u32) -> Vec<[u32; 2]> {
 /// Renders the frame's tile with `samples` x `samples` rays per pixel (1: one ray through the centre);
 /// its `ids` are the path hashes.
 pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, RenderError> {
-    render_reference_in_bands(ctx, samples, packet_samples_per_band(sample_levels(ctx.effects)))
+    let per_band = packet_samples_per_band(sample_levels(ctx.effects));
+    render_reference_in_bands(ctx, samples, ctx.sample_band.map_or(per_band, |b| b.clamp(1, per_band)))
 }
 
 /// [`render_reference`] with at most `per_band` samples per pixel in each dispatch (see
@@ -102,6 +103,7 @@ pub fn render_reference_in_bands(
     Ok(Shaded {
         pixels: Pixels { colors: colors.read(), ids: path_ids.read(), ..Pixels::default() },
         rays: c.rays(pixels * u64::from(samples.max(1)).pow(2)),
+        sample_bands: bands.len(),
         passes,
         ..Shaded::default()
     })

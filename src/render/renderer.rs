@@ -334,6 +334,7 @@ impl<'a> Renderer<'a> {
                 core,
                 rgba8: options.rgba8,
                 ids: options.ids,
+                sample_band: options.sample_band,
                 ..FrameContext::new(self.gpu, &self.gscene, self.scene, &self.effects, (width, height))
             };
             let seg = key.and_then(|k| self.segmented.get_mut(&k));

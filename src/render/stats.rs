@@ -31,6 +31,9 @@ pub struct RenderStats {
     pub rays: RayCounts,
     /// GPU time per pass.
     pub passes: Vec<PassTiming>,
+    /// The dispatches a pixel's samples were traced in: the ground truths' bands, and
+    /// `exact-aa`'s edge pass's (`RenderOptions::sample_band` caps a band); 0 in the other modes.
+    pub sample_bands: usize,
     /// CPU segmentation milliseconds spent for this render (0 when an earlier render's
     /// segmentation was reused).
     pub segment_ms: f64,
@@ -111,8 +114,9 @@ impl RenderStats {
 /// The statistics of a render whose tiles' rays and pass times add up to `total` (the span pass
 /// is rasterization; every other pass is shading).
 pub(super) fn finish(total: Shaded, mut stats: RenderStats, start: Instant) -> RenderStats {
-    let Shaded { rays, traced, passes, .. } = total;
+    let Shaded { rays, traced, passes, sample_bands, .. } = total;
     stats.rays = rays;
+    stats.sample_bands = sample_bands;
     let is_raster = |p: &&PassTiming| p.name == SPAN_PASS;
     stats.raster_ms = passes.iter().filter(is_raster).map(|p| p.ms).sum();
     stats.shade_ms = passes.iter().filter(|p| !is_raster(p)).map(|p| p.ms).sum();

@@ -58,6 +58,7 @@ impl Shaded {
     pub(crate) fn add(&mut self, other: Shaded) {
         self.rays += other.rays;
         self.traced += other.traced;
+        self.sample_bands = self.sample_bands.max(other.sample_bands);
         for p in other.passes {
             match self.passes.iter_mut().find(|q| q.name == p.name) {
                 Some(q) => q.ms += p.ms,

@@ -433,3 +433,55 @@ fn exact_without_ids_shades_the_same_pixels() {
         assert!(traced_seen && compared > 20, "traced leaves seen: {traced_seen}; {compared} cases compared");
     });
 }
+
+/// `exact-aa` and `reference-aa` do not depend on how their samples are banded into dispatches:
+/// a band goes on from the sum the bands before it left, sample by sample. boxes-40 (level 3,
+/// shadows: edge samples test occluder lists) and two-mirrors (level 8, traced leaves) at 4 x 4
+/// samples, 48x40, in the renderer's bands and in bands of at most 3 samples and of 1: the same
+/// `f32` bits on every pixel, by both `exact` routes.
+#[test]
+fn aa_modes_are_the_same_bits_however_their_samples_are_banded() {
+    let (w, h) = (48, 40);
+    let scenes = shipped_scenes();
+    with_gpu(|gpu| {
+        for (name, level) in [("boxes-40", 3), ("two-mirrors", 8)] {
+            let (_, scene) = scenes.iter().find(|(n, _)| n == name).expect("the scene is shipped");
+            let mut r = Renderer::new(gpu, scene, Effects::of(scene, level)).unwrap();
+            for (mode, route) in [
+                (Mode::ExactAa, ExactRoute::ClosedForm),
+                (Mode::ExactAa, ExactRoute::PerPixel),
+                (Mode::ReferenceAa, ExactRoute::Auto),
+            ] {
+                let opts = RenderOptions {
+                    aa: 4,
+                    exact_route: route,
+                    allow_fallback: false,
+                    ..RenderOptions::default()
+                };
+                // The colour bits, and the dispatches the samples took.
+                let bits = |r: &mut Renderer, band: Option<u32>| -> (Vec<u32>, usize) {
+                    let shaded = r.render(mode, w, h, &RenderOptions { sample_band: band, ..opts }).unwrap();
+                    let bits =
+                        shaded.pixels.colors.iter().flat_map(|c| c.iter().map(|v| v.to_bits())).collect();
+                    (bits, shaded.stats.sample_bands)
+                };
+                let (whole, _) = bits(&mut r, None);
+                for band in [3, 1] {
+                    let (banded, dispatches) = bits(&mut r, Some(band));
+                    assert_eq!(
+                        dispatches,
+                        16u32.div_ceil(band) as usize,
+                        "{name} {mode:?}: the dispatches of bands of {band} samples"
+                    );
+                    let differ = whole.iter().zip(&banded).filter(|(a, b)| a != b).count();
+                    assert_eq!(
+                        differ,
+                        0,
+                        "{name} {mode:?} {route:?}: in bands of {band} samples {differ} of {} colour words differ",
+                        whole.len()
+                    );
+                }
+            }
+        }
+    });
+}

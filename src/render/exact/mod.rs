@@ -415,6 +415,7 @@ pub fn render_exact(
     } else {
         samples_per_band(sample_levels(effects))
     };
+    let per_band = ctx.sample_band.map_or(per_band, |b| b.clamp(1, per_band));
     let bands = sample_bands(n, per_band);
     let core = ctx.core;
     let push_aa: Vec<[u32; 8]> = bands
@@ -483,7 +484,8 @@ pub fn render_exact(
         });
     }
     let timings = gpu.run(&passes)?;
-    Ok(read_back(ctx, &t, tables, !traced.is_empty(), n, timings))
+    let shaded = read_back(ctx, &t, tables, !traced.is_empty(), n, timings);
+    Ok(Shaded { sample_bands: if aa.is_some() { bands.len() } else { 0 }, ..shaded })
 }
 
 /// The image and ray counts of an exact render of `ctx`'s tile, once its passes have run (the
@@ -521,5 +523,6 @@ fn read_back(
         },
         traced,
         passes,
+        sample_bands: 0,
     }
 }
