@@ -200,6 +200,12 @@ impl<'a> FrameContext<'a> {
         }
     }
 
+    /// The samples per pixel a dispatch takes where a pass allows `per_band`: fewer where
+    /// [`Self::sample_band`] asks for fewer.
+    pub fn band_of(&self, per_band: u32) -> u32 {
+        self.sample_band.map_or(per_band, |b| b.clamp(1, per_band))
+    }
+
     /// Pixels of the whole image (not the tile's: see `tile.pixels()`).
     pub fn pixels(&self) -> u64 {
         u64::from(self.width) * u64::from(self.height)

@@ -63,8 +63,7 @@ pub fn sample_bands(n: u32, per_band: u32) -> Vec<[u32; 2]> {
 /// Renders the frame's tile with `samples` x `samples` rays per pixel (1: one ray through the centre);
 /// its `ids` are the path hashes.
 pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, RenderError> {
-    let per_band = packet_samples_per_band(sample_levels(ctx.effects));
-    render_reference_in_bands(ctx, samples, ctx.sample_band.map_or(per_band, |b| b.clamp(1, per_band)))
+    render_reference_in_bands(ctx, samples, ctx.band_of(packet_samples_per_band(sample_levels(ctx.effects))))
 }
 
 /// [`render_reference`] with at most `per_band` samples per pixel in each dispatch (see

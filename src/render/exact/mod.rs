@@ -410,12 +410,11 @@ pub fn render_exact(
     };
     let n = aa.unwrap_or(1).max(1);
     // Samples along known paths walk no BVH: all in one band unless the levels are deep.
-    let per_band = if traced.is_empty() && effects.level <= 8 {
+    let per_band = ctx.band_of(if traced.is_empty() && effects.level <= 8 {
         n * n
     } else {
         samples_per_band(sample_levels(effects))
-    };
-    let per_band = ctx.sample_band.map_or(per_band, |b| b.clamp(1, per_band));
+    });
     let bands = sample_bands(n, per_band);
     let core = ctx.core;
     let push_aa: Vec<[u32; 8]> = bands
