@@ -408,8 +408,10 @@ void trace_packet_on(inout PathResult res[PACKET], vec3 o[PACKET], vec3 d[PACKET
 }
 
 // trace_path for the rays of mask `live` from o[r] along unit d[r]: res[r] is what trace_path
-// gives for ray r.
+// gives for ray r. A scene with glass must take the module whose includer defines PACKET_GLASS
+// (trace_reference_glass.comp): only it holds the one-ray path that glass branches into.
 void trace_packet(vec3 o[PACKET], vec3 d[PACKET], uint live, uint max_level, out PathResult res[PACKET]) {
+#ifdef PACKET_GLASS
     if (EFFECT_REFRACTION) {
         // A ray tree that branches at glass is traced ray by ray (trace_path's own stack).
         [[unroll]] for (int r = 0; r < PACKET; ++r) {
@@ -420,6 +422,7 @@ void trace_packet(vec3 o[PACKET], vec3 d[PACKET], uint live, uint max_level, out
         }
         return;
     }
+#endif
     vec3 weight[PACKET];
     uint exclude[PACKET];
     [[unroll]] for (int r = 0; r < PACKET; ++r) {

@@ -1,4 +1,4 @@
-//! Per-pixel reference ray tracer on the CPU, twin of `shaders/trace_reference.comp`.
+//! Per-pixel reference ray tracer on the CPU, twin of `shaders/include/reference.glsl`.
 //!
 //! Brute force over all faces in `f64`: slow, but simple enough to be obviously right, which is
 //! its job. Shading follows docs/architecture.md §1: ambient plus Lambert per point light (with a shadow test

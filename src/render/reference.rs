@@ -1,8 +1,10 @@
-//! `reference` mode: the per-pixel compute ray tracer (`shaders/trace_reference.comp`).
+//! `reference` mode: the per-pixel compute ray tracer (`shaders/include/reference.glsl`, in the
+//! modules `trace_reference.comp` and, for glass, `trace_reference_glass.comp`).
 
 use super::layout::GpuCounters;
 use super::{check_size, FrameContext, Pixels, RenderError, Shaded};
 use crate::gpu::Pass;
+use crate::scene::Effects;
 
 /// Width and height of the block of pixels one invocation of the tracer traces as a packet
 /// (`PACKET` = `REFERENCE_PACKET_RAYS` rays in `shaders/include/packet.glsl`), and the side of the
@@ -60,6 +62,16 @@ pub fn sample_bands(n: u32, per_band: u32) -> Vec<[u32; 2]> {
     (0..n * n).step_by(per_band as usize).map(|first| [first, per_band.min(n * n - first)]).collect()
 }
 
+/// The reference tracer's module for `effects`: the one with the glass path only where glass is
+/// simulated, as the driver translates every line of a module when it makes the pipeline.
+pub fn reference_shader(effects: &Effects) -> &'static str {
+    if effects.refraction {
+        "trace_reference_glass"
+    } else {
+        "trace_reference"
+    }
+}
+
 /// Renders the frame's tile with `samples` x `samples` rays per pixel (1: one ray through the centre);
 /// its `ids` are the path hashes.
 pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, RenderError> {
@@ -81,7 +93,7 @@ pub fn render_reference_in_bands(
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let path_ids = gpu.buffer("path ids", 4 * pixels)?;
     let counters = GpuCounters::buffer(gpu, "counters")?;
-    let pipeline = gpu.pipeline("trace_reference", &ctx.spec_constants())?;
+    let pipeline = gpu.pipeline(reference_shader(ctx.effects), &ctx.spec_constants())?;
     let buffers =
         gscene.bind(&frame, &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters)]);
     let n = samples.max(1);
@@ -121,7 +133,7 @@ mod tests {
             "shade_exact maps a packet to 2 x 2 pixels"
         );
         // The reference's block is REFERENCE_PACKET_WIDTH wide, its rows PACKET / that many.
-        let reference = include_str!("../../shaders/trace_reference.comp");
+        let reference = include_str!("../../shaders/include/reference.glsl");
         for text in [
             "#define PACKET REFERENCE_PACKET_RAYS",
             "block * uvec2(w, uint(PACKET) / w) + uvec2(uint(r) % w, uint(r) / w)",

@@ -458,10 +458,10 @@ fn reference_aa_is_the_same_bits_however_its_samples_are_banded() {
 }
 
 /// The tracer deals a workgroup's blocks of 4 x 2 pixels out to its invocations in 8 x 8-pixel
-/// footprints (trace_reference.comp); every pixel of an image whose sides are no multiple of a
-/// block, a footprint or a workgroup is still traced, once, as its own ray. boxes-40 and
-/// cube-mirror at 45x23 and 70x37: the path ids equal the CPU twin's on all but 0.5% of pixels
-/// (a block dealt twice leaves another one untraced, eight pixels of the image or more).
+/// footprints (shaders/include/reference.glsl); every pixel of an image whose sides are no
+/// multiple of a block, a footprint or a workgroup is still traced, once, as its own ray.
+/// boxes-40 and cube-mirror at 45x23 and 70x37: the path ids equal the CPU twin's on all but
+/// 0.5% of pixels (a block dealt twice leaves another one untraced, eight pixels or more).
 #[test]
 fn every_pixel_of_a_ragged_image_is_traced() {
     with_gpu(|gpu| {
