@@ -8,7 +8,7 @@ struct RayCounters {
     uint reflection;    // reflected rays traced
     uint shadow;        // shadow rays traced
     uint supersampled;  // pixels supersampled (aa_boundary only)
-    uint traced_pixels; // pixels of traced leaves traced (shade_exact_walk with TRACE_TAIL only)
+    uint traced_pixels; // pixels of traced leaves traced (trace_leaves only)
     uint refraction;    // refracted rays traced (glass)
     uint glass_pixels;  // pixels (primary rays) whose ray tree met glass
 };

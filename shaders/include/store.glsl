@@ -1,8 +1,8 @@
 // The store of a pixel's final colour, for the passes that write one (shade_spans,
-// shade_spans_listed, shade_exact, shade_exact_walk, raster_interp): linear f32 in `colors`
-// (EXR outputs, the tests, exact-aa's edge pass), or packed 8-bit sRGB in `rgba8` where the output
-// is 8-bit. Packed, a pixel stores one 32-bit value instead of four (llvmpipe scatters a store
-// lane by lane, component by component), reads back a quarter of the bytes, and needs no
+// shade_spans_listed, shade_exact, shade_exact_walk, trace_leaves, raster_interp): linear f32 in
+// `colors` (EXR outputs, the tests, exact-aa's edge pass), or packed 8-bit sRGB in `rgba8` where
+// the output is 8-bit. Packed, a pixel stores one 32-bit value instead of four (llvmpipe scatters a
+// store lane by lane, component by component), reads back a quarter of the bytes, and needs no
 // encoding on the CPU. The includer declares `colors` and `rgba8` first.
 #ifndef STORE_GLSL
 #define STORE_GLSL

@@ -1,4 +1,5 @@
-//! Per-pixel passes over chosen pieces (`shade_exact_walk.comp`): the BVH shadow walk of the
+//! Per-pixel passes over chosen pieces (`shaders/include/walk_pass.glsl`, in the modules
+//! `shade_exact_walk.comp` and `trace_leaves.comp`): the BVH shadow walk of the
 //! pieces whose occluder lists left a test to the BVH (`exact`), and the tracing of the traced
 //! leaves (every segmented mode): pixels whose path the segmentation left unknown below its floor
 //! (`segment::Region::is_traced`) are traced from where their known path ends, as the reference
@@ -19,11 +20,11 @@ use crate::segment::tables::{GpuPiece, GpuTables};
 /// Name of the walk pass's shader.
 pub const WALK_SHADER: &str = "shade_exact_walk";
 
-/// Name of the traced leaves' pass (its timings).
+/// Name of the traced leaves' pass: its shader and its timings.
 pub const TRACED_PASS: &str = "trace_leaves";
 
-/// Specialisation constant of `shade_exact_walk.comp` and `aa_boundary.comp`: trace the tails of
-/// traced leaves.
+/// Specialisation constant of `aa_boundary.comp`: trace the tails of traced leaves (the walk
+/// passes take a module each instead).
 pub const SPEC_TRACE_TAIL: &str = "TRACE_TAIL";
 
 /// Pixel columns per job of the walk passes. On lavapipe a span loop whose pixels each walk the
@@ -137,9 +138,8 @@ impl WalkPass {
         packed: bool,
     ) -> (&'static str, Vec<Spec>) {
         let mut spec = ctx.spec_constants();
-        spec.push((SPEC_TRACE_TAIL, SpecValue::Bool(trace_tail)));
         spec.push((super::SPEC_STORE_RGBA8, SpecValue::Bool(packed)));
-        (WALK_SHADER, spec)
+        (if trace_tail { TRACED_PASS } else { WALK_SHADER }, spec)
     }
 
     /// The pass over `jobs` (as [`walk_jobs_of`] makes them, or some of them); `None` without.
