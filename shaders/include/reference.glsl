@@ -1,5 +1,5 @@
 // The reference tracer's pass, for trace_reference.comp (scenes without glass) and
-// trace_reference_glass.comp (with it, REFERENCE_GLASS defined): one ray per pixel centre, full
+// trace_reference_glass.comp (with it: PACKET_GLASS defined): one ray per pixel centre, full
 // BVH search at every level, the ground truth of every faster mode. Each invocation traces the
 // 4 x 2 pixels of its block as one packet (packet.glsl), which gives every ray the answer of its
 // own walk. Writes linear colour, the path hash, and ray counts (per workgroup, then one global
@@ -11,9 +11,6 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 // The 4 x 2 pixels of a block (render::reference::REFERENCE_PACKET).
 #define PACKET REFERENCE_PACKET_RAYS
-#ifdef REFERENCE_GLASS
-#define PACKET_GLASS
-#endif
 #include "packet.glsl"
 
 layout(std430, set = 0, binding = 7) buffer Colors { vec4 colors[]; };
