@@ -77,6 +77,10 @@ pub const BVH_LEAF: u32 = 1 << 27;
 /// Where a leaf reference keeps its face count (four bits: leaves hold at most 8 faces).
 pub const BVH_LEAF_SHIFT: u32 = 23;
 
+/// The face count of a bin of the trace fallback's first level whose pixel block walks the BVH
+/// instead (`render::visible`; `walk_list_count` in packet.glsl).
+pub const NO_LIST: u32 = u32::MAX;
+
 /// Most vertex samples per piece the interpolation pass uses.
 pub const MAX_FAN: usize = 16;
 
@@ -136,6 +140,7 @@ pub const GLSL: &[(&str, GlslValue)] = &[
     ("GLASS_CUTOFF", GlslValue::Float(GLASS_CUTOFF as f32)),
     ("BVH_LEAF", GlslValue::Uint(BVH_LEAF)),
     ("BVH_LEAF_SHIFT", GlslValue::Uint(BVH_LEAF_SHIFT)),
+    ("NO_LIST", GlslValue::Uint(NO_LIST)),
     ("MAX_FAN", GlslValue::Uint(MAX_FAN as u32)),
     ("SPAN_WINDOW", GlslValue::Float(SPAN_WINDOW as f32)),
     ("PACKET_RAYS", GlslValue::Int((PACKET_SIDE * PACKET_SIDE) as i32)),

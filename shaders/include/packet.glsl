@@ -65,6 +65,16 @@ void intersect_face_packet(vec3 o[PACKET], vec3 d[PACKET], Shear shear[PACKET], 
     }
 }
 
+#ifdef PACKET_LIST
+// The next walk's faces from a list instead of the BVH (trace_visible.comp: its level 1 from the
+// pixel block's bin of faces): face_order[walk_list_first ..][.. walk_list_count]. Set by
+// trace_packet_on for its first nearest-hit walk, unless the count is NO_LIST (a bin too costly
+// for the driver's loop limit walks the BVH); the walk then tests the list as one leaf.
+bool walk_listed = false;
+uint walk_list_first = 0u;
+uint walk_list_count = 0u;
+#endif
+
 // bvh_walk for the rays of mask `live`, ray r ignoring face exclude[r]. Without any_hit: best[r]
 // is ray r's nearest front-facing hit below best_t[r] and past leave_t_min (NO_FACE: none), the nearer child first by
 // ray 0's direction. With any_hit: best[r] is a face blocking the open segment (eps, 1 - eps).
@@ -89,6 +99,12 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
     uint stack_mask[STACK_SIZE];
     int sp = 0;
     uint ref = 0u;
+#ifdef PACKET_LIST
+    // A leaf reference with no faces: no node is loaded, and the list is the one leaf.
+    if (walk_listed) {
+        ref = BVH_LEAF;
+    }
+#endif
     uint mask = live;
     // While-while (Aila and Laine 2009): the inner loop descends to the next leaf the packet
     // enters, so that the lanes (packets) of a SIMD group test their leaves' faces together. On
@@ -144,6 +160,12 @@ uint packet_walk(vec3 o[PACKET], vec3 d[PACKET], uint exclude[PACKET], uint live
         uint entered = mask;
         uint first = leaf_first(ref);
         uint count = leaf_count(ref);
+#ifdef PACKET_LIST
+        if (walk_listed) {
+            first = walk_list_first;
+            count = walk_list_count;
+        }
+#endif
         for (uint k = 0u; k < count; ++k) {
             uint f = face_order[first + k];
             uint m = entered;
@@ -356,6 +378,9 @@ void trace_packet_on(inout PathResult res[PACKET], vec3 o[PACKET], vec3 d[PACKET
         }
         uint rays = shadow ? need : live;
         uint found = 0u;
+#ifdef PACKET_LIST
+        walk_listed = !shadow && level == 1u && walk_list_count != NO_LIST;
+#endif
         if (rays != 0u) {
             found = packet_walk(from, along, skip, rays, shadow, shadow ? frame.shadow_eps : 0.0, t, hit_f) & rays;
         }

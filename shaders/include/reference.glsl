@@ -27,7 +27,15 @@ layout(push_constant) uniform Push {
     uint samples;
     uint first;
     uint count;
+#ifdef PACKET_LIST
+    uint bins_per_row;  // render::visible::FaceBins: bins of 4 x 2 pixels, row-major
+#endif
 } pc;
+
+#ifdef PACKET_LIST
+// Each block's bin of faces, (first, count) in face_order (trace_visible.comp).
+layout(std430, set = 0, binding = 10) readonly buffer Bins { uvec2 bins[]; };
+#endif
 
 // The block of the workgroup's 8 x 8 that invocation `i` traces: invocations 8g .. 8g + 7 take
 // the 2 x 4 blocks at ((g % 4) * 2, (g / 4) * 4), row by row; every block once.
@@ -91,6 +99,11 @@ void main() {
                 d[r] = primary_dir(sample_ndc(px[r], k % n, k / n, n));
             }
             PathResult res[PACKET];
+#ifdef PACKET_LIST
+            uvec2 bin = bins[block.y * pc.bins_per_row + block.x];
+            walk_list_first = bin.x;
+            walk_list_count = bin.y;
+#endif
             trace_packet(o, d, inside, frame.max_level, res);
             [[unroll]] for (int r = 0; r < PACKET; ++r) {
                 sum[r] += res[r].color;

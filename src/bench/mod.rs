@@ -334,8 +334,9 @@ fn time_mode(
         let out = render_once(gpu, scene, effects, mode, size, config)?;
         let g: f64 = out.stats.passes.iter().map(|p| p.ms).sum();
         gpu_ms.push(g);
-        cpu_ms.push(out.stats.segment_ms + out.stats.occluders_ms);
-        time_ms.push(g + out.stats.segment_ms + out.stats.occluders_ms);
+        let cpu = out.stats.segment_ms + out.stats.occluders_ms + out.stats.bin_ms;
+        cpu_ms.push(cpu);
+        time_ms.push(g + cpu);
         // A pass may run as several dispatches (tiles, groups of jobs): its time is their sum.
         let mut sums: BTreeMap<&str, f64> = BTreeMap::new();
         for p in &out.stats.passes {

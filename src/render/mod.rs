@@ -17,6 +17,7 @@ mod stats;
 pub mod stream;
 pub mod tile;
 pub mod tiled;
+pub mod visible;
 pub mod walk;
 
 use crate::bvh::Bvh;
@@ -218,10 +219,15 @@ impl<'a> FrameContext<'a> {
 
     /// The frame block of the tracing shaders (camera, size, level), uploaded.
     pub fn upload_frame(&self) -> Result<Buffer, RenderError> {
-        let view = self.scene.camera.view(self.aspect());
+        let view = self.view();
         let frame = layout::GpuFrame::new(self.scene, &view, self.width, self.height, self.effects.level)
             .with_tile(&self.tile);
         Ok(self.gpu.upload("frame", &[frame])?)
+    }
+
+    /// The frame's view of its scene.
+    pub fn view(&self) -> crate::scene::View {
+        self.scene.camera.view(self.aspect())
     }
 
     /// The tracing shaders' specialisation constants for this scene and these effects.

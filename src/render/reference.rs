@@ -2,6 +2,7 @@
 //! modules `trace_reference.comp` and, for glass, `trace_reference_glass.comp`).
 
 use super::layout::GpuCounters;
+use super::visible::FaceBins;
 use super::{check_size, FrameContext, Pixels, RenderError, Shaded};
 use crate::gpu::Pass;
 use crate::scene::Effects;
@@ -115,6 +116,55 @@ pub fn render_reference_in_bands(
         pixels: Pixels { colors: colors.read(), ids: path_ids.read(), ..Pixels::default() },
         rays: c.rays(pixels * u64::from(samples.max(1)).pow(2)),
         sample_bands: bands.len(),
+        passes,
+        ..Shaded::default()
+    })
+}
+
+/// Renders the frame's tile with one ray per pixel, as [`render_reference`] does, its first
+/// level from `bins` (the faces each pixel block may see first, [`super::visible`]) instead of
+/// the BVH: the same image bit for bit. For scenes without glass.
+pub fn render_visible(ctx: &FrameContext<'_>, bins: &FaceBins) -> Result<Shaded, RenderError> {
+    let FrameContext { gpu, gscene, tile, .. } = *ctx;
+    check_size(gpu, tile.width, tile.height, 16)?;
+    let frame = ctx.upload_frame()?;
+    let pixels = tile.pixels();
+    let colors = gpu.buffer("colors", 16 * pixels)?;
+    let path_ids = gpu.buffer("path ids", 4 * pixels)?;
+    let counters = GpuCounters::buffer(gpu, "counters")?;
+    let pipeline = gpu.pipeline("trace_visible", &ctx.spec_constants())?;
+    // The bins' faces follow the BVH's face order in one buffer, so that the walk loads a face id
+    // from one place whether it comes from a leaf or from a bin.
+    let order = &gscene.bvh.order;
+    let base = order.len() as u32;
+    let mut listed: Vec<u32> = order.iter().chain(&bins.faces).copied().collect();
+    if listed.is_empty() {
+        listed.push(0); // a scene without faces: nothing is read, but a buffer is bound
+    }
+    let ranges: Vec<[u32; 2]> = bins.ranges.iter().map(|&[first, count]| [base + first, count]).collect();
+    let face_order = gpu.upload("face order and bins", &listed)?;
+    let bin_buffer = gpu.upload("bins", &ranges)?;
+    let mut buffers = gscene.bind(
+        &frame,
+        &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters), ("Bins", &bin_buffer)],
+    );
+    for b in buffers.iter_mut().filter(|b| b.0 == "FaceOrder") {
+        b.1 = &face_order;
+    }
+    let push = [1u32, 0, 1, bins.per_row];
+    let pass = Pass {
+        name: "trace_visible",
+        pipeline: &pipeline,
+        buffers: &buffers,
+        push: bytemuck::cast_slice(&push),
+        threads: [tile.width.div_ceil(REFERENCE_PACKET[0]), tile.height.div_ceil(REFERENCE_PACKET[1]), 1],
+    };
+    let passes = gpu.run(&[pass])?;
+    let c = GpuCounters::read(&counters);
+    Ok(Shaded {
+        pixels: Pixels { colors: colors.read(), ids: path_ids.read(), ..Pixels::default() },
+        rays: c.rays(pixels),
+        sample_bands: 1,
         passes,
         ..Shaded::default()
     })

@@ -164,3 +164,64 @@ fn scenes_too_large_to_segment_are_refused_with_the_estimate() {
     assert_eq!(too_large_to_segment(160_000, DEFAULT_MAX_PIECES), None);
     assert!(too_large_to_segment(40_000, 100_000).is_some(), "the limit is the caller's");
 }
+
+/// Every shipped, glTF, mesh and stability scene, at 61 x 37 (bins cut at the right and bottom
+/// edges), whole and in tiles of 24 x 16, with the fallback forced by a piece limit of one.
+/// Claim: the fallback takes its first level from the bins of projected faces (the pass
+/// `trace_visible`, render::visible) and gives the reference's colours and path ids bit for bit;
+/// a scene with glass is traced as the reference traces it.
+#[test]
+fn the_fallbacks_first_level_from_projected_faces_is_the_reference_bit_for_bit() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for (dir, exts) in
+        [("scenes", &["toml", "gltf"][..]), ("scenes/mesh", &["toml"]), ("tests/scenes", &["toml"])]
+    {
+        for e in std::fs::read_dir(root.join(dir)).unwrap_or_else(|e| panic!("{dir}: {e}")) {
+            let p = e.expect("directory entry").path();
+            if p.extension().is_some_and(|x| exts.iter().any(|e| x == *e)) {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    assert!(files.len() > 20, "{} scene files", files.len());
+    let (w, h) = (61, 37);
+    with_gpu(|gpu| {
+        let mut binned = 0;
+        for path in &files {
+            let name = path.strip_prefix(root).unwrap_or(path).display().to_string();
+            let scene = load_scene(path).unwrap_or_else(|e| panic!("{e}"));
+            let effects = Effects::of(&scene, scene.settings.max_level);
+            let glass = effects.refraction;
+            let mut r = Renderer::new(gpu, &scene, effects).unwrap_or_else(|e| panic!("{name}: {e}"));
+            r.set_max_pieces(1);
+            let reference = r.render(Mode::Reference, w, h, &RenderOptions::default()).expect("reference");
+            for tile in [None, Some((24, 16))] {
+                let opts = RenderOptions { tile, ..RenderOptions::default() };
+                let out = r.render(Mode::Exact, w, h, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+                assert!(
+                    out.stats.fallback.is_some(),
+                    "{name}: the piece limit of one did not force the fallback"
+                );
+                let visible = out.stats.passes.iter().any(|p| p.name == "trace_visible");
+                assert_eq!(visible, !glass, "{name} {tile:?}: passes {:?}", out.stats.passes);
+                binned += usize::from(visible);
+                let off = |a: &[f32], b: &[f32]| {
+                    a.iter().zip(b).filter(|(x, y)| x.to_bits() != y.to_bits()).count()
+                };
+                let colors = off(
+                    bytemuck::cast_slice(&out.pixels.colors),
+                    bytemuck::cast_slice(&reference.pixels.colors),
+                );
+                let ids = out.pixels.ids.iter().zip(&reference.pixels.ids).filter(|(a, b)| a != b).count();
+                assert!(
+                    colors == 0 && ids == 0,
+                    "{name} {tile:?}: {colors} colour words and {ids} path ids of {} pixels differ from the reference",
+                    w * h
+                );
+            }
+        }
+        assert!(binned >= 40, "only {binned} renders took their first level from bins");
+    });
+}

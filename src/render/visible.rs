@@ -1,0 +1,333 @@
+//! Level 1 by projection, for the trace fallback: the faces the eye sees from their front are
+//! projected to the screen, and each face's pixel box, grown by a margin far wider than `f32`
+//! rounding, is binned to the tracer's pixel blocks that it may cover. A block's rays then find
+//! their first hits by testing only their bin's faces with the walk's own face test
+//! (`shaders/trace_visible.comp`), and the nearest hit by the walk's tie rule does not depend on
+//! which faces are tested as long as every face a ray hits is among them: so the image is the
+//! reference's bit for bit, without the first level's BVH walks. Deeper levels are traced.
+
+use super::layout::gpu_origin;
+use super::reference::REFERENCE_PACKET;
+use super::tile::Tile;
+use crate::scene::{Scene, View};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Most loop iterations one bin may cost its rays (a face, and each of its edges), past which its
+/// block walks the BVH for its first level instead ([`WALKED`]): lavapipe stops an invocation's
+/// loops after 65,535 iterations in all, and the deeper levels' walks need the rest
+/// (`render::reference::SAMPLE_LEVELS_PER_BAND`).
+pub const BIN_LOOP_BUDGET: u32 = 256;
+
+/// The count of a bin whose block walks the BVH for its first level.
+pub const WALKED: u32 = crate::glsl_constants::NO_LIST;
+
+/// Pixels by which a face's projected box grows on each side, at the least: a ray through a
+/// pixel centre is rounded to `f32` thousands of times less than a pixel's angle. A face with a
+/// vertex near the eye grows by more (see `Projector::pixel_box`).
+const MARGIN_PX: f64 = 0.25;
+
+/// A bound on the angle (radians, relative to the coordinates' size over the vertex's distance)
+/// by which the GPU's `f32` rounding of a vertex and of a ray moves a hit: sixteen units in the
+/// last place.
+const ROUNDING: f64 = 16.0 * f32::EPSILON as f64;
+
+/// Distance of the eye from a face's plane, relative to the size of the coordinates the GPU
+/// rounds, below which the face is taken as seen edge-on and put into every bin.
+const EDGE_ON: f64 = 1e-5;
+
+/// The faces that a tile's pixel blocks may see first, bin by bin: bin `by * per_row + bx` holds
+/// the tile's pixels [4 bx, 4 bx + 4) x [2 by, 2 by + 2) (the tracer's packet block,
+/// [`REFERENCE_PACKET`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FaceBins {
+    /// Bins per row of the tile.
+    pub per_row: u32,
+    /// Rows of bins.
+    pub rows: u32,
+    /// Each bin's faces as (first, count) in [`FaceBins::faces`], row-major; count [`WALKED`]
+    /// where the bin's block walks the BVH instead.
+    pub ranges: Vec<[u32; 2]>,
+    /// The bins' face ids, each bin's in ascending order.
+    pub faces: Vec<u32>,
+    /// Bins whose blocks walk the BVH for their first level (past [`BIN_LOOP_BUDGET`]).
+    pub walked: usize,
+}
+
+impl FaceBins {
+    /// The bin of the tile's pixel (x, y) (tile coordinates).
+    pub fn bin_of(&self, x: u32, y: u32) -> usize {
+        let [bw, bh] = REFERENCE_PACKET;
+        (y / bh * self.per_row + x / bw) as usize
+    }
+
+    /// The faces of bin `bin`, or `None` where its block walks the BVH.
+    pub fn faces_of(&self, bin: usize) -> Option<&[u32]> {
+        let [first, count] = self.ranges[bin];
+        (count != WALKED).then(|| &self.faces[first as usize..(first + count) as usize])
+    }
+}
+
+/// The bins of `tile` of a `width` x `height` image of `scene` seen through `view`.
+pub fn bin_faces(scene: &Scene, view: &View, (width, height): (u32, u32), tile: &Tile) -> FaceBins {
+    let [bw, bh] = REFERENCE_PACKET;
+    let (per_row, rows) = (tile.width.div_ceil(bw), tile.height.div_ceil(bh));
+    let projector = Projector::new(scene, view, width, height);
+    // Each face's rectangle of bins, inclusive, or none.
+    let rects: Vec<Option<[u32; 4]>> = scene
+        .faces
+        .par_iter()
+        .map(|f| {
+            let [c0, c1, r0, r1] = projector.pixel_box(&f.vertices, f.plane.normal, f.plane.d)?;
+            let (x0, x1) = (c0.max(f64::from(tile.x)), c1.min(f64::from(tile.x + tile.width - 1)));
+            let (y0, y1) = (r0.max(f64::from(tile.y)), r1.min(f64::from(tile.y + tile.height - 1)));
+            (x0 <= x1 && y0 <= y1).then(|| {
+                let (x0, x1) = (x0 as u32 - tile.x, x1 as u32 - tile.x);
+                let (y0, y1) = (y0 as u32 - tile.y, y1 as u32 - tile.y);
+                [x0 / bw, x1 / bw, y0 / bh, y1 / bh]
+            })
+        })
+        .collect();
+    let bins = (per_row * rows) as usize;
+    let mut counts = vec![0u32; bins];
+    let mut loops = vec![0u32; bins];
+    for (f, rect) in rects.iter().enumerate() {
+        let Some([bx0, bx1, by0, by1]) = *rect else { continue };
+        let cost = 1 + scene.faces[f].vertices.len() as u32;
+        for by in by0..=by1 {
+            for bx in bx0..=bx1 {
+                let b = (by * per_row + bx) as usize;
+                counts[b] += 1;
+                loops[b] = loops[b].saturating_add(cost);
+            }
+        }
+    }
+    let mut ranges = Vec::with_capacity(bins);
+    let mut total = 0u32;
+    let mut walked = 0;
+    for (&c, &l) in counts.iter().zip(&loops) {
+        if l > BIN_LOOP_BUDGET {
+            ranges.push([0, WALKED]);
+            walked += 1;
+        } else {
+            ranges.push([total, 0]);
+            total += c;
+        }
+    }
+    let mut faces = vec![0u32; total as usize];
+    for (f, rect) in rects.iter().enumerate() {
+        let Some([bx0, bx1, by0, by1]) = *rect else { continue };
+        for by in by0..=by1 {
+            for bx in bx0..=bx1 {
+                let r = &mut ranges[(by * per_row + bx) as usize];
+                if r[1] != WALKED {
+                    faces[(r[0] + r[1]) as usize] = f as u32;
+                    r[1] += 1;
+                }
+            }
+        }
+    }
+    FaceBins { per_row, rows, ranges, faces, walked }
+}
+
+/// The camera's projection of eye-relative points to pixel coordinates, and the bounds it
+/// needs to stay conservative.
+struct Projector {
+    eye: DVec3,
+    forward: DVec3,
+    right: DVec3,
+    up: DVec3,
+    half_w: f64,
+    half_h: f64,
+    width: f64,
+    height: f64,
+    /// A plane nearer the eye than this is seen edge-on (see [`EDGE_ON`]).
+    edge_on: f64,
+    /// Faces are clipped to this depth in front of the eye before projecting.
+    near: f64,
+    /// The size of the coordinates the GPU rounds.
+    size: f64,
+    /// Pixels per radian, at most, anywhere in the image.
+    pixels_per_radian: f64,
+}
+
+impl Projector {
+    fn new(scene: &Scene, view: &View, width: u32, height: u32) -> Self {
+        // The GPU's coordinates are f32 relative to its origin; the eye may be elsewhere.
+        let origin = gpu_origin(scene);
+        let size = scene
+            .faces
+            .iter()
+            .flat_map(|f| &f.vertices)
+            .map(|v| (*v - origin).abs().max_element().max((*v - view.eye).abs().max_element()))
+            .fold((view.eye - origin).abs().max_element(), f64::max)
+            .max(f64::MIN_POSITIVE);
+        let edge_on = EDGE_ON * size;
+        // A point of a face nearer the eye than `near` that a primary ray hits lies within the
+        // view's cone: within near * cone of the eye, so inside the edge-on band of a plane.
+        let cone = (1.0 + view.half_w * view.half_w + view.half_h * view.half_h).sqrt();
+        Projector {
+            eye: view.eye,
+            forward: view.forward,
+            right: view.right,
+            up: view.up,
+            half_w: view.half_w,
+            half_h: view.half_h,
+            width: f64::from(width),
+            height: f64::from(height),
+            edge_on,
+            near: edge_on / (4.0 * cone),
+            size,
+            // An ndc unit is width / 2 pixels; an angle moves ndc by at most cone² / half-size.
+            pixels_per_radian: cone
+                * cone
+                * (f64::from(width) / view.half_w).max(f64::from(height) / view.half_h)
+                / 2.0,
+        }
+    }
+
+    /// The pixel box [first column, last column, first row, last row] (whole numbers, maybe far
+    /// outside the image) of the pixel centres whose primary rays may hit the face of `vertices`
+    /// in the plane `normal · x = d`; `None` where none can (the eye behind its plane, or the face
+    /// behind the eye).
+    fn pixel_box(&self, vertices: &[DVec3], normal: DVec3, d: f64) -> Option<[f64; 4]> {
+        let rise = normal.dot(self.eye) - d;
+        if rise < -self.edge_on {
+            // One-sided for first hits: a ray from behind the plane never counts it.
+            return None;
+        }
+        if rise <= self.edge_on {
+            return Some([f64::MIN, f64::MAX, f64::MIN, f64::MAX]);
+        }
+        let camera = |v: DVec3| {
+            let r = v - self.eye;
+            DVec3::new(r.dot(self.right), r.dot(self.up), r.dot(self.forward))
+        };
+        let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+        let mut nearest = f64::INFINITY;
+        let mut take = |p: DVec3| {
+            nearest = nearest.min(p.length());
+            let x = p.x / (self.half_w * p.z);
+            let y = p.y / (self.half_h * p.z);
+            let col = ((x + 1.0) * self.width - 1.0) / 2.0;
+            let row = ((1.0 - y) * self.height - 1.0) / 2.0;
+            b = [b[0].min(col), b[1].max(col), b[2].min(row), b[3].max(row)];
+        };
+        // The polygon clipped to depth >= near (convex, so its projection is the hull of the
+        // clipped vertices').
+        let n = vertices.len();
+        for i in 0..n {
+            let (a, c) = (camera(vertices[i]), camera(vertices[(i + 1) % n]));
+            if a.z >= self.near {
+                take(a);
+            }
+            if (a.z >= self.near) != (c.z >= self.near) {
+                let t = (self.near - a.z) / (c.z - a.z);
+                take(a + (c - a) * t);
+            }
+        }
+        if b[0] > b[1] {
+            return None;
+        }
+        let m = MARGIN_PX + ROUNDING * self.size / nearest * self.pixels_per_radian;
+        Some([(b[0] - m).ceil(), (b[1] + m).floor(), (b[2] - m).ceil(), (b[3] + m).floor()])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Plane;
+
+    fn projector() -> Projector {
+        Projector {
+            eye: DVec3::ZERO,
+            forward: DVec3::NEG_Z,
+            right: DVec3::X,
+            up: DVec3::Y,
+            half_w: 1.0,
+            half_h: 1.0,
+            width: 8.0,
+            height: 8.0,
+            edge_on: 1e-5,
+            near: 1e-6,
+            size: 1.0,
+            pixels_per_radian: 8.0,
+        }
+    }
+
+    /// A square facing the eye at depth 2 spanning x, y in [0, 1]: ndc [0, 0.5], so columns
+    /// 3.5..5.5 of 8, the centres 4 and 5 within a quarter pixel of it; rows 1.5..3.5, upside down.
+    #[test]
+    fn a_face_in_front_projects_to_its_box_and_the_margin() {
+        let p = projector();
+        let v = [
+            DVec3::new(0.0, 0.0, -2.0),
+            DVec3::new(1.0, 0.0, -2.0),
+            DVec3::new(1.0, 1.0, -2.0),
+            DVec3::new(0.0, 1.0, -2.0),
+        ];
+        let front = Plane { normal: DVec3::Z, d: -2.0 };
+        assert_eq!(p.pixel_box(&v, front.normal, front.d), Some([4.0, 5.0, 2.0, 3.0]));
+        let back = Plane { normal: DVec3::NEG_Z, d: 2.0 };
+        assert_eq!(p.pixel_box(&v, back.normal, back.d), None, "seen from behind");
+        let behind: Vec<DVec3> = v.iter().map(|q| DVec3::new(q.x, q.y, 2.0)).collect();
+        assert_eq!(p.pixel_box(&behind, DVec3::NEG_Z, -2.0), None, "behind the eye");
+    }
+
+    /// A floor under the eye that reaches behind it: clipped at the near depth, its box reaches
+    /// down past the image; a plane through the eye goes to every bin.
+    #[test]
+    fn faces_reaching_behind_the_eye_are_clipped_and_edge_on_ones_go_everywhere() {
+        let p = projector();
+        let floor = [
+            DVec3::new(-5.0, -1.0, 5.0),
+            DVec3::new(5.0, -1.0, 5.0),
+            DVec3::new(5.0, -1.0, -5.0),
+            DVec3::new(-5.0, -1.0, -5.0),
+        ];
+        let b = p.pixel_box(&floor, DVec3::Y, -1.0).expect("the floor is seen");
+        assert!(b[0] < 0.0 && b[1] > 7.0 && b[3] > 7.0, "{b:?}");
+        // Its far edge at depth 5 is 0.2 below the centre in ndc: row 4.3.
+        assert_eq!(b[2], 5.0, "the far edge: {b:?}");
+        let wall = [DVec3::new(0.0, -1.0, -1.0), DVec3::new(0.0, 1.0, -1.0), DVec3::new(0.0, 1.0, -3.0)];
+        assert_eq!(p.pixel_box(&wall, DVec3::X, 0.0), Some([f64::MIN, f64::MAX, f64::MIN, f64::MAX]));
+    }
+
+    /// Bins of a 9 x 5 tile at (2, 1) of a 16 x 8 image: 3 x 3 bins of 4 x 2 pixels (the last
+    /// ones partial). Claim: a face lands in exactly the bins its box covers, in id order.
+    #[test]
+    fn faces_land_in_the_bins_their_boxes_cover() {
+        let tile = Tile { x: 2, y: 1, width: 9, height: 5 };
+        let text = r#"
+            [camera]
+            eye = [0.0, 0.0, 0.0]
+            look_at = [0.0, 0.0, -1.0]
+            fov = 90.0
+            [material.m]
+            type = "diffuse"
+            [[object]]
+            type = "quad"
+            material = "m"
+            vertices = [[-0.5, -0.5, -4.0], [0.5, -0.5, -4.0], [0.5, 0.5, -4.0], [-0.5, 0.5, -4.0]]
+            [[object]]
+            type = "quad"
+            material = "m"
+            vertices = [[-9.0, -9.0, -4.0], [9.0, -9.0, -4.0], [9.0, 9.0, -4.0], [-9.0, 9.0, -4.0]]
+        "#;
+        let scene = crate::scene::parse_scene(text, std::path::Path::new("bins.toml")).expect("scene");
+        let bins = bin_faces(&scene, &scene.camera.view(2.0), (16, 8), &tile);
+        assert_eq!((bins.per_row, bins.rows), (3, 3));
+        for b in 0..9 {
+            let f = bins.faces_of(b).expect("listed");
+            assert!(f.windows(2).all(|w| w[0] < w[1]) && f.contains(&1), "bin {b}: {f:?}");
+        }
+        // The small quad: ndc x in [-0.0625, 0.0625], y in [-0.125, 0.125]: the centres of
+        // columns 7..8 and rows 3..4 of the image, 5..6 and 2..3 of the tile, all in the middle bin.
+        let with_small: Vec<usize> =
+            (0..9).filter(|&b| bins.faces_of(b).is_some_and(|f| f.contains(&0))).collect();
+        assert_eq!(with_small, vec![4], "{bins:?}");
+        assert_eq!(bins.bin_of(4, 2), 4);
+        assert_eq!(bins.walked, 0);
+    }
+}
