@@ -2,10 +2,11 @@
 //! modules `trace_reference.comp` and, for glass, `trace_reference_glass.comp`).
 
 use super::layout::GpuCounters;
-use super::visible::FaceBins;
+use super::visible::{bin_faces, FaceBins};
 use super::{check_size, FrameContext, Pixels, RenderError, Shaded};
 use crate::gpu::Pass;
 use crate::scene::Effects;
+use std::time::Instant;
 
 /// Width and height of the block of pixels one invocation of the tracer traces as a packet
 /// (`PACKET` = `REFERENCE_PACKET_RAYS` rays in `shaders/include/packet.glsl`), and the side of the
@@ -119,6 +120,24 @@ pub fn render_reference_in_bands(
         passes,
         ..Shaded::default()
     })
+}
+
+/// What a segmented mode renders when it traces every pixel instead (the trace fallback): with
+/// one sample a pixel and no glass, the reference's image with its first level from the bins of
+/// projected faces ([`render_visible`]), else the reference's own pass; the binning's CPU time is
+/// added to `bin_ms`.
+pub fn render_fallback(
+    ctx: &FrameContext<'_>,
+    samples: u32,
+    bin_ms: &mut f64,
+) -> Result<Shaded, RenderError> {
+    if samples > 1 || ctx.effects.refraction {
+        return render_reference(ctx, samples);
+    }
+    let start = Instant::now();
+    let bins = bin_faces(ctx.scene, &ctx.view(), (ctx.width, ctx.height), &ctx.tile);
+    *bin_ms += start.elapsed().as_secs_f64() * 1e3;
+    render_visible(ctx, &bins)
 }
 
 /// Renders the frame's tile with one ray per pixel, as [`render_reference`] does, its first

@@ -13,13 +13,12 @@ use super::image::srgb8_pixel;
 use super::interp::{render_interp, ShadedSamples};
 pub use super::mode::Mode;
 pub use super::options::RenderOptions;
-use super::reference::{render_reference, render_visible};
+use super::reference::{render_fallback, render_reference};
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
 use super::stats::finish;
 pub use super::stats::RenderStats;
 use super::tile;
 pub use super::tiled::{Output, TileImage};
-use super::visible;
 use super::walk::{is_traced_slot, trace_leaves, TRACED_PASS};
 use super::{FrameContext, GpuScene, RayCounts, RenderError, Shaded};
 use crate::gpu::{Gpu, PassTiming};
@@ -359,17 +358,10 @@ impl<'a> Renderer<'a> {
                 _ => {
                     let samples =
                         if mode.ground_truth() == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
-                    // The fallback takes its first level from the faces' projections where it can.
-                    let bins =
-                        (stats.fallback.is_some() && samples == 1 && !self.effects.refraction).then(|| {
-                            let binned = Instant::now();
-                            let bins = visible::bin_faces(ctx.scene, &ctx.view(), (width, height), &ctx.tile);
-                            stats.bin_ms += binned.elapsed().as_secs_f64() * 1e3;
-                            bins
-                        });
-                    match bins {
-                        Some(bins) => render_visible(&ctx, &bins)?,
-                        None => render_reference(&ctx, samples)?,
+                    if stats.fallback.is_some() {
+                        render_fallback(&ctx, samples, &mut stats.bin_ms)?
+                    } else {
+                        render_reference(&ctx, samples)?
                     }
                 }
             };

@@ -7,8 +7,8 @@
 //! reference's bit for bit, without the first level's BVH walks. Deeper levels are traced.
 
 use super::layout::gpu_origin;
-use super::reference::REFERENCE_PACKET;
 use super::tile::Tile;
+use crate::glsl_constants::REFERENCE_PACKET;
 use crate::scene::{Scene, View};
 use glam::DVec3;
 use rayon::prelude::*;
