@@ -88,45 +88,75 @@ pub fn bin_faces(scene: &Scene, view: &View, (width, height): (u32, u32), tile: 
             })
         })
         .collect();
-    let bins = (per_row * rows) as usize;
-    let mut counts = vec![0u32; bins];
-    let mut loops = vec![0u32; bins];
-    for (f, rect) in rects.iter().enumerate() {
-        let Some([bx0, bx1, by0, by1]) = *rect else { continue };
-        let cost = 1 + scene.faces[f].vertices.len() as u32;
-        for by in by0..=by1 {
-            for bx in bx0..=bx1 {
-                let b = (by * per_row + bx) as usize;
-                counts[b] += 1;
-                loops[b] = loops[b].saturating_add(cost);
-            }
-        }
-    }
-    let mut ranges = Vec::with_capacity(bins);
-    let mut total = 0u32;
-    let mut walked = 0;
-    for (&c, &l) in counts.iter().zip(&loops) {
-        if l > BIN_LOOP_BUDGET {
-            ranges.push([0, WALKED]);
-            walked += 1;
-        } else {
-            ranges.push([total, 0]);
-            total += c;
-        }
-    }
-    let mut faces = vec![0u32; total as usize];
-    for (f, rect) in rects.iter().enumerate() {
-        let Some([bx0, bx1, by0, by1]) = *rect else { continue };
-        for by in by0..=by1 {
-            for bx in bx0..=bx1 {
-                let r = &mut ranges[(by * per_row + bx) as usize];
-                if r[1] != WALKED {
-                    faces[(r[0] + r[1]) as usize] = f as u32;
-                    r[1] += 1;
+    // Bands of bin rows, counted and filled in parallel; each band scans every face's rectangle.
+    let band_rows = rows.div_ceil(4 * rayon::current_num_threads() as u32).max(1);
+    let bands: Vec<std::ops::Range<u32>> =
+        (0..rows).step_by(band_rows as usize).map(|r| r..(r + band_rows).min(rows)).collect();
+    let each_bin = |band: &std::ops::Range<u32>, mut visit: Box<dyn FnMut(usize, u32) + '_>| {
+        for (f, rect) in rects.iter().enumerate() {
+            let Some([bx0, bx1, by0, by1]) = *rect else { continue };
+            for by in by0.max(band.start)..=by1.min(band.end - 1) {
+                for bx in bx0..=bx1 {
+                    visit(((by - band.start) * per_row + bx) as usize, f as u32);
                 }
             }
         }
+    };
+    // Each bin's face count and loop cost.
+    let tallies: Vec<Vec<[u32; 2]>> = bands
+        .par_iter()
+        .map(|band| {
+            let mut t = vec![[0u32; 2]; ((band.end - band.start) * per_row) as usize];
+            each_bin(
+                band,
+                Box::new(|b, f| {
+                    let cost = 1 + scene.faces[f as usize].vertices.len() as u32;
+                    t[b] = [t[b][0] + 1, t[b][1].saturating_add(cost)];
+                }),
+            );
+            t
+        })
+        .collect();
+    let mut ranges = Vec::with_capacity((per_row * rows) as usize);
+    let mut band_starts = Vec::with_capacity(bands.len());
+    let mut total = 0u32;
+    let mut walked = 0;
+    for t in &tallies {
+        band_starts.push(total);
+        for &[count, cost] in t {
+            if cost > BIN_LOOP_BUDGET {
+                ranges.push([0, WALKED]);
+                walked += 1;
+            } else {
+                ranges.push([total, 0]);
+                total += count;
+            }
+        }
     }
+    let mut faces = vec![0u32; total as usize];
+    // Each band's faces are one run of `faces`, and its ranges one run of `ranges`.
+    let mut face_runs = Vec::with_capacity(bands.len());
+    let mut rest = faces.as_mut_slice();
+    for (i, &start) in band_starts.iter().enumerate() {
+        let end = band_starts.get(i + 1).copied().unwrap_or(total);
+        let (run, tail) = rest.split_at_mut((end - start) as usize);
+        face_runs.push((start, run));
+        rest = tail;
+    }
+    ranges.par_chunks_mut((band_rows * per_row) as usize).zip(face_runs).zip(&bands).for_each(
+        |((band_ranges, (start, run)), band)| {
+            each_bin(
+                band,
+                Box::new(|b, f| {
+                    let r = &mut band_ranges[b];
+                    if r[1] != WALKED {
+                        run[(r[0] + r[1] - start) as usize] = f;
+                        r[1] += 1;
+                    }
+                }),
+            );
+        },
+    );
     FaceBins { per_row, rows, ranges, faces, walked }
 }
 
@@ -141,31 +171,21 @@ struct Projector {
     half_h: f64,
     width: f64,
     height: f64,
-    /// A plane nearer the eye than this is seen edge-on (see [`EDGE_ON`]).
-    edge_on: f64,
-    /// Faces are clipped to this depth in front of the eye before projecting.
-    near: f64,
-    /// The size of the coordinates the GPU rounds.
-    size: f64,
+    /// The GPU's coordinate origin, and the size of the eye's coordinates from it: the GPU
+    /// rounds coordinates relative to it to `f32`.
+    origin: DVec3,
+    eye_size: f64,
+    /// The view cone's slope: a primary ray's direction is within `cone` of the unit forward
+    /// direction's length.
+    cone: f64,
     /// Pixels per radian, at most, anywhere in the image.
     pixels_per_radian: f64,
 }
 
 impl Projector {
     fn new(scene: &Scene, view: &View, width: u32, height: u32) -> Self {
-        // The GPU's coordinates are f32 relative to its origin; the eye may be elsewhere.
-        let origin = gpu_origin(scene);
-        let size = scene
-            .faces
-            .iter()
-            .flat_map(|f| &f.vertices)
-            .map(|v| (*v - origin).abs().max_element().max((*v - view.eye).abs().max_element()))
-            .fold((view.eye - origin).abs().max_element(), f64::max)
-            .max(f64::MIN_POSITIVE);
-        let edge_on = EDGE_ON * size;
-        // A point of a face nearer the eye than `near` that a primary ray hits lies within the
-        // view's cone: within near * cone of the eye, so inside the edge-on band of a plane.
         let cone = (1.0 + view.half_w * view.half_w + view.half_h * view.half_h).sqrt();
+        let origin = gpu_origin(scene);
         Projector {
             eye: view.eye,
             forward: view.forward,
@@ -175,9 +195,9 @@ impl Projector {
             half_h: view.half_h,
             width: f64::from(width),
             height: f64::from(height),
-            edge_on,
-            near: edge_on / (4.0 * cone),
-            size,
+            origin,
+            eye_size: (view.eye - origin).abs().max_element(),
+            cone,
             // An ndc unit is width / 2 pixels; an angle moves ndc by at most cone² / half-size.
             pixels_per_radian: cone
                 * cone
@@ -191,12 +211,21 @@ impl Projector {
     /// in the plane `normal · x = d`; `None` where none can (the eye behind its plane, or the face
     /// behind the eye).
     fn pixel_box(&self, vertices: &[DVec3], normal: DVec3, d: f64) -> Option<[f64; 4]> {
+        let size = vertices
+            .iter()
+            .map(|v| (*v - self.origin).abs().max_element())
+            .fold(self.eye_size, f64::max)
+            .max(f64::MIN_POSITIVE);
+        let edge_on = EDGE_ON * size;
+        // A point of the face nearer the eye than `near` that a primary ray hits lies within the
+        // view's cone, within near * cone of the eye: inside the edge-on band of its plane.
+        let near = edge_on / (4.0 * self.cone);
         let rise = normal.dot(self.eye) - d;
-        if rise < -self.edge_on {
+        if rise < -edge_on {
             // One-sided for first hits: a ray from behind the plane never counts it.
             return None;
         }
-        if rise <= self.edge_on {
+        if rise <= edge_on {
             return Some([f64::MIN, f64::MAX, f64::MIN, f64::MAX]);
         }
         let camera = |v: DVec3| {
@@ -218,18 +247,18 @@ impl Projector {
         let n = vertices.len();
         for i in 0..n {
             let (a, c) = (camera(vertices[i]), camera(vertices[(i + 1) % n]));
-            if a.z >= self.near {
+            if a.z >= near {
                 take(a);
             }
-            if (a.z >= self.near) != (c.z >= self.near) {
-                let t = (self.near - a.z) / (c.z - a.z);
+            if (a.z >= near) != (c.z >= near) {
+                let t = (near - a.z) / (c.z - a.z);
                 take(a + (c - a) * t);
             }
         }
         if b[0] > b[1] {
             return None;
         }
-        let m = MARGIN_PX + ROUNDING * self.size / nearest * self.pixels_per_radian;
+        let m = MARGIN_PX + ROUNDING * size / nearest * self.pixels_per_radian;
         Some([(b[0] - m).ceil(), (b[1] + m).floor(), (b[2] - m).ceil(), (b[3] + m).floor()])
     }
 }
@@ -249,10 +278,10 @@ mod tests {
             half_h: 1.0,
             width: 8.0,
             height: 8.0,
-            edge_on: 1e-5,
-            near: 1e-6,
-            size: 1.0,
-            pixels_per_radian: 8.0,
+            origin: DVec3::ZERO,
+            eye_size: 0.0,
+            cone: 3f64.sqrt(),
+            pixels_per_radian: 12.0,
         }
     }
 
