@@ -27,16 +27,18 @@ pub fn too_large_to_segment(faces: usize, max_pieces: usize) -> Option<String> {
 
 /// Why `mode` should trace every pixel instead of segmenting, if it should: when the leaf pieces
 /// (`pieces`, or `3 x faces` before segmenting) are at least [`FALLBACK_MIN_PIECES`] and more than
-/// a mode-specific share of the pixels. Measured on lavapipe (Mesa 25.0) against the packet
-/// reference tracer, as whole render times (generated spheres of 2.5k-20k triangles beside a
-/// mirror and the shipped torus, 1024x1024 and 512x512, medians of 5; docs/meshes.md): `exact`
-/// took 0.93-0.99x the reference's time at 41-56 pixels per piece and 1.2-1.4x at 12-30, so it
-/// traces from one piece per 40 pixels; `flat` took 0.95-0.97x at 22, 1.03x at 16 and 1.18x at
-/// 18 (the torus), so `flat` and `interp` trace from one piece per 20.
+/// a mode-specific share of the pixels. Measured on lavapipe (Mesa 25.0) as whole `render`
+/// processes, segmented against the fallback (generated spheres of 1k-10k triangles beside a
+/// mirror, 1024x1024 and 512x512, medians of 4; docs/meshes.md): `exact`, whose fallback takes its
+/// first level from projected faces, took 1.15-1.34x the fallback's time at 44-81 pixels per
+/// piece and 0.77-1.01x at 115-388 at 1024², and crossed near 45-60 at 512², so it traces from one
+/// piece per 100 pixels; `flat` crossed below 44 at 1024² and near 25 at 512², so `flat` and
+/// `interp` trace from one piece per 40. `exact-aa` traces its samples with the reference's own
+/// pass and keeps the rule measured against it, one piece per 40.
 pub fn trace_fallback(mode: Mode, pieces: usize, pixels: u64, predicted: bool) -> Option<String> {
     let per_piece: u64 = match mode {
-        Mode::Exact | Mode::ExactAa => 40,
-        Mode::Flat | Mode::Interp => 20,
+        Mode::Exact => 100,
+        Mode::ExactAa | Mode::Flat | Mode::Interp => 40,
         Mode::Regions | Mode::Reference | Mode::ReferenceAa => return None,
     };
     if pieces < FALLBACK_MIN_PIECES || (pieces as u64) * per_piece <= pixels {

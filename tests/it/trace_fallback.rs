@@ -17,14 +17,15 @@ fn sphere_scene(triangles: usize) -> Scene {
 }
 
 /// The rule at its edges, as documented: a segmented mode traces from more than one leaf piece
-/// per 40 pixels (`exact`, `exact-aa`) or per 20 (`flat`, `interp`), and only from
-/// `FALLBACK_MIN_PIECES` pieces on. Claim: at exactly one piece per 40 (20) pixels it segments,
+/// per 100 pixels (`exact`) or per 40 (`exact-aa`, `flat`, `interp`), and only from
+/// `FALLBACK_MIN_PIECES` pieces on. Claim: at exactly one piece per 100 (40) pixels it segments,
 /// one pixel fewer and it traces; one piece below the minimum it segments at any density. So
 /// neither threshold nor the minimum can move without this failing.
 #[test]
-fn the_thresholds_are_one_piece_per_40_and_per_20_pixels_from_the_minimum_on() {
+fn the_thresholds_are_one_piece_per_100_and_per_40_pixels_from_the_minimum_on() {
     let n = FALLBACK_MIN_PIECES + 1_000;
-    for (mode, per_piece) in [(Mode::Exact, 40u64), (Mode::ExactAa, 40), (Mode::Flat, 20), (Mode::Interp, 20)]
+    for (mode, per_piece) in
+        [(Mode::Exact, 100u64), (Mode::ExactAa, 40), (Mode::Flat, 40), (Mode::Interp, 40)]
     {
         let edge = n as u64 * per_piece;
         assert_eq!(
@@ -48,19 +49,19 @@ fn the_thresholds_are_one_piece_per_40_and_per_20_pixels_from_the_minimum_on() {
 }
 
 /// The rule: few pieces never fall back whatever the size; many pieces per pixel do, `exact` at
-/// a lower density than `flat`; the reference and the region map never do.
+/// a lower density than the others; the reference and the region map never do.
 #[test]
 fn the_rule_weighs_pieces_against_pixels_per_mode() {
     let small = FALLBACK_MIN_PIECES - 1;
     assert_eq!(trace_fallback(Mode::Exact, small, 16, false), None, "below the minimum nothing falls back");
-    let n = 35_000;
+    let n = 15_000;
     let px = 1024 * 1024;
-    // 35k pieces on 1M pixels: one per 30 pixels, above exact's 1/40 and below flat's 1/20.
+    // 15k pieces on 1M pixels: one per 70 pixels, above exact's 1/100 and below the others' 1/40.
     assert!(trace_fallback(Mode::Exact, n, px, false).is_some());
-    assert!(trace_fallback(Mode::ExactAa, n, px, false).is_some());
-    assert_eq!(trace_fallback(Mode::Flat, n, px, false), None);
-    assert_eq!(trace_fallback(Mode::Interp, n, px, false), None);
-    assert!(trace_fallback(Mode::Flat, n, px / 8, false).is_some());
+    for m in [Mode::ExactAa, Mode::Flat, Mode::Interp] {
+        assert_eq!(trace_fallback(m, n, px, false), None, "{m:?}");
+    }
+    assert!(trace_fallback(Mode::Flat, n, px / 2, false).is_some());
     for m in [Mode::Regions, Mode::Reference, Mode::ReferenceAa] {
         assert_eq!(trace_fallback(m, n, 1, false), None, "{m:?} never falls back");
     }
