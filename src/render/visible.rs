@@ -359,4 +359,55 @@ mod tests {
         assert_eq!(bins.bin_of(4, 2), 4);
         assert_eq!(bins.walked, 0);
     }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        /// Random triangles around the eye (some reaching behind it, some grazing it) seen by a
+        /// camera turned at random, at 24 x 18 in tiles of 10 x 7. Claim: every face a pixel
+        /// centre's primary ray hits from the front (the f64 twin's test) is in that pixel's bin,
+        /// unless the bin walks the BVH.
+        #[test]
+        fn every_face_a_primary_ray_hits_is_in_its_pixels_bin(
+            tris in proptest::collection::vec(proptest::array::uniform9(-3.0f64..3.0), 1..14),
+            look in proptest::array::uniform3(-1.0f64..1.0),
+            fov in 20.0f64..120.0,
+        ) {
+            use crate::trace::{intersect_face, Ray};
+            proptest::prop_assume!(look.iter().map(|x| x.abs()).sum::<f64>() > 0.1 && look[1].abs() < 0.9);
+            let mut text = format!(
+                "[camera]\neye = [0.0, 0.0, 0.0]\nlook_at = [{}, {}, {}]\nfov = {fov}\n[material.m]\ntype = \"diffuse\"\n",
+                look[0], look[1], look[2]
+            );
+            for t in &tris {
+                text += &format!(
+                    "[[object]]\ntype = \"quad\"\nmaterial = \"m\"\nvertices = [[{}, {}, {}], [{}, {}, {}], [{}, {}, {}]]\n",
+                    t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8]
+                );
+            }
+            let Ok(scene) = crate::scene::parse_scene(&text, std::path::Path::new("random.toml")) else {
+                return Ok(()); // a degenerate triangle
+            };
+            let (w, h) = (24u32, 18u32);
+            let view = scene.camera.view(f64::from(w) / f64::from(h));
+            for tile in super::super::tile::grid(w, h, (10, 7)) {
+                let bins = bin_faces(&scene, &view, (w, h), &tile);
+                for y in tile.rows() {
+                    for x in tile.columns() {
+                        let ndc = crate::scene::pixel_ndc(x, y, w, h);
+                        let ray = Ray { origin: view.eye, dir: view.ray_dir(ndc) };
+                        let Some(listed) = bins.faces_of(bins.bin_of(x - tile.x, y - tile.y)) else { continue };
+                        for (i, f) in scene.faces.iter().enumerate() {
+                            if intersect_face(&ray, &f.vertices, f.plane.normal, true).is_some_and(|hit| hit.t > 0.0) {
+                                proptest::prop_assert!(
+                                    listed.contains(&(i as u32)),
+                                    "pixel ({x}, {y}) of tile {tile:?} hits face {i} {:?}, not in its bin {listed:?}",
+                                    f.vertices
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
