@@ -4,7 +4,7 @@
 use super::layout::GpuCounters;
 use super::visible::{bin_faces, FaceBins};
 use super::{check_size, FrameContext, Pixels, RenderError, Shaded};
-use crate::gpu::Pass;
+use crate::gpu::{Binding, Pass};
 use crate::scene::Effects;
 use std::time::Instant;
 
@@ -88,6 +88,24 @@ pub fn render_reference_in_bands(
     samples: u32,
     per_band: u32,
 ) -> Result<Shaded, RenderError> {
+    let n = samples.max(1);
+    let pushes: Vec<Vec<u32>> =
+        sample_bands(n, per_band).into_iter().map(|[first, count]| vec![n, first, count]).collect();
+    run_tracer(ctx, reference_shader(ctx.effects), "trace_reference", &[], &pushes, n)
+}
+
+/// The passes of tracer module `module` (pass `name`) over the frame's tile, one dispatch a push
+/// constant block of `pushes`, with `samples` x `samples` samples a pixel: the scene's tables
+/// bound with the pass's colours, path ids and counters and `extra` (which replaces a binding of
+/// the scene's of the same name).
+fn run_tracer(
+    ctx: &FrameContext<'_>,
+    module: &str,
+    name: &'static str,
+    extra: &[Binding<'_>],
+    pushes: &[Vec<u32>],
+    samples: u32,
+) -> Result<Shaded, RenderError> {
     let FrameContext { gpu, gscene, tile, .. } = *ctx;
     check_size(gpu, tile.width, tile.height, 16)?;
     let frame = ctx.upload_frame()?;
@@ -95,16 +113,15 @@ pub fn render_reference_in_bands(
     let colors = gpu.buffer("colors", 16 * pixels)?;
     let path_ids = gpu.buffer("path ids", 4 * pixels)?;
     let counters = GpuCounters::buffer(gpu, "counters")?;
-    let pipeline = gpu.pipeline(reference_shader(ctx.effects), &ctx.spec_constants())?;
-    let buffers =
-        gscene.bind(&frame, &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters)]);
-    let n = samples.max(1);
-    let pushes: Vec<[u32; 3]> =
-        sample_bands(n, per_band).into_iter().map(|[first, count]| [n, first, count]).collect();
+    let pipeline = gpu.pipeline(module, &ctx.spec_constants())?;
+    let own = [("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters)];
+    let mut buffers: Vec<Binding<'_>> = gscene.bind(&frame, &own);
+    buffers.retain(|b| !extra.iter().any(|e| e.0 == b.0));
+    buffers.extend_from_slice(extra);
     let bands: Vec<Pass> = pushes
         .iter()
         .map(|push| Pass {
-            name: "trace_reference",
+            name,
             pipeline: &pipeline,
             buffers: &buffers,
             push: bytemuck::cast_slice(push),
@@ -115,7 +132,7 @@ pub fn render_reference_in_bands(
     let c = GpuCounters::read(&counters);
     Ok(Shaded {
         pixels: Pixels { colors: colors.read(), ids: path_ids.read(), ..Pixels::default() },
-        rays: c.rays(pixels * u64::from(samples.max(1)).pow(2)),
+        rays: c.rays(pixels * u64::from(samples).pow(2)),
         sample_bands: bands.len(),
         passes,
         ..Shaded::default()
@@ -144,17 +161,10 @@ pub fn render_fallback(
 /// level from `bins` (the faces each pixel block may see first, [`super::visible`]) instead of
 /// the BVH: the same image bit for bit. For scenes without glass.
 pub fn render_visible(ctx: &FrameContext<'_>, bins: &FaceBins) -> Result<Shaded, RenderError> {
-    let FrameContext { gpu, gscene, tile, .. } = *ctx;
-    check_size(gpu, tile.width, tile.height, 16)?;
-    let frame = ctx.upload_frame()?;
-    let pixels = tile.pixels();
-    let colors = gpu.buffer("colors", 16 * pixels)?;
-    let path_ids = gpu.buffer("path ids", 4 * pixels)?;
-    let counters = GpuCounters::buffer(gpu, "counters")?;
-    let pipeline = gpu.pipeline("trace_visible", &ctx.spec_constants())?;
+    let gpu = ctx.gpu;
     // The bins' faces follow the BVH's face order in one buffer, so that the walk loads a face id
     // from one place whether it comes from a leaf or from a bin.
-    let order = &gscene.bvh.order;
+    let order = &ctx.gscene.bvh.order;
     let base = order.len() as u32;
     let mut listed: Vec<u32> = order.iter().chain(&bins.faces).copied().collect();
     if listed.is_empty() {
@@ -163,30 +173,8 @@ pub fn render_visible(ctx: &FrameContext<'_>, bins: &FaceBins) -> Result<Shaded,
     let ranges: Vec<[u32; 2]> = bins.ranges.iter().map(|&[first, count]| [base + first, count]).collect();
     let face_order = gpu.upload("face order and bins", &listed)?;
     let bin_buffer = gpu.upload("bins", &ranges)?;
-    let mut buffers = gscene.bind(
-        &frame,
-        &[("Colors", &colors), ("PathIds", &path_ids), ("Counters", &counters), ("Bins", &bin_buffer)],
-    );
-    for b in buffers.iter_mut().filter(|b| b.0 == "FaceOrder") {
-        b.1 = &face_order;
-    }
-    let push = [1u32, 0, 1, bins.per_row];
-    let pass = Pass {
-        name: "trace_visible",
-        pipeline: &pipeline,
-        buffers: &buffers,
-        push: bytemuck::cast_slice(&push),
-        threads: [tile.width.div_ceil(REFERENCE_PACKET[0]), tile.height.div_ceil(REFERENCE_PACKET[1]), 1],
-    };
-    let passes = gpu.run(&[pass])?;
-    let c = GpuCounters::read(&counters);
-    Ok(Shaded {
-        pixels: Pixels { colors: colors.read(), ids: path_ids.read(), ..Pixels::default() },
-        rays: c.rays(pixels),
-        sample_bands: 1,
-        passes,
-        ..Shaded::default()
-    })
+    let extra = [("FaceOrder", &face_order), ("Bins", &bin_buffer)];
+    run_tracer(ctx, "trace_visible", "trace_visible", &extra, &[vec![1, 0, 1, bins.per_row]], 1)
 }
 
 #[cfg(test)]
