@@ -12,6 +12,7 @@ use crate::glsl_constants::REFERENCE_PACKET;
 use crate::scene::{Scene, View};
 use glam::DVec3;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// Most loop iterations one bin may cost its rays (a face, and each of its edges), past which its
 /// block walks the BVH for its first level instead ([`WALKED`]): lavapipe stops an invocation's
@@ -90,30 +91,17 @@ pub fn bin_faces(scene: &Scene, view: &View, (width, height): (u32, u32), tile: 
         .collect();
     // Bands of bin rows, counted and filled in parallel; each band scans every face's rectangle.
     let band_rows = rows.div_ceil(4 * rayon::current_num_threads() as u32).max(1);
-    let bands: Vec<std::ops::Range<u32>> =
+    let bands: Vec<Range<u32>> =
         (0..rows).step_by(band_rows as usize).map(|r| r..(r + band_rows).min(rows)).collect();
-    let each_bin = |band: &std::ops::Range<u32>, mut visit: Box<dyn FnMut(usize, u32) + '_>| {
-        for (f, rect) in rects.iter().enumerate() {
-            let Some([bx0, bx1, by0, by1]) = *rect else { continue };
-            for by in by0.max(band.start)..=by1.min(band.end - 1) {
-                for bx in bx0..=bx1 {
-                    visit(((by - band.start) * per_row + bx) as usize, f as u32);
-                }
-            }
-        }
-    };
     // Each bin's face count and loop cost.
     let tallies: Vec<Vec<[u32; 2]>> = bands
         .par_iter()
         .map(|band| {
             let mut t = vec![[0u32; 2]; ((band.end - band.start) * per_row) as usize];
-            each_bin(
-                band,
-                Box::new(|b, f| {
-                    let cost = 1 + scene.faces[f as usize].vertices.len() as u32;
-                    t[b] = [t[b][0] + 1, t[b][1].saturating_add(cost)];
-                }),
-            );
+            for_each_bin(&rects, band, per_row, |b, f| {
+                let cost = 1 + scene.faces[f as usize].vertices.len() as u32;
+                t[b] = [t[b][0] + 1, t[b][1].saturating_add(cost)];
+            });
             t
         })
         .collect();
@@ -145,30 +133,40 @@ pub fn bin_faces(scene: &Scene, view: &View, (width, height): (u32, u32), tile: 
     }
     ranges.par_chunks_mut((band_rows * per_row) as usize).zip(face_runs).zip(&bands).for_each(
         |((band_ranges, (start, run)), band)| {
-            each_bin(
-                band,
-                Box::new(|b, f| {
-                    let r = &mut band_ranges[b];
-                    if r[1] != WALKED {
-                        run[(r[0] + r[1] - start) as usize] = f;
-                        r[1] += 1;
-                    }
-                }),
-            );
+            for_each_bin(&rects, band, per_row, |b, f| {
+                let r = &mut band_ranges[b];
+                if r[1] != WALKED {
+                    run[(r[0] + r[1] - start) as usize] = f;
+                    r[1] += 1;
+                }
+            });
         },
     );
     FaceBins { per_row, rows, ranges, faces, walked }
 }
 
+/// Calls `visit(bin, face)` for each bin of the band of bin rows `band` (its bins numbered from the
+/// band's first row) that each face's rectangle of bins in `rects` covers, faces in id order.
+fn for_each_bin(
+    rects: &[Option<[u32; 4]>],
+    band: &Range<u32>,
+    per_row: u32,
+    mut visit: impl FnMut(usize, u32),
+) {
+    for (f, rect) in rects.iter().enumerate() {
+        let Some([bx0, bx1, by0, by1]) = *rect else { continue };
+        for by in by0.max(band.start)..=by1.min(band.end - 1) {
+            for bx in bx0..=bx1 {
+                visit(((by - band.start) * per_row + bx) as usize, f as u32);
+            }
+        }
+    }
+}
+
 /// The camera's projection of eye-relative points to pixel coordinates, and the bounds it
 /// needs to stay conservative.
 struct Projector {
-    eye: DVec3,
-    forward: DVec3,
-    right: DVec3,
-    up: DVec3,
-    half_w: f64,
-    half_h: f64,
+    view: View,
     width: f64,
     height: f64,
     /// The GPU's coordinate origin, and the size of the eye's coordinates from it: the GPU
@@ -187,12 +185,7 @@ impl Projector {
         let cone = (1.0 + view.half_w * view.half_w + view.half_h * view.half_h).sqrt();
         let origin = gpu_origin(scene);
         Projector {
-            eye: view.eye,
-            forward: view.forward,
-            right: view.right,
-            up: view.up,
-            half_w: view.half_w,
-            half_h: view.half_h,
+            view: *view,
             width: f64::from(width),
             height: f64::from(height),
             origin,
@@ -220,7 +213,7 @@ impl Projector {
         // A point of the face nearer the eye than `near` that a primary ray hits lies within the
         // view's cone, within near * cone of the eye: inside the edge-on band of its plane.
         let near = edge_on / (4.0 * self.cone);
-        let rise = normal.dot(self.eye) - d;
+        let rise = normal.dot(self.view.eye) - d;
         if rise < -edge_on {
             // One-sided for first hits: a ray from behind the plane never counts it.
             return None;
@@ -229,15 +222,15 @@ impl Projector {
             return Some([f64::MIN, f64::MAX, f64::MIN, f64::MAX]);
         }
         let camera = |v: DVec3| {
-            let r = v - self.eye;
-            DVec3::new(r.dot(self.right), r.dot(self.up), r.dot(self.forward))
+            let r = v - self.view.eye;
+            DVec3::new(r.dot(self.view.right), r.dot(self.view.up), r.dot(self.view.forward))
         };
         let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
         let mut nearest = f64::INFINITY;
         let mut take = |p: DVec3| {
             nearest = nearest.min(p.length());
-            let x = p.x / (self.half_w * p.z);
-            let y = p.y / (self.half_h * p.z);
+            let x = p.x / (self.view.half_w * p.z);
+            let y = p.y / (self.view.half_h * p.z);
             let col = ((x + 1.0) * self.width - 1.0) / 2.0;
             let row = ((1.0 - y) * self.height - 1.0) / 2.0;
             b = [b[0].min(col), b[1].max(col), b[2].min(row), b[3].max(row)];
@@ -270,12 +263,14 @@ mod tests {
 
     fn projector() -> Projector {
         Projector {
-            eye: DVec3::ZERO,
-            forward: DVec3::NEG_Z,
-            right: DVec3::X,
-            up: DVec3::Y,
-            half_w: 1.0,
-            half_h: 1.0,
+            view: View {
+                eye: DVec3::ZERO,
+                right: DVec3::X,
+                up: DVec3::Y,
+                forward: DVec3::NEG_Z,
+                half_w: 1.0,
+                half_h: 1.0,
+            },
             width: 8.0,
             height: 8.0,
             origin: DVec3::ZERO,
