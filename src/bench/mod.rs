@@ -36,6 +36,9 @@ pub struct BenchConfig {
     pub peer: Option<(peer::Peer, std::path::PathBuf)>,
     /// How `exact` and `exact-aa` shade (`--exact-route`).
     pub exact_route: crate::render::renderer::ExactRoute,
+    /// First levels from the bins of projected faces where they apply (off: `--no-bins`, every
+    /// ray walks the BVH; see `RenderOptions::bins`).
+    pub bins: bool,
 }
 
 /// `rays` traced in `ms` milliseconds, in millions per second: primary, reflection, shadow,
@@ -215,6 +218,7 @@ fn render_once(
         aa: config.aa,
         allow_fallback: true,
         exact_route: config.exact_route,
+        bins: config.bins,
         // Timed as a render to a file makes it: no per-pixel ids, which only checks read.
         ids: false,
         ..RenderOptions::default()

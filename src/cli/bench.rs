@@ -41,6 +41,10 @@ pub struct BenchArgs {
     /// How `exact` and `exact-aa` shade (see `beamseg render --exact-route`).
     #[arg(long, value_parser = super::exact_route_parser(), default_value = "auto")]
     exact_route: beamseg::render::renderer::ExactRoute,
+    /// Every ray walks the BVH: no first level from the bins of projected faces (see `beamseg
+    /// render --no-bins`).
+    #[arg(long)]
+    no_bins: bool,
     /// Also time a peer renderer on the same scenes in beamseg's shading model and score it
     /// against the reference: `mitsuba` (Mitsuba 3 through bench/peers/mitsuba_whitted.py; needs
     /// Python with `mitsuba` and `numpy`, else the bench says so and goes on without it).
@@ -115,6 +119,7 @@ pub fn bench_command(device: &Option<String>, args: BenchArgs) -> Result<ExitCod
             min_piece_px: args.min_piece_px,
             peer: peer.clone(),
             exact_route: args.exact_route,
+            bins: !args.no_bins,
         };
         let one = beamseg::bench::run(&gpu, &[(name.clone(), scene.clone())], &config, |msg| {
             bar.set_message(msg.to_owned());

@@ -60,6 +60,10 @@ pub struct RenderArgs {
     /// default such renders trace, and say so on stderr and in the stats' `fallback`).
     #[arg(long)]
     no_fallback: bool,
+    /// Trace every ray through the BVH: the reference's (and the trace fallback's) first level
+    /// then does not come from the bins of projected faces. The same image bit for bit, slower.
+    #[arg(long)]
+    no_bins: bool,
     /// How `exact` and `exact-aa` shade: `auto` takes the closed-form span passes where the scene
     /// has at most 4 lights and the pieces average at least 256 pixels with few pixels left to
     /// per-pixel shadow lists (at most 5% of the screen), or at least 2,048 pixels; else the
@@ -169,6 +173,7 @@ pub fn render(device: &Option<String>, args: RenderArgs) -> Result<ExitCode> {
             // Only --path-ids writes them (and the modes that need ids make them anyway).
             ids: args.path_ids.is_some(),
             sample_band: None,
+            bins: !args.no_bins,
         };
         let (path, stats, whole) =
             stream_images(&args, &mut outputs, &mut renderer, (width, height), &options, band.as_ref())
@@ -237,12 +242,13 @@ fn band_of(
         effects: format!("{} (level {})", effects.enabled().join(","), effects.level),
         aa: args.aa,
         options: format!(
-            "frame {}, exact route {}, floor {} px, at most {} pieces, fallback {}",
+            "frame {}, exact route {}, floor {} px, at most {} pieces, fallback {}, bins {}",
             args.frame,
             args.exact_route.name(),
             args.min_piece_px,
             args.max_pieces,
-            if args.no_fallback { "off" } else { "on" }
+            if args.no_fallback { "off" } else { "on" },
+            if args.no_bins { "off" } else { "on" }
         ),
         format: if ImageFormat::of(&args.out)? == ImageFormat::Exr { "exr" } else { "png" }.to_string(),
         rows: [rows.start, rows.end],
@@ -416,6 +422,7 @@ fn compare_with_truth(
         rgba8: false,
         ids: false,
         sample_band: None,
+        bins: !args.no_bins,
     };
     let r = renderer
         .render(truth, width, height, &opts)

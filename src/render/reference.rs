@@ -139,15 +139,11 @@ fn run_tracer(
     })
 }
 
-/// What a segmented mode renders when it traces every pixel instead (the trace fallback): with
-/// one sample a pixel and no glass, the reference's image with its first level from the bins of
-/// projected faces ([`render_visible`]), else the reference's own pass; the binning's CPU time is
-/// added to `bin_ms`.
-pub fn render_fallback(
-    ctx: &FrameContext<'_>,
-    samples: u32,
-    bin_ms: &mut f64,
-) -> Result<Shaded, RenderError> {
+/// The ground truth's image, and what a segmented mode renders when it traces every pixel
+/// instead (the trace fallback): with one sample a pixel and no glass, the first level from the
+/// bins of projected faces ([`render_visible`]), else [`render_reference`]'s walks; the same bits
+/// either way. The binning's CPU time is added to `bin_ms`.
+pub fn render_traced(ctx: &FrameContext<'_>, samples: u32, bin_ms: &mut f64) -> Result<Shaded, RenderError> {
     if samples > 1 || ctx.effects.refraction {
         return render_reference(ctx, samples);
     }

@@ -13,7 +13,7 @@ use super::image::srgb8_pixel;
 use super::interp::{render_interp, ShadedSamples};
 pub use super::mode::Mode;
 pub use super::options::RenderOptions;
-use super::reference::{render_fallback, render_reference};
+use super::reference::{render_reference, render_traced};
 use super::segmented::{raster_regions, shade_leaves, GpuRegions, LeafShading, RasterOptions, SPAN_PASS};
 use super::stats::finish;
 pub use super::stats::RenderStats;
@@ -358,8 +358,8 @@ impl<'a> Renderer<'a> {
                 _ => {
                     let samples =
                         if mode.ground_truth() == Mode::ReferenceAa { options.aa.max(1) } else { 1 };
-                    if stats.fallback.is_some() {
-                        render_fallback(&ctx, samples, &mut stats.bin_ms)?
+                    if options.bins {
+                        render_traced(&ctx, samples, &mut stats.bin_ms)?
                     } else {
                         render_reference(&ctx, samples)?
                     }

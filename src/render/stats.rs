@@ -43,8 +43,8 @@ pub struct RenderStats {
     pub segment_cpu_ms: f64,
     /// [`Self::occluders_ms`] as CPU time, summed over the cores.
     pub occluders_cpu_ms: f64,
-    /// CPU milliseconds spent binning the faces of the trace fallback's first level
-    /// (`render::visible`; 0 where nothing was binned).
+    /// CPU milliseconds spent binning the faces of a traced render's first level (the
+    /// reference's or the trace fallback's, `render::visible`; 0 where nothing was binned).
     pub bin_ms: f64,
     /// The occluder lists used (`exact` modes).
     pub occluders: Option<OccluderStats>,

@@ -21,6 +21,7 @@ fn tiny_bench_writes_consistent_csv_json_and_plots() {
         min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
         peer: None,
         exact_route: Default::default(),
+        bins: true,
     };
     let report = with_gpu(|gpu| {
         let mut calls = 0;
@@ -386,6 +387,7 @@ fn small_config(modes: Vec<Mode>, peer: Option<(beamseg::bench::peer::Peer, Path
         min_piece_px: beamseg::segment::DEFAULT_MIN_PIECE_PX,
         peer,
         exact_route: Default::default(),
+        bins: true,
     }
 }
 

@@ -136,6 +136,33 @@ fn png_fast_writes_the_same_pixels_in_another_encoding() {
     assert_ne!(sa, sb, "--png fast wrote the balanced file's bytes ({} bytes)", sa.len());
 }
 
+/// The reference of boxes-40 at 96x64, with and without `--no-bins`. Claim: by default its pass is
+/// `trace_visible` (first hits from the bins) with the binning's time in `bin_ms`, with
+/// `--no-bins` it is `trace_reference` with no binning, and the two PNGs are the same bytes.
+#[test]
+fn no_bins_traces_the_same_reference_through_the_bvh_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for (name, extra, pass) in
+        [("bins", &[][..], "trace_visible"), ("walk", &["--no-bins"][..], "trace_reference")]
+    {
+        let (png, json) = (dir.path().join(format!("{name}.png")), dir.path().join(format!("{name}.json")));
+        let mut args = vec!["render", "scenes/boxes-40.toml", "--mode", "reference", "--size", "96x64"];
+        args.extend_from_slice(&["--out", png.to_str().unwrap(), "--stats", json.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        let (code, stderr) = beamseg(&args, &[]);
+        assert_eq!(code, 0, "{args:?}: {stderr}");
+        let stats: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+        let passes: Vec<&str> =
+            stats["passes"].as_array().unwrap().iter().filter_map(|p| p["name"].as_str()).collect();
+        assert_eq!(passes, [pass], "{name}: passes");
+        let bin_ms = stats["bin_ms"].as_f64().unwrap();
+        assert_eq!(bin_ms > 0.0, name == "bins", "{name}: bin_ms {bin_ms}");
+        files.push(std::fs::read(&png).unwrap());
+    }
+    assert!(files[0] == files[1], "the PNGs differ ({} and {} bytes)", files[0].len(), files[1].len());
+}
+
 /// `exact` on a scene with shadow-casting lights reports its occluder lists in the statistics:
 /// how long they took on the CPU and how many there are of each kind.
 #[test]

@@ -167,12 +167,12 @@ fn scenes_too_large_to_segment_are_refused_with_the_estimate() {
 }
 
 /// Every shipped, glTF, mesh and stability scene, at 61 x 37 (bins cut at the right and bottom
-/// edges), whole and in tiles of 24 x 16, with the fallback forced by a piece limit of one.
-/// Claim: the fallback takes its first level from the bins of projected faces (the pass
-/// `trace_visible`, render::visible) and gives the reference's colours and path ids bit for bit;
-/// a scene with glass is traced as the reference traces it.
+/// edges), whole and in tiles of 24 x 16, the fallback forced by a piece limit of one. Claim: the
+/// reference and the fallback take their first level from the bins of projected faces (the pass
+/// `trace_visible`, render::visible) and give the colours and path ids of the reference whose
+/// every ray walks the BVH (`bins` off) bit for bit; a scene with glass is traced by that walk.
 #[test]
-fn the_fallbacks_first_level_from_projected_faces_is_the_reference_bit_for_bit() {
+fn first_levels_from_projected_faces_are_the_bvh_walks_image_bit_for_bit() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
     for (dir, exts) in
@@ -197,16 +197,25 @@ fn the_fallbacks_first_level_from_projected_faces_is_the_reference_bit_for_bit()
             let glass = effects.refraction;
             let mut r = Renderer::new(gpu, &scene, effects).unwrap_or_else(|e| panic!("{name}: {e}"));
             r.set_max_pieces(1);
-            let reference = r.render(Mode::Reference, w, h, &RenderOptions::default()).expect("reference");
-            for tile in [None, Some((24, 16))] {
+            let walked = RenderOptions { bins: false, ..RenderOptions::default() };
+            let reference = r.render(Mode::Reference, w, h, &walked).expect("reference");
+            assert!(
+                reference.stats.passes.iter().all(|p| p.name == "trace_reference"),
+                "{name}: without bins, {:?}",
+                reference.stats.passes
+            );
+            for (mode, tile) in
+                [Mode::Reference, Mode::Exact].into_iter().flat_map(|m| [(m, None), (m, Some((24, 16)))])
+            {
                 let opts = RenderOptions { tile, ..RenderOptions::default() };
-                let out = r.render(Mode::Exact, w, h, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
-                assert!(
+                let out = r.render(mode, w, h, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+                assert_eq!(
                     out.stats.fallback.is_some(),
-                    "{name}: the piece limit of one did not force the fallback"
+                    mode == Mode::Exact,
+                    "{name}: the piece limit of one forces exact's fallback, and only exact's"
                 );
                 let visible = out.stats.passes.iter().any(|p| p.name == "trace_visible");
-                assert_eq!(visible, !glass, "{name} {tile:?}: passes {:?}", out.stats.passes);
+                assert_eq!(visible, !glass, "{name} {mode:?} {tile:?}: passes {:?}", out.stats.passes);
                 binned += usize::from(visible);
                 let off = |a: &[f32], b: &[f32]| {
                     a.iter().zip(b).filter(|(x, y)| x.to_bits() != y.to_bits()).count()
@@ -218,11 +227,11 @@ fn the_fallbacks_first_level_from_projected_faces_is_the_reference_bit_for_bit()
                 let ids = out.pixels.ids.iter().zip(&reference.pixels.ids).filter(|(a, b)| a != b).count();
                 assert!(
                     colors == 0 && ids == 0,
-                    "{name} {tile:?}: {colors} colour words and {ids} path ids of {} pixels differ from the reference",
+                    "{name} {mode:?} {tile:?}: {colors} colour words and {ids} path ids of {} pixels differ from the BVH walk's",
                     w * h
                 );
             }
         }
-        assert!(binned >= 40, "only {binned} renders took their first level from bins");
+        assert!(binned >= 80, "only {binned} renders took their first level from bins");
     });
 }
