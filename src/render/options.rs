@@ -33,9 +33,9 @@ pub struct RenderOptions {
     /// level allows, see `render::reference::samples_per_band`). The image is the same bits for
     /// any value: a band goes on from the sum the bands before it left.
     pub sample_band: Option<u32>,
-    /// One-sample traced renders without glass (the reference, and the trace fallback) take their
-    /// first level from the bins of projected faces (`render::visible`), the same image bit for
-    /// bit; off (`--no-bins`), every ray walks the BVH, as the tests that check the bins compare.
+    /// Traced renders without glass (the ground truths, and the trace fallback) take their first
+    /// level from the bins of projected faces (`render::visible`), the same image bit for bit; off
+    /// (`--no-bins`), every ray walks the BVH, as the tests that check the bins compare.
     pub bins: bool,
 }
 

@@ -140,23 +140,26 @@ fn run_tracer(
 }
 
 /// The ground truth's image, and what a segmented mode renders when it traces every pixel
-/// instead (the trace fallback): with one sample a pixel and no glass, the first level from the
-/// bins of projected faces ([`render_visible`]), else [`render_reference`]'s walks; the same bits
-/// either way. The binning's CPU time is added to `bin_ms`.
+/// instead (the trace fallback), with `samples` x `samples` rays a pixel: without glass, the first
+/// level from the bins of projected faces ([`render_visible`]), else [`render_reference`]'s walks;
+/// the same bits either way. The binning's CPU time is added to `bin_ms`.
 pub fn render_traced(ctx: &FrameContext<'_>, samples: u32, bin_ms: &mut f64) -> Result<Shaded, RenderError> {
-    if samples > 1 || ctx.effects.refraction {
+    if ctx.effects.refraction {
         return render_reference(ctx, samples);
     }
     let start = Instant::now();
-    let bins = bin_faces(ctx.scene, &ctx.view(), (ctx.width, ctx.height), &ctx.tile);
+    let bins = bin_faces(ctx.scene, &ctx.view(), (ctx.width, ctx.height), &ctx.tile, samples);
     *bin_ms += start.elapsed().as_secs_f64() * 1e3;
-    render_visible(ctx, &bins)
+    render_visible(ctx, &bins, samples)
 }
 
-/// Renders the frame's tile with one ray per pixel, as [`render_reference`] does, its first
-/// level from `bins` (the faces each pixel block may see first, [`super::visible`]) instead of
-/// the BVH: the same image bit for bit. For scenes without glass.
-pub fn render_visible(ctx: &FrameContext<'_>, bins: &FaceBins) -> Result<Shaded, RenderError> {
+/// Renders the frame's tile as [`render_reference`] does with `samples` x `samples` rays a pixel,
+/// the first level from `bins` (the faces each pixel block may see first, [`super::visible`], made
+/// for as many samples) instead of the BVH: the same image bit for bit. For scenes without glass.
+/// The samples are banded as the reference bands them: a bin costs a block's rays at most
+/// [`super::visible::BIN_LOOP_BUDGET`] loop iterations a sample, a quarter of the 65,535 / 64
+/// that the packet bands' sizes leave each of a sample's levels.
+pub fn render_visible(ctx: &FrameContext<'_>, bins: &FaceBins, samples: u32) -> Result<Shaded, RenderError> {
     let gpu = ctx.gpu;
     // The bins' faces follow the BVH's face order in one buffer, so that the walk loads a face id
     // from one place whether it comes from a leaf or from a bin.
@@ -170,7 +173,13 @@ pub fn render_visible(ctx: &FrameContext<'_>, bins: &FaceBins) -> Result<Shaded,
     let face_order = gpu.upload("face order and bins", &listed)?;
     let bin_buffer = gpu.upload("bins", &ranges)?;
     let extra = [("FaceOrder", &face_order), ("Bins", &bin_buffer)];
-    run_tracer(ctx, "trace_visible", "trace_visible", &extra, &[vec![1, 0, 1, bins.per_row]], 1)
+    let n = samples.max(1);
+    let per_band = ctx.band_of(packet_samples_per_band(sample_levels(ctx.effects)));
+    let pushes: Vec<Vec<u32>> = sample_bands(n, per_band)
+        .into_iter()
+        .map(|[first, count]| vec![n, first, count, bins.per_row])
+        .collect();
+    run_tracer(ctx, "trace_visible", "trace_visible", &extra, &pushes, n)
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! Level 1 by projection, for the trace fallback: the faces the eye sees from their front are
+//! Level 1 by projection, for the reference and the trace fallback: the faces the eye sees from their front are
 //! projected to the screen, and each face's pixel box, grown by a margin far wider than `f32`
 //! rounding, is binned to the tracer's pixel blocks that it may cover. A block's rays then find
 //! their first hits by testing only their bin's faces with the walk's own face test
@@ -69,11 +69,23 @@ impl FaceBins {
     }
 }
 
-/// The bins of `tile` of a `width` x `height` image of `scene` seen through `view`.
-pub fn bin_faces(scene: &Scene, view: &View, (width, height): (u32, u32), tile: &Tile) -> FaceBins {
+/// Pixels by which a face's projected box grows on each side for renders of several samples a
+/// pixel: their rays start anywhere within the pixel, up to half a pixel from its centre.
+const SAMPLES_SPREAD_PX: f64 = 0.5;
+
+/// The bins of `tile` of a `width` x `height` image of `scene` seen through `view`, for `samples` x
+/// `samples` rays a pixel (1: through its centre; more: spread over the pixel).
+pub fn bin_faces(
+    scene: &Scene,
+    view: &View,
+    (width, height): (u32, u32),
+    tile: &Tile,
+    samples: u32,
+) -> FaceBins {
     let [bw, bh] = REFERENCE_PACKET;
     let (per_row, rows) = (tile.width.div_ceil(bw), tile.height.div_ceil(bh));
-    let projector = Projector::new(scene, view, width, height);
+    let spread = if samples > 1 { SAMPLES_SPREAD_PX } else { 0.0 };
+    let projector = Projector { spread, ..Projector::new(scene, view, width, height) };
     // Each face's rectangle of bins, inclusive, or none.
     let rects: Vec<Option<[u32; 4]>> = scene
         .faces
@@ -178,6 +190,8 @@ struct Projector {
     cone: f64,
     /// Pixels per radian, at most, anywhere in the image.
     pixels_per_radian: f64,
+    /// Pixels by which every box grows besides the margin (see [`SAMPLES_SPREAD_PX`]).
+    spread: f64,
 }
 
 impl Projector {
@@ -196,6 +210,7 @@ impl Projector {
                 * cone
                 * (f64::from(width) / view.half_w).max(f64::from(height) / view.half_h)
                 / 2.0,
+            spread: 0.0,
         }
     }
 
@@ -251,7 +266,7 @@ impl Projector {
         if b[0] > b[1] {
             return None;
         }
-        let m = MARGIN_PX + ROUNDING * size / nearest * self.pixels_per_radian;
+        let m = MARGIN_PX + self.spread + ROUNDING * size / nearest * self.pixels_per_radian;
         Some([(b[0] - m).ceil(), (b[1] + m).floor(), (b[2] - m).ceil(), (b[3] + m).floor()])
     }
 }
@@ -277,6 +292,7 @@ mod tests {
             eye_size: 0.0,
             cone: 3f64.sqrt(),
             pixels_per_radian: 12.0,
+            spread: 0.0,
         }
     }
 
@@ -340,7 +356,7 @@ mod tests {
             vertices = [[-9.0, -9.0, -4.0], [9.0, -9.0, -4.0], [9.0, 9.0, -4.0], [-9.0, 9.0, -4.0]]
         "#;
         let scene = crate::scene::parse_scene(text, std::path::Path::new("bins.toml")).expect("scene");
-        let bins = bin_faces(&scene, &scene.camera.view(2.0), (16, 8), &tile);
+        let bins = bin_faces(&scene, &scene.camera.view(2.0), (16, 8), &tile, 1);
         assert_eq!((bins.per_row, bins.rows), (3, 3));
         for b in 0..9 {
             let f = bins.faces_of(b).expect("listed");
@@ -358,14 +374,15 @@ mod tests {
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
         /// Random triangles around the eye (some reaching behind it, some grazing it) seen by a
-        /// camera turned at random, at 24 x 18 in tiles of 10 x 7. Claim: every face a pixel
-        /// centre's primary ray hits from the front (the f64 twin's test) is in that pixel's bin,
-        /// unless the bin walks the BVH.
+        /// camera turned at random, at 24 x 18 in tiles of 10 x 7, with 1 to 3 x 3 samples a
+        /// pixel. Claim: every face a sample's primary ray hits from the front (the f64 twin's
+        /// test) is in its pixel's bin, unless the bin walks the BVH.
         #[test]
         fn every_face_a_primary_ray_hits_is_in_its_pixels_bin(
             tris in proptest::collection::vec(proptest::array::uniform9(-3.0f64..3.0), 1..14),
             look in proptest::array::uniform3(-1.0f64..1.0),
             fov in 20.0f64..120.0,
+            samples in 1u32..4,
         ) {
             use crate::trace::{intersect_face, Ray};
             proptest::prop_assume!(look.iter().map(|x| x.abs()).sum::<f64>() > 0.1 && look[1].abs() < 0.9);
@@ -385,17 +402,22 @@ mod tests {
             let (w, h) = (24u32, 18u32);
             let view = scene.camera.view(f64::from(w) / f64::from(h));
             for tile in super::super::tile::grid(w, h, (10, 7)) {
-                let bins = bin_faces(&scene, &view, (w, h), &tile);
-                for y in tile.rows() {
-                    for x in tile.columns() {
-                        let ndc = crate::scene::pixel_ndc(x, y, w, h);
+                let bins = bin_faces(&scene, &view, (w, h), &tile, samples);
+                for (y, x) in tile.rows().flat_map(|y| tile.columns().map(move |x| (y, x))) {
+                    let Some(listed) = bins.faces_of(bins.bin_of(x - tile.x, y - tile.y)) else { continue };
+                    for k in 0..samples * samples {
+                        // Sample k of pixel (x, y), where the shaders' sample_ndc puts it.
+                        let (n, sx, sy) = (f64::from(samples), f64::from(k % samples), f64::from(k / samples));
+                        let ndc = glam::DVec2::new(
+                            (f64::from(2 * x + 1) - f64::from(w) + (2.0 * sx + 1.0 - n) / n) / f64::from(w),
+                            (f64::from(h) - f64::from(2 * y + 1) - (2.0 * sy + 1.0 - n) / n) / f64::from(h),
+                        );
                         let ray = Ray { origin: view.eye, dir: view.ray_dir(ndc) };
-                        let Some(listed) = bins.faces_of(bins.bin_of(x - tile.x, y - tile.y)) else { continue };
                         for (i, f) in scene.faces.iter().enumerate() {
                             if intersect_face(&ray, &f.vertices, f.plane.normal, true).is_some_and(|hit| hit.t > 0.0) {
                                 proptest::prop_assert!(
                                     listed.contains(&(i as u32)),
-                                    "pixel ({x}, {y}) of tile {tile:?} hits face {i} {:?}, not in its bin {listed:?}",
+                                    "sample ({sx}, {sy}) of {samples}² of pixel ({x}, {y}) of tile {tile:?} hits face {i} {:?}, not in its bin {listed:?}",
                                     f.vertices
                                 );
                             }

@@ -167,10 +167,12 @@ fn scenes_too_large_to_segment_are_refused_with_the_estimate() {
 }
 
 /// Every shipped, glTF, mesh and stability scene, at 61 x 37 (bins cut at the right and bottom
-/// edges), whole and in tiles of 24 x 16, the fallback forced by a piece limit of one. Claim: the
-/// reference and the fallback take their first level from the bins of projected faces (the pass
-/// `trace_visible`, render::visible) and give the colours and path ids of the reference whose
-/// every ray walks the BVH (`bins` off) bit for bit; a scene with glass is traced by that walk.
+/// edges), whole and in tiles of 24 x 16, the fallback forced by a piece limit of one; with one
+/// sample a pixel, and with 3 x 3 (the tiles then in bands of one sample). Claim: the reference,
+/// `reference-aa` and the fallbacks of `exact` and `exact-aa` take their first level from the bins
+/// of projected faces (the pass `trace_visible`, render::visible) and give the colours and path
+/// ids of the ground truth whose every ray walks the BVH (`bins` off) bit for bit; a scene with
+/// glass is traced by that walk.
 #[test]
 fn first_levels_from_projected_faces_are_the_bvh_walks_image_bit_for_bit() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -197,41 +199,47 @@ fn first_levels_from_projected_faces_are_the_bvh_walks_image_bit_for_bit() {
             let glass = effects.refraction;
             let mut r = Renderer::new(gpu, &scene, effects).unwrap_or_else(|e| panic!("{name}: {e}"));
             r.set_max_pieces(1);
-            let walked = RenderOptions { bins: false, ..RenderOptions::default() };
-            let reference = r.render(Mode::Reference, w, h, &walked).expect("reference");
-            assert!(
-                reference.stats.passes.iter().all(|p| p.name == "trace_reference"),
-                "{name}: without bins, {:?}",
-                reference.stats.passes
-            );
-            for (mode, tile) in
-                [Mode::Reference, Mode::Exact].into_iter().flat_map(|m| [(m, None), (m, Some((24, 16)))])
+            for (truth, fallback, aa) in
+                [(Mode::Reference, Mode::Exact, 1), (Mode::ReferenceAa, Mode::ExactAa, 3)]
             {
-                let opts = RenderOptions { tile, ..RenderOptions::default() };
-                let out = r.render(mode, w, h, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
-                assert_eq!(
-                    out.stats.fallback.is_some(),
-                    mode == Mode::Exact,
-                    "{name}: the piece limit of one forces exact's fallback, and only exact's"
-                );
-                let visible = out.stats.passes.iter().any(|p| p.name == "trace_visible");
-                assert_eq!(visible, !glass, "{name} {mode:?} {tile:?}: passes {:?}", out.stats.passes);
-                binned += usize::from(visible);
-                let off = |a: &[f32], b: &[f32]| {
-                    a.iter().zip(b).filter(|(x, y)| x.to_bits() != y.to_bits()).count()
-                };
-                let colors = off(
-                    bytemuck::cast_slice(&out.pixels.colors),
-                    bytemuck::cast_slice(&reference.pixels.colors),
-                );
-                let ids = out.pixels.ids.iter().zip(&reference.pixels.ids).filter(|(a, b)| a != b).count();
+                let walked = RenderOptions { bins: false, aa, ..RenderOptions::default() };
+                let reference = r.render(truth, w, h, &walked).expect("reference");
                 assert!(
-                    colors == 0 && ids == 0,
-                    "{name} {mode:?} {tile:?}: {colors} colour words and {ids} path ids of {} pixels differ from the BVH walk's",
-                    w * h
+                    reference.stats.passes.iter().all(|p| p.name == "trace_reference"),
+                    "{name} {truth:?}: without bins, {:?}",
+                    reference.stats.passes
                 );
+                for (mode, tile) in
+                    [truth, fallback].into_iter().flat_map(|m| [(m, None), (m, Some((24, 16)))])
+                {
+                    let sample_band = tile.map(|_| 1);
+                    let opts = RenderOptions { tile, aa, sample_band, ..RenderOptions::default() };
+                    let out = r.render(mode, w, h, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+                    assert_eq!(
+                        out.stats.fallback.is_some(),
+                        mode == fallback,
+                        "{name}: the piece limit of one forces {fallback:?}'s fallback, and only its"
+                    );
+                    let visible = out.stats.passes.iter().any(|p| p.name == "trace_visible");
+                    assert_eq!(visible, !glass, "{name} {mode:?} {tile:?}: passes {:?}", out.stats.passes);
+                    binned += usize::from(visible);
+                    let off = |a: &[f32], b: &[f32]| {
+                        a.iter().zip(b).filter(|(x, y)| x.to_bits() != y.to_bits()).count()
+                    };
+                    let colors = off(
+                        bytemuck::cast_slice(&out.pixels.colors),
+                        bytemuck::cast_slice(&reference.pixels.colors),
+                    );
+                    let ids =
+                        out.pixels.ids.iter().zip(&reference.pixels.ids).filter(|(a, b)| a != b).count();
+                    assert!(
+                        colors == 0 && ids == 0,
+                        "{name} {mode:?} {tile:?}: {colors} colour words and {ids} path ids of {} pixels differ from the BVH walk's",
+                        w * h
+                    );
+                }
             }
         }
-        assert!(binned >= 80, "only {binned} renders took their first level from bins");
+        assert!(binned >= 160, "only {binned} renders took their first level from bins");
     });
 }
