@@ -1,5 +1,6 @@
 //! `reference` mode: the per-pixel compute ray tracer (`shaders/include/reference.glsl`, in the
-//! modules `trace_reference.comp` and, for glass, `trace_reference_glass.comp`).
+//! modules `trace_reference.comp`, `trace_visible.comp` with its first level from bins of
+//! projected faces, and, for glass, `trace_reference_glass.comp`).
 
 use super::layout::GpuCounters;
 use super::visible::{bin_faces, FaceBins};
@@ -77,7 +78,22 @@ pub fn reference_shader(effects: &Effects) -> &'static str {
 /// Renders the frame's tile with `samples` x `samples` rays per pixel (1: one ray through the centre);
 /// its `ids` are the path hashes.
 pub fn render_reference(ctx: &FrameContext<'_>, samples: u32) -> Result<Shaded, RenderError> {
-    render_reference_in_bands(ctx, samples, ctx.band_of(packet_samples_per_band(sample_levels(ctx.effects))))
+    render_reference_in_bands(ctx, samples, band_size(ctx))
+}
+
+/// Samples a pixel in each of the tracer's dispatches for `ctx` (its effects' levels, or the
+/// frame's forced band).
+fn band_size(ctx: &FrameContext<'_>) -> u32 {
+    ctx.band_of(packet_samples_per_band(sample_levels(ctx.effects)))
+}
+
+/// The tracer's push constants for `n` x `n` samples a pixel, a block per band of at most
+/// `per_band` ([`sample_bands`]): `[n, first, count]`, then `tail`.
+fn band_pushes(n: u32, per_band: u32, tail: &[u32]) -> Vec<Vec<u32>> {
+    sample_bands(n, per_band)
+        .into_iter()
+        .map(|[first, count]| [&[n, first, count][..], tail].concat())
+        .collect()
 }
 
 /// [`render_reference`] with at most `per_band` samples per pixel in each dispatch (see
@@ -89,8 +105,7 @@ pub fn render_reference_in_bands(
     per_band: u32,
 ) -> Result<Shaded, RenderError> {
     let n = samples.max(1);
-    let pushes: Vec<Vec<u32>> =
-        sample_bands(n, per_band).into_iter().map(|[first, count]| vec![n, first, count]).collect();
+    let pushes = band_pushes(n, per_band, &[]);
     run_tracer(ctx, reference_shader(ctx.effects), "trace_reference", &[], &pushes, n)
 }
 
@@ -174,11 +189,7 @@ pub fn render_visible(ctx: &FrameContext<'_>, bins: &FaceBins, samples: u32) -> 
     let bin_buffer = gpu.upload("bins", &ranges)?;
     let extra = [("FaceOrder", &face_order), ("Bins", &bin_buffer)];
     let n = samples.max(1);
-    let per_band = ctx.band_of(packet_samples_per_band(sample_levels(ctx.effects)));
-    let pushes: Vec<Vec<u32>> = sample_bands(n, per_band)
-        .into_iter()
-        .map(|[first, count]| vec![n, first, count, bins.per_row])
-        .collect();
+    let pushes = band_pushes(n, band_size(ctx), &[bins.per_row]);
     run_tracer(ctx, "trace_visible", "trace_visible", &extra, &pushes, n)
 }
 

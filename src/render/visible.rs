@@ -1,10 +1,10 @@
-//! Level 1 by projection, for the reference and the trace fallback: the faces the eye sees from their front are
-//! projected to the screen, and each face's pixel box, grown by a margin far wider than `f32`
-//! rounding, is binned to the tracer's pixel blocks that it may cover. A block's rays then find
-//! their first hits by testing only their bin's faces with the walk's own face test
-//! (`shaders/trace_visible.comp`), and the nearest hit by the walk's tie rule does not depend on
-//! which faces are tested as long as every face a ray hits is among them: so the image is the
-//! reference's bit for bit, without the first level's BVH walks. Deeper levels are traced.
+//! Level 1 by projection, for the ground truths and the trace fallback: the faces the eye sees
+//! from their front are projected to the screen, and each face's pixel box, grown by a margin far
+//! wider than `f32` rounding, is binned to the tracer's pixel blocks that it may cover. A block's
+//! rays then find their first hits by testing only their bin's faces with the walk's own face
+//! test (`shaders/trace_visible.comp`), and the nearest hit by the walk's tie rule does not depend
+//! on which faces are tested as long as every face a ray hits is among them: so the image is the
+//! BVH walk's bit for bit, without the first level's walks. Deeper levels are walked.
 
 use super::layout::gpu_origin;
 use super::tile::Tile;
