@@ -141,10 +141,10 @@ pub struct BenchRecord {
     pub repeats: usize,
     /// GPU milliseconds (sum of the passes' timestamps).
     pub gpu_ms: Spread,
-    /// CPU milliseconds: the segmentation, plus the occluder lists for the `exact` modes (0 for
-    /// the reference modes).
+    /// CPU milliseconds: the segmentation, the occluder lists for the `exact` modes, and the bins
+    /// of projected faces for the traced renders (the ground truths' first level, the fallback's).
     pub cpu_ms: Spread,
-    /// GPU + segmentation milliseconds: the figure modes are compared by.
+    /// GPU + CPU milliseconds (`gpu_ms` + `cpu_ms`): the figure modes are compared by.
     pub time_ms: Spread,
     /// Median GPU milliseconds per pass.
     pub passes: BTreeMap<String, f64>,

@@ -154,7 +154,7 @@ impl BenchReport {
     /// The records as a Markdown table.
     pub fn to_markdown(&self) -> String {
         let mut s = format!(
-            "Device: {} ({}); median of {} repeats after one warm-up; time = GPU passes + CPU work (segmentation, and for exact modes the occluder lists); error vs the ground truth in 8-bit sRGB.\n\n",
+            "Device: {} ({}); median of {} repeats after one warm-up; time = GPU passes + CPU work (segmentation, for exact modes the occluder lists, for traced renders the bins of projected faces); error vs the ground truth in 8-bit sRGB.\n\n",
             self.device, self.driver, self.repeat
         );
         s.push_str(&self.host_note());

@@ -439,3 +439,23 @@ fn a_misbehaving_peer_is_refused_with_a_note() {
         );
     }
 }
+
+/// cube-mirror's reference at 32x32, with the bins (the default) and without (`--no-bins`).
+/// Claim: the bench times the pass each asks for (`trace_visible`, `trace_reference`), and
+/// `exact` scores the same against either ground truth, which are the same image.
+#[test]
+fn bench_without_bins_times_the_bvh_walk_of_the_same_reference() {
+    let scene = load_scene(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cube-mirror.toml")).unwrap();
+    let mut errors = Vec::new();
+    for (bins, pass) in [(true, "trace_visible"), (false, "trace_reference")] {
+        let config = BenchConfig { bins, ..small_config(vec![Mode::Reference, Mode::Exact], None) };
+        let report =
+            with_gpu(|gpu| run(gpu, &[("cube-mirror".into(), scene.clone())], &config, |_| {}).unwrap());
+        let reference = report.records.iter().find(|r| r.mode == "reference").expect("a reference row");
+        let passes: Vec<&str> = reference.passes.keys().map(String::as_str).collect();
+        assert_eq!(passes, [pass], "bins {bins}: the reference's passes");
+        let exact = report.records.iter().find(|r| r.mode == "exact").expect("an exact row");
+        errors.push(format!("{:?}", exact.error));
+    }
+    assert_eq!(errors[0], errors[1], "exact's error against the binned and the walked reference");
+}
