@@ -77,8 +77,9 @@ pub const BVH_LEAF: u32 = 1 << 27;
 /// Where a leaf reference keeps its face count (four bits: leaves hold at most 8 faces).
 pub const BVH_LEAF_SHIFT: u32 = 23;
 
-/// The face count of a bin of the trace fallback's first level whose pixel block walks the BVH
-/// instead (`render::visible`; `walk_list_count` in packet.glsl).
+/// The face count of a bin of a traced render's first level (the ground truths', the trace
+/// fallback's) whose pixel block walks the BVH instead (`render::visible`; `walk_list_count` in
+/// packet.glsl).
 pub const NO_LIST: u32 = u32::MAX;
 
 /// Most vertex samples per piece the interpolation pass uses.

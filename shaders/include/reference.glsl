@@ -1,9 +1,9 @@
 // The reference tracer's pass, for trace_reference.comp (scenes without glass),
 // trace_visible.comp (the same, its first level from bins: PACKET_LIST defined) and
 // trace_reference_glass.comp (with glass: PACKET_GLASS defined): one ray per pixel centre (or
-// n x n samples), a full search at every level, the ground truth of every faster mode. Each invocation traces the
-// 4 x 2 pixels of its block as one packet (packet.glsl), which gives every ray the answer of its
-// own walk. Writes linear colour, the path hash, and ray counts (per workgroup, then one global
+// n x n samples), a full search at every level, the ground truth of every faster mode. Each
+// invocation traces the 4 x 2 pixels of its block as one packet (packet.glsl), which gives every
+// ray the answer of its own walk. Writes linear colour, the path hash, and ray counts (per workgroup, then one global
 // atomic, since per-ray global atomics would serialise on lavapipe).
 #ifndef REFERENCE_GLSL
 #define REFERENCE_GLSL

@@ -33,8 +33,9 @@ pub fn too_large_to_segment(faces: usize, max_pieces: usize) -> Option<String> {
 /// first level from projected faces, took 1.15-1.34x the fallback's time at 44-81 pixels per
 /// piece and 0.77-1.01x at 115-388 at 1024², and crossed near 45-60 at 512², so it traces from one
 /// piece per 100 pixels; `flat` crossed below 44 at 1024² and near 25 at 512², so `flat` and
-/// `interp` trace from one piece per 40. `exact-aa` traces its samples with the reference's own
-/// pass and keeps the rule measured against it, one piece per 40.
+/// `interp` trace from one piece per 40. `exact-aa`, whose fallback's samples take their first
+/// level from projected faces too, crossed at 44-56 pixels per piece at 1024² and 22-41 at 512²,
+/// so it traces from one piece per 40.
 pub fn trace_fallback(mode: Mode, pieces: usize, pixels: u64, predicted: bool) -> Option<String> {
     let per_piece: u64 = match mode {
         Mode::Exact => 100,
